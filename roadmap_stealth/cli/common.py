@@ -1,0 +1,65 @@
+"""Argument helpers shared by the sub-commands."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+from ..atomic import atomic_write
+
+
+def parse_point(text: str) -> tuple[float, float]:
+    """Parse ``X,Y`` into two finite floats (argparse type)."""
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"expected X,Y but got {text!r}")
+    try:
+        x, y = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected two numbers X,Y but got {text!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise argparse.ArgumentTypeError(f"coordinates must be finite, got {text!r}")
+    return x, y
+
+
+def positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def add_map_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "map",
+        metavar="MAP",
+        help="floor plan file (.txt/.grid ASCII grid, .geojson/.json, .svg); format from extension",
+    )
+    parser.add_argument(
+        "--repair",
+        action="store_true",
+        help="fix invalid polygons with shapely's make_valid (and say what changed)",
+    )
+    parser.add_argument(
+        "--scale",
+        type=positive_float,
+        default=None,
+        help="SVG only: metres per SVG user unit (default: the file's own, else 1)",
+    )
+
+
+def print_json(obj: Any) -> None:
+    json.dump(obj, sys.stdout, indent=None, separators=(",", ":"))
+    sys.stdout.write("\n")
+
+
+def write_json(path: str, obj: Any) -> None:
+    with atomic_write(path) as fh:
+        json.dump(obj, fh, indent=1)
+        fh.write("\n")

@@ -1,0 +1,43 @@
+"""The one exception family the library raises for bad input or impossible requests.
+
+The CLI turns any :class:`RoadmapStealthError` into a single line on stderr and exit code 2;
+Python users catch the base class or a subclass. Nothing here prints.
+"""
+
+from __future__ import annotations
+
+
+class RoadmapStealthError(Exception):
+    """Base class of every error the library raises on purpose.
+
+    ``source`` names the input at fault (a file path, an option such as ``--agent``) so the
+    message can say which input was wrong.
+    """
+
+    def __init__(self, message: str, source: str | None = None) -> None:
+        super().__init__(message)
+        self.message = message
+        self.source = source
+
+    def __str__(self) -> str:
+        return f"{self.source}: {self.message}" if self.source else self.message
+
+
+class InputError(RoadmapStealthError):
+    """A file or value given by the user cannot be used as it is."""
+
+
+class FloorPlanError(InputError):
+    """A floor plan file is unreadable, malformed, or describes no usable free space."""
+
+
+class GraphError(InputError):
+    """A roadmap graph is malformed, disconnected where it must not be, or does not fit the plan."""
+
+
+class GameError(InputError):
+    """A game cannot be set up: start outside the free space, T < 1, P < 0, and so on."""
+
+
+class SolverError(RoadmapStealthError):
+    """A solver was asked for something it cannot do (unknown method or pruning rule)."""

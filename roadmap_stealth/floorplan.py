@@ -1,0 +1,119 @@
+"""The floor plan: free space as one validated shapely (Multi)Polygon.
+
+Every later stage (roadmaps, visibility, the game) reads a :class:`FloorPlan`; loaders in
+:mod:`roadmap_stealth.loaders` produce one from files. The free space is *closed*: points on walls
+count as free (see ARCHITECTURE's fixed semantics).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely.geometry import MultiPolygon, Point, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from .errors import FloorPlanError
+
+#: Largest number of polygon vertices a plan may have; beyond it a plan is refused, not processed.
+MAX_PLAN_VERTICES = 200_000
+
+
+@dataclass(frozen=True, eq=False)
+class FloorPlan:
+    """Free space of a building, plus where it came from.
+
+    ``free`` is a valid, non-empty Polygon or MultiPolygon: outer walls are shells, obstacles are
+    holes. ``grid`` is set for plans that came from an ASCII grid or a boolean array: a boolean
+    array (row 0 = north/top) of free cells, each a unit square scaled by ``cell_size``, with the
+    south-west corner of the grid at ``origin``.
+    """
+
+    free: Polygon | MultiPolygon
+    units: str = "m"
+    name: str = ""
+    source: str | None = None
+    grid: np.ndarray | None = field(default=None, repr=False)
+    cell_size: float = 1.0
+    origin: tuple[float, float] = (0.0, 0.0)
+    notes: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        validate_free_space(self.free, self.source)
+        shapely.prepare(self.free)
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """(minx, miny, maxx, maxy) of the free space."""
+        return tuple(self.free.bounds)  # type: ignore[return-value]
+
+    @property
+    def area(self) -> float:
+        return float(self.free.area)
+
+    @property
+    def polygons(self) -> list[Polygon]:
+        """The connected parts of the free space, as Polygons."""
+        return list(self.free.geoms) if isinstance(self.free, MultiPolygon) else [self.free]
+
+    def contains(self, x: float, y: float) -> bool:
+        """True when (x, y) lies in the closed free space (walls included)."""
+        return bool(self.free.covers(Point(x, y)))
+
+    def require_free(self, x: float, y: float, what: str = "point") -> None:
+        """Raise a :class:`FloorPlanError` naming ``what`` unless (x, y) is in the free space."""
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise FloorPlanError(f"{what} ({x}, {y}) is not a finite coordinate pair", self.source)
+        if not self.contains(x, y):
+            raise FloorPlanError(
+                f"{what} ({x:g}, {y:g}) is outside the free space (in a wall or off the plan)",
+                self.source,
+            )
+
+
+def validate_free_space(geom: BaseGeometry, source: str | None = None) -> None:
+    """Raise :class:`FloorPlanError` unless ``geom`` is usable free space."""
+    if not isinstance(geom, Polygon | MultiPolygon):
+        raise FloorPlanError(
+            f"free space must be a Polygon or MultiPolygon, got {geom.geom_type}", source
+        )
+    if geom.is_empty or geom.area <= 0:
+        raise FloorPlanError("the plan has no free space (empty or zero area)", source)
+    coords = shapely.get_coordinates(geom)
+    if not np.isfinite(coords).all():
+        raise FloorPlanError("the plan has non-finite coordinates (NaN or infinity)", source)
+    if len(coords) > MAX_PLAN_VERTICES:
+        raise FloorPlanError(
+            f"the plan has {len(coords)} vertices, more than the limit of {MAX_PLAN_VERTICES}",
+            source,
+        )
+    if not geom.is_valid:
+        reason = shapely.is_valid_reason(geom)
+        raise FloorPlanError(
+            f"invalid polygon ({reason}); pass repair=True (CLI: --repair) to fix it", source
+        )
+
+
+def repair_free_space(geom: BaseGeometry) -> tuple[Polygon | MultiPolygon, str]:
+    """Fix an invalid geometry with shapely's ``make_valid``, keeping only its polygonal part.
+
+    Returns the repaired geometry and a one-line account of what changed.
+    """
+    if geom.is_valid:
+        return geom, "geometry was already valid; nothing changed"  # type: ignore[return-value]
+    before = shapely.is_valid_reason(geom)
+    fixed = shapely.make_valid(geom)
+    polys = [g for g in getattr(fixed, "geoms", [fixed]) if isinstance(g, Polygon | MultiPolygon)]
+    if not polys:
+        raise FloorPlanError(f"repair left no polygonal free space (was: {before})")
+    merged = shapely.union_all(polys)
+    merged = shapely.normalize(merged)
+    if isinstance(merged, Polygon | MultiPolygon):
+        note = (
+            f"repaired invalid geometry ({before}); area {geom.area:g} -> {merged.area:g}, "
+            f"{len(getattr(merged, 'geoms', [merged]))} part(s)"
+        )
+        return merged, note
+    raise FloorPlanError(f"repair produced {merged.geom_type}, not a polygon (was: {before})")
