@@ -1,0 +1,1 @@
+"""Pictures of plans, graphs, solutions and missions (matplotlib, Agg backend)."""
