@@ -1,0 +1,149 @@
+"""Reward models: what the agent earns along its path (before detection penalties).
+
+A reward model turns the agent's positions a_0, a_1, ... into a number through a *token*: a
+hashable summary of the path so far (the seen bit set, the closest distance to a goal, ...).
+Solvers never look inside a token; they only ask the model:
+
+* ``initial(node)``: token after standing at a_0;
+* ``advance(token, node)``: token after moving to ``node``;
+* ``value(token)``: reward collected so far;
+* ``gain_bound(token, node, steps, tight=True)``: an admissible upper bound on how much the reward
+  can still grow in ``steps`` more moves starting from ``node`` (``tight=False``: the paper's
+  "everything not yet collected" bound);
+* ``transfer_bound(src, dst)``: an upper bound on ``U(dst) - U(src)`` where U is the future value
+  of two states that differ only in their token (same time, positions); ``None`` when unknown.
+  It powers the sound history rule (see docs/pruning.md);
+* ``prepare(balls)``: called once by the game with ``balls[k][v]``, the nodes within k moves of v.
+
+Any object with these methods is a valid user-supplied reward (see :class:`RewardModel`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Hashable, Sequence
+from typing import Protocol, runtime_checkable
+
+from ..errors import GameError
+from .regions import Arrangement
+
+
+@runtime_checkable
+class RewardModel(Protocol):
+    """The interface every reward model implements (structural: no base class needed)."""
+
+    def prepare(self, balls: Sequence[Sequence[Sequence[int]]]) -> None: ...
+
+    def initial(self, node: int) -> Hashable: ...
+
+    def advance(self, token: Hashable, node: int) -> Hashable: ...
+
+    def value(self, token: Hashable) -> float: ...
+
+    def gain_bound(self, token: Hashable, node: int, steps: int, tight: bool = True) -> float: ...
+
+    def transfer_bound(self, src: Hashable, dst: Hashable) -> float | None: ...
+
+
+class ExplorationReward:
+    """The paper's reconnaissance reward: area of the union of the agent's visibility polygons.
+
+    Token: the seen bit set over the :class:`~roadmap_stealth.game.regions.Arrangement`.
+    Tight gain bound: area of the regions visible from some node within ``steps`` moves and not
+    yet seen (rounded up). Transfer bound: ``U(S') <= U(S) + area(S' minus S)``.
+    """
+
+    name = "exploration"
+
+    def __init__(self, arrangement: Arrangement) -> None:
+        self.arrangement = arrangement
+        self.node_bits = arrangement.node_bits
+        self.all_bits = arrangement.all_bits
+        self._reach: list[list[int]] = []
+
+    def prepare(self, balls: Sequence[Sequence[Sequence[int]]]) -> None:
+        bits = self.node_bits
+        self._reach = [
+            [_or_bits(bits, ball) for ball in per_node] for per_node in balls
+        ]
+
+    def initial(self, node: int) -> int:
+        return self.node_bits[node]
+
+    def advance(self, token: int, node: int) -> int:
+        return token | self.node_bits[node]
+
+    def value(self, token: int) -> float:
+        return self.arrangement.area(token)
+
+    def gain(self, token: int, node: int) -> float:
+        """Area newly seen by moving to ``node``."""
+        return self.arrangement.area(self.node_bits[node] & ~token)
+
+    def reach_bits(self, node: int, steps: int) -> int:
+        """Regions visible from some node within ``steps`` moves of ``node``."""
+        if steps < len(self._reach):
+            return self._reach[steps][node]
+        return self.all_bits
+
+    def gain_bound(self, token: int, node: int, steps: int, tight: bool = True) -> float:
+        if steps <= 0:
+            return 0.0
+        mask = self.reach_bits(node, steps) if tight else self.all_bits
+        return self.arrangement.area_upper(mask & ~token)
+
+    def transfer_bound(self, src: int, dst: int) -> float:
+        return self.arrangement.area_upper(dst & ~src)
+
+
+class GoalReward:
+    """The paper's second mission: reward that grows as the agent nears a goal.
+
+    With d(v) the shortest-path length (sum of edge lengths) from node v to the goal node and
+    ``d_ref`` the largest finite d over the graph, the reward of a path is
+    ``weight * (1 - min_t d(a_t) / d_ref)``: 0 far away, ``weight`` on the goal, and it never
+    decreases (the agent keeps credit for the closest approach). Nodes that cannot reach the goal
+    count as ``d_ref``. Token: the smallest d so far.
+    """
+
+    name = "goal"
+
+    def __init__(self, distances: Sequence[float], weight: float = 100.0) -> None:
+        finite = [d for d in distances if math.isfinite(d)]
+        if not finite:
+            raise GameError("goal reward: no node can reach the goal")
+        if not (math.isfinite(weight) and weight >= 0):
+            raise GameError(f"goal reward: weight must be finite and >= 0, got {weight}")
+        self.d_ref = max(max(finite), 1e-12)
+        self.dist = [min(d, self.d_ref) for d in distances]
+        self.weight = float(weight)
+        self._best: list[list[float]] = []
+
+    def prepare(self, balls: Sequence[Sequence[Sequence[int]]]) -> None:
+        self._best = [[min(self.dist[u] for u in ball) for ball in per_node] for per_node in balls]
+
+    def initial(self, node: int) -> float:
+        return self.dist[node]
+
+    def advance(self, token: float, node: int) -> float:
+        return min(token, self.dist[node])
+
+    def value(self, token: float) -> float:
+        return self.weight * (1.0 - token / self.d_ref)
+
+    def gain_bound(self, token: float, node: int, steps: int, tight: bool = True) -> float:
+        if steps <= 0:
+            return 0.0
+        if tight and steps < len(self._best):
+            return max(0.0, self.value(min(token, self._best[steps][node])) - self.value(token))
+        return self.weight - self.value(token)
+
+    def transfer_bound(self, src: float, dst: float) -> float:
+        return max(0.0, self.value(dst) - self.value(src))
+
+
+def _or_bits(bits: Sequence[int], nodes: Sequence[int]) -> int:
+    out = 0
+    for v in nodes:
+        out |= bits[v]
+    return out
