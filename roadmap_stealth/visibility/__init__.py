@@ -1,0 +1,162 @@
+"""Exact visibility in a floor plan: visibility polygons, the sight predicate, detection matrix.
+
+Semantics (fixed, see ARCHITECTURE): the free space is closed, so p sees q exactly when the
+segment pq lies in the closure of the free space; grazing a wall or passing through a wall vertex
+does not block, but sight never passes through a pinch point where two obstacles touch at a
+corner. With a sensing range r, the polygon is intersected with the disc of radius r around p and
+``sees`` also requires |pq| <= r.
+
+Backends: ``"exact"`` (ours, :mod:`.exact`) and ``"cgal"`` (CGAL through pyvispoly, :mod:`.cgal`).
+Per-plan precomputation is cached per FloorPlan object and dropped with it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from fractions import Fraction
+
+import numpy as np
+from shapely.geometry import Polygon
+
+from ..errors import InputError
+from ..floorplan import FloorPlan
+from . import cgal, exact
+from .planindex import plan_index
+from .rangeclip import DEFAULT_ARC_TOLERANCE, clip_star_ring, ring_polygon
+from .sight import segment_sees
+from .sight import visibility_matrix as _visibility_matrix
+
+__all__ = [
+    "BACKENDS",
+    "DEFAULT_ARC_TOLERANCE",
+    "sees",
+    "visibility_area",
+    "visibility_matrix",
+    "visibility_polygon",
+    "visibility_polygons",
+    "visibility_ring",
+]
+
+BACKENDS = ("exact", "cgal")
+
+
+def _check_range(range: float | None) -> None:
+    if range is not None and not (
+        isinstance(range, int | float) and math.isfinite(range) and range > 0
+    ):
+        raise InputError(f"sensing range must be a positive finite number, got {range!r}", "range")
+
+
+def _star(plan: FloorPlan, p, backend: str) -> np.ndarray:
+    if backend == "exact":
+        return exact.star_ring(plan_index(plan), p)
+    if backend == "cgal":
+        return cgal.star_ring(plan, p)
+    raise InputError(f"unknown visibility backend {backend!r}; choose one of {BACKENDS}", "backend")
+
+
+def _point(plan: FloorPlan, p, what: str = "viewpoint") -> tuple[float, float]:
+    try:
+        x, y = float(p[0]), float(p[1])
+    except (TypeError, ValueError, IndexError) as exc:
+        raise InputError(f"{what} must be an (x, y) pair, got {p!r}", what) from exc
+    plan.require_free(x, y, what)
+    return x, y
+
+
+def visibility_ring(
+    plan: FloorPlan,
+    p: tuple[float, float],
+    range: float | None = None,
+    backend: str = "exact",
+    arc_tolerance: float = DEFAULT_ARC_TOLERANCE,
+) -> tuple[np.ndarray, float]:
+    """Counter-clockwise boundary of p's visibility polygon and its EXACT area.
+
+    Without a range the area is the shoelace area of the ring. With a range the area is the exact
+    area of polygon ∩ disc (segments and circular sectors), while the ring approximates each arc
+    by a polyline within ``arc_tolerance * range`` of the circle that keeps each sector's area.
+    """
+    if backend not in BACKENDS:
+        raise InputError(
+            f"unknown visibility backend {backend!r}; choose one of {BACKENDS}", "backend"
+        )
+    _check_range(range)
+    p = _point(plan, p)
+    ring = _star(plan, p, backend)
+    if range is None:
+        x, y = ring[:, 0], ring[:, 1]
+        area = 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+        return ring, area
+    return clip_star_ring(ring, p, float(range), arc_tolerance)
+
+
+def visibility_polygon(
+    plan: FloorPlan,
+    p: tuple[float, float],
+    range: float | None = None,
+    backend: str = "exact",
+) -> Polygon:
+    """The visibility polygon of p (closure of what p sees), clipped to the range disc if given.
+
+    One-dimensional antennas (sight lines grazing aligned corners) have no area and are not part
+    of the polygon; :func:`sees` reports them.
+    """
+    ring, _ = visibility_ring(plan, p, range, backend)
+    return ring_polygon(ring)
+
+
+def visibility_polygons(
+    plan: FloorPlan,
+    points: Sequence[tuple[float, float]] | np.ndarray,
+    range: float | None = None,
+    backend: str = "exact",
+) -> list[Polygon]:
+    """:func:`visibility_polygon` for many viewpoints, sharing the plan's precomputation."""
+    return [visibility_polygon(plan, p, range, backend) for p in _points(points)]
+
+
+def visibility_area(
+    plan: FloorPlan, p: tuple[float, float], range: float | None = None, backend: str = "exact"
+) -> float:
+    """Exact area of p's visibility polygon (∩ the range disc, with true circular arcs)."""
+    return visibility_ring(plan, p, range, backend)[1]
+
+
+def _points(points) -> np.ndarray:
+    arr = np.asarray(points, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise InputError(
+            f"points must be an (n, 2) array of (x, y), got shape {arr.shape}", "points"
+        )
+    return arr
+
+
+def within_range(p, q, range: float | None) -> bool:
+    """Exact |pq| <= range on the float inputs (rational arithmetic)."""
+    if range is None:
+        return True
+    dx = Fraction(float(q[0])) - Fraction(float(p[0]))
+    dy = Fraction(float(q[1])) - Fraction(float(p[1]))
+    r = Fraction(float(range))
+    return dx * dx + dy * dy <= r * r
+
+
+def sees(plan: FloorPlan, p, q, range: float | None = None) -> bool:
+    """Exact: p sees q (segment pq in the closed free space, no pinch crossed, |pq| <= range)."""
+    _check_range(range)
+    p = _point(plan, p, "p")
+    q = _point(plan, q, "q")
+    if not within_range(p, q, range):
+        return False
+    return segment_sees(plan_index(plan), plan.free, p, q)
+
+
+def visibility_matrix(plan: FloorPlan, points, range: float | None = None) -> np.ndarray:
+    """Symmetric (n, n) bool matrix: entry (i, j) is ``sees(plan, points[i], points[j], range)``."""
+    _check_range(range)
+    pts = _points(points)
+    for i, p in enumerate(pts):
+        plan.require_free(float(p[0]), float(p[1]), f"points[{i}]")
+    return _visibility_matrix(plan, pts, range)

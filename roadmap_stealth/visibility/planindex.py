@@ -1,0 +1,141 @@
+"""Per-plan precomputation shared by every visibility query on one :class:`FloorPlan`.
+
+Rings are re-oriented so the free space is always on the LEFT of each directed edge (outer walls
+counter-clockwise, holes clockwise). Pinch points, where two obstacles meet at a single point
+(a hole touching the shell or another hole, two parts of a MultiPolygon touching), are found once,
+each with the obstacle wedges that meet there, because sight must not pass through them.
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+from shapely.geometry.polygon import orient
+
+from ..floorplan import FloorPlan
+from .predicates import orient_sign
+
+
+@dataclass(frozen=True)
+class PartIndex:
+    """One connected part (a Polygon) of the free space, as edge arrays."""
+
+    polygon: Polygon
+    a: np.ndarray  # (m, 2) edge start points
+    b: np.ndarray  # (m, 2) edge end points; free space is on the left of a -> b
+    nxt: np.ndarray  # (m,) index of edge i's end point in ``a`` (edge i starts at a[i])
+
+
+@dataclass(frozen=True)
+class PinchIndex:
+    """Pinch points and, per pinch point, the obstacle wedges meeting there.
+
+    ``wedge_u[k]``/``wedge_w[k]`` are the ring neighbours of ``points[wedge_of[k]]``: the obstacle
+    occupies the open counter-clockwise arc from direction u - x to direction w - x.
+    """
+
+    points: np.ndarray  # (q, 2)
+    wedge_of: np.ndarray  # (k,) index into points
+    wedge_u: np.ndarray  # (k, 2)
+    wedge_w: np.ndarray  # (k, 2)
+
+
+@dataclass(frozen=True)
+class PlanIndex:
+    parts: tuple[PartIndex, ...]
+    pinches: PinchIndex
+    all_a: np.ndarray
+    all_b: np.ndarray
+
+
+_CACHE: weakref.WeakKeyDictionary[FloorPlan, PlanIndex] = weakref.WeakKeyDictionary()
+
+
+def plan_index(plan: FloorPlan) -> PlanIndex:
+    """The cached :class:`PlanIndex` of ``plan`` (built on first use, dropped with the plan)."""
+    index = _CACHE.get(plan)
+    if index is None:
+        index = _build(plan)
+        _CACHE[plan] = index
+    return index
+
+
+def _ring_edges(ring_coords: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    pts = ring_coords[:-1]
+    return pts, np.roll(pts, -1, axis=0)
+
+
+def _build(plan: FloorPlan) -> PlanIndex:
+    parts = []
+    rings: list[np.ndarray] = []  # open rings (no closing point), free on the left
+    for poly in plan.polygons:
+        poly = orient(poly, 1.0)
+        shapely.prepare(poly)
+        a_list, b_list, nxt_list = [], [], []
+        start = 0
+        for ring in (poly.exterior, *poly.interiors):
+            coords = np.asarray(ring.coords, dtype=float)
+            a, b = _ring_edges(coords)
+            a_list.append(a)
+            b_list.append(b)
+            nxt_list.append(start + (np.arange(len(a)) + 1) % len(a))
+            start += len(a)
+            rings.append(a)
+        a = np.concatenate(a_list)
+        b = np.concatenate(b_list)
+        parts.append(PartIndex(poly, a, b, np.concatenate(nxt_list)))
+    all_a = np.concatenate([p.a for p in parts])
+    all_b = np.concatenate([p.b for p in parts])
+    return PlanIndex(tuple(parts), _find_pinches(rings), all_a, all_b)
+
+
+def _find_pinches(rings: list[np.ndarray]) -> PinchIndex:
+    """Points where two or more rings meet, with every ring's obstacle wedge there."""
+    lines = [shapely.LineString(np.vstack([r, r[:1]])) for r in rings]
+    tree = shapely.STRtree(lines)
+    verts = np.concatenate(rings)
+    owner = np.concatenate([np.full(len(r), i) for i, r in enumerate(rings)])
+    pts = shapely.points(verts)
+    vi, ri = tree.query(pts, predicate="intersects")
+    other = owner[vi] != ri
+    vi, ri = vi[other], ri[other]
+    if len(vi) == 0:
+        empty = np.zeros((0, 2))
+        return PinchIndex(empty, np.zeros(0, dtype=int), empty, empty)
+    # unique pinch locations
+    cand = np.unique(verts[vi], axis=0)
+    point_id = {tuple(p): k for k, p in enumerate(cand)}
+    wedges: set[tuple[int, float, float, float, float]] = set()
+    for v, r in zip(vi, ri, strict=True):
+        for ring_id in (owner[v], r):
+            x = verts[v]
+            for u, w in _wedges_at(rings[ring_id], x):
+                wedges.add((point_id[tuple(x)], u[0], u[1], w[0], w[1]))
+    arr = np.array(sorted(wedges), dtype=float)
+    return PinchIndex(cand, arr[:, 0].astype(int), arr[:, 1:3], arr[:, 3:5])
+
+
+def _wedges_at(ring: np.ndarray, x: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(u, w) neighbour pairs of the ring at point x: as a vertex, or inside an edge."""
+    out = []
+    n = len(ring)
+    at = np.nonzero((ring[:, 0] == x[0]) & (ring[:, 1] == x[1]))[0]
+    for i in at:
+        out.append((ring[(i - 1) % n], ring[(i + 1) % n]))
+    if len(at):
+        return out
+    a, b = ring, np.roll(ring, -1, axis=0)
+    on_line = orient_sign(a[:, 0], a[:, 1], b[:, 0], b[:, 1], x[0], x[1]) == 0
+    inside = (
+        (np.minimum(a[:, 0], b[:, 0]) <= x[0])
+        & (x[0] <= np.maximum(a[:, 0], b[:, 0]))
+        & (np.minimum(a[:, 1], b[:, 1]) <= x[1])
+        & (x[1] <= np.maximum(a[:, 1], b[:, 1]))
+    )
+    for i in np.nonzero(on_line & inside)[0]:
+        out.append((a[i], b[i]))
+    return out

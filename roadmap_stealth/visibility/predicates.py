@@ -1,0 +1,76 @@
+"""Exact orientation signs on float input.
+
+Every geometric decision that must be exact (collinearity of a vertex with a viewpoint, which side
+of a sight line a wall lies on) goes through :func:`orient_sign`. Floats are evaluated first; only
+entries whose magnitude is below a forward error bound are recomputed in exact rational arithmetic,
+so the common case stays vectorised and the result is exact on the input coordinates.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+
+# Shewchuk's ccwerrboundA: |det| above this times the permanent is certain to have the right sign.
+_EPS = np.finfo(float).eps / 2
+_ERRBOUND = (3.0 + 16.0 * _EPS) * _EPS
+
+
+def orient_sign(ax, ay, bx, by, cx, cy) -> np.ndarray:
+    """Exact sign (+1 left turn, 0 collinear, -1 right turn) of the triangle a, b, c.
+
+    Arguments broadcast like numpy arrays of float64.
+    """
+    ax, ay, bx, by, cx, cy = np.broadcast_arrays(
+        *(np.asarray(v, dtype=float) for v in (ax, ay, bx, by, cx, cy))
+    )
+    left = (ax - cx) * (by - cy)
+    right = (ay - cy) * (bx - cx)
+    det = left - right
+    bound = _ERRBOUND * (np.abs(left) + np.abs(right))
+    sign = np.sign(det)
+    unsure = np.abs(det) <= bound
+    if unsure.any():
+        unsure &= ~_exact_in_floats(ax, ay, bx, by, cx, cy, unsure)
+    if unsure.any():
+        idx = np.nonzero(unsure)
+        for i in zip(*idx, strict=True):
+            sign[i] = _orient_fraction(ax[i], ay[i], bx[i], by[i], cx[i], cy[i])
+    return sign
+
+
+def _exact_in_floats(ax, ay, bx, by, cx, cy, mask) -> np.ndarray:
+    """Entries where all six coordinates are small multiples of 2**-10, so floats are exact.
+
+    With |x| < 2**15 on a 2**-10 lattice, differences, products and the final difference all fit
+    in 53 bits, so the float determinant (and its sign) has no rounding error. Grid plans and
+    cell centres live in this regime, which spares the rational fallback for their many exact
+    collinearities.
+    """
+    ok = mask.copy()
+    for v in (ax, ay, bx, by, cx, cy):
+        s = v[ok] * 1024.0
+        good = (s == np.round(s)) & (np.abs(s) < 2.0**25)
+        sub = ok[ok]
+        sub &= good
+        ok[ok] = sub
+    return ok
+
+
+def _orient_fraction(ax, ay, bx, by, cx, cy) -> float:
+    fa = (Fraction(float(ax)), Fraction(float(ay)))
+    fb = (Fraction(float(bx)), Fraction(float(by)))
+    fc = (Fraction(float(cx)), Fraction(float(cy)))
+    det = (fa[0] - fc[0]) * (fb[1] - fc[1]) - (fa[1] - fc[1]) * (fb[0] - fc[0])
+    return float((det > 0) - (det < 0))
+
+
+def exact_dot_sign(ux, uy, vx, vy) -> int:
+    """Exact sign of the dot product of two float vectors (rational arithmetic)."""
+    d = Fraction(float(ux)) * Fraction(float(vx)) + Fraction(float(uy)) * Fraction(float(vy))
+    return (d > 0) - (d < 0)
+
+
+def exact_sub(a: float, b: float) -> Fraction:
+    return Fraction(float(a)) - Fraction(float(b))
