@@ -1,0 +1,153 @@
+"""Exact checks every roadmap must pass, and the clearance measures the comparison reports.
+
+A roadmap edge is a straight segment an agent walks along, so it must lie in the *closed* free
+space and must not slip through a pinch point (two obstacles touching at a corner): exactly the
+visibility predicate :func:`roadmap_stealth.visibility.sees`. Checking many segments at once first
+asks shapely's vectorised ``covers`` (a segment not covered by the free space is rejected without
+further work), then hands the survivors to ``sees`` for the pinch-point rule.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Iterable
+
+import networkx as nx
+import numpy as np
+import shapely
+
+from ..errors import GraphError
+from ..floorplan import FloorPlan
+
+
+class RoadmapWarning(UserWarning):
+    """A roadmap was built but something was given up on the way (samples dropped, parts lost)."""
+
+
+def warn(message: str) -> None:
+    """Issue a :class:`RoadmapWarning` attributed to the caller of the roadmap builder."""
+    warnings.warn(message, RoadmapWarning, stacklevel=3)
+
+
+def positions(graph: nx.Graph) -> np.ndarray:
+    """Node positions as an (n, 2) float array, row i for node i (nodes must be 0..n-1)."""
+    n = graph.number_of_nodes()
+    if sorted(graph.nodes) != list(range(n)):
+        raise GraphError("roadmap nodes must be the integers 0..n-1")
+    out = np.empty((n, 2), dtype=float)
+    for node, pos in graph.nodes(data="pos"):
+        if pos is None:
+            raise GraphError(f"node {node} has no 'pos' attribute")
+        out[node] = pos
+    return out
+
+
+def edge_array(graph: nx.Graph) -> np.ndarray:
+    """Edges as an (m, 2) int array, in the graph's edge order."""
+    return np.asarray(list(graph.edges), dtype=np.int64).reshape(-1, 2)
+
+
+def points_in_free_space(plan: FloorPlan, points: np.ndarray) -> np.ndarray:
+    """Boolean mask: which (x, y) rows lie in the closed free space."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    return np.asarray(shapely.covers(plan.free, shapely.points(pts)), dtype=bool)
+
+
+def segments_in_free_space(plan: FloorPlan, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """Boolean mask: which segments starts[i] -> ends[i] lie in the closed free space, exactly.
+
+    Same answer as ``visibility.sees(plan, starts[i], ends[i])`` for every i; the vectorised
+    ``covers`` test only saves calls to it for segments that plainly cross a wall.
+    """
+    from ..visibility import sees
+
+    a = np.asarray(starts, dtype=float).reshape(-1, 2)
+    b = np.asarray(ends, dtype=float).reshape(-1, 2)
+    if len(a) != len(b):
+        raise GraphError(f"{len(a)} segment starts but {len(b)} ends")
+    if len(a) == 0:
+        return np.zeros(0, dtype=bool)
+    lines = shapely.linestrings(np.stack([a, b], axis=1))
+    mask = np.asarray(shapely.covers(plan.free, lines), dtype=bool)
+    for i in np.flatnonzero(mask):
+        p, q = (float(a[i, 0]), float(a[i, 1])), (float(b[i, 0]), float(b[i, 1]))
+        mask[i] = bool(sees(plan, p, q))
+    return mask
+
+
+def nodes_outside(plan: FloorPlan, graph: nx.Graph) -> list[int]:
+    """Nodes whose position is not in the closed free space."""
+    return [int(i) for i in np.flatnonzero(~points_in_free_space(plan, positions(graph)))]
+
+
+def edges_outside(plan: FloorPlan, graph: nx.Graph) -> list[tuple[int, int]]:
+    """Edges whose segment leaves the closed free space or passes a pinch point."""
+    pos = positions(graph)
+    edges = edge_array(graph)
+    if len(edges) == 0:
+        return []
+    ok = segments_in_free_space(plan, pos[edges[:, 0]], pos[edges[:, 1]])
+    return [(int(u), int(v)) for u, v in edges[~ok]]
+
+
+def check_roadmap(plan: FloorPlan, graph: nx.Graph, connected: bool = True) -> None:
+    """Raise :class:`GraphError` unless ``graph`` is a valid roadmap of ``plan``.
+
+    Valid: nodes 0..n-1 with ``pos``, at least one node, no self-loops, every node in the closed
+    free space, every edge a segment in the closed free space (exact), and (if ``connected``) one
+    connected component.
+    """
+    name = graph.graph.get("method", "roadmap")
+    if graph.number_of_nodes() == 0:
+        raise GraphError(f"{name} graph has no nodes")
+    loops = list(nx.selfloop_edges(graph))
+    if loops:
+        raise GraphError(f"{name} graph has self-loops at nodes {sorted(u for u, _ in loops)[:5]}")
+    bad_nodes = nodes_outside(plan, graph)
+    if bad_nodes:
+        raise GraphError(
+            f"{name} graph: {len(bad_nodes)} node(s) outside the free space, e.g. {bad_nodes[:5]}"
+        )
+    bad_edges = edges_outside(plan, graph)
+    if bad_edges:
+        raise GraphError(
+            f"{name} graph: {len(bad_edges)} edge(s) leave the closed free space, "
+            f"e.g. {bad_edges[:5]}"
+        )
+    if connected and not nx.is_connected(graph):
+        parts = nx.number_connected_components(graph)
+        raise GraphError(f"{name} graph is not connected ({parts} components)")
+
+
+def walls(plan: FloorPlan) -> shapely.Geometry:
+    """The walls: boundary of the free space (outer walls and obstacle outlines), prepared."""
+    boundary = plan.free.boundary
+    shapely.prepare(boundary)
+    return boundary
+
+
+def edge_clearances(plan: FloorPlan, graph: nx.Graph) -> np.ndarray:
+    """Distance from each edge segment (in edge order) to the nearest wall.
+
+    A graph without edges reports its nodes' clearances instead, so a one-node roadmap still has
+    a clearance.
+    """
+    pos = positions(graph)
+    edges = edge_array(graph)
+    boundary = walls(plan)
+    if len(edges) == 0:
+        return np.asarray(shapely.distance(boundary, shapely.points(pos)), dtype=float)
+    lines = shapely.linestrings(np.stack([pos[edges[:, 0]], pos[edges[:, 1]]], axis=1))
+    return np.asarray(shapely.distance(boundary, lines), dtype=float)
+
+
+def node_clearances(plan: FloorPlan, points: Iterable) -> np.ndarray:
+    """Distance from each point to the nearest wall."""
+    pts = np.asarray(list(points), dtype=float).reshape(-1, 2)
+    return np.asarray(shapely.distance(walls(plan), shapely.points(pts)), dtype=float)
+
+
+def largest_clearance(plan: FloorPlan) -> float:
+    """Radius of the largest disc that fits in the free space (maximum inscribed circle)."""
+    radii = [shapely.maximum_inscribed_circle(part).length for part in plan.polygons]
+    return float(max(radii))

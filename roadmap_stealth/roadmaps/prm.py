@@ -1,0 +1,300 @@
+"""Probabilistic roadmap (PRM) grown by OMPL's ``geometric.PRM``, with exact edges.
+
+How the pieces fit:
+
+* **Space.** A 2-D ``RealVectorStateSpace`` bounded by the plan's bounding box; the validity
+  checker asks the prepared free-space polygon (closed: walls count as free).
+* **Milestones.** Drawn beforehand from ``numpy.random.default_rng(seed)`` by vectorised rejection
+  sampling in the bounding box, and fed to OMPL through a ``ValidStateSampler``. OMPL's own RNG is
+  process-global and can be seeded only once, before first use, so it cannot give "same seed, same
+  graph" twice in one process; with our sampler it is never consulted for anything that shapes the
+  graph. User points (agent and guard starts, goals) are the first milestones, so they become nodes
+  ``0..m-1`` in the order given.
+* **Edges, ``connect="knn"``.** OMPL's PRM connection strategy: each new milestone is joined to
+  its ``k`` nearest earlier milestones. OMPL checks motions by sampling at a resolution, which is
+  not exact, so we give it a permissive motion validator and check every candidate afterwards,
+  exactly and in one vectorised batch (:func:`checks.segments_in_free_space`). The strategy picks
+  neighbours by distance alone, so this is the very roadmap OMPL would grow with an exact
+  validator (the tests compare the two).
+* **Edges, ``connect="radius"``.** The Python binding exposes no way to set PRM's connection
+  strategy, so OMPL grows the milestones with no connection attempts and we join every pair
+  closer than ``radius`` (scipy's k-d tree), with the same exact check.
+* **Connectivity.** The graph keeps one connected component: the one holding the user's points
+  (an error if they fall apart), else the largest (ties: the one with the lowest-numbered
+  milestone). Dropped milestones are reported with a :class:`checks.RoadmapWarning`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Sequence
+
+import networkx as nx
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+from scipy.spatial import cKDTree
+
+from ..errors import GraphError
+from ..floorplan import FloorPlan
+from . import checks
+
+#: Candidates drawn per rejection-sampling batch (fixed: the milestones depend on it).
+SAMPLE_BATCH = 1024
+#: Give up after this many candidates per requested milestone (a plan with almost no free area).
+MAX_DRAWS_PER_MILESTONE = 1000
+
+
+def prm_graph(
+    plan: FloorPlan,
+    samples: int = 500,
+    seed: int = 0,
+    connect: str = "knn",
+    k: int = 10,
+    radius: float | None = None,
+    extra_points: Iterable[Sequence[float]] = (),
+) -> nx.Graph:
+    """PRM roadmap of ``plan`` with ``samples`` random milestones plus ``extra_points``.
+
+    ``connect="knn"`` joins each milestone to its ``k`` nearest earlier ones (OMPL's strategy);
+    ``connect="radius"`` joins all pairs closer than ``radius`` (default: PRM*'s radius, see
+    :func:`prm_star_radius`). Same plan, options and seed give the same graph, node for node.
+    """
+    _check_options(samples, seed, connect, k, radius)
+    extras = _extra_milestones(plan, extra_points)
+    milestones = np.concatenate([extras, sample_free_points(plan, samples, seed)])
+    if connect == "knn":
+        candidates = grow_ompl_roadmap(plan, milestones, k)
+    else:
+        grow_ompl_roadmap(plan, milestones, 0)  # milestones only: OMPL cannot connect by radius
+        if radius is None:
+            radius = prm_star_radius(plan.area, len(milestones))
+        candidates = radius_pairs(milestones, radius)
+    if len(candidates):
+        ok = checks.segments_in_free_space(
+            plan, milestones[candidates[:, 0]], milestones[candidates[:, 1]]
+        )
+        edges = candidates[ok]
+    else:
+        edges = candidates
+    graph = _component_graph(milestones, edges, len(extras), samples)
+    graph.graph.update(
+        method="prm", samples=int(samples), seed=int(seed), connect=connect,
+        k=int(k), radius=None if connect == "knn" else float(radius),
+    )
+    return graph
+
+
+def _check_options(samples: int, seed: int, connect: str, k: int, radius: float | None) -> None:
+    if isinstance(samples, bool) or not isinstance(samples, int | np.integer) or samples < 1:
+        raise GraphError(f"prm: samples must be a positive integer, got {samples!r}", "--samples")
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise GraphError(f"prm: seed must be a non-negative integer, got {seed!r}", "--graph-seed")
+    if connect not in ("knn", "radius"):
+        raise GraphError(f"prm: connect must be 'knn' or 'radius', got {connect!r}", "--connect")
+    if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
+        raise GraphError(f"prm: k must be a positive integer, got {k!r}", "--k")
+    if radius is not None and not (math.isfinite(radius) and radius > 0):
+        raise GraphError(f"prm: radius must be a positive number, got {radius!r}", "--radius")
+
+
+def _extra_milestones(plan: FloorPlan, extra_points: Iterable[Sequence[float]]) -> np.ndarray:
+    """User points as an (m, 2) array, duplicates removed (first kept), each checked free."""
+    seen: dict[tuple[float, float], None] = {}
+    for i, point in enumerate(extra_points):
+        try:
+            x, y = (float(c) for c in point)
+        except (TypeError, ValueError):
+            raise GraphError(f"prm: extra point {i} is not an (x, y) pair: {point!r}") from None
+        plan.require_free(x, y, what=f"prm extra point {i}")
+        seen.setdefault((x, y), None)
+    return np.asarray(list(seen), dtype=float).reshape(-1, 2)
+
+
+def sample_free_points(plan: FloorPlan, count: int, seed: int) -> np.ndarray:
+    """``count`` points uniform in the free space: rejection sampling in the bounding box."""
+    rng = np.random.default_rng(seed)
+    minx, miny, maxx, maxy = plan.bounds
+    low, high = np.array([minx, miny]), np.array([maxx, maxy])
+    found: list[np.ndarray] = []
+    have, drawn = 0, 0
+    while have < count:
+        if drawn > MAX_DRAWS_PER_MILESTONE * count:
+            raise GraphError(
+                f"prm: found only {have} of {count} free samples in {drawn} draws; the free space "
+                "fills too little of its bounding box"
+            )
+        batch = rng.uniform(low, high, size=(SAMPLE_BATCH, 2))
+        drawn += SAMPLE_BATCH
+        keep = batch[checks.points_in_free_space(plan, batch)]
+        found.append(keep)
+        have += len(keep)
+    return np.concatenate(found)[:count]
+
+
+def prm_star_radius(free_area: float, n: int) -> float:
+    """PRM*'s connection radius in 2-D (Karaman and Frazzoli 2011), with which the roadmap is
+    asymptotically connected wherever the free space is: ``gamma * sqrt(log n / n)`` with
+    ``gamma = 2 * sqrt(1.5) * sqrt(free_area / pi)``."""
+    n = max(n, 2)
+    return 2.0 * math.sqrt(1.5) * math.sqrt(free_area / math.pi) * math.sqrt(math.log(n) / n)
+
+
+def radius_pairs(points: np.ndarray, radius: float) -> np.ndarray:
+    """All index pairs (i < j) closer than ``radius``, sorted."""
+    pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
+    pairs = np.sort(np.asarray(pairs, dtype=np.int64).reshape(-1, 2), axis=1)
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+def grow_ompl_roadmap(
+    plan: FloorPlan,
+    milestones: np.ndarray,
+    k: int,
+    motion_check: Callable[[tuple[float, float], tuple[float, float]], bool] | None = None,
+) -> np.ndarray:
+    """Grow OMPL's PRM over exactly ``milestones`` (in order), each joined to ``k`` nearest earlier.
+
+    Returns the roadmap's edges as sorted (i, j) index pairs into ``milestones``, i < j.
+    ``motion_check`` is OMPL's motion validator; the default accepts every motion, leaving the
+    exact check to the caller (see the module docstring for why that gives the same roadmap).
+    OMPL's log is silenced for the duration and restored afterwards. Every OMPL object lives in
+    this call's scope, so nothing is left for the binding to report as leaked at exit.
+    """
+    previous_level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
+        space = ob.RealVectorStateSpace(2)
+        bounds = ob.RealVectorBounds(2)
+        minx, miny, maxx, maxy = plan.bounds
+        bounds.setLow(0, minx)
+        bounds.setLow(1, miny)
+        bounds.setHigh(0, maxx)
+        bounds.setHigh(1, maxy)
+        space.setBounds(bounds)
+        info = ob.SpaceInformation(space)
+        info.setStateValidityChecker(lambda state: plan.contains(state[0], state[1]))
+        check = motion_check if motion_check is not None else _accept_motion
+        info.setMotionValidator(_MotionValidator(info, check))
+        feed = _MilestoneFeed(milestones)
+        info.setValidStateSamplerAllocator(lambda si: _FeedSampler(si, feed))
+        info.setup()
+        planner = og.PRM(info)
+        problem = ob.ProblemDefinition(info)  # PRM computes edge costs from the objective
+        problem.setOptimizationObjective(ob.PathLengthOptimizationObjective(info))
+        planner.setProblemDefinition(problem)
+        planner.setMaxNearestNeighbors(int(k))
+        planner.setup()
+        total = len(milestones)
+        planner.growRoadmapPtc(
+            ob.PlannerTerminationCondition(
+                lambda: planner.milestoneCount() >= total or feed.exhausted
+            )
+        )
+        data = ob.PlannerData(info)
+        planner.getPlannerData(data)
+        return _planner_data_edges(data, milestones)
+    finally:
+        ou.setLogLevel(previous_level)
+
+
+def _accept_motion(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    return True
+
+
+def _planner_data_edges(data, milestones: np.ndarray) -> np.ndarray:
+    """Map PlannerData vertices back to milestone indices (states are exact copies)."""
+    index = {(float(x), float(y)): i for i, (x, y) in enumerate(milestones)}
+    vertex_to_milestone = []
+    for v in range(data.numVertices()):
+        state = data.getVertex(v).getState()
+        key = (state[0], state[1])
+        if key not in index:  # pragma: no cover - OMPL moved a state: never seen
+            raise GraphError(f"prm: OMPL returned a vertex {key} that is not a milestone")
+        vertex_to_milestone.append(index[key])
+    pairs = {
+        tuple(sorted((vertex_to_milestone[v], vertex_to_milestone[w])))
+        for v in range(data.numVertices())
+        for w in data.getEdges(v)
+    }
+    return np.asarray(sorted(pairs), dtype=np.int64).reshape(-1, 2)
+
+
+class _MilestoneFeed:
+    """The precomputed milestones, handed out one by one."""
+
+    def __init__(self, milestones: np.ndarray) -> None:
+        self.points = [(float(x), float(y)) for x, y in milestones]
+        self.next = 0
+
+    @property
+    def exhausted(self) -> bool:
+        return self.next >= len(self.points)
+
+
+class _FeedSampler(ob.ValidStateSampler):
+    """Valid-state sampler that returns the next precomputed milestone."""
+
+    def __init__(self, si, feed: _MilestoneFeed) -> None:
+        super().__init__(si)
+        self.feed = feed
+
+    def sample(self, state) -> bool:
+        if self.feed.exhausted:
+            return False
+        state[0], state[1] = self.feed.points[self.feed.next]
+        self.feed.next += 1
+        return True
+
+    def sampleNear(self, state, near, distance) -> bool:  # noqa: N802 - OMPL's name
+        return False  # only PRM's expansion step asks, and we never expand
+
+
+class _MotionValidator(ob.MotionValidator):
+    """Motion validator that asks a Python predicate on the two end points."""
+
+    def __init__(self, si, check) -> None:
+        super().__init__(si)
+        self.check = check
+
+    def checkMotion(self, s1, s2, *rest) -> bool:  # noqa: N802 - OMPL's name
+        return bool(self.check((s1[0], s1[1]), (s2[0], s2[1])))
+
+
+def _component_graph(
+    milestones: np.ndarray, edges: np.ndarray, n_extra: int, samples: int
+) -> nx.Graph:
+    """The connected component that matters, relabelled 0..n-1 in milestone order."""
+    full = nx.Graph()
+    full.add_nodes_from(range(len(milestones)))
+    full.add_edges_from(map(tuple, edges.tolist()))
+    if n_extra:
+        keep = nx.node_connected_component(full, 0)
+        missing = [i for i in range(n_extra) if i not in keep]
+        if missing:
+            raise GraphError(
+                f"prm: the roadmap does not connect extra point 0 with extra point(s) {missing} "
+                f"({samples} samples); raise --samples or --k, or check that they share a room "
+                "system"
+            )
+    else:
+        keep = max(nx.connected_components(full), key=lambda c: (len(c), -min(c)))
+    kept = sorted(keep)
+    dropped = len(milestones) - len(kept)
+    if dropped:
+        checks.warn(
+            f"prm: dropped {dropped} of {len(milestones)} milestones outside the kept connected "
+            "component"
+        )
+    relabel = {old: new for new, old in enumerate(kept)}
+    graph = nx.Graph()
+    for old in kept:
+        x, y = milestones[old]
+        graph.add_node(relabel[old], pos=(float(x), float(y)))
+    kept_edges = sorted(
+        (relabel[u], relabel[v]) for u, v in edges.tolist() if u in relabel and v in relabel
+    )
+    graph.add_edges_from(kept_edges)
+    graph.graph["dropped"] = int(dropped)
+    return graph
