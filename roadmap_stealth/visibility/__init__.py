@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from fractions import Fraction
 
 import numpy as np
-from shapely.geometry import Polygon
+from shapely.geometry import MultiPolygon, Polygon
 
 from ..errors import InputError
 from ..floorplan import FloorPlan
@@ -97,14 +97,15 @@ def visibility_polygon(
     p: tuple[float, float],
     range: float | None = None,
     backend: str = "exact",
-) -> Polygon:
+) -> Polygon | MultiPolygon:
     """The visibility polygon of p (closure of what p sees), clipped to the range disc if given.
 
+    A MultiPolygon only when p is itself a pinch point whose free sectors meet just at p.
     One-dimensional antennas (sight lines grazing aligned corners) have no area and are not part
     of the polygon; :func:`sees` reports them.
     """
     ring, _ = visibility_ring(plan, p, range, backend)
-    return ring_polygon(ring)
+    return ring_polygon(ring, _point(plan, p))
 
 
 def visibility_polygons(
@@ -112,7 +113,7 @@ def visibility_polygons(
     points: Sequence[tuple[float, float]] | np.ndarray,
     range: float | None = None,
     backend: str = "exact",
-) -> list[Polygon]:
+) -> list[Polygon | MultiPolygon]:
     """:func:`visibility_polygon` for many viewpoints, sharing the plan's precomputation."""
     return [visibility_polygon(plan, p, range, backend) for p in _points(points)]
 

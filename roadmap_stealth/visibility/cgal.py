@@ -52,8 +52,21 @@ def star_ring(plan: FloorPlan, p: tuple[float, float]) -> np.ndarray:
     pv = _pyvispoly()
     index = plan_index(plan)
     px, py = float(p[0]), float(p[1])
+    rings = []
     for part, calc in zip(index.parts, calculators(plan), strict=True):
         if shapely.intersects_xy(part.polygon, px, py):
             vis = calc.compute_visibility_polygon(pv.Point(px, py))
-            return np.array([(float(v.x()), float(v.y())) for v in vis.boundary()], dtype=float)
-    raise InputError(f"point ({px:g}, {py:g}) is in no part of the plan", "point")
+            rings.append(np.array([(float(v.x()), float(v.y())) for v in vis.boundary()]))
+    if not rings:
+        raise InputError(f"point ({px:g}, {py:g}) is in no part of the plan", "point")
+    return rings[0] if len(rings) == 1 else _join_at(rings, px, py)
+
+
+def _join_at(rings: list[np.ndarray], px: float, py: float) -> np.ndarray:
+    """One ring through p from star rings of parts that touch only at p (p is a pinch point)."""
+    out = []
+    for ring in rings:
+        at = np.nonzero((ring[:, 0] == px) & (ring[:, 1] == py))[0]
+        start = int(at[0]) if len(at) else 0
+        out.append(np.roll(ring, -start, axis=0))
+    return np.concatenate(out)

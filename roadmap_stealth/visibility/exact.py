@@ -178,7 +178,7 @@ def _on_edge(a, b, nxt, group, edge, k, direction, px, py) -> np.ndarray:
     den = direction[:, 0] * ey - direction[:, 1] * ex
     with np.errstate(divide="ignore", invalid="ignore"):
         t = (wx * ey - wy * ex) / den
-    pt = np.column_stack([px + t * direction[:, 0], py + t * direction[:, 1]])
+        pt = np.column_stack([px + t * direction[:, 0], py + t * direction[:, 1]])
     pt = np.where((ga == k)[:, None], ea, pt)
     pt = np.where((gb == k)[:, None], eb, pt)
     return pt

@@ -13,11 +13,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from shapely.geometry import Polygon
+import shapely
+from shapely.geometry import MultiPolygon, Polygon
 
 #: Default largest distance of an arc's polyline from the true circle, as a fraction of r.
 DEFAULT_ARC_TOLERANCE = 1e-4
-_TWO_PI = 2.0 * math.pi
 
 
 def clip_star_ring(
@@ -78,7 +78,8 @@ def _arc(out: list[np.ndarray], a: np.ndarray, b: np.ndarray, r: float, step: fl
     (k - 2) rho^2 + 2 r rho = r^2 k d / sin d.
     """
     t0 = math.atan2(a[1], a[0])
-    span = (math.atan2(b[1], b[0]) - t0) % _TWO_PI
+    # angle from a to b, ccw; an edge of a star ring never turns back, so negatives are rounding
+    span = max(0.0, math.atan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1]))
     ca = r * np.array([math.cos(t0), math.sin(t0)])
     if span == 0.0:
         out.append(ca)
@@ -97,8 +98,19 @@ def _arc(out: list[np.ndarray], a: np.ndarray, b: np.ndarray, r: float, step: fl
     return 0.5 * r * r * span
 
 
-def ring_polygon(ring: np.ndarray) -> Polygon:
-    """A shapely Polygon from a star ring (empty when the ring has no area)."""
+def ring_polygon(ring: np.ndarray, p: tuple[float, float]) -> Polygon | MultiPolygon:
+    """A shapely polygon from a star ring around p (empty when the ring has no area).
+
+    When p is itself a pinch point the ring passes through p more than once (sectors that meet
+    only at p); that ring is split into its valid parts, a MultiPolygon.
+    """
     if len(ring) < 3:
         return Polygon()
-    return Polygon(ring)
+    poly = Polygon(ring)
+    if np.count_nonzero((ring[:, 0] == p[0]) & (ring[:, 1] == p[1])) > 1 and not poly.is_valid:
+        fixed = shapely.make_valid(poly)
+        parts = [
+            g for g in getattr(fixed, "geoms", [fixed]) if isinstance(g, Polygon) and g.area > 0
+        ]
+        return parts[0] if len(parts) == 1 else MultiPolygon(parts)
+    return poly
