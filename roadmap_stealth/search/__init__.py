@@ -1,0 +1,84 @@
+"""Solvers for the stealth game, behind one interface (OMPL-style).
+
+``solve(game, method="minimax", prune=None, order="given", seed=None, max_nodes=None,
+max_seconds=None, **options) -> SolveResult``; or build a solver object yourself:
+``SOLVERS[name](game, **options).solve(Termination(...))``.
+
+``SOLVERS`` maps a method name to ``"module:Class"`` (imported on first use, so a solver module
+may be added later, e.g. ``mcts``) or directly to a class. :func:`register_solver` adds one.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from ..errors import SolverError
+from .base import Solver
+from .counting import bruteforce_nodes
+from .minimax import RULES
+from .result import SolveResult
+from .termination import Termination
+
+SOLVERS: dict[str, Any] = {
+    "bruteforce": "roadmap_stealth.search.bruteforce:BruteForceSolver",
+    "alphabeta": "roadmap_stealth.search.alphabeta:AlphaBetaSolver",
+    "minimax": "roadmap_stealth.search.minimax:MinimaxSolver",
+    "mcts": "roadmap_stealth.search.mcts:MCTSSolver",
+}
+
+
+def register_solver(name: str, target: Any) -> None:
+    """Add a solver: a Solver subclass or a lazy ``"module:Class"`` path."""
+    SOLVERS[name] = target
+
+
+def solver_class(method: str) -> type[Solver]:
+    """The solver class registered as ``method`` (imports it on first use)."""
+    if method not in SOLVERS:
+        raise SolverError(f"unknown method {method!r}; choose from {', '.join(SOLVERS)}")
+    target = SOLVERS[method]
+    if isinstance(target, str):
+        module_name, _, cls_name = target.partition(":")
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as exc:
+            if exc.name != module_name:
+                raise
+            raise SolverError(f"method {method!r} is not available in this installation") \
+                from None
+        target = getattr(module, cls_name)
+        SOLVERS[method] = target
+    return target
+
+
+def solve(
+    game: Any,
+    method: str = "minimax",
+    *,
+    prune: Any = None,
+    order: str = "given",
+    seed: int | None = None,
+    max_nodes: int | None = None,
+    max_seconds: float | None = None,
+    **options: Any,
+) -> SolveResult:
+    """Solve ``game`` with ``method``; a budget makes the answer possibly non-optimal."""
+    termination = Termination(max_nodes=max_nodes, max_seconds=max_seconds)
+    cls = solver_class(method)
+    solver = cls(game, prune=prune, order=order, seed=seed, **options)
+    termination.restart()
+    return solver.solve(termination)
+
+
+__all__ = [
+    "RULES",
+    "SOLVERS",
+    "SolveResult",
+    "Solver",
+    "Termination",
+    "bruteforce_nodes",
+    "register_solver",
+    "solve",
+    "solver_class",
+]

@@ -1,0 +1,181 @@
+"""What all solvers share: the Solver interface, budget handling, fallback answers, results.
+
+A solver is built on a game (``Solver(game, prune=..., order=..., seed=..., **options)``) and
+asked ``solve(termination)``. Subclasses implement ``_search(termination)`` and keep
+``self.best`` (value, principal variation) up to date with the best *proven* agent strategy found
+so far, so that a tripped budget or Ctrl-C still yields an answer (``optimal=False``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+from ..errors import SolverError
+from .result import SolveResult
+from .termination import BudgetExhausted, Termination
+
+
+class Solver:
+    """Base class: one game, one set of options, ``solve(termination) -> SolveResult``."""
+
+    name = "solver"
+    #: Pruning rules this solver understands (a subset of search.RULES).
+    rules: tuple[str, ...] = ()
+    default_rules: tuple[str, ...] = ()
+
+    def __init__(
+        self,
+        game: Any,
+        *,
+        prune: Sequence[str] | str | None = None,
+        order: str = "given",
+        seed: int | None = None,
+        policy: bool = True,
+        **options: Any,
+    ) -> None:
+        if options:
+            raise SolverError(
+                f"{self.name}: unknown option(s) {', '.join(sorted(options))}"
+            )
+        if order not in ("given", "random"):
+            raise SolverError(f"unknown child order {order!r}; choose given or random")
+        self.game = game
+        self.prune = self._check_rules(prune)
+        self.order = order
+        self.seed = seed
+        self.want_policy = policy
+        self.nodes = 0
+        self.best: tuple[float, tuple[int, ...]] | None = None
+        self.stats: dict[str, Any] = {}
+
+    def _check_rules(self, prune: Sequence[str] | str | None) -> tuple[str, ...]:
+        if prune is None:
+            return self.default_rules
+        if isinstance(prune, str):
+            prune = [r for r in prune.split(",") if r.strip()]
+        names = tuple(dict.fromkeys(r.strip() for r in prune))
+        bad = [r for r in names if r not in self.rules]
+        if bad:
+            known = ", ".join(self.rules) or "none"
+            raise SolverError(f"{self.name}: unknown pruning rule(s) {', '.join(bad)}; "
+                              f"this solver knows: {known}")
+        return names
+
+    def offer(self, value: float, pv: tuple[int, ...]) -> None:
+        """Record a proven agent strategy worth ``value`` if it beats the best so far."""
+        if self.best is None or value > self.best[0]:
+            self.best = (value, pv)
+
+    def _search(self, termination: Termination) -> tuple[float, tuple[int, ...], dict[int, int]]:
+        raise NotImplementedError
+
+    def solve(self, termination: Termination | None = None) -> SolveResult:
+        term = termination or Termination()
+        t0 = time.perf_counter()
+        self.nodes = 0
+        self.best = None
+        interrupted = False
+        optimal = True
+        policy: dict[int, int] = {}
+        try:
+            value, pv, policy = self._search(term)
+        except (BudgetExhausted, KeyboardInterrupt) as exc:
+            interrupted = isinstance(exc, KeyboardInterrupt)
+            optimal = False
+            if self.best is None:
+                self.offer(*fallback_strategy(self.game))
+            value, pv = self.best
+        seconds = time.perf_counter() - t0
+        return build_result(self.game, value, pv, self.nodes, seconds, optimal, self.name,
+                            self.prune, policy, interrupted, dict(self.stats))
+
+
+def build_result(
+    game: Any, value: float, pv: Sequence[int], nodes: int, seconds: float, optimal: bool,
+    method: str, prune: tuple[str, ...], policy: dict[int, int], interrupted: bool,
+    stats: dict[str, Any],
+) -> SolveResult:
+    """Turn a principal variation (a1, g1, a2, g2, ...) into a :class:`SolveResult`."""
+    agent = [game.agent_start, *pv[0::2]]
+    guard = [game.guard_start, *pv[1::2]]
+    play, detections = game.play_value(agent, guard)
+    ids = game.node_ids
+    return SolveResult(
+        value=float(value),
+        agent_path=[ids[v] for v in agent],
+        guard_path=[ids[v] for v in guard],
+        detections=detections,
+        area=game.seen_area(agent),
+        nodes=nodes,
+        seconds=seconds,
+        optimal=optimal,
+        method=method,
+        prune=prune,
+        policy={ids[g]: ids[a] for g, a in policy.items()},
+        agent_positions=[game.positions[v] for v in agent],
+        guard_positions=[game.positions[v] for v in guard],
+        interrupted=interrupted,
+        reward=play + game.penalty * detections,
+        stats=stats,
+    )
+
+
+def guard_best_response(game: Any, agent_path: Sequence[int]) -> tuple[int, list[int]]:
+    """Most detections the guard can score against a fixed agent path, and a guard path doing it.
+
+    Backward dynamic programme over (t, guard node): D_t(g) = max over g' of det + D_{t+1}(g').
+    """
+    T, moves, det = game.horizon, game.moves, game.detect
+    future = [0] * game.n
+    choice: list[list[int]] = []
+    for t in range(T, 0, -1):
+        a = agent_path[t]
+        best_next = []
+        now = []
+        for g in range(game.n):
+            top, arg = -1, g
+            for g2 in moves[g]:
+                s = det[g2][a] + future[g2]
+                if s > top:
+                    top, arg = s, g2
+            now.append(top)
+            best_next.append(arg)
+        future = now
+        choice.append(best_next)
+    choice.reverse()
+    path = [game.guard_start]
+    for t in range(T):
+        path.append(choice[t][path[-1]])
+    return future[game.guard_start], path
+
+
+def fallback_strategy(game: Any) -> tuple[float, tuple[int, ...]]:
+    """A cheap proven lower bound: the best of a few open-loop agent paths against the guard's
+    best response (greedy on new reward, and greedy on reward minus the detection risk)."""
+    best: tuple[float, tuple[int, ...]] | None = None
+    reward, P, T = game.reward, game.penalty, game.horizon
+    for risk in (0.0, 1.0):
+        a, token = game.agent_start, reward.initial(game.agent_start)
+        path = [a]
+        base = reward.value(token)
+        for t in range(T):
+            g_opts = game.balls[min(t + 1, T)][game.guard_start]
+            top, arg, arg_tok = None, None, None
+            for a2 in game.moves[a]:
+                tok2 = reward.advance(token, a2)
+                exposure = sum(game.detect[g][a2] for g in g_opts) / len(g_opts)
+                score = reward.value(tok2) - base - risk * P * exposure
+                if top is None or score > top:
+                    top, arg, arg_tok = score, a2, tok2
+            a, token = arg, arg_tok
+            base = reward.value(token)
+            path.append(a)
+        detections, guard = guard_best_response(game, path)
+        value = reward.value(token) - P * detections
+        pv = tuple(x for pair in zip(path[1:], guard[1:], strict=True) for x in pair)
+        if best is None or value > best[0]:
+            best = (value, pv)
+    assert best is not None
+    return best

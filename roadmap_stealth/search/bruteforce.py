@@ -1,0 +1,52 @@
+"""The full minimax tree: the reference every other solver is tested against.
+
+Deliberately plain: it walks the game only through the public state interface (initial_state,
+legal_moves, apply, returns), so it shares no code with the fast solvers. Every child of every
+node is created (nodes = the whole tree minus the root; see counting.py for the closed form).
+"""
+
+from __future__ import annotations
+
+from .base import Solver
+from .termination import BudgetExhausted, Termination
+
+
+class BruteForceSolver(Solver):
+    name = "bruteforce"
+
+    def _search(self, termination: Termination):
+        game = self.game
+        check = termination.next_check(0)
+        policy: dict[int, int] = {}
+
+        def visit(state, depth):
+            nonlocal check
+            if game.is_terminal(state):
+                return game.returns(state), ()
+            maximise = game.current_player(state) == 0
+            best, best_pv, replies = None, (), {}
+            for move in game.legal_moves(state):
+                self.nodes += 1
+                if self.nodes >= check:
+                    if termination.should_stop(self.nodes):
+                        raise BudgetExhausted
+                    check = termination.next_check(self.nodes)
+                value, pv = visit(game.apply(state, move), depth + 1)
+                if depth == 1 and pv:
+                    replies[move] = pv[0]
+                if best is None or (value > best if maximise else value < best):
+                    best, best_pv = value, (move, *pv)
+            if depth == 1:
+                visit.replies = replies
+            return best, best_pv
+
+        root = game.initial_state()
+        best, best_pv = None, ()
+        for move in game.legal_moves(root):
+            self.nodes += 1
+            value, pv = visit(game.apply(root, move), 1)
+            if best is None or value > best:
+                best, best_pv = value, (move, *pv)
+                policy = dict(visit.replies)
+                self.offer(value, best_pv)
+        return best, best_pv, policy

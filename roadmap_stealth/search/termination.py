@@ -1,0 +1,63 @@
+"""Termination conditions (OMPL-style): a budget the search polls while it runs.
+
+A solver calls :meth:`Termination.should_stop` every ``CHECK_EVERY`` created nodes; when it says
+yes the solver unwinds and returns its best answer so far with ``optimal=False``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+from ..errors import SolverError
+
+#: How many created nodes pass between two budget checks (a clock read costs ~50 ns).
+CHECK_EVERY = 2048
+
+
+class BudgetExhausted(Exception):
+    """Raised inside a search when its termination condition trips (never escapes a solver)."""
+
+
+@dataclass
+class Termination:
+    """Stop after ``max_nodes`` created nodes or ``max_seconds`` of wall time (None: no limit)."""
+
+    max_nodes: int | None = None
+    max_seconds: float | None = None
+    started: float = field(default_factory=time.perf_counter)
+
+    def __post_init__(self) -> None:
+        if self.max_nodes is not None and (
+            isinstance(self.max_nodes, bool) or int(self.max_nodes) != self.max_nodes
+            or self.max_nodes < 0
+        ):
+            raise SolverError(f"max_nodes must be a non-negative integer, got {self.max_nodes!r}")
+        if self.max_seconds is not None and not (
+            isinstance(self.max_seconds, int | float) and math.isfinite(self.max_seconds)
+            and self.max_seconds >= 0
+        ):
+            raise SolverError(f"max_seconds must be a finite number >= 0, got {self.max_seconds!r}")
+
+    @property
+    def unlimited(self) -> bool:
+        return self.max_nodes is None and self.max_seconds is None
+
+    def restart(self) -> None:
+        self.started = time.perf_counter()
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.started
+
+    def should_stop(self, nodes: int) -> bool:
+        if self.max_nodes is not None and nodes >= self.max_nodes:
+            return True
+        return self.max_seconds is not None and self.elapsed() >= self.max_seconds
+
+    def next_check(self, nodes: int) -> int:
+        """Node count at which to poll next (never past ``max_nodes``)."""
+        nxt = nodes + CHECK_EVERY
+        if self.max_nodes is not None:
+            nxt = min(nxt, self.max_nodes)
+        return nxt if nxt > nodes else nodes + 1
