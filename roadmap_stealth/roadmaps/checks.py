@@ -2,9 +2,8 @@
 
 A roadmap edge is a straight segment an agent walks along, so it must lie in the *closed* free
 space and must not slip through a pinch point (two obstacles touching at a corner): exactly the
-visibility predicate :func:`roadmap_stealth.visibility.sees`. Checking many segments at once first
-asks shapely's vectorised ``covers`` (a segment not covered by the free space is rejected without
-further work), then hands the survivors to ``sees`` for the pinch-point rule.
+visibility predicate :func:`roadmap_stealth.visibility.sees`, here applied to many segments in one
+vectorised pass.
 """
 
 from __future__ import annotations
@@ -25,8 +24,8 @@ class RoadmapWarning(UserWarning):
 
 
 def warn(message: str) -> None:
-    """Issue a :class:`RoadmapWarning` attributed to the caller of the roadmap builder."""
-    warnings.warn(message, RoadmapWarning, stacklevel=3)
+    """Issue a :class:`RoadmapWarning` attributed to the code that asked for the roadmap."""
+    warnings.warn(message, RoadmapWarning, stacklevel=4)
 
 
 def positions(graph: nx.Graph) -> np.ndarray:
@@ -56,23 +55,32 @@ def points_in_free_space(plan: FloorPlan, points: np.ndarray) -> np.ndarray:
 def segments_in_free_space(plan: FloorPlan, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     """Boolean mask: which segments starts[i] -> ends[i] lie in the closed free space, exactly.
 
-    Same answer as ``visibility.sees(plan, starts[i], ends[i])`` for every i; the vectorised
-    ``covers`` test only saves calls to it for segments that plainly cross a wall.
+    Same answer as ``visibility.sees(plan, starts[i], ends[i])`` for every i, computed in one
+    vectorised pass (the visibility module's batch predicate) when it is available.
     """
-    from ..visibility import sees
-
     a = np.asarray(starts, dtype=float).reshape(-1, 2)
     b = np.asarray(ends, dtype=float).reshape(-1, 2)
     if len(a) != len(b):
         raise GraphError(f"{len(a)} segment starts but {len(b)} ends")
     if len(a) == 0:
         return np.zeros(0, dtype=bool)
-    lines = shapely.linestrings(np.stack([a, b], axis=1))
-    mask = np.asarray(shapely.covers(plan.free, lines), dtype=bool)
-    for i in np.flatnonzero(mask):
-        p, q = (float(a[i, 0]), float(a[i, 1])), (float(b[i, 0]), float(b[i, 1]))
-        mask[i] = bool(sees(plan, p, q))
+    inside = points_in_free_space(plan, a) & points_in_free_space(plan, b)
+    mask = np.zeros(len(a), dtype=bool)
+    if inside.any():
+        mask[inside] = _sees_batch(plan, a[inside], b[inside])
     return mask
+
+
+def _sees_batch(plan: FloorPlan, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``sees`` for many segments whose end points are known to be free."""
+    try:
+        from ..visibility.planindex import plan_index
+        from ..visibility.sight import segments_see
+    except ImportError:  # pragma: no cover - only the public predicate is there
+        from ..visibility import sees
+
+        return np.array([sees(plan, tuple(p), tuple(q)) for p, q in zip(a, b, strict=True)])
+    return np.asarray(segments_see(plan_index(plan), plan.free, a, b), dtype=bool)
 
 
 def nodes_outside(plan: FloorPlan, graph: nx.Graph) -> list[int]:

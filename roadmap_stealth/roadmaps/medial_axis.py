@@ -252,9 +252,8 @@ def resample(
             (c, float(at[i]), float(at[i + 1]), chain_ids[i], chain_ids[i + 1])
             for i in range(count)
         )
-    return np.asarray(points, dtype=float).reshape(-1, 2), _exact_pieces(
-        plan, pieces, polylines, points, node_id
-    )
+    edges = _exact_pieces(plan, pieces, polylines, points, node_id)  # may add points
+    return np.asarray(points, dtype=float).reshape(-1, 2), edges
 
 
 def _exact_pieces(plan, pieces, polylines, points, node_id) -> list[tuple[int, int]]:

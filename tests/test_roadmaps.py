@@ -1,0 +1,435 @@
+"""Roadmaps (PRM through OMPL, medial axis, grid via the dispatcher): every graph is checked
+exactly against the plan, PRM is checked against brute-force references and for determinism."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import warnings
+
+import networkx as nx
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from shapely.geometry import LineString, MultiPolygon, Point, box
+
+from roadmap_stealth.errors import FloorPlanError, GraphError
+from roadmap_stealth.floorplan import FloorPlan
+from roadmap_stealth.roadmaps import build_roadmap, checks, medial_axis, prm
+from roadmap_stealth.visibility import sees
+
+# ---------------------------------------------------------------- plans
+
+
+def three_rooms() -> FloorPlan:
+    """30 x 20: three rooms side by side joined by 2 m doors, a pillar in the west room."""
+    free = box(0, 0, 30, 20)
+    for wall in (box(10, 0, 11, 8), box(10, 10, 11, 20), box(20, 5, 21, 20), box(4, 4, 6, 6)):
+        free = free.difference(wall)
+    return FloorPlan(free=free, name="three-rooms")
+
+
+THREE_ROOMS = [box(0, 0, 10, 20), box(11, 0, 20, 20), box(21, 0, 30, 20)]
+
+
+def pinch_plan() -> FloorPlan:
+    """Grid plan with two blocked cells touching at a corner: a pinch point at (3, 3)."""
+    from roadmap_stealth.loaders.grid_text import plan_from_ascii
+
+    return plan_from_ascii("......\n......\n..#...\n...#..\n......\n......\n", name="pinch")
+
+
+def two_islands() -> FloorPlan:
+    return FloorPlan(free=MultiPolygon([box(0, 0, 10, 10), box(20, 0, 24, 4)]), name="islands")
+
+
+def bundled_plans() -> list[FloorPlan]:
+    try:
+        from roadmap_stealth.loaders import bundled_map_names, load_plan
+    except ImportError:
+        return []
+    return [load_plan(name) for name in bundled_map_names()]
+
+
+def all_plans() -> list[FloorPlan]:
+    return [three_rooms(), pinch_plan(), *bundled_plans()]
+
+
+def json_bytes(graph: nx.Graph) -> str:
+    return json.dumps(nx.node_link_data(graph, edges="edges"), sort_keys=True)
+
+
+def reference_valid(plan: FloorPlan, graph: nx.Graph) -> None:
+    """Independent of checks.py: public ``sees`` per edge, shapely ``covers`` per node."""
+    assert graph.number_of_nodes() > 0
+    assert sorted(graph.nodes) == list(range(graph.number_of_nodes()))
+    for _, pos in graph.nodes(data="pos"):
+        assert isinstance(pos[0], float) and isinstance(pos[1], float)
+        assert plan.free.covers(Point(pos))
+    for u, v in graph.edges:
+        assert u != v
+        assert sees(plan, graph.nodes[u]["pos"], graph.nodes[v]["pos"]), (u, v)
+    assert nx.is_connected(graph)
+
+
+# ---------------------------------------------------------------- every plan, every method
+
+METHOD_OPTIONS = {
+    "grid": {},
+    "prm": {"samples": 300, "seed": 1},
+    "medial-axis": {},
+}
+
+
+@pytest.mark.parametrize("method", sorted(METHOD_OPTIONS))
+@pytest.mark.parametrize("plan", all_plans(), ids=lambda p: p.name)
+def test_every_method_gives_a_valid_connected_roadmap(plan, method):
+    if method == "grid":
+        pytest.importorskip("roadmap_stealth.roadmaps.grid")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", checks.RoadmapWarning)
+        graph = build_roadmap(plan, method, **METHOD_OPTIONS[method])
+    reference_valid(plan, graph)
+    checks.check_roadmap(plan, graph)
+    assert graph.graph["method"] == method
+
+
+# ---------------------------------------------------------------- exact checks
+
+
+def random_segments(plan: FloorPlan, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    pts = prm.sample_free_points(plan, 2 * n, seed)
+    return pts[:n], pts[n:]
+
+
+@pytest.mark.parametrize("plan", [three_rooms(), pinch_plan()], ids=lambda p: p.name)
+def test_segment_check_matches_sees_one_by_one(plan):
+    a, b = random_segments(plan, 300, seed=7)
+    # include segments through the pinch point and along walls
+    a = np.vstack([a, [[2.5, 2.5], [0.0, 0.0], [0.5, 4.0]]])
+    b = np.vstack([b, [[3.5, 3.5], [0.0, 6.0], [5.5, 4.0]]])
+    got = checks.segments_in_free_space(plan, a, b)
+    want = np.array([sees(plan, tuple(p), tuple(q)) for p, q in zip(a, b, strict=True)])
+    np.testing.assert_array_equal(got, want)
+    assert want.any() and not want.all()
+
+
+def test_segment_check_rejects_the_pinch_and_accepts_grazing():
+    plan = pinch_plan()
+    starts = [[2.5, 2.5], [0.5, 4.0], [0.0, 0.0], [2.5, 2.5]]
+    ends = [[3.5, 3.5], [5.5, 4.0], [6.0, 0.0], [3.5, 1.5]]
+    ok = checks.segments_in_free_space(plan, starts, ends)
+    # through the pinch: blocked; along a blocked edge, the outer wall, or via a corner: free
+    assert ok.tolist() == [False, True, True, True]
+    into_wall = checks.segments_in_free_space(plan, [[2.5, 2.5]], [[3.5, 2.5]])  # end in a wall
+    assert not into_wall[0]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000))
+def test_segment_check_matches_shapely_where_there_are_no_pinches(seed):
+    plan = three_rooms()
+    a, b = random_segments(plan, 20, seed)
+    want = [plan.free.covers(LineString([p, q])) for p, q in zip(a, b, strict=True)]
+    np.testing.assert_array_equal(checks.segments_in_free_space(plan, a, b), want)
+
+
+def test_check_roadmap_names_each_problem():
+    plan = three_rooms()
+    good = nx.Graph()
+    good.add_node(0, pos=(1.0, 1.0))
+    good.add_node(1, pos=(9.0, 1.0))
+    good.add_edge(0, 1)
+    checks.check_roadmap(plan, good)
+    through_wall = good.copy()
+    through_wall.add_node(2, pos=(15.0, 1.0))
+    through_wall.add_edge(1, 2)
+    with pytest.raises(GraphError, match="leave the closed free space"):
+        checks.check_roadmap(plan, through_wall)
+    outside = good.copy()
+    outside.nodes[1]["pos"] = (10.5, 1.0)
+    with pytest.raises(GraphError, match="outside the free space"):
+        checks.check_roadmap(plan, outside)
+    apart = good.copy()
+    apart.add_node(2, pos=(15.0, 15.0))
+    with pytest.raises(GraphError, match="not connected"):
+        checks.check_roadmap(plan, apart)
+    looped = good.copy()
+    looped.add_edge(0, 0)
+    with pytest.raises(GraphError, match="self-loops"):
+        checks.check_roadmap(plan, looped)
+
+
+def test_clearances_against_hand_computed_values():
+    plan = FloorPlan(free=box(0, 0, 10, 4))
+    graph = nx.Graph()
+    graph.add_node(0, pos=(2.0, 2.0))
+    graph.add_node(1, pos=(8.0, 1.0))
+    graph.add_edge(0, 1)
+    assert checks.edge_clearances(plan, graph) == pytest.approx([1.0])
+    assert checks.node_clearances(plan, [(2.0, 2.0), (9.5, 3.0)]) == pytest.approx([2.0, 0.5])
+    assert checks.largest_clearance(plan) == pytest.approx(2.0, rel=1e-2)
+
+
+# ---------------------------------------------------------------- PRM
+
+
+def brute_force_knn_candidates(points: np.ndarray, k: int) -> set[tuple[int, int]]:
+    """Each milestone i joined to its k nearest among 0..i-1 (OMPL PRM's strategy)."""
+    pairs = set()
+    for i in range(1, len(points)):
+        d = np.hypot(*(points[:i] - points[i]).T)
+        for j in np.argsort(d, kind="stable")[:k]:
+            pairs.add((int(j), i))
+    return pairs
+
+
+def test_ompl_knn_candidates_match_brute_force():
+    plan = three_rooms()
+    pts = prm.sample_free_points(plan, 200, seed=3)
+    got = {tuple(e) for e in prm.grow_ompl_roadmap(plan, pts, 6).tolist()}
+    assert got == brute_force_knn_candidates(pts, 6)
+
+
+def test_checking_after_ompl_equals_an_exact_validator_inside_ompl():
+    plan = pinch_plan()
+    pts = prm.sample_free_points(plan, 150, seed=5)
+    candidates = prm.grow_ompl_roadmap(plan, pts, 8)
+    ok = checks.segments_in_free_space(plan, pts[candidates[:, 0]], pts[candidates[:, 1]])
+    inside = prm.grow_ompl_roadmap(plan, pts, 8, motion_check=lambda p, q: sees(plan, p, q))
+    assert {tuple(e) for e in candidates[ok].tolist()} == {tuple(e) for e in inside.tolist()}
+    assert not ok.all()  # some candidates cross a wall or the pinch
+
+
+def test_radius_connection_matches_brute_force():
+    plan = three_rooms()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", checks.RoadmapWarning)
+        graph = prm.prm_graph(plan, samples=150, seed=2, connect="radius", radius=2.5)
+    pts = checks.positions(graph)
+    want = set()
+    for i in range(len(pts)):
+        for j in range(i + 1, len(pts)):
+            if np.hypot(*(pts[i] - pts[j])) <= 2.5 and sees(plan, tuple(pts[i]), tuple(pts[j])):
+                want.add((i, j))
+    assert {tuple(sorted(e)) for e in graph.edges} == want
+    assert graph.graph["radius"] == 2.5
+
+
+def test_samples_are_uniform_in_free_space_and_seeded():
+    plan = three_rooms()
+    a = prm.sample_free_points(plan, 2000, seed=11)
+    assert np.array_equal(a, prm.sample_free_points(plan, 2000, seed=11))
+    assert not np.array_equal(a, prm.sample_free_points(plan, 2000, seed=12))
+    assert checks.points_in_free_space(plan, a).all()
+    west = np.mean(a[:, 0] < 10)  # the west room is 10x20 minus a 2x2 pillar
+    expected = (200 - 4) / plan.area
+    assert abs(west - expected) < 4 * np.sqrt(expected * (1 - expected) / len(a))
+
+
+def test_prm_is_deterministic_twice_in_one_process():
+    plan = three_rooms()
+    first = prm.prm_graph(plan, samples=200, seed=4, extra_points=[(1, 1)])
+    second = prm.prm_graph(plan, samples=200, seed=4, extra_points=[(1, 1)])
+    assert json_bytes(first) == json_bytes(second)
+    other = prm.prm_graph(plan, samples=200, seed=5, extra_points=[(1, 1)])
+    assert json_bytes(first) != json_bytes(other)
+
+
+SUBPROCESS_PRM = """
+import json, sys, networkx as nx
+from shapely.geometry import box
+from roadmap_stealth.floorplan import FloorPlan
+from roadmap_stealth.roadmaps import build_roadmap
+free = box(0, 0, 30, 20)
+for wall in (box(10, 0, 11, 8), box(10, 10, 11, 20), box(20, 5, 21, 20), box(4, 4, 6, 6)):
+    free = free.difference(wall)
+g = build_roadmap(FloorPlan(free=free), "prm", samples=200, seed=4, connect="knn", k=10,
+                  radius=None, extra_points=[(1, 1)])
+sys.stdout.write(json.dumps(nx.node_link_data(g, edges="edges"), sort_keys=True))
+"""
+
+
+def test_prm_is_deterministic_across_processes_and_silent():
+    runs = [
+        subprocess.run([sys.executable, "-c", SUBPROCESS_PRM], capture_output=True, text=True)
+        for _ in range(2)
+    ]
+    for run in runs:
+        assert run.returncode == 0, run.stderr
+        assert run.stderr == ""  # no OMPL log lines, no binding leak report at exit
+    assert runs[0].stdout == runs[1].stdout
+    here = prm.prm_graph(three_rooms(), samples=200, seed=4, extra_points=[(1, 1)])
+    assert runs[0].stdout == json_bytes(here)
+
+
+def test_extra_points_become_the_first_nodes_and_are_connected():
+    plan = three_rooms()
+    extras = [(1.0, 1.0), (29.0, 19.0), (15.0, 10.0), (1.0, 1.0)]
+    graph = prm.prm_graph(plan, samples=300, seed=0, extra_points=extras)
+    assert [graph.nodes[i]["pos"] for i in range(3)] == extras[:3]  # duplicate dropped
+    reference_valid(plan, graph)
+
+
+def test_extra_point_in_a_wall_is_refused():
+    with pytest.raises(FloorPlanError, match="extra point 1"):
+        prm.prm_graph(three_rooms(), samples=20, extra_points=[(1, 1), (10.5, 1.0)])
+
+
+def test_extra_points_that_cannot_be_joined_raise():
+    with pytest.raises(GraphError, match="does not connect"):
+        prm.prm_graph(two_islands(), samples=100, extra_points=[(1, 1), (21, 1)])
+
+
+def test_largest_component_is_kept_with_a_warning():
+    plan = two_islands()
+    with pytest.warns(checks.RoadmapWarning, match="dropped"):
+        graph = prm.prm_graph(plan, samples=200, seed=1)
+    pts = checks.positions(graph)
+    assert (pts[:, 0] <= 10).all()  # the big island
+    assert graph.graph["dropped"] == 200 - graph.number_of_nodes()
+    assert graph.graph["dropped"] > 0
+
+
+def test_extra_points_choose_the_kept_component():
+    with pytest.warns(checks.RoadmapWarning):
+        graph = prm.prm_graph(two_islands(), samples=200, seed=1, extra_points=[(21, 1)])
+    assert (checks.positions(graph)[:, 0] >= 20).all()
+
+
+@pytest.mark.parametrize(
+    "options, option",
+    [
+        ({"samples": 0}, "--samples"),
+        ({"k": 0}, "--k"),
+        ({"connect": "nearest"}, "--connect"),
+        ({"radius": -1.0, "connect": "radius"}, "--radius"),
+        ({"seed": -3}, "--graph-seed"),
+    ],
+)
+def test_prm_rejects_bad_options(options, option):
+    with pytest.raises(GraphError) as info:
+        prm.prm_graph(three_rooms(), **options)
+    assert info.value.source == option
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    seed=st.integers(0, 2**31),
+    k=st.integers(1, 12),
+    connect=st.sampled_from(["knn", "radius"]),
+    holes=st.lists(
+        st.tuples(st.floats(1, 17), st.floats(1, 9), st.floats(0.3, 3), st.floats(0.3, 3)),
+        max_size=4,
+    ),
+)
+def test_prm_property_valid_on_random_plans(seed, k, connect, holes):
+    free = box(0, 0, 20, 12)
+    for x, y, w, h in holes:
+        free = free.difference(box(x, y, x + w, y + h))
+    if not free.geom_type == "Polygon":
+        free = max(free.geoms, key=lambda g: g.area)
+    plan = FloorPlan(free=shapely.normalize(free))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", checks.RoadmapWarning)
+        graph = prm.prm_graph(plan, samples=120, seed=seed, k=k, connect=connect)
+    reference_valid(plan, graph)
+
+
+# ---------------------------------------------------------------- medial axis
+
+
+def test_medial_axis_keeps_clear_of_walls_and_reaches_every_room():
+    plan = three_rooms()
+    graph = medial_axis.medial_axis_graph(plan)
+    clearance = checks.edge_clearances(plan, graph)
+    assert np.median(clearance) >= 0.3 * checks.largest_clearance(plan)
+    pts = shapely.points(checks.positions(graph))
+    for room in THREE_ROOMS:
+        core = room.buffer(-1.0)  # well inside the room, away from its doors
+        assert shapely.contains(core, pts).any(), room
+
+
+def test_medial_axis_runs_down_a_corridor_centre():
+    plan = FloorPlan(free=box(0, 0, 40, 3))
+    graph = medial_axis.medial_axis_graph(plan, step=1.0)
+    pts = checks.positions(graph)
+    np.testing.assert_allclose(pts[:, 1], 1.5, atol=1e-6)
+    assert pts[:, 0].min() <= 1.6 and pts[:, 0].max() >= 38.4  # ends a half-width from the walls
+    assert nx.is_connected(graph) and max(d for _, d in graph.degree) == 2
+    lengths = [np.hypot(*(pts[u] - pts[v])) for u, v in graph.edges]
+    assert np.allclose(lengths, np.mean(lengths)) and 0.7 <= np.mean(lengths) <= 1.4
+
+
+def test_medial_axis_step_sets_edge_length():
+    plan = three_rooms()
+    for step in (0.5, 2.0):
+        graph = medial_axis.medial_axis_graph(plan, step=step)
+        pts = checks.positions(graph)
+        lengths = np.array([np.hypot(*(pts[u] - pts[v])) for u, v in graph.edges])
+        assert 0.5 * step <= np.median(lengths) <= 1.5 * step
+
+
+def test_medial_axis_is_deterministic_and_sorted():
+    plan = three_rooms()
+    a, b = medial_axis.medial_axis_graph(plan), medial_axis.medial_axis_graph(plan)
+    assert json_bytes(a) == json_bytes(b)
+    pts = [a.nodes[i]["pos"] for i in a]
+    assert pts == sorted(pts)
+
+
+def test_medial_axis_without_pruning_keeps_the_corner_branches():
+    plan = FloorPlan(free=box(0, 0, 12, 6))
+    pruned = medial_axis.medial_axis_graph(plan, step=0.5)
+    raw = medial_axis.medial_axis_graph(plan, step=0.5, prune=0)
+    leaves = sum(1 for _, d in raw.degree if d == 1)
+    assert leaves == 4 and sum(1 for _, d in pruned.degree if d == 1) == 2
+    pts = checks.positions(pruned)
+    np.testing.assert_allclose(pts[:, 1], 3.0, atol=1e-6)  # only the central segment y = 3
+
+
+def test_medial_axis_of_a_split_plan_keeps_the_larger_part():
+    with pytest.warns(checks.RoadmapWarning, match="dropped"):
+        graph = medial_axis.medial_axis_graph(two_islands(), step=0.5)
+    assert (checks.positions(graph)[:, 0] <= 10).all()
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), "wide"])
+def test_medial_axis_rejects_bad_step(bad):
+    with pytest.raises(GraphError, match="step"):
+        medial_axis.medial_axis_graph(three_rooms(), step=bad)
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    holes=st.lists(
+        st.tuples(st.floats(2, 16), st.floats(2, 8), st.floats(0.5, 2.5), st.floats(0.5, 2.5)),
+        max_size=4,
+    ),
+    step=st.floats(0.4, 2.0),
+)
+def test_medial_axis_property_valid_and_clear(holes, step):
+    free = box(0, 0, 20, 12)
+    for x, y, w, h in holes:
+        free = free.difference(box(x, y, x + w, y + h))
+    if not free.geom_type == "Polygon":
+        free = max(free.geoms, key=lambda g: g.area)
+    plan = FloorPlan(free=shapely.normalize(free))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", checks.RoadmapWarning)
+        graph = medial_axis.medial_axis_graph(plan, step=step)
+    reference_valid(plan, graph)
+    # nodes sit on the skeleton: at least a sampling spacing away from every wall
+    assert checks.node_clearances(plan, checks.positions(graph)).min() > 0
+
+
+@pytest.mark.parametrize("plan", bundled_plans(), ids=lambda p: p.name)
+def test_medial_axis_clearance_on_bundled_plans(plan):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", checks.RoadmapWarning)
+        graph = medial_axis.medial_axis_graph(plan)
+    median = float(np.median(checks.edge_clearances(plan, graph)))
+    assert median >= 0.3 * checks.largest_clearance(plan)
