@@ -110,7 +110,7 @@ def _first_hits(a: np.ndarray, b: np.ndarray, px: float, py: float, ray: np.ndar
         dx = ray[lo : lo + step, 0:1]
         dy = ray[lo : lo + step, 1:2]
         den = dx * ey - dy * ex
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             t = (wx * ey - wy * ex) / den
             s = (wx * dy - wy * dx) / den
         ok = (t > 0) & (s >= -1e-12) & (s <= 1 + 1e-12)
@@ -175,10 +175,13 @@ def _on_edge(a, b, nxt, group, edge, k, direction, px, py) -> np.ndarray:
     ey = eb[:, 1] - ea[:, 1]
     wx = ea[:, 0] - px
     wy = ea[:, 1] - py
-    den = direction[:, 0] * ey - direction[:, 1] * ex
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (wx * ey - wy * ex) / den
-        pt = np.column_stack([px + t * direction[:, 0], py + t * direction[:, 1]])
+    dx, dy = direction[:, 0], direction[:, 1]
+    den = dx * ey - dy * ex
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        # the point as a position along the edge, so it stays on the wall (exactly so for
+        # axis-parallel walls) even when the ray nearly grazes it
+        s = np.clip((wx * dy - wy * dx) / den, 0.0, 1.0)
+        pt = np.column_stack([ea[:, 0] + s * ex, ea[:, 1] + s * ey])
     pt = np.where((ga == k)[:, None], ea, pt)
     pt = np.where((gb == k)[:, None], eb, pt)
     return pt

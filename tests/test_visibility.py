@@ -1,0 +1,226 @@
+"""Properties of visibility polygons, ``sees`` and ``visibility_matrix``.
+
+The grid tests compare against ``grid_sees``, an exact rational cell-walking reference that shares
+no code with the library, on the most degenerate inputs there are: cell centres, cell corners and
+wall points, where sight lines run exactly through vertices and along walls.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from shapely.geometry import MultiPolygon, Point, box
+from test_visibility_plans import (
+    cell_centres,
+    grid_plan,
+    grid_sees,
+    random_grid,
+    random_holes_plan,
+    sample_free,
+)
+
+from roadmap_stealth.errors import FloorPlanError, InputError
+from roadmap_stealth.floorplan import FloorPlan
+from roadmap_stealth.visibility import (
+    sees,
+    visibility_area,
+    visibility_matrix,
+    visibility_polygon,
+    visibility_polygons,
+)
+
+SETTINGS = settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None
+)
+grids = arrays(
+    bool, st.tuples(st.integers(1, 6), st.integers(1, 6)), elements=st.booleans()
+).filter(lambda g: g.any())
+# lattice offsets inside a cell: 0 and 1 are walls/corners, 0.5 the centre
+offsets = st.sampled_from([0.0, 0.25, 0.5, 0.75, 1.0]) | st.floats(0.0, 1.0)
+
+
+@st.composite
+def grid_points(draw, cells: np.ndarray, n: int):
+    h, _ = cells.shape
+    r, c = np.nonzero(cells)
+    out = []
+    for _ in range(n):
+        k = draw(st.integers(0, len(r) - 1))
+        out.append((c[k] + draw(offsets), h - r[k] - 1 + draw(offsets)))
+    return out
+
+
+@st.composite
+def grid_case(draw, n: int):
+    cells = draw(grids)
+    return cells, draw(grid_points(cells, n))
+
+
+@SETTINGS
+@given(grid_case(2))
+def test_sees_matches_grid_reference(case) -> None:
+    cells, (p, q) = case
+    plan = grid_plan(cells)
+    assert sees(plan, p, q) == grid_sees(cells, p, q), (p, q)
+    assert sees(plan, q, p) == sees(plan, p, q)
+
+
+@SETTINGS
+@given(grids, st.randoms(use_true_random=False))
+def test_matrix_matches_reference_on_cell_centres_and_corners(cells, rnd) -> None:
+    plan = grid_plan(cells)
+    h, w = cells.shape
+    corners = [(x, y) for x in range(w + 1) for y in range(h + 1) if plan.contains(x, y)]
+    pts = [tuple(c) for c in cell_centres(cells)] + rnd.sample(corners, min(8, len(corners)))
+    mat = visibility_matrix(plan, pts)
+    ref = np.array([[grid_sees(cells, p, q) for q in pts] for p in pts])
+    assert np.array_equal(mat, ref)
+    assert np.array_equal(mat, mat.T)
+
+
+@SETTINGS
+@given(grid_case(1), st.integers(0, 2**32 - 1))
+def test_polygon_properties_on_grids(case, seed) -> None:
+    cells, (p,) = case
+    plan = grid_plan(cells)
+    check_polygon(plan, p, np.random.default_rng(seed))
+
+
+@SETTINGS
+@given(st.integers(0, 2**32 - 1))
+def test_polygon_properties_random_polygons(seed) -> None:
+    rng = np.random.default_rng(seed)
+    plan = random_holes_plan(rng, n_holes=int(rng.integers(0, 8)))
+    (p,) = sample_free(plan, 1, rng)
+    check_polygon(plan, tuple(p), rng)
+
+
+def check_polygon(plan: FloorPlan, p, rng: np.random.Generator) -> None:
+    """Contains p, lies in the free space, star-shaped from p, and agrees with ``sees``."""
+    poly = visibility_polygon(plan, p)
+    tol = 1e-9 * max(1.0, *np.abs(plan.bounds))
+    assert poly.is_valid
+    assert poly.buffer(tol).covers(Point(p))
+    assert plan.free.buffer(tol).covers(poly)
+    assert math.isclose(poly.area, visibility_area(plan, p), rel_tol=1e-12)
+    fat = poly.buffer(tol)
+    for v in shapely.get_coordinates(poly):
+        assert fat.covers(shapely.LineString([p, v])), "not star-shaped from p"
+    # sees agrees with the polygon away from its boundary
+    x0, y0, x1, y1 = plan.bounds
+    qs = rng.uniform((x0, y0), (x1, y1), (60, 2))
+    qs = qs[shapely.covers(plan.free, shapely.points(qs))]
+    boundary = poly.boundary
+    for q in qs:
+        if boundary.distance(Point(q)) < 1e-7:
+            continue
+        assert sees(plan, p, tuple(q)) == poly.contains(Point(q)), (p, tuple(q))
+
+
+@SETTINGS
+@given(st.integers(0, 2**32 - 1), st.floats(0.3, 8.0))
+def test_range_limits_sight_and_area(seed, r) -> None:
+    rng = np.random.default_rng(seed)
+    plan = random_holes_plan(rng, n_holes=4)
+    p, *qs = map(tuple, sample_free(plan, 25, rng))
+    full = visibility_polygon(plan, p)
+    clipped = visibility_polygon(plan, p, range=r)
+    exact = visibility_area(plan, p, range=r)
+    disc_exact = shapely.intersection(full, Point(p).buffer(r, quad_segs=4096)).area
+    assert math.isclose(exact, disc_exact, rel_tol=2e-6)
+    assert math.isclose(clipped.area, exact, rel_tol=1e-9)
+    assert clipped.buffer(1e-9).covers(Point(p))
+    for q in qs:
+        d = math.dist(p, q)
+        assert sees(plan, p, q, range=r) == (sees(plan, p, q) and d <= r)
+    mat = visibility_matrix(plan, [p, *qs], range=r)
+    assert [bool(v) for v in mat[0, 1:]] == [sees(plan, p, q, range=r) for q in qs]
+
+
+def test_range_is_exact_at_the_boundary() -> None:
+    plan = FloorPlan(box(0, 0, 10, 1))
+    assert sees(plan, (0.5, 0.5), (3.5, 0.5), range=3.0)
+    assert not sees(plan, (0.5, 0.5), (3.5, 0.5), range=2.9999999999999996)
+    mat = visibility_matrix(plan, [(0.5, 0.5), (3.5, 0.5)], range=3.0)
+    assert mat[0, 1] and mat[1, 0]
+
+
+def test_matrix_agrees_with_sees_on_random_polygons() -> None:
+    rng = np.random.default_rng(5)
+    plan = random_holes_plan(rng, n_holes=10)
+    pts = sample_free(plan, 60, rng)
+    mat = visibility_matrix(plan, pts)
+    ref = np.array([[sees(plan, tuple(p), tuple(q)) for q in pts] for p in pts])
+    assert np.array_equal(mat, ref)
+
+
+def test_matrix_on_larger_grid_matches_reference() -> None:
+    rng = np.random.default_rng(9)
+    cells = random_grid(rng, 10, 14, 0.3)
+    plan = grid_plan(cells)
+    pts = [tuple(c) for c in cell_centres(cells)]
+    mat = visibility_matrix(plan, pts)
+    ref = np.array([[grid_sees(cells, p, q) for q in pts] for p in pts])
+    assert np.array_equal(mat, ref)
+
+
+def test_pinch_points_block_sight() -> None:
+    two_holes = box(0, 0, 4, 4).difference(box(1, 1, 2, 2)).difference(box(2, 2, 3, 3))
+    plan = FloorPlan(two_holes)
+    assert not sees(plan, (1.5, 2.5), (2.5, 1.5))  # through the shared corner (2, 2)
+    assert sees(plan, (1.5, 2.5), (2, 2))  # up to the corner is fine
+    assert sees(plan, (0.5, 0.5), (1.5, 0.5))
+    touching_parts = FloorPlan(MultiPolygon([box(0, 0, 1, 1), box(1, 1, 2, 2)]))
+    assert not sees(touching_parts, (0.5, 0.5), (1.5, 1.5))
+    assert visibility_area(touching_parts, (0.5, 0.5)) == pytest.approx(1.0, rel=1e-12)
+
+
+def test_viewpoint_at_a_pinch_point_sees_both_sectors() -> None:
+    """Brute force: a pinch viewpoint's polygon equals the sampled set of points it sees."""
+    plan = FloorPlan(box(0, 0, 4, 4).difference(box(1, 1, 2, 2)).difference(box(2, 2, 3, 3)))
+    p = (2.0, 2.0)
+    poly = visibility_polygon(plan, p)
+    n = 60
+    ticks = (np.arange(n) + 0.5) * 4 / n
+    seen = 0
+    for q in np.stack(np.meshgrid(ticks, ticks), -1).reshape(-1, 2):
+        if not plan.contains(*q):
+            continue
+        seen += sees(plan, p, tuple(q))
+        if poly.boundary.distance(Point(q)) > 1e-9:
+            assert sees(plan, p, tuple(q)) == poly.contains(Point(q)), tuple(q)
+    assert poly.area == pytest.approx(seen * (4 / n) ** 2, rel=0.05)
+    # CGAL locates p in ONE face and reports one sector only: it cannot represent this case
+    assert visibility_area(plan, p, backend="cgal") < poly.area
+
+
+def test_batch_equals_single_and_backends_named() -> None:
+    rng = np.random.default_rng(1)
+    cells = random_grid(rng, 6, 6, 0.3)
+    plan = grid_plan(cells)
+    pts = cell_centres(cells)
+    batch = visibility_polygons(plan, pts)
+    for p, poly in zip(pts, batch, strict=True):
+        assert poly.equals(visibility_polygon(plan, tuple(p)))
+    with pytest.raises(InputError, match="backend"):
+        visibility_polygon(plan, tuple(pts[0]), backend="visilibity")
+
+
+def test_bad_input_raises_library_errors() -> None:
+    plan = FloorPlan(box(0, 0, 4, 4).difference(box(1, 1, 2, 2)))
+    with pytest.raises(FloorPlanError, match="outside the free space"):
+        visibility_polygon(plan, (1.5, 1.5))
+    with pytest.raises(FloorPlanError):
+        sees(plan, (0.5, 0.5), (9, 9))
+    with pytest.raises(FloorPlanError, match="points\\[1\\]"):
+        visibility_matrix(plan, [(0.5, 0.5), (1.5, 1.5)])
+    with pytest.raises(InputError, match="range"):
+        visibility_polygon(plan, (0.5, 0.5), range=-1)
+    with pytest.raises(InputError, match="points"):
+        visibility_polygons(plan, [1, 2, 3])
