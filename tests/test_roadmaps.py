@@ -46,6 +46,16 @@ def two_islands() -> FloorPlan:
     return FloorPlan(free=MultiPolygon([box(0, 0, 10, 10), box(20, 0, 24, 4)]), name="islands")
 
 
+def room_with_boxes(boxes) -> FloorPlan:
+    """A 20 x 12 room minus rectangular obstacles (x, y, w, h); the largest part if it splits."""
+    free = box(0, 0, 20, 12)
+    for x, y, w, h in boxes:
+        free = free.difference(box(x, y, x + w, y + h))
+    if free.geom_type != "Polygon":
+        free = max(free.geoms, key=lambda g: g.area)
+    return FloorPlan(free=shapely.normalize(free))
+
+
 def bundled_plans() -> list[FloorPlan]:
     try:
         from roadmap_stealth.loaders import bundled_map_names, load_plan
@@ -327,12 +337,7 @@ def test_prm_rejects_bad_options(options, option):
     ),
 )
 def test_prm_property_valid_on_random_plans(seed, k, connect, holes):
-    free = box(0, 0, 20, 12)
-    for x, y, w, h in holes:
-        free = free.difference(box(x, y, x + w, y + h))
-    if not free.geom_type == "Polygon":
-        free = max(free.geoms, key=lambda g: g.area)
-    plan = FloorPlan(free=shapely.normalize(free))
+    plan = room_with_boxes(holes)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", checks.RoadmapWarning)
         graph = prm.prm_graph(plan, samples=120, seed=seed, k=k, connect=connect)
@@ -412,12 +417,7 @@ def test_medial_axis_rejects_bad_step(bad):
     step=st.floats(0.4, 2.0),
 )
 def test_medial_axis_property_valid_and_clear(holes, step):
-    free = box(0, 0, 20, 12)
-    for x, y, w, h in holes:
-        free = free.difference(box(x, y, x + w, y + h))
-    if not free.geom_type == "Polygon":
-        free = max(free.geoms, key=lambda g: g.area)
-    plan = FloorPlan(free=shapely.normalize(free))
+    plan = room_with_boxes(holes)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", checks.RoadmapWarning)
         graph = medial_axis.medial_axis_graph(plan, step=step)
