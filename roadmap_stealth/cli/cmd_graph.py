@@ -1,0 +1,115 @@
+"""``roadmap-stealth graph``: discretise a floor plan into a roadmap graph file.
+
+Builds a grid, PRM or medial-axis roadmap (or reads the user's own graph file), checks it exactly
+against the plan, and writes node-link JSON. Warnings from the builder (dropped samples) become
+one ``note:`` line each on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+
+import numpy as np
+
+from ..roadmaps import METHODS, build_roadmap, checks
+from .common import add_map_argument, parse_point, positive_float, print_json
+from .graph_options import add_graph_arguments, graph_from_args
+
+PROG = "roadmap-stealth"
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "graph",
+        help="discretise a floor plan into a roadmap graph (grid, prm, medial-axis)",
+        description="Build a roadmap of MAP, check every node and edge exactly against the free "
+        "space, and write it as node-link JSON.",
+    )
+    add_map_argument(parser)
+    parser.add_argument(
+        "--method", choices=sorted(METHODS), default=None,
+        help="discretisation (default: --graph's value, else grid)",
+    )
+    add_graph_arguments(parser, default=None)
+    extra = parser.add_argument_group("prm and medial-axis extras")
+    extra.add_argument(
+        "--point", dest="points", type=parse_point, action="append", default=[], metavar="X,Y",
+        help="prm: add X,Y as a milestone (agent or guard start, a goal); repeatable",
+    )
+    extra.add_argument(
+        "--spacing", type=positive_float, default=None,
+        help="medial-axis: wall sampling distance (default: --step / 4)",
+    )
+    extra.add_argument(
+        "--prune", type=float, default=1.5,
+        help="medial-axis: drop dead-end branches up to this times their junction's clearance "
+        "(default 1.5; 0 keeps all)",
+    )
+    parser.add_argument("-o", "--output", metavar="FILE.json", help="write the graph here")
+    parser.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import graphio
+    from ..loaders import load_plan
+
+    method = _method(args)
+    plan = load_plan(args.map, repair=args.repair, scale=args.scale)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", checks.RoadmapWarning)
+        graph = _build(plan, method, args)
+    for warning in caught:
+        print(f"{PROG}: note: {warning.message}", file=sys.stderr)
+    checks.check_roadmap(plan, graph)
+    if args.output:
+        graphio.write_graph(graph, args.output)
+    summary = graph_summary(graph)
+    summary["output"] = args.output
+    if args.json:
+        print_json(summary)
+    else:
+        where = f" -> {args.output}" if args.output else ""
+        print(f"{summary['method']}: {summary['nodes']} nodes, {summary['edges']} edges{where}")
+    return 0
+
+
+def _method(args: argparse.Namespace) -> str:
+    """--method, or --graph (a method name or a graph file), else grid."""
+    if args.method and args.graph and args.method != args.graph:
+        from ..errors import InputError
+
+        raise InputError(
+            f"--method {args.method} and --graph {args.graph} disagree; give one", "--method"
+        )
+    return args.method or args.graph or "grid"
+
+
+def _build(plan, method: str, args: argparse.Namespace):
+    if method == "prm":
+        return build_roadmap(
+            plan, "prm", samples=args.samples, seed=args.graph_seed, connect=args.connect,
+            k=args.k, radius=args.radius, extra_points=args.points,
+        )
+    if method == "medial-axis":
+        return build_roadmap(
+            plan, "medial-axis", step=args.step, spacing=args.spacing, prune=args.prune
+        )
+    args.graph = method
+    return graph_from_args(plan, args)
+
+
+def graph_summary(graph) -> dict:
+    """Nodes, edges, method and mean edge length of a roadmap."""
+    pos = checks.positions(graph)
+    edges = checks.edge_array(graph)
+    lengths = np.hypot(*(pos[edges[:, 0]] - pos[edges[:, 1]]).T) if len(edges) else np.zeros(0)
+    return {
+        "method": graph.graph.get("method", "file"),
+        "nodes": graph.number_of_nodes(),
+        "edges": graph.number_of_edges(),
+        "mean_edge_length": float(lengths.mean()) if len(lengths) else 0.0,
+        "dropped": int(graph.graph.get("dropped", 0)),
+    }

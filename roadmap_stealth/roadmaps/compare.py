@@ -1,0 +1,137 @@
+"""Side-by-side comparison of discretisations of one plan: size, reach, clearance, build time.
+
+Measures, per roadmap:
+
+* ``nodes``, ``edges``, ``mean_edge_length``;
+* ``coverage``: area of the union of the nodes' visibility polygons over the free area (how much
+  of the plan an agent standing on the roadmap could ever see);
+* ``min_clearance`` and ``median_clearance``: distance of each edge segment to the nearest wall,
+  minimum and median over edges (a one-node graph: the node's distance);
+* ``build_seconds``: wall time of ``build_roadmap`` (noisy on a shared machine: compare within
+  one run).
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+import warnings
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+import networkx as nx
+import numpy as np
+import shapely
+
+from ..atomic import atomic_path, atomic_write
+from ..errors import GraphError
+from ..floorplan import FloorPlan
+from . import METHODS, build_roadmap, checks
+
+DEFAULT_METHODS = ("grid", "prm", "medial-axis")
+
+#: Columns of the comparison table, in order.
+COLUMNS = (
+    "method", "nodes", "edges", "mean_edge_length", "coverage", "min_clearance",
+    "median_clearance", "build_seconds",
+)
+
+
+def build_roadmaps(
+    plan: FloorPlan, methods: Iterable[str] = DEFAULT_METHODS, **options: Mapping[str, Any]
+) -> dict[str, tuple[nx.Graph, float]]:
+    """Build each method's roadmap, timed. ``options`` are per method, keyed by the method name
+    with ``_`` for ``-`` (``prm={"samples": 500}``, ``medial_axis={"step": 1.0}``)."""
+    methods = list(methods)
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown:
+        raise GraphError(f"unknown roadmap method(s) {unknown}; choose from {', '.join(METHODS)}")
+    stray = [key for key in options if key.replace("_", "-") not in methods]
+    if stray:
+        raise GraphError(f"options given for method(s) not compared: {stray}")
+    built = {}
+    for method in methods:
+        opts = dict(options.get(method.replace("-", "_"), {}))
+        start = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", checks.RoadmapWarning)
+            graph = build_roadmap(plan, method, **opts)
+        built[method] = (graph, time.perf_counter() - start)
+    return built
+
+
+def roadmap_metrics(plan: FloorPlan, graph: nx.Graph, seconds: float | None = None) -> dict:
+    """The comparison row of one roadmap (see the module docstring)."""
+    from ..visibility import visibility_polygons
+
+    pos = checks.positions(graph)
+    edges = checks.edge_array(graph)
+    lengths = np.hypot(*(pos[edges[:, 0]] - pos[edges[:, 1]]).T) if len(edges) else np.zeros(1)
+    seen = shapely.union_all(visibility_polygons(plan, pos))
+    clearance = checks.edge_clearances(plan, graph)
+    return {
+        "method": graph.graph.get("method", "file"),
+        "nodes": graph.number_of_nodes(),
+        "edges": graph.number_of_edges(),
+        "mean_edge_length": float(lengths.mean()),
+        "coverage": float(seen.intersection(plan.free).area / plan.area),
+        "min_clearance": float(clearance.min()),
+        "median_clearance": float(np.median(clearance)),
+        "build_seconds": None if seconds is None else float(seconds),
+    }
+
+
+def compare_roadmaps(
+    plan: FloorPlan, methods: Iterable[str] = DEFAULT_METHODS, **options: Mapping[str, Any]
+) -> list[dict]:
+    """Discretise ``plan`` with each method and measure the roadmaps (one dict per method)."""
+    return [
+        roadmap_metrics(plan, graph, seconds)
+        for graph, seconds in build_roadmaps(plan, methods, **options).values()
+    ]
+
+
+def write_table(rows: list[dict], csv_path: str | None = None, md_path: str | None = None) -> str:
+    """Write the rows as CSV and/or a markdown table; returns the markdown text."""
+    if csv_path:
+        with atomic_write(csv_path, newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=COLUMNS, extrasaction="ignore")
+            writer.writeheader()
+            writer.writerows(rows)
+    lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+    lines += ["| " + " | ".join(_cell(row.get(c)) for c in COLUMNS) + " |" for row in rows]
+    text = "\n".join(lines) + "\n"
+    if md_path:
+        with atomic_write(md_path) as handle:
+            handle.write(text)
+    return text
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.3g}" if abs(value) < 1000 else f"{value:.0f}"
+    return "" if value is None else str(value)
+
+
+def comparison_figure(plan: FloorPlan, graphs: Mapping[str, nx.Graph], path: str) -> None:
+    """Save a figure with each graph drawn on the plan, side by side, titled by method."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..plotting import plot_plan
+    from ..plotting.graphs import plot_graph
+
+    minx, miny, maxx, maxy = plan.bounds
+    aspect = (maxy - miny) / max(maxx - minx, 1e-12)
+    width = 5.0 * len(graphs)
+    fig, axes = plt.subplots(1, len(graphs), figsize=(width, 5.0 * aspect + 0.8), squeeze=False)
+    for ax, (name, graph) in zip(axes[0], graphs.items(), strict=True):
+        plot_plan(ax, plan)
+        plot_graph(ax, graph)
+        ax.set_title(f"{name}: {graph.number_of_nodes()} nodes, {graph.number_of_edges()} edges")
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
+    plt.close(fig)
