@@ -22,8 +22,6 @@ from .planindex import PartIndex, PlanIndex
 from .predicates import orient_sign
 
 _TWO_PI = 2.0 * np.pi
-#: Rays are tested against at most this many (ray x edge) pairs at a time, to bound memory.
-_CHUNK = 2_000_000
 
 
 def star_ring(index: PlanIndex, p: tuple[float, float]) -> np.ndarray:
@@ -72,8 +70,9 @@ def star_ring(index: PlanIndex, p: tuple[float, float]) -> np.ndarray:
     side = orient_sign(a[:, 0], a[:, 1], b[:, 0], b[:, 1], px, py)
     front = np.nonzero(side > 0)[0]
     blocked = _blocked_at_start(a, b, nxt, side, px, py, ray)
-    hit = _first_hits(a[front], b[front], px, py, ray)
-    edge = front[hit]
+    edge = _first_hits(a, b, front, group, nxt, g_ang, px, py, ray)
+    blocked |= edge < 0
+    edge[edge < 0] = 0
 
     k_next = (np.arange(n_groups) + 1) % n_groups
     start_pt = _on_edge(a, b, nxt, group, edge, np.arange(n_groups), g_dir, px, py)
@@ -98,24 +97,48 @@ def _merge_parts(parts: list[PartIndex]) -> tuple[np.ndarray, np.ndarray, np.nda
     return a, b, nxt
 
 
-def _first_hits(a: np.ndarray, b: np.ndarray, px: float, py: float, ray: np.ndarray) -> np.ndarray:
-    """Index (into a/b) of the first edge each ray from p meets."""
-    ex = (b[:, 0] - a[:, 0])[None, :]
-    ey = (b[:, 1] - a[:, 1])[None, :]
-    wx = (a[:, 0] - px)[None, :]
-    wy = (a[:, 1] - py)[None, :]
-    out = np.empty(len(ray), dtype=int)
-    step = max(1, _CHUNK // max(1, len(a)))
-    for lo in range(0, len(ray), step):
-        dx = ray[lo : lo + step, 0:1]
-        dy = ray[lo : lo + step, 1:2]
-        den = dx * ey - dy * ex
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            t = (wx * ey - wy * ex) / den
-            s = (wx * dy - wy * dx) / den
-        ok = (t > 0) & (s >= -1e-12) & (s <= 1 + 1e-12)
-        t = np.where(ok, t, np.inf)
-        out[lo : lo + step] = np.argmin(t, axis=1)
+def _first_hits(
+    a: np.ndarray,
+    b: np.ndarray,
+    front: np.ndarray,
+    group: np.ndarray,
+    nxt: np.ndarray,
+    ang: np.ndarray,
+    px: float,
+    py: float,
+    ray: np.ndarray,
+) -> np.ndarray:
+    """Index of the first edge each ray meets (-1: none), testing only edges that span the ray.
+
+    Ray k lies strictly between vertex groups k and k+1, so a front-facing edge whose end points
+    are in groups ga and gb is crossed by exactly the rays ga, ga+1, ..., gb-1 (cyclically) and
+    by no other: no intersection test is needed, only the distance along each ray.
+    """
+    n_rays = len(ray)
+    ga = group[front]
+    gb = group[nxt[front]]
+    count = (gb - ga) % n_rays
+    # an edge seen from p turns by less than half a turn; more means atan2 misordered two
+    # vertices of (nearly) the same direction, and the edge covers no ray
+    span = (ang[gb] - ang[ga]) % (2 * np.pi)
+    count[span > np.pi] = 0
+    pair_edge = np.repeat(front, count)
+    starts = np.cumsum(count) - count
+    pair_ray = (np.repeat(ga - starts, count) + np.arange(int(count.sum()))) % n_rays
+    ea = a[pair_edge]
+    ex = b[pair_edge, 0] - ea[:, 0]
+    ey = b[pair_edge, 1] - ea[:, 1]
+    dx = ray[pair_ray, 0]
+    dy = ray[pair_ray, 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = ((ea[:, 0] - px) * ey - (ea[:, 1] - py) * ex) / (dx * ey - dy * ex)
+    t = np.where(t > 0, t, np.inf)
+    order = np.lexsort((t, pair_ray))
+    ray_sorted = pair_ray[order]
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = ray_sorted[1:] != ray_sorted[:-1]
+    out = np.full(n_rays, -1)
+    out[ray_sorted[first]] = pair_edge[order[first]]
     return out
 
 

@@ -1,0 +1,135 @@
+"""Benchmark: our exact visibility polygons against CGAL's (pyvispoly), side by side.
+
+For every bundled map (and two generated plans), times a batch of all cell centres (grid maps)
+and of 1,000 random free points, per point, shapely conversion included on both sides: ours
+returns shapely Polygons; the CGAL side builds its polygon from shapely once per plan (outside
+the timing, like our own precomputation), queries, and converts each result to a shapely Polygon.
+Runs alternate between the backends so machine load hits both alike. Also times
+``visibility_matrix`` on up to 1,000 points.
+
+    /work/venv/bin/python scripts/bench_visibility.py [--points 1000] [--repeat 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import os
+import sys
+import time
+
+import numpy as np
+import shapely
+from shapely.geometry import box
+
+from roadmap_stealth.floorplan import FloorPlan
+from roadmap_stealth.visibility import visibility_matrix, visibility_polygons
+from roadmap_stealth.visibility.cgal import calculators
+from roadmap_stealth.visibility.planindex import plan_index
+
+MAPS = os.path.join(os.path.dirname(__file__), "..", "roadmap_stealth", "maps")
+
+
+def generated_plans(rng: np.random.Generator) -> list[tuple[str, FloorPlan, np.ndarray | None]]:
+    h, w = 15, 25
+    cells = rng.random((h, w)) >= 0.25
+    boxes = [box(c, h - r - 1, c + 1, h - r) for r in range(h) for c in range(w) if cells[r, c]]
+    grid = FloorPlan(shapely.union_all(boxes), name="random grid 25x15")
+    r, c = np.nonzero(cells)
+    centres = np.column_stack([c + 0.5, h - r - 0.5])
+    room = box(0, 0, 40, 30)
+    holes = []
+    while len(holes) < 25:
+        x, y = rng.uniform(1, 37, 2)
+        hole = shapely.affinity.rotate(
+            box(x, y, x + rng.uniform(0.5, 3), y + rng.uniform(0.3, 2)), float(rng.uniform(0, 180))
+        )
+        if room.buffer(-0.5).contains(hole) and all(hole.distance(o) > 0.1 for o in holes):
+            holes.append(hole)
+    slanted = FloorPlan(
+        shapely.Polygon(room.exterior.coords, [h.exterior.coords for h in holes]),
+        name="generated 25 rotated obstacles",
+    )
+    return [(grid.name, grid, centres), (slanted.name, slanted, None)]
+
+
+def bundled_plans() -> list[tuple[str, FloorPlan, np.ndarray | None]]:
+    try:
+        from roadmap_stealth.loaders import load_plan
+    except ImportError:
+        return []
+    out = []
+    for path in sorted(glob.glob(os.path.join(MAPS, "*"))):
+        try:
+            plan = load_plan(path)
+        except Exception as exc:  # noqa: BLE001 - report and go on with the other maps
+            print(f"skip {os.path.basename(path)}: {exc}", file=sys.stderr)
+            continue
+        centres = None
+        if plan.grid is not None:
+            free = np.asarray(plan.grid, dtype=bool)
+            r, c = np.nonzero(free)
+            s = plan.cell_size
+            centres = np.column_stack(
+                [plan.origin[0] + (c + 0.5) * s, plan.origin[1] + (free.shape[0] - r - 0.5) * s]
+            )
+        out.append((os.path.basename(path), plan, centres))
+    return out
+
+
+def sample_free(plan: FloorPlan, n: int, rng: np.random.Generator) -> np.ndarray:
+    x0, y0, x1, y1 = plan.bounds
+    got = np.zeros((0, 2))
+    while len(got) < n:
+        pts = rng.uniform((x0, y0), (x1, y1), (2 * n, 2))
+        got = np.concatenate([got, pts[shapely.contains_xy(plan.free, pts[:, 0], pts[:, 1])]])
+    return got[:n]
+
+
+def per_point(plan: FloorPlan, pts: np.ndarray, backend: str, repeat: int) -> float:
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        visibility_polygons(plan, pts, backend=backend)
+        best = min(best, time.perf_counter() - t)
+    return best / len(pts)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--points", type=int, default=1000)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    rng = np.random.default_rng(args.seed)
+    plans = bundled_plans() + generated_plans(rng)
+    print(
+        f"{'map':34s} {'batch':>8s} {'n':>5s} {'verts':>6s} {'ours ms':>8s} {'cgal ms':>8s} "
+        f"{'ratio':>6s}"
+    )
+    for name, plan, centres in plans:
+        plan_index(plan)
+        calculators(plan)  # one-off per-plan set-up on both sides
+        batches = [("random", sample_free(plan, args.points, rng))]
+        if centres is not None:
+            batches.insert(0, ("centres", centres))
+        verts = len(shapely.get_coordinates(plan.free))
+        for label, pts in batches:
+            ours, cgal = float("inf"), float("inf")
+            for _ in range(args.repeat):  # alternate, keep the best of each
+                ours = min(ours, per_point(plan, pts, "exact", 1))
+                cgal = min(cgal, per_point(plan, pts, "cgal", 1))
+            print(
+                f"{name[:34]:34s} {label:>8s} {len(pts):5d} {verts:6d} {ours * 1e3:8.3f} "
+                f"{cgal * 1e3:8.3f} {ours / cgal:6.2f}"
+            )
+        n = min(1000, len(batches[-1][1]))
+        pts = batches[-1][1][:n]
+        t = time.perf_counter()
+        visibility_matrix(plan, pts)
+        print(f"{'':34s} visibility_matrix of {n} points: {time.perf_counter() - t:.2f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
