@@ -1,0 +1,92 @@
+"""Floor plan files -> :class:`~roadmap_stealth.floorplan.FloorPlan`.
+
+The format comes from the file's extension: ``.txt``/``.grid``/``.map`` ASCII grids,
+``.geojson``/``.json`` GeoJSON, ``.svg`` SVG. Every failure (missing or unreadable file, bad
+encoding, malformed content, invalid geometry) raises :class:`FloorPlanError` naming the file.
+The conventions of each format are in ``docs/formats.md`` and in the modules' docstrings.
+"""
+
+from __future__ import annotations
+
+import os
+from importlib import resources
+from pathlib import Path
+
+from ..errors import FloorPlanError
+from ..floorplan import FloorPlan
+from .geojson import parse_geojson_text, plan_from_geojson
+from .grid_text import MAX_GRID_CELLS, plan_from_array, plan_from_ascii
+from .svg import plan_from_svg
+
+__all__ = [
+    "MAX_FILE_BYTES", "MAX_GRID_CELLS", "FORMATS", "bundled_map", "bundled_maps", "load_plan",
+    "plan_from_array", "plan_from_ascii", "plan_from_geojson", "plan_from_svg",
+]
+
+#: Extension -> format name.
+FORMATS = {
+    ".txt": "ascii", ".grid": "ascii", ".map": "ascii",
+    ".geojson": "geojson", ".json": "geojson",
+    ".svg": "svg",
+}
+
+#: Files above this size are refused before they are read.
+MAX_FILE_BYTES = 64 * 1024 * 1024
+
+
+def load_plan(
+    path: str | os.PathLike[str], *, repair: bool = False, scale: float | None = None
+) -> FloorPlan:
+    """Load a floor plan; the format comes from the extension (see :data:`FORMATS`).
+
+    ``repair`` fixes invalid polygons with shapely's ``make_valid`` (noted in ``plan.notes``);
+    ``scale`` (metres per SVG user unit) applies to SVG only.
+    """
+    source = str(path)
+    fmt = FORMATS.get(Path(source).suffix.lower())
+    if fmt is None:
+        raise FloorPlanError(
+            f"unknown floor plan format {Path(source).suffix or '(no extension)'!r}; use one of "
+            f"{', '.join(sorted(FORMATS))}",
+            source,
+        )
+    try:
+        size = os.path.getsize(source)
+        if size > MAX_FILE_BYTES:
+            raise FloorPlanError(f"file of {size} bytes exceeds the limit of {MAX_FILE_BYTES}",
+                                 source)
+        with open(source, "rb") as handle:
+            data = handle.read()
+    except FloorPlanError:
+        raise
+    except FileNotFoundError:
+        raise FloorPlanError("no such file", source) from None
+    except IsADirectoryError:
+        raise FloorPlanError("is a directory, not a floor plan file", source) from None
+    except OSError as exc:
+        raise FloorPlanError(f"cannot read the file: {exc.strerror or exc}", source) from None
+    name = Path(source).stem
+    if fmt == "svg":
+        return plan_from_svg(data, source, repair=repair, scale=scale, name=name)
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise FloorPlanError(f"not UTF-8 text (bad byte at offset {exc.start})", source) from None
+    if fmt == "ascii":
+        return plan_from_ascii(text, source, name=name)
+    return plan_from_geojson(parse_geojson_text(text, source), source, repair=repair, name=name)
+
+
+def bundled_maps() -> list[str]:
+    """File names of the floor plans shipped with the package (``roadmap_stealth/maps``)."""
+    folder = resources.files(__package__.rpartition(".")[0]) / "maps"
+    return sorted(p.name for p in folder.iterdir() if Path(p.name).suffix.lower() in FORMATS)
+
+
+def bundled_map(name: str) -> Path:
+    """Path of a bundled floor plan by file name (``"office.geojson"``) or stem (``"office"``)."""
+    for candidate in bundled_maps():
+        if name in (candidate, Path(candidate).stem):
+            path = resources.files(__package__.rpartition(".")[0]) / "maps" / candidate
+            return Path(str(path))
+    raise FloorPlanError(f"no bundled map {name!r}; bundled: {', '.join(bundled_maps())}")

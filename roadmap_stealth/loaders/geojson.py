@@ -1,0 +1,187 @@
+"""GeoJSON floor plans -> :class:`FloorPlan`.
+
+Accepted: a Polygon, MultiPolygon, Feature, FeatureCollection or GeometryCollection of those.
+A feature whose ``properties.role`` is ``"obstacle"`` or ``"wall"`` is subtracted from the free
+space; every other polygon (``role`` absent, ``"free"`` or ``"floor"``) is unioned into it. Holes
+are obstacles too. ``units`` (top level, or on any feature's properties) names the plan's unit;
+``name`` likewise. Coordinates are used as they are (no projection).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import shapely
+from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from ..errors import FloorPlanError
+from ..floorplan import FloorPlan, repair_free_space
+
+FREE_ROLES = frozenset({"free", "floor"})
+OBSTACLE_ROLES = frozenset({"obstacle", "wall"})
+
+
+def _reject_constant(name: str) -> float:
+    raise ValueError(f"non-finite number {name} is not allowed")
+
+
+def _ring(raw: Any, where: str, source: str | None) -> list[tuple[float, float]]:
+    if not isinstance(raw, list):
+        raise FloorPlanError(f"{where}: a ring must be a list of positions", source)
+    points = []
+    for k, pos in enumerate(raw):
+        if (
+            not isinstance(pos, list)
+            or len(pos) < 2
+            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in pos[:2])
+        ):
+            raise FloorPlanError(f"{where}, position {k}: expected [x, y] numbers, got {pos!r}",
+                                 source)
+        x, y = float(pos[0]), float(pos[1])
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise FloorPlanError(f"{where}, position {k}: coordinates must be finite", source)
+        points.append((x, y))
+    if len(points) < 4 or points[0] != points[-1]:
+        raise FloorPlanError(
+            f"{where}: a linear ring needs at least 4 positions with the last equal to the first "
+            f"(got {len(points)} position(s))",
+            source,
+        )
+    return points
+
+
+def _polygon(raw: Any, where: str, source: str | None) -> Polygon:
+    if not isinstance(raw, list) or not raw:
+        raise FloorPlanError(f"{where}: Polygon coordinates must be a non-empty list of rings",
+                             source)
+    rings = [_ring(r, f"{where}, ring {i}", source) for i, r in enumerate(raw)]
+    return Polygon(rings[0], rings[1:])
+
+
+def _geometry(raw: Any, where: str, source: str | None) -> list[Polygon]:
+    """The polygons of one GeoJSON geometry object."""
+    if not isinstance(raw, dict):
+        raise FloorPlanError(f"{where}: a geometry must be a JSON object", source)
+    kind = raw.get("type")
+    if kind == "Polygon":
+        return [_polygon(raw.get("coordinates"), where, source)]
+    if kind == "MultiPolygon":
+        coords = raw.get("coordinates")
+        if not isinstance(coords, list):
+            raise FloorPlanError(f"{where}: MultiPolygon coordinates must be a list", source)
+        return [_polygon(p, f"{where}, polygon {i}", source) for i, p in enumerate(coords)]
+    if kind == "GeometryCollection":
+        parts = raw.get("geometries")
+        if not isinstance(parts, list):
+            raise FloorPlanError(f"{where}: GeometryCollection needs a 'geometries' list", source)
+        return [p for i, g in enumerate(parts) for p in _geometry(g, f"{where}[{i}]", source)]
+    raise FloorPlanError(
+        f"{where}: geometry type {kind!r} is not supported (use Polygon or MultiPolygon)", source
+    )
+
+
+def _features(doc: Any, source: str | None) -> list[tuple[str, dict, Any]]:
+    """(where, properties, geometry) for every feature-like object in ``doc``."""
+    if not isinstance(doc, dict) or "type" not in doc:
+        raise FloorPlanError("not GeoJSON: expected a JSON object with a 'type' member", source)
+    kind = doc["type"]
+    if kind == "FeatureCollection":
+        feats = doc.get("features")
+        if not isinstance(feats, list):
+            raise FloorPlanError("FeatureCollection needs a 'features' list", source)
+        out = []
+        for i, feat in enumerate(feats):
+            if not isinstance(feat, dict) or feat.get("type") != "Feature":
+                raise FloorPlanError(f"features[{i}] is not a Feature object", source)
+            out.append(_feature(feat, f"features[{i}]", source))
+        return out
+    if kind == "Feature":
+        return [_feature(doc, "feature", source)]
+    return [("geometry", {}, doc)]
+
+
+def _feature(feat: dict, where: str, source: str | None) -> tuple[str, dict, Any]:
+    props = feat.get("properties") or {}
+    if not isinstance(props, dict):
+        raise FloorPlanError(f"{where}: 'properties' must be an object or null", source)
+    if feat.get("geometry") is None:
+        raise FloorPlanError(f"{where}: the feature has no geometry", source)
+    label = props.get("name") or feat.get("id")
+    return (f"{where} ({label})" if label else where, props, feat["geometry"])
+
+
+def _checked(poly: Polygon, where: str, repair: bool, notes: list[str],
+             source: str | None) -> BaseGeometry:
+    if poly.is_valid:
+        return poly
+    if not repair:
+        raise FloorPlanError(
+            f"{where}: invalid polygon ({shapely.is_valid_reason(poly)}); pass repair=True "
+            "(CLI: --repair) to fix it",
+            source,
+        )
+    fixed, note = repair_free_space(poly)
+    notes.append(f"{where}: {note}")
+    return fixed
+
+
+def plan_from_geojson(
+    doc: Any, source: str | None = None, *, repair: bool = False, name: str = ""
+) -> FloorPlan:
+    """Build a plan from a parsed GeoJSON object (see the module docstring for conventions)."""
+    free_parts: list[BaseGeometry] = []
+    obstacle_parts: list[BaseGeometry] = []
+    notes: list[str] = []
+    units = doc.get("units") if isinstance(doc, dict) else None
+    for where, props, geometry in _features(doc, source):
+        role = props.get("role", "free")
+        if role not in FREE_ROLES | OBSTACLE_ROLES:
+            raise FloorPlanError(
+                f"{where}: unknown role {role!r} (use one of free, floor, obstacle, wall)", source
+            )
+        units = units or props.get("units")
+        target = obstacle_parts if role in OBSTACLE_ROLES else free_parts
+        for k, poly in enumerate(_geometry(geometry, where, source)):
+            target.append(_checked(poly, f"{where} polygon {k}", repair, notes, source))
+    if not free_parts:
+        raise FloorPlanError("no free-space polygon (every feature is an obstacle)", source)
+    space = shapely.union_all(free_parts)
+    if obstacle_parts:
+        space = shapely.difference(space, shapely.union_all(obstacle_parts))
+    space = _polygonal(space)
+    if space is None:
+        raise FloorPlanError("the obstacles cover all the free space", source)
+    if not space.is_valid and repair:
+        space, note = repair_free_space(space)
+        notes.append(note)
+    if not isinstance(units, str) or not units:
+        units = "m"
+    plan_name = name or (doc.get("name") if isinstance(doc, dict) else "") or ""
+    return FloorPlan(free=space, units=units, name=str(plan_name), source=source,
+                     notes=tuple(notes))
+
+
+def _polygonal(geom: BaseGeometry) -> Polygon | MultiPolygon | None:
+    """The polygonal part of an overlay result (drops stray lines and points), or None."""
+    if isinstance(geom, Polygon | MultiPolygon):
+        return None if geom.is_empty else shapely.normalize(geom)
+    polys = [g for g in getattr(geom, "geoms", []) if isinstance(g, Polygon | MultiPolygon)]
+    if not polys:
+        return None
+    return shapely.normalize(shapely.union_all(polys))
+
+
+def parse_geojson_text(text: str, source: str | None = None) -> Any:
+    """``json.loads`` that rejects NaN/Infinity and names the file and line on syntax errors."""
+    try:
+        return json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise FloorPlanError(f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}",
+                             source) from None
+    except ValueError as exc:
+        raise FloorPlanError(f"not valid GeoJSON: {exc}", source) from None
+    except RecursionError:
+        raise FloorPlanError("not valid GeoJSON: nested too deeply", source) from None

@@ -1,0 +1,267 @@
+"""SVG floor plans -> :class:`FloorPlan`.
+
+Safety first: the bytes are parsed with ``defusedxml`` (no DTDs, no entities, no external
+references) and only the vetted tree, re-serialised, is handed to ``svgelements``, which resolves
+shapes, ``<use>``, transforms and units.
+
+Conventions:
+
+* A shape is *boundary* (outer free region, unioned) when it, or an enclosing ``<g>``, has
+  ``data-role="boundary"`` or an ``id``/``class`` containing ``boundary`` or ``outline``.
+* A shape is an *obstacle* (subtracted) when it, or an enclosing group, has
+  ``data-role="obstacle"`` (or ``"wall"``) or an ``id``/``class`` containing ``wall`` or
+  ``obstacle``. The nearest marking wins; ``data-role`` beats ``id``/``class``.
+* An unmarked shape is an obstacle when it is filled (SVG's default fill is black) and is
+  ignored when it has ``fill="none"`` (strokes, dimension lines, labels): drawing a filled shape
+  inside a plan means "solid here". Strokes never add area; draw thick walls as filled shapes.
+* Every shape's fill region is used, honouring ``fill-rule`` (nonzero or evenodd); open paths and
+  polylines are closed for filling as SVG does. Curves (arcs, Béziers, circles, ellipses) are
+  flattened so no point strays more than :data:`FLATTEN_TOLERANCE` plan units from the curve.
+* Axes: with ``viewBox="x0 y0 w h"``, plan ``x = s*(x - x0)`` and ``y = s*(y0 + h - y)``, so the
+  viewBox's bottom-left corner is the plan origin and y points up. Without a viewBox the root's
+  ``height`` H plays that part (``y = s*(H - y)``), and without either ``y = -s*y``.
+* Scale ``s`` (metres per user unit): the ``scale=`` argument, else the root's ``data-scale``,
+  else ``1 / data-units-per-metre``, else 1.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+import xml.etree.ElementTree as ET
+
+import defusedxml
+import defusedxml.ElementTree as DET
+import numpy as np
+import shapely
+import svgelements as se
+from shapely.geometry import LinearRing, MultiPolygon, Polygon
+
+from ..errors import FloorPlanError
+from ..floorplan import FloorPlan, repair_free_space
+
+#: Largest distance (plan units) between a curve and its flattened polyline.
+FLATTEN_TOLERANCE = 0.01
+
+#: Most segments one curve may be cut into, whatever the tolerance asks.
+MAX_SEGMENTS_PER_CURVE = 4096
+
+SVG_NS = "{http://www.w3.org/2000/svg}"
+_BOUNDARY = re.compile(r"boundary|outline", re.IGNORECASE)
+_OBSTACLE = re.compile(r"wall|obstacle", re.IGNORECASE)
+_ROLE = "data-rs-role"  # attribute we stamp on every element before svgelements sees it
+
+
+def _own_role(elem: ET.Element) -> str | None:
+    role = (elem.get("data-role") or "").strip().lower()
+    if role in ("boundary", "outline", "free", "floor"):
+        return "boundary"
+    if role in ("obstacle", "wall"):
+        return "obstacle"
+    names = f"{elem.get('id') or ''} {elem.get('class') or ''}"
+    if _BOUNDARY.search(names):
+        return "boundary"
+    if _OBSTACLE.search(names):
+        return "obstacle"
+    return None
+
+
+def _stamp_roles(elem: ET.Element, inherited: str) -> None:
+    """Write each element's effective role (own marking, else its group's) as an attribute."""
+    role = _own_role(elem) or inherited
+    elem.set(_ROLE, role)
+    for child in elem:
+        _stamp_roles(child, role)
+
+
+def _number(text: str | None, what: str, source: str | None) -> float | None:
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise FloorPlanError(f"{what}={text!r} is not a number", source) from None
+    if not (math.isfinite(value) and value > 0):
+        raise FloorPlanError(f"{what}={text!r} must be a positive number", source)
+    return value
+
+
+def _vet(data: bytes, source: str | None) -> ET.Element:
+    try:
+        root = DET.fromstring(data, forbid_dtd=True, forbid_entities=True, forbid_external=True)
+    except defusedxml.DefusedXmlException as exc:
+        raise FloorPlanError(f"refused unsafe SVG/XML ({type(exc).__name__}: {exc})",
+                             source) from None
+    except ET.ParseError as exc:
+        raise FloorPlanError(f"not well-formed XML: {exc}", source) from None
+    if root.tag not in (f"{SVG_NS}svg", "svg"):
+        raise FloorPlanError(f"not an SVG document: the root element is <{root.tag}>", source)
+    return root
+
+
+def _segment_count(seg: se.PathSegment, tol: float) -> int:
+    """Pieces that keep the chord error of ``seg`` below ``tol`` (bounds on the curvature)."""
+    if isinstance(seg, se.Arc):
+        radius = max(abs(seg.rx), abs(seg.ry))
+        sweep = abs(seg.sweep)
+        n = sweep * math.sqrt(radius / (8 * tol)) if radius > 0 else 1
+    elif isinstance(seg, se.CubicBezier):
+        p = [complex(q) for q in (seg.start, seg.control1, seg.control2, seg.end)]
+        bend = max(abs(p[0] - 2 * p[1] + p[2]), abs(p[1] - 2 * p[2] + p[3]))
+        n = math.sqrt(0.75 * bend / tol)
+    elif isinstance(seg, se.QuadraticBezier):
+        p = [complex(q) for q in (seg.start, seg.control, seg.end)]
+        n = math.sqrt(0.25 * abs(p[0] - 2 * p[1] + p[2]) / tol)
+    else:
+        return 1
+    return int(min(MAX_SEGMENTS_PER_CURVE, max(1, math.ceil(n))))
+
+
+def _subpaths(path: se.Path, tol: float) -> list[np.ndarray]:
+    """Flattened subpaths of ``path`` as (k, 2) vertex arrays (not repeated at the end)."""
+    rings: list[list[np.ndarray]] = []
+    for seg in path:
+        if isinstance(seg, se.Move):
+            rings.append([np.array([[seg.end.x, seg.end.y]])])
+            continue
+        if seg.start is None or seg.end is None:
+            continue
+        if not rings:
+            rings.append([np.array([[seg.start.x, seg.start.y]])])
+        if isinstance(seg, se.Line | se.Close):
+            rings[-1].append(np.array([[seg.end.x, seg.end.y]]))
+            continue
+        n = _segment_count(seg, tol)
+        pts = seg.npoint(np.linspace(0, 1, n + 1)[1:])
+        rings[-1].append(np.asarray(pts, dtype=float).reshape(-1, 2))
+    return [np.vstack(parts) for parts in rings]
+
+
+def _winding(point: tuple[float, float], ring: np.ndarray) -> int:
+    """Winding number of the closed polyline ``ring`` around ``point`` (Sunday's rule)."""
+    px, py = point
+    a = ring
+    b = np.roll(ring, -1, axis=0)
+    left = (b[:, 0] - a[:, 0]) * (py - a[:, 1]) - (px - a[:, 0]) * (b[:, 1] - a[:, 1])
+    up = (a[:, 1] <= py) & (b[:, 1] > py) & (left > 0)
+    down = (a[:, 1] > py) & (b[:, 1] <= py) & (left < 0)
+    return int(up.sum() - down.sum())
+
+
+def fill_region(rings: list[np.ndarray], rule: str = "nonzero") -> Polygon | MultiPolygon | None:
+    """The area SVG fills for closed ``rings`` under ``rule`` (``nonzero`` or ``evenodd``).
+
+    The rings are noded into faces; a face is filled when the winding number of an interior point
+    is non-zero (or odd). Exact for self-intersecting and nested rings alike.
+    """
+    rings = [r for r in rings if len(r) >= 3]
+    if not rings:
+        return None
+    lines = [LinearRing(r) for r in rings]
+    if len(lines) == 1 and lines[0].is_simple:
+        poly = Polygon(lines[0])
+        return poly if poly.area > 0 else None
+    faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(shapely.node(
+        shapely.MultiLineString([np.vstack([r, r[:1]]) for r in rings])))))
+    kept = []
+    for face in faces:
+        probe = face.point_on_surface()
+        w = sum(_winding((probe.x, probe.y), r) for r in rings)
+        if (w % 2 == 1) if rule == "evenodd" else (w != 0):
+            kept.append(face)
+    if not kept:
+        return None
+    merged = shapely.union_all(kept)
+    return merged if isinstance(merged, Polygon | MultiPolygon) and merged.area > 0 else None
+
+
+def _frame(root: ET.Element, source: str | None) -> tuple[float | None, tuple[float, ...] | None]:
+    """(height H for the y flip, viewBox) read from the root; sets width/height to the viewBox."""
+    view = root.get("viewBox")
+    if view is not None:
+        try:
+            box = tuple(float(v) for v in view.replace(",", " ").split())
+        except ValueError:
+            box = ()
+        if len(box) != 4 or not all(math.isfinite(v) for v in box) or box[2] <= 0 or box[3] <= 0:
+            raise FloorPlanError(f"viewBox={view!r} must be four numbers with positive size",
+                                 source)
+        # Make the viewport equal the viewBox so svgelements keeps user units (only a shift).
+        root.set("width", repr(box[2]))
+        root.set("height", repr(box[3]))
+        return box[3], box
+    return None, None
+
+
+def plan_from_svg(
+    data: bytes, source: str | None = None, *, repair: bool = False, scale: float | None = None,
+    name: str = "",
+) -> FloorPlan:
+    """Build a plan from SVG bytes (see the module docstring for the conventions)."""
+    root = _vet(data, source)
+    if scale is None:
+        scale = _number(root.get("data-scale"), "data-scale", source)
+    if scale is None:
+        per_metre = _number(root.get("data-units-per-metre"), "data-units-per-metre", source)
+        scale = 1.0 / per_metre if per_metre else 1.0
+    if not (math.isfinite(scale) and scale > 0):
+        raise FloorPlanError(f"scale must be a positive number, got {scale}", source)
+    height, _ = _frame(root, source)
+    _stamp_roles(root, "")
+    try:
+        doc = se.SVG.parse(io.BytesIO(ET.tostring(root)), reify=True)
+    except Exception as exc:  # svgelements raises assorted errors on malformed attributes
+        raise FloorPlanError(f"cannot interpret the SVG: {type(exc).__name__}: {exc}",
+                             source) from None
+    if height is None and root.get("height") is not None:
+        height = float(doc.height)
+    tol = FLATTEN_TOLERANCE / scale
+    boundary, obstacles, notes = [], [], []
+    for k, elem in enumerate(doc.elements()):
+        if not isinstance(elem, se.Shape) or isinstance(elem, se.SimpleLine):
+            continue
+        role = elem.values.get(_ROLE, "")
+        marked = bool(role)
+        label = elem.id or f"{type(elem).__name__.lower()} #{k}"
+        if not marked:
+            if elem.fill is None or elem.fill.value is None:
+                continue
+            role = "obstacle"
+        path = se.Path(elem)
+        path.reify()
+        rings = _subpaths(path, tol)
+        rule = str(elem.values.get("fill-rule", "nonzero")).strip().lower()
+        region = fill_region(rings, "evenodd" if rule == "evenodd" else "nonzero")
+        if region is None:
+            if marked:
+                raise FloorPlanError(f"shape {label!r} is marked {role} but encloses no area",
+                                     source)
+            continue
+        (boundary if role == "boundary" else obstacles).append(region)
+    if not boundary:
+        raise FloorPlanError(
+            "no boundary shape: mark the outer free region with data-role=\"boundary\" or an "
+            "id/class containing 'boundary' or 'outline'",
+            source,
+        )
+    space = shapely.union_all(boundary)
+    if obstacles:
+        space = shapely.difference(space, shapely.union_all(obstacles))
+    flip_h = 0.0 if height is None else height
+    space = shapely.transform(space, lambda xy: np.column_stack(
+        (scale * xy[:, 0], scale * (flip_h - xy[:, 1]))))
+    polys = [g for g in shapely.get_parts(space) if isinstance(g, Polygon) and g.area > 0]
+    if not polys:
+        raise FloorPlanError("the obstacles cover all the free space", source)
+    space = shapely.normalize(shapely.union_all(polys))
+    if not isinstance(space, Polygon | MultiPolygon) or not space.is_valid:
+        if not repair:
+            reason = shapely.is_valid_reason(space)
+            raise FloorPlanError(
+                f"invalid free space ({reason}); pass repair=True (CLI: --repair) to fix it",
+                source,
+            )
+        space, note = repair_free_space(space)
+        notes.append(note)
+    return FloorPlan(free=space, units="m", name=name, source=source, notes=tuple(notes))
