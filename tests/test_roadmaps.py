@@ -218,7 +218,7 @@ def test_radius_connection_matches_brute_force():
     plan = three_rooms()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", checks.RoadmapWarning)
-        graph = prm.prm_graph(plan, samples=150, seed=2, connect="radius", radius=2.5)
+        graph = prm.prm_graph(plan, samples=150, seed=2, connect="radius", radius=2.5, bridge=0)
     pts = checks.positions(graph)
     want = set()
     for i in range(len(pts)):
@@ -227,6 +227,44 @@ def test_radius_connection_matches_brute_force():
                 want.add((i, j))
     assert {tuple(sorted(e)) for e in graph.edges} == want
     assert graph.graph["radius"] == 2.5
+
+
+def test_bridging_everything_gives_the_minimum_spanning_tree_of_the_visibility_graph():
+    plan = three_rooms()
+    pts = prm.sample_free_points(plan, 60, seed=9)
+    edges = prm.bridge_components(plan, pts, np.zeros((0, 2), dtype=np.int64), tries=59)
+    complete = nx.Graph()
+    for i in range(len(pts)):
+        for j in range(i + 1, len(pts)):
+            if sees(plan, tuple(pts[i]), tuple(pts[j])):
+                complete.add_edge(i, j, weight=float(np.hypot(*(pts[i] - pts[j]))))
+    mst = nx.minimum_spanning_tree(complete)
+    assert {tuple(e) for e in edges.tolist()} == {tuple(sorted(e)) for e in mst.edges}
+
+
+def test_bridging_joins_rooms_a_sparse_roadmap_misses():
+    plan = three_rooms()
+    pts = prm.sample_free_points(plan, 120, seed=1)
+    candidates = prm.grow_ompl_roadmap(plan, pts, 2)
+    ok = checks.segments_in_free_space(plan, pts[candidates[:, 0]], pts[candidates[:, 1]])
+    before = nx.Graph(candidates[ok].tolist())
+    before.add_nodes_from(range(len(pts)))
+    bridged = prm.bridge_components(plan, pts, candidates[ok], tries=30)
+    after = nx.Graph(bridged.tolist())
+    after.add_nodes_from(range(len(pts)))
+    assert set(before.edges) <= set(after.edges)
+    added = after.number_of_edges() - before.number_of_edges()
+    joined = nx.number_connected_components(before) - nx.number_connected_components(after)
+    assert added == joined > 0
+    assert checks.segments_in_free_space(plan, pts[bridged[:, 0]], pts[bridged[:, 1]]).all()
+
+
+def test_axis_samples_lie_on_the_medial_axis():
+    plan = FloorPlan(free=box(0, 0, 20, 2))  # the axis is y = 1 between x = 1 and x = 19
+    pts = prm.sample_axis_points(plan, 50, seed=3)
+    np.testing.assert_allclose(pts[:, 1], 1.0, atol=1e-9)
+    assert pts[:, 0].min() >= 1.0 - 1e-9 and pts[:, 0].max() <= 19.0 + 1e-9
+    assert np.array_equal(pts, prm.sample_axis_points(plan, 50, seed=3))
 
 
 def test_samples_are_uniform_in_free_space_and_seeded():
@@ -318,6 +356,8 @@ def test_extra_points_choose_the_kept_component():
         ({"connect": "nearest"}, "--connect"),
         ({"radius": -1.0, "connect": "radius"}, "--radius"),
         ({"seed": -3}, "--graph-seed"),
+        ({"axis": 1.5}, "--axis"),
+        ({"bridge": -1}, "--bridge"),
     ],
 )
 def test_prm_rejects_bad_options(options, option):

@@ -39,6 +39,16 @@ def register(subparsers) -> None:
         help="prm: add X,Y as a milestone (agent or guard start, a goal); repeatable",
     )
     extra.add_argument(
+        "--axis", type=float, default=0.1,
+        help="prm: fraction of milestones drawn on the medial axis, so doors get some "
+        "(default 0.1)",
+    )
+    extra.add_argument(
+        "--bridge", type=int, default=30,
+        help="prm: join leftover components by trying each milestone's N nearest milestones in "
+        "other components (default 30; 0: off)",
+    )
+    extra.add_argument(
         "--spacing", type=positive_float, default=None,
         help="medial-axis: wall sampling distance (default: --step / 4)",
     )
@@ -91,7 +101,8 @@ def _build(plan, method: str, args: argparse.Namespace):
     if method == "prm":
         return build_roadmap(
             plan, "prm", samples=args.samples, seed=args.graph_seed, connect=args.connect,
-            k=args.k, radius=args.radius, extra_points=args.points,
+            k=args.k, radius=args.radius, extra_points=args.points, axis=args.axis,
+            bridge=args.bridge,
         )
     if method == "medial-axis":
         return build_roadmap(

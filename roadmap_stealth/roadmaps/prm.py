@@ -4,12 +4,14 @@ How the pieces fit:
 
 * **Space.** A 2-D ``RealVectorStateSpace`` bounded by the plan's bounding box; the validity
   checker asks the prepared free-space polygon (closed: walls count as free).
-* **Milestones.** Drawn beforehand from ``numpy.random.default_rng(seed)`` by vectorised rejection
-  sampling in the bounding box, and fed to OMPL through a ``ValidStateSampler``. OMPL's own RNG is
-  process-global and can be seeded only once, before first use, so it cannot give "same seed, same
-  graph" twice in one process; with our sampler it is never consulted for anything that shapes the
-  graph. User points (agent and guard starts, goals) are the first milestones, so they become nodes
-  ``0..m-1`` in the order given.
+* **Milestones.** Drawn beforehand from ``numpy.random.default_rng(seed)``: uniform by
+  vectorised rejection sampling in the bounding box, plus a fraction ``axis`` (default 10 %)
+  uniformly along the medial axis, which runs through every door (as MAPRM does). They are fed to
+  OMPL through a ``ValidStateSampler``. OMPL's own RNG is process-global and can be seeded only
+  once, before first use, so it cannot give "same seed, same graph" twice in one process; with
+  our sampler it is never consulted for anything that shapes the graph. User points (agent and
+  guard starts, goals) are the first milestones, so they become nodes ``0..m-1`` in the order
+  given.
 * **Edges, ``connect="knn"``.** OMPL's PRM connection strategy: each new milestone is joined to
   its ``k`` nearest earlier milestones. OMPL checks motions by sampling at a resolution, which is
   not exact, so we give it a permissive motion validator and check every candidate afterwards,
@@ -19,6 +21,9 @@ How the pieces fit:
 * **Edges, ``connect="radius"``.** The Python binding exposes no way to set PRM's connection
   strategy, so OMPL grows the milestones with no connection attempts and we join every pair
   closer than ``radius`` (scipy's k-d tree), with the same exact check.
+* **Bridging.** A k-nearest roadmap starves at narrow doors; components left apart are joined
+  by the shortest exact edges between each milestone and its ``bridge`` nearest milestones in
+  other components (deterministic: sorted by length, Kruskal-style, fewest edges).
 * **Connectivity.** The graph keeps one connected component: the one holding the user's points
   (an error if they fall apart), else the largest (ties: the one with the lowest-numbered
   milestone). Dropped milestones are reported with a :class:`checks.RoadmapWarning`.
@@ -27,6 +32,7 @@ How the pieces fit:
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Iterable, Sequence
 
 import networkx as nx
@@ -54,16 +60,29 @@ def prm_graph(
     k: int = 10,
     radius: float | None = None,
     extra_points: Iterable[Sequence[float]] = (),
+    bridge: int = 30,
+    axis: float = 0.1,
 ) -> nx.Graph:
     """PRM roadmap of ``plan`` with ``samples`` random milestones plus ``extra_points``.
 
     ``connect="knn"`` joins each milestone to its ``k`` nearest earlier ones (OMPL's strategy);
     ``connect="radius"`` joins all pairs closer than ``radius`` (default: PRM*'s radius, see
-    :func:`prm_star_radius`). Same plan, options and seed give the same graph, node for node.
+    :func:`prm_star_radius`). Components left apart (narrow doors starve a k-nearest roadmap) are
+    then bridged: each milestone tries its ``bridge`` nearest milestones in other components, and
+    the shortest exact edges that join components are added (0 turns this off). A fraction
+    ``axis`` of the samples lies on the medial axis (:func:`sample_axis_points`), so doors get
+    milestones. Same plan, options and seed give the same graph, node for node.
     """
     _check_options(samples, seed, connect, k, radius)
+    if not (isinstance(axis, int | float) and 0 <= axis <= 1):
+        raise GraphError(f"prm: axis must be a fraction in [0, 1], got {axis!r}", "--axis")
+    if isinstance(bridge, bool) or not isinstance(bridge, int | np.integer) or bridge < 0:
+        raise GraphError(f"prm: bridge must be an integer >= 0, got {bridge!r}", "--bridge")
     extras = _extra_milestones(plan, extra_points)
-    milestones = np.concatenate([extras, sample_free_points(plan, samples, seed)])
+    on_axis = sample_axis_points(plan, round(axis * samples), seed)
+    milestones = np.concatenate(
+        [extras, sample_free_points(plan, samples - len(on_axis), seed), on_axis]
+    )
     if connect == "knn":
         candidates = grow_ompl_roadmap(plan, milestones, k)
     else:
@@ -78,12 +97,62 @@ def prm_graph(
         edges = candidates[ok]
     else:
         edges = candidates
+    if bridge:
+        edges = bridge_components(plan, milestones, edges, int(bridge))
     graph = _component_graph(milestones, edges, len(extras), samples)
     graph.graph.update(
         method="prm", samples=int(samples), seed=int(seed), connect=connect,
-        k=int(k), radius=None if connect == "knn" else float(radius),
+        k=int(k), radius=None if connect == "knn" else float(radius), bridge=int(bridge),
+        axis=float(axis),
     )
     return graph
+
+
+def bridge_components(
+    plan: FloorPlan, points: np.ndarray, edges: np.ndarray, tries: int
+) -> np.ndarray:
+    """Add the fewest, shortest exact edges that join components (Kruskal over candidates).
+
+    Candidates: each point with its ``tries`` nearest points that lie in another component.
+    Returns all edges, sorted.
+    """
+    full = nx.Graph()
+    full.add_nodes_from(range(len(points)))
+    full.add_edges_from(map(tuple, edges.tolist()))
+    label = np.empty(len(points), dtype=np.int64)
+    for c, component in enumerate(nx.connected_components(full)):
+        label[list(component)] = c
+    if label.max(initial=0) == 0:
+        return edges
+    _, near = cKDTree(points).query(points, k=min(tries + 1, len(points)))
+    near = np.asarray(near).reshape(len(points), -1)
+    rows = np.repeat(np.arange(len(points)), near.shape[1])
+    cols = near.ravel()
+    apart = label[rows] != label[cols]
+    pairs = np.unique(np.sort(np.column_stack([rows[apart], cols[apart]]), axis=1), axis=0)
+    if len(pairs) == 0:
+        return edges
+    ok = checks.segments_in_free_space(plan, points[pairs[:, 0]], points[pairs[:, 1]])
+    pairs = pairs[ok]
+    length = np.hypot(*(points[pairs[:, 0]] - points[pairs[:, 1]]).T)
+    parent = list(range(int(label.max()) + 1))
+
+    def root(c: int) -> int:
+        while parent[c] != c:
+            parent[c] = parent[parent[c]]
+            c = parent[c]
+        return c
+
+    added = []
+    for i in np.lexsort((pairs[:, 1], pairs[:, 0], length)):
+        a, b = root(int(label[pairs[i, 0]])), root(int(label[pairs[i, 1]]))
+        if a != b:
+            parent[a] = b
+            added.append(pairs[i])
+    if not added:
+        return edges
+    both = np.concatenate([edges.reshape(-1, 2), np.asarray(added, dtype=np.int64)])
+    return both[np.lexsort((both[:, 1], both[:, 0]))]
 
 
 def _check_options(samples: int, seed: int, connect: str, k: int, radius: float | None) -> None:
@@ -114,23 +183,55 @@ def _extra_milestones(plan: FloorPlan, extra_points: Iterable[Sequence[float]]) 
 
 def sample_free_points(plan: FloorPlan, count: int, seed: int) -> np.ndarray:
     """``count`` points uniform in the free space: rejection sampling in the bounding box."""
-    rng = np.random.default_rng(seed)
+    return _rejection_sample(plan, count, np.random.default_rng(seed), _uniform_candidates)
+
+
+def sample_axis_points(plan: FloorPlan, count: int, seed: int) -> np.ndarray:
+    """``count`` points uniform by length along the plan's medial-axis roadmap (as MAPRM does).
+
+    Uniform samples rarely land in a door, and a k-nearest roadmap then misses the room behind
+    it; the medial axis runs through every door, so a few milestones on it join the rooms.
+    """
+    if count == 0:
+        return np.zeros((0, 2))
+    from .medial_axis import medial_axis_graph
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", checks.RoadmapWarning)
+        skeleton = medial_axis_graph(plan)
+    pos = checks.positions(skeleton)
+    edges = checks.edge_array(skeleton)
+    rng = np.random.default_rng([seed, 1])  # a stream independent of the uniform one
+    if len(edges) == 0:
+        return np.repeat(pos[:1], count, axis=0)
+    lengths = np.hypot(*(pos[edges[:, 0]] - pos[edges[:, 1]]).T)
+    pick = rng.choice(len(edges), size=count, p=lengths / lengths.sum())
+    t = rng.uniform(0.0, 1.0, size=(count, 1))
+    points = pos[edges[pick, 0]] * (1 - t) + pos[edges[pick, 1]] * t
+    return points[checks.points_in_free_space(plan, points)]
+
+
+def _uniform_candidates(plan: FloorPlan, rng: np.random.Generator) -> np.ndarray:
     minx, miny, maxx, maxy = plan.bounds
-    low, high = np.array([minx, miny]), np.array([maxx, maxy])
+    batch = rng.uniform((minx, miny), (maxx, maxy), size=(SAMPLE_BATCH, 2))
+    return batch[checks.points_in_free_space(plan, batch)]
+
+
+def _rejection_sample(plan: FloorPlan, count: int, rng: np.random.Generator, propose) -> np.ndarray:
+    """Draw batches from ``propose(plan, rng)`` (accepted points) until ``count`` are found."""
     found: list[np.ndarray] = []
     have, drawn = 0, 0
     while have < count:
         if drawn > MAX_DRAWS_PER_MILESTONE * count:
             raise GraphError(
-                f"prm: found only {have} of {count} free samples in {drawn} draws; the free space "
-                "fills too little of its bounding box"
+                f"prm: found only {have} of {count} samples in {drawn} draws; the free space "
+                "fills too little of its bounding box (or has no narrow passages)"
             )
-        batch = rng.uniform(low, high, size=(SAMPLE_BATCH, 2))
+        keep = propose(plan, rng)
         drawn += SAMPLE_BATCH
-        keep = batch[checks.points_in_free_space(plan, batch)]
         found.append(keep)
         have += len(keep)
-    return np.concatenate(found)[:count]
+    return np.concatenate(found)[:count] if found else np.zeros((0, 2))
 
 
 def prm_star_radius(free_area: float, n: int) -> float:
