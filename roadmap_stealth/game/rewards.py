@@ -4,7 +4,8 @@ A reward model turns the agent's positions a_0, a_1, ... into a number through a
 hashable summary of the path so far (the seen bit set, the closest distance to a goal, ...).
 Solvers never look inside a token; they only ask the model:
 
-* ``initial(node)``: token after standing at a_0;
+* ``initial(node)``: token after standing at a_0 (tokens must be hashable; equal tokens
+  must mean equal futures);
 * ``advance(token, node)``: token after moving to ``node``;
 * ``value(token)``: reward collected so far;
 * ``gain_bound(token, node, steps, tight=True)``: an admissible upper bound on how much the reward
@@ -48,18 +49,28 @@ class RewardModel(Protocol):
 class ExplorationReward:
     """The paper's reconnaissance reward: area of the union of the agent's visibility polygons.
 
-    Token: the seen bit set over the :class:`~roadmap_stealth.game.regions.Arrangement`.
-    Tight gain bound: area of the regions visible from some node within ``steps`` moves and not
-    yet seen (rounded up). Transfer bound: ``U(S') <= U(S) + area(S' minus S)``.
+    Token: the set of visited nodes as a bit mask over nodes (small, cheap to hash); the seen
+    region is the union of their region bit sets over the
+    :class:`~roadmap_stealth.game.regions.Arrangement`, and areas are cached per token, because
+    the same agent path recurs under every guard reply. Tight gain bound: area of the regions
+    visible from some node within ``steps`` moves and not yet seen (rounded up). Transfer bound:
+    ``U(S') <= U(S) + area(S' minus S)``.
     """
 
     name = "exploration"
+
+    #: Cached tokens beyond which the caches are dropped (keeps memory bounded).
+    CACHE_LIMIT = 2_000_000
+    BITS_LIMIT = 4096
 
     def __init__(self, arrangement: Arrangement) -> None:
         self.arrangement = arrangement
         self.node_bits = arrangement.node_bits
         self.all_bits = arrangement.all_bits
         self._reach: list[list[int]] = []
+        self._area: dict[int, float] = {}
+        self._bound: dict[tuple, float] = {}
+        self._bits: dict[int, int] = {}
 
     def prepare(self, balls: Sequence[Sequence[Sequence[int]]]) -> None:
         bits = self.node_bits
@@ -68,17 +79,39 @@ class ExplorationReward:
         ]
 
     def initial(self, node: int) -> int:
-        return self.node_bits[node]
+        return 1 << node
 
     def advance(self, token: int, node: int) -> int:
-        return token | self.node_bits[node]
+        return token | (1 << node)
+
+    def seen_bits(self, token: int) -> int:
+        """Region bit set seen from the visited nodes in ``token``."""
+        out = self._bits.get(token)
+        if out is None:
+            out = 0
+            rest = token
+            node_bits = self.node_bits
+            while rest:
+                low = rest & -rest
+                out |= node_bits[low.bit_length() - 1]
+                rest ^= low
+            if len(self._bits) >= self.BITS_LIMIT:
+                self._bits.clear()
+            self._bits[token] = out
+        return out
 
     def value(self, token: int) -> float:
-        return self.arrangement.area(token)
+        out = self._area.get(token)
+        if out is None:
+            out = self.arrangement.area(self.seen_bits(token))
+            if len(self._area) >= self.CACHE_LIMIT:
+                self._area.clear()
+            self._area[token] = out
+        return out
 
     def gain(self, token: int, node: int) -> float:
         """Area newly seen by moving to ``node``."""
-        return self.arrangement.area(self.node_bits[node] & ~token)
+        return self.arrangement.area(self.node_bits[node] & ~self.seen_bits(token))
 
     def reach_bits(self, node: int, steps: int) -> int:
         """Regions visible from some node within ``steps`` moves of ``node``."""
@@ -89,11 +122,18 @@ class ExplorationReward:
     def gain_bound(self, token: int, node: int, steps: int, tight: bool = True) -> float:
         if steps <= 0:
             return 0.0
-        mask = self.reach_bits(node, steps) if tight else self.all_bits
-        return self.arrangement.area_upper(mask & ~token)
+        key = (token, node, steps, tight)
+        out = self._bound.get(key)
+        if out is None:
+            mask = self.reach_bits(node, steps) if tight else self.all_bits
+            out = self.arrangement.area_upper(mask & ~self.seen_bits(token))
+            if len(self._bound) >= self.CACHE_LIMIT:
+                self._bound.clear()
+            self._bound[key] = out
+        return out
 
     def transfer_bound(self, src: int, dst: int) -> float:
-        return self.arrangement.area_upper(dst & ~src)
+        return self.arrangement.area_upper(self.seen_bits(dst) & ~self.seen_bits(src))
 
 
 class GoalReward:

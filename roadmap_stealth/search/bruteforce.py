@@ -44,6 +44,8 @@ class BruteForceSolver(Solver):
         best, best_pv = None, ()
         for move in game.legal_moves(root):
             self.nodes += 1
+            if self.nodes >= check and termination.should_stop(self.nodes):
+                raise BudgetExhausted
             value, pv = visit(game.apply(root, move), 1)
             if best is None or value > best:
                 best, best_pv = value, (move, *pv)

@@ -6,40 +6,47 @@ with the sibling bounds of Theorems 1-2) plus improvements that keep it a Monte-
 search, each one switchable (see :class:`MCTSOptions`):
 
 ``backup``
-    proven bounds backed up the tree (score-bounded MCTS, Cazenave & Saffidine 2010; the MCTS-solver
-    of Winands et al. 2008 is the special case of proven values): every node keeps an interval
-    [lo, hi] that surely holds its minimax value; a parent's interval is recomputed from its
-    children's after each iteration, so proofs travel up.
+    proven bounds backed up the tree (score-bounded MCTS, Cazenave & Saffidine 2010; the
+    MCTS-solver of Winands et al. 2008 is the special case of proven values): every node keeps an
+    interval [lo, hi] that surely holds its minimax value; a parent's interval is recomputed from
+    its children's after each iteration, so proofs travel up.
 ``window``
     the alpha-beta window of the ancestors' intervals restricts selection: a child whose interval
     cannot reach into the window is not explored (its bounds stay valid, they are just not needed).
 ``sibling``
     the paper's Theorems 1-2: a child whose best case cannot beat a sibling's worst case is pruned.
+``reach`` / ``evasion``
+    the game's tighter admissible bounds (reward still collectable within the remaining moves;
+    detections the guard can force whatever the agent does). Off: the paper's bounds.
 ``transpositions``
-    nodes are shared by (time, mover, agent node, guard node, seen set); values are kept relative
-    to the node (past detections excluded) so sharing is exact.
+    nodes are shared by (time, mover, agent node, guard node, reward token); values are kept
+    relative to the node (past detections excluded) so sharing is exact.
 ``tail``
     the last ``tail`` plies are solved exactly when a node is created (an MCTS-minimax hybrid,
     Baier & Winands 2013): with ``tail=2`` the agent's last move and the guard's last reply.
 ``rollout``
-    ``random`` (the paper) or ``greedy`` (the agent prefers safe moves that see something new, the
-    guard prefers moves that detect; a fraction ``epsilon`` of moves stays uniform).
+    ``random`` (the paper) or ``greedy`` (the agent prefers moves the guard cannot punish at once
+    and that change its reward token, the guard prefers moves that detect; a fraction ``epsilon``
+    of the moves stays uniform).
 
-Values stored in a node are *future-relative*: final area minus P times the detections still to
-come, so a transposition reached with a different detection history shares statistics exactly.
+Values stored in a node are *future-relative*: final reward minus P times the detections still
+to come, so a transposition reached with a different detection history shares statistics exactly.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Hashable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from ..errors import SolverError
-from .mcts_tables import GameTables
+from ..game import AGENT, GUARD, State
 
-RULES = ("sibling", "backup", "window")
+#: Pruning rules (``prune=`` names).
+RULES = ("sibling", "backup", "window", "reach", "evasion")
 ROLLOUTS = ("random", "greedy")
 
 
@@ -56,50 +63,58 @@ class MCTSOptions:
     tail: int = 2
     rollout: str = "greedy"
     epsilon: float = 0.2
-    order: str = "bounds"
-    """Order in which unvisited children are tried: ``bounds`` (most promising static bound
-    first, ties at random) or ``random`` (the paper)."""
+    order: str = "given"
+    """Base order of a node's children: the game's (``given``) or shuffled (``random``)."""
+    ordering: bool = True
+    """Try unvisited children most-promising-bound first (off: in base order, as the paper)."""
 
     def __post_init__(self) -> None:
         unknown = set(self.prune) - set(RULES)
         if unknown:
             raise SolverError(
-                f"unknown MCTS pruning rule(s) {', '.join(sorted(unknown))}; "
-                f"choose from {', '.join(RULES)}"
+                f"mcts: unknown pruning rule(s) {', '.join(sorted(unknown))}; "
+                f"this solver knows: {', '.join(RULES)}"
             )
         if self.rollout not in ROLLOUTS:
-            raise SolverError(f"unknown rollout policy {self.rollout!r}; choose from {ROLLOUTS}")
-        if self.order not in ("bounds", "random"):
-            raise SolverError(f"unknown child order {self.order!r}; choose bounds or random")
+            raise SolverError(
+                f"mcts: unknown rollout policy {self.rollout!r}; choose from {', '.join(ROLLOUTS)}"
+            )
+        if self.order not in ("given", "random"):
+            raise SolverError(f"mcts: unknown child order {self.order!r}; choose given or random")
         if self.tail not in (0, 1, 2):
-            raise SolverError(f"tail must be 0, 1 or 2 exact plies, got {self.tail}")
+            raise SolverError(f"mcts: tail must be 0, 1 or 2 exact plies, got {self.tail!r}")
         if self.c is not None and not (math.isfinite(self.c) and self.c >= 0):
-            raise SolverError(f"exploration constant c must be finite and >= 0, got {self.c}")
+            raise SolverError(f"mcts: exploration constant c must be finite and >= 0, got {self.c}")
         if not (math.isfinite(self.c_scale) and self.c_scale >= 0):
-            raise SolverError(f"c_scale must be finite and >= 0, got {self.c_scale}")
+            raise SolverError(f"mcts: c_scale must be finite and >= 0, got {self.c_scale}")
         if not 0.0 <= self.epsilon <= 1.0:
-            raise SolverError(f"epsilon must lie in [0, 1], got {self.epsilon}")
+            raise SolverError(f"mcts: epsilon must lie in [0, 1], got {self.epsilon}")
 
     @classmethod
     def paper(cls, c: float | None = None) -> MCTSOptions:
-        """The paper's Algorithms 2-4: random rollouts, random child order, sibling pruning only."""
-        return cls(
-            c=c, prune=frozenset({"sibling"}), transpositions=False, tail=0, rollout="random",
-            order="random",
-        )
+        """The paper's Algorithms 2-4: random rollouts and child order, paper bounds, Theorems 1-2
+        on siblings only, no transpositions, no exact tail."""
+        return cls(c=c, prune=frozenset({"sibling"}), transpositions=False, tail=0,
+                   rollout="random", order="random", ordering=False)
+
+    @classmethod
+    def uct(cls, c: float | None = None) -> MCTSOptions:
+        """Textbook UCT: no pruning at all (for comparisons)."""
+        return cls(c=c, prune=frozenset(), transpositions=False, tail=0, rollout="random",
+                   order="random", ordering=False)
 
 
 class Node:
-    """One search-tree node. ``agent_turn``: the agent moves next (a MAX node)."""
+    """One search-tree node; ``t`` steps are complete, ``turn`` moves next (State's convention)."""
 
-    __slots__ = ("t", "agent_turn", "a", "g", "seen", "n", "w", "lo", "hi", "kids", "pens")
+    __slots__ = ("t", "turn", "a", "g", "token", "n", "w", "lo", "hi", "kids", "pens")
 
-    def __init__(self, t: int, agent_turn: bool, a: int, g: int, seen: int) -> None:
+    def __init__(self, t: int, turn: int, a: int, g: int, token: Hashable) -> None:
         self.t = t
-        self.agent_turn = agent_turn
+        self.turn = turn
         self.a = a
         self.g = g
-        self.seen = seen
+        self.token = token
         self.n = 0
         self.w = 0.0
         self.lo = -math.inf
@@ -108,35 +123,47 @@ class Node:
         self.pens: list[float] | None = None
 
     def mean(self) -> float:
-        """Mean rollout value clipped into the proven interval."""
+        """Mean evaluation, clipped into the proven interval."""
         if self.n == 0:
             return 0.5 * (self.lo + self.hi)
         return min(max(self.w / self.n, self.lo), self.hi)
 
 
 class SearchTree:
-    """A Monte-Carlo search tree over :class:`GameTables`; call :meth:`iterate` repeatedly."""
+    """A Monte-Carlo search tree over a :class:`~roadmap_stealth.game.StealthGame`.
 
-    def __init__(self, tables: GameTables, options: MCTSOptions, seed: int | None = None) -> None:
-        self.tables = tables
+    Call :meth:`iterate` repeatedly; :attr:`root` holds the statistics. ``nodes`` counts every
+    node created, root excluded (a transposition hit creates nothing).
+    """
+
+    def __init__(self, game: Any, options: MCTSOptions, seed: int | None = None) -> None:
+        self.game = game
         self.options = options
         self.rng = np.random.default_rng(seed)
         self._uniforms: list[float] = []
         self._ui = 0
+        self.T, self.P = game.horizon, game.penalty
+        self.moves, self.detect = game.moves, game.detect
+        reward = game.reward
+        self.advance, self.value = reward.advance, reward.value
+        self.can_hit = _can_hit(game)
+        prune = options.prune
+        self._backup = "backup" in prune
+        self._window = "window" in prune
+        self._sibling = "sibling" in prune
+        self._reach = "reach" in prune
+        self._evasion = "evasion" in prune
         self._table: dict[tuple, Node] | None = {} if options.transpositions else None
-        self.nodes = 0  # nodes created, root excluded
+        self.nodes = 0
         self.iterations = 0
         self.rollouts = 0
-        self.eps = 1e-9
-        self.root = self._new_node(0, True, tables.agent_start, tables.guard_start, tables.seen0)
+        s0 = game.initial_state()
+        self.eps = 0.0
+        self.root = self._new_node(0, AGENT, s0.agent, s0.guard, s0.token)
         self.nodes = 0
-        scale = max(1.0, abs(self.root.lo), abs(self.root.hi))
-        self.eps = 1e-9 * scale
-        spread = self.root.hi - self.root.lo
+        self.eps = 1e-9 * max(1.0, abs(self.root.lo), abs(self.root.hi))
+        spread = self.root.hi - self.root.lo if math.isfinite(self.root.hi - self.root.lo) else 1.0
         self.c = options.c if options.c is not None else options.c_scale * max(spread, 1e-9)
-        self._backup = "backup" in options.prune
-        self._window = "window" in options.prune
-        self._sibling = "sibling" in options.prune
 
     # ----------------------------------------------------------------- randomness
     def _refill(self) -> None:
@@ -151,14 +178,14 @@ class SearchTree:
         return u
 
     # ----------------------------------------------------------------- nodes and bounds
-    def _new_node(self, t: int, agent_turn: bool, a: int, g: int, seen: int) -> Node:
+    def _new_node(self, t: int, turn: int, a: int, g: int, token: Hashable) -> Node:
         table = self._table
         if table is not None:
-            key = (t, agent_turn, a, g, seen)
+            key = (t, turn, a, g, token)
             node = table.get(key)
             if node is not None:
                 return node
-        node = Node(t, agent_turn, a, g, seen)
+        node = Node(t, turn, a, g, token)
         self._static_bounds(node)
         self.nodes += 1
         if table is not None:
@@ -167,67 +194,57 @@ class SearchTree:
 
     def _static_bounds(self, node: Node) -> None:
         """Admissible interval of a fresh node; exact when it lies within the solved tail."""
-        tb = self.tables
-        T, P = tb.horizon, tb.penalty
-        k = T - node.t  # agent moves still to come after this node's own ply
-        area = tb.area
-        if node.agent_turn:
+        k = self.T - node.t  # agent moves still to come (the pending one at GUARD turns)
+        value, P = self.value, self.P
+        if node.turn == AGENT:
             if k == 0:
-                node.lo = node.hi = area(node.seen)
+                node.lo = node.hi = value(node.token)
                 return
             if k == 1 and self.options.tail >= 2:
-                can_hit = tb.can_hit[node.g]
-                best = -math.inf
-                for b in tb.agent_moves[node.a]:
-                    v = area(node.seen | tb.vis[b]) - (P if (can_hit >> b) & 1 else 0.0)
-                    if v > best:
-                        best = v
-                node.lo = node.hi = best
+                can_hit, advance, token = self.can_hit[node.g], self.advance, node.token
+                node.lo = node.hi = max(
+                    value(advance(token, b)) - (P if (can_hit >> b) & 1 else 0.0)
+                    for b in self.moves[node.a]
+                )
                 return
-            node.hi = area(node.seen | tb.reach(k)[node.a])
-            node.lo = area(node.seen) - P * k
-        else:
-            if k == 0 and self.options.tail >= 1:
-                hit = (tb.can_hit[node.g] >> node.a) & 1
-                node.lo = node.hi = area(node.seen) - (P if hit else 0.0)
-                return
-            node.hi = area(node.seen | tb.reach(k)[node.a])
-            node.lo = area(node.seen) - P * (k + 1)
+        elif k == 1 and self.options.tail >= 1:
+            hit = (self.can_hit[node.g] >> node.a) & 1
+            node.lo = node.hi = value(node.token) - (P if hit else 0.0)
+            return
+        state = State(node.t, node.turn, node.a, node.g, node.token, 0)
+        node.lo, node.hi = self.game.bounds(state, tight=self._reach, evasion=self._evasion)
 
     def _expand(self, node: Node) -> None:
-        tb = self.tables
         kids: list[Node] = []
         pens: list[float] = []
-        if node.agent_turn:
-            vis = tb.vis
-            for b in tb.agent_moves[node.a]:
-                kids.append(self._new_node(node.t + 1, False, b, node.g, node.seen | vis[b]))
+        if node.turn == AGENT:
+            advance, token, g, t = self.advance, node.token, node.g, node.t
+            for b in self.moves[node.a]:
+                kids.append(self._new_node(t, GUARD, b, g, advance(token, b)))
                 pens.append(0.0)
         else:
-            detect, a, P = tb.detect, node.a, tb.penalty
-            for h in tb.guard_moves[node.g]:
-                kids.append(self._new_node(node.t, True, a, h, node.seen))
-                pens.append(P if (detect[h] >> a) & 1 else 0.0)
-        order = self._order(node.agent_turn, kids, pens)
+            detect, a, P, token, t = self.detect, node.a, self.P, node.token, node.t + 1
+            for h in self.moves[node.g]:
+                kids.append(self._new_node(t, AGENT, a, h, token))
+                pens.append(P if detect[h][a] else 0.0)
+        order = self._order(node.turn == AGENT, kids, pens)
         node.kids = [kids[i] for i in order]
         node.pens = [pens[i] for i in order]
 
     def _order(self, agent_turn: bool, kids: list[Node], pens: list[float]) -> list[int]:
-        noise = self.rng.random(len(kids))
+        index = list(range(len(kids)))
         if self.options.order == "random":
-            return [int(i) for i in np.argsort(noise)]
+            index = [int(i) for i in self.rng.permutation(len(kids))]
+        if not self.options.ordering:
+            return index
         if agent_turn:  # most optimistic first, then the better worst case
-            keys = [(-(k.hi - p), -(k.lo - p), r)
-                    for k, p, r in zip(kids, pens, noise, strict=True)]
-        else:
-            keys = [((k.lo - p), (k.hi - p), r)
-                    for k, p, r in zip(kids, pens, noise, strict=True)]
-        return sorted(range(len(kids)), key=keys.__getitem__)
+            return sorted(index, key=lambda i: (pens[i] - kids[i].hi, pens[i] - kids[i].lo))
+        return sorted(index, key=lambda i: (kids[i].lo - pens[i], kids[i].hi - pens[i]))
 
     def _refresh(self, node: Node) -> None:
         """Back up the children's intervals into ``node`` (only ever tightens it)."""
         kids, pens = node.kids, node.pens
-        if node.agent_turn:
+        if node.turn == AGENT:
             lo = max(k.lo - p for k, p in zip(kids, pens, strict=True))
             hi = max(k.hi - p for k, p in zip(kids, pens, strict=True))
         else:
@@ -248,8 +265,7 @@ class SearchTree:
         node = self.root
         path = [node]
         pens = [0.0]  # pens[i]: detection penalty on the edge path[i-1] -> path[i]
-        alpha, beta = -math.inf, math.inf  # window, relative to the current node
-        eps = self.eps
+        alpha, beta = -math.inf, math.inf  # ancestors' window, relative to the current node
         while True:
             if self.proven(node):
                 value = node.lo
@@ -261,10 +277,10 @@ class SearchTree:
                     if self.proven(node):
                         value = node.lo
                         break
-            child, pen = self._select(node, alpha, beta, eps)
+            child, pen = self._select(node, alpha, beta)
             if child is None:
                 # Every child is settled or outside the window: back the bounds up; if that
-                # proves the node, it counts as an evaluation, else the ancestors now exclude it.
+                # proves the node it counts as an evaluation, else the ancestors now exclude it.
                 for done in reversed(path):
                     if done.kids is not None:
                         self._refresh(done)
@@ -273,7 +289,7 @@ class SearchTree:
                 value = node.lo
                 break
             if self._window:
-                if node.agent_turn:
+                if node.turn == AGENT:
                     alpha = max(alpha, node.lo)
                 else:
                     beta = min(beta, node.hi)
@@ -286,10 +302,12 @@ class SearchTree:
                 break
         self._backprop(path, pens, value)
 
-    def _select(self, node: Node, alpha: float, beta: float, eps: float):
+    def _select(self, node: Node, alpha: float, beta: float) -> tuple[Node | None, float]:
         kids, pens = node.kids, node.pens
-        agent_turn = node.agent_turn
-        # The exclusion threshold: the node's own interval (siblings) and/or the ancestors' window.
+        agent_turn = node.turn == AGENT
+        eps = self.eps
+        # Exclusion threshold: the siblings' worst cases (Theorems 1-2) and the ancestors' window.
+        pruning = self._sibling or self._backup or self._window
         if agent_turn:
             cut = -math.inf
             if self._sibling or self._backup:
@@ -302,9 +320,8 @@ class SearchTree:
                 cut = min(k.hi - p for k, p in zip(kids, pens, strict=True))
             if self._window and beta < cut:
                 cut = beta
-        pruning = self._sibling or self._backup or self._window
-        log_n = math.log(node.n) if node.n > 1 else 0.0
-        c2 = self.c * self.c * 2.0 * log_n
+        c2 = 2.0 * self.c * self.c * (math.log(node.n) if node.n > 1 else 0.0)
+        clip = self._backup
         best, best_pen, best_score = None, 0.0, -math.inf
         for k, p in zip(kids, pens, strict=True):
             if pruning:
@@ -315,9 +332,9 @@ class SearchTree:
                     continue
             if k.n == 0:
                 return k, p
-            mean = (k.mean() if self._backup else k.w / k.n) - p
+            mean = (k.mean() if clip else k.w / k.n) - p
             bonus = math.sqrt(c2 / k.n)
-            score = mean + bonus if agent_turn else -(mean - bonus)
+            score = mean + bonus if agent_turn else bonus - mean
             if score > best_score:
                 best, best_pen, best_score = k, p, score
         return best, best_pen
@@ -336,61 +353,72 @@ class SearchTree:
     def _rollout(self, node: Node) -> float:
         """Play to the horizon from ``node``; return the future-relative value."""
         self.rollouts += 1
-        tb = self.tables
-        T, P = tb.horizon, tb.penalty
-        amoves, gmoves, vis, detect = tb.agent_moves, tb.guard_moves, tb.vis, tb.detect
+        if self.options.rollout == "greedy":
+            return self._greedy_rollout(node)
+        T = self.T
+        moves, detect, advance = self.moves, self.detect, self.advance
         if self._ui + 2 * T + 2 > len(self._uniforms):
             self._refill()
         u, i = self._uniforms, self._ui
-        t, a, g, seen = node.t, node.a, node.g, node.seen
+        t, a, g, token = node.t, node.a, node.g, node.token
         hits = 0
-        if self.options.rollout == "random":
-            if not node.agent_turn:
-                moves = gmoves[g]
-                g = moves[int(u[i] * len(moves))]
-                i += 1
-                hits += (detect[g] >> a) & 1
-            while t < T:
-                moves = amoves[a]
-                a = moves[int(u[i] * len(moves))]
-                seen |= vis[a]
-                moves = gmoves[g]
-                g = moves[int(u[i + 1] * len(moves))]
-                i += 2
-                hits += (detect[g] >> a) & 1
-                t += 1
-            self._ui = i
-            return tb.area(seen) - P * hits
-        return self._greedy_rollout(node)
+        if node.turn == GUARD:
+            m = moves[g]
+            g = m[int(u[i] * len(m))]
+            i += 1
+            hits += detect[g][a]
+            t += 1
+        while t < T:
+            m = moves[a]
+            a = m[int(u[i] * len(m))]
+            token = advance(token, a)
+            m = moves[g]
+            g = m[int(u[i + 1] * len(m))]
+            i += 2
+            hits += detect[g][a]
+            t += 1
+        self._ui = i
+        return self.value(token) - self.P * hits
 
     def _greedy_rollout(self, node: Node) -> float:
-        tb = self.tables
-        T, P, eps = tb.horizon, tb.penalty, self.options.epsilon
-        amoves, gmoves, vis, detect, can_hit = (
-            tb.agent_moves, tb.guard_moves, tb.vis, tb.detect, tb.can_hit)
+        T, P, eps = self.T, self.P, self.options.epsilon
+        moves, detect, advance, can_hit = self.moves, self.detect, self.advance, self.can_hit
         uniform = self._uniform
-        t, a, g, seen = node.t, node.a, node.g, node.seen
+        t, a, g, token = node.t, node.a, node.g, node.token
         hits = 0
-        guard_first = not node.agent_turn
+        guard_turn = node.turn == GUARD
         while True:
-            if guard_first:
-                moves = gmoves[g]
+            if guard_turn:
+                m = moves[g]
                 if uniform() >= eps:
-                    hitting = [h for h in moves if (detect[h] >> a) & 1]
+                    hitting = [h for h in m if detect[h][a]]
                     if hitting:
-                        moves = hitting
-                g = moves[int(uniform() * len(moves))]
-                hits += (detect[g] >> a) & 1
+                        m = hitting
+                g = m[int(uniform() * len(m))]
+                hits += detect[g][a]
+                t += 1
             if t >= T:
                 break
-            moves = amoves[a]
+            m = moves[a]
             if uniform() >= eps:
                 danger = can_hit[g] if P > 0 else 0
-                safe = [b for b in moves if not (danger >> b) & 1] or list(moves)
-                fresh = [b for b in safe if vis[b] & ~seen]
-                moves = fresh or safe
-            a = moves[int(uniform() * len(moves))]
-            seen |= vis[a]
-            t += 1
-            guard_first = True
-        return tb.area(seen) - P * hits
+                safe = [b for b in m if not (danger >> b) & 1] or m
+                fresh = [b for b in safe if advance(token, b) != token]
+                m = fresh or safe
+            a = m[int(uniform() * len(m))]
+            token = advance(token, a)
+            guard_turn = True
+        return self.value(token) - P * hits
+
+
+def _can_hit(game: Any) -> list[int]:
+    """``can_hit[g]``: bit set of agent nodes some guard move from g detects (one-ply lookahead)."""
+    packed = np.packbits(np.asarray(game.detect_matrix, dtype=bool), axis=1, bitorder="little")
+    rows = [int.from_bytes(row.tobytes(), "little") for row in packed]
+    out = []
+    for g in range(game.n):
+        bits = 0
+        for h in game.moves[g]:
+            bits |= rows[h]
+        out.append(bits)
+    return out

@@ -133,7 +133,8 @@ class MinimaxSolver(Solver):
             a_lo, a_hi = alpha, beta
             best, best_pv = -INF, ()
             Gk = G[k]
-            if ORD:
+            if ORD and k >= 3:
+                # deep subtree: create every child now and order by its upper bound
                 kids = []
                 floor = -INF
                 for a2 in ordered(moves[a]):
@@ -150,9 +151,13 @@ class MinimaxSolver(Solver):
                     kids.append((upper, a2, tok2, v2))
                 kids.sort(key=_first, reverse=True)
             else:
+                # shallow subtree: create children lazily, least-exposed first (table lookups)
                 kids = None
                 floor = -INF
-            for item in kids if kids is not None else ordered(moves[a]):
+                options = ordered(moves[a])
+                if ORD:
+                    options = sorted(options, key=lambda x: Gk[x][g])
+            for item in kids if kids is not None else options:
                 if kids is None:
                     a2 = item
                     count += 1

@@ -1,0 +1,85 @@
+"""Small random games, for tests, benchmarks and examples (every choice takes a seed).
+
+``random_graph_game``: a random connected geometric graph whose "visibility polygons" are random
+boxes and whose detection table is random: geometry-free, so solvers are exercised on patterns
+no floor plan would produce. ``grid_game``: a real ASCII floor plan with exact visibility.
+"""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+from shapely.geometry import box
+
+from .core import StealthGame
+
+
+def random_graph_game(
+    seed: int,
+    n: int = 7,
+    horizon: int = 3,
+    penalty: float | None = None,
+    extra_edges: int = 3,
+    allow_stay: bool = True,
+    detect_density: float = 0.3,
+) -> StealthGame:
+    """A random tree plus ``extra_edges`` chords on ``n`` nodes; boxes as visibility regions."""
+    rng = np.random.default_rng(seed)
+    graph = nx.Graph()
+    for v in range(n):
+        graph.add_node(v, pos=(float(rng.uniform(0, 10)), float(rng.uniform(0, 10))))
+        if v:
+            graph.add_edge(v, int(rng.integers(v)))
+    for _ in range(extra_edges):
+        u, v = (int(x) for x in rng.integers(n, size=2))
+        if u != v:
+            graph.add_edge(u, v)
+    polys = []
+    for _ in range(n):
+        x0, x1 = sorted(rng.uniform(0, 10, 2))
+        y0, y1 = sorted(rng.uniform(0, 10, 2))
+        polys.append(box(x0, y0, x1 + 0.1, y1 + 0.1))
+    det = rng.random((n, n)) < detect_density
+    det = det | det.T
+    if penalty is None:
+        penalty = float(rng.integers(0, 51))
+    agent, guard = (int(x) for x in rng.integers(n, size=2))
+    return StealthGame(graph, det, agent, guard, horizon, penalty, visibility=polys,
+                       allow_stay=allow_stay)
+
+
+def grid_graph_of(plan) -> nx.Graph:
+    """4-neighbour graph of the free cells of a grid plan (centres as ``pos``)."""
+    grid = plan.grid
+    h, w = grid.shape
+    s = plan.cell_size
+    ox, oy = plan.origin
+    graph = nx.Graph()
+    index: dict[tuple[int, int], int] = {}
+    for r in range(h):
+        for c in range(w):
+            if grid[r, c]:
+                index[r, c] = len(index)
+                graph.add_node(index[r, c], pos=(ox + (c + 0.5) * s, oy + (h - r - 0.5) * s))
+    for (r, c), i in index.items():
+        for dr, dc in ((0, 1), (1, 0)):
+            j = index.get((r + dr, c + dc))
+            if j is not None:
+                graph.add_edge(i, j)
+    return graph
+
+
+def grid_game(
+    text: str, agent, guard, horizon: int, penalty: float, **options
+) -> StealthGame:
+    """A game on an ASCII grid plan (``#`` blocked), nodes at free-cell centres."""
+    from ..loaders.grid_text import plan_from_ascii
+
+    plan = plan_from_ascii(text)
+    try:
+        from ..roadmaps import build_roadmap
+
+        graph = build_roadmap(plan, "grid")
+    except (ImportError, ModuleNotFoundError):
+        graph = grid_graph_of(plan)
+    return StealthGame.from_plan(plan, graph, agent, guard, horizon, penalty, **options)

@@ -1,0 +1,230 @@
+"""Monte-Carlo tree search as a solver: same interface and result as the exact solvers.
+
+``MCTSSolver(game, iterations=2000, c=None, seed=0, prune=None, ...).solve(termination)`` or
+``solve(game, method="mcts", iterations=..., seed=..., max_seconds=...)``. The search itself is in
+:mod:`roadmap_stealth.search.mcts_tree`; this module turns the tree into a
+:class:`~roadmap_stealth.search.result.SolveResult`:
+
+* the recommended first move (what a user should execute): a child proven best when there is
+  one, else the most visited child among those not excluded by the bounds;
+* ``value``: the search's *estimate* of the game value (exact when ``optimal``, i.e. when the
+  root's proven interval has closed); ``stats["value_lower"]``/``["value_upper"]``: the proven
+  interval; ``stats["iterations"]``: iterations done;
+* ``agent_path``/``guard_path``: the principal variation down the tree (best child at each level),
+  completed past the tree's frontier by a one-ply greedy playout;
+* ``policy``: the agent's recommended second move for each guard reply to the first move.
+
+``nodes`` counts every tree node created, root excluded; with transpositions a node reached
+again by another path is not created again.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any
+
+from ..errors import SolverError
+from ..game import AGENT
+from .base import Solver, build_result
+from .mcts_tree import RULES, MCTSOptions, Node, SearchTree
+from .termination import Termination
+
+#: Iterations run when neither ``iterations`` nor a termination budget is given.
+DEFAULT_ITERATIONS = 10_000
+#: Iterations between two polls of the termination condition.
+CHECK_EVERY = 64
+PRESETS = ("default", "paper", "uct")
+
+__all__ = ["DEFAULT_ITERATIONS", "MCTSOptions", "MCTSSolver", "RULES", "SearchTree"]
+
+
+class MCTSSolver(Solver):
+    """Monte-Carlo tree search (the paper's Algorithms 2-4 and switchable improvements).
+
+    ``preset``: ``default`` (every improvement), ``paper`` (the paper's plain version) or ``uct``
+    (no pruning); any option given explicitly overrides the preset. ``prune``: rule names from
+    :data:`RULES`. ``iterations``: stop after this many iterations (the search also stops early
+    once the root's value is proven).
+    """
+
+    name = "mcts"
+    rules = RULES
+    default_rules = RULES
+
+    def __init__(
+        self,
+        game: Any,
+        *,
+        prune: Any = None,
+        order: str | None = None,
+        seed: int | None = None,
+        policy: bool = True,
+        iterations: int | None = None,
+        c: float | None = None,
+        preset: str = "default",
+        **options: Any,
+    ) -> None:
+        if preset not in PRESETS:
+            raise SolverError(f"mcts: unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
+        base = {"default": MCTSOptions(), "paper": MCTSOptions.paper(),
+                "uct": MCTSOptions.uct()}[preset]
+        fields = {f.name for f in dataclasses.fields(MCTSOptions)} - {"prune", "order", "c"}
+        unknown = set(options) - fields
+        if unknown:
+            raise SolverError(f"mcts: unknown option(s) {', '.join(sorted(unknown))}")
+        self.default_rules = tuple(r for r in RULES if r in base.prune)
+        super().__init__(game, prune=prune, seed=seed, policy=policy)
+        if iterations is not None and (
+            isinstance(iterations, bool) or int(iterations) != iterations or iterations < 1
+        ):
+            raise SolverError(f"mcts: iterations must be a positive integer, got {iterations!r}")
+        changes = {k: v for k, v in options.items() if v is not None}
+        if order is not None:
+            changes["order"] = order
+        if c is not None:
+            changes["c"] = c
+        self.options = dataclasses.replace(base, prune=frozenset(self.prune), **changes)
+        self.order = self.options.order
+        self.iterations = None if iterations is None else int(iterations)
+        self.tree: SearchTree | None = None
+
+    def solve(self, termination: Termination | None = None) -> Any:
+        term = termination or Termination()
+        t0 = time.perf_counter()
+        budget = self.iterations
+        if budget is None and term.unlimited:
+            budget = DEFAULT_ITERATIONS
+        tree = self.tree = SearchTree(self.game, self.options, self.seed)
+        interrupted = False
+        try:
+            while budget is None or tree.iterations < budget:
+                if tree.proven(tree.root):
+                    break
+                tree.iterate()
+                if tree.iterations % CHECK_EVERY == 0 and term.should_stop(tree.nodes):
+                    break
+        except KeyboardInterrupt:
+            interrupted = True
+        return self._result(tree, time.perf_counter() - t0, interrupted)
+
+    # ----------------------------------------------------------------- reading the tree
+    def _result(self, tree: SearchTree, seconds: float, interrupted: bool) -> Any:
+        root = tree.root
+        optimal = tree.proven(root) and not interrupted
+        first = best_child(tree, root)
+        if optimal:
+            value = root.lo
+        elif first is not None:
+            value = min(max(first[0].mean() - first[1], root.lo), root.hi)
+        else:
+            value = root.mean()
+        pv = principal_variation(tree)
+        policy = second_moves(tree, first[0] if first else None) if self.want_policy else {}
+        stats = {
+            "iterations": tree.iterations,
+            "rollouts": tree.rollouts,
+            "value_estimate": value,
+            "value_lower": root.lo,
+            "value_upper": root.hi,
+            "c": tree.c,
+            "first_move": self.game.node_ids[pv[0]],
+            "move_proven": first is not None and _decided(tree, root, first[0]),
+            "root_children": [
+                {"move": self.game.node_ids[k.a], "visits": k.n, "mean": k.mean(),
+                 "lower": k.lo, "upper": k.hi}
+                for k in root.kids or ()
+            ],
+            "options": {
+                "transpositions": self.options.transpositions, "tail": self.options.tail,
+                "rollout": self.options.rollout, "epsilon": self.options.epsilon,
+                "order": self.options.order, "ordering": self.options.ordering,
+            },
+        }
+        return build_result(self.game, value, pv, tree.nodes, seconds, optimal, self.name,
+                            self.prune, policy, interrupted, stats)
+
+
+def _decided(tree: SearchTree, node: Node, kid: Node) -> bool:
+    """``kid`` is proven at least as good, for the mover, as every sibling."""
+    eps = tree.eps
+    i = node.kids.index(kid)
+    p = node.pens[i]
+    for j, (k, q) in enumerate(zip(node.kids, node.pens, strict=True)):
+        if j == i:
+            continue
+        if node.turn == AGENT and k.hi - q > kid.lo - p + eps:
+            return False
+        if node.turn != AGENT and k.lo - q < kid.hi - p - eps:
+            return False
+    return True
+
+
+def best_child(tree: SearchTree, node: Node) -> tuple[Node, float] | None:
+    """The mover's recommended child: proven best if one is, else the most visited among the
+    children the bounds do not exclude (ties: the better clipped mean)."""
+    if not node.kids:
+        return None
+    pairs = list(zip(node.kids, node.pens, strict=True))
+    eps = tree.eps
+    if node.turn == AGENT:
+        cut = max(k.lo - p for k, p in pairs)
+        live = [(k, p) for k, p in pairs if k.hi - p > cut + eps or k.lo - p >= cut - eps]
+        sign = 1.0
+    else:
+        cut = min(k.hi - p for k, p in pairs)
+        live = [(k, p) for k, p in pairs if k.lo - p < cut - eps or k.hi - p <= cut + eps]
+        sign = -1.0
+    for k, p in live:
+        if _decided(tree, node, k):
+            return k, p
+    return max(live, key=lambda kp: (kp[0].n, sign * (kp[0].mean() - kp[1])))
+
+
+def greedy_move(tree: SearchTree, turn: int, a: int, g: int, token: Any) -> int:
+    """One-ply greedy completion past the tree: the agent maximises reward minus the penalty of
+    an immediate detection; the guard detects when it can, else keeps to its first move."""
+    if turn == AGENT:
+        hit = tree.can_hit[g]
+        return max(tree.moves[a], key=lambda b: tree.value(tree.advance(token, b))
+                   - (tree.P if (hit >> b) & 1 else 0.0))
+    for h in tree.moves[g]:
+        if tree.detect[h][a]:
+            return h
+    return tree.moves[g][0]
+
+
+def principal_variation(tree: SearchTree) -> tuple[int, ...]:
+    """(a1, g1, ..., aT, gT): best children down the tree, then the greedy completion."""
+    node: Node | None = tree.root
+    t, turn, a, g, token = 0, AGENT, tree.root.a, tree.root.g, tree.root.token
+    pv: list[int] = []
+    while t < tree.T:
+        step = best_child(tree, node) if node is not None else None
+        if step is not None:
+            node = step[0]
+            move = node.a if turn == AGENT else node.g
+        else:
+            node = None
+            move = greedy_move(tree, turn, a, g, token)
+        pv.append(move)
+        if turn == AGENT:
+            a, token = move, tree.advance(token, move)
+            turn = 1 - AGENT
+        else:
+            g, t, turn = move, t + 1, AGENT
+    return tuple(pv)
+
+
+def second_moves(tree: SearchTree, first: Node | None) -> dict[int, int]:
+    """Agent's recommended move at step 2 for each guard move at step 1 (empty when T = 1)."""
+    if first is None or tree.T < 2:
+        return {}
+    out: dict[int, int] = {}
+    kids = first.kids or []
+    by_guard = {k.g: k for k in kids}
+    for h in tree.moves[first.g]:
+        node = by_guard.get(h)
+        step = best_child(tree, node) if node is not None else None
+        out[h] = step[0].a if step else greedy_move(tree, AGENT, first.a, h, first.token)
+    return out

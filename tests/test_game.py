@@ -1,0 +1,201 @@
+"""The game: exact seen areas from the arrangement, semantics, bounds, rewards, input errors."""
+
+import math
+
+import networkx as nx
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from shapely.geometry import Polygon, box
+
+from roadmap_stealth.errors import GameError
+from roadmap_stealth.game import StealthGame, build_arrangement
+from roadmap_stealth.game.instances import grid_game, random_graph_game
+from roadmap_stealth.game.rewards import GoalReward
+
+ROOM = """\
+......
+.##...
+......
+...#..
+"""
+
+
+def _random_polygon(rng) -> Polygon:
+    """A random star-shaped polygon (possibly unioned with a box), like a visibility polygon."""
+    cx, cy = rng.uniform(2, 8, 2)
+    k = int(rng.integers(3, 9))
+    angles = np.sort(rng.uniform(0, 2 * math.pi, k))
+    radii = rng.uniform(0.5, 4, k)
+    poly = Polygon(np.c_[cx + radii * np.cos(angles), cy + radii * np.sin(angles)])
+    poly = shapely.make_valid(poly)
+    if rng.random() < 0.5:
+        x0, y0 = rng.uniform(0, 8, 2)
+        poly = shapely.union(poly, box(x0, y0, x0 + rng.uniform(0.2, 3), y0 + 2))
+    return shapely.union_all([g for g in shapely.get_parts(poly) if g.area > 0])
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10**6), st.integers(1, 12))
+def test_arrangement_area_matches_shapely_union(seed, count):
+    rng = np.random.default_rng(seed)
+    polys = [_random_polygon(rng) for _ in range(count)]
+    arr = build_arrangement(polys)
+    for _ in range(5):
+        subset = [i for i in range(count) if rng.random() < 0.5] or [0]
+        exact = shapely.union_all([polys[i] for i in subset]).area
+        got = arr.area(arr.union_bits(subset))
+        assert got == pytest.approx(exact, rel=1e-9, abs=1e-12)
+        assert arr.area_upper(arr.union_bits(subset)) >= got
+
+
+def test_arrangement_on_real_visibility_polygons():
+    game = grid_game(ROOM, (0.5, 0.5), (5.5, 3.5), 2, 1.0)
+    rng = np.random.default_rng(3)
+    reach = game.agent_reachable
+    for _ in range(10):
+        subset = [v for v in reach if rng.random() < 0.5] or [reach[0]]
+        exact = shapely.union_all([game.polygons[v] for v in subset]).area
+        assert game.seen_area(subset) == pytest.approx(exact, rel=1e-9)
+
+
+def test_missing_polygons_and_empty_input():
+    arr = build_arrangement([None, box(0, 0, 1, 1), None])
+    assert arr.node_bits[0] == 0 and arr.area(arr.node_bits[1]) == pytest.approx(1.0)
+    assert build_arrangement([]).n_regions == 0
+
+
+def _brute_value(game, state):
+    if game.is_terminal(state):
+        return game.returns(state)
+    vals = [_brute_value(game, game.apply(state, m)) for m in game.legal_moves(state)]
+    return max(vals) if game.current_player(state) == 0 else min(vals)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 10**6), st.integers(1, 3), st.booleans(), st.booleans())
+def test_bounds_are_admissible(seed, horizon, tight, evasion):
+    """bounds(state) brackets the true minimax value at every state along random plays."""
+    game = random_graph_game(seed, n=6, horizon=horizon)
+    rng = np.random.default_rng(seed)
+    state = game.initial_state()
+    while not game.is_terminal(state):
+        lo, hi = game.bounds(state, tight=tight, evasion=evasion)
+        true = _brute_value(game, state)
+        assert lo <= true + 1e-9 and true <= hi + 1e-9
+        moves = game.legal_moves(state)
+        state = game.apply(state, moves[int(rng.integers(len(moves)))])
+
+
+def test_forced_detections_match_brute_force_hide_and_seek():
+    game = random_graph_game(5, n=6, horizon=3, detect_density=0.4)
+
+    def hide(k, a, g):  # agent to move, minimises detections; guard maximises
+        if k == 0:
+            return 0
+        return min(max(game.detect[g2][a2] + hide(k - 1, a2, g2) for g2 in game.moves[g])
+                   for a2 in game.moves[a])
+
+    for k in range(4):
+        for a in range(game.n):
+            for g in range(game.n):
+                assert game.forced_detections(k, a, g, 0) == hide(k, a, g)
+
+
+def test_step_semantics_detection_after_guard_move():
+    graph = nx.path_graph(3)
+    det = np.zeros((3, 3), bool)  # only same-node detection
+    cells = [box(i, 0, i + 1, 1) for i in range(3)]
+    game = StealthGame(graph, det, 0, 2, 2, 10.0, visibility=cells)
+    # agent 0 -> 1, guard 2 -> 1: detected at step 1; then agent stays 1, guard 1: detected again
+    value, dets = game.play_value([0, 1, 1], [2, 1, 1])
+    assert dets == 2 and value == pytest.approx(2.0 - 20.0)
+    # at t = 0 the guard may share the start node: not counted
+    game2 = StealthGame(graph, det, 1, 1, 1, 10.0, visibility=cells)
+    assert game2.play_value([1, 0], [1, 2]) == (pytest.approx(2.0), 0)
+
+
+def test_no_stay_option_removes_self_moves():
+    game = random_graph_game(1, n=5, allow_stay=False)
+    assert all(v not in game.moves[v] for v in range(game.n))
+    game = random_graph_game(1, n=5)
+    assert all(game.moves[v][0] == v for v in range(game.n))
+
+
+def test_from_plan_snaps_and_reports():
+    game = grid_game(ROOM, (0.6, 0.4), (5.4, 3.6), 2, 3.0)
+    assert game.snaps["agent"].distance == pytest.approx(math.hypot(0.1, 0.1))
+    assert game.positions[game.agent_start] == (0.5, 0.5)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"agent": (1.5, 2.5)}, "outside the free space"),
+        ({"horizon": 0}, "at least 1"),
+        ({"penalty": -1}, ">= 0"),
+        ({"penalty": math.nan}, "finite"),
+        ({"agent": (0.5, 0.5), "snap_tolerance": 0.01, "guard": (5.2, 3.2)}, "snap tolerance"),
+        ({"agent_range": -2.0}, "positive"),
+    ],
+)
+def test_from_plan_rejects_bad_input(kwargs, message):
+    args = {"agent": (0.5, 0.5), "guard": (5.5, 3.5), "horizon": 2, "penalty": 1.0}
+    args.update(kwargs)
+    with pytest.raises(GameError, match=message):
+        grid_game(ROOM, args.pop("agent"), args.pop("guard"), args.pop("horizon"),
+                  args.pop("penalty"), **args)
+
+
+def test_disconnected_starts_are_refused():
+    from roadmap_stealth.game.instances import grid_graph_of
+    from roadmap_stealth.loaders.grid_text import plan_from_ascii
+
+    plan = plan_from_ascii("..#..\n..#..\n")
+    graph = grid_graph_of(plan)
+    with pytest.raises(GameError, match="different connected components"):
+        StealthGame.from_plan(plan, graph, (0.5, 0.5), (4.5, 0.5), 2, 1.0)
+    game = StealthGame.from_plan(plan, graph, (0.5, 0.5), (4.5, 0.5), 2, 1.0,
+                                 allow_disconnected=True)
+    assert game.n == 8
+
+
+def test_goal_reward_grows_towards_goal_and_bounds_hold():
+    graph = nx.path_graph(5)
+    for v in graph:
+        graph.nodes[v]["pos"] = (float(v), 0.0)
+    reward = GoalReward([4.0, 3.0, 2.0, 1.0, 0.0], weight=10.0)
+    game = StealthGame(graph, np.zeros((5, 5), bool), 0, 4, 3, 0.0, reward=reward)
+    assert reward.value(reward.initial(0)) == 0.0
+    assert reward.value(reward.advance(reward.initial(0), 4)) == 10.0
+    state = game.initial_state()
+    lo, hi = game.bounds(state)
+    assert lo <= _brute_value(game, state) <= hi
+    assert _brute_value(game, state) == pytest.approx(7.5)  # 3 steps reach node 3 (d = 1)
+
+
+def test_user_reward_model_is_accepted_and_bad_one_refused():
+    class Steps:  # reward: number of distinct nodes visited
+        def initial(self, node):
+            return frozenset([node])
+
+        def advance(self, token, node):
+            return token | {node}
+
+        def value(self, token):
+            return float(len(token))
+
+        def gain_bound(self, token, node, steps, tight=True):
+            return float(steps)
+
+        def transfer_bound(self, src, dst):
+            return float(len(dst - src))
+
+    graph = nx.cycle_graph(4)
+    game = StealthGame(graph, np.zeros((4, 4), bool), 0, 2, 2, 5.0, reward=Steps())
+    # the guard waits opposite: moving towards it is caught, so the agent stays (1 node)
+    assert _brute_value(game, game.initial_state()) == pytest.approx(1.0)
+    with pytest.raises(GameError, match="no initial"):
+        StealthGame(graph, np.zeros((4, 4), bool), 0, 2, 2, 5.0, reward=object())

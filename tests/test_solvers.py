@@ -1,0 +1,221 @@
+"""Every solver and pruning combination against the brute-force tree (differential tests)."""
+
+import itertools
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from roadmap_stealth.errors import SolverError
+from roadmap_stealth.game.instances import random_graph_game
+from roadmap_stealth.search import RULES, Termination, bruteforce_nodes, solve, solver_class
+from roadmap_stealth.search.base import guard_best_response
+
+TOL = 1e-9
+
+
+def _close(a, b):
+    return abs(a - b) <= TOL * max(1.0, abs(b))
+
+
+def _instance(seed, horizon, stay=True):
+    # keep the brute-force tree small: fewer nodes and chords for long horizons
+    n = 7 if horizon <= 2 else 6 if horizon == 3 else 5
+    return random_graph_game(seed, n=n, horizon=horizon, extra_edges=3 if horizon < 4 else 1,
+                             allow_stay=stay)
+
+
+instances = st.tuples(st.integers(0, 10**6), st.integers(1, 4), st.booleans())
+
+
+def _check_answer(game, result, reference):
+    assert _close(result.value, reference.value), (result.method, result.prune)
+    assert result.optimal
+    # the principal variation is a real play worth the value
+    value, detections = game.play_value(result.agent_path, result.guard_path)
+    assert _close(value, result.value)
+    assert detections == result.detections
+    assert len(result.agent_path) == game.horizon + 1 == len(result.guard_path)
+
+
+@settings(max_examples=120, deadline=None)
+@given(instances)
+def test_all_solvers_match_bruteforce_and_counts_fall(inst):
+    seed, horizon, stay = inst
+    game = _instance(seed, horizon, stay)
+    ref = solve(game, "bruteforce")
+    assert ref.nodes == bruteforce_nodes(game)
+    ab = solve(game, "alphabeta")
+    mm = solve(game, "minimax")
+    for result in (ab, mm):
+        _check_answer(game, result, ref)
+    assert ref.nodes >= ab.nodes >= mm.nodes
+
+
+@settings(max_examples=100, deadline=None)
+@given(instances, st.sets(st.sampled_from(RULES)), st.sampled_from(["given", "random"]))
+def test_any_rule_combination_matches_bruteforce(inst, rules, order):
+    seed, horizon, stay = inst
+    game = _instance(seed, horizon, stay)
+    ref = solve(game, "bruteforce")
+    result = solve(game, prune=sorted(rules), order=order, seed=seed)
+    _check_answer(game, result, ref)
+    assert result.nodes <= ref.nodes
+
+
+@pytest.mark.parametrize("rule", RULES)
+@settings(max_examples=12, deadline=None)
+@given(inst=instances)
+def test_each_rule_alone_matches_bruteforce(rule, inst):
+    seed, horizon, stay = inst
+    game = _instance(seed, horizon, stay)
+    ref = solve(game, "bruteforce")
+    _check_answer(game, solve(game, prune=[rule]), ref)
+    rest = [r for r in RULES if r != rule]
+    _check_answer(game, solve(game, prune=rest), ref)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 10**6), st.integers(2, 3))
+def test_policy_is_the_best_reply_to_each_guard_move(seed, horizon):
+    game = _instance(seed, horizon)
+    ref = solve(game, "bruteforce")
+    mm = solve(game)
+    a1 = mm.agent_path[1]
+    assert set(mm.policy) == set(game.moves[game.guard_start])
+    for g1, a2 in mm.policy.items():
+        # value of the subgame after (a1, g1) when the agent answers a2, vs its best answer
+        state = game.apply(game.apply(game.initial_state(), a1), g1)
+        best = max(_subgame(game, game.apply(state, m)) for m in game.legal_moves(state))
+        assert _close(_subgame(game, game.apply(state, a2)), best)
+    assert set(ref.policy) == set(mm.policy)
+
+
+def _subgame(game, state):
+    if game.is_terminal(state):
+        return game.returns(state)
+    vals = [_subgame(game, game.apply(state, m)) for m in game.legal_moves(state)]
+    return max(vals) if game.current_player(state) == 0 else min(vals)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 10**6), st.integers(1, 6))
+def test_counting_matches_enumeration_and_walk_identity(seed, horizon):
+    game = random_graph_game(seed, n=4, horizon=min(horizon, 3), extra_edges=1)
+    assert solve(game, "bruteforce").nodes == bruteforce_nodes(game)
+    # with d moves everywhere (complete graph with stay) the tree has sum_{i=1..2T} d^i nodes
+    import networkx as nx
+    import numpy as np
+
+    d = 3
+    full = nx.complete_graph(d)
+    from roadmap_stealth.game import StealthGame
+
+    g = StealthGame(full, np.zeros((d, d), bool), 0, 1, horizon, 1.0, reward=_Zero())
+    assert bruteforce_nodes(g) == sum(d**i for i in range(1, 2 * horizon + 1))
+
+
+class _Zero:
+    def initial(self, node):
+        return 0
+
+    def advance(self, token, node):
+        return 0
+
+    def value(self, token):
+        return 0.0
+
+    def gain_bound(self, token, node, steps, tight=True):
+        return 0.0
+
+    def transfer_bound(self, src, dst):
+        return 0.0
+
+
+@pytest.mark.parametrize("method", ["bruteforce", "alphabeta", "minimax"])
+def test_budget_returns_a_proven_lower_bound(method):
+    game = random_graph_game(11, n=7, horizon=4, extra_edges=4)
+    exact = solve(game, "bruteforce").value
+    for max_nodes in (0, 10, 200):
+        result = solve(game, method, max_nodes=max_nodes)
+        assert not result.interrupted
+        assert result.optimal == _close(result.value, exact) or not result.optimal
+        assert result.value <= exact + TOL
+        assert result.optimal or result.nodes <= max_nodes + 1  # the node that trips counts
+        if max_nodes == 0:
+            assert not result.optimal
+        # the reported value is what its strategy guarantees: the play is consistent
+        assert len(result.agent_path) == game.horizon + 1
+    assert solve(game, method, max_seconds=60).optimal
+
+
+def test_keyboard_interrupt_returns_best_so_far(monkeypatch):
+    game = random_graph_game(2, n=7, horizon=4, extra_edges=4)
+    calls = {"n": 0}
+
+    def stop(self, nodes):
+        calls["n"] += 1
+        if calls["n"] > 2:
+            raise KeyboardInterrupt
+        return False
+
+    monkeypatch.setattr(Termination, "should_stop", stop)
+    monkeypatch.setattr("roadmap_stealth.search.termination.CHECK_EVERY", 1)
+    result = solve(game, "minimax", max_nodes=10**9)
+    assert result.interrupted and not result.optimal
+    assert result.value <= solve(game, "bruteforce").value + TOL
+
+
+def test_guard_best_response_is_optimal_against_a_fixed_path():
+    game = random_graph_game(4, n=5, horizon=3)
+    path = [game.agent_start] * 4
+    best, guard = guard_best_response(game, path)
+    brute = max(sum(game.detect[g][a] for g, a in zip(gp[1:], path[1:], strict=True))
+                for gp in _walks(game, game.guard_start, 3))
+    assert best == brute
+    assert sum(game.detect[g][a] for g, a in zip(guard[1:], path[1:], strict=True)) == best
+
+
+def _walks(game, start, steps):
+    if steps == 0:
+        return [[start]]
+    return [w + [v] for w in _walks(game, start, steps - 1) for v in game.moves[w[-1]]]
+
+
+def test_unknown_names_are_solver_errors():
+    game = random_graph_game(0)
+    with pytest.raises(SolverError, match="unknown method"):
+        solve(game, "nope")
+    with pytest.raises(SolverError, match="unknown pruning rule"):
+        solve(game, prune=["alphabeta", "magic"])
+    with pytest.raises(SolverError, match="unknown pruning rule"):
+        solve(game, "alphabeta", prune=["tt"])
+    with pytest.raises(SolverError, match="order"):
+        solve(game, order="sideways")
+    with pytest.raises(SolverError, match="max_nodes"):
+        solve(game, max_nodes=-1)
+    assert solver_class("minimax").name == "minimax"
+
+
+def test_random_order_is_seeded():
+    game = random_graph_game(9, n=7, horizon=3, extra_edges=4)
+    a = [solve(game, "alphabeta", order="random", seed=s).nodes for s in range(4)]
+    b = [solve(game, "alphabeta", order="random", seed=s).nodes for s in range(4)]
+    assert a == b
+
+
+def test_result_json_has_the_promised_fields():
+    game = random_graph_game(3)
+    data = solve(game).to_json()
+    for key in ("value", "agent_path", "guard_path", "detections", "area", "nodes", "seconds",
+                "optimal", "method", "policy"):
+        assert key in data
+    assert all(len(p) == 2 for p in data["agent_path"])
+
+
+def test_rule_combinations_exhaustive_on_one_instance():
+    game = random_graph_game(21, n=6, horizon=3)
+    ref = solve(game, "bruteforce").value
+    for k in range(len(RULES) + 1):
+        for rules in itertools.combinations(RULES, k):
+            assert _close(solve(game, prune=rules, policy=False).value, ref), rules
