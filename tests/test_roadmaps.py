@@ -57,11 +57,22 @@ def room_with_boxes(boxes) -> FloorPlan:
 
 
 def bundled_plans() -> list[FloorPlan]:
-    try:
-        from roadmap_stealth.loaders import bundled_map_names, load_plan
-    except ImportError:
-        return []
-    return [load_plan(name) for name in bundled_map_names()]
+    from roadmap_stealth.loaders import bundled_map, bundled_maps, load_plan
+
+    return [load_plan(bundled_map(name)) for name in bundled_maps()]
+
+
+def office() -> FloorPlan:
+    from roadmap_stealth.loaders import bundled_map, load_plan
+
+    return load_plan(bundled_map("office.geojson"))
+
+
+#: The office's rooms and corridor, from its layout (walls 0.2 thick; see maps/office.geojson).
+OFFICE_ROOMS = {
+    "A": box(0, 11.2, 10, 20), "B": box(10.2, 11.2, 20, 20), "C": box(20.2, 11.2, 30, 20),
+    "corridor": box(0, 9, 30, 11), "D": box(0, 0, 15, 8.8), "E": box(15.2, 0, 30, 8.8),
+}
 
 
 def all_plans() -> list[FloorPlan]:
@@ -466,10 +477,33 @@ def test_medial_axis_property_valid_and_clear(holes, step):
     assert checks.node_clearances(plan, checks.positions(graph)).min() > 0
 
 
+def test_office_rooms_match_the_plan():
+    plan = office()
+    rooms = shapely.union_all(list(OFFICE_ROOMS.values()))
+    leftover = plan.free.difference(rooms).area  # only the door openings in the walls
+    assert 0 < leftover < 0.01 * plan.area  # together they are (nearly) the whole free space...
+    for name, room in OFFICE_ROOMS.items():  # ...and each is mostly free
+        assert plan.free.intersection(room).area >= 0.8 * room.area, name
+
+
+def test_medial_axis_reaches_every_office_room():
+    plan = office()
+    graph = medial_axis.medial_axis_graph(plan)
+    pts = shapely.points(checks.positions(graph))
+    for name, room in OFFICE_ROOMS.items():
+        core = room.buffer(-0.5)  # inside the room, not just at its door
+        assert shapely.contains(core, pts).any(), name
+
+
 @pytest.mark.parametrize("plan", bundled_plans(), ids=lambda p: p.name)
 def test_medial_axis_clearance_on_bundled_plans(plan):
+    """Median edge clearance >= 0.3 x the largest inscribed radius; on grid mazes, whose free
+    space is mostly one-cell corridors, no graph can beat half a cell, so that is the bar."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", checks.RoadmapWarning)
         graph = medial_axis.medial_axis_graph(plan)
     median = float(np.median(checks.edge_clearances(plan, graph)))
-    assert median >= 0.3 * checks.largest_clearance(plan)
+    bar = 0.3 * checks.largest_clearance(plan)
+    if plan.grid is not None:
+        bar = min(bar, 0.49 * plan.cell_size)
+    assert median >= bar
