@@ -199,3 +199,17 @@ def test_user_reward_model_is_accepted_and_bad_one_refused():
     assert _brute_value(game, game.initial_state()) == pytest.approx(1.0)
     with pytest.raises(GameError, match="no initial"):
         StealthGame(graph, np.zeros((4, 4), bool), 0, 2, 2, 5.0, reward=object())
+
+
+def test_visited_nodes_count_as_already_seen():
+    game = random_graph_game(8, n=6, horizon=2)
+    other = next(v for v in range(game.n) if v != game.agent_start)
+    fresh = StealthGame(game.graph, game.detect_matrix, game.agent_start, game.guard_start, 2,
+                        game.penalty, visibility=game.polygons, visited=[other])
+    state = fresh.initial_state()
+    assert fresh.returns(state) == pytest.approx(
+        shapely.union_all([game.polygons[game.agent_start], game.polygons[other]]).area
+    )
+    with pytest.raises(GameError, match="visited node"):
+        StealthGame(game.graph, game.detect_matrix, 0, 1, 2, 1.0, visibility=game.polygons,
+                    visited=[99])

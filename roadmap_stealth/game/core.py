@@ -73,6 +73,7 @@ class StealthGame:
         reward: RewardModel | None = None,
         allow_stay: bool = True,
         polygons: Sequence[Any] | None = None,
+        visited: Sequence[int] = (),
     ) -> None:
         _check_horizon_penalty(horizon, penalty)
         if graph.number_of_nodes() == 0:
@@ -88,6 +89,10 @@ class StealthGame:
                 raise GameError(f"{name} start {start!r} is not a node of the graph")
         self.agent_start = index[agent]
         self.guard_start = index[guard]
+        for v in visited:
+            if v not in index:
+                raise GameError(f"visited node {v!r} is not a node of the graph")
+        self.visited = tuple(index[v] for v in visited)
         self.horizon = int(horizon)
         self.penalty = float(penalty)
         self.allow_stay = bool(allow_stay)
@@ -131,7 +136,7 @@ class StealthGame:
                 raise GameError(
                     f"need one visibility polygon per node ({n}), got {len(visibility)}"
                 )
-            reach = set(self.agent_reachable)
+            reach = set(self.agent_reachable) | set(self.visited)
             self.arrangement = build_arrangement(
                 [p if i in reach else None for i, p in enumerate(visibility)]
             )
@@ -153,9 +158,15 @@ class StealthGame:
         self.snaps: dict[str, Snap] = {}
 
     # ----- the interface solvers use -------------------------------------------------------
+    def initial_token(self) -> Hashable:
+        """Reward token at t = 0: the start node plus any previously visited nodes."""
+        token = self.reward.initial(self.agent_start)
+        for v in self.visited:
+            token = self.reward.advance(token, v)
+        return token
+
     def initial_state(self) -> State:
-        return State(0, AGENT, self.agent_start, self.guard_start,
-                     self.reward.initial(self.agent_start), 0)
+        return State(0, AGENT, self.agent_start, self.guard_start, self.initial_token(), 0)
 
     def legal_moves(self, state: State) -> tuple[int, ...]:
         if state.t >= self.horizon and state.turn == AGENT:
@@ -255,7 +266,7 @@ class StealthGame:
         """Area of the union of the agent's visibility polygons along ``agent_path``."""
         if self.arrangement is None:
             return None
-        return self.arrangement.area(self.arrangement.union_bits(agent_path))
+        return self.arrangement.area(self.arrangement.union_bits([*self.visited, *agent_path]))
 
     @classmethod
     def from_plan(
@@ -275,6 +286,7 @@ class StealthGame:
         goal_weight: float = 100.0,
         snap_tolerance: float | None = None,
         allow_disconnected: bool = False,
+        visited: Sequence[int] = (),
     ) -> StealthGame:
         """Build the game on a floor plan: visibility from :mod:`roadmap_stealth.visibility`.
 
@@ -283,6 +295,7 @@ class StealthGame:
         tolerance from every node, is a GameError. Agent and guard must start in the same
         connected component of the graph unless ``allow_disconnected``.
         ``reward``: None/"exploration" (area), "goal" (needs ``goal``), or a reward model.
+        ``visited``: node ids already visited (their visibility counts as seen).
         """
         from .. import visibility as vis
 
@@ -316,7 +329,10 @@ class StealthGame:
         probe = cls.__new__(cls)
         probe.moves = _move_lists(graph, len(nodes), allow_stay)
         dist = _hop_distances(probe.moves, len(nodes), horizon, sources=[snaps["agent"].node])
-        reach = sorted(dist[snaps["agent"].node])
+        bad = [v for v in visited if not (isinstance(v, int | np.integer) and 0 <= v < len(nodes))]
+        if bad:
+            raise GameError(f"visited nodes {bad} are not node ids 0..{len(nodes) - 1}")
+        reach = sorted(set(dist[snaps["agent"].node]) | {int(v) for v in visited})
         polys_reach = vis.visibility_polygons(plan, [points[v] for v in reach], range=agent_range)
         polygons: list[Any] = [None] * len(nodes)
         for v, poly in zip(reach, polys_reach, strict=True):
@@ -342,6 +358,7 @@ class StealthGame:
         game = cls(
             graph, det, snaps["agent"].node, snaps["guard"].node, horizon, penalty,
             visibility=polygons, reward=model, allow_stay=allow_stay, polygons=polygons,
+            visited=visited,
         )
         game.snaps = snaps
         game.plan = plan

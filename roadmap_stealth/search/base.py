@@ -157,7 +157,7 @@ def fallback_strategy(game: Any) -> tuple[float, tuple[int, ...]]:
     best: tuple[float, tuple[int, ...]] | None = None
     reward, P, T = game.reward, game.penalty, game.horizon
     for risk in (0.0, 1.0):
-        a, token = game.agent_start, reward.initial(game.agent_start)
+        a, token = game.agent_start, game.initial_token()
         path = [a]
         base = reward.value(token)
         for t in range(T):

@@ -238,7 +238,7 @@ class MinimaxSolver(Solver):
 
         # ----- root: max_node at t = 0 (exact children are offered as fallback answers) -----
         a0, g0 = game.agent_start, game.guard_start
-        tok0 = reward.initial(a0)
+        tok0 = game.initial_token()
         v0 = value_of(tok0)
         alpha = -INF
         if "aspiration" in rules:
