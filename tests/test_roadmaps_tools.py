@@ -105,14 +105,13 @@ def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 
 @pytest.fixture
 def grid_map(tmp_path):
-    pytest.importorskip("roadmap_stealth.graphio")
-    pytest.importorskip("roadmap_stealth.loaders", reason="needs load_plan")
     path = tmp_path / "room.txt"
     path.write_text(GRID_MAP)
     return path
 
 
 def test_graph_command_prm_is_silent_and_deterministic(grid_map, tmp_path):
+    pytest.importorskip("roadmap_stealth.graphio")
     outs = []
     for name in ("a.json", "b.json"):
         run = cli("graph", str(grid_map), "--method", "prm", "--samples", "60",
@@ -130,12 +129,21 @@ def test_graph_command_prm_is_silent_and_deterministic(grid_map, tmp_path):
 
 
 def test_graph_command_json_summary_and_medial_axis(grid_map, tmp_path):
+    pytest.importorskip("roadmap_stealth.graphio")
     run = cli("graph", str(grid_map), "--method", "medial-axis", "--json", "-o", "m.json",
               cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     summary = json.loads(run.stdout)
     assert summary["method"] == "medial-axis" and summary["nodes"] > 0
     assert summary["output"] == "m.json" and (tmp_path / "m.json").exists()
+
+
+def test_graph_command_prints_a_summary_and_nothing_else(grid_map, tmp_path):
+    for method in ("prm", "medial-axis"):
+        run = cli("graph", str(grid_map), "--method", method, "--samples", "50", cwd=tmp_path)
+        assert run.returncode == 0, run.stderr
+        assert run.stderr == ""  # no OMPL log lines, no binding leak report at exit
+        assert run.stdout.count("\n") == 1 and run.stdout.startswith(f"{method}: ")
 
 
 def test_graph_command_notes_dropped_samples_and_reports_bad_input(grid_map, tmp_path):

@@ -63,7 +63,6 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .. import graphio
     from ..loaders import load_plan
 
     method = _method(args)
@@ -75,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"{PROG}: note: {warning.message}", file=sys.stderr)
     checks.check_roadmap(plan, graph)
     if args.output:
+        from .. import graphio
+
         graphio.write_graph(graph, args.output)
     summary = graph_summary(graph)
     summary["output"] = args.output
