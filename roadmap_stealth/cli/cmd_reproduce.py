@@ -1,0 +1,74 @@
+"""``roadmap-stealth reproduce EXPERIMENT|all``: the paper's evaluation in one command."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+
+from ..experiments import EXPERIMENTS, SIZES, run_experiments
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "reproduce",
+        help="regenerate the paper's tables and figures (CSV, PNG, REPORT.md)",
+        description="Run the paper's evaluation (Section V) and what users ask next; write per "
+        "experiment a CSV table, a PNG figure and a section of DIR/REPORT.md that sets our "
+        "numbers beside the paper's. Experiments: " + ", ".join(EXPERIMENTS) + ".",
+    )
+    parser.add_argument("experiments", nargs="+", metavar="EXPERIMENT",
+                        choices=["all", *EXPERIMENTS],
+                        help="one or more of: all, " + ", ".join(EXPERIMENTS))
+    parser.add_argument("--quick", action="store_const", const="quick", dest="size",
+                        help="shrunk sizes: 'all' finishes in a few minutes on 2 cores")
+    parser.add_argument("--size", choices=SIZES, dest="size",
+                        help="smoke (seconds, for tests), quick (= --quick) or full (the "
+                        "paper's sizes; the default)")
+    parser.add_argument("-o", "--output", default="reproduction", metavar="DIR",
+                        help="output directory (default: ./reproduction)")
+    parser.add_argument("--executor", choices=("local", "ray"), default="local",
+                        help="local process pool (default) or a Ray cluster")
+    parser.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                        help="worker processes (local) or CPUs of a new local Ray instance "
+                        "(default: all CPUs)")
+    parser.add_argument("--ray-address", default=None, metavar="ADDR",
+                        help="Ray cluster to join (default: $RAY_ADDRESS, else a local instance)")
+    parser.add_argument("--seed", type=int, default=0, help="base seed of every trial (default 0)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    parser.set_defaults(func=run, size=None)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected at least 1, got {value}")
+    return value
+
+
+def canonical_command(args: argparse.Namespace) -> str:
+    """The command line that reproduces this run (what REPORT.md quotes)."""
+    words = ["roadmap-stealth", "reproduce", *args.experiments]
+    size = args.size or "full"
+    words += ["--quick"] if size == "quick" else [] if size == "full" else ["--size", size]
+    words += ["-o", args.output]
+    if args.executor != "local":
+        words += ["--executor", args.executor]
+    if args.seed:
+        words += ["--seed", str(args.seed)]
+    return " ".join(shlex.quote(w) for w in words)
+
+
+def run(args: argparse.Namespace) -> int:
+    sections = run_experiments(
+        args.experiments, args.output, size=args.size or "full", seed=args.seed,
+        executor=args.executor, workers=args.workers, ray_address=args.ray_address,
+        progress=not args.no_progress, command=canonical_command(args),
+    )
+    for section in sections:
+        for path in section.files:
+            print(path)
+    print(f"{args.output}/REPORT.md")
+    return 0

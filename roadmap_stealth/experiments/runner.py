@@ -1,0 +1,167 @@
+"""Executors that run independent, seeded trials: a local process pool (default) or Ray.
+
+Every trial is a plain ``dict`` of parameters handed to a top-level function, so it pickles to a
+worker process or a Ray cluster unchanged; results come back in the order the trials were given,
+whatever order they finish in. A trial carries its own seed, so the results do not depend on the
+executor, on the number of workers or on scheduling (only measured seconds do).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Any
+
+from tqdm import tqdm
+
+from ..errors import InputError, SolverError
+
+Trial = dict[str, Any]
+TrialFunction = Callable[[Trial], Any]
+
+EXECUTORS = ("local", "ray")
+
+
+def _order_by_cost(trials: Sequence[Trial]) -> list[int]:
+    """Indices, most expensive first (trials may state a ``cost`` hint): a long trial started
+    last would otherwise leave the other workers idle at the end."""
+    return sorted(range(len(trials)), key=lambda i: -float(trials[i].get("cost", 1.0)))
+
+
+def _progress(total: int, desc: str, enabled: bool) -> tqdm:
+    return tqdm(total=total, desc=desc, unit="trial", file=sys.stderr, disable=not enabled,
+                dynamic_ncols=True, leave=False)
+
+
+def _failed(desc: str, trial: Trial, exc: BaseException) -> SolverError:
+    shown = {k: v for k, v in trial.items() if k != "cost"}
+    return SolverError(f"{desc}: trial {shown} failed: {type(exc).__name__}: {exc}")
+
+
+class LocalExecutor:
+    """Trials in a process pool of ``workers`` processes (1: in this process, no pool)."""
+
+    name = "local"
+
+    def __init__(self, workers: int | None = None) -> None:
+        if workers is not None and workers < 1:
+            raise InputError(f"--workers must be at least 1, got {workers}")
+        self.workers = workers or max(1, os.cpu_count() or 1)
+
+    def map(self, fn: TrialFunction, trials: Sequence[Trial], *, desc: str = "trials",
+            progress: bool = True) -> list[Any]:
+        results: list[Any] = [None] * len(trials)
+        order = _order_by_cost(trials)
+        with _progress(len(trials), desc, progress) as bar:
+            if self.workers == 1 or len(trials) <= 1:
+                for i in order:
+                    results[i] = _call(fn, trials[i], desc)
+                    bar.update()
+                return results
+            with ProcessPoolExecutor(max_workers=min(self.workers, len(trials))) as pool:
+                pending = {pool.submit(fn, trials[i]): i for i in order}
+                try:
+                    while pending:
+                        done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                        for future in done:
+                            i = pending.pop(future)
+                            exc = future.exception()
+                            if exc is not None:
+                                raise _failed(desc, trials[i], exc) from exc
+                            results[i] = future.result()
+                            bar.update()
+                except BaseException:
+                    for future in pending:
+                        future.cancel()
+                    raise
+        return results
+
+    def close(self) -> None:
+        """Nothing to release: each ``map`` owns its pool."""
+
+
+def _call(fn: TrialFunction, trial: Trial, desc: str) -> Any:
+    try:
+        return fn(trial)
+    except (KeyboardInterrupt, SolverError):
+        raise
+    except Exception as exc:
+        raise _failed(desc, trial, exc) from exc
+
+
+class RayExecutor:
+    """Trials as Ray tasks (one CPU each) on the cluster at ``address``.
+
+    ``address``: the option, else ``RAY_ADDRESS``, else a new local instance with ``workers``
+    CPUs (all CPUs when None). Every node of a cluster needs ``roadmap_stealth`` installed.
+    """
+
+    name = "ray"
+
+    def __init__(self, workers: int | None = None, address: str | None = None) -> None:
+        try:
+            import ray
+        except ImportError:
+            raise InputError(
+                "--executor ray needs the optional Ray extra: pip install 'roadmap_stealth[ray]'"
+            ) from None
+        if workers is not None and workers < 1:
+            raise InputError(f"--workers must be at least 1, got {workers}")
+        self.ray = ray
+        self.address = address or os.environ.get("RAY_ADDRESS") or None
+        self.started_here = not ray.is_initialized()
+        if self.started_here:
+            options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False,
+                                       "configure_logging": False}
+            if self.address is None:
+                options["num_cpus"] = workers or max(1, os.cpu_count() or 1)
+            try:
+                ray.init(address=self.address, **options)
+            except ConnectionError as exc:
+                raise InputError(f"cannot reach the Ray cluster at {self.address!r}: {exc}") \
+                    from None
+
+    def map(self, fn: TrialFunction, trials: Sequence[Trial], *, desc: str = "trials",
+            progress: bool = True) -> list[Any]:
+        ray = self.ray
+        remote = ray.remote(num_cpus=1)(fn)
+        order = _order_by_cost(trials)
+        refs = {remote.remote(trials[i]): i for i in order}
+        results: list[Any] = [None] * len(trials)
+        pending = list(refs)
+        with _progress(len(trials), desc, progress) as bar:
+            try:
+                while pending:
+                    done, pending = ray.wait(pending, num_returns=1)
+                    for ref in done:
+                        i = refs[ref]
+                        try:
+                            results[i] = ray.get(ref)
+                        except ray.exceptions.RayTaskError as exc:
+                            cause = exc.as_instanceof_cause()
+                            raise _failed(desc, trials[i], cause) from cause
+                        bar.update()
+            except BaseException:
+                for ref in pending:
+                    ray.cancel(ref)
+                raise
+        return results
+
+    def close(self) -> None:
+        """Shut down the Ray instance if this executor started it."""
+        if self.started_here and self.ray.is_initialized():
+            self.ray.shutdown()
+
+
+def make_executor(name: str = "local", workers: int | None = None,
+                  address: str | None = None) -> LocalExecutor | RayExecutor:
+    """The executor called ``name`` (``local`` or ``ray``)."""
+    if name == "local":
+        if address:
+            raise InputError("--ray-address only applies to --executor ray")
+        return LocalExecutor(workers)
+    if name == "ray":
+        return RayExecutor(workers, address)
+    raise InputError(f"unknown executor {name!r}; choose from {', '.join(EXECUTORS)}")

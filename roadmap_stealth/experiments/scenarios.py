@@ -1,0 +1,129 @@
+"""The instances the experiments share: bundled maps, their roadmaps, games, random starts, and
+exact first-move values (the reference MCTS is judged against).
+
+Everything is cached per process, so a worker that runs many trials on one map builds the plan,
+the graph and the visibility model once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..game import ExplorationReward, StealthGame
+from ..loaders import bundled_map, load_plan
+from ..roadmaps import build_roadmap
+
+PAPER_GRID = "paper_25x15.txt"
+SMALL_GRID = "grid_10x10.txt"
+
+
+@lru_cache(maxsize=8)
+def plan(name: str) -> Any:
+    """The bundled floor plan ``name``."""
+    return load_plan(bundled_map(name))
+
+
+@lru_cache(maxsize=16)
+def roadmap(name: str, method: str = "grid", options: tuple[tuple[str, Any], ...] = ()) -> Any:
+    """The roadmap of bundled plan ``name`` (``options``: sorted (key, value) pairs)."""
+    return build_roadmap(plan(name), method, **dict(options))
+
+
+@lru_cache(maxsize=256)
+def game(name: str, agent: Hashable, guard: Hashable, horizon: int, penalty: float,
+         method: str = "grid", options: tuple[tuple[str, Any], ...] = ()) -> StealthGame:
+    """The stealth game on a bundled plan; starts are node ids or (x, y) points (snapped)."""
+    return StealthGame.from_plan(plan(name), roadmap(name, method, options), agent=agent,
+                                 guard=guard, horizon=horizon, penalty=float(penalty))
+
+
+def random_start_pairs(name: str, count: int, seed: int, method: str = "grid",
+                       options: tuple[tuple[str, Any], ...] = ()) -> list[tuple[int, int]]:
+    """``count`` (agent, guard) node pairs, distinct nodes, drawn uniformly with ``seed``."""
+    graph = roadmap(name, method, options)
+    nodes = sorted(graph.nodes)
+    if len(nodes) < 2:
+        raise InputError(f"{name}: need at least two nodes for random starts")
+    rng = np.random.default_rng(seed)
+    pairs = []
+    for _ in range(count):
+        a, g = rng.choice(len(nodes), size=2, replace=False)
+        pairs.append((int(nodes[a]), int(nodes[g])))
+    return pairs
+
+
+@lru_cache(maxsize=256)
+def exact(name: str, agent: int, guard: int, horizon: int, penalty: float) -> Any:
+    """The exact solution (all sound pruning) of a grid game on a bundled plan."""
+    from ..search import solve
+
+    return solve(game(name, agent, guard, horizon, penalty), method="minimax")
+
+
+class PrefixReward:
+    """A reward model whose paths start with a fixed prefix already walked (for sub-games)."""
+
+    def __init__(self, base: Any, prefix: Hashable) -> None:
+        self.base = base
+        self.prefix = prefix
+
+    def prepare(self, balls: Any) -> None:
+        self.base.prepare(balls)
+
+    def initial(self, node: int) -> Hashable:
+        return self.base.advance(self.prefix, node)
+
+    def advance(self, token: Hashable, node: int) -> Hashable:
+        return self.base.advance(token, node)
+
+    def value(self, token: Hashable) -> float:
+        return self.base.value(token)
+
+    def gain_bound(self, token: Hashable, node: int, steps: int, tight: bool = True) -> float:
+        return self.base.gain_bound(token, node, steps, tight)
+
+    def transfer_bound(self, src: Hashable, dst: Hashable) -> float | None:
+        return self.base.transfer_bound(src, dst)
+
+
+def first_move_values(g: StealthGame) -> dict[int, float]:
+    """Exact value of each agent first move (game node index -> value).
+
+    value(a1) = min over guard replies g1 of [-P * detect(g1, a1) + V(sub-game from (a1, g1),
+    horizon T-1, path prefix a0, a1)]; each sub-game is solved exactly by the minimax solver.
+    The maximum over a1 is the game's value (checked by the tests).
+    """
+    from ..search import solve
+
+    if g.arrangement is None:
+        raise InputError("first-move values need an exploration game (visibility polygons)")
+    a0, g0, T, P = g.agent_start, g.guard_start, g.horizon, g.penalty
+    values: dict[int, float] = {}
+    for a1 in g.moves[a0]:
+        worst = np.inf
+        for g1 in g.moves[g0]:
+            now = -P * g.detect[g1][a1]
+            if T == 1:
+                rest = ExplorationReward(g.arrangement).value((1 << a0) | (1 << a1))
+            else:
+                base = ExplorationReward(g.arrangement)
+                reward = PrefixReward(base, base.initial(a0))
+                sub = StealthGame(g.graph, g.detect_matrix, g.node_ids[a1], g.node_ids[g1],
+                                  T - 1, P, reward=reward, visibility=g.arrangement,
+                                  allow_stay=g.allow_stay)
+                rest = solve(sub, method="minimax").value
+            worst = min(worst, now + rest)
+        values[a1] = float(worst)
+    return values
+
+
+def trial_seed(base: int, *keys: Any) -> int:
+    """A seed for one trial, derived from the run's base seed and the trial's identity."""
+    words = [int(base)] + [k if isinstance(k, int) else int.from_bytes(str(k).encode()[:8], "big")
+                           for k in keys]
+    return int(np.random.SeedSequence(words).generate_state(1)[0])
