@@ -265,39 +265,40 @@ def grow_ompl_roadmap(
     """
     previous_level = ou.getLogLevel()
     ou.setLogLevel(ou.LOG_NONE)
-    try:
-        space = ob.RealVectorStateSpace(2)
-        bounds = ob.RealVectorBounds(2)
-        minx, miny, maxx, maxy = plan.bounds
-        bounds.setLow(0, minx)
-        bounds.setLow(1, miny)
-        bounds.setHigh(0, maxx)
-        bounds.setHigh(1, maxy)
-        space.setBounds(bounds)
-        info = ob.SpaceInformation(space)
-        info.setStateValidityChecker(lambda state: plan.contains(state[0], state[1]))
-        check = motion_check if motion_check is not None else _accept_motion
-        info.setMotionValidator(_MotionValidator(info, check))
-        feed = _MilestoneFeed(milestones)
-        info.setValidStateSamplerAllocator(lambda si: _FeedSampler(si, feed))
-        info.setup()
-        planner = og.PRM(info)
-        problem = ob.ProblemDefinition(info)  # PRM computes edge costs from the objective
-        problem.setOptimizationObjective(ob.PathLengthOptimizationObjective(info))
-        planner.setProblemDefinition(problem)
-        planner.setMaxNearestNeighbors(int(k))
-        planner.setup()
-        total = len(milestones)
-        planner.growRoadmapPtc(
-            ob.PlannerTerminationCondition(
-                lambda: planner.milestoneCount() >= total or feed.exhausted
-            )
-        )
-        data = ob.PlannerData(info)
-        planner.getPlannerData(data)
-        return _planner_data_edges(data, milestones)
+    try:  # every OMPL object dies inside the call, before the log level comes back
+        return _grow(plan, milestones, k, motion_check or _accept_motion)
     finally:
         ou.setLogLevel(previous_level)
+
+
+def _grow(plan: FloorPlan, milestones: np.ndarray, k: int, motion_check) -> np.ndarray:
+    space = ob.RealVectorStateSpace(2)
+    bounds = ob.RealVectorBounds(2)
+    minx, miny, maxx, maxy = plan.bounds
+    bounds.setLow(0, minx)
+    bounds.setLow(1, miny)
+    bounds.setHigh(0, maxx)
+    bounds.setHigh(1, maxy)
+    space.setBounds(bounds)
+    info = ob.SpaceInformation(space)
+    info.setStateValidityChecker(lambda state: plan.contains(state[0], state[1]))
+    info.setMotionValidator(_MotionValidator(info, motion_check))
+    feed = _MilestoneFeed(milestones)
+    info.setValidStateSamplerAllocator(lambda si: _FeedSampler(si, feed))
+    info.setup()
+    planner = og.PRM(info)
+    problem = ob.ProblemDefinition(info)  # PRM computes edge costs from the objective
+    problem.setOptimizationObjective(ob.PathLengthOptimizationObjective(info))
+    planner.setProblemDefinition(problem)
+    planner.setMaxNearestNeighbors(int(k))
+    planner.setup()
+    total = len(milestones)
+    planner.growRoadmapPtc(
+        ob.PlannerTerminationCondition(lambda: planner.milestoneCount() >= total or feed.exhausted)
+    )
+    data = ob.PlannerData(info)
+    planner.getPlannerData(data)
+    return _planner_data_edges(data, milestones)
 
 
 def _accept_motion(a: tuple[float, float], b: tuple[float, float]) -> bool:
