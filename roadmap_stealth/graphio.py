@@ -1,0 +1,170 @@
+"""Roadmap graphs on disk: networkx node-link JSON with a ``pos`` on every node.
+
+``write_graph`` writes what ``read_graph`` reads (atomically); ``read_graph`` also accepts files
+written by other tools: the edge list may be under ``edges`` (networkx >= 3.4) or ``links``
+(older networkx), node ids may be any JSON value, and the graph may be marked directed or multi.
+What comes back is always a simple undirected ``nx.Graph`` with nodes relabelled 0..n-1 in file
+order (the file's id kept as node attribute ``id``), ``pos`` as a pair of floats, and self-loops
+dropped (waiting in place is the game's business).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from typing import Any
+
+import networkx as nx
+import numpy as np
+import shapely
+
+from .atomic import atomic_write
+from .errors import GraphError
+from .floorplan import FloorPlan
+
+#: Node-link files above this size are refused before they are read.
+MAX_GRAPH_FILE_BYTES = 256 * 1024 * 1024
+
+
+def _pos(value: Any, node: Any, source: str | None) -> tuple[float, float]:
+    if (
+        not isinstance(value, list | tuple | np.ndarray)
+        or len(value) != 2
+        or not all(isinstance(v, int | float | np.integer | np.floating)
+                   and not isinstance(v, bool) for v in value)
+    ):
+        raise GraphError(f"node {node!r}: 'pos' must be a pair of numbers [x, y], got {value!r}",
+                         source)
+    x, y = float(value[0]), float(value[1])
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise GraphError(f"node {node!r}: 'pos' ({x}, {y}) is not finite", source)
+    return x, y
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, tuple | set | frozenset):
+        return list(value)
+    raise TypeError(f"cannot write a {type(value).__name__} to JSON")
+
+
+def write_graph(graph: nx.Graph, path: str | os.PathLike[str]) -> None:
+    """Write ``graph`` as node-link JSON (key ``edges``); every node must have a finite ``pos``."""
+    source = str(path)
+    for node, pos in graph.nodes(data="pos"):
+        if pos is None:
+            raise GraphError(f"node {node!r} has no 'pos' attribute; cannot write it", source)
+        _pos(pos, node, source)
+    data = nx.node_link_data(graph, edges="edges")
+    try:
+        text = json.dumps(data, default=_jsonable, allow_nan=False)
+    except (TypeError, ValueError) as exc:
+        raise GraphError(f"graph attributes cannot be written as JSON: {exc}", source) from None
+    with atomic_write(source) as handle:
+        handle.write(text)
+        handle.write("\n")
+
+
+def _read_json(source: str) -> Any:
+    try:
+        size = os.path.getsize(source)
+        if size > MAX_GRAPH_FILE_BYTES:
+            raise GraphError(f"file of {size} bytes exceeds the limit of {MAX_GRAPH_FILE_BYTES}",
+                             source)
+        with open(source, "rb") as handle:
+            raw = handle.read()
+    except FileNotFoundError:
+        raise GraphError("no such graph file", source) from None
+    except IsADirectoryError:
+        raise GraphError("is a directory, not a graph file", source) from None
+    except OSError as exc:
+        raise GraphError(f"cannot read the graph file: {exc.strerror or exc}", source) from None
+    try:
+        return json.loads(raw.decode("utf-8-sig"))
+    except UnicodeDecodeError as exc:
+        raise GraphError(f"not UTF-8 text (bad byte at offset {exc.start})", source) from None
+    except json.JSONDecodeError as exc:
+        raise GraphError(f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}",
+                         source) from None
+    except RecursionError:
+        raise GraphError("not valid JSON: nested too deeply", source) from None
+
+
+def read_graph(path: str | os.PathLike[str], plan: FloorPlan | None = None) -> nx.Graph:
+    """Read and validate a node-link JSON graph (see the module docstring for what comes back).
+
+    With ``plan``, every node must lie in the closed free space; the first that does not is named
+    in the :class:`GraphError`.
+    """
+    source = str(path)
+    data = _read_json(source)
+    if not isinstance(data, dict) or not isinstance(data.get("nodes"), list):
+        raise GraphError("not a node-link graph: expected an object with a 'nodes' list", source)
+    key = "edges" if "edges" in data else "links"
+    data.setdefault(key, [])
+    if not isinstance(data[key], list):
+        raise GraphError(f"not a node-link graph: {key!r} must be a list", source)
+    for k, node in enumerate(data["nodes"]):
+        if not isinstance(node, dict) or "id" not in node:
+            raise GraphError(f"nodes[{k}] must be an object with an 'id'", source)
+    for k, edge in enumerate(data[key]):
+        if not isinstance(edge, dict) or "source" not in edge or "target" not in edge:
+            raise GraphError(f"{key}[{k}] must be an object with 'source' and 'target'", source)
+    ids = [_hashable(node["id"]) for node in data["nodes"]]
+    if len(set(ids)) != len(ids):
+        raise GraphError("node ids are not unique", source)
+    known = set(ids)
+    for k, edge in enumerate(data[key]):
+        for end in ("source", "target"):
+            if _hashable(edge[end]) not in known:
+                raise GraphError(f"{key}[{k}] {end} {edge[end]!r} is not a node", source)
+    nodes = [dict(node, id=i) for node, i in zip(data["nodes"], ids, strict=True)]
+    edges = [dict(e, source=_hashable(e["source"]), target=_hashable(e["target"]))
+             for e in data[key]]
+    try:
+        loaded = nx.node_link_graph(
+            {**data, "nodes": nodes, key: edges}, directed=False, multigraph=False, edges=key
+        )
+    except (nx.NetworkXError, KeyError, TypeError, ValueError) as exc:
+        raise GraphError(f"not a node-link graph: {exc}", source) from None
+    graph = nx.Graph()
+    graph.graph.update(loaded.graph)
+    graph.graph["source"] = source
+    index = {node: i for i, node in enumerate(ids)}
+    for node in ids:
+        attrs = dict(loaded.nodes[node])
+        attrs["pos"] = _pos(attrs.get("pos"), node, source)
+        if isinstance(attrs.get("cell"), list):
+            attrs["cell"] = tuple(attrs["cell"])  # the grid's (row, col), as grid_graph gives it
+        attrs["id"] = node
+        graph.add_node(index[node], **attrs)
+    for u, v, attrs in loaded.edges(data=True):
+        if u != v:
+            graph.add_edge(index[u], index[v], **attrs)
+    if plan is not None:
+        _require_nodes_in(plan, graph, source)
+    return graph
+
+
+def _hashable(value: Any) -> Any:
+    """JSON ids that are lists (not hashable) become tuples."""
+    return tuple(_hashable(v) for v in value) if isinstance(value, list) else value
+
+
+def _require_nodes_in(plan: FloorPlan, graph: nx.Graph, source: str) -> None:
+    if graph.number_of_nodes() == 0:
+        raise GraphError("the graph has no nodes", source)
+    pos = np.array([graph.nodes[i]["pos"] for i in range(graph.number_of_nodes())])
+    inside = shapely.covers(plan.free, shapely.points(pos))
+    if not inside.all():
+        bad = int(np.flatnonzero(~inside)[0])
+        x, y = pos[bad]
+        raise GraphError(
+            f"node {graph.nodes[bad]['id']!r} at ({x:g}, {y:g}) is outside the free space of "
+            f"{plan.source or plan.name or 'the plan'} ({int((~inside).sum())} node(s) outside)",
+            source,
+        )
