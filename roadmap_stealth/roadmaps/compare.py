@@ -7,13 +7,15 @@ Measures, per roadmap:
   of the plan an agent standing on the roadmap could ever see);
 * ``min_clearance`` and ``median_clearance``: distance of each edge segment to the nearest wall,
   minimum and median over edges (a one-node graph: the node's distance);
-* ``build_seconds``: wall time of ``build_roadmap`` (noisy on a shared machine: compare within
-  one run).
+* ``build_seconds``: wall time of ``build_roadmap``, imports excluded (noisy on a shared
+  machine: compare within one run). The first method built also builds the plan's cached
+  visibility index when it checks edges.
 """
 
 from __future__ import annotations
 
 import csv
+import importlib
 import time
 import warnings
 from collections.abc import Iterable, Mapping
@@ -49,6 +51,8 @@ def build_roadmaps(
     stray = [key for key in options if key.replace("_", "-") not in methods]
     if stray:
         raise GraphError(f"options given for method(s) not compared: {stray}")
+    for method in methods:  # imports are not build time
+        importlib.import_module(f".{METHODS[method][0]}", __package__)
     built = {}
     for method in methods:
         opts = dict(options.get(method.replace("-", "_"), {}))
@@ -109,7 +113,7 @@ def write_table(rows: list[dict], csv_path: str | None = None, md_path: str | No
 
 def _cell(value: Any) -> str:
     if isinstance(value, float):
-        return f"{value:.3g}" if abs(value) < 1000 else f"{value:.0f}"
+        return f"{value:.4g}" if abs(value) < 1000 else f"{value:.0f}"
     return "" if value is None else str(value)
 
 
