@@ -447,6 +447,15 @@ def test_medial_axis_without_pruning_keeps_the_corner_branches():
     np.testing.assert_allclose(pts[:, 1], 3.0, atol=1e-6)  # only the central segment y = 3
 
 
+def test_medial_axis_of_a_square_room_is_its_centre():
+    graph = medial_axis.medial_axis_graph(FloorPlan(free=box(0, 0, 10, 10)))
+    assert graph.number_of_nodes() == 1 and graph.number_of_edges() == 0
+    assert graph.nodes[0]["pos"] == pytest.approx((5.0, 5.0))
+    square = prm.prm_graph(FloorPlan(free=box(0, 0, 10, 10)), samples=50, seed=0)
+    pts = checks.positions(square)
+    assert len(np.unique(pts, axis=0)) == len(pts) == 50  # no axis samples on a lone node
+
+
 def test_medial_axis_of_a_split_plan_keeps_the_larger_part():
     with pytest.warns(checks.RoadmapWarning, match="dropped"):
         graph = medial_axis.medial_axis_graph(two_islands(), step=0.5)

@@ -14,8 +14,8 @@ We approximate it the classic way and then make a roadmap out of it:
    it, and repeat until nothing changes (lengths count from the first tip pruned, so a corridor
    does not erode once its dead-end corner branches are gone). A corner branch of a
    rectangular room is ``sqrt(2)`` times the junction's clearance long, so the default
-   ``prune=1.5`` removes corner branches and keeps corridors and alcoves longer than that. Of a
-   junction whose branches would all go, the longest stays.
+   ``prune=1.5`` removes corner branches and keeps corridors and alcoves longer than that. A
+   junction whose branches all go (a square room) stays as a lone node.
 4. **Resample.** Each chain between junctions and dead ends becomes ``round(length / step)``
    (at least one) straight edges of equal arc length. A chord that is not in the closed free
    space (exact check, :func:`checks.segments_in_free_space`) is split at its arc-length middle
@@ -166,8 +166,7 @@ def prune_spurs(graph: nx.Graph, xy: np.ndarray, clearance: np.ndarray, factor: 
         doomed: list[int] = []
         for junction, branches in sorted(by_junction.items()):
             short = [b for b in branches if b[0] <= factor * clearance[junction]]
-            if len(short) == graph.degree(junction):  # all would go: keep the longest
-                short.remove(max(short, key=lambda b: (b[0], -b[1][0])))
+            # all would go (a square room's four corner branches): the junction stays, alone
             for length, path in short:
                 doomed.extend(path)
                 tail[junction] = max(tail[junction], length)
@@ -231,6 +230,8 @@ def resample(
     pieces: list[tuple[int, float, float, int, int]] = []
     polylines: list[tuple[np.ndarray, np.ndarray]] = []
     joined: set[tuple[int, int]] = set()
+    for lone in sorted(n for n in graph if graph.degree(n) == 0):
+        node_id(("v", lone), xy[lone])
     for c, chain in enumerate(_chains(graph)):
         line = xy[chain]
         cumulative = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(line, axis=0).T))])

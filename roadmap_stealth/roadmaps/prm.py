@@ -196,14 +196,17 @@ def sample_axis_points(plan: FloorPlan, count: int, seed: int) -> np.ndarray:
         return np.zeros((0, 2))
     from .medial_axis import medial_axis_graph
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", checks.RoadmapWarning)
-        skeleton = medial_axis_graph(plan)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", checks.RoadmapWarning)
+            skeleton = medial_axis_graph(plan)
+    except GraphError:  # no skeleton to speak of: the uniform samples will do
+        return np.zeros((0, 2))
     pos = checks.positions(skeleton)
     edges = checks.edge_array(skeleton)
+    if len(edges) == 0:  # a lone centre point (a square room) is no passage
+        return np.zeros((0, 2))
     rng = np.random.default_rng([seed, 1])  # a stream independent of the uniform one
-    if len(edges) == 0:
-        return np.repeat(pos[:1], count, axis=0)
     lengths = np.hypot(*(pos[edges[:, 0]] - pos[edges[:, 1]]).T)
     pick = rng.choice(len(edges), size=count, p=lengths / lengths.sum())
     t = rng.uniform(0.0, 1.0, size=(count, 1))
