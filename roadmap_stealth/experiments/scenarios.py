@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ..game import ExplorationReward, StealthGame
+from ..game import StealthGame
 from ..loaders import bundled_map, load_plan
 from ..roadmaps import build_roadmap
 
@@ -65,37 +65,11 @@ def exact(name: str, agent: int, guard: int, horizon: int, penalty: float) -> An
     return solve(game(name, agent, guard, horizon, penalty), method="minimax")
 
 
-class PrefixReward:
-    """A reward model whose paths start with a fixed prefix already walked (for sub-games)."""
-
-    def __init__(self, base: Any, prefix: Hashable) -> None:
-        self.base = base
-        self.prefix = prefix
-
-    def prepare(self, balls: Any) -> None:
-        self.base.prepare(balls)
-
-    def initial(self, node: int) -> Hashable:
-        return self.base.advance(self.prefix, node)
-
-    def advance(self, token: Hashable, node: int) -> Hashable:
-        return self.base.advance(token, node)
-
-    def value(self, token: Hashable) -> float:
-        return self.base.value(token)
-
-    def gain_bound(self, token: Hashable, node: int, steps: int, tight: bool = True) -> float:
-        return self.base.gain_bound(token, node, steps, tight)
-
-    def transfer_bound(self, src: Hashable, dst: Hashable) -> float | None:
-        return self.base.transfer_bound(src, dst)
-
-
 def first_move_values(g: StealthGame) -> dict[int, float]:
     """Exact value of each agent first move (game node index -> value).
 
     value(a1) = min over guard replies g1 of [-P * detect(g1, a1) + V(sub-game from (a1, g1),
-    horizon T-1, path prefix a0, a1)]; each sub-game is solved exactly by the minimax solver.
+    horizon T-1, a0 already visited)]; each sub-game is solved exactly by the minimax solver.
     The maximum over a1 is the game's value (checked by the tests).
     """
     from ..search import solve
@@ -103,19 +77,18 @@ def first_move_values(g: StealthGame) -> dict[int, float]:
     if g.arrangement is None:
         raise InputError("first-move values need an exploration game (visibility polygons)")
     a0, g0, T, P = g.agent_start, g.guard_start, g.horizon, g.penalty
+    ids = g.node_ids
     values: dict[int, float] = {}
     for a1 in g.moves[a0]:
         worst = np.inf
         for g1 in g.moves[g0]:
             now = -P * g.detect[g1][a1]
             if T == 1:
-                rest = ExplorationReward(g.arrangement).value((1 << a0) | (1 << a1))
+                rest = g.seen_area([a0, a1])
             else:
-                base = ExplorationReward(g.arrangement)
-                reward = PrefixReward(base, base.initial(a0))
-                sub = StealthGame(g.graph, g.detect_matrix, g.node_ids[a1], g.node_ids[g1],
-                                  T - 1, P, reward=reward, visibility=g.arrangement,
-                                  allow_stay=g.allow_stay)
+                sub = StealthGame(g.graph, g.detect_matrix, ids[a1], ids[g1], T - 1, P,
+                                  visibility=g.arrangement, allow_stay=g.allow_stay,
+                                  visited=[ids[v] for v in (a0, *g.visited)])
                 rest = solve(sub, method="minimax").value
             worst = min(worst, now + rest)
         values[a1] = float(worst)

@@ -1,6 +1,6 @@
 """Table I: nodes generated versus horizon, brute force against alpha-beta and all pruning.
 
-One seeded random start pair on the 25 x 15 grid, T = 3..7 (full; 3..8 is cheap enough to add),
+One seeded random start pair on the 25 x 15 grid, T = 3..7 (full size),
 each pruned solver run with 30 seeded random child orders (the paper's spread). Brute-force
 counts come from :func:`roadmap_stealth.search.bruteforce_nodes` (exact walk-count arithmetic,
 no enumeration) and are checked against real enumeration where that is affordable.
@@ -62,7 +62,7 @@ def run_trial(trial: dict[str, Any]) -> dict[str, Any]:
 
 
 def plan_trials(ctx: Context) -> list[dict[str, Any]]:
-    horizons = ctx.pick(range(3, 5), range(3, 7), range(3, 9))
+    horizons = ctx.pick(range(3, 5), range(3, 7), range(3, 8))
     orders = ctx.pick(3, 10, 30)
     enumerate_upto = ctx.pick(3, 4, 5)
     budget = ctx.pick(30.0, 60.0, 1800.0)
