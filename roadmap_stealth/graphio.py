@@ -70,19 +70,9 @@ def write_graph(graph: nx.Graph, path: str | os.PathLike[str]) -> None:
 
 
 def _read_json(source: str) -> Any:
-    try:
-        size = os.path.getsize(source)
-        if size > MAX_GRAPH_FILE_BYTES:
-            raise GraphError(f"file of {size} bytes exceeds the limit of {MAX_GRAPH_FILE_BYTES}",
-                             source)
-        with open(source, "rb") as handle:
-            raw = handle.read()
-    except FileNotFoundError:
-        raise GraphError("no such graph file", source) from None
-    except IsADirectoryError:
-        raise GraphError("is a directory, not a graph file", source) from None
-    except OSError as exc:
-        raise GraphError(f"cannot read the graph file: {exc.strerror or exc}", source) from None
+    from .loaders import read_input
+
+    raw = read_input(source, GraphError, "graph file", MAX_GRAPH_FILE_BYTES)
     try:
         return json.loads(raw.decode("utf-8-sig"))
     except UnicodeDecodeError as exc:

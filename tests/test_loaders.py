@@ -193,7 +193,7 @@ def test_geojson_repair_fixes_a_bowtie_and_says_so(tmp_path):
 
 
 def test_load_plan_file_errors(tmp_path):
-    with pytest.raises(FloorPlanError, match="no such file"):
+    with pytest.raises(FloorPlanError, match="no such floor plan file"):
         load_plan(tmp_path / "missing.txt")
     with pytest.raises(FloorPlanError, match="unknown floor plan format"):
         load_plan(write(tmp_path, "plan.dwg", "x"))

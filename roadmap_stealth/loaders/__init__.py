@@ -12,7 +12,7 @@ import os
 from importlib import resources
 from pathlib import Path
 
-from ..errors import FloorPlanError
+from ..errors import FloorPlanError, InputError
 from ..floorplan import FloorPlan
 from .geojson import parse_geojson_text, plan_from_geojson
 from .grid_text import MAX_GRID_CELLS, plan_from_array, plan_from_ascii
@@ -20,7 +20,7 @@ from .svg import plan_from_svg
 
 __all__ = [
     "MAX_FILE_BYTES", "MAX_GRID_CELLS", "FORMATS", "bundled_map", "bundled_maps", "load_plan",
-    "plan_from_array", "plan_from_ascii", "plan_from_geojson", "plan_from_svg",
+    "plan_from_array", "plan_from_ascii", "plan_from_geojson", "plan_from_svg", "read_input",
 ]
 
 #: Extension -> format name.
@@ -50,21 +50,7 @@ def load_plan(
             f"{', '.join(sorted(FORMATS))}",
             source,
         )
-    try:
-        size = os.path.getsize(source)
-        if size > MAX_FILE_BYTES:
-            raise FloorPlanError(f"file of {size} bytes exceeds the limit of {MAX_FILE_BYTES}",
-                                 source)
-        with open(source, "rb") as handle:
-            data = handle.read()
-    except FloorPlanError:
-        raise
-    except FileNotFoundError:
-        raise FloorPlanError("no such file", source) from None
-    except IsADirectoryError:
-        raise FloorPlanError("is a directory, not a floor plan file", source) from None
-    except OSError as exc:
-        raise FloorPlanError(f"cannot read the file: {exc.strerror or exc}", source) from None
+    data = read_input(source, FloorPlanError, "floor plan file")
     name = Path(source).stem
     if fmt == "svg":
         return plan_from_svg(data, source, repair=repair, scale=scale, name=name)
@@ -75,6 +61,27 @@ def load_plan(
     if fmt == "ascii":
         return plan_from_ascii(text, source, name=name)
     return plan_from_geojson(parse_geojson_text(text, source), source, repair=repair, name=name)
+
+
+def read_input(
+    path: str | os.PathLike[str], error: type[InputError] = InputError, what: str = "file",
+    limit: int = MAX_FILE_BYTES,
+) -> bytes:
+    """The bytes of an input file; a missing, oversized or unreadable file raises ``error``
+    naming the file (shared by every reader of user files: plans, graphs, point lists)."""
+    source = str(path)
+    try:
+        size = os.path.getsize(source)
+        if size > limit:
+            raise error(f"{what} of {size} bytes exceeds the limit of {limit}", source)
+        with open(source, "rb") as handle:
+            return handle.read()
+    except FileNotFoundError:
+        raise error(f"no such {what}", source) from None
+    except IsADirectoryError:
+        raise error(f"is a directory, not a {what}", source) from None
+    except OSError as exc:
+        raise error(f"cannot read the {what}: {exc.strerror or exc}", source) from None
 
 
 def bundled_maps() -> list[str]:

@@ -1,0 +1,62 @@
+"""``roadmap-stealth plot``: a picture of a floor plan, optionally with a roadmap graph and the
+visibility polygons of some viewpoints."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from .cmd_visibility import add_viewpoint_arguments, viewpoints
+from .common import add_map_argument
+from .graph_options import add_graph_arguments, graph_from_args
+
+#: Colours cycled through for the viewpoints' visibility polygons.
+VIEW_COLORS = ("tab:orange", "tab:blue", "tab:green", "tab:purple", "tab:brown", "tab:pink")
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "plot",
+        help="draw a floor plan (with a roadmap graph and visibility polygons if asked)",
+        description="Draw MAP: walls dark, free space light; --graph overlays a roadmap, --at "
+        "draws each viewpoint's visibility polygon translucently.",
+    )
+    add_map_argument(parser)
+    add_viewpoint_arguments(parser)
+    add_graph_arguments(parser, default=None)
+    parser.add_argument("-o", "--output", metavar="FILE.png",
+                        help="image to write; format from the suffix (default: MAP's name .png)")
+    parser.add_argument("--dpi", type=int, default=120, help="resolution (default 120)")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..loaders import load_plan
+    from ..plotting import new_figure, plot_plan, plot_points, plot_polygons, save_figure
+
+    plan = load_plan(args.map, repair=args.repair, scale=args.scale)
+    points = viewpoints(plan, args)
+    graph = graph_from_args(plan, args, extra_points=tuple(points)) if args.graph else None
+    output = args.output or f"{Path(args.map).stem}.png"
+    fig, axes = new_figure(plan)
+    ax = axes[0, 0]
+    plot_plan(ax, plan)
+    if graph is not None:
+        from ..plotting.graphs import plot_graph
+
+        plot_graph(ax, graph, label=f"{graph.graph.get('method', 'graph')} roadmap")
+    if points:
+        from ..visibility import visibility_polygons
+
+        polygons = visibility_polygons(plan, points, range=args.range, backend=args.backend)
+        colors = [VIEW_COLORS[k % len(VIEW_COLORS)] for k in range(len(points))]
+        plot_polygons(ax, polygons, color=colors)
+        plot_points(ax, points, labels=[str(k + 1) for k in range(len(points))])
+    save_figure(fig, output, dpi=args.dpi)
+    parts = [f"plan {plan.name or args.map}"]
+    if graph is not None:
+        parts.append(f"{graph.number_of_nodes()} nodes, {graph.number_of_edges()} edges")
+    if points:
+        parts.append(f"{len(points)} visibility polygon(s)")
+    print(f"wrote {output} ({'; '.join(parts)})")
+    return 0
