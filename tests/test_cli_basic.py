@@ -162,3 +162,28 @@ def test_run_demo_returns_consistent_areas(tmp_path):
     summary = run_demo(str(tmp_path / "d.png"))
     assert len(summary["areas"]) == len(summary["points"]) == 3
     assert all(0 < a < summary["plan_area"] for a in summary["areas"])
+
+
+def test_plot_plan_paints_walls_dark_and_free_space_light():
+    import numpy as np
+    from matplotlib.colors import to_rgb
+
+    from roadmap_stealth.loaders import load_plan
+    from roadmap_stealth.plotting import FREE_COLOR, WALL_COLOR, new_figure, plot_plan
+
+    plan = load_plan(bundled_map("office.svg"))
+    fig, axes = new_figure(plan)
+    ax = axes[0, 0]
+    plot_plan(ax, plan)
+    fig.canvas.draw()
+    image = np.asarray(fig.canvas.buffer_rgba())[..., :3] / 255.0
+    height = image.shape[0]
+
+    def colour_at(x, y):
+        px, py = ax.transData.transform((x, y))
+        return image[height - int(round(py)), int(round(px))]
+
+    assert np.allclose(colour_at(4.5, 4.0), to_rgb(WALL_COLOR), atol=0.02)  # the table
+    assert np.allclose(colour_at(15.0, 10.0), to_rgb(WALL_COLOR), atol=0.02)  # the column
+    assert np.allclose(colour_at(10.0, 5.0), to_rgb(FREE_COLOR), atol=0.02)  # room floor
+    assert np.allclose(colour_at(29.0, 10.0), to_rgb(FREE_COLOR), atol=0.02)  # corridor
