@@ -18,17 +18,9 @@ import time
 import warnings
 
 from roadmap_stealth.roadmaps import build_roadmap, checks
+from roadmap_stealth.roadmaps.compare import load_map as load
 
 GOAL_SECONDS = 2.0
-
-
-def load(path: str):
-    """A plan from a file, or from the bundled maps by name."""
-    from pathlib import Path
-
-    from roadmap_stealth.loaders import bundled_map, load_plan
-
-    return load_plan(path if Path(path).exists() else bundled_map(path))
 
 
 def time_build(path: str, method: str, repeat: int, **options) -> tuple[float, list[float], object]:

@@ -17,6 +17,7 @@ from roadmap_stealth.roadmaps.compare import (
     DEFAULT_METHODS,
     build_roadmaps,
     comparison_figure,
+    load_map,
     roadmap_metrics,
     write_table,
 )
@@ -24,7 +25,7 @@ from roadmap_stealth.roadmaps.compare import (
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("map")
+    parser.add_argument("map", help="floor plan file, or a bundled map's name")
     parser.add_argument("-o", "--output", required=True, metavar="DIR")
     parser.add_argument("--methods", default=",".join(DEFAULT_METHODS))
     parser.add_argument("--samples", type=int, default=500, help="prm milestones")
@@ -34,9 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cell", type=float, default=None, help="grid cell size")
     args = parser.parse_args(argv)
 
-    from roadmap_stealth.loaders import load_plan
-
-    plan = load_plan(args.map)
+    plan = load_map(args.map)
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     per_method = {
         "grid": {"cell": args.cell},

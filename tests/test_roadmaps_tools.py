@@ -155,3 +155,44 @@ def test_graph_command_notes_dropped_samples_and_reports_bad_input(grid_map, tmp
     bad = cli("graph", str(grid_map), "--method", "prm", "--point", "4.5,2.5", cwd=tmp_path)
     assert bad.returncode == 2 and "extra point 0" in bad.stderr
     assert "Traceback" not in bad.stderr
+
+
+def run_compare_script(plan_name: str, out: Path) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "compare_roadmaps.py"), plan_name, "-o", str(out),
+         "--samples", "150"],
+        capture_output=True, text=True,
+    )
+
+
+def check_compare_outputs(run: subprocess.CompletedProcess, out: Path) -> None:
+    assert run.returncode == 0, run.stderr
+    with open(out / "roadmaps.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert [r["method"] for r in rows] == ["grid", "prm", "medial-axis"]
+    for row in rows:
+        assert int(row["nodes"]) > 0 and 0 < float(row["coverage"]) <= 1 + 1e-9
+    assert (out / "roadmaps.md").read_text() in run.stdout
+    assert (out / "roadmaps.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_compare_script_writes_table_and_figure(tmp_path):
+    check_compare_outputs(run_compare_script("grid_10x10.txt", tmp_path), tmp_path)
+
+
+@pytest.mark.slow
+def test_compare_script_on_the_office(tmp_path):
+    check_compare_outputs(run_compare_script("office.geojson", tmp_path), tmp_path)
+
+
+def test_comparison_figure_has_one_panel_per_graph(tmp_path):
+    plan = l_shape()
+    graphs = {"a": one_node(1.0, 1.0), "b": one_node(9.0, 1.0)}
+    path = compare.comparison_figure(plan, graphs, str(tmp_path / "f.png"))
+    from PIL import Image
+
+    with Image.open(path) as image:
+        width, height = image.size
+    assert width > 1.5 * height  # two panels side by side
+    with pytest.raises(GraphError, match="at least one"):
+        compare.comparison_figure(plan, {}, str(tmp_path / "g.png"))

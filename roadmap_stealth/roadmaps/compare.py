@@ -25,7 +25,7 @@ import networkx as nx
 import numpy as np
 import shapely
 
-from ..atomic import atomic_path, atomic_write
+from ..atomic import atomic_write
 from ..errors import GraphError
 from ..floorplan import FloorPlan
 from . import METHODS, build_roadmap, checks
@@ -37,6 +37,16 @@ COLUMNS = (
     "method", "nodes", "edges", "mean_edge_length", "coverage", "min_clearance",
     "median_clearance", "build_seconds",
 )
+
+
+def load_map(name_or_path: str) -> FloorPlan:
+    """A plan from a file, or else a bundled map by name (``office.geojson`` or ``office``)."""
+    from pathlib import Path
+
+    from ..loaders import bundled_map, load_plan
+
+    path = Path(name_or_path)
+    return load_plan(path if path.exists() else bundled_map(name_or_path))
 
 
 def build_roadmaps(
@@ -117,25 +127,16 @@ def _cell(value: Any) -> str:
     return "" if value is None else str(value)
 
 
-def comparison_figure(plan: FloorPlan, graphs: Mapping[str, nx.Graph], path: str) -> None:
+def comparison_figure(plan: FloorPlan, graphs: Mapping[str, nx.Graph], path: str) -> str:
     """Save a figure with each graph drawn on the plan, side by side, titled by method."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from ..plotting import plot_plan
+    from ..plotting import new_figure, plot_plan, save_figure
     from ..plotting.graphs import plot_graph
 
-    minx, miny, maxx, maxy = plan.bounds
-    aspect = (maxy - miny) / max(maxx - minx, 1e-12)
-    width = 5.0 * len(graphs)
-    fig, axes = plt.subplots(1, len(graphs), figsize=(width, 5.0 * aspect + 0.8), squeeze=False)
+    if not graphs:
+        raise GraphError("comparison_figure needs at least one graph")
+    fig, axes = new_figure(plan, width=5.0 * len(graphs), ncols=len(graphs))
     for ax, (name, graph) in zip(axes[0], graphs.items(), strict=True):
-        plot_plan(ax, plan)
+        title = f"{name}: {graph.number_of_nodes()} nodes, {graph.number_of_edges()} edges"
+        plot_plan(ax, plan, title=title)
         plot_graph(ax, graph)
-        ax.set_title(f"{name}: {graph.number_of_nodes()} nodes, {graph.number_of_edges()} edges")
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=120)
-    plt.close(fig)
+    return save_figure(fig, path)
