@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon, box
 
-from roadmap_stealth.errors import GameError
+from roadmap_stealth.errors import GameError, RoadmapStealthError
 from roadmap_stealth.game import StealthGame, build_arrangement
 from roadmap_stealth.game.instances import grid_game, random_graph_game
 from roadmap_stealth.game.rewards import GoalReward
@@ -213,3 +213,30 @@ def test_visited_nodes_count_as_already_seen():
     with pytest.raises(GameError, match="visited node"):
         StealthGame(game.graph, game.detect_matrix, 0, 1, 2, 1.0, visibility=game.polygons,
                     visited=[99])
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10**6))
+def test_fast_wall_arrangement_matches_shapely_on_random_grids(seed):
+    """The window-edge path (walls given) agrees with the plain overlay and with shapely."""
+    from roadmap_stealth import visibility
+    from roadmap_stealth.loaders.grid_text import plan_from_array
+
+    rng = np.random.default_rng(seed)
+    cells = rng.random((5, 7)) > 0.25
+    cells[0, 0] = True
+    try:
+        plan = plan_from_array(cells)
+    except RoadmapStealthError:  # a random grid may be unusable: nothing to compare
+        return
+    part = plan.polygons[0]
+    pts = [(c + 0.5, 5 - r - 0.5) for r in range(5) for c in range(7)
+           if cells[r, c] and part.covers(shapely.Point(c + 0.5, 5 - r - 0.5))]
+    polys = visibility.visibility_polygons(plan, pts)
+    fast = build_arrangement(polys, walls=plan.free.boundary)
+    plain = build_arrangement(polys)
+    for _ in range(4):
+        subset = [i for i in range(len(polys)) if rng.random() < 0.4] or [0]
+        exact = shapely.union_all([polys[i] for i in subset]).area
+        assert fast.area(fast.union_bits(subset)) == pytest.approx(exact, rel=1e-9)
+        assert plain.area(plain.union_bits(subset)) == pytest.approx(exact, rel=1e-9)

@@ -74,6 +74,7 @@ class StealthGame:
         allow_stay: bool = True,
         polygons: Sequence[Any] | None = None,
         visited: Sequence[int] = (),
+        walls: Any = None,
     ) -> None:
         _check_horizon_penalty(horizon, penalty)
         if graph.number_of_nodes() == 0:
@@ -138,7 +139,7 @@ class StealthGame:
                 )
             reach = set(self.agent_reachable) | set(self.visited)
             self.arrangement = build_arrangement(
-                [p if i in reach else None for i, p in enumerate(visibility)]
+                [p if i in reach else None for i, p in enumerate(visibility)], walls=walls
             )
         self.polygons = polygons if polygons is not None else (
             visibility if visibility is not None and not isinstance(visibility, Arrangement)
@@ -358,7 +359,7 @@ class StealthGame:
         game = cls(
             graph, det, snaps["agent"].node, snaps["guard"].node, horizon, penalty,
             visibility=polygons, reward=model, allow_stay=allow_stay, polygons=polygons,
-            visited=visited,
+            visited=visited, walls=plan.free.boundary,
         )
         game.snaps = snaps
         game.plan = plan
