@@ -22,6 +22,7 @@ from roadmap_stealth.loaders import (
     plan_from_array,
     plan_from_ascii,
 )
+from roadmap_stealth.loaders.grid_text import grid_corner_count
 
 
 def cell_union_reference(free: np.ndarray, cell: float = 1.0, origin=(0.0, 0.0)):
@@ -90,6 +91,15 @@ def test_grid_free_space_equals_union_of_cells(free, cell, origin):
     assert plan.free.symmetric_difference(ref).area < 1e-9
     text = "\n".join("".join("." if v else "#" for v in row) for row in free)
     assert np.array_equal(plan_from_ascii(text).grid, free)
+    # no vertex in the middle of a straight wall: one vertex per wall corner, counted apart
+    rings = [r for poly in plan.polygons for r in (poly.exterior, *poly.interiors)]
+    assert sum(len(r.coords) - 1 for r in rings) == grid_corner_count(free)
+
+
+def test_too_intricate_grid_is_refused_before_its_outline_is_built():
+    checkerboard = (np.add.outer(np.arange(500), np.arange(500)) % 2).astype(bool)
+    with pytest.raises(FloorPlanError, match="corners"):
+        plan_from_array(checkerboard)
 
 
 def test_grid_array_is_read_only_copy():

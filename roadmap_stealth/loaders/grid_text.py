@@ -13,7 +13,7 @@ import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
 from ..errors import FloorPlanError
-from ..floorplan import FloorPlan
+from ..floorplan import MAX_PLAN_VERTICES, FloorPlan
 
 #: Characters that mark a blocked cell.
 BLOCKED_CHARS = frozenset("#X")
@@ -53,6 +53,21 @@ def parse_ascii_grid(text: str, source: str | None = None) -> np.ndarray:
     codes = codes.reshape(len(lines), width)
     blocked = np.isin(codes, [ord(ch) for ch in BLOCKED_CHARS])
     return ~blocked
+
+
+def grid_corner_count(free: np.ndarray) -> int:
+    """Vertices the free space's outline will have: grid points where the 2 x 2 cells around
+    them hold one or three free cells (a corner), or two diagonal ones (a pinch, counted twice).
+
+    Cheap (one pass of array arithmetic), so a grid too intricate for the plan's vertex limit is
+    refused before its outline is built.
+    """
+    pad = np.zeros((free.shape[0] + 2, free.shape[1] + 2), dtype=np.int8)
+    pad[1:-1, 1:-1] = free
+    a, b, c, d = pad[:-1, :-1], pad[:-1, 1:], pad[1:, :-1], pad[1:, 1:]
+    count = a + b + c + d
+    diagonal = (count == 2) & (a == d)
+    return int(np.count_nonzero((count == 1) | (count == 3)) + 2 * np.count_nonzero(diagonal))
 
 
 def grid_free_space(
@@ -145,6 +160,13 @@ def plan_from_array(
         raise FloorPlanError(f"cell_size must be a positive number, got {cell_size}", source)
     if not (np.isfinite(ox) and np.isfinite(oy)):
         raise FloorPlanError(f"origin must be finite, got {origin}", source)
+    corners = grid_corner_count(grid)
+    if corners > MAX_PLAN_VERTICES:
+        raise FloorPlanError(
+            f"the grid's free space would have {corners} corners, more than the plan limit of "
+            f"{MAX_PLAN_VERTICES} vertices",
+            source,
+        )
     grid = grid.copy()
     grid.flags.writeable = False
     try:
