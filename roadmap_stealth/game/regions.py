@@ -13,6 +13,7 @@ error is below ``n_regions * 2**-(frac_bits + 1)`` (about 1e-12 of the plan's ar
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -40,6 +41,8 @@ class Arrangement:
     planes: tuple[tuple[int, int], ...]
     coarse_planes: tuple[tuple[int, int], ...]
     coarse_bits: int
+    #: "walls" (window edges noded against the walls) or "overlay" (every boundary noded).
+    method: str = "overlay"
 
     @property
     def n_regions(self) -> int:
@@ -102,7 +105,9 @@ def build_arrangement(
     if lines is not None:
         areas, member = _faces(polys, lines)
         if _consistent(polys, areas, member):
-            return _from_members(areas, member, present, len(geoms))
+            return dataclasses.replace(
+                _from_members(areas, member, present, len(geoms)), method="walls"
+            )
     lines = shapely.union_all(shapely.boundary(polys))
     areas, member = _faces(polys, lines)
     return _from_members(areas, member, present, len(geoms))
@@ -117,11 +122,13 @@ def _window_lines(polys: np.ndarray, walls: BaseGeometry) -> BaseGeometry:
             rings += [shapely.get_coordinates(h) for h in part.interiors]
     starts = np.concatenate([r[:-1] for r in rings])
     ends = np.concatenate([r[1:] for r in rings])
-    mids = shapely.points((starts + ends) / 2.0)
-    shapely.prepare(walls)
+    edges = shapely.linestrings(np.stack([starts, ends], axis=1))
     scale = max(1.0, float(np.abs(starts).max()))
-    on_wall = shapely.dwithin(walls, mids, 1e-11 * scale)
-    window = shapely.linestrings(np.stack([starts[~on_wall], ends[~on_wall]], axis=1))
+    band = shapely.buffer(walls, 1e-11 * scale, quad_segs=1)
+    shapely.prepare(band)
+    # an edge is dropped only when it lies wholly along the walls (within the thin band)
+    on_wall = shapely.covered_by(edges, band)
+    window = edges[~on_wall]
     grid = 2.0 ** math.floor(math.log2(1e-12 * scale))
     return shapely.union_all([*window, walls], grid_size=grid)
 
