@@ -176,6 +176,22 @@ def fill_region(rings: list[np.ndarray], rule: str = "nonzero") -> Polygon | Mul
     return merged if isinstance(merged, Polygon | MultiPolygon) and merged.area > 0 else None
 
 
+def _shape_region(elem: se.Shape, tol: float, rule: str, label: str,
+                  source: str | None) -> Polygon | MultiPolygon | None:
+    """The fill region of one SVG shape, in user units; odd geometry becomes FloorPlanError."""
+    try:
+        path = se.Path(elem)
+        path.reify()
+        rings = _subpaths(path, tol)
+        if not all(np.isfinite(r).all() for r in rings):
+            raise FloorPlanError(f"shape {label!r} has non-finite coordinates", source)
+        return fill_region(rings, rule)
+    except (ArithmeticError, ValueError, TypeError, IndexError,
+            shapely.errors.GEOSException) as exc:
+        raise FloorPlanError(f"cannot interpret shape {label!r}: {type(exc).__name__}: {exc}",
+                             source) from None
+
+
 def _frame(root: ET.Element, source: str | None) -> tuple[float | None, tuple[float, ...] | None]:
     """(height H for the y flip, viewBox) read from the root; sets width/height to the viewBox."""
     view = root.get("viewBox")
@@ -228,11 +244,9 @@ def plan_from_svg(
             if elem.fill is None or elem.fill.value is None:
                 continue
             role = "obstacle"
-        path = se.Path(elem)
-        path.reify()
-        rings = _subpaths(path, tol)
         rule = str(elem.values.get("fill-rule", "nonzero")).strip().lower()
-        region = fill_region(rings, "evenodd" if rule == "evenodd" else "nonzero")
+        region = _shape_region(elem, tol, "evenodd" if rule == "evenodd" else "nonzero", label,
+                               source)
         if region is None:
             if marked:
                 raise FloorPlanError(f"shape {label!r} is marked {role} but encloses no area",
