@@ -42,7 +42,7 @@ class Solver:
         if order not in ("given", "random"):
             raise SolverError(f"unknown child order {order!r}; choose given or random")
         self.game = game
-        self.prune = self._check_rules(prune)
+        self.prune = self.check_rules(prune)
         self.order = order
         self.seed = seed
         self.want_policy = policy
@@ -50,16 +50,18 @@ class Solver:
         self.best: tuple[float, tuple[int, ...]] | None = None
         self.stats: dict[str, Any] = {}
 
-    def _check_rules(self, prune: Sequence[str] | str | None) -> tuple[str, ...]:
+    @classmethod
+    def check_rules(cls, prune: Sequence[str] | str | None) -> tuple[str, ...]:
+        """The rule names ``prune`` asks for (None: the defaults); SolverError if unknown."""
         if prune is None:
-            return self.default_rules
+            return cls.default_rules
         if isinstance(prune, str):
             prune = [r for r in prune.split(",") if r.strip()]
         names = tuple(dict.fromkeys(r.strip() for r in prune))
-        bad = [r for r in names if r not in self.rules]
+        bad = [r for r in names if r not in cls.rules]
         if bad:
-            known = ", ".join(self.rules) or "none"
-            raise SolverError(f"{self.name}: unknown pruning rule(s) {', '.join(bad)}; "
+            known = ", ".join(cls.rules) or "none"
+            raise SolverError(f"{cls.name}: unknown pruning rule(s) {', '.join(bad)}; "
                               f"this solver knows: {known}")
         return names
 

@@ -1,0 +1,144 @@
+"""``roadmap-stealth solve``: the exact (or budgeted) stealth game on a floor plan.
+
+Exit codes: 0 solved (optimal, or budget reached: the answer says ``optimal: false``); 2 bad
+input; 130 interrupted by Ctrl-C (the best answer so far is still printed and plotted, marked
+incomplete).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+from ..errors import InputError
+from .common import add_map_argument, parse_point, positive_float, print_json
+from .graph_options import add_graph_arguments, graph_from_args
+
+
+def _nonnegative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value
+
+
+def _int(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "solve",
+        help="solve the stealth game (agent explores, guard hunts) exactly or within a budget",
+        description="Snap the starts to the roadmap, build the game (exact visibility, "
+        "detections, seen-area arrangement) and solve it by game-tree search.",
+    )
+    add_map_argument(parser)
+    add_graph_arguments(parser)
+    parser.add_argument("--agent", type=parse_point, required=True, metavar="X,Y",
+                        help="agent start (snapped to the nearest node)")
+    parser.add_argument("--guard", type=parse_point, required=True, metavar="X,Y",
+                        help="guard start (snapped to the nearest node)")
+    parser.add_argument("-T", "--horizon", type=_int, required=True, metavar="N",
+                        help="number of steps (each: agent moves, then guard moves)")
+    parser.add_argument("-P", "--penalty", type=_nonnegative_float, required=True,
+                        metavar="PENALTY", help="value lost per detection")
+    parser.add_argument("--method", default="minimax",
+                        help="bruteforce | alphabeta | minimax (default) | mcts")
+    parser.add_argument("--prune", default=None, metavar="RULE,...",
+                        help="pruning rules to use (minimax default: all); 'none' for none")
+    parser.add_argument("--order", choices=["given", "random"], default="given",
+                        help="child order (random: seeded by --seed)")
+    parser.add_argument("--seed", type=_int, default=None, help="seed for random orders")
+    parser.add_argument("--max-nodes", type=_int, default=None, metavar="N",
+                        help="budget: stop after N created nodes (answer may not be optimal)")
+    parser.add_argument("--max-seconds", type=_nonnegative_float, default=None, metavar="S",
+                        help="budget: stop after S seconds (answer may not be optimal)")
+    parser.add_argument("--no-stay", action="store_true", help="players may not wait in place")
+    parser.add_argument("--agent-range", type=positive_float, default=None, metavar="R",
+                        help="agent sensing range (default unlimited)")
+    parser.add_argument("--guard-range", type=positive_float, default=None, metavar="R",
+                        help="guard sensing range (default unlimited)")
+    parser.add_argument("--snap-tolerance", type=positive_float, default=None, metavar="D",
+                        help="farthest a start may be from its node (default: longest edge)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    parser.add_argument("-o", "--output", metavar="FILE.png", default=None,
+                        help="write a picture of the plan, both paths and the seen region")
+    parser.set_defaults(func=run)
+
+
+def _rules(text: str | None):
+    if text is None:
+        return None
+    if text.strip().lower() == "none":
+        return ()
+    return [r.strip() for r in text.split(",") if r.strip()]
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..game import StealthGame
+    from ..loaders import load_plan
+    from ..search import solve, solver_class
+
+    started = time.perf_counter()
+    if args.max_nodes is not None and args.max_nodes < 0:
+        raise InputError(f"--max-nodes must be >= 0, got {args.max_nodes}", "--max-nodes")
+    solver_class(args.method).check_rules(_rules(args.prune))  # fail before any heavy work
+    plan = load_plan(args.map, repair=args.repair, scale=args.scale)
+    graph = graph_from_args(plan, args, extra_points=(args.agent, args.guard))
+    game = StealthGame.from_plan(
+        plan, graph, agent=args.agent, guard=args.guard, horizon=args.horizon,
+        penalty=args.penalty, allow_stay=not args.no_stay, agent_range=args.agent_range,
+        guard_range=args.guard_range, snap_tolerance=args.snap_tolerance,
+    )
+    for name, snap in game.snaps.items():
+        x, y = game.positions[snap.node]
+        print(f"{name} start ({snap.point[0]:g}, {snap.point[1]:g}) snapped to node {snap.node} "
+              f"at ({x:g}, {y:g}), {snap.distance:.3g} away", file=sys.stderr)
+    result = solve(game, args.method, prune=_rules(args.prune), order=args.order, seed=args.seed,
+                   max_nodes=args.max_nodes, max_seconds=args.max_seconds)
+    if args.output:
+        from ..plotting.solutions import plot_solution
+
+        plot_solution(plan, game, result, args.output)
+    seconds = time.perf_counter() - started
+    if args.json:
+        data = result.to_json()
+        data["solve_seconds"] = data["seconds"]
+        data["seconds"] = seconds
+        data["snapped"] = {
+            name: {"node": snap.node, "position": list(game.positions[snap.node]),
+                   "distance": snap.distance, "requested": list(snap.point)}
+            for name, snap in game.snaps.items()
+        }
+        data["horizon"], data["penalty"] = game.horizon, game.penalty
+        if args.output:
+            data["output"] = args.output
+        print_json(data)
+    else:
+        status = "optimal" if result.optimal else "NOT proven optimal (budget or interrupt)"
+        print(f"value {result.value:.6f} ({status})")
+        print(f"area seen {result.area:.6f}, detections {result.detections}, "
+              f"penalty {game.penalty:g}")
+        print("agent path: " + " ".join(f"({x:g},{y:g})" for x, y in result.agent_positions))
+        print("guard path: " + " ".join(f"({x:g},{y:g})" for x, y in result.guard_positions))
+        print(f"method {result.method}, rules {','.join(result.prune) or 'none'}, "
+              f"nodes {result.nodes}, {seconds:.3f} s")
+        if args.output:
+            print(f"wrote {args.output}")
+    if result.interrupted:
+        print("roadmap-stealth: interrupted: the answer above is the best found so far "
+              "(incomplete)", file=sys.stderr)
+        return 130
+    if not result.optimal:
+        print("roadmap-stealth: budget reached: the answer is not proven optimal",
+              file=sys.stderr)
+    return 0

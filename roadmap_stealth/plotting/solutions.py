@@ -1,0 +1,50 @@
+"""A solved game as a picture: the plan, the agent's seen region, both principal paths."""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+import shapely
+
+from . import new_figure, plot_plan, plot_points, plot_polygons, save_figure
+
+AGENT_COLOR = "tab:red"
+GUARD_COLOR = "tab:blue"
+
+
+def draw_solution(ax, plan: Any, game: Any, result: Any) -> None:
+    """Draw onto ``ax``: plan, union of the agent's visibility polygons, both paths, starts."""
+    if plan is not None:
+        plot_plan(ax, plan)
+    index = {v: i for i, v in enumerate(game.node_ids)}
+    agent = [index[v] for v in result.agent_path]
+    polys = getattr(game, "polygons", None)
+    if polys is not None:
+        seen = [polys[v] for v in [*game.visited, *agent] if polys[v] is not None]
+        if seen:
+            plot_polygons(ax, [shapely.union_all(seen)], color=AGENT_COLOR, alpha=0.18)
+    for path, color, name in ((result.agent_positions, AGENT_COLOR, "agent"),
+                              (result.guard_positions, GUARD_COLOR, "guard")):
+        xy = np.array([p for p in path if p is not None], dtype=float)
+        if len(xy) == 0:
+            continue
+        # a small offset keeps the two paths apart where they share edges
+        shift = 0.06 if name == "agent" else -0.06
+        ax.plot(xy[:, 0] + shift, xy[:, 1] + shift, "-o", color=color, lw=2, ms=3.5,
+                label=f"{name} path", zorder=5)
+        plot_points(ax, [xy[0]], color=color, labels=[f"{name} t=0"])
+    status = "optimal" if result.optimal else "best found (not proven optimal)"
+    ax.set_title(f"T={game.horizon}, P={game.penalty:g}: value {result.value:.2f} "
+                 f"(area {result.area or 0:.2f}, {result.detections} detections), {status}",
+                 fontsize=9)
+    ax.legend(loc="upper right", fontsize=7)
+
+
+def plot_solution(plan: Any, game: Any, result: Any, path: str | os.PathLike[str],
+                  dpi: int = 120) -> str:
+    """Write the picture of ``result`` to ``path`` (atomically; format from the suffix)."""
+    fig, axes = new_figure(plan)
+    draw_solution(axes[0, 0], plan, game, result)
+    return save_figure(fig, path, dpi=dpi)

@@ -1,0 +1,75 @@
+"""Independent reference for the benchmark: plain memoised minimax, no pruning at all.
+
+    python scripts/memo_minimax_reference.py -T 8
+
+Same instance as scripts/bench_solvers.py. The memo key is (t, agent, guard, seen region bit
+set) and the search uses only the game's public state interface (legal_moves, apply, returns),
+so its value checks the fast solver's independently. Prints value, seconds, states, peak RSS.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import sys
+import time
+
+from roadmap_stealth.game import StealthGame
+from roadmap_stealth.loaders import bundled_map, load_plan
+from roadmap_stealth.roadmaps import build_roadmap
+from roadmap_stealth.search import solve
+
+
+def memo_value(game) -> tuple[float, int]:
+    """Minimax value by memoisation on (t, turn, agent, guard, seen bits)."""
+    reward, P = game.reward, game.penalty
+    bits_of = reward.seen_bits
+    memo: dict = {}
+
+    def future(state) -> float:
+        # value excluding past detections, so histories with equal seen sets share entries
+        if game.is_terminal(state):
+            return reward.value(state.token)
+        key = (state.t, state.turn, state.agent, state.guard, bits_of(state.token))
+        got = memo.get(key)
+        if got is not None:
+            return got
+        maximise = game.current_player(state) == 0
+        best = None
+        for move in game.legal_moves(state):
+            child = game.apply(state, move)
+            v = future(child) - P * (child.detections - state.detections)
+            if best is None or (v > best if maximise else v < best):
+                best = v
+        memo[key] = best
+        return best
+
+    return future(game.initial_state()), len(memo)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--map", default=str(bundled_map("paper_25x15.txt")))
+    parser.add_argument("--agent", type=float, nargs=2, default=(10.5, 6.5))
+    parser.add_argument("--guard", type=float, nargs=2, default=(14.5, 6.5))
+    parser.add_argument("-T", "--horizon", type=int, default=10)
+    parser.add_argument("-P", "--penalty", type=float, default=3.0)
+    args = parser.parse_args(argv)
+    plan = load_plan(args.map)
+    game = StealthGame.from_plan(plan, build_roadmap(plan, "grid"), agent=tuple(args.agent),
+                                 guard=tuple(args.guard), horizon=args.horizon,
+                                 penalty=args.penalty)
+    t0 = time.perf_counter()
+    value, states = memo_value(game)
+    t1 = time.perf_counter()
+    fast = solve(game)
+    print(f"T={args.horizon} memoised minimax: value {value:.9f} in {t1 - t0:.1f} s, "
+          f"{states} memo states, peak RSS "
+          f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+    print(f"minimax solver: value {fast.value:.9f} in {fast.seconds:.2f} s, nodes {fast.nodes}; "
+          f"difference {abs(fast.value - value):.2e}")
+    return 0 if abs(fast.value - value) <= 1e-9 * max(1.0, abs(value)) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
