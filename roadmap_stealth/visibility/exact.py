@@ -15,13 +15,47 @@ numpy broadcast.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import shapely
 
-from .planindex import PartIndex, PlanIndex
+from .pinch import blocked_at_many
+from .planindex import PartIndex, PinchIndex, PlanIndex
 from .predicates import orient_sign
 
 _TWO_PI = 2.0 * np.pi
+
+
+@dataclass(frozen=True)
+class Star:
+    """The visibility of one viewpoint as angular intervals, each bounded by one wall edge.
+
+    Interval k runs counter-clockwise from the ray through ``rep[k]`` to the ray through
+    ``rep[k + 1]`` (cyclically); inside it p sees up to the line of edge ``edge_a[k]`` ->
+    ``edge_b[k]`` (nothing at all when ``blocked[k]``). ``ring`` is the polygon boundary.
+    """
+
+    p: tuple[float, float]
+    angle: np.ndarray  # (K,) float angle of each bounding ray, sorted
+    rep: np.ndarray  # (K, 2) a boundary vertex on each bounding ray
+    edge_a: np.ndarray  # (K, 2)
+    edge_b: np.ndarray  # (K, 2)
+    blocked: np.ndarray  # (K,) bool
+    ring: np.ndarray  # ccw boundary vertices of the (regularised) visibility polygon
+    on_wall: bool  # p lies on the boundary of the free space
+    # for deciding points ON a bounding ray (see classify): the merged parts' edges, vertex
+    # groups (ids sorted by group, group start offsets), and per bounding ray the edges that
+    # cross it (CSR: cross_start[g] : cross_start[g + 1] into cross_edge)
+    a: np.ndarray
+    b: np.ndarray
+    prv: np.ndarray
+    pinch_of: np.ndarray
+    sorted_ids: np.ndarray
+    group_start: np.ndarray
+    cross_start: np.ndarray
+    cross_edge: np.ndarray
+    pinches: PinchIndex
 
 
 def star_ring(index: PlanIndex, p: tuple[float, float]) -> np.ndarray:
@@ -29,9 +63,15 @@ def star_ring(index: PlanIndex, p: tuple[float, float]) -> np.ndarray:
 
     The ring is star-shaped from p; it may pass through p itself when p lies on a wall.
     """
+    return star(index, p).ring
+
+
+def star(index: PlanIndex, p: tuple[float, float]) -> Star:
+    """The :class:`Star` of viewpoint p (p must lie in the closed free space)."""
     px, py = float(p[0]), float(p[1])
     parts = [part for part in index.parts if shapely.intersects_xy(part.polygon, px, py)]
-    a, b, nxt = _merge_parts(parts)
+    a, b, nxt, pinch_of = _merge_parts(parts)
+    on_wall = not any(shapely.contains_xy(part.polygon, px, py) for part in parts)
     verts = a
     rel = verts - (px, py)
     not_p = (rel[:, 0] != 0) | (rel[:, 1] != 0)
@@ -69,8 +109,16 @@ def star_ring(index: PlanIndex, p: tuple[float, float]) -> np.ndarray:
     # candidate edges: p strictly on their free side (others are never hit first)
     side = orient_sign(a[:, 0], a[:, 1], b[:, 0], b[:, 1], px, py)
     front = np.nonzero(side > 0)[0]
-    blocked = _blocked_at_start(a, b, nxt, side, px, py, ray)
-    edge = _first_hits(a, b, front, group, nxt, g_ang, px, py, ray)
+    # blocked when the ray leaves p into a wall; with several parts meeting at p, a ray is
+    # blocked only when it is blocked in every part
+    blocked = np.ones(len(ray), dtype=bool)
+    lo = 0
+    for part in parts:
+        hi = lo + len(part.a)
+        sl = slice(lo, hi)
+        blocked &= _blocked_at_start(part.a, part.b, part.nxt, side[sl], px, py, ray)
+        lo = hi
+    edge, pair_edge, pair_ray = _first_hits(a, b, front, group, nxt, g_ang, px, py, ray)
     blocked |= edge < 0
     edge[edge < 0] = 0
 
@@ -83,18 +131,121 @@ def star_ring(index: PlanIndex, p: tuple[float, float]) -> np.ndarray:
     ring[0::2] = start_pt
     ring[1::2] = end_pt
     keep = np.any(ring != np.roll(ring, 1, axis=0), axis=1)
-    return ring[keep] if keep.any() else ring[:1]
+    ring = ring[keep] if keep.any() else ring[:1]
+    # edges crossing bounding ray g: those covering ray g without starting at group g
+    crossing = pair_ray != group[pair_edge]
+    c_ray, c_edge = pair_ray[crossing], pair_edge[crossing]
+    by_ray = np.argsort(c_ray, kind="stable")
+    cross_start = np.concatenate([[0], np.cumsum(np.bincount(c_ray, minlength=n_groups))])
+    prv = np.empty_like(nxt)
+    prv[nxt] = np.arange(len(nxt))
+    group_start = np.concatenate([np.nonzero(starts)[0], [len(ids)]])
+    return Star(
+        (px, py), g_ang, verts[rep], a[edge], b[edge], blocked, ring, on_wall,
+        a, b, prv, pinch_of, ids, group_start, cross_start, c_edge[by_ray], index.pinches,
+    )  # fmt: skip
 
 
-def _merge_parts(parts: list[PartIndex]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def classify(st: Star, q: np.ndarray) -> np.ndarray:
+    """Does p see each q (n, 2)? 1 yes, 0 no, -1 undecided here (needs the exact segment test).
+
+    Decided exactly when q lies strictly inside one angular interval (exact orientation tests):
+    then q is seen iff it is not beyond that interval's wall line. Points on a bounding ray (where
+    antennas and pinch points live), intervals of half a turn or more, and q == p stay undecided.
+    """
+    px, py = st.p
+    n_int = len(st.angle)
+    out = np.full(len(q), -1, dtype=np.int8)
+    if n_int < 2:
+        return out
+    phi = np.arctan2(q[:, 1] - py, q[:, 0] - px)
+    k = (np.searchsorted(st.angle, phi, side="right") - 1) % n_int
+    k1 = (k + 1) % n_int
+    gap = (st.angle[k1] - st.angle[k]) % _TWO_PI
+    r0, r1 = st.rep[k], st.rep[k1]
+    inside = orient_sign(px, py, r0[:, 0], r0[:, 1], q[:, 0], q[:, 1]) > 0
+    inside &= orient_sign(px, py, q[:, 0], q[:, 1], r1[:, 0], r1[:, 1]) > 0
+    inside &= gap < np.pi * (1 - 1e-9)
+    inside &= (q[:, 0] != px) | (q[:, 1] != py)
+    ea, eb = st.edge_a[k], st.edge_b[k]
+    seen = orient_sign(ea[:, 0], ea[:, 1], eb[:, 0], eb[:, 1], q[:, 0], q[:, 1]) >= 0
+    seen &= ~st.blocked[k]
+    out[inside] = seen[inside]
+    if st.on_wall:
+        return out
+    qx, qy = q[:, 0] - px, q[:, 1] - py
+    away = (qx != 0) | (qy != 0)
+    on0 = ~inside & away & (orient_sign(px, py, r0[:, 0], r0[:, 1], q[:, 0], q[:, 1]) == 0)
+    on0 &= qx * (r0[:, 0] - px) + qy * (r0[:, 1] - py) > 0
+    on1 = ~inside & away & ~on0 & (orient_sign(px, py, q[:, 0], q[:, 1], r1[:, 0], r1[:, 1]) == 0)
+    on1 &= qx * (r1[:, 0] - px) + qy * (r1[:, 1] - py) > 0
+    on_ray = np.nonzero(on0 | on1)[0]
+    if len(on_ray):
+        g = np.where(on0, k, k1)[on_ray]
+        out[on_ray] = _sees_along_rays(st, g, q[on_ray])
+    return out
+
+
+def _sees_along_rays(st: Star, g: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Exact sight from p to points q lying exactly on bounding rays g (p not on a wall).
+
+    Along such a ray p's sight ends at the first wall edge crossed properly or at the first
+    vertex on the ray it cannot pass (the ray would enter the obstacle there, forward or
+    backward, or would slip through a pinch point). q is seen iff it is beyond neither.
+    """
+    px, py = st.p
+    # 1) vertices on the needed rays that block: own ring corner, exact orientation signs
+    groups = np.unique(g)
+    lo, hi = st.group_start[groups], st.group_start[groups + 1]
+    cnt = hi - lo
+    member = st.sorted_ids[np.repeat(lo - np.cumsum(cnt) + cnt, cnt) + np.arange(cnt.sum())]
+    member_group = np.repeat(groups, cnt)
+    v = st.a[member]
+    u = st.a[st.prv[member]]  # previous vertex
+    w = st.b[member]  # next vertex
+    cu = -orient_sign(px, py, v[:, 0], v[:, 1], u[:, 0], u[:, 1])  # cross(u - v, d)
+    cw = orient_sign(px, py, v[:, 0], v[:, 1], w[:, 0], w[:, 1])  # cross(d, w - v)
+    c = orient_sign(v[:, 0], v[:, 1], u[:, 0], u[:, 1], w[:, 0], w[:, 1])
+    fwd = np.where(c > 0, (cu > 0) & (cw > 0), np.where(c < 0, ~((cu <= 0) & (cw <= 0)), cu > 0))
+    bwd = np.where(c > 0, (cu < 0) & (cw < 0), np.where(c < 0, ~((cu >= 0) & (cw >= 0)), cu < 0))
+    stops = fwd | bwd
+    at_pinch = np.nonzero(~stops & (st.pinch_of[member] >= 0))[0]
+    if len(at_pinch):
+        stops[at_pinch] = blocked_at_many(st.pinches, st.pinch_of[member[at_pinch]], st.p)
+    # position along each ray by exact coordinate comparison (points on one ray are collinear)
+    d = st.rep[groups] - (px, py)
+    axis = (np.abs(d[:, 1]) > np.abs(d[:, 0])).astype(int)
+    sign = np.sign(d[np.arange(len(groups)), axis])
+    gi = np.searchsorted(groups, member_group)
+    key_v = v[np.arange(len(v)), axis[gi]] * sign[gi]
+    first_stop = np.full(len(groups), np.inf)
+    np.minimum.at(first_stop, gi[stops], key_v[stops])
+    qi = np.searchsorted(groups, g)
+    key_q = q[np.arange(len(q)), axis[qi]] * sign[qi]
+    seen = key_q <= first_stop[qi]
+    # 2) edges crossing the ray: q must not lie strictly beyond any of them
+    c_lo, c_hi = st.cross_start[g], st.cross_start[g + 1]
+    c_cnt = c_hi - c_lo
+    if c_cnt.sum():
+        pair_q = np.repeat(np.arange(len(q)), c_cnt)
+        e = st.cross_edge[
+            np.repeat(c_lo - np.cumsum(c_cnt) + c_cnt, c_cnt) + np.arange(c_cnt.sum())
+        ]
+        ea, eb, qq = st.a[e], st.b[e], q[pair_q]
+        beyond = orient_sign(ea[:, 0], ea[:, 1], eb[:, 0], eb[:, 1], qq[:, 0], qq[:, 1]) < 0
+        seen &= np.bincount(pair_q[beyond], minlength=len(q)) == 0
+    return seen.astype(np.int8)
+
+
+def _merge_parts(parts: list[PartIndex]) -> tuple[np.ndarray, ...]:
     if len(parts) == 1:
         part = parts[0]
-        return part.a, part.b, part.nxt
+        return part.a, part.b, part.nxt, part.pinch_of
     offsets = np.cumsum([0] + [len(part.a) for part in parts[:-1]])
     a = np.concatenate([part.a for part in parts])
     b = np.concatenate([part.b for part in parts])
     nxt = np.concatenate([part.nxt + off for part, off in zip(parts, offsets, strict=True)])
-    return a, b, nxt
+    return a, b, nxt, np.concatenate([part.pinch_of for part in parts])
 
 
 def _first_hits(
@@ -109,6 +260,8 @@ def _first_hits(
     ray: np.ndarray,
 ) -> np.ndarray:
     """Index of the first edge each ray meets (-1: none), testing only edges that span the ray.
+
+    Also returns the (edge, ray) pairs tested.
 
     Ray k lies strictly between vertex groups k and k+1, so a front-facing edge whose end points
     are in groups ga and gb is crossed by exactly the rays ga, ga+1, ..., gb-1 (cyclically) and
@@ -139,7 +292,7 @@ def _first_hits(
     first[1:] = ray_sorted[1:] != ray_sorted[:-1]
     out = np.full(n_rays, -1)
     out[ray_sorted[first]] = pair_edge[order[first]]
-    return out
+    return out, pair_edge, pair_ray
 
 
 def _blocked_at_start(a, b, nxt, side, px, py, ray) -> np.ndarray:

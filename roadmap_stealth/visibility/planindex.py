@@ -28,6 +28,7 @@ class PartIndex:
     a: np.ndarray  # (m, 2) edge start points
     b: np.ndarray  # (m, 2) edge end points; free space is on the left of a -> b
     nxt: np.ndarray  # (m,) index of edge i's end point in ``a`` (edge i starts at a[i])
+    pinch_of: np.ndarray  # (m,) index into PinchIndex.points of vertex a[i], -1 if no pinch
 
 
 @dataclass(frozen=True)
@@ -85,12 +86,18 @@ def _build(plan: FloorPlan) -> PlanIndex:
             nxt_list.append(start + (np.arange(len(a)) + 1) % len(a))
             start += len(a)
             rings.append(a)
-        a = np.concatenate(a_list)
-        b = np.concatenate(b_list)
-        parts.append(PartIndex(poly, a, b, np.concatenate(nxt_list)))
-    all_a = np.concatenate([p.a for p in parts])
-    all_b = np.concatenate([p.b for p in parts])
-    return PlanIndex(tuple(parts), _find_pinches(rings), all_a, all_b)
+        parts.append(
+            (poly, np.concatenate(a_list), np.concatenate(b_list), np.concatenate(nxt_list))
+        )
+    pinches = _find_pinches(rings)
+    pinch_id = {(float(x), float(y)): k for k, (x, y) in enumerate(pinches.points)}
+    indexed = tuple(
+        PartIndex(poly, a, b, nxt, np.array([pinch_id.get((x, y), -1) for x, y in a.tolist()]))
+        for poly, a, b, nxt in parts
+    )
+    all_a = np.concatenate([p.a for p in indexed])
+    all_b = np.concatenate([p.b for p in indexed])
+    return PlanIndex(indexed, pinches, all_a, all_b)
 
 
 def _find_pinches(rings: list[np.ndarray]) -> PinchIndex:

@@ -32,7 +32,7 @@ def orient_sign(ax, ay, bx, by, cx, cy) -> np.ndarray:
     sign = np.sign(det)
     unsure = np.abs(det) <= bound
     if unsure.any():
-        unsure &= ~_exact_in_floats(ax, ay, bx, by, cx, cy, unsure)
+        unsure &= ~_exact_in_floats(ax, ay, bx, by, cx, cy, mask=unsure)
     if unsure.any():
         idx = np.nonzero(unsure)
         for i in zip(*idx, strict=True):
@@ -40,8 +40,30 @@ def orient_sign(ax, ay, bx, by, cx, cy) -> np.ndarray:
     return sign
 
 
-def _exact_in_floats(ax, ay, bx, by, cx, cy, mask) -> np.ndarray:
-    """Entries where all six coordinates are small multiples of 2**-10, so floats are exact.
+def dot_sign(ux, uy, ox, oy, vx, vy, px, py) -> np.ndarray:
+    """Exact sign of the dot product (u - o) . (v - p); arguments broadcast like arrays."""
+    args = np.broadcast_arrays(
+        *(np.asarray(t, dtype=float) for t in (ux, uy, ox, oy, vx, vy, px, py))
+    )
+    ux, uy, ox, oy, vx, vy, px, py = args
+    left = (ux - ox) * (vx - px)
+    right = (uy - oy) * (vy - py)
+    det = left + right
+    bound = _ERRBOUND * (np.abs(left) + np.abs(right))
+    sign = np.sign(det)
+    unsure = np.abs(det) <= bound
+    if unsure.any():
+        unsure &= ~_exact_in_floats(*args, mask=unsure)
+    if unsure.any():
+        for i in zip(*np.nonzero(unsure), strict=True):
+            f = [Fraction(float(t[i])) for t in args]
+            d = (f[0] - f[2]) * (f[4] - f[6]) + (f[1] - f[3]) * (f[5] - f[7])
+            sign[i] = float((d > 0) - (d < 0))
+    return sign
+
+
+def _exact_in_floats(*coords: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Entries where all coordinates are small multiples of 2**-10, so floats are exact.
 
     With |x| < 2**15 on a 2**-10 lattice, differences, products and the final difference all fit
     in 53 bits, so the float determinant (and its sign) has no rounding error. Grid plans and
@@ -49,7 +71,7 @@ def _exact_in_floats(ax, ay, bx, by, cx, cy, mask) -> np.ndarray:
     collinearities.
     """
     ok = mask.copy()
-    for v in (ax, ay, bx, by, cx, cy):
+    for v in coords:
         s = v[ok] * 1024.0
         good = (s == np.round(s)) & (np.abs(s) < 2.0**25)
         sub = ok[ok]

@@ -13,6 +13,7 @@ from fractions import Fraction
 import numpy as np
 import shapely
 
+from .pinch import crosses_between_sectors
 from .planindex import PinchIndex, PlanIndex
 from .predicates import orient_sign
 
@@ -49,56 +50,9 @@ def _through_pinch(pinches: PinchIndex, p: np.ndarray, q: np.ndarray) -> np.ndar
     inside = np.all((lo <= x[None]) & (x[None] <= hi), axis=2)
     not_end = ~np.all(x[None] == p[:, None], axis=2) & ~np.all(x[None] == q[:, None], axis=2)
     for i, k in zip(*np.nonzero((o == 0) & inside & not_end), strict=True):
-        if not blocked[i] and _blocks(pinches, int(k), p[i], q[i]):
+        if not blocked[i] and crosses_between_sectors(pinches, int(k), p[i], q[i]):
             blocked[i] = True
     return blocked
-
-
-def _blocks(pinches: PinchIndex, k: int, p: np.ndarray, q: np.ndarray) -> bool:
-    """Obstacle material touches pinch k on both sides of the line pq."""
-    x = pinches.points[k]
-    fx, fy = Fraction(float(x[0])), Fraction(float(x[1]))
-    dx = Fraction(float(q[0])) - Fraction(float(p[0]))
-    dy = Fraction(float(q[1])) - Fraction(float(p[1]))
-    left = right = False
-    for j in np.nonzero(pinches.wedge_of == k)[0]:
-        u = (
-            Fraction(float(pinches.wedge_u[j, 0])) - fx,
-            Fraction(float(pinches.wedge_u[j, 1])) - fy,
-        )
-        w = (
-            Fraction(float(pinches.wedge_w[j, 0])) - fx,
-            Fraction(float(pinches.wedge_w[j, 1])) - fy,
-        )
-        left |= _material_on_side(u, w, dx, dy)
-        right |= _material_on_side(u, w, -dx, -dy)
-        if left and right:
-            return True
-    return False
-
-
-def _rel(v: np.ndarray, fx: Fraction, fy: Fraction) -> tuple[Fraction, Fraction]:
-    return Fraction(float(v[0])) - fx, Fraction(float(v[1])) - fy
-
-
-def _material_on_side(u, w, dx, dy) -> bool:
-    """The open ccw wedge from u to w meets the open half-plane left of direction (dx, dy)."""
-    cross_u = dx * u[1] - dy * u[0]  # > 0: u strictly left of d
-    cross_w = dx * w[1] - dy * w[0]
-    if cross_u > 0 or cross_w > 0:
-        return True
-    # both bounding rays in the closed right half: the wedge reaches left only if it holds n
-    # n = left normal (-dy, dx); cross(u, n) = u . d ; cross(n, w) = -(w . d)
-    c = u[0] * w[1] - u[1] * w[0]
-    un = u[0] * dx + u[1] * dy
-    nw = -(w[0] * dx + w[1] * dy)
-    if c > 0:
-        return un > 0 and nw > 0
-    if c < 0:
-        return not (nw <= 0 and un <= 0)
-    if u[0] * w[0] + u[1] * w[1] < 0:
-        return un > 0
-    return True
 
 
 #: Segments tested per batch by :func:`visibility_matrix`.
@@ -106,28 +60,42 @@ _BATCH = 20_000
 
 
 def visibility_matrix(plan, points: np.ndarray, range: float | None = None) -> np.ndarray:
-    """All-pairs :func:`segment_sees` (with the range test), symmetric with a true diagonal."""
+    """All-pairs sight (with the range test), symmetric with a true diagonal.
+
+    Each viewpoint's angular intervals (:func:`exact.star`) decide most pairs exactly with three
+    orientation tests; a pair is decided when both of its ends agree or only one end can decide.
+    The rest (points on a ray through a vertex, where antennas and pinch points live) go to the
+    exact segment test.
+    """
+    from .exact import classify, star
     from .planindex import plan_index
 
     index = plan_index(plan)
     n = len(points)
+    votes = np.empty((n, n), dtype=np.int8)
+    for i, p in enumerate(points):
+        votes[i] = classify(star(index, p), points)
+    a, b = votes, votes.T
+    decided = (a == b) & (a >= 0) | (a >= 0) & (b < 0) | (b >= 0) & (a < 0)
+    mat = np.where(a >= 0, a, b).astype(bool)
     iu, ju = np.triu_indices(n, k=1)
+    todo = ~decided[iu, ju]
     if range is not None:
         d2 = ((points[iu] - points[ju]) ** 2).sum(axis=1)
-        near = d2 <= float(range) ** 2 * (1 + 1e-12)
-        iu, ju = iu[near], ju[near]
-        d2 = d2[near]
-    ok = np.empty(len(iu), dtype=bool)
-    for lo in np.arange(0, len(iu), _BATCH):
+        r2 = float(range) ** 2
+        far = d2 > r2 * (1 + 1e-12)
+        todo &= ~far
+        mat[iu[far], ju[far]] = False
+    ti, tj = iu[todo], ju[todo]
+    for lo in np.arange(0, len(ti), _BATCH):
         sl = slice(lo, lo + _BATCH)
-        ok[sl] = segments_see(index, plan.free, points[iu[sl]], points[ju[sl]])
+        mat[ti[sl], tj[sl]] = segments_see(index, plan.free, points[ti[sl]], points[tj[sl]])
+    upper = np.triu(mat, k=1)
     if range is not None:
-        edge = np.nonzero(ok & (np.abs(d2 - float(range) ** 2) <= 1e-9 * float(range) ** 2))[0]
-        for k in edge:
-            ok[k] = _within(points[iu[k]], points[ju[k]], range)
-    mat = np.zeros((n, n), dtype=bool)
-    mat[iu[ok], ju[ok]] = True
-    mat |= mat.T
+        close = np.nonzero(upper[iu, ju] & (np.abs(d2 - r2) <= 1e-9 * r2))[0]
+        for k in close:
+            upper[iu[k], ju[k]] = _within(points[iu[k]], points[ju[k]], range)
+    mat = upper | upper.T
     np.fill_diagonal(mat, True)
     return mat
 

@@ -1,0 +1,134 @@
+"""Sight through a pinch point, where two obstacles (or a shell and a hole) touch at a point.
+
+The touching obstacles count as one solid obstacle: a sight line through the point x passes from
+one free sector to another exactly when obstacle material touches x on BOTH sides of the line.
+Each obstacle at x is a wedge (the open counter-clockwise arc from u - x to w - x, see
+:class:`planindex.PinchIndex`). All tests here are exact (rational arithmetic); they are only
+run for the few sight lines that pass exactly through a pinch point.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+
+from .planindex import PinchIndex
+from .predicates import dot_sign, orient_sign
+
+
+def crosses_between_sectors(pinches: PinchIndex, k: int, p: np.ndarray, q: np.ndarray) -> bool:
+    """Obstacle material touches pinch k on both sides of the line pq."""
+    x = pinches.points[k]
+    fx, fy = Fraction(float(x[0])), Fraction(float(x[1]))
+    dx = Fraction(float(q[0])) - Fraction(float(p[0]))
+    dy = Fraction(float(q[1])) - Fraction(float(p[1]))
+    left = right = False
+    for j in np.nonzero(pinches.wedge_of == k)[0]:
+        u = _rel(pinches.wedge_u[j], fx, fy)
+        w = _rel(pinches.wedge_w[j], fx, fy)
+        left |= _material_on_side(u, w, dx, dy)
+        right |= _material_on_side(u, w, -dx, -dy)
+        if left and right:
+            return True
+    return False
+
+
+def _rel(v: np.ndarray, fx: Fraction, fy: Fraction) -> tuple[Fraction, Fraction]:
+    return Fraction(float(v[0])) - fx, Fraction(float(v[1])) - fy
+
+
+def _material_on_side(u, w, dx, dy) -> bool:
+    """The open ccw wedge from u to w meets the open half-plane left of direction (dx, dy)."""
+    cross_u = dx * u[1] - dy * u[0]  # > 0: u strictly left of d
+    cross_w = dx * w[1] - dy * w[0]
+    if cross_u > 0 or cross_w > 0:
+        return True
+    # both bounding rays in the closed right half: the wedge reaches left only if it holds n
+    # n = left normal (-dy, dx); cross(u, n) = u . d ; cross(n, w) = -(w . d)
+    c = u[0] * w[1] - u[1] * w[0]
+    un = u[0] * dx + u[1] * dy
+    nw = -(w[0] * dx + w[1] * dy)
+    if c > 0:
+        return un > 0 and nw > 0
+    if c < 0:
+        return not (nw <= 0 and un <= 0)
+    if u[0] * w[0] + u[1] * w[1] < 0:
+        return un > 0
+    return True
+
+
+def blocked_at(pinches: PinchIndex, k: int, p: np.ndarray, q: np.ndarray) -> bool:
+    """The line p -> q, passing through pinch k, cannot continue through it.
+
+    Either it crosses between sectors, or it runs into one of the obstacle wedges there (forward
+    or backward).
+    """
+    if crosses_between_sectors(pinches, k, p, q):
+        return True
+    x = pinches.points[k]
+    fx, fy = Fraction(float(x[0])), Fraction(float(x[1]))
+    dx = Fraction(float(q[0])) - Fraction(float(p[0]))
+    dy = Fraction(float(q[1])) - Fraction(float(p[1]))
+    for j in np.nonzero(pinches.wedge_of == k)[0]:
+        u = _rel(pinches.wedge_u[j], fx, fy)
+        w = _rel(pinches.wedge_w[j], fx, fy)
+        if _in_open_arc(u, w, dx, dy) or _in_open_arc(u, w, -dx, -dy):
+            return True
+    return False
+
+
+def _in_open_arc(u, w, dx, dy) -> bool:
+    """Direction (dx, dy) strictly inside the ccw arc from u to w (exact)."""
+    cu = u[0] * dy - u[1] * dx
+    cw = dx * w[1] - dy * w[0]
+    c = u[0] * w[1] - u[1] * w[0]
+    if c > 0:
+        return cu > 0 and cw > 0
+    if c < 0:
+        return not (cu <= 0 and cw <= 0)
+    if u[0] * w[0] + u[1] * w[1] < 0:
+        return cu > 0
+    return not (cu == 0 and u[0] * dx + u[1] * dy > 0)
+
+
+def blocked_at_many(pinches: PinchIndex, k: np.ndarray, p: tuple[float, float]) -> np.ndarray:
+    """Vectorised :func:`blocked_at` for lines from p through pinch points k (p not on them).
+
+    The same rules with exact orientation and dot-product signs instead of rational loops.
+    """
+    px, py = p
+    order = np.argsort(pinches.wedge_of, kind="stable")
+    per_pinch = np.bincount(pinches.wedge_of, minlength=len(pinches.points))
+    first = np.concatenate([[0], np.cumsum(per_pinch)])
+    cnt = per_pinch[k]
+    owner = np.repeat(np.arange(len(k)), cnt)
+    j = order[np.repeat(first[k] - np.cumsum(cnt) + cnt, cnt) + np.arange(cnt.sum())]
+    x = pinches.points[k][owner]
+    u, w = pinches.wedge_u[j], pinches.wedge_w[j]
+    su = orient_sign(px, py, x[:, 0], x[:, 1], u[:, 0], u[:, 1])  # > 0: u left of the line
+    sw = orient_sign(px, py, x[:, 0], x[:, 1], w[:, 0], w[:, 1])
+    c = orient_sign(x[:, 0], x[:, 1], u[:, 0], u[:, 1], w[:, 0], w[:, 1])
+    un = dot_sign(u[:, 0], u[:, 1], x[:, 0], x[:, 1], x[:, 0], x[:, 1], px, py)  # (u-x).d
+    wn = dot_sign(w[:, 0], w[:, 1], x[:, 0], x[:, 1], x[:, 0], x[:, 1], px, py)  # (w-x).d
+    left = _side(su, sw, c, un, -wn)
+    right = _side(-su, -sw, c, -un, wn)
+    # direction d (or -d) strictly inside the wedge: cross(u - x, d) = -su, cross(d, w - x) = sw
+    fwd = _arc(-su, sw, c)
+    bwd = _arc(su, -sw, c)
+    n = len(k)
+    any_left = np.bincount(owner[left], minlength=n) > 0
+    any_right = np.bincount(owner[right], minlength=n) > 0
+    into = np.bincount(owner[fwd | bwd], minlength=n) > 0
+    return (any_left & any_right) | into
+
+
+def _side(su, sw, c, un, nw) -> np.ndarray:
+    """Vectorised :func:`_material_on_side` from exact signs (spikes count as straight)."""
+    reach = np.where(c > 0, (un > 0) & (nw > 0), np.where(c < 0, ~((nw <= 0) & (un <= 0)), un > 0))
+    return (su > 0) | (sw > 0) | reach
+
+
+def _arc(cu, cw, c) -> np.ndarray:
+    """Direction strictly inside the ccw wedge, from the signs of cross(u, d), cross(d, w)."""
+    return np.where(c > 0, (cu > 0) & (cw > 0), np.where(c < 0, ~((cu <= 0) & (cw <= 0)), cu > 0))
