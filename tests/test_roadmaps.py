@@ -12,9 +12,10 @@ import networkx as nx
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+import shapely.affinity
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from shapely.geometry import LineString, MultiPolygon, Point, box
+from shapely.geometry import LineString, MultiPolygon, Point, Polygon, box
 
 from roadmap_stealth.errors import FloorPlanError, GraphError
 from roadmap_stealth.floorplan import FloorPlan
@@ -53,6 +54,28 @@ def room_with_boxes(boxes) -> FloorPlan:
         free = free.difference(box(x, y, x + w, y + h))
     if free.geom_type != "Polygon":
         free = max(free.geoms, key=lambda g: g.area)
+    return FloorPlan(free=shapely.normalize(free))
+
+
+@st.composite
+def slanted_plans(draw) -> FloorPlan:
+    """A random star-shaped hall minus rotated walls: no axis-aligned luck."""
+    count = draw(st.integers(5, 12))
+    jitter = draw(st.lists(st.floats(0, 0.8), min_size=count, max_size=count))
+    angles = (np.arange(count) + np.asarray(jitter)) * (2 * np.pi / count)
+    radii = np.asarray(draw(st.lists(st.floats(4, 10), min_size=count, max_size=count)))
+    hall = Polygon(np.column_stack([radii * np.cos(angles), radii * np.sin(angles)]))
+    walls = []
+    for _ in range(draw(st.integers(0, 3))):
+        x, y = draw(st.floats(-3, 3)), draw(st.floats(-3, 3))
+        length, angle = draw(st.floats(1, 5)), draw(st.floats(0, np.pi))
+        wall = shapely.affinity.rotate(box(-length / 2, -0.1, length / 2, 0.1), angle,
+                                       use_radians=True)
+        walls.append(shapely.affinity.translate(wall, x, y))
+    free = hall.difference(shapely.union_all(walls)) if walls else hall
+    if free.geom_type != "Polygon":
+        free = max(free.geoms, key=lambda g: g.area)
+    assume(free.is_valid and free.area > 10)
     return FloorPlan(free=shapely.normalize(free))
 
 
@@ -298,31 +321,36 @@ def test_prm_is_deterministic_twice_in_one_process():
     assert json_bytes(first) != json_bytes(other)
 
 
-SUBPROCESS_PRM = """
+SUBPROCESS_BUILD = """
 import json, sys, networkx as nx
-from shapely.geometry import box
-from roadmap_stealth.floorplan import FloorPlan
+from roadmap_stealth.loaders import bundled_map, load_plan
 from roadmap_stealth.roadmaps import build_roadmap
-free = box(0, 0, 30, 20)
-for wall in (box(10, 0, 11, 8), box(10, 10, 11, 20), box(20, 5, 21, 20), box(4, 4, 6, 6)):
-    free = free.difference(wall)
-g = build_roadmap(FloorPlan(free=free), "prm", samples=200, seed=4, connect="knn", k=10,
-                  radius=None, extra_points=[(1, 1)])
-sys.stdout.write(json.dumps(nx.node_link_data(g, edges="edges"), sort_keys=True))
+plan = load_plan(bundled_map("office.geojson"))
+graphs = [
+    build_roadmap(plan, "prm", samples=200, seed=4, connect="knn", k=10, radius=None,
+                  extra_points=[(1, 1)]),
+    build_roadmap(plan, "medial-axis", step=None),
+]
+sys.stdout.write(json.dumps([nx.node_link_data(g, edges="edges") for g in graphs], sort_keys=True))
 """
 
 
-def test_prm_is_deterministic_across_processes_and_silent():
+def test_roadmaps_are_deterministic_across_processes_and_silent():
     runs = [
-        subprocess.run([sys.executable, "-c", SUBPROCESS_PRM], capture_output=True, text=True)
+        subprocess.run([sys.executable, "-c", SUBPROCESS_BUILD], capture_output=True, text=True)
         for _ in range(2)
     ]
     for run in runs:
         assert run.returncode == 0, run.stderr
         assert run.stderr == ""  # no OMPL log lines, no binding leak report at exit
     assert runs[0].stdout == runs[1].stdout
-    here = prm.prm_graph(three_rooms(), samples=200, seed=4, extra_points=[(1, 1)])
-    assert runs[0].stdout == json_bytes(here)
+    plan = office()
+    here = [
+        prm.prm_graph(plan, samples=200, seed=4, extra_points=[(1, 1)]),
+        medial_axis.medial_axis_graph(plan),
+    ]
+    data = [nx.node_link_data(g, edges="edges") for g in here]
+    assert runs[0].stdout == json.dumps(data, sort_keys=True)
 
 
 def test_extra_points_become_the_first_nodes_and_are_connected():
@@ -369,9 +397,11 @@ def test_extra_points_choose_the_kept_component():
         ({"seed": -3}, "--graph-seed"),
         ({"axis": 1.5}, "--axis"),
         ({"bridge": -1}, "--bridge"),
+        ({"radius": 2.0}, "--radius"),  # a radius with connect="knn" would be ignored
     ],
 )
 def test_prm_rejects_bad_options(options, option):
+    """Each bad option raises a GraphError naming the CLI option."""
     with pytest.raises(GraphError) as info:
         prm.prm_graph(three_rooms(), **options)
     assert info.value.source == option
@@ -502,6 +532,15 @@ def test_medial_axis_reaches_every_office_room():
     for name, room in OFFICE_ROOMS.items():
         core = room.buffer(-0.5)  # inside the room, not just at its door
         assert shapely.contains(core, pts).any(), name
+
+
+@settings(max_examples=20, deadline=None)
+@given(plan=slanted_plans(), seed=st.integers(0, 1000))
+def test_both_roadmaps_valid_on_random_slanted_plans(plan, seed):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", checks.RoadmapWarning)
+        reference_valid(plan, medial_axis.medial_axis_graph(plan))
+        reference_valid(plan, prm.prm_graph(plan, samples=80, seed=seed))
 
 
 @pytest.mark.parametrize("plan", bundled_plans(), ids=lambda p: p.name)

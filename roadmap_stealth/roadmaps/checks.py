@@ -144,15 +144,23 @@ def edge_clearances(plan: FloorPlan, graph: nx.Graph) -> np.ndarray:
     edges = edge_array(graph)
     boundary = walls(plan)
     if len(edges) == 0:
-        return np.asarray(shapely.distance(boundary, shapely.points(pos)), dtype=float)
+        return _distances(boundary, shapely.points(pos))
     lines = shapely.linestrings(np.stack([pos[edges[:, 0]], pos[edges[:, 1]]], axis=1))
-    return np.asarray(shapely.distance(boundary, lines), dtype=float)
+    return _distances(boundary, lines)
 
 
 def node_clearances(plan: FloorPlan, points: Iterable) -> np.ndarray:
     """Distance from each point to the nearest wall."""
     pts = np.asarray(list(points), dtype=float).reshape(-1, 2)
-    return np.asarray(shapely.distance(walls(plan), shapely.points(pts)), dtype=float)
+    return _distances(walls(plan), shapely.points(pts))
+
+
+def _distances(walls_geometry, geometries) -> np.ndarray:
+    """Vectorised distances. GEOS may raise floating-point flags on degenerate coordinates
+    (subnormal offsets) while still answering correctly; numpy would turn those flags into
+    RuntimeWarnings on the user's terminal, so they are silenced here."""
+    with np.errstate(all="ignore"):
+        return np.asarray(shapely.distance(walls_geometry, geometries), dtype=float)
 
 
 def largest_clearance(plan: FloorPlan) -> float:

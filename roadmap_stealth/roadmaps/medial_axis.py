@@ -75,7 +75,9 @@ def medial_axis_graph(
         raise GraphError(
             "medial-axis: no skeleton inside the free space; try a smaller spacing", "--step"
         )
-    clearance = checks.node_clearances(plan, vertices)
+    used = np.unique(ridges)  # far-off Voronoi vertices outside the plan need no clearance
+    clearance = np.full(len(vertices), np.nan)
+    clearance[used] = checks.node_clearances(plan, vertices[used])
     skeleton = nx.Graph()
     skeleton.add_edges_from(map(tuple, ridges.tolist()))
     prune_spurs(skeleton, vertices, clearance, prune)

@@ -166,6 +166,8 @@ def _check_options(samples: int, seed: int, connect: str, k: int, radius: float 
         raise GraphError(f"prm: k must be a positive integer, got {k!r}", "--k")
     if radius is not None and not (math.isfinite(radius) and radius > 0):
         raise GraphError(f"prm: radius must be a positive number, got {radius!r}", "--radius")
+    if radius is not None and connect != "radius":
+        raise GraphError("prm: a radius needs connect='radius' (--connect radius)", "--radius")
 
 
 def _extra_milestones(plan: FloorPlan, extra_points: Iterable[Sequence[float]]) -> np.ndarray:
