@@ -238,3 +238,42 @@ def test_external_entity_is_never_resolved(tmp_path):
     with pytest.raises(FloorPlanError, match="unsafe") as info:
         plan_from_svg(data)
     assert "TOP SECRET" not in str(info.value)
+
+
+def test_stroked_walls_are_as_thick_as_their_stroke():
+    line = ('<line class="wall" x1="0" y1="25" x2="100" y2="25" stroke="black" '
+            'stroke-width="2"/>')
+    split = plan_from_svg(svg(BOUNDARY + line))
+    expected = box(0, 0, 100, 50).difference(box(0, 24, 100, 26))
+    assert split.free.symmetric_difference(expected).area < 1e-9
+    assert len(split.polygons) == 2
+    capped = plan_from_svg(svg(BOUNDARY + '<g transform="scale(2)"><line class="wall" x1="5" '
+                               'y1="10" x2="45" y2="10" stroke="red" stroke-width="1" '
+                               'stroke-linecap="square"/></g>'))
+    # scale(2): width 2, from x = 10 - 1 to 90 + 1 at y = 50 - 20
+    assert capped.free.symmetric_difference(
+        box(0, 0, 100, 50).difference(box(9, 29, 91, 31))).area < 1e-9
+
+
+def test_stroked_polyline_joins_and_unfilled_marked_frames():
+    ell = ('<polyline class="wall" points="10,10 60,10 60,40" fill="none" stroke="#000" '
+           'stroke-width="2"/>')
+    plan = plan_from_svg(svg(BOUNDARY + ell))
+    # mitre join: the union of two rectangles, corner square included (y flipped: 50 - y)
+    walls = box(10, 39, 61, 41).union(box(59, 10, 61, 41))
+    assert plan.free.symmetric_difference(box(0, 0, 100, 50).difference(walls)).area < 1e-9
+    frame = ('<rect data-role="obstacle" x="20" y="10" width="40" height="30" fill="none" '
+             'stroke="black" stroke-width="2"/>')
+    framed = plan_from_svg(svg(BOUNDARY + frame))
+    ring = box(19, 9, 61, 41).difference(box(21, 11, 59, 39))
+    assert framed.free.symmetric_difference(box(0, 0, 100, 50).difference(ring)).area < 1e-9
+    assert framed.contains(40, 25)  # the room inside the frame stays free
+
+
+def test_round_caps_follow_the_tolerance():
+    dot = ('<line class="wall" x1="50" y1="25" x2="50" y2="25.000001" stroke="black" '
+           'stroke-width="20" stroke-linecap="round"/>')
+    plan = plan_from_svg(svg(BOUNDARY + dot))
+    hole = shapely.geometry.Polygon(plan.free.interiors[0])
+    assert hole.hausdorff_distance(Point(50, 25).buffer(10, quad_segs=2048)) <= \
+        FLATTEN_TOLERANCE + 1e-6

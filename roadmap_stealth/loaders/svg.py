@@ -13,7 +13,12 @@ Conventions:
   ``obstacle``. The nearest marking wins; ``data-role`` beats ``id``/``class``.
 * An unmarked shape is an obstacle when it is filled (SVG's default fill is black) and is
   ignored when it has ``fill="none"`` (strokes, dimension lines, labels): drawing a filled shape
-  inside a plan means "solid here". Strokes never add area; draw thick walls as filled shapes.
+  inside a plan means "solid here". Its stroke is ignored.
+* A marked obstacle is what it paints: its fill (unless ``fill="none"``) plus its stroke, so a
+  ``<line class="wall" stroke-width="0.2"/>`` is a wall 0.2 units thick (caps and joins follow
+  ``stroke-linecap``/``stroke-linejoin``/``stroke-miterlimit``; the width is the transformed
+  one, exact for uniform scales). A marked obstacle that paints nothing gives its fill region.
+  A boundary is always its fill region: its stroke neither grows nor shrinks the free space.
 * Every shape's fill region is used, honouring ``fill-rule`` (nonzero or evenodd); open paths and
   polylines are closed for filling as SVG does. Curves (arcs, Béziers, circles, ellipses) are
   flattened so no point strays more than :data:`FLATTEN_TOLERANCE` plan units from the curve.
@@ -118,24 +123,66 @@ def _segment_count(seg: se.PathSegment, tol: float) -> int:
     return int(min(MAX_SEGMENTS_PER_CURVE, max(1, math.ceil(n))))
 
 
-def _subpaths(path: se.Path, tol: float) -> list[np.ndarray]:
-    """Flattened subpaths of ``path`` as (k, 2) vertex arrays (not repeated at the end)."""
+def _subpaths(path: se.Path, tol: float) -> list[tuple[np.ndarray, bool]]:
+    """Flattened subpaths of ``path``: ((k, 2) vertex array, closed by a ``Z``?) pairs."""
     rings: list[list[np.ndarray]] = []
+    closed: list[bool] = []
     for seg in path:
         if isinstance(seg, se.Move):
             rings.append([np.array([[seg.end.x, seg.end.y]])])
+            closed.append(False)
             continue
         if seg.start is None or seg.end is None:
             continue
         if not rings:
             rings.append([np.array([[seg.start.x, seg.start.y]])])
+            closed.append(False)
+        if isinstance(seg, se.Close):
+            closed[-1] = True
         if isinstance(seg, se.Line | se.Close):
             rings[-1].append(np.array([[seg.end.x, seg.end.y]]))
             continue
         n = _segment_count(seg, tol)
         pts = seg.npoint(np.linspace(0, 1, n + 1)[1:])
         rings[-1].append(np.asarray(pts, dtype=float).reshape(-1, 2))
-    return [np.vstack(parts) for parts in rings]
+    return [(np.vstack(parts), shut) for parts, shut in zip(rings, closed, strict=True)]
+
+
+_CAPS = {"butt": "flat", "square": "square", "round": "round"}
+_JOINS = {"miter": "mitre", "miter-clip": "mitre", "arcs": "mitre", "round": "round",
+          "bevel": "bevel"}
+
+
+def _painted(paint) -> bool:
+    return paint is not None and paint.value is not None
+
+
+def stroke_region(elem: se.Shape, subpaths: list[tuple[np.ndarray, bool]],
+                  tol: float) -> Polygon | MultiPolygon | None:
+    """The area a shape's stroke paints: each subpath buffered by half the stroke width, with
+    the shape's line caps and joins (``miter`` uses ``stroke-miterlimit``, default 4)."""
+    half = float(elem.stroke_width or 0) / 2
+    if not (_painted(elem.stroke) and math.isfinite(half) and half > 0):
+        return None
+    cap = _CAPS.get(str(elem.values.get("stroke-linecap", "butt")).strip(), "flat")
+    join = _JOINS.get(str(elem.values.get("stroke-linejoin", "miter")).strip(), "mitre")
+    try:
+        limit = float(elem.values.get("stroke-miterlimit", 4))
+    except ValueError:
+        limit = 4.0
+    quad = 1 if tol >= half else math.ceil(math.pi / (4 * math.acos(1 - tol / half)))
+    pieces = []
+    for pts, closed in subpaths:
+        if len(pts) < 2:
+            continue
+        if closed and len(pts) >= 3:
+            line = LinearRing(pts)
+        else:
+            line = shapely.LineString(pts)
+        pieces.append(shapely.buffer(line, half, quad_segs=min(quad, 256), cap_style=cap,
+                                     join_style=join, mitre_limit=max(limit, 1.0)))
+    merged = shapely.union_all(pieces) if pieces else None
+    return merged if isinstance(merged, Polygon | MultiPolygon) and merged.area > 0 else None
 
 
 def _winding(point: tuple[float, float], ring: np.ndarray) -> int:
@@ -176,16 +223,30 @@ def fill_region(rings: list[np.ndarray], rule: str = "nonzero") -> Polygon | Mul
     return merged if isinstance(merged, Polygon | MultiPolygon) and merged.area > 0 else None
 
 
-def _shape_region(elem: se.Shape, tol: float, rule: str, label: str,
+def _shape_region(elem: se.Shape, tol: float, role: str, marked: bool, label: str,
                   source: str | None) -> Polygon | MultiPolygon | None:
-    """The fill region of one SVG shape, in user units; odd geometry becomes FloorPlanError."""
+    """The area one SVG shape contributes, in user units; odd geometry becomes FloorPlanError.
+
+    Boundaries and unmarked shapes give their fill region. A marked obstacle gives what it
+    paints: its fill region (unless ``fill="none"``) plus its stroke; when it paints nothing,
+    its fill region.
+    """
     try:
         path = se.Path(elem)
         path.reify()
-        rings = _subpaths(path, tol)
-        if not all(np.isfinite(r).all() for r in rings):
+        subpaths = _subpaths(path, tol)
+        if not all(np.isfinite(pts).all() for pts, _ in subpaths):
             raise FloorPlanError(f"shape {label!r} has non-finite coordinates", source)
-        return fill_region(rings, rule)
+        rule = str(elem.values.get("fill-rule", "nonzero")).strip().lower()
+        fill = fill_region([pts for pts, _ in subpaths],
+                           "evenodd" if rule == "evenodd" else "nonzero")
+        if role != "obstacle" or not marked:
+            return fill
+        stroke = stroke_region(elem, subpaths, tol)
+        painted = [g for g in (fill if _painted(elem.fill) else None, stroke) if g is not None]
+        if not painted:
+            return fill
+        return painted[0] if len(painted) == 1 else shapely.union_all(painted)
     except (ArithmeticError, ValueError, TypeError, IndexError,
             shapely.errors.GEOSException) as exc:
         raise FloorPlanError(f"cannot interpret shape {label!r}: {type(exc).__name__}: {exc}",
@@ -235,7 +296,7 @@ def plan_from_svg(
     tol = FLATTEN_TOLERANCE / scale
     boundary, obstacles, notes = [], [], []
     for k, elem in enumerate(doc.elements()):
-        if not isinstance(elem, se.Shape) or isinstance(elem, se.SimpleLine):
+        if not isinstance(elem, se.Shape):
             continue
         role = elem.values.get(_ROLE, "")
         marked = bool(role)
@@ -244,9 +305,7 @@ def plan_from_svg(
             if elem.fill is None or elem.fill.value is None:
                 continue
             role = "obstacle"
-        rule = str(elem.values.get("fill-rule", "nonzero")).strip().lower()
-        region = _shape_region(elem, tol, "evenodd" if rule == "evenodd" else "nonzero", label,
-                               source)
+        region = _shape_region(elem, tol, role, marked, label, source)
         if region is None:
             if marked:
                 raise FloorPlanError(f"shape {label!r} is marked {role} but encloses no area",
