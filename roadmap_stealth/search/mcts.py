@@ -73,7 +73,8 @@ class MCTSSolver(Solver):
         unknown = set(options) - fields
         if unknown:
             raise SolverError(f"mcts: unknown option(s) {', '.join(sorted(unknown))}")
-        self.default_rules = tuple(r for r in RULES if r in base.prune)
+        if prune is None:
+            prune = [r for r in RULES if r in base.prune]
         super().__init__(game, prune=prune, seed=seed, policy=policy)
         if iterations is not None and (
             isinstance(iterations, bool) or int(iterations) != iterations or iterations < 1

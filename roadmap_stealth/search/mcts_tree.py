@@ -107,7 +107,7 @@ class MCTSOptions:
 class Node:
     """One search-tree node; ``t`` steps are complete, ``turn`` moves next (State's convention)."""
 
-    __slots__ = ("t", "turn", "a", "g", "token", "n", "w", "lo", "hi", "kids", "pens")
+    __slots__ = ("t", "turn", "a", "g", "token", "n", "w", "isq", "lo", "hi", "kids", "pens")
 
     def __init__(self, t: int, turn: int, a: int, g: int, token: Hashable) -> None:
         self.t = t
@@ -117,6 +117,7 @@ class Node:
         self.token = token
         self.n = 0
         self.w = 0.0
+        self.isq = 0.0  # 1 / sqrt(n), kept for the UCB bonus
         self.lo = -math.inf
         self.hi = math.inf
         self.kids: list[Node] | None = None
@@ -266,15 +267,16 @@ class SearchTree:
         path = [node]
         pens = [0.0]  # pens[i]: detection penalty on the edge path[i-1] -> path[i]
         alpha, beta = -math.inf, math.inf  # ancestors' window, relative to the current node
+        eps = self.eps
         while True:
-            if self.proven(node):
+            if node.hi - node.lo <= eps:
                 value = node.lo
                 break
             if node.kids is None:
                 self._expand(node)
                 if self._backup:
                     self._refresh(node)
-                    if self.proven(node):
+                    if node.hi - node.lo <= eps:
                         value = node.lo
                         break
             child, pen = self._select(node, alpha, beta)
@@ -298,43 +300,57 @@ class SearchTree:
             pens.append(pen)
             node = child
             if child.n == 0:
-                value = child.lo if self.proven(child) else self._rollout(child)
+                value = child.lo if child.hi - child.lo <= eps else self._rollout(child)
                 break
         self._backprop(path, pens, value)
 
     def _select(self, node: Node, alpha: float, beta: float) -> tuple[Node | None, float]:
+        """UCB child (max for the agent, min for the guard) among those the bounds leave open."""
         kids, pens = node.kids, node.pens
-        agent_turn = node.turn == AGENT
         eps = self.eps
-        # Exclusion threshold: the siblings' worst cases (Theorems 1-2) and the ancestors' window.
+        sqc = self.c * math.sqrt(2.0 * math.log(node.n)) if node.n > 1 else 0.0
+        clip = self._backup
         pruning = self._sibling or self._backup or self._window
-        if agent_turn:
-            cut = -math.inf
-            if self._sibling or self._backup:
-                cut = max(k.lo - p for k, p in zip(kids, pens, strict=True))
+        best, best_pen, best_score = None, 0.0, -math.inf
+        if node.turn == AGENT:
+            # Exclude children that cannot beat a sibling's worst case (Theorem 1) or the window.
+            cut = node.lo if self._backup else -math.inf
+            if self._sibling and not self._backup:
+                for k, p in zip(kids, pens, strict=False):
+                    if k.lo - p > cut:
+                        cut = k.lo - p
             if self._window and alpha > cut:
                 cut = alpha
-        else:
-            cut = math.inf
-            if self._sibling or self._backup:
-                cut = min(k.hi - p for k, p in zip(kids, pens, strict=True))
-            if self._window and beta < cut:
-                cut = beta
-        c2 = 2.0 * self.c * self.c * (math.log(node.n) if node.n > 1 else 0.0)
-        clip = self._backup
-        best, best_pen, best_score = None, 0.0, -math.inf
-        for k, p in zip(kids, pens, strict=True):
-            if pruning:
-                if agent_turn:
-                    if k.hi - p <= cut + eps:
-                        continue
-                elif k.lo - p >= cut - eps:
+            cut += eps
+            for k, p in zip(kids, pens, strict=False):
+                if pruning and k.hi - p <= cut:
                     continue
+                if k.n == 0:
+                    return k, p
+                mean = k.w / k.n
+                if clip:
+                    mean = k.lo if mean < k.lo else k.hi if mean > k.hi else mean
+                score = mean - p + sqc * k.isq
+                if score > best_score:
+                    best, best_pen, best_score = k, p, score
+            return best, best_pen
+        cut = node.hi if self._backup else math.inf  # Theorem 2, mirrored
+        if self._sibling and not self._backup:
+            for k, p in zip(kids, pens, strict=False):
+                if k.hi - p < cut:
+                    cut = k.hi - p
+        if self._window and beta < cut:
+            cut = beta
+        cut -= eps
+        for k, p in zip(kids, pens, strict=False):
+            if pruning and k.lo - p >= cut:
+                continue
             if k.n == 0:
                 return k, p
-            mean = (k.mean() if clip else k.w / k.n) - p
-            bonus = math.sqrt(c2 / k.n)
-            score = mean + bonus if agent_turn else bonus - mean
+            mean = k.w / k.n
+            if clip:
+                mean = k.lo if mean < k.lo else k.hi if mean > k.hi else mean
+            score = sqc * k.isq - (mean - p)
             if score > best_score:
                 best, best_pen, best_score = k, p, score
         return best, best_pen
@@ -345,6 +361,7 @@ class SearchTree:
             node = path[i]
             node.n += 1
             node.w += value
+            node.isq = 1.0 / math.sqrt(node.n)
             if backup and node.kids is not None:
                 self._refresh(node)
             value -= pens[i]
