@@ -21,6 +21,15 @@ from ..roadmaps import build_roadmap
 PAPER_GRID = "paper_25x15.txt"
 SMALL_GRID = "grid_10x10.txt"
 
+#: Fixed starts per grid (agent, guard): the solver benchmark's for the paper's grid (agent in the
+#: centre, guard in the south-west corner), the same idea on the small grid.
+BENCH_STARTS = {PAPER_GRID: ((12.5, 8.5), (0.5, 0.5)), SMALL_GRID: ((5.5, 5.5), (0.5, 0.5))}
+
+
+def paper_map(size: str) -> str:
+    """The paper's 25 x 15 grid, or the 10 x 10 grid for smoke runs (seconds, not minutes)."""
+    return SMALL_GRID if size == "smoke" else PAPER_GRID
+
 
 @lru_cache(maxsize=8)
 def plan(name: str) -> Any:

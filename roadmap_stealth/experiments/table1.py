@@ -37,7 +37,8 @@ PAPER = {
             "min": {3: 78, 4: 563, 5: 3016, 6: 2.94e4, 7: 2.45e5}},
 }
 
-COLUMNS = ["T", "variant", "order_seed", "nodes", "value", "optimal", "seconds", "agent", "guard"]
+COLUMNS = ["map", "T", "variant", "order_seed", "nodes", "value", "optimal", "seconds", "agent",
+           "guard"]
 
 
 def run_trial(trial: dict[str, Any]) -> dict[str, Any]:
@@ -45,8 +46,8 @@ def run_trial(trial: dict[str, Any]) -> dict[str, Any]:
     from ..search import bruteforce_nodes, solve
 
     T, variant = trial["T"], trial["variant"]
-    g = S.game(S.PAPER_GRID, trial["agent"], trial["guard"], T, PENALTY)
-    row = {k: trial[k] for k in ("T", "variant", "agent", "guard")}
+    g = S.game(trial["map"], trial["agent"], trial["guard"], T, PENALTY)
+    row = {k: trial[k] for k in ("map", "T", "variant", "agent", "guard")}
     if variant == "count":
         return {**row, "order_seed": "", "nodes": bruteforce_nodes(g), "value": "",
                 "optimal": True, "seconds": 0.0}
@@ -66,8 +67,9 @@ def plan_trials(ctx: Context) -> list[dict[str, Any]]:
     orders = ctx.pick(3, 10, 30)
     enumerate_upto = ctx.pick(3, 4, 5)
     budget = ctx.pick(30.0, 60.0, 1800.0)
-    agent, guard = S.random_start_pairs(S.PAPER_GRID, 1, ctx.seed)[0]
-    base = {"agent": agent, "guard": guard, "max_seconds": budget}
+    grid = S.paper_map(ctx.size)
+    agent, guard = S.random_start_pairs(grid, 1, ctx.seed)[0]
+    base = {"map": grid, "agent": agent, "guard": guard, "max_seconds": budget}
     trials = []
     for T in horizons:
         trials.append({**base, "T": T, "variant": "count", "cost": 0.0})
@@ -158,8 +160,8 @@ def _uniform_tree(T: int) -> int:
 
 
 def _section(ctx, rows, horizons, counts, enumerated, stats, values_agree) -> str:
-    agent, guard = rows[0]["agent"], rows[0]["guard"]
-    g = S.game(S.PAPER_GRID, agent, guard, horizons[0], PENALTY)
+    grid, agent, guard = rows[0]["map"], rows[0]["agent"], rows[0]["guard"]
+    g = S.game(grid, agent, guard, horizons[0], PENALTY)
     pa, pg = g.positions[g.agent_start], g.positions[g.guard_start]
     header = ["", *[f"T = {T}" for T in horizons]]
     table = [["brute force (paper)", *[paper_number(PAPER["bruteforce"].get(T)) for T in horizons]],
@@ -192,7 +194,7 @@ def _section(ctx, rows, horizons, counts, enumerated, stats, values_agree) -> st
         "",
         ctx.size_note,
         "",
-        f"Instance: `{S.PAPER_GRID}` (4-neighbour grid, staying allowed), P = {PENALTY:g}, one "
+        f"Instance: `{grid}` (4-neighbour grid, staying allowed), P = {PENALTY:g}, one "
         f"seeded random start pair: agent at {pa}, guard at {pg}; each pruned solver ran with "
         f"{orders} seeded random child orders (the paper: 30). Every finished run at the same T "
         f"returned the same value: {'yes' if values_agree else 'NO'}. Runs that hit the time "
@@ -215,13 +217,13 @@ def _section(ctx, rows, horizons, counts, enumerated, stats, values_agree) -> st
         "**How and why the numbers differ.**",
         "",
         "- *Brute force.* The paper's row is exactly 5^(2T-2) (625 = 5^4, 1.56E4 = 5^6, "
-        "3.90E5 = 5^8, 9.76E6 = 5^10): the leaves of a uniform 5-way tree with 2T-2 plies, while "
-        "its T = 7 figure in the text, 3.05E8, is (5^13 - 1)/4, every node of a 13-level 5-way "
-        "tree root included. We count every node created, root excluded, over the full 2T plies "
-        "(ARCHITECTURE: the agent moves then the guard, T times), with the true branching of "
-        "the start cells (walls and map edges cut moves; staying is a move). So our counts are "
-        "larger than the paper's by about 5^2 per step of convention, and smaller than the "
-        "uniform 5-way tree where the walk is hemmed in by walls.",
+        "3.90E5 = 5^8, 9.76E6 = 5^10): the leaves of a uniform 5-way tree of 2(T-1) plies; its "
+        "T = 7 figure in the text, 3.05E8 = 5 + 5^2 + ... + 5^12, is every node of that tree "
+        "(our 'uniform' row at T = 6). So the paper's horizon T appears to count T-1 moves of "
+        "each player, and Table I counts leaves while the text counts all nodes. We count every "
+        "node created, root excluded, over T moves of each player (2T plies, ARCHITECTURE), with "
+        "the true branching (walls and map edges cut moves; staying is a move): our exact counts "
+        "lie below the uniform 5-way tree of the same depth wherever walls hem the walkers in.",
         "- *Pruned search.* Our alpha-beta is the textbook fail-soft one with the same random "
         "child orders; the paper's 'all pruning' used Theorem 3 as printed, which is unsound "
         "(docs/pruning.md); our 'paper's rules' row uses the sound version instead. 'All our "
@@ -230,7 +232,7 @@ def _section(ctx, rows, horizons, counts, enumerated, stats, values_agree) -> st
     ]
     if reduction:
         lines.append(
-            f"- *Savings.* All our rules generate {paper_number(reduction[last])} times fewer "
+            f"- *Savings.* All our rules generate {reduction[last]:.3g} times fewer "
             f"nodes than brute force at T = {last} (median over orders); the paper reports about "
             "three orders of magnitude (3.05E8 vs 2.45E5 at T = 7)."
         )

@@ -21,8 +21,6 @@ from .report import markdown_table, new_figure, save_figure, write_csv
 
 TITLE = "Figure 5: computation time vs horizon"
 
-AGENT = (12.5, 8.5)
-GUARD = (0.5, 0.5)
 PENALTY = 3.0
 #: Brute-force nodes per second assumed when deciding whether a run can finish (generous).
 BRUTEFORCE_RATE = 1.0e6
@@ -36,15 +34,17 @@ METHODS = {
     "mcts-ours": ("mcts", "default", "MCTS, ours (bounds backed up, exact tail)"),
 }
 
-COLUMNS = ["T", "method", "seed", "finished", "seconds", "nodes", "iterations", "value", "note"]
+COLUMNS = ["map", "T", "method", "seed", "finished", "seconds", "nodes", "iterations", "value",
+           "note"]
 
 
 def exact_run(trial: dict[str, Any]) -> dict[str, Any]:
     """One exact solve under the time budget."""
     from ..search import bruteforce_nodes, solve
 
-    g = S.game(S.PAPER_GRID, AGENT, GUARD, trial["T"], PENALTY)
-    base = {"T": trial["T"], "method": trial["method"], "seed": "", "iterations": ""}
+    g = S.game(trial["map"], trial["agent"], trial["guard"], trial["T"], PENALTY)
+    base = {"map": trial["map"], "T": trial["T"], "method": trial["method"], "seed": "",
+            "iterations": ""}
     if trial["method"] == "bruteforce":
         size = bruteforce_nodes(g)
         if size / BRUTEFORCE_RATE > 2 * trial["max_seconds"]:
@@ -61,10 +61,13 @@ def run(ctx: Context) -> Section:
     budget = ctx.pick(5.0, 15.0, 600.0)
     largest = ctx.pick(2**9, 2**14, 2**17)
     budgets = [2**k for k in range(4, largest.bit_length())]
-    key = {"map": S.PAPER_GRID, "agent": AGENT, "guard": GUARD, "P": PENALTY}
+    grid = S.paper_map(ctx.size)
+    agent, guard = S.BENCH_STARTS[grid]
+    key = {"map": grid, "agent": agent, "guard": guard, "P": PENALTY}
     instances = [{**key, "T": T, "cost": 2.0**T} for T in horizons]
     exact = {r["key"]: r for r in ctx.map(exact_trial, instances, "time: first-move values")}
-    exact_trials = [{"T": T, "method": m, "solver": opt, "max_seconds": budget, "cost": 3.0**T}
+    exact_trials = [{**key, "T": T, "method": m, "solver": opt, "max_seconds": budget,
+                     "cost": 3.0**T}
                     for T in horizons for m, (kind, opt, _) in METHODS.items() if kind == "exact"]
     mcts_trials = [{**key, "T": T, "instance": 0, "method": m, "preset": opt, "budgets": budgets,
                     "max_seconds": budget, "cost": 2.0**T,
@@ -79,7 +82,7 @@ def run(ctx: Context) -> Section:
     rows.sort(key=lambda r: (list(METHODS).index(r["method"]), r["T"], str(r["seed"])))
     csv_path = write_csv(ctx.outdir / "time.csv", rows, COLUMNS)
     fig_path = _figure(ctx, rows, horizons, budget)
-    text = _section(ctx, rows, horizons, seeds, budget, largest)
+    text = _section(ctx, key, horizons, rows, seeds, budget, largest)
     return Section("time", text, [csv_path, fig_path])
 
 
@@ -90,7 +93,8 @@ def _time_to_optimal(trial: dict[str, Any], checkpoints: list[dict[str, Any]]) -
         if not c["optimal_move"]:
             break
         hit = c
-    base = {"T": trial["T"], "method": trial["method"], "seed": trial["seed"], "value": None}
+    base = {"map": trial["map"], "T": trial["T"], "method": trial["method"],
+            "seed": trial["seed"], "value": None}
     if hit is None:
         last = checkpoints[-1]
         return {**base, "finished": False, "seconds": None, "nodes": last["nodes"],
@@ -130,13 +134,13 @@ def _figure(ctx: Context, rows, horizons, budget):
     ax.set_xticks(horizons)
     ax.set_xlabel("planning horizon T (steps)")
     ax.set_ylabel("seconds to the optimal solution (log scale)")
-    ax.set_title(f"Computation time vs horizon (25 x 15 grid, P = {PENALTY:g})")
+    ax.set_title(f"Computation time vs horizon ({rows[0]['map']}, P = {PENALTY:g})")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, loc="upper left")
     return save_figure(fig, ctx.outdir / "time.png")
 
 
-def _section(ctx, rows, horizons, seeds, budget, largest) -> str:
+def _section(ctx, key, horizons, rows, seeds, budget, largest) -> str:
     header = ["seconds (median)", *[f"T = {T}" for T in horizons]]
     body = []
     for method, (_, _, label) in METHODS.items():
@@ -157,7 +161,8 @@ def _section(ctx, rows, horizons, seeds, budget, largest) -> str:
         "",
         ctx.size_note,
         "",
-        f"`{S.PAPER_GRID}`, agent at {AGENT}, guard at {GUARD}, P = {PENALTY:g}; each run has "
+        f"`{key['map']}`, agent at {key['agent']}, guard at {key['guard']}, P = {PENALTY:g}; "
+        f"each run has "
         f"a {budget:g} s budget ('-': did not finish). MCTS: median over {seeds} seeds of the "
         f"time to the first budget (16, 32, ..., {largest:,} iterations) from which on the "
         "recommended first move stays optimal (a run cut by the clock counts only budgets it "
