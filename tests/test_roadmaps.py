@@ -398,6 +398,9 @@ def test_extra_points_choose_the_kept_component():
         ({"axis": 1.5}, "--axis"),
         ({"bridge": -1}, "--bridge"),
         ({"radius": 2.0}, "--radius"),  # a radius with connect="knn" would be ignored
+        ({"radius": "3", "connect": "radius"}, "--radius"),
+        ({"samples": True}, "--samples"),
+        ({"axis": float("nan")}, "--axis"),
     ],
 )
 def test_prm_rejects_bad_options(options, option):

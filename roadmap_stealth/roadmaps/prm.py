@@ -73,11 +73,7 @@ def prm_graph(
     ``axis`` of the samples lies on the medial axis (:func:`sample_axis_points`), so doors get
     milestones. Same plan, options and seed give the same graph, node for node.
     """
-    _check_options(samples, seed, connect, k, radius)
-    if not (isinstance(axis, int | float) and 0 <= axis <= 1):
-        raise GraphError(f"prm: axis must be a fraction in [0, 1], got {axis!r}", "--axis")
-    if isinstance(bridge, bool) or not isinstance(bridge, int | np.integer) or bridge < 0:
-        raise GraphError(f"prm: bridge must be an integer >= 0, got {bridge!r}", "--bridge")
+    _check_options(samples, seed, connect, k, radius, bridge, axis)
     extras = _extra_milestones(plan, extra_points)
     on_axis = sample_axis_points(plan, round(axis * samples), seed)
     milestones = np.concatenate(
@@ -155,19 +151,35 @@ def bridge_components(
     return both[np.lexsort((both[:, 1], both[:, 0]))]
 
 
-def _check_options(samples: int, seed: int, connect: str, k: int, radius: float | None) -> None:
-    if isinstance(samples, bool) or not isinstance(samples, int | np.integer) or samples < 1:
-        raise GraphError(f"prm: samples must be a positive integer, got {samples!r}", "--samples")
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise GraphError(f"prm: seed must be a non-negative integer, got {seed!r}", "--graph-seed")
-    if connect not in ("knn", "radius"):
-        raise GraphError(f"prm: connect must be 'knn' or 'radius', got {connect!r}", "--connect")
-    if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
-        raise GraphError(f"prm: k must be a positive integer, got {k!r}", "--k")
-    if radius is not None and not (math.isfinite(radius) and radius > 0):
-        raise GraphError(f"prm: radius must be a positive number, got {radius!r}", "--radius")
-    if radius is not None and connect != "radius":
-        raise GraphError("prm: a radius needs connect='radius' (--connect radius)", "--radius")
+def _check_options(samples, seed, connect, k, radius, bridge, axis) -> None:
+    """Raise a GraphError naming the CLI option of the first bad value."""
+
+    def whole(value, least: int) -> bool:
+        integer = isinstance(value, int | np.integer) and not isinstance(value, bool)
+        return integer and value >= least
+
+    def number(value) -> bool:
+        real = isinstance(value, int | float | np.floating) and not isinstance(value, bool)
+        return real and math.isfinite(value)
+
+    problems = [
+        (not whole(samples, 1), "--samples",
+         f"samples must be a positive integer, got {samples!r}"),
+        (not whole(seed, 0), "--graph-seed", f"seed must be a non-negative integer, got {seed!r}"),
+        (connect not in ("knn", "radius"), "--connect",
+         f"connect must be 'knn' or 'radius', got {connect!r}"),
+        (not whole(k, 1), "--k", f"k must be a positive integer, got {k!r}"),
+        (radius is not None and not (number(radius) and radius > 0), "--radius",
+         f"radius must be a positive number, got {radius!r}"),
+        (radius is not None and connect != "radius", "--radius",
+         "a radius needs connect='radius' (--connect radius)"),
+        (not whole(bridge, 0), "--bridge", f"bridge must be an integer >= 0, got {bridge!r}"),
+        (not (number(axis) and 0 <= axis <= 1), "--axis",
+         f"axis must be a fraction in [0, 1], got {axis!r}"),
+    ]
+    for bad, option, message in problems:
+        if bad:
+            raise GraphError(f"prm: {message}", option)
 
 
 def _extra_milestones(plan: FloorPlan, extra_points: Iterable[Sequence[float]]) -> np.ndarray:
