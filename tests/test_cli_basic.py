@@ -101,6 +101,9 @@ def test_visibility_bad_input_is_one_line_exit_2(capsys, square, tmp_path):
     expect_error(capsys, ["visibility", str(broken), "--at", "0.2,1"], "broken.geojson",
                  "invalid polygon")
     assert main(["visibility", str(broken), "--repair", "--at", "0.2,1", "--json"]) == 0
+    repaired = capsys.readouterr()
+    assert json.loads(repaired.out)["results"][0]["area"] > 0
+    assert "note: " in repaired.err and "repaired" in repaired.err
 
 
 def test_entry_point_subprocess_reports_one_line(tmp_path):

@@ -212,6 +212,8 @@ def test_load_plan_file_errors(tmp_path):
     with pytest.raises(FloorPlanError, match="UTF-8") as info:
         load_plan(bad)
     assert "latin.txt" in str(info.value)
+    with pytest.raises(FloorPlanError, match="SVG plans only"):
+        load_plan(bundled_map("grid_10x10"), scale=2.0)
     (tmp_path / "sub.txt").mkdir()
     with pytest.raises(FloorPlanError, match="directory"):
         load_plan(tmp_path / "sub.txt")

@@ -4,6 +4,8 @@ visibility polygons of some viewpoints."""
 from __future__ import annotations
 
 import argparse
+import sys
+import warnings
 from pathlib import Path
 
 from .cmd_visibility import add_viewpoint_arguments, viewpoints
@@ -36,7 +38,15 @@ def run(args: argparse.Namespace) -> int:
 
     plan = load_plan(args.map, repair=args.repair, scale=args.scale)
     points = viewpoints(plan, args)
-    graph = graph_from_args(plan, args, extra_points=tuple(points)) if args.graph else None
+    graph = None
+    if args.graph:
+        from ..roadmaps.checks import RoadmapWarning
+
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RoadmapWarning)
+            graph = graph_from_args(plan, args, extra_points=tuple(points))
+        for warning in caught:
+            print(f"roadmap-stealth: note: {warning.message}", file=sys.stderr)
     output = args.output or f"{Path(args.map).stem}.png"
     fig, axes = new_figure(plan)
     ax = axes[0, 0]

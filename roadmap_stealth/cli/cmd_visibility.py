@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from collections.abc import Sequence
 
 import shapely.geometry
@@ -122,11 +123,11 @@ def run(args: argparse.Namespace) -> int:
     if not points:
         raise InputError("give at least one viewpoint with --at X,Y or --points FILE.csv", "--at")
     results = visibility_results(plan, points, args.range, args.backend)
+    for note in plan.notes:
+        print(f"roadmap-stealth: note: {note}", file=sys.stderr)
     if args.json:
         print_json({"results": results})
         return 0
-    for note in plan.notes:
-        print(f"note: {note}")
     print(f"{'#':>3}  {'x':>10}  {'y':>10}  {'area':>12}  {'share':>6}  vertices")
     for k, row in enumerate(results, start=1):
         vertices = len(shapely.geometry.shape(row["polygon"]).exterior.coords) - 1 \

@@ -50,6 +50,10 @@ def load_plan(
             f"{', '.join(sorted(FORMATS))}",
             source,
         )
+    if scale is not None and fmt != "svg":
+        raise FloorPlanError(
+            f"scale applies to SVG plans only; a {fmt} plan is in its own units", source
+        )
     data = read_input(source, FloorPlanError, "floor plan file")
     name = Path(source).stem
     if fmt == "svg":
