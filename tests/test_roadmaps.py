@@ -495,10 +495,15 @@ def test_medial_axis_of_a_split_plan_keeps_the_larger_part():
     assert (checks.positions(graph)[:, 0] <= 10).all()
 
 
-@pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), "wide"])
-def test_medial_axis_rejects_bad_step(bad):
-    with pytest.raises(GraphError, match="step"):
-        medial_axis.medial_axis_graph(three_rooms(), step=bad)
+@pytest.mark.parametrize(
+    "name, bad",
+    [(name, bad) for name in ("step", "spacing") for bad in (0.0, -1.0, float("nan"), "wide")]
+    + [("prune", bad) for bad in (-1.0, float("inf"), "wide")],  # prune=0 keeps every branch
+)
+def test_medial_axis_rejects_bad_options(name, bad):
+    with pytest.raises(GraphError, match=name) as info:
+        medial_axis.medial_axis_graph(three_rooms(), **{name: bad})
+    assert info.value.source == f"--{name}"
 
 
 @settings(max_examples=15, deadline=None)

@@ -35,7 +35,7 @@ from collections import defaultdict
 import networkx as nx
 import numpy as np
 import shapely
-from scipy.spatial import Voronoi
+from scipy.spatial import QhullError, Voronoi
 
 from ..errors import GraphError
 from ..floorplan import FloorPlan
@@ -66,10 +66,9 @@ def medial_axis_graph(
     ``spacing`` is the wall-sampling distance (default ``step / 4``; smaller is more faithful and
     slower); ``prune`` the spur-length factor (0 keeps every branch).
     """
-    step = default_step(plan) if step is None else _positive(step, "step", "--step")
-    spacing = step / 4 if spacing is None else _positive(spacing, "spacing", "--spacing")
-    if not (math.isfinite(prune) and prune >= 0):
-        raise GraphError(f"medial-axis: prune must be a number >= 0, got {prune!r}")
+    step = default_step(plan) if step is None else _number(step, "step", "--step")
+    spacing = step / 4 if spacing is None else _number(spacing, "spacing", "--spacing")
+    prune = _number(prune, "prune", "--prune", zero_ok=True)
     vertices, ridges = skeleton_ridges(plan, spacing)
     if len(ridges) == 0:
         raise GraphError(
@@ -88,14 +87,16 @@ def medial_axis_graph(
     return graph
 
 
-def _positive(value: float, name: str, option: str) -> float:
+def _number(value: float, name: str, option: str, zero_ok: bool = False) -> float:
+    """``value`` as a finite float > 0 (>= 0 with ``zero_ok``), else a GraphError naming it."""
+    want = "a number >= 0" if zero_ok else "a positive number"
     try:
-        value = float(value)
+        number = float(value)
     except (TypeError, ValueError):
-        raise GraphError(f"medial-axis: {name} must be a number, got {value!r}", option) from None
-    if not (math.isfinite(value) and value > 0):
-        raise GraphError(f"medial-axis: {name} must be a positive number, got {value!r}", option)
-    return value
+        raise GraphError(f"medial-axis: {name} must be {want}, got {value!r}", option) from None
+    if not (math.isfinite(number) and (number > 0 or (zero_ok and number == 0))):
+        raise GraphError(f"medial-axis: {name} must be {want}, got {value!r}", option)
+    return number
 
 
 def boundary_samples(plan: FloorPlan, spacing: float) -> np.ndarray:
@@ -118,7 +119,10 @@ def boundary_samples(plan: FloorPlan, spacing: float) -> np.ndarray:
 def skeleton_ridges(plan: FloorPlan, spacing: float) -> tuple[np.ndarray, np.ndarray]:
     """Voronoi vertices and the finite ridges (vertex index pairs) lying in the free space."""
     samples = boundary_samples(plan, spacing)
-    voronoi = Voronoi(samples)
+    try:
+        voronoi = Voronoi(samples)
+    except QhullError as exc:  # pragma: no cover - a polygon with area has no flat sample set
+        raise GraphError(f"medial-axis: Voronoi diagram failed: {exc}") from None
     vertices = np.asarray(voronoi.vertices, dtype=float)
     ridges = np.asarray(
         [r for r in voronoi.ridge_vertices if len(r) == 2 and min(r) >= 0], dtype=np.int64
