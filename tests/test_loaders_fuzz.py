@@ -77,6 +77,9 @@ SHAPES = [
     '<path d="M{a},{b} L{c}" {role}/>',
     '<g transform="scale({c},{d})"><rect width="{a}" height="{b}" {role}/></g>',
     '<use href="#s" x="{a}"/>',
+    '<line x1="{a}" y1="{b}" x2="{c}" y2="{d}" stroke="black" stroke-width="{c}" {role}/>',
+    '<polyline points="{a},{b} {c},{d} {d},{d}" fill="none" stroke="red" stroke-width="{d}" '
+    'stroke-linejoin="round" stroke-linecap="square" {role}/>',
 ]
 ROLES = ['class="boundary"', 'class="wall"', 'data-role="obstacle"', 'fill="none"', "",
          'id="s" class="outline"']
