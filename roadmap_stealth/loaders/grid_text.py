@@ -75,33 +75,21 @@ def grid_free_space(
 ) -> Polygon | MultiPolygon:
     """Exact union of the free cells of ``free`` as a (Multi)Polygon.
 
-    Runs of free cells in a row are merged with identical runs in the rows below into rectangles
-    first, so the union sees few pieces; every corner coordinate comes from one shared array, so
-    touching rectangles share their edges bit for bit.
+    The cells form an exact coverage (every corner coordinate comes from one shared array, so
+    neighbouring cells share their edges bit for bit), which GEOS's coverage union dissolves
+    much faster than a general overlay; vertices in the middle of straight walls are dropped.
     """
     rows, cols = free.shape
+    if not free.any():
+        raise FloorPlanError("the grid has no free cell")
     xs = origin[0] + np.arange(cols + 1) * cell_size
     ys = origin[1] + (rows - np.arange(rows + 1)) * cell_size  # ys[r] = top edge of row r
-    open_runs: dict[tuple[int, int], int] = {}  # (c0, c1) -> first row of the rectangle
-    boxes: list[tuple[float, float, float, float]] = []
-    padded = np.zeros((rows, cols + 2), dtype=np.int8)
-    padded[:, 1:-1] = free
-    steps = np.diff(padded, axis=1)
-    for r in range(rows + 1):
-        runs: set[tuple[int, int]] = set()
-        if r < rows:
-            starts = np.flatnonzero(steps[r] == 1)
-            ends = np.flatnonzero(steps[r] == -1)
-            runs = set(zip(starts.tolist(), ends.tolist(), strict=True))
-        for run in [run for run in open_runs if run not in runs]:
-            first = open_runs.pop(run)
-            boxes.append((xs[run[0]], ys[r], xs[run[1]], ys[first]))
-        for run in runs:
-            open_runs.setdefault(run, r)
-    if not boxes:
-        raise FloorPlanError("the grid has no free cell")
-    rects = shapely.box(*np.asarray(boxes).T)
-    return _drop_straight_vertices(shapely.union_all(rects))
+    rr, cc = np.nonzero(free)
+    cells = shapely.box(xs[cc], ys[rr + 1], xs[cc + 1], ys[rr])
+    merged = shapely.coverage_union_all(cells)
+    if not isinstance(merged, Polygon | MultiPolygon) or not merged.is_valid:
+        merged = shapely.union_all(cells)  # pragma: no cover - GEOS fallback, never seen
+    return _drop_straight_vertices(merged)
 
 
 def _drop_straight_vertices(geom: Polygon | MultiPolygon) -> Polygon | MultiPolygon:
