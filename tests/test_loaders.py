@@ -234,3 +234,22 @@ def test_bundled_maps_load_and_have_the_promised_shape():
     assert (np.abs(edges).min(axis=1) > 1e-6).any()  # some wall is neither horizontal nor vertical
     with pytest.raises(FloorPlanError, match="no bundled map"):
         bundled_map("atlantis")
+
+
+@settings(max_examples=30, deadline=None)
+@given(arrays(bool, st.tuples(st.integers(1, 7), st.integers(1, 7))).filter(lambda a: a.any()))
+def test_grid_drawn_as_geojson_obstacles_loads_to_the_same_free_space(free):
+    from roadmap_stealth.loaders import plan_from_geojson
+
+    rows, cols = free.shape
+    blocked = [
+        {"type": "Feature", "properties": {"role": "obstacle"},
+         "geometry": shapely.geometry.mapping(box(c, rows - r - 1, c + 1, rows - r))}
+        for r, c in zip(*np.nonzero(~free), strict=True)
+    ]
+    floor = {"type": "Feature", "properties": {"role": "floor"},
+             "geometry": shapely.geometry.mapping(box(0, 0, cols, rows))}
+    doc = json.loads(json.dumps({"type": "FeatureCollection", "features": [floor, *blocked]}))
+    from_geojson = plan_from_geojson(doc)
+    from_grid = plan_from_array(free)
+    assert from_geojson.free.symmetric_difference(from_grid.free).area == 0
