@@ -242,8 +242,9 @@ class SearchTree:
             return sorted(index, key=lambda i: (pens[i] - kids[i].hi, pens[i] - kids[i].lo))
         return sorted(index, key=lambda i: (kids[i].lo - pens[i], kids[i].hi - pens[i]))
 
-    def _refresh(self, node: Node) -> None:
-        """Back up the children's intervals into ``node`` (only ever tightens it)."""
+    def _refresh(self, node: Node) -> bool:
+        """Back up the children's intervals into ``node`` (only ever tightens it); True when
+        the interval changed."""
         kids, pens = node.kids, node.pens
         if node.turn == AGENT:
             lo = max(k.lo - p for k, p in zip(kids, pens, strict=True))
@@ -251,10 +252,12 @@ class SearchTree:
         else:
             lo = min(k.lo - p for k, p in zip(kids, pens, strict=True))
             hi = min(k.hi - p for k, p in zip(kids, pens, strict=True))
+        changed = False
         if lo > node.lo:
-            node.lo = lo
+            node.lo, changed = lo, True
         if hi < node.hi:
-            node.hi = hi
+            node.hi, changed = hi, True
+        return changed
 
     def proven(self, node: Node) -> bool:
         return node.hi - node.lo <= self.eps
@@ -356,14 +359,18 @@ class SearchTree:
         return best, best_pen
 
     def _backprop(self, path: list[Node], pens: list[float], value: float) -> None:
-        backup = self._backup
+        # Bounds change only along this path; once a node's interval is unchanged, so are its
+        # ancestors' (stale ancestors elsewhere in a transposition DAG stay valid, only looser).
+        # The node expanded this iteration (last or last but one) was refreshed already.
+        changed = self._backup
+        fresh = len(path) - 2
         for i in range(len(path) - 1, -1, -1):
             node = path[i]
             node.n += 1
             node.w += value
             node.isq = 1.0 / math.sqrt(node.n)
-            if backup and node.kids is not None:
-                self._refresh(node)
+            if changed and node.kids is not None:
+                changed = self._refresh(node) or i >= fresh
             value -= pens[i]
 
     # ----------------------------------------------------------------- rollouts

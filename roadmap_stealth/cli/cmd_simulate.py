@@ -1,0 +1,164 @@
+"""``roadmap-stealth simulate``: an online mission where the agent replans every step.
+
+Exit codes: 0 done; 2 bad input; 130 interrupted (Ctrl-C; nothing is written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+from ..errors import InputError
+from .common import add_map_argument, parse_point, positive_float, print_json
+from .graph_options import add_graph_arguments, graph_from_args
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return value
+
+
+def _int(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+
+
+def _nonnegative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value
+
+
+def _route(text: str) -> list[tuple[float, float]]:
+    points = [p for p in text.replace(" ", "").split(";") if p]
+    if not points:
+        raise argparse.ArgumentTypeError("expected X,Y;X,Y;... with at least one waypoint")
+    return [parse_point(p) for p in points]
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "simulate",
+        help="online mission: the agent replans with horizon H every step against a guard policy",
+        description="Each step the agent solves the horizon-H game from the true state (what it "
+        "has seen counts as seen) and executes the first move; then the guard moves by its "
+        "policy. Prints the totals (or --json: trajectories, area and detections over time, "
+        "planning time per step); -o writes an animated GIF and a final PNG.",
+    )
+    add_map_argument(parser)
+    add_graph_arguments(parser)
+    parser.add_argument("--agent", type=parse_point, required=True, metavar="X,Y")
+    parser.add_argument("--guard", type=parse_point, required=True, metavar="X,Y")
+    parser.add_argument("--steps", type=_positive_int, required=True, metavar="L",
+                        help="mission length in steps")
+    parser.add_argument("--horizon", "-H", type=_positive_int, required=True, metavar="H",
+                        help="planning horizon of every replanning step")
+    parser.add_argument("-P", "--penalty", type=_nonnegative_float, required=True,
+                        metavar="PENALTY", help="value lost per detection")
+    parser.add_argument("--planner", choices=["minimax", "mcts"], default="mcts")
+    group = parser.add_argument_group("planner options")
+    group.add_argument("--iterations", type=_positive_int, default=None, metavar="N",
+                       help="mcts: iterations per step (default 2000)")
+    group.add_argument("--c", type=_nonnegative_float, default=None,
+                       help="mcts: exploration constant (default: scaled to the value range)")
+    group.add_argument("--preset", choices=["default", "paper", "uct"], default=None,
+                       help="mcts: variant (default: every improvement)")
+    group.add_argument("--max-seconds", type=_nonnegative_float, default=None, metavar="S",
+                       help="budget per planning step (the answer may not be optimal)")
+    group.add_argument("--max-nodes", type=_positive_int, default=None, metavar="N",
+                       help="node budget per planning step")
+    parser.add_argument("--guard-policy", choices=["minimax", "random", "patrol", "chase"],
+                        default="minimax")
+    parser.add_argument("--patrol", type=_route, default=None, metavar="X,Y;X,Y;...",
+                        help="patrol/chase: the guard's waypoints (default: four spread nodes)")
+    parser.add_argument("--seed", type=_int, default=None,
+                        help="seed of the mission (guard's random moves, MCTS seeds)")
+    parser.add_argument("--no-stay", action="store_true", help="players may not wait in place")
+    parser.add_argument("--agent-range", type=positive_float, default=None, metavar="R")
+    parser.add_argument("--guard-range", type=positive_float, default=None, metavar="R")
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    parser.add_argument("-o", "--output", default=None, metavar="MISSION.gif",
+                        help="animated GIF (plus the final frame as MISSION.png); a .png name "
+                        "writes the final picture only")
+    parser.set_defaults(func=run)
+
+
+def planner_options(args: argparse.Namespace) -> dict:
+    """The keyword options the chosen planner gets from the command line."""
+    options: dict = {}
+    if args.max_seconds is not None:
+        options["max_seconds"] = args.max_seconds
+    if args.max_nodes is not None:
+        options["max_nodes"] = args.max_nodes
+    mcts_only = {"iterations": args.iterations, "c": args.c, "preset": args.preset}
+    if args.planner == "mcts":
+        options["iterations"] = args.iterations or 2000
+        options.update({k: v for k, v in mcts_only.items() if v is not None and k != "iterations"})
+    else:
+        given = [f"--{k}" for k, v in mcts_only.items() if v is not None]
+        if given:
+            raise InputError(f"{', '.join(given)} only apply to --planner mcts", given[0])
+    return options
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..loaders import load_plan
+    from ..online import simulate
+
+    started = time.perf_counter()
+    output = Path(args.output) if args.output else None
+    if output is not None and output.suffix.lower() not in (".gif", ".png"):
+        raise InputError("the output must be a .gif (animation + PNG) or a .png", "-o")
+    options = planner_options(args)
+    plan = load_plan(args.map, repair=args.repair, scale=args.scale)
+    graph = graph_from_args(plan, args, extra_points=(args.agent, args.guard))
+
+    def progress(step) -> None:
+        if not args.json:
+            flag = " DETECTED" if step.detected else ""
+            print(f"step {step.t:3d}: seen {step.area:9.2f}  detections {step.detections:3d}  "
+                  f"planned in {step.planning_seconds:6.2f} s{flag}", file=sys.stderr)
+
+    mission = simulate(
+        plan, graph, args.agent, args.guard, args.steps, args.horizon, args.penalty,
+        planner=args.planner, planner_options=options, guard_policy=args.guard_policy,
+        patrol=args.patrol, seed=args.seed, allow_stay=not args.no_stay,
+        agent_range=args.agent_range, guard_range=args.guard_range, progress=progress,
+    )
+    written = []
+    if output is not None:
+        from ..plotting.missions import animate_mission, plot_mission
+
+        if output.suffix.lower() == ".gif":
+            written.append(animate_mission(plan, mission, output))
+            written.append(plot_mission(plan, mission, output.with_suffix(".png")))
+        else:
+            written.append(plot_mission(plan, mission, output))
+    seconds = time.perf_counter() - started
+    if args.json:
+        data = mission.to_json()
+        data["seconds"] = seconds
+        data["written"] = written
+        print_json(data)
+    else:
+        print(f"mission of {args.steps} steps ({args.planner} planner, horizon {args.horizon}, "
+              f"{args.guard_policy} guard): area seen {mission.area:.3f}, "
+              f"detections {mission.detections}, value {mission.value:.3f}, "
+              f"planning {mission.planning_seconds:.2f} s, total {seconds:.2f} s")
+        for path in written:
+            print(f"wrote {path}")
+    return 0

@@ -1,0 +1,71 @@
+"""Pictures of online missions: an animated GIF (one frame per step) and the final PNG.
+
+Each frame shows the plan, the region the agent has seen so far (red, translucent), the guard's
+current visibility region (blue, faint), both trails up to that step, the current positions,
+and the steps at which the agent was detected (black crosses). Written atomically; the GIF goes
+through matplotlib's Pillow writer.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+from matplotlib.animation import FuncAnimation, PillowWriter
+
+from ..atomic import atomic_path
+from . import new_figure, plot_plan, plot_polygons, save_figure
+
+AGENT_COLOR = "tab:red"
+GUARD_COLOR = "tab:blue"
+
+
+def draw_mission_frame(ax: Any, plan: Any, mission: Any, t: int) -> None:
+    """Draw the state of ``mission`` after step ``t`` (0: the start) on ``ax``."""
+    ax.clear()
+    steps = mission.steps[:t]
+    area = mission.initial_area if t == 0 else steps[-1].area
+    detections = 0 if t == 0 else steps[-1].detections
+    plot_plan(ax, plan, title=f"{mission.planner} vs {mission.guard_policy} guard: t = {t}, "
+                              f"seen {area:.1f}, detected {detections}x")
+    if mission.guard_regions:
+        plot_polygons(ax, [mission.guard_regions[t]], color=GUARD_COLOR, alpha=0.12,
+                      edgecolor="none")
+    if mission.seen_regions:
+        plot_polygons(ax, [mission.seen_regions[t]], color=AGENT_COLOR, alpha=0.22,
+                      edgecolor="none")
+    agent = np.asarray(mission.agent_positions[: t + 1], dtype=float)
+    guard = np.asarray(mission.guard_positions[: t + 1], dtype=float)
+    ax.plot(agent[:, 0], agent[:, 1], "-", color=AGENT_COLOR, lw=1.6, zorder=5)
+    ax.plot(guard[:, 0], guard[:, 1], "-", color=GUARD_COLOR, lw=1.6, zorder=5)
+    ax.scatter(*agent[-1], s=60, c=AGENT_COLOR, edgecolors="black", zorder=6, label="agent")
+    ax.scatter(*guard[-1], s=60, c=GUARD_COLOR, edgecolors="black", marker="s", zorder=6,
+               label="guard")
+    hits = [s.t for s in steps if s.detected]
+    if hits:
+        where = np.asarray([mission.agent_positions[k] for k in hits], dtype=float)
+        ax.scatter(where[:, 0], where[:, 1], s=70, c="black", marker="x", zorder=7,
+                   label="detected")
+    ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
+
+
+def plot_mission(plan: Any, mission: Any, path: str | os.PathLike[str], dpi: int = 120) -> str:
+    """The final state of the mission as a PNG (or any format matplotlib knows by suffix)."""
+    fig, axes = new_figure(plan)
+    draw_mission_frame(axes[0, 0], plan, mission, len(mission.steps))
+    return save_figure(fig, path, dpi=dpi)
+
+
+def animate_mission(plan: Any, mission: Any, path: str | os.PathLike[str], fps: float = 2.0,
+                    dpi: int = 80) -> str:
+    """An animated GIF with one frame per step (t = 0..L), written atomically."""
+    fig, axes = new_figure(plan)
+    ax = axes[0, 0]
+    animation = FuncAnimation(
+        fig, lambda t: draw_mission_frame(ax, plan, mission, t),
+        frames=len(mission.steps) + 1, repeat=False,
+    )
+    with atomic_path(path) as tmp:
+        animation.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi)
+    return str(path)

@@ -1,0 +1,86 @@
+"""Per-iteration cost of our MCTS next to OpenSpiel's MCTSBot with random rollouts, same game.
+
+OpenSpiel plays our very game through :mod:`roadmap_stealth.openspiel_adapter` (no copy of the
+tables; a state clone copies one small tuple). Both searches start from the initial state with
+the same iteration budget; measurements alternate between the two and the fastest of
+``--repeat`` runs is kept, because the machine is shared and timings are noisy. Our presets:
+``default`` (every improvement; it stops early once the root value is proven, so its
+per-iteration figure includes the set-up), ``paper`` and ``uct``.
+
+    python scripts/bench_mcts.py                 # both instances below, 2,000 iterations
+    python scripts/bench_mcts.py --iterations 5000 --repeat 5
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from roadmap_stealth.experiments import scenarios as S
+from roadmap_stealth.search import solve
+
+#: (label, map, agent, guard, T, P): a near-tie instance of the acceptance test, and the paper's
+#: T = 10 grid with the solver benchmark's starts.
+INSTANCES = [
+    ("10x10 T=3 P=30", S.SMALL_GRID, (1.5, 6.5), (0.5, 7.5), 3, 30.0),
+    ("25x15 T=10 P=3", S.PAPER_GRID, *S.BENCH_STARTS[S.PAPER_GRID], 10, 3.0),
+]
+
+
+def openspiel_run(game, iterations: int, seed: int, c: float) -> tuple[float, int]:
+    """Seconds and iterations of one MCTSBot search (random rollouts, OpenSpiel defaults)."""
+    from open_spiel.python.algorithms import mcts
+
+    from roadmap_stealth.openspiel_adapter import as_openspiel
+
+    os_game = as_openspiel(game)
+    rng = np.random.RandomState(seed)
+    evaluator = mcts.RandomRolloutEvaluator(n_rollouts=1, random_state=rng)
+    bot = mcts.MCTSBot(os_game, c, iterations, evaluator, random_state=rng)
+    state = os_game.new_initial_state()
+    t0 = time.perf_counter()
+    root = bot.mcts_search(state)
+    return time.perf_counter() - t0, int(root.explore_count)
+
+
+def ours_run(game, iterations: int, seed: int, preset: str) -> tuple[float, int]:
+    t0 = time.perf_counter()
+    result = solve(game, "mcts", preset=preset, iterations=iterations, seed=seed)
+    return time.perf_counter() - t0, int(result.stats["iterations"])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--iterations", type=int, default=2000)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--c", type=float, default=2.0, help="OpenSpiel's uct_c (default 2)")
+    args = parser.parse_args()
+    try:
+        import pyspiel  # noqa: F401
+    except ImportError:
+        raise SystemExit("OpenSpiel is not installed: pip install open_spiel") from None
+    print(f"# MCTS per-iteration cost, {args.iterations} iterations, best of {args.repeat}\n")
+    print("| instance | search | iterations | seconds | us / iteration | OpenSpiel / ours |")
+    print("|---|---|---:|---:|---:|---:|")
+    for label, name, agent, guard, T, P in INSTANCES:
+        game = S.game(name, agent, guard, T, P)
+        runs = {"openspiel": [], "default": [], "paper": [], "uct": []}
+        for rep in range(args.repeat):
+            for key in runs:
+                if key == "openspiel":
+                    runs[key].append(openspiel_run(game, args.iterations, rep, args.c))
+                else:
+                    runs[key].append(ours_run(game, args.iterations, rep, key))
+        per = {k: min(s / max(i, 1) for s, i in v) for k, v in runs.items()}
+        for key, vals in runs.items():
+            sec, its = min(vals)
+            ratio = per["openspiel"] / per[key]
+            name_ = "OpenSpiel MCTSBot" if key == "openspiel" else f"ours ({key})"
+            print(f"| {label} | {name_} | {its} | {sec:.3f} | {per[key] * 1e6:.1f} | "
+                  f"{ratio:.1f} |")
+
+
+if __name__ == "__main__":
+    main()
