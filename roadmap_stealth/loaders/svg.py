@@ -253,8 +253,9 @@ def _shape_region(elem: se.Shape, tol: float, role: str, marked: bool, label: st
                              source) from None
 
 
-def _frame(root: ET.Element, source: str | None) -> tuple[float | None, tuple[float, ...] | None]:
-    """(height H for the y flip, viewBox) read from the root; sets width/height to the viewBox."""
+def _viewbox_height(root: ET.Element, source: str | None) -> float | None:
+    """The viewBox height (for the y flip), or None without a viewBox; makes the viewport the
+    viewBox so svgelements leaves user units unscaled (only shifted by the viewBox origin)."""
     view = root.get("viewBox")
     if view is not None:
         try:
@@ -264,11 +265,10 @@ def _frame(root: ET.Element, source: str | None) -> tuple[float | None, tuple[fl
         if len(box) != 4 or not all(math.isfinite(v) for v in box) or box[2] <= 0 or box[3] <= 0:
             raise FloorPlanError(f"viewBox={view!r} must be four numbers with positive size",
                                  source)
-        # Make the viewport equal the viewBox so svgelements keeps user units (only a shift).
         root.set("width", repr(box[2]))
         root.set("height", repr(box[3]))
-        return box[3], box
-    return None, None
+        return box[3]
+    return None
 
 
 def plan_from_svg(
@@ -284,7 +284,7 @@ def plan_from_svg(
         scale = 1.0 / per_metre if per_metre else 1.0
     if not (math.isfinite(scale) and scale > 0):
         raise FloorPlanError(f"scale must be a positive number, got {scale}", source)
-    height, _ = _frame(root, source)
+    height = _viewbox_height(root, source)
     _stamp_roles(root, "")
     try:
         doc = se.SVG.parse(io.BytesIO(ET.tostring(root)), reify=True)
