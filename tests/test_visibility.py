@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+import shapely.affinity
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -34,6 +35,8 @@ from roadmap_stealth.visibility import (
     visibility_polygon,
     visibility_polygons,
 )
+from roadmap_stealth.visibility.exact import classify, star
+from roadmap_stealth.visibility.planindex import plan_index
 
 SETTINGS = settings(
     max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None
@@ -151,12 +154,44 @@ def test_range_is_exact_at_the_boundary() -> None:
     assert mat[0, 1] and mat[1, 0]
 
 
+@SETTINGS
+@given(grids, st.integers(0, 2**32 - 1))
+def test_each_viewpoint_decides_pairs_like_the_reference(cells, seed) -> None:
+    """Every pair one viewpoint decides on its own (no help from the other end) is right."""
+    plan = grid_plan(cells)
+    h, w = cells.shape
+    rng = np.random.default_rng(seed)
+    corners = [(x, y) for x in range(w + 1) for y in range(h + 1) if plan.contains(x, y)]
+    pts = np.array([tuple(c) for c in cell_centres(cells)] + corners, dtype=float)
+    index = plan_index(plan)
+    for i in rng.permutation(len(pts))[:6]:
+        votes = classify(star(index, pts[i]), pts)
+        for j in np.nonzero(votes >= 0)[0]:
+            assert bool(votes[j]) == grid_sees(cells, tuple(pts[i]), tuple(pts[j])), (i, j)
+
+
 def test_matrix_agrees_with_sees_on_random_polygons() -> None:
     rng = np.random.default_rng(5)
     plan = random_holes_plan(rng, n_holes=10)
     pts = sample_free(plan, 60, rng)
     mat = visibility_matrix(plan, pts)
     ref = np.array([[sees(plan, tuple(p), tuple(q)) for q in pts] for p in pts])
+    assert np.array_equal(mat, ref)
+
+
+def test_matrix_agrees_with_sees_on_a_scaled_grid() -> None:
+    """Non-dyadic coordinates (cells of 0.1 m): the float fast paths hand over to exact ones."""
+    rng = np.random.default_rng(21)
+    cells = random_grid(rng, 7, 9, 0.3)
+    plan = grid_plan(cells)
+    scaled = FloorPlan(shapely.affinity.affine_transform(plan.free, [0.1, 0, 0, 0.1, 0.3, 0.7]))
+    h, w = cells.shape
+    raw = [tuple(c) for c in cell_centres(cells)]
+    raw += [(x, y) for x in range(w + 1) for y in range(h + 1) if plan.contains(x, y)]
+    pts = np.array([(0.1 * x + 0.3, 0.1 * y + 0.7) for x, y in raw])
+    pts = pts[shapely.covers(scaled.free, shapely.points(pts))]
+    mat = visibility_matrix(scaled, pts)
+    ref = np.array([[sees(scaled, tuple(p), tuple(q)) for q in pts] for p in pts])
     assert np.array_equal(mat, ref)
 
 

@@ -151,7 +151,7 @@ def sees(plan: FloorPlan, p, q, range: float | None = None) -> bool:
     q = _point(plan, q, "q")
     if not within_range(p, q, range):
         return False
-    return segment_sees(plan_index(plan), plan.free, p, q)
+    return segment_sees(plan_index(plan), p, q)
 
 
 def visibility_matrix(plan: FloorPlan, points, range: float | None = None) -> np.ndarray:

@@ -16,6 +16,7 @@ numpy broadcast.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cmp_to_key
 
 import numpy as np
 import shapely
@@ -79,6 +80,7 @@ def star(index: PlanIndex, p: tuple[float, float]) -> Star:
     ang = np.arctan2(rel[ids, 1], rel[ids, 0])
     order = np.argsort(ang, kind="stable")
     ids, ang = ids[order], ang[order]
+    ids = _exact_order(ids, ang, verts, px, py)
 
     # group vertices that lie on one ray from p (exact collinearity, same direction)
     nxt_ids = np.roll(ids, -1)
@@ -165,7 +167,7 @@ def classify(st: Star, q: np.ndarray) -> np.ndarray:
     r0, r1 = st.rep[k], st.rep[k1]
     inside = orient_sign(px, py, r0[:, 0], r0[:, 1], q[:, 0], q[:, 1]) > 0
     inside &= orient_sign(px, py, q[:, 0], q[:, 1], r1[:, 0], r1[:, 1]) > 0
-    inside &= gap < np.pi * (1 - 1e-9)
+    inside &= (gap < np.pi * (1 - 1e-9)) & (gap > 1e-12)  # slivers: mid-ray unreliable
     inside &= (q[:, 0] != px) | (q[:, 1] != py)
     ea, eb = st.edge_a[k], st.edge_b[k]
     seen = orient_sign(ea[:, 0], ea[:, 1], eb[:, 0], eb[:, 1], q[:, 0], q[:, 1]) >= 0
@@ -235,6 +237,32 @@ def _sees_along_rays(st: Star, g: np.ndarray, q: np.ndarray) -> np.ndarray:
         beyond = orient_sign(ea[:, 0], ea[:, 1], eb[:, 0], eb[:, 1], qq[:, 0], qq[:, 1]) < 0
         seen &= np.bincount(pair_q[beyond], minlength=len(q)) == 0
     return seen.astype(np.int8)
+
+
+def _exact_order(ids: np.ndarray, ang: np.ndarray, verts: np.ndarray, px, py) -> np.ndarray:
+    """Repair the float angular order where atan2 cannot separate two directions.
+
+    Runs of (nearly) equal float angles are checked with exact orientation signs and re-sorted
+    exactly when they are out of order, so consecutive groups are consecutive exactly.
+    """
+    near = np.diff(ang) <= 1e-13
+    if not near.any():
+        return ids
+    i = np.nonzero(near)[0]
+    v0, v1 = verts[ids[i]], verts[ids[i + 1]]
+    wrong = orient_sign(px, py, v0[:, 0], v0[:, 1], v1[:, 0], v1[:, 1]) < 0
+    if not wrong.any():
+        return ids
+    ids = ids.copy()
+    run_start = np.concatenate([[True], ~near])  # position k starts a run unless near[k - 1]
+    starts = np.nonzero(run_start)[0]
+    ends = np.concatenate([starts[1:], [len(ids)]])
+    for lo, hi in zip(starts, ends, strict=True):
+        if hi - lo > 1 and wrong[(i >= lo) & (i < hi - 1)].any():
+            run = list(ids[lo:hi])
+            run.sort(key=cmp_to_key(lambda u, w: -int(orient_sign(px, py, *verts[u], *verts[w]))))
+            ids[lo:hi] = run
+    return ids
 
 
 def _merge_parts(parts: list[PartIndex]) -> tuple[np.ndarray, ...]:

@@ -47,10 +47,15 @@ class PinchIndex:
 
 @dataclass(frozen=True)
 class PlanIndex:
+    """All parts' edges, also concatenated (``all_*``) for whole-plan segment tests."""
+
     parts: tuple[PartIndex, ...]
     pinches: PinchIndex
     all_a: np.ndarray
     all_b: np.ndarray
+    all_prv: np.ndarray  # index (into all_a) of the vertex before all_a[i] on its ring
+    all_pinch: np.ndarray  # pinch id of vertex all_a[i], -1 if none
+    all_part: np.ndarray  # part number of edge i
 
 
 _CACHE: weakref.WeakKeyDictionary[FloorPlan, PlanIndex] = weakref.WeakKeyDictionary()
@@ -97,7 +102,13 @@ def _build(plan: FloorPlan) -> PlanIndex:
     )
     all_a = np.concatenate([p.a for p in indexed])
     all_b = np.concatenate([p.b for p in indexed])
-    return PlanIndex(indexed, pinches, all_a, all_b)
+    offsets = np.cumsum([0] + [len(p.a) for p in indexed[:-1]])
+    all_nxt = np.concatenate([p.nxt + off for p, off in zip(indexed, offsets, strict=True)])
+    all_prv = np.empty_like(all_nxt)
+    all_prv[all_nxt] = np.arange(len(all_nxt))
+    all_pinch = np.concatenate([p.pinch_of for p in indexed])
+    all_part = np.concatenate([np.full(len(p.a), i) for i, p in enumerate(indexed)])
+    return PlanIndex(indexed, pinches, all_a, all_b, all_prv, all_pinch, all_part)
 
 
 def _find_pinches(rings: list[np.ndarray]) -> PinchIndex:

@@ -22,9 +22,9 @@ def orient_sign(ax, ay, bx, by, cx, cy) -> np.ndarray:
 
     Arguments broadcast like numpy arrays of float64.
     """
-    ax, ay, bx, by, cx, cy = np.broadcast_arrays(
-        *(np.asarray(v, dtype=float) for v in (ax, ay, bx, by, cx, cy))
-    )
+    args = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (ax, ay, bx, by, cx, cy)))
+    shape = args[0].shape
+    ax, ay, bx, by, cx, cy = (v.ravel() for v in args)
     left = (ax - cx) * (by - cy)
     right = (ay - cy) * (bx - cx)
     det = left - right
@@ -37,7 +37,7 @@ def orient_sign(ax, ay, bx, by, cx, cy) -> np.ndarray:
         idx = np.nonzero(unsure)
         for i in zip(*idx, strict=True):
             sign[i] = _orient_fraction(ax[i], ay[i], bx[i], by[i], cx[i], cy[i])
-    return sign
+    return sign.reshape(shape)
 
 
 def dot_sign(ux, uy, ox, oy, vx, vy, px, py) -> np.ndarray:
@@ -45,6 +45,8 @@ def dot_sign(ux, uy, ox, oy, vx, vy, px, py) -> np.ndarray:
     args = np.broadcast_arrays(
         *(np.asarray(t, dtype=float) for t in (ux, uy, ox, oy, vx, vy, px, py))
     )
+    shape = args[0].shape
+    args = [t.ravel() for t in args]
     ux, uy, ox, oy, vx, vy, px, py = args
     left = (ux - ox) * (vx - px)
     right = (uy - oy) * (vy - py)
@@ -59,7 +61,7 @@ def dot_sign(ux, uy, ox, oy, vx, vy, px, py) -> np.ndarray:
             f = [Fraction(float(t[i])) for t in args]
             d = (f[0] - f[2]) * (f[4] - f[6]) + (f[1] - f[3]) * (f[5] - f[7])
             sign[i] = float((d > 0) - (d < 0))
-    return sign
+    return sign.reshape(shape)
 
 
 def _exact_in_floats(*coords: np.ndarray, mask: np.ndarray) -> np.ndarray:

@@ -1,9 +1,10 @@
 """The exact sight predicate ``sees(p, q)`` and the all-pairs visibility matrix.
 
-p sees q when the segment pq lies in the closed free space (GEOS ``covers``, an exact predicate)
-and does not slip through a pinch point, where two obstacles touch at a single point: there the
-segment passes from one free sector to another exactly when obstacle material lies on BOTH sides
-of the sight line at that point. Side tests are done in exact rational arithmetic.
+p sees q when the segment pq lies in the closed free space and does not slip through a pinch
+point, where two obstacles touch at a single point. Every decision is an exact orientation sign
+(:mod:`.predicates`), so grazing walls and passing exactly through vertices are decided on the
+input coordinates as given. (GEOS ``covers`` is not used: on near-degenerate input, a segment
+passing 1e-17 beside a pinch point, it can report a segment as covered that is not.)
 """
 
 from __future__ import annotations
@@ -13,46 +14,118 @@ from fractions import Fraction
 import numpy as np
 import shapely
 
-from .pinch import crosses_between_sectors
-from .planindex import PinchIndex, PlanIndex
+from .pinch import blocked_at_many
+from .planindex import PlanIndex
 from .predicates import orient_sign
 
 
-def segment_sees(index: PlanIndex, free, p, q) -> bool:
-    """Exact: segment pq lies in the closed free space and crosses no pinch point."""
-    return bool(
-        segments_see(index, free, np.array([p], dtype=float), np.array([q], dtype=float))[0]
+def segment_sees(index: PlanIndex, p, q) -> bool:
+    """Exact: segment pq lies in the closed free space and slips through no pinch point.
+
+    p and q must lie in the closed free space. With all signs exact, pq is clear iff
+    (1) no wall edge crosses it properly, (2) at every plan vertex strictly inside pq the line
+    can pass on (it enters no obstacle wedge there, forward or backward, and crosses no pinch
+    point between sectors), and (3) at each end lying on a wall the segment leaves into free space.
+    """
+    px, py, qx, qy = float(p[0]), float(p[1]), float(q[0]), float(q[1])
+    if (px, py) == (qx, qy):
+        return True
+    a, b = index.all_a, index.all_b
+    s_a = orient_sign(px, py, qx, qy, a[:, 0], a[:, 1])
+    s_b = orient_sign(px, py, qx, qy, b[:, 0], b[:, 1])
+    cand = np.nonzero(s_a * s_b < 0)[0]
+    if len(cand):
+        ca, cb = a[cand], b[cand]
+        o_p = orient_sign(ca[:, 0], ca[:, 1], cb[:, 0], cb[:, 1], px, py)
+        o_q = orient_sign(ca[:, 0], ca[:, 1], cb[:, 0], cb[:, 1], qx, qy)
+        if (o_p * o_q < 0).any():
+            return False
+    # vertices on the segment (collinear, coordinates between the ends)
+    on = np.nonzero(s_a == 0)[0]
+    v = a[on]
+    lo_x, hi_x = min(px, qx), max(px, qx)
+    lo_y, hi_y = min(py, qy), max(py, qy)
+    between = (lo_x <= v[:, 0]) & (v[:, 0] <= hi_x) & (lo_y <= v[:, 1]) & (v[:, 1] <= hi_y)
+    at_p = (v[:, 0] == px) & (v[:, 1] == py)
+    at_q = (v[:, 0] == qx) & (v[:, 1] == qy)
+    inner = on[between & ~at_p & ~at_q]
+    if len(inner) and _stops_at_vertices(index, inner, (px, py), (qx, qy)).any():
+        return False
+    return _leaves_into_free(index, (px, py), (qx, qy)) and _leaves_into_free(
+        index, (qx, qy), (px, py)
     )
 
 
-def segments_see(index: PlanIndex, free, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Vectorised :func:`segment_sees` for segments p[i] q[i] ((k, 2) arrays)."""
-    same = (p[:, 0] == q[:, 0]) & (p[:, 1] == q[:, 1])
-    geoms = shapely.linestrings(np.stack([p, q], axis=1)[~same])
-    out = np.ones(len(p), dtype=bool)
-    out[~same] = shapely.covers(free, geoms)
-    if len(index.pinches.points) and out.any():
-        cand = np.nonzero(out & ~same)[0]
-        out[cand] = ~_through_pinch(index.pinches, p[cand], q[cand])
-    return out
+def _stops_at_vertices(index: PlanIndex, ids: np.ndarray, p, q) -> np.ndarray:
+    """For plan vertices ids strictly inside segment pq: can the line not pass on there?"""
+    px, py = p
+    a = index.all_a
+    v = a[ids]
+    u = a[index.all_prv[ids]]
+    w = index.all_b[ids]
+    # d = q - p is parallel to v - p: cross(u - v, d) = -orient(p, v, u), cross(d, w - v) =
+    # orient(p, v, w); the obstacle wedge is the open ccw arc from u - v to w - v
+    cu = -orient_sign(px, py, v[:, 0], v[:, 1], u[:, 0], u[:, 1])
+    cw = orient_sign(px, py, v[:, 0], v[:, 1], w[:, 0], w[:, 1])
+    c = orient_sign(v[:, 0], v[:, 1], u[:, 0], u[:, 1], w[:, 0], w[:, 1])
+    stops = open_arc(cu, cw, c) | open_arc(-cu, -cw, c)
+    pin = np.nonzero(~stops & (index.all_pinch[ids] >= 0))[0]
+    if len(pin):
+        stops[pin] = blocked_at_many(index.pinches, index.all_pinch[ids[pin]], (px, py))
+    return stops
 
 
-def _through_pinch(pinches: PinchIndex, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Segments (already known to lie in the closed free space) blocked at a pinch point."""
-    x = pinches.points
-    blocked = np.zeros(len(p), dtype=bool)
-    # pinch points on the open segment: collinear and strictly between p and q
-    o = orient_sign(
-        p[:, None, 0], p[:, None, 1], q[:, None, 0], q[:, None, 1], x[None, :, 0], x[None, :, 1]
-    )
-    lo = np.minimum(p, q)[:, None, :]
-    hi = np.maximum(p, q)[:, None, :]
-    inside = np.all((lo <= x[None]) & (x[None] <= hi), axis=2)
-    not_end = ~np.all(x[None] == p[:, None], axis=2) & ~np.all(x[None] == q[:, None], axis=2)
-    for i, k in zip(*np.nonzero((o == 0) & inside & not_end), strict=True):
-        if not blocked[i] and crosses_between_sectors(pinches, int(k), p[i], q[i]):
-            blocked[i] = True
-    return blocked
+def open_arc(cu: np.ndarray, cw: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Direction d strictly inside the ccw wedge u -> w, from the exact signs of cross(u, d),
+    cross(d, w) and cross(u, w) (a straight corner, c == 0, is a half-plane)."""
+    return np.where(c > 0, (cu > 0) & (cw > 0), np.where(c < 0, ~((cu <= 0) & (cw <= 0)), cu > 0))
+
+
+def _leaves_into_free(index: PlanIndex, p, q) -> bool:
+    """From p (in the closed free space) the segment towards q starts inside free space.
+
+    Only matters when p is on a wall: each part with p on its boundary blocks the direction
+    when it lies strictly inside one of that part's obstacle wedges at p; the direction is free
+    when some part containing p does not block it.
+    """
+    px, py = p
+    qx, qy = q
+    a, b = index.all_a, index.all_b
+    s = orient_sign(a[:, 0], a[:, 1], b[:, 0], b[:, 1], px, py)
+    touch = np.nonzero(
+        (s == 0)
+        & (np.minimum(a[:, 0], b[:, 0]) <= px)
+        & (px <= np.maximum(a[:, 0], b[:, 0]))
+        & (np.minimum(a[:, 1], b[:, 1]) <= py)
+        & (py <= np.maximum(a[:, 1], b[:, 1]))
+    )[0]
+    if len(touch) == 0:
+        return True
+    blocked_in: dict[int, bool] = {}
+    for i in touch:
+        i = int(i)
+        starts_here = a[i, 0] == px and a[i, 1] == py
+        ends_here = b[i, 0] == px and b[i, 1] == py
+        if ends_here:
+            continue  # the corner is handled with the edge that starts at p
+        u = a[index.all_prv[i]] if starts_here else a[i]
+        w = b[i]
+        cu = orient_sign(px, py, u[0], u[1], qx, qy)  # cross(u - p, d)
+        cw = orient_sign(px, py, qx, qy, w[0], w[1])  # cross(d, w - p)
+        c = orient_sign(px, py, u[0], u[1], w[0], w[1])
+        inside = bool(open_arc(np.atleast_1d(cu), np.atleast_1d(cw), np.atleast_1d(c))[0])
+        part = int(index.all_part[i])
+        blocked_in[part] = blocked_in.get(part, False) or inside
+    # parts that contain p in their interior never block
+    for k, part in enumerate(index.parts):
+        if k not in blocked_in and shapely.intersects_xy(part.polygon, px, py):
+            return True
+    return not all(blocked_in.values())
+
+
+def segments_see(index: PlanIndex, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """:func:`segment_sees` for segments p[i] q[i] ((k, 2) arrays)."""
+    return np.array([segment_sees(index, a, b) for a, b in zip(p, q, strict=True)], dtype=bool)
 
 
 #: Segments tested per batch by :func:`visibility_matrix`.
@@ -89,7 +162,7 @@ def visibility_matrix(plan, points: np.ndarray, range: float | None = None) -> n
     ti, tj = iu[todo], ju[todo]
     for lo in np.arange(0, len(ti), _BATCH):
         sl = slice(lo, lo + _BATCH)
-        mat[ti[sl], tj[sl]] = segments_see(index, plan.free, points[ti[sl]], points[tj[sl]])
+        mat[ti[sl], tj[sl]] = segments_see(index, points[ti[sl]], points[tj[sl]])
     upper = np.triu(mat, k=1)
     if range is not None:
         close = np.nonzero(upper[iu, ju] & (np.abs(d2 - r2) <= 1e-9 * r2))[0]
