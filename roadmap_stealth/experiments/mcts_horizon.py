@@ -32,7 +32,7 @@ SUMMARY_COLUMNS = ["T", "variant", "required_iterations", "success_at_required",
 
 
 def run(ctx: Context) -> Section:
-    horizons = ctx.pick([1, 2], [1, 2, 3, 4], [1, 2, 3, 4, 5, 6])
+    horizons = ctx.pick([1, 2], [1, 2, 3, 4, 5], [1, 2, 3, 4, 5, 6])
     pairs_per_t = ctx.pick(2, 5, 10)
     seeds_per_pair = ctx.pick(2, 3, 5)
     largest = ctx.pick(2**7, 2**13, 2**17)

@@ -34,7 +34,7 @@ COLUMNS = ["instance", "agent", "guard", "variant", "seed", "budget", "iteration
 
 
 def run(ctx: Context) -> Section:
-    count = ctx.pick(4, 20, 50)
+    count = ctx.pick(4, 30, 50)
     budgets = ctx.pick([10, 100], [10, 30, 100, 300, 1000, 3000],
                        [10, 20, 50, 100, 200, 500, 1000, 2000, 5000])
     pairs = S.random_start_pairs(S.SMALL_GRID, count, S.trial_seed(ctx.seed, "mcts-success"))

@@ -1,12 +1,12 @@
 """Figure 5: seconds to the optimal solution versus T, minimax and MCTS with and without pruning.
 
-The paper's 25 x 15 grid, the solver benchmark's starts (agent at the centre, guard in the
-south-west corner), P = 3. Exact solvers are timed to the proven optimum. An MCTS run is timed to
-the first budget (16, 32, 64, ... iterations) from which on its recommended first move is optimal
-at every larger budget (exact first-move values from minimax): the paper's "time to find the
-optimal solution", made robust to a lucky early pick. Each
-run has a time budget; brute force is not started when its exact tree size (counted without
-enumerating) says it cannot finish.
+The paper's 25 x 15 grid, P = 3, the solver benchmark's starts (agent at the centre, guard in
+the south-west corner) and a few seeded random start pairs (medians over them). Exact solvers
+are timed to the proven optimum. An MCTS run is timed to the first budget (16, 32, 64, ...
+iterations) from which on its recommended first move is optimal at every larger budget (exact
+first-move values from minimax): the paper's "time to find the optimal solution", made robust
+to a lucky early pick. Each run has a time budget; brute force is not started when its exact
+tree size (counted without enumerating) says it cannot finish.
 """
 
 from __future__ import annotations
@@ -34,8 +34,8 @@ METHODS = {
     "mcts-ours": ("mcts", "default", "MCTS, ours (bounds backed up, exact tail)"),
 }
 
-COLUMNS = ["map", "T", "method", "seed", "finished", "seconds", "nodes", "iterations", "value",
-           "note"]
+COLUMNS = ["map", "instance", "agent", "guard", "T", "method", "seed", "finished", "seconds",
+           "nodes", "iterations", "value", "note"]
 
 
 def exact_run(trial: dict[str, Any]) -> dict[str, Any]:
@@ -43,7 +43,8 @@ def exact_run(trial: dict[str, Any]) -> dict[str, Any]:
     from ..search import bruteforce_nodes, solve
 
     g = S.game(trial["map"], trial["agent"], trial["guard"], trial["T"], PENALTY)
-    base = {"map": trial["map"], "T": trial["T"], "method": trial["method"], "seed": "",
+    base = {"map": trial["map"], "instance": trial["instance"], "agent": trial["agent"],
+            "guard": trial["guard"], "T": trial["T"], "method": trial["method"], "seed": "",
             "iterations": ""}
     if trial["method"] == "bruteforce":
         size = bruteforce_nodes(g)
@@ -56,33 +57,38 @@ def exact_run(trial: dict[str, Any]) -> dict[str, Any]:
 
 
 def run(ctx: Context) -> Section:
-    horizons = ctx.pick([1, 2, 3], list(range(1, 7)), list(range(1, 11)))
-    seeds = ctx.pick(1, 3, 5)
+    horizons = ctx.pick([1, 2, 3], list(range(1, 8)), list(range(1, 11)))
+    pairs = ctx.pick(1, 3, 5)
+    seeds = ctx.pick(1, 2, 3)
     budget = ctx.pick(5.0, 15.0, 600.0)
     largest = ctx.pick(2**9, 2**14, 2**17)
     budgets = [2**k for k in range(4, largest.bit_length())]
     grid = S.paper_map(ctx.size)
-    agent, guard = S.BENCH_STARTS[grid]
-    key = {"map": grid, "agent": agent, "guard": guard, "P": PENALTY}
-    instances = [{**key, "T": T, "cost": 2.0**T} for T in horizons]
+    keys = [{"map": grid, "agent": a, "guard": g, "P": PENALTY, "instance": i}
+            for i, (a, g) in enumerate([S.BENCH_STARTS[grid], *S.random_start_pairs(
+                grid, pairs - 1, S.trial_seed(ctx.seed, "time"))])]
+    instances = [{**key, "T": T, "cost": 2.0**T} for key in keys for T in horizons]
     exact = {r["key"]: r for r in ctx.map(exact_trial, instances, "time: first-move values")}
     exact_trials = [{**key, "T": T, "method": m, "solver": opt, "max_seconds": budget,
                      "cost": 3.0**T}
-                    for T in horizons for m, (kind, opt, _) in METHODS.items() if kind == "exact"]
-    mcts_trials = [{**key, "T": T, "instance": 0, "method": m, "preset": opt, "budgets": budgets,
+                    for key in keys for T in horizons
+                    for m, (kind, opt, _) in METHODS.items() if kind == "exact"]
+    mcts_trials = [{**key, "T": T, "method": m, "preset": opt, "budgets": budgets,
                     "max_seconds": budget, "cost": 2.0**T,
-                    "seed": S.trial_seed(ctx.seed, "time", T, m, k)}
-                   for T in horizons for m, (kind, opt, _) in METHODS.items() if kind == "mcts"
+                    "seed": S.trial_seed(ctx.seed, "time", key["instance"], T, m, k)}
+                   for key in keys for T in horizons
+                   for m, (kind, opt, _) in METHODS.items() if kind == "mcts"
                    for k in range(seeds)]
     rows = ctx.map(exact_run, exact_trials, "time: exact solvers")
     runs = ctx.map(mcts_trial, mcts_trials, "time: MCTS")
     for trial, checkpoints in zip(mcts_trials, runs, strict=True):
         judge(checkpoints, exact)
         rows.append(_time_to_optimal(trial, checkpoints))
-    rows.sort(key=lambda r: (list(METHODS).index(r["method"]), r["T"], str(r["seed"])))
+    rows.sort(key=lambda r: (list(METHODS).index(r["method"]), r["T"], r["instance"],
+                             str(r["seed"])))
     csv_path = write_csv(ctx.outdir / "time.csv", rows, COLUMNS)
     fig_path = _figure(ctx, rows, horizons, budget)
-    text = _section(ctx, key, horizons, rows, seeds, budget, largest)
+    text = _section(ctx, keys, horizons, rows, seeds, budget, largest)
     return Section("time", text, [csv_path, fig_path])
 
 
@@ -93,7 +99,8 @@ def _time_to_optimal(trial: dict[str, Any], checkpoints: list[dict[str, Any]]) -
         if not c["optimal_move"]:
             break
         hit = c
-    base = {"map": trial["map"], "T": trial["T"], "method": trial["method"],
+    base = {"map": trial["map"], "instance": trial["instance"], "agent": trial["agent"],
+            "guard": trial["guard"], "T": trial["T"], "method": trial["method"],
             "seed": trial["seed"], "value": None}
     if hit is None:
         last = checkpoints[-1]
@@ -105,7 +112,8 @@ def _time_to_optimal(trial: dict[str, Any], checkpoints: list[dict[str, Any]]) -
 
 
 def median_seconds(rows: list[dict[str, Any]], method: str, T: int) -> float | None:
-    """Median seconds over the runs that finished (None if fewer than half did)."""
+    """Median seconds over the runs that finished (None if fewer than half did: a median of
+    the finished ones alone would flatter the method)."""
     sel = [r for r in rows if r["method"] == method and r["T"] == T]
     done = [r["seconds"] for r in sel if r["finished"]]
     if not sel or 2 * len(done) < len(sel):
@@ -140,7 +148,7 @@ def _figure(ctx: Context, rows, horizons, budget):
     return save_figure(fig, ctx.outdir / "time.png")
 
 
-def _section(ctx, key, horizons, rows, seeds, budget, largest) -> str:
+def _section(ctx, keys, horizons, rows, seeds, budget, largest) -> str:
     header = ["seconds (median)", *[f"T = {T}" for T in horizons]]
     body = []
     for method, (_, _, label) in METHODS.items():
@@ -161,13 +169,14 @@ def _section(ctx, key, horizons, rows, seeds, budget, largest) -> str:
         "",
         ctx.size_note,
         "",
-        f"`{key['map']}`, agent at {key['agent']}, guard at {key['guard']}, P = {PENALTY:g}; "
-        f"each run has "
-        f"a {budget:g} s budget ('-': did not finish). MCTS: median over {seeds} seeds of the "
-        f"time to the first budget (16, 32, ..., {largest:,} iterations) from which on the "
-        "recommended first move stays optimal (a run cut by the clock counts only budgets it "
-        "reached). Seconds exclude building the game (visibility), which all methods "
-        "share. Table: `time.csv`.",
+        f"`{keys[0]['map']}`, P = {PENALTY:g}, {len(keys)} start pair(s): the solver "
+        f"benchmark's (agent at {keys[0]['agent']}, guard at {keys[0]['guard']}) and "
+        f"{len(keys) - 1} seeded random pair(s) (node ids in `time.csv`); medians over pairs and "
+        f"MCTS seeds ({seeds} per pair). Each run has a {budget:g} s budget ('-': fewer than half "
+        f"finished). An MCTS run is timed to the first budget (16, 32, ..., {largest:,} "
+        "iterations) from which on the recommended first move stays optimal (a run cut by the "
+        "clock counts only budgets it reached). Seconds exclude building the game "
+        "(visibility), which all methods share. Table: `time.csv`.",
         "",
         markdown_table(header, body),
         "",
