@@ -152,6 +152,14 @@ def test_geojson_obstacles_and_holes_are_subtracted(tmp_path):
     assert not plan.contains(3, 3) and not plan.contains(7, 7) and plan.contains(11, 1)
 
 
+def test_geojson_features_without_geometry_are_skipped_with_a_note(tmp_path):
+    doc = {"type": "FeatureCollection", "features": [
+        feature(SQUARE), {"type": "Feature", "properties": {"name": "legend"}, "geometry": None}]}
+    plan = load_plan(write(tmp_path, "p.geojson", doc))
+    assert plan.area == 100
+    assert plan.notes == ("features[1] (legend): skipped a feature without geometry",)
+
+
 def test_geojson_bare_geometry_and_json_extension(tmp_path):
     plan = load_plan(write(tmp_path, "p.json", {"type": "Polygon", "coordinates": SQUARE}))
     assert plan.area == 100 and plan.units == "m"

@@ -4,7 +4,8 @@ Accepted: a Polygon, MultiPolygon, Feature, FeatureCollection or GeometryCollect
 A feature whose ``properties.role`` is ``"obstacle"`` or ``"wall"`` is subtracted from the free
 space; every other polygon (``role`` absent, ``"free"`` or ``"floor"``) is unioned into it. Holes
 are obstacles too. ``units`` (top level, or on any feature's properties) names the plan's unit;
-``name`` likewise. Coordinates are used as they are (no projection).
+``name`` likewise. Coordinates are used as they are (no projection). Features without geometry
+(allowed by GeoJSON) are skipped with a note in ``plan.notes``.
 """
 
 from __future__ import annotations
@@ -107,8 +108,6 @@ def _feature(feat: dict, where: str, source: str | None) -> tuple[str, dict, Any
     props = feat.get("properties") or {}
     if not isinstance(props, dict):
         raise FloorPlanError(f"{where}: 'properties' must be an object or null", source)
-    if feat.get("geometry") is None:
-        raise FloorPlanError(f"{where}: the feature has no geometry", source)
     label = props.get("name") or feat.get("id")
     return (f"{where} ({label})" if label else where, props, feat["geometry"])
 
@@ -143,6 +142,9 @@ def plan_from_geojson(
                 f"{where}: unknown role {role!r} (use one of free, floor, obstacle, wall)", source
             )
         units = units or props.get("units")
+        if geometry is None:  # GeoJSON allows unlocated features; they add nothing
+            notes.append(f"{where}: skipped a feature without geometry")
+            continue
         target = obstacle_parts if role in OBSTACLE_ROLES else free_parts
         for k, poly in enumerate(_geometry(geometry, where, source)):
             target.append(_checked(poly, f"{where} polygon {k}", repair, notes, source))
