@@ -80,6 +80,19 @@ def test_roles_inherit_from_groups_and_unmarked_shapes():
     assert not plan.contains(55, 25) and plan.contains(75, 25) and plan.contains(30, 20)
 
 
+def test_use_clones_take_the_marking_of_the_use_element():
+    body = ('<defs><rect id="tile" width="10" height="10"/></defs>'
+            '<use href="#tile" x="0" y="0" class="boundary"/>'
+            '<use href="#tile" x="10" y="0" data-role="boundary"/>'
+            '<g class="walls"><use href="#tile" x="5" y="0" transform="scale(0.5)"/></g>'
+            '<g class="obstacles"><rect x="40" width="10" height="10" data-role="floor"/></g>')
+    plan = plan_from_svg(svg(body, 'viewBox="0 0 50 10"'))
+    # boundary: [0, 20] x [0, 10] plus the re-marked floor [40, 50]; wall clone [2.5, 7.5] x
+    # [5, 10] after scale(0.5) of the tile at (5, 0), y flipped about 10
+    expected = box(0, 0, 20, 10).union(box(40, 0, 50, 10)).difference(box(2.5, 5, 7.5, 10))
+    assert plan.free.symmetric_difference(expected).area < 1e-9
+
+
 def test_transforms_are_honoured():
     body = BOUNDARY + (
         '<g transform="translate(40,10) rotate(45)"><rect class="obstacle" x="-5" y="-5" '

@@ -6,7 +6,8 @@ shapes, ``<use>``, transforms and units.
 
 Conventions:
 
-* A shape is *boundary* (outer free region, unioned) when it, or an enclosing ``<g>``, has
+* A shape is *boundary* (outer free region, unioned) when it, an enclosing ``<g>``, or the
+  ``<use>`` that draws it has
   ``data-role="boundary"`` or an ``id``/``class`` containing ``boundary`` or ``outline``.
 * A shape is an *obstacle* (subtracted) when it, or an enclosing group, has
   ``data-role="obstacle"`` (or ``"wall"``) or an ``id``/``class`` containing ``wall`` or
@@ -72,12 +73,15 @@ def _own_role(elem: ET.Element) -> str | None:
     return None
 
 
-def _stamp_roles(elem: ET.Element, inherited: str) -> None:
-    """Write each element's effective role (own marking, else its group's) as an attribute."""
-    role = _own_role(elem) or inherited
-    elem.set(_ROLE, role)
-    for child in elem:
-        _stamp_roles(child, role)
+def _stamp_roles(root: ET.Element) -> None:
+    """Write each element's own marking as an attribute svgelements carries down to the shapes
+    it draws (group children and ``<use>`` clones), so the nearest marking wins."""
+    for elem in root.iter():
+        role = _own_role(elem)
+        if role:
+            elem.set(_ROLE, role)
+        elif _ROLE in elem.attrib:
+            del elem.attrib[_ROLE]
 
 
 def _number(text: str | None, what: str, source: str | None) -> float | None:
@@ -285,7 +289,7 @@ def plan_from_svg(
     if not (math.isfinite(scale) and scale > 0):
         raise FloorPlanError(f"scale must be a positive number, got {scale}", source)
     height = _viewbox_height(root, source)
-    _stamp_roles(root, "")
+    _stamp_roles(root)
     try:
         doc = se.SVG.parse(io.BytesIO(ET.tostring(root)), reify=True)
     except Exception as exc:  # svgelements raises assorted errors on malformed attributes
