@@ -7,9 +7,9 @@ shapes, ``<use>``, transforms and units.
 Conventions:
 
 * A shape is *boundary* (outer free region, unioned) when it, an enclosing ``<g>``, or the
-  ``<use>`` that draws it has
-  ``data-role="boundary"`` or an ``id``/``class`` containing ``boundary`` or ``outline``.
-* A shape is an *obstacle* (subtracted) when it, or an enclosing group, has
+  ``<use>`` that draws it has ``data-role="boundary"`` or an ``id``/``class`` containing
+  ``boundary`` or ``outline``.
+* A shape is an *obstacle* (subtracted) when it (or an enclosing group or ``<use>``) has
   ``data-role="obstacle"`` (or ``"wall"``) or an ``id``/``class`` containing ``wall`` or
   ``obstacle``. The nearest marking wins; ``data-role`` beats ``id``/``class``.
 * An unmarked shape is an obstacle when it is filled (SVG's default fill is black) and is
