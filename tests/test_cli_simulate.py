@@ -1,0 +1,79 @@
+"""The ``simulate`` command: JSON contract consistent with itself, pictures, errors, exit codes."""
+
+import json
+
+import pytest
+from PIL import Image
+
+from roadmap_stealth.cli import main
+from roadmap_stealth.loaders import bundled_map
+
+GRID = str(bundled_map("grid_10x10.txt"))
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_json_mission_is_consistent(capsys):
+    code, out, err = _run(capsys, "simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5",
+                          "--steps", "4", "-H", "2", "-P", "5", "--guard-policy", "chase",
+                          "--iterations", "300", "--seed", "1", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert len(data["agent_path"]) == len(data["guard_path"]) == 5
+    assert len(data["steps"]) == len(data["planning_seconds"]) == 4
+    assert data["detections"] == sum(s["detected"] for s in data["steps"])
+    assert data["detections_over_time"][-1] == data["detections"]
+    assert data["area_over_time"][-1] == pytest.approx(data["area"])
+    assert data["value"] == pytest.approx(data["area"] - 5 * data["detections"])
+    assert data["area_over_time"] == sorted(data["area_over_time"])
+    assert data["planner"] == "mcts" and data["guard_policy"] == "chase"
+
+
+def test_same_seed_same_mission(capsys):
+    argv = ["simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "--steps", "3", "-H",
+            "2", "-P", "1", "--guard-policy", "random", "--seed", "9", "--json"]
+    first = json.loads(_run(capsys, *argv)[1])
+    second = json.loads(_run(capsys, *argv)[1])
+    assert first["agent_nodes"] == second["agent_nodes"]
+    assert first["guard_nodes"] == second["guard_nodes"]
+
+
+def test_gif_output_writes_animation_and_final_png(tmp_path, capsys):
+    out = tmp_path / "mission.gif"
+    code, text, _ = _run(capsys, "simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5",
+                         "--steps", "2", "-H", "1", "-P", "3", "--planner", "minimax",
+                         "--guard-policy", "patrol", "--patrol", "9.5,9.5;0.5,9.5", "-o",
+                         str(out))
+    assert code == 0 and "wrote" in text
+    with Image.open(out) as im:
+        assert im.n_frames == 3
+    assert (tmp_path / "mission.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("extra", [
+    ["--guard-policy", "ambush"],
+    ["--steps", "0"],
+    ["--planner", "minimax", "--iterations", "10"],
+    ["-o", "mission.mp4"],
+    ["--patrol", "1,2;x,y", "--guard-policy", "patrol"],
+])
+def test_bad_input_exits_2(extra, capsys, tmp_path):
+    argv = ["simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "--steps", "2",
+            "-H", "1", "-P", "1", *extra]
+    if "-o" in extra:
+        argv[argv.index("mission.mp4")] = str(tmp_path / "mission.mp4")
+    with pytest.raises(SystemExit) as exc:
+        code = main(argv)
+        raise SystemExit(code)
+    assert exc.value.code == 2
+
+
+def test_start_outside_free_space_is_one_line_error(capsys):
+    code, _, err = _run(capsys, "simulate", GRID, "--agent", "2.5,7.5", "--guard", "9.5,9.5",
+                        "--steps", "2", "-H", "1", "-P", "1")
+    assert code == 2
+    assert err.count("\n") == 1 and "agent" in err
