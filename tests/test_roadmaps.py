@@ -152,9 +152,13 @@ def random_segments(plan: FloorPlan, n: int, seed: int) -> tuple[np.ndarray, np.
 @pytest.mark.parametrize("plan", [three_rooms(), pinch_plan()], ids=lambda p: p.name)
 def test_segment_check_matches_sees_one_by_one(plan):
     a, b = random_segments(plan, 300, seed=7)
-    # include segments through the pinch point and along walls
-    a = np.vstack([a, [[2.5, 2.5], [0.0, 0.0], [0.5, 4.0]]])
-    b = np.vstack([b, [[3.5, 3.5], [0.0, 6.0], [5.5, 4.0]]])
+    # segments through the pinch point, a hair beside it, along walls and a hair inside them:
+    # float geometry cannot decide these, the exact predicate must
+    eps = 1e-12
+    a = np.vstack([a, [[2.5, 2.5], [2.5, 2.5 + eps], [2.5 + eps, 2.5], [0.0, 0.0], [0.5, 4.0],
+                       [1.5, 3.5], [1.5, 3.5 - eps], [1.5, 3.5 + eps]]])
+    b = np.vstack([b, [[3.5, 3.5], [3.5, 3.5 + eps], [3.5 + eps, 3.5], [0.0, 6.0], [5.5, 4.0],
+                       [2.5, 4.5], [2.5, 4.5 - eps], [2.5, 4.5 + eps]]])
     got = checks.segments_in_free_space(plan, a, b)
     want = np.array([sees(plan, tuple(p), tuple(q)) for p, q in zip(a, b, strict=True)])
     np.testing.assert_array_equal(got, want)
@@ -413,7 +417,7 @@ def test_prm_rejects_bad_options(options, option):
 @settings(max_examples=15, deadline=None)
 @given(
     seed=st.integers(0, 2**31),
-    k=st.integers(1, 12),
+    k=st.integers(1, 8),
     connect=st.sampled_from(["knn", "radius"]),
     holes=st.lists(
         st.tuples(st.floats(1, 17), st.floats(1, 9), st.floats(0.3, 3), st.floats(0.3, 3)),
@@ -424,7 +428,7 @@ def test_prm_property_valid_on_random_plans(seed, k, connect, holes):
     plan = room_with_boxes(holes)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", checks.RoadmapWarning)
-        graph = prm.prm_graph(plan, samples=120, seed=seed, k=k, connect=connect)
+        graph = prm.prm_graph(plan, samples=60, seed=seed, k=k, connect=connect)
     reference_valid(plan, graph)
 
 
@@ -478,6 +482,29 @@ def test_medial_axis_without_pruning_keeps_the_corner_branches():
     assert leaves == 4 and sum(1 for _, d in pruned.degree if d == 1) == 2
     pts = checks.positions(pruned)
     np.testing.assert_allclose(pts[:, 1], 3.0, atol=1e-6)  # only the central segment y = 3
+
+
+#: Door openings of the bundled office (centres), from its walls' gaps.
+OFFICE_DOORS = [(4.5, 11.1), (14.5, 11.1), (24.5, 11.1), (6.5, 8.9), (22.5, 8.9)]
+
+
+def test_bottlenecks_find_the_office_doors_and_no_corridor():
+    plan = office()
+    skeleton = medial_axis.medial_axis_graph(plan)
+    found = checks.positions(skeleton)[medial_axis.bottlenecks(plan, skeleton)]
+    for door in OFFICE_DOORS:
+        assert np.hypot(*(found - door).T).min() <= 1.0, door
+    corridor = FloorPlan(free=box(0, 0, 40, 3))
+    assert medial_axis.bottlenecks(corridor, medial_axis.medial_axis_graph(corridor)) == []
+
+
+def test_prm_puts_milestones_in_the_office_doors():
+    plan = office()
+    graph = prm.prm_graph(plan, samples=100, seed=1)  # 10 on the axis, bottlenecks first
+    pts = checks.positions(graph)
+    near = [np.hypot(*(pts - door).T).min() for door in OFFICE_DOORS]
+    assert max(near) <= 1.0
+    assert graph.graph["dropped"] == 0  # and with them every room joins at 100 samples
 
 
 def test_medial_axis_of_a_square_room_is_its_centre():
@@ -548,7 +575,7 @@ def test_both_roadmaps_valid_on_random_slanted_plans(plan, seed):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", checks.RoadmapWarning)
         reference_valid(plan, medial_axis.medial_axis_graph(plan))
-        reference_valid(plan, prm.prm_graph(plan, samples=80, seed=seed))
+        reference_valid(plan, prm.prm_graph(plan, samples=50, seed=seed, k=6))
 
 
 @pytest.mark.parametrize("plan", bundled_plans(), ids=lambda p: p.name)

@@ -2,8 +2,9 @@
 
 A roadmap edge is a straight segment an agent walks along, so it must lie in the *closed* free
 space and must not slip through a pinch point (two obstacles touching at a corner): exactly the
-visibility predicate :func:`roadmap_stealth.visibility.sees`, here applied to many segments in one
-vectorised pass.
+visibility predicate :func:`roadmap_stealth.visibility.sees`; :func:`segments_in_free_space` gives
+its answers for many segments at once, settling the plainly clear and plainly blocked ones with
+vectorised float geometry and asking ``sees`` about the rest.
 """
 
 from __future__ import annotations
@@ -52,35 +53,50 @@ def points_in_free_space(plan: FloorPlan, points: np.ndarray) -> np.ndarray:
     return np.asarray(shapely.covers(plan.free, shapely.points(pts)), dtype=bool)
 
 
+#: Margin, relative to the plan's extent, beyond which float geometry decides a segment: GEOS's
+#: rounding errors are ~1e-15 relative, a million times smaller.
+DECIDED_MARGIN = 1e-9
+
+
 def segments_in_free_space(plan: FloorPlan, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     """Boolean mask: which segments starts[i] -> ends[i] lie in the closed free space, exactly.
 
-    Same answer as ``visibility.sees(plan, starts[i], ends[i])`` for every i, computed in one
-    vectorised pass (the visibility module's batch predicate) when it is available.
+    The answer is ``visibility.sees(plan, starts[i], ends[i])`` for every i. Most segments are
+    far from deciding cases, so the float geometry settles them in vectorised passes first:
+
+    * both ends free and the segment farther than a margin from every wall: clear (pinch points
+      lie on walls, so none is near);
+    * more than a margin of its length outside the free space: blocked.
+
+    The margin is :data:`DECIDED_MARGIN` times the plan's extent, far above GEOS's rounding, so
+    these shortcuts cannot disagree with the exact predicate; every segment within the margin of
+    a wall, a vertex or a pinch point (grazing, touching, passing through a corner) is decided by
+    ``sees`` itself.
     """
     a = np.asarray(starts, dtype=float).reshape(-1, 2)
     b = np.asarray(ends, dtype=float).reshape(-1, 2)
     if len(a) != len(b):
         raise GraphError(f"{len(a)} segment starts but {len(b)} ends")
-    if len(a) == 0:
-        return np.zeros(0, dtype=bool)
-    inside = points_in_free_space(plan, a) & points_in_free_space(plan, b)
     mask = np.zeros(len(a), dtype=bool)
-    if inside.any():
-        mask[inside] = _sees_batch(plan, a[inside], b[inside])
-    return mask
-
-
-def _sees_batch(plan: FloorPlan, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``sees`` for many segments whose end points are known to be free."""
-    try:
-        from ..visibility.planindex import plan_index
-        from ..visibility.sight import segments_see
-    except ImportError:  # pragma: no cover - only the public predicate is there
+    if len(a) == 0:
+        return mask
+    todo = np.flatnonzero(points_in_free_space(plan, a) & points_in_free_space(plan, b))
+    if len(todo) == 0:
+        return mask
+    minx, miny, maxx, maxy = plan.bounds
+    margin = DECIDED_MARGIN * max(maxx - minx, maxy - miny, 1.0)
+    lines = shapely.linestrings(np.stack([a[todo], b[todo]], axis=1))
+    clear = _distances(walls(plan), lines) > margin
+    mask[todo[clear]] = True
+    todo, lines = todo[~clear], lines[~clear]
+    with np.errstate(all="ignore"):
+        outside = shapely.length(shapely.difference(lines, plan.free)) > margin
+    todo = todo[~outside]
+    if len(todo):
         from ..visibility import sees
 
-        return np.array([sees(plan, tuple(p), tuple(q)) for p, q in zip(a, b, strict=True)])
-    return np.asarray(segments_see(plan_index(plan), plan.free, a, b), dtype=bool)
+        mask[todo] = [sees(plan, tuple(a[i]), tuple(b[i])) for i in todo]
+    return mask
 
 
 def nodes_outside(plan: FloorPlan, graph: nx.Graph) -> list[int]:

@@ -87,6 +87,37 @@ def medial_axis_graph(
     return graph
 
 
+def bottlenecks(
+    plan: FloorPlan, skeleton: nx.Graph, ratio: float = 0.8, hops: int = 3
+) -> list[int]:
+    """Skeleton nodes at narrow passages (doors, gaps beside furniture), narrowest first.
+
+    A node is one when its clearance is no larger than its neighbours' and at most ``ratio``
+    times the largest clearance within ``hops`` edges: the skeleton widens on both sides, as it
+    does through a door, but not along a corridor of constant width. Of nodes closer together
+    than two edge lengths only the narrowest is kept.
+    """
+    if skeleton.number_of_edges() == 0:
+        return []
+    pos = checks.positions(skeleton)
+    clearance = checks.node_clearances(plan, pos)
+    found = []
+    for node in skeleton:
+        near = nx.single_source_shortest_path_length(skeleton, node, cutoff=hops)
+        neighbours = [n for n in skeleton.neighbors(node)]
+        if clearance[node] <= min(clearance[neighbours]) and clearance[node] <= ratio * max(
+            clearance[list(near)]
+        ):
+            found.append(node)
+    edges = checks.edge_array(skeleton)
+    spacing = 2 * float(np.median(np.hypot(*(pos[edges[:, 0]] - pos[edges[:, 1]]).T)))
+    kept: list[int] = []
+    for node in sorted(found, key=lambda n: (clearance[n], n)):
+        if all(np.hypot(*(pos[node] - pos[other])) >= spacing for other in kept):
+            kept.append(node)
+    return kept
+
+
 def _number(value: float, name: str, option: str, zero_ok: bool = False) -> float:
     """``value`` as a finite float > 0 (>= 0 with ``zero_ok``), else a GraphError naming it."""
     want = "a number >= 0" if zero_ok else "a positive number"

@@ -5,8 +5,9 @@ How the pieces fit:
 * **Space.** A 2-D ``RealVectorStateSpace`` bounded by the plan's bounding box; the validity
   checker asks the prepared free-space polygon (closed: walls count as free).
 * **Milestones.** Drawn beforehand from ``numpy.random.default_rng(seed)``: uniform by
-  vectorised rejection sampling in the bounding box, plus a fraction ``axis`` (default 10 %)
-  uniformly along the medial axis, which runs through every door (as MAPRM does). They are fed to
+  vectorised rejection sampling in the bounding box, plus a fraction ``axis`` (default 10 %) on
+  the medial axis, which runs through every door: its bottlenecks first, then uniformly along it
+  (as MAPRM does). They are fed to
   OMPL through a ``ValidStateSampler``. OMPL's own RNG is process-global and can be seeded only
   once, before first use, so it cannot give "same seed, same graph" twice in one process; with
   our sampler it is never consulted for anything that shapes the graph. User points (agent and
@@ -201,14 +202,16 @@ def sample_free_points(plan: FloorPlan, count: int, seed: int) -> np.ndarray:
 
 
 def sample_axis_points(plan: FloorPlan, count: int, seed: int) -> np.ndarray:
-    """``count`` points uniform by length along the plan's medial-axis roadmap (as MAPRM does).
+    """``count`` points on the plan's medial-axis roadmap: its bottlenecks first, then uniform by
+    length along it (as MAPRM does).
 
     Uniform samples rarely land in a door, and a k-nearest roadmap then misses the room behind
-    it; the medial axis runs through every door, so a few milestones on it join the rooms.
+    it; the medial axis runs through every door, and its bottlenecks
+    (:func:`medial_axis.bottlenecks`) are the doors and the gaps beside furniture.
     """
     if count == 0:
         return np.zeros((0, 2))
-    from .medial_axis import medial_axis_graph
+    from .medial_axis import bottlenecks, medial_axis_graph
 
     try:
         with warnings.catch_warnings():
@@ -220,11 +223,13 @@ def sample_axis_points(plan: FloorPlan, count: int, seed: int) -> np.ndarray:
     edges = checks.edge_array(skeleton)
     if len(edges) == 0:  # a lone centre point (a square room) is no passage
         return np.zeros((0, 2))
+    doors = pos[bottlenecks(plan, skeleton)[:count]]
+    rest = count - len(doors)
     rng = np.random.default_rng([seed, 1])  # a stream independent of the uniform one
     lengths = np.hypot(*(pos[edges[:, 0]] - pos[edges[:, 1]]).T)
-    pick = rng.choice(len(edges), size=count, p=lengths / lengths.sum())
-    t = rng.uniform(0.0, 1.0, size=(count, 1))
-    points = pos[edges[pick, 0]] * (1 - t) + pos[edges[pick, 1]] * t
+    pick = rng.choice(len(edges), size=rest, p=lengths / lengths.sum())
+    t = rng.uniform(0.0, 1.0, size=(rest, 1))
+    points = np.concatenate([doors, pos[edges[pick, 0]] * (1 - t) + pos[edges[pick, 1]] * t])
     return points[checks.points_in_free_space(plan, points)]
 
 
