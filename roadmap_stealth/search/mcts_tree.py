@@ -36,6 +36,7 @@ to come, so a transposition reached with a different detection history shares st
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Hashable
 from dataclasses import dataclass, field
 from typing import Any
@@ -148,6 +149,8 @@ class SearchTree:
         reward = game.reward
         self.advance, self.value = reward.advance, reward.value
         self.can_hit = _can_hit(game)
+        self._hitting: dict[tuple[int, int], tuple[int, ...]] = {}
+        self._safe: dict[tuple[int, int], tuple[int, ...]] = {}
         prune = options.prune
         self._backup = "backup" in prune
         self._window = "window" in prune
@@ -168,15 +171,10 @@ class SearchTree:
 
     # ----------------------------------------------------------------- randomness
     def _refill(self) -> None:
-        self._uniforms = self.rng.random(4096).tolist()
+        # Blocks grow from 256 to 8192 draws: short searches do not pay for a big block.
+        size = min(8192, max(256, 2 * len(self._uniforms)))
+        self._uniforms = self.rng.random(size).tolist()
         self._ui = 0
-
-    def _uniform(self) -> float:
-        if self._ui >= len(self._uniforms):
-            self._refill()
-        u = self._uniforms[self._ui]
-        self._ui += 1
-        return u
 
     # ----------------------------------------------------------------- nodes and bounds
     def _new_node(self, t: int, turn: int, a: int, g: int, token: Hashable) -> Node:
@@ -406,37 +404,63 @@ class SearchTree:
 
     def _greedy_rollout(self, node: Node) -> float:
         T, P, eps = self.T, self.P, self.options.epsilon
-        moves, detect, advance, can_hit = self.moves, self.detect, self.advance, self.can_hit
-        uniform = self._uniform
+        moves, detect, advance = self.moves, self.detect, self.advance
+        hitting, safe = self._hitting, self._safe
+        if self._ui + 4 * T + 4 > len(self._uniforms):
+            self._refill()
+        u, i = self._uniforms, self._ui
         t, a, g, token = node.t, node.a, node.g, node.token
         hits = 0
         guard_turn = node.turn == GUARD
         while True:
             if guard_turn:
                 m = moves[g]
-                if uniform() >= eps:
-                    hitting = [h for h in m if detect[h][a]]
-                    if hitting:
-                        m = hitting
-                g = m[int(uniform() * len(m))]
+                if u[i] >= eps:
+                    m = hitting.get((g, a)) or self._hitting_moves(g, a)
+                g = m[int(u[i + 1] * len(m))]
+                i += 2
                 hits += detect[g][a]
                 t += 1
             if t >= T:
                 break
             m = moves[a]
-            if uniform() >= eps:
-                danger = can_hit[g] if P > 0 else 0
-                safe = [b for b in m if not (danger >> b) & 1] or m
-                fresh = [b for b in safe if advance(token, b) != token]
-                m = fresh or safe
-            a = m[int(uniform() * len(m))]
-            token = advance(token, a)
+            if u[i] >= eps:
+                m = safe.get((a, g)) or self._safe_moves(a, g)
+            b = m[int(u[i + 1] * len(m))]
+            new = advance(token, b)
+            if new == token and len(m) > 1:  # one second try for a move that changes the reward
+                b = m[int(u[i + 2] * len(m))]
+                new = advance(token, b)
+            i += 3
+            a, token = b, new
             guard_turn = True
+        self._ui = i
         return self.value(token) - P * hits
+
+    def _hitting_moves(self, g: int, a: int) -> tuple[int, ...]:
+        """Guard moves from g that detect an agent on a (all moves when none does)."""
+        out = tuple(h for h in self.moves[g] if self.detect[h][a]) or self.moves[g]
+        self._hitting[(g, a)] = out
+        return out
+
+    def _safe_moves(self, a: int, g: int) -> tuple[int, ...]:
+        """Agent moves from a that no guard reply from g can detect (all moves when none is)."""
+        danger = self.can_hit[g] if self.P > 0 else 0
+        out = tuple(b for b in self.moves[a] if not (danger >> b) & 1) or self.moves[a]
+        self._safe[(a, g)] = out
+        return out
+
+
+_CAN_HIT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _can_hit(game: Any) -> list[int]:
-    """``can_hit[g]``: bit set of agent nodes some guard move from g detects (one-ply lookahead)."""
+    """``can_hit[g]``: bit set of agent nodes some guard move from g detects (one-ply lookahead);
+    computed once per game."""
+    try:
+        return _CAN_HIT[game]
+    except (KeyError, TypeError):
+        pass
     packed = np.packbits(np.asarray(game.detect_matrix, dtype=bool), axis=1, bitorder="little")
     rows = [int.from_bytes(row.tobytes(), "little") for row in packed]
     out = []
@@ -445,4 +469,8 @@ def _can_hit(game: Any) -> list[int]:
         for h in game.moves[g]:
             bits |= rows[h]
         out.append(bits)
+    try:
+        _CAN_HIT[game] = out
+    except TypeError:  # not weak-referenceable: no cache
+        pass
     return out
