@@ -106,15 +106,20 @@ def json_bytes(graph: nx.Graph) -> str:
     return json.dumps(nx.node_link_data(graph, edges="edges"), sort_keys=True)
 
 
-def reference_valid(plan: FloorPlan, graph: nx.Graph) -> None:
-    """Independent of checks.py: public ``sees`` per edge, shapely ``covers`` per node."""
+def reference_valid(plan: FloorPlan, graph: nx.Graph, most: int = 400) -> None:
+    """Independent of checks.py: the public ``sees`` per edge (all edges, or a seeded sample of
+    ``most`` of them on big graphs, to keep the suite fast), shapely ``covers`` per node."""
     assert graph.number_of_nodes() > 0
     assert sorted(graph.nodes) == list(range(graph.number_of_nodes()))
     for _, pos in graph.nodes(data="pos"):
         assert isinstance(pos[0], float) and isinstance(pos[1], float)
         assert plan.free.covers(Point(pos))
-    for u, v in graph.edges:
-        assert u != v
+    edges = list(graph.edges)
+    assert all(u != v for u, v in edges)
+    if len(edges) > most:
+        pick = np.random.default_rng(len(edges)).choice(len(edges), size=most, replace=False)
+        edges = [edges[i] for i in sorted(pick)]
+    for u, v in edges:
         assert sees(plan, graph.nodes[u]["pos"], graph.nodes[v]["pos"]), (u, v)
     assert nx.is_connected(graph)
 
@@ -137,7 +142,7 @@ def test_every_method_gives_a_valid_connected_roadmap(plan, method):
         warnings.simplefilter("ignore", checks.RoadmapWarning)
         graph = build_roadmap(plan, method, **METHOD_OPTIONS[method])
     reference_valid(plan, graph)
-    checks.check_roadmap(plan, graph)
+    checks.check_roadmap(plan, graph)  # every edge, exactly
     assert graph.graph["method"] == method
 
 
