@@ -8,6 +8,8 @@ search is checked every ``--every`` iterations; reported:
 
 * ``found``: first check at which the recommended first move is optimal *and* the value estimate
   equals the exact optimum (1e-9 relative);
+* ``move``: first check at which the recommended first move is optimal (the value may not be
+  known yet), and whether the move recommended at the end is optimal;
 * ``proven``: iterations until the root's proven interval closed (the search stops there).
 
     python scripts/mcts_paper_T10.py                      # both penalties, 5 seeds
@@ -52,7 +54,8 @@ def run_seed(game: StealthGame, exact: float, optimal_moves: set[int], seed: int
     tree = SearchTree(game, solver.options, seed)
     tol = 1e-9 * max(1.0, abs(exact))
     t0 = time.perf_counter()
-    found = None
+    found = move = None
+    ok = False
     while tree.iterations < max_iterations and not tree.proven(tree.root):
         for _ in range(every):
             tree.iterate()
@@ -62,13 +65,17 @@ def run_seed(game: StealthGame, exact: float, optimal_moves: set[int], seed: int
         if first is None:
             continue
         kid, pen = first
+        ok = kid.a in optimal_moves
+        if move is None and ok:
+            move = tree.iterations
         estimate = tree.root.lo if tree.proven(tree.root) else min(
             max(kid.mean() - pen, tree.root.lo), tree.root.hi)
         if found is None and kid.a in optimal_moves and abs(estimate - exact) <= tol:
             found = (tree.iterations, time.perf_counter() - t0)
     seconds = time.perf_counter() - t0
     proven = tree.proven(tree.root)
-    return {"found": found, "proven": (tree.iterations, seconds) if proven else None,
+    return {"found": found, "move": move, "final_move_optimal": ok,
+            "proven": (tree.iterations, seconds) if proven else None,
             "iterations": tree.iterations, "seconds": seconds, "nodes": tree.nodes}
 
 
@@ -84,8 +91,9 @@ def main() -> None:
     print(f"# Paper instance: 25 x 15 grid, T = {HORIZON}, agent {agent}, guard {guard}, "
           f"MCTS preset {args.preset}\n")
     print("| P | exact value | minimax s | seed | found at iteration | found s | "
-          "proven at iteration | proven s | nodes |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+          "optimal move at | final move optimal | proven at iteration | proven s | iterations "
+          "| nodes |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|")
     for penalty in args.penalty or [30.0, 3.0]:
         game = S.game(S.PAPER_GRID, agent, guard, HORIZON, penalty)
         t0 = time.perf_counter()
@@ -101,12 +109,13 @@ def main() -> None:
             f = row["found"] or ("-", float("nan"))
             p = row["proven"] or ("-", float("nan"))
             print(f"| {penalty:g} | {exact:.4f} | {exact_seconds:.2f} | {seed} | {f[0]} | "
-                  f"{f[1]:.2f} | {p[0]} | {p[1]:.2f} | {row['nodes']} |")
+                  f"{f[1]:.2f} | {row['move'] or '-'} | {row['final_move_optimal']} | {p[0]} | "
+                  f"{p[1]:.2f} | {row['iterations']} | {row['nodes']} |")
         found = [r["found"] for r in rows if r["found"]]
         if found:
             print(f"| {penalty:g} | | | median | {statistics.median(i for i, _ in found):.0f} | "
-                  f"{statistics.median(s for _, s in found):.2f} | | | |")
-        print(f"| {penalty:g} | | | found in | {len(found)}/{len(rows)} seeds | | | | |")
+                  f"{statistics.median(s for _, s in found):.2f} | | | | | | |")
+        print(f"| {penalty:g} | | | found in | {len(found)}/{len(rows)} seeds | | | | | | | |")
     print("\nPaper (MATLAB, same grid size, its own starts): 40,000 iterations, about 50 minutes.")
 
 
