@@ -153,18 +153,21 @@ def test_demo_writes_its_picture(capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(["demo"]) == 0
     out = capsys.readouterr().out
-    assert "demo.png" in out and "viewpoint 3" in out
+    assert "demo.png" in out and "(optimal)" in out and "agent path:" in out
     png_size(tmp_path / "demo.png")
-    assert main(["demo", "-o", str(tmp_path / "other.png")]) == 0
-    png_size(tmp_path / "other.png")
 
 
-def test_run_demo_returns_consistent_areas(tmp_path):
+def test_run_demo_solves_its_instance_exactly(tmp_path):
+    """The demo reports a proven optimum whose value is its area less the detection penalty."""
     from roadmap_stealth.cli.cmd_demo import run_demo
 
     summary = run_demo(str(tmp_path / "d.png"))
-    assert len(summary["areas"]) == len(summary["points"]) == 3
-    assert all(0 < a < summary["plan_area"] for a in summary["areas"])
+    result, game = summary["result"], summary["game"]
+    png_size(tmp_path / "d.png")
+    assert result.optimal
+    assert len(result.agent_positions) == len(result.guard_positions) == game.horizon + 1
+    assert result.value == pytest.approx(result.area - game.penalty * result.detections)
+    assert 0 < result.area <= summary["plan"].area
 
 
 def test_plot_plan_paints_walls_dark_and_free_space_light():

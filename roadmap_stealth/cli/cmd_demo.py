@@ -1,24 +1,29 @@
-"""``roadmap-stealth demo``: a first picture with no arguments at all.
+"""``roadmap-stealth demo``: the main job on a bundled map, with no arguments at all.
 
-Loads the bundled office plan, computes the visibility polygons of a few viewpoints, draws them
-with the plan's grid roadmap and writes ``demo.png``. The body is :func:`run_demo`, so the demo
-can grow (a solved game on top) without touching the command line.
+Solves the paper's setting exactly (the bundled 25 x 15 grid, horizon T = 10, penalty P = 3, the
+agent starting mid-map and the guard in the south-west), prints the answer and writes a picture of
+the plan, both players' paths and the region the agent saw. The body is :func:`run_demo`.
 """
 
 from __future__ import annotations
 
 import argparse
+import time
 
-#: Viewpoints of the demo (metres in the office plan): a room, the corridor, another room.
-DEMO_POINTS = ((2.0, 2.0), (12.0, 10.0), (25.0, 15.0))
+#: The demo instance: bundled map, agent and guard starts (cell centres), horizon and penalty.
+DEMO_MAP = "paper_25x15.txt"
+DEMO_AGENT = (12.5, 8.5)
+DEMO_GUARD = (3.5, 3.5)
+DEMO_HORIZON = 10
+DEMO_PENALTY = 3.0
 
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "demo",
-        help="draw the bundled office plan with a few visibility polygons (no input needed)",
-        description="Load the bundled office plan, compute visibility at a few points and write "
-        "a picture.",
+        help="solve a bundled instance (25 x 15 grid, T=10, P=3) and draw it (no input needed)",
+        description="Solve the stealth game exactly on the bundled 25 x 15 grid with T = 10 and "
+        "P = 3, print the value and paths, and write a picture.",
     )
     parser.add_argument("-o", "--output", default="demo.png", metavar="FILE.png",
                         help="image to write (default demo.png)")
@@ -26,36 +31,34 @@ def register(subparsers) -> None:
 
 
 def run_demo(output: str = "demo.png") -> dict:
-    """Build the demo picture; returns what was computed (plan, points, areas, output)."""
+    """Solve the demo instance and write its picture; returns the plan, game, result and times."""
+    from ..game import StealthGame
     from ..loaders import bundled_map, load_plan
-    from ..plotting import new_figure, plot_plan, plot_points, plot_polygons, save_figure
-    from ..plotting.graphs import plot_graph
+    from ..plotting.solutions import plot_solution
     from ..roadmaps import grid_graph
-    from ..visibility import visibility_polygons
+    from ..search import solve
 
-    plan = load_plan(bundled_map("office.geojson"))
-    polygons = visibility_polygons(plan, DEMO_POINTS)
+    started = time.perf_counter()
+    plan = load_plan(bundled_map(DEMO_MAP))
     graph = grid_graph(plan)
-    fig, axes = new_figure(plan)
-    ax = axes[0, 0]
-    plot_plan(ax, plan, title="office: visibility from three viewpoints")
-    plot_graph(ax, graph, color="0.6", edge_width=0.3, alpha=0.6)
-    plot_polygons(ax, polygons, color=["tab:orange", "tab:blue", "tab:green"])
-    plot_points(ax, DEMO_POINTS, labels=["1", "2", "3"])
-    save_figure(fig, output)
-    return {
-        "plan": plan.name, "plan_area": plan.area, "points": list(DEMO_POINTS),
-        "areas": [float(p.area) for p in polygons], "graph_nodes": graph.number_of_nodes(),
-        "output": output,
-    }
+    game = StealthGame.from_plan(plan, graph, agent=DEMO_AGENT, guard=DEMO_GUARD,
+                                 horizon=DEMO_HORIZON, penalty=DEMO_PENALTY)
+    result = solve(game, "minimax")
+    plot_solution(plan, game, result, output)
+    return {"plan": plan, "graph": graph, "game": game, "result": result, "output": output,
+            "seconds": time.perf_counter() - started}
 
 
 def run(args: argparse.Namespace) -> int:
     summary = run_demo(args.output)
-    print(f"loaded the bundled plan '{summary['plan']}' ({summary['plan_area']:g} m^2, "
-          f"{summary['graph_nodes']}-node grid roadmap)")
-    for k, ((x, y), area) in enumerate(zip(summary["points"], summary["areas"], strict=True), 1):
-        print(f"viewpoint {k} at ({x:g}, {y:g}) sees {area:.2f} m^2 "
-              f"({area / summary['plan_area']:.1%} of the plan)")
+    plan, result = summary["plan"], summary["result"]
+    print(f"bundled plan '{plan.name}' ({plan.area:g} m^2 free, "
+          f"{summary['graph'].number_of_nodes()} grid nodes); agent at {DEMO_AGENT}, guard at "
+          f"{DEMO_GUARD}, T={DEMO_HORIZON}, P={DEMO_PENALTY:g}")
+    status = "optimal" if result.optimal else "not proven optimal"
+    print(f"value {result.value:.4f} ({status}): area seen {result.area:.4f} m^2, "
+          f"{result.detections} detection(s); {result.nodes} nodes in {summary['seconds']:.2f} s")
+    print("agent path: " + " ".join(f"({x:g},{y:g})" for x, y in result.agent_positions))
+    print("guard path: " + " ".join(f"({x:g},{y:g})" for x, y in result.guard_positions))
     print(f"wrote {summary['output']}")
     return 0
