@@ -89,9 +89,12 @@ def segments_in_free_space(plan: FloorPlan, starts: np.ndarray, ends: np.ndarray
     clear = _distances(walls(plan), lines) > margin
     mask[todo[clear]] = True
     todo, lines = todo[~clear], lines[~clear]
+    crossing = ~np.asarray(shapely.covers(plan.free, lines), dtype=bool)  # a hint, confirmed:
     with np.errstate(all="ignore"):
-        outside = shapely.length(shapely.difference(lines, plan.free)) > margin
-    todo = todo[~outside]
+        outside = shapely.length(shapely.difference(lines[crossing], plan.free)) > margin
+    blocked = np.zeros(len(todo), dtype=bool)
+    blocked[np.flatnonzero(crossing)[outside]] = True
+    todo = todo[~blocked]
     if len(todo):
         from ..visibility import sees
 
