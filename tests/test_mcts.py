@@ -1,41 +1,21 @@
 """MCTS against an independent exact reference: sound intervals at every node, exact answers
 when it claims them, the solver interface, seeding and budgets."""
 
-import functools
 import math
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_mcts_reference import exact_values, first_move_values
 
 from roadmap_stealth.errors import SolverError
-from roadmap_stealth.game import AGENT, State
+from roadmap_stealth.game import State
 from roadmap_stealth.game.instances import random_graph_game
 from roadmap_stealth.search import Termination, solve
 from roadmap_stealth.search.mcts import RULES, MCTSOptions, MCTSSolver
 from roadmap_stealth.search.mcts_tree import SearchTree
 
 TOL = 1e-9
-
-
-def exact_values(game):
-    """Plain memoised minimax over the game interface (the reference; shares no MCTS code).
-    Returns V(state) for states whose past detections are 0 (future-relative values)."""
-
-    @functools.cache
-    def v(state):
-        if game.is_terminal(state):
-            return game.returns(state)
-        vals = [v(game.apply(state, m)) for m in game.legal_moves(state)]
-        return max(vals) if game.current_player(state) == AGENT else min(vals)
-
-    return v
-
-
-def first_move_values(game):
-    v = exact_values(game)
-    s0 = game.initial_state()
-    return {m: v(game.apply(s0, m)) for m in game.legal_moves(s0)}, v(s0)
 
 
 def tree_nodes(root):

@@ -10,8 +10,8 @@ property before judging MCTS, so nothing here is a stored answer.
 import functools
 
 import pytest
+from test_mcts_reference import first_move_values
 
-from roadmap_stealth.game import AGENT
 from roadmap_stealth.game.instances import grid_game
 from roadmap_stealth.loaders import bundled_map
 from roadmap_stealth.search import solve
@@ -46,21 +46,9 @@ def _grid_text():
     return bundled_map("grid_10x10.txt").read_text()
 
 
-def first_move_values(game):
-    @functools.cache
-    def v(state):
-        if game.is_terminal(state):
-            return game.returns(state)
-        vals = [v(game.apply(state, m)) for m in game.legal_moves(state)]
-        return max(vals) if game.current_player(state) == AGENT else min(vals)
-
-    s0 = game.initial_state()
-    return {m: v(game.apply(s0, m)) for m in game.legal_moves(s0)}
-
-
 def success_rate(agent, guard, penalty, **options):
     game = grid_game(_grid_text(), agent, guard, T, penalty)
-    values = first_move_values(game)
+    values, _ = first_move_values(game)
     ranked = sorted(set(values.values()), reverse=True)
     assert len(ranked) >= 2 and 0 < ranked[0] - ranked[1] < 0.25  # a genuine near tie
     best = ranked[0]

@@ -7,9 +7,10 @@ import networkx as nx
 import pytest
 import shapely
 from PIL import Image
+from test_mcts_reference import exact_values
 
 from roadmap_stealth.errors import InputError
-from roadmap_stealth.game import AGENT, StealthGame
+from roadmap_stealth.game import StealthGame
 from roadmap_stealth.loaders import bundled_map, load_plan
 from roadmap_stealth.online import GUARD_POLICIES, simulate
 from roadmap_stealth.plotting.missions import animate_mission, plot_mission
@@ -82,13 +83,7 @@ def test_minimax_guard_plays_an_optimal_reply():
                        guard_policy="minimax")
     game = StealthGame.from_plan(plan, graph, mission.agent_path[0], mission.guard_path[0], 2, 10.0)
 
-    @functools.cache
-    def v(state):
-        if game.is_terminal(state):
-            return game.returns(state)
-        vals = [v(game.apply(state, m)) for m in game.legal_moves(state)]
-        return max(vals) if game.current_player(state) == AGENT else min(vals)
-
+    v = exact_values(game)
     after_agent = game.apply(game.initial_state(), mission.agent_path[1])
     replies = {h: v(game.apply(after_agent, h)) for h in game.legal_moves(after_agent)}
     assert replies[mission.guard_path[1]] == pytest.approx(min(replies.values()), abs=1e-9)
