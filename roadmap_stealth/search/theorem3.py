@@ -17,8 +17,14 @@ from typing import Any
 from ..errors import SolverError
 
 
-def literal_theorem3_value(game: Any, reading: str = "statement") -> tuple[float, int]:
-    """(root value with the literal rule applied, number of nodes it dropped)."""
+def literal_theorem3_value(
+    game: Any, reading: str = "statement", record: list | None = None
+) -> tuple[float, int]:
+    """(root value with the literal rule applied, number of nodes it dropped).
+
+    ``record``: if given, each drop is appended as ((t1, R^A), (t2, agent, guard, R^B, path))
+    where path is B's (agent, guard) history.
+    """
     if reading not in ("statement", "proof"):
         raise SolverError(f"unknown reading {reading!r}; choose statement or proof")
     reward, P, T = game.reward, game.penalty, game.horizon
@@ -28,16 +34,16 @@ def literal_theorem3_value(game: Any, reading: str = "statement") -> tuple[float
     earlier: dict[tuple[int, int], list[tuple[int, int, float]]] = {}
     dropped = 0
 
-    def prunable(t2: int, a: int, g: int, bits: int, r: float) -> bool:
+    def prunable(t2: int, a: int, g: int, bits: int, r: float) -> tuple[int, float] | None:
         for t1, bits_a, r_a in earlier.get((a, g), ()):
             if t1 >= t2:
                 continue
             contains = (bits & ~bits_a) == 0 if reading == "statement" else (bits_a & ~bits) == 0
             if contains and r_a > r + (t2 - t1) * P:
-                return True
-        return False
+                return t1, r_a
+        return None
 
-    def visit(state) -> float | None:
+    def visit(state, path) -> float | None:
         nonlocal dropped
         if game.is_terminal(state):
             return game.returns(state)
@@ -45,15 +51,18 @@ def literal_theorem3_value(game: Any, reading: str = "statement") -> tuple[float
         if maximise and 0 < state.t < T:
             bits = seen_bits(state.token)
             r = game.returns(state)
-            if prunable(state.t, state.agent, state.guard, bits, r):
+            why = prunable(state.t, state.agent, state.guard, bits, r)
+            if why is not None:
                 dropped += 1
+                if record is not None:
+                    record.append((why, (state.t, state.agent, state.guard, r, path)))
                 return None
             earlier.setdefault((state.agent, state.guard), []).append((state.t, bits, r))
         values = [v for m in game.legal_moves(state)
-                  if (v := visit(game.apply(state, m))) is not None]
+                  if (v := visit(game.apply(state, m), (*path, m))) is not None]
         if not values:
             return None
         return max(values) if maximise else min(values)
 
-    value = visit(game.initial_state())
+    value = visit(game.initial_state(), ())
     return (-math.inf if value is None else value), dropped
