@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from fractions import Fraction
 
 import numpy as np
+import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
 from ..errors import InputError
@@ -65,6 +66,13 @@ def _point(plan: FloorPlan, p, what: str = "viewpoint") -> tuple[float, float]:
     return x, y
 
 
+def _check_backend(backend: str) -> None:
+    if backend not in BACKENDS:
+        raise InputError(
+            f"unknown visibility backend {backend!r}; choose one of {BACKENDS}", "backend"
+        )
+
+
 def visibility_ring(
     plan: FloorPlan,
     p: tuple[float, float],
@@ -78,10 +86,7 @@ def visibility_ring(
     area of polygon ∩ disc (segments and circular sectors), while the ring approximates each arc
     by a polyline within ``arc_tolerance * range`` of the circle that keeps each sector's area.
     """
-    if backend not in BACKENDS:
-        raise InputError(
-            f"unknown visibility backend {backend!r}; choose one of {BACKENDS}", "backend"
-        )
+    _check_backend(backend)
     _check_range(range)
     p = _point(plan, p)
     ring = _star(plan, p, backend)
@@ -104,8 +109,9 @@ def visibility_polygon(
     One-dimensional antennas (sight lines grazing aligned corners) have no area and are not part
     of the polygon; :func:`sees` reports them.
     """
-    ring, _ = visibility_ring(plan, p, range, backend)
-    return ring_polygon(ring, _point(plan, p))
+    _check_backend(backend)
+    _check_range(range)
+    return _polygon(plan, _point(plan, p), range, backend)
 
 
 def visibility_polygons(
@@ -115,7 +121,27 @@ def visibility_polygons(
     backend: str = "exact",
 ) -> list[Polygon | MultiPolygon]:
     """:func:`visibility_polygon` for many viewpoints, sharing the plan's precomputation."""
-    return [visibility_polygon(plan, p, range, backend) for p in _points(points)]
+    _check_backend(backend)
+    _check_range(range)
+    pts = _free_points(plan, points)
+    return [_polygon(plan, (x, y), range, backend) for x, y in pts.tolist()]
+
+
+def _polygon(plan: FloorPlan, p: tuple[float, float], range, backend: str):
+    ring = _star(plan, p, backend)
+    if range is not None:
+        ring, _ = clip_star_ring(ring, p, float(range), DEFAULT_ARC_TOLERANCE)
+    return ring_polygon(ring, p)
+
+
+def _free_points(plan: FloorPlan, points) -> np.ndarray:
+    """points as an (n, 2) float array, each checked to lie in the closed free space."""
+    pts = _points(points)
+    inside = shapely.intersects_xy(plan.free, pts[:, 0], pts[:, 1])
+    if not inside.all():
+        i = int(np.nonzero(~inside)[0][0])
+        plan.require_free(float(pts[i, 0]), float(pts[i, 1]), f"points[{i}]")
+    return pts
 
 
 def visibility_area(
@@ -157,7 +183,4 @@ def sees(plan: FloorPlan, p, q, range: float | None = None) -> bool:
 def visibility_matrix(plan: FloorPlan, points, range: float | None = None) -> np.ndarray:
     """Symmetric (n, n) bool matrix: entry (i, j) is ``sees(plan, points[i], points[j], range)``."""
     _check_range(range)
-    pts = _points(points)
-    for i, p in enumerate(pts):
-        plan.require_free(float(p[0]), float(p[1]), f"points[{i}]")
-    return _visibility_matrix(plan, pts, range)
+    return _visibility_matrix(plan, _free_points(plan, points), range)

@@ -54,8 +54,9 @@ class Star:
     pinch_of: np.ndarray
     sorted_ids: np.ndarray
     group_start: np.ndarray
-    cross_start: np.ndarray
-    cross_edge: np.ndarray
+    group: np.ndarray  # group of each vertex (-1 for p itself)
+    pair_edge: np.ndarray  # (edge, ray) pairs of the sweep: edge crosses ray's interval
+    pair_ray: np.ndarray
     pinches: PinchIndex
 
 
@@ -70,30 +71,47 @@ def star_ring(index: PlanIndex, p: tuple[float, float]) -> np.ndarray:
 def star(index: PlanIndex, p: tuple[float, float]) -> Star:
     """The :class:`Star` of viewpoint p (p must lie in the closed free space)."""
     px, py = float(p[0]), float(p[1])
-    parts = [part for part in index.parts if shapely.intersects_xy(part.polygon, px, py)]
-    a, b, nxt, pinch_of = _merge_parts(parts)
-    on_wall = not any(shapely.contains_xy(part.polygon, px, py) for part in parts)
+    if len(index.parts) == 1:
+        parts = list(index.parts)
+    else:
+        parts = [part for part in index.parts if shapely.intersects_xy(part.polygon, px, py)]
+    a, b, nxt, prv, pinch_of = _merge_parts(parts)
+    fast = index.dyadic and on_lattice(px) and on_lattice(py)  # float signs are exact
     verts = a
     rel = verts - (px, py)
     not_p = (rel[:, 0] != 0) | (rel[:, 1] != 0)
-    ids = np.nonzero(not_p)[0]
-    ang = np.arctan2(rel[ids, 1], rel[ids, 0])
-    order = np.argsort(ang, kind="stable")
-    ids, ang = ids[order], ang[order]
-    ids = _exact_order(ids, ang, verts, px, py)
-
-    # group vertices that lie on one ray from p (exact collinearity, same direction)
-    nxt_ids = np.roll(ids, -1)
-    same = orient_sign(px, py, verts[ids, 0], verts[ids, 1], verts[nxt_ids, 0], verts[nxt_ids, 1])
-    same = (same == 0) & (np.einsum("ij,ij->i", rel[ids], rel[nxt_ids]) > 0)
+    if not_p.all():
+        ang = np.arctan2(rel[:, 1], rel[:, 0])
+        ids = np.argsort(ang, kind="stable")
+    else:
+        ids = np.nonzero(not_p)[0]
+        ang = np.arctan2(rel[ids, 1], rel[ids, 0])
+        order = np.argsort(ang, kind="stable")
+        ids = ids[order]
+    ang = ang[ids] if not_p.all() else ang[order]
+    # vertices on one ray from p have (nearly) equal float angles: only such neighbours need
+    # the exact tests that repair their order and group them (same direction, collinear)
+    near = np.empty(len(ids), dtype=bool)
+    near[:-1] = np.diff(ang) <= 1e-9
+    near[-1] = ang[0] + _TWO_PI - ang[-1] <= 1e-9
+    same = np.zeros(len(ids), dtype=bool)
+    if near.any():
+        ids = _exact_order(ids, ang, verts, px, py, fast)
+        i = np.nonzero(near)[0]
+        j = (i + 1) % len(ids)
+        v0, v1 = verts[ids[i]], verts[ids[j]]
+        col = orient_sign(px, py, v0[:, 0], v0[:, 1], v1[:, 0], v1[:, 1], fast) == 0
+        r0, r1 = rel[ids[i]], rel[ids[j]]
+        same[i] = col & (r0[:, 0] * r1[:, 0] + r0[:, 1] * r1[:, 1] > 0)
     if len(ids) > 1 and same.all():
         same[-1] = False
     # rotate so that a group never wraps around the end of the array
     if len(ids) > 1 and same[-1]:
-        first_break = int(np.nonzero(~same)[0][0])
-        shift = first_break + 1
-        ids, ang, same = np.roll(ids, -shift), np.roll(ang, -shift), np.roll(same, -shift)
-    starts = np.concatenate([[True], ~same[:-1]])
+        shift = int(np.nonzero(~same)[0][0]) + 1
+        ids, ang, same = _shift(ids, shift), _shift(ang, shift), _shift(same, shift)
+    starts = np.empty(len(ids), dtype=bool)
+    starts[0] = True
+    starts[1:] = ~same[:-1]
     group_of_sorted = np.cumsum(starts) - 1
     n_groups = int(group_of_sorted[-1]) + 1
     group = np.full(len(verts), -1)
@@ -102,50 +120,72 @@ def star(index: PlanIndex, p: tuple[float, float]) -> Star:
     g_ang = ang[starts]
     g_dir = rel[rep]
 
-    gap = (np.roll(g_ang, -1) - g_ang) % _TWO_PI
+    gap = (_shift(g_ang) - g_ang) % _TWO_PI
     if n_groups == 1:
         gap[:] = _TWO_PI
     mid = g_ang + gap / 2
     ray = np.column_stack([np.cos(mid), np.sin(mid)])
 
     # candidate edges: p strictly on their free side (others are never hit first)
-    side = orient_sign(a[:, 0], a[:, 1], b[:, 0], b[:, 1], px, py)
+    side = orient_sign(a[:, 0], a[:, 1], b[:, 0], b[:, 1], px, py, fast)
     front = np.nonzero(side > 0)[0]
-    # blocked when the ray leaves p into a wall; with several parts meeting at p, a ray is
-    # blocked only when it is blocked in every part
-    blocked = np.ones(len(ray), dtype=bool)
-    lo = 0
-    for part in parts:
-        hi = lo + len(part.a)
-        sl = slice(lo, hi)
-        blocked &= _blocked_at_start(part.a, part.b, part.nxt, side[sl], px, py, ray)
-        lo = hi
+    on_wall = bool((side == 0).any()) and _on_some_edge(a, b, side, px, py)
+    if on_wall:
+        # blocked when the ray leaves p into a wall; with several parts meeting at p, a ray
+        # is blocked only when it is blocked in every part
+        blocked = np.ones(len(ray), dtype=bool)
+        lo = 0
+        for part in parts:
+            sl = slice(lo, lo + len(part.a))
+            blocked &= _blocked_at_start(part.a, part.b, part.nxt, side[sl], px, py, ray)
+            lo += len(part.a)
+    else:
+        blocked = np.zeros(len(ray), dtype=bool)
     edge, pair_edge, pair_ray = _first_hits(a, b, front, group, nxt, g_ang, px, py, ray)
     blocked |= edge < 0
     edge[edge < 0] = 0
 
-    k_next = (np.arange(n_groups) + 1) % n_groups
-    start_pt = _on_edge(a, b, nxt, group, edge, np.arange(n_groups), g_dir, px, py)
-    end_pt = _on_edge(a, b, nxt, group, edge, k_next, g_dir[k_next], px, py)
-    start_pt[blocked] = (px, py)
-    end_pt[blocked] = (px, py)
+    both = np.concatenate([edge, edge])
+    k_both = np.concatenate([np.arange(n_groups), (np.arange(n_groups) + 1) % n_groups])
+    pts = _on_edge(a, b, nxt, group, both, k_both, g_dir[k_both], px, py)
+    pts[np.concatenate([blocked, blocked])] = (px, py)
     ring = np.empty((2 * n_groups, 2))
-    ring[0::2] = start_pt
-    ring[1::2] = end_pt
-    keep = np.any(ring != np.roll(ring, 1, axis=0), axis=1)
+    ring[0::2] = pts[:n_groups]
+    ring[1::2] = pts[n_groups:]
+    keep = np.empty(len(ring), dtype=bool)
+    keep[0] = np.any(ring[0] != ring[-1])
+    keep[1:] = np.any(ring[1:] != ring[:-1], axis=1)
     ring = ring[keep] if keep.any() else ring[:1]
-    # edges crossing bounding ray g: those covering ray g without starting at group g
-    crossing = pair_ray != group[pair_edge]
-    c_ray, c_edge = pair_ray[crossing], pair_edge[crossing]
-    by_ray = np.argsort(c_ray, kind="stable")
-    cross_start = np.concatenate([[0], np.cumsum(np.bincount(c_ray, minlength=n_groups))])
-    prv = np.empty_like(nxt)
-    prv[nxt] = np.arange(len(nxt))
     group_start = np.concatenate([np.nonzero(starts)[0], [len(ids)]])
     return Star(
         (px, py), g_ang, verts[rep], a[edge], b[edge], blocked, ring, on_wall,
-        a, b, prv, pinch_of, ids, group_start, cross_start, c_edge[by_ray], index.pinches,
+        a, b, prv, pinch_of, ids, group_start, group, pair_edge, pair_ray, index.pinches,
     )  # fmt: skip
+
+
+def _shift(x: np.ndarray, k: int = 1) -> np.ndarray:
+    """x rotated left by k (np.roll(x, -k) without its overhead)."""
+    k %= max(1, len(x))
+    return np.concatenate([x[k:], x[:k]]) if k else x.copy()
+
+
+def on_lattice(x: float) -> bool:
+    """x is a multiple of 2**-10 below 2**15 in size: sign tests on such floats are exact."""
+    s = x * 1024.0
+    return s == round(s) and abs(s) < 2.0**25
+
+
+def _on_some_edge(a, b, side, px, py) -> bool:
+    on = side == 0
+    return bool(
+        (
+            on
+            & (np.minimum(a[:, 0], b[:, 0]) <= px)
+            & (px <= np.maximum(a[:, 0], b[:, 0]))
+            & (np.minimum(a[:, 1], b[:, 1]) <= py)
+            & (py <= np.maximum(a[:, 1], b[:, 1]))
+        ).any()
+    )
 
 
 def classify(st: Star, q: np.ndarray) -> np.ndarray:
@@ -225,21 +265,24 @@ def _sees_along_rays(st: Star, g: np.ndarray, q: np.ndarray) -> np.ndarray:
     qi = np.searchsorted(groups, g)
     key_q = q[np.arange(len(q)), axis[qi]] * sign[qi]
     seen = key_q <= first_stop[qi]
-    # 2) edges crossing the ray: q must not lie strictly beyond any of them
-    c_lo, c_hi = st.cross_start[g], st.cross_start[g + 1]
+    # 2) edges crossing the ray: q must not lie strictly beyond any of them. An edge crosses
+    # bounding ray g when it covers sweep ray g without starting at group g.
+    crossing = st.pair_ray != st.group[st.pair_edge]
+    c_ray, c_edge = st.pair_ray[crossing], st.pair_edge[crossing]
+    cross_edge = c_edge[np.argsort(c_ray, kind="stable")]
+    cross_start = np.concatenate([[0], np.cumsum(np.bincount(c_ray, minlength=len(st.angle)))])
+    c_lo, c_hi = cross_start[g], cross_start[g + 1]
     c_cnt = c_hi - c_lo
     if c_cnt.sum():
         pair_q = np.repeat(np.arange(len(q)), c_cnt)
-        e = st.cross_edge[
-            np.repeat(c_lo - np.cumsum(c_cnt) + c_cnt, c_cnt) + np.arange(c_cnt.sum())
-        ]
+        e = cross_edge[np.repeat(c_lo - np.cumsum(c_cnt) + c_cnt, c_cnt) + np.arange(c_cnt.sum())]
         ea, eb, qq = st.a[e], st.b[e], q[pair_q]
         beyond = orient_sign(ea[:, 0], ea[:, 1], eb[:, 0], eb[:, 1], qq[:, 0], qq[:, 1]) < 0
         seen &= np.bincount(pair_q[beyond], minlength=len(q)) == 0
     return seen.astype(np.int8)
 
 
-def _exact_order(ids: np.ndarray, ang: np.ndarray, verts: np.ndarray, px, py) -> np.ndarray:
+def _exact_order(ids: np.ndarray, ang: np.ndarray, verts: np.ndarray, px, py, fast) -> np.ndarray:
     """Repair the float angular order where atan2 cannot separate two directions.
 
     Runs of (nearly) equal float angles are checked with exact orientation signs and re-sorted
@@ -250,7 +293,7 @@ def _exact_order(ids: np.ndarray, ang: np.ndarray, verts: np.ndarray, px, py) ->
         return ids
     i = np.nonzero(near)[0]
     v0, v1 = verts[ids[i]], verts[ids[i + 1]]
-    wrong = orient_sign(px, py, v0[:, 0], v0[:, 1], v1[:, 0], v1[:, 1]) < 0
+    wrong = orient_sign(px, py, v0[:, 0], v0[:, 1], v1[:, 0], v1[:, 1], fast) < 0
     if not wrong.any():
         return ids
     ids = ids.copy()
@@ -268,12 +311,13 @@ def _exact_order(ids: np.ndarray, ang: np.ndarray, verts: np.ndarray, px, py) ->
 def _merge_parts(parts: list[PartIndex]) -> tuple[np.ndarray, ...]:
     if len(parts) == 1:
         part = parts[0]
-        return part.a, part.b, part.nxt, part.pinch_of
+        return part.a, part.b, part.nxt, part.prv, part.pinch_of
     offsets = np.cumsum([0] + [len(part.a) for part in parts[:-1]])
     a = np.concatenate([part.a for part in parts])
     b = np.concatenate([part.b for part in parts])
     nxt = np.concatenate([part.nxt + off for part, off in zip(parts, offsets, strict=True)])
-    return a, b, nxt, np.concatenate([part.pinch_of for part in parts])
+    prv = np.concatenate([part.prv + off for part, off in zip(parts, offsets, strict=True)])
+    return a, b, nxt, prv, np.concatenate([part.pinch_of for part in parts])
 
 
 def _first_hits(

@@ -29,6 +29,7 @@ class PartIndex:
     b: np.ndarray  # (m, 2) edge end points; free space is on the left of a -> b
     nxt: np.ndarray  # (m,) index of edge i's end point in ``a`` (edge i starts at a[i])
     pinch_of: np.ndarray  # (m,) index into PinchIndex.points of vertex a[i], -1 if no pinch
+    prv: np.ndarray  # (m,) index of the vertex before a[i] on its ring (inverse of nxt)
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,7 @@ class PlanIndex:
     all_a: np.ndarray
     all_b: np.ndarray
     all_prv: np.ndarray  # index (into all_a) of the vertex before all_a[i] on its ring
+    dyadic: bool  # all coordinates on the 2**-10 lattice below 2**15: float signs are exact
     all_pinch: np.ndarray  # pinch id of vertex all_a[i], -1 if none
     all_part: np.ndarray  # part number of edge i
 
@@ -97,18 +99,31 @@ def _build(plan: FloorPlan) -> PlanIndex:
     pinches = _find_pinches(rings)
     pinch_id = {(float(x), float(y)): k for k, (x, y) in enumerate(pinches.points)}
     indexed = tuple(
-        PartIndex(poly, a, b, nxt, np.array([pinch_id.get((x, y), -1) for x, y in a.tolist()]))
+        PartIndex(
+            poly,
+            a,
+            b,
+            nxt,
+            np.array([pinch_id.get((x, y), -1) for x, y in a.tolist()]),
+            _inverse(nxt),
+        )
         for poly, a, b, nxt in parts
     )
     all_a = np.concatenate([p.a for p in indexed])
     all_b = np.concatenate([p.b for p in indexed])
     offsets = np.cumsum([0] + [len(p.a) for p in indexed[:-1]])
     all_nxt = np.concatenate([p.nxt + off for p, off in zip(indexed, offsets, strict=True)])
-    all_prv = np.empty_like(all_nxt)
-    all_prv[all_nxt] = np.arange(len(all_nxt))
     all_pinch = np.concatenate([p.pinch_of for p in indexed])
     all_part = np.concatenate([np.full(len(p.a), i) for i, p in enumerate(indexed)])
-    return PlanIndex(indexed, pinches, all_a, all_b, all_prv, all_pinch, all_part)
+    scaled = all_a * 1024.0
+    dyadic = bool(np.all((scaled == np.round(scaled)) & (np.abs(scaled) < 2.0**25)))
+    return PlanIndex(indexed, pinches, all_a, all_b, _inverse(all_nxt), dyadic, all_pinch, all_part)
+
+
+def _inverse(perm: np.ndarray) -> np.ndarray:
+    inv = np.empty_like(perm)
+    inv[perm] = np.arange(len(perm))
+    return inv
 
 
 def _find_pinches(rings: list[np.ndarray]) -> PinchIndex:

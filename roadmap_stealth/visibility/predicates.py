@@ -17,26 +17,29 @@ _EPS = np.finfo(float).eps / 2
 _ERRBOUND = (3.0 + 16.0 * _EPS) * _EPS
 
 
-def orient_sign(ax, ay, bx, by, cx, cy) -> np.ndarray:
+def orient_sign(ax, ay, bx, by, cx, cy, exact_floats: bool = False) -> np.ndarray:
     """Exact sign (+1 left turn, 0 collinear, -1 right turn) of the triangle a, b, c.
 
-    Arguments broadcast like numpy arrays of float64.
+    Arguments broadcast like numpy arrays of float64. ``exact_floats`` promises that all inputs
+    are on the 2**-10 lattice below 2**15 (see :func:`_exact_in_floats`), which skips the filter.
     """
-    args = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (ax, ay, bx, by, cx, cy)))
-    shape = args[0].shape
-    ax, ay, bx, by, cx, cy = (v.ravel() for v in args)
     left = (ax - cx) * (by - cy)
     right = (ay - cy) * (bx - cx)
     det = left - right
-    bound = _ERRBOUND * (np.abs(left) + np.abs(right))
     sign = np.sign(det)
-    unsure = np.abs(det) <= bound
-    if unsure.any():
-        unsure &= ~_exact_in_floats(ax, ay, bx, by, cx, cy, mask=unsure)
-    if unsure.any():
-        idx = np.nonzero(unsure)
-        for i in zip(*idx, strict=True):
-            sign[i] = _orient_fraction(ax[i], ay[i], bx[i], by[i], cx[i], cy[i])
+    if exact_floats:
+        return sign
+    unsure = np.abs(det) <= _ERRBOUND * (np.abs(left) + np.abs(right))
+    if not unsure.any():
+        return sign
+    args = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (ax, ay, bx, by, cx, cy)))
+    shape = args[0].shape
+    ax, ay, bx, by, cx, cy = (v.ravel() for v in args)
+    sign = np.array(np.broadcast_to(sign, shape), dtype=float).ravel()
+    unsure = np.broadcast_to(unsure, shape).ravel()
+    unsure = unsure & ~_exact_in_floats(ax, ay, bx, by, cx, cy, mask=unsure)
+    for i in np.nonzero(unsure)[0]:
+        sign[i] = _orient_fraction(ax[i], ay[i], bx[i], by[i], cx[i], cy[i])
     return sign.reshape(shape)
 
 
