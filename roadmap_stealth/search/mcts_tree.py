@@ -108,7 +108,8 @@ class MCTSOptions:
 class Node:
     """One search-tree node; ``t`` steps are complete, ``turn`` moves next (State's convention)."""
 
-    __slots__ = ("t", "turn", "a", "g", "token", "n", "w", "isq", "lo", "hi", "kids", "pens")
+    __slots__ = ("t", "turn", "a", "g", "token", "n", "w", "isq", "lo", "hi", "kids", "pens",
+                 "pairs")
 
     def __init__(self, t: int, turn: int, a: int, g: int, token: Hashable) -> None:
         self.t = t
@@ -123,6 +124,7 @@ class Node:
         self.hi = math.inf
         self.kids: list[Node] | None = None
         self.pens: list[float] | None = None
+        self.pairs: list[tuple[Node, float]] = []  # (kid, pen), for the hot loops
 
     def mean(self) -> float:
         """Mean evaluation, clipped into the proven interval."""
@@ -229,6 +231,7 @@ class SearchTree:
         order = self._order(node.turn == AGENT, kids, pens)
         node.kids = [kids[i] for i in order]
         node.pens = [pens[i] for i in order]
+        node.pairs = list(zip(node.kids, node.pens, strict=True))
 
     def _order(self, agent_turn: bool, kids: list[Node], pens: list[float]) -> list[int]:
         index = list(range(len(kids)))
@@ -243,13 +246,20 @@ class SearchTree:
     def _refresh(self, node: Node) -> bool:
         """Back up the children's intervals into ``node`` (only ever tightens it); True when
         the interval changed."""
-        kids, pens = node.kids, node.pens
         if node.turn == AGENT:
-            lo = max(k.lo - p for k, p in zip(kids, pens, strict=True))
-            hi = max(k.hi - p for k, p in zip(kids, pens, strict=True))
+            lo = hi = -math.inf
+            for k, p in node.pairs:
+                if k.lo - p > lo:
+                    lo = k.lo - p
+                if k.hi - p > hi:
+                    hi = k.hi - p
         else:
-            lo = min(k.lo - p for k, p in zip(kids, pens, strict=True))
-            hi = min(k.hi - p for k, p in zip(kids, pens, strict=True))
+            lo = hi = math.inf
+            for k, p in node.pairs:
+                if k.lo - p < lo:
+                    lo = k.lo - p
+                if k.hi - p < hi:
+                    hi = k.hi - p
         changed = False
         if lo > node.lo:
             node.lo, changed = lo, True
@@ -307,7 +317,7 @@ class SearchTree:
 
     def _select(self, node: Node, alpha: float, beta: float) -> tuple[Node | None, float]:
         """UCB child (max for the agent, min for the guard) among those the bounds leave open."""
-        kids, pens = node.kids, node.pens
+        pairs = node.pairs
         eps = self.eps
         sqc = self.c * math.sqrt(2.0 * math.log(node.n)) if node.n > 1 else 0.0
         clip = self._backup
@@ -317,13 +327,13 @@ class SearchTree:
             # Exclude children that cannot beat a sibling's worst case (Theorem 1) or the window.
             cut = node.lo if self._backup else -math.inf
             if self._sibling and not self._backup:
-                for k, p in zip(kids, pens, strict=False):
+                for k, p in pairs:
                     if k.lo - p > cut:
                         cut = k.lo - p
             if self._window and alpha > cut:
                 cut = alpha
             cut += eps
-            for k, p in zip(kids, pens, strict=False):
+            for k, p in pairs:
                 if pruning and k.hi - p <= cut:
                     continue
                 if k.n == 0:
@@ -337,13 +347,13 @@ class SearchTree:
             return best, best_pen
         cut = node.hi if self._backup else math.inf  # Theorem 2, mirrored
         if self._sibling and not self._backup:
-            for k, p in zip(kids, pens, strict=False):
+            for k, p in pairs:
                 if k.hi - p < cut:
                     cut = k.hi - p
         if self._window and beta < cut:
             cut = beta
         cut -= eps
-        for k, p in zip(kids, pens, strict=False):
+        for k, p in pairs:
             if pruning and k.lo - p >= cut:
                 continue
             if k.n == 0:
