@@ -170,6 +170,23 @@ def test_segment_check_matches_sees_one_by_one(plan):
     assert want.any() and not want.all()
 
 
+@pytest.mark.parametrize("plan", bundled_plans(), ids=lambda p: p.name)
+def test_segment_check_matches_sees_on_bundled_plans(plan):
+    a, b = random_segments(plan, 150, seed=3)
+    b = a + (b - a) * np.random.default_rng(4).uniform(0.05, 1.0, size=(len(a), 1))
+    free = checks.points_in_free_space(plan, b)
+    a, b = a[free], b[free]
+    # and segments between wall vertices: along walls, through corners, across doors
+    corners = np.unique(shapely.get_coordinates(plan.free.boundary), axis=0)
+    pick = np.random.default_rng(5).integers(0, len(corners), size=(150, 2))
+    a = np.vstack([a, corners[pick[:, 0]]])
+    b = np.vstack([b, corners[pick[:, 1]]])
+    got = checks.segments_in_free_space(plan, a, b)
+    want = [sees(plan, tuple(p), tuple(q)) for p, q in zip(a, b, strict=True)]
+    np.testing.assert_array_equal(got, want)
+    assert any(want[-150:]) and not all(want[-150:])
+
+
 def test_segment_check_rejects_the_pinch_and_accepts_grazing():
     plan = pinch_plan()
     starts = [[2.5, 2.5], [0.5, 4.0], [0.0, 0.0], [2.5, 2.5]]
@@ -367,6 +384,17 @@ def test_extra_points_become_the_first_nodes_and_are_connected():
     extras = [(1.0, 1.0), (29.0, 19.0), (15.0, 10.0), (1.0, 1.0)]
     graph = prm.prm_graph(plan, samples=300, seed=0, extra_points=extras)
     assert [graph.nodes[i]["pos"] for i in range(3)] == extras[:3]  # duplicate dropped
+    reference_valid(plan, graph)
+
+
+def test_an_extra_point_on_an_axis_sample_is_one_node():
+    plan = office()
+    skeleton = medial_axis.medial_axis_graph(plan)
+    door = skeleton.nodes[medial_axis.bottlenecks(plan, skeleton)[0]]["pos"]  # an axis sample
+    graph = prm.prm_graph(plan, samples=100, seed=1, extra_points=[door])
+    pts = checks.positions(graph)
+    assert len(np.unique(pts, axis=0)) == len(pts) == 100
+    assert graph.nodes[0]["pos"] == door
     reference_valid(plan, graph)
 
 

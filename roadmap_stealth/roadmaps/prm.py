@@ -77,8 +77,8 @@ def prm_graph(
     _check_options(samples, seed, connect, k, radius, bridge, axis)
     extras = _extra_milestones(plan, extra_points)
     on_axis = sample_axis_points(plan, round(axis * samples), seed)
-    milestones = np.concatenate(
-        [extras, sample_free_points(plan, samples - len(on_axis), seed), on_axis]
+    milestones = _first_occurrences(
+        np.concatenate([extras, sample_free_points(plan, samples - len(on_axis), seed), on_axis])
     )
     if connect == "knn":
         candidates = grow_ompl_roadmap(plan, milestones, k)
@@ -181,6 +181,13 @@ def _check_options(samples, seed, connect, k, radius, bridge, axis) -> None:
     for bad, option, message in problems:
         if bad:
             raise GraphError(f"prm: {message}", option)
+
+
+def _first_occurrences(points: np.ndarray) -> np.ndarray:
+    """The rows in order, each repeat of an earlier row dropped (an extra point that is also an
+    axis sample must not become two nodes at one place)."""
+    _, first = np.unique(points, axis=0, return_index=True)
+    return points[np.sort(first)]
 
 
 def _extra_milestones(plan: FloorPlan, extra_points: Iterable[Sequence[float]]) -> np.ndarray:
