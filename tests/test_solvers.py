@@ -219,3 +219,31 @@ def test_rule_combinations_exhaustive_on_one_instance():
     for k in range(len(RULES) + 1):
         for rules in itertools.combinations(RULES, k):
             assert _close(solve(game, prune=rules, policy=False).value, ref), rules
+
+
+def test_user_reward_without_transfer_bound_still_solves():
+    import networkx as nx
+    import numpy as np
+
+    from roadmap_stealth.game import StealthGame
+
+    class Visits(_Zero):
+        def initial(self, node):
+            return frozenset([node])
+
+        def advance(self, token, node):
+            return token | {node}
+
+        def value(self, token):
+            return float(sum(token))
+
+        def gain_bound(self, token, node, steps, tight=True):
+            return float(steps * 10)
+
+        def transfer_bound(self, src, dst):
+            return None
+
+    graph = nx.cycle_graph(5)
+    det = np.eye(5, dtype=bool) | np.roll(np.eye(5, dtype=bool), 1, axis=1)
+    game = StealthGame(graph, det, 0, 2, 3, 2.0, reward=Visits())
+    assert _close(solve(game).value, solve(game, "bruteforce").value)

@@ -118,9 +118,13 @@ class MinimaxSolver(Solver):
                             if e2 is None:
                                 continue
                             if e2[1] < hi:
-                                hi = min(hi, e2[1] + transfer(other, tok))
+                                gap = transfer(other, tok)
+                                if gap is not None:
+                                    hi = min(hi, e2[1] + gap)
                             if e2[0] > lo:
-                                lo = max(lo, e2[0] - transfer(tok, other))
+                                gap = transfer(tok, other)
+                                if gap is not None:
+                                    lo = max(lo, e2[0] - gap)
                         if lo >= beta or hi <= alpha:
                             stats["history_cuts"] += 1
                             return (lo if lo >= beta else hi), ()
