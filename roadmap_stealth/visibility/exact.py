@@ -358,12 +358,11 @@ def _first_hits(
     with np.errstate(divide="ignore", invalid="ignore"):
         t = ((ea[:, 0] - px) * ey - (ea[:, 1] - py) * ex) / (dx * ey - dy * ex)
     t = np.where(t > 0, t, np.inf)
-    order = np.lexsort((t, pair_ray))
-    ray_sorted = pair_ray[order]
-    first = np.ones(len(order), dtype=bool)
-    first[1:] = ray_sorted[1:] != ray_sorted[:-1]
+    best = np.full(n_rays, np.inf)
+    np.minimum.at(best, pair_ray, t)
+    nearest = (t == best[pair_ray]) & (t < np.inf)
     out = np.full(n_rays, -1)
-    out[ray_sorted[first]] = pair_edge[order[first]]
+    out[pair_ray[nearest]] = pair_edge[nearest]
     return out, pair_edge, pair_ray
 
 

@@ -37,7 +37,12 @@ def orient_sign(ax, ay, bx, by, cx, cy, exact_floats: bool = False) -> np.ndarra
     ax, ay, bx, by, cx, cy = (v.ravel() for v in args)
     sign = np.array(np.broadcast_to(sign, shape), dtype=float).ravel()
     unsure = np.broadcast_to(unsure, shape).ravel()
-    unsure = unsure & ~_exact_in_floats(ax, ay, bx, by, cx, cy, mask=unsure)
+    # two coinciding points (a vertex shared by two rings) make an exact zero
+    coincide = ((ax == bx) & (ay == by)) | ((ax == cx) & (ay == cy)) | ((bx == cx) & (by == cy))
+    sign[unsure & coincide] = 0.0
+    unsure = unsure & ~coincide
+    if unsure.any():
+        unsure &= ~_exact_in_floats(ax, ay, bx, by, cx, cy, mask=unsure)
     for i in np.nonzero(unsure)[0]:
         sign[i] = _orient_fraction(ax[i], ay[i], bx[i], by[i], cx[i], cy[i])
     return sign.reshape(shape)
