@@ -141,12 +141,5 @@ def _make_classes(pyspiel: Any) -> tuple[type, type]:
         def string_from(self, state: Any, player: int) -> str:
             return str(state)
 
-    def _load(params: dict | None = None) -> Any:
-        key = int((params or {}).get("key", 0))
-        entry = _GAMES.get(key)
-        if entry is not None and entry[1] is not None:
-            return entry[1]
-        return StealthOpenSpielGame(params)
-
-    pyspiel.register_game(game_type, _load)
+    pyspiel.register_game(game_type, StealthOpenSpielGame)
     return StealthOpenSpielGame, StealthOpenSpielState
