@@ -67,11 +67,15 @@ def test_anytime_checkpoints_equal_separate_runs(seed, preset, order):
     game = S.game(S.SMALL_GRID, agent, guard, 2, 10.0)
     budgets = [3, 17, 60]
     seen = mcts_checkpoints(game, budgets, preset=preset, seed=seed, order=order)
+    index = {v: i for i, v in enumerate(game.node_ids)}
     for row, n in zip(seen, budgets, strict=True):
         result = solve(game, method="mcts", iterations=n, seed=seed, preset=preset, order=order)
         assert row["first_move"] == result.agent_path[1]
         assert row["iterations"] == result.stats["iterations"]
         assert row["nodes"] == result.nodes
+        assert row["pv_value"] == pytest.approx(game.play_value(
+            [game.agent_start, *[index[v] for v in result.agent_path[1:]]],
+            [game.guard_start, *[index[v] for v in result.guard_path[1:]]])[0])
 
 
 def test_checkpoint_clock_cut_marks_budgets_unreached():
@@ -85,9 +89,11 @@ def test_judge_marks_optimal_moves_and_gaps():
     key = ("m", 1, 2, 3, 4.0)
     exact = {key: {"values": {7: 5.0, 8: 4.0, 9: 5.0}, "optimum": 5.0}}
     rows = [{"map": "m", "agent": 1, "guard": 2, "T": 3, "P": 4.0, "first_move": m,
-             "reached": r} for m, r in ((7, True), (8, True), (9, False))]
+             "reached": r, "pv_value": v}
+            for m, r, v in ((7, True, 4.0), (8, True, 5.0), (9, False, 5.0))]
     judge(rows, exact)
     assert [r["optimal_move"] for r in rows] == [True, False, False]
+    assert [r["solution_optimal"] for r in rows] == [False, True, False]
     assert [r["gap"] for r in rows] == [0.0, 1.0, 0.0]
 
 
@@ -102,12 +108,17 @@ def test_required_iterations_is_the_first_budget_reaching_the_target():
     rows = []
     for budget, wins in ((4, 1), (8, 3), (16, 4), (32, 5)):
         for k in range(5):
-            rows.append({"T": 2, "variant": "paper", "budget": budget, "optimal_move": k < wins})
-            rows.append({"T": 2, "variant": "default", "budget": budget, "optimal_move": False})
-    summary = {s["variant"]: s for s in required_iterations(rows, [2], [4, 8, 16, 32])}
-    assert summary["paper"]["required_iterations"] == 16
-    assert summary["paper"]["success_at_required"] == 0.8
-    assert summary["default"]["required_iterations"] is None
+            rows.append({"T": 2, "variant": "paper", "budget": budget, "optimal_move": k < wins,
+                         "solution_optimal": k < wins - 1})
+            rows.append({"T": 2, "variant": "default", "budget": budget, "optimal_move": False,
+                         "solution_optimal": True})
+    summary = {(s["variant"], s["criterion"]): s
+               for s in required_iterations(rows, [2], [4, 8, 16, 32])}
+    assert summary["paper", "move"]["required_iterations"] == 16
+    assert summary["paper", "move"]["success_at_required"] == 0.8
+    assert summary["paper", "solution"]["required_iterations"] == 32
+    assert summary["default", "move"]["required_iterations"] is None
+    assert summary["default", "solution"]["required_iterations"] == 4
 
 
 def _square(trial):

@@ -16,7 +16,9 @@ from typing import Any
 def mcts_checkpoints(game: Any, checkpoints: Sequence[int], *, preset: str = "default",
                      seed: int = 0, max_seconds: float | None = None,
                      **options: Any) -> list[dict[str, Any]]:
-    """Recommended first move (node id) and counters after each budget in ``checkpoints``.
+    """Recommended first move (node id), the value of the principal variation played out
+    (``pv_value``: the paper's "value of the solution found") and counters after each budget in
+    ``checkpoints``.
 
     The search stops early when the root's value is proven (as ``solve`` does) or when
     ``max_seconds`` have passed; the remaining checkpoints then repeat the final state, with
@@ -36,10 +38,14 @@ def mcts_checkpoints(game: Any, checkpoints: Sequence[int], *, preset: str = "de
             if max_seconds is not None and time.perf_counter() - start > max_seconds:
                 timed_out = True
         proven = tree.proven(tree.root)
+        pv = principal_variation(tree)
+        agent = [game.agent_start, *pv[0::2]]
+        guard = [game.guard_start, *pv[1::2]]
         out.append({
             "budget": int(budget),
             "iterations": tree.iterations,
-            "first_move": game.node_ids[principal_variation(tree)[0]],
+            "first_move": game.node_ids[pv[0]],
+            "pv_value": game.play_value(agent, guard)[0],
             "proven": proven,
             "reached": proven or tree.iterations >= budget,
             "nodes": tree.nodes,
@@ -79,13 +85,16 @@ def mcts_trial(trial: dict[str, Any]) -> list[dict[str, Any]]:
 
 def judge(rows: list[dict[str, Any]], exact: dict[tuple, dict[str, Any]]) -> None:
     """Mark each MCTS row with whether its first move is optimal and by how much it falls short
-    (``gap``: optimum minus the chosen move's exact value)."""
+    (``gap``: optimum minus the chosen move's exact value), and whether the value of its
+    principal variation equals the optimum (``solution_optimal``: the paper's criterion)."""
     for row in rows:
         ref = exact[instance_key(row)]
         value = ref["values"][row["first_move"]]
         tol = 1e-9 * max(1.0, abs(ref["optimum"]))
         row["gap"] = max(0.0, ref["optimum"] - value)
         row["optimal_move"] = bool(row["reached"] and row["gap"] <= tol)
+        row["solution_optimal"] = bool(row["reached"]
+                                       and abs(row["pv_value"] - ref["optimum"]) <= tol)
 
 
 def wilson(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:

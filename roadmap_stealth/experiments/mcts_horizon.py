@@ -8,6 +8,7 @@ least 80% of the runs recommend an optimal first move (exact first-move values f
 
 from __future__ import annotations
 
+import itertools
 from typing import Any
 
 from . import Context, Section
@@ -26,9 +27,10 @@ VARIANTS = {
 }
 
 COLUMNS = ["T", "instance", "agent", "guard", "variant", "seed", "budget", "iterations",
-           "first_move", "optimal_move", "gap", "proven", "nodes", "seconds"]
-SUMMARY_COLUMNS = ["T", "variant", "required_iterations", "success_at_required", "runs",
-                   "largest_budget"]
+           "first_move", "optimal_move", "gap", "pv_value", "solution_optimal", "proven", "nodes",
+           "seconds"]
+SUMMARY_COLUMNS = ["T", "variant", "criterion", "required_iterations", "success_at_required",
+                   "runs", "largest_budget"]
 
 
 def run(ctx: Context) -> Section:
@@ -62,23 +64,29 @@ def run(ctx: Context) -> Section:
     return Section("mcts-horizon", text, [csv_path, sum_path, fig_path])
 
 
+#: success criterion -> (row key, label)
+CRITERIA = {"move": ("optimal_move", "optimal first move"),
+            "solution": ("solution_optimal", "solution value optimal (paper)")}
+
+
 def required_iterations(rows: list[dict[str, Any]], horizons: list[int],
                         budgets: list[int]) -> list[dict[str, Any]]:
-    """Per (T, variant): the smallest budget at which >= 80% of runs pick an optimal move."""
+    """Per (T, variant, criterion): the smallest budget at which >= 80% of runs succeed."""
     out = []
-    for T in horizons:
-        for variant in VARIANTS:
-            need, rate, runs = None, None, 0
-            for b in budgets:
-                sel = [r for r in rows if r["T"] == T and r["variant"] == variant
-                       and r["budget"] == b]
-                runs = len(sel)
-                frac = sum(r["optimal_move"] for r in sel) / runs if runs else 0.0
-                if frac >= TARGET:
-                    need, rate = b, frac
-                    break
-            out.append({"T": T, "variant": variant, "required_iterations": need,
-                        "success_at_required": rate, "runs": runs, "largest_budget": budgets[-1]})
+    for T, variant, criterion in itertools.product(horizons, VARIANTS, CRITERIA):
+        key = CRITERIA[criterion][0]
+        need, rate, runs = None, None, 0
+        for b in budgets:
+            sel = [r for r in rows if r["T"] == T and r["variant"] == variant
+                   and r["budget"] == b]
+            runs = len(sel)
+            frac = sum(r[key] for r in sel) / runs if runs else 0.0
+            if frac >= TARGET:
+                need, rate = b, frac
+                break
+        out.append({"T": T, "variant": variant, "criterion": criterion,
+                    "required_iterations": need, "success_at_required": rate, "runs": runs,
+                    "largest_budget": budgets[-1]})
     return out
 
 
@@ -86,42 +94,48 @@ def _figure(ctx: Context, summary, horizons, largest):
     fig, axes = new_figure(width=6.4, height=4.4)
     ax = axes[0][0]
     colours = {"paper": "tab:green", "default": "tab:blue"}
-    for variant, (_, label) in VARIANTS.items():
-        sel = [s for s in summary if s["variant"] == variant]
+    styles = {"move": "o-", "solution": "s--"}
+    for (variant, (_, label)), (criterion, (_, what)) in itertools.product(
+            VARIANTS.items(), CRITERIA.items()):
+        sel = [s for s in summary if s["variant"] == variant and s["criterion"] == criterion]
         xs = [s["T"] for s in sel if s["required_iterations"]]
         ys = [s["required_iterations"] for s in sel if s["required_iterations"]]
-        ax.plot(xs, ys, "o-", color=colours[variant], label=label)
+        ax.plot(xs, ys, styles[criterion], color=colours[variant], label=f"{label}, {what}")
         missed = [s["T"] for s in sel if not s["required_iterations"]]
         if missed:
             ax.plot(missed, [largest * 1.5] * len(missed), "^", color=colours[variant],
-                    mfc="none", label=f"{label}: not reached by {largest:,}")
+                    mfc="none", label=f"{label}, {what}: not reached by {largest:,}")
     ax.set_yscale("log", base=2)
     ax.set_xticks(horizons)
     ax.set_xlabel("planning horizon T (steps)")
     ax.set_ylabel(f"MCTS iterations for >= {TARGET:.0%} success (log scale)")
     ax.set_title(f"Iterations needed vs horizon (10 x 10 grid, P = {PENALTY:g})")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=6, loc="upper left")
     return save_figure(fig, ctx.outdir / "mcts_horizon.png")
 
 
 def _section(ctx, summary, horizons, pairs, seeds, largest, budget_seconds) -> str:
     header = ["", *[f"T = {T}" for T in horizons]]
     body = []
-    for variant, (_, label) in VARIANTS.items():
+    for (criterion, (_, what)), (variant, (_, label)) in itertools.product(
+            CRITERIA.items(), VARIANTS.items()):
         cells = []
         for T in horizons:
-            s = next(x for x in summary if x["T"] == T and x["variant"] == variant)
+            s = next(x for x in summary if x["T"] == T and x["variant"] == variant
+                     and x["criterion"] == criterion)
             cells.append(f"{s['required_iterations']:,}" if s["required_iterations"]
                          else f"> {largest:,}")
-        body.append([label, *cells])
-    paper_row = [s for s in summary if s["variant"] == "paper" and s["required_iterations"]]
+        body.append([f"{what}: {label}", *cells])
+    paper_row = [s for s in summary if s["variant"] == "paper" and s["criterion"] == "solution"
+                 and s["required_iterations"]]
     growth = ""
     if len(paper_row) >= 2:
         first, last = paper_row[0], paper_row[-1]
         factor = (last["required_iterations"] / first["required_iterations"]) ** (
             1 / max(1, last["T"] - first["T"]))
-        growth = (f" For the paper's variant the required budget grows by about x{factor:.1f} "
+        growth = (f" For the paper's variant and criterion the required budget grows by about "
+                  f"x{factor:.1f} "
                   f"per step of horizon between T = {first['T']} and T = {last['T']}.")
     return "\n".join([
         f"## {TITLE}",
@@ -130,8 +144,10 @@ def _section(ctx, summary, horizons, pairs, seeds, largest, budget_seconds) -> s
         "",
         f"Per horizon {pairs} seeded random start pairs on `{S.SMALL_GRID}` x {seeds} MCTS "
         f"seeds, P = {PENALTY:g}; budgets 4, 8, ..., {largest:,} iterations (a run is also cut "
-        f"at {budget_seconds:g} s). Success: the recommended first move has the optimal exact "
-        "value. Tables: `mcts_horizon.csv` (summary), `mcts_horizon_runs.csv` (every run and "
+        f"at {budget_seconds:g} s). Success, two ways: the recommended first move has the "
+        "optimal exact value, or (the paper's criterion) the value of the solution found (the "
+        "principal variation played out) equals the optimum. Tables: `mcts_horizon.csv` "
+        "(summary), `mcts_horizon_runs.csv` (every run and "
         "budget).",
         "",
         "Iterations needed for at least 80% success:",
@@ -144,8 +160,7 @@ def _section(ctx, summary, horizons, pairs, seeds, largest, budget_seconds) -> s
         "the iterations needed for 80% success 'increases exponentially' with the horizon." + growth
         + " The y axis is logarithmic, so exponential growth is a straight line.",
         "",
-        "**Why they may differ.** The paper counts success by the value of the returned "
-        "solution, we by the first move; the paper's exploration constant and penalty are not "
+        "**Why they may differ.** The paper's exploration constant and penalty are not "
         "stated (we use c scaled to the root's value range, P = 10). Our default MCTS proves the "
         "root's value on these small instances and then stops: its requirement measures how soon "
         "the proof or a stable recommendation arrives, not the paper's plain search.",

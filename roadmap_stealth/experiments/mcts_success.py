@@ -30,7 +30,7 @@ VARIANTS = {
 }
 
 COLUMNS = ["instance", "agent", "guard", "variant", "seed", "budget", "iterations", "first_move",
-           "optimal_move", "gap", "proven", "nodes", "seconds"]
+           "optimal_move", "gap", "pv_value", "solution_optimal", "proven", "nodes", "seconds"]
 
 
 def run(ctx: Context) -> Section:
@@ -52,13 +52,13 @@ def run(ctx: Context) -> Section:
             rows.append({**row, "variant": trial["variant"]})
     judge(rows, exact)
     csv_path = write_csv(ctx.outdir / "mcts_success.csv", rows, COLUMNS)
-    table = success_table(rows, budgets)
-    fig_path = _figure(ctx, table, budgets, count)
+    tables = {c: success_table(rows, budgets, key) for c, (key, _) in CRITERIA.items()}
+    fig_path = _figure(ctx, tables, budgets, count)
     ties = sum(1 for r in exact.values()
                if sum(v >= r["optimum"] - 1e-9 * max(1, abs(r["optimum"]))
                       for v in r["values"].values()) > 1)
     gaps = sorted(_second_gap(r) for r in exact.values())
-    text = _section(ctx, table, budgets, count, ties, gaps, instances, exact)
+    text = _section(ctx, tables, budgets, count, ties, gaps, exact)
     return Section("mcts-success", text, [csv_path, fig_path])
 
 
@@ -70,47 +70,60 @@ def _second_gap(ref: dict[str, Any]) -> float:
     return min(worse) if worse else float("inf")
 
 
-def success_table(rows: list[dict[str, Any]], budgets: list[int]) -> dict[str, dict[int, tuple]]:
-    """variant -> budget -> (successes, trials)."""
+#: success criterion -> (row key, label)
+CRITERIA = {"move": ("optimal_move", "optimal first move"),
+            "solution": ("solution_optimal", "solution value optimal (paper)")}
+
+
+def success_table(rows: list[dict[str, Any]], budgets: list[int],
+                  key: str = "optimal_move") -> dict[str, dict[int, tuple]]:
+    """variant -> budget -> (successes, trials) under the criterion ``key``."""
     out: dict[str, dict[int, tuple]] = {}
     for variant in VARIANTS:
         out[variant] = {}
         for b in budgets:
             sel = [r for r in rows if r["variant"] == variant and r["budget"] == b]
-            out[variant][b] = (sum(r["optimal_move"] for r in sel), len(sel))
+            out[variant][b] = (sum(r[key] for r in sel), len(sel))
     return out
 
 
-def _figure(ctx: Context, table, budgets, count):
-    fig, axes = new_figure(width=6.4, height=4.4)
-    ax = axes[0][0]
+def _figure(ctx: Context, tables, budgets, count):
+    fig, axes = new_figure(ncols=2, width=5.4, height=4.2, sharey=True)
     colours = {"uct": "tab:gray", "paper": "tab:green", "default": "tab:blue"}
-    for variant, (_, label) in VARIANTS.items():
-        frac, lo, hi = [], [], []
-        for b in budgets:
-            s, n = table[variant][b]
-            f = s / n if n else 0.0
-            w = wilson(s, n)
-            frac.append(f)
-            lo.append(f - w[0])
-            hi.append(w[1] - f)
-        ax.errorbar(budgets, frac, yerr=[lo, hi], fmt="o-", capsize=3, color=colours[variant],
-                    label=label)
-    ax.set_xscale("log")
-    ax.set_ylim(-0.02, 1.02)
-    ax.set_xlabel("MCTS iterations (log scale)")
-    ax.set_ylabel(f"fraction of {count} trials with an optimal first move")
-    ax.set_title(f"MCTS success vs iterations (T = {HORIZON}, P = {PENALTY:g}, 10 x 10 grid)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right", title="95% Wilson intervals", title_fontsize=7)
+    for ax, (criterion, (_, title)) in zip(axes[0], CRITERIA.items(), strict=True):
+        table = tables[criterion]
+        for variant, (_, label) in VARIANTS.items():
+            frac, lo, hi = [], [], []
+            for b in budgets:
+                s, n = table[variant][b]
+                f = s / n if n else 0.0
+                w = wilson(s, n)
+                frac.append(f)
+                lo.append(f - w[0])
+                hi.append(w[1] - f)
+            ax.errorbar(budgets, frac, yerr=[lo, hi], fmt="o-", capsize=3,
+                        color=colours[variant], label=label)
+        ax.set_xscale("log")
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_xlabel("MCTS iterations (log scale)")
+        ax.set_title(f"success = {title}", fontsize=10)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].set_ylabel(f"fraction of {count} trials that succeed")
+    axes[0][1].legend(fontsize=7, loc="lower right", title="95% Wilson intervals",
+                      title_fontsize=7)
+    fig.suptitle(f"MCTS success vs iterations (T = {HORIZON}, P = {PENALTY:g}, 10 x 10 grid)",
+                 fontsize=11)
     return save_figure(fig, ctx.outdir / "mcts_success.png")
 
 
-def _section(ctx, table, budgets, count, ties, gaps, instances, exact) -> str:
-    header = ["iterations", *[f"{b:,}" for b in budgets]]
+def _section(ctx, tables, budgets, count, ties, gaps, exact) -> str:
+    header = ["success = ... / iterations", *[f"{b:,}" for b in budgets]]
     body = []
-    for variant, (_, label) in VARIANTS.items():
-        body.append([label, *[f"{s}/{n}" for s, n in (table[variant][b] for b in budgets)]])
+    for criterion, (_, title) in CRITERIA.items():
+        for variant, (_, label) in VARIANTS.items():
+            body.append([f"{title}: {label}", *[f"{s}/{n}" for s, n in
+                                                (tables[criterion][variant][b] for b in budgets)]])
+    table = tables["move"]
     finite = [g for g in gaps if g != float("inf")]
     close = sum(1 for g in finite if g < 0.25)
     seconds = sum(r["seconds"] for r in exact.values())
@@ -124,8 +137,10 @@ def _section(ctx, table, budgets, count, ties, gaps, instances, exact) -> str:
         f"{count} trials on `{S.SMALL_GRID}`, T = {HORIZON}, P = {PENALTY:g} (the paper does not "
         "state its penalty): each trial is a seeded random (agent, guard) start pair and its own "
         "MCTS seed. The reference is the exact value of every first move (minimax on the "
-        f"sub-game after each first move and guard reply; {seconds:.1f} s in all); a run "
-        "succeeds when its recommended first move has the optimal exact value. "
+        f"sub-game after each first move and guard reply; {seconds:.1f} s in all). Two success "
+        "criteria: the recommended first move has the optimal exact value (what a user "
+        "executes), and the paper's: the value of the solution found (the principal variation "
+        "played out) equals the optimum. "
         f"{ties} of {count} instances have several optimal first moves; in {close} the best "
         "non-optimal move loses less than 0.25 area units (hard cases). Table: "
         "`mcts_success.csv` (one row per trial, variant and budget).",
@@ -141,12 +156,13 @@ def _section(ctx, table, budgets, count, ties, gaps, instances, exact) -> str:
         "the optimal solution at the same number of iterations, and (2) the likelihood grows with "
         "the iterations. Our runs test both: compare the 'without pruning' and 'with pruning' "
         "rows column by column, and read each row left to right. Budget at which every trial "
-        "succeeded: " + ", ".join(f"{VARIANTS[v][1]}: {first_full[v] if first_full[v] else 'none'}"
-                                  for v in VARIANTS) + ".",
+        "had an optimal first move: "
+        + ", ".join(f"{VARIANTS[v][1]}: {first_full[v] or 'none'}" for v in VARIANTS) + ".",
         "",
         "**Why they may differ.** The paper judged success by the value of the solution MCTS "
-        "returns; we judge the first move, which is what a user executes and what a receding-"
-        "horizon mission replans from. 'With pruning' here is the paper's variant as our MCTS "
+        "returns (our second criterion, stricter: the whole principal variation must be "
+        "optimal play); the first move is what a user executes and what a receding-horizon "
+        "mission replans from. 'With pruning' here is the paper's variant as our MCTS "
         "implements it (Theorems 1-2 on siblings with the paper's bounds, random rollouts, random "
         "child order); the exploration constant is scaled to the root's value range rather than "
         "the paper's unstated c. Our default MCTS also backs proven bounds up the tree and stops "

@@ -3,9 +3,9 @@
 The paper's 25 x 15 grid, P = 3, the solver benchmark's starts (agent at the centre, guard in
 the south-west corner) and a few seeded random start pairs (medians over them). Exact solvers
 are timed to the proven optimum. An MCTS run is timed to the first budget (16, 32, 64, ...
-iterations) from which on its recommended first move is optimal at every larger budget (exact
-first-move values from minimax): the paper's "time to find the optimal solution", made robust
-to a lucky early pick. Each run has a time budget; brute force is not started when its exact
+iterations) from which on the value of its solution (the principal variation played out) equals
+the exact optimum at every larger budget: the paper's "time to find the optimal solution", made
+robust to a lucky early hit. Each run has a time budget; brute force is not started when its exact
 tree size (counted without enumerating) says it cannot finish.
 """
 
@@ -57,11 +57,11 @@ def exact_run(trial: dict[str, Any]) -> dict[str, Any]:
 
 
 def run(ctx: Context) -> Section:
-    horizons = ctx.pick([1, 2, 3], list(range(1, 8)), list(range(1, 11)))
+    horizons = ctx.pick([1, 2, 3], list(range(1, 7)), list(range(1, 11)))
     pairs = ctx.pick(1, 3, 5)
     seeds = ctx.pick(1, 2, 3)
-    budget = ctx.pick(5.0, 15.0, 600.0)
-    largest = ctx.pick(2**9, 2**14, 2**17)
+    budget = ctx.pick(5.0, 10.0, 600.0)
+    largest = ctx.pick(2**9, 2**12, 2**17)
     budgets = [2**k for k in range(4, largest.bit_length())]
     grid = S.paper_map(ctx.size)
     keys = [{"map": grid, "agent": a, "guard": g, "P": PENALTY, "instance": i}
@@ -95,8 +95,8 @@ def run(ctx: Context) -> Section:
 def _time_to_optimal(trial: dict[str, Any], checkpoints: list[dict[str, Any]]) -> dict[str, Any]:
     hit = None
     reached = [c for c in checkpoints if c["reached"]]
-    for c in reversed(reached):  # the first budget from which on the move stays optimal
-        if not c["optimal_move"]:
+    for c in reversed(reached):  # the first budget from which on the solution stays optimal
+        if not c["solution_optimal"]:
             break
         hit = c
     base = {"map": trial["map"], "instance": trial["instance"], "agent": trial["agent"],
@@ -106,7 +106,7 @@ def _time_to_optimal(trial: dict[str, Any], checkpoints: list[dict[str, Any]]) -
         last = checkpoints[-1]
         return {**base, "finished": False, "seconds": None, "nodes": last["nodes"],
                 "iterations": last["iterations"],
-                "note": "no optimal first move within the budgets"}
+                "note": "no optimal solution within the budgets"}
     return {**base, "finished": True, "seconds": hit["seconds"], "nodes": hit["nodes"],
             "iterations": hit["iterations"], "note": "proven" if hit["proven"] else ""}
 
@@ -162,7 +162,7 @@ def _section(ctx, keys, horizons, rows, seeds, budget, largest) -> str:
         mm, mc = median_seconds(rows, "minimax", T), median_seconds(rows, "mcts-paper", T)
         if mm and mc:
             ratio = (f" At T = {T} our exact minimax takes {mm:.3g} s and the paper's MCTS "
-                     f"variant {mc:.3g} s to an optimal first move (ratio {mc / mm:.2g}).")
+                     f"variant {mc:.3g} s to an optimal solution (ratio {mc / mm:.2g}).")
             break
     return "\n".join([
         f"## {TITLE}",
@@ -174,8 +174,9 @@ def _section(ctx, keys, horizons, rows, seeds, budget, largest) -> str:
         f"{len(keys) - 1} seeded random pair(s) (node ids in `time.csv`); medians over pairs and "
         f"MCTS seeds ({seeds} per pair). Each run has a {budget:g} s budget ('-': fewer than half "
         f"finished). An MCTS run is timed to the first budget (16, 32, ..., {largest:,} "
-        "iterations) from which on the recommended first move stays optimal (a run cut by the "
-        "clock counts only budgets it reached). Seconds exclude building the game "
+        "iterations) from which on the value of its solution (principal variation played out) "
+        "equals the exact optimum, the paper's criterion (a run cut by the clock counts only "
+        "budgets it reached). Seconds exclude building the game "
         "(visibility), which all methods share. Table: `time.csv`.",
         "",
         markdown_table(header, body),

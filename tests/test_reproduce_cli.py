@@ -1,0 +1,82 @@
+"""``roadmap-stealth reproduce``: the smoke-sized run of every experiment, and bad input."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from PIL import Image
+
+from roadmap_stealth.cli import main
+from roadmap_stealth.experiments import EXPERIMENTS
+from roadmap_stealth.experiments.report import read_csv
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    code = main(["reproduce", "all", "--size", "smoke", "-o", str(out), "--no-progress"])
+    return code, out
+
+
+def test_all_experiments_write_figures_tables_and_the_report(smoke_run, capsys):
+    code, out = smoke_run
+    assert code == 0
+    pngs = sorted(out.glob("*.png"))
+    csvs = sorted(out.glob("*.csv"))
+    assert len(pngs) >= 7 and len(csvs) >= 7
+    for png in pngs:
+        with Image.open(png) as image:
+            assert image.format == "PNG" and image.width > 300 and image.height > 200
+    for path in csvs:
+        assert read_csv(path), f"{path.name} has no rows"
+    report = (out / "REPORT.md").read_text()
+    assert report.count("\n## ") == len(EXPERIMENTS)
+    for link in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report):
+        assert (out / link).is_file(), link
+    assert "roadmap-stealth reproduce all --size smoke" in report
+    assert not list(out.glob(".*.tmp")) and not list(out.glob(".*.png"))
+
+
+def test_table1_counts_match_enumeration_and_solvers_agree(smoke_run):
+    _, out = smoke_run
+    rows = read_csv(out / "table1_nodes.csv")
+    for T in {r["T"] for r in rows}:
+        count = [r for r in rows if r["T"] == T and r["variant"] == "count"]
+        enumerated = [r for r in rows if r["T"] == T and r["variant"] == "bruteforce"]
+        assert len(count) == 1
+        for r in enumerated:
+            assert r["nodes"] == count[0]["nodes"]
+        values = {round(float(r["value"]), 9) for r in rows
+                  if r["T"] == T and r["value"] and r["optimal"] == "True"}
+        assert len(values) == 1
+        pruned = [int(r["nodes"]) for r in rows if r["T"] == T and r["variant"] == "all-rules"]
+        assert max(pruned) < int(count[0]["nodes"])
+
+
+def test_report_keeps_sections_of_earlier_runs(tmp_path):
+    assert main(["reproduce", "mcts-horizon", "--size", "smoke", "-o", str(tmp_path),
+                 "--no-progress", "--workers", "1"]) == 0
+    assert main(["reproduce", "table1", "--size", "smoke", "-o", str(tmp_path),
+                 "--no-progress", "--workers", "1"]) == 0
+    report = (tmp_path / "REPORT.md").read_text()
+    assert report.index("## Table I") < report.index("## Figure 8")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["reproduce", "table2"], "invalid choice"),
+    (["reproduce", "all", "--workers", "0"], "at least 1"),
+    (["reproduce", "all", "--executor", "spark"], "invalid choice"),
+])
+def test_bad_arguments_exit_2(argv, message, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_ray_address_without_ray_executor_is_an_error(tmp_path, capsys):
+    code = main(["reproduce", "table1", "--size", "smoke", "-o", str(tmp_path),
+                 "--ray-address", "127.0.0.1:6379"])
+    assert code == 2
+    assert "--ray-address only applies to --executor ray" in capsys.readouterr().err
