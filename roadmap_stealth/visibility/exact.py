@@ -92,7 +92,7 @@ def star(index: PlanIndex, p: tuple[float, float]) -> Star:
     # vertices on one ray from p have (nearly) equal float angles: only such neighbours need
     # the exact tests that repair their order and group them (same direction, collinear)
     near = np.empty(len(ids), dtype=bool)
-    near[:-1] = np.diff(ang) <= 1e-9
+    near[:-1] = ang[1:] - ang[:-1] <= 1e-9
     near[-1] = ang[0] + _TWO_PI - ang[-1] <= 1e-9
     same = np.zeros(len(ids), dtype=bool)
     if near.any():
@@ -124,7 +124,9 @@ def star(index: PlanIndex, p: tuple[float, float]) -> Star:
     if n_groups == 1:
         gap[:] = _TWO_PI
     mid = g_ang + gap / 2
-    ray = np.column_stack([np.cos(mid), np.sin(mid)])
+    ray = np.empty((n_groups, 2))
+    ray[:, 0] = np.cos(mid)
+    ray[:, 1] = np.sin(mid)
 
     # candidate edges: p strictly on their free side (others are never hit first)
     side = orient_sign(a[:, 0], a[:, 1], b[:, 0], b[:, 1], px, py, fast)
@@ -288,7 +290,7 @@ def _exact_order(ids: np.ndarray, ang: np.ndarray, verts: np.ndarray, px, py, fa
     Runs of (nearly) equal float angles are checked with exact orientation signs and re-sorted
     exactly when they are out of order, so consecutive groups are consecutive exactly.
     """
-    near = np.diff(ang) <= 1e-13
+    near = ang[1:] - ang[:-1] <= 1e-13
     if not near.any():
         return ids
     i = np.nonzero(near)[0]
@@ -355,9 +357,10 @@ def _first_hits(
     ey = b[pair_edge, 1] - ea[:, 1]
     dx = ray[pair_ray, 0]
     dy = ray[pair_ray, 1]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = ((ea[:, 0] - px) * ey - (ea[:, 1] - py) * ex) / (dx * ey - dy * ex)
-    t = np.where(t > 0, t, np.inf)
+    den = dx * ey - dy * ex
+    den[den == 0] = np.inf  # parallel: no hit (a ray inside the edge's span never is)
+    t = ((ea[:, 0] - px) * ey - (ea[:, 1] - py) * ex) / den
+    t[~(t > 0)] = np.inf
     best = np.full(n_rays, np.inf)
     np.minimum.at(best, pair_ray, t)
     nearest = (t == best[pair_ray]) & (t < np.inf)
@@ -424,11 +427,15 @@ def _on_edge(a, b, nxt, group, edge, k, direction, px, py) -> np.ndarray:
     wy = ea[:, 1] - py
     dx, dy = direction[:, 0], direction[:, 1]
     den = dx * ey - dy * ex
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        # the point as a position along the edge, so it stays on the wall (exactly so for
-        # axis-parallel walls) even when the ray nearly grazes it
-        s = np.clip((wx * dy - wy * dx) / den, 0.0, 1.0)
-        pt = np.column_stack([ea[:, 0] + s * ex, ea[:, 1] + s * ey])
-    pt = np.where((ga == k)[:, None], ea, pt)
-    pt = np.where((gb == k)[:, None], eb, pt)
+    den[den == 0] = np.inf  # only for blocked rays, whose points are replaced by p
+    # the point as a position along the edge, so it stays on the wall (exactly so for
+    # axis-parallel walls) even when the ray nearly grazes it
+    s = np.clip((wx * dy - wy * dx) / den, 0.0, 1.0)
+    pt = np.empty((len(edge), 2))
+    pt[:, 0] = ea[:, 0] + s * ex
+    pt[:, 1] = ea[:, 1] + s * ey
+    at_a = ga == k
+    pt[at_a] = ea[at_a]
+    at_b = gb == k
+    pt[at_b] = eb[at_b]
     return pt
