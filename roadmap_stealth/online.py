@@ -165,8 +165,10 @@ def simulate(
         plan, graph, agent, guard, horizon, penalty, allow_stay=allow_stay,
         agent_range=agent_range, guard_range=guard_range, snap_tolerance=snap_tolerance,
     )
-    graph = first.graph
-    n, moves, det = first.n, first.moves, first.detect
+    # Work in the game's own node indices (labels 0..n-1 in its order); report graph labels.
+    labels = list(first.node_ids)
+    graph = nx.relabel_nodes(first.graph, {v: i for i, v in enumerate(labels)})
+    moves, det = first.moves, first.detect
     positions = list(first.positions)
     detect_matrix = first.detect_matrix
     polygons: dict[int, Any] = {}
@@ -198,22 +200,30 @@ def simulate(
     walls = plan.free.boundary
     for t in range(steps):
         # --- plan: horizon-H game from the true state, what was seen counts as seen
-        known = set(first_ball(moves, a, horizon)) | set(visited)
+        # Only nodes within H moves of either player (and the visited ones, for what they saw)
+        # matter to the horizon-H game: plan on that induced subgraph (same game, far smaller).
+        agent_ball = first_ball(moves, a, horizon)
+        local = sorted(set(agent_ball) | set(first_ball(moves, g, horizon)) | set(visited))
+        where = {v: i for i, v in enumerate(local)}  # mission node -> planning-game node
+        sub = _local_graph(graph, local, where)
+        known = set(agent_ball) | set(visited)
         arrangement = build_arrangement(
-            [polygon(v) if v in known else None for v in range(n)], walls=walls)
-        game = StealthGame(graph, detect_matrix, a, g, horizon, penalty, visibility=arrangement,
-                           allow_stay=allow_stay, visited=visited)
+            [polygon(v) if v in known else None for v in local], walls=walls)
+        sub_detect = detect_matrix[np.ix_(local, local)]
+        sub_visited = [where[v] for v in visited]
+        game = StealthGame(sub, sub_detect, where[a], where[g], horizon, penalty,
+                           visibility=arrangement, allow_stay=allow_stay, visited=sub_visited)
         step_options = dict(options)
         if planner == "mcts" and "seed" not in options:
             step_options["seed"] = int(rng.integers(2**31))
         t0 = time.perf_counter()
         result = solve(game, planner, **step_options)
         planning = time.perf_counter() - t0
-        a_next = result.agent_path[1]
+        a_next = local[result.agent_path[1]]
         # --- the guard's move
         if guard_policy == "minimax":
-            g_next = _minimax_reply(StealthGame, graph, detect_matrix, arrangement, game,
-                                    a, a_next, g, visited, allow_stay, solve)
+            g_next = local[_minimax_reply(StealthGame, sub, sub_detect, arrangement, game,
+                                          where[a_next], sub_visited, allow_stay, solve)]
         elif guard_policy == "random":
             g_next = moves[g][int(rng.integers(len(moves[g])))]
         elif guard_policy == "patrol":
@@ -238,14 +248,25 @@ def simulate(
         guard_regions.append(guard_polygon(g))
         if progress is not None:
             progress(step)
+    for step in log:
+        step.agent, step.guard = labels[step.agent], labels[step.guard]
     return MissionResult(
-        agent_path=agent_path, guard_path=guard_path,
+        agent_path=[labels[v] for v in agent_path], guard_path=[labels[v] for v in guard_path],
         agent_positions=[positions[v] for v in agent_path],
         guard_positions=[positions[v] for v in guard_path],
         steps=log, initial_area=initial_area, penalty=float(penalty), horizon=int(horizon),
-        planner=planner, guard_policy=guard_policy, patrol_route=list(route),
+        planner=planner, guard_policy=guard_policy, patrol_route=[labels[v] for v in route],
         seen_regions=seen_regions, guard_regions=guard_regions,
     )
+
+
+def _local_graph(graph: nx.Graph, local: list[int], where: dict[int, int]) -> nx.Graph:
+    """The subgraph induced by ``local``, relabelled 0..m-1 *in that order* (so a game built on
+    it keeps those labels as its node indices)."""
+    sub = nx.Graph()
+    sub.add_nodes_from((i, graph.nodes[v]) for i, v in enumerate(local))
+    sub.add_edges_from((where[u], where[v]) for u, v in graph.subgraph(local).edges)
+    return sub
 
 
 def first_ball(moves: Sequence[Sequence[int]], start: int, k: int) -> list[int]:
@@ -262,13 +283,15 @@ def first_ball(moves: Sequence[Sequence[int]], start: int, k: int) -> list[int]:
     return list(dist)
 
 
-def _minimax_reply(game_cls, graph, detect_matrix, arrangement, game, a, a_next, g, visited,
+def _minimax_reply(game_cls, graph, detect_matrix, arrangement, game, a_next, visited,
                    allow_stay, solve) -> int:
     """The guard's optimal reply to the agent's move: min over guard moves h of
-    ``-P * detected(h, a_next) + value of the sub-game from (a_next, h)`` (first on ties)."""
+    ``-P * detected(h, a_next) + value of the sub-game from (a_next, h)`` (first on ties).
+    Nodes are the planning game's (labels 0..n-1, so its own indices)."""
     T, P = game.horizon, game.penalty
+    a = game.agent_start
     best, best_value = None, math.inf
-    for h in game.moves[g]:
+    for h in game.moves[game.guard_start]:
         if T > 1:
             sub = game_cls(graph, detect_matrix, a_next, h, T - 1, P, visibility=arrangement,
                            allow_stay=allow_stay, visited=[*visited, a])
