@@ -107,21 +107,31 @@ def part_time(plan, graph, args) -> None:
     print()
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def add_instance_arguments(parser: argparse.ArgumentParser) -> None:
+    """The benchmark instance's options (shared with memo_minimax_reference.py)."""
     parser.add_argument("--map", default=str(bundled_map("paper_25x15.txt")))
     parser.add_argument("--agent", type=float, nargs=2, default=(10.5, 6.5))
     parser.add_argument("--guard", type=float, nargs=2, default=(14.5, 6.5))
     parser.add_argument("-T", "--horizon", type=int, default=10)
     parser.add_argument("-P", "--penalty", type=float, default=3.0)
+
+
+def load_instance(args: argparse.Namespace):
+    """(plan, grid roadmap) of the benchmark map; normalises the start tuples in ``args``."""
+    args.agent, args.guard = tuple(args.agent), tuple(args.guard)
+    plan = load_plan(args.map)
+    return plan, build_roadmap(plan, "grid")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_instance_arguments(parser)
     parser.add_argument("--orders", type=int, default=30)
     parser.add_argument("--alphabeta-max-t", type=int, default=6)
     parser.add_argument("--limit", type=float, default=60.0, help="seconds per T in 'time'")
     parser.add_argument("--part", choices=["t10", "table", "time", "all"], default="all")
     args = parser.parse_args(argv)
-    args.agent, args.guard = tuple(args.agent), tuple(args.guard)
-    plan = load_plan(args.map)
-    graph = build_roadmap(plan, "grid")
+    plan, graph = load_instance(args)
     if args.part in ("t10", "all"):
         part_t10(plan, graph, args)
     if args.part in ("table", "all"):

@@ -14,9 +14,9 @@ import resource
 import sys
 import time
 
+from bench_solvers import add_instance_arguments, load_instance  # same folder
+
 from roadmap_stealth.game import StealthGame
-from roadmap_stealth.loaders import bundled_map, load_plan
-from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.search import solve
 
 
@@ -49,16 +49,11 @@ def memo_value(game) -> tuple[float, int]:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--map", default=str(bundled_map("paper_25x15.txt")))
-    parser.add_argument("--agent", type=float, nargs=2, default=(10.5, 6.5))
-    parser.add_argument("--guard", type=float, nargs=2, default=(14.5, 6.5))
-    parser.add_argument("-T", "--horizon", type=int, default=10)
-    parser.add_argument("-P", "--penalty", type=float, default=3.0)
+    add_instance_arguments(parser)
     args = parser.parse_args(argv)
-    plan = load_plan(args.map)
-    game = StealthGame.from_plan(plan, build_roadmap(plan, "grid"), agent=tuple(args.agent),
-                                 guard=tuple(args.guard), horizon=args.horizon,
-                                 penalty=args.penalty)
+    plan, graph = load_instance(args)
+    game = StealthGame.from_plan(plan, graph, agent=args.agent, guard=args.guard,
+                                 horizon=args.horizon, penalty=args.penalty)
     t0 = time.perf_counter()
     value, states = memo_value(game)
     t1 = time.perf_counter()

@@ -38,7 +38,7 @@ def _check_answer(game, result, reference):
     assert len(result.agent_path) == game.horizon + 1 == len(result.guard_path)
 
 
-@settings(max_examples=120, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(instances)
 def test_all_solvers_match_bruteforce_and_counts_fall(inst):
     seed, horizon, stay = inst
@@ -52,7 +52,7 @@ def test_all_solvers_match_bruteforce_and_counts_fall(inst):
     assert ref.nodes >= ab.nodes >= mm.nodes
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(instances, st.sets(st.sampled_from(RULES)), st.sampled_from(["given", "random"]))
 def test_any_rule_combination_matches_bruteforce(inst, rules, order):
     seed, horizon, stay = inst
@@ -247,3 +247,20 @@ def test_user_reward_without_transfer_bound_still_solves():
     det = np.eye(5, dtype=bool) | np.roll(np.eye(5, dtype=bool), 1, axis=1)
     game = StealthGame(graph, det, 0, 2, 3, 2.0, reward=Visits())
     assert _close(solve(game).value, solve(game, "bruteforce").value)
+
+
+@settings(max_examples=40, deadline=None)
+@given(instances, st.sets(st.sampled_from(RULES)))
+def test_goal_reward_games_match_bruteforce(inst, rules):
+    import numpy as np
+
+    from roadmap_stealth.game import GoalReward, StealthGame
+
+    seed, horizon, stay = inst
+    base = _instance(seed, horizon, stay)
+    rng = np.random.default_rng(seed)
+    reward = GoalReward(rng.uniform(0, 10, base.n).tolist(), weight=float(rng.uniform(1, 60)))
+    game = StealthGame(base.graph, base.detect_matrix, base.agent_start, base.guard_start,
+                       horizon, base.penalty, reward=reward, allow_stay=stay)
+    ref = solve(game, "bruteforce")
+    _check_answer(game, solve(game, prune=sorted(rules)), ref)

@@ -69,6 +69,14 @@ def register(subparsers) -> None:
                         help="guard sensing range (default unlimited)")
     parser.add_argument("--snap-tolerance", type=positive_float, default=None, metavar="D",
                         help="farthest a start may be from its node (default: longest edge)")
+    parser.add_argument("--reward", choices=["exploration", "goal"], default="exploration",
+                        help="exploration: area seen (default); goal: reward for nearing --goal")
+    parser.add_argument("--goal", type=parse_point, default=None, metavar="X,Y",
+                        help="goal point for --reward goal (snapped to a node)")
+    parser.add_argument("--goal-weight", type=positive_float, default=100.0, metavar="W",
+                        help="goal reward on reaching the goal (default 100)")
+    parser.add_argument("--no-policy", action="store_true",
+                        help="skip the step-2 policy (the extra searches it needs)")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     parser.add_argument("-o", "--output", metavar="FILE.png", default=None,
                         help="write a picture of the plan, both paths and the seen region")
@@ -98,13 +106,15 @@ def run(args: argparse.Namespace) -> int:
         plan, graph, agent=args.agent, guard=args.guard, horizon=args.horizon,
         penalty=args.penalty, allow_stay=not args.no_stay, agent_range=args.agent_range,
         guard_range=args.guard_range, snap_tolerance=args.snap_tolerance,
+        reward=args.reward, goal=args.goal, goal_weight=args.goal_weight,
     )
     for name, snap in game.snaps.items():
         x, y = game.positions[snap.node]
         print(f"{name} start ({snap.point[0]:g}, {snap.point[1]:g}) snapped to node {snap.node} "
               f"at ({x:g}, {y:g}), {snap.distance:.3g} away", file=sys.stderr)
     result = solve(game, args.method, prune=_rules(args.prune), order=args.order, seed=args.seed,
-                   max_nodes=args.max_nodes, max_seconds=args.max_seconds)
+                   max_nodes=args.max_nodes, max_seconds=args.max_seconds,
+                   **({"policy": False} if args.no_policy else {}))
     if args.output:
         from ..plotting.solutions import plot_solution
 
@@ -126,8 +136,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         status = "optimal" if result.optimal else "NOT proven optimal (budget or interrupt)"
         print(f"value {result.value:.6f} ({status})")
-        print(f"area seen {result.area:.6f}, detections {result.detections}, "
-              f"penalty {game.penalty:g}")
+        print(f"reward {result.reward:.6f}, area seen {result.area:.6f}, "
+              f"detections {result.detections}, penalty {game.penalty:g}")
         print("agent path: " + " ".join(f"({x:g},{y:g})" for x, y in result.agent_positions))
         print("guard path: " + " ".join(f"({x:g},{y:g})" for x, y in result.guard_positions))
         print(f"method {result.method}, rules {','.join(result.prune) or 'none'}, "

@@ -49,6 +49,8 @@ class Solver:
         self.nodes = 0
         self.best: tuple[float, tuple[int, ...]] | None = None
         self.stats: dict[str, Any] = {}
+        #: set when Ctrl-C arrived after the value was proven (only extras are incomplete)
+        self.late_interrupt = False
 
     @classmethod
     def check_rules(cls, prune: Sequence[str] | str | None) -> tuple[str, ...]:
@@ -78,6 +80,7 @@ class Solver:
         t0 = time.perf_counter()
         self.nodes = 0
         self.best = None
+        self.late_interrupt = False
         interrupted = False
         optimal = True
         policy: dict[int, int] = {}
@@ -89,6 +92,7 @@ class Solver:
             if self.best is None:
                 self.offer(*fallback_strategy(self.game))
             value, pv = self.best
+        interrupted = interrupted or self.late_interrupt
         seconds = time.perf_counter() - t0
         return build_result(self.game, value, pv, self.nodes, seconds, optimal, self.name,
                             self.prune, policy, interrupted, dict(self.stats))

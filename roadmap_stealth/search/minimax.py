@@ -256,15 +256,22 @@ class MinimaxSolver(Solver):
         main_nodes = count
         policy: dict[int, int] = {}
         if self.want_policy and T >= 2:
+            # the value is proven now: a budget or Ctrl-C here only shortens the policy
             a1 = pv[0]
             tok1 = advance(tok0, a1)
             v1 = value_of(tok1)
-            for g1 in moves[g0]:
-                if g1 == pv[1]:
-                    policy[g1] = pv[2]
-                    continue
-                _, sub = max_node(1, a1, g1, tok1, v1, -INF, INF)
-                policy[g1] = sub[0]
+            try:
+                for g1 in moves[g0]:
+                    if g1 == pv[1]:
+                        policy[g1] = pv[2]
+                        continue
+                    _, sub = max_node(1, a1, g1, tok1, v1, -INF, INF)
+                    policy[g1] = sub[0]
+            except BudgetExhausted:
+                stats["policy_incomplete"] = True
+            except KeyboardInterrupt:
+                stats["policy_incomplete"] = True
+                self.late_interrupt = True
             stats["policy_nodes"] = count - main_nodes
         stats["table_entries"] = len(table)
         self.stats = stats
