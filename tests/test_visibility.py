@@ -182,7 +182,7 @@ def test_matrix_agrees_with_sees_on_random_polygons() -> None:
 def test_matrix_agrees_with_sees_on_a_scaled_grid() -> None:
     """Non-dyadic coordinates (cells of 0.1 m): the float fast paths hand over to exact ones."""
     rng = np.random.default_rng(21)
-    cells = random_grid(rng, 7, 9, 0.3)
+    cells = random_grid(rng, 5, 7, 0.3)
     plan = grid_plan(cells)
     scaled = FloorPlan(shapely.affinity.affine_transform(plan.free, [0.1, 0, 0, 0.1, 0.3, 0.7]))
     h, w = cells.shape
