@@ -65,7 +65,6 @@ def test_report_keeps_sections_of_earlier_runs(tmp_path):
 
 @pytest.mark.parametrize("argv, message", [
     (["reproduce", "table2"], "invalid choice"),
-    (["reproduce", "all", "--workers", "0"], "at least 1"),
     (["reproduce", "all", "--executor", "spark"], "invalid choice"),
 ])
 def test_bad_arguments_exit_2(argv, message, capsys):
@@ -75,8 +74,13 @@ def test_bad_arguments_exit_2(argv, message, capsys):
     assert message in capsys.readouterr().err
 
 
-def test_ray_address_without_ray_executor_is_an_error(tmp_path, capsys):
-    code = main(["reproduce", "table1", "--size", "smoke", "-o", str(tmp_path),
-                 "--ray-address", "127.0.0.1:6379"])
+@pytest.mark.parametrize("extra, message", [
+    (["--ray-address", "127.0.0.1:6379"], "--ray-address only applies to --executor ray"),
+    (["--workers", "0"], "--workers must be at least 1, got 0"),
+])
+def test_bad_executor_options_are_one_line_errors(tmp_path, capsys, extra, message):
+    code = main(["reproduce", "table1", "--size", "smoke", "-o", str(tmp_path), *extra])
     assert code == 2
-    assert "--ray-address only applies to --executor ray" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "REPORT.md").exists()

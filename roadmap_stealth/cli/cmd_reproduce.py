@@ -28,7 +28,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="output directory (default: ./reproduction)")
     parser.add_argument("--executor", choices=("local", "ray"), default="local",
                         help="local process pool (default) or a Ray cluster")
-    parser.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+    parser.add_argument("--workers", type=int, default=None, metavar="N",
                         help="worker processes (local) or CPUs of a new local Ray instance "
                         "(default: all CPUs)")
     parser.add_argument("--ray-address", default=None, metavar="ADDR",
@@ -36,16 +36,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--seed", type=int, default=0, help="base seed of every trial (default 0)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     parser.set_defaults(func=run, size=None)
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected at least 1, got {value}")
-    return value
 
 
 def canonical_command(args: argparse.Namespace) -> str:

@@ -54,6 +54,18 @@ def mcts_checkpoints(game: Any, checkpoints: Sequence[int], *, preset: str = "de
     return out
 
 
+#: MCTS presets the experiments compare: preset -> legend text.
+MCTS_LABELS = {
+    "uct": "without pruning (UCT, random rollouts)",
+    "paper": "with pruning (paper: Theorems 1-2)",
+    "default": "ours (bounds backed up, exact tail, greedy rollouts)",
+}
+
+#: Success criteria: name -> (row key set by :func:`judge`, legend text).
+CRITERIA = {"move": ("optimal_move", "optimal first move"),
+            "solution": ("solution_optimal", "solution value optimal (paper)")}
+
+
 def instance_key(trial: dict[str, Any]) -> tuple:
     """What identifies a game instance inside a trial dict."""
     return (trial["map"], trial["agent"], trial["guard"], trial["T"], trial["P"])

@@ -13,18 +13,15 @@ from typing import Any
 
 from . import Context, Section
 from . import scenarios as S
-from .anytime import exact_trial, judge, mcts_trial
-from .report import markdown_table, new_figure, save_figure, write_csv
+from .anytime import CRITERIA, MCTS_LABELS, exact_trial, judge, mcts_trial
+from .report import finish_axes, markdown_table, new_figure, save_figure, write_csv
 
 TITLE = "Figure 8: iterations MCTS needs for 80% success vs horizon (10 x 10 grid)"
 
 PENALTY = 10.0
 TARGET = 0.8
 
-VARIANTS = {
-    "paper": ("paper", "MCTS with pruning (paper: Theorems 1-2)"),
-    "default": ("default", "ours (bounds backed up, exact tail, greedy rollouts)"),
-}
+VARIANTS = {name: (name, MCTS_LABELS[name]) for name in ("paper", "default")}
 
 COLUMNS = ["T", "instance", "agent", "guard", "variant", "seed", "budget", "iterations",
            "first_move", "optimal_move", "gap", "pv_value", "solution_optimal", "proven", "nodes",
@@ -64,9 +61,6 @@ def run(ctx: Context) -> Section:
     return Section("mcts-horizon", text, [csv_path, sum_path, fig_path])
 
 
-#: success criterion -> (row key, label)
-CRITERIA = {"move": ("optimal_move", "optimal first move"),
-            "solution": ("solution_optimal", "solution value optimal (paper)")}
 
 
 def required_iterations(rows: list[dict[str, Any]], horizons: list[int],
@@ -107,11 +101,9 @@ def _figure(ctx: Context, summary, horizons, largest):
                     mfc="none", label=f"{label}, {what}: not reached by {largest:,}")
     ax.set_yscale("log", base=2)
     ax.set_xticks(horizons)
-    ax.set_xlabel("planning horizon T (steps)")
-    ax.set_ylabel(f"MCTS iterations for >= {TARGET:.0%} success (log scale)")
-    ax.set_title(f"Iterations needed vs horizon (10 x 10 grid, P = {PENALTY:g})")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=6, loc="upper left")
+    finish_axes(ax, "planning horizon T (steps)",
+                f"MCTS iterations for >= {TARGET:.0%} success (log scale)",
+                f"Iterations needed vs horizon (10 x 10 grid, P = {PENALTY:g})", legend_size=6)
     return save_figure(fig, ctx.outdir / "mcts_horizon.png")
 
 

@@ -14,7 +14,7 @@ from typing import Any
 
 from . import Context, Section
 from . import scenarios as S
-from .anytime import exact_trial, judge, mcts_trial, wilson
+from .anytime import CRITERIA, MCTS_LABELS, exact_trial, judge, mcts_trial, wilson
 from .report import markdown_table, new_figure, save_figure, write_csv
 
 TITLE = "Figure 7: MCTS success rate vs iterations (T = 3, 10 x 10 grid)"
@@ -22,12 +22,8 @@ TITLE = "Figure 7: MCTS success rate vs iterations (T = 3, 10 x 10 grid)"
 HORIZON = 3
 PENALTY = 10.0
 
-#: variant label -> (MCTS preset, legend text)
-VARIANTS = {
-    "uct": ("uct", "without pruning (UCT, random rollouts)"),
-    "paper": ("paper", "with pruning (paper: Theorems 1-2)"),
-    "default": ("default", "ours (bounds backed up, exact tail, greedy rollouts)"),
-}
+#: variant -> (MCTS preset, legend text)
+VARIANTS = {name: (name, MCTS_LABELS[name]) for name in ("uct", "paper", "default")}
 
 COLUMNS = ["instance", "agent", "guard", "variant", "seed", "budget", "iterations", "first_move",
            "optimal_move", "gap", "pv_value", "solution_optimal", "proven", "nodes", "seconds"]
@@ -70,9 +66,6 @@ def _second_gap(ref: dict[str, Any]) -> float:
     return min(worse) if worse else float("inf")
 
 
-#: success criterion -> (row key, label)
-CRITERIA = {"move": ("optimal_move", "optimal first move"),
-            "solution": ("solution_optimal", "solution value optimal (paper)")}
 
 
 def success_table(rows: list[dict[str, Any]], budgets: list[int],

@@ -142,3 +142,13 @@ def _cpu_count() -> int:
     import os
 
     return os.cpu_count() or 1
+
+
+def finish_axes(ax: Any, xlabel: str, ylabel: str, title: str, *, legend_size: float = 7,
+                legend_loc: str = "upper left", **legend: Any) -> None:
+    """Labels with units, a light grid on both scales' ticks, and the legend."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=legend_size, loc=legend_loc, **legend)

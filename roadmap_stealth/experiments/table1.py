@@ -13,7 +13,7 @@ from typing import Any
 
 from . import Context, Section
 from . import scenarios as S
-from .report import markdown_table, new_figure, paper_number, save_figure, write_csv
+from .report import finish_axes, markdown_table, new_figure, paper_number, save_figure, write_csv
 
 TITLE = "Table I: nodes generated, brute force vs pruning"
 
@@ -103,7 +103,7 @@ def run(ctx: Context) -> Section:
     enumerated = {T: by[T, "bruteforce"][0] for T in horizons if by[T, "bruteforce"]}
     stats = {(T, v): spread(by[T, v]) for T in horizons for v in VARIANTS}
     values_agree = _values_agree(rows)
-    fig_path = _figure(out, horizons, counts, stats)
+    fig_path = _figure(out, rows[0]["map"], horizons, counts, stats)
     text = _section(ctx, rows, horizons, counts, enumerated, stats, values_agree)
     return Section("table1", text, [csv_path, fig_path])
 
@@ -117,7 +117,7 @@ def _values_agree(rows: list[dict[str, Any]]) -> bool:
     return True
 
 
-def _figure(out, horizons, counts, stats):
+def _figure(out, grid, horizons, counts, stats):
     fig, axes = new_figure(width=6.4, height=4.6)
     ax = axes[0][0]
     ax.plot(horizons, [counts[T] for T in horizons], "k-o", label="brute force (ours, exact count)")
@@ -146,11 +146,8 @@ def _figure(out, horizons, counts, stats):
         ax.plot(sorted(med), [med[T] for T in sorted(med)], linestyle=":", marker="s",
                 mfc="none", color=colour, label=label)
     ax.set_yscale("log")
-    ax.set_xlabel("planning horizon T (steps)")
-    ax.set_ylabel("tree nodes generated (log scale)")
-    ax.set_title("Nodes generated vs horizon (25 x 15 grid)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left")
+    finish_axes(ax, "planning horizon T (steps)", "tree nodes generated (log scale)",
+                f"Nodes generated vs horizon ({grid})")
     return save_figure(fig, out / "table1_nodes.png")
 
 

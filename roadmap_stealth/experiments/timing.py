@@ -17,7 +17,7 @@ from typing import Any
 from . import Context, Section
 from . import scenarios as S
 from .anytime import exact_trial, judge, mcts_trial
-from .report import markdown_table, new_figure, save_figure, write_csv
+from .report import finish_axes, markdown_table, new_figure, save_figure, write_csv
 
 TITLE = "Figure 5: computation time vs horizon"
 
@@ -140,11 +140,8 @@ def _figure(ctx: Context, rows, horizons, budget):
                label=f"time budget {budget:g} s (x: did not finish)")
     ax.set_yscale("log")
     ax.set_xticks(horizons)
-    ax.set_xlabel("planning horizon T (steps)")
-    ax.set_ylabel("seconds to the optimal solution (log scale)")
-    ax.set_title(f"Computation time vs horizon ({rows[0]['map']}, P = {PENALTY:g})")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left")
+    finish_axes(ax, "planning horizon T (steps)", "seconds to the optimal solution (log scale)",
+                f"Computation time vs horizon ({rows[0]['map']}, P = {PENALTY:g})")
     return save_figure(fig, ctx.outdir / "time.png")
 
 
