@@ -219,6 +219,8 @@ def simulate(
         t0 = time.perf_counter()
         result = solve(game, planner, **step_options)
         planning = time.perf_counter() - t0
+        if result.interrupted:  # the solver caught Ctrl-C: the mission stops too
+            raise KeyboardInterrupt
         a_next = local[result.agent_path[1]]
         # --- the guard's move
         if guard_policy == "minimax":
