@@ -10,6 +10,7 @@ agent at (10.5, 6.5) on the central corridor (a cell with 4 free neighbours), gu
 * ``t10``: build the game and solve T = 10 exactly; seconds (build, solve) and peak memory;
 * ``table``: nodes generated for T = 3..7 (brute force by counting; alpha-beta and minimax over
   30 seeded random child orders: max / median / min), next to the paper's Table I;
+* ``ablation``: nodes and seconds with every rule, and with each rule left out (T = 8);
 * ``time``: minimax seconds vs T until one T takes longer than a minute.
 Output: Markdown tables on stdout (paste into docs/solvers.md).
 """
@@ -25,7 +26,7 @@ import time
 from roadmap_stealth.game import StealthGame
 from roadmap_stealth.loaders import bundled_map, load_plan
 from roadmap_stealth.roadmaps import build_roadmap
-from roadmap_stealth.search import bruteforce_nodes, solve
+from roadmap_stealth.search import RULES, bruteforce_nodes, solve
 
 PAPER_TABLE = {  # the paper's Table I: brute force; alpha-beta max/median/min; all pruning
     3: ("625", "403 / 206 / 104", "388 / 105 / 78"),
@@ -83,10 +84,27 @@ def part_table(plan, graph, args) -> None:
         else:
             ab_text = "not run"
         mm = [solve(game, order="random", seed=s, policy=False).nodes for s in range(args.orders)]
+        game.reward.clear_caches()
         given = solve(game, policy=False).nodes
         paper = PAPER_TABLE[T]
         print(f"| {T} | {brute:.3g} | {ab_text} | {spread(mm)} | {given} | {paper[0]} "
               f"| {paper[1]} | {paper[2]} |", flush=True)
+    print()
+
+
+def part_ablation(plan, graph, args) -> None:
+    T = args.ablation_t
+    game = build(plan, graph, args, T)
+    print(f"## Ablation at T = {T} (given order, no policy): every rule, and each rule left out\n")
+    print("| rules | nodes | seconds | value |\n|---|---|---|---|")
+    variants = [("all", None)] + [(f"all but {r}", [x for x in RULES if x != r]) for r in RULES]
+    variants.append(("alphabeta only", ["alphabeta"]))
+    for name, rules in variants:
+        game.reward.clear_caches()  # every variant starts cold
+        result = solve(game, prune=rules, policy=False, max_seconds=args.limit)
+        mark = "" if result.optimal else " (budget hit)"
+        print(f"| {name} | {result.nodes} | {result.seconds:.2f} | {result.value:.6f}{mark} |",
+              flush=True)
     print()
 
 
@@ -129,13 +147,17 @@ def main(argv=None) -> int:
     parser.add_argument("--orders", type=int, default=30)
     parser.add_argument("--alphabeta-max-t", type=int, default=6)
     parser.add_argument("--limit", type=float, default=60.0, help="seconds per T in 'time'")
-    parser.add_argument("--part", choices=["t10", "table", "time", "all"], default="all")
+    parser.add_argument("--ablation-t", type=int, default=8, help="horizon of the ablation")
+    parser.add_argument("--part", choices=["t10", "table", "ablation", "time", "all"],
+                        default="all")
     args = parser.parse_args(argv)
     plan, graph = load_instance(args)
     if args.part in ("t10", "all"):
         part_t10(plan, graph, args)
     if args.part in ("table", "all"):
         part_table(plan, graph, args)
+    if args.part in ("ablation", "all"):
+        part_ablation(plan, graph, args)
     if args.part in ("time", "all"):
         part_time(plan, graph, args)
     return 0

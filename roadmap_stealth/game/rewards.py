@@ -72,6 +72,12 @@ class ExplorationReward:
         self._bound: dict[tuple, float] = {}
         self._bits: dict[int, int] = {}
 
+    def clear_caches(self) -> None:
+        """Forget cached areas and bounds (for fair timing of repeated solves)."""
+        self._area.clear()
+        self._bound.clear()
+        self._bits.clear()
+
     def prepare(self, balls: Sequence[Sequence[Sequence[int]]]) -> None:
         bits = self.node_bits
         self._reach = [
