@@ -143,3 +143,13 @@ def test_default_c_scales_with_the_reward_range():
     tree = SearchTree(game, MCTSOptions(c_scale=0.5), 0)
     assert math.isclose(tree.c, 0.5 * (tree.root.hi - tree.root.lo))
     assert SearchTree(game, MCTSOptions(c=3.0), 0).c == 3.0
+
+
+@pytest.mark.parametrize("preset", ["default", "paper", "uct"])
+def test_result_is_strict_json(preset):
+    import json
+
+    game = _game(4, 3, True)
+    data = solve(game, "mcts", preset=preset, iterations=50, seed=0).to_json()
+    text = json.dumps(data, allow_nan=False)
+    assert json.loads(text)["method"] == "mcts"

@@ -21,6 +21,7 @@ again by another path is not created again.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from typing import Any
 
@@ -126,14 +127,14 @@ class MCTSSolver(Solver):
             "iterations": tree.iterations,
             "rollouts": tree.rollouts,
             "value_estimate": value,
-            "value_lower": root.lo,
-            "value_upper": root.hi,
+            "value_lower": _finite(root.lo),
+            "value_upper": _finite(root.hi),
             "c": tree.c,
             "first_move": self.game.node_ids[pv[0]],
             "move_proven": first is not None and _decided(tree, root, first[0]),
             "root_children": [
-                {"move": self.game.node_ids[k.a], "visits": k.n, "mean": k.mean(),
-                 "lower": k.lo, "upper": k.hi}
+                {"move": self.game.node_ids[k.a], "visits": k.n, "mean": _finite(k.mean()),
+                 "lower": _finite(k.lo), "upper": _finite(k.hi)}
                 for k in root.kids or ()
             ],
             "options": {
@@ -144,6 +145,11 @@ class MCTSSolver(Solver):
         }
         return build_result(self.game, value, pv, tree.nodes, seconds, optimal, self.name,
                             self.prune, policy, interrupted, stats)
+
+
+def _finite(x: float) -> float | None:
+    """JSON has no infinities: an unbounded side (rules off) is reported as None."""
+    return float(x) if math.isfinite(x) else None
 
 
 def _decided(tree: SearchTree, node: Node, kid: Node) -> bool:

@@ -159,12 +159,14 @@ class SearchTree:
         self._sibling = "sibling" in prune
         self._reach = "reach" in prune
         self._evasion = "evasion" in prune
+        self._bounded = self._backup or self._window or self._sibling
         self._table: dict[tuple, Node] | None = {} if options.transpositions else None
         self.nodes = 0
         self.iterations = 0
         self.rollouts = 0
         s0 = game.initial_state()
         self.eps = 0.0
+        self.root: Node | None = None  # the root's bounds are computed anyway (they scale c)
         self.root = self._new_node(0, AGENT, s0.agent, s0.guard, s0.token)
         self.nodes = 0
         self.eps = 1e-9 * max(1.0, abs(self.root.lo), abs(self.root.hi))
@@ -212,6 +214,8 @@ class SearchTree:
             hit = (self.can_hit[node.g] >> node.a) & 1
             node.lo = node.hi = value(node.token) - (P if hit else 0.0)
             return
+        if not self._bounded and self.root is not None:
+            return  # no rule reads bounds (textbook UCT): leave (-inf, inf), skip the cost
         state = State(node.t, node.turn, node.a, node.g, node.token, 0)
         node.lo, node.hi = self.game.bounds(state, tight=self._reach, evasion=self._evasion)
 
