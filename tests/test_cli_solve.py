@@ -91,10 +91,11 @@ def test_bad_input_is_one_line_and_exit_2(room, capsys, extra, message):
     assert message in err and len(err.strip().splitlines()) == 1
 
 
-def test_negative_penalty_is_a_usage_error(room, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(["solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5", "-T", "2", "-P", "-1"])
-    assert exc.value.code == 2
+@pytest.mark.parametrize("penalty", ["-1", "nan", "inf"])
+def test_bad_penalty_is_one_line_exit_2(room, capsys, penalty):
+    code, _, err = _run(capsys, "solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",
+                        "-T", "2", "-P", penalty)
+    assert code == 2 and "penalty P" in err and len(err.strip().splitlines()) == 1
 
 
 def test_disconnected_start_is_exit_2(tmp_path, capsys):

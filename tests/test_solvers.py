@@ -264,3 +264,14 @@ def test_goal_reward_games_match_bruteforce(inst, rules):
                        horizon, base.penalty, reward=reward, allow_stay=stay)
     ref = solve(game, "bruteforce")
     _check_answer(game, solve(game, prune=sorted(rules)), ref)
+
+
+def test_long_horizons_run_under_a_budget_without_recursion_errors():
+    from roadmap_stealth.errors import GameError
+
+    game = random_graph_game(6, n=6, horizon=1500)
+    for method in ("bruteforce", "alphabeta", "minimax"):
+        result = solve(game, method, max_nodes=20_000)
+        assert not result.optimal and len(result.agent_path) == 1501
+    with pytest.raises(GameError, match="above the limit"):
+        random_graph_game(6, n=6, horizon=10**6)

@@ -27,6 +27,14 @@ def _nonnegative_float(text: str) -> float:
     return value
 
 
+def _float(text: str) -> float:
+    """Any number; range checks are the game's (one-line GameError)."""
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+
+
 def _int(text: str) -> int:
     try:
         return int(text)
@@ -49,7 +57,7 @@ def register(subparsers) -> None:
                         help="guard start (snapped to the nearest node)")
     parser.add_argument("-T", "--horizon", type=_int, required=True, metavar="N",
                         help="number of steps (each: agent moves, then guard moves)")
-    parser.add_argument("-P", "--penalty", type=_nonnegative_float, required=True,
+    parser.add_argument("-P", "--penalty", type=_float, required=True,
                         metavar="PENALTY", help="value lost per detection")
     parser.add_argument("--method", default="minimax",
                         help="bruteforce | alphabeta | minimax (default) | mcts")

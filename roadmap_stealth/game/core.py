@@ -22,8 +22,13 @@ from .rewards import ExplorationReward, RewardModel
 AGENT = 0
 GUARD = 1
 
+#: Longest horizon accepted (game trees grow exponentially in T; this only bounds memory).
+MAX_HORIZON = 2000
+
 #: Largest graph for which the pursuit-evasion detection bounds (n x n per step) are tabulated.
 MAX_EVASION_NODES = 600
+#: Most (agent, guard) table entries kept for the hide-and-seek bounds (all steps together).
+MAX_EVASION_ENTRIES = 6_000_000
 
 
 class State(NamedTuple):
@@ -154,7 +159,7 @@ class StealthGame:
                 raise GameError(f"reward model {type(reward).__name__} has no {method}() method")
         self.reward = reward
         if hasattr(reward, "prepare"):
-            reward.prepare([[self.balls[k][v] for v in range(n)] for k in range(self.horizon + 1)])
+            reward.prepare(self.balls)
         self._evasion: tuple[list, list] | None = None
         self.snaps: dict[str, Snap] = {}
 
@@ -243,8 +248,11 @@ class StealthGame:
         """balls[k][v]: nodes within k moves of v (k = 0..T)."""
         n, T = self.n, self.horizon
         dist = _hop_distances(self.moves, n, T)
-        return [[tuple(u for u, d in dist[v].items() if d <= k) for v in range(n)]
-                for k in range(T + 1)]
+        widest = max(max(d.values()) for d in dist.values())
+        balls = [[tuple(u for u, d in dist[v].items() if d <= k) for v in range(n)]
+                 for k in range(min(T, widest) + 1)]
+        # beyond the largest distance every ball is complete: share one list (long horizons)
+        return balls + [balls[-1]] * (T + 1 - len(balls))
 
     def position(self, node: int) -> tuple[float, float] | None:
         return self.positions[node]
@@ -373,6 +381,8 @@ def _check_horizon_penalty(horizon: Any, penalty: Any) -> None:
         raise GameError(f"horizon T must be an integer, got {horizon!r}")
     if horizon < 1:
         raise GameError(f"horizon T must be at least 1, got {horizon}")
+    if horizon > MAX_HORIZON:
+        raise GameError(f"horizon T = {horizon} is above the limit of {MAX_HORIZON} steps")
     try:
         p = float(penalty)
     except (TypeError, ValueError):
@@ -444,16 +454,20 @@ def _evasion_tables(
     """Value iteration of hide-and-seek: E[k][a][g] = min_a' G[k][a'][g],
     G[k][a'][g] = max_g' (det[g'][a'] + E[k-1][a'][g'])."""
     n = len(moves)
+    # E_k grows with k, so past the memory cap the last table is reused (a valid lower bound)
+    steps = max(1, min(horizon, MAX_EVASION_ENTRIES // max(1, n * n) - 1))
     width = max(len(m) for m in moves)
     pad = np.array([list(m) + [m[0]] * (width - len(m)) for m in moves], dtype=np.int64)
     det_ag = det.T.astype(np.int16)  # [a][g]
     e = np.zeros((n, n), dtype=np.int16)
     agent_first: list = [e.tolist()]
     guard_first: list = [e.tolist()]
-    for _ in range(horizon):
+    for _ in range(steps):
         total = det_ag + e  # [a'][g']
         g_next = total[:, pad].max(axis=2)  # [a'][g] = max over g' in moves[g]
         e = g_next[pad, :].min(axis=1)  # [a][g] = min over a' in moves[a]
         guard_first.append(g_next.tolist())
         agent_first.append(e.tolist())
+    agent_first += [agent_first[-1]] * (horizon + 1 - len(agent_first))
+    guard_first += [guard_first[-1]] * (horizon + 1 - len(guard_first))
     return agent_first, guard_first

@@ -80,9 +80,7 @@ class ExplorationReward:
 
     def prepare(self, balls: Sequence[Sequence[Sequence[int]]]) -> None:
         bits = self.node_bits
-        self._reach = [
-            [_or_bits(bits, ball) for ball in per_node] for per_node in balls
-        ]
+        self._reach = _per_step(balls, lambda ball: _or_bits(bits, ball))
 
     def initial(self, node: int) -> int:
         return 1 << node
@@ -166,7 +164,7 @@ class GoalReward:
         self._best: list[list[float]] = []
 
     def prepare(self, balls: Sequence[Sequence[Sequence[int]]]) -> None:
-        self._best = [[min(self.dist[u] for u in ball) for ball in per_node] for per_node in balls]
+        self._best = _per_step(balls, lambda ball: min(self.dist[u] for u in ball))
 
     def initial(self, node: int) -> float:
         return self.dist[node]
@@ -186,6 +184,18 @@ class GoalReward:
 
     def transfer_bound(self, src: float, dst: float) -> float:
         return max(0.0, self.value(dst) - self.value(src))
+
+
+def _per_step(balls: Sequence[Sequence[Sequence[int]]], summary) -> list[list]:
+    """``summary(ball)`` for every step and node; steps that share one list of balls (long
+    horizons, where every ball is already complete) share one list of results."""
+    done: dict[int, list] = {}
+    out = []
+    for per_node in balls:
+        if id(per_node) not in done:
+            done[id(per_node)] = [summary(ball) for ball in per_node]
+        out.append(done[id(per_node)])
+    return out
 
 
 def _or_bits(bits: Sequence[int], nodes: Sequence[int]) -> int:

@@ -8,6 +8,7 @@ so far, so that a tripped budget or Ctrl-C still yields an answer (``optimal=Fal
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -84,6 +85,9 @@ class Solver:
         interrupted = False
         optimal = True
         policy: dict[int, int] = {}
+        depth = sys.getrecursionlimit()
+        # depth-first search recurses twice per step; Python-level calls are cheap in 3.11
+        sys.setrecursionlimit(max(depth, 3 * int(self.game.horizon) + 200))
         try:
             value, pv, policy = self._search(term)
         except (BudgetExhausted, KeyboardInterrupt) as exc:
@@ -92,6 +96,8 @@ class Solver:
             if self.best is None:
                 self.offer(*fallback_strategy(self.game))
             value, pv = self.best
+        finally:
+            sys.setrecursionlimit(depth)
         interrupted = interrupted or self.late_interrupt
         seconds = time.perf_counter() - t0
         return build_result(self.game, value, pv, self.nodes, seconds, optimal, self.name,
