@@ -22,7 +22,7 @@ from test_visibility_plans import (
     sample_free,
 )
 
-from roadmap_stealth.visibility import visibility_polygon, visibility_ring
+from roadmap_stealth.visibility import visibility_polygon, visibility_polygons, visibility_ring
 
 pytest.importorskip("pyvispoly")
 
@@ -31,13 +31,16 @@ MAPS = os.path.join(os.path.dirname(__file__), "..", "roadmap_stealth", "maps")
 
 
 def assert_same_as_cgal(plan, points, range=None) -> None:
+    """Exact areas (single-viewpoint path) and batch polygon areas both match CGAL's."""
     bad = []
-    for p in points:
+    batch = visibility_polygons(plan, points, range=range)
+    for p, poly in zip(points, batch, strict=True):
         p = (float(p[0]), float(p[1]))
         _, ours = visibility_ring(plan, p, range, "exact")
         _, ref = visibility_ring(plan, p, range, "cgal")
-        if abs(ours - ref) > REL * max(abs(ref), 1e-300):
-            bad.append((p, ours, ref))
+        tol = REL * max(abs(ref), 1e-300)
+        if abs(ours - ref) > tol or abs(poly.area - ref) > max(tol, 1e-12 * ref):
+            bad.append((p, ours, poly.area, ref))
     assert not bad, f"{len(bad)} of {len(points)} viewpoints differ from CGAL, e.g. {bad[:3]}"
 
 

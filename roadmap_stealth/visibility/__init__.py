@@ -24,7 +24,7 @@ from ..errors import InputError
 from ..floorplan import FloorPlan
 from . import cgal, exact
 from .planindex import plan_index
-from .rangeclip import DEFAULT_ARC_TOLERANCE, clip_star_ring, ring_polygon
+from .rangeclip import DEFAULT_ARC_TOLERANCE, clip_star_ring, ring_polygon, rings_polygons
 from .sight import segment_sees
 from .sight import visibility_matrix as _visibility_matrix
 
@@ -124,7 +124,15 @@ def visibility_polygons(
     _check_backend(backend)
     _check_range(range)
     pts = _free_points(plan, points)
-    return [_polygon(plan, (x, y), range, backend) for x, y in pts.tolist()]
+    if backend != "exact":
+        return [_polygon(plan, (x, y), range, backend) for x, y in pts.tolist()]
+    rings = exact.star_rings(plan_index(plan), pts)
+    if range is not None:
+        rings = [
+            clip_star_ring(ring, (x, y), float(range), DEFAULT_ARC_TOLERANCE)[0]
+            for ring, (x, y) in zip(rings, pts.tolist(), strict=True)
+        ]
+    return rings_polygons(rings, pts)
 
 
 def _polygon(plan: FloorPlan, p: tuple[float, float], range, backend: str):

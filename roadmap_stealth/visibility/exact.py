@@ -439,3 +439,139 @@ def _on_edge(a, b, nxt, group, edge, k, direction, px, py) -> np.ndarray:
     at_b = gb == k
     pt[at_b] = eb[at_b]
     return pt
+
+
+#: Viewpoints x vertices handled per block by :func:`star_rings`, to bound memory.
+_BLOCK = 400_000
+
+
+def star_rings(index: PlanIndex, points: np.ndarray) -> list[np.ndarray]:
+    """:func:`star_ring` for many viewpoints at once: the same sweep on (points x vertices) arrays.
+
+    Viewpoints of one part are swept together; the rare ones that need special care (on a wall,
+    at a vertex, at a pinch between parts, or with an angular order floats cannot settle) go
+    through :func:`star_ring` one by one.
+    """
+    out: list[np.ndarray | None] = [None] * len(points)
+    if len(index.parts) == 1:
+        owner = np.zeros(len(points), dtype=int)
+    else:
+        x, y = points[:, 0], points[:, 1]
+        hits = np.array([shapely.intersects_xy(part.polygon, x, y) for part in index.parts])
+        owner = np.where(hits.sum(axis=0) == 1, hits.argmax(axis=0), -1)
+    for k, part in enumerate(index.parts):
+        mine = np.nonzero(owner == k)[0]
+        step = max(1, _BLOCK // max(1, len(part.a)))
+        for lo in range(0, len(mine), step):
+            block = mine[lo : lo + step]
+            for i, ring in zip(block, _sweep_block(part, points[block]), strict=True):
+                out[i] = ring
+    for i, ring in enumerate(out):
+        if ring is None:
+            out[i] = star_ring(index, points[i])
+    return out  # type: ignore[return-value]
+
+
+def _sweep_block(part: PartIndex, pts: np.ndarray) -> list[np.ndarray | None]:
+    """Rings for viewpoints pts (all in ``part``); None where the block cannot decide."""
+    a, b, nxt = part.a, part.b, part.nxt
+    n_pts, n = len(pts), len(a)
+    px, py = pts[:, 0:1], pts[:, 1:2]
+    rx, ry = a[None, :, 0] - px, a[None, :, 1] - py
+    ang = np.arctan2(ry, rx)
+    ids = np.argsort(ang, axis=1, kind="stable")
+    ang = np.take_along_axis(ang, ids, axis=1)
+    bad = ((rx == 0) & (ry == 0)).any(axis=1)  # viewpoint at a vertex
+    bad |= ang[:, 0] + _TWO_PI - ang[:, -1] <= 1e-9  # a ray group around the +-pi cut
+    # exact order and grouping of neighbours with (nearly) equal float angles
+    same = np.zeros((n_pts, n), dtype=bool)
+    r, k = np.nonzero(ang[:, 1:] - ang[:, :-1] <= 1e-9)
+    if len(r):
+        v0, v1 = a[ids[r, k]], a[ids[r, k + 1]]
+        o = orient_sign(pts[r, 0], pts[r, 1], v0[:, 0], v0[:, 1], v1[:, 0], v1[:, 1])
+        bad[r[o < 0]] = True
+        d0, d1 = v0 - pts[r], v1 - pts[r]
+        same[r, k] = (o == 0) & (d0[:, 0] * d1[:, 0] + d0[:, 1] * d1[:, 1] > 0)
+    # walls facing each viewpoint; a viewpoint on a wall line inside the wall is special
+    side = orient_sign(a[None, :, 0], a[None, :, 1], b[None, :, 0], b[None, :, 1], px, py)
+    bad |= (side == 0).any(axis=1)
+    starts = np.ones((n_pts, n), dtype=bool)
+    starts[:, 1:] = ~same[:, :-1]
+    gsorted = np.cumsum(starts, axis=1) - 1
+    n_groups = gsorted[:, -1] + 1
+    group = np.empty((n_pts, n), dtype=int)
+    np.put_along_axis(group, ids, gsorted, axis=1)
+    # flatten the groups of all viewpoints: global id = offset[row] + local group
+    offset = np.concatenate([[0], np.cumsum(n_groups)[:-1]])
+    row, col = np.nonzero(starts)
+    rep = a[ids[row, col]]
+    g_ang = ang[row, col]
+    local = np.arange(len(row)) - offset[row]
+    nxt_g = np.where(local + 1 < n_groups[row], np.arange(len(row)) + 1, offset[row])
+    gap = (g_ang[nxt_g] - g_ang) % _TWO_PI
+    gap[n_groups[row] == 1] = _TWO_PI
+    mid = g_ang + gap / 2
+    dx, dy = np.cos(mid), np.sin(mid)
+    # (edge, ray) pairs: a facing edge from group ga to gb is crossed by rays ga .. gb - 1
+    fr, fe = np.nonzero(side > 0)
+    ga, gb = group[fr, fe], group[fr, nxt[fe]]
+    ng = n_groups[fr]
+    count = (gb - ga) % ng
+    span = (g_ang[offset[fr] + gb] - g_ang[offset[fr] + ga]) % _TWO_PI
+    count[span > np.pi] = 0
+    total = int(count.sum())
+    first = np.cumsum(count) - count
+    pair = np.repeat(np.arange(len(fr)), count)
+    pair_ray = offset[fr][pair] + (ga[pair] + np.arange(total) - first[pair]) % ng[pair]
+    pair_edge = fe[pair]
+    ea = a[pair_edge]
+    ex, ey = b[pair_edge, 0] - ea[:, 0], b[pair_edge, 1] - ea[:, 1]
+    den = dx[pair_ray] * ey - dy[pair_ray] * ex
+    den[den == 0] = np.inf
+    prow = fr[pair]
+    t = ((ea[:, 0] - pts[prow, 0]) * ey - (ea[:, 1] - pts[prow, 1]) * ex) / den
+    t[~(t > 0)] = np.inf
+    best = np.full(len(row), np.inf)
+    np.minimum.at(best, pair_ray, t)
+    nearest = (t == best[pair_ray]) & (t < np.inf)
+    edge = np.full(len(row), -1)
+    edge[pair_ray[nearest]] = pair_edge[nearest]
+    bad[row[edge < 0]] = True
+    edge[edge < 0] = 0
+    # boundary points: where each interval's wall meets its two bounding rays
+    both = np.concatenate([np.arange(len(row)), nxt_g])
+    e2 = np.concatenate([edge, edge])
+    r2 = np.concatenate([row, row])
+    pts_on = _on_edge_rows(a, b, group[r2, e2], group[r2, nxt[e2]], e2, local[both],
+                           rep[both] - pts[r2], pts[r2])  # fmt: skip
+    ring = np.empty((2 * len(row), 2))
+    ring[0::2] = pts_on[: len(row)]
+    ring[1::2] = pts_on[len(row) :]
+    ring_row = np.repeat(row, 2)
+    prev = np.roll(ring, 1, axis=0)
+    first_of_row = np.concatenate([[True], ring_row[1:] != ring_row[:-1]])
+    last_idx = np.concatenate([np.nonzero(first_of_row)[0][1:], [len(ring)]]) - 1
+    prev[first_of_row] = ring[last_idx]
+    keep = np.any(ring != prev, axis=1)
+    bounds = np.searchsorted(ring_row[keep], np.arange(n_pts + 1))
+    kept = ring[keep]
+    return [None if bad[i] else kept[bounds[i] : bounds[i + 1]] for i in range(n_pts)]
+
+
+def _on_edge_rows(a, b, g_a, g_b, edge, k, direction, p) -> np.ndarray:
+    """:func:`_on_edge` with one viewpoint per row (p and the groups given per entry)."""
+    ea, eb = a[edge], b[edge]
+    ex, ey = eb[:, 0] - ea[:, 0], eb[:, 1] - ea[:, 1]
+    wx, wy = ea[:, 0] - p[:, 0], ea[:, 1] - p[:, 1]
+    dx, dy = direction[:, 0], direction[:, 1]
+    den = dx * ey - dy * ex
+    den[den == 0] = np.inf
+    s = np.clip((wx * dy - wy * dx) / den, 0.0, 1.0)
+    pt = np.empty((len(edge), 2))
+    pt[:, 0] = ea[:, 0] + s * ex
+    pt[:, 1] = ea[:, 1] + s * ey
+    at_a = g_a == k
+    pt[at_a] = ea[at_a]
+    at_b = g_b == k
+    pt[at_b] = eb[at_b]
+    return pt

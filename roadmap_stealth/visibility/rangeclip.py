@@ -114,3 +114,23 @@ def ring_polygon(ring: np.ndarray, p: tuple[float, float]) -> Polygon | MultiPol
         ]
         return parts[0] if len(parts) == 1 else MultiPolygon(parts)
     return poly
+
+
+def rings_polygons(rings: list[np.ndarray], points: np.ndarray) -> list[Polygon | MultiPolygon]:
+    """:func:`ring_polygon` for many rings, built by shapely in one vectorised call."""
+    out: list[Polygon | MultiPolygon] = [Polygon()] * len(rings)
+    plain = []
+    for i, (ring, p) in enumerate(zip(rings, points, strict=True)):
+        if len(ring) < 3:
+            continue
+        if np.count_nonzero((ring[:, 0] == p[0]) & (ring[:, 1] == p[1])) > 1:
+            out[i] = ring_polygon(ring, (float(p[0]), float(p[1])))
+        else:
+            plain.append(i)
+    if plain:
+        coords = np.concatenate([rings[i] for i in plain])
+        which = np.repeat(np.arange(len(plain)), [len(rings[i]) for i in plain])
+        polys = shapely.polygons(shapely.linearrings(coords, indices=which))
+        for i, poly in zip(plain, polys, strict=True):
+            out[i] = poly
+    return out
