@@ -108,7 +108,7 @@ class MCTSOptions:
 class Node:
     """One search-tree node; ``t`` steps are complete, ``turn`` moves next (State's convention)."""
 
-    __slots__ = ("t", "turn", "a", "g", "token", "n", "w", "isq", "lo", "hi", "kids", "pens",
+    __slots__ = ("t", "turn", "a", "g", "token", "n", "w", "m", "isq", "lo", "hi", "kids", "pens",
                  "pairs")
 
     def __init__(self, t: int, turn: int, a: int, g: int, token: Hashable) -> None:
@@ -119,6 +119,7 @@ class Node:
         self.token = token
         self.n = 0
         self.w = 0.0
+        self.m = 0.0  # the mean selection uses (clipped into [lo, hi] when bounds are backed up)
         self.isq = 0.0  # 1 / sqrt(n), kept for the UCB bonus
         self.lo = -math.inf
         self.hi = math.inf
@@ -269,6 +270,9 @@ class SearchTree:
             node.lo, changed = lo, True
         if hi < node.hi:
             node.hi, changed = hi, True
+        if changed and node.n and self._backup:
+            m = node.w / node.n
+            node.m = node.lo if m < node.lo else node.hi if m > node.hi else m
         return changed
 
     def proven(self, node: Node) -> bool:
@@ -322,10 +326,7 @@ class SearchTree:
     def _select(self, node: Node, alpha: float, beta: float) -> tuple[Node | None, float]:
         """UCB child (max for the agent, min for the guard) among those the bounds leave open."""
         pairs = node.pairs
-        eps = self.eps
         sqc = self.c * math.sqrt(2.0 * math.log(node.n)) if node.n > 1 else 0.0
-        clip = self._backup
-        pruning = self._sibling or self._backup or self._window
         best, best_pen, best_score = None, 0.0, -math.inf
         if node.turn == AGENT:
             # Exclude children that cannot beat a sibling's worst case (Theorem 1) or the window.
@@ -336,16 +337,13 @@ class SearchTree:
                         cut = k.lo - p
             if self._window and alpha > cut:
                 cut = alpha
-            cut += eps
+            cut += self.eps
             for k, p in pairs:
-                if pruning and k.hi - p <= cut:
+                if k.hi - p <= cut:
                     continue
                 if k.n == 0:
                     return k, p
-                mean = k.w / k.n
-                if clip:
-                    mean = k.lo if mean < k.lo else k.hi if mean > k.hi else mean
-                score = mean - p + sqc * k.isq
+                score = k.m - p + sqc * k.isq
                 if score > best_score:
                     best, best_pen, best_score = k, p, score
             return best, best_pen
@@ -356,16 +354,13 @@ class SearchTree:
                     cut = k.hi - p
         if self._window and beta < cut:
             cut = beta
-        cut -= eps
+        cut -= self.eps
         for k, p in pairs:
-            if pruning and k.lo - p >= cut:
+            if k.lo - p >= cut:
                 continue
             if k.n == 0:
                 return k, p
-            mean = k.w / k.n
-            if clip:
-                mean = k.lo if mean < k.lo else k.hi if mean > k.hi else mean
-            score = sqc * k.isq - (mean - p)
+            score = sqc * k.isq + p - k.m
             if score > best_score:
                 best, best_pen, best_score = k, p, score
         return best, best_pen
@@ -374,15 +369,19 @@ class SearchTree:
         # Bounds change only along this path; once a node's interval is unchanged, so are its
         # ancestors' (stale ancestors elsewhere in a transposition DAG stay valid, only looser).
         # The node expanded this iteration (last or last but one) was refreshed already.
-        changed = self._backup
+        changed = clip = self._backup
         fresh = len(path) - 2
         for i in range(len(path) - 1, -1, -1):
             node = path[i]
-            node.n += 1
-            node.w += value
-            node.isq = 1.0 / math.sqrt(node.n)
+            n = node.n = node.n + 1
+            w = node.w = node.w + value
+            node.isq = 1.0 / math.sqrt(n)
             if changed and node.kids is not None:
                 changed = self._refresh(node) or i >= fresh
+            m = w / n
+            if clip:
+                m = node.lo if m < node.lo else node.hi if m > node.hi else m
+            node.m = m
             value -= pens[i]
 
     # ----------------------------------------------------------------- rollouts
