@@ -278,7 +278,8 @@ def test_radius_connection_matches_brute_force():
     plan = three_rooms()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", checks.RoadmapWarning)
-        graph = prm.prm_graph(plan, samples=150, seed=2, connect="radius", radius=2.5, bridge=0)
+        graph = prm.prm_graph(plan, samples=150, seed=2, connect="radius", radius=2.5, bridge=0,
+                              axis=0.0)
     pts = checks.positions(graph)
     want = set()
     for i in range(len(pts)):
@@ -389,8 +390,7 @@ def test_extra_points_become_the_first_nodes_and_are_connected():
 
 def test_an_extra_point_on_an_axis_sample_is_one_node():
     plan = office()
-    skeleton = medial_axis.medial_axis_graph(plan)
-    door = skeleton.nodes[medial_axis.bottlenecks(plan, skeleton)[0]]["pos"]  # an axis sample
+    door = tuple(medial_axis.medial_axis_graph(plan).graph["bottlenecks"][0])  # an axis sample
     graph = prm.prm_graph(plan, samples=100, seed=1, extra_points=[door])
     pts = checks.positions(graph)
     assert len(np.unique(pts, axis=0)) == len(pts) == 100
@@ -523,21 +523,25 @@ OFFICE_DOORS = [(4.5, 11.1), (14.5, 11.1), (24.5, 11.1), (6.5, 8.9), (22.5, 8.9)
 
 def test_bottlenecks_find_the_office_doors_and_no_corridor():
     plan = office()
-    skeleton = medial_axis.medial_axis_graph(plan)
-    found = checks.positions(skeleton)[medial_axis.bottlenecks(plan, skeleton)]
+    found = np.asarray(medial_axis.medial_axis_graph(plan).graph["bottlenecks"])
     for door in OFFICE_DOORS:
-        assert np.hypot(*(found - door).T).min() <= 1.0, door
+        assert np.hypot(*(found - door).T).min() <= 0.3, door
+    assert checks.points_in_free_space(plan, found).all()
     corridor = FloorPlan(free=box(0, 0, 40, 3))
-    assert medial_axis.bottlenecks(corridor, medial_axis.medial_axis_graph(corridor)) == []
+    assert medial_axis.medial_axis_graph(corridor).graph["bottlenecks"] == []
 
 
 def test_prm_puts_milestones_in_the_office_doors():
     plan = office()
-    graph = prm.prm_graph(plan, samples=100, seed=1)  # 10 on the axis, bottlenecks first
+    graph = prm.prm_graph(plan, samples=200, seed=1)  # 20 on the axis, bottlenecks first
     pts = checks.positions(graph)
     near = [np.hypot(*(pts - door).T).min() for door in OFFICE_DOORS]
-    assert max(near) <= 1.0
-    assert graph.graph["dropped"] == 0  # and with them every room joins at 100 samples
+    assert max(near) <= 0.3
+    assert graph.graph["dropped"] == 0
+    for seed in range(3):  # with axis samples every room joins even at 100 samples...
+        assert prm.prm_graph(plan, samples=100, seed=seed).graph["dropped"] == 0
+    with pytest.warns(checks.RoadmapWarning, match="dropped"):  # ...which uniform ones miss
+        prm.prm_graph(plan, samples=100, seed=1, axis=0.0)
 
 
 def test_medial_axis_of_a_square_room_is_its_centre():

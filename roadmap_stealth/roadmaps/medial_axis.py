@@ -20,7 +20,10 @@ We approximate it the classic way and then make a roadmap out of it:
    (at least one) straight edges of equal arc length. A chord that is not in the closed free
    space (exact check, :func:`checks.segments_in_free_space`) is split at its arc-length middle
    until it is; one that never is (a chain through a pinch point) is dropped.
-5. **Connected:** the largest connected component is kept (a plan whose free space falls into
+5. **Bottlenecks** (doors, gaps beside furniture: where the skeleton's clearance has a local
+   minimum well below its surroundings, see :func:`bottlenecks`) are listed, narrowest first, in
+   ``graph.graph["bottlenecks"]`` as ``[x, y]`` points; the PRM puts milestones there.
+6. **Connected:** the largest connected component is kept (a plan whose free space falls into
    several parts keeps the part with the biggest skeleton), with a warning when anything was
    dropped.
 
@@ -80,41 +83,48 @@ def medial_axis_graph(
     skeleton = nx.Graph()
     skeleton.add_edges_from(map(tuple, ridges.tolist()))
     prune_spurs(skeleton, vertices, clearance, prune)
-    points, edges = resample(plan, skeleton, vertices, step)
-    graph = _largest_component(points, edges)
-    graph.graph.update(method="medial-axis", step=float(step), spacing=float(spacing),
-                       prune=float(prune))
+    points, edges, anchors = resample(plan, skeleton, vertices, step)
+    graph, relabel = _largest_component(points, edges)
+    narrow = [n for n in bottlenecks(skeleton, vertices, clearance) if anchors[n] in relabel]
+    graph.graph.update(
+        method="medial-axis", step=float(step), spacing=float(spacing), prune=float(prune),
+        bottlenecks=[[float(x), float(y)] for x, y in vertices[narrow]],
+    )
     return graph
 
 
 def bottlenecks(
-    plan: FloorPlan, skeleton: nx.Graph, ratio: float = 0.8, hops: int = 3
+    skeleton: nx.Graph, xy: np.ndarray, clearance: np.ndarray, ratio: float = 0.8,
+    reach: float = 3.0,
 ) -> list[int]:
     """Skeleton nodes at narrow passages (doors, gaps beside furniture), narrowest first.
 
-    A node is one when its clearance is no larger than its neighbours' and at most ``ratio``
-    times the largest clearance within ``hops`` edges: the skeleton widens on both sides, as it
-    does through a door, but not along a corridor of constant width. Of nodes closer together
-    than two edge lengths only the narrowest is kept.
+    A node is one when its clearance c is no larger than its neighbours' and at most ``ratio``
+    times the largest clearance within ``reach * c`` along the skeleton: the skeleton widens on
+    both sides, as it does through a door, but not along a corridor of constant width. Of nodes
+    within that distance of a narrower one (the same door) only the narrowest is kept. Works on
+    the dense Voronoi skeleton, before resampling, so a door shorter than the step is not missed.
     """
-    if skeleton.number_of_edges() == 0:
-        return []
-    pos = checks.positions(skeleton)
-    clearance = checks.node_clearances(plan, pos)
+    for u, v in skeleton.edges:
+        skeleton.edges[u, v]["length"] = float(np.hypot(*(xy[u] - xy[v])))
     found = []
     for node in skeleton:
-        near = nx.single_source_shortest_path_length(skeleton, node, cutoff=hops)
-        neighbours = [n for n in skeleton.neighbors(node)]
-        if clearance[node] <= min(clearance[neighbours]) and clearance[node] <= ratio * max(
-            clearance[list(near)]
-        ):
+        neighbours = list(skeleton.neighbors(node))
+        if not neighbours or clearance[node] > clearance[neighbours].min():
+            continue
+        near = nx.single_source_dijkstra_path_length(
+            skeleton, node, cutoff=reach * clearance[node], weight="length"
+        )
+        if clearance[node] <= ratio * clearance[list(near)].max():
             found.append(node)
-    edges = checks.edge_array(skeleton)
-    spacing = 2 * float(np.median(np.hypot(*(pos[edges[:, 0]] - pos[edges[:, 1]]).T)))
     kept: list[int] = []
+    taken: set[int] = set()
     for node in sorted(found, key=lambda n: (clearance[n], n)):
-        if all(np.hypot(*(pos[node] - pos[other])) >= spacing for other in kept):
+        if node not in taken:
             kept.append(node)
+            taken.update(nx.single_source_dijkstra_path_length(
+                skeleton, node, cutoff=reach * clearance[node], weight="length"
+            ))
     return kept
 
 
@@ -249,10 +259,11 @@ def _arc_points(polyline: np.ndarray, cumulative: np.ndarray, at: np.ndarray) ->
 
 def resample(
     plan: FloorPlan, graph: nx.Graph, xy: np.ndarray, step: float
-) -> tuple[np.ndarray, list[tuple[int, int]]]:
+) -> tuple[np.ndarray, list[tuple[int, int]], dict[int, int]]:
     """Replace each chain by straight edges about ``step`` long that pass the exact check.
 
-    Returns the new points and edges (index pairs into the points).
+    Returns the new points, the edges (index pairs into the points), and for every skeleton node
+    the new point that starts its chain (to tell which part of the graph it ended up in).
     """
     ids: dict[object, int] = {}
     points: list[tuple[float, float]] = []
@@ -267,8 +278,9 @@ def resample(
     pieces: list[tuple[int, float, float, int, int]] = []
     polylines: list[tuple[np.ndarray, np.ndarray]] = []
     joined: set[tuple[int, int]] = set()
+    anchors: dict[int, int] = {}
     for lone in sorted(n for n in graph if graph.degree(n) == 0):
-        node_id(("v", lone), xy[lone])
+        anchors[lone] = node_id(("v", lone), xy[lone])
     for c, chain in enumerate(_chains(graph)):
         line = xy[chain]
         cumulative = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(line, axis=0).T))])
@@ -286,12 +298,13 @@ def resample(
         tags = [("v", chain[0])] + [("c", c, i) for i in range(1, count)] + [("v", chain[-1])]
         coords = [line[0], *inner, line[-1]]
         chain_ids = [node_id(t, p) for t, p in zip(tags, coords, strict=True)]
+        anchors.update((raw, chain_ids[0]) for raw in chain)
         pieces.extend(
             (c, float(at[i]), float(at[i + 1]), chain_ids[i], chain_ids[i + 1])
             for i in range(count)
         )
     edges = _exact_pieces(plan, pieces, polylines, points, node_id)  # may add points
-    return np.asarray(points, dtype=float).reshape(-1, 2), edges
+    return np.asarray(points, dtype=float).reshape(-1, 2), edges, anchors
 
 
 def _exact_pieces(plan, pieces, polylines, points, node_id) -> list[tuple[int, int]]:
@@ -319,8 +332,10 @@ def _exact_pieces(plan, pieces, polylines, points, node_id) -> list[tuple[int, i
     return edges
 
 
-def _largest_component(points: np.ndarray, edges: list[tuple[int, int]]) -> nx.Graph:
-    """The largest connected component, nodes renumbered in (x, y) order."""
+def _largest_component(
+    points: np.ndarray, edges: list[tuple[int, int]]
+) -> tuple[nx.Graph, dict[int, int]]:
+    """The largest connected component, nodes renumbered in (x, y) order; and old -> new ids."""
     full = nx.Graph()
     full.add_nodes_from(range(len(points)))
     full.add_edges_from((u, v) for u, v in edges if u != v)
@@ -343,4 +358,4 @@ def _largest_component(points: np.ndarray, edges: list[tuple[int, int]]) -> nx.G
         sorted(tuple(sorted((relabel[u], relabel[v]))) for u, v in full.subgraph(keep).edges)
     )
     graph.graph["dropped"] = int(dropped)
-    return graph
+    return graph, relabel

@@ -77,9 +77,11 @@ def prm_graph(
     _check_options(samples, seed, connect, k, radius, bridge, axis)
     extras = _extra_milestones(plan, extra_points)
     on_axis = sample_axis_points(plan, round(axis * samples), seed)
-    milestones = _first_occurrences(
-        np.concatenate([extras, sample_free_points(plan, samples - len(on_axis), seed), on_axis])
+    drawn = np.concatenate(
+        [extras, sample_free_points(plan, samples - len(on_axis), seed), on_axis]
     )
+    kept = _first_occurrences(drawn)
+    milestones = drawn[kept]
     if connect == "knn":
         candidates = grow_ompl_roadmap(plan, milestones, k)
     else:
@@ -87,6 +89,10 @@ def prm_graph(
         if radius is None:
             radius = prm_star_radius(plan.area, len(milestones))
         candidates = radius_pairs(milestones, radius)
+    # axis milestones also try their k nearest axis milestones: sight lines along the skeleton
+    # carry a long thin corridor, whose k nearest milestones are mostly behind its walls
+    axis_ids = np.flatnonzero(kept >= len(drawn) - len(on_axis))
+    candidates = _union_pairs(candidates, axis_ids[knn_pairs(milestones[axis_ids], k)])
     if len(candidates):
         ok = checks.segments_in_free_space(
             plan, milestones[candidates[:, 0]], milestones[candidates[:, 1]]
@@ -184,10 +190,27 @@ def _check_options(samples, seed, connect, k, radius, bridge, axis) -> None:
 
 
 def _first_occurrences(points: np.ndarray) -> np.ndarray:
-    """The rows in order, each repeat of an earlier row dropped (an extra point that is also an
-    axis sample must not become two nodes at one place)."""
+    """Indices of the rows to keep, in order: each repeat of an earlier row is dropped (an extra
+    point that is also an axis sample must not become two nodes at one place)."""
     _, first = np.unique(points, axis=0, return_index=True)
-    return points[np.sort(first)]
+    return np.sort(first)
+
+
+def knn_pairs(points: np.ndarray, k: int) -> np.ndarray:
+    """Each point with its ``k`` nearest others, as sorted unique (i, j) pairs, i < j."""
+    if len(points) < 2:
+        return np.zeros((0, 2), dtype=np.int64)
+    _, near = cKDTree(points).query(points, k=min(k + 1, len(points)))
+    near = np.asarray(near).reshape(len(points), -1)[:, 1:]
+    rows = np.repeat(np.arange(len(points)), near.shape[1])
+    pairs = np.sort(np.column_stack([rows, near.ravel()]), axis=1)
+    return np.unique(pairs[pairs[:, 0] != pairs[:, 1]], axis=0)
+
+
+def _union_pairs(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Sorted unique union of two (m, 2) pair arrays."""
+    both = np.concatenate([a.reshape(-1, 2), b.reshape(-1, 2)]).astype(np.int64)
+    return np.unique(both, axis=0) if len(both) else both
 
 
 def _extra_milestones(plan: FloorPlan, extra_points: Iterable[Sequence[float]]) -> np.ndarray:
@@ -213,12 +236,12 @@ def sample_axis_points(plan: FloorPlan, count: int, seed: int) -> np.ndarray:
     length along it (as MAPRM does).
 
     Uniform samples rarely land in a door, and a k-nearest roadmap then misses the room behind
-    it; the medial axis runs through every door, and its bottlenecks
-    (:func:`medial_axis.bottlenecks`) are the doors and the gaps beside furniture.
+    it; the medial axis runs through every door, and its bottlenecks (``graph["bottlenecks"]``,
+    see :func:`medial_axis.bottlenecks`) are the doors and the gaps beside furniture.
     """
     if count == 0:
         return np.zeros((0, 2))
-    from .medial_axis import bottlenecks, medial_axis_graph
+    from .medial_axis import medial_axis_graph
 
     try:
         with warnings.catch_warnings():
@@ -230,7 +253,8 @@ def sample_axis_points(plan: FloorPlan, count: int, seed: int) -> np.ndarray:
     edges = checks.edge_array(skeleton)
     if len(edges) == 0:  # a lone centre point (a square room) is no passage
         return np.zeros((0, 2))
-    doors = pos[bottlenecks(plan, skeleton)[:count]]
+    doors = np.asarray(skeleton.graph["bottlenecks"], dtype=float).reshape(-1, 2)
+    doors = doors[:count]
     rest = count - len(doors)
     rng = np.random.default_rng([seed, 1])  # a stream independent of the uniform one
     lengths = np.hypot(*(pos[edges[:, 0]] - pos[edges[:, 1]]).T)
