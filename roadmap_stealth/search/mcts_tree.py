@@ -286,19 +286,19 @@ class SearchTree:
         path = [node]
         pens = [0.0]  # pens[i]: detection penalty on the edge path[i-1] -> path[i]
         alpha, beta = -math.inf, math.inf  # ancestors' window, relative to the current node
-        eps = self.eps
+        eps, backup, window, select = self.eps, self._backup, self._window, self._select
         while True:
             if node.hi - node.lo <= eps:
                 value = node.lo
                 break
             if node.kids is None:
                 self._expand(node)
-                if self._backup:
+                if backup:
                     self._refresh(node)
                     if node.hi - node.lo <= eps:
                         value = node.lo
                         break
-            child, pen = self._select(node, alpha, beta)
+            child, pen = select(node, alpha, beta)
             if child is None:
                 # Every child is settled or outside the window: back the bounds up; if that
                 # proves the node it counts as an evaluation, else the ancestors now exclude it.
@@ -309,12 +309,14 @@ class SearchTree:
                     return
                 value = node.lo
                 break
-            if self._window:
+            if window:
                 if node.turn == AGENT:
-                    alpha = max(alpha, node.lo)
-                else:
-                    beta = min(beta, node.hi)
-                alpha, beta = alpha + pen, beta + pen
+                    if node.lo > alpha:
+                        alpha = node.lo
+                elif node.hi < beta:
+                    beta = node.hi
+                alpha += pen
+                beta += pen
             path.append(child)
             pens.append(pen)
             node = child

@@ -15,7 +15,8 @@ Rules (``prune=`` names; all on by default, see docs/pruning.md for the proofs):
                  guard) bound each other through the reward's transfer bound
                  (``U(S) <= U(S') + area(S minus S')``);
 * ``ordering``   move ordering: agent moves by upper bound, guard moves by forced detections;
-* ``aspiration`` root window opened just below a cheap proven lower bound.
+* ``aspiration`` root window opened just below a cheap proven lower bound;
+* ``leaf``       the last step in closed form (reward minus P if any guard reply detects).
 
 Search values are *future* values W(t, a, g, token) = final reward - P * (detections after t);
 the detections already suffered are a constant offset and are left out so that transpositions
@@ -32,7 +33,8 @@ import numpy as np
 from .base import Solver, fallback_strategy
 from .termination import BudgetExhausted, Termination
 
-RULES = ("alphabeta", "sibling", "reach", "evasion", "tt", "history", "ordering", "aspiration")
+RULES = ("alphabeta", "sibling", "reach", "evasion", "tt", "history", "ordering", "aspiration",
+         "leaf")
 
 INF = math.inf
 
@@ -58,6 +60,7 @@ class MinimaxSolver(Solver):
         rules = set(self.prune)
         AB, SIB, REACH = "alphabeta" in rules, "sibling" in rules, "reach" in rules
         TT, HIST, ORD = "tt" in rules, "history" in rules, "ordering" in rules
+        LEAF = "leaf" in rules
         tables = game.evasion_tables() if "evasion" in rules else None
         if tables is None:
             zero = [[0] * game.n for _ in range(game.n)]
@@ -65,7 +68,8 @@ class MinimaxSolver(Solver):
         else:
             E, G = tables
         EVA = tables is not None
-        rng = np.random.default_rng(self.seed) if self.order == "random" else None
+        rng = (np.random.default_rng(0 if self.seed is None else self.seed)
+               if self.order == "random" else None)  # seed None: 0, so runs repeat
         table: dict = {}
         recent: dict = {}
         hsize = self.history_size
@@ -91,6 +95,24 @@ class MinimaxSolver(Solver):
             if t == T:
                 return v, ()
             k = T - t
+            if LEAF and k == 1:
+                # last step in closed form: a final move is worth its reward minus P if any
+                # guard reply detects it; the guard's replies are not created as nodes
+                best, best_pv = -INF, ()
+                stay = moves[g][0]
+                for a2 in ordered(moves[a]):
+                    count += 1
+                    if count >= check:
+                        tick()
+                    hit = next((x for x in moves[g] if det[x][a2]), None)
+                    m = value_of(advance(tok, a2)) - (P if hit is not None else 0.0)
+                    if m > best:
+                        best, best_pv = m, (a2, stay if hit is None else hit)
+                        if t == 0 and m > alpha:
+                            self.offer(m, best_pv)
+                    if AB and best >= beta:
+                        break
+                return best, best_pv
             lo, hi = -INF, INF
             key = None
             if TT or HIST:
