@@ -1,9 +1,9 @@
 """Figure 8: iterations MCTS needs to succeed in at least 80% of trials, versus the horizon T.
 
-Per horizon: seeded random start pairs on the 10 x 10 grid, several MCTS seeds each; every run is
-observed at doubling budgets (one search per run, see
+The same seeded random start pairs on the 10 x 10 grid at every horizon, several MCTS seeds each;
+every run is observed at doubling budgets (one search per run, see
 :mod:`~roadmap_stealth.experiments.anytime`); the required budget is the smallest at which at
-least 80% of the runs recommend an optimal first move (exact first-move values from minimax).
+least 80% of the runs succeed (exact first-move values and optimum from minimax).
 """
 
 from __future__ import annotations
@@ -37,12 +37,10 @@ def run(ctx: Context) -> Section:
     largest = ctx.pick(2**7, 2**13, 2**17)
     budget_seconds = ctx.pick(10.0, 20.0, 600.0)
     budgets = [2**k for k in range(2, largest.bit_length())]
-    instances = []
-    for T in horizons:
-        pairs = S.random_start_pairs(S.SMALL_GRID, pairs_per_t,
-                                     S.trial_seed(ctx.seed, "mcts-horizon", T))
-        instances += [{"map": S.SMALL_GRID, "agent": a, "guard": g, "T": T, "P": PENALTY,
-                       "instance": i, "cost": float(T)} for i, (a, g) in enumerate(pairs)]
+    pairs = S.random_start_pairs(S.SMALL_GRID, pairs_per_t, S.trial_seed(ctx.seed, "mcts-horizon"))
+    instances = [{"map": S.SMALL_GRID, "agent": a, "guard": g, "T": T, "P": PENALTY,
+                  "instance": i, "cost": float(T)}
+                 for T in horizons for i, (a, g) in enumerate(pairs)]
     exact = {r["key"]: r for r in ctx.map(exact_trial, instances, "mcts-horizon: exact")}
     trials = [{**inst, "preset": preset, "variant": name, "budgets": budgets,
                "max_seconds": budget_seconds, "cost": 2.0 ** inst["T"],
@@ -134,7 +132,8 @@ def _section(ctx, summary, horizons, pairs, seeds, largest, budget_seconds) -> s
         "",
         ctx.size_note,
         "",
-        f"Per horizon {pairs} seeded random start pairs on `{S.SMALL_GRID}` x {seeds} MCTS "
+        f"The same {pairs} seeded random start pairs at every horizon, on `{S.SMALL_GRID}`, x "
+        f"{seeds} MCTS "
         f"seeds, P = {PENALTY:g}; budgets 4, 8, ..., {largest:,} iterations (a run is also cut "
         f"at {budget_seconds:g} s). Success, two ways: the recommended first move has the "
         "optimal exact value, or (the paper's criterion) the value of the solution found (the "

@@ -164,5 +164,8 @@ def _section(ctx, missions, steps, horizon, iterations, random_seeds) -> str:
         "makes replanning from the true state possible. A guard that plays the game's optimal "
         "reply is the worst case the short-horizon plan is built against; the patrol and chase "
         "guards are not adversarial in that sense, so the agent usually does at least as well "
-        "against them, though a short horizon can walk it into a patrol it does not foresee.",
+        "against them, though a short horizon can walk it into a patrol it does not foresee. "
+        "Where the area curve goes flat, nothing unseen lies within the horizon's reach: the "
+        "receding-horizon agent is myopic and stays put rather than walk towards far unseen "
+        "rooms (a longer horizon, or a reward for distance to the unseen, would fix that).",
     ])

@@ -103,10 +103,11 @@ def _figure(ctx: Context, rows, T, frames):
 
 
 def _section(ctx, rows, T, iterations, frames) -> str:
-    header = ["P", "method", "iterations", "value", "proven optimal", "first move optimal",
-              "plan vs best-reply guard", "detections", "area seen (m^2)", "nodes", "seconds"]
+    header = ["P", "method", "iterations", "value (MCTS: estimate)", "proven optimal",
+              "first move optimal", "value of its first move", "PV detections",
+              "PV area seen (m^2)", "nodes", "seconds"]
     body = [[f"{r['P']:g}", r["method"], r["iterations"] if r["iterations"] != "" else "-",
-             r["value"], r["optimal"], r["first_move_optimal"], r["open_loop_value"],
+             r["value"], r["optimal"], r["first_move_optimal"], r["first_move_value"],
              r["detections"], r["area"], r["nodes"], r["seconds"]] for r in rows]
     grid = rows[0]["map"]
     agent, guard = S.BENCH_STARTS[grid]
@@ -120,10 +121,12 @@ def _section(ctx, rows, T, iterations, frames) -> str:
         f"`{grid}`, T = {T}, agent starts at {agent}, guard at {guard} (the paper does "
         f"not give its starts). Frames at t = {', '.join(map(str, frames))} show the exact "
         "solution's principal variation (minimax; the paper drew its MCTS solution, which it "
-        f"found equal). MCTS ran {iterations:,} iterations (the paper: 40,000). 'Plan vs "
-        "best-reply guard' is the value the MCTS principal variation guarantees when played "
-        "open loop against a guard that knows it (a lower bound; the exact value is what a "
-        "closed-loop strategy guarantees). Table: `qualitative.csv`.",
+        f"found equal). MCTS ran {iterations:,} iterations (the paper: 40,000); its 'value' is "
+        "its own estimate, and its recommended first move is judged by the exact value of "
+        "every first move. PV: the principal variation (both players' best play as the solver "
+        "sees it). `qualitative.csv` also has `open_loop_value`: the PV's agent path played "
+        "as a fixed path against a guard that knows it, which shows how much replanning "
+        "after each guard move is worth.",
         "",
         markdown_table(header, body),
         "",
