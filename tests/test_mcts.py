@@ -153,3 +153,19 @@ def test_result_is_strict_json(preset):
     data = solve(game, "mcts", preset=preset, iterations=50, seed=0).to_json()
     text = json.dumps(data, allow_nan=False)
     assert json.loads(text)["method"] == "mcts"
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 87), st.integers(0, 87), st.integers(0, 87),
+       st.sampled_from([0.0, 3.0, 30.0]), st.integers(1, 3))
+def test_goal_reward_games_are_solved_exactly(agent, guard, goal, penalty, horizon):
+    """A reward model other than area (the paper's goal mission) goes through the same search."""
+    from roadmap_stealth.game.instances import grid_game
+    from roadmap_stealth.loaders import bundled_map
+
+    text = bundled_map("grid_10x10.txt").read_text()
+    game = grid_game(text, agent, guard, horizon, penalty, reward="goal", goal=goal)
+    firsts, value = first_move_values(game)
+    result = solve(game, "mcts", seed=agent, iterations=20_000)
+    assert result.optimal and math.isclose(result.value, value, abs_tol=1e-9)
+    assert math.isclose(firsts[result.agent_path[1]], value, abs_tol=1e-9)
