@@ -63,12 +63,14 @@ def test_random_small_instances_contain_counterexamples(reading):
     assert found > 0
 
 
-def test_literal_rule_is_harmless_when_it_never_fires():
-    # with T <= 2 there is no pair 0 < t1 < t2 < T: the literal search is the full tree
-    for seed in range(10):
-        game = random_graph_game(seed, n=4, horizon=2)
-        value, dropped = literal_theorem3_value(game)
-        assert dropped == 0 and value == pytest.approx(solve(game, "bruteforce").value)
+@pytest.mark.parametrize("horizon", [2, 3])
+def test_literal_rule_never_fires_below_four_steps(horizon):
+    # T = 2: no pair 0 < t1 < t2 < T; T = 3: R^A - R^B <= P always (docs/pruning.md)
+    for seed in range(15):
+        game = random_graph_game(seed, n=5, horizon=horizon)
+        for reading in ("statement", "proof"):
+            value, dropped = literal_theorem3_value(game, reading)
+            assert dropped == 0 and value == pytest.approx(solve(game, "bruteforce").value)
 
 
 @settings(max_examples=60, deadline=None)
