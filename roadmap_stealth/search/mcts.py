@@ -32,7 +32,7 @@ from .mcts_tree import RULES, MCTSOptions, Node, SearchTree
 from .termination import Termination
 
 #: Iterations run when neither ``iterations`` nor a termination budget is given.
-DEFAULT_ITERATIONS = 10_000
+DEFAULT_ITERATIONS = 20_000
 #: Iterations between two polls of the termination condition.
 CHECK_EVERY = 64
 PRESETS = ("default", "paper", "uct")
