@@ -46,7 +46,7 @@ class MCTSSolver(Solver):
     ``preset``: ``default`` (every improvement), ``paper`` (the paper's plain version) or ``uct``
     (no pruning); any option given explicitly overrides the preset. ``prune``: rule names from
     :data:`RULES`. ``iterations``: stop after this many iterations (the search also stops early
-    once the root's value is proven).
+    once the root's value is proven). ``seed`` None means seed 0: runs are reproducible.
     """
 
     name = "mcts"
@@ -97,7 +97,8 @@ class MCTSSolver(Solver):
         budget = self.iterations
         if budget is None and term.unlimited:
             budget = DEFAULT_ITERATIONS
-        tree = self.tree = SearchTree(self.game, self.options, self.seed)
+        seed = 0 if self.seed is None else self.seed  # reproducible unless asked otherwise
+        tree = self.tree = SearchTree(self.game, self.options, seed)
         interrupted = False
         try:
             while budget is None or tree.iterations < budget:
