@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import sys
 
 import pytest
 from PIL import Image
@@ -84,3 +85,11 @@ def test_bad_executor_options_are_one_line_errors(tmp_path, capsys, extra, messa
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "REPORT.md").exists()
+
+
+def test_ray_executor_without_ray_says_how_to_install_it(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
+    code = main(["reproduce", "table1", "--size", "smoke", "-o", str(tmp_path),
+                 "--executor", "ray"])
+    assert code == 2
+    assert "pip install 'roadmap_stealth[ray]'" in capsys.readouterr().err

@@ -34,7 +34,7 @@ def run(ctx: Context) -> Section:
     horizons = ctx.pick([1, 2], [1, 2, 3, 4, 5], [1, 2, 3, 4, 5, 6])
     pairs_per_t = ctx.pick(2, 5, 10)
     seeds_per_pair = ctx.pick(2, 3, 5)
-    largest = ctx.pick(2**7, 2**13, 2**17)
+    largest = ctx.pick(2**7, 2**13, 2**15)
     budget_seconds = ctx.pick(10.0, 20.0, 600.0)
     budgets = [2**k for k in range(2, largest.bit_length())]
     pairs = S.random_start_pairs(S.SMALL_GRID, pairs_per_t, S.trial_seed(ctx.seed, "mcts-horizon"))

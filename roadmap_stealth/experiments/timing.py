@@ -57,11 +57,11 @@ def exact_run(trial: dict[str, Any]) -> dict[str, Any]:
 
 
 def run(ctx: Context) -> Section:
-    horizons = ctx.pick([1, 2, 3], list(range(1, 7)), list(range(1, 11)))
-    pairs = ctx.pick(1, 3, 5)
-    seeds = ctx.pick(1, 2, 3)
-    budget = ctx.pick(5.0, 10.0, 600.0)
-    largest = ctx.pick(2**9, 2**12, 2**17)
+    horizons = ctx.pick([1, 2, 3], list(range(1, 7)), list(range(1, 9)))
+    pairs = ctx.pick(1, 3, 4)
+    seeds = ctx.pick(1, 2, 2)
+    budget = ctx.pick(5.0, 10.0, 120.0)
+    largest = ctx.pick(2**9, 2**12, 2**15)
     budgets = [2**k for k in range(4, largest.bit_length())]
     grid = S.paper_map(ctx.size)
     keys = [{"map": grid, "agent": a, "guard": g, "P": PENALTY, "instance": i}
