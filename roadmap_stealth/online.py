@@ -142,8 +142,8 @@ def simulate(
     """Run an online mission of ``steps`` steps, replanning with horizon ``horizon`` each step.
 
     ``planner_options`` go to :func:`roadmap_stealth.search.solve` (e.g. ``iterations``, ``c``,
-    ``max_seconds`` for mcts); the MCTS seed of step t is drawn from ``seed``. ``progress``: an
-    optional callable ``progress(step)`` called after each step.
+    ``max_seconds`` for mcts); the MCTS seed of step t is drawn from ``seed`` (None: 0).
+    ``progress``: an optional callable ``progress(step)`` called after each step.
     """
     from .game import StealthGame
     from .game.regions import build_arrangement
@@ -159,7 +159,7 @@ def simulate(
         raise InputError(f"unknown guard policy {guard_policy!r}; choose from "
                          f"{', '.join(GUARD_POLICIES)}", "--guard-policy")
     options = dict(planner_options or {})
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(0 if seed is None else seed)  # reproducible by default
     # The first game validates everything (starts, T, P, ranges) and snaps the starts.
     first = StealthGame.from_plan(
         plan, graph, agent, guard, horizon, penalty, allow_stay=allow_stay,
