@@ -90,6 +90,9 @@ def register(subparsers) -> None:
     parser.add_argument("--no-stay", action="store_true", help="players may not wait in place")
     parser.add_argument("--agent-range", type=positive_float, default=None, metavar="R")
     parser.add_argument("--guard-range", type=positive_float, default=None, metavar="R")
+    parser.add_argument("--snap-tolerance", type=positive_float, default=None, metavar="D",
+                        help="farthest a start or waypoint may be from its node "
+                        "(default: the longest edge)")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     parser.add_argument("-o", "--output", default=None, metavar="MISSION.gif",
                         help="animated GIF (plus the final frame as MISSION.png); a .png name "
@@ -137,7 +140,8 @@ def run(args: argparse.Namespace) -> int:
         plan, graph, args.agent, args.guard, args.steps, args.horizon, args.penalty,
         planner=args.planner, planner_options=options, guard_policy=args.guard_policy,
         patrol=args.patrol, seed=args.seed, allow_stay=not args.no_stay,
-        agent_range=args.agent_range, guard_range=args.guard_range, progress=progress,
+        agent_range=args.agent_range, guard_range=args.guard_range,
+        snap_tolerance=args.snap_tolerance, progress=progress,
     )
     written = []
     if output is not None:
