@@ -109,6 +109,8 @@ def check_polygon(plan: FloorPlan, p, rng: np.random.Generator) -> None:
     poly = visibility_polygon(plan, p)
     tol = 1e-9 * max(1.0, *np.abs(plan.bounds))
     assert poly.is_valid
+    (batch,) = visibility_polygons(plan, [p])  # the batch sweep gives the same polygon
+    assert shapely.symmetric_difference(batch, poly).area <= 1e-12 * max(1.0, poly.area)
     assert poly.buffer(tol).covers(Point(p))
     assert plan.free.buffer(tol).covers(poly)
     assert math.isclose(poly.area, visibility_area(plan, p), rel_tol=1e-12)

@@ -442,7 +442,7 @@ def _on_edge(a, b, nxt, group, edge, k, direction, px, py) -> np.ndarray:
 
 
 #: Viewpoints x vertices handled per block by :func:`star_rings`, to bound memory.
-_BLOCK = 400_000
+_BLOCK = 20_000
 
 
 def star_rings(index: PlanIndex, points: np.ndarray) -> list[np.ndarray]:
@@ -452,7 +452,15 @@ def star_rings(index: PlanIndex, points: np.ndarray) -> list[np.ndarray]:
     at a vertex, at a pinch between parts, or with an angular order floats cannot settle) go
     through :func:`star_ring` one by one.
     """
-    out: list[np.ndarray | None] = [None] * len(points)
+    return [st.ring for st in stars(index, points, full=False)]
+
+
+def stars(index: PlanIndex, points: np.ndarray, full: bool = True) -> list[Star]:
+    """:func:`star` for many viewpoints at once (see :func:`star_rings`).
+
+    With ``full=False`` only the rings are filled in (the other fields may be None).
+    """
+    out: list[Star | None] = [None] * len(points)
     if len(index.parts) == 1:
         owner = np.zeros(len(points), dtype=int)
     else:
@@ -464,16 +472,17 @@ def star_rings(index: PlanIndex, points: np.ndarray) -> list[np.ndarray]:
         step = max(1, _BLOCK // max(1, len(part.a)))
         for lo in range(0, len(mine), step):
             block = mine[lo : lo + step]
-            for i, ring in zip(block, _sweep_block(part, points[block]), strict=True):
-                out[i] = ring
-    for i, ring in enumerate(out):
-        if ring is None:
-            out[i] = star_ring(index, points[i])
+            swept = _sweep_block(index, part, points[block], full)
+            for i, st in zip(block, swept, strict=True):
+                out[i] = st
+    for i, st in enumerate(out):
+        if st is None:
+            out[i] = star(index, points[i])
     return out  # type: ignore[return-value]
 
 
-def _sweep_block(part: PartIndex, pts: np.ndarray) -> list[np.ndarray | None]:
-    """Rings for viewpoints pts (all in ``part``); None where the block cannot decide."""
+def _sweep_block(index: PlanIndex, part: PartIndex, pts: np.ndarray, full: bool) -> list:
+    """Stars for viewpoints pts (all in ``part``); None where the block cannot decide."""
     a, b, nxt = part.a, part.b, part.nxt
     n_pts, n = len(pts), len(a)
     px, py = pts[:, 0:1], pts[:, 1:2]
@@ -555,7 +564,48 @@ def _sweep_block(part: PartIndex, pts: np.ndarray) -> list[np.ndarray | None]:
     keep = np.any(ring != prev, axis=1)
     bounds = np.searchsorted(ring_row[keep], np.arange(n_pts + 1))
     kept = ring[keep]
-    return [None if bad[i] else kept[bounds[i] : bounds[i + 1]] for i in range(n_pts)]
+    out: list[Star | None] = []
+    if not full:
+        for i in range(n_pts):
+            ring_i = None if bad[i] else kept[bounds[i] : bounds[i + 1]]
+            out.append(None if ring_i is None else _ring_only(ring_i))
+        return out
+    g_lo = np.concatenate([offset, [len(row)]])
+    p_lo = np.searchsorted(prow, np.arange(n_pts + 1))
+    edge_a, edge_b = a[edge], b[edge]
+    for i in range(n_pts):
+        if bad[i]:
+            out.append(None)
+            continue
+        gs, ge = g_lo[i], g_lo[i + 1]
+        ps, pe = p_lo[i], p_lo[i + 1]
+        out.append(
+            Star(
+                (float(pts[i, 0]), float(pts[i, 1])),
+                g_ang[gs:ge],
+                rep[gs:ge],
+                edge_a[gs:ge],
+                edge_b[gs:ge],
+                np.zeros(ge - gs, dtype=bool),
+                kept[bounds[i] : bounds[i + 1]],
+                False,
+                a,
+                b,
+                part.prv,
+                part.pinch_of,
+                ids[i],
+                np.concatenate([col[gs:ge], [n]]),
+                group[i],
+                pair_edge[ps:pe],
+                pair_ray[ps:pe] - offset[i],
+                index.pinches,
+            )  # fmt: skip
+        )
+    return out
+
+
+def _ring_only(ring: np.ndarray) -> Star:
+    return Star(None, *([None] * 5), ring, *([None] * 11))  # type: ignore[arg-type]
 
 
 def _on_edge_rows(a, b, g_a, g_b, edge, k, direction, p) -> np.ndarray:

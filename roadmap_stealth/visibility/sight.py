@@ -140,14 +140,14 @@ def visibility_matrix(plan, points: np.ndarray, range: float | None = None) -> n
     The rest (points on a ray through a vertex, where antennas and pinch points live) go to the
     exact segment test.
     """
-    from .exact import classify, star
+    from .exact import classify, stars
     from .planindex import plan_index
 
     index = plan_index(plan)
     n = len(points)
     votes = np.empty((n, n), dtype=np.int8)
-    for i, p in enumerate(points):
-        votes[i] = classify(star(index, p), points)
+    for i, st in enumerate(stars(index, points)):
+        votes[i] = classify(st, points)
     a, b = votes, votes.T
     decided = (a == b) & (a >= 0) | (a >= 0) & (b < 0) | (b >= 0) & (a < 0)
     mat = np.where(a >= 0, a, b).astype(bool)
