@@ -280,13 +280,19 @@ class SearchTree:
 
     # ----------------------------------------------------------------- one iteration
     def iterate(self) -> None:
-        """One selection - expansion - evaluation - backpropagation pass."""
+        """One selection - expansion - evaluation - backpropagation pass.
+
+        Selection is written out here (not a method call per level) because it is the hot loop:
+        UCB (max for the agent, min for the guard) among the children the bounds leave open,
+        i.e. those that can still beat a sibling's worst case (Theorems 1-2) and the window."""
         self.iterations += 1
         node = self.root
         path = [node]
         pens = [0.0]  # pens[i]: detection penalty on the edge path[i-1] -> path[i]
         alpha, beta = -math.inf, math.inf  # ancestors' window, relative to the current node
-        eps, backup, window, select = self.eps, self._backup, self._window, self._select
+        eps, backup, window, sibling = self.eps, self._backup, self._window, self._sibling
+        only_sibling = sibling and not backup
+        c, log, sqrt, inf = self.c, math.log, math.sqrt, math.inf
         while True:
             if node.hi - node.lo <= eps:
                 value = node.lo
@@ -298,7 +304,46 @@ class SearchTree:
                     if node.hi - node.lo <= eps:
                         value = node.lo
                         break
-            child, pen = select(node, alpha, beta)
+            # --- selection (see _select)
+            pairs = node.pairs
+            sqc = c * sqrt(2.0 * log(node.n)) if node.n > 1 else 0.0
+            child, pen, best = None, 0.0, -inf
+            if node.turn == AGENT:
+                cut = node.lo if backup else -inf
+                if only_sibling:
+                    for k, p in pairs:
+                        if k.lo - p > cut:
+                            cut = k.lo - p
+                if window and alpha > cut:
+                    cut = alpha
+                cut += eps
+                for k, p in pairs:
+                    if k.hi - p <= cut:
+                        continue
+                    if k.n == 0:
+                        child, pen = k, p
+                        break
+                    score = k.m - p + sqc * k.isq
+                    if score > best:
+                        child, pen, best = k, p, score
+            else:
+                cut = node.hi if backup else inf
+                if only_sibling:
+                    for k, p in pairs:
+                        if k.hi - p < cut:
+                            cut = k.hi - p
+                if window and beta < cut:
+                    cut = beta
+                cut -= eps
+                for k, p in pairs:
+                    if k.lo - p >= cut:
+                        continue
+                    if k.n == 0:
+                        child, pen = k, p
+                        break
+                    score = sqc * k.isq + p - k.m
+                    if score > best:
+                        child, pen, best = k, p, score
             if child is None:
                 # Every child is settled or outside the window: back the bounds up; if that
                 # proves the node it counts as an evaluation, else the ancestors now exclude it.
@@ -324,48 +369,6 @@ class SearchTree:
                 value = child.lo if child.hi - child.lo <= eps else self._rollout(child)
                 break
         self._backprop(path, pens, value)
-
-    def _select(self, node: Node, alpha: float, beta: float) -> tuple[Node | None, float]:
-        """UCB child (max for the agent, min for the guard) among those the bounds leave open."""
-        pairs = node.pairs
-        sqc = self.c * math.sqrt(2.0 * math.log(node.n)) if node.n > 1 else 0.0
-        best, best_pen, best_score = None, 0.0, -math.inf
-        if node.turn == AGENT:
-            # Exclude children that cannot beat a sibling's worst case (Theorem 1) or the window.
-            cut = node.lo if self._backup else -math.inf
-            if self._sibling and not self._backup:
-                for k, p in pairs:
-                    if k.lo - p > cut:
-                        cut = k.lo - p
-            if self._window and alpha > cut:
-                cut = alpha
-            cut += self.eps
-            for k, p in pairs:
-                if k.hi - p <= cut:
-                    continue
-                if k.n == 0:
-                    return k, p
-                score = k.m - p + sqc * k.isq
-                if score > best_score:
-                    best, best_pen, best_score = k, p, score
-            return best, best_pen
-        cut = node.hi if self._backup else math.inf  # Theorem 2, mirrored
-        if self._sibling and not self._backup:
-            for k, p in pairs:
-                if k.hi - p < cut:
-                    cut = k.hi - p
-        if self._window and beta < cut:
-            cut = beta
-        cut -= self.eps
-        for k, p in pairs:
-            if k.lo - p >= cut:
-                continue
-            if k.n == 0:
-                return k, p
-            score = sqc * k.isq + p - k.m
-            if score > best_score:
-                best, best_pen, best_score = k, p, score
-        return best, best_pen
 
     def _backprop(self, path: list[Node], pens: list[float], value: float) -> None:
         # Bounds change only along this path; once a node's interval is unchanged, so are its
