@@ -304,7 +304,7 @@ class SearchTree:
                     if node.hi - node.lo <= eps:
                         value = node.lo
                         break
-            # --- selection (see _select)
+            # --- selection
             pairs = node.pairs
             sqc = c * sqrt(2.0 * log(node.n)) if node.n > 1 else 0.0
             child, pen, best = None, 0.0, -inf
