@@ -32,6 +32,10 @@ def orient_sign(ax, ay, bx, by, cx, cy, exact_floats: bool = False) -> np.ndarra
     unsure = np.abs(det) <= _ERRBOUND * (np.abs(left) + np.abs(right))
     if not unsure.any():
         return sign
+    # two coinciding points (a vertex shared by two rings, q == p) make an exact zero
+    coincide = ((ax == bx) & (ay == by)) | ((ax == cx) & (ay == cy)) | ((bx == cx) & (by == cy))
+    if not (unsure & ~coincide).any():
+        return np.where(coincide & unsure, 0.0, sign)
     args = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (ax, ay, bx, by, cx, cy)))
     shape = args[0].shape
     ax, ay, bx, by, cx, cy = (v.ravel() for v in args)
