@@ -240,3 +240,14 @@ def test_fast_wall_arrangement_matches_shapely_on_random_grids(seed):
         exact = shapely.union_all([polys[i] for i in subset]).area
         assert fast.area(fast.union_bits(subset)) == pytest.approx(exact, rel=1e-9)
         assert plain.area(plain.union_bits(subset)) == pytest.approx(exact, rel=1e-9)
+
+
+def test_isolated_nodes_only_matter_for_a_start_without_staying():
+    graph = nx.path_graph(3)
+    graph.add_node(3)
+    polys = [box(i, 0, i + 1, 1) for i in range(4)]
+    det = np.zeros((4, 4), bool)
+    game = StealthGame(graph, det, 0, 2, 2, 1.0, visibility=polys, allow_stay=False)
+    assert game.moves[3] == ()
+    with pytest.raises(GameError, match="no legal move"):
+        StealthGame(graph, det, 3, 2, 2, 1.0, visibility=polys, allow_stay=False)

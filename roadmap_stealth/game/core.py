@@ -111,11 +111,13 @@ class StealthGame:
             nb = sorted(set(moves[i]))
             if self.allow_stay:
                 nb = [i, *nb]
-            if not nb:
+            if not nb and i in (self.agent_start, self.guard_start):
+                who = "agent" if i == self.agent_start else "guard"
                 raise GameError(
-                    f"node {self.node_ids[i]!r} has no edges and staying is off: no legal move"
+                    f"the {who} starts on node {self.node_ids[i]!r}, which has no edges, and "
+                    "staying is off: it has no legal move"
                 )
-            moves[i] = nb
+            moves[i] = nb  # an isolated node nobody starts on is never reached
         #: ``moves[v]``: the nodes a player on v may go to (v itself first when staying is on).
         self.moves: tuple[tuple[int, ...], ...] = tuple(tuple(m) for m in moves)
         self.positions = [
@@ -335,9 +337,8 @@ class StealthGame:
         # visibility_matrix[i][j]: i sees j, so detect[g][a] = guard on g sees agent on a.
         det = np.asarray(vis.visibility_matrix(plan, points, range=guard_range), dtype=bool)
         # Only nodes the agent can reach within T need polygons.
-        probe = cls.__new__(cls)
-        probe.moves = _move_lists(graph, len(nodes), allow_stay)
-        dist = _hop_distances(probe.moves, len(nodes), horizon, sources=[snaps["agent"].node])
+        moves = _move_lists(graph, len(nodes), allow_stay)
+        dist = _hop_distances(moves, len(nodes), horizon, sources=[snaps["agent"].node])
         bad = [v for v in visited if not (isinstance(v, int | np.integer) and 0 <= v < len(nodes))]
         if bad:
             raise GameError(f"visited nodes {bad} are not node ids 0..{len(nodes) - 1}")
@@ -457,7 +458,9 @@ def _evasion_tables(
     # E_k grows with k, so past the memory cap the last table is reused (a valid lower bound)
     steps = max(1, min(horizon, MAX_EVASION_ENTRIES // max(1, n * n) - 1))
     width = max(len(m) for m in moves)
-    pad = np.array([list(m) + [m[0]] * (width - len(m)) for m in moves], dtype=np.int64)
+    # pad short move lists with a repeat (an isolated, unreachable node pads with itself)
+    pad = np.array([list(m) + [m[0] if m else v] * (width - len(m)) for v, m in enumerate(moves)],
+                   dtype=np.int64)
     det_ag = det.T.astype(np.int16)  # [a][g]
     e = np.zeros((n, n), dtype=np.int16)
     agent_first: list = [e.tolist()]
