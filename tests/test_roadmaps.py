@@ -43,6 +43,20 @@ def pinch_plan() -> FloorPlan:
     return plan_from_ascii("......\n......\n..#...\n...#..\n......\n......\n", name="pinch")
 
 
+def corridor_with_rooms(rooms_per_side: int = 6) -> FloorPlan:
+    """A 1 m corridor between two rows of 10 x 4.5 m rooms, each behind a 0.8 m door in a
+    0.2 m wall: the narrow-passage case uniform PRM samples handle worst."""
+    length = 10 * rooms_per_side
+    walls = [box(0, 4.5, length, 4.7), box(0, 5.7, length, 5.9)]
+    for x in range(10, length, 10):
+        walls += [box(x, 0, x + 0.2, 4.5), box(x, 5.9, x + 0.2, 10)]
+    doors = [box(x + 4, 4.4, x + 4.8, 4.8) for x in range(0, length, 10)]
+    doors += [box(x + 6, 5.6, x + 6.8, 6.0) for x in range(0, length, 10)]
+    outer = box(0, 0, length, 10)
+    free = outer.difference(shapely.union_all(walls)).union(shapely.union_all(doors))
+    return FloorPlan(free=shapely.normalize(free.intersection(outer)), name="corridor-rooms")
+
+
 def two_islands() -> FloorPlan:
     return FloorPlan(free=MultiPolygon([box(0, 0, 10, 10), box(20, 0, 24, 4)]), name="islands")
 
@@ -99,7 +113,7 @@ OFFICE_ROOMS = {
 
 
 def all_plans() -> list[FloorPlan]:
-    return [three_rooms(), pinch_plan(), *bundled_plans()]
+    return [three_rooms(), pinch_plan(), corridor_with_rooms(3), *bundled_plans()]
 
 
 def json_bytes(graph: nx.Graph) -> str:
@@ -533,7 +547,7 @@ def test_bottlenecks_find_the_office_doors_and_no_corridor():
 
 def test_prm_puts_milestones_in_the_office_doors():
     plan = office()
-    graph = prm.prm_graph(plan, samples=200, seed=1)  # 20 on the axis, bottlenecks first
+    graph = prm.prm_graph(plan, samples=100, seed=1)  # 30 on the axis, bottlenecks first
     pts = checks.positions(graph)
     near = [np.hypot(*(pts - door).T).min() for door in OFFICE_DOORS]
     assert max(near) <= 0.3
@@ -542,6 +556,24 @@ def test_prm_puts_milestones_in_the_office_doors():
         assert prm.prm_graph(plan, samples=100, seed=seed).graph["dropped"] == 0
     with pytest.warns(checks.RoadmapWarning, match="dropped"):  # ...which uniform ones miss
         prm.prm_graph(plan, samples=100, seed=1, axis=0.0)
+
+
+def test_skeleton_neighbours_are_the_next_points_along_it():
+    corridor = FloorPlan(free=box(0, 0, 40, 3))
+    skeleton = medial_axis.medial_axis_graph(corridor, step=1.0)
+    points = np.array([[2.0, 1.5], [10.0, 1.5], [30.0, 1.5], [38.0, 1.5]])
+    pairs = prm.skeleton_neighbour_pairs(skeleton, points)
+    assert pairs.tolist() == [[0, 1], [1, 2], [2, 3]]
+    through = prm.skeleton_neighbour_pairs(skeleton, points, stops=[True, False, True, True])
+    assert through.tolist() == [[0, 1], [0, 2], [1, 2], [2, 3]]  # walks pass point 1
+
+
+def test_prm_joins_every_room_along_a_long_corridor():
+    plan = corridor_with_rooms()
+    for seed in range(3):
+        assert prm.prm_graph(plan, samples=500, seed=seed).graph["dropped"] == 0
+    with pytest.warns(checks.RoadmapWarning, match="dropped"):  # uniform samples alone do not
+        prm.prm_graph(plan, samples=500, seed=0, axis=0.0)
 
 
 def test_medial_axis_of_a_square_room_is_its_centre():

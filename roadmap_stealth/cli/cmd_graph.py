@@ -39,9 +39,9 @@ def register(subparsers) -> None:
         help="prm: add X,Y as a milestone (agent or guard start, a goal); repeatable",
     )
     extra.add_argument(
-        "--axis", type=float, default=0.1,
+        "--axis", type=float, default=0.3,
         help="prm: fraction of milestones drawn on the medial axis, so doors get some "
-        "(default 0.1)",
+        "(default 0.3)",
     )
     extra.add_argument(
         "--bridge", type=int, default=30,

@@ -5,7 +5,7 @@ How the pieces fit:
 * **Space.** A 2-D ``RealVectorStateSpace`` bounded by the plan's bounding box; the validity
   checker asks the prepared free-space polygon (closed: walls count as free).
 * **Milestones.** Drawn beforehand from ``numpy.random.default_rng(seed)``: uniform by
-  vectorised rejection sampling in the bounding box, plus a fraction ``axis`` (default 10 %) on
+  vectorised rejection sampling in the bounding box, plus a fraction ``axis`` (default 30 %) on
   the medial axis, which runs through every door: its bottlenecks first, then uniformly along it
   (as MAPRM does). They are fed to
   OMPL through a ``ValidStateSampler``. OMPL's own RNG is process-global and can be seeded only
@@ -22,6 +22,8 @@ How the pieces fit:
 * **Edges, ``connect="radius"``.** The Python binding exposes no way to set PRM's connection
   strategy, so OMPL grows the milestones with no connection attempts and we join every pair
   closer than ``radius`` (scipy's k-d tree), with the same exact check.
+* **Along the skeleton.** Axis milestones also try the axis milestones next to them along the
+  skeleton, so a long thin corridor is carried by sight lines down its middle.
 * **Bridging.** A k-nearest roadmap starves at narrow doors; components left apart are joined
   by the shortest exact edges between each milestone and its ``bridge`` nearest milestones in
   other components (deterministic: sorted by length, Kruskal-style, fewest edges).
@@ -34,6 +36,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections import defaultdict
 from collections.abc import Callable, Iterable, Sequence
 
 import networkx as nx
@@ -62,7 +65,7 @@ def prm_graph(
     radius: float | None = None,
     extra_points: Iterable[Sequence[float]] = (),
     bridge: int = 30,
-    axis: float = 0.1,
+    axis: float = 0.3,
 ) -> nx.Graph:
     """PRM roadmap of ``plan`` with ``samples`` random milestones plus ``extra_points``.
 
@@ -76,7 +79,7 @@ def prm_graph(
     """
     _check_options(samples, seed, connect, k, radius, bridge, axis)
     extras = _extra_milestones(plan, extra_points)
-    on_axis = sample_axis_points(plan, round(axis * samples), seed)
+    on_axis, skeleton = _axis_milestones(plan, round(axis * samples), seed)
     drawn = np.concatenate(
         [extras, sample_free_points(plan, samples - len(on_axis), seed), on_axis]
     )
@@ -89,10 +92,13 @@ def prm_graph(
         if radius is None:
             radius = prm_star_radius(plan.area, len(milestones))
         candidates = radius_pairs(milestones, radius)
-    # axis milestones also try their k nearest axis milestones: sight lines along the skeleton
-    # carry a long thin corridor, whose k nearest milestones are mostly behind its walls
+    # axis milestones also try their neighbours along the skeleton: sight lines down a long
+    # thin corridor, whose k nearest milestones are mostly behind its walls
     axis_ids = np.flatnonzero(kept >= len(drawn) - len(on_axis))
-    candidates = _union_pairs(candidates, axis_ids[knn_pairs(milestones[axis_ids], k)])
+    doors = skeleton.graph.get("doors_first", 0)
+    original = kept[axis_ids] - (len(drawn) - len(on_axis))  # index into on_axis
+    along = skeleton_neighbour_pairs(skeleton, milestones[axis_ids], stops=original >= doors)
+    candidates = _union_pairs(candidates, axis_ids[along])
     if len(candidates):
         ok = checks.segments_in_free_space(
             plan, milestones[candidates[:, 0]], milestones[candidates[:, 1]]
@@ -196,17 +202,6 @@ def _first_occurrences(points: np.ndarray) -> np.ndarray:
     return np.sort(first)
 
 
-def knn_pairs(points: np.ndarray, k: int) -> np.ndarray:
-    """Each point with its ``k`` nearest others, as sorted unique (i, j) pairs, i < j."""
-    if len(points) < 2:
-        return np.zeros((0, 2), dtype=np.int64)
-    _, near = cKDTree(points).query(points, k=min(k + 1, len(points)))
-    near = np.asarray(near).reshape(len(points), -1)[:, 1:]
-    rows = np.repeat(np.arange(len(points)), near.shape[1])
-    pairs = np.sort(np.column_stack([rows, near.ravel()]), axis=1)
-    return np.unique(pairs[pairs[:, 0] != pairs[:, 1]], axis=0)
-
-
 def _union_pairs(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Sorted unique union of two (m, 2) pair arrays."""
     both = np.concatenate([a.reshape(-1, 2), b.reshape(-1, 2)]).astype(np.int64)
@@ -239,8 +234,14 @@ def sample_axis_points(plan: FloorPlan, count: int, seed: int) -> np.ndarray:
     it; the medial axis runs through every door, and its bottlenecks (``graph["bottlenecks"]``,
     see :func:`medial_axis.bottlenecks`) are the doors and the gaps beside furniture.
     """
+    return _axis_milestones(plan, count, seed)[0]
+
+
+def _axis_milestones(plan: FloorPlan, count: int, seed: int) -> tuple[np.ndarray, nx.Graph]:
+    """:func:`sample_axis_points` and the skeleton they lie on (an empty graph if none)."""
+    none = (np.zeros((0, 2)), nx.Graph())
     if count == 0:
-        return np.zeros((0, 2))
+        return none
     from .medial_axis import medial_axis_graph
 
     try:
@@ -248,20 +249,58 @@ def sample_axis_points(plan: FloorPlan, count: int, seed: int) -> np.ndarray:
             warnings.simplefilter("ignore", checks.RoadmapWarning)
             skeleton = medial_axis_graph(plan)
     except GraphError:  # no skeleton to speak of: the uniform samples will do
-        return np.zeros((0, 2))
+        return none
     pos = checks.positions(skeleton)
     edges = checks.edge_array(skeleton)
     if len(edges) == 0:  # a lone centre point (a square room) is no passage
-        return np.zeros((0, 2))
-    doors = np.asarray(skeleton.graph["bottlenecks"], dtype=float).reshape(-1, 2)
-    doors = doors[:count]
+        return none
+    doors = np.asarray(skeleton.graph["bottlenecks"], dtype=float).reshape(-1, 2)[:count]
     rest = count - len(doors)
     rng = np.random.default_rng([seed, 1])  # a stream independent of the uniform one
     lengths = np.hypot(*(pos[edges[:, 0]] - pos[edges[:, 1]]).T)
     pick = rng.choice(len(edges), size=rest, p=lengths / lengths.sum())
     t = rng.uniform(0.0, 1.0, size=(rest, 1))
     points = np.concatenate([doors, pos[edges[pick, 0]] * (1 - t) + pos[edges[pick, 1]] * t])
-    return points[checks.points_in_free_space(plan, points)]
+    free = checks.points_in_free_space(plan, points)
+    skeleton.graph["doors_first"] = int(free[: len(doors)].sum())  # how many lead the list
+    return points[free], skeleton
+
+
+def skeleton_neighbour_pairs(
+    skeleton: nx.Graph, points: np.ndarray, stops: np.ndarray | None = None
+) -> np.ndarray:
+    """Pairs of points that are next to each other along the skeleton, as sorted (i, j), i < j.
+
+    Each point hangs on its nearest skeleton node; from there the skeleton is walked in every
+    direction up to the first nodes that carry ``stops`` points (default: all), pairing it with
+    every point met on the way. Along a corridor that is the next milestone down the corridor,
+    however far; by straight-line distance the nearest milestones are mostly behind its walls.
+    Door milestones see little of the corridor they open on, so they should not be stops.
+    """
+    if len(points) < 2 or skeleton.number_of_edges() == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    stops = np.ones(len(points), dtype=bool) if stops is None else np.asarray(stops, dtype=bool)
+    _, node_of = cKDTree(checks.positions(skeleton)).query(points)
+    carried: dict[int, list[int]] = defaultdict(list)
+    for i, node in enumerate(node_of.tolist()):
+        carried[node].append(i)
+    stop_nodes = {int(node_of[i]) for i in np.flatnonzero(stops)}
+    pairs = set()
+    for start, mine in sorted(carried.items()):
+        pairs.update((a, b) for a in mine for b in mine if a < b)  # points on one node
+        seen, frontier = {start}, [start]
+        while frontier:
+            onward = []
+            for node in frontier:
+                for nxt in skeleton.neighbors(node):
+                    if nxt in seen:
+                        continue
+                    seen.add(nxt)
+                    pairs.update(tuple(sorted((a, b))) for a in mine for b in carried.get(nxt, ()))
+                    if nxt not in stop_nodes:  # the first stop this way ends the walk
+                        onward.append(nxt)
+            frontier = onward
+    return np.asarray(sorted(pairs), dtype=np.int64).reshape(-1, 2)
 
 
 def _uniform_candidates(plan: FloorPlan, rng: np.random.Generator) -> np.ndarray:
