@@ -87,8 +87,10 @@ def _read_json(source: str) -> Any:
 def read_graph(path: str | os.PathLike[str], plan: FloorPlan | None = None) -> nx.Graph:
     """Read and validate a node-link JSON graph (see the module docstring for what comes back).
 
-    With ``plan``, every node must lie in the closed free space; the first that does not is named
-    in the :class:`GraphError`.
+    With ``plan``, every node must lie in the closed free space and every edge must be a segment
+    in it (exactly, as :func:`roadmap_stealth.roadmaps.checks.edges_outside` decides: no edge
+    through a wall or a pinch point); the first node or edge that does not is named in the
+    :class:`GraphError` by the file's ids.
     """
     source = str(path)
     data = _read_json(source)
@@ -136,7 +138,7 @@ def read_graph(path: str | os.PathLike[str], plan: FloorPlan | None = None) -> n
         if u != v:
             graph.add_edge(index[u], index[v], **attrs)
     if plan is not None:
-        _require_nodes_in(plan, graph, source)
+        _require_in_free_space(plan, graph, source)
     return graph
 
 
@@ -145,7 +147,7 @@ def _hashable(value: Any) -> Any:
     return tuple(_hashable(v) for v in value) if isinstance(value, list) else value
 
 
-def _require_nodes_in(plan: FloorPlan, graph: nx.Graph, source: str) -> None:
+def _require_in_free_space(plan: FloorPlan, graph: nx.Graph, source: str) -> None:
     if graph.number_of_nodes() == 0:
         raise GraphError("the graph has no nodes", source)
     pos = np.array([graph.nodes[i]["pos"] for i in range(graph.number_of_nodes())])
@@ -156,5 +158,16 @@ def _require_nodes_in(plan: FloorPlan, graph: nx.Graph, source: str) -> None:
         raise GraphError(
             f"node {graph.nodes[bad]['id']!r} at ({x:g}, {y:g}) is outside the free space of "
             f"{plan.source or plan.name or 'the plan'} ({int((~inside).sum())} node(s) outside)",
+            source,
+        )
+    from .roadmaps.checks import edges_outside
+
+    bad_edges = edges_outside(plan, graph)
+    if bad_edges:
+        u, v = bad_edges[0]
+        raise GraphError(
+            f"edge {graph.nodes[u]['id']!r} - {graph.nodes[v]['id']!r} leaves the free space of "
+            f"{plan.source or plan.name or 'the plan'} (through a wall or a pinch point; "
+            f"{len(bad_edges)} edge(s) like it)",
             source,
         )

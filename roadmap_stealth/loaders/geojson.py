@@ -19,7 +19,12 @@ from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from ..errors import FloorPlanError
-from ..floorplan import FloorPlan, repair_free_space
+from ..floorplan import MAX_PLAN_VERTICES, FloorPlan, repair_free_space
+
+#: Most positions a GeoJSON plan may give (all polygons together). The text is refused before
+#: it is parsed when it holds more JSON arrays than this, so a file of millions of vertices
+#: never becomes millions of Python lists.
+MAX_GEOJSON_POSITIONS = 2 * MAX_PLAN_VERTICES
 
 FREE_ROLES = frozenset({"free", "floor"})
 OBSTACLE_ROLES = frozenset({"obstacle", "wall"})
@@ -135,6 +140,7 @@ def plan_from_geojson(
     obstacle_parts: list[BaseGeometry] = []
     notes: list[str] = []
     units = doc.get("units") if isinstance(doc, dict) else None
+    positions = 0
     for where, props, geometry in _features(doc, source):
         role = props.get("role", "free")
         if role not in FREE_ROLES | OBSTACLE_ROLES:
@@ -146,7 +152,12 @@ def plan_from_geojson(
             notes.append(f"{where}: skipped a feature without geometry")
             continue
         target = obstacle_parts if role in OBSTACLE_ROLES else free_parts
-        for k, poly in enumerate(_geometry(geometry, where, source)):
+        polys = _geometry(geometry, where, source)
+        positions += sum(shapely.get_num_coordinates(p) for p in polys)
+        if positions > MAX_GEOJSON_POSITIONS:
+            raise FloorPlanError(f"more than {MAX_GEOJSON_POSITIONS} positions (at {where}); "
+                                 "refused before building the plan", source)
+        for k, poly in enumerate(polys):
             target.append(_checked(poly, f"{where} polygon {k}", repair, notes, source))
     if not free_parts:
         raise FloorPlanError("no free-space polygon (every feature is an obstacle)", source)
@@ -177,7 +188,16 @@ def _polygonal(geom: BaseGeometry) -> Polygon | MultiPolygon | None:
 
 
 def parse_geojson_text(text: str, source: str | None = None) -> Any:
-    """``json.loads`` that rejects NaN/Infinity and names the file and line on syntax errors."""
+    """``json.loads`` that rejects NaN/Infinity and names the file and line on syntax errors.
+
+    Text with more than :data:`MAX_GEOJSON_POSITIONS` arrays (an upper bound on its positions) is
+    refused before parsing.
+    """
+    arrays = text.count("[")
+    if arrays > MAX_GEOJSON_POSITIONS:
+        raise FloorPlanError(
+            f"the file holds {arrays} JSON arrays, more than the limit of "
+            f"{MAX_GEOJSON_POSITIONS} positions; refused before parsing", source)
     try:
         return json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:

@@ -45,7 +45,7 @@ import svgelements as se
 from shapely.geometry import LinearRing, MultiPolygon, Polygon
 
 from ..errors import FloorPlanError
-from ..floorplan import FloorPlan, repair_free_space
+from ..floorplan import MAX_PLAN_VERTICES, FloorPlan, repair_free_space
 
 #: Largest distance (plan units) between a curve and its flattened polyline.
 FLATTEN_TOLERANCE = 0.01
@@ -53,10 +53,26 @@ FLATTEN_TOLERANCE = 0.01
 #: Most segments one curve may be cut into, whatever the tolerance asks.
 MAX_SEGMENTS_PER_CURVE = 4096
 
+#: Most elements a drawing may have once every ``<use>`` is expanded (checked before any shape
+#: is built, so a ``<use>`` "billion laughs" fails at once).
+MAX_SVG_ELEMENTS = 50_000
+
+#: Deepest element nesting (``<use>`` expansion included).
+MAX_SVG_DEPTH = 100
+
+#: Most coordinate numbers in ``d``/``points`` attributes once every ``<use>`` is expanded.
+MAX_SVG_NUMBERS = 2 * MAX_PLAN_VERTICES
+
+#: Most vertices flattening and stroking may produce in total (a plan has at most
+#: :data:`~roadmap_stealth.floorplan.MAX_PLAN_VERTICES`; overlaps may remove some).
+MAX_SVG_VERTICES = 2 * MAX_PLAN_VERTICES
+
 SVG_NS = "{http://www.w3.org/2000/svg}"
 _BOUNDARY = re.compile(r"boundary|outline", re.IGNORECASE)
 _OBSTACLE = re.compile(r"wall|obstacle", re.IGNORECASE)
 _ROLE = "data-rs-role"  # attribute we stamp on every element before svgelements sees it
+_XLINK_HREF = "{http://www.w3.org/1999/xlink}href"
+_NUMBER = re.compile(rb"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 
 def _own_role(elem: ET.Element) -> str | None:
@@ -109,6 +125,67 @@ def _vet(data: bytes, source: str | None) -> ET.Element:
     return root
 
 
+def _numbers_in(elem: ET.Element) -> int:
+    """Coordinate numbers in an element's geometry attributes."""
+    total = 0
+    for key in ("d", "points"):
+        text = elem.get(key)
+        if text:
+            total += sum(1 for _ in _NUMBER.finditer(text.encode("ascii", "replace")))
+    return total
+
+
+def check_drawing_size(root: ET.Element, source: str | None = None) -> tuple[int, int, int]:
+    """(elements, coordinate numbers, depth) of the drawing once every ``<use>`` is expanded.
+
+    Computed from the vetted tree with one memoised pass (a ``<use>`` costs what it draws), so
+    files that expand exponentially, nest absurdly deep or reference themselves are refused
+    before svgelements sees them: :data:`MAX_SVG_ELEMENTS`, :data:`MAX_SVG_NUMBERS`,
+    :data:`MAX_SVG_DEPTH`.
+    """
+    by_id = {e.get("id"): e for e in root.iter() if e.get("id")}
+    cost: dict[int, tuple[int, int, int]] = {}
+    active: set[int] = set()
+    stack: list[tuple[ET.Element, bool]] = [(root, False)]
+    while stack:
+        elem, expanded = stack.pop()
+        key = id(elem)
+        if key in cost:
+            continue
+        deps = list(elem)
+        href = (elem.get("href") or elem.get(_XLINK_HREF) or "").strip()
+        if elem.tag in (f"{SVG_NS}use", "use") and href.startswith("#") and href[1:] in by_id:
+            deps.append(by_id[href[1:]])
+        if not expanded:
+            active.add(key)
+            stack.append((elem, True))
+            for dep in deps:
+                if id(dep) in active:
+                    label = href or elem.get("id") or elem.tag.rpartition("}")[2]
+                    raise FloorPlanError(f"<use> cycle: {label!r} ends up drawing itself",
+                                         source)
+                if id(dep) not in cost:
+                    stack.append((dep, False))
+            continue
+        active.discard(key)
+        parts = [cost[id(d)] for d in deps]
+        elements = 1 + sum(p[0] for p in parts)
+        numbers = _numbers_in(elem) + sum(p[1] for p in parts)
+        depth = 1 + max((p[2] for p in parts), default=0)
+        if elements > MAX_SVG_ELEMENTS:
+            raise FloorPlanError(f"the drawing has more than {MAX_SVG_ELEMENTS} elements once "
+                                 "<use> is expanded; refused before building it", source)
+        if numbers > MAX_SVG_NUMBERS:
+            raise FloorPlanError(f"the drawing has more than {MAX_SVG_NUMBERS} coordinate "
+                                 "numbers once <use> is expanded; refused before building it",
+                                 source)
+        if depth > MAX_SVG_DEPTH:
+            raise FloorPlanError(f"the drawing nests more than {MAX_SVG_DEPTH} levels deep "
+                                 "(<use> included)", source)
+        cost[key] = (elements, numbers, depth)
+    return cost[id(root)]
+
+
 def _segment_count(seg: se.PathSegment, tol: float) -> int:
     """Pieces that keep the chord error of ``seg`` below ``tol`` (bounds on the curvature)."""
     if isinstance(seg, se.Arc):
@@ -127,8 +204,25 @@ def _segment_count(seg: se.PathSegment, tol: float) -> int:
     return int(min(MAX_SEGMENTS_PER_CURVE, max(1, math.ceil(n))))
 
 
-def _subpaths(path: se.Path, tol: float) -> list[tuple[np.ndarray, bool]]:
+class VertexBudget:
+    """Vertices flattening and stroking may still produce; running out is a FloorPlanError
+    raised before the arrays are allocated."""
+
+    def __init__(self, limit: int = MAX_SVG_VERTICES, source: str | None = None) -> None:
+        self.limit, self.left, self.source = limit, limit, source
+
+    def take(self, count: int) -> None:
+        self.left -= count
+        if self.left < 0:
+            raise FloorPlanError(
+                f"flattening the curves and strokes would give more than {self.limit} vertices; "
+                "refused before building them", self.source)
+
+
+def _subpaths(path: se.Path, tol: float,
+              budget: VertexBudget | None = None) -> list[tuple[np.ndarray, bool]]:
     """Flattened subpaths of ``path``: ((k, 2) vertex array, closed by a ``Z``?) pairs."""
+    budget = budget or VertexBudget()
     rings: list[list[np.ndarray]] = []
     closed: list[bool] = []
     for seg in path:
@@ -144,9 +238,11 @@ def _subpaths(path: se.Path, tol: float) -> list[tuple[np.ndarray, bool]]:
         if isinstance(seg, se.Close):
             closed[-1] = True
         if isinstance(seg, se.Line | se.Close):
+            budget.take(1)
             rings[-1].append(np.array([[seg.end.x, seg.end.y]]))
             continue
         n = _segment_count(seg, tol)
+        budget.take(n)
         pts = seg.npoint(np.linspace(0, 1, n + 1)[1:])
         rings[-1].append(np.asarray(pts, dtype=float).reshape(-1, 2))
     return [(np.vstack(parts), shut) for parts, shut in zip(rings, closed, strict=True)]
@@ -161,8 +257,8 @@ def _painted(paint) -> bool:
     return paint is not None and paint.value is not None
 
 
-def stroke_region(elem: se.Shape, subpaths: list[tuple[np.ndarray, bool]],
-                  tol: float) -> Polygon | MultiPolygon | None:
+def stroke_region(elem: se.Shape, subpaths: list[tuple[np.ndarray, bool]], tol: float,
+                  budget: VertexBudget | None = None) -> Polygon | MultiPolygon | None:
     """The area a shape's stroke paints: each subpath buffered by half the stroke width, with
     the shape's line caps and joins (``miter`` uses ``stroke-miterlimit``, default 4)."""
     half = float(elem.stroke_width or 0) / 2
@@ -175,6 +271,9 @@ def stroke_region(elem: se.Shape, subpaths: list[tuple[np.ndarray, bool]],
     except ValueError:
         limit = 4.0
     quad = 1 if tol >= half else math.ceil(math.pi / (4 * math.acos(1 - tol / half)))
+    quad = min(quad, 256)
+    rounded = cap == "round" or join == "round"
+    (budget or VertexBudget()).take(sum(2 * len(p) * (quad if rounded else 1) for p, _ in subpaths))
     pieces = []
     for pts, closed in subpaths:
         if len(pts) < 2:
@@ -183,7 +282,7 @@ def stroke_region(elem: se.Shape, subpaths: list[tuple[np.ndarray, bool]],
             line = LinearRing(pts)
         else:
             line = shapely.LineString(pts)
-        pieces.append(shapely.buffer(line, half, quad_segs=min(quad, 256), cap_style=cap,
+        pieces.append(shapely.buffer(line, half, quad_segs=quad, cap_style=cap,
                                      join_style=join, mitre_limit=max(limit, 1.0)))
     merged = shapely.union_all(pieces) if pieces else None
     return merged if isinstance(merged, Polygon | MultiPolygon) and merged.area > 0 else None
@@ -228,7 +327,7 @@ def fill_region(rings: list[np.ndarray], rule: str = "nonzero") -> Polygon | Mul
 
 
 def _shape_region(elem: se.Shape, tol: float, role: str, marked: bool, label: str,
-                  source: str | None) -> Polygon | MultiPolygon | None:
+                  source: str | None, budget: VertexBudget) -> Polygon | MultiPolygon | None:
     """The area one SVG shape contributes, in user units; odd geometry becomes FloorPlanError.
 
     Boundaries and unmarked shapes give their fill region. A marked obstacle gives what it
@@ -238,7 +337,7 @@ def _shape_region(elem: se.Shape, tol: float, role: str, marked: bool, label: st
     try:
         path = se.Path(elem)
         path.reify()
-        subpaths = _subpaths(path, tol)
+        subpaths = _subpaths(path, tol, budget)
         if not all(np.isfinite(pts).all() for pts, _ in subpaths):
             raise FloorPlanError(f"shape {label!r} has non-finite coordinates", source)
         rule = str(elem.values.get("fill-rule", "nonzero")).strip().lower()
@@ -246,7 +345,7 @@ def _shape_region(elem: se.Shape, tol: float, role: str, marked: bool, label: st
                            "evenodd" if rule == "evenodd" else "nonzero")
         if role != "obstacle" or not marked:
             return fill
-        stroke = stroke_region(elem, subpaths, tol)
+        stroke = stroke_region(elem, subpaths, tol, budget)
         painted = [g for g in (fill if _painted(elem.fill) else None, stroke) if g is not None]
         if not painted:
             return fill
@@ -281,6 +380,7 @@ def plan_from_svg(
 ) -> FloorPlan:
     """Build a plan from SVG bytes (see the module docstring for the conventions)."""
     root = _vet(data, source)
+    check_drawing_size(root, source)
     if scale is None:
         scale = _number(root.get("data-scale"), "data-scale", source)
     if scale is None:
@@ -299,6 +399,7 @@ def plan_from_svg(
         height = float(doc.height)
     tol = FLATTEN_TOLERANCE / scale
     boundary, obstacles, notes = [], [], []
+    budget = VertexBudget(MAX_SVG_VERTICES, source)
     for k, elem in enumerate(doc.elements()):
         if not isinstance(elem, se.Shape):
             continue
@@ -309,7 +410,7 @@ def plan_from_svg(
             if elem.fill is None or elem.fill.value is None:
                 continue
             role = "obstacle"
-        region = _shape_region(elem, tol, role, marked, label, source)
+        region = _shape_region(elem, tol, role, marked, label, source, budget)
         if region is None:
             if marked:
                 raise FloorPlanError(f"shape {label!r} is marked {role} but encloses no area",
