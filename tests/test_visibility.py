@@ -36,6 +36,7 @@ from roadmap_stealth.visibility import (
     visibility_polygons,
 )
 from roadmap_stealth.visibility.exact import classify, star
+from roadmap_stealth.visibility.pinch import blocked_at, blocked_at_many
 from roadmap_stealth.visibility.planindex import plan_index
 
 SETTINGS = settings(
@@ -205,6 +206,27 @@ def test_matrix_on_larger_grid_matches_reference() -> None:
     mat = visibility_matrix(plan, pts)
     ref = np.array([[grid_sees(cells, p, q) for q in pts] for p in pts])
     assert np.array_equal(mat, ref)
+
+
+@SETTINGS
+@given(grids, st.integers(0, 2**32 - 1), st.sampled_from([1.0, 0.1, 0.7]))
+def test_vectorised_pinch_rule_matches_rational_reference(cells, seed, scale) -> None:
+    plan = grid_plan(cells)
+    plan = FloorPlan(shapely.affinity.scale(plan.free, scale, scale, origin=(0, 0)))
+    pinches = plan_index(plan).pinches
+    if len(pinches.points) == 0:
+        return
+    rng = np.random.default_rng(seed)
+    h, w = cells.shape
+    lattice = [(x * scale / 2, y * scale / 2) for x in range(2 * w + 1) for y in range(2 * h + 1)]
+    views = np.concatenate([sample_free(plan, 10, rng), np.array(lattice)])
+    views = views[shapely.covers(plan.free, shapely.points(views))]
+    for k, x in enumerate(pinches.points):
+        for p in views:
+            if (p == x).all():
+                continue
+            fast = blocked_at_many(pinches, np.array([k]), (float(p[0]), float(p[1])))[0]
+            assert fast == blocked_at(pinches, k, p, x), (k, tuple(p))
 
 
 def test_pinch_points_block_sight() -> None:

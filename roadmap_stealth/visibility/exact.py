@@ -23,7 +23,7 @@ import shapely
 
 from .pinch import blocked_at_many
 from .planindex import PartIndex, PinchIndex, PlanIndex
-from .predicates import orient_sign
+from .predicates import open_arc, orient_sign
 
 _TWO_PI = 2.0 * np.pi
 
@@ -250,9 +250,7 @@ def _sees_along_rays(st: Star, g: np.ndarray, q: np.ndarray) -> np.ndarray:
     cu = -orient_sign(px, py, v[:, 0], v[:, 1], u[:, 0], u[:, 1])  # cross(u - v, d)
     cw = orient_sign(px, py, v[:, 0], v[:, 1], w[:, 0], w[:, 1])  # cross(d, w - v)
     c = orient_sign(v[:, 0], v[:, 1], u[:, 0], u[:, 1], w[:, 0], w[:, 1])
-    fwd = np.where(c > 0, (cu > 0) & (cw > 0), np.where(c < 0, ~((cu <= 0) & (cw <= 0)), cu > 0))
-    bwd = np.where(c > 0, (cu < 0) & (cw < 0), np.where(c < 0, ~((cu >= 0) & (cw >= 0)), cu < 0))
-    stops = fwd | bwd
+    stops = open_arc(cu, cw, c) | open_arc(-cu, -cw, c)  # forward or backward into a wedge
     at_pinch = np.nonzero(~stops & (st.pinch_of[member] >= 0))[0]
     if len(at_pinch):
         stops[at_pinch] = blocked_at_many(st.pinches, st.pinch_of[member[at_pinch]], st.p)
@@ -417,28 +415,8 @@ def in_open_arc(u: np.ndarray, w: np.ndarray, d: np.ndarray) -> np.ndarray:
 
 def _on_edge(a, b, nxt, group, edge, k, direction, px, py) -> np.ndarray:
     """Where the ray of group k meets edge[k]'s line; an edge endpoint in that group exactly."""
-    ea = a[edge]
-    eb = b[edge]
-    ga = group[edge]
-    gb = group[nxt[edge]]
-    ex = eb[:, 0] - ea[:, 0]
-    ey = eb[:, 1] - ea[:, 1]
-    wx = ea[:, 0] - px
-    wy = ea[:, 1] - py
-    dx, dy = direction[:, 0], direction[:, 1]
-    den = dx * ey - dy * ex
-    den[den == 0] = np.inf  # only for blocked rays, whose points are replaced by p
-    # the point as a position along the edge, so it stays on the wall (exactly so for
-    # axis-parallel walls) even when the ray nearly grazes it
-    s = np.clip((wx * dy - wy * dx) / den, 0.0, 1.0)
-    pt = np.empty((len(edge), 2))
-    pt[:, 0] = ea[:, 0] + s * ex
-    pt[:, 1] = ea[:, 1] + s * ey
-    at_a = ga == k
-    pt[at_a] = ea[at_a]
-    at_b = gb == k
-    pt[at_b] = eb[at_b]
-    return pt
+    p = np.broadcast_to(np.array([px, py]), (len(edge), 2))
+    return _on_edge_rows(a, b, group[edge], group[nxt[edge]], edge, k, direction, p)
 
 
 #: Viewpoints x vertices handled per block by :func:`star_rings`, to bound memory.
@@ -609,7 +587,11 @@ def _ring_only(ring: np.ndarray) -> Star:
 
 
 def _on_edge_rows(a, b, g_a, g_b, edge, k, direction, p) -> np.ndarray:
-    """:func:`_on_edge` with one viewpoint per row (p and the groups given per entry)."""
+    """Boundary points on edges ``edge`` for rays ``direction`` from viewpoints ``p`` (per entry).
+
+    ``g_a``/``g_b`` are the vertex groups of each edge's end points, ``k`` the group of the ray:
+    an end point in the ray's own group is returned exactly.
+    """
     ea, eb = a[edge], b[edge]
     ex, ey = eb[:, 0] - ea[:, 0], eb[:, 1] - ea[:, 1]
     wx, wy = ea[:, 0] - p[:, 0], ea[:, 1] - p[:, 1]

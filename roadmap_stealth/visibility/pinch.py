@@ -3,8 +3,9 @@
 The touching obstacles count as one solid obstacle: a sight line through the point x passes from
 one free sector to another exactly when obstacle material touches x on BOTH sides of the line.
 Each obstacle at x is a wedge (the open counter-clockwise arc from u - x to w - x, see
-:class:`planindex.PinchIndex`). All tests here are exact (rational arithmetic); they are only
-run for the few sight lines that pass exactly through a pinch point.
+:class:`planindex.PinchIndex`). :func:`blocked_at_many` is what the library runs (vectorised,
+exact orientation and dot-product signs); :func:`blocked_at` states the same rules one line at a
+time in rational arithmetic and serves as its reference in the tests.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from fractions import Fraction
 import numpy as np
 
 from .planindex import PinchIndex
-from .predicates import dot_sign, orient_sign
+from .predicates import dot_sign, open_arc, orient_sign
 
 
 def crosses_between_sectors(pinches: PinchIndex, k: int, p: np.ndarray, q: np.ndarray) -> bool:
@@ -114,8 +115,8 @@ def blocked_at_many(pinches: PinchIndex, k: np.ndarray, p: tuple[float, float]) 
     left = _side(su, sw, c, un, -wn)
     right = _side(-su, -sw, c, -un, wn)
     # direction d (or -d) strictly inside the wedge: cross(u - x, d) = -su, cross(d, w - x) = sw
-    fwd = _arc(-su, sw, c)
-    bwd = _arc(su, -sw, c)
+    fwd = open_arc(-su, sw, c)
+    bwd = open_arc(su, -sw, c)
     n = len(k)
     any_left = np.bincount(owner[left], minlength=n) > 0
     any_right = np.bincount(owner[right], minlength=n) > 0
@@ -127,8 +128,3 @@ def _side(su, sw, c, un, nw) -> np.ndarray:
     """Vectorised :func:`_material_on_side` from exact signs (spikes count as straight)."""
     reach = np.where(c > 0, (un > 0) & (nw > 0), np.where(c < 0, ~((nw <= 0) & (un <= 0)), un > 0))
     return (su > 0) | (sw > 0) | reach
-
-
-def _arc(cu, cw, c) -> np.ndarray:
-    """Direction strictly inside the ccw wedge, from the signs of cross(u, d), cross(d, w)."""
-    return np.where(c > 0, (cu > 0) & (cw > 0), np.where(c < 0, ~((cu <= 0) & (cw <= 0)), cu > 0))

@@ -110,3 +110,9 @@ def exact_dot_sign(ux, uy, vx, vy) -> int:
 
 def exact_sub(a: float, b: float) -> Fraction:
     return Fraction(float(a)) - Fraction(float(b))
+
+
+def open_arc(cu: np.ndarray, cw: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Direction d strictly inside the ccw wedge u -> w, from the exact signs of cross(u, d),
+    cross(d, w) and cross(u, w) (a straight corner, c == 0, is a half-plane)."""
+    return np.where(c > 0, (cu > 0) & (cw > 0), np.where(c < 0, ~((cu <= 0) & (cw <= 0)), cu > 0))

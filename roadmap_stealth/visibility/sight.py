@@ -16,7 +16,7 @@ import shapely
 
 from .pinch import blocked_at_many
 from .planindex import PlanIndex
-from .predicates import orient_sign
+from .predicates import open_arc, orient_sign
 
 
 def segment_sees(index: PlanIndex, p, q) -> bool:
@@ -73,12 +73,6 @@ def _stops_at_vertices(index: PlanIndex, ids: np.ndarray, p, q) -> np.ndarray:
     if len(pin):
         stops[pin] = blocked_at_many(index.pinches, index.all_pinch[ids[pin]], (px, py))
     return stops
-
-
-def open_arc(cu: np.ndarray, cw: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Direction d strictly inside the ccw wedge u -> w, from the exact signs of cross(u, d),
-    cross(d, w) and cross(u, w) (a straight corner, c == 0, is a half-plane)."""
-    return np.where(c > 0, (cu > 0) & (cw > 0), np.where(c < 0, ~((cu <= 0) & (cw <= 0)), cu > 0))
 
 
 def _leaves_into_free(index: PlanIndex, p, q) -> bool:
