@@ -177,8 +177,13 @@ def test_matrix_agrees_with_sees_on_random_polygons() -> None:
     rng = np.random.default_rng(5)
     plan = random_holes_plan(rng, n_holes=10)
     pts = sample_free(plan, 60, rng)
+    assert_matrix_matches(plan, pts, lambda p, q: sees(plan, p, q))
+
+
+def assert_matrix_matches(plan: FloorPlan, pts, reference) -> None:
+    """visibility_matrix(plan, pts) equals reference(p, q) on every pair."""
     mat = visibility_matrix(plan, pts)
-    ref = np.array([[sees(plan, tuple(p), tuple(q)) for q in pts] for p in pts])
+    ref = np.array([[reference(tuple(p), tuple(q)) for q in pts] for p in pts])
     assert np.array_equal(mat, ref)
 
 
@@ -193,19 +198,14 @@ def test_matrix_agrees_with_sees_on_a_scaled_grid() -> None:
     raw += [(x, y) for x in range(w + 1) for y in range(h + 1) if plan.contains(x, y)]
     pts = np.array([(0.1 * x + 0.3, 0.1 * y + 0.7) for x, y in raw])
     pts = pts[shapely.covers(scaled.free, shapely.points(pts))]
-    mat = visibility_matrix(scaled, pts)
-    ref = np.array([[sees(scaled, tuple(p), tuple(q)) for q in pts] for p in pts])
-    assert np.array_equal(mat, ref)
+    assert_matrix_matches(scaled, pts, lambda p, q: sees(scaled, p, q))
 
 
 def test_matrix_on_larger_grid_matches_reference() -> None:
     rng = np.random.default_rng(9)
     cells = random_grid(rng, 10, 14, 0.3)
     plan = grid_plan(cells)
-    pts = [tuple(c) for c in cell_centres(cells)]
-    mat = visibility_matrix(plan, pts)
-    ref = np.array([[grid_sees(cells, p, q) for q in pts] for p in pts])
-    assert np.array_equal(mat, ref)
+    assert_matrix_matches(plan, cell_centres(cells), lambda p, q: grid_sees(cells, p, q))
 
 
 @SETTINGS
