@@ -38,6 +38,8 @@ from collections import defaultdict
 import networkx as nx
 import numpy as np
 import shapely
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import QhullError, Voronoi
 
 from ..errors import GraphError
@@ -105,26 +107,35 @@ def bottlenecks(
     within that distance of a narrower one (the same door) only the narrowest is kept. Works on
     the dense Voronoi skeleton, before resampling, so a door shorter than the step is not missed.
     """
-    for u, v in skeleton.edges:
-        skeleton.edges[u, v]["length"] = float(np.hypot(*(xy[u] - xy[v])))
-    found = []
-    for node in skeleton:
-        neighbours = list(skeleton.neighbors(node))
-        if not neighbours or clearance[node] > clearance[neighbours].min():
-            continue
-        near = nx.single_source_dijkstra_path_length(
-            skeleton, node, cutoff=reach * clearance[node], weight="length"
-        )
-        if clearance[node] <= ratio * clearance[list(near)].max():
-            found.append(node)
+    nodes = np.array(sorted(skeleton), dtype=np.int64)
+    if len(nodes) == 0 or skeleton.number_of_edges() == 0:
+        return []
+    index = np.full(int(nodes.max()) + 1, -1, dtype=np.int64)
+    index[nodes] = np.arange(len(nodes))
+    edges = np.asarray(list(skeleton.edges), dtype=np.int64)
+    u, v = index[edges[:, 0]], index[edges[:, 1]]
+    length = np.hypot(*(xy[edges[:, 0]] - xy[edges[:, 1]]).T)
+    matrix = csr_matrix((length, (u, v)), shape=(len(nodes), len(nodes)))
+    c = clearance[nodes]
+    # local minima among direct neighbours
+    neighbour_min = np.full(len(nodes), np.inf)
+    np.minimum.at(neighbour_min, u, c[v])
+    np.minimum.at(neighbour_min, v, c[u])
+    candidates = np.flatnonzero(c <= neighbour_min)
+    if len(candidates) == 0:
+        return []
+    limit = reach * float(c[candidates].max())
+    along = dijkstra(matrix, directed=False, indices=candidates, limit=limit)  # inf beyond
+    within = along <= reach * c[candidates][:, None]
+    widest = np.where(within, c[None, :], 0.0).max(axis=1)
+    narrow = candidates[c[candidates] <= ratio * widest]
     kept: list[int] = []
-    taken: set[int] = set()
-    for node in sorted(found, key=lambda n: (clearance[n], n)):
-        if node not in taken:
-            kept.append(node)
-            taken.update(nx.single_source_dijkstra_path_length(
-                skeleton, node, cutoff=reach * clearance[node], weight="length"
-            ))
+    taken = np.zeros(len(nodes), dtype=bool)
+    rows = {int(n): r for r, n in enumerate(candidates)}
+    for n in sorted(narrow.tolist(), key=lambda n: (c[n], int(nodes[n]))):
+        if not taken[n]:
+            kept.append(int(nodes[n]))
+            taken |= within[rows[n]]
     return kept
 
 
