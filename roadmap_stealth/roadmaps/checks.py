@@ -10,6 +10,7 @@ vectorised float geometry and asking ``sees`` about the rest.
 from __future__ import annotations
 
 import warnings
+import weakref
 from collections.abc import Iterable
 
 import networkx as nx
@@ -66,7 +67,8 @@ def segments_in_free_space(plan: FloorPlan, starts: np.ndarray, ends: np.ndarray
 
     * both ends free and the segment farther than a margin from every wall: clear (pinch points
       lie on walls, so none is near);
-    * more than a margin of its length outside the free space: blocked.
+    * reaching into the walls shrunk by the margin, or more than a margin of its length outside
+      the free space: blocked.
 
     The margin is :data:`DECIDED_MARGIN` times the plan's extent, far above GEOS's rounding, so
     these shortcuts cannot disagree with the exact predicate; every segment within the margin of
@@ -89,17 +91,38 @@ def segments_in_free_space(plan: FloorPlan, starts: np.ndarray, ends: np.ndarray
     clear = _distances(walls(plan), lines) > margin
     mask[todo[clear]] = True
     todo, lines = todo[~clear], lines[~clear]
-    crossing = ~np.asarray(shapely.covers(plan.free, lines), dtype=bool)  # a hint, confirmed:
+    crossing = np.flatnonzero(~np.asarray(shapely.covers(plan.free, lines), dtype=bool))  # hint
+    deep = np.asarray(shapely.intersects(_deep_walls(plan, margin), lines[crossing]), dtype=bool)
+    unsure = crossing[~deep]
     with np.errstate(all="ignore"):
-        outside = shapely.length(shapely.difference(lines[crossing], plan.free)) > margin
+        outside = shapely.length(shapely.difference(lines[unsure], plan.free)) > margin
     blocked = np.zeros(len(todo), dtype=bool)
-    blocked[np.flatnonzero(crossing)[outside]] = True
+    blocked[crossing[deep]] = True
+    blocked[unsure[outside]] = True
     todo = todo[~blocked]
     if len(todo):
         from ..visibility import sees
 
         mask[todo] = [sees(plan, tuple(a[i]), tuple(b[i])) for i in todo]
     return mask
+
+
+_DEEP_WALLS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _deep_walls(plan: FloorPlan, margin: float) -> shapely.Geometry:
+    """Everything not free, shrunk by ``margin`` and prepared (cached per plan): a segment that
+    meets it runs more than the margin deep into a wall, so it is blocked."""
+    cached = _DEEP_WALLS.get(plan)
+    if cached is None:
+        minx, miny, maxx, maxy = plan.bounds
+        pad = max(maxx - minx, maxy - miny, 1.0)
+        frame = shapely.box(minx - pad, miny - pad, maxx + pad, maxy + pad)
+        with np.errstate(all="ignore"):
+            cached = shapely.buffer(frame.difference(plan.free), -margin)
+        shapely.prepare(cached)
+        _DEEP_WALLS[plan] = cached
+    return cached
 
 
 def nodes_outside(plan: FloorPlan, graph: nx.Graph) -> list[int]:

@@ -176,9 +176,8 @@ def skeleton_ridges(plan: FloorPlan, spacing: float) -> tuple[np.ndarray, np.nda
     except QhullError as exc:  # pragma: no cover - a polygon with area has no flat sample set
         raise GraphError(f"medial-axis: Voronoi diagram failed: {exc}") from None
     vertices = np.asarray(voronoi.vertices, dtype=float)
-    ridges = np.asarray(
-        [r for r in voronoi.ridge_vertices if len(r) == 2 and min(r) >= 0], dtype=np.int64
-    ).reshape(-1, 2)
+    ridges = np.asarray(voronoi.ridge_vertices, dtype=np.int64).reshape(-1, 2)  # 2-D: pairs
+    ridges = ridges[ridges.min(axis=1) >= 0]  # -1: the vertex at infinity
     inside = checks.points_in_free_space(plan, vertices)
     ridges = ridges[inside[ridges[:, 0]] & inside[ridges[:, 1]]]
     ridges = ridges[ridges[:, 0] != ridges[:, 1]]
