@@ -4,8 +4,10 @@ OpenSpiel plays our very game through :mod:`roadmap_stealth.openspiel_adapter` (
 tables; a state clone copies one small tuple). Both searches start from the initial state with
 the same iteration budget; measurements alternate between the two and the fastest of
 ``--repeat`` runs is kept, because the machine is shared and timings are noisy. Our presets:
-``default`` (every improvement; it stops early once the root value is proven, so its
-per-iteration figure includes the set-up), ``paper`` and ``uct``.
+``default`` (every improvement; it stops early once the root value is proven), ``paper`` and
+``uct``. Both sides time the search itself (OpenSpiel's ``mcts_search``; our tree and its
+iterations); reading the answer out afterwards (our principal variation, policy and statistics;
+OpenSpiel's best child) is left out on both sides.
 
     python scripts/bench_mcts.py                 # both instances below, 2,000 iterations
     python scripts/bench_mcts.py --iterations 5000 --repeat 5
@@ -19,7 +21,8 @@ import time
 import numpy as np
 
 from roadmap_stealth.experiments import scenarios as S
-from roadmap_stealth.search import solve
+from roadmap_stealth.search.mcts import MCTSSolver
+from roadmap_stealth.search.mcts_tree import SearchTree
 
 #: (label, map, agent, guard, T, P): a near-tie instance of the acceptance test, and the paper's
 #: T = 10 grid with the solver benchmark's starts.
@@ -46,9 +49,14 @@ def openspiel_run(game, iterations: int, seed: int, c: float) -> tuple[float, in
 
 
 def ours_run(game, iterations: int, seed: int, preset: str) -> tuple[float, int]:
+    """Seconds and iterations of our search alone (tree built, iterations run until the budget
+    or a proof), like ``MCTSBot.mcts_search``."""
+    options = MCTSSolver(game, preset=preset).options
     t0 = time.perf_counter()
-    result = solve(game, "mcts", preset=preset, iterations=iterations, seed=seed)
-    return time.perf_counter() - t0, int(result.stats["iterations"])
+    tree = SearchTree(game, options, seed)
+    while tree.iterations < iterations and not tree.proven(tree.root):
+        tree.iterate()
+    return time.perf_counter() - t0, tree.iterations
 
 
 def main() -> None:
