@@ -7,10 +7,10 @@ How the pieces fit:
 * **Milestones.** Drawn beforehand from ``numpy.random.default_rng(seed)``: uniform by
   vectorised rejection sampling in the bounding box, plus a fraction ``axis`` (default 30 %) on
   the medial axis, which runs through every door: its bottlenecks first, then uniformly along it
-  (as MAPRM does). They are fed to
-  OMPL through a ``ValidStateSampler``. OMPL's own RNG is process-global and can be seeded only
-  once, before first use, so it cannot give "same seed, same graph" twice in one process; with
-  our sampler it is never consulted for anything that shapes the graph. User points (agent and
+  (as MAPRM does). They are fed to OMPL through a ``ValidStateSampler``. OMPL's own RNG is
+  process-global and can be seeded only once, before first use, so it cannot give "same seed,
+  same graph" twice in one process; with our sampler it is never consulted for anything that
+  shapes the graph. User points (agent and
   guard starts, goals) are the first milestones, so they become nodes ``0..m-1`` in the order
   given.
 * **Edges, ``connect="knn"``.** OMPL's PRM connection strategy: each new milestone is joined to
@@ -75,11 +75,12 @@ def prm_graph(
     then bridged: each milestone tries its ``bridge`` nearest milestones in other components, and
     the shortest exact edges that join components are added (0 turns this off). A fraction
     ``axis`` of the samples lies on the medial axis (:func:`sample_axis_points`), so doors get
-    milestones. Same plan, options and seed give the same graph, node for node.
+    milestones, and these also try their neighbours along it (:func:`skeleton_neighbour_pairs`).
+    Same plan, options and seed give the same graph, node for node.
     """
     _check_options(samples, seed, connect, k, radius, bridge, axis)
     extras = _extra_milestones(plan, extra_points)
-    on_axis, skeleton = _axis_milestones(plan, round(axis * samples), seed)
+    on_axis, skeleton, doors = _axis_milestones(plan, round(axis * samples), seed)
     drawn = np.concatenate(
         [extras, sample_free_points(plan, samples - len(on_axis), seed), on_axis]
     )
@@ -92,13 +93,8 @@ def prm_graph(
         if radius is None:
             radius = prm_star_radius(plan.area, len(milestones))
         candidates = radius_pairs(milestones, radius)
-    # axis milestones also try their neighbours along the skeleton: sight lines down a long
-    # thin corridor, whose k nearest milestones are mostly behind its walls
-    axis_ids = np.flatnonzero(kept >= len(drawn) - len(on_axis))
-    doors = skeleton.graph.get("doors_first", 0)
-    original = kept[axis_ids] - (len(drawn) - len(on_axis))  # index into on_axis
-    along = skeleton_neighbour_pairs(skeleton, milestones[axis_ids], stops=original >= doors)
-    candidates = _union_pairs(candidates, axis_ids[along])
+    along = _along_skeleton(skeleton, milestones, kept, len(drawn) - len(on_axis), doors)
+    candidates = _union_pairs(candidates, along)
     if len(candidates):
         ok = checks.segments_in_free_space(
             plan, milestones[candidates[:, 0]], milestones[candidates[:, 1]]
@@ -237,9 +233,12 @@ def sample_axis_points(plan: FloorPlan, count: int, seed: int) -> np.ndarray:
     return _axis_milestones(plan, count, seed)[0]
 
 
-def _axis_milestones(plan: FloorPlan, count: int, seed: int) -> tuple[np.ndarray, nx.Graph]:
-    """:func:`sample_axis_points` and the skeleton they lie on (an empty graph if none)."""
-    none = (np.zeros((0, 2)), nx.Graph())
+def _axis_milestones(
+    plan: FloorPlan, count: int, seed: int
+) -> tuple[np.ndarray, nx.Graph, int]:
+    """:func:`sample_axis_points`, the skeleton they lie on (an empty graph if none), and how
+    many of the points (the first ones) are bottlenecks."""
+    none = (np.zeros((0, 2)), nx.Graph(), 0)
     if count == 0:
         return none
     from .medial_axis import medial_axis_graph
@@ -262,8 +261,20 @@ def _axis_milestones(plan: FloorPlan, count: int, seed: int) -> tuple[np.ndarray
     t = rng.uniform(0.0, 1.0, size=(rest, 1))
     points = np.concatenate([doors, pos[edges[pick, 0]] * (1 - t) + pos[edges[pick, 1]] * t])
     free = checks.points_in_free_space(plan, points)
-    skeleton.graph["doors_first"] = int(free[: len(doors)].sum())  # how many lead the list
-    return points[free], skeleton
+    return points[free], skeleton, int(free[: len(doors)].sum())
+
+
+def _along_skeleton(
+    skeleton: nx.Graph, milestones: np.ndarray, kept: np.ndarray, first_axis: int, doors: int
+) -> np.ndarray:
+    """Candidate edges between axis milestones that are neighbours along the skeleton.
+
+    ``kept`` maps milestones to the drawn points (axis points start at ``first_axis``, the first
+    ``doors`` of them bottlenecks, which do not stop the walks).
+    """
+    axis_ids = np.flatnonzero(kept >= first_axis)
+    stops = kept[axis_ids] - first_axis >= doors
+    return axis_ids[skeleton_neighbour_pairs(skeleton, milestones[axis_ids], stops)]
 
 
 def skeleton_neighbour_pairs(
