@@ -94,10 +94,13 @@ def _looks_numeric(fields: Sequence[str]) -> bool:
 def viewpoints(plan: FloorPlan, args: argparse.Namespace) -> list[tuple[float, float]]:
     """--at points then --points file points, each checked to lie in the free space."""
     points = list(args.at)
+    names = [f"--at point {k + 1}" for k in range(len(points))]
     if args.points:
-        points += read_points_csv(args.points)
-    for k, (x, y) in enumerate(points):
-        plan.require_free(x, y, f"point {k + 1}")
+        from_file = read_points_csv(args.points)
+        points += from_file
+        names += [f"point {k + 1} of {args.points}" for k in range(len(from_file))]
+    for (x, y), name in zip(points, names, strict=True):
+        plan.require_free(x, y, name)
     return points
 
 

@@ -112,12 +112,21 @@ def _number(text: str | None, what: str, source: str | None) -> float | None:
     return value
 
 
+_REFUSALS = {
+    defusedxml.DTDForbidden: "a DOCTYPE (DTD) is not allowed in a floor plan; delete the "
+                             "<!DOCTYPE ...> declaration",
+    defusedxml.EntitiesForbidden: "entity declarations are not allowed",
+    defusedxml.ExternalReferenceForbidden: "external references are not allowed",
+}
+
+
 def _vet(data: bytes, source: str | None) -> ET.Element:
     try:
         root = DET.fromstring(data, forbid_dtd=True, forbid_entities=True, forbid_external=True)
     except defusedxml.DefusedXmlException as exc:
-        raise FloorPlanError(f"refused unsafe SVG/XML ({type(exc).__name__}: {exc})",
-                             source) from None
+        why = next((text for kind, text in _REFUSALS.items() if isinstance(exc, kind)),
+                   type(exc).__name__)
+        raise FloorPlanError(f"refused unsafe SVG/XML: {why}", source) from None
     except ET.ParseError as exc:
         raise FloorPlanError(f"not well-formed XML: {exc}", source) from None
     if root.tag not in (f"{SVG_NS}svg", "svg"):
