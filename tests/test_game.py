@@ -251,3 +251,17 @@ def test_isolated_nodes_only_matter_for_a_start_without_staying():
     assert game.moves[3] == ()
     with pytest.raises(GameError, match="no legal move"):
         StealthGame(graph, det, 3, 2, 2, 1.0, visibility=polys, allow_stay=False)
+
+
+def test_from_plan_rejects_graphs_without_usable_positions():
+    from roadmap_stealth.errors import GraphError
+    from roadmap_stealth.loaders.grid_text import plan_from_ascii
+
+    plan = plan_from_ascii(ROOM)
+    graph = nx.path_graph(3)
+    with pytest.raises(GraphError, match="no 'pos'"):
+        StealthGame.from_plan(plan, graph, 0, 2, 2, 1.0)
+    for v in graph:
+        graph.nodes[v]["pos"] = (float(v) + 0.5, math.nan)
+    with pytest.raises(GraphError, match="finite"):
+        StealthGame.from_plan(plan, graph, 0, 2, 2, 1.0)

@@ -15,7 +15,7 @@ from typing import Any, NamedTuple
 import networkx as nx
 import numpy as np
 
-from ..errors import GameError
+from ..errors import GameError, GraphError
 from .regions import Arrangement, build_arrangement
 from .rewards import ExplorationReward, RewardModel
 
@@ -320,7 +320,7 @@ class StealthGame:
         if set(nodes) != set(range(len(nodes))):
             graph = nx.convert_node_labels_to_integers(graph, ordering="sorted")
             nodes = list(range(len(nodes)))
-        pts = np.array([graph.nodes[v]["pos"] for v in range(len(nodes))], dtype=float)
+        pts = _node_positions(graph, len(nodes))
         tol = snap_tolerance if snap_tolerance is not None else _longest_edge(graph, pts)
         snaps = {}
         for name, where in (("agent", agent), ("guard", guard)):
@@ -390,6 +390,20 @@ def _check_horizon_penalty(horizon: Any, penalty: Any) -> None:
         raise GameError(f"penalty P must be a number, got {penalty!r}") from None
     if not math.isfinite(p) or p < 0:
         raise GameError(f"penalty P must be finite and >= 0, got {penalty}")
+
+
+def _node_positions(graph: nx.Graph, n: int) -> np.ndarray:
+    """(n, 2) finite node positions from the ``pos`` attributes; GraphError otherwise."""
+    missing = [v for v in range(n) if "pos" not in graph.nodes[v]]
+    if missing:
+        raise GraphError(f"graph nodes {missing[:5]} have no 'pos' attribute (x, y)")
+    try:
+        pts = np.array([graph.nodes[v]["pos"] for v in range(n)], dtype=float)
+    except (TypeError, ValueError):
+        raise GraphError("graph node positions must be (x, y) number pairs") from None
+    if pts.shape != (n, 2) or not np.isfinite(pts).all():
+        raise GraphError("graph node positions must be finite (x, y) pairs")
+    return pts
 
 
 def _move_lists(graph: nx.Graph, n: int, allow_stay: bool) -> tuple[tuple[int, ...], ...]:
