@@ -275,3 +275,17 @@ def test_long_horizons_run_under_a_budget_without_recursion_errors():
         assert not result.optimal and len(result.agent_path) == 1501
     with pytest.raises(GameError, match="above the limit"):
         random_graph_game(6, n=6, horizon=10**6)
+
+
+@pytest.mark.slow
+@settings(max_examples=3000, deadline=None)
+@given(instances, st.sets(st.sampled_from(RULES)), st.sampled_from(["given", "random"]))
+def test_long_sweep_every_rule_set_matches_bruteforce(inst, rules, order):
+    """The same differential check, thousands of times (run by hand: pytest -m slow)."""
+    seed, horizon, stay = inst
+    game = _instance(seed, horizon, stay)
+    ref = solve(game, "bruteforce")
+    result = solve(game, prune=sorted(rules), order=order, seed=seed)
+    _check_answer(game, result, ref)
+    full = solve(game)
+    assert ref.nodes >= solve(game, "alphabeta").nodes >= full.nodes

@@ -20,6 +20,7 @@ Interface every solver uses (OpenSpiel-like, but plain tuples for speed)::
     game.steps_left(s)              # agent moves still to come
 
 Raw tables for fast solvers: ``game.n``, ``game.horizon``, ``game.penalty``,
+``game.initial_token()`` (reward token at t = 0, previously ``visited`` nodes included),
 ``game.moves[v]`` (tuple of successors of v), ``game.detect[g][a]`` (0/1), ``game.reward`` (a
 :class:`RewardModel`: ``initial``, ``advance``, ``value``, ``gain_bound``, ``transfer_bound``),
 ``game.forced_detections(k, a, g, turn)`` (detections the guard can force in k steps),
@@ -28,6 +29,7 @@ These names are stable.
 """
 
 from .core import AGENT, GUARD, Snap, State, StealthGame
+from .instances import grid_game, random_graph_game
 from .regions import Arrangement, build_arrangement
 from .rewards import ExplorationReward, GoalReward, RewardModel
 
@@ -42,4 +44,6 @@ __all__ = [
     "State",
     "StealthGame",
     "build_arrangement",
+    "grid_game",
+    "random_graph_game",
 ]

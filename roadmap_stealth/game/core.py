@@ -59,7 +59,8 @@ class StealthGame:
 
     ``graph``: networkx graph (node attribute ``pos`` optional; nodes are renumbered 0..n-1 in
     ``sorted`` order when they are not already 0..n-1; ``node_ids[i]`` is the original name).
-    ``detect[g][a]``: the guard standing on g detects an agent on a (the diagonal is forced True).
+    ``detect[g][a]``: the guard standing on g detects an agent on a (the diagonal is forced True);
+    rows and columns, like ``visibility``, follow ``node_ids``.
     ``reward``: a reward model; or pass ``visibility`` (one polygon per node, or an
     :class:`Arrangement`) for the default exploration reward. Both can be given: ``visibility``
     then still serves area reporting and plots.
