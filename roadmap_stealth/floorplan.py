@@ -96,10 +96,13 @@ def validate_free_space(geom: BaseGeometry, source: str | None = None) -> None:
         )
 
 
-def repair_free_space(geom: BaseGeometry) -> tuple[Polygon | MultiPolygon, str]:
+def repair_free_space(
+    geom: BaseGeometry, source: str | None = None
+) -> tuple[Polygon | MultiPolygon, str]:
     """Fix an invalid geometry with shapely's ``make_valid``, keeping only its polygonal part.
 
-    Returns the repaired geometry and a one-line account of what changed.
+    Returns the repaired geometry and a one-line account of what changed; a geometry with no
+    polygonal part left raises :class:`FloorPlanError` naming ``source``.
     """
     if geom.is_valid:
         return geom, "geometry was already valid; nothing changed"  # type: ignore[return-value]
@@ -107,7 +110,7 @@ def repair_free_space(geom: BaseGeometry) -> tuple[Polygon | MultiPolygon, str]:
     fixed = shapely.make_valid(geom)
     polys = [g for g in getattr(fixed, "geoms", [fixed]) if isinstance(g, Polygon | MultiPolygon)]
     if not polys:
-        raise FloorPlanError(f"repair left no polygonal free space (was: {before})")
+        raise FloorPlanError(f"repair left no polygonal free space (was: {before})", source)
     merged = shapely.union_all(polys)
     merged = shapely.normalize(merged)
     if isinstance(merged, Polygon | MultiPolygon):
@@ -116,4 +119,5 @@ def repair_free_space(geom: BaseGeometry) -> tuple[Polygon | MultiPolygon, str]:
             f"{len(getattr(merged, 'geoms', [merged]))} part(s)"
         )
         return merged, note
-    raise FloorPlanError(f"repair produced {merged.geom_type}, not a polygon (was: {before})")
+    raise FloorPlanError(f"repair produced {merged.geom_type}, not a polygon (was: {before})",
+                         source)

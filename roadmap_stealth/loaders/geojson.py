@@ -127,7 +127,7 @@ def _checked(poly: Polygon, where: str, repair: bool, notes: list[str],
             "(CLI: --repair) to fix it",
             source,
         )
-    fixed, note = repair_free_space(poly)
+    fixed, note = repair_free_space(poly, source)
     notes.append(f"{where}: {note}")
     return fixed
 
@@ -168,7 +168,7 @@ def plan_from_geojson(
     if space is None:
         raise FloorPlanError("the obstacles cover all the free space", source)
     if not space.is_valid and repair:
-        space, note = repair_free_space(space)
+        space, note = repair_free_space(space, source)
         notes.append(note)
     if not isinstance(units, str) or not units:
         units = "m"

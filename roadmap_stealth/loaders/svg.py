@@ -449,6 +449,6 @@ def plan_from_svg(
                 f"invalid free space ({reason}); pass repair=True (CLI: --repair) to fix it",
                 source,
             )
-        space, note = repair_free_space(space)
+        space, note = repair_free_space(space, source)
         notes.append(note)
     return FloorPlan(free=space, units="m", name=name, source=source, notes=tuple(notes))
