@@ -31,7 +31,10 @@ def add_graph_arguments(parser: argparse.ArgumentParser, default: str | None = "
         help="prm: connect k nearest neighbours or all within --radius (default knn)",
     )
     group.add_argument("--k", type=int, default=10, help="prm: neighbours for knn (default 10)")
-    group.add_argument("--radius", type=positive_float, default=None, help="prm: connection radius")
+    group.add_argument(
+        "--radius", type=positive_float, default=None,
+        help="prm: connection radius (needs --connect radius; default: PRM*'s radius)",
+    )
     group.add_argument(
         "--step", type=positive_float, default=None,
         help="medial-axis: target edge length (default: chosen from the plan's size)",
