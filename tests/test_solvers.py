@@ -55,12 +55,18 @@ def test_all_solvers_match_bruteforce_and_counts_fall(inst):
 @settings(max_examples=150, deadline=None)
 @given(instances, st.sets(st.sampled_from(RULES)), st.sampled_from(["given", "random"]))
 def test_any_rule_combination_matches_bruteforce(inst, rules, order):
+    _differential(inst, rules, order)
+
+
+def _differential(inst, rules, order):
+    """One random instance: the rule set's answer equals brute force, with fewer nodes."""
     seed, horizon, stay = inst
     game = _instance(seed, horizon, stay)
     ref = solve(game, "bruteforce")
     result = solve(game, prune=sorted(rules), order=order, seed=seed)
     _check_answer(game, result, ref)
     assert result.nodes <= ref.nodes
+    return game, ref
 
 
 @pytest.mark.parametrize("rule", RULES)
@@ -282,10 +288,6 @@ def test_long_horizons_run_under_a_budget_without_recursion_errors():
 @given(instances, st.sets(st.sampled_from(RULES)), st.sampled_from(["given", "random"]))
 def test_long_sweep_every_rule_set_matches_bruteforce(inst, rules, order):
     """The same differential check, thousands of times (run by hand: pytest -m slow)."""
-    seed, horizon, stay = inst
-    game = _instance(seed, horizon, stay)
-    ref = solve(game, "bruteforce")
-    result = solve(game, prune=sorted(rules), order=order, seed=seed)
-    _check_answer(game, result, ref)
+    game, ref = _differential(inst, rules, order)
     full = solve(game)
     assert ref.nodes >= solve(game, "alphabeta").nodes >= full.nodes
