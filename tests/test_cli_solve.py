@@ -137,3 +137,13 @@ def test_ctrl_c_prints_incomplete_answer_and_leaves_no_temp_files(tmp_path):
     assert png.read_bytes()[:4] == b"\x89PNG"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.png"]
     assert "incomplete" in err
+
+
+def test_large_tree_without_budget_gets_a_note(room, capsys, monkeypatch):
+    monkeypatch.setattr("roadmap_stealth.cli.cmd_solve.LARGE_TREE", 10)
+    code, _, err = _run(capsys, "solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",
+                        "-T", "2", "-P", "1")
+    assert code == 0 and "full game tree has" in err
+    _, _, err = _run(capsys, "solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",
+                     "-T", "2", "-P", "1", "--max-seconds", "5")
+    assert "full game tree has" not in err

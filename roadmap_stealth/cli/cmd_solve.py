@@ -16,6 +16,9 @@ from ..errors import InputError
 from .common import add_map_argument, parse_point, positive_float, print_json
 from .graph_options import add_graph_arguments, graph_from_args
 
+#: Brute-force tree size above which an unbudgeted solve gets a note on stderr.
+LARGE_TREE = 10**16
+
 
 def _nonnegative_float(text: str) -> float:
     try:
@@ -120,6 +123,14 @@ def run(args: argparse.Namespace) -> int:
         x, y = game.positions[snap.node]
         print(f"{name} start ({snap.point[0]:g}, {snap.point[1]:g}) snapped to node {snap.node} "
               f"at ({x:g}, {y:g}), {snap.distance:.3g} away", file=sys.stderr)
+    if args.max_nodes is None and args.max_seconds is None:
+        from ..search.counting import bruteforce_nodes
+
+        size = bruteforce_nodes(game)
+        if size > LARGE_TREE:
+            print(f"note: the full game tree has {float(size):.3g} nodes; pruning usually cuts "
+                  "it by orders of magnitude, but this may take long: --max-seconds S bounds "
+                  "the time, Ctrl-C returns the best answer so far", file=sys.stderr)
     result = solve(game, args.method, prune=_rules(args.prune), order=args.order, seed=args.seed,
                    max_nodes=args.max_nodes, max_seconds=args.max_seconds,
                    **({"policy": False} if args.no_policy else {}))
