@@ -44,6 +44,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # stdout closed early (e.g. piped into head): nothing to report
+        sys.stderr.close()
+        return 141
     except OSError as exc:  # unreadable file, unwritable output directory, ...
         if args.debug:
             raise

@@ -6,41 +6,25 @@ Exit codes: 0 done; 2 bad input; 130 interrupted (Ctrl-C; nothing is written).
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from pathlib import Path
 
 from ..errors import InputError
-from .common import add_map_argument, parse_point, positive_float, print_json
+from .common import (
+    add_map_argument,
+    integer,
+    nonnegative_float,
+    parse_point,
+    positive_float,
+    positive_int,
+    print_json,
+)
 from .graph_options import add_graph_arguments, graph_from_args
+from .mcts_options import add_mcts_arguments, mcts_options
 
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
-    return value
-
-
-def _int(text: str) -> int:
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-
-
-def _nonnegative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
-    return value
+#: MCTS iterations per planning step unless --iterations says otherwise.
+MCTS_ITERATIONS = 2000
 
 
 def _route(text: str) -> list[tuple[float, float]]:
@@ -63,29 +47,24 @@ def register(subparsers) -> None:
     add_graph_arguments(parser)
     parser.add_argument("--agent", type=parse_point, required=True, metavar="X,Y")
     parser.add_argument("--guard", type=parse_point, required=True, metavar="X,Y")
-    parser.add_argument("--steps", type=_positive_int, required=True, metavar="L",
+    parser.add_argument("--steps", type=positive_int, required=True, metavar="L",
                         help="mission length in steps")
-    parser.add_argument("--horizon", "-H", type=_positive_int, required=True, metavar="H",
+    parser.add_argument("--horizon", "-H", type=positive_int, required=True, metavar="H",
                         help="planning horizon of every replanning step")
-    parser.add_argument("-P", "--penalty", type=_nonnegative_float, required=True,
+    parser.add_argument("-P", "--penalty", type=nonnegative_float, required=True,
                         metavar="PENALTY", help="value lost per detection")
     parser.add_argument("--planner", choices=["minimax", "mcts"], default="mcts")
     group = parser.add_argument_group("planner options")
-    group.add_argument("--iterations", type=_positive_int, default=None, metavar="N",
-                       help="mcts: iterations per step (default 2000)")
-    group.add_argument("--c", type=_nonnegative_float, default=None,
-                       help="mcts: exploration constant (default: scaled to the value range)")
-    group.add_argument("--preset", choices=["default", "paper", "uct"], default=None,
-                       help="mcts: variant (default: every improvement)")
-    group.add_argument("--max-seconds", type=_nonnegative_float, default=None, metavar="S",
+    add_mcts_arguments(group, default_iterations=MCTS_ITERATIONS)
+    group.add_argument("--max-seconds", type=nonnegative_float, default=None, metavar="S",
                        help="budget per planning step (the answer may not be optimal)")
-    group.add_argument("--max-nodes", type=_positive_int, default=None, metavar="N",
+    group.add_argument("--max-nodes", type=positive_int, default=None, metavar="N",
                        help="node budget per planning step")
     parser.add_argument("--guard-policy", choices=["minimax", "random", "patrol", "chase"],
                         default="minimax")
     parser.add_argument("--patrol", type=_route, default=None, metavar="X,Y;X,Y;...",
                         help="patrol/chase: the guard's waypoints (default: four spread nodes)")
-    parser.add_argument("--seed", type=_int, default=None,
+    parser.add_argument("--seed", type=integer, default=None,
                         help="seed of the mission (guard's random moves, MCTS seeds)")
     parser.add_argument("--no-stay", action="store_true", help="players may not wait in place")
     parser.add_argument("--agent-range", type=positive_float, default=None, metavar="R")
@@ -107,14 +86,7 @@ def planner_options(args: argparse.Namespace) -> dict:
         options["max_seconds"] = args.max_seconds
     if args.max_nodes is not None:
         options["max_nodes"] = args.max_nodes
-    mcts_only = {"iterations": args.iterations, "c": args.c, "preset": args.preset}
-    if args.planner == "mcts":
-        options["iterations"] = args.iterations or 2000
-        options.update({k: v for k, v in mcts_only.items() if v is not None and k != "iterations"})
-    else:
-        given = [f"--{k}" for k, v in mcts_only.items() if v is not None]
-        if given:
-            raise InputError(f"{', '.join(given)} only apply to --planner mcts", given[0])
+    options.update(mcts_options(args, args.planner == "mcts", MCTS_ITERATIONS, "--planner"))
     return options
 
 

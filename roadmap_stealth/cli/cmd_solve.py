@@ -8,41 +8,27 @@ incomplete).
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 
 from ..errors import InputError
-from .common import add_map_argument, parse_point, positive_float, print_json
+from .common import (
+    add_map_argument,
+    any_float,
+    integer,
+    nonnegative_float,
+    parse_point,
+    positive_float,
+    print_json,
+)
 from .graph_options import add_graph_arguments, graph_from_args
+from .mcts_options import add_mcts_arguments, mcts_options
+
+#: MCTS iterations unless --iterations says otherwise (the solver's own default).
+MCTS_ITERATIONS = 20_000
 
 #: Brute-force tree size above which an unbudgeted solve gets a note on stderr.
 LARGE_TREE = 10**16
-
-
-def _nonnegative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
-    return value
-
-
-def _float(text: str) -> float:
-    """Any number; range checks are the game's (one-line GameError)."""
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-
-
-def _int(text: str) -> int:
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
 
 
 def register(subparsers) -> None:
@@ -58,9 +44,9 @@ def register(subparsers) -> None:
                         help="agent start (snapped to the nearest node)")
     parser.add_argument("--guard", type=parse_point, required=True, metavar="X,Y",
                         help="guard start (snapped to the nearest node)")
-    parser.add_argument("-T", "--horizon", type=_int, required=True, metavar="N",
+    parser.add_argument("-T", "--horizon", type=integer, required=True, metavar="N",
                         help="number of steps (each: agent moves, then guard moves)")
-    parser.add_argument("-P", "--penalty", type=_float, required=True,
+    parser.add_argument("-P", "--penalty", type=any_float, required=True,
                         metavar="PENALTY", help="value lost per detection")
     parser.add_argument("--method", default="minimax",
                         help="bruteforce | alphabeta | minimax (default) | mcts")
@@ -68,10 +54,10 @@ def register(subparsers) -> None:
                         help="pruning rules to use (minimax default: all); 'none' for none")
     parser.add_argument("--order", choices=["given", "random"], default="given",
                         help="child order (random: seeded by --seed)")
-    parser.add_argument("--seed", type=_int, default=None, help="seed for random orders")
-    parser.add_argument("--max-nodes", type=_int, default=None, metavar="N",
+    parser.add_argument("--seed", type=integer, default=None, help="seed for random orders")
+    parser.add_argument("--max-nodes", type=integer, default=None, metavar="N",
                         help="budget: stop after N created nodes (answer may not be optimal)")
-    parser.add_argument("--max-seconds", type=_nonnegative_float, default=None, metavar="S",
+    parser.add_argument("--max-seconds", type=nonnegative_float, default=None, metavar="S",
                         help="budget: stop after S seconds (answer may not be optimal)")
     parser.add_argument("--no-stay", action="store_true", help="players may not wait in place")
     parser.add_argument("--agent-range", type=positive_float, default=None, metavar="R",
@@ -86,6 +72,7 @@ def register(subparsers) -> None:
                         help="goal point for --reward goal (snapped to a node)")
     parser.add_argument("--goal-weight", type=positive_float, default=100.0, metavar="W",
                         help="goal reward on reaching the goal (default 100)")
+    add_mcts_arguments(parser.add_argument_group("MCTS options"), MCTS_ITERATIONS)
     parser.add_argument("--no-policy", action="store_true",
                         help="skip the step-2 policy (the extra searches it needs)")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -111,6 +98,9 @@ def run(args: argparse.Namespace) -> int:
     if args.max_nodes is not None and args.max_nodes < 0:
         raise InputError(f"--max-nodes must be >= 0, got {args.max_nodes}", "--max-nodes")
     solver_class(args.method).check_rules(_rules(args.prune))  # fail before any heavy work
+    options = mcts_options(args, args.method == "mcts", MCTS_ITERATIONS, "--method")
+    if args.no_policy:
+        options["policy"] = False
     plan = load_plan(args.map, repair=args.repair, scale=args.scale)
     graph = graph_from_args(plan, args, extra_points=(args.agent, args.guard))
     game = StealthGame.from_plan(
@@ -133,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
                   "the time, Ctrl-C returns the best answer so far", file=sys.stderr)
     result = solve(game, args.method, prune=_rules(args.prune), order=args.order, seed=args.seed,
                    max_nodes=args.max_nodes, max_seconds=args.max_seconds,
-                   **({"policy": False} if args.no_policy else {}))
+                   **options)
     if args.output:
         from ..plotting.solutions import plot_solution
 

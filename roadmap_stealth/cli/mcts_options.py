@@ -1,0 +1,34 @@
+"""MCTS options shared by ``solve --method mcts`` and ``simulate --planner mcts``."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..errors import InputError
+from .common import nonnegative_float, positive_int
+
+
+def add_mcts_arguments(group: argparse._ActionsContainer, default_iterations: int) -> None:
+    group.add_argument("--iterations", type=positive_int, default=None, metavar="N",
+                       help=f"mcts: iterations (default {default_iterations})")
+    group.add_argument("--c", type=nonnegative_float, default=None,
+                       help="mcts: exploration constant (default: scaled to the value range)")
+    group.add_argument("--preset", choices=["default", "paper", "uct"], default=None,
+                       help="mcts: variant (default: every improvement; paper: the paper's "
+                       "Algorithms 2-4; uct: textbook UCT)")
+
+
+def mcts_options(args: argparse.Namespace, uses_mcts: bool, default_iterations: int,
+                 selector: str) -> dict:
+    """Keyword options for the MCTS solver; an MCTS flag given without MCTS is an InputError
+    naming ``selector`` (the flag that picks the method)."""
+    given = {"iterations": args.iterations, "c": args.c, "preset": args.preset}
+    if not uses_mcts:
+        named = [f"--{k}" for k, v in given.items() if v is not None]
+        if named:
+            also = f" (nor {', '.join(named[1:])})" if len(named) > 1 else ""
+            raise InputError(f"applies only with {selector} mcts{also}", named[0])
+        return {}
+    options = {k: v for k, v in given.items() if v is not None}
+    options.setdefault("iterations", default_iterations)
+    return options

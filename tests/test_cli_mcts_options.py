@@ -1,0 +1,29 @@
+"""``solve --method mcts`` takes the MCTS flags; they are refused for the exact methods."""
+
+import json
+
+from roadmap_stealth.cli import main
+from roadmap_stealth.loaders import bundled_map
+
+GRID = str(bundled_map("grid_10x10.txt"))
+BASE = ["solve", GRID, "--agent", "1.5,1.5", "--guard", "8.5,8.5", "-T", "3", "-P", "3"]
+
+
+def test_mcts_flags_reach_the_solver_and_agree_with_minimax(capsys):
+    assert main([*BASE, "--json", "--no-policy"]) == 0
+    exact = json.loads(capsys.readouterr().out)
+    assert main([*BASE, "--json", "--no-policy", "--method", "mcts", "--iterations", "50",
+                 "--preset", "paper", "--c", "5", "--seed", "3"]) == 0
+    paper = json.loads(capsys.readouterr().out)
+    assert paper["method"] == "mcts" and paper["stats"]["iterations"] <= 50
+    assert paper["stats"]["c"] == 5
+    assert main([*BASE, "--json", "--no-policy", "--method", "mcts", "--iterations", "5000"]) == 0
+    default = json.loads(capsys.readouterr().out)
+    assert default["optimal"]  # the default MCTS proves small games within its budget
+    assert abs(default["value"] - exact["value"]) <= 1e-9 * max(1.0, abs(exact["value"]))
+
+
+def test_mcts_flags_without_mcts_are_one_line_errors(capsys):
+    assert main([*BASE, "--iterations", "10", "--c", "2"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--iterations" in err[0] and "--method mcts" in err[0]
