@@ -13,6 +13,7 @@ import time
 import warnings
 from typing import Any
 
+import networkx as nx
 import shapely
 
 from . import Context, Section
@@ -26,7 +27,7 @@ MAPS = ("office.geojson", "slanted.geojson")
 METHODS = ("grid", "prm", "medial-axis")
 PENALTY = 10.0
 
-COLUMNS = ["map", "method", "option", "graph_nodes", "graph_edges", "agent_snap_m",
+COLUMNS = ["map", "method", "option", "graph_nodes", "graph_edges", "components", "agent_snap_m",
            "guard_snap_m", "value", "area", "detections", "optimal", "tree_nodes",
            "solve_seconds", "build_seconds", "agent_path", "guard_path"]
 
@@ -91,6 +92,7 @@ def run_trial(trial: dict[str, Any]) -> dict[str, Any]:
             "agent_xy": [g.positions[v] for v in agent_nodes],
             "guard_xy": [g.positions[index[v]] for v in result.guard_path],
             "graph_nodes": graph.number_of_nodes(), "graph_edges": graph.number_of_edges(),
+            "components": nx.number_connected_components(graph),
             "agent_snap_m": g.snaps["agent"].distance, "guard_snap_m": g.snaps["guard"].distance,
             "value": result.value, "area": result.area, "detections": result.detections,
             "optimal": result.optimal, "tree_nodes": result.nodes,
@@ -140,12 +142,12 @@ def _figure(ctx: Context, rows, maps):
 
 
 def _section(ctx, rows, T, target) -> str:
-    header = ["plan", "method", "size option", "graph nodes", "edges", "start snaps (m)",
+    header = ["plan", "method", "size option", "graph nodes", "edges", "parts", "start snaps (m)",
               "value", "area seen (m^2)", "detections", "exact", "tree nodes", "solve s",
               "build s"]
     body = [[r["map"], r["method"], r["option"], r["graph_nodes"], r["graph_edges"],
-             f"{r['agent_snap_m']:.2f} / {r['guard_snap_m']:.2f}", r["value"], r["area"],
-             r["detections"], r["optimal"], r["tree_nodes"], r["solve_seconds"],
+             r["components"], f"{r['agent_snap_m']:.2f} / {r['guard_snap_m']:.2f}", r["value"],
+             r["area"], r["detections"], r["optimal"], r["tree_nodes"], r["solve_seconds"],
              r["build_seconds"]] for r in rows]
     best = {}
     for r in rows:
@@ -173,5 +175,7 @@ def _section(ctx, rows, T, target) -> str:
         "branching, so bigger trees per step, but more ground covered per step); a medial "
         "axis keeps to the middle of rooms and corridors, where the view is wide but the guard "
         "sees far too. Values differ because one step of the game means a different distance on "
-        "each graph, and the snapped starts are not the same points.",
+        "each graph, and the snapped starts are not the same points. 'Parts' counts the graph's "
+        "connected components: a grid whose cells are wider than a corridor or a door falls "
+        "apart into rooms, and a player alone in its part can never reach the other.",
     ])

@@ -95,13 +95,15 @@ def _figure(ctx: Context, summary, horizons, largest):
         ax.plot(xs, ys, styles[criterion], color=colours[variant], label=f"{label}, {what}")
         missed = [s["T"] for s in sel if not s["required_iterations"]]
         if missed:
-            ax.plot(missed, [largest * 1.5] * len(missed), "^", color=colours[variant],
+            lift = 1.5 if criterion == "move" else 2.2  # keep the two markers apart
+            ax.plot(missed, [largest * lift] * len(missed), "^", color=colours[variant],
                     mfc="none", label=f"{label}, {what}: not reached by {largest:,}")
     ax.set_yscale("log", base=2)
     ax.set_xticks(horizons)
     finish_axes(ax, "planning horizon T (steps)",
                 f"MCTS iterations for >= {TARGET:.0%} success (log scale)",
-                f"Iterations needed vs horizon (10 x 10 grid, P = {PENALTY:g})", legend_size=6)
+                f"Iterations needed vs horizon (10 x 10 grid, P = {PENALTY:g})", legend_size=7,
+                legend_loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=1)
     return save_figure(fig, ctx.outdir / "mcts_horizon.png")
 
 
