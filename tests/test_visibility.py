@@ -201,6 +201,29 @@ def test_matrix_agrees_with_sees_on_a_scaled_grid() -> None:
     assert_matrix_matches(scaled, pts, lambda p, q: sees(scaled, p, q))
 
 
+@settings(max_examples=15, deadline=None, database=None)
+@given(grids, st.sampled_from([30.0, 45.0, 90.0, 1e-7]), st.integers(0, 2**32 - 1))
+def test_rotated_grids_valid_polygons_and_exact_matrix(cells, angle, seed) -> None:
+    """Rotation breaks the grid's exact collinearities by rounding: polygons must stay valid
+    (no ulp-sized spikes or back-steps) and the matrix must still equal ``sees``."""
+    plan = grid_plan(cells)
+
+    def turn(g):
+        return shapely.affinity.rotate(shapely.affinity.scale(g, 0.3, 0.3, origin=(0, 0)), angle)
+
+    rotated = FloorPlan(turn(plan.free))
+    h, w = cells.shape
+    raw = [tuple(c) for c in cell_centres(cells)] + [
+        (x, y) for x in range(w + 1) for y in range(h + 1)
+    ]
+    pts = shapely.get_coordinates(turn(shapely.MultiPoint(raw)))
+    pts = pts[shapely.covers(rotated.free, shapely.points(pts))][:30]
+    for p, poly in zip(pts, visibility_polygons(rotated, pts), strict=True):
+        assert poly.is_valid, (angle, tuple(p))
+        assert poly.buffer(1e-9).covers(Point(p))
+    assert_matrix_matches(rotated, pts, lambda p, q: sees(rotated, p, q))
+
+
 def test_matrix_on_larger_grid_matches_reference() -> None:
     rng = np.random.default_rng(9)
     cells = random_grid(rng, 10, 14, 0.3)

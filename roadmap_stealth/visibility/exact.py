@@ -26,6 +26,10 @@ from .planindex import PartIndex, PinchIndex, PlanIndex
 from .predicates import open_arc, orient_sign
 
 _TWO_PI = 2.0 * np.pi
+#: Angular intervals narrower than this (radians) are slivers left by rounding.
+_SLIVER = 1e-12
+#: Positions along a wall this close to its end points (as a fraction of its length) snap to them.
+_SNAP = 1e-12
 
 
 @dataclass(frozen=True)
@@ -118,7 +122,6 @@ def star(index: PlanIndex, p: tuple[float, float]) -> Star:
     group[ids] = group_of_sorted
     rep = ids[starts]  # representative vertex of each group
     g_ang = ang[starts]
-    g_dir = rel[rep]
 
     gap = (_shift(g_ang) - g_ang) % _TWO_PI
     if n_groups == 1:
@@ -149,20 +152,56 @@ def star(index: PlanIndex, p: tuple[float, float]) -> Star:
 
     both = np.concatenate([edge, edge])
     k_both = np.concatenate([np.arange(n_groups), (np.arange(n_groups) + 1) % n_groups])
-    pts = _on_edge(a, b, nxt, group, both, k_both, g_dir[k_both], px, py)
+    pts = _on_edge(a, b, nxt, group, both, k_both, verts[rep][k_both], px, py)
     pts[np.concatenate([blocked, blocked])] = (px, py)
-    ring = np.empty((2 * n_groups, 2))
-    ring[0::2] = pts[:n_groups]
-    ring[1::2] = pts[n_groups:]
-    keep = np.empty(len(ring), dtype=bool)
-    keep[0] = np.any(ring[0] != ring[-1])
-    keep[1:] = np.any(ring[1:] != ring[:-1], axis=1)
-    ring = ring[keep] if keep.any() else ring[:1]
+    ring, _ = _assemble(
+        pts[:n_groups], pts[n_groups:], edge, blocked, gap, np.zeros(n_groups, dtype=int)
+    )
+    ring = ring if len(ring) else np.array([[px, py]])
     group_start = np.concatenate([np.nonzero(starts)[0], [len(ids)]])
     return Star(
         (px, py), g_ang, verts[rep], a[edge], b[edge], blocked, ring, on_wall,
         a, b, prv, pinch_of, ids, group_start, group, pair_edge, pair_ray, index.pinches,
     )  # fmt: skip
+
+
+def _assemble(start, end, edge, blocked, gap, row) -> tuple[np.ndarray, np.ndarray]:
+    """Ring vertices (and their row) from each interval's two boundary points, rows in order.
+
+    Sliver intervals (rays a rounding error apart) hold no area but may pick a far wall and draw
+    a spike, so they are left out; where one wall continues across a left-out sliver, the next
+    interval starts exactly where the last one ended, so the ring never steps back along the
+    wall by an ulp. Consecutive duplicates are dropped.
+    """
+    keep = gap >= _SLIVER  # a lone interval has gap 2 pi
+    start, end, edge, blocked, row = (
+        start[keep],
+        end[keep].copy(),
+        edge[keep],
+        blocked[keep],
+        row[keep],
+    )
+    idx = np.arange(len(row))
+    first = np.ones(len(row), dtype=bool)
+    first[1:] = row[1:] != row[:-1]
+    first_idx = np.maximum.accumulate(np.where(first, idx, 0))
+    last = np.ones(len(row), dtype=bool)
+    last[:-1] = first[1:]
+    nxt = np.where(last, first_idx, idx + 1)
+    start = start.copy()
+    same_wall = (edge[nxt] == edge) & ~blocked & ~blocked[nxt]
+    start[nxt[same_wall]] = end[same_wall]
+    ring = np.empty((2 * len(row), 2))
+    ring[0::2] = start
+    ring[1::2] = end
+    ring_row = np.repeat(row, 2)
+    prev = np.empty_like(ring)
+    prev[1:] = ring[:-1]
+    first2 = np.repeat(first, 2) & (np.arange(2 * len(row)) % 2 == 0)
+    last2 = np.repeat(last, 2) & (np.arange(2 * len(row)) % 2 == 1)
+    prev[first2] = ring[last2]
+    dup = np.all(ring == prev, axis=1)
+    return ring[~dup], ring_row[~dup]
 
 
 def _shift(x: np.ndarray, k: int = 1) -> np.ndarray:
@@ -209,7 +248,7 @@ def classify(st: Star, q: np.ndarray) -> np.ndarray:
     r0, r1 = st.rep[k], st.rep[k1]
     inside = orient_sign(px, py, r0[:, 0], r0[:, 1], q[:, 0], q[:, 1]) > 0
     inside &= orient_sign(px, py, q[:, 0], q[:, 1], r1[:, 0], r1[:, 1]) > 0
-    inside &= (gap < np.pi * (1 - 1e-9)) & (gap > 1e-12)  # slivers: mid-ray unreliable
+    inside &= (gap < np.pi * (1 - 1e-9)) & (gap >= _SLIVER)  # slivers: mid-ray unreliable
     inside &= (q[:, 0] != px) | (q[:, 1] != py)
     ea, eb = st.edge_a[k], st.edge_b[k]
     seen = orient_sign(ea[:, 0], ea[:, 1], eb[:, 0], eb[:, 1], q[:, 0], q[:, 1]) >= 0
@@ -413,10 +452,10 @@ def in_open_arc(u: np.ndarray, w: np.ndarray, d: np.ndarray) -> np.ndarray:
     return ~((cu == 0) & (d @ u > 0))
 
 
-def _on_edge(a, b, nxt, group, edge, k, direction, px, py) -> np.ndarray:
+def _on_edge(a, b, nxt, group, edge, k, through, px, py) -> np.ndarray:
     """Where the ray of group k meets edge[k]'s line; an edge endpoint in that group exactly."""
     p = np.broadcast_to(np.array([px, py]), (len(edge), 2))
-    return _on_edge_rows(a, b, group[edge], group[nxt[edge]], edge, k, direction, p)
+    return _on_edge_rows(a, b, group[edge], group[nxt[edge]], edge, k, through, p)
 
 
 #: Viewpoints x vertices handled per block by :func:`star_rings`, to bound memory.
@@ -530,18 +569,10 @@ def _sweep_block(index: PlanIndex, part: PartIndex, pts: np.ndarray, full: bool)
     e2 = np.concatenate([edge, edge])
     r2 = np.concatenate([row, row])
     pts_on = _on_edge_rows(a, b, group[r2, e2], group[r2, nxt[e2]], e2, local[both],
-                           rep[both] - pts[r2], pts[r2])  # fmt: skip
-    ring = np.empty((2 * len(row), 2))
-    ring[0::2] = pts_on[: len(row)]
-    ring[1::2] = pts_on[len(row) :]
-    ring_row = np.repeat(row, 2)
-    prev = np.roll(ring, 1, axis=0)
-    first_of_row = np.concatenate([[True], ring_row[1:] != ring_row[:-1]])
-    last_idx = np.concatenate([np.nonzero(first_of_row)[0][1:], [len(ring)]]) - 1
-    prev[first_of_row] = ring[last_idx]
-    keep = np.any(ring != prev, axis=1)
-    bounds = np.searchsorted(ring_row[keep], np.arange(n_pts + 1))
-    kept = ring[keep]
+                           rep[both], pts[r2])  # fmt: skip
+    no_block = np.zeros(len(row), dtype=bool)
+    kept, kept_row = _assemble(pts_on[: len(row)], pts_on[len(row) :], edge, no_block, gap, row)
+    bounds = np.searchsorted(kept_row, np.arange(n_pts + 1))
     out: list[Star | None] = []
     if not full:
         for i in range(n_pts):
@@ -586,12 +617,15 @@ def _ring_only(ring: np.ndarray) -> Star:
     return Star(None, *([None] * 5), ring, *([None] * 11))  # type: ignore[arg-type]
 
 
-def _on_edge_rows(a, b, g_a, g_b, edge, k, direction, p) -> np.ndarray:
+def _on_edge_rows(a, b, g_a, g_b, edge, k, through, p) -> np.ndarray:
     """Boundary points on edges ``edge`` for rays ``direction`` from viewpoints ``p`` (per entry).
 
-    ``g_a``/``g_b`` are the vertex groups of each edge's end points, ``k`` the group of the ray:
-    an end point in the ray's own group is returned exactly.
+    The ray from p runs through the vertex ``through``; ``g_a``/``g_b`` are the vertex groups
+    of each edge's end points and ``k`` the group of the ray. Exact cases are returned exactly:
+    an end point in the ray's own group, or ``through`` itself when it lies on the edge's line
+    (a vertex of another ring touching the wall).
     """
+    direction = through - p
     ea, eb = a[edge], b[edge]
     ex, ey = eb[:, 0] - ea[:, 0], eb[:, 1] - ea[:, 1]
     wx, wy = ea[:, 0] - p[:, 0], ea[:, 1] - p[:, 1]
@@ -602,8 +636,15 @@ def _on_edge_rows(a, b, g_a, g_b, edge, k, direction, p) -> np.ndarray:
     pt = np.empty((len(edge), 2))
     pt[:, 0] = ea[:, 0] + s * ex
     pt[:, 1] = ea[:, 1] + s * ey
-    at_a = g_a == k
+    # an end point in the ray's own group, or within rounding of the ray, is taken exactly, so
+    # neighbouring intervals meet at identical points instead of stepping back by an ulp
+    at_a = (g_a == k) | (s <= _SNAP)
     pt[at_a] = ea[at_a]
-    at_b = g_b == k
+    at_b = (g_b == k) | (s >= 1.0 - _SNAP)
     pt[at_b] = eb[at_b]
+    rest = np.nonzero(~at_a & ~at_b)[0]
+    if len(rest):
+        ra, rb, rt = ea[rest], eb[rest], through[rest]
+        on_line = orient_sign(ra[:, 0], ra[:, 1], rb[:, 0], rb[:, 1], rt[:, 0], rt[:, 1]) == 0
+        pt[rest[on_line]] = rt[on_line]
     return pt
