@@ -62,6 +62,8 @@ class Context:
     def __post_init__(self) -> None:
         if self.size not in SIZES:
             raise InputError(f"unknown size {self.size!r}; choose from {', '.join(SIZES)}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise InputError(f"--seed must be a whole number >= 0, got {self.seed!r}")
         self.outdir = Path(self.outdir)
         if self.executor is None:
             self.executor = LocalExecutor(1)
@@ -117,12 +119,12 @@ def run_experiments(
 ) -> list[Section]:
     """Run the named experiments (``all`` for every one) and (re)write ``outdir/REPORT.md``."""
     chosen = resolve_names(names)
-    out = Path(outdir)
-    out.mkdir(parents=True, exist_ok=True)
     if command is None:
         command = "roadmap-stealth reproduce " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-    pool = make_executor(executor, workers, ray_address)
-    ctx = Context(out, size, seed, pool, progress, command)
+    ctx = Context(Path(outdir), size, seed, None, progress, command)  # checks size and seed
+    pool = ctx.executor = make_executor(executor, workers, ray_address)
+    out = ctx.outdir
+    out.mkdir(parents=True, exist_ok=True)
     sections = []
     try:
         for name in chosen:
