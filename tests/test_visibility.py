@@ -224,6 +224,26 @@ def test_rotated_grids_valid_polygons_and_exact_matrix(cells, angle, seed) -> No
     assert_matrix_matches(rotated, pts, lambda p, q: sees(rotated, p, q))
 
 
+def test_rotated_grid_regression_wall_continues_across_a_sliver() -> None:
+    """Found by fuzzing: two rays a rounding error apart both hit one wall; the ring stepped
+    back along the wall by one ulp and the polygon self-intersected."""
+    cells = np.array(
+        [[1, 1, 1, 1, 1, 1, 1], [1, 0, 0, 1, 1, 1, 0], [1, 0, 1, 0, 1, 1, 1],
+         [1, 1, 1, 0, 1, 1, 1], [0, 1, 1, 1, 1, 0, 0], [1, 1, 1, 1, 1, 0, 1]], dtype=bool
+    )  # fmt: skip
+
+    def turn(g):
+        return shapely.affinity.rotate(
+            shapely.affinity.scale(g, 0.3, 0.3, origin=(0, 0)), 90.0, origin=(0.1, 0.2)
+        )
+
+    plan = FloorPlan(turn(grid_plan(cells).free))
+    pts = shapely.get_coordinates(turn(shapely.MultiPoint([tuple(c) for c in cell_centres(cells)])))
+    for p, poly in zip(pts, visibility_polygons(plan, pts), strict=True):
+        assert poly.is_valid, tuple(p)
+        assert poly.area == pytest.approx(visibility_area(plan, tuple(p)), rel=1e-9)
+
+
 def test_matrix_on_larger_grid_matches_reference() -> None:
     rng = np.random.default_rng(9)
     cells = random_grid(rng, 10, 14, 0.3)
