@@ -1,0 +1,203 @@
+"""Ctrl-C during long work: the answer so far is reported, marked incomplete, and no output file
+is ever half written (real SIGINT to real processes, plus interrupts injected mid-write)."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import select
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import networkx as nx
+import pytest
+from PIL import Image
+
+from roadmap_stealth import graphio
+from roadmap_stealth.cli import main
+from roadmap_stealth.loaders import bundled_map
+
+GRID = str(bundled_map("grid_10x10"))
+#: A game no solver finishes in a test's lifetime: 10 x 10 grid, T = 12, brute force or MCTS.
+LONG_SOLVE = ["solve", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "12", "-P", "1"]
+
+
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)  # background jobs may inherit SIGINT ignored
+
+
+def start(args: list[str], cwd: Path, python: str | None = None) -> subprocess.Popen:
+    """The CLI (or a ``python -c`` script) in its own process group, output piped as bytes."""
+    command = ["-c", python] if python else ["-m", "roadmap_stealth", *args]
+    return subprocess.Popen([sys.executable, *command], cwd=cwd, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, start_new_session=True,
+                            preexec_fn=_default_sigint)
+
+
+def wait_for(proc: subprocess.Popen, fragment: str, timeout: float = 120) -> str:
+    """Read stderr until it contains ``fragment`` (the long part has begun); what was read."""
+    seen = b""
+    deadline = time.monotonic() + timeout
+    fd = proc.stderr.fileno()
+    while time.monotonic() < deadline and fragment.encode() not in seen:
+        ready, _, _ = select.select([fd], [], [], 1.0)
+        if ready:
+            chunk = os.read(fd, 65536)
+            if not chunk:
+                break
+            seen += chunk
+    if fragment.encode() not in seen:
+        os.killpg(proc.pid, signal.SIGKILL)
+        raise AssertionError(f"never saw {fragment!r}; stderr so far: {seen!r}")
+    return seen.decode()
+
+
+def interrupt(proc: subprocess.Popen, after: float, timeout: float = 60,
+              seen: str = "") -> tuple[int, str, str]:
+    """Ctrl-C as a terminal sends it (to the whole process group) after ``after`` seconds."""
+    time.sleep(after)
+    assert proc.poll() is None, "finished before the interrupt: make the work longer"
+    os.killpg(proc.pid, signal.SIGINT)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise AssertionError(f"still running {timeout} s after Ctrl-C") from None
+    return proc.returncode, out.decode(), seen + err.decode()
+
+
+def leftovers(folder: Path) -> list[str]:
+    """Temporary files the atomic writers would leave if they failed (``.name.*``)."""
+    return sorted(p.name for p in folder.rglob(".*") if p.is_file())
+
+
+def test_sigint_during_solve_reports_the_best_so_far_and_writes_whole_files(tmp_path):
+    proc = start([*LONG_SOLVE, "--method", "bruteforce", "--json", "-o", "out.png"], tmp_path)
+    seen = wait_for(proc, "guard start")
+    code, out, err = interrupt(proc, after=1.5, seen=seen)
+    assert code == 130, err
+    assert "Traceback" not in err
+    result = json.loads(out)
+    assert result["interrupted"] is True and result["optimal"] is False
+    assert len(result["agent_path"]) == 13 and result["nodes"] > 0
+    assert "incomplete" in err.splitlines()[-1]
+    assert leftovers(tmp_path) == []
+    with Image.open(tmp_path / "out.png") as image:  # written whole after the interrupt
+        image.verify()
+
+
+MCTS_RUN = f"""
+import json, sys
+from roadmap_stealth.game import StealthGame
+from roadmap_stealth.loaders import load_plan
+from roadmap_stealth.roadmaps import build_roadmap
+from roadmap_stealth.search import solve
+plan = load_plan({GRID!r})
+game = StealthGame.from_plan(plan, build_roadmap(plan, "grid"), agent=(0.5, 0.5),
+                             guard=(9.5, 9.5), horizon=12, penalty=1.0)
+print("searching", file=sys.stderr, flush=True)
+result = solve(game, "mcts", iterations=10**9, seed=1)
+print(json.dumps(result.to_json()))
+"""
+
+
+def test_sigint_during_mcts_returns_the_tree_so_far(tmp_path):
+    proc = start([], tmp_path, python=MCTS_RUN)
+    seen = wait_for(proc, "searching")
+    code, out, err = interrupt(proc, after=2.0, seen=seen)
+    assert code == 0, err  # the API returns (the CLI turns interrupted into exit code 130)
+    result = json.loads(out)
+    assert result["interrupted"] is True and result["optimal"] is False
+    assert 0 < result["stats"]["iterations"] < 10**9 and len(result["agent_path"]) == 13
+
+
+def test_sigint_during_simulate_writes_no_partial_animation(tmp_path):
+    proc = start(["simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "--steps", "400",
+                  "--horizon", "3", "-P", "1", "--planner", "minimax", "-o", "m.gif"], tmp_path)
+    seen = wait_for(proc, "step   2")
+    code, out, err = interrupt(proc, after=0.5, seen=seen)
+    assert code == 130 and "Traceback" not in err
+    assert err.strip().splitlines()[-1] == "roadmap-stealth: interrupted"
+    assert sorted(os.listdir(tmp_path)) == []
+
+
+@pytest.mark.xfail(strict=True, reason="reproduce writes nothing of what was done on Ctrl-C "
+                   "(no REPORT.md marked incomplete), and an interrupt that lands inside a solve "
+                   "is swallowed (the solver returns an interrupted result, the runner starts the "
+                   "next trial; seen once running on to exit 0): roadmap_stealth/experiments")
+def test_sigint_during_reproduce_stops_and_writes_a_report_marked_incomplete(tmp_path):
+    proc = start(["reproduce", "all", "--quick", "--workers", "1", "--no-progress", "-o", "rep"],
+                 tmp_path)
+    code, _, err = interrupt(proc, after=4.0, timeout=20)
+    assert code == 130 and "Traceback" not in err
+    assert leftovers(tmp_path) == []
+    assert "incomplete" in (tmp_path / "rep" / "REPORT.md").read_text().lower()
+
+
+# ------------------------------------------------------------- interrupts injected mid-write
+
+
+class Interrupted(KeyboardInterrupt):
+    pass
+
+
+def test_ctrl_c_while_the_picture_is_written_leaves_no_file(tmp_path, monkeypatch, capsys):
+    """The PNG is half written when Ctrl-C arrives: neither it nor its temporary file remains."""
+    from matplotlib.figure import Figure
+
+    def half_then_interrupt(self, fname, *args, **kwargs):
+        Path(fname).write_bytes(b"\x89PNG\r\n\x1a\n partial")
+        raise Interrupted
+
+    monkeypatch.setattr(Figure, "savefig", half_then_interrupt)
+    out = tmp_path / "out.png"
+    code = main(["solve", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "1", "-P", "1",
+                 "-o", str(out)])
+    assert code == 130
+    assert "interrupted" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_ctrl_c_while_a_graph_file_is_written_keeps_the_old_file(tmp_path, monkeypatch):
+    path = tmp_path / "g.json"
+    old = nx.path_graph(2)
+    nx.set_node_attributes(old, {0: (0.0, 0.0), 1: (1.0, 0.0)}, "pos")
+    graphio.write_graph(old, path)
+    before = path.read_bytes()
+    new = nx.path_graph(3)
+    nx.set_node_attributes(new, {i: (float(i), 1.0) for i in range(3)}, "pos")
+
+    real = graphio.atomic_write
+
+    @contextlib.contextmanager
+    def interrupted_after_first_write(target, *args, **kwargs):
+        with real(target, *args, **kwargs) as handle:
+            class Handle:
+                def write(self, text):
+                    handle.write(text)
+                    handle.flush()
+                    raise Interrupted  # the new text is half on disk, in the temporary file
+
+            yield Handle()
+
+    monkeypatch.setattr(graphio, "atomic_write", interrupted_after_first_write)
+    with pytest.raises(KeyboardInterrupt):
+        graphio.write_graph(new, path)
+    assert path.read_bytes() == before and sorted(os.listdir(tmp_path)) == ["g.json"]
+
+
+def test_outputs_get_the_usual_permissions(tmp_path):
+    from roadmap_stealth.atomic import atomic_write
+
+    umask = os.umask(0o022)
+    try:
+        with atomic_write(tmp_path / "a.txt") as handle:
+            handle.write("x")
+    finally:
+        os.umask(umask)
+    assert (tmp_path / "a.txt").stat().st_mode & 0o777 == 0o644
