@@ -36,7 +36,10 @@ def _pos(value: Any, node: Any, source: str | None) -> tuple[float, float]:
     ):
         raise GraphError(f"node {node!r}: 'pos' must be a pair of numbers [x, y], got {value!r}",
                          source)
-    x, y = float(value[0]), float(value[1])
+    try:
+        x, y = float(value[0]), float(value[1])
+    except OverflowError:  # a JSON integer beyond the float range
+        x = y = math.inf
     if not (math.isfinite(x) and math.isfinite(y)):
         raise GraphError(f"node {node!r}: 'pos' ({x}, {y}) is not finite", source)
     return x, y
@@ -80,6 +83,8 @@ def _read_json(source: str) -> Any:
     except json.JSONDecodeError as exc:
         raise GraphError(f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}",
                          source) from None
+    except ValueError as exc:  # e.g. an integer of more digits than Python converts
+        raise GraphError(f"not valid JSON: {exc}", source) from None
     except RecursionError:
         raise GraphError("not valid JSON: nested too deeply", source) from None
 

@@ -46,7 +46,10 @@ def _ring(raw: Any, where: str, source: str | None) -> list[tuple[float, float]]
         ):
             raise FloorPlanError(f"{where}, position {k}: expected [x, y] numbers, got {pos!r}",
                                  source)
-        x, y = float(pos[0]), float(pos[1])
+        try:
+            x, y = float(pos[0]), float(pos[1])
+        except OverflowError:  # a JSON integer beyond the float range
+            x = y = math.inf
         if not (math.isfinite(x) and math.isfinite(y)):
             raise FloorPlanError(f"{where}, position {k}: coordinates must be finite", source)
         points.append((x, y))
