@@ -1,6 +1,7 @@
 """Atomic output: write to a temporary file beside the target, then rename.
 
-A reader (or a crash, or Ctrl-C) never sees a half-written output file.
+A reader (or a crash, or Ctrl-C) never sees a half-written output file, and a failed write leaves
+an existing file as it was.
 """
 
 from __future__ import annotations
@@ -13,42 +14,37 @@ from pathlib import Path
 from typing import IO
 
 
-@contextlib.contextmanager
-def atomic_write(path: str | os.PathLike[str], mode: str = "w", **open_kwargs) -> Iterator[IO]:
-    """Open a temporary file next to ``path``; on success rename it over ``path``.
+def _current_umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
-    On any exception (KeyboardInterrupt included) the temporary file is removed and ``path`` is
-    left as it was.
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike[str]) -> Iterator[str]:
+    """Yield a temporary *path* next to ``path``; on success rename it over ``path``.
+
+    For writers that take a filename (matplotlib's ``savefig``, Pillow's ``save``): the suffix is
+    kept so format detection works. On any exception (KeyboardInterrupt included) the temporary
+    file is removed and ``path`` is left as it was. The published file gets the mode a plainly
+    created file would have (0666 less the umask), not mkstemp's 0600.
     """
     target = Path(path)
-    directory = target.parent if str(target.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-    os.close(fd)
-    try:
-        with open(tmp, mode, **open_kwargs) as handle:
-            yield handle
-        os.replace(tmp, target)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-
-
-def atomic_path(path: str | os.PathLike[str]) -> contextlib.AbstractContextManager[str]:
-    """Like :func:`atomic_write` but yields a temporary *path*, for writers that take a filename
-    (matplotlib's ``savefig``, Pillow's ``save``). The suffix is kept so format detection works."""
-    return _atomic_path(Path(path))
-
-
-@contextlib.contextmanager
-def _atomic_path(target: Path) -> Iterator[str]:
     directory = target.parent if str(target.parent) else Path(".")
     fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=target.suffix, dir=directory)
     os.close(fd)
     try:
         yield tmp
+        os.chmod(tmp, 0o666 & ~_current_umask())
         os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+@contextlib.contextmanager
+def atomic_write(path: str | os.PathLike[str], mode: str = "w", **open_kwargs) -> Iterator[IO]:
+    """Open a temporary file next to ``path`` for writing; on success rename it over ``path``."""
+    with atomic_path(path) as tmp, open(tmp, mode, **open_kwargs) as handle:
+        yield handle

@@ -257,8 +257,6 @@ def test_subprocess_exit_code_and_one_line(tmp_path, name, args):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.xfail(strict=True, reason="argparse prints its whole usage before the error line; "
-                   "cli/__init__.py needs a parser whose error() prints one line")
 def test_option_errors_are_one_line(capsys):
     code, _, stderr = run_cli(capsys, ["solve", GRID, "--agent", "a,b", "--guard", "1,1",
                                        "-T", "2", "-P", "1"])

@@ -19,8 +19,16 @@ from ..errors import RoadmapStealthError
 PROG = "roadmap-stealth"
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line on stderr (exit code 2), naming the
+    command and pointing at ``--help`` instead of printing the whole usage."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog=PROG,
         description="Stealthy reconnaissance planning on floor plans: visibility, roadmaps, "
         "exact minimax and MCTS solvers, online missions, and the paper's evaluation.",
