@@ -14,6 +14,7 @@ from typing import Any, NamedTuple
 
 import networkx as nx
 import numpy as np
+import shapely
 
 from ..errors import GameError, GraphError
 from .regions import Arrangement, build_arrangement
@@ -302,10 +303,12 @@ class StealthGame:
     ) -> StealthGame:
         """Build the game on a floor plan: visibility from :mod:`roadmap_stealth.visibility`.
 
-        Start points (x, y) snap to the nearest node; ``snap_tolerance`` defaults to the longest
-        edge of the graph (at least 1e-9). A point outside the free space, or farther than the
-        tolerance from every node, is a GameError. Agent and guard must start in the same
-        connected component of the graph unless ``allow_disconnected``.
+        Start points (x, y) snap to the nearest node *in sight of the point* (never through a
+        wall into the next room); ``snap_tolerance`` defaults to the larger of the graph's longest
+        edge and the plan's largest clearance (a medial axis can lie that far from a room's
+        corner). A point outside the free space, with no node in sight, or farther than the
+        tolerance from the nearest node in sight, is a GameError. Agent and guard must start in
+        the same connected component of the graph unless ``allow_disconnected``.
         ``reward``: None/"exploration" (area), "goal" (needs ``goal``), or a reward model.
         ``visited``: node ids already visited (their visibility counts as seen).
         """
@@ -322,7 +325,8 @@ class StealthGame:
             graph = nx.convert_node_labels_to_integers(graph, ordering="sorted")
             nodes = list(range(len(nodes)))
         pts = _node_positions(graph, len(nodes))
-        tol = snap_tolerance if snap_tolerance is not None else _longest_edge(graph, pts)
+        tol = snap_tolerance if snap_tolerance is not None else _default_snap_tolerance(
+            plan, graph, pts)
         snaps = {}
         for name, where in (("agent", agent), ("guard", guard)):
             snaps[name] = _snap(plan, pts, where, tol, name)
@@ -440,6 +444,15 @@ def _longest_edge(graph: nx.Graph, pts: np.ndarray) -> float:
     return max(lengths, default=0.0) or 1e-9
 
 
+def _default_snap_tolerance(plan: Any, graph: nx.Graph, pts: np.ndarray) -> float:
+    tol = _longest_edge(graph, pts)
+    if plan is not None:
+        from ..roadmaps.checks import largest_clearance
+
+        tol = max(tol, largest_clearance(plan))
+    return tol
+
+
 def _snap(plan: Any, pts: np.ndarray, where: Any, tol: float, name: str) -> Snap:
     if isinstance(where, int | np.integer) and not isinstance(where, bool):
         if not 0 <= where < len(pts):
@@ -455,6 +468,13 @@ def _snap(plan: Any, pts: np.ndarray, where: Any, tol: float, name: str) -> Snap
     if plan is not None and not plan.contains(x, y):
         raise GameError(f"{name} start ({x:g}, {y:g}) is outside the free space")
     d = np.hypot(pts[:, 0] - x, pts[:, 1] - y)
+    if plan is not None:
+        from ..visibility import visibility_polygon
+
+        in_sight = shapely.covers(visibility_polygon(plan, (x, y)), shapely.points(pts))
+        if not in_sight.any():
+            raise GameError(f"{name} start ({x:g}, {y:g}) has no graph node in sight")
+        d = np.where(in_sight, d, np.inf)
     node = int(np.argmin(d))
     if d[node] > tol:
         raise GameError(
