@@ -20,6 +20,10 @@ from .errors import FloorPlanError
 #: Largest number of polygon vertices a plan may have; beyond it a plan is refused, not processed.
 MAX_PLAN_VERTICES = 200_000
 
+#: Largest coordinate magnitude a plan may have (plan units, normally metres: far beyond any
+#: building, and small enough that the exact geometry's products of coordinates never overflow).
+MAX_COORDINATE = 1e9
+
 
 @dataclass(frozen=True, eq=False)
 class FloorPlan:
@@ -84,6 +88,11 @@ def validate_free_space(geom: BaseGeometry, source: str | None = None) -> None:
     coords = shapely.get_coordinates(geom)
     if not np.isfinite(coords).all():
         raise FloorPlanError("the plan has non-finite coordinates (NaN or infinity)", source)
+    largest = float(np.abs(coords).max())
+    if largest > MAX_COORDINATE:
+        raise FloorPlanError(
+            f"a coordinate of magnitude {largest:g} exceeds the limit of {MAX_COORDINATE:g} plan "
+            "units; shift or rescale the plan", source)
     if len(coords) > MAX_PLAN_VERTICES:
         raise FloorPlanError(
             f"the plan has {len(coords)} vertices, more than the limit of {MAX_PLAN_VERTICES}",

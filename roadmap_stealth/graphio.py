@@ -101,6 +101,9 @@ def read_graph(path: str | os.PathLike[str], plan: FloorPlan | None = None) -> n
     data = _read_json(source)
     if not isinstance(data, dict) or not isinstance(data.get("nodes"), list):
         raise GraphError("not a node-link graph: expected an object with a 'nodes' list", source)
+    if not isinstance(data.get("graph", {}), dict | None):
+        raise GraphError("not a node-link graph: 'graph' (the graph's attributes) must be an "
+                         "object", source)
     key = "edges" if "edges" in data else "links"
     data.setdefault(key, [])
     if not isinstance(data[key], list):

@@ -19,7 +19,7 @@ from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from ..errors import FloorPlanError
-from ..floorplan import MAX_PLAN_VERTICES, FloorPlan, repair_free_space
+from ..floorplan import MAX_COORDINATE, MAX_PLAN_VERTICES, FloorPlan, repair_free_space
 
 #: Most positions a GeoJSON plan may give (all polygons together). The text is refused before
 #: it is parsed when it holds more JSON arrays than this, so a file of millions of vertices
@@ -52,6 +52,9 @@ def _ring(raw: Any, where: str, source: str | None) -> list[tuple[float, float]]
             x = y = math.inf
         if not (math.isfinite(x) and math.isfinite(y)):
             raise FloorPlanError(f"{where}, position {k}: coordinates must be finite", source)
+        if max(abs(x), abs(y)) > MAX_COORDINATE:
+            raise FloorPlanError(f"{where}, position {k}: ({x:g}, {y:g}) exceeds the coordinate "
+                                 f"limit of {MAX_COORDINATE:g}; shift or rescale the plan", source)
         points.append((x, y))
     if len(points) < 4 or points[0] != points[-1]:
         raise FloorPlanError(
@@ -117,7 +120,11 @@ def _feature(feat: dict, where: str, source: str | None) -> tuple[str, dict, Any
     if not isinstance(props, dict):
         raise FloorPlanError(f"{where}: 'properties' must be an object or null", source)
     label = props.get("name") or feat.get("id")
-    return (f"{where} ({label})" if label else where, props, feat["geometry"])
+    where = f"{where} ({label})" if label else where
+    if "geometry" not in feat:
+        raise FloorPlanError(f"{where}: a Feature needs a 'geometry' member (null for none)",
+                             source)
+    return (where, props, feat["geometry"])
 
 
 def _checked(poly: Polygon, where: str, repair: bool, notes: list[str],
@@ -146,7 +153,7 @@ def plan_from_geojson(
     positions = 0
     for where, props, geometry in _features(doc, source):
         role = props.get("role", "free")
-        if role not in FREE_ROLES | OBSTACLE_ROLES:
+        if not isinstance(role, str) or role not in FREE_ROLES | OBSTACLE_ROLES:
             raise FloorPlanError(
                 f"{where}: unknown role {role!r} (use one of free, floor, obstacle, wall)", source
             )

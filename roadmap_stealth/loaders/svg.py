@@ -388,6 +388,14 @@ def plan_from_svg(
     name: str = "",
 ) -> FloorPlan:
     """Build a plan from SVG bytes (see the module docstring for the conventions)."""
+    # Extreme coordinates overflow inside GEOS and numpy; the results are non-finite and the
+    # plan's validation refuses them, so the floating-point warnings would only be noise.
+    with np.errstate(all="ignore"):
+        return _plan_from_svg(data, source, repair, scale, name)
+
+
+def _plan_from_svg(data: bytes, source: str | None, repair: bool, scale: float | None,
+                   name: str) -> FloorPlan:
     root = _vet(data, source)
     check_drawing_size(root, source)
     if scale is None:
