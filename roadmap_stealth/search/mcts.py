@@ -155,15 +155,13 @@ def _finite(x: float) -> float | None:
 
 def _decided(tree: SearchTree, node: Node, kid: Node) -> bool:
     """``kid`` is proven at least as good, for the mover, as every sibling."""
-    eps = tree.eps
-    i = node.kids.index(kid)
-    p = node.pens[i]
-    for j, (k, q) in enumerate(zip(node.kids, node.pens, strict=True)):
-        if j == i:
+    eps, p = tree.eps, kid.pen
+    for k in node.kids:
+        if k is kid:
             continue
-        if node.turn == AGENT and k.hi - q > kid.lo - p + eps:
+        if node.turn == AGENT and k.hi - k.pen > kid.lo - p + eps:
             return False
-        if node.turn != AGENT and k.lo - q < kid.hi - p - eps:
+        if node.turn != AGENT and k.lo - k.pen < kid.hi - p - eps:
             return False
     return True
 
@@ -173,7 +171,7 @@ def best_child(tree: SearchTree, node: Node) -> tuple[Node, float] | None:
     children the bounds do not exclude (ties: the better clipped mean)."""
     if not node.kids:
         return None
-    pairs = list(zip(node.kids, node.pens, strict=True))
+    pairs = [(k, k.pen) for k in node.kids]
     eps = tree.eps
     if node.turn == AGENT:
         cut = max(k.lo - p for k, p in pairs)

@@ -106,26 +106,32 @@ class MCTSOptions:
 
 
 class Node:
-    """One search-tree node; ``t`` steps are complete, ``turn`` moves next (State's convention)."""
+    """One search-tree node; ``t`` steps are complete, ``turn`` moves next (State's convention).
 
-    __slots__ = ("t", "turn", "a", "g", "token", "n", "w", "m", "isq", "lo", "hi", "kids", "pens",
-                 "pairs")
+    ``pen`` is the detection penalty on the edge into the node: P when the guard's move into an
+    agent-turn node detects the agent there, else 0. It depends on the node alone, so it lives
+    here and a transposition shares it. ``q`` is the node's mean as its parent's mover scores it
+    (the mean at guard-turn nodes, ``pen - mean`` at agent-turn nodes; clipped into [lo, hi] when
+    bounds are backed up), +inf while unvisited, so that selection is one maximisation and
+    tries unvisited children first, in order.
+    """
 
-    def __init__(self, t: int, turn: int, a: int, g: int, token: Hashable) -> None:
+    __slots__ = ("t", "turn", "a", "g", "token", "pen", "n", "w", "q", "isq", "lo", "hi", "kids")
+
+    def __init__(self, t: int, turn: int, a: int, g: int, token: Hashable, pen: float) -> None:
         self.t = t
         self.turn = turn
         self.a = a
         self.g = g
         self.token = token
+        self.pen = pen
         self.n = 0
         self.w = 0.0
-        self.m = 0.0  # the mean selection uses (clipped into [lo, hi] when bounds are backed up)
+        self.q = math.inf
         self.isq = 0.0  # 1 / sqrt(n), kept for the UCB bonus
         self.lo = -math.inf
         self.hi = math.inf
         self.kids: list[Node] | None = None
-        self.pens: list[float] | None = None
-        self.pairs: list[tuple[Node, float]] = []  # (kid, pen), for the hot loops
 
     def mean(self) -> float:
         """Mean evaluation, clipped into the proven interval."""
@@ -138,13 +144,15 @@ class SearchTree:
     """A Monte-Carlo search tree over a :class:`~roadmap_stealth.game.StealthGame`.
 
     Call :meth:`iterate` repeatedly; :attr:`root` holds the statistics. ``nodes`` counts every
-    node created, root excluded (a transposition hit creates nothing).
+    node created, root excluded (a transposition hit creates nothing). The exploration constant
+    ``c`` is fixed when the tree is built (the UCB bonus is tabulated from it).
     """
 
     def __init__(self, game: Any, options: MCTSOptions, seed: int | None = None) -> None:
         self.game = game
         self.options = options
-        self.rng = np.random.default_rng(seed)
+        self._seed = seed
+        self._rng: np.random.Generator | None = None  # made at the first draw
         self._uniforms: list[float] = []
         self._ui = 0
         self.T, self.P = game.horizon, game.penalty
@@ -152,8 +160,8 @@ class SearchTree:
         reward = game.reward
         self.advance, self.value = reward.advance, reward.value
         self.can_hit = _can_hit(game)
-        self._hitting: dict[tuple[int, int], tuple[int, ...]] = {}
-        self._safe: dict[tuple[int, int], tuple[int, ...]] = {}
+        self._hitting: dict[int, tuple[int, ...]] = {}  # key g * n + a
+        self._safe: dict[int, tuple[int, ...]] = {}  # key a * n + g
         prune = options.prune
         self._backup = "backup" in prune
         self._window = "window" in prune
@@ -162,34 +170,68 @@ class SearchTree:
         self._evasion = "evasion" in prune
         self._bounded = self._backup or self._window or self._sibling
         self._table: dict[tuple, Node] | None = {} if options.transpositions else None
+        # Without transpositions the same state recurs at many tree nodes: its bounds are cached.
+        self._bounds: dict[tuple, tuple[float, float]] = {}
         self.nodes = 0
         self.iterations = 0
         self.rollouts = 0
         s0 = game.initial_state()
         self.eps = 0.0
         self.root: Node | None = None  # the root's bounds are computed anyway (they scale c)
-        self.root = self._new_node(0, AGENT, s0.agent, s0.guard, s0.token)
+        self.root = self._new_node(0, AGENT, s0.agent, s0.guard, s0.token, 0.0)
         self.nodes = 0
         self.eps = 1e-9 * max(1.0, abs(self.root.lo), abs(self.root.hi))
         spread = self.root.hi - self.root.lo if math.isfinite(self.root.hi - self.root.lo) else 1.0
         self.c = options.c if options.c is not None else options.c_scale * max(spread, 1e-9)
+        # bonus[n] = c * sqrt(2 ln n) (0 for n <= 1) and isq[n] = 1 / sqrt(n), grown on demand
+        self._bonus: list[float] = [0.0, 0.0]
+        self._isq: list[float] = [0.0]
+        self._grow_tables()
+
+    @property
+    def rng(self) -> np.random.Generator:
+        if self._rng is None:
+            self._rng = np.random.default_rng(self._seed)
+        return self._rng
 
     # ----------------------------------------------------------------- randomness
-    def _refill(self) -> None:
+    def _refill(self, need: int = 0) -> None:
         # Blocks grow from 256 to 8192 draws: short searches do not pay for a big block.
-        size = min(8192, max(256, 2 * len(self._uniforms)))
+        size = max(need, min(8192, max(256, 2 * len(self._uniforms))))
         self._uniforms = self.rng.random(size).tolist()
         self._ui = 0
 
+    def _shuffled(self, count: int) -> list[int]:
+        """A uniformly random permutation of range(count) (Fisher-Yates on the uniform stream)."""
+        if self._ui + count > len(self._uniforms):
+            self._refill(count)
+        u, i = self._uniforms, self._ui
+        index = list(range(count))
+        for j in range(count - 1, 0, -1):
+            r = int(u[i] * (j + 1))
+            i += 1
+            index[j], index[r] = index[r], index[j]
+        self._ui = i
+        return index
+
+    def _grow_tables(self) -> None:
+        """Extend the UCB tables past the visit counts the next iterations can reach (a node's
+        count never exceeds the iterations done: a path meets each node once)."""
+        bonus, isq, c = self._bonus, self._isq, self.c
+        start, stop = len(isq), max(128, 2 * len(isq))
+        log, sqrt = math.log, math.sqrt
+        bonus.extend(c * sqrt(2.0 * log(n)) for n in range(len(bonus), stop))
+        isq.extend(1.0 / sqrt(n) for n in range(start, stop))
+
     # ----------------------------------------------------------------- nodes and bounds
-    def _new_node(self, t: int, turn: int, a: int, g: int, token: Hashable) -> Node:
+    def _new_node(self, t: int, turn: int, a: int, g: int, token: Hashable, pen: float) -> Node:
         table = self._table
         if table is not None:
             key = (t, turn, a, g, token)
             node = table.get(key)
             if node is not None:
                 return node
-        node = Node(t, turn, a, g, token)
+        node = Node(t, turn, a, g, token, pen)
         self._static_bounds(node)
         self.nodes += 1
         if table is not None:
@@ -217,50 +259,47 @@ class SearchTree:
             return
         if not self._bounded and self.root is not None:
             return  # no rule reads bounds (textbook UCT): leave (-inf, inf), skip the cost
-        state = State(node.t, node.turn, node.a, node.g, node.token, 0)
-        node.lo, node.hi = self.game.bounds(state, tight=self._reach, evasion=self._evasion)
+        key = (node.t, node.turn, node.a, node.g, node.token)
+        bounds = self._bounds.get(key)
+        if bounds is None:
+            state = State(node.t, node.turn, node.a, node.g, node.token, 0)
+            bounds = self._bounds[key] = self.game.bounds(state, tight=self._reach,
+                                                          evasion=self._evasion)
+        node.lo, node.hi = bounds
 
-    def _expand(self, node: Node) -> None:
-        kids: list[Node] = []
-        pens: list[float] = []
+    def _expand(self, node: Node) -> list[Node]:
+        new = self._new_node
         if node.turn == AGENT:
             advance, token, g, t = self.advance, node.token, node.g, node.t
-            for b in self.moves[node.a]:
-                kids.append(self._new_node(t, GUARD, b, g, advance(token, b)))
-                pens.append(0.0)
+            kids = [new(t, GUARD, b, g, advance(token, b), 0.0) for b in self.moves[node.a]]
         else:
             detect, a, P, token, t = self.detect, node.a, self.P, node.token, node.t + 1
-            for h in self.moves[node.g]:
-                kids.append(self._new_node(t, AGENT, a, h, token))
-                pens.append(P if detect[h][a] else 0.0)
-        order = self._order(node.turn == AGENT, kids, pens)
-        node.kids = [kids[i] for i in order]
-        node.pens = [pens[i] for i in order]
-        node.pairs = list(zip(node.kids, node.pens, strict=True))
-
-    def _order(self, agent_turn: bool, kids: list[Node], pens: list[float]) -> list[int]:
-        index = list(range(len(kids)))
+            kids = [new(t, AGENT, a, h, token, P if detect[h][a] else 0.0)
+                    for h in self.moves[node.g]]
         if self.options.order == "random":
-            index = [int(i) for i in self.rng.permutation(len(kids))]
-        if not self.options.ordering:
-            return index
-        if agent_turn:  # most optimistic first, then the better worst case
-            return sorted(index, key=lambda i: (pens[i] - kids[i].hi, pens[i] - kids[i].lo))
-        return sorted(index, key=lambda i: (kids[i].lo - pens[i], kids[i].hi - pens[i]))
+            kids = [kids[i] for i in self._shuffled(len(kids))]
+        if self.options.ordering:  # stable: ties keep the base order
+            if node.turn == AGENT:  # most optimistic first, then the better worst case
+                kids.sort(key=lambda k: (-k.hi, -k.lo))
+            else:
+                kids.sort(key=lambda k: (k.lo - k.pen, k.hi - k.pen))
+        node.kids = kids
+        return kids
 
     def _refresh(self, node: Node) -> bool:
         """Back up the children's intervals into ``node`` (only ever tightens it); True when
         the interval changed."""
-        if node.turn == AGENT:
+        if node.turn == AGENT:  # edges into guard-turn nodes carry no penalty
             lo = hi = -math.inf
-            for k, p in node.pairs:
-                if k.lo - p > lo:
-                    lo = k.lo - p
-                if k.hi - p > hi:
-                    hi = k.hi - p
+            for k in node.kids:
+                if k.lo > lo:
+                    lo = k.lo
+                if k.hi > hi:
+                    hi = k.hi
         else:
             lo = hi = math.inf
-            for k, p in node.pairs:
+            for k in node.kids:
+                p = k.pen
                 if k.lo - p < lo:
                     lo = k.lo - p
                 if k.hi - p < hi:
@@ -272,7 +311,8 @@ class SearchTree:
             node.hi, changed = hi, True
         if changed and node.n and self._backup:
             m = node.w / node.n
-            node.m = node.lo if m < node.lo else node.hi if m > node.hi else m
+            m = node.lo if m < node.lo else node.hi if m > node.hi else m
+            node.q = m if node.turn == GUARD else node.pen - m
         return changed
 
     def proven(self, node: Node) -> bool:
@@ -283,67 +323,61 @@ class SearchTree:
         """One selection - expansion - evaluation - backpropagation pass.
 
         Selection is written out here (not a method call per level) because it is the hot loop:
-        UCB (max for the agent, min for the guard) among the children the bounds leave open,
-        i.e. those that can still beat a sibling's worst case (Theorems 1-2) and the window."""
+        UCB (max for the agent, min for the guard, both as a maximum of ``q``) among the
+        children the bounds leave open, i.e. those that can still beat a sibling's worst case
+        (Theorems 1-2) and the window."""
         self.iterations += 1
+        if self.iterations >= len(self._isq):
+            self._grow_tables()
         node = self.root
         path = [node]
-        pens = [0.0]  # pens[i]: detection penalty on the edge path[i-1] -> path[i]
         alpha, beta = -math.inf, math.inf  # ancestors' window, relative to the current node
-        eps, backup, window, sibling = self.eps, self._backup, self._window, self._sibling
-        only_sibling = sibling and not backup
-        c, log, sqrt, inf = self.c, math.log, math.sqrt, math.inf
+        eps, backup, window = self.eps, self._backup, self._window
+        only_sibling = self._sibling and not backup
+        bonus_of, inf = self._bonus, math.inf
         while True:
             if node.hi - node.lo <= eps:
                 value = node.lo
                 break
-            if node.kids is None:
-                self._expand(node)
+            kids = node.kids
+            if kids is None:
+                kids = self._expand(node)
                 if backup:
                     self._refresh(node)
                     if node.hi - node.lo <= eps:
                         value = node.lo
                         break
             # --- selection
-            pairs = node.pairs
-            sqc = c * sqrt(2.0 * log(node.n)) if node.n > 1 else 0.0
-            child, pen, best = None, 0.0, -inf
+            bonus = bonus_of[node.n]
+            child, best = None, -inf
             if node.turn == AGENT:
                 cut = node.lo if backup else -inf
                 if only_sibling:
-                    for k, p in pairs:
-                        if k.lo - p > cut:
-                            cut = k.lo - p
+                    for k in kids:
+                        if k.lo > cut:
+                            cut = k.lo
                 if window and alpha > cut:
                     cut = alpha
                 cut += eps
-                for k, p in pairs:
-                    if k.hi - p <= cut:
-                        continue
-                    if k.n == 0:
-                        child, pen = k, p
-                        break
-                    score = k.m - p + sqc * k.isq
-                    if score > best:
-                        child, pen, best = k, p, score
+                for k in kids:
+                    if k.hi > cut:
+                        score = k.q + bonus * k.isq
+                        if score > best:
+                            child, best = k, score
             else:
                 cut = node.hi if backup else inf
                 if only_sibling:
-                    for k, p in pairs:
-                        if k.hi - p < cut:
-                            cut = k.hi - p
+                    for k in kids:
+                        if k.hi - k.pen < cut:
+                            cut = k.hi - k.pen
                 if window and beta < cut:
                     cut = beta
                 cut -= eps
-                for k, p in pairs:
-                    if k.lo - p >= cut:
-                        continue
-                    if k.n == 0:
-                        child, pen = k, p
-                        break
-                    score = sqc * k.isq + p - k.m
-                    if score > best:
-                        child, pen, best = k, p, score
+                for k in kids:
+                    if k.lo - k.pen < cut:
+                        score = k.q + bonus * k.isq
+                        if score > best:
+                            child, best = k, score
             if child is None:
                 # Every child is settled or outside the window: back the bounds up; if that
                 # proves the node it counts as an evaluation, else the ancestors now exclude it.
@@ -360,34 +394,42 @@ class SearchTree:
                         alpha = node.lo
                 elif node.hi < beta:
                     beta = node.hi
-                alpha += pen
-                beta += pen
+                alpha += child.pen
+                beta += child.pen
             path.append(child)
-            pens.append(pen)
             node = child
             if child.n == 0:
                 value = child.lo if child.hi - child.lo <= eps else self._rollout(child)
                 break
-        self._backprop(path, pens, value)
+        self._backprop(path, value)
 
-    def _backprop(self, path: list[Node], pens: list[float], value: float) -> None:
+    def _backprop(self, path: list[Node], value: float) -> None:
         # Bounds change only along this path; once a node's interval is unchanged, so are its
         # ancestors' (stale ancestors elsewhere in a transposition DAG stay valid, only looser).
         # The node expanded this iteration (last or last but one) was refreshed already.
-        changed = clip = self._backup
+        isq = self._isq
+        if not self._backup:
+            for node in reversed(path):
+                n = node.n = node.n + 1
+                w = node.w = node.w + value
+                node.isq = isq[n]
+                node.q = w / n if node.turn else node.pen - w / n  # GUARD is 1, AGENT 0
+                value -= node.pen
+            return
+        changed = True
         fresh = len(path) - 2
-        for i in range(len(path) - 1, -1, -1):
-            node = path[i]
+        i = len(path)
+        for node in reversed(path):
+            i -= 1
             n = node.n = node.n + 1
             w = node.w = node.w + value
-            node.isq = 1.0 / math.sqrt(n)
+            node.isq = isq[n]
             if changed and node.kids is not None:
                 changed = self._refresh(node) or i >= fresh
             m = w / n
-            if clip:
-                m = node.lo if m < node.lo else node.hi if m > node.hi else m
-            node.m = m
-            value -= pens[i]
+            m = node.lo if m < node.lo else node.hi if m > node.hi else m
+            node.q = m if node.turn else node.pen - m
+            value -= node.pen
 
     # ----------------------------------------------------------------- rollouts
     def _rollout(self, node: Node) -> float:
@@ -398,7 +440,7 @@ class SearchTree:
         T = self.T
         moves, detect, advance = self.moves, self.detect, self.advance
         if self._ui + 2 * T + 2 > len(self._uniforms):
-            self._refill()
+            self._refill(2 * T + 2)
         u, i = self._uniforms, self._ui
         t, a, g, token = node.t, node.a, node.g, node.token
         hits = 0
@@ -421,11 +463,11 @@ class SearchTree:
         return self.value(token) - self.P * hits
 
     def _greedy_rollout(self, node: Node) -> float:
-        T, P, eps = self.T, self.P, self.options.epsilon
+        T, P, eps, n = self.T, self.P, self.options.epsilon, self.game.n
         moves, detect, advance = self.moves, self.detect, self.advance
         hitting, safe = self._hitting, self._safe
         if self._ui + 4 * T + 4 > len(self._uniforms):
-            self._refill()
+            self._refill(4 * T + 4)
         u, i = self._uniforms, self._ui
         t, a, g, token = node.t, node.a, node.g, node.token
         hits = 0
@@ -434,7 +476,7 @@ class SearchTree:
             if guard_turn:
                 m = moves[g]
                 if u[i] >= eps:
-                    m = hitting.get((g, a)) or self._hitting_moves(g, a)
+                    m = hitting.get(g * n + a) or self._hitting_moves(g, a)
                 g = m[int(u[i + 1] * len(m))]
                 i += 2
                 hits += detect[g][a]
@@ -443,7 +485,7 @@ class SearchTree:
                 break
             m = moves[a]
             if u[i] >= eps:
-                m = safe.get((a, g)) or self._safe_moves(a, g)
+                m = safe.get(a * n + g) or self._safe_moves(a, g)
             b = m[int(u[i + 1] * len(m))]
             new = advance(token, b)
             if new == token and len(m) > 1:  # one second try for a move that changes the reward
@@ -458,14 +500,14 @@ class SearchTree:
     def _hitting_moves(self, g: int, a: int) -> tuple[int, ...]:
         """Guard moves from g that detect an agent on a (all moves when none does)."""
         out = tuple(h for h in self.moves[g] if self.detect[h][a]) or self.moves[g]
-        self._hitting[(g, a)] = out
+        self._hitting[g * self.game.n + a] = out
         return out
 
     def _safe_moves(self, a: int, g: int) -> tuple[int, ...]:
         """Agent moves from a that no guard reply from g can detect (all moves when none is)."""
         danger = self.can_hit[g] if self.P > 0 else 0
         out = tuple(b for b in self.moves[a] if not (danger >> b) & 1) or self.moves[a]
-        self._safe[(a, g)] = out
+        self._safe[a * self.game.n + g] = out
         return out
 
 
