@@ -1,0 +1,71 @@
+"""Requests whose work would not finish or not fit: refused up front with an estimate and a
+stated limit, never a memory blow-up or an endless search (run in a subprocess, under a memory
+cap and a time limit, so a failure costs seconds, not the machine)."""
+
+from __future__ import annotations
+
+import resource
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from roadmap_stealth.loaders import bundled_map
+
+GRID = str(bundled_map("grid_10x10"))
+MEMORY_CAP = 3 * 1024**3
+
+
+def _capped() -> None:
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_CAP, MEMORY_CAP))
+
+
+def run_capped(args: list[str], cwd: Path, seconds: float) -> subprocess.CompletedProcess:
+    """The CLI under a 3 GB address-space cap; a run past ``seconds`` counts as a hang."""
+    try:
+        return subprocess.run([sys.executable, "-m", "roadmap_stealth", *args], cwd=cwd,
+                              capture_output=True, text=True, timeout=seconds,
+                              preexec_fn=_capped)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"still running after {seconds} s: {' '.join(args)}")
+
+
+def test_horizon_above_the_limit_is_refused_at_once(tmp_path):
+    proc = run_capped(["solve", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5",
+                       "-T", "5000", "-P", "1"], tmp_path, seconds=30)
+    assert proc.returncode == 2 and proc.stderr.strip().splitlines()[-1].endswith(
+        "is above the limit of 2000 steps")
+    assert "Traceback" not in proc.stderr
+
+
+def test_a_budget_bounds_a_search_that_would_not_finish(tmp_path):
+    """With a budget the answer comes back in time, marked not optimal."""
+    proc = run_capped(["solve", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "30",
+                       "-P", "1", "--method", "alphabeta", "--max-nodes", "20000", "--json"],
+                      tmp_path, seconds=60)
+    assert proc.returncode == 0, proc.stderr
+    assert '"optimal":false' in proc.stdout and "not proven optimal" in proc.stderr
+
+
+@pytest.mark.xfail(strict=True, reason="solve starts a search of ~10^40 nodes with no budget and "
+                   "no word: it should print an estimate of the tree size up front (search."
+                   "counting.bruteforce_nodes bounds it) and refuse, or apply a default budget, "
+                   "when the estimate is beyond reach (cmd_solve / search)")
+def test_a_search_that_would_not_finish_is_estimated_up_front(tmp_path):
+    proc = run_capped(["solve", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "40",
+                       "-P", "1", "--method", "alphabeta"], tmp_path, seconds=10)
+    assert "estimate" in proc.stderr.lower()
+
+
+@pytest.mark.xfail(strict=True, reason="a 300 x 300 grid (90,000 nodes, allowed by the loaders) "
+                   "makes the game allocate n x n detection tables: a MemoryError traceback "
+                   "after seconds; StealthGame.from_plan / visibility_matrix should refuse graphs "
+                   "above a stated node limit with a GameError before allocating")
+def test_a_graph_too_big_for_the_game_is_refused_before_allocating(tmp_path):
+    plan = tmp_path / "open300.txt"
+    plan.write_text(("." * 300 + "\n") * 300)
+    proc = run_capped(["solve", str(plan), "--agent", "0.5,0.5", "--guard", "299.5,299.5",
+                       "-T", "1", "-P", "1"], tmp_path, seconds=60)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) <= 3 and "nodes" in proc.stderr
