@@ -36,6 +36,7 @@ def test_all_experiments_write_figures_tables_and_the_report(smoke_run, capsys):
     for link in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report):
         assert (out / link).is_file(), link
     assert "roadmap-stealth reproduce all --size smoke" in report
+    assert report.count("(roadmap_stealth 0.1.0") == len(EXPERIMENTS)  # provenance per section
     assert not list(out.glob(".*.tmp")) and not list(out.glob(".*.png"))
 
 

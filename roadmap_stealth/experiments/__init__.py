@@ -12,8 +12,10 @@ Sizes: ``full`` (the paper's sizes), ``quick`` (``all`` in a few minutes on 2 co
 
 from __future__ import annotations
 
+import functools
 import importlib
 import shlex
+import subprocess
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -80,7 +82,26 @@ class Context:
     @property
     def size_note(self) -> str:
         how = f"`{self.command}`" if self.command else "the Python API"
-        return f"Size `{self.size}`, base seed {self.seed}, made by {how}."
+        return f"Size `{self.size}`, base seed {self.seed}, made by {how} ({code_version()})."
+
+
+@functools.lru_cache(maxsize=1)
+def code_version() -> str:
+    """The package version, and the git commit when running from a checkout (for provenance)."""
+    from .. import __version__
+
+    here = Path(__file__).resolve().parent
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here,
+                                capture_output=True, text=True, timeout=10)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", str(here.parent)],
+                               cwd=here, capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return f"roadmap_stealth {__version__}"
+    if commit.returncode != 0:
+        return f"roadmap_stealth {__version__}"
+    mark = ", with uncommitted changes" if dirty.stdout.strip() else ""
+    return f"roadmap_stealth {__version__} at commit {commit.stdout.strip()}{mark}"
 
 
 def experiment_module(name: str) -> ModuleType:
