@@ -49,6 +49,7 @@ from ..game import AGENT, GUARD, State
 #: Pruning rules (``prune=`` names).
 RULES = ("sibling", "backup", "window", "reach", "evasion")
 ROLLOUTS = ("random", "greedy")
+UNBOUNDED = (-math.inf, math.inf)
 
 
 @dataclass(frozen=True)
@@ -118,7 +119,8 @@ class Node:
 
     __slots__ = ("t", "turn", "a", "g", "token", "pen", "n", "w", "q", "isq", "lo", "hi", "kids")
 
-    def __init__(self, t: int, turn: int, a: int, g: int, token: Hashable, pen: float) -> None:
+    def __init__(self, t: int, turn: int, a: int, g: int, token: Hashable, pen: float,
+                 lo: float = -math.inf, hi: float = math.inf) -> None:
         self.t = t
         self.turn = turn
         self.a = a
@@ -129,8 +131,8 @@ class Node:
         self.w = 0.0
         self.q = math.inf
         self.isq = 0.0  # 1 / sqrt(n), kept for the UCB bonus
-        self.lo = -math.inf
-        self.hi = math.inf
+        self.lo = lo
+        self.hi = hi
         self.kids: list[Node] | None = None
 
     def mean(self) -> float:
@@ -224,48 +226,49 @@ class SearchTree:
         isq.extend(1.0 / sqrt(n) for n in range(start, stop))
 
     # ----------------------------------------------------------------- nodes and bounds
-    def _new_node(self, t: int, turn: int, a: int, g: int, token: Hashable, pen: float) -> Node:
+    def _new_node(self, t: int, turn: int, a: int, g: int, token: Hashable, pen: float,
+                  bounds: tuple[float, float] | None = None) -> Node:
+        """The node of this state (a transposition's when shared); ``bounds``: its interval
+        when the caller knows it already."""
         table = self._table
         if table is not None:
             key = (t, turn, a, g, token)
             node = table.get(key)
             if node is not None:
                 return node
-        node = Node(t, turn, a, g, token, pen)
-        self._static_bounds(node)
+        lo, hi = bounds or self._static_bounds(t, turn, a, g, token)
+        node = Node(t, turn, a, g, token, pen, lo, hi)
         self.nodes += 1
         if table is not None:
             table[key] = node
         return node
 
-    def _static_bounds(self, node: Node) -> None:
+    def _static_bounds(self, t: int, turn: int, a: int, g: int,
+                       token: Hashable) -> tuple[float, float]:
         """Admissible interval of a fresh node; exact when it lies within the solved tail."""
-        k = self.T - node.t  # agent moves still to come (the pending one at GUARD turns)
+        k = self.T - t  # agent moves still to come (the pending one at GUARD turns)
         value, P = self.value, self.P
-        if node.turn == AGENT:
+        if turn == AGENT:
             if k == 0:
-                node.lo = node.hi = value(node.token)
-                return
+                v = value(token)
+                return v, v
             if k == 1 and self.options.tail >= 2:
-                can_hit, advance, token = self.can_hit[node.g], self.advance, node.token
-                node.lo = node.hi = max(
-                    value(advance(token, b)) - (P if (can_hit >> b) & 1 else 0.0)
-                    for b in self.moves[node.a]
-                )
-                return
+                can_hit, advance = self.can_hit[g], self.advance
+                v = max(value(advance(token, b)) - (P if (can_hit >> b) & 1 else 0.0)
+                        for b in self.moves[a])
+                return v, v
         elif k == 1 and self.options.tail >= 1:
-            hit = (self.can_hit[node.g] >> node.a) & 1
-            node.lo = node.hi = value(node.token) - (P if hit else 0.0)
-            return
+            v = value(token) - (P if (self.can_hit[g] >> a) & 1 else 0.0)
+            return v, v
         if not self._bounded and self.root is not None:
-            return  # no rule reads bounds (textbook UCT): leave (-inf, inf), skip the cost
-        key = (node.t, node.turn, node.a, node.g, node.token)
+            return UNBOUNDED  # no rule reads bounds (textbook UCT): skip the cost
+        key = (t, turn, a, g, token)
         bounds = self._bounds.get(key)
         if bounds is None:
-            state = State(node.t, node.turn, node.a, node.g, node.token, 0)
+            state = State(t, turn, a, g, token, 0)
             bounds = self._bounds[key] = self.game.bounds(state, tight=self._reach,
                                                           evasion=self._evasion)
-        node.lo, node.hi = bounds
+        return bounds
 
     def _expand(self, node: Node) -> list[Node]:
         new = self._new_node
@@ -274,7 +277,9 @@ class SearchTree:
             kids = [new(t, GUARD, b, g, advance(token, b), 0.0) for b in self.moves[node.a]]
         else:
             detect, a, P, token, t = self.detect, node.a, self.P, node.token, node.t + 1
-            kids = [new(t, AGENT, a, h, token, P if detect[h][a] else 0.0)
+            # the guard's move leaves the token alone: terminal children share one value
+            final = (self.value(token),) * 2 if t == self.T else None
+            kids = [new(t, AGENT, a, h, token, P if detect[h][a] else 0.0, final)
                     for h in self.moves[node.g]]
         if self.options.order == "random":
             kids = [kids[i] for i in self._shuffled(len(kids))]
