@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import re
+import signal
+import subprocess
 import sys
+import time
 
 import pytest
 from PIL import Image
@@ -95,3 +98,16 @@ def test_ray_executor_without_ray_says_how_to_install_it(tmp_path, capsys, monke
                  "--executor", "ray"])
     assert code == 2
     assert "pip install 'roadmap_stealth[ray]'" in capsys.readouterr().err
+
+
+def test_ctrl_c_stops_the_workers_and_leaves_no_partial_files(tmp_path):
+    cli = [sys.executable, "-m", "roadmap_stealth", "reproduce", "mcts-horizon", "--quick",
+           "-o", str(tmp_path), "--no-progress", "--workers", "2"]
+    proc = subprocess.Popen(cli, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    time.sleep(4)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err
+    assert not [p for p in tmp_path.rglob("*") if p.is_file()]

@@ -75,11 +75,20 @@ class LocalExecutor:
                 except BaseException:
                     for future in pending:
                         future.cancel()
+                    _stop_workers(pool)
                     raise
         return results
 
     def close(self) -> None:
         """Nothing to release: each ``map`` owns its pool."""
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """On Ctrl-C or a failed trial, end the running trials now instead of waiting for them (a
+    full-size trial can take minutes and its result would be thrown away)."""
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        if process.is_alive():
+            process.terminate()
 
 
 def _call(fn: TrialFunction, trial: Trial, desc: str) -> Any:
