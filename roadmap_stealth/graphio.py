@@ -101,7 +101,9 @@ def read_graph(path: str | os.PathLike[str], plan: FloorPlan | None = None) -> n
     data = _read_json(source)
     if not isinstance(data, dict) or not isinstance(data.get("nodes"), list):
         raise GraphError("not a node-link graph: expected an object with a 'nodes' list", source)
-    if not isinstance(data.get("graph", {}), dict | None):
+    if data.get("graph") is None:
+        data["graph"] = {}
+    if not isinstance(data["graph"], dict):
         raise GraphError("not a node-link graph: 'graph' (the graph's attributes) must be an "
                          "object", source)
     key = "edges" if "edges" in data else "links"

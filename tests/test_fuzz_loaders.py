@@ -19,7 +19,7 @@ from pathlib import Path
 
 import networkx as nx
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from roadmap_stealth import graphio
@@ -36,8 +36,10 @@ GRID_PLAN = load_plan(bundled_map("grid_10x10"))
 HANG_SECONDS = 20.0
 
 
-def fuzz_tests(strategy: st.SearchStrategy, check: Callable, ci: int = 60, long: int = 1000):
-    """A CI test (``ci`` examples) and a slow test (``long`` examples) of ``check(value)``."""
+def fuzz_tests(strategy: st.SearchStrategy, check: Callable, ci: int = 60, long: int = 3000,
+               found: tuple = ()):
+    """A CI test (``ci`` examples) and a slow test (``long`` examples) of ``check(value)``;
+    ``found``: inputs that once crashed a reader, always tried first."""
 
     def run(value) -> None:
         started = time.perf_counter()
@@ -45,8 +47,11 @@ def fuzz_tests(strategy: st.SearchStrategy, check: Callable, ci: int = 60, long:
         assert time.perf_counter() - started < HANG_SECONDS
 
     def make(examples: int):
+        test = given(strategy)(run)
+        for value in found:
+            test = example(value)(test)
         return settings(max_examples=examples, deadline=None, database=None,
-                        suppress_health_check=list(HealthCheck))(given(strategy)(run))
+                        suppress_health_check=list(HealthCheck))(test)
 
     return make(ci), pytest.mark.slow(make(long))
 
@@ -124,7 +129,10 @@ def check_svg(data: bytes) -> None:
     expect_plan_or_error(lambda: plan_from_svg(data, "fuzz.svg"), "fuzz.svg")
 
 
-test_svg_trees, test_svg_trees_long = fuzz_tests(svg_documents, check_svg)
+test_svg_trees, test_svg_trees_long = fuzz_tests(svg_documents, check_svg, found=(
+    b'<?xml version="1.0" encoding="UUF-8"?><svg/>',
+    b'<svg xmlns="http://www.w3.org/2000/svg"><polygon points="0,1e308 0,0 1e308,0" '
+    b'class="boundary"/></svg>'))
 
 # ------------------------------------------------------------------------------ GeoJSON
 
@@ -176,7 +184,9 @@ def check_geojson(text: str) -> None:
     assert plan.free.is_valid and plan.area > 0
 
 
-test_geojson_values, test_geojson_values_long = fuzz_tests(geojson_text, check_geojson)
+test_geojson_values, test_geojson_values_long = fuzz_tests(geojson_text, check_geojson, found=(
+    '{"type": "Feature"}', '{"type": "Feature", "properties": {"role": []}, "geometry": null}',
+    '{"type": "Polygon", "coordinates": [[[0, 0], [1' + "0" * 400 + ', 0], [1, 1], [0, 0]]]}'))
 
 # ------------------------------------------------------------------------------ ASCII grids
 
@@ -273,7 +283,9 @@ def check_graph(doc) -> None:
                 assert all(plan.contains(*graph.nodes[v]["pos"]) for v in graph)
 
 
-test_graph_files, test_graph_files_long = fuzz_tests(graph_docs, check_graph)
+test_graph_files, test_graph_files_long = fuzz_tests(graph_docs, check_graph, found=(
+    {"nodes": [], "graph": None}, {"nodes": [], "graph": 0},
+    {"nodes": [{"id": 0, "pos": [10**400, 0]}]}))
 
 # ----------------------------------------------------------------------- the CLI end to end
 
@@ -314,4 +326,4 @@ def check_cli(case) -> None:
 
 
 test_cli_end_to_end, test_cli_end_to_end_long = fuzz_tests(cli_inputs, check_cli, ci=40,
-                                                           long=600)
+                                                           long=1500)

@@ -117,7 +117,7 @@ def test_sigint_during_mcts_returns_the_tree_so_far(tmp_path):
 
 
 def test_sigint_during_simulate_writes_no_partial_animation(tmp_path):
-    proc = start(["simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "--steps", "400",
+    proc = start(["simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "--steps", "3000",
                   "--horizon", "3", "-P", "1", "--planner", "minimax", "-o", "m.gif"], tmp_path)
     seen = wait_for(proc, "step   2")
     code, out, err = interrupt(proc, after=0.5, seen=seen)

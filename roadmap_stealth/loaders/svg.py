@@ -129,6 +129,8 @@ def _vet(data: bytes, source: str | None) -> ET.Element:
         raise FloorPlanError(f"refused unsafe SVG/XML: {why}", source) from None
     except ET.ParseError as exc:
         raise FloorPlanError(f"not well-formed XML: {exc}", source) from None
+    except (LookupError, UnicodeError) as exc:  # the XML declaration names a bad encoding
+        raise FloorPlanError(f"cannot decode the XML: {exc}", source) from None
     if root.tag not in (f"{SVG_NS}svg", "svg"):
         raise FloorPlanError(f"not an SVG document: the root element is <{root.tag}>", source)
     return root
