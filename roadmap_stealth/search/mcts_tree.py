@@ -157,11 +157,15 @@ class SearchTree:
         self._rng: np.random.Generator | None = None  # made at the first draw
         self._uniforms: list[float] = []
         self._ui = 0
+        self._ints: list[int] = []  # uniform in [0, pick width), for random rollouts
+        self._ri = 0
         self.T, self.P = game.horizon, game.penalty
         self.moves, self.detect = game.moves, game.detect
         reward = game.reward
         self.advance, self.value = reward.advance, reward.value
         self.can_hit = _can_hit(game)
+        tables = _pick_tables(game) if options.rollout == "random" else None
+        self._pick_width, self._pick = tables or (0, None)
         self._hitting: dict[int, tuple[int, ...]] = {}  # key g * n + a
         self._safe: dict[int, tuple[int, ...]] = {}  # key a * n + g
         prune = options.prune
@@ -202,6 +206,11 @@ class SearchTree:
         size = max(need, min(8192, max(256, 2 * len(self._uniforms))))
         self._uniforms = self.rng.random(size).tolist()
         self._ui = 0
+
+    def _refill_ints(self, need: int) -> None:
+        size = max(need, min(8192, max(256, 2 * len(self._ints))))
+        self._ints = self.rng.integers(0, self._pick_width, size).tolist()
+        self._ri = 0
 
     def _shuffled(self, count: int) -> list[int]:
         """A uniformly random permutation of range(count) (Fisher-Yates on the uniform stream)."""
@@ -337,7 +346,7 @@ class SearchTree:
         node = self.root
         path = [node]
         alpha, beta = -math.inf, math.inf  # ancestors' window, relative to the current node
-        eps, backup, window = self.eps, self._backup, self._window
+        eps, backup, window, bounded = self.eps, self._backup, self._window, self._bounded
         only_sibling = self._sibling and not backup
         bonus_of, inf = self._bonus, math.inf
         while True:
@@ -355,7 +364,12 @@ class SearchTree:
             # --- selection
             bonus = bonus_of[node.n]
             child, best = None, -inf
-            if node.turn == AGENT:
+            if not bounded:  # textbook UCT: no interval excludes a child
+                for k in kids:
+                    score = k.q + bonus * k.isq
+                    if score > best:
+                        child, best = k, score
+            elif node.turn == AGENT:
                 cut = node.lo if backup else -inf
                 if only_sibling:
                     for k in kids:
@@ -442,6 +456,31 @@ class SearchTree:
         self.rollouts += 1
         if self.options.rollout == "greedy":
             return self._greedy_rollout(node)
+        if self._pick is None:
+            return self._uniform_rollout(node)
+        T, pick, detect, advance = self.T, self._pick, self.detect, self.advance
+        t, a, g, token = node.t, node.a, node.g, node.token
+        need = 2 * (T - t)
+        if self._ri + need > len(self._ints):
+            self._refill_ints(need)
+        r, i = self._ints, self._ri
+        hits = 0
+        if node.turn == GUARD:
+            g = pick[g][r[i]]
+            i += 1
+            hits += detect[g][a]
+            t += 1
+        for _ in range(T - t):
+            a = pick[a][r[i]]
+            token = advance(token, a)
+            g = pick[g][r[i + 1]]
+            i += 2
+            hits += detect[g][a]
+        self._ri = i
+        return self.value(token) - self.P * hits
+
+    def _uniform_rollout(self, node: Node) -> float:
+        """The random rollout on graphs too irregular for pick tables (uniform floats)."""
         T = self.T
         moves, detect, advance = self.moves, self.detect, self.advance
         if self._ui + 2 * T + 2 > len(self._uniforms):
@@ -471,10 +510,11 @@ class SearchTree:
         T, P, eps, n = self.T, self.P, self.options.epsilon, self.game.n
         moves, detect, advance = self.moves, self.detect, self.advance
         hitting, safe = self._hitting, self._safe
-        if self._ui + 4 * T + 4 > len(self._uniforms):
-            self._refill(4 * T + 4)
-        u, i = self._uniforms, self._ui
         t, a, g, token = node.t, node.a, node.g, node.token
+        need = 5 * (T - t) + 2  # 3 draws per agent move, 2 per guard move
+        if self._ui + need > len(self._uniforms):
+            self._refill(need)
+        u, i = self._uniforms, self._ui
         hits = 0
         guard_turn = node.turn == GUARD
         while True:
@@ -516,16 +556,35 @@ class SearchTree:
         return out
 
 
+#: Widest pick table (see :func:`_pick_tables`); beyond it random rollouts draw floats.
+PICK_WIDTH_LIMIT = 5040
+
 _CAN_HIT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_PICK: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _per_game(cache: weakref.WeakKeyDictionary, game: Any, build: Any) -> Any:
+    """``build(game)``, computed once per game (games that cannot be weakly referenced are
+    not cached)."""
+    try:
+        return cache[game]
+    except (KeyError, TypeError):
+        pass
+    out = build(game)
+    try:
+        cache[game] = out
+    except TypeError:
+        pass
+    return out
 
 
 def _can_hit(game: Any) -> list[int]:
     """``can_hit[g]``: bit set of agent nodes some guard move from g detects (one-ply lookahead);
     computed once per game."""
-    try:
-        return _CAN_HIT[game]
-    except (KeyError, TypeError):
-        pass
+    return _per_game(_CAN_HIT, game, _build_can_hit)
+
+
+def _build_can_hit(game: Any) -> list[int]:
     packed = np.packbits(np.asarray(game.detect_matrix, dtype=bool), axis=1, bitorder="little")
     rows = [int.from_bytes(row.tobytes(), "little") for row in packed]
     out = []
@@ -534,8 +593,19 @@ def _can_hit(game: Any) -> list[int]:
         for h in game.moves[g]:
             bits |= rows[h]
         out.append(bits)
-    try:
-        _CAN_HIT[game] = out
-    except TypeError:  # not weak-referenceable: no cache
-        pass
     return out
+
+
+def _pick_tables(game: Any) -> tuple[int, list[tuple[int, ...]]] | None:
+    """(L, pick): ``pick[v]`` is ``moves[v]`` repeated to the common length L, the least common
+    multiple of the move lists' lengths, so a uniform integer r in [0, L) makes ``pick[v][r]`` a
+    uniformly random move (exactly) at the cost of two subscripts. None when L would exceed
+    :data:`PICK_WIDTH_LIMIT` (very irregular graphs); computed once per game."""
+    return _per_game(_PICK, game, _build_pick_tables)
+
+
+def _build_pick_tables(game: Any) -> tuple[int, list[tuple[int, ...]]] | None:
+    width = math.lcm(*{len(m) for m in game.moves if m})
+    if width > PICK_WIDTH_LIMIT:
+        return None
+    return width, [m * (width // len(m)) if m else m for m in game.moves]
