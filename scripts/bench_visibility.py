@@ -7,7 +7,7 @@ the timing, like our own precomputation), queries, and converts each result to a
 Runs alternate between the backends so machine load hits both alike. Also times
 ``visibility_matrix`` on up to 1,000 points.
 
-    /work/venv/bin/python scripts/bench_visibility.py [--points 1000] [--repeat 3]
+    /work/venv/bin/python scripts/bench_visibility.py [--points 1000] [--repeat 3] [--large]
 """
 
 from __future__ import annotations
@@ -30,13 +30,19 @@ from roadmap_stealth.visibility.planindex import plan_index
 MAPS = os.path.join(os.path.dirname(__file__), "..", "roadmap_stealth", "maps")
 
 
-def generated_plans(rng: np.random.Generator) -> list[tuple[str, FloorPlan, np.ndarray | None]]:
-    h, w = 15, 25
-    cells = rng.random((h, w)) >= 0.25
+def random_grid(
+    rng: np.random.Generator, h: int, w: int, blocked: float
+) -> tuple[str, FloorPlan, np.ndarray]:
+    """A random h x w grid plan (union of free unit cells) and its cell centres."""
+    cells = rng.random((h, w)) >= blocked
     boxes = [box(c, h - r - 1, c + 1, h - r) for r in range(h) for c in range(w) if cells[r, c]]
-    grid = FloorPlan(shapely.union_all(boxes), name="random grid 25x15")
+    grid = FloorPlan(shapely.union_all(boxes), name=f"random grid {w}x{h}")
     r, c = np.nonzero(cells)
-    centres = np.column_stack([c + 0.5, h - r - 0.5])
+    return grid.name, grid, np.column_stack([c + 0.5, h - r - 0.5])
+
+
+def generated_plans(rng: np.random.Generator) -> list[tuple[str, FloorPlan, np.ndarray | None]]:
+    _, grid, centres = random_grid(rng, 15, 25, 0.25)
     room = box(0, 0, 40, 30)
     holes = []
     while len(holes) < 25:
@@ -100,9 +106,12 @@ def main() -> int:
     ap.add_argument("--points", type=int, default=1000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--large", action="store_true", help="also 40x40 and 60x80 random grids")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
     plans = bundled_plans() + generated_plans(rng)
+    if args.large:
+        plans += [random_grid(rng, 40, 40, 0.3), random_grid(rng, 60, 80, 0.2)]
     print(
         f"{'map':34s} {'batch':>8s} {'n':>5s} {'verts':>6s} {'ours ms':>8s} {'cgal ms':>8s} "
         f"{'ratio':>6s}"
