@@ -27,6 +27,8 @@ _EXPORTS = {
     "visibility_polygon": "visibility",
     "visibility_polygons": "visibility",
     "sees": "visibility",
+    "visibility_matrix": "visibility",
+    "visibility_area": "visibility",
     "grid_graph": "roadmaps",
     "build_roadmap": "roadmaps",
     "read_graph": "graphio",
