@@ -1,0 +1,17 @@
+"""Every name the package advertises resolves to a real object."""
+
+import roadmap_stealth
+
+
+def test_every_exported_name_resolves():
+    for name in roadmap_stealth.__all__:
+        assert getattr(roadmap_stealth, name) is not None, name
+
+
+def test_unknown_name_is_an_attribute_error():
+    try:
+        roadmap_stealth.no_such_thing  # noqa: B018
+    except AttributeError as exc:
+        assert "no_such_thing" in str(exc)
+    else:
+        raise AssertionError("expected AttributeError")
