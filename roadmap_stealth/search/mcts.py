@@ -46,7 +46,8 @@ class MCTSSolver(Solver):
     ``preset``: ``default`` (every improvement), ``paper`` (the paper's plain version) or ``uct``
     (no pruning); any option given explicitly overrides the preset. ``prune``: rule names from
     :data:`RULES`. ``iterations``: stop after this many iterations (the search also stops early
-    once the root's value is proven). ``seed`` None means seed 0: runs are reproducible.
+    once the root's value and a first move reaching it are proven). ``seed`` None means seed 0:
+    runs are reproducible.
     """
 
     name = "mcts"
@@ -102,7 +103,7 @@ class MCTSSolver(Solver):
         interrupted = False
         try:
             while budget is None or tree.iterations < budget:
-                if tree.proven(tree.root):
+                if tree.settled():
                     break
                 tree.iterate()
                 if tree.iterations % CHECK_EVERY == 0 and term.should_stop(tree.nodes):
@@ -132,7 +133,8 @@ class MCTSSolver(Solver):
             "value_upper": _finite(root.hi),
             "c": tree.c,
             "first_move": self.game.node_ids[pv[0]],
-            "move_proven": first is not None and _decided(tree, root, first[0]),
+            "move_proven": first is not None and (
+                _decided(tree, root, first[0]) or (optimal and tree.reaches(root, first[0]))),
             "root_children": [
                 {"move": self.game.node_ids[k.a], "visits": k.n, "mean": _finite(k.mean()),
                  "lower": _finite(k.lo), "upper": _finite(k.hi)}
@@ -172,6 +174,10 @@ def best_child(tree: SearchTree, node: Node) -> tuple[Node, float] | None:
     if not node.kids:
         return None
     pairs = [(k, k.pen) for k in node.kids]
+    if tree.proven(node):
+        for k, p in pairs:
+            if tree.reaches(node, k):
+                return k, p
     eps = tree.eps
     if node.turn == AGENT:
         cut = max(k.lo - p for k, p in pairs)

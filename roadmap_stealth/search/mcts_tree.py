@@ -332,6 +332,31 @@ class SearchTree:
     def proven(self, node: Node) -> bool:
         return node.hi - node.lo <= self.eps
 
+    def reaches(self, node: Node, kid: Node) -> bool:
+        """``kid`` is proven to reach ``node``'s proven value (so it is a best move there)."""
+        if node.turn == AGENT:
+            return kid.lo - kid.pen >= node.lo - self.eps
+        return kid.hi - kid.pen <= node.hi + self.eps
+
+    def settled(self) -> bool:
+        """The root's value is proven and so is a first move that reaches it: nothing is left
+        to search for."""
+        root = self.root
+        return (self.proven(root) and root.kids is not None
+                and any(self.reaches(root, k) for k in root.kids))
+
+    def _settling_child(self) -> Node | None:
+        """Bounds can close the root's interval before any child is proven to reach its value
+        (even before the root is expanded); then the search goes on below the root: the UCB
+        choice among the children that may still reach it. None when one is proven to."""
+        root = self.root
+        kids = root.kids if root.kids is not None else self._expand(root)
+        if any(self.reaches(root, k) for k in kids):
+            return None
+        target, bonus = root.lo - self.eps, self._bonus[root.n]
+        open_kids = [k for k in kids if k.hi >= target]
+        return max(open_kids, key=lambda k: k.q + bonus * k.isq) if open_kids else None
+
     # ----------------------------------------------------------------- one iteration
     def iterate(self) -> None:
         """One selection - expansion - evaluation - backpropagation pass.
@@ -345,6 +370,11 @@ class SearchTree:
             self._grow_tables()
         node = self.root
         path = [node]
+        if node.hi - node.lo <= self.eps:
+            child = self._settling_child()
+            if child is not None:
+                path.append(child)
+                node = child
         alpha, beta = -math.inf, math.inf  # ancestors' window, relative to the current node
         eps, backup, window, bounded = self.eps, self._backup, self._window, self._bounded
         only_sibling = self._sibling and not backup
