@@ -127,11 +127,11 @@ def test_hostile_case_fails_cleanly(case, tmp_path, capsys):
     assert "Traceback" not in stderr
     assert stdout == ""
     assert lines, "nothing on stderr"
-    error = lines[-1]
-    if case.get("argparse"):  # argparse prints its usage first (see test_option_errors_...)
-        assert ": error: argument " in error, error
+    assert len(lines) == 1, stderr
+    error = lines[0]
+    if case.get("argparse"):  # refused by the option parser: "roadmap-stealth CMD: error: ..."
+        assert error.startswith(f"roadmap-stealth {case['command'][0]}: error: argument "), error
     else:
-        assert len(lines) == 1, stderr
         assert error.startswith("roadmap-stealth: error: "), error
     assert case["expect"] in error, error
     assert case.get("names", path.name) in error, error

@@ -8,12 +8,38 @@ import sys
 import warnings
 from pathlib import Path
 
+from ..errors import InputError
 from .cmd_visibility import add_viewpoint_arguments, viewpoints
 from .common import add_map_argument
 from .graph_options import add_graph_arguments, graph_from_args
 
 #: Colours cycled through for the viewpoints' visibility polygons.
 VIEW_COLORS = ("tab:orange", "tab:blue", "tab:green", "tab:purple", "tab:brown", "tab:pink")
+
+#: Highest resolution accepted: a figure is at most 28 inches wide, so 28 * 1200 pixels.
+MAX_DPI = 1200
+
+
+def _dpi(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if not 1 <= value <= MAX_DPI:
+        raise argparse.ArgumentTypeError(f"expected 1 to {MAX_DPI} dots per inch, got {value}")
+    return value
+
+
+def check_image_suffix(output: str, option: str = "-o") -> None:
+    """Refuse, before any work, an output name whose suffix matplotlib cannot write."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    suffix = Path(output).suffix.lower().lstrip(".")
+    formats = FigureCanvasBase.get_supported_filetypes()
+    if suffix not in formats:
+        raise InputError(
+            f"cannot write a picture as {suffix or '(no suffix)'!r}; use one of "
+            f"{', '.join(sorted(formats))}", option)
 
 
 def register(subparsers) -> None:
@@ -28,7 +54,8 @@ def register(subparsers) -> None:
     add_graph_arguments(parser, default=None)
     parser.add_argument("-o", "--output", metavar="FILE.png",
                         help="image to write; format from the suffix (default: MAP's name .png)")
-    parser.add_argument("--dpi", type=int, default=120, help="resolution (default 120)")
+    parser.add_argument("--dpi", type=_dpi, default=120,
+                        help=f"resolution, 1 to {MAX_DPI} (default 120)")
     parser.set_defaults(func=run)
 
 
@@ -36,6 +63,8 @@ def run(args: argparse.Namespace) -> int:
     from ..loaders import load_plan
     from ..plotting import new_figure, plot_plan, plot_points, plot_polygons, save_figure
 
+    output = args.output or f"{Path(args.map).stem}.png"
+    check_image_suffix(output)
     plan = load_plan(args.map, repair=args.repair, scale=args.scale)
     points = viewpoints(plan, args)
     graph = None
@@ -47,7 +76,6 @@ def run(args: argparse.Namespace) -> int:
             graph = graph_from_args(plan, args, extra_points=tuple(points))
         for warning in caught:
             print(f"roadmap-stealth: note: {warning.message}", file=sys.stderr)
-    output = args.output or f"{Path(args.map).stem}.png"
     fig, axes = new_figure(plan)
     ax = axes[0, 0]
     plot_plan(ax, plan)
