@@ -69,3 +69,31 @@ def test_a_graph_too_big_for_the_game_is_refused_before_allocating(tmp_path):
                        "-T", "1", "-P", "1"], tmp_path, seconds=60)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) <= 3 and "nodes" in proc.stderr
+
+
+@pytest.mark.xfail(strict=True, reason="prm --samples has no upper limit: 10^12 samples is a "
+                   "numpy MemoryError traceback; roadmaps.prm should refuse above a stated limit "
+                   "(as the grid and medial-axis builders do)")
+def test_absurd_sample_counts_are_refused_before_allocating(tmp_path):
+    proc = run_capped(["graph", str(bundled_map("office")), "--method", "prm", "--samples",
+                       str(10**12)], tmp_path, seconds=60)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "--samples" in proc.stderr
+
+
+@pytest.mark.xfail(strict=True, reason="solve checks the picture's format only after solving: "
+                   "-o x.dwg is a ValueError traceback; cmd_solve should call "
+                   "cmd_plot.check_image_suffix(args.output) before any work")
+def test_solve_refuses_an_unknown_picture_format_before_solving(tmp_path):
+    proc = run_capped(["solve", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "1",
+                       "-P", "1", "-o", "x.dwg"], tmp_path, seconds=60)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "-o" in proc.stderr
+
+
+@pytest.mark.xfail(strict=True, reason="writing into a missing folder names the temporary file "
+                   "(.x.abc123.png) instead of the output; atomic.py should name the target")
+def test_an_output_in_a_missing_folder_is_named(tmp_path):
+    target = tmp_path / "missing" / "x.png"
+    proc = run_capped(["plot", GRID, "-o", str(target)], tmp_path, seconds=60)
+    assert proc.returncode == 2 and str(target) in proc.stderr
