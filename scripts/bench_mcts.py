@@ -43,20 +43,20 @@ def openspiel_run(game, iterations: int, seed: int, c: float) -> tuple[float, in
     evaluator = mcts.RandomRolloutEvaluator(n_rollouts=1, random_state=rng)
     bot = mcts.MCTSBot(os_game, c, iterations, evaluator, random_state=rng)
     state = os_game.new_initial_state()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     root = bot.mcts_search(state)
-    return time.perf_counter() - t0, int(root.explore_count)
+    return time.process_time() - t0, int(root.explore_count)
 
 
 def ours_run(game, iterations: int, seed: int, preset: str) -> tuple[float, int]:
     """Seconds and iterations of our search alone (tree built, iterations run until the budget
     or a proof), like ``MCTSBot.mcts_search``."""
     options = MCTSSolver(game, preset=preset).options
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     tree = SearchTree(game, options, seed)
     while tree.iterations < iterations and not tree.proven(tree.root):
         tree.iterate()
-    return time.perf_counter() - t0, tree.iterations
+    return time.process_time() - t0, tree.iterations
 
 
 def main() -> None:

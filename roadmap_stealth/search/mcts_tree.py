@@ -177,7 +177,8 @@ class SearchTree:
         self._bounded = self._backup or self._window or self._sibling
         self._table: dict[tuple, Node] | None = {} if options.transpositions else None
         # Without transpositions the same state recurs at many tree nodes: its bounds are cached.
-        self._bounds: dict[tuple, tuple[float, float]] = {}
+        self._bounds: dict[tuple, tuple[float, float]] | None = (
+            None if options.transpositions else {})
         self.nodes = 0
         self.iterations = 0
         self.rollouts = 0
@@ -271,12 +272,16 @@ class SearchTree:
             return v, v
         if not self._bounded and self.root is not None:
             return UNBOUNDED  # no rule reads bounds (textbook UCT): skip the cost
+        cache = self._bounds
+        if cache is None:  # transpositions: every state has one node, computed once anyway
+            return self.game.bounds(State(t, turn, a, g, token, 0), tight=self._reach,
+                                    evasion=self._evasion)
         key = (t, turn, a, g, token)
-        bounds = self._bounds.get(key)
+        bounds = cache.get(key)
         if bounds is None:
             state = State(t, turn, a, g, token, 0)
-            bounds = self._bounds[key] = self.game.bounds(state, tight=self._reach,
-                                                          evasion=self._evasion)
+            bounds = cache[key] = self.game.bounds(state, tight=self._reach,
+                                                   evasion=self._evasion)
         return bounds
 
     def _expand(self, node: Node) -> list[Node]:
@@ -437,14 +442,15 @@ class SearchTree:
                     return
                 value = node.lo
                 break
-            if window:
+            if window:  # the window as the child sees it (edges into guard nodes cost 0)
                 if node.turn == AGENT:
                     if node.lo > alpha:
                         alpha = node.lo
-                elif node.hi < beta:
-                    beta = node.hi
-                alpha += child.pen
-                beta += child.pen
+                else:
+                    if node.hi < beta:
+                        beta = node.hi
+                    alpha += child.pen
+                    beta += child.pen
             path.append(child)
             node = child
             if child.n == 0:
@@ -546,29 +552,26 @@ class SearchTree:
             self._refill(need)
         u, i = self._uniforms, self._ui
         hits = 0
-        guard_turn = node.turn == GUARD
-        while True:
-            if guard_turn:
-                m = moves[g]
-                if u[i] >= eps:
-                    m = hitting.get(g * n + a) or self._hitting_moves(g, a)
-                g = m[int(u[i + 1] * len(m))]
-                i += 2
-                hits += detect[g][a]
-                t += 1
-            if t >= T:
-                break
-            m = moves[a]
-            if u[i] >= eps:
-                m = safe.get(a * n + g) or self._safe_moves(a, g)
-            b = m[int(u[i + 1] * len(m))]
+        if node.turn == GUARD:  # the pending guard move, then whole steps
+            m = (hitting.get(g * n + a) or self._hitting_moves(g, a)) if u[i] >= eps else moves[g]
+            g = m[int(u[i + 1] * len(m))]
+            i += 2
+            hits += detect[g][a]
+            t += 1
+        for _ in range(T - t):
+            m = (safe.get(a * n + g) or self._safe_moves(a, g)) if u[i] >= eps else moves[a]
+            k = len(m)
+            b = m[int(u[i + 1] * k)]
             new = advance(token, b)
-            if new == token and len(m) > 1:  # one second try for a move that changes the reward
-                b = m[int(u[i + 2] * len(m))]
+            if new == token and k > 1:  # one second try for a move that changes the reward
+                b = m[int(u[i + 2] * k)]
                 new = advance(token, b)
-            i += 3
             a, token = b, new
-            guard_turn = True
+            m = ((hitting.get(g * n + a) or self._hitting_moves(g, a)) if u[i + 3] >= eps
+                 else moves[g])
+            g = m[int(u[i + 4] * len(m))]
+            i += 5
+            hits += detect[g][a]
         self._ui = i
         return self.value(token) - P * hits
 
