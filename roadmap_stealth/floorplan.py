@@ -68,6 +68,11 @@ class FloorPlan:
 
     def require_free(self, x: float, y: float, what: str = "point") -> None:
         """Raise a :class:`FloorPlanError` naming ``what`` unless (x, y) is in the free space."""
+        try:
+            x, y = float(x), float(y)
+        except (TypeError, ValueError):
+            raise FloorPlanError(f"{what} ({x!r}, {y!r}) is not a pair of numbers",
+                                 self.source) from None
         if not (math.isfinite(x) and math.isfinite(y)):
             raise FloorPlanError(f"{what} ({x}, {y}) is not a finite coordinate pair", self.source)
         if not self.contains(x, y):
@@ -80,9 +85,8 @@ class FloorPlan:
 def validate_free_space(geom: BaseGeometry, source: str | None = None) -> None:
     """Raise :class:`FloorPlanError` unless ``geom`` is usable free space."""
     if not isinstance(geom, Polygon | MultiPolygon):
-        raise FloorPlanError(
-            f"free space must be a Polygon or MultiPolygon, got {geom.geom_type}", source
-        )
+        kind = getattr(geom, "geom_type", type(geom).__name__)
+        raise FloorPlanError(f"free space must be a Polygon or MultiPolygon, got {kind}", source)
     if geom.is_empty or geom.area <= 0:
         raise FloorPlanError("the plan has no free space (empty or zero area)", source)
     coords = shapely.get_coordinates(geom)

@@ -19,9 +19,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import shapely
 
 from roadmap_stealth.cli import main
 from roadmap_stealth.errors import FloorPlanError, GraphError, RoadmapStealthError
+from roadmap_stealth.floorplan import FloorPlan
 from roadmap_stealth.loaders import MAX_FILE_BYTES, bundled_map, load_plan, plan_from_svg
 
 CORPUS = Path(__file__).parent / "hostile"
@@ -262,3 +264,19 @@ def test_option_errors_are_one_line(capsys):
                                        "-T", "2", "-P", "1"])
     assert code == 2
     assert len(stderr.splitlines()) == 1 and "--agent" in stderr
+
+
+@pytest.mark.parametrize("free", [None, "square", 7, shapely.Point(0, 0).buffer(1).boundary,
+                                  shapely.Polygon()])
+def test_floor_plans_refuse_what_is_not_free_space(free):
+    with pytest.raises(FloorPlanError, match="free space|no free space"):
+        FloorPlan(free=free, source="api")
+
+
+@pytest.mark.parametrize("x, y", [("a", 1), (None, 1), (float("nan"), 1), (1, float("inf")),
+                                  (2.5, 7.5), (-1, 0.5)])
+def test_points_that_are_not_free_are_named(x, y):
+    plan = load_plan(GRID)
+    with pytest.raises(FloorPlanError, match="agent start") as info:
+        plan.require_free(x, y, "agent start")
+    assert GRID in str(info.value)
