@@ -7,10 +7,13 @@ the same iteration budget; measurements alternate between the two and the fastes
 ``default`` (every improvement; it stops early once the root value is proven), ``paper`` and
 ``uct``. Both sides time the search itself (OpenSpiel's ``mcts_search``; our tree and its
 iterations); reading the answer out afterwards (our principal variation, policy and statistics;
-OpenSpiel's best child) is left out on both sides.
+OpenSpiel's best child) is left out on both sides. Times are CPU seconds of this process
+(``time.process_time``), so that waiting for a core on a shared machine counts for neither side.
+``--rounds K`` repeats the whole side-by-side measurement K times and reports, per search, the
+range of the K ratios next to the fastest run overall.
 
     python scripts/bench_mcts.py                 # both instances below, 2,000 iterations
-    python scripts/bench_mcts.py --iterations 5000 --repeat 5
+    python scripts/bench_mcts.py --iterations 5000 --repeat 5 --rounds 3
 """
 
 from __future__ import annotations
@@ -63,32 +66,42 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--iterations", type=int, default=2000)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--rounds", type=int, default=1)
     parser.add_argument("--c", type=float, default=2.0, help="OpenSpiel's uct_c (default 2)")
     args = parser.parse_args()
     try:
         import pyspiel  # noqa: F401
     except ImportError:
         raise SystemExit("OpenSpiel is not installed: pip install open_spiel") from None
-    print(f"# MCTS per-iteration cost, {args.iterations} iterations, best of {args.repeat}\n")
-    print("| instance | search | iterations | seconds | us / iteration | OpenSpiel / ours |")
-    print("|---|---|---:|---:|---:|---:|")
+    print(f"# MCTS per-iteration cost, {args.iterations} iterations, best of {args.repeat}, "
+          f"{args.rounds} round(s)\n")
+    print("| instance | search | iterations | seconds | us / iteration | OpenSpiel / ours | "
+          "ratio range over rounds |")
+    print("|---|---|---:|---:|---:|---:|---:|")
     for label, name, agent, guard, T, P in INSTANCES:
         game = S.game(name, agent, guard, T, P)
-        runs = {"openspiel": [], "default": [], "paper": [], "uct": []}
-        for rep in range(args.repeat):
-            for key in runs:
-                if key == "openspiel":
-                    runs[key].append(openspiel_run(game, args.iterations, rep, args.c))
-                else:
-                    runs[key].append(ours_run(game, args.iterations, rep, key))
+        keys = ("openspiel", "default", "paper", "uct")
+        runs: dict[str, list] = {k: [] for k in keys}
+        ratios: dict[str, list] = {k: [] for k in keys}
+        for _ in range(args.rounds):
+            this = {k: [] for k in keys}
+            for rep in range(args.repeat):
+                for key in keys:
+                    if key == "openspiel":
+                        this[key].append(openspiel_run(game, args.iterations, rep, args.c))
+                    else:
+                        this[key].append(ours_run(game, args.iterations, rep, key))
+            per = {k: min(s / max(i, 1) for s, i in v) for k, v in this.items()}
+            for key in keys:
+                runs[key] += this[key]
+                ratios[key].append(per["openspiel"] / per[key])
         per = {k: min(s / max(i, 1) for s, i in v) for k, v in runs.items()}
-        for key, vals in runs.items():
-            sec, its = min(vals)
-            ratio = per["openspiel"] / per[key]
+        for key in keys:
+            sec, its = min(runs[key])
             name_ = "OpenSpiel MCTSBot" if key == "openspiel" else f"ours ({key})"
+            spread = f"{min(ratios[key]):.1f}-{max(ratios[key]):.1f}"
             print(f"| {label} | {name_} | {its} | {sec:.3f} | {per[key] * 1e6:.1f} | "
-                  f"{ratio:.1f} |")
-
+                  f"{per['openspiel'] / per[key]:.1f} | {spread} |")
 
 if __name__ == "__main__":
     main()
