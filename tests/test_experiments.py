@@ -188,3 +188,26 @@ def test_csv_round_trip_and_report_assembly(tmp_path):
     assert "`cmd`" in report
     table = markdown_table(["x", "y"], [[1, 2.5], ["a", None]])
     assert table.splitlines() == ["| x | y |", "|---|---|", "| 1 | 2.5 |", "| a | - |"]
+
+
+@pytest.mark.parametrize("method, target", [("grid", 40), ("medial-axis", 40), ("prm", 40)])
+def test_sized_roadmaps_come_near_the_target(method, target):
+    from roadmap_stealth.experiments.discretisations import sized_roadmap
+
+    graph, option = sized_roadmap(S.plan("office.geojson"), method, target, seed=3)
+    assert option.split("=")[0] in ("cell", "step", "samples")
+    assert 0.6 * target <= graph.number_of_nodes() <= 1.5 * target
+
+
+def test_online_mission_totals_agree_with_its_steps():
+    from roadmap_stealth.experiments.online import PENALTY, run_trial
+
+    row = run_trial({"planner": "minimax", "guard_policy": "chase", "steps": 4, "horizon": 2,
+                     "iterations": 50, "seed": 7})
+    steps = row["step_rows"]
+    assert [s["t"] for s in steps] == [1, 2, 3, 4]
+    assert row["detections"] == sum(s["detected"] for s in steps) == steps[-1]["detections"]
+    assert row["area"] == steps[-1]["area"] >= row["initial_area"]
+    assert all(a["area"] <= b["area"] for a, b in zip(steps, steps[1:], strict=False))
+    assert row["value"] == pytest.approx(row["area"] - PENALTY * row["detections"])
+    assert len(row["agent_xy"]) == len(row["guard_xy"]) == 5
