@@ -52,8 +52,9 @@ def register(subparsers) -> None:
                         help="bruteforce | alphabeta | minimax (default) | mcts")
     parser.add_argument("--prune", default=None, metavar="RULE,...",
                         help="pruning rules to use (minimax default: all); 'none' for none")
-    parser.add_argument("--order", choices=["given", "random"], default="given",
-                        help="child order (random: seeded by --seed)")
+    parser.add_argument("--order", choices=["given", "random"], default=None,
+                        help="child order (random: seeded by --seed; default: the method's own, "
+                        "given for the exact solvers, the preset's for mcts)")
     parser.add_argument("--seed", type=integer, default=None, help="seed for random orders")
     parser.add_argument("--max-nodes", type=integer, default=None, metavar="N",
                         help="budget: stop after N created nodes (answer may not be optimal)")

@@ -57,16 +57,22 @@ def solve(
     method: str = "minimax",
     *,
     prune: Any = None,
-    order: str = "given",
+    order: str | None = None,
     seed: int | None = None,
     max_nodes: int | None = None,
     max_seconds: float | None = None,
     **options: Any,
 ) -> SolveResult:
-    """Solve ``game`` with ``method``; a budget makes the answer possibly non-optimal."""
+    """Solve ``game`` with ``method``; a budget makes the answer possibly non-optimal.
+
+    ``order`` (``given`` or ``random``) is passed on only when set, so each solver (and each MCTS
+    preset, the paper's random order included) keeps its own default otherwise.
+    """
     termination = Termination(max_nodes=max_nodes, max_seconds=max_seconds)
     cls = solver_class(method)
-    solver = cls(game, prune=prune, order=order, seed=seed, **options)
+    if order is not None:
+        options["order"] = order
+    solver = cls(game, prune=prune, seed=seed, **options)
     termination.restart()
     return solver.solve(termination)
 
