@@ -7,6 +7,7 @@ an existing file as it was.
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import tempfile
 from collections.abc import Iterator
@@ -31,6 +32,8 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[str]:
     """
     target = Path(path)
     directory = target.parent if str(target.parent) else Path(".")
+    if not directory.is_dir():  # name the output, not the temporary file, in the error
+        raise FileNotFoundError(errno.ENOENT, "the output's folder does not exist", str(target))
     fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=target.suffix, dir=directory)
     os.close(fd)
     try:

@@ -48,20 +48,12 @@ def test_a_budget_bounds_a_search_that_would_not_finish(tmp_path):
     assert '"optimal":false' in proc.stdout and "not proven optimal" in proc.stderr
 
 
-@pytest.mark.xfail(strict=True, reason="solve starts a search of ~10^40 nodes with no budget and "
-                   "no word: it should print an estimate of the tree size up front (search."
-                   "counting.bruteforce_nodes bounds it) and refuse, or apply a default budget, "
-                   "when the estimate is beyond reach (cmd_solve / search)")
 def test_a_search_that_would_not_finish_is_estimated_up_front(tmp_path):
     proc = run_capped(["solve", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "40",
                        "-P", "1", "--method", "alphabeta"], tmp_path, seconds=10)
     assert "estimate" in proc.stderr.lower()
 
 
-@pytest.mark.xfail(strict=True, reason="a 300 x 300 grid (90,000 nodes, allowed by the loaders) "
-                   "makes the game allocate n x n detection tables: a MemoryError traceback "
-                   "after seconds; StealthGame.from_plan / visibility_matrix should refuse graphs "
-                   "above a stated node limit with a GameError before allocating")
 def test_a_graph_too_big_for_the_game_is_refused_before_allocating(tmp_path):
     plan = tmp_path / "open300.txt"
     plan.write_text(("." * 300 + "\n") * 300)
@@ -71,9 +63,6 @@ def test_a_graph_too_big_for_the_game_is_refused_before_allocating(tmp_path):
     assert len(proc.stderr.strip().splitlines()) <= 3 and "nodes" in proc.stderr
 
 
-@pytest.mark.xfail(strict=True, reason="prm --samples has no upper limit: 10^12 samples is a "
-                   "numpy MemoryError traceback; roadmaps.prm should refuse above a stated limit "
-                   "(as the grid and medial-axis builders do)")
 def test_absurd_sample_counts_are_refused_before_allocating(tmp_path):
     proc = run_capped(["graph", str(bundled_map("office")), "--method", "prm", "--samples",
                        str(10**12)], tmp_path, seconds=60)
@@ -81,9 +70,6 @@ def test_absurd_sample_counts_are_refused_before_allocating(tmp_path):
     assert len(proc.stderr.strip().splitlines()) == 1 and "--samples" in proc.stderr
 
 
-@pytest.mark.xfail(strict=True, reason="solve checks the picture's format only after solving: "
-                   "-o x.dwg is a ValueError traceback; cmd_solve should call "
-                   "cmd_plot.check_image_suffix(args.output) before any work")
 def test_solve_refuses_an_unknown_picture_format_before_solving(tmp_path):
     proc = run_capped(["solve", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "1",
                        "-P", "1", "-o", "x.dwg"], tmp_path, seconds=60)
@@ -91,8 +77,6 @@ def test_solve_refuses_an_unknown_picture_format_before_solving(tmp_path):
     assert len(proc.stderr.strip().splitlines()) == 1 and "-o" in proc.stderr
 
 
-@pytest.mark.xfail(strict=True, reason="writing into a missing folder names the temporary file "
-                   "(.x.abc123.png) instead of the output; atomic.py should name the target")
 def test_an_output_in_a_missing_folder_is_named(tmp_path):
     target = tmp_path / "missing" / "x.png"
     proc = run_capped(["plot", GRID, "-o", str(target)], tmp_path, seconds=60)

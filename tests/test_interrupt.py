@@ -77,7 +77,9 @@ def leftovers(folder: Path) -> list[str]:
 
 
 def test_sigint_during_solve_reports_the_best_so_far_and_writes_whole_files(tmp_path):
-    proc = start([*LONG_SOLVE, "--method", "bruteforce", "--json", "-o", "out.png"], tmp_path)
+    # a budget far beyond the test: brute force on a tree this size is refused without one
+    proc = start([*LONG_SOLVE, "--method", "bruteforce", "--max-seconds", "3600", "--json",
+                  "-o", "out.png"], tmp_path)
     seen = wait_for(proc, "guard start")
     code, out, err = interrupt(proc, after=1.5, seen=seen)
     assert code == 130, err
@@ -126,10 +128,6 @@ def test_sigint_during_simulate_writes_no_partial_animation(tmp_path):
     assert sorted(os.listdir(tmp_path)) == []
 
 
-@pytest.mark.xfail(strict=True, reason="reproduce writes nothing of what was done on Ctrl-C "
-                   "(no REPORT.md marked incomplete), and an interrupt that lands inside a solve "
-                   "is swallowed (the solver returns an interrupted result, the runner starts the "
-                   "next trial; seen once running on to exit 0): roadmap_stealth/experiments")
 def test_sigint_during_reproduce_stops_and_writes_a_report_marked_incomplete(tmp_path):
     proc = start(["reproduce", "all", "--quick", "--workers", "1", "--no-progress", "-o", "rep"],
                  tmp_path)

@@ -110,4 +110,7 @@ def test_ctrl_c_stops_the_workers_and_leaves_no_partial_files(tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "interrupted" in err
-    assert not [p for p in tmp_path.rglob("*") if p.is_file()]
+    # what was done is written, marked incomplete: here, interrupted during the first
+    # experiment, that is the report alone; no partial table, figure or temporary file
+    assert [p.name for p in tmp_path.rglob("*") if p.is_file()] == ["REPORT.md"]
+    assert "INCOMPLETE" in (tmp_path / "REPORT.md").read_text()

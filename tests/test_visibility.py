@@ -183,8 +183,8 @@ def test_matrix_agrees_with_sees_on_random_polygons() -> None:
 def assert_matrix_matches(plan: FloorPlan, pts, reference) -> None:
     """visibility_matrix(plan, pts) equals reference(p, q) on every pair."""
     mat = visibility_matrix(plan, pts)
-    ref = np.array([[reference(tuple(p), tuple(q)) for q in pts] for p in pts])
-    assert np.array_equal(mat, ref)
+    ref = np.array([[reference(tuple(p), tuple(q)) for q in pts] for p in pts], dtype=bool)
+    assert np.array_equal(mat, ref.reshape(len(pts), len(pts)))
 
 
 def test_matrix_agrees_with_sees_on_a_scaled_grid() -> None:

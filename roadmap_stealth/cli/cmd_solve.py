@@ -11,7 +11,7 @@ import argparse
 import sys
 import time
 
-from ..errors import InputError
+from ..errors import InputError, SolverError
 from .common import (
     add_map_argument,
     any_float,
@@ -29,6 +29,12 @@ MCTS_ITERATIONS = 20_000
 
 #: Brute-force tree size above which an unbudgeted solve gets a note on stderr.
 LARGE_TREE = 10**16
+#: Brute force creates every node, so a larger tree is refused unless a budget is given.
+BRUTEFORCE_LIMIT = 10**9
+#: alpha-beta alone cuts at best to about the square root of the tree: a larger tree gets the
+#: note, and one whose square root exceeds BRUTEFORCE_LIMIT is refused like brute force.
+ALPHABETA_NOTE = 10**12
+ALPHABETA_LIMIT = BRUTEFORCE_LIMIT**2
 
 
 def register(subparsers) -> None:
@@ -99,6 +105,10 @@ def run(args: argparse.Namespace) -> int:
     if args.max_nodes is not None and args.max_nodes < 0:
         raise InputError(f"--max-nodes must be >= 0, got {args.max_nodes}", "--max-nodes")
     solver_class(args.method).check_rules(_rules(args.prune))  # fail before any heavy work
+    if args.output:
+        from .cmd_plot import check_image_suffix
+
+        check_image_suffix(args.output)
     options = mcts_options(args, args.method == "mcts", MCTS_ITERATIONS, "--method")
     if args.no_policy:
         options["policy"] = False
@@ -118,10 +128,23 @@ def run(args: argparse.Namespace) -> int:
         from ..search.counting import bruteforce_nodes
 
         size = bruteforce_nodes(game)
-        if size > LARGE_TREE:
-            print(f"note: the full game tree has {float(size):.3g} nodes; pruning usually cuts "
-                  "it by orders of magnitude, but this may take long: --max-seconds S bounds "
-                  "the time, Ctrl-C returns the best answer so far", file=sys.stderr)
+        if args.method == "bruteforce" and size > BRUTEFORCE_LIMIT:
+            raise SolverError(
+                f"estimate: brute force would create {float(size):.3g} nodes (exact count), "
+                f"more than {float(BRUTEFORCE_LIMIT):.0e}, and would not finish; give "
+                "--max-nodes or --max-seconds to run it anyway, or use --method minimax",
+                "--method")
+        if args.method == "alphabeta" and size > ALPHABETA_LIMIT:
+            raise SolverError(
+                f"estimate: the full tree has {float(size):.3g} nodes and alpha-beta alone "
+                f"creates at least about its square root, more than {float(BRUTEFORCE_LIMIT):.0e}"
+                ": it would not finish; give --max-nodes or --max-seconds to run it anyway, or "
+                "use --method minimax", "--method")
+        if size > (ALPHABETA_NOTE if args.method == "alphabeta" else LARGE_TREE):
+            print(f"note: estimate up front: the full game tree has {float(size):.3g} nodes; "
+                  "pruning usually cuts it by orders of magnitude, but this may take long: "
+                  "--max-seconds S bounds the time, Ctrl-C returns the best answer so far",
+                  file=sys.stderr)
     result = solve(game, args.method, prune=_rules(args.prune), order=args.order, seed=args.seed,
                    max_nodes=args.max_nodes, max_seconds=args.max_seconds,
                    **options)

@@ -147,12 +147,19 @@ def run_experiments(
     out = ctx.outdir
     out.mkdir(parents=True, exist_ok=True)
     sections = []
+    name = None
     try:
         for name in chosen:
             section = experiment_module(name).run(ctx)
             write_section(out, name, section.markdown)
             write_report(out, list(EXPERIMENTS), command)
             sections.append(section)
+    except KeyboardInterrupt:
+        left = chosen[chosen.index(name):] if name in chosen else chosen
+        write_report(out, list(EXPERIMENTS), command, incomplete=(
+            f"interrupted (Ctrl-C) during '{left[0]}'; not run: {', '.join(left)}. "
+            "Sections below are from experiments that finished."))
+        raise
     finally:
         pool.close()
     return sections

@@ -112,8 +112,10 @@ def write_section(outdir: Path, name: str, text: str) -> Path:
     return path
 
 
-def write_report(outdir: Path, order: Sequence[str], command: str | None = None) -> Path:
-    """Rebuild ``outdir/REPORT.md`` from the stored sections, in ``order``."""
+def write_report(outdir: Path, order: Sequence[str], command: str | None = None,
+                 incomplete: str | None = None) -> Path:
+    """Rebuild ``outdir/REPORT.md`` from the stored sections, in ``order``; ``incomplete`` (a
+    sentence saying what was not done) puts a warning at the top."""
     parts = [
         "# Reproducing the paper's evaluation",
         "",
@@ -127,6 +129,8 @@ def write_report(outdir: Path, order: Sequence[str], command: str | None = None)
     ]
     if command:
         parts += ["", f"Last command: `{command}`"]
+    if incomplete:
+        parts += ["", f"**INCOMPLETE: {incomplete}**"]
     folder = outdir / SECTIONS_DIR
     for name in order:
         path = folder / f"{name}.md"

@@ -8,8 +8,11 @@ executor, on the number of workers or on scheduling (only measured seconds do).
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import sys
+import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
@@ -92,12 +95,36 @@ def _stop_workers(pool: ProcessPoolExecutor) -> None:
 
 
 def _call(fn: TrialFunction, trial: Trial, desc: str) -> Any:
+    with _watch_sigint() as interrupted:
+        try:
+            result = fn(trial)
+        except (KeyboardInterrupt, SolverError):
+            raise
+        except Exception as exc:
+            raise _failed(desc, trial, exc) from exc
+    if interrupted:  # a solver caught the Ctrl-C and returned its best so far: stop here too
+        raise KeyboardInterrupt
+    return result
+
+
+@contextlib.contextmanager
+def _watch_sigint():
+    """Note every SIGINT while a trial runs in this process, then raise KeyboardInterrupt as
+    Python's own handler would; yields a list that is non-empty once one arrived."""
+    seen: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield seen
+        return
+
+    def handler(signum, frame):
+        seen.append(signum)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, handler)
     try:
-        return fn(trial)
-    except (KeyboardInterrupt, SolverError):
-        raise
-    except Exception as exc:
-        raise _failed(desc, trial, exc) from exc
+        yield seen
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 class RayExecutor:

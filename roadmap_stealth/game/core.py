@@ -26,6 +26,9 @@ GUARD = 1
 #: Longest horizon accepted (game trees grow exponentially in T; this only bounds memory).
 MAX_HORIZON = 2000
 
+#: Largest graph a game may be built on: the detection table is n x n (about 0.2 GB at 5,000
+#: nodes), so larger graphs are refused before anything is allocated.
+MAX_GAME_NODES = 5_000
 #: Largest graph for which the pursuit-evasion detection bounds (n x n per step) are tabulated.
 MAX_EVASION_NODES = 600
 #: Most (agent, guard) table entries kept for the hide-and-seek bounds (all steps together).
@@ -321,6 +324,11 @@ class StealthGame:
         nodes = list(graph.nodes)
         if not nodes:
             raise GameError("the graph has no nodes")
+        if len(nodes) > MAX_GAME_NODES:
+            raise GameError(
+                f"the graph has {len(nodes):,} nodes, more than the game's limit of "
+                f"{MAX_GAME_NODES:,} (its detection table is n x n); use a coarser roadmap "
+                "(--cell, --samples, --step)")
         if set(nodes) != set(range(len(nodes))):
             graph = nx.convert_node_labels_to_integers(graph, ordering="sorted")
             nodes = list(range(len(nodes)))

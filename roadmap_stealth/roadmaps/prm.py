@@ -54,6 +54,8 @@ from . import checks
 SAMPLE_BATCH = 1024
 #: Give up after this many candidates per requested milestone (a plan with almost no free area).
 MAX_DRAWS_PER_MILESTONE = 1000
+#: Most milestones a PRM may ask for (a 1,000,000-node roadmap is far beyond what the game uses).
+MAX_SAMPLES = 1_000_000
 
 
 def prm_graph(
@@ -174,6 +176,8 @@ def _check_options(samples, seed, connect, k, radius, bridge, axis) -> None:
     problems = [
         (not whole(samples, 1), "--samples",
          f"samples must be a positive integer, got {samples!r}"),
+        (whole(samples, MAX_SAMPLES + 1), "--samples",
+         f"samples must be at most {MAX_SAMPLES:,}, got {samples!r}"),
         (not whole(seed, 0), "--graph-seed", f"seed must be a non-negative integer, got {seed!r}"),
         (connect not in ("knn", "radius"), "--connect",
          f"connect must be 'knn' or 'radius', got {connect!r}"),

@@ -161,6 +161,8 @@ def visibility_area(
 
 def _points(points) -> np.ndarray:
     arr = np.asarray(points, dtype=float)
+    if arr.size == 0:  # no points at all (an empty list has shape (0,)): nothing to do
+        return arr.reshape(0, 2)
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise InputError(
             f"points must be an (n, 2) array of (x, y), got shape {arr.shape}", "points"
