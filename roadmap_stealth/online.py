@@ -297,7 +297,10 @@ def _minimax_reply(game_cls, graph, detect_matrix, arrangement, game, a_next, vi
         if T > 1:
             sub = game_cls(graph, detect_matrix, a_next, h, T - 1, P, visibility=arrangement,
                            allow_stay=allow_stay, visited=[*visited, a])
-            value = solve(sub, "minimax").value
+            reply = solve(sub, "minimax")
+            if reply.interrupted:  # the solver caught Ctrl-C: the mission stops too
+                raise KeyboardInterrupt
+            value = reply.value
         else:
             token = game.reward.advance(game.initial_token(), a_next)
             value = game.reward.value(token)

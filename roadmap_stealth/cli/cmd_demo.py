@@ -44,6 +44,8 @@ def run_demo(output: str = "demo.png") -> dict:
     game = StealthGame.from_plan(plan, graph, agent=DEMO_AGENT, guard=DEMO_GUARD,
                                  horizon=DEMO_HORIZON, penalty=DEMO_PENALTY)
     result = solve(game, "minimax")
+    if result.interrupted:  # Ctrl-C: the solver stopped early; the demo writes nothing
+        raise KeyboardInterrupt
     plot_solution(plan, game, result, output)
     return {"plan": plan, "graph": graph, "game": game, "result": result, "output": output,
             "seconds": time.perf_counter() - started}
