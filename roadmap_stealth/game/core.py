@@ -26,6 +26,11 @@ GUARD = 1
 #: Longest horizon accepted (game trees grow exponentially in T; this only bounds memory).
 MAX_HORIZON = 2000
 
+#: Arc tolerance (relative to the range) of range-clipped polygons in the game: fine enough that
+#: union areas stay exact to 1e-9 relative (measured: 2e-10 on two overlapping discs, against
+#: 2e-7 at the visibility module's default 1e-4), at about three times the build time.
+RANGE_ARC_TOLERANCE = 1e-6
+
 #: Largest graph a game may be built on: the detection table is n x n (about 0.2 GB at 5,000
 #: nodes), so larger graphs are refused before anything is allocated.
 MAX_GAME_NODES = 5_000
@@ -356,7 +361,8 @@ class StealthGame:
         if bad:
             raise GameError(f"visited nodes {bad} are not node ids 0..{len(nodes) - 1}")
         reach = sorted(set(dist[snaps["agent"].node]) | {int(v) for v in visited})
-        polys_reach = vis.visibility_polygons(plan, [points[v] for v in reach], range=agent_range)
+        polys_reach = vis.visibility_polygons(plan, [points[v] for v in reach], range=agent_range,
+                                              arc_tolerance=RANGE_ARC_TOLERANCE)
         polygons: list[Any] = [None] * len(nodes)
         for v, poly in zip(reach, polys_reach, strict=True):
             polygons[v] = poly

@@ -119,26 +119,33 @@ def visibility_polygons(
     points: Sequence[tuple[float, float]] | np.ndarray,
     range: float | None = None,
     backend: str = "exact",
+    arc_tolerance: float = DEFAULT_ARC_TOLERANCE,
 ) -> list[Polygon | MultiPolygon]:
-    """:func:`visibility_polygon` for many viewpoints, sharing the plan's precomputation."""
+    """:func:`visibility_polygon` for many viewpoints, sharing the plan's precomputation.
+
+    With a range, arcs become polylines within ``arc_tolerance * range`` of the circle (each
+    sector's area kept exact); areas of *unions* of such polygons are then accurate to about
+    ``arc_tolerance ** 1.5`` relative, so callers that need exact unions pass a smaller one.
+    """
     _check_backend(backend)
     _check_range(range)
     pts = _free_points(plan, points)
     if backend != "exact":
-        return [_polygon(plan, (x, y), range, backend) for x, y in pts.tolist()]
+        return [_polygon(plan, (x, y), range, backend, arc_tolerance) for x, y in pts.tolist()]
     rings = exact.star_rings(plan_index(plan), pts)
     if range is not None:
         rings = [
-            clip_star_ring(ring, (x, y), float(range), DEFAULT_ARC_TOLERANCE)[0]
+            clip_star_ring(ring, (x, y), float(range), arc_tolerance)[0]
             for ring, (x, y) in zip(rings, pts.tolist(), strict=True)
         ]
     return rings_polygons(rings, pts)
 
 
-def _polygon(plan: FloorPlan, p: tuple[float, float], range, backend: str):
+def _polygon(plan: FloorPlan, p: tuple[float, float], range, backend: str,
+             arc_tolerance: float = DEFAULT_ARC_TOLERANCE):
     ring = _star(plan, p, backend)
     if range is not None:
-        ring, _ = clip_star_ring(ring, p, float(range), DEFAULT_ARC_TOLERANCE)
+        ring, _ = clip_star_ring(ring, p, float(range), arc_tolerance)
     return ring_polygon(ring, p)
 
 
