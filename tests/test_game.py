@@ -150,11 +150,11 @@ def test_from_plan_rejects_bad_input(kwargs, message):
 
 
 def test_disconnected_starts_are_refused():
-    from roadmap_stealth.game.instances import grid_graph_of
     from roadmap_stealth.loaders.grid_text import plan_from_ascii
+    from roadmap_stealth.roadmaps import grid_graph
 
     plan = plan_from_ascii("..#..\n..#..\n")
-    graph = grid_graph_of(plan)
+    graph = grid_graph(plan)
     with pytest.raises(GameError, match="different connected components"):
         StealthGame.from_plan(plan, graph, (0.5, 0.5), (4.5, 0.5), 2, 1.0)
     game = StealthGame.from_plan(plan, graph, (0.5, 0.5), (4.5, 0.5), 2, 1.0,

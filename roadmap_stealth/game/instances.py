@@ -48,38 +48,13 @@ def random_graph_game(
                        allow_stay=allow_stay)
 
 
-def grid_graph_of(plan) -> nx.Graph:
-    """4-neighbour graph of the free cells of a grid plan (centres as ``pos``)."""
-    grid = plan.grid
-    h, w = grid.shape
-    s = plan.cell_size
-    ox, oy = plan.origin
-    graph = nx.Graph()
-    index: dict[tuple[int, int], int] = {}
-    for r in range(h):
-        for c in range(w):
-            if grid[r, c]:
-                index[r, c] = len(index)
-                graph.add_node(index[r, c], pos=(ox + (c + 0.5) * s, oy + (h - r - 0.5) * s))
-    for (r, c), i in index.items():
-        for dr, dc in ((0, 1), (1, 0)):
-            j = index.get((r + dr, c + dc))
-            if j is not None:
-                graph.add_edge(i, j)
-    return graph
-
-
 def grid_game(
     text: str, agent, guard, horizon: int, penalty: float, **options
 ) -> StealthGame:
     """A game on an ASCII grid plan (``#`` blocked), nodes at free-cell centres."""
     from ..loaders.grid_text import plan_from_ascii
+    from ..roadmaps import grid_graph
 
     plan = plan_from_ascii(text)
-    try:
-        from ..roadmaps import build_roadmap
-
-        graph = build_roadmap(plan, "grid")
-    except (ImportError, ModuleNotFoundError):
-        graph = grid_graph_of(plan)
-    return StealthGame.from_plan(plan, graph, agent, guard, horizon, penalty, **options)
+    return StealthGame.from_plan(plan, grid_graph(plan), agent, guard, horizon, penalty,
+                                 **options)
