@@ -116,16 +116,17 @@ def read_graph(path: str | os.PathLike[str], plan: FloorPlan | None = None) -> n
     for k, edge in enumerate(data[key]):
         if not isinstance(edge, dict) or "source" not in edge or "target" not in edge:
             raise GraphError(f"{key}[{k}] must be an object with 'source' and 'target'", source)
-    ids = [_hashable(node["id"]) for node in data["nodes"]]
+    ids = [_id_key(node["id"]) for node in data["nodes"]]
     if len(set(ids)) != len(ids):
         raise GraphError("node ids are not unique", source)
+    original = {i: _tupled(node["id"]) for node, i in zip(data["nodes"], ids, strict=True)}
     known = set(ids)
     for k, edge in enumerate(data[key]):
         for end in ("source", "target"):
-            if _hashable(edge[end]) not in known:
+            if _id_key(edge[end]) not in known:
                 raise GraphError(f"{key}[{k}] {end} {edge[end]!r} is not a node", source)
     nodes = [dict(node, id=i) for node, i in zip(data["nodes"], ids, strict=True)]
-    edges = [dict(e, source=_hashable(e["source"]), target=_hashable(e["target"]))
+    edges = [dict(e, source=_id_key(e["source"]), target=_id_key(e["target"]))
              for e in data[key]]
     try:
         loaded = nx.node_link_graph(
@@ -139,10 +140,10 @@ def read_graph(path: str | os.PathLike[str], plan: FloorPlan | None = None) -> n
     index = {node: i for i, node in enumerate(ids)}
     for node in ids:
         attrs = dict(loaded.nodes[node])
-        attrs["pos"] = _pos(attrs.get("pos"), node, source)
+        attrs["pos"] = _pos(attrs.get("pos"), original[node], source)
         if isinstance(attrs.get("cell"), list):
             attrs["cell"] = tuple(attrs["cell"])  # the grid's (row, col), as grid_graph gives it
-        attrs["id"] = node
+        attrs["id"] = original[node]
         graph.add_node(index[node], **attrs)
     for u, v, attrs in loaded.edges(data=True):
         if u != v:
@@ -152,9 +153,15 @@ def read_graph(path: str | os.PathLike[str], plan: FloorPlan | None = None) -> n
     return graph
 
 
-def _hashable(value: Any) -> Any:
-    """JSON ids that are lists (not hashable) become tuples."""
-    return tuple(_hashable(v) for v in value) if isinstance(value, list) else value
+def _tupled(value: Any) -> Any:
+    """JSON lists as tuples (a grid cell id [r, c] reads back as (r, c))."""
+    return tuple(_tupled(v) for v in value) if isinstance(value, list) else value
+
+
+def _id_key(value: Any) -> str:
+    """A node id as a key: its canonical JSON text, so any JSON value (objects and lists
+    included) can be an id, and 1, 1.0 and true stay different ids as they are in JSON."""
+    return json.dumps(value, sort_keys=True)
 
 
 def _require_in_free_space(plan: FloorPlan, graph: nx.Graph, source: str) -> None:

@@ -96,7 +96,11 @@ class StealthGame:
             raise GameError("the graph has no nodes")
         self.graph = graph
         self.node_ids = list(graph.nodes)
-        if set(self.node_ids) != set(range(len(self.node_ids))):
+        if set(self.node_ids) == set(range(len(self.node_ids))):
+            # labels 0..n-1 are the indices themselves, whatever order they were added in
+            # (from_plan and user tables index detection and polygons by label)
+            self.node_ids = list(range(len(self.node_ids)))
+        else:
             self.node_ids = sorted(graph.nodes, key=repr)
         index = {v: i for i, v in enumerate(self.node_ids)}
         self.n = n = len(self.node_ids)
@@ -223,6 +227,9 @@ class StealthGame:
         """
         t, turn, a, g, token, det = state
         now = self.reward.value(token) - self.penalty * det
+        # without the tables (graph too large) nothing is known about detections: the lower
+        # bound must then assume every remaining step detected
+        evasion = evasion and self.evasion_tables() is not None
         if turn == AGENT:
             k = self.horizon - t
             gain = self.reward.gain_bound(token, a, k, tight)
@@ -250,8 +257,13 @@ class StealthGame:
 
     def evasion_tables(self) -> tuple[list, list] | None:
         """E[k][a][g] (agent to move) and G[k][a][g] (guard to move), k = 0..T, by value
-        iteration of the pure hide-and-seek game (agent minimises detections, guard maximises)."""
-        if self._evasion is None and self.n <= MAX_EVASION_NODES:
+        iteration of the pure hide-and-seek game (agent minimises detections, guard maximises).
+
+        None (callers fall back to the paper's detection bounds) when the graph is too large or
+        all T + 1 tables would not fit in memory: a truncated table is too small for the lower
+        bound on the value (the agent can keep detections to E_k, not to a smaller number)."""
+        fits = self.n * self.n * (self.horizon + 2) <= MAX_EVASION_ENTRIES
+        if self._evasion is None and self.n <= MAX_EVASION_NODES and fits:
             self._evasion = _evasion_tables(self.moves, self.detect_matrix, self.horizon)
         return self._evasion
 
@@ -504,8 +516,7 @@ def _evasion_tables(
     """Value iteration of hide-and-seek: E[k][a][g] = min_a' G[k][a'][g],
     G[k][a'][g] = max_g' (det[g'][a'] + E[k-1][a'][g'])."""
     n = len(moves)
-    # E_k grows with k, so past the memory cap the last table is reused (a valid lower bound)
-    steps = max(1, min(horizon, MAX_EVASION_ENTRIES // max(1, n * n) - 1))
+    steps = horizon  # the caller checked that all T + 1 tables fit
     width = max(len(m) for m in moves)
     # pad short move lists with a repeat (an isolated, unreachable node pads with itself)
     pad = np.array([list(m) + [m[0] if m else v] * (width - len(m)) for v, m in enumerate(moves)],
@@ -520,6 +531,4 @@ def _evasion_tables(
         e = g_next[pad, :].min(axis=1)  # [a][g] = min over a' in moves[a]
         guard_first.append(g_next.tolist())
         agent_first.append(e.tolist())
-    agent_first += [agent_first[-1]] * (horizon + 1 - len(agent_first))
-    guard_first += [guard_first[-1]] * (horizon + 1 - len(guard_first))
     return agent_first, guard_first

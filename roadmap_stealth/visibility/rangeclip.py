@@ -107,13 +107,20 @@ def ring_polygon(ring: np.ndarray, p: tuple[float, float]) -> Polygon | MultiPol
     if len(ring) < 3:
         return Polygon()
     poly = Polygon(ring)
-    if np.count_nonzero((ring[:, 0] == p[0]) & (ring[:, 1] == p[1])) > 1 and not poly.is_valid:
-        fixed = shapely.make_valid(poly)
-        parts = [
-            g for g in getattr(fixed, "geoms", [fixed]) if isinstance(g, Polygon) and g.area > 0
-        ]
-        return parts[0] if len(parts) == 1 else MultiPolygon(parts)
-    return poly
+    return poly if poly.is_valid else _valid_parts(poly)
+
+
+def _valid_parts(poly: Polygon) -> Polygon | MultiPolygon:
+    """Split an invalid star ring into its valid parts: sectors meeting only at a pinch
+    viewpoint, or an ulp-sized back-step where rounded hit points on a wall passing within
+    rounding of the viewpoint overlap. Slivers below 1e-12 of the area are dropped."""
+    fixed = shapely.make_valid(poly)
+    parts = [g for g in getattr(fixed, "geoms", [fixed]) if isinstance(g, Polygon) and g.area > 0]
+    total = sum(g.area for g in parts)
+    parts = [g for g in parts if g.area > 1e-12 * total] or parts
+    if not parts:
+        return Polygon()
+    return parts[0] if len(parts) == 1 else MultiPolygon(parts)
 
 
 def rings_polygons(rings: list[np.ndarray], points: np.ndarray) -> list[Polygon | MultiPolygon]:
@@ -131,6 +138,7 @@ def rings_polygons(rings: list[np.ndarray], points: np.ndarray) -> list[Polygon 
         coords = np.concatenate([rings[i] for i in plain])
         which = np.repeat(np.arange(len(plain)), [len(rings[i]) for i in plain])
         polys = shapely.polygons(shapely.linearrings(coords, indices=which))
-        for i, poly in zip(plain, polys, strict=True):
-            out[i] = poly
+        valid = shapely.is_valid(polys)
+        for i, poly, ok in zip(plain, polys, valid, strict=True):
+            out[i] = poly if ok else _valid_parts(poly)
     return out
