@@ -31,6 +31,7 @@ import numpy as np
 import shapely
 
 from .errors import GameError, InputError
+from .game.core import RANGE_ARC_TOLERANCE
 
 GUARD_POLICIES = ("minimax", "random", "patrol", "chase")
 PLANNERS = ("minimax", "mcts")
@@ -175,14 +176,16 @@ def simulate(
 
     def polygon(v: int) -> Any:
         if v not in polygons:
-            polygons[v] = visibility_polygons(plan, [positions[v]], range=agent_range)[0]
+            polygons[v] = visibility_polygons(plan, [positions[v]], range=agent_range,
+                                              arc_tolerance=RANGE_ARC_TOLERANCE)[0]
         return polygons[v]
 
     guard_polygons: dict[int, Any] = {}
 
     def guard_polygon(v: int) -> Any:
         if v not in guard_polygons:
-            guard_polygons[v] = visibility_polygons(plan, [positions[v]], range=guard_range)[0]
+            guard_polygons[v] = visibility_polygons(plan, [positions[v]], range=guard_range,
+                                                    arc_tolerance=RANGE_ARC_TOLERANCE)[0]
         return guard_polygons[v]
 
     a, g = first.agent_start, first.guard_start
@@ -342,10 +345,11 @@ class _Hops:
 def _patrol_route(game: Any, patrol, plan, snap_tolerance) -> list[int]:
     """Waypoints (node ids): the given points snapped to nodes, or farthest-point sampling."""
     if patrol:
-        from .game.core import _longest_edge, _snap
+        from .game.core import _default_snap_tolerance, _snap
 
         pts = np.array(game.positions, dtype=float)
-        tol = snap_tolerance if snap_tolerance is not None else _longest_edge(game.graph, pts)
+        tol = snap_tolerance if snap_tolerance is not None else _default_snap_tolerance(
+            plan, game.graph, pts)
         route = []
         for i, p in enumerate(patrol):
             if isinstance(p, int | np.integer) and not isinstance(p, bool):

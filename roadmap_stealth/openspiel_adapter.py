@@ -128,7 +128,10 @@ def _make_classes(pyspiel: Any) -> tuple[type, type]:
 
         def __str__(self) -> str:
             s = self._state
-            return f"t={s.t} turn={s.turn} agent={s.agent} guard={s.guard} det={s.detections}"
+            # the reward token (seen set) is part of the state: without it, states with
+            # different returns would share one information-state string
+            return (f"t={s.t} turn={s.turn} agent={s.agent} guard={s.guard} "
+                    f"det={s.detections} tok={s.token}")
 
     class _Observer:
         def __init__(self) -> None:

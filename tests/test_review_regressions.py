@@ -54,3 +54,33 @@ def test_graph_files_take_any_json_id(tmp_path):
     graph = read_graph(path)
     assert [graph.nodes[v]["id"] for v in graph] == [{"a": 1}, 1, 1.0, True]
     assert sorted(graph.edges) == [(0, 1), (1, 2), (2, 3)]
+
+
+def test_graph_command_accepts_a_disconnected_grid(tmp_path, capsys):
+    from roadmap_stealth.cli import main
+
+    plan = tmp_path / "two.txt"
+    plan.write_text("..#..\n..#..\n")
+    assert main(["graph", str(plan), "--method", "grid", "-o", str(tmp_path / "g.json")]) == 0
+    assert (tmp_path / "g.json").exists()
+
+
+def test_openspiel_state_strings_tell_seen_sets_apart():
+    pytest.importorskip("pyspiel")
+    from roadmap_stealth.openspiel_adapter import as_openspiel
+
+    game = random_graph_game(3, horizon=3)
+    spiel = as_openspiel(game)
+    by_string: dict[str, float] = {}
+
+    def walk(state):
+        if state.is_terminal():
+            key = str(state)
+            value = state.returns()[0]
+            assert by_string.setdefault(key, value) == pytest.approx(value)
+            return
+        for action in state.legal_actions():
+            walk(state.child(action))
+
+    walk(spiel.new_initial_state())
+    assert by_string

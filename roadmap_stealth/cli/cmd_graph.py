@@ -72,7 +72,9 @@ def run(args: argparse.Namespace) -> int:
         graph = _build(plan, method, args)
     for warning in caught:
         print(f"{PROG}: note: {warning.message}", file=sys.stderr)
-    checks.check_roadmap(plan, graph)
+    # a grid of a plan with separate parts is legitimately disconnected (every free cell is a
+    # node); PRM and medial axis promise one connected roadmap
+    checks.check_roadmap(plan, graph, connected=method in ("prm", "medial-axis"))
     if args.output:
         from .. import graphio
 

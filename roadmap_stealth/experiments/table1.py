@@ -228,6 +228,7 @@ def _section(ctx, rows, horizons, counts, enumerated, stats, values_agree) -> st
         "transposition table, move ordering and an aspiration window.",
     ]
     if reduction:
+        last = max(reduction)  # the largest T at which every all-rules run finished
         lines.append(
             f"- *Savings.* All our rules generate {reduction[last]:.3g} times fewer "
             f"nodes than brute force at T = {last} (median over orders); the paper reports about "

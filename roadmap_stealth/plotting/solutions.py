@@ -31,7 +31,7 @@ def draw_solution(ax, plan: Any, game: Any, result: Any) -> None:
         if len(xy) == 0:
             continue
         # a small offset keeps the two paths apart where they share edges
-        shift = 0.06 if name == "agent" else -0.06
+        shift = (1 if name == "agent" else -1) * _path_offset(plan)
         ax.plot(xy[:, 0] + shift, xy[:, 1] + shift, "-o", color=color, lw=2, ms=3.5,
                 label=f"{name} path", zorder=5)
         plot_points(ax, [xy[0]], color=color, labels=[f"{name} t=0"])
@@ -40,6 +40,15 @@ def draw_solution(ax, plan: Any, game: Any, result: Any) -> None:
                  f"(area {result.area or 0:.2f}, {result.detections} detections), {status}",
                  fontsize=9)
     ax.legend(loc="upper right", fontsize=7)
+
+
+def _path_offset(plan: Any) -> float:
+    """A small offset, in plan units, that keeps the two paths apart where they share edges:
+    0.2% of the plan's larger side (0.06 for plans without bounds)."""
+    if plan is None:
+        return 0.06
+    minx, miny, maxx, maxy = plan.bounds
+    return 0.002 * max(maxx - minx, maxy - miny)
 
 
 def plot_solution(plan: Any, game: Any, result: Any, path: str | os.PathLike[str],
