@@ -114,8 +114,9 @@ def _valid_parts(poly: Polygon) -> Polygon | MultiPolygon:
     """Split an invalid star ring into its valid parts: sectors meeting only at a pinch
     viewpoint, or an ulp-sized back-step where rounded hit points on a wall passing within
     rounding of the viewpoint overlap. Slivers below 1e-12 of the area are dropped."""
-    fixed = shapely.make_valid(poly)
-    parts = [g for g in getattr(fixed, "geoms", [fixed]) if isinstance(g, Polygon) and g.area > 0]
+    fixed = shapely.make_valid(poly)  # may nest: a collection holding a MultiPolygon
+    areal = [g for g in shapely.get_parts(fixed) if isinstance(g, Polygon | MultiPolygon)]
+    parts = [q for g in areal for q in shapely.get_parts(g) if q.area > 0]
     total = sum(g.area for g in parts)
     parts = [g for g in parts if g.area > 1e-12 * total] or parts
     if not parts:
