@@ -29,10 +29,7 @@ def walk_counts(moves: Sequence[Sequence[int]], start: int, steps: int) -> list[
 
 def bruteforce_nodes(game) -> int:
     """Tree nodes the brute-force solver creates (root excluded) for ``game``."""
-    T = game.horizon
-    wa = walk_counts(game.moves, game.agent_start, T)
-    wg = walk_counts(game.moves, game.guard_start, T)
-    return sum(wa[t] * wg[t - 1] + wa[t] * wg[t] for t in range(1, T + 1))
+    return sum(bruteforce_nodes_by_level(game))
 
 
 def bruteforce_nodes_by_level(game) -> list[int]:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from fractions import Fraction
 
 import numpy as np
 import shapely
@@ -24,6 +23,7 @@ from ..errors import InputError
 from ..floorplan import FloorPlan
 from . import cgal, exact
 from .planindex import plan_index
+from .predicates import within_range
 from .rangeclip import DEFAULT_ARC_TOLERANCE, clip_star_ring, ring_polygon, rings_polygons
 from .sight import segment_sees
 from .sight import visibility_matrix as _visibility_matrix
@@ -177,14 +177,6 @@ def _points(points) -> np.ndarray:
     return arr
 
 
-def within_range(p, q, range: float | None) -> bool:
-    """Exact |pq| <= range on the float inputs (rational arithmetic)."""
-    if range is None:
-        return True
-    dx = Fraction(float(q[0])) - Fraction(float(p[0]))
-    dy = Fraction(float(q[1])) - Fraction(float(p[1]))
-    r = Fraction(float(range))
-    return dx * dx + dy * dy <= r * r
 
 
 def sees(plan: FloorPlan, p, q, range: float | None = None) -> bool:

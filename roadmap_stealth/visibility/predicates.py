@@ -116,3 +116,13 @@ def open_arc(cu: np.ndarray, cw: np.ndarray, c: np.ndarray) -> np.ndarray:
     """Direction d strictly inside the ccw wedge u -> w, from the exact signs of cross(u, d),
     cross(d, w) and cross(u, w) (a straight corner, c == 0, is a half-plane)."""
     return np.where(c > 0, (cu > 0) & (cw > 0), np.where(c < 0, ~((cu <= 0) & (cw <= 0)), cu > 0))
+
+
+def within_range(p, q, range: float | None) -> bool:
+    """Exact |pq| <= range on the float inputs (rational arithmetic); no range: True."""
+    if range is None:
+        return True
+    dx = Fraction(float(q[0])) - Fraction(float(p[0]))
+    dy = Fraction(float(q[1])) - Fraction(float(p[1]))
+    r = Fraction(float(range))
+    return dx * dx + dy * dy <= r * r

@@ -9,14 +9,12 @@ passing 1e-17 beside a pinch point, it can report a segment as covered that is n
 
 from __future__ import annotations
 
-from fractions import Fraction
-
 import numpy as np
 import shapely
 
 from .pinch import blocked_at_many
 from .planindex import PlanIndex
-from .predicates import open_arc, orient_sign
+from .predicates import open_arc, orient_sign, within_range
 
 
 def segment_sees(index: PlanIndex, p, q) -> bool:
@@ -161,14 +159,9 @@ def visibility_matrix(plan, points: np.ndarray, range: float | None = None) -> n
     if range is not None:
         close = np.nonzero(upper[iu, ju] & (np.abs(d2 - r2) <= 1e-9 * r2))[0]
         for k in close:
-            upper[iu[k], ju[k]] = _within(points[iu[k]], points[ju[k]], range)
+            upper[iu[k], ju[k]] = within_range(points[iu[k]], points[ju[k]], range)
     mat = upper | upper.T
     np.fill_diagonal(mat, True)
     return mat
 
 
-def _within(p, q, range: float) -> bool:
-    dx = Fraction(float(q[0])) - Fraction(float(p[0]))
-    dy = Fraction(float(q[1])) - Fraction(float(p[1]))
-    r = Fraction(float(range))
-    return dx * dx + dy * dy <= r * r
