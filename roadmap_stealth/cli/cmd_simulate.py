@@ -12,11 +12,11 @@ from pathlib import Path
 
 from ..errors import InputError
 from .common import (
+    add_game_arguments,
     add_map_argument,
     integer,
     nonnegative_float,
     parse_point,
-    positive_float,
     positive_int,
     print_json,
 )
@@ -45,8 +45,7 @@ def register(subparsers) -> None:
     )
     add_map_argument(parser)
     add_graph_arguments(parser)
-    parser.add_argument("--agent", type=parse_point, required=True, metavar="X,Y")
-    parser.add_argument("--guard", type=parse_point, required=True, metavar="X,Y")
+    add_game_arguments(parser, starts="start or waypoint")
     parser.add_argument("--steps", type=positive_int, required=True, metavar="L",
                         help="mission length in steps")
     parser.add_argument("--horizon", "-H", type=positive_int, required=True, metavar="H",
@@ -66,12 +65,6 @@ def register(subparsers) -> None:
                         help="patrol/chase: the guard's waypoints (default: four spread nodes)")
     parser.add_argument("--seed", type=integer, default=None,
                         help="seed of the mission (guard's random moves, MCTS seeds)")
-    parser.add_argument("--no-stay", action="store_true", help="players may not wait in place")
-    parser.add_argument("--agent-range", type=positive_float, default=None, metavar="R")
-    parser.add_argument("--guard-range", type=positive_float, default=None, metavar="R")
-    parser.add_argument("--snap-tolerance", type=positive_float, default=None, metavar="D",
-                        help="farthest a start or waypoint may be from its node "
-                        "(default: the longest edge)")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     parser.add_argument("-o", "--output", default=None, metavar="MISSION.gif",
                         help="animated GIF (plus the final frame as MISSION.png); a .png name "

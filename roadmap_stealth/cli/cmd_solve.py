@@ -13,6 +13,7 @@ import time
 
 from ..errors import InputError, SolverError
 from .common import (
+    add_game_arguments,
     add_map_argument,
     any_float,
     integer,
@@ -46,10 +47,7 @@ def register(subparsers) -> None:
     )
     add_map_argument(parser)
     add_graph_arguments(parser)
-    parser.add_argument("--agent", type=parse_point, required=True, metavar="X,Y",
-                        help="agent start (snapped to the nearest node)")
-    parser.add_argument("--guard", type=parse_point, required=True, metavar="X,Y",
-                        help="guard start (snapped to the nearest node)")
+    add_game_arguments(parser)
     parser.add_argument("-T", "--horizon", type=integer, required=True, metavar="N",
                         help="number of steps (each: agent moves, then guard moves)")
     parser.add_argument("-P", "--penalty", type=any_float, required=True,
@@ -66,13 +64,6 @@ def register(subparsers) -> None:
                         help="budget: stop after N created nodes (answer may not be optimal)")
     parser.add_argument("--max-seconds", type=nonnegative_float, default=None, metavar="S",
                         help="budget: stop after S seconds (answer may not be optimal)")
-    parser.add_argument("--no-stay", action="store_true", help="players may not wait in place")
-    parser.add_argument("--agent-range", type=positive_float, default=None, metavar="R",
-                        help="agent sensing range (default unlimited)")
-    parser.add_argument("--guard-range", type=positive_float, default=None, metavar="R",
-                        help="guard sensing range (default unlimited)")
-    parser.add_argument("--snap-tolerance", type=positive_float, default=None, metavar="D",
-                        help="farthest a start may be from its node (default: longest edge)")
     parser.add_argument("--reward", choices=["exploration", "goal"], default="exploration",
                         help="exploration: area seen (default); goal: reward for nearing --goal")
     parser.add_argument("--goal", type=parse_point, default=None, metavar="X,Y",

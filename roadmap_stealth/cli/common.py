@@ -58,10 +58,8 @@ def nonnegative_float(text: str) -> float:
 
 
 def positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    """A finite number > 0 (argparse type)."""
+    value = any_float(text)
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
     return value
@@ -84,6 +82,22 @@ def add_map_argument(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="SVG only: metres per SVG user unit (default: the file's own, else 1)",
     )
+
+
+def add_game_arguments(parser: argparse.ArgumentParser, starts: str = "start") -> None:
+    """Starts, staying and sensing ranges: the game options of ``solve`` and ``simulate``."""
+    parser.add_argument("--agent", type=parse_point, required=True, metavar="X,Y",
+                        help="agent start (snapped to the nearest node in sight)")
+    parser.add_argument("--guard", type=parse_point, required=True, metavar="X,Y",
+                        help="guard start (snapped to the nearest node in sight)")
+    parser.add_argument("--no-stay", action="store_true", help="players may not wait in place")
+    parser.add_argument("--agent-range", type=positive_float, default=None, metavar="R",
+                        help="agent sensing range (default unlimited)")
+    parser.add_argument("--guard-range", type=positive_float, default=None, metavar="R",
+                        help="guard sensing range (default unlimited)")
+    parser.add_argument("--snap-tolerance", type=positive_float, default=None, metavar="D",
+                        help=f"farthest a {starts} may be from its node (default: the larger of "
+                        "the graph's longest edge and the plan's largest clearance)")
 
 
 def print_json(obj: Any) -> None:
