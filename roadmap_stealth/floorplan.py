@@ -2,7 +2,7 @@
 
 Every later stage (roadmaps, visibility, the game) reads a :class:`FloorPlan`; loaders in
 :mod:`roadmap_stealth.loaders` produce one from files. The free space is *closed*: points on walls
-count as free (see ARCHITECTURE's fixed semantics).
+count as free (see docs/semantics.md).
 """
 
 from __future__ import annotations
@@ -43,6 +43,12 @@ class FloorPlan:
     cell_size: float = 1.0
     origin: tuple[float, float] = (0.0, 0.0)
     notes: tuple[str, ...] = ()
+    #: Name of the format the plan was read from ("ascii", "geojson", "svg", ...); "" if built
+    #: in memory.
+    format: str = ""
+    #: Coordinate reference system of the *file's* coordinates (e.g. "OGC:CRS84"); None for a
+    #: local frame.
+    crs: str | None = None
 
     def __post_init__(self) -> None:
         validate_free_space(self.free, self.source)
