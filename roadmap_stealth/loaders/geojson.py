@@ -184,7 +184,7 @@ def plan_from_geojson(
         units = "m"
     plan_name = name or (doc.get("name") if isinstance(doc, dict) else "") or ""
     return FloorPlan(free=space, units=units, name=str(plan_name), source=source,
-                     notes=tuple(notes))
+                     notes=tuple(notes), format="geojson")
 
 
 def _polygonal(geom: BaseGeometry) -> Polygon | MultiPolygon | None:

@@ -126,8 +126,10 @@ def plan_from_array(
     name: str = "",
     source: str | None = None,
     units: str = "m",
+    format: str = "",
 ) -> FloorPlan:
-    """A grid plan from a boolean array (row 0 = north/top, True = free)."""
+    """A grid plan from a boolean array (row 0 = north/top, True = free); ``format`` names
+    the file format it came from ("" for an array built in memory)."""
     grid = np.asarray(free)
     if grid.ndim != 2 or grid.size == 0:
         raise FloorPlanError(f"a grid must be a non-empty 2-D array, got shape {grid.shape}",
@@ -163,10 +165,11 @@ def plan_from_array(
         raise FloorPlanError(exc.message, source) from None
     return FloorPlan(
         free=space, units=units, name=name, source=source, grid=grid, cell_size=cell_size,
-        origin=(ox, oy),
+        origin=(ox, oy), format=format,
     )
 
 
 def plan_from_ascii(text: str, source: str | None = None, *, name: str = "") -> FloorPlan:
     """A grid plan from ASCII text (``#``/``X`` blocked, anything else free, top line north)."""
-    return plan_from_array(parse_ascii_grid(text, source), name=name, source=source)
+    return plan_from_array(parse_ascii_grid(text, source), name=name, source=source,
+                           format="ascii")

@@ -461,4 +461,5 @@ def _plan_from_svg(data: bytes, source: str | None, repair: bool, scale: float |
             )
         space, note = repair_free_space(space, source)
         notes.append(note)
-    return FloorPlan(free=space, units="m", name=name, source=source, notes=tuple(notes))
+    return FloorPlan(free=space, units="m", name=name, source=source, notes=tuple(notes),
+                     format="svg")
