@@ -11,14 +11,8 @@ from roadmap_stealth.loaders import bundled_map
 GRID = str(bundled_map("grid_10x10.txt"))
 
 
-def _run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_json_mission_is_consistent(capsys):
-    code, out, err = _run(capsys, "simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5",
+def test_json_mission_is_consistent(run_cli):
+    code, out, err = run_cli("simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5",
                           "--steps", "4", "-H", "2", "-P", "5", "--guard-policy", "chase",
                           "--iterations", "300", "--seed", "1", "--json")
     assert code == 0
@@ -33,18 +27,18 @@ def test_json_mission_is_consistent(capsys):
     assert data["planner"] == "mcts" and data["guard_policy"] == "chase"
 
 
-def test_same_seed_same_mission(capsys):
+def test_same_seed_same_mission(run_cli):
     argv = ["simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "--steps", "3", "-H",
             "2", "-P", "1", "--guard-policy", "random", "--seed", "9", "--json"]
-    first = json.loads(_run(capsys, *argv)[1])
-    second = json.loads(_run(capsys, *argv)[1])
+    first = json.loads(run_cli(*argv)[1])
+    second = json.loads(run_cli(*argv)[1])
     assert first["agent_nodes"] == second["agent_nodes"]
     assert first["guard_nodes"] == second["guard_nodes"]
 
 
-def test_gif_output_writes_animation_and_final_png(tmp_path, capsys):
+def test_gif_output_writes_animation_and_final_png(tmp_path, run_cli):
     out = tmp_path / "mission.gif"
-    code, text, _ = _run(capsys, "simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5",
+    code, text, _ = run_cli("simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5",
                          "--steps", "2", "-H", "1", "-P", "3", "--planner", "minimax",
                          "--guard-policy", "patrol", "--patrol", "9.5,9.5;0.5,9.5", "-o",
                          str(out))
@@ -72,8 +66,8 @@ def test_bad_input_exits_2(extra, capsys, tmp_path):
     assert exc.value.code == 2
 
 
-def test_start_outside_free_space_is_one_line_error(capsys):
-    code, _, err = _run(capsys, "simulate", GRID, "--agent", "2.5,7.5", "--guard", "9.5,9.5",
+def test_start_outside_free_space_is_one_line_error(run_cli):
+    code, _, err = run_cli("simulate", GRID, "--agent", "2.5,7.5", "--guard", "9.5,9.5",
                         "--steps", "2", "-H", "1", "-P", "1")
     assert code == 2
     assert err.count("\n") == 1 and "agent" in err

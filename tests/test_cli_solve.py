@@ -4,7 +4,6 @@ import json
 
 import pytest
 
-from roadmap_stealth.cli import main
 from roadmap_stealth.game.instances import grid_game
 from roadmap_stealth.search import solve
 
@@ -23,14 +22,8 @@ def room(tmp_path):
     return str(path)
 
 
-def _run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_json_output_matches_the_library(room, capsys):
-    code, out, err = _run(capsys, "solve", room, "--agent", "0.6,0.4", "--guard", "6.5,3.5",
+def test_json_output_matches_the_library(room, run_cli):
+    code, out, err = run_cli("solve", room, "--agent", "0.6,0.4", "--guard", "6.5,3.5",
                           "-T", "3", "-P", "5", "--json")
     assert code == 0
     data = json.loads(out)
@@ -46,24 +39,24 @@ def test_json_output_matches_the_library(room, capsys):
 
 
 @pytest.mark.parametrize("method", ["bruteforce", "alphabeta"])
-def test_methods_agree(room, capsys, method):
+def test_methods_agree(room, run_cli, method):
     args = ["solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5", "-T", "2", "-P", "3",
             "--json"]
-    _, out, _ = _run(capsys, *args)
-    _, out2, _ = _run(capsys, *args, "--method", method, "--order", "random", "--seed", "4")
+    _, out, _ = run_cli(*args)
+    _, out2, _ = run_cli(*args, "--method", method, "--order", "random", "--seed", "4")
     assert json.loads(out)["value"] == pytest.approx(json.loads(out2)["value"], rel=1e-9)
 
 
-def test_budget_marks_answer_not_optimal(room, capsys):
-    code, out, err = _run(capsys, "solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",
+def test_budget_marks_answer_not_optimal(room, run_cli):
+    code, out, err = run_cli("solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",
                           "-T", "3", "-P", "3", "--json", "--max-nodes", "3")
     assert code == 0 and json.loads(out)["optimal"] is False
     assert "not proven optimal" in err
 
 
-def test_text_output_and_picture(room, capsys, tmp_path):
+def test_text_output_and_picture(room, run_cli, tmp_path):
     png = tmp_path / "sol.png"
-    code, out, _ = _run(capsys, "solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",
+    code, out, _ = run_cli("solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",
                         "-T", "2", "-P", "3", "-o", str(png), "--prune", "alphabeta,tt")
     assert code == 0 and "value" in out and "(optimal)" in out
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -80,28 +73,28 @@ def test_text_output_and_picture(room, capsys, tmp_path):
         (["--snap-tolerance", "0.01", "--agent", "0.7,0.7"], "snap tolerance"),
     ],
 )
-def test_bad_input_is_one_line_and_exit_2(room, capsys, extra, message):
+def test_bad_input_is_one_line_and_exit_2(room, run_cli, extra, message):
     args = {"--agent": "0.5,0.5", "--guard": "6.5,3.5", "-T": "2", "-P": "1"}
     it = iter(extra)
     for flag in it:
         args[flag] = next(it)
     argv = ["solve", room] + [x for kv in args.items() for x in kv]
-    code, _, err = _run(capsys, *argv)
+    code, _, err = run_cli(*argv)
     assert code == 2
     assert message in err and len(err.strip().splitlines()) == 1
 
 
 @pytest.mark.parametrize("penalty", ["-1", "nan", "inf"])
-def test_bad_penalty_is_one_line_exit_2(room, capsys, penalty):
-    code, _, err = _run(capsys, "solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",
+def test_bad_penalty_is_one_line_exit_2(room, run_cli, penalty):
+    code, _, err = run_cli("solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",
                         "-T", "2", "-P", penalty)
     assert code == 2 and "penalty P" in err and len(err.strip().splitlines()) == 1
 
 
-def test_disconnected_start_is_exit_2(tmp_path, capsys):
+def test_disconnected_start_is_exit_2(tmp_path, run_cli):
     path = tmp_path / "split.txt"
     path.write_text("..#..\n..#..\n")
-    code, _, err = _run(capsys, "solve", str(path), "--agent", "0.5,0.5", "--guard", "4.5,0.5",
+    code, _, err = run_cli("solve", str(path), "--agent", "0.5,0.5", "--guard", "4.5,0.5",
                         "-T", "2", "-P", "1")
     assert code == 2 and "different connected components" in err
 
@@ -139,11 +132,11 @@ def test_ctrl_c_prints_incomplete_answer_and_leaves_no_temp_files(tmp_path):
     assert "incomplete" in err
 
 
-def test_large_tree_without_budget_gets_a_note(room, capsys, monkeypatch):
+def test_large_tree_without_budget_gets_a_note(room, run_cli, monkeypatch):
     monkeypatch.setattr("roadmap_stealth.cli.cmd_solve.LARGE_TREE", 10)
-    code, _, err = _run(capsys, "solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",
+    code, _, err = run_cli("solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",
                         "-T", "2", "-P", "1")
     assert code == 0 and "full game tree has" in err
-    _, _, err = _run(capsys, "solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",
+    _, _, err = run_cli("solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",
                      "-T", "2", "-P", "1", "--max-seconds", "5")
     assert "full game tree has" not in err

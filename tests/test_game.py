@@ -6,14 +6,18 @@ import networkx as nx
 import numpy as np
 import pytest
 import shapely
+from conftest import VisitedNodesReward
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon, box
 
+from roadmap_stealth import solve
 from roadmap_stealth.errors import GameError, RoadmapStealthError
 from roadmap_stealth.game import StealthGame, build_arrangement
 from roadmap_stealth.game.instances import grid_game, random_graph_game
 from roadmap_stealth.game.rewards import GoalReward
+from roadmap_stealth.loaders import plan_from_ascii
+from roadmap_stealth.roadmaps import grid_graph
 
 ROOM = """\
 ......
@@ -177,24 +181,9 @@ def test_goal_reward_grows_towards_goal_and_bounds_hold():
 
 
 def test_user_reward_model_is_accepted_and_bad_one_refused():
-    class Steps:  # reward: number of distinct nodes visited
-        def initial(self, node):
-            return frozenset([node])
-
-        def advance(self, token, node):
-            return token | {node}
-
-        def value(self, token):
-            return float(len(token))
-
-        def gain_bound(self, token, node, steps, tight=True):
-            return float(steps)
-
-        def transfer_bound(self, src, dst):
-            return float(len(dst - src))
-
     graph = nx.cycle_graph(4)
-    game = StealthGame(graph, np.zeros((4, 4), bool), 0, 2, 2, 5.0, reward=Steps())
+    reward = VisitedNodesReward()  # the number of distinct nodes visited
+    game = StealthGame(graph, np.zeros((4, 4), bool), 0, 2, 2, 5.0, reward=reward)
     # the guard waits opposite: moving towards it is caught, so the agent stays (1 node)
     assert _brute_value(game, game.initial_state()) == pytest.approx(1.0)
     with pytest.raises(GameError, match="no initial"):
@@ -265,3 +254,20 @@ def test_from_plan_rejects_graphs_without_usable_positions():
         graph.nodes[v]["pos"] = (float(v) + 0.5, math.nan)
     with pytest.raises(GraphError, match="finite"):
         StealthGame.from_plan(plan, graph, 0, 2, 2, 1.0)
+
+
+ROOMS = "....#...\n....#...\n........\n....#...\n"
+
+
+def test_labels_added_in_reverse_order_give_the_same_game():
+    plan = plan_from_ascii(ROOMS)
+    graph = grid_graph(plan)
+    reverse = nx.Graph()
+    for v in reversed(list(graph.nodes)):
+        reverse.add_node(v, **graph.nodes[v])
+    reverse.add_edges_from(graph.edges)
+    args = {"agent": (0.5, 0.5), "guard": (7.5, 3.5), "horizon": 3, "penalty": 2.0}
+    a = solve(StealthGame.from_plan(plan, graph, **args))
+    b = solve(StealthGame.from_plan(plan, reverse, **args))
+    assert b.value == pytest.approx(a.value, rel=1e-12)
+    assert b.agent_path == a.agent_path

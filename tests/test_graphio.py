@@ -150,3 +150,19 @@ def test_numpy_attributes_are_written(tmp_path):
     write_graph(graph, tmp_path / "g.json")
     back = read_graph(tmp_path / "g.json")
     assert back.nodes[0]["pos"] == (1.5, 2.0) and back.nodes[0]["cell"] == (1, 2)
+
+
+def test_graph_files_take_any_json_id(tmp_path):
+    import json
+
+    from roadmap_stealth import read_graph
+
+    doc = {"nodes": [{"id": {"a": 1}, "pos": [0, 0]}, {"id": 1, "pos": [1, 0]},
+                     {"id": 1.0, "pos": [2, 0]}, {"id": True, "pos": [3, 0]}],
+           "edges": [{"source": {"a": 1}, "target": 1}, {"source": 1, "target": 1.0},
+                     {"source": 1.0, "target": True}]}
+    path = tmp_path / "g.json"
+    path.write_text(json.dumps(doc))
+    graph = read_graph(path)
+    assert [graph.nodes[v]["id"] for v in graph] == [{"a": 1}, 1, 1.0, True]
+    assert sorted(graph.edges) == [(0, 1), (1, 2), (2, 3)]

@@ -147,3 +147,12 @@ def test_grid_graph_errors(cell, fragment):
     plan = FloorPlan(free=box(0, 0, 10, 10).difference(box(4, 4, 6, 6)))
     with pytest.raises(GraphError, match=fragment):
         grid_graph(plan, cell=cell)
+
+
+def test_graph_command_accepts_a_disconnected_grid(tmp_path, capsys):
+    from roadmap_stealth.cli import main
+
+    plan = tmp_path / "two.txt"
+    plan.write_text("..#..\n..#..\n")
+    assert main(["graph", str(plan), "--method", "grid", "-o", str(tmp_path / "g.json")]) == 0
+    assert (tmp_path / "g.json").exists()

@@ -1,12 +1,15 @@
 """The OpenSpiel adapter plays exactly our game (skipped when OpenSpiel is not installed).
 
-Run in a subprocess so that OpenSpiel's interpreter shutdown cannot affect the test run."""
+The MCTSBot run is in a subprocess so that OpenSpiel's interpreter shutdown cannot affect the
+test run; the state-string walk is small and runs in-process."""
 
 import subprocess
 import sys
 import textwrap
 
 import pytest
+
+from roadmap_stealth.game.instances import random_graph_game
 
 pytest.importorskip("pyspiel")
 
@@ -46,3 +49,23 @@ def test_adapter_plays_our_game_and_mctsbot_runs_on_it():
                          timeout=300)
     assert run.returncode == 0, run.stderr[-2000:]
     assert run.stdout.strip().endswith("ok")
+
+
+def test_openspiel_state_strings_tell_seen_sets_apart():
+    from roadmap_stealth.openspiel_adapter import as_openspiel
+
+    game = random_graph_game(3, horizon=3)
+    spiel = as_openspiel(game)
+    by_string: dict[str, float] = {}
+
+    def walk(state):
+        if state.is_terminal():
+            key = str(state)
+            value = state.returns()[0]
+            assert by_string.setdefault(key, value) == pytest.approx(value)
+            return
+        for action in state.legal_actions():
+            walk(state.child(action))
+
+    walk(spiel.new_initial_state())
+    assert by_string

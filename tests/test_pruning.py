@@ -13,7 +13,7 @@ from roadmap_stealth.search import solve
 from roadmap_stealth.search.theorem3 import literal_theorem3_value
 
 
-def three_rooms(penalty=1.0, horizon=4):
+def three_rooms_game(penalty=1.0, horizon=4):
     """Rooms L - M - R in a row; M and R see each other, L is hidden (docs/pruning.md)."""
     graph = nx.Graph([(0, 1), (1, 2)])
     det = np.zeros((3, 3), bool)
@@ -36,7 +36,7 @@ def _future(game, state):
 
 
 def test_literal_theorem3_changes_the_value_on_three_rooms():
-    game = three_rooms()
+    game = three_rooms_game()
     exact = solve(game, "bruteforce")
     assert exact.value == pytest.approx(1.0)  # sees all 5 m^2, detected 4 times
     record = []
@@ -100,5 +100,6 @@ def test_history_lemma_monotone_and_transfer_bound(seed, horizon):
 
 def test_values_are_not_monotone_in_remaining_steps():
     """Why nodes at different times cannot be compared: one more step can lower the value."""
-    values = [solve(three_rooms(penalty=3.0, horizon=T), "bruteforce").value for T in (1, 2, 3)]
+    values = [solve(three_rooms_game(penalty=3.0, horizon=T), "bruteforce").value
+              for T in (1, 2, 3)]
     assert values[1] < values[0] or values[2] < values[1]

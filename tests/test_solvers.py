@@ -3,19 +3,17 @@
 import itertools
 
 import pytest
+from conftest import VisitedNodesReward, ZeroReward, close
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from roadmap_stealth.errors import SolverError
+from roadmap_stealth.game import core
 from roadmap_stealth.game.instances import random_graph_game
 from roadmap_stealth.search import RULES, Termination, bruteforce_nodes, solve, solver_class
 from roadmap_stealth.search.base import guard_best_response
 
 TOL = 1e-9
-
-
-def _close(a, b):
-    return abs(a - b) <= TOL * max(1.0, abs(b))
 
 
 def _instance(seed, horizon, stay=True):
@@ -29,11 +27,11 @@ instances = st.tuples(st.integers(0, 10**6), st.integers(1, 4), st.booleans())
 
 
 def _check_answer(game, result, reference):
-    assert _close(result.value, reference.value), (result.method, result.prune)
+    assert close(result.value, reference.value), (result.method, result.prune)
     assert result.optimal
     # the principal variation is a real play worth the value
     value, detections = game.play_value(result.agent_path, result.guard_path)
-    assert _close(value, result.value)
+    assert close(value, result.value)
     assert detections == result.detections
     assert len(result.agent_path) == game.horizon + 1 == len(result.guard_path)
 
@@ -93,7 +91,7 @@ def test_policy_is_the_best_reply_to_each_guard_move(seed, horizon):
         # value of the subgame after (a1, g1) when the agent answers a2, vs its best answer
         state = game.apply(game.apply(game.initial_state(), a1), g1)
         best = max(_subgame(game, game.apply(state, m)) for m in game.legal_moves(state))
-        assert _close(_subgame(game, game.apply(state, a2)), best)
+        assert close(_subgame(game, game.apply(state, a2)), best)
     assert set(ref.policy) == set(mm.policy)
 
 
@@ -117,25 +115,8 @@ def test_counting_matches_enumeration_and_walk_identity(seed, horizon):
     full = nx.complete_graph(d)
     from roadmap_stealth.game import StealthGame
 
-    g = StealthGame(full, np.zeros((d, d), bool), 0, 1, horizon, 1.0, reward=_Zero())
+    g = StealthGame(full, np.zeros((d, d), bool), 0, 1, horizon, 1.0, reward=ZeroReward())
     assert bruteforce_nodes(g) == sum(d**i for i in range(1, 2 * horizon + 1))
-
-
-class _Zero:
-    def initial(self, node):
-        return 0
-
-    def advance(self, token, node):
-        return 0
-
-    def value(self, token):
-        return 0.0
-
-    def gain_bound(self, token, node, steps, tight=True):
-        return 0.0
-
-    def transfer_bound(self, src, dst):
-        return 0.0
 
 
 @pytest.mark.parametrize("method", ["bruteforce", "alphabeta", "minimax"])
@@ -145,7 +126,7 @@ def test_budget_returns_a_proven_lower_bound(method):
     for max_nodes in (0, 10, 200):
         result = solve(game, method, max_nodes=max_nodes)
         assert not result.interrupted
-        assert result.optimal == _close(result.value, exact) or not result.optimal
+        assert result.optimal == close(result.value, exact) or not result.optimal
         assert result.value <= exact + TOL
         assert result.optimal or result.nodes <= max_nodes + 1  # the node that trips counts
         if max_nodes == 0:
@@ -224,7 +205,7 @@ def test_rule_combinations_exhaustive_on_one_instance():
     ref = solve(game, "bruteforce").value
     for k in range(len(RULES) + 1):
         for rules in itertools.combinations(RULES, k):
-            assert _close(solve(game, prune=rules, policy=False).value, ref), rules
+            assert close(solve(game, prune=rules, policy=False).value, ref), rules
 
 
 def test_user_reward_without_transfer_bound_still_solves():
@@ -233,26 +214,11 @@ def test_user_reward_without_transfer_bound_still_solves():
 
     from roadmap_stealth.game import StealthGame
 
-    class Visits(_Zero):
-        def initial(self, node):
-            return frozenset([node])
-
-        def advance(self, token, node):
-            return token | {node}
-
-        def value(self, token):
-            return float(sum(token))
-
-        def gain_bound(self, token, node, steps, tight=True):
-            return float(steps * 10)
-
-        def transfer_bound(self, src, dst):
-            return None
-
     graph = nx.cycle_graph(5)
     det = np.eye(5, dtype=bool) | np.roll(np.eye(5, dtype=bool), 1, axis=1)
-    game = StealthGame(graph, det, 0, 2, 3, 2.0, reward=Visits())
-    assert _close(solve(game).value, solve(game, "bruteforce").value)
+    visits = VisitedNodesReward(worth=sum, step_gain=10.0, transfer=False)
+    game = StealthGame(graph, det, 0, 2, 3, 2.0, reward=visits)
+    assert close(solve(game).value, solve(game, "bruteforce").value)
 
 
 @settings(max_examples=40, deadline=None)
@@ -291,3 +257,17 @@ def test_long_sweep_every_rule_set_matches_bruteforce(inst, rules, order):
     game, ref = _differential(inst, rules, order)
     full = solve(game)
     assert ref.nodes >= solve(game, "alphabeta").nodes >= full.nodes
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_detection_tables_too_big_to_hold_are_not_truncated(monkeypatch, seed):
+    game = random_graph_game(seed, horizon=4)
+    monkeypatch.setattr(core, "MAX_EVASION_ENTRIES", game.n * game.n * 3)  # < n^2 (T + 2)
+    assert game.evasion_tables() is None
+    exact = solve(game, "bruteforce").value
+    assert solve(game, "minimax").value == pytest.approx(exact, rel=1e-9, abs=1e-9)
+    mcts = solve(game, "mcts", iterations=2_000, seed=seed)
+    tol = 1e-9 * max(1.0, abs(exact))
+    assert mcts.stats["value_lower"] - tol <= exact <= mcts.stats["value_upper"] + tol
+    if mcts.optimal:
+        assert mcts.value == pytest.approx(exact, rel=1e-9, abs=1e-9)

@@ -3,6 +3,7 @@
 import networkx as nx
 import numpy as np
 import pytest
+from conftest import close
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -20,10 +21,6 @@ def _random_plan(seed, rows=3, cols=4):
     return plan_from_array(cells), rng
 
 
-def _close(a, b):
-    return abs(a - b) <= 1e-9 * max(1.0, abs(b))
-
-
 def _check(game, rng):
     ref = solve(game, "bruteforce")
     ab = solve(game, "alphabeta", order="random", seed=int(rng.integers(1000)))
@@ -31,8 +28,8 @@ def _check(game, rng):
     rules = [r for r in RULES if rng.random() < 0.5]
     some = solve(game, prune=rules, policy=False)
     for result in (ab, mm, some):
-        assert _close(result.value, ref.value), result.prune
-        assert _close(game.play_value(result.agent_path, result.guard_path)[0], result.value)
+        assert close(result.value, ref.value), result.prune
+        assert close(game.play_value(result.agent_path, result.guard_path)[0], result.value)
     assert ref.nodes >= ab.nodes >= mm.nodes or ab.prune != ("alphabeta",)
 
 
