@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -31,7 +30,14 @@ import numpy as np
 import shapely
 
 from .errors import GameError, InputError
-from .game.core import RANGE_ARC_TOLERANCE
+from .game.build import (
+    RANGE_ARC_TOLERANCE,
+    GameOptions,
+    build_game,
+    default_snap_tolerance,
+    snap_point,
+)
+from .game.core import hop_distances
 
 GUARD_POLICIES = ("minimax", "random", "patrol", "chase")
 PLANNERS = ("minimax", "mcts")
@@ -134,22 +140,20 @@ def simulate(
     guard_policy: str = "minimax",
     patrol: Sequence[int | tuple[float, float]] | None = None,
     seed: int | None = None,
-    allow_stay: bool = True,
-    agent_range: float | None = None,
-    guard_range: float | None = None,
-    snap_tolerance: float | None = None,
+    options: GameOptions | None = None,
     progress: Any = None,
 ) -> MissionResult:
     """Run an online mission of ``steps`` steps, replanning with horizon ``horizon`` each step.
 
-    ``planner_options`` go to :func:`roadmap_stealth.search.solve` (e.g. ``iterations``, ``c``,
-    ``max_seconds`` for mcts); the MCTS seed of step t is drawn from ``seed`` (None: 0).
-    ``progress``: an optional callable ``progress(step)`` called after each step.
+    ``options``: the game's options (staying, ranges, snap tolerance), as for
+    :func:`~roadmap_stealth.game.build.build_game`. ``planner_options`` go to
+    :func:`roadmap_stealth.search.solve` (e.g. ``iterations``, ``c``, ``max_seconds`` for mcts);
+    the MCTS seed of step t is drawn from ``seed`` (None: 0). ``progress``: an optional callable
+    ``progress(step)`` called after each step. The game is built once; each step replans on
+    :meth:`~roadmap_stealth.game.StealthGame.with_starts` of it (new starts, what was seen counts
+    as seen).
     """
-    from .game import StealthGame
-    from .game.regions import build_arrangement
     from .search import solve
-    from .visibility import visibility_polygons
 
     if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
         raise InputError(f"steps must be a positive integer, got {steps!r}", "--steps")
@@ -159,100 +163,50 @@ def simulate(
     if guard_policy not in GUARD_POLICIES:
         raise InputError(f"unknown guard policy {guard_policy!r}; choose from "
                          f"{', '.join(GUARD_POLICIES)}", "--guard-policy")
-    options = dict(planner_options or {})
+    options = options or GameOptions()
     rng = np.random.default_rng(0 if seed is None else seed)  # reproducible by default
-    # The first game validates everything (starts, T, P, ranges) and snaps the starts.
-    first = StealthGame.from_plan(
-        plan, graph, agent, guard, horizon, penalty, allow_stay=allow_stay,
-        agent_range=agent_range, guard_range=guard_range, snap_tolerance=snap_tolerance,
-    )
-    # Work in the game's own node indices (labels 0..n-1 in its order); report graph labels.
-    labels = list(first.node_ids)
-    graph = nx.relabel_nodes(first.graph, {v: i for i, v in enumerate(labels)})
-    moves, det = first.moves, first.detect
-    positions = list(first.positions)
-    detect_matrix = first.detect_matrix
-    polygons: dict[int, Any] = {}
-
-    def polygon(v: int) -> Any:
-        if v not in polygons:
-            polygons[v] = visibility_polygons(plan, [positions[v]], range=agent_range,
-                                              arc_tolerance=RANGE_ARC_TOLERANCE)[0]
-        return polygons[v]
-
-    guard_polygons: dict[int, Any] = {}
-
-    def guard_polygon(v: int) -> Any:
-        if v not in guard_polygons:
-            guard_polygons[v] = visibility_polygons(plan, [positions[v]], range=guard_range,
-                                                    arc_tolerance=RANGE_ARC_TOLERANCE)[0]
-        return guard_polygons[v]
-
-    a, g = first.agent_start, first.guard_start
-    route = _patrol_route(first, patrol, plan, snap_tolerance) if guard_policy in (
-        "patrol", "chase") else []
-    hops = _Hops(moves)
-    policy_state = {"leg": 0, "target": None}
+    # The game validates everything (starts, T, P, ranges) and snaps the starts, once.
+    game = build_game(plan, graph, agent, guard, horizon, penalty, options)
+    guard_move = _GuardPolicy(game, guard_policy, plan, patrol, options, rng)
+    a, g = game.agent_start, game.guard_start
     visited: list[int] = []
-    seen = polygon(a)
+    seen = game.polygons[a]
     initial_area = float(seen.area)
     agent_path, guard_path = [a], [g]
-    seen_regions, guard_regions = [seen], [guard_polygon(g)]
+    seen_regions, guard_regions = [seen], [guard_move.polygon(g)]
     log: list[MissionStep] = []
-    detections = 0
-    walls = plan.free.boundary
     for t in range(steps):
         # --- plan: horizon-H game from the true state, what was seen counts as seen
-        # Only nodes within H moves of either player (and the visited ones, for what they saw)
-        # matter to the horizon-H game: plan on that induced subgraph (same game, far smaller).
-        agent_ball = first_ball(moves, a, horizon)
-        local = sorted(set(agent_ball) | set(first_ball(moves, g, horizon)) | set(visited))
-        where = {v: i for i, v in enumerate(local)}  # mission node -> planning-game node
-        sub = _local_graph(graph, local, where)
-        known = set(agent_ball) | set(visited)
-        arrangement = build_arrangement(
-            [polygon(v) if v in known else None for v in local], walls=walls)
-        sub_detect = detect_matrix[np.ix_(local, local)]
-        sub_visited = [where[v] for v in visited]
-        game = StealthGame(sub, sub_detect, where[a], where[g], horizon, penalty,
-                           visibility=arrangement, allow_stay=allow_stay, visited=sub_visited)
-        step_options = dict(options)
-        if planner == "mcts" and "seed" not in options:
+        current = game.with_starts(a, g, visited=visited)
+        step_options = dict(planner_options or {})
+        if planner == "mcts" and "seed" not in step_options:
             step_options["seed"] = int(rng.integers(2**31))
         t0 = time.perf_counter()
-        result = solve(game, planner, **step_options)
+        result = solve(current, planner, **step_options)
         planning = time.perf_counter() - t0
         if result.interrupted:  # the solver caught Ctrl-C: the mission stops too
             raise KeyboardInterrupt
-        a_next = local[result.agent_path[1]]
-        # --- the guard's move
-        if guard_policy == "minimax":
-            g_next = local[_minimax_reply(StealthGame, sub, sub_detect, arrangement, game,
-                                          where[a_next], sub_visited, allow_stay, solve)]
-        elif guard_policy == "random":
-            g_next = moves[g][int(rng.integers(len(moves[g])))]
-        elif guard_policy == "patrol":
-            g_next = _patrol_step(hops, route, policy_state, g)
-        else:
-            g_next = _chase_step(hops, route, policy_state, g, a_next, det)
+        a_next = result.agent_path[1]
+        g_next = guard_move(current, a_next)
         visited.append(a)
         a, g = a_next, g_next
-        hit = bool(det[g][a])
-        detections += hit
+        hit = bool(game.detect[g][a])
         before = float(seen.area)
-        seen = shapely.union(seen, polygon(a))
+        seen = shapely.union(seen, game.polygons[a])
         step = MissionStep(
             t=t + 1, agent=a, guard=g, detected=hit, new_area=float(seen.area) - before,
-            area=float(seen.area), detections=detections, planning_seconds=planning,
-            planned_value=float(result.value), planner_optimal=bool(result.optimal),
+            area=float(seen.area), detections=(log[-1].detections if log else 0) + hit,
+            planning_seconds=planning, planned_value=float(result.value),
+            planner_optimal=bool(result.optimal),
         )
         log.append(step)
         agent_path.append(a)
         guard_path.append(g)
         seen_regions.append(seen)
-        guard_regions.append(guard_polygon(g))
+        guard_regions.append(guard_move.polygon(g))
         if progress is not None:
             progress(step)
+    labels, positions = game.node_ids, game.positions
     for step in log:
         step.agent, step.guard = labels[step.agent], labels[step.guard]
     return MissionResult(
@@ -260,57 +214,48 @@ def simulate(
         agent_positions=[positions[v] for v in agent_path],
         guard_positions=[positions[v] for v in guard_path],
         steps=log, initial_area=initial_area, penalty=float(penalty), horizon=int(horizon),
-        planner=planner, guard_policy=guard_policy, patrol_route=[labels[v] for v in route],
+        planner=planner, guard_policy=guard_policy,
+        patrol_route=[labels[v] for v in guard_move.route],
         seen_regions=seen_regions, guard_regions=guard_regions,
     )
 
 
-def _local_graph(graph: nx.Graph, local: list[int], where: dict[int, int]) -> nx.Graph:
-    """The subgraph induced by ``local``, relabelled 0..m-1 *in that order* (so a game built on
-    it keeps those labels as its node indices)."""
-    sub = nx.Graph()
-    sub.add_nodes_from((i, graph.nodes[v]) for i, v in enumerate(local))
-    sub.add_edges_from((where[u], where[v]) for u, v in graph.subgraph(local).edges)
-    return sub
+class _GuardPolicy:
+    """The mission guard's next move (one of :data:`GUARD_POLICIES`), and its visibility
+    polygons for the mission log."""
 
+    def __init__(self, game: Any, policy: str, plan: Any, patrol: Any, options: GameOptions,
+                 rng: np.random.Generator) -> None:
+        self.game, self.policy, self.plan, self.rng = game, policy, plan, rng
+        self.guard_range = options.guard_range
+        self.hops = _Hops(game.moves)
+        self.route = (_patrol_route(game, patrol, plan, options.snap_tolerance)
+                      if policy in ("patrol", "chase") else [])
+        self.state: dict[str, Any] = {"leg": 0, "target": None}
+        self._polygons: dict[int, Any] = {}
 
-def first_ball(moves: Sequence[Sequence[int]], start: int, k: int) -> list[int]:
-    """Nodes within ``k`` moves of ``start`` (breadth-first)."""
-    dist = {start: 0}
-    queue = deque([start])
-    while queue:
-        u = queue.popleft()
-        if dist[u] < k:
-            for w in moves[u]:
-                if w not in dist:
-                    dist[w] = dist[u] + 1
-                    queue.append(w)
-    return list(dist)
+    def __call__(self, current: Any, a_next: int) -> int:
+        """Where the guard goes after the agent moved to ``a_next`` in game ``current``."""
+        from .search.first_moves import best_reply
 
+        g, moves = current.guard_start, current.moves
+        if self.policy == "minimax":
+            return best_reply(current, a_next)
+        if self.policy == "random":
+            return moves[g][int(self.rng.integers(len(moves[g])))]
+        if self.policy == "patrol":
+            return _patrol_step(self.hops, self.route, self.state, g)
+        return _chase_step(self.hops, self.route, self.state, g, a_next, current.detect)
 
-def _minimax_reply(game_cls, graph, detect_matrix, arrangement, game, a_next, visited,
-                   allow_stay, solve) -> int:
-    """The guard's optimal reply to the agent's move: min over guard moves h of
-    ``-P * detected(h, a_next) + value of the sub-game from (a_next, h)`` (first on ties).
-    Nodes are the planning game's (labels 0..n-1, so its own indices)."""
-    T, P = game.horizon, game.penalty
-    a = game.agent_start
-    best, best_value = None, math.inf
-    for h in game.moves[game.guard_start]:
-        if T > 1:
-            sub = game_cls(graph, detect_matrix, a_next, h, T - 1, P, visibility=arrangement,
-                           allow_stay=allow_stay, visited=[*visited, a])
-            reply = solve(sub, "minimax")
-            if reply.interrupted:  # the solver caught Ctrl-C: the mission stops too
-                raise KeyboardInterrupt
-            value = reply.value
-        else:
-            token = game.reward.advance(game.initial_token(), a_next)
-            value = game.reward.value(token)
-        value -= P * game.detect[h][a_next]
-        if value < best_value - 1e-9 * max(1.0, abs(value)):
-            best, best_value = h, value
-    return best
+    def polygon(self, v: int) -> Any:
+        """The guard's visibility polygon at node v (its range)."""
+        from .visibility import visibility_polygons
+
+        if v not in self._polygons:
+            self._polygons[v] = visibility_polygons(
+                self.plan, [self.game.positions[v]], range=self.guard_range,
+                arc_tolerance=RANGE_ARC_TOLERANCE)[0]
+        return self._polygons[v]
 
 
 class _Hops:
@@ -321,16 +266,8 @@ class _Hops:
         self._dist: dict[int, dict[int, int]] = {}
 
     def dist(self, target: int) -> dict[int, int]:
-        if target not in self._dist:
-            dist = {target: 0}
-            queue = deque([target])
-            while queue:
-                u = queue.popleft()
-                for w in self.moves[u]:
-                    if w not in dist:
-                        dist[w] = dist[u] + 1
-                        queue.append(w)
-            self._dist[target] = dist
+        if target not in self._dist:  # moves are symmetric: distances from = distances to
+            self._dist[target] = hop_distances(self.moves, target)
         return self._dist[target]
 
     def step_towards(self, g: int, target: int) -> int:
@@ -345,10 +282,8 @@ class _Hops:
 def _patrol_route(game: Any, patrol, plan, snap_tolerance) -> list[int]:
     """Waypoints (node ids): the given points snapped to nodes, or farthest-point sampling."""
     if patrol:
-        from .game.core import _default_snap_tolerance, _snap
-
         pts = np.array(game.positions, dtype=float)
-        tol = snap_tolerance if snap_tolerance is not None else _default_snap_tolerance(
+        tol = snap_tolerance if snap_tolerance is not None else default_snap_tolerance(
             plan, game.graph, pts)
         route = []
         for i, p in enumerate(patrol):
@@ -358,7 +293,7 @@ def _patrol_route(game: Any, patrol, plan, snap_tolerance) -> list[int]:
                                     "--patrol")
                 route.append(int(p))
             else:
-                route.append(_snap(plan, pts, p, tol, f"patrol waypoint {i + 1}").node)
+                route.append(snap_point(plan, pts, p, tol, f"patrol waypoint {i + 1}").node)
         return route
     hops = _Hops(game.moves)
     route = [game.guard_start]

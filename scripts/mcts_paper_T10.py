@@ -25,25 +25,10 @@ import time
 from roadmap_stealth.experiments import scenarios as S
 from roadmap_stealth.game import StealthGame
 from roadmap_stealth.search import solve
+from roadmap_stealth.search.first_moves import first_move_values
 from roadmap_stealth.search.mcts import MCTSSolver, best_child
 
 HORIZON = 10
-
-
-def first_move_values(game: StealthGame) -> dict[int, float]:
-    """Exact value of each first move: min over guard replies of the sub-game value."""
-    out = {}
-    s0 = game.initial_state()
-    for a1 in game.legal_moves(s0):
-        best = None
-        for h in game.moves[game.guard_start]:
-            sub = StealthGame(game.graph, game.detect_matrix, a1, h, game.horizon - 1,
-                              game.penalty, visibility=game.arrangement,
-                              allow_stay=game.allow_stay, visited=[game.agent_start])
-            v = solve(sub, "minimax").value - game.penalty * game.detect[h][a1]
-            best = v if best is None else min(best, v)
-        out[a1] = best
-    return out
 
 
 def run_seed(game: StealthGame, exact: float, optimal_moves: set[int], seed: int, preset: str,

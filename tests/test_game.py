@@ -13,7 +13,7 @@ from shapely.geometry import Polygon, box
 
 from roadmap_stealth import solve
 from roadmap_stealth.errors import GameError, RoadmapStealthError
-from roadmap_stealth.game import StealthGame, build_arrangement
+from roadmap_stealth.game import PolygonCover, StealthGame, build_arrangement
 from roadmap_stealth.game.instances import grid_game, random_graph_game
 from roadmap_stealth.game.rewards import GoalReward
 from roadmap_stealth.loaders import plan_from_ascii
@@ -112,12 +112,12 @@ def test_step_semantics_detection_after_guard_move():
     graph = nx.path_graph(3)
     det = np.zeros((3, 3), bool)  # only same-node detection
     cells = [box(i, 0, i + 1, 1) for i in range(3)]
-    game = StealthGame(graph, det, 0, 2, 2, 10.0, visibility=cells)
+    game = StealthGame(graph, det, 0, 2, 2, 10.0, visibility=PolygonCover(cells))
     # agent 0 -> 1, guard 2 -> 1: detected at step 1; then agent stays 1, guard 1: detected again
     value, dets = game.play_value([0, 1, 1], [2, 1, 1])
     assert dets == 2 and value == pytest.approx(2.0 - 20.0)
     # at t = 0 the guard may share the start node: not counted
-    game2 = StealthGame(graph, det, 1, 1, 1, 10.0, visibility=cells)
+    game2 = StealthGame(graph, det, 1, 1, 1, 10.0, visibility=PolygonCover(cells))
     assert game2.play_value([1, 0], [1, 2]) == (pytest.approx(2.0), 0)
 
 
@@ -194,14 +194,14 @@ def test_visited_nodes_count_as_already_seen():
     game = random_graph_game(8, n=6, horizon=2)
     other = next(v for v in range(game.n) if v != game.agent_start)
     fresh = StealthGame(game.graph, game.detect_matrix, game.agent_start, game.guard_start, 2,
-                        game.penalty, visibility=game.polygons, visited=[other])
+                        game.penalty, visibility=PolygonCover(game.polygons), visited=[other])
     state = fresh.initial_state()
     assert fresh.returns(state) == pytest.approx(
         shapely.union_all([game.polygons[game.agent_start], game.polygons[other]]).area
     )
     with pytest.raises(GameError, match="visited node"):
-        StealthGame(game.graph, game.detect_matrix, 0, 1, 2, 1.0, visibility=game.polygons,
-                    visited=[99])
+        StealthGame(game.graph, game.detect_matrix, 0, 1, 2, 1.0,
+                    visibility=PolygonCover(game.polygons), visited=[99])
 
 
 @settings(max_examples=15, deadline=None)
@@ -236,10 +236,10 @@ def test_isolated_nodes_only_matter_for_a_start_without_staying():
     graph.add_node(3)
     polys = [box(i, 0, i + 1, 1) for i in range(4)]
     det = np.zeros((4, 4), bool)
-    game = StealthGame(graph, det, 0, 2, 2, 1.0, visibility=polys, allow_stay=False)
+    game = StealthGame(graph, det, 0, 2, 2, 1.0, visibility=PolygonCover(polys), allow_stay=False)
     assert game.moves[3] == ()
     with pytest.raises(GameError, match="no legal move"):
-        StealthGame(graph, det, 3, 2, 2, 1.0, visibility=polys, allow_stay=False)
+        StealthGame(graph, det, 3, 2, 2, 1.0, visibility=PolygonCover(polys), allow_stay=False)
 
 
 def test_from_plan_rejects_graphs_without_usable_positions():

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import box
 
-from roadmap_stealth.game import AGENT, State, StealthGame
+from roadmap_stealth.game import AGENT, PolygonCover, State, StealthGame
 from roadmap_stealth.game.instances import random_graph_game
 from roadmap_stealth.search import solve
 from roadmap_stealth.search.theorem3 import literal_theorem3_value
@@ -19,7 +19,7 @@ def three_rooms_game(penalty=1.0, horizon=4):
     det = np.zeros((3, 3), bool)
     det[1, 2] = det[2, 1] = True
     polys = [box(0, 0, 2, 1), box(1, 0, 4, 1), box(3, 0, 5, 1)]
-    return StealthGame(graph, det, 2, 1, horizon, penalty, visibility=polys)
+    return StealthGame(graph, det, 2, 1, horizon, penalty, visibility=PolygonCover(polys))
 
 
 def _future(game, state):

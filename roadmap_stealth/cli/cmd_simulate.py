@@ -84,6 +84,7 @@ def planner_options(args: argparse.Namespace) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..game import GameOptions
     from ..loaders import load_plan
     from ..online import simulate
 
@@ -104,9 +105,9 @@ def run(args: argparse.Namespace) -> int:
     mission = simulate(
         plan, graph, args.agent, args.guard, args.steps, args.horizon, args.penalty,
         planner=args.planner, planner_options=options, guard_policy=args.guard_policy,
-        patrol=args.patrol, seed=args.seed, allow_stay=not args.no_stay,
-        agent_range=args.agent_range, guard_range=args.guard_range,
-        snap_tolerance=args.snap_tolerance, progress=progress,
+        patrol=args.patrol, seed=args.seed, progress=progress,
+        options=GameOptions(allow_stay=not args.no_stay, agent_range=args.agent_range,
+                            guard_range=args.guard_range, snap_tolerance=args.snap_tolerance),
     )
     written = []
     if output is not None:

@@ -75,33 +75,13 @@ def exact(name: str, agent: int, guard: int, horizon: int, penalty: float) -> An
 
 
 def first_move_values(g: StealthGame) -> dict[int, float]:
-    """Exact value of each agent first move (game node index -> value).
-
-    value(a1) = min over guard replies g1 of [-P * detect(g1, a1) + V(sub-game from (a1, g1),
-    horizon T-1, a0 already visited)]; each sub-game is solved exactly by the minimax solver.
-    The maximum over a1 is the game's value (checked by the tests).
-    """
-    from ..search import solve
+    """Exact value of each agent first move (game node index -> value), through the T - 1
+    sub-games (:func:`roadmap_stealth.search.first_moves.first_move_values`)."""
+    from ..search.first_moves import first_move_values as values
 
     if g.arrangement is None:
         raise InputError("first-move values need an exploration game (visibility polygons)")
-    a0, g0, T, P = g.agent_start, g.guard_start, g.horizon, g.penalty
-    ids = g.node_ids
-    values: dict[int, float] = {}
-    for a1 in g.moves[a0]:
-        worst = np.inf
-        for g1 in g.moves[g0]:
-            now = -P * g.detect[g1][a1]
-            if T == 1:
-                rest = g.seen_area([a0, a1])
-            else:
-                sub = StealthGame(g.graph, g.detect_matrix, ids[a1], ids[g1], T - 1, P,
-                                  visibility=g.arrangement, allow_stay=g.allow_stay,
-                                  visited=[ids[v] for v in (a0, *g.visited)])
-                rest = solve(sub, method="minimax").value
-            worst = min(worst, now + rest)
-        values[a1] = float(worst)
-    return values
+    return values(g)
 
 
 def trial_seed(base: int, *keys: Any) -> int:

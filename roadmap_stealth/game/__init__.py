@@ -1,14 +1,19 @@
 """The stealth game: state, moves, detections, rewards, and the bounds pruning relies on.
 
-Semantics are ARCHITECTURE.md's "The game, precisely": each step the agent moves, then the guard;
-after the guard's move the agent is detected when it is in the guard's visibility region (guard's
-range) or on the guard's node; detections count at steps 1..T; value = reward of the agent's path
-(default: area of the union of its visibility polygons at a_0..a_T) - P * detections.
+Semantics are docs/semantics.md: each step the agent moves, then the guard; after the guard's move
+the agent is detected when it is in the guard's visibility region (guard's range) or on the
+guard's node; detections count at steps 1..T; value = reward of the agent's path (default: area
+of the union of its visibility polygons at a_0..a_T) - P * detections.
 
-Interface every solver uses (OpenSpiel-like, but plain tuples for speed)::
+The game (:mod:`.core`) knows no geometry; :mod:`.build` builds it from a floor plan and a
+roadmap. The interface every solver uses is :class:`GameProtocol` (OpenSpiel-like, but plain
+tuples for speed)::
 
-    game = StealthGame(graph, detect, agent, guard, horizon, penalty, visibility=polys)
-    game = StealthGame.from_plan(plan, graph, agent=(x, y), guard=(x, y), horizon=T, penalty=P)
+    game = StealthGame(graph, detect, agent, guard, horizon, penalty,
+                       visibility=PolygonCover(polys))
+    game = build_game(plan, graph, agent=(x, y), guard=(x, y), horizon=T, penalty=P,
+                      options=GameOptions(agent_range=5.0))   # or StealthGame.from_plan(...)
+    other = game.with_starts(agent=node, guard=node, visited=(...))  # shares every table
 
     s = game.initial_state()        # State(t, turn, agent, guard, token, detections)
     game.current_player(s)          # AGENT (0) or GUARD (1); the agent moves first each step
@@ -24,13 +29,16 @@ Raw tables for fast solvers: ``game.n``, ``game.horizon``, ``game.penalty``,
 ``game.moves[v]`` (tuple of successors of v), ``game.detect[g][a]`` (0/1), ``game.reward`` (a
 :class:`RewardModel`: ``initial``, ``advance``, ``value``, ``gain_bound``, ``transfer_bound``),
 ``game.forced_detections(k, a, g, turn)`` (detections the guard can force in k steps),
-``game.agent_start``, ``game.guard_start``, ``game.positions[v]``, ``game.snaps``.
-These names are stable.
+``game.balls[k][v]`` (nodes within k moves of v), ``game.agent_start``, ``game.guard_start``,
+``game.positions[v]``, ``game.snaps``. These names are stable.
 """
 
-from .core import AGENT, GUARD, Snap, State, StealthGame
+from .arrangement import Arrangement
+from .build import GameOptions, build_game, snap_point
+from .core import AGENT, GUARD, Snap, State, StealthGame, VisibilityCover, hop_distances
 from .instances import grid_game, random_graph_game
-from .regions import Arrangement, build_arrangement
+from .protocol import GameProtocol
+from .regions import PolygonCover, build_arrangement
 from .rewards import ExplorationReward, GoalReward, RewardModel
 
 __all__ = [
@@ -38,12 +46,19 @@ __all__ = [
     "GUARD",
     "Arrangement",
     "ExplorationReward",
+    "GameOptions",
+    "GameProtocol",
     "GoalReward",
     "RewardModel",
+    "PolygonCover",
     "Snap",
     "State",
     "StealthGame",
     "build_arrangement",
+    "build_game",
     "grid_game",
+    "hop_distances",
     "random_graph_game",
+    "VisibilityCover",
+    "snap_point",
 ]

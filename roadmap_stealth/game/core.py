@@ -7,17 +7,17 @@ interface). :meth:`StealthGame.from_plan` is the bridge from a floor plan and a 
 
 from __future__ import annotations
 
+import copy
 import math
 from collections import deque
 from collections.abc import Hashable, Sequence
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 import networkx as nx
 import numpy as np
-import shapely
 
-from ..errors import GameError, GraphError
-from .regions import Arrangement, build_arrangement
+from ..errors import GameError
+from .arrangement import Arrangement
 from .rewards import ExplorationReward, RewardModel
 
 AGENT = 0
@@ -26,14 +26,6 @@ GUARD = 1
 #: Longest horizon accepted (game trees grow exponentially in T; this only bounds memory).
 MAX_HORIZON = 2000
 
-#: Arc tolerance (relative to the range) of range-clipped polygons in the game: fine enough that
-#: union areas stay exact to 1e-9 relative (measured: 2e-10 on two overlapping discs, against
-#: 2e-7 at the visibility module's default 1e-4), at about three times the build time.
-RANGE_ARC_TOLERANCE = 1e-6
-
-#: Largest graph a game may be built on: the detection table is n x n (about 0.2 GB at 5,000
-#: nodes), so larger graphs are refused before anything is allocated.
-MAX_GAME_NODES = 5_000
 #: Largest graph for which the pursuit-evasion detection bounds (n x n per step) are tabulated.
 MAX_EVASION_NODES = 600
 #: Most (agent, guard) table entries kept for the hide-and-seek bounds (all steps together).
@@ -63,16 +55,38 @@ class Snap(NamedTuple):
     point: tuple[float, float]
 
 
+class VisibilityCover(Protocol):
+    """The agent's visibility polygons, seen by the game only through bit sets.
+
+    ``polygons[v]``: node v's polygon (None until computed); ``arrangement(nodes)``: the
+    :class:`Arrangement` of the polygons of ``nodes`` (computing missing ones; other nodes get
+    no regions). Implemented by :class:`roadmap_stealth.game.regions.PolygonCover`.
+    """
+
+    polygons: Sequence[Any]
+
+    def arrangement(self, nodes: Sequence[int]) -> Arrangement: ...
+
+
+class SharedTables(dict):
+    """Tables that depend on the graph, the moves and the detections only (not on the starts or
+    the horizon), shared by a game and every game :meth:`StealthGame.with_starts` makes from it.
+    Solvers may cache their own per-graph tables here (it is weakly referenceable)."""
+
+
 class StealthGame:
-    """Two-player zero-sum stealth game on a graph (ARCHITECTURE "The game, precisely").
+    """Two-player zero-sum stealth game on a graph (docs/semantics.md "The game").
 
     ``graph``: networkx graph (node attribute ``pos`` optional; nodes are renumbered 0..n-1 in
     ``sorted`` order when they are not already 0..n-1; ``node_ids[i]`` is the original name).
     ``detect[g][a]``: the guard standing on g detects an agent on a (the diagonal is forced True);
     rows and columns, like ``visibility``, follow ``node_ids``.
-    ``reward``: a reward model; or pass ``visibility`` (one polygon per node, or an
-    :class:`Arrangement`) for the default exploration reward. Both can be given: ``visibility``
-    then still serves area reporting and plots.
+    ``reward``: a reward model; or pass ``visibility`` for the default exploration reward: an
+    :class:`Arrangement`, or a :class:`VisibilityCover` (the agent's visibility polygons, e.g.
+    :class:`~roadmap_stealth.game.regions.PolygonCover`), asked for the arrangement of the nodes
+    the agent can reach only (:meth:`with_starts` asks for more). Both can be given:
+    ``visibility`` then still serves area reporting and plots.
+    Games on a floor plan are built by :func:`roadmap_stealth.game.build.build_game`.
     """
 
     def __init__(
@@ -84,56 +98,30 @@ class StealthGame:
         horizon: int,
         penalty: float,
         *,
-        visibility: Sequence[Any] | Arrangement | None = None,
+        visibility: Arrangement | VisibilityCover | None = None,
         reward: RewardModel | None = None,
         allow_stay: bool = True,
-        polygons: Sequence[Any] | None = None,
         visited: Sequence[int] = (),
-        walls: Any = None,
     ) -> None:
-        _check_horizon_penalty(horizon, penalty)
+        check_horizon_penalty(horizon, penalty)
         if graph.number_of_nodes() == 0:
             raise GameError("the graph has no nodes")
         self.graph = graph
         self.node_ids = list(graph.nodes)
         if set(self.node_ids) == set(range(len(self.node_ids))):
             # labels 0..n-1 are the indices themselves, whatever order they were added in
-            # (from_plan and user tables index detection and polygons by label)
+            # (build_game and user tables index detection and polygons by label)
             self.node_ids = list(range(len(self.node_ids)))
         else:
             self.node_ids = sorted(graph.nodes, key=repr)
-        index = {v: i for i, v in enumerate(self.node_ids)}
+        self._index = {v: i for i, v in enumerate(self.node_ids)}
         self.n = n = len(self.node_ids)
-        for name, start in (("agent", agent), ("guard", guard)):
-            if start not in index:
-                raise GameError(f"{name} start {start!r} is not a node of the graph")
-        self.agent_start = index[agent]
-        self.guard_start = index[guard]
-        for v in visited:
-            if v not in index:
-                raise GameError(f"visited node {v!r} is not a node of the graph")
-        self.visited = tuple(index[v] for v in visited)
         self.horizon = int(horizon)
         self.penalty = float(penalty)
         self.allow_stay = bool(allow_stay)
-        moves: list[list[int]] = [[] for _ in range(n)]
-        for u, v in graph.edges:
-            if u != v:
-                moves[index[u]].append(index[v])
-                moves[index[v]].append(index[u])
-        for i in range(n):
-            nb = sorted(set(moves[i]))
-            if self.allow_stay:
-                nb = [i, *nb]
-            if not nb and i in (self.agent_start, self.guard_start):
-                who = "agent" if i == self.agent_start else "guard"
-                raise GameError(
-                    f"the {who} starts on node {self.node_ids[i]!r}, which has no edges, and "
-                    "staying is off: it has no legal move"
-                )
-            moves[i] = nb  # an isolated node nobody starts on is never reached
         #: ``moves[v]``: the nodes a player on v may go to (v itself first when staying is on).
-        self.moves: tuple[tuple[int, ...], ...] = tuple(tuple(m) for m in moves)
+        self.moves = move_lists(graph, self._index, self.allow_stay)
+        self._set_starts(agent, guard, visited)
         self.positions = [
             tuple(map(float, graph.nodes[v]["pos"])) if "pos" in graph.nodes[v] else None
             for v in self.node_ids
@@ -150,22 +138,24 @@ class StealthGame:
         )
         self.balls = self._balls()
         self.agent_reachable = sorted(self.balls[self.horizon][self.agent_start])
+        #: tables every game made by :meth:`with_starts` shares (they do not depend on starts)
+        self.shared = SharedTables()
         self.arrangement: Arrangement | None = None
+        self.cover: VisibilityCover | None = None
+        self._covered: frozenset[int] = frozenset()
+        self._exploration = reward is None
         if isinstance(visibility, Arrangement):
             self.arrangement = visibility
         elif visibility is not None:
-            if len(visibility) != n:
-                raise GameError(
-                    f"need one visibility polygon per node ({n}), got {len(visibility)}"
-                )
-            reach = set(self.agent_reachable) | set(self.visited)
-            self.arrangement = build_arrangement(
-                [p if i in reach else None for i, p in enumerate(visibility)], walls=walls
-            )
-        self.polygons = polygons if polygons is not None else (
-            visibility if visibility is not None and not isinstance(visibility, Arrangement)
-            else None
-        )
+            if not callable(getattr(visibility, "arrangement", None)):
+                raise GameError("visibility must be an Arrangement or a visibility cover "
+                                "(e.g. PolygonCover(polygons)), got "
+                                f"{type(visibility).__name__}")
+            if len(visibility.polygons) != n:
+                raise GameError(f"need one visibility polygon per node ({n}), got "
+                                f"{len(visibility.polygons)}")
+            self.cover = visibility
+            self._cover(self._needed())
         if reward is None:
             if self.arrangement is None:
                 raise GameError("give either visibility polygons (exploration) or a reward model")
@@ -176,8 +166,77 @@ class StealthGame:
         self.reward = reward
         if hasattr(reward, "prepare"):
             reward.prepare(self.balls)
-        self._evasion: tuple[list, list] | None = None
         self.snaps: dict[str, Snap] = {}
+
+    def _set_starts(self, agent: Any, guard: Any, visited: Sequence[Any]) -> None:
+        """Check and set the starts (node labels) and the previously visited nodes."""
+        index = self._index
+        for name, start in (("agent", agent), ("guard", guard)):
+            if start not in index:
+                raise GameError(f"{name} start {start!r} is not a node of the graph")
+        for v in visited:
+            if v not in index:
+                raise GameError(f"visited node {v!r} is not a node of the graph")
+        self.agent_start = index[agent]
+        self.guard_start = index[guard]
+        self.visited = tuple(index[v] for v in visited)
+        for who, i in (("agent", self.agent_start), ("guard", self.guard_start)):
+            if not self.moves[i]:
+                raise GameError(
+                    f"the {who} starts on node {self.node_ids[i]!r}, which has no edges, and "
+                    "staying is off: it has no legal move"
+                )
+
+    def _needed(self) -> set[int]:
+        """Nodes whose visibility the reward needs: those the agent reaches, and the visited."""
+        return set(self.agent_reachable) | set(self.visited)
+
+    @property
+    def polygons(self) -> Sequence[Any] | None:
+        """``polygons[v]``: the agent's visibility polygon at v (None where never computed)."""
+        return self.cover.polygons if self.cover is not None else None
+
+    def _cover(self, nodes: set[int]) -> None:
+        """The arrangement over the visibility polygons of ``nodes``."""
+        self.arrangement = self.cover.arrangement(sorted(nodes))
+        self._covered = frozenset(nodes)
+
+    def with_starts(
+        self,
+        agent: Hashable | None = None,
+        guard: Hashable | None = None,
+        *,
+        visited: Sequence[Hashable] | None = None,
+        horizon: int | None = None,
+    ) -> StealthGame:
+        """The same game from other starts (node labels; None keeps the current one), other
+        previously ``visited`` nodes, or a horizon no longer than this one's.
+
+        Move lists, detections, distances, evasion tables and (when the new reach is covered)
+        the arrangement and reward caches are shared, not rebuilt; only polygons of nodes the new
+        agent reaches for the first time are computed. Costs far less than a new game.
+        """
+        T = self.horizon if horizon is None else horizon
+        check_horizon_penalty(T, self.penalty)
+        if T > self.horizon:
+            raise GameError(f"with_starts: horizon {T} is longer than the game's {self.horizon}; "
+                            "build the game with the longer horizon")
+        ids = self.node_ids
+        new = copy.copy(self)
+        new.horizon = T
+        new._set_starts(ids[self.agent_start] if agent is None else agent,
+                        ids[self.guard_start] if guard is None else guard,
+                        [ids[v] for v in self.visited] if visited is None else visited)
+        new.balls = self.balls[:T + 1]
+        new.agent_reachable = sorted(new.balls[T][new.agent_start])
+        new.snaps = {}
+        needed = new._needed()
+        if self.cover is not None and not needed <= self._covered:
+            new._cover(needed)
+            if self._exploration:
+                new.reward = ExplorationReward(new.arrangement)
+                new.reward.prepare(new.balls)
+        return new
 
     # ----- the interface solvers use -------------------------------------------------------
     def initial_token(self) -> Hashable:
@@ -263,16 +322,21 @@ class StealthGame:
         all T + 1 tables would not fit in memory: a truncated table is too small for the lower
         bound on the value (the agent can keep detections to E_k, not to a smaller number)."""
         fits = self.n * self.n * (self.horizon + 2) <= MAX_EVASION_ENTRIES
-        if self._evasion is None and self.n <= MAX_EVASION_NODES and fits:
-            self._evasion = _evasion_tables(self.moves, self.detect_matrix, self.horizon)
-        return self._evasion
+        if self.n > MAX_EVASION_NODES or not fits:
+            return None
+        # shared with the games of with_starts: tables for a longer horizon serve shorter ones
+        known = self.shared.get("evasion")
+        if known is None or known[0] < self.horizon:
+            known = self.shared["evasion"] = (
+                self.horizon, _evasion_tables(self.moves, self.detect_matrix, self.horizon))
+        return known[1]
 
     # ----- helpers ----------------------------------------------------------------------
     def _balls(self) -> list[list[tuple[int, ...]]]:
         """balls[k][v]: nodes within k moves of v (k = 0..T)."""
         n, T = self.n, self.horizon
-        dist = _hop_distances(self.moves, n, T)
-        widest = max(max(d.values()) for d in dist.values())
+        dist = [hop_distances(self.moves, v, T) for v in range(n)]
+        widest = max(max(d.values()) for d in dist)
         balls = [[tuple(u for u, d in dist[v].items() if d <= k) for v in range(n)]
                  for k in range(min(T, widest) + 1)]
         # beyond the largest distance every ball is complete: share one list (long horizons)
@@ -302,113 +366,26 @@ class StealthGame:
         return self.arrangement.area(self.arrangement.union_bits([*self.visited, *agent_path]))
 
     @classmethod
-    def from_plan(
-        cls,
-        plan: Any,
-        graph: nx.Graph,
-        agent: int | tuple[float, float],
-        guard: int | tuple[float, float],
-        horizon: int,
-        penalty: float,
-        *,
-        allow_stay: bool = True,
-        agent_range: float | None = None,
-        guard_range: float | None = None,
-        reward: RewardModel | str | None = None,
-        goal: int | tuple[float, float] | None = None,
-        goal_weight: float = 100.0,
-        snap_tolerance: float | None = None,
-        allow_disconnected: bool = False,
-        visited: Sequence[int] = (),
-    ) -> StealthGame:
-        """Build the game on a floor plan: visibility from :mod:`roadmap_stealth.visibility`.
+    def from_plan(cls, plan: Any, graph: nx.Graph, agent: Any, guard: Any, horizon: int,
+                  penalty: float, *, visited: Sequence[int] = (), options: Any = None,
+                  **option_fields: Any) -> StealthGame:
+        """Build the game on a floor plan: :func:`roadmap_stealth.game.build.build_game` with a
+        :class:`~roadmap_stealth.game.build.GameOptions` (given, or made from ``option_fields``:
+        allow_stay, agent_range, guard_range, reward, goal, goal_weight, snap_tolerance,
+        allow_disconnected)."""
+        from .build import GameOptions, build_game  # the one bridge to geometry
 
-        Start points (x, y) snap to the nearest node *in sight of the point* (never through a
-        wall into the next room); ``snap_tolerance`` defaults to the larger of the graph's longest
-        edge and the plan's largest clearance (a medial axis can lie that far from a room's
-        corner). A point outside the free space, with no node in sight, or farther than the
-        tolerance from the nearest node in sight, is a GameError. Agent and guard must start in
-        the same connected component of the graph unless ``allow_disconnected``.
-        ``reward``: None/"exploration" (area), "goal" (needs ``goal``), or a reward model.
-        ``visited``: node ids already visited (their visibility counts as seen).
-        """
-        from .. import visibility as vis
-
-        _check_horizon_penalty(horizon, penalty)
-        for name, rng in (("agent_range", agent_range), ("guard_range", guard_range)):
-            if rng is not None and not (math.isfinite(rng) and rng > 0):
-                raise GameError(f"{name} must be a positive finite number, got {rng}")
-        nodes = list(graph.nodes)
-        if not nodes:
-            raise GameError("the graph has no nodes")
-        if len(nodes) > MAX_GAME_NODES:
-            raise GameError(
-                f"the graph has {len(nodes):,} nodes, more than the game's limit of "
-                f"{MAX_GAME_NODES:,} (its detection table is n x n); use a coarser roadmap "
-                "(--cell, --samples, --step)")
-        if set(nodes) != set(range(len(nodes))):
-            graph = nx.convert_node_labels_to_integers(graph, ordering="sorted")
-            nodes = list(range(len(nodes)))
-        pts = _node_positions(graph, len(nodes))
-        tol = snap_tolerance if snap_tolerance is not None else _default_snap_tolerance(
-            plan, graph, pts)
-        snaps = {}
-        for name, where in (("agent", agent), ("guard", guard)):
-            snaps[name] = _snap(plan, pts, where, tol, name)
-        if not allow_disconnected:
-            comp = nx.node_connected_component(graph, snaps["agent"].node)
-            if snaps["guard"].node not in comp:
-                raise GameError(
-                    "agent and guard start in different connected components of the graph "
-                    f"(node {snaps['agent'].node} vs {snaps['guard'].node}); "
-                    "the guard could never reach the agent"
-                )
-        points = [tuple(p) for p in pts]
-        # visibility_matrix[i][j]: i sees j, so detect[g][a] = guard on g sees agent on a.
-        det = np.asarray(vis.visibility_matrix(plan, points, range=guard_range), dtype=bool)
-        # Only nodes the agent can reach within T need polygons.
-        moves = _move_lists(graph, len(nodes), allow_stay)
-        dist = _hop_distances(moves, len(nodes), horizon, sources=[snaps["agent"].node])
-        bad = [v for v in visited if not (isinstance(v, int | np.integer) and 0 <= v < len(nodes))]
-        if bad:
-            raise GameError(f"visited nodes {bad} are not node ids 0..{len(nodes) - 1}")
-        reach = sorted(set(dist[snaps["agent"].node]) | {int(v) for v in visited})
-        polys_reach = vis.visibility_polygons(plan, [points[v] for v in reach], range=agent_range,
-                                              arc_tolerance=RANGE_ARC_TOLERANCE)
-        polygons: list[Any] = [None] * len(nodes)
-        for v, poly in zip(reach, polys_reach, strict=True):
-            polygons[v] = poly
-        model: RewardModel | None
-        if reward is None or reward == "exploration":
-            model = None
-        elif reward == "goal":
-            if goal is None:
-                raise GameError("the goal reward needs a goal (node or point)")
-            goal_node = goal if isinstance(goal, int) else _snap(plan, pts, goal, tol, "goal").node
-            from .rewards import GoalReward
-
-            lengths = nx.single_source_dijkstra_path_length(
-                graph, goal_node,
-                weight=lambda u, v, _d: float(np.hypot(*(pts[u] - pts[v]))),
-            )
-            model = GoalReward([lengths.get(v, math.inf) for v in nodes], weight=goal_weight)
-        elif isinstance(reward, str):
-            raise GameError(f"unknown reward {reward!r}; choose exploration or goal")
-        else:
-            model = reward
-        game = cls(
-            graph, det, snaps["agent"].node, snaps["guard"].node, horizon, penalty,
-            visibility=polygons, reward=model, allow_stay=allow_stay, polygons=polygons,
-            visited=visited, walls=plan.free.boundary,
-        )
-        game.snaps = snaps
-        game.plan = plan
-        game.agent_range = agent_range
-        game.guard_range = guard_range
-        return game
+        if options is not None and option_fields:
+            raise GameError("give either options or option keywords, not both")
+        try:
+            options = options or GameOptions(**option_fields)
+        except TypeError as exc:
+            raise GameError(f"from_plan: {exc}") from None
+        return build_game(plan, graph, agent, guard, horizon, penalty, options, visited=visited)
 
 
-def _check_horizon_penalty(horizon: Any, penalty: Any) -> None:
+def check_horizon_penalty(horizon: Any, penalty: Any) -> None:
+    """GameError unless ``horizon`` is an integer in 1..MAX_HORIZON and ``penalty`` finite >= 0."""
     if isinstance(horizon, bool) or not isinstance(horizon, int | np.integer):
         raise GameError(f"horizon T must be an integer, got {horizon!r}")
     if horizon < 1:
@@ -423,91 +400,36 @@ def _check_horizon_penalty(horizon: Any, penalty: Any) -> None:
         raise GameError(f"penalty P must be finite and >= 0, got {penalty}")
 
 
-def _node_positions(graph: nx.Graph, n: int) -> np.ndarray:
-    """(n, 2) finite node positions from the ``pos`` attributes; GraphError otherwise."""
-    missing = [v for v in range(n) if "pos" not in graph.nodes[v]]
-    if missing:
-        raise GraphError(f"graph nodes {missing[:5]} have no 'pos' attribute (x, y)")
-    try:
-        pts = np.array([graph.nodes[v]["pos"] for v in range(n)], dtype=float)
-    except (TypeError, ValueError):
-        raise GraphError("graph node positions must be (x, y) number pairs") from None
-    if pts.shape != (n, 2) or not np.isfinite(pts).all():
-        raise GraphError("graph node positions must be finite (x, y) pairs")
-    return pts
+def move_lists(graph: nx.Graph, index: dict[Hashable, int],
+               allow_stay: bool) -> tuple[tuple[int, ...], ...]:
+    """``moves[v]``: v itself first when staying is on, then its neighbours in index order.
+
+    An isolated node has no move when staying is off (an error only if someone starts there).
+    """
+    moves: list[set[int]] = [set() for _ in index]
+    for u, v in graph.edges:
+        if u != v:
+            moves[index[u]].add(index[v])
+            moves[index[v]].add(index[u])
+    return tuple(tuple([i, *sorted(nb)] if allow_stay else sorted(nb))
+                 for i, nb in enumerate(moves))
 
 
-def _move_lists(graph: nx.Graph, n: int, allow_stay: bool) -> tuple[tuple[int, ...], ...]:
-    out = []
-    for v in range(n):
-        nb = sorted(u for u in graph.neighbors(v) if u != v)
-        out.append(tuple([v, *nb] if allow_stay else nb))
-    return tuple(out)
-
-
-def _hop_distances(
-    moves: Sequence[Sequence[int]], n: int, limit: int, sources: Sequence[int] | None = None
-) -> dict[int, dict[int, int]]:
-    """BFS hop distances up to ``limit`` from each source (default: every node)."""
-    out = {}
-    for s in range(n) if sources is None else sources:
-        dist = {s: 0}
-        queue = deque([s])
-        while queue:
-            u = queue.popleft()
-            if dist[u] >= limit:
-                continue
-            for w in moves[u]:
-                if w not in dist:
-                    dist[w] = dist[u] + 1
-                    queue.append(w)
-        out[s] = dist
-    return out
-
-
-def _longest_edge(graph: nx.Graph, pts: np.ndarray) -> float:
-    lengths = [float(np.hypot(*(pts[u] - pts[v]))) for u, v in graph.edges if u != v]
-    return max(lengths, default=0.0) or 1e-9
-
-
-def _default_snap_tolerance(plan: Any, graph: nx.Graph, pts: np.ndarray) -> float:
-    tol = _longest_edge(graph, pts)
-    if plan is not None:
-        from ..roadmaps.checks import largest_clearance
-
-        tol = max(tol, largest_clearance(plan))
-    return tol
-
-
-def _snap(plan: Any, pts: np.ndarray, where: Any, tol: float, name: str) -> Snap:
-    if isinstance(where, int | np.integer) and not isinstance(where, bool):
-        if not 0 <= where < len(pts):
-            raise GameError(f"{name} start node {where} is not in the graph (0..{len(pts) - 1})")
-        return Snap(int(where), 0.0, tuple(map(float, pts[where])))
-    try:
-        x, y = (float(c) for c in where)
-    except (TypeError, ValueError):
-        raise GameError(f"{name} start must be a node id or an (x, y) point, got {where!r}") \
-            from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise GameError(f"{name} start ({x}, {y}) is not finite")
-    if plan is not None and not plan.contains(x, y):
-        raise GameError(f"{name} start ({x:g}, {y:g}) is outside the free space")
-    d = np.hypot(pts[:, 0] - x, pts[:, 1] - y)
-    if plan is not None:
-        from ..visibility import visibility_polygon
-
-        in_sight = shapely.covers(visibility_polygon(plan, (x, y)), shapely.points(pts))
-        if not in_sight.any():
-            raise GameError(f"{name} start ({x:g}, {y:g}) has no graph node in sight")
-        d = np.where(in_sight, d, np.inf)
-    node = int(np.argmin(d))
-    if d[node] > tol:
-        raise GameError(
-            f"{name} start ({x:g}, {y:g}) is {d[node]:.3g} from the nearest node, "
-            f"more than the snap tolerance {tol:.3g}"
-        )
-    return Snap(node, float(d[node]), (x, y))
+def hop_distances(moves: Sequence[Sequence[int]], source: int,
+                  limit: int | None = None) -> dict[int, int]:
+    """Breadth-first hop distances from ``source`` along ``moves`` (up to ``limit`` hops)."""
+    dist = {source: 0}
+    queue = deque([source])
+    while queue:
+        u = queue.popleft()
+        d = dist[u]
+        if limit is not None and d >= limit:
+            continue
+        for w in moves[u]:
+            if w not in dist:
+                dist[w] = d + 1
+                queue.append(w)
+    return dist
 
 
 def _evasion_tables(

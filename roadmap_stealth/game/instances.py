@@ -12,6 +12,7 @@ import numpy as np
 from shapely.geometry import box
 
 from .core import StealthGame
+from .regions import PolygonCover
 
 
 def random_graph_game(
@@ -44,7 +45,8 @@ def random_graph_game(
     if penalty is None:
         penalty = float(rng.integers(0, 51))
     agent, guard = (int(x) for x in rng.integers(n, size=2))
-    return StealthGame(graph, det, agent, guard, horizon, penalty, visibility=polys,
+    return StealthGame(graph, det, agent, guard, horizon, penalty,
+                       visibility=PolygonCover(polys),
                        allow_stay=allow_stay)
 
 

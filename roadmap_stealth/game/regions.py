@@ -5,73 +5,57 @@ same polygons are merged into one *atomic region*. The union of any subset of po
 union of whole regions, so "what the agent has seen" is a Python ``int`` with one bit per region
 and its area is a weighted bit count.
 
-Areas are kept in fixed point (integer multiples of ``2**-frac_bits``) and summed by bit planes:
-``area(bits) = sum_j 2**j * popcount(bits & plane_j) * 2**-frac_bits``. That is exact arithmetic on
-the rounded region areas, so equal seen sets always have bit-identical areas, and the rounding
-error is below ``n_regions * 2**-(frac_bits + 1)`` (about 1e-12 of the plan's area).
+The geometry-free result (areas and bit sets) is :class:`~.arrangement.Arrangement`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
 from ..errors import GameError
+from .arrangement import Arrangement, bits_of, make_arrangement
 
 #: Faces thinner than this fraction of the total area are numerical slivers of the overlay.
 _SLIVER = 1e-15
 
 
-@dataclass(frozen=True, eq=False)
-class Arrangement:
-    """Atomic regions of a set of polygons: their areas and which polygon covers which region.
+class PolygonCover:
+    """Visibility polygons per node, given or computed on demand, and their arrangements.
 
-    ``node_bits[i]`` is the bit set of regions inside polygon ``i`` (0 for a missing polygon).
+    ``polygons``: one polygon (or None) per node; or give ``n`` and ``source``, a callable
+    returning the polygons of a list of nodes, called only for nodes some game needs.
+    ``walls``: the free space's boundary (the fast overlay, see :func:`build_arrangement`).
+    One cover serves every game :meth:`~roadmap_stealth.game.StealthGame.with_starts` makes.
     """
 
-    region_areas: tuple[float, ...]
-    node_bits: tuple[int, ...]
-    frac_bits: int
-    planes: tuple[tuple[int, int], ...]
-    coarse_planes: tuple[tuple[int, int], ...]
-    coarse_bits: int
-    #: "walls" (window edges noded against the walls) or "overlay" (every boundary noded).
-    method: str = "overlay"
+    def __init__(self, polygons: Sequence[BaseGeometry | None] | None = None, *,
+                 n: int | None = None,
+                 source: Callable[[list[int]], Sequence[BaseGeometry]] | None = None,
+                 walls: BaseGeometry | None = None) -> None:
+        if polygons is None:
+            if n is None or source is None:
+                raise GameError("a polygon cover needs polygons, or a node count and a source")
+            polygons = [None] * n
+        self.polygons: list[BaseGeometry | None] = list(polygons)
+        self.source = source
+        self.walls = walls
 
-    @property
-    def n_regions(self) -> int:
-        return len(self.region_areas)
-
-    @property
-    def all_bits(self) -> int:
-        return (1 << self.n_regions) - 1
-
-    def units(self, bits: int) -> int:
-        """Area of the regions in ``bits``, in units of ``2**-frac_bits`` (an exact integer)."""
-        return sum((bits & mask).bit_count() << j for j, mask in self.planes)
-
-    def area(self, bits: int) -> float:
-        """Area of the union of the regions in ``bits``."""
-        return math.ldexp(self.units(bits), -self.frac_bits)
-
-    def area_upper(self, bits: int) -> float:
-        """A cheap upper bound on :meth:`area` (region areas rounded up to few bits)."""
-        return math.ldexp(
-            sum((bits & mask).bit_count() << j for j, mask in self.coarse_planes),
-            -self.coarse_bits,
-        )
-
-    def union_bits(self, nodes: Sequence[int]) -> int:
-        out = 0
-        for v in nodes:
-            out |= self.node_bits[v]
-        return out
+    def arrangement(self, nodes: Sequence[int]) -> Arrangement:
+        """The arrangement of the polygons of ``nodes`` (other nodes have no regions)."""
+        polygons = self.polygons
+        missing = [v for v in nodes if polygons[v] is None]
+        if missing and self.source is not None:
+            for v, poly in zip(missing, self.source(missing), strict=True):
+                polygons[v] = poly
+        chosen = set(nodes)
+        return build_arrangement([p if i in chosen else None for i, p in enumerate(polygons)],
+                                 walls=self.walls)
 
 
 def build_arrangement(
@@ -94,7 +78,7 @@ def build_arrangement(
         if geoms[i].geom_type not in ("Polygon", "MultiPolygon"):
             raise GameError(f"visibility region {i} is a {geoms[i].geom_type}, not a polygon")
     if not present:
-        return _make_arrangement([], [0] * len(geoms))
+        return make_arrangement([], [0] * len(geoms))
     polys = np.array([geoms[i] for i in present], dtype=object)
     lines = None
     if walls is not None:
@@ -164,48 +148,14 @@ def _from_members(areas: np.ndarray, member: np.ndarray, present: list[int], n: 
     areas, member = areas[covered], member[covered]
     bits = [0] * n
     if not len(areas):
-        return _make_arrangement(np.zeros(0), bits)
+        return make_arrangement(np.zeros(0), bits)
     packed = np.ascontiguousarray(np.packbits(member, axis=1))
     keys = packed.view(np.dtype((np.void, packed.shape[1]))).ravel()
     _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
     rows = member[first]
     merged = np.bincount(inverse.ravel(), weights=areas, minlength=len(rows))
     for k, i in enumerate(present):
-        bits[i] = _bits_of(rows[:, k])
-    return _make_arrangement(merged, bits)
+        bits[i] = bits_of(rows[:, k])
+    return make_arrangement(merged, bits)
 
 
-def _bits_of(flags: np.ndarray) -> int:
-    """Python int with bit r set where ``flags[r]``."""
-    return int.from_bytes(np.packbits(flags, bitorder="little").tobytes(), "little")
-
-
-def _make_arrangement(areas: np.ndarray | list[float], bits: list[int]) -> Arrangement:
-    areas = np.asarray(areas, dtype=float)
-    total = float(areas.sum())
-    # Keep integer unit totals below 2**52 so every area is an exactly representable float.
-    frac_bits = max(0, 50 - max(0, math.ceil(math.log2(total + 1.0))))
-    weights = [round(math.ldexp(float(a), frac_bits)) for a in areas]
-    # Coarse weights are the fine ones rounded *up*, so area_upper(b) >= area(b) exactly.
-    shift = min(30, frac_bits)
-    coarse = [-((-w) >> shift) for w in weights]
-    return Arrangement(
-        region_areas=tuple(areas.tolist()),
-        node_bits=tuple(bits),
-        frac_bits=frac_bits,
-        planes=_bit_planes(weights),
-        coarse_planes=_bit_planes(coarse),
-        coarse_bits=frac_bits - shift,
-    )
-
-
-def _bit_planes(weights: list[int]) -> tuple[tuple[int, int], ...]:
-    """(j, mask of regions whose weight has bit j set), for the weighted popcount."""
-    top = max(weights, default=0).bit_length()
-    w = np.array(weights, dtype=np.int64)
-    planes = []
-    for j in range(top):
-        flags = ((w >> j) & 1).astype(bool)
-        if flags.any():
-            planes.append((j, _bits_of(flags)))
-    return tuple(planes)

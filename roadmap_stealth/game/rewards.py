@@ -26,7 +26,7 @@ from collections.abc import Hashable, Sequence
 from typing import Protocol, runtime_checkable
 
 from ..errors import GameError
-from .regions import Arrangement
+from .arrangement import Arrangement
 
 
 @runtime_checkable
@@ -67,7 +67,8 @@ class ExplorationReward:
         self.arrangement = arrangement
         self.node_bits = arrangement.node_bits
         self.all_bits = arrangement.all_bits
-        self._reach: list[list[int]] = []
+        self._balls: Sequence[Sequence[Sequence[int]]] = ()
+        self._reach: dict[tuple[int, int], int] = {}
         self._area: dict[int, float] = {}
         self._bound: dict[tuple, float] = {}
         self._bits: dict[int, int] = {}
@@ -79,8 +80,10 @@ class ExplorationReward:
         self._bits.clear()
 
     def prepare(self, balls: Sequence[Sequence[Sequence[int]]]) -> None:
-        bits = self.node_bits
-        self._reach = _per_step(balls, lambda ball: _or_bits(bits, ball))
+        # reach bit sets are computed when first asked for: a large game only ever needs the
+        # few the search touches
+        self._balls = balls
+        self._reach = {}
 
     def initial(self, node: int) -> int:
         return 1 << node
@@ -119,9 +122,12 @@ class ExplorationReward:
 
     def reach_bits(self, node: int, steps: int) -> int:
         """Regions visible from some node within ``steps`` moves of ``node``."""
-        if steps < len(self._reach):
-            return self._reach[steps][node]
-        return self.all_bits
+        if steps >= len(self._balls):
+            return self.all_bits
+        out = self._reach.get((steps, node))
+        if out is None:
+            out = self._reach[steps, node] = _or_bits(self.node_bits, self._balls[steps][node])
+        return out
 
     def gain_bound(self, token: int, node: int, steps: int, tight: bool = True) -> float:
         if steps <= 0:
@@ -161,10 +167,19 @@ class GoalReward:
         self.d_ref = max(max(finite), 1e-12)
         self.dist = [min(d, self.d_ref) for d in distances]
         self.weight = float(weight)
-        self._best: list[list[float]] = []
+        self._balls: Sequence[Sequence[Sequence[int]]] = ()
+        self._best: dict[tuple[int, int], float] = {}
 
     def prepare(self, balls: Sequence[Sequence[Sequence[int]]]) -> None:
-        self._best = _per_step(balls, lambda ball: min(self.dist[u] for u in ball))
+        self._balls = balls  # closest distances within k steps are computed when asked for
+        self._best = {}
+
+    def _closest(self, node: int, steps: int) -> float:
+        out = self._best.get((steps, node))
+        if out is None:
+            dist = self.dist
+            out = self._best[steps, node] = min(dist[u] for u in self._balls[steps][node])
+        return out
 
     def initial(self, node: int) -> float:
         return self.dist[node]
@@ -178,24 +193,13 @@ class GoalReward:
     def gain_bound(self, token: float, node: int, steps: int, tight: bool = True) -> float:
         if steps <= 0:
             return 0.0
-        if tight and steps < len(self._best):
-            return max(0.0, self.value(min(token, self._best[steps][node])) - self.value(token))
+        if tight and steps < len(self._balls):
+            return max(0.0, self.value(min(token, self._closest(node, steps)))
+                       - self.value(token))
         return self.weight - self.value(token)
 
     def transfer_bound(self, src: float, dst: float) -> float:
         return max(0.0, self.value(dst) - self.value(src))
-
-
-def _per_step(balls: Sequence[Sequence[Sequence[int]]], summary) -> list[list]:
-    """``summary(ball)`` for every step and node; steps that share one list of balls (long
-    horizons, where every ball is already complete) share one list of results."""
-    done: dict[int, list] = {}
-    out = []
-    for per_node in balls:
-        if id(per_node) not in done:
-            done[id(per_node)] = [summary(ball) for ball in per_node]
-        out.append(done[id(per_node)])
-    return out
 
 
 def _or_bits(bits: Sequence[int], nodes: Sequence[int]) -> int:

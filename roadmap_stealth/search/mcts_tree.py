@@ -597,15 +597,17 @@ _PICK: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _per_game(cache: weakref.WeakKeyDictionary, game: Any, build: Any) -> Any:
-    """``build(game)``, computed once per game (games that cannot be weakly referenced are
-    not cached)."""
+    """``build(game)``, computed once per game, or once for all the games that share their
+    tables (``game.shared``, see ``StealthGame.with_starts``); games that cannot be weakly
+    referenced are not cached."""
+    game_key = getattr(game, "shared", game)
     try:
-        return cache[game]
+        return cache[game_key]
     except (KeyError, TypeError):
         pass
     out = build(game)
     try:
-        cache[game] = out
+        cache[game_key] = out
     except TypeError:
         pass
     return out

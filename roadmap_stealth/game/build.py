@@ -1,0 +1,228 @@
+"""Building a :class:`~roadmap_stealth.game.core.StealthGame` from a floor plan and a roadmap.
+
+This is the one place where the game meets geometry: start points are snapped to roadmap nodes
+(:func:`snap_point`), the guard's detections come from the plan's visibility matrix and the
+agent's visibility polygons feed the exploration reward. Visibility goes through the plan
+(:mod:`roadmap_stealth.visibility`), motion checks through ``plan.free``. The game itself
+(:mod:`.core`) only ever sees node indices, move lists and tables.
+
+:class:`GameOptions` gathers every choice besides the starts, horizon and penalty; online missions
+(:func:`roadmap_stealth.online.simulate`) take the same object.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import networkx as nx
+import numpy as np
+import shapely
+
+from ..errors import GameError, GraphError
+from .core import Snap, StealthGame, check_horizon_penalty
+from .regions import PolygonCover
+from .rewards import GoalReward, RewardModel
+
+#: Arc tolerance (relative to the range) of range-clipped polygons in the game: fine enough that
+#: union areas stay exact to 1e-9 relative (measured: 2e-10 on two overlapping discs, against
+#: 2e-7 at the visibility module's default 1e-4), at about three times the build time.
+RANGE_ARC_TOLERANCE = 1e-6
+
+#: Largest graph a game may be built on: the detection table is n x n (about 0.2 GB at 5,000
+#: nodes), so larger graphs are refused before anything is allocated.
+MAX_GAME_NODES = 5_000
+
+
+@dataclass(frozen=True)
+class GameOptions:
+    """Everything about a game on a plan besides its starts, horizon and penalty.
+
+    ``agent_range``/``guard_range``: sight ranges (None: unlimited). ``snap_tolerance``: how far a
+    start point may lie from its node (None: the larger of the longest edge and the plan's largest
+    clearance). ``reward``: None/"exploration" (seen area), "goal" (needs ``goal``, a node or a
+    point) or a reward model. ``allow_disconnected``: let the players start in different
+    components of the graph.
+    """
+
+    allow_stay: bool = True
+    agent_range: float | None = None
+    guard_range: float | None = None
+    snap_tolerance: float | None = None
+    reward: RewardModel | str | None = None
+    goal: int | tuple[float, float] | None = None
+    goal_weight: float = 100.0
+    allow_disconnected: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("agent_range", "guard_range", "snap_tolerance"):
+            value = getattr(self, name)
+            if value is not None and not (isinstance(value, int | float | np.number)
+                                          and math.isfinite(value) and value > 0):
+                raise GameError(f"{name} must be a positive finite number, got {value!r}")
+
+
+def build_game(
+    plan: Any,
+    graph: nx.Graph,
+    agent: int | tuple[float, float],
+    guard: int | tuple[float, float],
+    horizon: int,
+    penalty: float,
+    options: GameOptions | None = None,
+    *,
+    visited: Sequence[int] = (),
+) -> StealthGame:
+    """The stealth game on ``plan`` over the roadmap ``graph``.
+
+    Start points (x, y) snap to the nearest node *in sight of the point* (never through a wall
+    into the next room), see :func:`snap_point`. A point outside the free space, with no node in
+    sight, or farther than the tolerance from the nearest node in sight, is a GameError. Agent and
+    guard must start in the same connected component unless ``options.allow_disconnected``.
+    ``visited``: node ids already visited (their visibility counts as seen). Visibility polygons
+    are computed only for nodes the agent can reach within the horizon (and the visited ones);
+    :meth:`StealthGame.with_starts` computes more on demand.
+    """
+    from .. import visibility as vis
+
+    options = options or GameOptions()
+    check_horizon_penalty(horizon, penalty)
+    graph = _integer_graph(graph)
+    n = graph.number_of_nodes()
+    pts = node_positions(graph, n)
+    tol = (options.snap_tolerance if options.snap_tolerance is not None
+           else default_snap_tolerance(plan, graph, pts))
+    snaps = {name: snap_point(plan, pts, where, tol, name)
+             for name, where in (("agent", agent), ("guard", guard))}
+    if not options.allow_disconnected:
+        comp = nx.node_connected_component(graph, snaps["agent"].node)
+        if snaps["guard"].node not in comp:
+            raise GameError(
+                "agent and guard start in different connected components of the graph "
+                f"(node {snaps['agent'].node} vs {snaps['guard'].node}); "
+                "the guard could never reach the agent"
+            )
+    bad = [v for v in visited if not (isinstance(v, int | np.integer) and 0 <= v < n)]
+    if bad:
+        raise GameError(f"visited nodes {bad} are not node ids 0..{n - 1}")
+    points = [tuple(p) for p in pts]
+    # visibility_matrix[i][j]: i sees j, so detect[g][a] = guard on g sees agent on a.
+    det = np.asarray(vis.visibility_matrix(plan, points, range=options.guard_range), dtype=bool)
+
+    def agent_polygons(nodes: Sequence[int]) -> list[Any]:
+        return vis.visibility_polygons(plan, [points[v] for v in nodes],
+                                       range=options.agent_range,
+                                       arc_tolerance=RANGE_ARC_TOLERANCE)
+
+    cover = PolygonCover(n=n, source=agent_polygons, walls=plan.free.boundary)
+    game = StealthGame(
+        graph, det, snaps["agent"].node, snaps["guard"].node, horizon, penalty,
+        visibility=cover, reward=_reward_model(plan, graph, pts, tol, options),
+        allow_stay=options.allow_stay, visited=visited,
+    )
+    game.snaps = snaps
+    return game
+
+
+def _integer_graph(graph: nx.Graph) -> nx.Graph:
+    """``graph`` with nodes 0..n-1 (relabelled in sorted order when they are not), size-checked."""
+    n = graph.number_of_nodes()
+    if not n:
+        raise GameError("the graph has no nodes")
+    if n > MAX_GAME_NODES:
+        raise GameError(
+            f"the graph has {n:,} nodes, more than the game's limit of {MAX_GAME_NODES:,} "
+            "(its detection table is n x n); use a coarser roadmap")
+    if set(graph.nodes) != set(range(n)):
+        graph = nx.convert_node_labels_to_integers(graph, ordering="sorted")
+    return graph
+
+
+def _reward_model(plan: Any, graph: nx.Graph, pts: np.ndarray, tol: float,
+                  options: GameOptions) -> RewardModel | None:
+    """The reward model ``options`` ask for (None: the default exploration reward)."""
+    reward = options.reward
+    if reward is None or reward == "exploration":
+        return None
+    if reward == "goal":
+        goal = options.goal
+        if goal is None:
+            raise GameError("the goal reward needs a goal (node or point)")
+        goal_node = goal if isinstance(goal, int) else snap_point(plan, pts, goal, tol,
+                                                                   "goal").node
+        lengths = nx.single_source_dijkstra_path_length(
+            graph, goal_node, weight=lambda u, v, _d: float(np.hypot(*(pts[u] - pts[v]))))
+        return GoalReward([lengths.get(v, math.inf) for v in range(len(pts))],
+                          weight=options.goal_weight)
+    if isinstance(reward, str):
+        raise GameError(f"unknown reward {reward!r}; choose exploration or goal")
+    return reward
+
+
+def node_positions(graph: nx.Graph, n: int) -> np.ndarray:
+    """(n, 2) finite node positions from the ``pos`` attributes; GraphError otherwise."""
+    missing = [v for v in range(n) if "pos" not in graph.nodes[v]]
+    if missing:
+        raise GraphError(f"graph nodes {missing[:5]} have no 'pos' attribute (x, y)")
+    try:
+        pts = np.array([graph.nodes[v]["pos"] for v in range(n)], dtype=float)
+    except (TypeError, ValueError):
+        raise GraphError("graph node positions must be (x, y) number pairs") from None
+    if pts.shape != (n, 2) or not np.isfinite(pts).all():
+        raise GraphError("graph node positions must be finite (x, y) pairs")
+    return pts
+
+
+def _longest_edge(graph: nx.Graph, pts: np.ndarray) -> float:
+    lengths = [float(np.hypot(*(pts[u] - pts[v]))) for u, v in graph.edges if u != v]
+    return max(lengths, default=0.0) or 1e-9
+
+
+def default_snap_tolerance(plan: Any, graph: nx.Graph, pts: np.ndarray) -> float:
+    """The larger of the graph's longest edge and the plan's largest clearance (a medial axis can
+    lie that far from a room's corner)."""
+    tol = _longest_edge(graph, pts)
+    if plan is not None:
+        from ..roadmaps.checks import largest_clearance
+
+        tol = max(tol, largest_clearance(plan))
+    return tol
+
+
+def snap_point(plan: Any, pts: np.ndarray, where: Any, tolerance: float, name: str) -> Snap:
+    """The node a start ``where`` (a node id or an (x, y) point) stands on.
+
+    A point goes to the nearest node in sight of it (so never through a wall); ``pts`` are the
+    node positions, ``name`` says whose start it is in error messages. GameError when the point is
+    outside the free space, sees no node, or its node is farther than ``tolerance``.
+    """
+    if isinstance(where, int | np.integer) and not isinstance(where, bool):
+        if not 0 <= where < len(pts):
+            raise GameError(f"{name} start node {where} is not in the graph (0..{len(pts) - 1})")
+        return Snap(int(where), 0.0, tuple(map(float, pts[where])))
+    try:
+        x, y = (float(c) for c in where)
+    except (TypeError, ValueError):
+        raise GameError(f"{name} start must be a node id or an (x, y) point, got {where!r}") \
+            from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise GameError(f"{name} start ({x}, {y}) is not finite")
+    if plan is not None and not plan.contains(x, y):
+        raise GameError(f"{name} start ({x:g}, {y:g}) is outside the free space")
+    d = np.hypot(pts[:, 0] - x, pts[:, 1] - y)
+    if plan is not None:
+        from ..visibility import visibility_polygon
+
+        in_sight = shapely.covers(visibility_polygon(plan, (x, y)), shapely.points(pts))
+        if not in_sight.any():
+            raise GameError(f"{name} start ({x:g}, {y:g}) has no graph node in sight")
+        d = np.where(in_sight, d, np.inf)
+    node = int(np.argmin(d))
+    if d[node] > tolerance:
+        raise GameError(
+            f"{name} start ({x:g}, {y:g}) is {d[node]:.3g} from the nearest node, "
+            f"more than the snap tolerance {tolerance:.3g}"
+        )
+    return Snap(node, float(d[node]), (x, y))

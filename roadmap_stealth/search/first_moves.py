@@ -1,0 +1,52 @@
+"""Exact values of the agent's first moves, through the T - 1 sub-games.
+
+After the agent's first move a1 and the guard's reply g1, the rest of the game is the same game
+of horizon T - 1 from (a1, g1) with a0 already visited; so ``value(a1) = min over g1 of
+[-P * detect(g1, a1) + V(sub-game)]``, and the game's value is the best a1's. Used as the
+reference MCTS is judged against and by the online "minimax" guard.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from ..errors import GameError
+
+
+def reply_value(game: Any, agent_move: int, guard_move: int, method: str = "minimax") -> float:
+    """Value of the game when the agent's first move is ``agent_move`` (a node index) and the
+    guard answers ``guard_move``; the sub-game is solved by ``method`` (an exact solver)."""
+    from . import solve
+
+    T, P = game.horizon, game.penalty
+    now = -P * game.detect[guard_move][agent_move]
+    if T == 1:
+        return now + game.reward.value(game.reward.advance(game.initial_token(), agent_move))
+    ids = game.node_ids
+    sub = game.with_starts(ids[agent_move], ids[guard_move], horizon=T - 1,
+                           visited=[ids[v] for v in (game.agent_start, *game.visited)])
+    result = solve(sub, method)
+    if result.interrupted:  # the solver caught Ctrl-C: so does the caller
+        raise KeyboardInterrupt
+    return now + result.value
+
+
+def best_reply(game: Any, agent_move: int, method: str = "minimax") -> int:
+    """The guard's optimal answer to ``agent_move`` (the first in move order on ties)."""
+    best, best_value = None, math.inf
+    for h in game.moves[game.guard_start]:
+        value = reply_value(game, agent_move, h, method)
+        if value < best_value - 1e-9 * max(1.0, abs(value)):
+            best, best_value = h, value
+    if best is None:
+        raise GameError("the guard has no legal move")
+    return best
+
+
+def first_move_values(game: Any, method: str = "minimax") -> dict[int, float]:
+    """Exact value of each agent first move (node index -> value); their maximum is the game's
+    value."""
+    return {a1: float(min(reply_value(game, a1, g1, method)
+                          for g1 in game.moves[game.guard_start]))
+            for a1 in game.moves[game.agent_start]}

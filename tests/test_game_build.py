@@ -1,0 +1,112 @@
+"""The game apart from its construction: build_game/GameOptions, with_starts against games built
+from scratch, the shared first-move values against brute force, and the layering (the game core
+imports no geometry)."""
+
+import ast
+import functools
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import roadmap_stealth.game.core as core
+from roadmap_stealth.errors import GameError
+from roadmap_stealth.game import GameOptions, GameProtocol, StealthGame, build_game, snap_point
+from roadmap_stealth.game.build import node_positions
+from roadmap_stealth.loaders import bundled_map, load_plan
+from roadmap_stealth.roadmaps import build_roadmap
+from roadmap_stealth.search import solve
+from roadmap_stealth.search.first_moves import best_reply, first_move_values
+
+GEOMETRY = {"shapely", "visibility", "roadmaps", "pyvispoly", "loaders", "plotting", "regions"}
+
+
+@functools.cache
+def small():
+    plan = load_plan(bundled_map("grid_10x10.txt"))
+    return plan, build_roadmap(plan, "grid")
+
+
+def test_core_imports_no_geometry():
+    tree = ast.parse(Path(core.__file__).read_text())
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            names.add(node.module or "")
+    parts = {p for name in names for p in name.split(".")}
+    assert not parts & GEOMETRY, names
+
+
+def test_build_game_equals_from_plan_and_follows_the_protocol():
+    plan, graph = small()
+    options = GameOptions(agent_range=3.0, guard_range=4.0)
+    a = build_game(plan, graph, (0.5, 0.5), (9.5, 9.5), 3, 5.0, options)
+    b = StealthGame.from_plan(plan, graph, (0.5, 0.5), (9.5, 9.5), 3, 5.0, agent_range=3.0,
+                              guard_range=4.0)
+    assert isinstance(a, GameProtocol)
+    assert (a.detect_matrix == b.detect_matrix).all() and a.moves == b.moves
+    assert solve(a, "minimax").value == pytest.approx(solve(b, "minimax").value, abs=1e-12)
+    with pytest.raises(GameError, match="agent_range must be a positive"):
+        GameOptions(agent_range=-1.0)
+    with pytest.raises(GameError, match="either options or option keywords"):
+        StealthGame.from_plan(plan, graph, 0, 1, 2, 1.0, options=options, allow_stay=False)
+
+
+def test_snap_point_is_public_and_refuses_points_in_walls():
+    plan, graph = small()
+    pts = node_positions(graph, graph.number_of_nodes())
+    snap = snap_point(plan, pts, (0.6, 0.4), 1.0, "agent")
+    assert snap.distance == pytest.approx(((0.6 - pts[snap.node][0]) ** 2
+                                           + (0.4 - pts[snap.node][1]) ** 2) ** 0.5)
+    with pytest.raises(GameError, match="outside the free space"):
+        snap_point(plan, pts, (-1.0, -1.0), 1.0, "agent")
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.data())
+def test_with_starts_equals_a_game_built_from_scratch(data):
+    """Same value, bounds and reward tables as a fresh build at the new starts, with the
+    detection and move tables shared, not rebuilt."""
+    plan, graph = small()
+    n = graph.number_of_nodes()
+    base = build_game(plan, graph, 0, 1, 3, 4.0)
+    agent = data.draw(st.integers(0, n - 1))
+    guard = data.draw(st.integers(0, n - 1))
+    visited = data.draw(st.lists(st.integers(0, n - 1), max_size=3))
+    horizon = data.draw(st.integers(1, 3))
+    moved = base.with_starts(agent, guard, visited=visited, horizon=horizon)
+    fresh = build_game(plan, graph, agent, guard, horizon, 4.0, GameOptions(
+        allow_disconnected=True), visited=visited)
+    assert moved.detect is base.detect and moved.moves is base.moves
+    assert moved.shared is base.shared
+    assert (moved.agent_start, moved.guard_start, moved.visited) == (agent, guard,
+                                                                     tuple(visited))
+    s0, f0 = moved.initial_state(), fresh.initial_state()
+    assert moved.returns(s0) == pytest.approx(fresh.returns(f0), abs=1e-9)
+    assert solve(moved, "minimax").value == pytest.approx(solve(fresh, "minimax").value,
+                                                          abs=1e-9)
+    # the original game is untouched
+    assert (base.agent_start, base.guard_start, base.horizon, base.visited) == (0, 1, 3, ())
+
+
+def test_with_starts_refuses_longer_horizons_and_unknown_nodes():
+    plan, graph = small()
+    base = build_game(plan, graph, 0, 1, 2, 1.0)
+    with pytest.raises(GameError, match="longer than the game's"):
+        base.with_starts(horizon=3)
+    with pytest.raises(GameError, match="not a node of the graph"):
+        base.with_starts(agent=10_000)
+
+
+def test_first_move_values_match_the_game_value_and_the_reply_is_best():
+    plan, graph = small()
+    game = build_game(plan, graph, (4.5, 5.5), (6.5, 4.5), 3, 10.0)
+    values = first_move_values(game)
+    assert set(values) == set(game.moves[game.agent_start])
+    assert max(values.values()) == pytest.approx(solve(game, "bruteforce").value, abs=1e-9)
+    a1 = max(values, key=values.get)
+    h = best_reply(game, a1)
+    assert h in game.moves[game.guard_start]
