@@ -68,7 +68,7 @@ def bundled_plans() -> list[tuple[str, FloorPlan, np.ndarray | None]]:
     for path in sorted(glob.glob(os.path.join(MAPS, "*"))):
         try:
             plan = load_plan(path)
-        except Exception as exc:  # noqa: BLE001 - report and go on with the other maps
+        except Exception as exc:  # report and go on with the other maps
             print(f"skip {os.path.basename(path)}: {exc}", file=sys.stderr)
             continue
         centres = None

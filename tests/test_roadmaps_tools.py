@@ -11,15 +11,15 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import networkx as nx  # noqa: E402
-import pytest  # noqa: E402
-from shapely.geometry import box  # noqa: E402
+import matplotlib.pyplot as plt
+import networkx as nx
+import pytest
+from shapely.geometry import box
 
-from roadmap_stealth.errors import GraphError  # noqa: E402
-from roadmap_stealth.floorplan import FloorPlan  # noqa: E402
-from roadmap_stealth.plotting.graphs import plot_graph  # noqa: E402
-from roadmap_stealth.roadmaps import compare  # noqa: E402
+from roadmap_stealth.errors import GraphError
+from roadmap_stealth.floorplan import FloorPlan
+from roadmap_stealth.plotting.graphs import plot_graph
+from roadmap_stealth.roadmaps import compare
 
 ROOT = Path(__file__).resolve().parents[1]
 GRID_MAP = "..........\n..........\n....##....\n....##....\n..........\n"

@@ -218,9 +218,10 @@ def _section(ctx, rows, horizons, counts, enumerated, stats, values_agree) -> st
         "T = 7 figure in the text, 3.05E8 = 5 + 5^2 + ... + 5^12, is every node of that tree "
         "(our 'uniform' row at T = 6). So the paper's horizon T appears to count T-1 moves of "
         "each player, and Table I counts leaves while the text counts all nodes. We count every "
-        "node created, root excluded, over T moves of each player (2T plies, ARCHITECTURE), with "
-        "the true branching (walls and map edges cut moves; staying is a move): our exact counts "
-        "lie below the uniform 5-way tree of the same depth wherever walls hem the walkers in.",
+        "node created, root excluded, over T moves of each player (2T plies, docs/semantics.md), "
+        "with the true branching (walls and map edges cut moves; staying is a move): our exact "
+        "counts lie below the uniform 5-way tree of the same depth wherever walls hem the walkers "
+        "in.",
         "- *Pruned search.* Our alpha-beta is the textbook fail-soft one with the same random "
         "child orders; the paper's 'all pruning' used Theorem 3 as printed, which is unsound "
         "(docs/pruning.md); our 'paper's rules' row uses the sound version instead. 'All our "

@@ -1,6 +1,6 @@
 """ASCII grid maps and boolean arrays -> :class:`FloorPlan`.
 
-Conventions (fixed, see ARCHITECTURE): ``#`` or ``X`` is a blocked cell, every other character is
+Conventions (docs/semantics.md): ``#`` or ``X`` is a blocked cell, every other character is
 free; the top line is north. Cell (row r from the top, column c) is the square
 ``[c, c+1] x [H-r-1, H-r]`` (times ``cell_size``, shifted by ``origin``), so the free space is the
 exact union of the free cells, with integer vertices for unit cells.

@@ -456,7 +456,7 @@ class _FeedSampler(ob.ValidStateSampler):
         self.feed.next += 1
         return True
 
-    def sampleNear(self, state, near, distance) -> bool:  # noqa: N802 - OMPL's name
+    def sampleNear(self, state, near, distance) -> bool:  # OMPL's name
         return False  # only PRM's expansion step asks, and we never expand
 
 
@@ -467,7 +467,7 @@ class _MotionValidator(ob.MotionValidator):
         super().__init__(si)
         self.check = check
 
-    def checkMotion(self, s1, s2, *rest) -> bool:  # noqa: N802 - OMPL's name
+    def checkMotion(self, s1, s2, *rest) -> bool:  # OMPL's name
         return bool(self.check((s1[0], s1[1]), (s2[0], s2[1])))
 
 

@@ -4,8 +4,9 @@
 max_seconds=None, **options) -> SolveResult``; or build a solver object yourself:
 ``SOLVERS[name](game, **options).solve(Termination(...))``.
 
-``SOLVERS`` maps a method name to ``"module:Class"`` (imported on first use, so a solver module
-may be added later, e.g. ``mcts``) or directly to a class. :func:`register_solver` adds one.
+``SOLVERS`` maps a method name to ``"module:Class"`` (imported on first use: a
+method's dependencies load only when it is asked for) or directly to a class.
+:func:`register_solver` adds one.
 """
 
 from __future__ import annotations

@@ -22,7 +22,7 @@ class Solver:
     """Base class: one game, one set of options, ``solve(termination) -> SolveResult``."""
 
     name = "solver"
-    #: Pruning rules this solver understands (a subset of search.RULES).
+    #: Pruning rules this solver understands (its own names; minimax's are search.RULES).
     rules: tuple[str, ...] = ()
     default_rules: tuple[str, ...] = ()
 

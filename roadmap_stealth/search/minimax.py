@@ -50,7 +50,7 @@ class MinimaxSolver(Solver):
         super().__init__(game, **kwargs)
         self.history_size = int(history_size)
 
-    def _search(self, termination: Termination):  # noqa: C901 - one closure-based engine, for speed
+    def _search(self, termination: Termination):  # one closure-based engine, for speed
         game = self.game
         T, P = game.horizon, game.penalty
         moves, det = game.moves, game.detect

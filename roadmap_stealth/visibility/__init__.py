@@ -1,6 +1,6 @@
 """Exact visibility in a floor plan: visibility polygons, the sight predicate, detection matrix.
 
-Semantics (fixed, see ARCHITECTURE): the free space is closed, so p sees q exactly when the
+Semantics (docs/semantics.md): the free space is closed, so p sees q exactly when the
 segment pq lies in the closure of the free space; grazing a wall or passing through a wall vertex
 does not block, but sight never passes through a pinch point where two obstacles touch at a
 corner. With a sensing range r, the polygon is intersected with the disc of radius r around p and

@@ -102,16 +102,6 @@ def _orient_fraction(ax, ay, bx, by, cx, cy) -> float:
     return float((det > 0) - (det < 0))
 
 
-def exact_dot_sign(ux, uy, vx, vy) -> int:
-    """Exact sign of the dot product of two float vectors (rational arithmetic)."""
-    d = Fraction(float(ux)) * Fraction(float(vx)) + Fraction(float(uy)) * Fraction(float(vy))
-    return (d > 0) - (d < 0)
-
-
-def exact_sub(a: float, b: float) -> Fraction:
-    return Fraction(float(a)) - Fraction(float(b))
-
-
 def open_arc(cu: np.ndarray, cw: np.ndarray, c: np.ndarray) -> np.ndarray:
     """Direction d strictly inside the ccw wedge u -> w, from the exact signs of cross(u, d),
     cross(d, w) and cross(u, w) (a straight corner, c == 0, is a half-plane)."""
