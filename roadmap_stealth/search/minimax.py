@@ -40,7 +40,13 @@ INF = math.inf
 
 
 class MinimaxSolver(Solver):
-    """Exact minimax with the rules in ``self.prune`` (default: all of them)."""
+    """Exact minimax with the rules in ``self.prune`` (default: all of them).
+
+    ``_search`` runs three searches on one recursion built by :meth:`_recursion`: the root
+    search (inside an aspiration window, :meth:`_root_search`), then the step-2 policy
+    (:meth:`_policy_search`). The recursion is a pair of closures over local names because
+    attribute look-ups in the hot loop cost measurably (see docs/solvers.md).
+    """
 
     name = "minimax"
     rules = RULES
@@ -50,153 +56,211 @@ class MinimaxSolver(Solver):
         super().__init__(game, **kwargs)
         self.history_size = int(history_size)
 
-    def _search(self, termination: Termination):  # one closure-based engine, for speed
+    def _search(self, termination: Termination):
+        self.stats = {"tt_hits": 0, "history_cuts": 0, "sibling_cuts": 0, "ab_cuts": 0}
+        table: dict = {}
+        max_node, nodes_so_far = self._recursion(termination, table)
+        value, pv = self._root_search(max_node)
+        main_nodes = self.nodes = nodes_so_far()
+        policy: dict[int, int] = {}
+        if self.want_policy and self.game.horizon >= 2:
+            policy = self._policy_search(max_node, pv)
+            self.stats["policy_nodes"] = nodes_so_far() - main_nodes
+        self.stats["table_entries"] = len(table)
+        self.nodes = main_nodes
+        return value, pv, policy
+
+    def _root_search(self, max_node) -> tuple[float, tuple[int, ...]]:
+        """The game's value and principal variation; inside an aspiration window opened just
+        below a proven cheap strategy's value (rule ``aspiration``), which is also offered as
+        the fallback answer."""
         game = self.game
-        T, P = game.horizon, game.penalty
-        moves, det = game.moves, game.detect
-        reward = game.reward
-        advance, value_of, gain_bound = reward.advance, reward.value, reward.gain_bound
-        transfer = reward.transfer_bound
-        rules = set(self.prune)
-        AB, SIB, REACH = "alphabeta" in rules, "sibling" in rules, "reach" in rules
-        TT, HIST, ORD = "tt" in rules, "history" in rules, "ordering" in rules
-        LEAF = "leaf" in rules
+        tok0 = game.initial_token()
+        start = (0, game.agent_start, game.guard_start, tok0, game.reward.value(tok0))
+        alpha = -INF
+        if "aspiration" in self.prune:
+            seed_value, seed_pv = fallback_strategy(game)
+            self.offer(seed_value, seed_pv)
+            alpha = seed_value - 1e-9 * max(1.0, abs(seed_value))
+        value, pv = max_node(*start, alpha, INF)
+        if value <= alpha:  # only by rounding: search again with the full window
+            value, pv = max_node(*start, -INF, INF)
+        return value, pv
+
+    def _policy_search(self, max_node, pv: tuple[int, ...]) -> dict[int, int]:
+        """The agent's best second move after each guard reply to its proven first move.
+
+        The value is proven by now: a budget or Ctrl-C here only shortens the policy
+        (``stats["policy_incomplete"]``)."""
+        game = self.game
+        reward, guard_start = game.reward, game.guard_start
+        first = pv[0]
+        tok1 = reward.advance(game.initial_token(), first)
+        v1 = reward.value(tok1)
+        policy: dict[int, int] = {}
+        try:
+            for reply in game.moves[guard_start]:
+                if reply == pv[1]:
+                    policy[reply] = pv[2]
+                    continue
+                _, sub = max_node(1, first, reply, tok1, v1, -INF, INF)
+                policy[reply] = sub[0]
+        except BudgetExhausted:
+            self.stats["policy_incomplete"] = True
+        except KeyboardInterrupt:
+            self.stats["policy_incomplete"] = True
+            self.late_interrupt = True
+        return policy
+
+    def _table_lookup(self, table: dict):
+        """``bounds(t, a, g, tok, alpha, beta) -> (lo, hi, answer)``: the value bounds the
+        transposition table (rule ``tt``) and the history of same-position states (rule
+        ``history``) give; ``answer`` is (value, pv) when they already decide the node."""
+        use_table, use_history = "tt" in self.prune, "history" in self.prune
+        transfer = self.game.reward.transfer_bound
+        recent: dict = {}
+        history_size = self.history_size
+        stats = self.stats
+
+        def bounds(t, a, g, tok, alpha, beta):
+            lo, hi = -INF, INF
+            entry = table.get((t, a, g, tok)) if use_table else None
+            if entry is not None:
+                lo, hi, pv = entry
+                if (lo == hi and pv) or lo >= beta or hi <= alpha:
+                    stats["tt_hits"] += 1
+                    return lo, hi, ((lo, pv) if lo == hi and pv else (lo, ()) if lo >= beta
+                                    else (hi, ()))
+            if not use_history:
+                return lo, hi, None
+            others = recent.get((t, a, g))
+            if not others:
+                recent[(t, a, g)] = [tok]
+                return lo, hi, None
+            for other in others:
+                if other == tok:
+                    continue
+                known = table.get((t, a, g, other))
+                if known is None:
+                    continue
+                if known[1] < hi:
+                    gap = transfer(other, tok)
+                    if gap is not None:
+                        hi = min(hi, known[1] + gap)
+                if known[0] > lo:
+                    gap = transfer(tok, other)
+                    if gap is not None:
+                        lo = max(lo, known[0] - gap)
+            if lo >= beta or hi <= alpha:
+                stats["history_cuts"] += 1
+                return lo, hi, ((lo if lo >= beta else hi), ())
+            if tok not in others:
+                others.append(tok)
+                if len(others) > history_size:
+                    others.pop(0)
+            return lo, hi, None
+
+        return bounds
+
+    def _recursion(self, termination: Termination, table: dict):
+        """``(max_node, nodes_so_far)``: the fail-soft recursion over agent-to-move states,
+        ``max_node(t, a, g, tok, value, alpha, beta) -> (W, pv)``, with the rules in
+        ``self.prune``, and the count of nodes it has created."""
+        game, rules, stats = self.game, set(self.prune), self.stats
+        horizon, penalty = game.horizon, game.penalty
+        moves, detects = game.moves, game.detect
+        advance, value_of = game.reward.advance, game.reward.value
+        gain_bound = game.reward.gain_bound
+        use_alphabeta, use_sibling = "alphabeta" in rules, "sibling" in rules
+        use_reach, use_ordering = "reach" in rules, "ordering" in rules
+        use_leaf, use_table = "leaf" in rules, bool({"tt", "history"} & rules)
         tables = game.evasion_tables() if "evasion" in rules else None
-        if tables is None:
+        use_evasion = tables is not None
+        if tables is None:  # no forced detections known: the paper's worst and best cases
             zero = [[0] * game.n for _ in range(game.n)]
-            E = G = [zero] * (T + 1)
+            forced_agent_first = forced_guard_first = [zero] * (horizon + 1)
         else:
-            E, G = tables
-        EVA = tables is not None
+            forced_agent_first, forced_guard_first = tables
+        bounds = self._table_lookup(table) if use_table else None
         rng = (np.random.default_rng(0 if self.seed is None else self.seed)
                if self.order == "random" else None)  # seed None: 0, so runs repeat
-        table: dict = {}
-        recent: dict = {}
-        hsize = self.history_size
         count = 0
         check = termination.next_check(0)
-        stats = {"tt_hits": 0, "history_cuts": 0, "sibling_cuts": 0, "ab_cuts": 0}
 
         def tick() -> None:
-            nonlocal count, check
+            nonlocal check
             self.nodes = count
             if termination.should_stop(count):
                 raise BudgetExhausted
             check = termination.next_check(count)
 
         def ordered(options):
-            if rng is None:
-                return options
-            return [options[i] for i in rng.permutation(len(options))]
+            return options if rng is None else [options[i] for i in rng.permutation(len(options))]
+
+        def last_step(t, a, g, tok, alpha, beta):
+            """One step left, in closed form (rule ``leaf``): a final move is worth its reward
+            minus P if any guard reply detects it; the replies are not created as nodes."""
+            nonlocal count
+            best, best_pv = -INF, ()
+            stay = moves[g][0]
+            for a2 in ordered(moves[a]):
+                count += 1
+                if count >= check:
+                    tick()
+                hit = next((x for x in moves[g] if detects[x][a2]), None)
+                m = value_of(advance(tok, a2)) - (penalty if hit is not None else 0.0)
+                if m > best:
+                    best, best_pv = m, (a2, stay if hit is None else hit)
+                    if t == 0 and m > alpha:
+                        self.offer(m, best_pv)
+                if use_alphabeta and best >= beta:
+                    break
+            return best, best_pv
+
+        def agent_child(a2, g, tok, k, bounded):
+            """Create the child after agent move a2: (upper bound or INF, a2, token, value)."""
+            nonlocal count
+            count += 1
+            if count >= check:
+                tick()
+            tok2 = advance(tok, a2)
+            v2 = value_of(tok2)
+            if not bounded:
+                return INF, a2, tok2, v2
+            forced = penalty * forced_guard_first[k][a2][g]
+            return v2 + gain_bound(tok2, a2, k - 1, use_reach) - forced, a2, tok2, v2
 
         def max_node(t, a, g, tok, v, alpha, beta):
             """W at an agent-to-move state; fail-soft within (alpha, beta)."""
-            nonlocal count
-            if t == T:
+            if t == horizon:
                 return v, ()
-            k = T - t
-            if LEAF and k == 1:
-                # last step in closed form: a final move is worth its reward minus P if any
-                # guard reply detects it; the guard's replies are not created as nodes
-                best, best_pv = -INF, ()
-                stay = moves[g][0]
-                for a2 in ordered(moves[a]):
-                    count += 1
-                    if count >= check:
-                        tick()
-                    hit = next((x for x in moves[g] if det[x][a2]), None)
-                    m = value_of(advance(tok, a2)) - (P if hit is not None else 0.0)
-                    if m > best:
-                        best, best_pv = m, (a2, stay if hit is None else hit)
-                        if t == 0 and m > alpha:
-                            self.offer(m, best_pv)
-                    if AB and best >= beta:
-                        break
-                return best, best_pv
+            k = horizon - t
+            if use_leaf and k == 1:
+                return last_step(t, a, g, tok, alpha, beta)
             lo, hi = -INF, INF
-            key = None
-            if TT or HIST:
-                key = (t, a, g, tok)
-                entry = table.get(key) if TT else None
-                if entry is not None:
-                    lo, hi, pv = entry
-                    if lo == hi and pv:
-                        stats["tt_hits"] += 1
-                        return lo, pv
-                    if lo >= beta:
-                        stats["tt_hits"] += 1
-                        return lo, ()
-                    if hi <= alpha:
-                        stats["tt_hits"] += 1
-                        return hi, ()
-                if HIST:
-                    pos = (t, a, g)
-                    others = recent.get(pos)
-                    if others:
-                        for other in others:
-                            if other == tok:
-                                continue
-                            e2 = table.get((t, a, g, other))
-                            if e2 is None:
-                                continue
-                            if e2[1] < hi:
-                                gap = transfer(other, tok)
-                                if gap is not None:
-                                    hi = min(hi, e2[1] + gap)
-                            if e2[0] > lo:
-                                gap = transfer(tok, other)
-                                if gap is not None:
-                                    lo = max(lo, e2[0] - gap)
-                        if lo >= beta or hi <= alpha:
-                            stats["history_cuts"] += 1
-                            return (lo if lo >= beta else hi), ()
-                        if tok not in others:
-                            others.append(tok)
-                            if len(others) > hsize:
-                                others.pop(0)
-                    else:
-                        recent[pos] = [tok]
-            a_lo, a_hi = alpha, beta
+            if use_table:
+                lo, hi, answer = bounds(t, a, g, tok, alpha, beta)
+                if answer is not None:
+                    return answer
+            alpha0, beta0 = alpha, beta
             best, best_pv = -INF, ()
-            Gk = G[k]
-            if ORD and k >= 3:
-                # deep subtree: create every child now and order by its upper bound
-                kids = []
-                floor = -INF
-                for a2 in ordered(moves[a]):
-                    count += 1
-                    if count >= check:
-                        tick()
-                    tok2 = advance(tok, a2)
-                    v2 = value_of(tok2)
-                    forced = P * Gk[a2][g]
-                    upper = v2 + gain_bound(tok2, a2, k - 1, REACH) - forced
-                    lower = v2 - (forced if EVA else P * k)
-                    if lower > floor:
-                        floor = lower
-                    kids.append((upper, a2, tok2, v2))
-                kids.sort(key=_first, reverse=True)
-            else:
-                # shallow subtree: create children lazily, least-exposed first (table lookups)
-                kids = None
-                floor = -INF
-                options = ordered(moves[a])
-                if ORD:
-                    options = sorted(options, key=lambda x: Gk[x][g])
-            for item in kids if kids is not None else options:
-                if kids is None:
-                    a2 = item
-                    count += 1
-                    if count >= check:
-                        tick()
-                    tok2 = advance(tok, a2)
-                    v2 = value_of(tok2)
-                    upper = (v2 + gain_bound(tok2, a2, k - 1, REACH) - P * Gk[a2][g]) if SIB \
-                        else INF
-                else:
-                    upper, a2, tok2, v2 = item
-                if SIB:
-                    limit = max(best, alpha) if AB else best
+            floor = -INF
+            eager = use_ordering and k >= 3
+            if eager:  # deep subtree: create every child now, best upper bound first
+                kids = sorted([agent_child(a2, g, tok, k, True) for a2 in ordered(moves[a])],
+                              key=_first, reverse=True)
+                forced = forced_guard_first[k]
+                floor = max(kid[3] - (penalty * forced[kid[1]][g] if use_evasion
+                                      else penalty * k) for kid in kids)
+            else:  # shallow subtree: create children lazily, least-exposed first
+                kids = ordered(moves[a])
+                if use_ordering:
+                    forced = forced_guard_first[k]
+                    kids = sorted(kids, key=lambda x: forced[x][g])
+            for kid in kids:
+                upper, a2, tok2, v2 = kid if eager else agent_child(kid, g, tok, k, use_sibling)
+                if use_sibling:
+                    limit = max(best, alpha) if use_alphabeta else best
                     if upper <= limit or upper < floor:
                         stats["sibling_cuts"] += 1
                         if upper > best:
@@ -207,16 +271,17 @@ class MinimaxSolver(Solver):
                     best, best_pv = m, (a2, *pv)
                     if t == 0 and m > alpha:
                         self.offer(m, best_pv)
-                if AB:
+                if use_alphabeta:
                     if m > alpha:
                         alpha = m
                     if alpha >= beta:
                         stats["ab_cuts"] += 1
                         break
-            if key is not None:
-                if best <= a_lo:
+            if use_table:
+                key = (t, a, g, tok)
+                if best <= alpha0:
                     table[key] = (lo, min(hi, best), ())
-                elif best >= a_hi:
+                elif best >= beta0:
                     table[key] = (max(lo, best), hi, ())
                 else:
                     table[key] = (best, best, best_pv)
@@ -225,36 +290,33 @@ class MinimaxSolver(Solver):
         def min_node(t, a2, g, tok2, v2, alpha, beta):
             """Value of the state after the agent's move t+1, guard to move (fail-soft)."""
             nonlocal count
-            k1 = T - t - 1
-            Ek = E[k1]
-            row = Ek[a2]
-            options = moves[g]
-            if ORD:
-                options = sorted(ordered(options), key=lambda x: -(det[x][a2] + row[x]))
-            else:
-                options = ordered(options)
-            if SIB:
-                gain = gain_bound(tok2, a2, k1, REACH)
-                ceiling = min(v2 + gain - P * (det[x][a2] + row[x]) for x in options)
+            k1 = horizon - t - 1
+            forced = forced_agent_first[k1][a2]
+            options = ordered(moves[g])
+            if use_ordering:
+                options = sorted(options, key=lambda x: -(detects[x][a2] + forced[x]))
+            if use_sibling:
+                gain = gain_bound(tok2, a2, k1, use_reach)
+                ceiling = min(v2 + gain - penalty * (detects[x][a2] + forced[x]) for x in options)
             best, best_pv = INF, ()
             for g2 in options:
                 count += 1
                 if count >= check:
                     tick()
-                pen = P * det[g2][a2]
-                if SIB:
-                    lower = v2 - (P * row[g2] if EVA else P * k1) - pen
-                    limit = min(best, beta) if AB else best
+                caught = penalty * detects[g2][a2]
+                if use_sibling:
+                    lower = v2 - (penalty * forced[g2] if use_evasion else penalty * k1) - caught
+                    limit = min(best, beta) if use_alphabeta else best
                     if lower >= limit or lower > ceiling:
                         stats["sibling_cuts"] += 1
                         if lower < best:
                             best = lower
                         continue
-                w, pv = max_node(t + 1, a2, g2, tok2, v2, alpha + pen, beta + pen)
-                c = w - pen
+                w, pv = max_node(t + 1, a2, g2, tok2, v2, alpha + caught, beta + caught)
+                c = w - caught
                 if c < best:
                     best, best_pv = c, (g2, *pv)
-                if AB:
+                if use_alphabeta:
                     if c < beta:
                         beta = c
                     if alpha >= beta:
@@ -262,43 +324,7 @@ class MinimaxSolver(Solver):
                         break
             return best, best_pv
 
-        # ----- root: max_node at t = 0 (exact children are offered as fallback answers) -----
-        a0, g0 = game.agent_start, game.guard_start
-        tok0 = game.initial_token()
-        v0 = value_of(tok0)
-        alpha = -INF
-        if "aspiration" in rules:
-            seed_value, seed_pv = fallback_strategy(game)
-            self.offer(seed_value, seed_pv)
-            alpha = seed_value - 1e-9 * max(1.0, abs(seed_value))
-        value, pv = max_node(0, a0, g0, tok0, v0, alpha, INF)
-        if value <= alpha:  # only by rounding: search again with the full window
-            value, pv = max_node(0, a0, g0, tok0, v0, -INF, INF)
-        self.nodes = count
-        main_nodes = count
-        policy: dict[int, int] = {}
-        if self.want_policy and T >= 2:
-            # the value is proven now: a budget or Ctrl-C here only shortens the policy
-            a1 = pv[0]
-            tok1 = advance(tok0, a1)
-            v1 = value_of(tok1)
-            try:
-                for g1 in moves[g0]:
-                    if g1 == pv[1]:
-                        policy[g1] = pv[2]
-                        continue
-                    _, sub = max_node(1, a1, g1, tok1, v1, -INF, INF)
-                    policy[g1] = sub[0]
-            except BudgetExhausted:
-                stats["policy_incomplete"] = True
-            except KeyboardInterrupt:
-                stats["policy_incomplete"] = True
-                self.late_interrupt = True
-            stats["policy_nodes"] = count - main_nodes
-        stats["table_entries"] = len(table)
-        self.stats = stats
-        self.nodes = main_nodes
-        return value, pv, policy
+        return max_node, lambda: count
 
 
 def _first(item):
