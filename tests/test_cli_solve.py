@@ -133,7 +133,7 @@ def test_ctrl_c_prints_incomplete_answer_and_leaves_no_temp_files(tmp_path):
 
 
 def test_large_tree_without_budget_gets_a_note(room, run_cli, monkeypatch):
-    monkeypatch.setattr("roadmap_stealth.cli.cmd_solve.LARGE_TREE", 10)
+    monkeypatch.setattr("roadmap_stealth.search.limits.LARGE_TREE", 10)
     code, _, err = run_cli("solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",
                         "-T", "2", "-P", "1")
     assert code == 0 and "full game tree has" in err

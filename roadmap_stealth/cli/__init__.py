@@ -9,8 +9,10 @@ exit code 2; ``--debug`` shows the traceback instead.
 from __future__ import annotations
 
 import argparse
+import copy
 import importlib
 import pkgutil
+import re
 import sys
 from collections.abc import Sequence
 
@@ -42,14 +44,54 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def spelled_as_typed(exc: RoadmapStealthError, parser: argparse.ArgumentParser,
+                     argv: Sequence[str]) -> RoadmapStealthError:
+    """The library names inputs by parameter (``max_nodes``, ``method``); say them as the user
+    typed them on this command line (``--max-nodes``, ``-T``). A command may map a library name
+    to another option with ``set_defaults(source_aliases={"prune": "spur_length"})``."""
+    aliases = parser.get_default("source_aliases") or {}
+    actions = {a.dest: a for a in parser._actions if a.option_strings}
+
+    def spell(name: str) -> str | None:
+        dest = name.lstrip("-").replace("-", "_")
+        action = actions.get(aliases.get(dest, dest))
+        if action is None:
+            return None
+        typed = [o for o in action.option_strings
+                 if any(arg == o or arg.startswith(o + "=") for arg in argv)]
+        longs = [o for o in action.option_strings if o.startswith("--")]
+        return (typed or longs or action.option_strings)[0]
+
+    source = exc.source
+    if source and not (source.startswith("-") and source in argv):
+        source = spell(source) or source
+    words = re.sub(r"\b[a-z]+(?:_[a-z]+)+\b", lambda m: spell(m.group(0)) or m.group(0),
+                   exc.message)
+    if (source, words) == (exc.source, exc.message):
+        return exc
+    out = copy.copy(exc)
+    out.source, out.message = source, words
+    out.args = (words,)
+    return out
+
+
+def _subparser(parser: argparse.ArgumentParser, command: str) -> argparse.ArgumentParser:
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return action.choices[command]
+    return parser
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except RoadmapStealthError as exc:
         if args.debug:
             raise
+        exc = spelled_as_typed(exc, _subparser(parser, args.command), argv)
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # stdout closed early (e.g. piped into head): nothing to report

@@ -8,16 +8,16 @@ one ``note:`` line each on stderr.
 from __future__ import annotations
 
 import argparse
-import sys
 import warnings
 
 import numpy as np
 
 from ..roadmaps import METHODS, build_roadmap, checks
-from .common import add_map_argument, parse_point, positive_float, print_json
+from .common import add_map_argument, note, parse_point, positive_float, print_json
 from .graph_options import add_graph_arguments, graph_from_args
 
-PROG = "roadmap-stealth"
+#: Default of --spur-length: the medial-axis builder's own ``prune`` default.
+SPUR_LENGTH = 1.5
 
 
 def register(subparsers) -> None:
@@ -53,13 +53,16 @@ def register(subparsers) -> None:
         help="medial-axis: wall sampling distance (default: --step / 4)",
     )
     extra.add_argument(
-        "--prune", type=float, default=1.5,
-        help="medial-axis: drop dead-end branches up to this times their junction's clearance "
-        "(default 1.5; 0 keeps all)",
+        "--spur-length", type=float, default=None, metavar="F",
+        help="medial-axis: drop dead-end branches up to F times their junction's clearance "
+        f"(default {SPUR_LENGTH}; 0 keeps all)",
     )
+    # the old spelling (solve's --prune names pruning rules): still read, with a note
+    extra.add_argument("--prune", dest="old_prune", type=float, default=None,
+                       help=argparse.SUPPRESS)
     parser.add_argument("-o", "--output", metavar="FILE.json", help="write the graph here")
     parser.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, source_aliases={"prune": "spur_length"})
 
 
 def run(args: argparse.Namespace) -> int:
@@ -71,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         warnings.simplefilter("always", checks.RoadmapWarning)
         graph = _build(plan, method, args)
     for warning in caught:
-        print(f"{PROG}: note: {warning.message}", file=sys.stderr)
+        note(str(warning.message))
     # a grid of a plan with separate parts is legitimately disconnected (every free cell is a
     # node); PRM and medial axis promise one connected roadmap
     checks.check_roadmap(plan, graph, connected=method in ("prm", "medial-axis"))
@@ -109,10 +112,23 @@ def _build(plan, method: str, args: argparse.Namespace):
         )
     if method == "medial-axis":
         return build_roadmap(
-            plan, "medial-axis", step=args.step, spacing=args.spacing, prune=args.prune
+            plan, "medial-axis", step=args.step, spacing=args.spacing, prune=_spur_length(args)
         )
     args.graph = method
     return graph_from_args(plan, args)
+
+
+def _spur_length(args: argparse.Namespace) -> float:
+    """--spur-length, or the deprecated --prune spelling of it (with a note)."""
+    if args.old_prune is not None:
+        if args.spur_length is not None:
+            from ..errors import InputError
+
+            raise InputError("give --spur-length only (--prune is its old name)", "--prune")
+        note("graph --prune is deprecated: it is now --spur-length (solve's --prune names "
+             "pruning rules)")
+        return args.old_prune
+    return SPUR_LENGTH if args.spur_length is None else args.spur_length
 
 
 def graph_summary(graph) -> dict:

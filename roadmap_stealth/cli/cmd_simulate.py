@@ -12,10 +12,12 @@ from pathlib import Path
 
 from ..errors import InputError
 from .common import (
+    add_budget_arguments,
     add_game_arguments,
+    add_horizon_penalty_arguments,
     add_map_argument,
+    check_budgets,
     integer,
-    nonnegative_float,
     parse_point,
     positive_int,
     print_json,
@@ -48,17 +50,11 @@ def register(subparsers) -> None:
     add_game_arguments(parser, starts="start or waypoint")
     parser.add_argument("--steps", type=positive_int, required=True, metavar="L",
                         help="mission length in steps")
-    parser.add_argument("--horizon", "-H", type=positive_int, required=True, metavar="H",
-                        help="planning horizon of every replanning step")
-    parser.add_argument("-P", "--penalty", type=nonnegative_float, required=True,
-                        metavar="PENALTY", help="value lost per detection")
+    add_horizon_penalty_arguments(parser, "planning horizon of every replanning step")
     parser.add_argument("--planner", choices=["minimax", "mcts"], default="mcts")
     group = parser.add_argument_group("planner options")
     add_mcts_arguments(group, default_iterations=MCTS_ITERATIONS)
-    group.add_argument("--max-seconds", type=nonnegative_float, default=None, metavar="S",
-                       help="budget per planning step (the answer may not be optimal)")
-    group.add_argument("--max-nodes", type=positive_int, default=None, metavar="N",
-                       help="node budget per planning step")
+    add_budget_arguments(group, " per planning step")
     parser.add_argument("--guard-policy", choices=["minimax", "random", "patrol", "chase"],
                         default="minimax")
     parser.add_argument("--patrol", type=_route, default=None, metavar="X,Y;X,Y;...",
@@ -73,7 +69,8 @@ def register(subparsers) -> None:
 
 
 def planner_options(args: argparse.Namespace) -> dict:
-    """The keyword options the chosen planner gets from the command line."""
+    """The keyword options the chosen planner gets from the command line (budgets checked)."""
+    check_budgets(args)
     options: dict = {}
     if args.max_seconds is not None:
         options["max_seconds"] = args.max_seconds

@@ -11,31 +11,22 @@ import argparse
 import sys
 import time
 
-from ..errors import InputError, SolverError
+from ..search.termination import MCTS_DEFAULT_ITERATIONS
+from . import PROG
 from .common import (
+    add_budget_arguments,
     add_game_arguments,
+    add_horizon_penalty_arguments,
     add_map_argument,
-    any_float,
+    check_budgets,
     integer,
-    nonnegative_float,
+    note,
     parse_point,
     positive_float,
     print_json,
 )
 from .graph_options import add_graph_arguments, graph_from_args
 from .mcts_options import add_mcts_arguments, mcts_options
-
-#: MCTS iterations unless --iterations says otherwise (the solver's own default).
-MCTS_ITERATIONS = 20_000
-
-#: Brute-force tree size above which an unbudgeted solve gets a note on stderr.
-LARGE_TREE = 10**16
-#: Brute force creates every node, so a larger tree is refused unless a budget is given.
-BRUTEFORCE_LIMIT = 10**9
-#: alpha-beta alone cuts at best to about the square root of the tree: a larger tree gets the
-#: note, and one whose square root exceeds BRUTEFORCE_LIMIT is refused like brute force.
-ALPHABETA_NOTE = 10**12
-ALPHABETA_LIMIT = BRUTEFORCE_LIMIT**2
 
 
 def register(subparsers) -> None:
@@ -48,10 +39,7 @@ def register(subparsers) -> None:
     add_map_argument(parser)
     add_graph_arguments(parser)
     add_game_arguments(parser)
-    parser.add_argument("-T", "--horizon", type=integer, required=True, metavar="N",
-                        help="number of steps (each: agent moves, then guard moves)")
-    parser.add_argument("-P", "--penalty", type=any_float, required=True,
-                        metavar="PENALTY", help="value lost per detection")
+    add_horizon_penalty_arguments(parser, "number of steps (each: agent moves, then guard moves)")
     parser.add_argument("--method", default="minimax",
                         help="bruteforce | alphabeta | minimax (default) | mcts")
     parser.add_argument("--prune", default=None, metavar="RULE,...",
@@ -60,17 +48,14 @@ def register(subparsers) -> None:
                         help="child order (random: seeded by --seed; default: the method's own, "
                         "given for the exact solvers, the preset's for mcts)")
     parser.add_argument("--seed", type=integer, default=None, help="seed for random orders")
-    parser.add_argument("--max-nodes", type=integer, default=None, metavar="N",
-                        help="budget: stop after N created nodes (answer may not be optimal)")
-    parser.add_argument("--max-seconds", type=nonnegative_float, default=None, metavar="S",
-                        help="budget: stop after S seconds (answer may not be optimal)")
+    add_budget_arguments(parser, "")
     parser.add_argument("--reward", choices=["exploration", "goal"], default="exploration",
                         help="exploration: area seen (default); goal: reward for nearing --goal")
     parser.add_argument("--goal", type=parse_point, default=None, metavar="X,Y",
                         help="goal point for --reward goal (snapped to a node)")
     parser.add_argument("--goal-weight", type=positive_float, default=100.0, metavar="W",
                         help="goal reward on reaching the goal (default 100)")
-    add_mcts_arguments(parser.add_argument_group("MCTS options"), MCTS_ITERATIONS)
+    add_mcts_arguments(parser.add_argument_group("MCTS options"), MCTS_DEFAULT_ITERATIONS)
     parser.add_argument("--no-policy", action="store_true",
                         help="skip the step-2 policy (the extra searches it needs)")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -88,19 +73,48 @@ def _rules(text: str | None):
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..game import StealthGame
-    from ..loaders import load_plan
-    from ..search import solve, solver_class
+    from ..search import check_tree, solve
 
     started = time.perf_counter()
-    if args.max_nodes is not None and args.max_nodes < 0:
-        raise InputError(f"--max-nodes must be >= 0, got {args.max_nodes}", "--max-nodes")
+    game, plan, options = _build_game(args)
+    budgeted = args.max_nodes is not None or args.max_seconds is not None
+    advice = check_tree(game, args.method, budgeted)  # refuses a hopeless tree before work
+    if advice:
+        note(advice)
+    result = solve(game, args.method, prune=_rules(args.prune), order=args.order, seed=args.seed,
+                   max_nodes=args.max_nodes, max_seconds=args.max_seconds, **options)
+    if args.output:
+        from ..plotting.solutions import plot_solution
+
+        plot_solution(plan, game, result, args.output)
+    seconds = time.perf_counter() - started
+    if args.json:
+        print_json(_json_answer(args, game, result, seconds))
+    else:
+        _print_answer(args, game, result, seconds)
+    if result.interrupted:
+        print(f"{PROG}: interrupted: the answer above is the best found so far (incomplete)",
+              file=sys.stderr)
+        return 130
+    if not result.optimal:
+        print(f"{PROG}: budget reached: the answer is not proven optimal", file=sys.stderr)
+    return 0
+
+
+def _build_game(args: argparse.Namespace):
+    """(game, plan, solver options): every option checked before the heavy work, then the
+    plan, the roadmap and the game built; the starts' snapping printed as notes."""
+    from ..game import StealthGame
+    from ..loaders import load_plan
+    from ..search import solver_class
+
     solver_class(args.method).check_rules(_rules(args.prune))  # fail before any heavy work
+    check_budgets(args)
     if args.output:
         from .cmd_plot import check_image_suffix
 
         check_image_suffix(args.output)
-    options = mcts_options(args, args.method == "mcts", MCTS_ITERATIONS, "--method")
+    options = mcts_options(args, args.method == "mcts", MCTS_DEFAULT_ITERATIONS, "--method")
     if args.no_policy:
         options["policy"] = False
     plan = load_plan(args.map, repair=args.repair, scale=args.scale)
@@ -115,64 +129,32 @@ def run(args: argparse.Namespace) -> int:
         x, y = game.positions[snap.node]
         print(f"{name} start ({snap.point[0]:g}, {snap.point[1]:g}) snapped to node {snap.node} "
               f"at ({x:g}, {y:g}), {snap.distance:.3g} away", file=sys.stderr)
-    if args.max_nodes is None and args.max_seconds is None:
-        from ..search.counting import bruteforce_nodes
+    return game, plan, options
 
-        size = bruteforce_nodes(game)
-        if args.method == "bruteforce" and size > BRUTEFORCE_LIMIT:
-            raise SolverError(
-                f"estimate: brute force would create {float(size):.3g} nodes (exact count), "
-                f"more than {float(BRUTEFORCE_LIMIT):.0e}, and would not finish; give "
-                "--max-nodes or --max-seconds to run it anyway, or use --method minimax",
-                "--method")
-        if args.method == "alphabeta" and size > ALPHABETA_LIMIT:
-            raise SolverError(
-                f"estimate: the full tree has {float(size):.3g} nodes and alpha-beta alone "
-                f"creates at least about its square root, more than {float(BRUTEFORCE_LIMIT):.0e}"
-                ": it would not finish; give --max-nodes or --max-seconds to run it anyway, or "
-                "use --method minimax", "--method")
-        if size > (ALPHABETA_NOTE if args.method == "alphabeta" else LARGE_TREE):
-            print(f"note: estimate up front: the full game tree has {float(size):.3g} nodes; "
-                  "pruning usually cuts it by orders of magnitude, but this may take long: "
-                  "--max-seconds S bounds the time, Ctrl-C returns the best answer so far",
-                  file=sys.stderr)
-    result = solve(game, args.method, prune=_rules(args.prune), order=args.order, seed=args.seed,
-                   max_nodes=args.max_nodes, max_seconds=args.max_seconds,
-                   **options)
+
+def _json_answer(args: argparse.Namespace, game, result, seconds: float) -> dict:
+    data = result.to_json()
+    data["solve_seconds"] = data["seconds"]
+    data["seconds"] = seconds
+    data["snapped"] = {
+        name: {"node": snap.node, "position": list(game.positions[snap.node]),
+               "distance": snap.distance, "requested": list(snap.point)}
+        for name, snap in game.snaps.items()
+    }
+    data["horizon"], data["penalty"] = game.horizon, game.penalty
     if args.output:
-        from ..plotting.solutions import plot_solution
+        data["output"] = args.output
+    return data
 
-        plot_solution(plan, game, result, args.output)
-    seconds = time.perf_counter() - started
-    if args.json:
-        data = result.to_json()
-        data["solve_seconds"] = data["seconds"]
-        data["seconds"] = seconds
-        data["snapped"] = {
-            name: {"node": snap.node, "position": list(game.positions[snap.node]),
-                   "distance": snap.distance, "requested": list(snap.point)}
-            for name, snap in game.snaps.items()
-        }
-        data["horizon"], data["penalty"] = game.horizon, game.penalty
-        if args.output:
-            data["output"] = args.output
-        print_json(data)
-    else:
-        status = "optimal" if result.optimal else "NOT proven optimal (budget or interrupt)"
-        print(f"value {result.value:.6f} ({status})")
-        print(f"reward {result.reward:.6f}, area seen {result.area:.6f}, "
-              f"detections {result.detections}, penalty {game.penalty:g}")
-        print("agent path: " + " ".join(f"({x:g},{y:g})" for x, y in result.agent_positions))
-        print("guard path: " + " ".join(f"({x:g},{y:g})" for x, y in result.guard_positions))
-        print(f"method {result.method}, rules {','.join(result.prune) or 'none'}, "
-              f"nodes {result.nodes}, {seconds:.3f} s")
-        if args.output:
-            print(f"wrote {args.output}")
-    if result.interrupted:
-        print("roadmap-stealth: interrupted: the answer above is the best found so far "
-              "(incomplete)", file=sys.stderr)
-        return 130
-    if not result.optimal:
-        print("roadmap-stealth: budget reached: the answer is not proven optimal",
-              file=sys.stderr)
-    return 0
+
+def _print_answer(args: argparse.Namespace, game, result, seconds: float) -> None:
+    status = "optimal" if result.optimal else "NOT proven optimal (budget or interrupt)"
+    print(f"value {result.value:.6f} ({status})")
+    print(f"reward {result.reward:.6f}, area seen {result.area:.6f}, "
+          f"detections {result.detections}, penalty {game.penalty:g}")
+    print("agent path: " + " ".join(f"({x:g},{y:g})" for x, y in result.agent_positions))
+    print("guard path: " + " ".join(f"({x:g},{y:g})" for x, y in result.guard_positions))
+    print(f"method {result.method}, rules {','.join(result.prune) or 'none'}, "
+          f"nodes {result.nodes}, {seconds:.3f} s")
+    if args.output:
+        print(f"wrote {args.output}")

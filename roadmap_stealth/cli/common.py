@@ -100,6 +100,39 @@ def add_game_arguments(parser: argparse.ArgumentParser, starts: str = "start") -
                         "the graph's longest edge and the plan's largest clearance)")
 
 
+def add_horizon_penalty_arguments(parser: argparse.ArgumentParser, horizon_help: str) -> None:
+    """``-T/-H/--horizon`` and ``-P/--penalty``, parsed alike by every command: any integer and
+    any number here, their ranges checked by the game (one error naming the quantity)."""
+    parser.add_argument("-T", "-H", "--horizon", type=integer, required=True, metavar="T",
+                        help=horizon_help)
+    parser.add_argument("-P", "--penalty", type=any_float, required=True, metavar="PENALTY",
+                        help="value lost per detection (>= 0)")
+
+
+def add_budget_arguments(group: argparse._ActionsContainer, per: str) -> None:
+    """``--max-nodes`` and ``--max-seconds`` (0 allowed: stop at once with the fallback
+    answer); ``per`` says what one budget covers, e.g. " per planning step". Ranges are the
+    library's (:func:`check_budgets`)."""
+    group.add_argument("--max-nodes", type=integer, default=None, metavar="N",
+                       help=f"budget{per}: stop after N created nodes (answer may not be optimal)")
+    group.add_argument("--max-seconds", type=any_float, default=None, metavar="S",
+                       help=f"budget{per}: stop after S seconds (answer may not be optimal)")
+
+
+def check_budgets(args: argparse.Namespace) -> None:
+    """Refuse bad --max-nodes/--max-seconds before any heavy work, by the library's own check."""
+    from ..search.termination import Termination
+
+    Termination(max_nodes=args.max_nodes, max_seconds=args.max_seconds)
+
+
+def note(text: str) -> None:
+    """Print ``roadmap-stealth: note: text`` on stderr (not a failure; the command goes on)."""
+    from . import PROG
+
+    print(f"{PROG}: note: {text}", file=sys.stderr)
+
+
 def print_json(obj: Any) -> None:
     json.dump(obj, sys.stdout, indent=None, separators=(",", ":"))
     sys.stdout.write("\n")

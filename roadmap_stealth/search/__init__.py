@@ -6,7 +6,9 @@ max_seconds=None, **options) -> SolveResult``; or build a solver object yourself
 
 ``SOLVERS`` maps a method name to ``"module:Class"`` (imported on first use: a
 method's dependencies load only when it is asked for) or directly to a class.
-:func:`register_solver` adds one.
+:func:`register_solver` adds one. Before any search starts, :func:`solve` checks the tree
+size (:mod:`.limits`): an unbudgeted brute-force or alpha-beta search that cannot finish is
+refused with the estimate, and a very large one gets a note in ``result.stats["notes"]``.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from typing import Any
 from ..errors import SolverError
 from .base import Solver
 from .counting import bruteforce_nodes
+from .limits import check_tree, format_count
 from .minimax import RULES
 from .result import SolveResult
 from .termination import Termination
@@ -67,15 +70,21 @@ def solve(
     """Solve ``game`` with ``method``; a budget makes the answer possibly non-optimal.
 
     ``order`` (``given`` or ``random``) is passed on only when set, so each solver (and each MCTS
-    preset, the paper's random order included) keeps its own default otherwise.
+    preset, the paper's random order included) keeps its own default otherwise. A search that
+    cannot finish without a budget raises :class:`~roadmap_stealth.errors.SolverError` with the
+    tree-size estimate (see :func:`.limits.check_tree`) before any work.
     """
     termination = Termination(max_nodes=max_nodes, max_seconds=max_seconds)
     cls = solver_class(method)
     if order is not None:
         options["order"] = order
     solver = cls(game, prune=prune, seed=seed, **options)
+    note = check_tree(game, method, budgeted=not termination.unlimited)
     termination.restart()
-    return solver.solve(termination)
+    result = solver.solve(termination)
+    if note:
+        result.stats.setdefault("notes", []).append(note)
+    return result
 
 
 __all__ = [
@@ -85,6 +94,8 @@ __all__ = [
     "Solver",
     "Termination",
     "bruteforce_nodes",
+    "check_tree",
+    "format_count",
     "register_solver",
     "solve",
     "solver_class",

@@ -29,10 +29,10 @@ from ..errors import SolverError
 from ..game import AGENT
 from .base import Solver, build_result
 from .mcts_tree import RULES, MCTSOptions, Node, SearchTree
-from .termination import Termination
+from .termination import MCTS_DEFAULT_ITERATIONS, Termination
 
 #: Iterations run when neither ``iterations`` nor a termination budget is given.
-DEFAULT_ITERATIONS = 20_000
+DEFAULT_ITERATIONS = MCTS_DEFAULT_ITERATIONS
 #: Iterations between two polls of the termination condition.
 CHECK_EVERY = 64
 PRESETS = ("default", "paper", "uct")

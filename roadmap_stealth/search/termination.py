@@ -14,6 +14,9 @@ from ..errors import SolverError
 
 #: How many created nodes pass between two budget checks (a clock read costs ~50 ns).
 CHECK_EVERY = 2048
+#: MCTS iterations run when neither ``iterations`` nor a budget is given (here, not in mcts.py,
+#: so that the command line's help can state it without importing the game).
+MCTS_DEFAULT_ITERATIONS = 20_000
 
 
 class BudgetExhausted(Exception):
@@ -30,15 +33,17 @@ class Termination:
 
     def __post_init__(self) -> None:
         if self.max_nodes is not None and (
-            isinstance(self.max_nodes, bool) or int(self.max_nodes) != self.max_nodes
-            or self.max_nodes < 0
+            isinstance(self.max_nodes, bool) or not isinstance(self.max_nodes, int | float)
+            or int(self.max_nodes) != self.max_nodes or self.max_nodes < 0
         ):
-            raise SolverError(f"max_nodes must be a non-negative integer, got {self.max_nodes!r}")
+            raise SolverError(f"must be >= 0 (a whole number of nodes), got {self.max_nodes!r}",
+                              "max_nodes")
         if self.max_seconds is not None and not (
-            isinstance(self.max_seconds, int | float) and math.isfinite(self.max_seconds)
-            and self.max_seconds >= 0
+            isinstance(self.max_seconds, int | float) and not isinstance(self.max_seconds, bool)
+            and math.isfinite(self.max_seconds) and self.max_seconds >= 0
         ):
-            raise SolverError(f"max_seconds must be a finite number >= 0, got {self.max_seconds!r}")
+            raise SolverError(f"must be a finite number of seconds >= 0, got "
+                              f"{self.max_seconds!r}", "max_seconds")
 
     @property
     def unlimited(self) -> bool:

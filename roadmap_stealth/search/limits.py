@@ -1,0 +1,105 @@
+"""Estimates before work: how big a search is, whether it can finish, and how to say so.
+
+Every exact solver creates nodes of the same game tree; its full size (what brute force
+creates) is an exact integer from walk counts (:mod:`.counting`). ``check_tree(game, method,
+budgeted)`` turns it into a decision *before* the search starts, so Python callers and the
+command line get the same refusal: brute force over more than :data:`BRUTEFORCE_LIMIT` nodes and
+alpha-beta alone over more than :data:`ALPHABETA_LIMIT` (it creates at least about the square
+root of the tree) cannot finish and are refused unless a budget is given; very large trees for
+the pruned solvers get a note. Counts are printed with :func:`format_count`, which never
+converts to float (a 10^500-node tree overflows a float).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from ..errors import SolverError
+
+#: Brute force creates every node, so a larger tree is refused unless a budget is given.
+BRUTEFORCE_LIMIT = 10**9
+#: alpha-beta alone creates at least about the square root of the tree: refused beyond this.
+ALPHABETA_LIMIT = BRUTEFORCE_LIMIT**2
+#: Tree size above which an unbudgeted alpha-beta search gets a note.
+ALPHABETA_NOTE = 10**12
+#: Tree size above which an unbudgeted search by any other method gets a note.
+LARGE_TREE = 10**16
+#: Counting stops once the tree is known to exceed this (nothing above it changes a decision).
+COUNT_CAP = 10**40
+
+
+def format_count(n: int) -> str:
+    """``n`` as ``1.23e+45`` (three significant digits) for any size, without float overflow;
+    below a million as the plain integer."""
+    n = int(n)
+    if n < 10**6:
+        return str(n)
+    exponent = int((n.bit_length() - 1) * math.log10(2))
+    while 10**exponent > n:
+        exponent -= 1
+    while 10 ** (exponent + 1) <= n:
+        exponent += 1
+    mantissa = (n * 100 + 10**exponent // 2) // 10**exponent  # 100..1000, rounded
+    if mantissa >= 1000:
+        mantissa, exponent = mantissa // 10, exponent + 1
+    return f"{mantissa // 100}.{mantissa % 100:02d}e+{exponent:02d}"
+
+
+def tree_size(game: Any, cap: int = COUNT_CAP) -> tuple[int, bool]:
+    """(nodes, exact): the full game tree's size below the root, or a lower bound above
+    ``cap`` (``exact`` False) once the count passes it, so long horizons stay cheap."""
+    T = game.horizon
+    moves = game.moves
+    agent = {game.agent_start: 1}
+    guard = {game.guard_start: 1}
+    walks_agent, walks_guard = 1, 1
+    total = 0
+    for _ in range(T):
+        agent, walks_agent = _step(moves, agent)
+        total += walks_agent * walks_guard  # after the agent's move
+        guard, walks_guard = _step(moves, guard)
+        total += walks_agent * walks_guard  # after the guard's reply
+        if total > cap:
+            return total, False
+    return total, True
+
+
+def _step(moves: Any, counts: dict[int, int]) -> tuple[dict[int, int], int]:
+    """Walk counts one move further, and their sum."""
+    nxt: dict[int, int] = {}
+    for v, c in counts.items():
+        for w in moves[v]:
+            nxt[w] = nxt.get(w, 0) + c
+    return nxt, sum(nxt.values())
+
+
+def describe_size(nodes: int, exact: bool) -> str:
+    return format_count(nodes) if exact else f"more than {format_count(nodes)}"
+
+
+def check_tree(game: Any, method: str, budgeted: bool) -> str | None:
+    """Refuse (SolverError with the estimate) an unbudgeted exact search that cannot finish;
+    return a note for one that may take long, else None. MCTS is bounded by its iterations and
+    never refused here."""
+    if budgeted or method == "mcts":
+        return None
+    nodes, exact = tree_size(game)
+    size = describe_size(nodes, exact)
+    feasible = "give a node or time budget (max_nodes, max_seconds) to run it anyway"
+    if method == "bruteforce" and nodes > BRUTEFORCE_LIMIT:
+        raise SolverError(
+            f"estimate: brute force would create {size} nodes"
+            f"{' (exact count)' if exact else ''}, more than "
+            f"{format_count(BRUTEFORCE_LIMIT)}, and would not finish; {feasible}, or use the "
+            "minimax method", "method")
+    if method == "alphabeta" and nodes > ALPHABETA_LIMIT:
+        raise SolverError(
+            f"estimate: the full tree has {size} nodes and alpha-beta alone creates at least "
+            f"about its square root, more than {format_count(BRUTEFORCE_LIMIT)}: it would not "
+            f"finish; {feasible}, or use the minimax method", "method")
+    if nodes > (ALPHABETA_NOTE if method == "alphabeta" else LARGE_TREE):
+        return (f"estimate up front: the full game tree has {size} nodes; pruning usually cuts "
+                "it by orders of magnitude, but this may take long: a time budget bounds it, "
+                "Ctrl-C returns the best answer so far")
+    return None

@@ -1,0 +1,125 @@
+"""Limits in the library: hopeless exact searches are refused from Python as from the CLI, tree
+sizes are exact integers printed without float conversion, errors say what the user typed."""
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from roadmap_stealth.cli import main
+from roadmap_stealth.errors import SolverError
+from roadmap_stealth.game import StealthGame
+from roadmap_stealth.loaders import bundled_map, load_plan
+from roadmap_stealth.roadmaps import build_roadmap
+from roadmap_stealth.search import bruteforce_nodes, check_tree, format_count, solve
+from roadmap_stealth.search.limits import tree_size
+
+GRID = str(bundled_map("grid_10x10.txt"))
+
+
+@pytest.fixture(scope="module")
+def grid():
+    plan = load_plan(GRID)
+    return plan, build_roadmap(plan, "grid")
+
+
+def _game(grid, horizon, **kwargs):
+    plan, graph = grid
+    return StealthGame.from_plan(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5),
+                                 horizon=horizon, penalty=1.0, **kwargs)
+
+
+@given(st.integers(min_value=0, max_value=10**400))
+@settings(max_examples=300, deadline=None)
+def test_format_count_has_three_significant_digits_of_any_integer(n):
+    text = format_count(n)
+    if n < 10**6:
+        assert text == str(n)
+        return
+    mantissa, exponent = text.split("e+")
+    value_digits = int(mantissa.replace(".", ""))  # three digits
+    assert 100 <= value_digits <= 999
+    # |shown - n| <= half a unit in the third digit (exact integer arithmetic, no float)
+    shown_times_100 = value_digits * 10 ** int(exponent)
+    assert abs(shown_times_100 - 100 * n) <= 10 ** int(exponent) // 2 + 1
+
+
+def test_format_count_agrees_with_float_formatting_where_floats_work():
+    for n in (10**6, 123456789, 999_500_000, 10**16 + 1, 7 * 10**300):
+        assert float(format_count(n)) == pytest.approx(float(f"{n:.3g}"), rel=1e-2)
+
+
+@pytest.mark.parametrize("horizon", [1, 2, 5, 9])
+@pytest.mark.parametrize("allow_stay", [True, False])
+def test_tree_size_is_the_brute_force_count(grid, horizon, allow_stay):
+    game = _game(grid, horizon, allow_stay=allow_stay)
+    assert tree_size(game) == (bruteforce_nodes(game), True)
+
+
+def test_tree_size_stops_counting_past_the_cap(grid):
+    game = _game(grid, 60)
+    nodes, exact = tree_size(game, cap=10**20)
+    assert not exact and 10**20 < nodes < bruteforce_nodes(game)
+
+
+def test_solve_from_python_refuses_a_hopeless_brute_force_with_the_estimate(grid):
+    game = _game(grid, 12)
+    with pytest.raises(SolverError) as info:
+        solve(game, "bruteforce")
+    assert "estimate" in info.value.message and info.value.source == "method"
+    assert format_count(bruteforce_nodes(game)) in info.value.message
+    with pytest.raises(SolverError, match="square root"):
+        solve(_game(grid, 40), "alphabeta")
+    # a budget makes it legal again, and the answer says it is not optimal
+    result = solve(game, "bruteforce", max_nodes=500)
+    assert not result.optimal and result.nodes <= 500
+
+
+def test_a_large_tree_gets_a_note_in_the_result(grid, monkeypatch):
+    monkeypatch.setattr("roadmap_stealth.search.limits.LARGE_TREE", 10)
+    game = _game(grid, 2)
+    assert check_tree(game, "minimax", budgeted=False).startswith("estimate up front")
+    assert check_tree(game, "minimax", budgeted=True) is None
+    assert "notes" in solve(game).stats
+
+
+def test_a_thousand_step_horizon_prints_its_tree_size_without_overflow(capsys):
+    code = main(["solve", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "1000",
+                 "-P", "3", "--method", "bruteforce"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and "create more than 1.31e+41 nodes," in err[-1] and "--max-nodes" in err[-1]
+    assert err[-1].startswith("roadmap-stealth: error: --method: estimate")
+
+
+@pytest.mark.parametrize("spelling", ["-T", "-H", "--horizon"])
+def test_solve_and_simulate_parse_the_horizon_alike_and_name_it_as_typed(capsys, spelling):
+    for command in (["solve", GRID], ["simulate", GRID, "--steps", "1"]):
+        code = main([*command, "--agent", "0.5,0.5", "--guard", "9.5,9.5", spelling, "0",
+                     "-P", "1"])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and "horizon T must be at least 1" in err[-1], err
+
+
+@pytest.mark.parametrize("command", ["solve", "simulate"])
+def test_budget_errors_name_the_option_as_typed(capsys, command):
+    extra = ["--steps", "1"] if command == "simulate" else []
+    base = [command, GRID, *extra, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "2",
+            "-P", "1"]
+    for flag, value in (("--max-nodes", "-1"), ("--max-seconds", "nan"),
+                        ("--max-seconds", "-2")):
+        assert main([*base, flag, value]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert err[-1].startswith(f"roadmap-stealth: error: {flag}: must be"), err
+    # 0 is a legal budget in both: stop at once with the fallback answer
+    assert main([*base, "--max-nodes", "0", "--json"]) == 0
+    capsys.readouterr()
+
+
+def test_graph_spur_length_is_the_new_name_and_prune_still_works_with_a_note(tmp_path, capsys):
+    plan = str(bundled_map("office.geojson"))
+    assert main(["graph", plan, "--method", "medial-axis", "--spur-length", "1.0"]) == 0
+    assert "deprecated" not in capsys.readouterr().err
+    assert main(["graph", plan, "--method", "medial-axis", "--prune", "1.0"]) == 0
+    assert "now --spur-length" in capsys.readouterr().err
+    assert main(["graph", plan, "--method", "medial-axis", "--spur-length", "-1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith("roadmap-stealth: error: --spur-length"), err
