@@ -22,8 +22,8 @@ import numpy as np
 import shapely
 
 from .pinch import blocked_at_many
-from .planindex import PartIndex, PinchIndex, PlanIndex
-from .predicates import open_arc, orient_sign
+from .planindex import PartIndex, PinchIndex, PlanIndex, wedges_at
+from .predicates import in_segment_box, on_lattice, open_arc, orient_sign
 
 _TWO_PI = 2.0 * np.pi
 #: Angular intervals narrower than this (radians) are slivers left by rounding.
@@ -73,26 +73,24 @@ def star_ring(index: PlanIndex, p: tuple[float, float]) -> np.ndarray:
 
 
 def star(index: PlanIndex, p: tuple[float, float]) -> Star:
-    """The :class:`Star` of viewpoint p (p must lie in the closed free space)."""
+    """The :class:`Star` of viewpoint p (p must lie in the closed free space).
+
+    The general case of the sweep: p may lie on a wall, at a vertex, or at a pinch point where
+    parts meet, and atan2 may fail to order vertices of nearly one direction; the batch sweep
+    (:func:`stars`) hands such viewpoints here.
+    """
     px, py = float(p[0]), float(p[1])
     if len(index.parts) == 1:
         parts = list(index.parts)
     else:
         parts = [part for part in index.parts if shapely.intersects_xy(part.polygon, px, py)]
     a, b, nxt, prv, pinch_of = _merge_parts(parts)
-    fast = index.dyadic and on_lattice(px) and on_lattice(py)  # float signs are exact
-    verts = a
-    rel = verts - (px, py)
-    not_p = (rel[:, 0] != 0) | (rel[:, 1] != 0)
-    if not_p.all():
-        ang = np.arctan2(rel[:, 1], rel[:, 0])
-        ids = np.argsort(ang, kind="stable")
-    else:
-        ids = np.nonzero(not_p)[0]
-        ang = np.arctan2(rel[ids, 1], rel[ids, 0])
-        order = np.argsort(ang, kind="stable")
-        ids = ids[order]
-    ang = ang[ids] if not_p.all() else ang[order]
+    fast = index.dyadic and bool(on_lattice((px, py)).all())  # float signs are exact
+    rel = a - (px, py)
+    ids = np.nonzero((rel[:, 0] != 0) | (rel[:, 1] != 0))[0]  # every vertex but p itself
+    ang = np.arctan2(rel[ids, 1], rel[ids, 0])
+    order = np.argsort(ang, kind="stable")
+    ids, ang = ids[order], ang[order]
     # vertices on one ray from p have (nearly) equal float angles: only such neighbours need
     # the exact tests that repair their order and group them (same direction, collinear)
     near = np.empty(len(ids), dtype=bool)
@@ -100,10 +98,10 @@ def star(index: PlanIndex, p: tuple[float, float]) -> Star:
     near[-1] = ang[0] + _TWO_PI - ang[-1] <= 1e-9
     same = np.zeros(len(ids), dtype=bool)
     if near.any():
-        ids = _exact_order(ids, ang, verts, px, py, fast)
+        ids = _exact_order(ids, ang, a, px, py, fast)
         i = np.nonzero(near)[0]
         j = (i + 1) % len(ids)
-        v0, v1 = verts[ids[i]], verts[ids[j]]
+        v0, v1 = a[ids[i]], a[ids[j]]
         col = orient_sign(px, py, v0[:, 0], v0[:, 1], v1[:, 0], v1[:, 1], fast) == 0
         r0, r1 = rel[ids[i]], rel[ids[j]]
         same[i] = col & (r0[:, 0] * r1[:, 0] + r0[:, 1] * r1[:, 1] > 0)
@@ -113,56 +111,143 @@ def star(index: PlanIndex, p: tuple[float, float]) -> Star:
     if len(ids) > 1 and same[-1]:
         shift = int(np.nonzero(~same)[0][0]) + 1
         ids, ang, same = _shift(ids, shift), _shift(ang, shift), _shift(same, shift)
-    starts = np.empty(len(ids), dtype=bool)
-    starts[0] = True
-    starts[1:] = ~same[:-1]
-    group_of_sorted = np.cumsum(starts) - 1
-    n_groups = int(group_of_sorted[-1]) + 1
-    group = np.full(len(verts), -1)
-    group[ids] = group_of_sorted
-    rep = ids[starts]  # representative vertex of each group
-    g_ang = ang[starts]
-
-    gap = (_shift(g_ang) - g_ang) % _TWO_PI
-    if n_groups == 1:
-        gap[:] = _TWO_PI
-    mid = g_ang + gap / 2
-    ray = np.empty((n_groups, 2))
-    ray[:, 0] = np.cos(mid)
-    ray[:, 1] = np.sin(mid)
-
-    # candidate edges: p strictly on their free side (others are never hit first)
     side = orient_sign(a[:, 0], a[:, 1], b[:, 0], b[:, 1], px, py, fast)
-    front = np.nonzero(side > 0)[0]
-    on_wall = bool((side == 0).any()) and _on_some_edge(a, b, side, px, py)
+    point = np.array([[px, py]])
+    sweep = _sweep(a, b, nxt, point, ids[None], ang[None], same[None], side[None])
+    on_wall = bool(((side == 0) & in_segment_box(a, b, px, py)).any())
+    blocked = sweep.edge < 0
     if on_wall:
-        # blocked when the ray leaves p into a wall; with several parts meeting at p, a ray
-        # is blocked only when it is blocked in every part
-        blocked = np.ones(len(ray), dtype=bool)
-        lo = 0
-        for part in parts:
-            sl = slice(lo, lo + len(part.a))
-            blocked &= _blocked_at_start(part.a, part.b, part.nxt, side[sl], px, py, ray)
-            lo += len(part.a)
-    else:
-        blocked = np.zeros(len(ray), dtype=bool)
-    edge, pair_edge, pair_ray = _first_hits(a, b, front, group, nxt, g_ang, px, py, ray)
-    blocked |= edge < 0
-    edge[edge < 0] = 0
+        blocked |= _blocked_at_start(parts, a, b, prv, side, px, py, sweep.ray)
+    ring, _ = _boundary(sweep, a, b, nxt, point, blocked)
+    ring = ring if len(ring) else point
+    return _star_of_row(sweep, 0, (px, py), a, b, prv, pinch_of, index.pinches, ring, blocked,
+                        on_wall)
 
-    both = np.concatenate([edge, edge])
-    k_both = np.concatenate([np.arange(n_groups), (np.arange(n_groups) + 1) % n_groups])
-    pts = _on_edge(a, b, nxt, group, both, k_both, verts[rep][k_both], px, py)
-    pts[np.concatenate([blocked, blocked])] = (px, py)
-    ring, _ = _assemble(
-        pts[:n_groups], pts[n_groups:], edge, blocked, gap, np.zeros(n_groups, dtype=int)
-    )
-    ring = ring if len(ring) else np.array([[px, py]])
-    group_start = np.concatenate([np.nonzero(starts)[0], [len(ids)]])
+
+@dataclass(frozen=True)
+class _Sweep:
+    """The angular sweep of one or more viewpoints (rows), their groups flattened.
+
+    Global group g belongs to viewpoint ``row[g]``, is its ``local[g]``-th group and starts at
+    sorted position ``col[g]``; ``nxt_g[g]`` is the next group of the same viewpoint
+    (cyclically). Ray g runs at the middle of the interval from group g to ``nxt_g[g]`` and
+    first meets wall edge ``edge[g]`` (-1: none). ``pair_edge``/``pair_ray`` are the (edge,
+    global ray) pairs tested, ordered by viewpoint.
+    """
+
+    ids: np.ndarray  # (rows, m) vertex ids in angular order
+    group: np.ndarray  # (rows, n) group of each vertex, -1 for a vertex at the viewpoint
+    offset: np.ndarray  # (rows,) first global group of each viewpoint
+    n_groups: np.ndarray  # (rows,)
+    row: np.ndarray
+    col: np.ndarray
+    local: np.ndarray
+    nxt_g: np.ndarray
+    rep: np.ndarray  # (G, 2) a vertex on each bounding ray
+    angle: np.ndarray  # (G,) float angle of each bounding ray
+    gap: np.ndarray  # (G,) angular width of each interval
+    ray: np.ndarray  # (G, 2) unit direction of each sweep ray
+    edge: np.ndarray  # (G,)
+    pair_edge: np.ndarray
+    pair_ray: np.ndarray
+    pair_row: np.ndarray
+
+
+def _sweep(a, b, nxt, pts, ids, ang, same, side) -> _Sweep:
+    """Group the angularly sorted vertices of each viewpoint and cast one ray per interval.
+
+    ``ids``/``ang`` (rows, m): vertex ids sorted by angle around ``pts[row]`` and their
+    angles; ``same[r, k]``: sorted vertex k + 1 is on the same ray as vertex k; ``side``
+    (rows, n): exact side of each edge's line the viewpoint is on (> 0: the edge faces it).
+    """
+    n_pts = len(pts)
+    starts = np.ones(ids.shape, dtype=bool)
+    starts[:, 1:] = ~same[:, :-1]
+    gsorted = np.cumsum(starts, axis=1) - 1
+    n_groups = gsorted[:, -1] + 1
+    group = np.full((n_pts, len(a)), -1)
+    np.put_along_axis(group, ids, gsorted, axis=1)
+    # flatten the groups of all viewpoints: global id = offset[row] + local group
+    offset = np.concatenate([[0], np.cumsum(n_groups)[:-1]])
+    row, col = np.nonzero(starts)
+    local = np.arange(len(row)) - offset[row]
+    nxt_g = np.where(local + 1 < n_groups[row], np.arange(len(row)) + 1, offset[row])
+    g_ang = ang[row, col]
+    gap = (g_ang[nxt_g] - g_ang) % _TWO_PI
+    gap[n_groups[row] == 1] = _TWO_PI
+    mid = g_ang + gap / 2
+    ray = np.column_stack([np.cos(mid), np.sin(mid)])
+    edge, pair_edge, pair_ray, pair_row = _first_hits(a, b, nxt, pts, side, group, offset,
+                                                      n_groups, g_ang, ray)  # fmt: skip
+    return _Sweep(ids, group, offset, n_groups, row, col, local, nxt_g, a[ids[row, col]],
+                  g_ang, gap, ray, edge, pair_edge, pair_ray, pair_row)  # fmt: skip
+
+
+def _first_hits(a, b, nxt, pts, side, group, offset, n_groups, g_ang, ray) -> tuple:
+    """The first edge each sweep ray meets (-1: none), testing only edges that span the ray.
+
+    Ray k lies strictly between vertex groups k and k+1, so a front-facing edge whose end points
+    are in groups ga and gb is crossed by exactly the rays ga, ga+1, ..., gb-1 (cyclically) and
+    by no other: no intersection test is needed, only the distance along each ray. Also returns
+    the (edge, global ray, viewpoint) triples tested.
+    """
+    fr, fe = np.nonzero(side > 0)  # p strictly on an edge's free side: others are never hit
+    ga, gb = group[fr, fe], group[fr, nxt[fe]]
+    ng = n_groups[fr]
+    count = (gb - ga) % ng
+    # an edge seen from p turns by less than half a turn; more means atan2 misordered two
+    # vertices of (nearly) the same direction, and the edge covers no ray
+    span = (g_ang[offset[fr] + gb] - g_ang[offset[fr] + ga]) % _TWO_PI
+    count[span > np.pi] = 0
+    total = int(count.sum())
+    first = np.cumsum(count) - count
+    pair = np.repeat(np.arange(len(fr)), count)
+    pair_ray = offset[fr][pair] + (ga[pair] + np.arange(total) - first[pair]) % ng[pair]
+    pair_edge = fe[pair]
+    pair_row = fr[pair]
+    ea = a[pair_edge]
+    ex, ey = b[pair_edge, 0] - ea[:, 0], b[pair_edge, 1] - ea[:, 1]
+    den = ray[pair_ray, 0] * ey - ray[pair_ray, 1] * ex
+    den[den == 0] = np.inf  # parallel: no hit (a ray inside the edge's span never is)
+    t = ((ea[:, 0] - pts[pair_row, 0]) * ey - (ea[:, 1] - pts[pair_row, 1]) * ex) / den
+    t[~(t > 0)] = np.inf
+    best = np.full(len(ray), np.inf)
+    np.minimum.at(best, pair_ray, t)
+    nearest = (t == best[pair_ray]) & (t < np.inf)
+    edge = np.full(len(ray), -1)
+    edge[pair_ray[nearest]] = pair_edge[nearest]
+    return edge, pair_edge, pair_ray, pair_row
+
+
+def _boundary(sw: _Sweep, a, b, nxt, pts, blocked) -> tuple[np.ndarray, np.ndarray]:
+    """Ring vertices (and their viewpoint) where each interval's wall meets its two rays;
+    blocked intervals collapse to their viewpoint."""
+    n = len(sw.row)
+    edge = np.where(sw.edge < 0, 0, sw.edge)
+    both = np.concatenate([np.arange(n), sw.nxt_g])
+    e2 = np.concatenate([edge, edge])
+    r2 = np.concatenate([sw.row, sw.row])
+    on = _on_edge_rows(a, b, sw.group[r2, e2], sw.group[r2, nxt[e2]], e2, sw.local[both],
+                       sw.rep[both], pts[r2])  # fmt: skip
+    on[np.concatenate([blocked, blocked])] = pts[r2][np.concatenate([blocked, blocked])]
+    return _assemble(on[:n], on[n:], edge, blocked, sw.gap, sw.row)
+
+
+def _star_of_row(sw: _Sweep, i: int, point, a, b, prv, pinch_of, pinches, ring, blocked,
+                 on_wall: bool) -> Star:
+    """The :class:`Star` of viewpoint ``i`` (at ``point``) of a sweep."""
+    gs = sw.offset[i]
+    ge = gs + sw.n_groups[i]
+    ps, pe = np.searchsorted(sw.pair_row, [i, i + 1])
+    edge = np.where(sw.edge[gs:ge] < 0, 0, sw.edge[gs:ge])
+    px, py = float(point[0]), float(point[1])
     return Star(
-        (px, py), g_ang, verts[rep], a[edge], b[edge], blocked, ring, on_wall,
-        a, b, prv, pinch_of, ids, group_start, group, pair_edge, pair_ray, index.pinches,
-    )  # fmt: skip
+        p=(px, py), angle=sw.angle[gs:ge], rep=sw.rep[gs:ge], edge_a=a[edge], edge_b=b[edge],
+        blocked=blocked[gs:ge], ring=ring, on_wall=on_wall, a=a, b=b, prv=prv, pinch_of=pinch_of,
+        sorted_ids=sw.ids[i], group_start=np.concatenate([sw.col[gs:ge], [sw.ids.shape[1]]]),
+        group=sw.group[i], pair_edge=sw.pair_edge[ps:pe], pair_ray=sw.pair_ray[ps:pe] - gs,
+        pinches=pinches,
+    )
 
 
 def _assemble(start, end, edge, blocked, gap, row) -> tuple[np.ndarray, np.ndarray]:
@@ -208,25 +293,6 @@ def _shift(x: np.ndarray, k: int = 1) -> np.ndarray:
     """x rotated left by k (np.roll(x, -k) without its overhead)."""
     k %= max(1, len(x))
     return np.concatenate([x[k:], x[:k]]) if k else x.copy()
-
-
-def on_lattice(x: float) -> bool:
-    """x is a multiple of 2**-10 below 2**15 in size: sign tests on such floats are exact."""
-    s = x * 1024.0
-    return s == round(s) and abs(s) < 2.0**25
-
-
-def _on_some_edge(a, b, side, px, py) -> bool:
-    on = side == 0
-    return bool(
-        (
-            on
-            & (np.minimum(a[:, 0], b[:, 0]) <= px)
-            & (px <= np.maximum(a[:, 0], b[:, 0]))
-            & (np.minimum(a[:, 1], b[:, 1]) <= py)
-            & (py <= np.maximum(a[:, 1], b[:, 1]))
-        ).any()
-    )
 
 
 def classify(st: Star, q: np.ndarray) -> np.ndarray:
@@ -359,103 +425,23 @@ def _merge_parts(parts: list[PartIndex]) -> tuple[np.ndarray, ...]:
     return a, b, nxt, prv, np.concatenate([part.pinch_of for part in parts])
 
 
-def _first_hits(
-    a: np.ndarray,
-    b: np.ndarray,
-    front: np.ndarray,
-    group: np.ndarray,
-    nxt: np.ndarray,
-    ang: np.ndarray,
-    px: float,
-    py: float,
-    ray: np.ndarray,
-) -> np.ndarray:
-    """Index of the first edge each ray meets (-1: none), testing only edges that span the ray.
-
-    Also returns the (edge, ray) pairs tested.
-
-    Ray k lies strictly between vertex groups k and k+1, so a front-facing edge whose end points
-    are in groups ga and gb is crossed by exactly the rays ga, ga+1, ..., gb-1 (cyclically) and
-    by no other: no intersection test is needed, only the distance along each ray.
-    """
-    n_rays = len(ray)
-    ga = group[front]
-    gb = group[nxt[front]]
-    count = (gb - ga) % n_rays
-    # an edge seen from p turns by less than half a turn; more means atan2 misordered two
-    # vertices of (nearly) the same direction, and the edge covers no ray
-    span = (ang[gb] - ang[ga]) % (2 * np.pi)
-    count[span > np.pi] = 0
-    pair_edge = np.repeat(front, count)
-    starts = np.cumsum(count) - count
-    pair_ray = (np.repeat(ga - starts, count) + np.arange(int(count.sum()))) % n_rays
-    ea = a[pair_edge]
-    ex = b[pair_edge, 0] - ea[:, 0]
-    ey = b[pair_edge, 1] - ea[:, 1]
-    dx = ray[pair_ray, 0]
-    dy = ray[pair_ray, 1]
-    den = dx * ey - dy * ex
-    den[den == 0] = np.inf  # parallel: no hit (a ray inside the edge's span never is)
-    t = ((ea[:, 0] - px) * ey - (ea[:, 1] - py) * ex) / den
-    t[~(t > 0)] = np.inf
-    best = np.full(n_rays, np.inf)
-    np.minimum.at(best, pair_ray, t)
-    nearest = (t == best[pair_ray]) & (t < np.inf)
-    out = np.full(n_rays, -1)
-    out[pair_ray[nearest]] = pair_edge[nearest]
-    return out, pair_edge, pair_ray
-
-
-def _blocked_at_start(a, b, nxt, side, px, py, ray) -> np.ndarray:
-    """Rays that leave p straight into an obstacle (p on a wall, ray pointing into the wall)."""
-    blocked = np.zeros(len(ray), dtype=bool)
-    on_line = side == 0
-    if not on_line.any():
-        return blocked
-    within = (
-        (np.minimum(a[:, 0], b[:, 0]) <= px)
-        & (px <= np.maximum(a[:, 0], b[:, 0]))
-        & (np.minimum(a[:, 1], b[:, 1]) <= py)
-        & (py <= np.maximum(a[:, 1], b[:, 1]))
-    )
-    touching = np.nonzero(on_line & within)[0]
-    if len(touching) == 0:
-        return blocked
-    # wedges at p: an edge through p's inside gives a half-plane; a vertex at p joins two edges
-    at_start = {int(i) for i in touching if a[i, 0] == px and a[i, 1] == py}
-    at_start |= {int(nxt[i]) for i in touching if b[i, 0] == px and b[i, 1] == py}
-    at_end = {int(i) for i in touching if b[i, 0] == px and b[i, 1] == py}
-    wedges = []
-    for i in touching:
-        i = int(i)
-        if i not in at_start and i not in at_end:
-            wedges.append((a[i], b[i]))
-    for i in at_end:  # edge i arrives at p, edge nxt[i] leaves it: one corner of the ring
-        wedges.append((a[i], b[nxt[i]]))
-    p = np.array([px, py])
-    for u, w in wedges:
-        blocked |= in_open_arc(u - p, w - p, ray)
+def _blocked_at_start(parts, a, b, prv, side, px, py, ray) -> np.ndarray:
+    """Rays that leave p straight into an obstacle (p on a wall, the ray inside an obstacle
+    wedge at p); with several parts meeting at p, a ray is blocked only when it is blocked in
+    every part that holds p on its boundary or inside."""
+    edges, u, w = wedges_at(a, b, prv, px, py, side)
+    c = orient_sign(px, py, u[:, 0], u[:, 1], w[:, 0], w[:, 1])
+    # the rays run strictly between vertex directions, so float cross signs with them are exact
+    cu = np.sign((u[:, None, 0] - px) * ray[None, :, 1] - (u[:, None, 1] - py) * ray[None, :, 0])
+    cw = np.sign(ray[None, :, 0] * (w[:, None, 1] - py) - ray[None, :, 1] * (w[:, None, 0] - px))
+    inside = open_arc(cu, cw, c[:, None])  # (wedges, rays)
+    blocked = np.ones(len(ray), dtype=bool)
+    lo = 0
+    for part in parts:
+        mine = (edges >= lo) & (edges < lo + len(part.a))
+        blocked &= inside[mine].any(axis=0)
+        lo += len(part.a)
     return blocked
-
-
-def in_open_arc(u: np.ndarray, w: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """Directions d (k, 2) strictly inside the counter-clockwise arc from u to w (floats)."""
-    cu = u[0] * d[:, 1] - u[1] * d[:, 0]  # cross(u, d)
-    cw = d[:, 0] * w[1] - d[:, 1] * w[0]  # cross(d, w)
-    c = u[0] * w[1] - u[1] * w[0]
-    if c > 0:
-        return (cu > 0) & (cw > 0)
-    if c < 0:
-        return ~((cu <= 0) & (cw <= 0))
-    if u[0] * w[0] + u[1] * w[1] < 0:
-        return cu > 0
-    return ~((cu == 0) & (d @ u > 0))
-
-
-def _on_edge(a, b, nxt, group, edge, k, through, px, py) -> np.ndarray:
-    """Where the ray of group k meets edge[k]'s line; an edge endpoint in that group exactly."""
-    p = np.broadcast_to(np.array([px, py]), (len(edge), 2))
-    return _on_edge_rows(a, b, group[edge], group[nxt[edge]], edge, k, through, p)
 
 
 #: Viewpoints x vertices handled per block by :func:`star_rings`, to bound memory.
@@ -467,17 +453,20 @@ def star_rings(index: PlanIndex, points: np.ndarray) -> list[np.ndarray]:
 
     Viewpoints of one part are swept together; the rare ones that need special care (on a wall,
     at a vertex, at a pinch between parts, or with an angular order floats cannot settle) go
-    through :func:`star_ring` one by one.
+    through :func:`star` one by one.
     """
-    return [st.ring for st in stars(index, points, full=False)]
+    return _batch(index, points, full=False)
 
 
-def stars(index: PlanIndex, points: np.ndarray, full: bool = True) -> list[Star]:
-    """:func:`star` for many viewpoints at once (see :func:`star_rings`).
+def stars(index: PlanIndex, points: np.ndarray) -> list[Star]:
+    """:func:`star` for many viewpoints at once (see :func:`star_rings`)."""
+    return _batch(index, points, full=True)
 
-    With ``full=False`` only the rings are filled in (the other fields may be None).
-    """
-    out: list[Star | None] = [None] * len(points)
+
+def _batch(index: PlanIndex, points: np.ndarray, full: bool) -> list:
+    """Stars (``full``) or rings of many viewpoints: block sweeps, then :func:`star` for the
+    viewpoints a block cannot decide."""
+    out: list = [None] * len(points)
     if len(index.parts) == 1:
         owner = np.zeros(len(points), dtype=int)
     else:
@@ -489,19 +478,20 @@ def stars(index: PlanIndex, points: np.ndarray, full: bool = True) -> list[Star]
         step = max(1, _BLOCK // max(1, len(part.a)))
         for lo in range(0, len(mine), step):
             block = mine[lo : lo + step]
-            swept = _sweep_block(index, part, points[block], full)
-            for i, st in zip(block, swept, strict=True):
-                out[i] = st
-    for i, st in enumerate(out):
-        if st is None:
-            out[i] = star(index, points[i])
-    return out  # type: ignore[return-value]
+            for i, done in zip(block, _sweep_block(index, part, points[block], full), strict=True):
+                out[i] = done
+    for i, done in enumerate(out):
+        if done is None:
+            st = star(index, points[i])
+            out[i] = st if full else st.ring
+    return out
 
 
 def _sweep_block(index: PlanIndex, part: PartIndex, pts: np.ndarray, full: bool) -> list:
-    """Stars for viewpoints pts (all in ``part``); None where the block cannot decide."""
+    """Stars (``full``) or rings for viewpoints pts (all in ``part``, none on a wall); None
+    where the block cannot decide: a viewpoint on a wall line or at a vertex, a ray group around
+    the +-pi cut, vertices floats misorder, or a ray that meets no wall."""
     a, b, nxt = part.a, part.b, part.nxt
-    n_pts, n = len(pts), len(a)
     px, py = pts[:, 0:1], pts[:, 1:2]
     rx, ry = a[None, :, 0] - px, a[None, :, 1] - py
     ang = np.arctan2(ry, rx)
@@ -510,7 +500,7 @@ def _sweep_block(index: PlanIndex, part: PartIndex, pts: np.ndarray, full: bool)
     bad = ((rx == 0) & (ry == 0)).any(axis=1)  # viewpoint at a vertex
     bad |= ang[:, 0] + _TWO_PI - ang[:, -1] <= 1e-9  # a ray group around the +-pi cut
     # exact order and grouping of neighbours with (nearly) equal float angles
-    same = np.zeros((n_pts, n), dtype=bool)
+    same = np.zeros(ids.shape, dtype=bool)
     r, k = np.nonzero(ang[:, 1:] - ang[:, :-1] <= 1e-9)
     if len(r):
         v0, v1 = a[ids[r, k]], a[ids[r, k + 1]]
@@ -518,103 +508,23 @@ def _sweep_block(index: PlanIndex, part: PartIndex, pts: np.ndarray, full: bool)
         bad[r[o < 0]] = True
         d0, d1 = v0 - pts[r], v1 - pts[r]
         same[r, k] = (o == 0) & (d0[:, 0] * d1[:, 0] + d0[:, 1] * d1[:, 1] > 0)
-    # walls facing each viewpoint; a viewpoint on a wall line inside the wall is special
     side = orient_sign(a[None, :, 0], a[None, :, 1], b[None, :, 0], b[None, :, 1], px, py)
-    bad |= (side == 0).any(axis=1)
-    starts = np.ones((n_pts, n), dtype=bool)
-    starts[:, 1:] = ~same[:, :-1]
-    gsorted = np.cumsum(starts, axis=1) - 1
-    n_groups = gsorted[:, -1] + 1
-    group = np.empty((n_pts, n), dtype=int)
-    np.put_along_axis(group, ids, gsorted, axis=1)
-    # flatten the groups of all viewpoints: global id = offset[row] + local group
-    offset = np.concatenate([[0], np.cumsum(n_groups)[:-1]])
-    row, col = np.nonzero(starts)
-    rep = a[ids[row, col]]
-    g_ang = ang[row, col]
-    local = np.arange(len(row)) - offset[row]
-    nxt_g = np.where(local + 1 < n_groups[row], np.arange(len(row)) + 1, offset[row])
-    gap = (g_ang[nxt_g] - g_ang) % _TWO_PI
-    gap[n_groups[row] == 1] = _TWO_PI
-    mid = g_ang + gap / 2
-    dx, dy = np.cos(mid), np.sin(mid)
-    # (edge, ray) pairs: a facing edge from group ga to gb is crossed by rays ga .. gb - 1
-    fr, fe = np.nonzero(side > 0)
-    ga, gb = group[fr, fe], group[fr, nxt[fe]]
-    ng = n_groups[fr]
-    count = (gb - ga) % ng
-    span = (g_ang[offset[fr] + gb] - g_ang[offset[fr] + ga]) % _TWO_PI
-    count[span > np.pi] = 0
-    total = int(count.sum())
-    first = np.cumsum(count) - count
-    pair = np.repeat(np.arange(len(fr)), count)
-    pair_ray = offset[fr][pair] + (ga[pair] + np.arange(total) - first[pair]) % ng[pair]
-    pair_edge = fe[pair]
-    ea = a[pair_edge]
-    ex, ey = b[pair_edge, 0] - ea[:, 0], b[pair_edge, 1] - ea[:, 1]
-    den = dx[pair_ray] * ey - dy[pair_ray] * ex
-    den[den == 0] = np.inf
-    prow = fr[pair]
-    t = ((ea[:, 0] - pts[prow, 0]) * ey - (ea[:, 1] - pts[prow, 1]) * ex) / den
-    t[~(t > 0)] = np.inf
-    best = np.full(len(row), np.inf)
-    np.minimum.at(best, pair_ray, t)
-    nearest = (t == best[pair_ray]) & (t < np.inf)
-    edge = np.full(len(row), -1)
-    edge[pair_ray[nearest]] = pair_edge[nearest]
-    bad[row[edge < 0]] = True
-    edge[edge < 0] = 0
-    # boundary points: where each interval's wall meets its two bounding rays
-    both = np.concatenate([np.arange(len(row)), nxt_g])
-    e2 = np.concatenate([edge, edge])
-    r2 = np.concatenate([row, row])
-    pts_on = _on_edge_rows(a, b, group[r2, e2], group[r2, nxt[e2]], e2, local[both],
-                           rep[both], pts[r2])  # fmt: skip
-    no_block = np.zeros(len(row), dtype=bool)
-    kept, kept_row = _assemble(pts_on[: len(row)], pts_on[len(row) :], edge, no_block, gap, row)
-    bounds = np.searchsorted(kept_row, np.arange(n_pts + 1))
-    out: list[Star | None] = []
+    bad |= (side == 0).any(axis=1)  # on a wall line: possibly on the wall itself
+    sweep = _sweep(a, b, nxt, pts, ids, ang, same, side)
+    bad[sweep.row[sweep.edge < 0]] = True
+    blocked = np.zeros(len(sweep.row), dtype=bool)
+    ring, ring_row = _boundary(sweep, a, b, nxt, pts, blocked)
+    bounds = np.searchsorted(ring_row, np.arange(len(pts) + 1))
+    rings = [None if bad[i] else ring[bounds[i] : bounds[i + 1]] for i in range(len(pts))]
     if not full:
-        for i in range(n_pts):
-            ring_i = None if bad[i] else kept[bounds[i] : bounds[i + 1]]
-            out.append(None if ring_i is None else _ring_only(ring_i))
-        return out
-    g_lo = np.concatenate([offset, [len(row)]])
-    p_lo = np.searchsorted(prow, np.arange(n_pts + 1))
-    edge_a, edge_b = a[edge], b[edge]
-    for i in range(n_pts):
-        if bad[i]:
-            out.append(None)
-            continue
-        gs, ge = g_lo[i], g_lo[i + 1]
-        ps, pe = p_lo[i], p_lo[i + 1]
-        out.append(
-            Star(
-                (float(pts[i, 0]), float(pts[i, 1])),
-                g_ang[gs:ge],
-                rep[gs:ge],
-                edge_a[gs:ge],
-                edge_b[gs:ge],
-                np.zeros(ge - gs, dtype=bool),
-                kept[bounds[i] : bounds[i + 1]],
-                False,
-                a,
-                b,
-                part.prv,
-                part.pinch_of,
-                ids[i],
-                np.concatenate([col[gs:ge], [n]]),
-                group[i],
-                pair_edge[ps:pe],
-                pair_ray[ps:pe] - offset[i],
-                index.pinches,
-            )  # fmt: skip
+        return rings
+    return [
+        None if rings[i] is None else _star_of_row(
+            sweep, i, pts[i], a, b, part.prv, part.pinch_of, index.pinches, rings[i], blocked,
+            on_wall=False,
         )
-    return out
-
-
-def _ring_only(ring: np.ndarray) -> Star:
-    return Star(None, *([None] * 5), ring, *([None] * 11))  # type: ignore[arg-type]
+        for i in range(len(pts))
+    ]  # fmt: skip
 
 
 def _on_edge_rows(a, b, g_a, g_b, edge, k, through, p) -> np.ndarray:

@@ -45,18 +45,19 @@ def _material_on_side(u, w, dx, dy) -> bool:
     cross_w = dx * w[1] - dy * w[0]
     if cross_u > 0 or cross_w > 0:
         return True
-    # both bounding rays in the closed right half: the wedge reaches left only if it holds n
-    # n = left normal (-dy, dx); cross(u, n) = u . d ; cross(n, w) = -(w . d)
+    # both bounding rays in the closed right half: the wedge reaches left only if it holds the
+    # left normal n = (-dy, dx); cross(u, n) = u . d, cross(n, w) = -(w . d)
+    return _in_wedge(u, w, u[0] * dx + u[1] * dy, -(w[0] * dx + w[1] * dy))
+
+
+def _in_wedge(u, w, cross_u_d, cross_d_w) -> bool:
+    """Exact :func:`predicates.open_arc` on rational vectors: d strictly inside wedge u -> w."""
     c = u[0] * w[1] - u[1] * w[0]
-    un = u[0] * dx + u[1] * dy
-    nw = -(w[0] * dx + w[1] * dy)
-    if c > 0:
-        return un > 0 and nw > 0
-    if c < 0:
-        return not (nw <= 0 and un <= 0)
-    if u[0] * w[0] + u[1] * w[1] < 0:
-        return un > 0
-    return True
+    return bool(open_arc(_sign(cross_u_d), _sign(cross_d_w), _sign(c)))
+
+
+def _sign(x: Fraction) -> int:
+    return (x > 0) - (x < 0)
 
 
 def blocked_at(pinches: PinchIndex, k: int, p: np.ndarray, q: np.ndarray) -> bool:
@@ -74,23 +75,10 @@ def blocked_at(pinches: PinchIndex, k: int, p: np.ndarray, q: np.ndarray) -> boo
     for j in np.nonzero(pinches.wedge_of == k)[0]:
         u = _rel(pinches.wedge_u[j], fx, fy)
         w = _rel(pinches.wedge_w[j], fx, fy)
-        if _in_open_arc(u, w, dx, dy) or _in_open_arc(u, w, -dx, -dy):
+        cu, cw = u[0] * dy - u[1] * dx, dx * w[1] - dy * w[0]  # cross(u, d), cross(d, w)
+        if _in_wedge(u, w, cu, cw) or _in_wedge(u, w, -cu, -cw):
             return True
     return False
-
-
-def _in_open_arc(u, w, dx, dy) -> bool:
-    """Direction (dx, dy) strictly inside the ccw arc from u to w (exact)."""
-    cu = u[0] * dy - u[1] * dx
-    cw = dx * w[1] - dy * w[0]
-    c = u[0] * w[1] - u[1] * w[0]
-    if c > 0:
-        return cu > 0 and cw > 0
-    if c < 0:
-        return not (cu <= 0 and cw <= 0)
-    if u[0] * w[0] + u[1] * w[1] < 0:
-        return cu > 0
-    return not (cu == 0 and u[0] * dx + u[1] * dy > 0)
 
 
 def blocked_at_many(pinches: PinchIndex, k: np.ndarray, p: tuple[float, float]) -> np.ndarray:
@@ -125,6 +113,5 @@ def blocked_at_many(pinches: PinchIndex, k: np.ndarray, p: tuple[float, float]) 
 
 
 def _side(su, sw, c, un, nw) -> np.ndarray:
-    """Vectorised :func:`_material_on_side` from exact signs (spikes count as straight)."""
-    reach = np.where(c > 0, (un > 0) & (nw > 0), np.where(c < 0, ~((nw <= 0) & (un <= 0)), un > 0))
-    return (su > 0) | (sw > 0) | reach
+    """Vectorised :func:`_material_on_side` from exact signs."""
+    return (su > 0) | (sw > 0) | open_arc(un, nw, c)

@@ -17,7 +17,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 
 from ..floorplan import FloorPlan
-from .predicates import orient_sign
+from .predicates import in_segment_box, on_lattice, orient_sign
 
 
 @dataclass(frozen=True)
@@ -81,7 +81,8 @@ def _build(plan: FloorPlan) -> PlanIndex:
     parts = []
     rings: list[np.ndarray] = []  # open rings (no closing point), free on the left
     for poly in plan.polygons:
-        poly = orient(poly, 1.0)
+        # no zero-length edges: every corner then has a well-defined wedge (predicates.open_arc)
+        poly = shapely.remove_repeated_points(orient(poly, 1.0))
         shapely.prepare(poly)
         a_list, b_list, nxt_list = [], [], []
         start = 0
@@ -115,8 +116,7 @@ def _build(plan: FloorPlan) -> PlanIndex:
     all_nxt = np.concatenate([p.nxt + off for p, off in zip(indexed, offsets, strict=True)])
     all_pinch = np.concatenate([p.pinch_of for p in indexed])
     all_part = np.concatenate([np.full(len(p.a), i) for i, p in enumerate(indexed)])
-    scaled = all_a * 1024.0
-    dyadic = bool(np.all((scaled == np.round(scaled)) & (np.abs(scaled) < 2.0**25)))
+    dyadic = bool(on_lattice(all_a).all())
     return PlanIndex(indexed, pinches, all_a, all_b, _inverse(all_nxt), dyadic, all_pinch, all_part)
 
 
@@ -153,22 +153,25 @@ def _find_pinches(rings: list[np.ndarray]) -> PinchIndex:
 
 
 def _wedges_at(ring: np.ndarray, x: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(u, w) neighbour pairs of the ring at point x: as a vertex, or inside an edge."""
-    out = []
+    """(u, w) obstacle wedges of one open ring (free on the left) at point x."""
     n = len(ring)
-    at = np.nonzero((ring[:, 0] == x[0]) & (ring[:, 1] == x[1]))[0]
-    for i in at:
-        out.append((ring[(i - 1) % n], ring[(i + 1) % n]))
-    if len(at):
-        return out
-    a, b = ring, np.roll(ring, -1, axis=0)
-    on_line = orient_sign(a[:, 0], a[:, 1], b[:, 0], b[:, 1], x[0], x[1]) == 0
-    inside = (
-        (np.minimum(a[:, 0], b[:, 0]) <= x[0])
-        & (x[0] <= np.maximum(a[:, 0], b[:, 0]))
-        & (np.minimum(a[:, 1], b[:, 1]) <= x[1])
-        & (x[1] <= np.maximum(a[:, 1], b[:, 1]))
-    )
-    for i in np.nonzero(on_line & inside)[0]:
-        out.append((a[i], b[i]))
-    return out
+    prv = (np.arange(n) - 1) % n
+    _, u, w = wedges_at(ring, np.roll(ring, -1, axis=0), prv, x[0], x[1])
+    return list(zip(u, w, strict=True))
+
+
+def wedges_at(a, b, prv, px, py, side=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The obstacle wedges at point p of rings given as edges a[i] -> b[i] (free on the left,
+    ``prv[i]``: the edge before edge i on its ring).
+
+    Each is the open counter-clockwise arc from u - p to w - p: for an edge through p (not at an
+    end) u, w are its end points (a half-plane); for a vertex at p they are the vertices before
+    and after it. Returns (edge ids, u, w); ``side`` is ``orient_sign(a, b, p)`` if known.
+    """
+    if side is None:
+        side = orient_sign(a[:, 0], a[:, 1], b[:, 0], b[:, 1], px, py)
+    touch = np.nonzero((side == 0) & in_segment_box(a, b, px, py))[0]
+    touch = touch[(b[touch, 0] != px) | (b[touch, 1] != py)]  # a corner goes with its next edge
+    at_start = (a[touch, 0] == px) & (a[touch, 1] == py)
+    u = np.where(at_start[:, None], a[prv[touch]], a[touch])
+    return touch, u, b[touch]

@@ -21,7 +21,7 @@ def orient_sign(ax, ay, bx, by, cx, cy, exact_floats: bool = False) -> np.ndarra
     """Exact sign (+1 left turn, 0 collinear, -1 right turn) of the triangle a, b, c.
 
     Arguments broadcast like numpy arrays of float64. ``exact_floats`` promises that all inputs
-    are on the 2**-10 lattice below 2**15 (see :func:`_exact_in_floats`), which skips the filter.
+    are on the 2**-10 lattice below 2**15 (see :func:`on_lattice`), which skips the filter.
     """
     left = (ax - cx) * (by - cy)
     right = (ay - cy) * (bx - cx)
@@ -76,21 +76,23 @@ def dot_sign(ux, uy, ox, oy, vx, vy, px, py) -> np.ndarray:
     return sign.reshape(shape)
 
 
-def _exact_in_floats(*coords: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """Entries where all coordinates are small multiples of 2**-10, so floats are exact.
+def on_lattice(values) -> np.ndarray:
+    """Elementwise: a multiple of 2**-10 below 2**15 in size, where float signs are exact.
 
-    With |x| < 2**15 on a 2**-10 lattice, differences, products and the final difference all fit
-    in 53 bits, so the float determinant (and its sign) has no rounding error. Grid plans and
-    cell centres live in this regime, which spares the rational fallback for their many exact
-    collinearities.
+    With |x| < 2**15 on a 2**-10 lattice, differences, products and the final difference of an
+    orientation determinant all fit in 53 bits, so the float determinant (and its sign) has no
+    rounding error. Grid plans and cell centres live in this regime, which spares the rational
+    fallback for their many exact collinearities.
     """
+    s = np.asarray(values, dtype=float) * 1024.0
+    return (s == np.round(s)) & (np.abs(s) < 2.0**25)
+
+
+def _exact_in_floats(*coords: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Entries of ``mask`` where every coordinate is :func:`on_lattice`."""
     ok = mask.copy()
     for v in coords:
-        s = v[ok] * 1024.0
-        good = (s == np.round(s)) & (np.abs(s) < 2.0**25)
-        sub = ok[ok]
-        sub &= good
-        ok[ok] = sub
+        ok[ok] = on_lattice(v[ok])
     return ok
 
 
@@ -102,10 +104,31 @@ def _orient_fraction(ax, ay, bx, by, cx, cy) -> float:
     return float((det > 0) - (det < 0))
 
 
-def open_arc(cu: np.ndarray, cw: np.ndarray, c: np.ndarray) -> np.ndarray:
+def open_arc(cu, cw, c) -> np.ndarray:
     """Direction d strictly inside the ccw wedge u -> w, from the exact signs of cross(u, d),
-    cross(d, w) and cross(u, w) (a straight corner, c == 0, is a half-plane)."""
+    cross(d, w) and cross(u, w).
+
+    The one open-arc test of the package (sweep, segment test, pinch points). ``c == 0`` is a
+    straight corner, u and w opposite, so the wedge is the open half-plane left of u. The other
+    zero-cross case, u and w in the same direction (a zero angle), cannot occur: the wedges come
+    from the rings of valid polygons (no spikes) with repeated vertices dropped
+    (:mod:`.planindex`), so no edge has length zero.
+    """
+    cu, cw, c = np.asarray(cu), np.asarray(cw), np.asarray(c)
     return np.where(c > 0, (cu > 0) & (cw > 0), np.where(c < 0, ~((cu <= 0) & (cw <= 0)), cu > 0))
+
+
+def in_segment_box(a: np.ndarray, b: np.ndarray, x, y) -> np.ndarray:
+    """Point (x, y) lies in the closed bounding box of each segment a[i] -> b[i].
+
+    With an exact zero orientation sign this is the exact "point on the closed segment" test.
+    """
+    return (
+        (np.minimum(a[:, 0], b[:, 0]) <= x)
+        & (x <= np.maximum(a[:, 0], b[:, 0]))
+        & (np.minimum(a[:, 1], b[:, 1]) <= y)
+        & (y <= np.maximum(a[:, 1], b[:, 1]))
+    )
 
 
 def within_range(p, q, range: float | None) -> bool:

@@ -13,7 +13,7 @@ import numpy as np
 import shapely
 
 from .pinch import blocked_at_many
-from .planindex import PlanIndex
+from .planindex import PlanIndex, wedges_at
 from .predicates import open_arc, orient_sign, within_range
 
 
@@ -82,32 +82,16 @@ def _leaves_into_free(index: PlanIndex, p, q) -> bool:
     """
     px, py = p
     qx, qy = q
-    a, b = index.all_a, index.all_b
-    s = orient_sign(a[:, 0], a[:, 1], b[:, 0], b[:, 1], px, py)
-    touch = np.nonzero(
-        (s == 0)
-        & (np.minimum(a[:, 0], b[:, 0]) <= px)
-        & (px <= np.maximum(a[:, 0], b[:, 0]))
-        & (np.minimum(a[:, 1], b[:, 1]) <= py)
-        & (py <= np.maximum(a[:, 1], b[:, 1]))
-    )[0]
-    if len(touch) == 0:
+    edges, u, w = wedges_at(index.all_a, index.all_b, index.all_prv, px, py)
+    if len(edges) == 0:
         return True
+    cu = orient_sign(px, py, u[:, 0], u[:, 1], qx, qy)  # cross(u - p, d)
+    cw = orient_sign(px, py, qx, qy, w[:, 0], w[:, 1])  # cross(d, w - p)
+    c = orient_sign(px, py, u[:, 0], u[:, 1], w[:, 0], w[:, 1])
+    inside = open_arc(cu, cw, c)
     blocked_in: dict[int, bool] = {}
-    for i in touch:
-        i = int(i)
-        starts_here = a[i, 0] == px and a[i, 1] == py
-        ends_here = b[i, 0] == px and b[i, 1] == py
-        if ends_here:
-            continue  # the corner is handled with the edge that starts at p
-        u = a[index.all_prv[i]] if starts_here else a[i]
-        w = b[i]
-        cu = orient_sign(px, py, u[0], u[1], qx, qy)  # cross(u - p, d)
-        cw = orient_sign(px, py, qx, qy, w[0], w[1])  # cross(d, w - p)
-        c = orient_sign(px, py, u[0], u[1], w[0], w[1])
-        inside = bool(open_arc(np.atleast_1d(cu), np.atleast_1d(cw), np.atleast_1d(c))[0])
-        part = int(index.all_part[i])
-        blocked_in[part] = blocked_in.get(part, False) or inside
+    for part, into in zip(index.all_part[edges].tolist(), inside.tolist(), strict=True):
+        blocked_in[part] = blocked_in.get(part, False) or into
     # parts that contain p in their interior never block
     for k, part in enumerate(index.parts):
         if k not in blocked_in and shapely.intersects_xy(part.polygon, px, py):
