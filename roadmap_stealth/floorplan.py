@@ -8,7 +8,10 @@ count as free (see docs/semantics.md).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
 
 import numpy as np
 import shapely
@@ -49,10 +52,60 @@ class FloorPlan:
     #: Coordinate reference system of the *file's* coordinates (e.g. "OGC:CRS84"); None for a
     #: local frame.
     crs: str | None = None
+    #: The sight space when it differs from ``free`` (the motion space): the plan minus only the
+    #: obstacles that block sight (walls), so it contains ``free``. None: sight = motion.
+    sight: Polygon | MultiPolygon | None = None
+    #: A :class:`~roadmap_stealth.frames.PlanFrame` when the file's coordinates were projected
+    #: to the local metric frame ``free`` is in (geographic files); None when they are used as
+    #: they are.
+    frame: Any = field(default=None, repr=False)
+    #: How feature roles were read ("WRLD", "IMDF", ...; "" for formats without roles) and how
+    #: many features got each role.
+    reading: str = ""
+    role_counts: dict[str, int] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         validate_free_space(self.free, self.source)
         shapely.prepare(self.free)
+        if self.sight is not None:
+            validate_free_space(self.sight, self.source)
+            shapely.prepare(self.sight)
+
+    @property
+    def sight_space(self) -> Polygon | MultiPolygon:
+        """Where lines of sight may run: ``sight`` if the plan has motion-only obstacles, else
+        the free space itself. Visibility reads this; roadmaps and moves read ``free``."""
+        return self.free if self.sight is None else self.sight
+
+    @property
+    def sight_polygons(self) -> list[Polygon]:
+        """The connected parts of the sight space, as Polygons."""
+        space = self.sight_space
+        return list(space.geoms) if isinstance(space, MultiPolygon) else [space]
+
+    @cached_property
+    def motion_plan(self) -> FloorPlan:
+        """This plan with sight = motion: exact segment tests on it are motion tests (edges of
+        a roadmap may not cross a window that sight passes). The plan itself when they agree."""
+        if self.sight is None:
+            return self
+        return FloorPlan(free=self.free, units=self.units, name=self.name, source=self.source,
+                         notes=self.notes, format=self.format, crs=self.crs, frame=self.frame)
+
+    def from_file(self, xy: Iterable) -> np.ndarray:
+        """Points (n, 2) in the file's own coordinates -> the plan's frame (where ``free``
+        lives). The one place user-typed points are converted."""
+        arr = np.asarray(xy, dtype=float).reshape(-1, 2)
+        return arr if self.frame is None else self.frame.to_local(arr)
+
+    def to_file(self, xy: Iterable) -> np.ndarray:
+        """Points (n, 2) in the plan's frame -> the file's own coordinates."""
+        arr = np.asarray(xy, dtype=float).reshape(-1, 2)
+        return arr if self.frame is None else self.frame.to_file(arr)
+
+    def geometry_to_file(self, geom: BaseGeometry) -> BaseGeometry:
+        """A geometry in the plan's frame, in the file's own coordinates (for output)."""
+        return geom if self.frame is None else self.frame.geometry_to_file(geom)
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:
@@ -83,9 +136,17 @@ class FloorPlan:
             raise FloorPlanError(f"{what} ({x}, {y}) is not a finite coordinate pair", self.source)
         if not self.contains(x, y):
             raise FloorPlanError(
-                f"{what} ({x:g}, {y:g}) is outside the free space (in a wall or off the plan)",
-                self.source,
+                f"{what} {self.point_text(x, y)} is outside the free space (in a wall or off "
+                "the plan)", self.source,
             )
+
+    def point_text(self, x: float, y: float) -> str:
+        """"(x, y)" of a point of the plan's frame as the user typed it: in the file's own
+        coordinates (longitude/latitude for a geographic file), for messages."""
+        if self.frame is None:
+            return f"({x:g}, {y:g})"
+        fx, fy = self.to_file([(x, y)])[0]
+        return f"({fx:.10g}, {fy:.10g})"
 
 
 def validate_free_space(geom: BaseGeometry, source: str | None = None) -> None:

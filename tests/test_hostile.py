@@ -30,6 +30,8 @@ CORPUS = Path(__file__).parent / "hostile"
 MANIFEST = tomllib.loads((CORPUS / "cases.toml").read_text())
 CASES = MANIFEST["case"]
 GRID = str(bundled_map("grid_10x10"))
+OFFICE = str(bundled_map("office.geojson"))
+REAL = str(Path(__file__).parent / "data" / "real")
 NS = 'xmlns="http://www.w3.org/2000/svg"'
 
 
@@ -64,6 +66,31 @@ def _directory(path: Path) -> None:
     path.mkdir()
 
 
+def _zip(path: Path, members: dict[str, bytes]) -> None:
+    import zipfile
+
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
+
+
+def _zip_bomb(path: Path) -> None:  # ~70 KB on disk, 65 MB inflated
+    _zip(path, {"manifest.json": b"{}", "unit.geojson": b" " * (65 * 1024 * 1024)})
+
+
+def _zip_traversal(path: Path) -> None:
+    _zip(path, {"manifest.json": b"{}", "../../../../tmp/unit.geojson": b"{}"})
+
+
+def _zip_without_units(path: Path) -> None:
+    _zip(path, {"venue/manifest.json": b'{"version": "1.0.0"}',
+                "venue/level.geojson": b'{"type": "FeatureCollection", "features": []}'})
+
+
+def _zip_bad_units(path: Path) -> None:
+    _zip(path, {"manifest.json": b"{}", "unit.geojson": b'{"type": "FeatureCollection", '})
+
+
 MAKERS = {
     "svg_many_numbers": _svg_many_numbers,
     "geojson_many_positions": _geojson_many_positions,
@@ -71,6 +98,10 @@ MAKERS = {
     "grid_too_many_cells": _grid_too_many_cells,
     "grid_too_many_corners": _grid_too_many_corners,
     "directory": _directory,
+    "zip_bomb": _zip_bomb,
+    "zip_traversal": _zip_traversal,
+    "zip_without_units": _zip_without_units,
+    "zip_bad_units": _zip_bad_units,
     "nothing": lambda path: None,
 }
 
@@ -87,7 +118,7 @@ def _case_input(case: dict, tmp_path: Path) -> Path:
 
 def _argv(case: dict, path: Path, out: Path) -> list[str]:
     template = case.get("command") or MANIFEST["commands"][case["kind"]]
-    return [w.format(file=path, grid=GRID, tmp=out) for w in template]
+    return [w.format(file=path, grid=GRID, tmp=out, office=OFFICE, real=REAL) for w in template]
 
 
 def run_cli(capsys, argv: list[str]) -> tuple[int, str, str]:

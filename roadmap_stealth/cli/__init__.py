@@ -23,7 +23,14 @@ PROG = "roadmap-stealth"
 
 class OneLineParser(argparse.ArgumentParser):
     """An ArgumentParser whose usage errors are one line on stderr (exit code 2), naming the
-    command and pointing at ``--help`` instead of printing the whole usage."""
+    command and pointing at ``--help`` instead of printing the whole usage.
+
+    A value that starts with a minus and a digit (``-2.97,56.46``: a west longitude, or
+    ``-3,4``) is a value, not an option, so points can be typed without ``=``."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-\.?\d[\d.,;eE+-]*$")
 
     def error(self, message: str):  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")

@@ -13,7 +13,7 @@ import warnings
 import numpy as np
 
 from ..roadmaps import METHODS, build_roadmap, checks
-from .common import add_map_argument, note, parse_point, positive_float, print_json
+from .common import add_map_argument, load_map, note, parse_point, positive_float, print_json
 from .graph_options import add_graph_arguments, graph_from_args
 
 #: Default of --spur-length: the medial-axis builder's own ``prune`` default.
@@ -66,10 +66,9 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..loaders import load_plan
 
     method = _method(args)
-    plan = load_plan(args.map, repair=args.repair, scale=args.scale)
+    plan = load_map(args)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", checks.RoadmapWarning)
         graph = _build(plan, method, args)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from .cmd_visibility import add_viewpoint_arguments, viewpoints
-from .common import add_map_argument
+from .common import add_map_argument, load_map
 from .graph_options import add_graph_arguments, graph_from_args
 
 #: Colours cycled through for the viewpoints' visibility polygons.
@@ -60,12 +60,11 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..loaders import load_plan
     from ..plotting import new_figure, plot_plan, plot_points, plot_polygons, save_figure
 
     output = args.output or f"{Path(args.map).stem}.png"
     check_image_suffix(output)
-    plan = load_plan(args.map, repair=args.repair, scale=args.scale)
+    plan = load_map(args)
     points = viewpoints(plan, args)
     graph = None
     if args.graph:

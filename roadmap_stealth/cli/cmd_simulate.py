@@ -18,9 +18,12 @@ from .common import (
     add_map_argument,
     check_budgets,
     integer,
+    load_map,
     parse_point,
+    paths_to_file,
     positive_int,
     print_json,
+    write_play_geojson,
 )
 from .graph_options import add_graph_arguments, graph_from_args
 from .mcts_options import add_mcts_arguments, mcts_options
@@ -82,7 +85,6 @@ def planner_options(args: argparse.Namespace) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     from ..game import GameOptions
-    from ..loaders import load_plan
     from ..online import simulate
 
     started = time.perf_counter()
@@ -90,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
     if output is not None and output.suffix.lower() not in (".gif", ".png"):
         raise InputError("the output must be a .gif (animation + PNG) or a .png", "-o")
     options = planner_options(args)
-    plan = load_plan(args.map, repair=args.repair, scale=args.scale)
+    plan = load_map(args)
     graph = graph_from_args(plan, args, extra_points=(args.agent, args.guard))
 
     def progress(step) -> None:
@@ -115,9 +117,12 @@ def run(args: argparse.Namespace) -> int:
             written.append(plot_mission(plan, mission, output.with_suffix(".png")))
         else:
             written.append(plot_mission(plan, mission, output))
+    if args.geojson:
+        write_play_geojson(plan, args.geojson, mission.agent_positions, mission.guard_positions,
+                           args.agent_range, value=mission.value, detections=mission.detections)
     seconds = time.perf_counter() - started
     if args.json:
-        data = mission.to_json()
+        data = paths_to_file(plan, mission.to_json())
         data["seconds"] = seconds
         data["written"] = written
         print_json(data)

@@ -19,11 +19,15 @@ from .common import (
     add_horizon_penalty_arguments,
     add_map_argument,
     check_budgets,
+    file_points,
     integer,
+    load_map,
     note,
     parse_point,
+    paths_to_file,
     positive_float,
     print_json,
+    write_play_geojson,
 )
 from .graph_options import add_graph_arguments, graph_from_args
 from .mcts_options import add_mcts_arguments, mcts_options
@@ -87,11 +91,14 @@ def run(args: argparse.Namespace) -> int:
         from ..plotting.solutions import plot_solution
 
         plot_solution(plan, game, result, args.output)
+    if args.geojson:
+        write_play_geojson(plan, args.geojson, result.agent_positions, result.guard_positions,
+                           args.agent_range, value=result.value, detections=result.detections)
     seconds = time.perf_counter() - started
     if args.json:
-        print_json(_json_answer(args, game, result, seconds))
+        print_json(_json_answer(args, plan, game, result, seconds))
     else:
-        _print_answer(args, game, result, seconds)
+        _print_answer(args, plan, game, result, seconds)
     if result.interrupted:
         print(f"{PROG}: interrupted: the answer above is the best found so far (incomplete)",
               file=sys.stderr)
@@ -105,7 +112,6 @@ def _build_game(args: argparse.Namespace):
     """(game, plan, solver options): every option checked before the heavy work, then the
     plan, the roadmap and the game built; the starts' snapping printed as notes."""
     from ..game import StealthGame
-    from ..loaders import load_plan
     from ..search import solver_class
 
     solver_class(args.method).check_rules(_rules(args.prune))  # fail before any heavy work
@@ -117,7 +123,7 @@ def _build_game(args: argparse.Namespace):
     options = mcts_options(args, args.method == "mcts", MCTS_DEFAULT_ITERATIONS, "--method")
     if args.no_policy:
         options["policy"] = False
-    plan = load_plan(args.map, repair=args.repair, scale=args.scale)
+    plan = load_map(args)
     graph = graph_from_args(plan, args, extra_points=(args.agent, args.guard))
     game = StealthGame.from_plan(
         plan, graph, agent=args.agent, guard=args.guard, horizon=args.horizon,
@@ -126,19 +132,20 @@ def _build_game(args: argparse.Namespace):
         reward=args.reward, goal=args.goal, goal_weight=args.goal_weight,
     )
     for name, snap in game.snaps.items():
-        x, y = game.positions[snap.node]
-        print(f"{name} start ({snap.point[0]:g}, {snap.point[1]:g}) snapped to node {snap.node} "
-              f"at ({x:g}, {y:g}), {snap.distance:.3g} away", file=sys.stderr)
+        (px, py), (x, y) = file_points(plan, [snap.point, game.positions[snap.node]])
+        print(f"{name} start ({px:.10g}, {py:.10g}) snapped to node {snap.node} "
+              f"at ({x:.10g}, {y:.10g}), {snap.distance:.3g} away", file=sys.stderr)
     return game, plan, options
 
 
-def _json_answer(args: argparse.Namespace, game, result, seconds: float) -> dict:
-    data = result.to_json()
+def _json_answer(args: argparse.Namespace, plan, game, result, seconds: float) -> dict:
+    """The answer as JSON; points in the map file's own coordinates."""
+    data = paths_to_file(plan, result.to_json())
     data["solve_seconds"] = data["seconds"]
     data["seconds"] = seconds
     data["snapped"] = {
-        name: {"node": snap.node, "position": list(game.positions[snap.node]),
-               "distance": snap.distance, "requested": list(snap.point)}
+        name: {"node": snap.node, "position": file_points(plan, [game.positions[snap.node]])[0],
+               "distance": snap.distance, "requested": file_points(plan, [snap.point])[0]}
         for name, snap in game.snaps.items()
     }
     data["horizon"], data["penalty"] = game.horizon, game.penalty
@@ -147,13 +154,15 @@ def _json_answer(args: argparse.Namespace, game, result, seconds: float) -> dict
     return data
 
 
-def _print_answer(args: argparse.Namespace, game, result, seconds: float) -> None:
+def _print_answer(args: argparse.Namespace, plan, game, result, seconds: float) -> None:
+    digits = 6 if plan.frame is None else 10  # degrees need more digits than metres
     status = "optimal" if result.optimal else "NOT proven optimal (budget or interrupt)"
     print(f"value {result.value:.6f} ({status})")
     print(f"reward {result.reward:.6f}, area seen {result.area:.6f}, "
           f"detections {result.detections}, penalty {game.penalty:g}")
-    print("agent path: " + " ".join(f"({x:g},{y:g})" for x, y in result.agent_positions))
-    print("guard path: " + " ".join(f"({x:g},{y:g})" for x, y in result.guard_positions))
+    for who, path in (("agent", result.agent_positions), ("guard", result.guard_positions)):
+        print(f"{who} path: " + " ".join(f"({x:.{digits}g},{y:.{digits}g})"
+                                       for x, y in file_points(plan, path)))
     print(f"method {result.method}, rules {','.join(result.prune) or 'none'}, "
           f"nodes {result.nodes}, {seconds:.3f} s")
     if args.output:

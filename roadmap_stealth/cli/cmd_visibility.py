@@ -17,7 +17,16 @@ import shapely.geometry
 
 from ..errors import InputError
 from ..floorplan import FloorPlan
-from .common import add_map_argument, parse_point, positive_float, print_json
+from .common import (
+    add_geojson_argument,
+    add_map_argument,
+    file_points,
+    load_map,
+    parse_point,
+    plan_point,
+    positive_float,
+    print_json,
+)
 
 
 def add_viewpoint_arguments(parser: argparse.ArgumentParser) -> None:
@@ -46,6 +55,7 @@ def register(subparsers) -> None:
     add_map_argument(parser)
     add_viewpoint_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_geojson_argument(parser, "viewpoints and visibility polygons")
     parser.set_defaults(func=run)
 
 
@@ -96,7 +106,7 @@ def viewpoints(plan: FloorPlan, args: argparse.Namespace) -> list[tuple[float, f
     points = list(args.at)
     names = [f"--at point {k + 1}" for k in range(len(points))]
     if args.points:
-        from_file = read_points_csv(args.points)
+        from_file = [plan_point(plan, p) for p in read_points_csv(args.points)]
         points += from_file
         names += [f"point {k + 1} of {args.points}" for k in range(len(from_file))]
     for (x, y), name in zip(points, names, strict=True):
@@ -105,36 +115,43 @@ def viewpoints(plan: FloorPlan, args: argparse.Namespace) -> list[tuple[float, f
 
 
 def visibility_results(plan: FloorPlan, points, range: float | None = None,
-                       backend: str = "exact") -> list[dict]:
-    """One ``{"x", "y", "area", "polygon"}`` record per point; ``area`` is exact (true arcs)."""
+                       backend: str = "exact") -> tuple[list[dict], list]:
+    """One ``{"x", "y", "area", "polygon"}`` record per point, with the point and polygon in
+    the file's own coordinates and ``area`` exact (true arcs) in the plan's units; and the
+    polygons in the plan's frame."""
     from ..visibility import visibility_area, visibility_polygons
 
     polygons = visibility_polygons(plan, points, range=range, backend=backend)
     results = []
-    for (x, y), poly in zip(points, polygons, strict=True):
+    for (x, y), (fx, fy), poly in zip(points, file_points(plan, points), polygons, strict=True):
         area = poly.area if range is None else visibility_area(plan, (x, y), range, backend)
-        results.append({"x": float(x), "y": float(y), "area": float(area),
-                        "polygon": shapely.geometry.mapping(poly)})
-    return results
+        results.append({"x": float(fx), "y": float(fy), "area": float(area),
+                        "polygon": shapely.geometry.mapping(plan.geometry_to_file(poly))})
+    return results, polygons
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..loaders import load_plan
 
-    plan = load_plan(args.map, repair=args.repair, scale=args.scale)
+    plan = load_map(args)
     points = viewpoints(plan, args)
     if not points:
         raise InputError("give at least one viewpoint with --at X,Y or --points FILE.csv", "--at")
-    results = visibility_results(plan, points, args.range, args.backend)
+    results, polygons = visibility_results(plan, points, args.range, args.backend)
+    if args.geojson:
+        from ..export import visibility_collection, write_geojson
+
+        write_geojson(args.geojson, visibility_collection(
+            plan, points, polygons, [row["area"] for row in results]))
     for note in plan.notes:
         print(f"roadmap-stealth: note: {note}", file=sys.stderr)
     if args.json:
         print_json({"results": results})
         return 0
+    digits = 4 if plan.frame is None else 10  # degrees need more digits than metres
     print(f"{'#':>3}  {'x':>10}  {'y':>10}  {'area':>12}  {'share':>6}  vertices")
     for k, row in enumerate(results, start=1):
         vertices = len(shapely.geometry.shape(row["polygon"]).exterior.coords) - 1 \
             if row["polygon"]["type"] == "Polygon" else "multi"
-        print(f"{k:>3}  {row['x']:>10.4g}  {row['y']:>10.4g}  {row['area']:>12.6g}  "
+        print(f"{k:>3}  {row['x']:>10.{digits}g}  {row['y']:>10.{digits}g}  {row['area']:>12.6g}  "
               f"{row['area'] / plan.area:>6.1%}  {vertices}")
     return 0

@@ -82,6 +82,56 @@ def add_map_argument(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="SVG only: metres per SVG user unit (default: the file's own, else 1)",
     )
+    parser.add_argument(
+        "--crs", default=None, metavar="CRS",
+        help="GeoJSON: CRS of the file's coordinates (e.g. EPSG:4326; 'local' = use them as "
+        "they are); default: the file's crs member, else longitude/latitude when they look so",
+    )
+    parser.add_argument(
+        "--roles", default=None, metavar="KEY=VALUE:ROLE,...",
+        help="GeoJSON: feature roles (floor, wall, obstacle, window, glass, railing, barrier, "
+        "door, ignore) by property, ahead of the automatic reading (WRLD, IMDF, OSM, role)",
+    )
+    parser.add_argument(
+        "--level", default=None, metavar="LEVEL",
+        help="IMDF: the level to load, by id, short name or ordinal (default: ordinal 0, else "
+        "the lowest)",
+    )
+
+
+#: Options holding points the user types in the file's own coordinates.
+POINT_OPTIONS = ("at", "agent", "guard", "goal", "patrol")
+
+
+def load_map(args: argparse.Namespace):
+    """Load MAP with the map options, then bring every typed point (``POINT_OPTIONS``, graph
+    ``--point``s) from the file's coordinates into the plan's frame: the one place this
+    happens, so ``--at`` and ``--agent`` are longitude/latitude for a geographic file."""
+    from ..loaders import load_plan
+
+    plan = load_plan(args.map, repair=args.repair, scale=args.scale, crs=args.crs,
+                     roles=args.roles, level=args.level)
+    if plan.frame is None:
+        return plan
+    for name in (*POINT_OPTIONS, "points"):
+        value = getattr(args, name, None)
+        if isinstance(value, tuple):
+            setattr(args, name, plan_point(plan, value))
+        elif isinstance(value, list) and value and all(isinstance(v, tuple) for v in value):
+            setattr(args, name, [plan_point(plan, v) for v in value])
+    return plan
+
+
+def plan_point(plan, point: tuple[float, float]) -> tuple[float, float]:
+    """A point typed in the file's coordinates, in the plan's frame."""
+    x, y = plan.from_file([point])[0]
+    return float(x), float(y)
+
+
+def file_points(plan, points) -> list[list[float]]:
+    """Points of the plan's frame as [x, y] lists in the file's own coordinates (for output)."""
+    pts = list(points)
+    return plan.to_file(pts).tolist() if pts else []
 
 
 def add_game_arguments(parser: argparse.ArgumentParser, starts: str = "start") -> None:
@@ -98,6 +148,31 @@ def add_game_arguments(parser: argparse.ArgumentParser, starts: str = "start") -
     parser.add_argument("--snap-tolerance", type=positive_float, default=None, metavar="D",
                         help=f"farthest a {starts} may be from its node (default: the larger of "
                         "the graph's longest edge and the plan's largest clearance)")
+    add_geojson_argument(parser, "the agent's and guard's paths and the area the agent saw")
+
+
+def paths_to_file(plan, data: dict) -> dict:
+    """``agent_path``/``guard_path`` of a result's JSON in the file's own coordinates."""
+    if plan.frame is not None:
+        for key in ("agent_path", "guard_path"):
+            if data.get(key) and None not in data[key]:
+                data[key] = file_points(plan, data[key])
+    return data
+
+
+def write_play_geojson(plan, path: str, agent, guard, agent_range: float | None,
+                       **properties) -> None:
+    """--geojson of solve and simulate: both paths and what the agent saw along its path."""
+    from ..export import play_collection, seen_region, write_geojson
+
+    seen = seen_region(plan, agent, range=agent_range)
+    write_geojson(path, play_collection(plan, agent, guard, seen, **properties))
+
+
+def add_geojson_argument(parser: argparse.ArgumentParser, what: str) -> None:
+    parser.add_argument("--geojson", default=None, metavar="FILE.geojson",
+                        help=f"also write {what} as GeoJSON in the map file's own coordinates "
+                        "(longitude/latitude for a geographic file), to lay over the plan in a GIS")
 
 
 def add_horizon_penalty_arguments(parser: argparse.ArgumentParser, horizon_help: str) -> None:

@@ -116,7 +116,7 @@ def build_game(
                                        range=options.agent_range,
                                        arc_tolerance=RANGE_ARC_TOLERANCE)
 
-    cover = PolygonCover(n=n, source=agent_polygons, walls=plan.free.boundary)
+    cover = PolygonCover(n=n, source=agent_polygons, walls=plan.sight_space.boundary)
     game = StealthGame(
         graph, det, snaps["agent"].node, snaps["guard"].node, horizon, penalty,
         visibility=cover, reward=_reward_model(plan, graph, pts, tol, options),
@@ -210,7 +210,7 @@ def snap_point(plan: Any, pts: np.ndarray, where: Any, tolerance: float, name: s
     if not (math.isfinite(x) and math.isfinite(y)):
         raise GameError(f"{name} start ({x}, {y}) is not finite")
     if plan is not None and not plan.contains(x, y):
-        raise GameError(f"{name} start ({x:g}, {y:g}) is outside the free space")
+        raise GameError(f"{name} start {plan.point_text(x, y)} is outside the free space")
     d = np.hypot(pts[:, 0] - x, pts[:, 1] - y)
     if plan is not None:
         from ..visibility import visibility_polygon

@@ -16,11 +16,13 @@ from ..errors import FloorPlanError, InputError
 from ..floorplan import FloorPlan
 from .geojson import parse_geojson_text, plan_from_geojson
 from .grid_text import MAX_GRID_CELLS, plan_from_array, plan_from_ascii
+from .imdf import plan_from_imdf
 from .svg import plan_from_svg
 
 __all__ = [
     "MAX_FILE_BYTES", "MAX_GRID_CELLS", "FORMATS", "bundled_map", "bundled_maps", "load_plan",
-    "plan_from_array", "plan_from_ascii", "plan_from_geojson", "plan_from_svg", "read_input",
+    "plan_from_array", "plan_from_ascii", "plan_from_geojson", "plan_from_imdf", "plan_from_svg",
+    "read_input",
 ]
 
 #: Extension -> format name.
@@ -28,6 +30,7 @@ FORMATS = {
     ".txt": "ascii", ".grid": "ascii", ".map": "ascii",
     ".geojson": "geojson", ".json": "geojson",
     ".svg": "svg",
+    ".zip": "imdf",
 }
 
 #: Files above this size are refused before they are read.
@@ -35,15 +38,32 @@ MAX_FILE_BYTES = 64 * 1024 * 1024
 
 
 def load_plan(
-    path: str | os.PathLike[str], *, repair: bool = False, scale: float | None = None
+    path: str | os.PathLike[str], *, repair: bool = False, scale: float | None = None,
+    crs: str | None = None, roles: str | None = None, level: str | None = None,
 ) -> FloorPlan:
     """Load a floor plan; the format comes from the extension (see :data:`FORMATS`).
 
     ``repair`` fixes invalid polygons with shapely's ``make_valid`` (noted in ``plan.notes``);
-    ``scale`` (metres per SVG user unit) applies to SVG only.
+    ``scale`` (metres per SVG user unit) applies to SVG only. ``crs`` (the CRS of the file's
+    coordinates, "local" for none) and ``roles`` (``KEY=VALUE:ROLE,...`` rules) apply to
+    GeoJSON and IMDF; ``level`` selects the level of an IMDF archive (a folder holding
+    ``manifest.json``, or a ``.zip`` of one); see docs/formats.md.
     """
     source = str(path)
-    fmt = FORMATS.get(Path(source).suffix.lower())
+    fmt = "imdf" if os.path.isdir(source) else FORMATS.get(Path(source).suffix.lower())
+    if level is not None and fmt != "imdf":
+        raise FloorPlanError(f"level applies to IMDF archives only, not to a {fmt} plan", source)
+    if fmt == "imdf":
+        if crs is not None:
+            raise FloorPlanError("crs does not apply to IMDF: its coordinates are always "
+                                 "longitude/latitude", source)
+        if os.path.isdir(source) and not os.path.isfile(os.path.join(source, "manifest.json")):
+            raise FloorPlanError("is a directory without manifest.json, not an IMDF archive",
+                                 source)
+        if not os.path.exists(source):
+            raise FloorPlanError("no such floor plan file", source)
+        return plan_from_imdf(source, repair=repair, level=level, roles=roles,
+                              name=Path(source).stem)
     if fmt is None:
         raise FloorPlanError(
             f"unknown floor plan format {Path(source).suffix or '(no extension)'!r}; use one of "
@@ -54,6 +74,10 @@ def load_plan(
         raise FloorPlanError(
             f"scale applies to SVG plans only; a {fmt} plan is in its own units", source
         )
+    for option, value in (("crs", crs), ("roles", roles)):
+        if value is not None and fmt != "geojson":
+            raise FloorPlanError(f"{option} applies to GeoJSON and IMDF plans only, not to a "
+                                 f"{fmt} plan", source)
     data = read_input(source, FloorPlanError, "floor plan file")
     name = Path(source).stem
     if fmt == "svg":
@@ -64,7 +88,8 @@ def load_plan(
         raise FloorPlanError(f"not UTF-8 text (bad byte at offset {exc.start})", source) from None
     if fmt == "ascii":
         return plan_from_ascii(text, source, name=name)
-    return plan_from_geojson(parse_geojson_text(text, source), source, repair=repair, name=name)
+    return plan_from_geojson(parse_geojson_text(text, source), source, repair=repair, name=name,
+                             crs=crs, roles=roles)
 
 
 def read_input(

@@ -12,22 +12,23 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
 import shapely
-from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from ..errors import FloorPlanError
 from ..floorplan import MAX_COORDINATE, MAX_PLAN_VERTICES, FloorPlan, repair_free_space
+from ..frames import choose_crs, geojson_crs_name, make_frame
+from .roles import RoleRule, assemble, classify, parse_role_rules, unit_walls
 
 #: Most positions a GeoJSON plan may give (all polygons together). The text is refused before
 #: it is parsed when it holds more JSON arrays than this, so a file of millions of vertices
 #: never becomes millions of Python lists.
 MAX_GEOJSON_POSITIONS = 2 * MAX_PLAN_VERTICES
-
-FREE_ROLES = frozenset({"free", "floor"})
-OBSTACLE_ROLES = frozenset({"obstacle", "wall"})
 
 
 def _reject_constant(name: str) -> float:
@@ -35,6 +36,18 @@ def _reject_constant(name: str) -> float:
 
 
 def _ring(raw: Any, where: str, source: str | None) -> list[tuple[float, float]]:
+    points = _ring_positions(raw, where, source)
+    if len(points) < 4 or points[0] != points[-1]:
+        raise FloorPlanError(
+            f"{where}: a linear ring needs at least 4 positions with the last equal to the first "
+            f"(got {len(points)} position(s))",
+            source,
+        )
+    return points
+
+
+def _ring_positions(raw: Any, where: str, source: str | None) -> list[tuple[float, float]]:
+    """A list of [x, y] positions, each checked (finite numbers within the coordinate cap)."""
     if not isinstance(raw, list):
         raise FloorPlanError(f"{where}: a ring must be a list of positions", source)
     points = []
@@ -56,12 +69,6 @@ def _ring(raw: Any, where: str, source: str | None) -> list[tuple[float, float]]
             raise FloorPlanError(f"{where}, position {k}: ({x:g}, {y:g}) exceeds the coordinate "
                                  f"limit of {MAX_COORDINATE:g}; shift or rescale the plan", source)
         points.append((x, y))
-    if len(points) < 4 or points[0] != points[-1]:
-        raise FloorPlanError(
-            f"{where}: a linear ring needs at least 4 positions with the last equal to the first "
-            f"(got {len(points)} position(s))",
-            source,
-        )
     return points
 
 
@@ -142,59 +149,95 @@ def _checked(poly: Polygon, where: str, repair: bool, notes: list[str],
     return fixed
 
 
-def plan_from_geojson(
-    doc: Any, source: str | None = None, *, repair: bool = False, name: str = ""
-) -> FloorPlan:
-    """Build a plan from a parsed GeoJSON object (see the module docstring for conventions)."""
-    free_parts: list[BaseGeometry] = []
-    obstacle_parts: list[BaseGeometry] = []
-    notes: list[str] = []
-    units = doc.get("units") if isinstance(doc, dict) else None
+def geojson_features(doc: Any, source: str | None = None) -> list[tuple[str, dict, list[Polygon]]]:
+    """(where, properties, polygons) of every feature, in the file's coordinates; a feature
+    without geometry has no polygons."""
+    out = []
     positions = 0
     for where, props, geometry in _features(doc, source):
-        role = props.get("role", "free")
-        if not isinstance(role, str) or role not in FREE_ROLES | OBSTACLE_ROLES:
-            raise FloorPlanError(
-                f"{where}: unknown role {role!r} (use one of free, floor, obstacle, wall)", source
-            )
-        units = units or props.get("units")
         if geometry is None:  # GeoJSON allows unlocated features; they add nothing
-            notes.append(f"{where}: skipped a feature without geometry")
+            out.append((where, props, []))
             continue
-        target = obstacle_parts if role in OBSTACLE_ROLES else free_parts
         polys = _geometry(geometry, where, source)
         positions += sum(shapely.get_num_coordinates(p) for p in polys)
         if positions > MAX_GEOJSON_POSITIONS:
             raise FloorPlanError(f"more than {MAX_GEOJSON_POSITIONS} positions (at {where}); "
                                  "refused before building the plan", source)
-        for k, poly in enumerate(polys):
-            target.append(_checked(poly, f"{where} polygon {k}", repair, notes, source))
-    if not free_parts:
-        raise FloorPlanError("no free-space polygon (every feature is an obstacle)", source)
-    space = shapely.union_all(free_parts)
-    if obstacle_parts:
-        space = shapely.difference(space, shapely.union_all(obstacle_parts))
-    space = _polygonal(space)
-    if space is None:
-        raise FloorPlanError("the obstacles cover all the free space", source)
+        out.append((where, props, polys))
+    return out
+
+
+def plan_from_geojson(
+    doc: Any, source: str | None = None, *, repair: bool = False, name: str = "",
+    crs: str | None = None, roles: str | Sequence[RoleRule] | None = None,
+) -> FloorPlan:
+    """Build a plan from a parsed GeoJSON object (see the module docstring for conventions).
+
+    ``crs`` overrides the file's coordinate reference system ("local": use the coordinates as
+    they are); ``roles`` adds ``KEY=VALUE:ROLE`` rules ahead of the automatic reading.
+    """
+    features = geojson_features(doc, source)
+    units = doc.get("units") if isinstance(doc, dict) else None
+    units = units or next((p["units"] for _, p, _ in features if p.get("units")), None)
+    notes = [f"{where}: skipped a feature without geometry"
+             for where, _, polys in features if not polys]
+    plan_name = name or (doc.get("name") if isinstance(doc, dict) else "") or ""
+    return plan_from_features(
+        [f for f in features if f[2]], source, repair=repair, name=str(plan_name),
+        named_crs=geojson_crs_name(doc), crs=crs, units=units, roles=roles, notes=notes,
+    )
+
+
+def plan_from_features(
+    features: Sequence[tuple[str, dict, list[Polygon]]], source: str | None, *,
+    repair: bool = False, name: str = "", named_crs: str | None = None,
+    crs: str | None = None, units: Any = None, roles: str | Sequence[RoleRule] | None = None,
+    notes: Sequence[str] = (), fmt: str = "geojson", openings: Sequence[LineString] = (),
+    wall_width: float | None = None, opening_reach: float = 0.0,
+) -> FloorPlan:
+    """Projected, classified, assembled: the shared back end of the GeoJSON-family loaders.
+
+    ``features`` are (where, properties, polygons in the file's coordinates); ``named_crs`` is
+    the CRS the file names, ``crs`` the caller's override. With ``wall_width`` (metres) the
+    boundaries between floor polygons become walls that thick, opened within ``opening_reach``
+    of each line in ``openings`` (file coordinates): IMDF units.
+    """
+    notes = list(notes)
+    explicit_units = isinstance(units, str) and bool(units)
+    polys = [p for _, _, ps in features for p in ps]
+    coords = shapely.get_coordinates(polys) if polys else np.zeros((0, 2))
+    file_crs, guess = choose_crs(named_crs, coords, crs, explicit_units)
+    if guess:
+        notes.append(guess)
+    frame = None
+    if file_crs is not None and len(coords):
+        frame = make_frame(file_crs, coords, source)
+        notes.append(f"frame: {frame.describe()}")
+        features = [(w, p, [frame.geometry_to_local(g) for g in ps]) for w, p, ps in features]
+        openings = [frame.geometry_to_local(line) for line in openings]
+    checked = [(w, p, [_checked(g, f"{w} polygon {k}", repair, notes, source)
+                       for k, g in enumerate(ps)]) for w, p, ps in features]
+    rules = parse_role_rules(roles, "roles") if isinstance(roles, str) else tuple(roles or ())
+    classified = classify(checked, rules, source, walls_elsewhere=wall_width is not None)
+    notes.extend(classified.notes)
+    parts = classified.parts
+    if wall_width is not None:
+        derived = unit_walls([g for role, g in parts if role == "floor"], openings, wall_width,
+                             opening_reach)
+        parts = parts + derived
+        classified.counts["opening"] = len(openings)
+        notes.append(f"boundaries between units are walls {wall_width:g} m thick, opened by "
+                     f"{len(openings)} opening(s)" if derived else "no boundary between units")
+    spaces = assemble(parts, source)
+    space = spaces.motion
     if not space.is_valid and repair:
         space, note = repair_free_space(space, source)
         notes.append(note)
-    if not isinstance(units, str) or not units:
+    if frame is not None or not explicit_units:
         units = "m"
-    plan_name = name or (doc.get("name") if isinstance(doc, dict) else "") or ""
-    return FloorPlan(free=space, units=units, name=str(plan_name), source=source,
-                     notes=tuple(notes), format="geojson")
-
-
-def _polygonal(geom: BaseGeometry) -> Polygon | MultiPolygon | None:
-    """The polygonal part of an overlay result (drops stray lines and points), or None."""
-    if isinstance(geom, Polygon | MultiPolygon):
-        return None if geom.is_empty else shapely.normalize(geom)
-    polys = [g for g in getattr(geom, "geoms", []) if isinstance(g, Polygon | MultiPolygon)]
-    if not polys:
-        return None
-    return shapely.normalize(shapely.union_all(polys))
+    return FloorPlan(free=space, units=units, name=name, source=source, notes=tuple(notes),
+                     format=fmt, crs=file_crs, sight=spaces.sight, frame=frame,
+                     reading=classified.reading, role_counts=dict(classified.counts))
 
 
 def parse_geojson_text(text: str, source: str | None = None) -> Any:

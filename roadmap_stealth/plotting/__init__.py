@@ -26,6 +26,8 @@ from ..floorplan import FloorPlan
 
 WALL_COLOR = "#3b3b3b"
 FREE_COLOR = "#f7f5ef"
+#: Obstacles that block motion but not sight (windows, glass, railings).
+SEE_THROUGH_COLOR = "#5fa8d3"
 
 __all__ = ["FREE_COLOR", "WALL_COLOR", "new_figure", "plot_plan", "plot_points",
            "plot_polygons", "polygon_path", "save_figure"]
@@ -71,6 +73,11 @@ def plot_plan(ax: Axes, plan: FloorPlan, *, margin: float = 0.02, title: str | N
                            zorder=0))
     ax.add_patch(PathPatch(polygon_path(plan.free), facecolor=free_color, edgecolor=wall_color,
                            linewidth=0.8, zorder=1))
+    if plan.sight is not None:  # motion-only obstacles (windows, railings): sight passes them
+        see_through = plan.sight.difference(plan.free)
+        if not see_through.is_empty:
+            ax.add_patch(PathPatch(polygon_path(see_through), facecolor=SEE_THROUGH_COLOR,
+                                   edgecolor="none", zorder=1, label="blocks motion only"))
     ax.set_xlim(minx - pad, maxx + pad)
     ax.set_ylim(miny - pad, maxy + pad)
     ax.set_aspect("equal")

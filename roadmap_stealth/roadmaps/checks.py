@@ -103,7 +103,8 @@ def segments_in_free_space(plan: FloorPlan, starts: np.ndarray, ends: np.ndarray
     if len(todo):
         from ..visibility import sees
 
-        mask[todo] = [sees(plan, tuple(a[i]), tuple(b[i])) for i in todo]
+        motion = plan.motion_plan  # edges are moves: windows block them, sight passes
+        mask[todo] = [sees(motion, tuple(a[i]), tuple(b[i])) for i in todo]
     return mask
 
 

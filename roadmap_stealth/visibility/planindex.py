@@ -80,7 +80,7 @@ def _ring_edges(ring_coords: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _build(plan: FloorPlan) -> PlanIndex:
     parts = []
     rings: list[np.ndarray] = []  # open rings (no closing point), free on the left
-    for poly in plan.polygons:
+    for poly in plan.sight_polygons:  # visibility runs in the sight space
         # no zero-length edges: every corner then has a well-defined wedge (predicates.open_arc)
         poly = shapely.remove_repeated_points(orient(poly, 1.0))
         shapely.prepare(poly)

@@ -1,0 +1,76 @@
+"""Results as GeoJSON in the plan file's own coordinates, to lay over the source plan in a GIS.
+
+Geometry is computed in the plan's frame (local metres for a geographic file); everything
+written here goes back through :meth:`FloorPlan.to_file` / :meth:`FloorPlan.geometry_to_file`,
+so a WRLD or IMDF floor gets longitude/latitude out and QGIS or geojson.io draws the results on
+top of the source file. Areas and lengths in the properties stay in metres (the plan's units).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from typing import Any
+
+import shapely
+from shapely.geometry import LineString, Point, mapping
+from shapely.geometry.base import BaseGeometry
+
+from .atomic import atomic_write
+from .floorplan import FloorPlan
+
+
+def feature(plan: FloorPlan, geom: BaseGeometry, **properties: Any) -> dict:
+    """One GeoJSON Feature of ``geom`` (plan frame) in the file's coordinates."""
+    return {"type": "Feature", "properties": properties,
+            "geometry": mapping(plan.geometry_to_file(geom))}
+
+
+def collection(plan: FloorPlan, features: Sequence[dict]) -> dict:
+    """A FeatureCollection; a ``crs`` member names the file's CRS unless it is RFC 7946's
+    default (longitude/latitude) or the plan is local."""
+    doc: dict[str, Any] = {"type": "FeatureCollection", "features": list(features)}
+    if plan.crs is not None and plan.crs != "OGC:CRS84":
+        doc["crs"] = {"type": "name", "properties": {"name": plan.crs}}
+    return doc
+
+
+def visibility_collection(plan: FloorPlan, points: Sequence[tuple[float, float]],
+                          polygons: Sequence[BaseGeometry], areas: Sequence[float]) -> dict:
+    """Viewpoints and their visibility polygons (``area`` in the plan's units squared)."""
+    features = []
+    for k, (p, poly, area) in enumerate(zip(points, polygons, areas, strict=True), start=1):
+        features.append(feature(plan, Point(p), kind="viewpoint", index=k))
+        features.append(feature(plan, poly, kind="visibility", index=k, area=float(area)))
+    return collection(plan, features)
+
+
+def play_collection(plan: FloorPlan, agent: Sequence[tuple[float, float]],
+                    guard: Sequence[tuple[float, float]], seen: BaseGeometry | None,
+                    **properties: Any) -> dict:
+    """Agent and guard paths (LineStrings, or Points when a player never moves), their starts,
+    and the region the agent saw (``area`` in the plan's units squared)."""
+    features = []
+    for who, path in (("agent", agent), ("guard", guard)):
+        geom = LineString(path) if len(set(map(tuple, path))) > 1 else Point(path[0])
+        features.append(feature(plan, geom, kind=f"{who} path", steps=len(path) - 1))
+        features.append(feature(plan, Point(path[0]), kind=f"{who} start"))
+    if seen is not None and not seen.is_empty:
+        features.append(feature(plan, seen, kind="seen", area=float(seen.area), **properties))
+    return collection(plan, features)
+
+
+def seen_region(plan: FloorPlan, positions: Sequence[tuple[float, float]],
+                range: float | None = None) -> BaseGeometry:
+    """Union of the visibility polygons at ``positions`` (what the agent saw)."""
+    from .visibility import visibility_polygons
+
+    unique = list(dict.fromkeys(map(tuple, positions)))
+    return shapely.union_all(visibility_polygons(plan, unique, range=range))
+
+
+def write_geojson(path: str, doc: dict) -> None:
+    """Write ``doc`` atomically (temporary file, then rename)."""
+    with atomic_write(path) as handle:
+        json.dump(doc, handle, separators=(",", ":"))
+        handle.write("\n")

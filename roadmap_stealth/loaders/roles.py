@@ -1,0 +1,285 @@
+"""What the features of a vector floor plan mean: roles, built-in readings, and assembly.
+
+Every polygon of a plan gets a **role**:
+
+* ``floor`` - walkable area, unioned into the plan;
+* ``wall``, ``obstacle`` - blocks motion and sight;
+* ``window``, ``glass``, ``railing``, ``barrier`` - blocks motion only (a robot stops, a line
+  of sight passes);
+* ``door`` - passable: cuts an opening through walls and barriers (it adds no floor);
+* ``ignore`` - contributes nothing.
+
+Files from indoor-mapping tools do not say ``role``; a **reading** maps their own properties to
+roles: the ``role`` convention of this project, WRLD indoor maps (``type``), IMDF
+(``feature_type`` and ``category``) and OSM indoor tagging (``indoor=*``, ``door=*``). The reading
+is chosen from the properties present (and named in a note); ``KEY=VALUE:ROLE`` rules given by
+the user come first. :func:`assemble` turns classified polygons into the motion space (floor
+minus everything that blocks motion) and the sight space (floor minus what blocks sight).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+
+import shapely
+from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from ..errors import FloorPlanError
+
+FLOOR = "floor"
+SIGHT_BLOCKING = frozenset({"wall", "obstacle"})
+MOTION_ONLY = frozenset({"window", "glass", "railing", "barrier"})
+PASSABLE = frozenset({"door"})
+ROLES = ("floor", "wall", "obstacle", "window", "glass", "railing", "barrier", "door", "ignore")
+
+#: The project's own convention (``properties.role``); "free" is an old name of "floor".
+ROLE_ALIASES = {"free": "floor"}
+
+#: WRLD Indoor Map Format feature types (``properties.type``).
+WRLD_TYPES = {
+    "building_outline": "floor", "room": "floor", "bathroom": "floor", "hallway": "floor",
+    "corridor": "floor", "stairs": "floor", "elevator": "floor", "escalator": "floor",
+    "no_geometry": "floor", "area": "floor", "entrance": "floor", "garden": "floor",
+    "placeholder": "barrier", "highlight": "ignore",
+    "wall": "wall", "inaccessible_space": "obstacle", "inaccessible space": "obstacle",
+    "window": "window", "glass": "glass", "railing": "railing", "floor_opening": "railing",
+    "door": "door",
+}
+
+#: IMDF feature types and the unit/fixture categories that are not plain floor.
+IMDF_FEATURES = {"unit": "floor", "fixture": "obstacle", "opening": "door", "level": "ignore",
+                 "kiosk": "obstacle", "section": "ignore", "geofence": "ignore",
+                 "detail": "ignore", "footprint": "ignore", "venue": "ignore",
+                 "building": "ignore", "amenity": "ignore", "anchor": "ignore",
+                 "occupant": "ignore", "address": "ignore", "relationship": "ignore"}
+IMDF_UNIT_CATEGORIES = {"structure": "wall", "column": "wall", "shaftway": "obstacle",
+                        "opentobelow": "railing", "nonpublic": "floor"}
+
+#: OSM indoor tagging (Simple Indoor Tagging): ``indoor=*`` values, then ``door``.
+OSM_INDOOR = {"room": "floor", "corridor": "floor", "area": "floor", "level": "floor",
+              "yes": "floor", "wall": "wall", "column": "obstacle", "door": "door",
+              "window": "window", "glass": "glass"}
+
+
+@dataclass(frozen=True)
+class RoleRule:
+    """A user rule: features whose property ``key`` equals ``value`` get ``role``."""
+
+    key: str
+    value: str
+    role: str
+
+    def matches(self, props: Mapping) -> bool:
+        have = props.get(self.key)
+        return have is not None and str(have) == self.value
+
+
+def parse_role_rules(text: str, source: str | None = "roles") -> tuple[RoleRule, ...]:
+    """``KEY=VALUE:ROLE,...`` -> rules (the text of ``--roles``)."""
+    rules = []
+    for item in (part.strip() for part in text.split(",")):
+        if not item:
+            continue
+        left, colon, role = item.rpartition(":")
+        key, equals, value = left.partition("=")
+        if not colon or not equals or not key.strip():
+            raise FloorPlanError(f"role rule {item!r} is not KEY=VALUE:ROLE", source)
+        role = role.strip().lower()
+        if role not in ROLES:
+            raise FloorPlanError(f"role rule {item!r}: unknown role {role!r} (use one of "
+                                 f"{', '.join(ROLES)})", source)
+        rules.append(RoleRule(key.strip(), value.strip(), role))
+    if not rules:
+        raise FloorPlanError("no role rule given (expected KEY=VALUE:ROLE,...)", source)
+    return tuple(rules)
+
+
+@dataclass(frozen=True)
+class Reading:
+    """A built-in way of reading roles from feature properties."""
+
+    name: str
+
+    def role(self, props: Mapping) -> str | None:
+        """The role of a feature with these properties; None when the value is unrecognised."""
+        if self.name == "role":
+            value = props.get("role", "floor")
+            value = ROLE_ALIASES.get(value, value) if isinstance(value, str) else value
+            return value if value in ROLES else None
+        if self.name == "WRLD":
+            return WRLD_TYPES.get(str(props.get("type", "")).lower())
+        if self.name == "IMDF":
+            kind = str(props.get("feature_type", "")).lower()
+            category = str(props.get("category", "")).lower()
+            if kind == "unit":
+                return IMDF_UNIT_CATEGORIES.get(category, "floor")
+            return IMDF_FEATURES.get(kind)
+        if self.name == "OSM indoor":
+            indoor = props.get("indoor")
+            if indoor is not None:
+                return OSM_INDOOR.get(str(indoor).lower())
+            if props.get("door") not in (None, "no"):
+                return "door"
+            return "floor" if props.get("building") not in (None, "no") else "ignore"
+        raise ValueError(self.name)
+
+    def key(self) -> str:
+        return {"role": "role", "WRLD": "type", "IMDF": "category",
+                "OSM indoor": "indoor"}[self.name]
+
+
+def choose_reading(props_list: Sequence[Mapping]) -> Reading:
+    """The reading the properties call for: ``role`` if any feature says it, else IMDF
+    (``feature_type``), OSM indoor (``indoor``/``door``), WRLD (``type`` with WRLD values)."""
+    if any("role" in p for p in props_list):
+        return Reading("role")
+    if any("feature_type" in p for p in props_list):
+        return Reading("IMDF")
+    if any("indoor" in p for p in props_list):
+        return Reading("OSM indoor")
+    if any(str(p.get("type", "")).lower() in WRLD_TYPES for p in props_list):
+        return Reading("WRLD")
+    return Reading("role")
+
+
+@dataclass
+class Classified:
+    """Polygons of a plan, each with its role, plus what the reading reported."""
+
+    parts: list[tuple[str, BaseGeometry]]
+    counts: Counter
+    reading: str
+    notes: list[str]
+
+
+def classify(
+    features: Sequence[tuple[str, Mapping, list[Polygon]]],
+    rules: Sequence[RoleRule] = (),
+    source: str | None = None,
+    walls_elsewhere: bool = False,
+) -> Classified:
+    """Give every feature's polygons a role: user ``rules`` first, then the chosen reading.
+
+    A rule that matches no feature, or (in the ``role`` convention) an unknown role value, raises
+    :class:`FloorPlanError`; unrecognised values of other readings become floor and are listed
+    in a note. ``walls_elsewhere``: the walls come from elsewhere (IMDF unit boundaries), so no
+    note that walls may be missing.
+    """
+    reading = choose_reading([props for _, props, _ in features])
+    used = [False] * len(rules)
+    parts: list[tuple[str, BaseGeometry]] = []
+    counts: Counter = Counter()
+    unknown: Counter = Counter()
+    for where, props, polys in features:
+        role = None
+        for k, rule in enumerate(rules):
+            if rule.matches(props):
+                role, used[k] = rule.role, True
+                break
+        if role is None:
+            role = reading.role(props)
+        if role is None:
+            if reading.name == "role":
+                raise FloorPlanError(f"{where}: unknown role {props.get('role')!r} (use one of "
+                                     f"{', '.join(('free',) + ROLES)})", source)
+            unknown[str(props.get(reading.key()))] += 1
+            role = FLOOR
+        counts[role] += 1
+        parts.extend((role, p) for p in polys)
+    for rule, hit in zip(rules, used, strict=True):
+        if not hit:
+            raise FloorPlanError(f"role rule {rule.key}={rule.value}:{rule.role} names no "
+                                 "feature of the plan", source)
+    notes = []
+    label = reading.name + (" plus the given rules" if rules else "")
+    if reading.name != "role" or rules:
+        notes.append(f"feature roles read as {label}: " + _count_text(counts))
+    if unknown:
+        listed = ", ".join(f"{v!r} x{n}" for v, n in sorted(unknown.items()))
+        notes.append(f"unrecognised {reading.key()} values taken as floor: {listed}")
+    blocking = sum(counts[r] for r in SIGHT_BLOCKING | MOTION_ONLY)
+    if len(features) >= 10 and blocking == 0 and not walls_elsewhere:
+        notes.append(f"{len(features)} features but no wall or obstacle among them: walls may "
+                     "be missing (give roles with KEY=VALUE:ROLE rules)")
+    return Classified(parts, counts, label, notes)
+
+
+def _count_text(counts: Mapping[str, int]) -> str:
+    return ", ".join(f"{counts[r]} {r}" for r in ROLES if counts.get(r))
+
+
+@dataclass(frozen=True)
+class Spaces:
+    """The motion space, and the sight space when it differs (motion-only obstacles)."""
+
+    motion: BaseGeometry
+    sight: BaseGeometry | None
+
+
+def assemble(parts: Iterable[tuple[str, BaseGeometry]], source: str | None = None) -> Spaces:
+    """Floor minus walls and barriers (motion); floor minus walls (sight); doors cut both.
+
+    Raises :class:`FloorPlanError` when there is no floor or nothing of it is left.
+    """
+    groups: dict[str, list[BaseGeometry]] = {"floor": [], "sight": [], "motion": [], "door": []}
+    for role, geom in parts:
+        if role == FLOOR:
+            groups["floor"].append(geom)
+        elif role in SIGHT_BLOCKING:
+            groups["sight"].append(geom)
+        elif role in MOTION_ONLY:
+            groups["motion"].append(geom)
+        elif role in PASSABLE:
+            groups["door"].append(geom)
+    if not groups["floor"]:
+        raise FloorPlanError("no free-space polygon (every feature is an obstacle)", source)
+    floor = shapely.union_all(groups["floor"])
+    doors = shapely.union_all(groups["door"]) if groups["door"] else None
+    walls = _minus(shapely.union_all(groups["sight"]), doors) if groups["sight"] else None
+    barriers = _minus(shapely.union_all(groups["motion"]), doors) if groups["motion"] else None
+    sight = floor if walls is None else shapely.difference(floor, walls)
+    motion = sight if barriers is None else shapely.difference(sight, barriers)
+    motion_poly = polygonal(motion)
+    if motion_poly is None:
+        raise FloorPlanError("the obstacles cover all the free space", source)
+    sight_poly = None if barriers is None else polygonal(sight)
+    if sight_poly is not None and shapely.equals(sight_poly, motion_poly):
+        sight_poly = None
+    return Spaces(motion_poly, sight_poly)
+
+
+def unit_walls(units: Sequence[BaseGeometry], openings: Sequence[BaseGeometry], width: float,
+               reach: float) -> list[tuple[str, BaseGeometry]]:
+    """Walls ``width`` thick along the boundaries between ``units`` (not along the outline of
+    their union, which is a wall already), and doors cutting them within ``reach`` of each
+    opening line (as wide as the opening is long)."""
+    if len(units) < 2:
+        return []
+    outline = shapely.union_all(units).boundary
+    lines = shapely.union_all([shapely.boundary(u) for u in units])
+    inner = shapely.difference(lines, shapely.buffer(outline, width * 1e-3))
+    if inner.is_empty:
+        return []
+    out: list[tuple[str, BaseGeometry]] = [
+        ("wall", shapely.buffer(inner, width / 2, quad_segs=2))]
+    if openings:
+        out.append(("door", shapely.union_all(
+            [shapely.buffer(line, reach, cap_style="flat") for line in openings])))
+    return out
+
+
+def _minus(geom: BaseGeometry, cut: BaseGeometry | None) -> BaseGeometry:
+    return geom if cut is None else shapely.difference(geom, cut)
+
+
+def polygonal(geom: BaseGeometry) -> Polygon | MultiPolygon | None:
+    """The polygonal part of an overlay result (drops stray lines and points), or None."""
+    if isinstance(geom, Polygon | MultiPolygon):
+        return None if geom.is_empty else shapely.normalize(geom)
+    polys = [g for g in getattr(geom, "geoms", []) if isinstance(g, Polygon | MultiPolygon)]
+    if not polys:
+        return None
+    return shapely.normalize(shapely.union_all(polys))
