@@ -39,8 +39,29 @@ def plan_info(plan: FloorPlan) -> dict[str, Any]:
     grid = _grid_info(plan)
     if grid is not None:
         info["grid"] = grid
+    info.update(_building_info(plan))
     info["notes"] = list(plan.notes)
     return info
+
+
+def _building_info(plan: FloorPlan) -> dict[str, Any]:
+    """Frame, feature roles and sight space of plans read from building formats: ``frame``
+    (None: coordinates used as they are; bounds then stay in the file's coordinates and
+    ``local_bounds`` gives the metric frame's), ``roles`` (the reading and features per role),
+    ``sight_area`` (the sight space, when motion-only obstacles make it larger)."""
+    out: dict[str, Any] = {}
+    if plan.frame is not None:
+        out["frame"] = {**plan.frame.to_json(), "description": plan.frame.describe()}
+        out["local_bounds"] = [float(v) for v in plan.bounds]
+        corners = plan.geometry_to_file(plan.free).bounds
+        out["bounds"] = [float(v) for v in corners]
+    elif plan.format in ("geojson", "imdf"):
+        out["frame"] = None
+    if plan.reading:
+        out["roles"] = {"reading": plan.reading, "counts": dict(plan.role_counts)}
+    if plan.sight is not None:
+        out["sight_area"] = float(plan.sight.area)
+    return out
 
 
 def _grid_info(plan: FloorPlan) -> dict[str, Any] | None:
@@ -75,6 +96,14 @@ def format_info(info: dict[str, Any]) -> str:
                            for k in grid if k.endswith("_cells"))
         lines.append(f"grid       {grid['rows']} rows x {grid['cols']} columns of "
                      f"{grid['cell_size']:g} {info['units']}; cells: {counts}")
+    if info.get("frame"):
+        lines.append(f"frame      {info['frame']['description']}")
+    if info.get("roles"):
+        counts = ", ".join(f"{n} {role}" for role, n in info["roles"]["counts"].items())
+        lines.append(f"roles      read as {info['roles']['reading']}: {counts}")
+    if "sight_area" in info:
+        lines.append(f"sight area {info['sight_area']:.10g} {info['area_units']} (windows, "
+                     "glass and railings block motion only)")
     extra = [k for k in info if k not in _SHOWN]
     for key in extra:
         lines.append(f"{key:<10} {info[key]}")
@@ -83,4 +112,5 @@ def format_info(info: dict[str, Any]) -> str:
 
 
 _SHOWN = frozenset({"name", "source", "format", "units", "crs", "free_area", "area_units",
-                    "bounds", "components", "holes", "vertices", "grid", "notes"})
+                    "bounds", "components", "holes", "vertices", "grid", "notes", "frame",
+                    "local_bounds", "roles", "sight_area"})

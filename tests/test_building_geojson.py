@@ -248,3 +248,21 @@ def test_projected_crs_member_is_honoured():
     ring = shapely.transform(shape(doc["features"][0]["geometry"]),
                              lambda xy: np.column_stack(to_geo.transform(xy[:, 0], xy[:, 1])))
     assert plan.area == pytest.approx(_geodesic_area(ring), rel=1e-6)
+
+
+@pytest.mark.parametrize("floor", HELD_OUT_FLOORS)
+def test_info_json_reports_square_metres_frame_and_roles(floor, capsys):
+    assert main(["info", str(wrld(floor)), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    motion, sight = _reference_spaces(wrld(floor))
+    assert info["free_area"] == pytest.approx(_geodesic_area(motion), rel=5e-3)
+    assert info["sight_area"] == pytest.approx(_geodesic_area(sight), rel=5e-3)
+    assert info["area_units"] == "m^2" and info["crs"] == "OGC:CRS84"
+    assert info["frame"]["local"] == "tmerc"
+    lon0, lat0, lon1, lat1 = info["bounds"]
+    assert -2.98 < lon0 < lon1 < -2.97 and 56.45 < lat0 < lat1 < 56.47
+    by_type = _file_polygons(wrld(floor))
+    counts = info["roles"]["counts"]
+    assert info["roles"]["reading"] == "WRLD"
+    assert (counts["wall"], counts["door"], counts["window"]) == (
+        len(by_type["wall"]), len(by_type["door"]), len(by_type["window"]))

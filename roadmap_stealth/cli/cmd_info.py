@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from .common import add_map_argument, print_json
+from .common import add_map_argument, load_map, print_json
 
 
 def register(subparsers) -> None:
@@ -24,10 +24,9 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..loaders import load_plan
     from ..planinfo import format_info, plan_info
 
-    plan = load_plan(args.map, repair=args.repair, scale=args.scale)
+    plan = load_map(args)
     info = plan_info(plan)
     if args.json:
         print_json(info)
