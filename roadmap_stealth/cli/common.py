@@ -95,7 +95,7 @@ def add_map_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--level", default=None, metavar="LEVEL",
         help="IMDF: the level to load, by id, short name or ordinal (default: ordinal 0, else "
-        "the lowest)",
+        "the lowest); CubiCasa SVG: the storey, N or Floor-N (default: the first)",
     )
 
 

@@ -51,8 +51,9 @@ def load_plan(
     """
     source = str(path)
     fmt = "imdf" if os.path.isdir(source) else FORMATS.get(Path(source).suffix.lower())
-    if level is not None and fmt != "imdf":
-        raise FloorPlanError(f"level applies to IMDF archives only, not to a {fmt} plan", source)
+    if level is not None and fmt not in ("imdf", "svg"):
+        raise FloorPlanError(f"level applies to IMDF archives and CubiCasa SVG drawings only, "
+                             f"not to a {fmt} plan", source)
     if fmt == "imdf":
         if crs is not None:
             raise FloorPlanError("crs does not apply to IMDF: its coordinates are always "
@@ -81,7 +82,7 @@ def load_plan(
     data = read_input(source, FloorPlanError, "floor plan file")
     name = Path(source).stem
     if fmt == "svg":
-        return plan_from_svg(data, source, repair=repair, scale=scale, name=name)
+        return plan_from_svg(data, source, repair=repair, scale=scale, name=name, level=level)
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:

@@ -33,6 +33,8 @@ FLOOR = "floor"
 SIGHT_BLOCKING = frozenset({"wall", "obstacle"})
 MOTION_ONLY = frozenset({"window", "glass", "railing", "barrier"})
 PASSABLE = frozenset({"door"})
+#: Motion-only roles that, set in a wall, make it transparent there.
+GLAZING = frozenset({"window", "glass"})
 ROLES = ("floor", "wall", "obstacle", "window", "glass", "railing", "barrier", "door", "ignore")
 
 #: The project's own convention (``properties.role``); "free" is an old name of "floor".
@@ -220,11 +222,13 @@ class Spaces:
 
 
 def assemble(parts: Iterable[tuple[str, BaseGeometry]], source: str | None = None) -> Spaces:
-    """Floor minus walls and barriers (motion); floor minus walls (sight); doors cut both.
+    """Floor minus walls and barriers (motion); floor minus walls (sight); doors cut both, and
+    a window or glass overlapping a wall (set in it) opens the wall to sight.
 
     Raises :class:`FloorPlanError` when there is no floor or nothing of it is left.
     """
-    groups: dict[str, list[BaseGeometry]] = {"floor": [], "sight": [], "motion": [], "door": []}
+    groups: dict[str, list[BaseGeometry]] = {"floor": [], "sight": [], "motion": [], "door": [],
+                                             "glazing": []}
     for role, geom in parts:
         if role == FLOOR:
             groups["floor"].append(geom)
@@ -232,14 +236,18 @@ def assemble(parts: Iterable[tuple[str, BaseGeometry]], source: str | None = Non
             groups["sight"].append(geom)
         elif role in MOTION_ONLY:
             groups["motion"].append(geom)
+            if role in GLAZING:
+                groups["glazing"].append(geom)
         elif role in PASSABLE:
             groups["door"].append(geom)
     if not groups["floor"]:
         raise FloorPlanError("no free-space polygon (every feature is an obstacle)", source)
     floor = shapely.union_all(groups["floor"])
     doors = shapely.union_all(groups["door"]) if groups["door"] else None
-    walls = _minus(shapely.union_all(groups["sight"]), doors) if groups["sight"] else None
     barriers = _minus(shapely.union_all(groups["motion"]), doors) if groups["motion"] else None
+    walls = _minus(shapely.union_all(groups["sight"]), doors) if groups["sight"] else None
+    if walls is not None and groups["glazing"]:  # a window set in a wall is glass there
+        walls = shapely.difference(walls, shapely.union_all(groups["glazing"]))
     sight = floor if walls is None else shapely.difference(floor, walls)
     motion = sight if barriers is None else shapely.difference(sight, barriers)
     motion_poly = polygonal(motion)
@@ -269,6 +277,19 @@ def unit_walls(units: Sequence[BaseGeometry], openings: Sequence[BaseGeometry], 
         out.append(("door", shapely.union_all(
             [shapely.buffer(line, reach, cap_style="flat") for line in openings])))
     return out
+
+
+def enclosed_region(walls: Sequence[BaseGeometry]) -> Polygon | MultiPolygon | None:
+    """The footprint walls enclose (the walls with their holes, the rooms, filled), or None
+    when they enclose no area: the floor of a drawing that marks no boundary."""
+    union = polygonal(shapely.union_all(list(walls))) if walls else None
+    if union is None:
+        return None
+    shells = [Polygon(p.exterior) for p in getattr(union, "geoms", [union])]
+    filled = shapely.union_all(shells)
+    if shapely.difference(filled, union).area <= 0:
+        return None
+    return polygonal(filled)
 
 
 def _minus(geom: BaseGeometry, cut: BaseGeometry | None) -> BaseGeometry:

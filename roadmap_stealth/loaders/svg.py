@@ -4,17 +4,15 @@ Safety first: the bytes are parsed with ``defusedxml`` (no DTDs, no entities, no
 references) and only the vetted tree, re-serialised, is handed to ``svgelements``, which resolves
 shapes, ``<use>``, transforms and units.
 
-Conventions:
+Conventions (markings, CubiCasa5k and unmarked drawings: :mod:`.svg_roles`):
 
-* A shape is *boundary* (outer free region, unioned) when it, an enclosing ``<g>``, or the
-  ``<use>`` that draws it has ``data-role="boundary"`` or an ``id``/``class`` containing
-  ``boundary`` or ``outline``.
-* A shape is an *obstacle* (subtracted) when it (or an enclosing group or ``<use>``) has
-  ``data-role="obstacle"`` (or ``"wall"``) or an ``id``/``class`` containing ``wall`` or
-  ``obstacle``. The nearest marking wins; ``data-role`` beats ``id``/``class``.
+* A shape is *boundary* (floor, unioned) or an *obstacle* (subtracted), or blocks motion only
+  (window, glass, railing) or opens walls (door), by the nearest marking of it, an enclosing
+  ``<g>`` or the ``<use>`` that draws it: ``data-role``, else whole ``id``/``class`` tokens.
 * An unmarked shape is an obstacle when it is filled (SVG's default fill is black) and is
   ignored when it has ``fill="none"`` (strokes, dimension lines, labels): drawing a filled shape
-  inside a plan means "solid here". Its stroke is ignored.
+  inside a plan means "solid here". Its stroke is ignored, unless nothing marks a boundary:
+  then unmarked strokes are walls and the floor is the region the walls enclose.
 * A marked obstacle is what it paints: its fill (unless ``fill="none"``) plus its stroke, so a
   ``<line class="wall" stroke-width="0.2"/>`` is a wall 0.2 units thick (caps and joins follow
   ``stroke-linecap``/``stroke-linejoin``/``stroke-miterlimit``; the width is the transformed
@@ -36,6 +34,7 @@ import io
 import math
 import re
 import xml.etree.ElementTree as ET
+from collections import Counter
 
 import defusedxml
 import defusedxml.ElementTree as DET
@@ -43,9 +42,12 @@ import numpy as np
 import shapely
 import svgelements as se
 from shapely.geometry import LinearRing, MultiPolygon, Polygon
+from shapely.geometry.base import BaseGeometry
 
 from ..errors import FloorPlanError
 from ..floorplan import MAX_PLAN_VERTICES, FloorPlan, repair_free_space
+from .roles import assemble, enclosed_region
+from .svg_roles import ROLE_ATTR, cubicasa_scale, stamp_roles
 
 #: Largest distance (plan units) between a curve and its flattened polyline.
 FLATTEN_TOLERANCE = 0.01
@@ -68,36 +70,8 @@ MAX_SVG_NUMBERS = 2 * MAX_PLAN_VERTICES
 MAX_SVG_VERTICES = 2 * MAX_PLAN_VERTICES
 
 SVG_NS = "{http://www.w3.org/2000/svg}"
-_BOUNDARY = re.compile(r"boundary|outline", re.IGNORECASE)
-_OBSTACLE = re.compile(r"wall|obstacle", re.IGNORECASE)
-_ROLE = "data-rs-role"  # attribute we stamp on every element before svgelements sees it
 _XLINK_HREF = "{http://www.w3.org/1999/xlink}href"
 _NUMBER = re.compile(rb"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
-
-
-def _own_role(elem: ET.Element) -> str | None:
-    role = (elem.get("data-role") or "").strip().lower()
-    if role in ("boundary", "outline", "free", "floor"):
-        return "boundary"
-    if role in ("obstacle", "wall"):
-        return "obstacle"
-    names = f"{elem.get('id') or ''} {elem.get('class') or ''}"
-    if _BOUNDARY.search(names):
-        return "boundary"
-    if _OBSTACLE.search(names):
-        return "obstacle"
-    return None
-
-
-def _stamp_roles(root: ET.Element) -> None:
-    """Write each element's own marking as an attribute svgelements carries down to the shapes
-    it draws (group children and ``<use>`` clones), so the nearest marking wins."""
-    for elem in root.iter():
-        role = _own_role(elem)
-        if role:
-            elem.set(_ROLE, role)
-        elif _ROLE in elem.attrib:
-            del elem.attrib[_ROLE]
 
 
 def _number(text: str | None, what: str, source: str | None) -> float | None:
@@ -354,7 +328,7 @@ def _shape_region(elem: se.Shape, tol: float, role: str, marked: bool, label: st
         rule = str(elem.values.get("fill-rule", "nonzero")).strip().lower()
         fill = fill_region([pts for pts, _ in subpaths],
                            "evenodd" if rule == "evenodd" else "nonzero")
-        if role != "obstacle" or not marked:
+        if role in ("boundary", "door") or not marked:
             return fill
         stroke = stroke_region(elem, subpaths, tol, budget)
         painted = [g for g in (fill if _painted(elem.fill) else None, stroke) if g is not None]
@@ -387,28 +361,34 @@ def _viewbox_height(root: ET.Element, source: str | None) -> float | None:
 
 def plan_from_svg(
     data: bytes, source: str | None = None, *, repair: bool = False, scale: float | None = None,
-    name: str = "",
+    name: str = "", level: str | None = None,
 ) -> FloorPlan:
-    """Build a plan from SVG bytes (see the module docstring for the conventions)."""
+    """Build a plan from SVG bytes (see the module docstring for the conventions; ``level``
+    picks a CubiCasa5k drawing's floor)."""
     # Extreme coordinates overflow inside GEOS and numpy; the results are non-finite and the
     # plan's validation refuses them, so the floating-point warnings would only be noise.
     with np.errstate(all="ignore"):
-        return _plan_from_svg(data, source, repair, scale, name)
+        return _plan_from_svg(data, source, repair, scale, name, level)
 
 
 def _plan_from_svg(data: bytes, source: str | None, repair: bool, scale: float | None,
-                   name: str) -> FloorPlan:
+                   name: str, level: str | None = None) -> FloorPlan:
     root = _vet(data, source)
     check_drawing_size(root, source)
+    scale_note = None
     if scale is None:
         scale = _number(root.get("data-scale"), "data-scale", source)
+    if scale is None and (read := cubicasa_scale(root)) is not None:
+        scale, scale_note = read
     if scale is None:
         per_metre = _number(root.get("data-units-per-metre"), "data-units-per-metre", source)
         scale = 1.0 / per_metre if per_metre else 1.0
     if not (math.isfinite(scale) and scale > 0):
         raise FloorPlanError(f"scale must be a positive number, got {scale}", source)
     height = _viewbox_height(root, source)
-    _stamp_roles(root)
+    reading, notes = stamp_roles(root, level, source)
+    if scale_note:
+        notes.insert(0, scale_note)
     try:
         doc = se.SVG.parse(io.BytesIO(ET.tostring(root)), reify=True)
     except Exception as exc:  # svgelements raises assorted errors on malformed attributes
@@ -416,16 +396,50 @@ def _plan_from_svg(data: bytes, source: str | None, repair: bool, scale: float |
                              source) from None
     if height is None and root.get("height") is not None:
         height = float(doc.height)
-    tol = FLATTEN_TOLERANCE / scale
-    boundary, obstacles, notes = [], [], []
+    parts, stroked = _regions(doc, FLATTEN_TOLERANCE / scale, source)
+    parts = _floor_of(parts, stroked, reading, notes, source)
+    flip_h = 0.0 if height is None else height
+
+    def to_plan(xy: np.ndarray) -> np.ndarray:  # user units, y down -> metres, y up
+        return np.column_stack((scale * xy[:, 0], scale * (flip_h - xy[:, 1])))
+
+    spaces = assemble([(role, shapely.transform(g, to_plan)) for role, g in parts], source)
+    space = spaces.motion
+    if not space.is_valid:
+        if not repair:
+            reason = shapely.is_valid_reason(space)
+            raise FloorPlanError(
+                f"invalid free space ({reason}); pass repair=True (CLI: --repair) to fix it",
+                source,
+            )
+        space, note = repair_free_space(space, source)
+        notes.append(note)
+    sight = spaces.sight if spaces.sight is None or spaces.sight.is_valid else None
+    counts = Counter(role for role, _ in parts)
+    return FloorPlan(free=space, units="m", name=name, source=source, notes=tuple(notes),
+                     format="svg", sight=sight, reading=reading, role_counts=dict(counts))
+
+
+def _regions(doc: se.SVG, tol: float, source: str | None
+             ) -> tuple[list[tuple[str, BaseGeometry]], list[BaseGeometry]]:
+    """(role, region) of every shape in user units, and the strokes of unmarked stroked
+    shapes (walls of a drawing that marks nothing)."""
+    parts: list[tuple[str, BaseGeometry]] = []
+    stroked: list[BaseGeometry] = []
     budget = VertexBudget(MAX_SVG_VERTICES, source)
     for k, elem in enumerate(doc.elements()):
         if not isinstance(elem, se.Shape):
             continue
-        role = elem.values.get(_ROLE, "")
+        role = elem.values.get(ROLE_ATTR, "")
+        if role == "ignore":
+            continue
         marked = bool(role)
         label = elem.id or f"{type(elem).__name__.lower()} #{k}"
         if not marked:
+            if _painted(elem.stroke):
+                line = _unmarked_stroke(elem, tol, label, source, budget)
+                if line is not None:
+                    stroked.append(line)
             if elem.fill is None or elem.fill.value is None:
                 continue
             role = "obstacle"
@@ -435,31 +449,43 @@ def _plan_from_svg(data: bytes, source: str | None, repair: bool, scale: float |
                 raise FloorPlanError(f"shape {label!r} is marked {role} but encloses no area",
                                      source)
             continue
-        (boundary if role == "boundary" else obstacles).append(region)
-    if not boundary:
+        parts.append(("floor" if role == "boundary" else role, region))
+    return parts, stroked
+
+
+def _unmarked_stroke(elem: se.Shape, tol: float, label: str, source: str | None,
+                     budget: VertexBudget) -> BaseGeometry | None:
+    try:
+        path = se.Path(elem)
+        path.reify()
+        return stroke_region(elem, _subpaths(path, tol, budget), tol, budget)
+    except (ArithmeticError, ValueError, TypeError, IndexError,
+            shapely.errors.GEOSException) as exc:
+        raise FloorPlanError(f"cannot interpret shape {label!r}: {type(exc).__name__}: {exc}",
+                             source) from None
+
+
+def _floor_of(parts: list[tuple[str, BaseGeometry]], stroked: list[BaseGeometry], reading: str,
+              notes: list[str], source: str | None) -> list[tuple[str, BaseGeometry]]:
+    """The parts with their floor settled: CubiCasa's floor is everything drawn (spaces, walls
+    and their openings: doors join rooms through the walls); a drawing with no boundary has
+    the region its walls enclose (unmarked stroked paths are walls too)."""
+    if reading == "CubiCasa5k":
+        drawn = [g for role, g in parts if role in ("floor", "obstacle", "window", "door")]
+        if not any(role == "floor" for role, _ in parts):
+            raise FloorPlanError("the CubiCasa drawing has no Space polygon on that floor",
+                                 source)
+        return [("floor", shapely.union_all(drawn)), *[(r, g) for r, g in parts if r != "floor"]]
+    if any(role == "floor" for role, _ in parts):
+        return parts
+    walls = [g for role, g in parts if role == "obstacle"] + stroked
+    enclosed = enclosed_region(walls)
+    if enclosed is None:
         raise FloorPlanError(
             "no boundary shape: mark the outer free region with data-role=\"boundary\" or an "
-            "id/class containing 'boundary' or 'outline'",
+            "id/class token 'boundary' or 'outline' (no walls enclose a region either)",
             source,
         )
-    space = shapely.union_all(boundary)
-    if obstacles:
-        space = shapely.difference(space, shapely.union_all(obstacles))
-    flip_h = 0.0 if height is None else height
-    space = shapely.transform(space, lambda xy: np.column_stack(
-        (scale * xy[:, 0], scale * (flip_h - xy[:, 1]))))
-    polys = [g for g in shapely.get_parts(space) if isinstance(g, Polygon) and g.area > 0]
-    if not polys:
-        raise FloorPlanError("the obstacles cover all the free space", source)
-    space = shapely.normalize(shapely.union_all(polys))
-    if not isinstance(space, Polygon | MultiPolygon) or not space.is_valid:
-        if not repair:
-            reason = shapely.is_valid_reason(space)
-            raise FloorPlanError(
-                f"invalid free space ({reason}); pass repair=True (CLI: --repair) to fix it",
-                source,
-            )
-        space, note = repair_free_space(space, source)
-        notes.append(note)
-    return FloorPlan(free=space, units="m", name=name, source=source, notes=tuple(notes),
-                     format="svg")
+    notes.append("no boundary marked: the floor is the region the walls enclose (unmarked "
+                 "stroked paths count as walls, as thick as their stroke)")
+    return [("floor", enclosed), *parts, *(("obstacle", g) for g in stroked)]
