@@ -17,8 +17,8 @@ import sys
 import time
 import warnings
 
+from roadmap_stealth.experiments.roadmap_comparison import load_map as load
 from roadmap_stealth.roadmaps import build_roadmap, checks
-from roadmap_stealth.roadmaps.compare import load_map as load
 
 GOAL_SECONDS = 2.0
 

@@ -13,7 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from roadmap_stealth.roadmaps.compare import (
+from roadmap_stealth.experiments.roadmap_comparison import (
     DEFAULT_METHODS,
     build_roadmaps,
     comparison_figure,

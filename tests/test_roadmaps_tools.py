@@ -17,9 +17,9 @@ import pytest
 from shapely.geometry import box
 
 from roadmap_stealth.errors import GraphError
+from roadmap_stealth.experiments import roadmap_comparison as compare
 from roadmap_stealth.floorplan import FloorPlan
 from roadmap_stealth.plotting.graphs import plot_graph
-from roadmap_stealth.roadmaps import compare
 
 ROOT = Path(__file__).resolve().parents[1]
 GRID_MAP = "..........\n..........\n....##....\n....##....\n..........\n"

@@ -16,10 +16,11 @@ from typing import Any
 import networkx as nx
 import shapely
 
+from ..plotting import new_figure
 from . import Context, Section
 from . import scenarios as S
-from .figures import AGENT_COLOUR, GUARD_COLOUR, SEEN_COLOUR, draw_path, draw_plan, draw_region
-from .report import markdown_table, new_figure, save_figure, write_csv
+from .figures import draw_mission, save_png
+from .report import markdown_table, write_csv
 
 TITLE = "Discretisations: grid vs PRM vs medial axis on the same plans"
 
@@ -118,19 +119,15 @@ def run(ctx: Context) -> Section:
 
 
 def _figure(ctx: Context, rows, maps):
-    fig, axes = new_figure(ncols=len(METHODS), nrows=len(maps), width=4.2, height=3.2)
+    fig, axes = new_figure(width=4.2 * len(METHODS), ncols=len(METHODS), nrows=len(maps),
+                           height=3.2 * len(maps))
     for i, m in enumerate(maps):
         plan = S.plan(m)
         for j, method in enumerate(METHODS):
             row = next(r for r in rows if r["map"] == m and r["method"] == method)
             ax = axes[i][j]
-            draw_plan(ax, plan)
-            draw_region(ax, shapely.from_wkb(row["seen_wkb"]), facecolor=SEEN_COLOUR, alpha=0.55,
-                        edgecolor="none", label="seen by the agent")
-            for (x0, y0), (x1, y1) in row["edges_xy"]:
-                ax.plot([x0, x1], [y0, y1], "-", color="0.65", linewidth=0.5, zorder=1)
-            draw_path(ax, row["agent_xy"], AGENT_COLOUR, "agent")
-            draw_path(ax, row["guard_xy"], GUARD_COLOUR, "guard")
+            draw_mission(ax, plan, shapely.from_wkb(row["seen_wkb"]), row["agent_xy"],
+                         row["guard_xy"], row["edges_xy"])
             ax.set_title(f"{m.split('.')[0]}: {method}, {row['graph_nodes']} nodes\n"
                          f"value {row['value']:.1f}, seen {row['area']:.0f} m^2, "
                          f"{row['detections']} det.", fontsize=8)
@@ -138,7 +135,7 @@ def _figure(ctx: Context, rows, maps):
     axes[0][-1].legend(fontsize=6, loc="upper right")
     fig.suptitle(f"Exact solutions on three discretisations of the same plans (T = "
                  f"{rows[0]['T']}, P = {PENALTY:g})", fontsize=10)
-    return save_figure(fig, ctx.outdir / "discretisations.png")
+    return save_png(fig, ctx.outdir / "discretisations.png")
 
 
 def _section(ctx, rows, T, target) -> str:

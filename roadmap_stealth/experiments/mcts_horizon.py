@@ -11,10 +11,12 @@ from __future__ import annotations
 import itertools
 from typing import Any
 
+from ..plotting import new_figure
 from . import Context, Section
 from . import scenarios as S
 from .anytime import CRITERIA, MCTS_LABELS, exact_trial, judge, mcts_trial
-from .report import finish_axes, markdown_table, new_figure, save_figure, write_csv
+from .figures import save_png
+from .report import finish_axes, markdown_table, write_csv
 
 TITLE = "Figure 8: iterations MCTS needs for 80% success vs horizon (10 x 10 grid)"
 
@@ -104,7 +106,7 @@ def _figure(ctx: Context, summary, horizons, largest):
                 f"MCTS iterations for >= {TARGET:.0%} success (log scale)",
                 f"Iterations needed vs horizon (10 x 10 grid, P = {PENALTY:g})", legend_size=7,
                 legend_loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=1)
-    return save_figure(fig, ctx.outdir / "mcts_horizon.png")
+    return save_png(fig, ctx.outdir / "mcts_horizon.png")
 
 
 def _section(ctx, summary, horizons, pairs, seeds, largest, budget_seconds) -> str:

@@ -12,10 +12,12 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..plotting import new_figure
 from . import Context, Section
 from . import scenarios as S
 from .anytime import CRITERIA, MCTS_LABELS, exact_trial, judge, mcts_trial, wilson
-from .report import markdown_table, new_figure, save_figure, write_csv
+from .figures import save_png
+from .report import markdown_table, write_csv
 
 TITLE = "Figure 7: MCTS success rate vs iterations (T = 3, 10 x 10 grid)"
 
@@ -81,7 +83,7 @@ def success_table(rows: list[dict[str, Any]], budgets: list[int],
 
 
 def _figure(ctx: Context, tables, budgets, count):
-    fig, axes = new_figure(ncols=2, width=5.4, height=4.2, sharey=True)
+    fig, axes = new_figure(width=10.8, ncols=2, height=4.2, sharey=True)
     colours = {"uct": "tab:gray", "paper": "tab:green", "default": "tab:blue"}
     for ax, (criterion, (_, title)) in zip(axes[0], CRITERIA.items(), strict=True):
         table = tables[criterion]
@@ -106,7 +108,7 @@ def _figure(ctx: Context, tables, budgets, count):
                       title_fontsize=7)
     fig.suptitle(f"MCTS success vs iterations (T = {HORIZON}, P = {PENALTY:g}, 10 x 10 grid)",
                  fontsize=11)
-    return save_figure(fig, ctx.outdir / "mcts_success.png")
+    return save_png(fig, ctx.outdir / "mcts_success.png")
 
 
 def _section(ctx, tables, budgets, count, ties, gaps, exact) -> str:

@@ -12,10 +12,11 @@ from typing import Any
 
 import shapely
 
+from ..plotting import new_figure
 from . import Context, Section
 from . import scenarios as S
-from .figures import AGENT_COLOUR, GUARD_COLOUR, SEEN_COLOUR, draw_path, draw_plan, draw_region
-from .report import markdown_table, new_figure, save_figure, write_csv
+from .figures import draw_mission, save_png
+from .report import markdown_table, write_csv
 
 TITLE = "Online missions: receding-horizon replanning against each guard policy"
 
@@ -87,7 +88,7 @@ def _mean_curve(missions: list[dict[str, Any]], key: str) -> list[float]:
 
 
 def _figure(ctx: Context, missions, steps):
-    fig, axes = new_figure(ncols=3, nrows=2, width=4.6, height=3.4)
+    fig, axes = new_figure(width=13.8, ncols=3, nrows=2, height=6.8)
     colours = {"minimax": "tab:purple", "random": "tab:gray", "patrol": "tab:green",
                "chase": "tab:red"}
     styles = {"minimax": "-", "mcts": "--"}
@@ -116,17 +117,13 @@ def _figure(ctx: Context, missions, steps):
     panels = [axes[1][0], axes[1][1], axes[1][2]]
     for ax, policy in zip(panels, ("minimax", "patrol", "chase"), strict=True):
         m = next(x for x in missions if x["planner"] == "minimax" and x["guard_policy"] == policy)
-        draw_plan(ax, plan)
-        draw_region(ax, shapely.from_wkb(m["seen_wkb"]), facecolor=SEEN_COLOUR, alpha=0.55,
-                    edgecolor="none", label="seen by the agent")
-        draw_path(ax, m["agent_xy"], AGENT_COLOUR, "agent")
-        draw_path(ax, m["guard_xy"], GUARD_COLOUR, "guard")
+        draw_mission(ax, plan, shapely.from_wkb(m["seen_wkb"]), m["agent_xy"], m["guard_xy"])
         ax.set_title(f"exact planner vs {policy} guard: {m['area']:.0f} m^2, "
                      f"{m['detections']} det.", fontsize=8)
         ax.tick_params(labelsize=6)
     panels[-1].legend(fontsize=6, loc="upper right")
     fig.suptitle(f"Online missions on {MAP} ({steps} steps, P = {PENALTY:g})", fontsize=10)
-    return save_figure(fig, ctx.outdir / "online.png")
+    return save_png(fig, ctx.outdir / "online.png")
 
 
 def _section(ctx, missions, steps, horizon, iterations, random_seeds) -> str:

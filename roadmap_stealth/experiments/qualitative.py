@@ -9,10 +9,11 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..plotting import new_figure
 from . import Context, Section
 from . import scenarios as S
-from .figures import draw_play
-from .report import markdown_table, new_figure, save_figure, write_csv
+from .figures import draw_play, save_png
+from .report import markdown_table, write_csv
 
 TITLE = "Figures 3-4: qualitative examples, high and low penalty"
 
@@ -82,7 +83,8 @@ def run(ctx: Context) -> Section:
 
 
 def _figure(ctx: Context, rows, T, frames):
-    fig, axes = new_figure(ncols=len(frames), nrows=len(PENALTIES), width=3.6, height=2.7)
+    fig, axes = new_figure(width=3.6 * len(frames), ncols=len(frames), nrows=len(PENALTIES),
+                           height=2.7 * len(PENALTIES))
     grid = rows[0]["map"]
     plan = S.plan(grid)
     agent, guard = S.BENCH_STARTS[grid]
@@ -99,7 +101,7 @@ def _figure(ctx: Context, rows, T, frames):
     axes[0][-1].legend(fontsize=6, loc="upper right")
     fig.suptitle(f"Optimal play on {grid}, T = {T} (agent red, guard blue, "
                  "seen region shaded; squares: starts)", fontsize=10)
-    return save_figure(fig, ctx.outdir / "qualitative.png")
+    return save_png(fig, ctx.outdir / "qualitative.png")
 
 
 def _section(ctx, rows, T, iterations, frames) -> str:

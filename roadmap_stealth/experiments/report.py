@@ -1,5 +1,5 @@
-"""Output of a reproduction: CSV tables, PNG figures, and REPORT.md built from per-experiment
-sections.
+"""Output of a reproduction: CSV tables and REPORT.md built from per-experiment sections
+(figures: :mod:`.figures`, on the shared :mod:`roadmap_stealth.plotting` layer).
 
 Each experiment writes its section to ``DIR/sections/<name>.md``; ``REPORT.md`` is rebuilt from
 every section present, in the registry's order, so experiments run one at a time into the same
@@ -15,7 +15,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..atomic import atomic_path, atomic_write
+from ..atomic import atomic_write
 
 SECTIONS_DIR = "sections"
 
@@ -44,28 +44,6 @@ def _csv_cell(value: Any) -> Any:
     if isinstance(value, list | tuple):
         return " ".join(str(v) for v in value)
     return value
-
-
-def save_figure(fig: Any, path: Path, dpi: int = 130) -> Path:
-    """Save a matplotlib figure atomically as PNG and close it."""
-    import matplotlib.pyplot as plt
-
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
-    return path
-
-
-def new_figure(ncols: int = 1, nrows: int = 1, width: float = 6.0, height: float = 4.2,
-               **kwargs: Any) -> tuple[Any, Any]:
-    """A figure on the Agg backend (no display needed)."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows), squeeze=False,
-                        **kwargs)
 
 
 def paper_number(x: float | int | None) -> str:

@@ -11,9 +11,11 @@ from __future__ import annotations
 import statistics
 from typing import Any
 
+from ..plotting import new_figure
 from . import Context, Section
 from . import scenarios as S
-from .report import finish_axes, markdown_table, new_figure, paper_number, save_figure, write_csv
+from .figures import save_png
+from .report import finish_axes, markdown_table, paper_number, write_csv
 
 TITLE = "Table I: nodes generated, brute force vs pruning"
 
@@ -148,7 +150,7 @@ def _figure(out, grid, horizons, counts, stats):
     ax.set_yscale("log")
     finish_axes(ax, "planning horizon T (steps)", "tree nodes generated (log scale)",
                 f"Nodes generated vs horizon ({grid})")
-    return save_figure(fig, out / "table1_nodes.png")
+    return save_png(fig, out / "table1_nodes.png")
 
 
 def _uniform_tree(T: int) -> int:

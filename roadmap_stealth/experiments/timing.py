@@ -14,10 +14,12 @@ from __future__ import annotations
 import statistics
 from typing import Any
 
+from ..plotting import new_figure
 from . import Context, Section
 from . import scenarios as S
 from .anytime import exact_trial, judge, mcts_trial
-from .report import finish_axes, markdown_table, new_figure, save_figure, write_csv
+from .figures import save_png
+from .report import finish_axes, markdown_table, write_csv
 
 TITLE = "Figure 5: computation time vs horizon"
 
@@ -142,7 +144,7 @@ def _figure(ctx: Context, rows, horizons, budget):
     ax.set_xticks(horizons)
     finish_axes(ax, "planning horizon T (steps)", "seconds to the optimal solution (log scale)",
                 f"Computation time vs horizon ({rows[0]['map']}, P = {PENALTY:g})")
-    return save_figure(fig, ctx.outdir / "time.png")
+    return save_png(fig, ctx.outdir / "time.png")
 
 
 def _section(ctx, keys, horizons, rows, seeds, budget, largest) -> str:

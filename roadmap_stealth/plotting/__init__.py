@@ -34,16 +34,20 @@ __all__ = ["FREE_COLOR", "WALL_COLOR", "new_figure", "plot_plan", "plot_points",
 
 
 def new_figure(plan: FloorPlan | None = None, width: float = 7.0, ncols: int = 1,
-               nrows: int = 1) -> tuple[Figure, np.ndarray]:
-    """A Figure on an Agg canvas and its axes (a 2-D array), sized to the plan's aspect ratio."""
-    aspect = 0.75
-    if plan is not None:
-        minx, miny, maxx, maxy = plan.bounds
-        aspect = (maxy - miny) / max(maxx - minx, 1e-12)
-    height = float(np.clip(width / ncols * aspect * nrows, 2.0, 4 * width)) + 0.6
+               nrows: int = 1, *, height: float | None = None,
+               **subplot_options: bool | str) -> tuple[Figure, np.ndarray]:
+    """A Figure on an Agg canvas and its axes (a 2-D array), ``width`` inches wide and sized to
+    the plan's aspect ratio unless ``height`` is given; ``subplot_options`` (``sharex``,
+    ``sharey``) go to ``Figure.subplots``."""
+    if height is None:
+        aspect = 0.75
+        if plan is not None:
+            minx, miny, maxx, maxy = plan.bounds
+            aspect = (maxy - miny) / max(maxx - minx, 1e-12)
+        height = float(np.clip(width / ncols * aspect * nrows, 2.0, 4 * width)) + 0.6
     fig = Figure(figsize=(width, height))
     FigureCanvasAgg(fig)
-    axes = fig.subplots(nrows, ncols, squeeze=False)
+    axes = fig.subplots(nrows, ncols, squeeze=False, **subplot_options)
     return fig, axes
 
 

@@ -1,5 +1,8 @@
 """Side-by-side comparison of discretisations of one plan: size, reach, clearance, build time.
 
+Experiment work on top of the roadmap stage (``scripts/compare_roadmaps.py`` runs it): build
+each method's roadmap, measure it, write the table (CSV, markdown) and the figure.
+
 Measures, per roadmap:
 
 * ``nodes``, ``edges``, ``mean_edge_length``;
@@ -28,7 +31,7 @@ import shapely
 from ..atomic import atomic_write
 from ..errors import GraphError
 from ..floorplan import FloorPlan
-from . import METHODS, build_roadmap, checks
+from ..roadmaps import METHODS, build_roadmap, checks
 
 DEFAULT_METHODS = ("grid", "prm", "medial-axis")
 
@@ -62,7 +65,7 @@ def build_roadmaps(
     if stray:
         raise GraphError(f"options given for method(s) not compared: {stray}")
     for method in methods:  # imports are not build time
-        importlib.import_module(f".{METHODS[method][0]}", __package__)
+        importlib.import_module(f"roadmap_stealth.roadmaps.{METHODS[method][0]}")
     built = {}
     for method in methods:
         opts = dict(options.get(method.replace("-", "_"), {}))
