@@ -31,6 +31,7 @@ MANIFEST = tomllib.loads((CORPUS / "cases.toml").read_text())
 CASES = MANIFEST["case"]
 GRID = str(bundled_map("grid_10x10"))
 OFFICE = str(bundled_map("office.geojson"))
+OFFICE_DXF = str(bundled_map("office.dxf"))
 REAL = str(Path(__file__).parent / "data" / "real")
 NS = 'xmlns="http://www.w3.org/2000/svg"'
 
@@ -91,6 +92,27 @@ def _zip_bad_units(path: Path) -> None:
     _zip(path, {"manifest.json": b"{}", "unit.geojson": b'{"type": "FeatureCollection", '})
 
 
+def _dxf_block_bomb(path: Path) -> None:  # 10 blocks deep, 10 inserts each: 10^10 entities
+    import ezdxf
+
+    doc = ezdxf.new("R2010", units=6)
+    doc.blocks.new("B0").add_line((0, 0), (1, 0))
+    for level in range(1, 10):
+        block = doc.blocks.new(f"B{level}")
+        for k in range(10):
+            block.add_blockref(f"B{level - 1}", (k, 0))
+    doc.modelspace().add_blockref("B9", (0, 0), dxfattribs={"layer": "wall"})
+    doc.saveas(path)
+
+
+def _dxf_lone_line(path: Path) -> None:
+    import ezdxf
+
+    doc = ezdxf.new("R2010", units=6)
+    doc.modelspace().add_line((0, 0), (5, 5), dxfattribs={"layer": "wall"})
+    doc.saveas(path)
+
+
 MAKERS = {
     "svg_many_numbers": _svg_many_numbers,
     "geojson_many_positions": _geojson_many_positions,
@@ -98,6 +120,8 @@ MAKERS = {
     "grid_too_many_cells": _grid_too_many_cells,
     "grid_too_many_corners": _grid_too_many_corners,
     "directory": _directory,
+    "dxf_block_bomb": _dxf_block_bomb,
+    "dxf_lone_line": _dxf_lone_line,
     "zip_bomb": _zip_bomb,
     "zip_traversal": _zip_traversal,
     "zip_without_units": _zip_without_units,
@@ -118,7 +142,8 @@ def _case_input(case: dict, tmp_path: Path) -> Path:
 
 def _argv(case: dict, path: Path, out: Path) -> list[str]:
     template = case.get("command") or MANIFEST["commands"][case["kind"]]
-    return [w.format(file=path, grid=GRID, tmp=out, office=OFFICE, real=REAL) for w in template]
+    return [w.format(file=path, grid=GRID, tmp=out, office=OFFICE, office_dxf=OFFICE_DXF,
+                     real=REAL) for w in template]
 
 
 def run_cli(capsys, argv: list[str]) -> tuple[int, str, str]:

@@ -69,7 +69,8 @@ def add_map_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "map",
         metavar="MAP",
-        help="floor plan file (.txt/.grid ASCII grid, .geojson/.json, .svg); format from extension",
+        help="floor plan file (.txt/.grid ASCII grid, .geojson/.json, .svg, .dxf, IMDF folder or "
+        ".zip); format from extension",
     )
     parser.add_argument(
         "--repair",
@@ -93,6 +94,11 @@ def add_map_argument(parser: argparse.ArgumentParser) -> None:
         "door, ignore) by property, ahead of the automatic reading (WRLD, IMDF, OSM, role)",
     )
     parser.add_argument(
+        "--layers", default=None, metavar="NAME:ROLE,...",
+        help="DXF: roles of layers (floor, wall, obstacle, window, glass, railing, barrier, "
+        "door, ignore), ahead of the defaults for common names (wall, A-WALL, door, A-GLAZ, ...)",
+    )
+    parser.add_argument(
         "--level", default=None, metavar="LEVEL",
         help="IMDF: the level to load, by id, short name or ordinal (default: ordinal 0, else "
         "the lowest); CubiCasa SVG: the storey, N or Floor-N (default: the first)",
@@ -110,7 +116,7 @@ def load_map(args: argparse.Namespace):
     from ..loaders import load_plan
 
     plan = load_plan(args.map, repair=args.repair, scale=args.scale, crs=args.crs,
-                     roles=args.roles, level=args.level)
+                     roles=args.roles, level=args.level, layers=args.layers)
     if plan.frame is None:
         return plan
     for name in (*POINT_OPTIONS, "points"):

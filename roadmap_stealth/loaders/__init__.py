@@ -14,6 +14,7 @@ from pathlib import Path
 
 from ..errors import FloorPlanError, InputError
 from ..floorplan import FloorPlan
+from .dxf import plan_from_dxf
 from .geojson import parse_geojson_text, plan_from_geojson
 from .grid_text import MAX_GRID_CELLS, plan_from_array, plan_from_ascii
 from .imdf import plan_from_imdf
@@ -21,7 +22,8 @@ from .svg import plan_from_svg
 
 __all__ = [
     "MAX_FILE_BYTES", "MAX_GRID_CELLS", "FORMATS", "bundled_map", "bundled_maps", "load_plan",
-    "plan_from_array", "plan_from_ascii", "plan_from_geojson", "plan_from_imdf", "plan_from_svg",
+    "plan_from_array", "plan_from_ascii", "plan_from_dxf", "plan_from_geojson", "plan_from_imdf",
+    "plan_from_svg",
     "read_input",
 ]
 
@@ -31,6 +33,7 @@ FORMATS = {
     ".geojson": "geojson", ".json": "geojson",
     ".svg": "svg",
     ".zip": "imdf",
+    ".dxf": "dxf",
 }
 
 #: Files above this size are refused before they are read.
@@ -40,6 +43,7 @@ MAX_FILE_BYTES = 64 * 1024 * 1024
 def load_plan(
     path: str | os.PathLike[str], *, repair: bool = False, scale: float | None = None,
     crs: str | None = None, roles: str | None = None, level: str | None = None,
+    layers: str | None = None,
 ) -> FloorPlan:
     """Load a floor plan; the format comes from the extension (see :data:`FORMATS`).
 
@@ -75,12 +79,16 @@ def load_plan(
         raise FloorPlanError(
             f"scale applies to SVG plans only; a {fmt} plan is in its own units", source
         )
+    if layers is not None and fmt != "dxf":
+        raise FloorPlanError(f"layers apply to DXF drawings only, not to a {fmt} plan", source)
     for option, value in (("crs", crs), ("roles", roles)):
         if value is not None and fmt != "geojson":
             raise FloorPlanError(f"{option} applies to GeoJSON and IMDF plans only, not to a "
                                  f"{fmt} plan", source)
     data = read_input(source, FloorPlanError, "floor plan file")
     name = Path(source).stem
+    if fmt == "dxf":
+        return plan_from_dxf(data, source, layers=layers, name=name)
     if fmt == "svg":
         return plan_from_svg(data, source, repair=repair, scale=scale, name=name, level=level)
     try:
@@ -120,9 +128,13 @@ def bundled_maps() -> list[str]:
     return sorted(p.name for p in folder.iterdir() if Path(p.name).suffix.lower() in FORMATS)
 
 
+_PREFERRED = {".geojson": 0, ".txt": 1, ".svg": 2, ".dxf": 3}
+
+
 def bundled_map(name: str) -> Path:
     """Path of a bundled floor plan by file name (``"office.geojson"``) or stem (``"office"``)."""
-    for candidate in bundled_maps():
+    by_preference = sorted(bundled_maps(), key=lambda n: (_PREFERRED.get(Path(n).suffix, 9), n))
+    for candidate in by_preference:  # "office" is the GeoJSON office, not the SVG or DXF one
         if name in (candidate, Path(candidate).stem):
             path = resources.files(__package__.rpartition(".")[0]) / "maps" / candidate
             return Path(str(path))

@@ -1,0 +1,310 @@
+"""CAD floor plans (DXF, read with ``ezdxf``) -> :class:`FloorPlan`.
+
+CAD draws a building as line work on layers. This loader:
+
+* converts the drawing's units (``$INSUNITS``: millimetres, centimetres, metres, inches, feet,
+  ...) to metres; a unitless drawing is taken as metres, with a note;
+* gives each layer a role by its name (:data:`LAYER_ROLES`: ``wall``, ``walls``, ``A-WALL``,
+  ``window``, ``A-GLAZ``, ``door``, ``A-DOOR``, ``floor``, ``A-AREA``, ``A-FURN``, ...; the
+  caller's ``layers`` rules ``NAME:ROLE`` come first); layers with no role are ignored and
+  listed in a note;
+* reads LINE, LWPOLYLINE, POLYLINE, ARC, CIRCLE, ELLIPSE, SPLINE and HATCH, and explodes INSERT
+  (blocks, nested too) with their transforms; curves are flattened to within
+  :data:`FLATTEN_TOLERANCE` metres;
+* closes the line work of each layer into regions: vertices are snapped to a
+  :data:`SNAP_TOLERANCE` grid, the lines noded and polygonized. On wall layers a region no wider
+  than :data:`MAX_WALL_THICKNESS` is a wall body and a wider one is a room; wall lines that
+  close nothing are walls :data:`LINE_WALL_THICKNESS` thick; a HATCH is a filled wall. Doors
+  cut the walls over the convex hull of each door entity (a door block's leaf and swing);
+* takes the floor from floor layers, else the outer boundary the walls enclose (rooms and wall
+  bodies together).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+from collections import Counter
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from ..errors import FloorPlanError
+from ..floorplan import MAX_PLAN_VERTICES, FloorPlan
+from .roles import ROLES, assemble, polygonal
+
+#: $INSUNITS code -> metres per drawing unit (0 = unitless: taken as metres).
+INSUNITS_METRES = {0: 1.0, 1: 0.0254, 2: 0.3048, 3: 1609.344, 4: 0.001, 5: 0.01, 6: 1.0,
+                   7: 1000.0, 8: 2.54e-8, 9: 2.54e-5, 10: 0.9144, 11: 1e-10, 12: 1e-9,
+                   13: 1e-6, 14: 0.1, 15: 10.0, 16: 100.0, 21: 0.3048006096012192}
+UNIT_NAMES = {0: "unitless", 1: "inches", 2: "feet", 4: "millimetres", 5: "centimetres",
+              6: "metres", 14: "decimetres", 21: "US survey feet"}
+
+#: Layer names (lower case, whole name) -> role; a name also matches with an ``A-`` prefix
+#: and a ``-SUFFIX`` (``A-WALL-EXTR``).
+LAYER_ROLES = {
+    "wall": "wall", "walls": "wall", "a-wall": "wall", "mauer": "wall", "wand": "wall",
+    "column": "obstacle", "columns": "obstacle", "a-cols": "obstacle", "s-cols": "obstacle",
+    "window": "window", "windows": "window", "a-glaz": "window", "glazing": "window",
+    "glass": "glass", "railing": "railing", "a-rail": "railing", "handrail": "railing",
+    "door": "door", "doors": "door", "a-door": "door",
+    "floor": "floor", "a-flor": "floor", "a-area": "floor", "area": "floor", "room": "floor",
+    "rooms": "floor", "space": "floor", "boundary": "floor", "outline": "floor",
+    "furniture": "obstacle", "a-furn": "obstacle", "obstacle": "obstacle",
+    "obstacles": "obstacle", "equipment": "obstacle", "a-eqpm": "obstacle",
+}
+
+FLATTEN_TOLERANCE = 0.01   # metres between a curve and its polyline
+SNAP_TOLERANCE = 0.001     # metres: endpoints closer than this meet
+MAX_WALL_THICKNESS = 0.6   # metres: a closed region on a wall layer no wider is a wall body
+LINE_WALL_THICKNESS = 0.1  # metres: a single wall line that closes nothing
+MAX_DXF_ENTITIES = 100_000  # after exploding blocks
+MAX_BLOCK_DEPTH = 16
+
+
+def layer_role(name: str, rules: dict[str, str]) -> str | None:
+    """The role of a layer: the caller's rule, else :data:`LAYER_ROLES` by whole name (an
+    ``A-``/``S-`` prefix and ``-SUFFIX`` allowed)."""
+    key = name.strip().lower()
+    if key in rules:
+        return rules[key]
+    if key in LAYER_ROLES:
+        return LAYER_ROLES[key]
+    parts = [p for p in re.split(r"[-_\s]+", key) if p]
+    for n in range(len(parts), 0, -1):  # A-WALL-EXTR -> a-wall; "windows line" -> windows
+        stem = "-".join(parts[:n])
+        if stem in LAYER_ROLES:
+            return LAYER_ROLES[stem]
+    return LAYER_ROLES.get(parts[0]) if parts else None
+
+
+def parse_layer_rules(text: str | None, source: str | None = "layers") -> dict[str, str]:
+    """``NAME:ROLE,...`` -> {lower-case layer name: role}."""
+    rules: dict[str, str] = {}
+    for item in (p.strip() for p in (text or "").split(",")):
+        if not item:
+            continue
+        name, colon, role = item.rpartition(":")
+        role = role.strip().lower()
+        if not colon or not name.strip():
+            raise FloorPlanError(f"layer rule {item!r} is not NAME:ROLE", source)
+        if role not in ROLES:
+            raise FloorPlanError(f"layer rule {item!r}: unknown role {role!r} (use one of "
+                                 f"{', '.join(ROLES)})", source)
+        rules[name.strip().lower()] = role
+    return rules
+
+
+def plan_from_dxf(data: bytes, source: str | None = None, *, layers: str | None = None,
+                  name: str = "") -> FloorPlan:
+    """Build a plan from the bytes of a DXF file (see the module docstring)."""
+    import ezdxf
+    from ezdxf import recover
+
+    rules = parse_layer_rules(layers)
+    try:
+        doc = _read(data, ezdxf, recover)
+    except (ezdxf.DXFError, ValueError, TypeError, IndexError, KeyError, EOFError,
+            UnicodeError, AttributeError) as exc:
+        raise FloorPlanError(f"not a readable DXF file ({type(exc).__name__}: {exc})",
+                             source) from None
+    code = int(doc.header.get("$INSUNITS", 0) or 0)
+    scale = INSUNITS_METRES.get(code)
+    notes: list[str] = []
+    if scale is None:
+        raise FloorPlanError(f"unsupported drawing units ($INSUNITS = {code})", source)
+    notes.append(f"drawing units: {UNIT_NAMES.get(code, f'$INSUNITS {code}')}"
+                 + (" (taken as metres)" if code == 0 else f", {scale:g} m each"))
+    by_role: dict[str, dict[str, list]] = {}
+    ignored: Counter = Counter()
+    used_rules: set[str] = set()
+    for entity, layer, group in _entities(doc.modelspace(), rules, source):
+        role = layer_role(layer, rules)
+        if layer.strip().lower() in rules:
+            used_rules.add(layer.strip().lower())
+        if role is None or role == "ignore":
+            ignored[layer] += 1
+            continue
+        shapes = by_role.setdefault(role, {"regions": [], "lines": {}, "hulls": []})
+        _add_entity(entity, scale, shapes, group, role == "door")
+    missing = sorted(set(rules) - used_rules)
+    if missing:
+        raise FloorPlanError(f"layer rule(s) for {', '.join(missing)} name no layer with "
+                             "entities", source)
+    if ignored:
+        notes.append("layers without a role, ignored: " + ", ".join(
+            f"{k} ({n})" for k, n in sorted(ignored.items())))
+    parts, counts = _parts(by_role)
+    if not any(role == "floor" for role, _ in parts):
+        raise FloorPlanError("no closed region: the drawing's floor and wall layers enclose no "
+                             "area (give floor layers, or close the wall line work; --layers "
+                             "NAME:ROLE names layers)", source)
+    notes.append("features by role: " + ", ".join(f"{n} {r}" for r, n in sorted(counts.items())))
+    spaces = assemble(parts, source)
+    return FloorPlan(free=spaces.motion, units="m", name=name, source=source,
+                     notes=tuple(notes), format="dxf", sight=spaces.sight, reading="DXF layers",
+                     role_counts=dict(counts))
+
+
+def _read(data: bytes, ezdxf, recover):
+    """The document: the fast reader for well-formed ASCII DXF, ezdxf's recovering reader
+    (binary DXF, broken structure, odd encodings) when that fails."""
+    if not data.startswith(b"AutoCAD Binary DXF"):
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError:
+            text = None
+        if text is not None:
+            try:
+                return ezdxf.read(io.StringIO(text))
+            except ezdxf.DXFError:
+                pass
+    return recover.read(io.BytesIO(data))[0]
+
+
+def _entities(space, rules: dict[str, str], source: str | None
+              ) -> Iterator[tuple[Any, str, int]]:
+    """(entity, layer, group) of every drawable entity, INSERTs exploded (nested, with
+    transforms); entities inside a block on layer ``0`` take the INSERT's layer, as CAD draws
+    them. ``group`` numbers the top-level INSERT an entity came from (-1: drawn directly), so
+    each block's line work is closed on its own."""
+    count = 0
+    stack: list[tuple[Any, str | None, int, int]] = [
+        (e, None, 0, k) for k, e in reversed(list(enumerate(space)))]
+    while stack:
+        entity, inherited, depth, group = stack.pop()
+        count += 1
+        if count > MAX_DXF_ENTITIES:
+            raise FloorPlanError(f"the drawing has more than {MAX_DXF_ENTITIES} entities once "
+                                 "blocks are exploded; refused", source)
+        layer = entity.dxf.get("layer", "0")
+        if inherited is not None and layer == "0":
+            layer = inherited
+        if entity.dxftype() == "INSERT":
+            if layer_role(layer, rules) in (None, "ignore"):
+                yield entity, layer, group  # a block on a layer without a role: skipped whole
+                continue
+            if depth >= MAX_BLOCK_DEPTH:
+                raise FloorPlanError(f"blocks nest more than {MAX_BLOCK_DEPTH} deep", source)
+            try:
+                children = list(entity.virtual_entities())
+            except Exception as exc:  # ezdxf raises assorted errors on broken blocks
+                raise FloorPlanError(f"cannot explode block {entity.dxf.get('name', '?')!r}: "
+                                     f"{type(exc).__name__}: {exc}", source) from None
+            if layer_role(layer, rules) == "door":
+                yield entity, layer, group  # a door block: its hull cuts the wall
+                continue
+            stack.extend((c, layer, depth + 1, group) for c in reversed(children))
+            continue
+        yield entity, layer, -1 if depth == 0 else group
+
+
+def _add_entity(entity: Any, scale: float, shapes: dict[str, Any], group: int,
+                door: bool) -> None:
+    from ezdxf import path as dxfpath
+
+    kind = entity.dxftype()
+    if kind == "INSERT":  # a door block: the convex hull of everything it draws
+        pts = []
+        for child in entity.virtual_entities():
+            for p in _paths(child, dxfpath):
+                pts.extend(_flatten(p, scale))
+        if len(pts) >= 3:
+            shapes["hulls"].append(shapely.MultiPoint(pts).convex_hull)
+        return
+    if kind == "HATCH":
+        paths = list(dxfpath.from_hatch(entity))
+        flags = [b.path_type_flags for b in entity.paths.paths]
+        if len(flags) == len(paths):  # skip text-box and open ("not closed") boundary loops
+            paths = [p for p, f in zip(paths, flags, strict=True) if not f & (8 | 32)]
+        loops = [_flatten(p, scale) for p in paths]
+        region = None
+        for loop in loops:
+            if len(loop) >= 3:
+                poly = shapely.make_valid(Polygon(loop))
+                region = poly if region is None else shapely.symmetric_difference(region, poly)
+        if region is not None and not region.is_empty:
+            shapes["regions"].append(region)
+        return
+    for p in _paths(entity, dxfpath):
+        pts = _flatten(p, scale)
+        if len(pts) < 2:
+            continue
+        shapes["lines"].setdefault(group, []).append(LineString(pts))
+        if door:
+            shapes["hulls"].append(shapely.MultiPoint(pts).convex_hull)
+
+
+def _paths(entity: Any, dxfpath) -> list:
+    kind = entity.dxftype()
+    if kind not in ("LINE", "LWPOLYLINE", "POLYLINE", "ARC", "CIRCLE", "ELLIPSE", "SPLINE"):
+        return []
+    try:
+        return [dxfpath.make_path(entity)]
+    except Exception:  # degenerate entities (zero-length splines, ...) draw nothing
+        return []
+
+
+def _flatten(p, scale: float) -> list[tuple[float, float]]:
+    pts = [(v.x * scale, v.y * scale) for v in p.flattening(FLATTEN_TOLERANCE / scale)]
+    arr = np.asarray(pts, dtype=float).reshape(-1, 2)
+    if not np.isfinite(arr).all():
+        return []
+    return [tuple(map(float, q)) for q in arr]
+
+
+def _faces(lines: Sequence[LineString]) -> tuple[list[Polygon], BaseGeometry]:
+    """Regions the line work closes (snapped to :data:`SNAP_TOLERANCE`), and the lines that
+    close nothing (dangles and cut edges)."""
+    if not lines:
+        return [], shapely.GeometryCollection()
+    snapped = shapely.set_precision(shapely.MultiLineString(
+        [np.asarray(line.coords) for line in lines]), SNAP_TOLERANCE)
+    noded = shapely.node(snapped)
+    polys, cuts, dangles, _invalid = shapely.polygonize_full(shapely.get_parts(noded))
+    if shapely.get_num_coordinates(polys) > 2 * MAX_PLAN_VERTICES:
+        raise FloorPlanError("the line work closes into too many vertices", None)
+    loose = shapely.union_all([cuts, dangles])
+    return list(shapely.get_parts(polys)), loose
+
+
+def _parts(by_role: dict[str, dict[str, Any]]) -> tuple[list[tuple[str, BaseGeometry]], Counter]:
+    """Classified regions of every role; walls from wall line work; the floor from floor
+    layers, else from everything the walls enclose."""
+    parts: list[tuple[str, BaseGeometry]] = []
+    counts: Counter = Counter()
+    enclosed: list[BaseGeometry] = []
+    for role, shapes in by_role.items():
+        counts[role] += sum(map(len, shapes["lines"].values())) + len(shapes["regions"])
+        if role == "door":
+            hulls = [h for h in shapes["hulls"] if h.area > 0]
+            parts.extend(("door", h) for h in hulls)
+            counts["door"] = len(hulls)
+            continue
+        regions = list(shapes["regions"])
+        for lines in shapes["lines"].values():
+            faces, loose = _faces(lines)
+            if role != "wall":
+                regions.extend(faces)
+                continue
+            enclosed.extend(faces)
+            regions.extend(f for f in faces if _width(f) <= MAX_WALL_THICKNESS)
+            if not loose.is_empty:
+                regions.append(shapely.buffer(loose, LINE_WALL_THICKNESS / 2, cap_style="flat"))
+        parts.extend((role, r) for r in regions if not r.is_empty)
+    if not any(role == "floor" for role, _ in parts) and enclosed:
+        footprint = polygonal(shapely.union_all(enclosed))
+        if footprint is not None:
+            parts.append(("floor", footprint))
+    return parts, counts
+
+
+def _width(face: Polygon) -> float:
+    """Twice the radius of the largest circle inside ``face``: how thick a region is."""
+    circle = shapely.maximum_inscribed_circle(face, tolerance=SNAP_TOLERANCE)
+    return 2 * float(circle.length) if not math.isnan(circle.length) else 0.0

@@ -1,0 +1,140 @@
+"""DXF floor plans through ezdxf: the office drawn in CAD, a real office floor, broken files.
+
+References: the GeoJSON and SVG offices (same free space), and ezdxf's own reading of the real
+drawing's entities (layer counts, extents, wall polylines) with shapely, not our reader.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+import ezdxf
+import numpy as np
+import pytest
+import shapely
+from ezdxf import bbox
+from shapely.geometry import LineString, Polygon
+
+from roadmap_stealth import load_plan
+from roadmap_stealth.cli import main
+from roadmap_stealth.errors import FloorPlanError
+from roadmap_stealth.loaders import bundled_map, plan_from_dxf
+from roadmap_stealth.loaders.dxf import layer_role
+from roadmap_stealth.visibility import sees
+
+ROOT = Path(__file__).resolve().parent.parent
+REAL = Path(__file__).parent / "data" / "real" / "dxf" / "wrld-example-office.dxf"
+
+
+def test_the_office_in_dxf_geojson_and_svg_is_one_free_space():
+    dxf = load_plan(bundled_map("office.dxf"))
+    geo = load_plan(bundled_map("office.geojson"))
+    svg = load_plan(bundled_map("office.svg"))
+    assert dxf.format == "dxf" and dxf.units == "m"
+    for other in (geo, svg):
+        assert dxf.free.symmetric_difference(other.free).area < 1e-9
+    kinds = Counter(e.dxftype() for e in ezdxf.readfile(bundled_map("office.dxf")).modelspace())
+    assert {"LWPOLYLINE", "POLYLINE", "LINE", "HATCH", "INSERT"} <= set(kinds)
+    assert ezdxf.readfile(bundled_map("office.dxf")).header["$INSUNITS"] == 4  # millimetres
+
+
+def test_the_office_script_draws_the_bundled_file(tmp_path):
+    out = tmp_path / "office.dxf"
+    subprocess.run([sys.executable, str(ROOT / "scripts" / "make_office_dxf.py"), "-o", str(out)],
+                   check=True, capture_output=True)
+    assert load_plan(out).free.symmetric_difference(
+        load_plan(bundled_map("office.dxf")).free).area < 1e-12
+
+
+@pytest.fixture(scope="module")
+def office_floor():
+    return load_plan(REAL)
+
+
+def test_real_drawing_units_extents_and_layers(office_floor):
+    doc = ezdxf.readfile(REAL)
+    assert doc.header["$INSUNITS"] == 4
+    lo, hi = bbox.extents(doc.modelspace().query('*[layer=="floor"]'))
+    minx, miny, maxx, maxy = office_floor.bounds
+    assert (minx, miny, maxx, maxy) == pytest.approx((lo.x / 1e3, lo.y / 1e3, hi.x / 1e3,
+                                                      hi.y / 1e3), abs=0.05)
+    extent = (hi.x - lo.x) * (hi.y - lo.y) / 1e6
+    assert 0.4 * extent < office_floor.area < extent  # walls, furniture and the atrium void
+    walls = sum(1 for e in doc.modelspace() if e.dxf.layer == "wall")
+    assert walls == 138 and office_floor.role_counts["wall"] >= walls  # plus walls in blocks
+    assert office_floor.role_counts["door"] > 80  # 83 door blocks, a few loose door lines
+    assert any("millimetres" in n for n in office_floor.notes)
+
+
+def test_real_drawing_sight_stops_at_its_wall_polylines(office_floor):
+    """Segments crossing a closed wall polyline of the drawing (read by ezdxf, doors' extents
+    cut out) by more than 5 cm are never lines of sight."""
+    doc = ezdxf.readfile(REAL)
+    msp = doc.modelspace()
+    walls = shapely.union_all([
+        shapely.make_valid(Polygon(np.asarray(e.get_points("xy")) / 1e3))
+        for e in msp.query('LWPOLYLINE[layer=="wall"]') if e.closed and len(e) >= 3])
+    doors = shapely.union_all([
+        shapely.box(*(np.array([b.extmin.x, b.extmin.y, b.extmax.x, b.extmax.y]) / 1e3))
+        for b in (bbox.extents([e]) for e in msp.query('INSERT[layer=="doors"]')) if b.has_data])
+    walls = walls.difference(doors.buffer(0.3))
+    rng = np.random.default_rng(8)
+    minx, miny, maxx, maxy = office_floor.bounds
+    pts = rng.uniform((minx, miny), (maxx, maxy), size=(4000, 2))
+    pts = pts[shapely.contains_xy(office_floor.free, pts[:, 0], pts[:, 1])][:300]
+    crossed = 0
+    for p, q in zip(pts[0::2], pts[1::2], strict=False):
+        if LineString([p, q]).intersection(walls).length > 0.05:
+            crossed += 1
+            assert not sees(office_floor, tuple(p), tuple(q))
+    assert crossed > 20
+
+
+def test_layer_names_and_rules():
+    assert layer_role("A-WALL-EXTR", {}) == "wall"
+    assert layer_role("windows line", {}) == "window"
+    assert layer_role("Furniture", {}) == "obstacle"
+    assert layer_role("plants", {}) is None
+    assert layer_role("plants", {"plants": "barrier"}) == "barrier"
+
+
+def _dxf(build) -> bytes:
+    import io
+
+    doc = ezdxf.new("R2010", units=6)
+    build(doc.modelspace())
+    stream = io.StringIO()
+    doc.write(stream)
+    return stream.getvalue().encode()
+
+
+def test_broken_dxf_inputs_are_one_line_errors(tmp_path, capsys):
+    lone_line = _dxf(lambda m: m.add_line((0, 0), (5, 5), dxfattribs={"layer": "wall"}))
+    with pytest.raises(FloorPlanError, match="no closed region"):
+        plan_from_dxf(lone_line, "x.dxf")
+    room = _dxf(lambda m: m.add_lwpolyline([(0, 0), (4, 0), (4, 3), (0, 3)], close=True,
+                                           dxfattribs={"layer": "floor"}))
+    assert plan_from_dxf(room, "r.dxf").area == pytest.approx(12)
+    with pytest.raises(FloorPlanError, match="name no layer"):
+        plan_from_dxf(room, "r.dxf", layers="ghost:wall")
+    with pytest.raises(FloorPlanError, match="not NAME:ROLE"):
+        plan_from_dxf(room, "r.dxf", layers="ghost")
+    path = tmp_path / "garbage.dxf"
+    path.write_bytes(b"\x00\x01 this is not a drawing")
+    assert main(["info", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "garbage.dxf" in err[0]
+
+
+def test_walls_drawn_as_double_lines_enclose_their_rooms():
+    """No floor layer: a room whose walls are two concentric polylines 0.2 m apart; the floor
+    is what the walls enclose and the wall body (thin) is not free."""
+    def build(m):
+        m.add_lwpolyline([(0, 0), (10, 0), (10, 6), (0, 6)], close=True, dxfattribs={"layer": "wall"})
+        m.add_lwpolyline([(0.2, 0.2), (9.8, 0.2), (9.8, 5.8), (0.2, 5.8)], close=True,
+                         dxfattribs={"layer": "wall"})
+    plan = plan_from_dxf(_dxf(build), "d.dxf")
+    assert plan.area == pytest.approx(9.6 * 5.6)
