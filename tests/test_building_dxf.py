@@ -16,14 +16,14 @@ import numpy as np
 import pytest
 import shapely
 from ezdxf import bbox
-from shapely.geometry import LineString, Polygon
+from shapely.geometry import Polygon
+from sight_checks import assert_sight_stops_at
 
 from roadmap_stealth import load_plan
 from roadmap_stealth.cli import main
 from roadmap_stealth.errors import FloorPlanError
 from roadmap_stealth.loaders import bundled_map, plan_from_dxf
 from roadmap_stealth.loaders.dxf import layer_role
-from roadmap_stealth.visibility import sees
 
 ROOT = Path(__file__).resolve().parent.parent
 REAL = Path(__file__).parent / "data" / "real" / "dxf" / "wrld-example-office.dxf"
@@ -81,16 +81,7 @@ def test_real_drawing_sight_stops_at_its_wall_polylines(office_floor):
         shapely.box(*(np.array([b.extmin.x, b.extmin.y, b.extmax.x, b.extmax.y]) / 1e3))
         for b in (bbox.extents([e]) for e in msp.query('INSERT[layer=="doors"]')) if b.has_data])
     walls = walls.difference(doors.buffer(0.3))
-    rng = np.random.default_rng(8)
-    minx, miny, maxx, maxy = office_floor.bounds
-    pts = rng.uniform((minx, miny), (maxx, maxy), size=(4000, 2))
-    pts = pts[shapely.contains_xy(office_floor.free, pts[:, 0], pts[:, 1])][:300]
-    crossed = 0
-    for p, q in zip(pts[0::2], pts[1::2], strict=False):
-        if LineString([p, q]).intersection(walls).length > 0.05:
-            crossed += 1
-            assert not sees(office_floor, tuple(p), tuple(q))
-    assert crossed > 20
+    assert assert_sight_stops_at(office_floor, walls, seed=8, pairs=150, depth=0.05) > 20
 
 
 def test_layer_names_and_rules():
@@ -133,7 +124,8 @@ def test_walls_drawn_as_double_lines_enclose_their_rooms():
     """No floor layer: a room whose walls are two concentric polylines 0.2 m apart; the floor
     is what the walls enclose and the wall body (thin) is not free."""
     def build(m):
-        m.add_lwpolyline([(0, 0), (10, 0), (10, 6), (0, 6)], close=True, dxfattribs={"layer": "wall"})
+        m.add_lwpolyline([(0, 0), (10, 0), (10, 6), (0, 6)], close=True,
+                         dxfattribs={"layer": "wall"})
         m.add_lwpolyline([(0.2, 0.2), (9.8, 0.2), (9.8, 5.8), (0.2, 5.8)], close=True,
                          dxfattribs={"layer": "wall"})
     plan = plan_from_dxf(_dxf(build), "d.dxf")

@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
-from shapely.geometry import LineString, Polygon
+from shapely.geometry import Polygon
+from sight_checks import assert_sight_stops_at
 
 from roadmap_stealth import load_plan
 from roadmap_stealth.cli import main
@@ -117,16 +118,7 @@ def test_cubicasa_rooms_do_not_see_through_walls(name):
     reg = _reference(REAL / name)
     walls = _scaled(_union(reg, "Wall", "Column").difference(_union(reg, "Door", "Window")),
                     0.01)
-    rng = np.random.default_rng(5)
-    minx, miny, maxx, maxy = plan.bounds
-    pts = rng.uniform((minx, miny), (maxx, maxy), size=(3000, 2))
-    pts = pts[shapely.contains_xy(plan.free, pts[:, 0], pts[:, 1])][:400]
-    crossed = 0
-    for p, q in zip(pts[0::2], pts[1::2], strict=False):
-        if LineString([p, q]).intersection(walls).length > 0.02:
-            crossed += 1
-            assert not sees(plan, tuple(p), tuple(q))
-    assert crossed > 30
+    assert assert_sight_stops_at(plan, walls, seed=5, pairs=200, depth=0.02) > 30
 
 
 def test_cubicasa_levels(capsys):
