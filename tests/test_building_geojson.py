@@ -266,3 +266,19 @@ def test_info_json_reports_square_metres_frame_and_roles(floor, capsys):
     assert info["roles"]["reading"] == "WRLD"
     assert (counts["wall"], counts["door"], counts["window"]) == (
         len(by_type["wall"]), len(by_type["door"]), len(by_type["window"]))
+
+
+def test_osm_indoor_tags_are_read():
+    """Simple Indoor Tagging as osmtogeojson writes it: rooms and corridors floor, indoor=wall
+    walls, door=* doors cutting them; the reading is named in a note."""
+    doc = _doc(({"indoor": "corridor", "level": "0"}, _square(0, 0, 10, 2)),
+               ({"indoor": "room", "ref": "101", "level": "0"}, _square(0, 2, 10, 6)),
+               ({"indoor": "wall", "level": "0"}, _square(0, 1.95, 10, 2.05)),
+               ({"door": "hinged", "level": "0"}, _square(4, 1.9, 5, 2.1)),
+               ({"amenity": "toilets"}, _square(8, 3, 9, 4)))
+    plan = plan_from_geojson(doc, crs="local")
+    assert plan.reading == "OSM indoor"
+    assert plan.role_counts == {"floor": 2, "wall": 1, "door": 1, "ignore": 1}
+    assert plan.area == pytest.approx(60 - 9 * 0.1)
+    assert sees(plan, (4.5, 1), (4.5, 5)) and not sees(plan, (1, 1), (1, 5))
+    assert any("read as OSM indoor" in n for n in plan.notes)

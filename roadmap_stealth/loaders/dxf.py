@@ -139,7 +139,11 @@ def plan_from_dxf(data: bytes, source: str | None = None, *, layers: str | None 
     if ignored:
         notes.append("layers without a role, ignored: " + ", ".join(
             f"{k} ({n})" for k, n in sorted(ignored.items())))
-    parts, counts = _parts(by_role)
+    try:
+        parts, counts = _parts(by_role)
+    except shapely.errors.GEOSException as exc:
+        raise FloorPlanError(f"the drawing's line work cannot be closed into regions ({exc})",
+                             source) from None
     if not any(role == "floor" for role, _ in parts):
         raise FloorPlanError("no closed region: the drawing's floor and wall layers enclose no "
                              "area (give floor layers, or close the wall line work; --layers "

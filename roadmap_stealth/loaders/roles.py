@@ -222,6 +222,16 @@ class Spaces:
 
 
 def assemble(parts: Iterable[tuple[str, BaseGeometry]], source: str | None = None) -> Spaces:
+    """:func:`_assemble`, with GEOS's topology failures (degenerate input it cannot node)
+    reported as a FloorPlanError naming the file."""
+    try:
+        return _assemble(parts, source)
+    except shapely.errors.GEOSException as exc:
+        raise FloorPlanError(f"the plan's polygons cannot be combined ({exc}); try --repair",
+                             source) from None
+
+
+def _assemble(parts: Iterable[tuple[str, BaseGeometry]], source: str | None = None) -> Spaces:
     """Floor minus walls and barriers (motion); floor minus walls (sight); doors cut both, and
     a window or glass overlapping a wall (set in it) opens the wall to sight.
 

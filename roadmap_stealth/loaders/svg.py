@@ -45,7 +45,7 @@ from shapely.geometry import LinearRing, MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from ..errors import FloorPlanError
-from ..floorplan import MAX_PLAN_VERTICES, FloorPlan, repair_free_space
+from ..floorplan import MAX_COORDINATE, MAX_PLAN_VERTICES, FloorPlan, repair_free_space
 from .roles import assemble, enclosed_region
 from .svg_roles import ROLE_ATTR, cubicasa_scale, stamp_roles
 
@@ -403,7 +403,9 @@ def _plan_from_svg(data: bytes, source: str | None, repair: bool, scale: float |
     def to_plan(xy: np.ndarray) -> np.ndarray:  # user units, y down -> metres, y up
         return np.column_stack((scale * xy[:, 0], scale * (flip_h - xy[:, 1])))
 
-    spaces = assemble([(role, shapely.transform(g, to_plan)) for role, g in parts], source)
+    placed = [(role, shapely.transform(g, to_plan)) for role, g in parts]
+    _check_extent([g for _, g in placed], source)
+    spaces = assemble(placed, source)
     space = spaces.motion
     if not space.is_valid:
         if not repair:
@@ -418,6 +420,18 @@ def _plan_from_svg(data: bytes, source: str | None, repair: bool, scale: float |
     counts = Counter(role for role, _ in parts)
     return FloorPlan(free=space, units="m", name=name, source=source, notes=tuple(notes),
                      format="svg", sight=sight, reading=reading, role_counts=dict(counts))
+
+
+def _check_extent(geoms: list[BaseGeometry], source: str | None) -> None:
+    """Refuse coordinates past the plan's limit before any overlay (GEOS cannot node them)."""
+    coords = shapely.get_coordinates(geoms)
+    if len(coords) and not np.isfinite(coords).all():
+        raise FloorPlanError("the plan has non-finite coordinates (NaN or infinity)", source)
+    largest = float(np.abs(coords).max()) if len(coords) else 0.0
+    if largest > MAX_COORDINATE:
+        raise FloorPlanError(
+            f"a coordinate of magnitude {largest:g} exceeds the limit of {MAX_COORDINATE:g} plan "
+            "units; shift or rescale the plan", source)
 
 
 def _regions(doc: se.SVG, tol: float, source: str | None
