@@ -50,12 +50,12 @@ def run_seed(game: StealthGame, exact: float, optimal_moves: set[int], seed: int
         if first is None:
             continue
         kid, pen = first
-        ok = kid.a in optimal_moves
+        ok = kid.agent in optimal_moves
         if move is None and ok:
             move = tree.iterations
-        estimate = tree.root.lo if tree.proven(tree.root) else min(
-            max(kid.mean() - pen, tree.root.lo), tree.root.hi)
-        if found is None and kid.a in optimal_moves and abs(estimate - exact) <= tol:
+        estimate = tree.root.lower if tree.proven(tree.root) else min(
+            max(kid.mean() - pen, tree.root.lower), tree.root.upper)
+        if found is None and kid.agent in optimal_moves and abs(estimate - exact) <= tol:
             found = (tree.iterations, time.perf_counter() - t0)
     seconds = time.perf_counter() - t0
     proven = tree.proven(tree.root)

@@ -22,7 +22,7 @@ def tree_nodes(root):
     seen, stack = {id(root): root}, [root]
     while stack:
         node = stack.pop()
-        for kid in node.kids or ():
+        for kid in node.children or ():
             if id(kid) not in seen:
                 seen[id(kid)] = kid
                 stack.append(kid)
@@ -59,11 +59,11 @@ def test_every_interval_holds_the_exact_value(game_seed, horizon, stay, options,
     for _ in range(iters):
         tree.iterate()
     for node in tree_nodes(tree.root):
-        exact = v(State(node.t, node.turn, node.a, node.g, node.token, 0))
+        exact = v(State(node.t, node.turn, node.agent, node.guard, node.token, 0))
         scale = TOL * max(1.0, abs(exact))
-        assert node.lo - scale <= exact <= node.hi + scale, (node.t, node.turn, options)
+        assert node.lower - scale <= exact <= node.upper + scale, (node.t, node.turn, options)
     if tree.proven(tree.root):
-        assert math.isclose(tree.root.lo, v(game.initial_state()), rel_tol=0, abs_tol=1e-7)
+        assert math.isclose(tree.root.lower, v(game.initial_state()), rel_tol=0, abs_tol=1e-7)
 
 
 @settings(max_examples=60, deadline=None)
@@ -141,7 +141,7 @@ def test_bad_options_raise_solver_error(kwargs):
 def test_default_c_scales_with_the_reward_range():
     game = _game(2, 3, True)
     tree = SearchTree(game, MCTSOptions(c_scale=0.5), 0)
-    assert math.isclose(tree.c, 0.5 * (tree.root.hi - tree.root.lo))
+    assert math.isclose(tree.c, 0.5 * (tree.root.upper - tree.root.lower))
     assert SearchTree(game, MCTSOptions(c=3.0), 0).c == 3.0
 
 

@@ -35,8 +35,9 @@ def _interval_violations(game, options, seed, iterations):
     for _ in range(iterations):
         tree.iterate()
     bad = [node for node in tree_nodes(tree.root)
-           if not node.lo - 1e-9 <= v(State(node.t, node.turn, node.a, node.g, node.token, 0))
-           <= node.hi + 1e-9]
+           if not node.lower - 1e-9
+           <= v(State(node.t, node.turn, node.agent, node.guard, node.token, 0))
+           <= node.upper + 1e-9]
     return tree, bad
 
 
@@ -69,7 +70,7 @@ def test_long_rollouts_reserve_enough_draws(rollout):
     game = random_graph_game(4, n=6, horizon=10)
     tree = SearchTree(game, MCTSOptions(rollout=rollout), 0)
     tree.iterate()
-    kid = tree.root.kids[0]
+    kid = tree.root.children[0]
     assert kid.t == 0
     for left in range(0, 60):
         tree._uniforms, tree._ui = [0.5] * 256, 256 - left
@@ -87,7 +88,7 @@ def test_a_root_proven_by_its_bounds_still_gets_a_first_move_reaching_its_value(
     text = bundled_map("grid_10x10.txt").read_text()
     game = grid_game(text, 60, 52, 2, 3.0, reward="goal", goal=60)
     tree = SearchTree(game, MCTSOptions(), 0)
-    assert tree.proven(tree.root) and tree.root.kids is None  # proven before any search
+    assert tree.proven(tree.root) and tree.root.children is None  # proven before any search
     firsts, value = first_move_values(game)
     assert len(set(firsts.values())) > 1  # some first moves do not reach the value
     for seed in range(5):

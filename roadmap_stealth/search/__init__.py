@@ -14,7 +14,7 @@ refused with the estimate, and a very large one gets a note in ``result.stats["n
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..errors import SolverError
 from .base import Solver
@@ -23,6 +23,9 @@ from .limits import check_tree, format_count
 from .minimax import RULES
 from .result import SolveResult
 from .termination import Termination
+
+if TYPE_CHECKING:
+    from ..game.protocol import GameProtocol
 
 SOLVERS: dict[str, Any] = {
     "bruteforce": "roadmap_stealth.search.bruteforce:BruteForceSolver",
@@ -57,7 +60,7 @@ def solver_class(method: str) -> type[Solver]:
 
 
 def solve(
-    game: Any,
+    game: GameProtocol,
     method: str = "minimax",
     *,
     prune: Any = None,

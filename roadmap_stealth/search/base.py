@@ -11,11 +11,14 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..errors import SolverError
 from .result import SolveResult
 from .termination import BudgetExhausted, Termination
+
+if TYPE_CHECKING:
+    from ..game.protocol import GameProtocol
 
 
 class Solver:
@@ -28,7 +31,7 @@ class Solver:
 
     def __init__(
         self,
-        game: Any,
+        game: GameProtocol,
         *,
         prune: Sequence[str] | str | None = None,
         order: str = "given",
@@ -105,7 +108,7 @@ class Solver:
 
 
 def build_result(
-    game: Any, value: float, pv: Sequence[int], nodes: int, seconds: float, optimal: bool,
+    game: GameProtocol, value: float, pv: Sequence[int], nodes: int, seconds: float, optimal: bool,
     method: str, prune: tuple[str, ...], policy: dict[int, int], interrupted: bool,
     stats: dict[str, Any],
 ) -> SolveResult:
@@ -134,7 +137,7 @@ def build_result(
     )
 
 
-def guard_best_response(game: Any, agent_path: Sequence[int]) -> tuple[int, list[int]]:
+def guard_best_response(game: GameProtocol, agent_path: Sequence[int]) -> tuple[int, list[int]]:
     """Most detections the guard can score against a fixed agent path, and a guard path doing it.
 
     Backward dynamic programme over (t, guard node): D_t(g) = max over g' of det + D_{t+1}(g').
@@ -163,7 +166,7 @@ def guard_best_response(game: Any, agent_path: Sequence[int]) -> tuple[int, list
     return future[game.guard_start], path
 
 
-def fallback_strategy(game: Any) -> tuple[float, tuple[int, ...]]:
+def fallback_strategy(game: GameProtocol) -> tuple[float, tuple[int, ...]]:
     """A cheap proven lower bound: the best of a few open-loop agent paths against the guard's
     best response (greedy on new reward, and greedy on reward minus the detection risk)."""
     best: tuple[float, tuple[int, ...]] | None = None

@@ -9,12 +9,16 @@ reference MCTS is judged against and by the online "minimax" guard.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING
 
 from ..errors import GameError
 
+if TYPE_CHECKING:
+    from ..game.protocol import GameProtocol
 
-def reply_value(game: Any, agent_move: int, guard_move: int, method: str = "minimax") -> float:
+
+def reply_value(game: GameProtocol, agent_move: int, guard_move: int,
+                method: str = "minimax") -> float:
     """Value of the game when the agent's first move is ``agent_move`` (a node index) and the
     guard answers ``guard_move``; the sub-game is solved by ``method`` (an exact solver)."""
     from . import solve
@@ -32,7 +36,7 @@ def reply_value(game: Any, agent_move: int, guard_move: int, method: str = "mini
     return now + result.value
 
 
-def best_reply(game: Any, agent_move: int, method: str = "minimax") -> int:
+def best_reply(game: GameProtocol, agent_move: int, method: str = "minimax") -> int:
     """The guard's optimal answer to ``agent_move`` (the first in move order on ties)."""
     best, best_value = None, math.inf
     for h in game.moves[game.guard_start]:
@@ -44,7 +48,7 @@ def best_reply(game: Any, agent_move: int, method: str = "minimax") -> int:
     return best
 
 
-def first_move_values(game: Any, method: str = "minimax") -> dict[int, float]:
+def first_move_values(game: GameProtocol, method: str = "minimax") -> dict[int, float]:
     """Exact value of each agent first move (node index -> value); their maximum is the game's
     value."""
     return {a1: float(min(reply_value(game, a1, g1, method)

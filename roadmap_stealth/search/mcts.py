@@ -23,13 +23,16 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..errors import SolverError
 from ..game import AGENT
 from .base import Solver, build_result
 from .mcts_tree import RULES, MCTSOptions, Node, SearchTree
 from .termination import MCTS_DEFAULT_ITERATIONS, Termination
+
+if TYPE_CHECKING:
+    from ..game.protocol import GameProtocol
 
 #: Iterations run when neither ``iterations`` nor a termination budget is given.
 DEFAULT_ITERATIONS = MCTS_DEFAULT_ITERATIONS
@@ -56,7 +59,7 @@ class MCTSSolver(Solver):
 
     def __init__(
         self,
-        game: Any,
+        game: GameProtocol,
         *,
         prune: Any = None,
         order: str | None = None,
@@ -118,9 +121,9 @@ class MCTSSolver(Solver):
         optimal = tree.proven(root) and not interrupted
         first = best_child(tree, root)
         if optimal:
-            value = root.lo
+            value = root.lower
         elif first is not None:
-            value = min(max(first[0].mean() - first[1], root.lo), root.hi)
+            value = min(max(first[0].mean() - first[1], root.lower), root.upper)
         else:
             value = root.mean()
         pv = principal_variation(tree)
@@ -129,16 +132,16 @@ class MCTSSolver(Solver):
             "iterations": tree.iterations,
             "rollouts": tree.rollouts,
             "value_estimate": value,
-            "value_lower": _finite(root.lo),
-            "value_upper": _finite(root.hi),
+            "value_lower": _finite(root.lower),
+            "value_upper": _finite(root.upper),
             "c": tree.c,
             "first_move": self.game.node_ids[pv[0]],
             "move_proven": first is not None and (
                 _decided(tree, root, first[0]) or (optimal and tree.reaches(root, first[0]))),
             "root_children": [
-                {"move": self.game.node_ids[k.a], "visits": k.n, "mean": _finite(k.mean()),
-                 "lower": _finite(k.lo), "upper": _finite(k.hi)}
-                for k in root.kids or ()
+                {"move": self.game.node_ids[k.agent], "visits": k.explore_count,
+                 "mean": _finite(k.mean()), "lower": _finite(k.lower), "upper": _finite(k.upper)}
+                for k in root.children or ()
             ],
             "options": {
                 "transpositions": self.options.transpositions, "tail": self.options.tail,
@@ -157,13 +160,13 @@ def _finite(x: float) -> float | None:
 
 def _decided(tree: SearchTree, node: Node, kid: Node) -> bool:
     """``kid`` is proven at least as good, for the mover, as every sibling."""
-    eps, p = tree.eps, kid.pen
-    for k in node.kids:
+    eps, p = tree.eps, kid.edge_penalty
+    for k in node.children:
         if k is kid:
             continue
-        if node.turn == AGENT and k.hi - k.pen > kid.lo - p + eps:
+        if node.turn == AGENT and k.upper - k.edge_penalty > kid.lower - p + eps:
             return False
-        if node.turn != AGENT and k.lo - k.pen < kid.hi - p - eps:
+        if node.turn != AGENT and k.lower - k.edge_penalty < kid.upper - p - eps:
             return False
     return True
 
@@ -171,26 +174,26 @@ def _decided(tree: SearchTree, node: Node, kid: Node) -> bool:
 def best_child(tree: SearchTree, node: Node) -> tuple[Node, float] | None:
     """The mover's recommended child: proven best if one is, else the most visited among the
     children the bounds do not exclude (ties: the better clipped mean)."""
-    if not node.kids:
+    if not node.children:
         return None
-    pairs = [(k, k.pen) for k in node.kids]
+    pairs = [(k, k.edge_penalty) for k in node.children]
     if tree.proven(node):
         for k, p in pairs:
             if tree.reaches(node, k):
                 return k, p
     eps = tree.eps
     if node.turn == AGENT:
-        cut = max(k.lo - p for k, p in pairs)
-        live = [(k, p) for k, p in pairs if k.hi - p > cut + eps or k.lo - p >= cut - eps]
+        cut = max(k.lower - p for k, p in pairs)
+        live = [(k, p) for k, p in pairs if k.upper - p > cut + eps or k.lower - p >= cut - eps]
         sign = 1.0
     else:
-        cut = min(k.hi - p for k, p in pairs)
-        live = [(k, p) for k, p in pairs if k.lo - p < cut - eps or k.hi - p <= cut + eps]
+        cut = min(k.upper - p for k, p in pairs)
+        live = [(k, p) for k, p in pairs if k.lower - p < cut - eps or k.upper - p <= cut + eps]
         sign = -1.0
     for k, p in live:
         if _decided(tree, node, k):
             return k, p
-    return max(live, key=lambda kp: (kp[0].n, sign * (kp[0].mean() - kp[1])))
+    return max(live, key=lambda kp: (kp[0].explore_count, sign * (kp[0].mean() - kp[1])))
 
 
 def greedy_move(tree: SearchTree, turn: int, a: int, g: int, token: Any) -> int:
@@ -209,13 +212,13 @@ def greedy_move(tree: SearchTree, turn: int, a: int, g: int, token: Any) -> int:
 def principal_variation(tree: SearchTree) -> tuple[int, ...]:
     """(a1, g1, ..., aT, gT): best children down the tree, then the greedy completion."""
     node: Node | None = tree.root
-    t, turn, a, g, token = 0, AGENT, tree.root.a, tree.root.g, tree.root.token
+    t, turn, a, g, token = 0, AGENT, tree.root.agent, tree.root.guard, tree.root.token
     pv: list[int] = []
     while t < tree.T:
         step = best_child(tree, node) if node is not None else None
         if step is not None:
             node = step[0]
-            move = node.a if turn == AGENT else node.g
+            move = node.agent if turn == AGENT else node.guard
         else:
             node = None
             move = greedy_move(tree, turn, a, g, token)
@@ -233,10 +236,10 @@ def second_moves(tree: SearchTree, first: Node | None) -> dict[int, int]:
     if first is None or tree.T < 2:
         return {}
     out: dict[int, int] = {}
-    kids = first.kids or []
-    by_guard = {k.g: k for k in kids}
-    for h in tree.moves[first.g]:
+    kids = first.children or []
+    by_guard = {k.guard: k for k in kids}
+    for h in tree.moves[first.guard]:
         node = by_guard.get(h)
         step = best_child(tree, node) if node is not None else None
-        out[h] = step[0].a if step else greedy_move(tree, AGENT, first.a, h, first.token)
+        out[h] = step[0].agent if step else greedy_move(tree, AGENT, first.agent, h, first.token)
     return out

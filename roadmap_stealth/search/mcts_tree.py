@@ -39,12 +39,15 @@ import math
 import weakref
 from collections.abc import Hashable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import SolverError
 from ..game import AGENT, GUARD, State
+
+if TYPE_CHECKING:
+    from ..game.protocol import GameProtocol
 
 #: Pruning rules (``prune=`` names).
 RULES = ("sibling", "backup", "window", "reach", "evasion")
@@ -109,37 +112,42 @@ class MCTSOptions:
 class Node:
     """One search-tree node; ``t`` steps are complete, ``turn`` moves next (State's convention).
 
-    ``pen`` is the detection penalty on the edge into the node: P when the guard's move into an
-    agent-turn node detects the agent there, else 0. It depends on the node alone, so it lives
-    here and a transposition shares it. ``q`` is the node's mean as its parent's mover scores it
-    (the mean at guard-turn nodes, ``pen - mean`` at agent-turn nodes; clipped into [lo, hi] when
-    bounds are backed up), +inf while unvisited, so that selection is one maximisation and
-    tries unvisited children first, in order.
+    ``agent``/``guard``: the players' nodes. ``edge_penalty`` is the detection penalty on the
+    edge into the node: P when the guard's move into an agent-turn node detects the agent there,
+    else 0. It depends on the node alone, so it lives here and a transposition shares it.
+    ``explore_count`` and ``total_reward`` are the visit count and the sum of the evaluations
+    backed up through the node (OpenSpiel's names); ``inv_sqrt_count`` is
+    1 / sqrt(explore_count), kept for the UCB bonus. ``score`` is the node's mean as its parent's
+    mover scores it (the mean at guard-turn nodes, ``edge_penalty - mean`` at agent-turn nodes;
+    clipped into [lower, upper] when bounds are backed up), +inf while unvisited, so that
+    selection is one maximisation and tries unvisited children first, in order. ``lower`` and
+    ``upper`` bound the node's future-relative value (proven when they meet).
     """
 
-    __slots__ = ("t", "turn", "a", "g", "token", "pen", "n", "w", "q", "isq", "lo", "hi", "kids")
+    __slots__ = ("t", "turn", "agent", "guard", "token", "edge_penalty", "explore_count",
+                 "total_reward", "score", "inv_sqrt_count", "lower", "upper", "children")
 
-    def __init__(self, t: int, turn: int, a: int, g: int, token: Hashable, pen: float,
-                 lo: float = -math.inf, hi: float = math.inf) -> None:
+    def __init__(self, t: int, turn: int, agent: int, guard: int, token: Hashable,
+                 edge_penalty: float, lower: float = -math.inf, upper: float = math.inf) -> None:
         self.t = t
         self.turn = turn
-        self.a = a
-        self.g = g
+        self.agent = agent
+        self.guard = guard
         self.token = token
-        self.pen = pen
-        self.n = 0
-        self.w = 0.0
-        self.q = math.inf
-        self.isq = 0.0  # 1 / sqrt(n), kept for the UCB bonus
-        self.lo = lo
-        self.hi = hi
-        self.kids: list[Node] | None = None
+        self.edge_penalty = edge_penalty
+        self.explore_count = 0
+        self.total_reward = 0.0
+        self.score = math.inf
+        self.inv_sqrt_count = 0.0
+        self.lower = lower
+        self.upper = upper
+        self.children: list[Node] | None = None
 
     def mean(self) -> float:
         """Mean evaluation, clipped into the proven interval."""
-        if self.n == 0:
-            return 0.5 * (self.lo + self.hi)
-        return min(max(self.w / self.n, self.lo), self.hi)
+        if self.explore_count == 0:
+            return 0.5 * (self.lower + self.upper)
+        return min(max(self.total_reward / self.explore_count, self.lower), self.upper)
 
 
 class SearchTree:
@@ -150,7 +158,7 @@ class SearchTree:
     ``c`` is fixed when the tree is built (the UCB bonus is tabulated from it).
     """
 
-    def __init__(self, game: Any, options: MCTSOptions, seed: int | None = None) -> None:
+    def __init__(self, game: GameProtocol, options: MCTSOptions, seed: int | None = None) -> None:
         self.game = game
         self.options = options
         self._seed = seed
@@ -187,8 +195,9 @@ class SearchTree:
         self.root: Node | None = None  # the root's bounds are computed anyway (they scale c)
         self.root = self._new_node(0, AGENT, s0.agent, s0.guard, s0.token, 0.0)
         self.nodes = 0
-        self.eps = 1e-9 * max(1.0, abs(self.root.lo), abs(self.root.hi))
-        spread = self.root.hi - self.root.lo if math.isfinite(self.root.hi - self.root.lo) else 1.0
+        self.eps = 1e-9 * max(1.0, abs(self.root.lower), abs(self.root.upper))
+        spread = self.root.upper - self.root.lower
+        spread = spread if math.isfinite(spread) else 1.0
         self.c = options.c if options.c is not None else options.c_scale * max(spread, 1e-9)
         # bonus[n] = c * sqrt(2 ln n) (0 for n <= 1) and isq[n] = 1 / sqrt(n), grown on demand
         self._bonus: list[float] = [0.0, 0.0]
@@ -287,22 +296,22 @@ class SearchTree:
     def _expand(self, node: Node) -> list[Node]:
         new = self._new_node
         if node.turn == AGENT:
-            advance, token, g, t = self.advance, node.token, node.g, node.t
-            kids = [new(t, GUARD, b, g, advance(token, b), 0.0) for b in self.moves[node.a]]
+            advance, token, g, t = self.advance, node.token, node.guard, node.t
+            kids = [new(t, GUARD, b, g, advance(token, b), 0.0) for b in self.moves[node.agent]]
         else:
-            detect, a, P, token, t = self.detect, node.a, self.P, node.token, node.t + 1
+            detect, a, P, token, t = self.detect, node.agent, self.P, node.token, node.t + 1
             # the guard's move leaves the token alone: terminal children share one value
             final = (self.value(token),) * 2 if t == self.T else None
             kids = [new(t, AGENT, a, h, token, P if detect[h][a] else 0.0, final)
-                    for h in self.moves[node.g]]
+                    for h in self.moves[node.guard]]
         if self.options.order == "random":
             kids = [kids[i] for i in self._shuffled(len(kids))]
         if self.options.ordering:  # stable: ties keep the base order
             if node.turn == AGENT:  # most optimistic first, then the better worst case
-                kids.sort(key=lambda k: (-k.hi, -k.lo))
+                kids.sort(key=lambda k: (-k.upper, -k.lower))
             else:
-                kids.sort(key=lambda k: (k.lo - k.pen, k.hi - k.pen))
-        node.kids = kids
+                kids.sort(key=lambda k: (k.lower - k.edge_penalty, k.upper - k.edge_penalty))
+        node.children = kids
         return kids
 
     def _refresh(self, node: Node) -> bool:
@@ -310,57 +319,59 @@ class SearchTree:
         the interval changed."""
         if node.turn == AGENT:  # edges into guard-turn nodes carry no penalty
             lo = hi = -math.inf
-            for k in node.kids:
-                if k.lo > lo:
-                    lo = k.lo
-                if k.hi > hi:
-                    hi = k.hi
+            for k in node.children:
+                if k.lower > lo:
+                    lo = k.lower
+                if k.upper > hi:
+                    hi = k.upper
         else:
             lo = hi = math.inf
-            for k in node.kids:
-                p = k.pen
-                if k.lo - p < lo:
-                    lo = k.lo - p
-                if k.hi - p < hi:
-                    hi = k.hi - p
+            for k in node.children:
+                p = k.edge_penalty
+                if k.lower - p < lo:
+                    lo = k.lower - p
+                if k.upper - p < hi:
+                    hi = k.upper - p
         changed = False
-        if lo > node.lo:
-            node.lo, changed = lo, True
-        if hi < node.hi:
-            node.hi, changed = hi, True
-        if changed and node.n and self._backup:
-            m = node.w / node.n
-            m = node.lo if m < node.lo else node.hi if m > node.hi else m
-            node.q = m if node.turn == GUARD else node.pen - m
+        if lo > node.lower:
+            node.lower, changed = lo, True
+        if hi < node.upper:
+            node.upper, changed = hi, True
+        if changed and node.explore_count and self._backup:
+            m = node.total_reward / node.explore_count
+            m = node.lower if m < node.lower else node.upper if m > node.upper else m
+            node.score = m if node.turn == GUARD else node.edge_penalty - m
         return changed
 
     def proven(self, node: Node) -> bool:
-        return node.hi - node.lo <= self.eps
+        return node.upper - node.lower <= self.eps
 
     def reaches(self, node: Node, kid: Node) -> bool:
         """``kid`` is proven to reach ``node``'s proven value (so it is a best move there)."""
         if node.turn == AGENT:
-            return kid.lo - kid.pen >= node.lo - self.eps
-        return kid.hi - kid.pen <= node.hi + self.eps
+            return kid.lower - kid.edge_penalty >= node.lower - self.eps
+        return kid.upper - kid.edge_penalty <= node.upper + self.eps
 
     def settled(self) -> bool:
         """The root's value is proven and so is a first move that reaches it: nothing is left
         to search for."""
         root = self.root
-        return (self.proven(root) and root.kids is not None
-                and any(self.reaches(root, k) for k in root.kids))
+        return (self.proven(root) and root.children is not None
+                and any(self.reaches(root, k) for k in root.children))
 
     def _settling_child(self) -> Node | None:
         """Bounds can close the root's interval before any child is proven to reach its value
         (even before the root is expanded); then the search goes on below the root: the UCB
         choice among the children that may still reach it. None when one is proven to."""
         root = self.root
-        kids = root.kids if root.kids is not None else self._expand(root)
+        kids = root.children if root.children is not None else self._expand(root)
         if any(self.reaches(root, k) for k in kids):
             return None
-        target, bonus = root.lo - self.eps, self._bonus[root.n]
-        open_kids = [k for k in kids if k.hi >= target]
-        return max(open_kids, key=lambda k: k.q + bonus * k.isq) if open_kids else None
+        target, bonus = root.lower - self.eps, self._bonus[root.explore_count]
+        open_kids = [k for k in kids if k.upper >= target]
+        if not open_kids:
+            return None
+        return max(open_kids, key=lambda k: k.score + bonus * k.inv_sqrt_count)
 
     # ----------------------------------------------------------------- one iteration
     def iterate(self) -> None:
@@ -375,7 +386,7 @@ class SearchTree:
             self._grow_tables()
         node = self.root
         path = [node]
-        if node.hi - node.lo <= self.eps:
+        if node.upper - node.lower <= self.eps:
             child = self._settling_child()
             if child is not None:
                 path.append(child)
@@ -385,76 +396,76 @@ class SearchTree:
         only_sibling = self._sibling and not backup
         bonus_of, inf = self._bonus, math.inf
         while True:
-            if node.hi - node.lo <= eps:
-                value = node.lo
+            if node.upper - node.lower <= eps:
+                value = node.lower
                 break
-            kids = node.kids
+            kids = node.children
             if kids is None:
                 kids = self._expand(node)
                 if backup:
                     self._refresh(node)
-                    if node.hi - node.lo <= eps:
-                        value = node.lo
+                    if node.upper - node.lower <= eps:
+                        value = node.lower
                         break
             # --- selection
-            bonus = bonus_of[node.n]
+            bonus = bonus_of[node.explore_count]
             child, best = None, -inf
             if not bounded:  # textbook UCT: no interval excludes a child
                 for k in kids:
-                    score = k.q + bonus * k.isq
+                    score = k.score + bonus * k.inv_sqrt_count
                     if score > best:
                         child, best = k, score
             elif node.turn == AGENT:
-                cut = node.lo if backup else -inf
+                cut = node.lower if backup else -inf
                 if only_sibling:
                     for k in kids:
-                        if k.lo > cut:
-                            cut = k.lo
+                        if k.lower > cut:
+                            cut = k.lower
                 if window and alpha > cut:
                     cut = alpha
                 cut += eps
                 for k in kids:
-                    if k.hi > cut:
-                        score = k.q + bonus * k.isq
+                    if k.upper > cut:
+                        score = k.score + bonus * k.inv_sqrt_count
                         if score > best:
                             child, best = k, score
             else:
-                cut = node.hi if backup else inf
+                cut = node.upper if backup else inf
                 if only_sibling:
                     for k in kids:
-                        if k.hi - k.pen < cut:
-                            cut = k.hi - k.pen
+                        if k.upper - k.edge_penalty < cut:
+                            cut = k.upper - k.edge_penalty
                 if window and beta < cut:
                     cut = beta
                 cut -= eps
                 for k in kids:
-                    if k.lo - k.pen < cut:
-                        score = k.q + bonus * k.isq
+                    if k.lower - k.edge_penalty < cut:
+                        score = k.score + bonus * k.inv_sqrt_count
                         if score > best:
                             child, best = k, score
             if child is None:
                 # Every child is settled or outside the window: back the bounds up; if that
                 # proves the node it counts as an evaluation, else the ancestors now exclude it.
                 for done in reversed(path):
-                    if done.kids is not None:
+                    if done.children is not None:
                         self._refresh(done)
                 if not self.proven(node):
                     return
-                value = node.lo
+                value = node.lower
                 break
             if window:  # the window as the child sees it (edges into guard nodes cost 0)
                 if node.turn == AGENT:
-                    if node.lo > alpha:
-                        alpha = node.lo
+                    if node.lower > alpha:
+                        alpha = node.lower
                 else:
-                    if node.hi < beta:
-                        beta = node.hi
-                    alpha += child.pen
-                    beta += child.pen
+                    if node.upper < beta:
+                        beta = node.upper
+                    alpha += child.edge_penalty
+                    beta += child.edge_penalty
             path.append(child)
             node = child
-            if child.n == 0:
-                value = child.lo if child.hi - child.lo <= eps else self._rollout(child)
+            if child.explore_count == 0:
+                value = child.lower if child.upper - child.lower <= eps else self._rollout(child)
                 break
         self._backprop(path, value)
 
@@ -465,26 +476,27 @@ class SearchTree:
         isq = self._isq
         if not self._backup:
             for node in reversed(path):
-                n = node.n = node.n + 1
-                w = node.w = node.w + value
-                node.isq = isq[n]
-                node.q = w / n if node.turn else node.pen - w / n  # GUARD is 1, AGENT 0
-                value -= node.pen
+                n = node.explore_count = node.explore_count + 1
+                w = node.total_reward = node.total_reward + value
+                node.inv_sqrt_count = isq[n]
+                # GUARD is 1, AGENT 0
+                node.score = w / n if node.turn else node.edge_penalty - w / n
+                value -= node.edge_penalty
             return
         changed = True
         fresh = len(path) - 2
         i = len(path)
         for node in reversed(path):
             i -= 1
-            n = node.n = node.n + 1
-            w = node.w = node.w + value
-            node.isq = isq[n]
-            if changed and node.kids is not None:
+            n = node.explore_count = node.explore_count + 1
+            w = node.total_reward = node.total_reward + value
+            node.inv_sqrt_count = isq[n]
+            if changed and node.children is not None:
                 changed = self._refresh(node) or i >= fresh
             m = w / n
-            m = node.lo if m < node.lo else node.hi if m > node.hi else m
-            node.q = m if node.turn else node.pen - m
-            value -= node.pen
+            m = node.lower if m < node.lower else node.upper if m > node.upper else m
+            node.score = m if node.turn else node.edge_penalty - m
+            value -= node.edge_penalty
 
     # ----------------------------------------------------------------- rollouts
     def _rollout(self, node: Node) -> float:
@@ -495,7 +507,7 @@ class SearchTree:
         if self._pick is None:
             return self._uniform_rollout(node)
         T, pick, detect, advance = self.T, self._pick, self.detect, self.advance
-        t, a, g, token = node.t, node.a, node.g, node.token
+        t, a, g, token = node.t, node.agent, node.guard, node.token
         need = 2 * (T - t)
         if self._ri + need > len(self._ints):
             self._refill_ints(need)
@@ -522,7 +534,7 @@ class SearchTree:
         if self._ui + 2 * T + 2 > len(self._uniforms):
             self._refill(2 * T + 2)
         u, i = self._uniforms, self._ui
-        t, a, g, token = node.t, node.a, node.g, node.token
+        t, a, g, token = node.t, node.agent, node.guard, node.token
         hits = 0
         if node.turn == GUARD:
             m = moves[g]
@@ -546,7 +558,7 @@ class SearchTree:
         T, P, eps, n = self.T, self.P, self.options.epsilon, self.game.n
         moves, detect, advance = self.moves, self.detect, self.advance
         hitting, safe = self._hitting, self._safe
-        t, a, g, token = node.t, node.a, node.g, node.token
+        t, a, g, token = node.t, node.agent, node.guard, node.token
         need = 5 * (T - t) + 2  # 3 draws per agent move, 2 per guard move
         if self._ui + need > len(self._uniforms):
             self._refill(need)
@@ -596,7 +608,7 @@ _CAN_HIT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _PICK: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def _per_game(cache: weakref.WeakKeyDictionary, game: Any, build: Any) -> Any:
+def _per_game(cache: weakref.WeakKeyDictionary, game: GameProtocol, build: Any) -> Any:
     """``build(game)``, computed once per game, or once for all the games that share their
     tables (``game.shared``, see ``StealthGame.with_starts``); games that cannot be weakly
     referenced are not cached."""
@@ -613,13 +625,13 @@ def _per_game(cache: weakref.WeakKeyDictionary, game: Any, build: Any) -> Any:
     return out
 
 
-def _can_hit(game: Any) -> list[int]:
+def _can_hit(game: GameProtocol) -> list[int]:
     """``can_hit[g]``: bit set of agent nodes some guard move from g detects (one-ply lookahead);
     computed once per game."""
     return _per_game(_CAN_HIT, game, _build_can_hit)
 
 
-def _build_can_hit(game: Any) -> list[int]:
+def _build_can_hit(game: GameProtocol) -> list[int]:
     packed = np.packbits(np.asarray(game.detect_matrix, dtype=bool), axis=1, bitorder="little")
     rows = [int.from_bytes(row.tobytes(), "little") for row in packed]
     out = []
@@ -631,7 +643,7 @@ def _build_can_hit(game: Any) -> list[int]:
     return out
 
 
-def _pick_tables(game: Any) -> tuple[int, list[tuple[int, ...]]] | None:
+def _pick_tables(game: GameProtocol) -> tuple[int, list[tuple[int, ...]]] | None:
     """(L, pick): ``pick[v]`` is ``moves[v]`` repeated to the common length L, the least common
     multiple of the move lists' lengths, so a uniform integer r in [0, L) makes ``pick[v][r]`` a
     uniformly random move (exactly) at the cost of two subscripts. None when L would exceed
@@ -639,7 +651,7 @@ def _pick_tables(game: Any) -> tuple[int, list[tuple[int, ...]]] | None:
     return _per_game(_PICK, game, _build_pick_tables)
 
 
-def _build_pick_tables(game: Any) -> tuple[int, list[tuple[int, ...]]] | None:
+def _build_pick_tables(game: GameProtocol) -> tuple[int, list[tuple[int, ...]]] | None:
     width = math.lcm(*{len(m) for m in game.moves if m})
     if width > PICK_WIDTH_LIMIT:
         return None

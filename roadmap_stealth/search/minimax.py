@@ -26,12 +26,15 @@ from different histories share entries.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .base import Solver, fallback_strategy
 from .termination import BudgetExhausted, Termination
+
+if TYPE_CHECKING:
+    from ..game.protocol import GameProtocol
 
 RULES = ("alphabeta", "sibling", "reach", "evasion", "tt", "history", "ordering", "aspiration",
          "leaf")
@@ -52,7 +55,7 @@ class MinimaxSolver(Solver):
     rules = RULES
     default_rules = RULES
 
-    def __init__(self, game: Any, *, history_size: int = 4, **kwargs: Any) -> None:
+    def __init__(self, game: GameProtocol, *, history_size: int = 4, **kwargs: Any) -> None:
         super().__init__(game, **kwargs)
         self.history_size = int(history_size)
 

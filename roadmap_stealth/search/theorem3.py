@@ -12,13 +12,16 @@ The sound replacement is the ``history`` rule of :mod:`roadmap_stealth.search.mi
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING
 
 from ..errors import SolverError
 
+if TYPE_CHECKING:
+    from ..game.protocol import GameProtocol
+
 
 def literal_theorem3_value(
-    game: Any, reading: str = "statement", record: list | None = None
+    game: GameProtocol, reading: str = "statement", record: list | None = None
 ) -> tuple[float, int]:
     """(root value with the literal rule applied, number of nodes it dropped).
 
