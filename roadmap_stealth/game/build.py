@@ -31,9 +31,9 @@ from .rewards import GoalReward, RewardModel
 #: 2e-7 at the visibility module's default 1e-4), at about three times the build time.
 RANGE_ARC_TOLERANCE = 1e-6
 
-#: Largest graph a game may be built on: the detection table is n x n (about 0.2 GB at 5,000
-#: nodes), so larger graphs are refused before anything is allocated.
-MAX_GAME_NODES = 5_000
+#: Largest graph a game may be built on: the detection tables are n x n bytes (two of them,
+#: 0.8 GB at 20,000 nodes), so larger graphs are refused before anything is allocated.
+MAX_GAME_NODES = 20_000
 
 
 @dataclass(frozen=True)
@@ -134,7 +134,7 @@ def _integer_graph(graph: nx.Graph) -> nx.Graph:
     if n > MAX_GAME_NODES:
         raise GameError(
             f"the graph has {n:,} nodes, more than the game's limit of {MAX_GAME_NODES:,} "
-            "(its detection table is n x n); use a coarser roadmap")
+            "(its detection tables are n x n); use a coarser roadmap")
     if set(graph.nodes) != set(range(n)):
         graph = nx.convert_node_labels_to_integers(graph, ordering="sorted")
     return graph

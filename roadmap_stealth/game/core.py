@@ -132,11 +132,10 @@ class StealthGame:
         det = det.copy()
         np.fill_diagonal(det, True)
         self.detect_matrix = det
-        #: ``detect[g][a]`` as nested tuples of 0/1 ints (fast indexing in search).
-        self.detect: tuple[tuple[int, ...], ...] = tuple(
-            tuple(row) for row in det.astype(int).tolist()
-        )
-        self.balls = self._balls()
+        #: ``detect[g][a]``: 0/1, one ``bytes`` row per guard node (indexing gives an int as fast
+        #: as a tuple does, at one byte per entry instead of an 8-byte pointer).
+        self.detect: tuple[bytes, ...] = tuple(row.tobytes() for row in det.view(np.uint8))
+        self.balls = Balls(self.moves, self.horizon)
         self.agent_reachable = sorted(self.balls[self.horizon][self.agent_start])
         #: tables every game made by :meth:`with_starts` shares (they do not depend on starts)
         self.shared = SharedTables()
@@ -227,7 +226,7 @@ class StealthGame:
         new._set_starts(ids[self.agent_start] if agent is None else agent,
                         ids[self.guard_start] if guard is None else guard,
                         [ids[v] for v in self.visited] if visited is None else visited)
-        new.balls = self.balls[:T + 1]
+        new.balls = self.balls.limited(T)
         new.agent_reachable = sorted(new.balls[T][new.agent_start])
         new.snaps = {}
         needed = new._needed()
@@ -332,16 +331,6 @@ class StealthGame:
         return known[1]
 
     # ----- helpers ----------------------------------------------------------------------
-    def _balls(self) -> list[list[tuple[int, ...]]]:
-        """balls[k][v]: nodes within k moves of v (k = 0..T)."""
-        n, T = self.n, self.horizon
-        dist = [hop_distances(self.moves, v, T) for v in range(n)]
-        widest = max(max(d.values()) for d in dist)
-        balls = [[tuple(u for u, d in dist[v].items() if d <= k) for v in range(n)]
-                 for k in range(min(T, widest) + 1)]
-        # beyond the largest distance every ball is complete: share one list (long horizons)
-        return balls + [balls[-1]] * (T + 1 - len(balls))
-
     def position(self, node: int) -> tuple[float, float] | None:
         return self.positions[node]
 
@@ -398,6 +387,63 @@ def check_horizon_penalty(horizon: Any, penalty: Any) -> None:
         raise GameError(f"penalty P must be a number, got {penalty!r}") from None
     if not math.isfinite(p) or p < 0:
         raise GameError(f"penalty P must be finite and >= 0, got {penalty}")
+
+
+class Balls:
+    """``balls[k][v]``: the nodes within k moves of v (k = 0..horizon), in breadth-first order.
+
+    Computed per node when first asked for (one breadth-first search to the full horizon), so a
+    large game pays only for the nodes the search touches; games made by
+    :meth:`StealthGame.with_starts` share the searches.
+    """
+
+    def __init__(self, moves: Sequence[Sequence[int]], horizon: int,
+                 distances: dict[int, dict[int, int]] | None = None,
+                 limit: int | None = None) -> None:
+        self.moves = moves
+        self.horizon = horizon
+        self._limit = horizon if limit is None else limit  # depth of the cached searches
+        self._dist: dict[int, dict[int, int]] = {} if distances is None else distances
+
+    def __len__(self) -> int:
+        return self.horizon + 1
+
+    def __getitem__(self, k: int) -> _BallsAt:
+        if not 0 <= k <= self.horizon:
+            raise IndexError(f"ball radius {k} outside 0..{self.horizon}")
+        return _BallsAt(self, k)
+
+    def limited(self, horizon: int) -> Balls:
+        """The same balls up to a radius ``horizon`` <= this one's (the searches are shared)."""
+        return Balls(self.moves, horizon, self._dist, self._limit)
+
+    def distances(self, v: int) -> dict[int, int]:
+        """Hop distances from v, up to the horizon."""
+        out = self._dist.get(v)
+        if out is None:
+            out = self._dist[v] = hop_distances(self.moves, v, self._limit)
+        return out
+
+    def ball(self, k: int, v: int) -> tuple[int, ...]:
+        return tuple(u for u, d in self.distances(v).items() if d <= k)
+
+
+class _BallsAt:
+    """``balls[k]``: the balls of radius k, indexed by node."""
+
+    __slots__ = ("_balls", "_k")
+
+    def __init__(self, balls: Balls, k: int) -> None:
+        self._balls, self._k = balls, k
+
+    def __len__(self) -> int:
+        return len(self._balls.moves)
+
+    def __getitem__(self, v: int) -> tuple[int, ...]:
+        return self._balls.ball(self._k, v)
+
+    def __iter__(self):
+        return (self[v] for v in range(len(self)))
 
 
 def move_lists(graph: nx.Graph, index: dict[Hashable, int],

@@ -28,7 +28,7 @@ class GameProtocol(Protocol):
     detect: Sequence[Sequence[int]]
     reward: RewardModel
     positions: list[tuple[float, float] | None]
-    balls: list[list[tuple[int, ...]]]
+    balls: Sequence[Sequence[Sequence[int]]]
 
     def initial_token(self) -> Hashable: ...
 
