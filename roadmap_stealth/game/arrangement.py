@@ -33,8 +33,18 @@ class Arrangement:
     planes: tuple[tuple[int, int], ...]
     coarse_planes: tuple[tuple[int, int], ...]
     coarse_bits: int
-    #: "walls" (window edges noded against the walls) or "overlay" (every boundary noded).
+    #: "walls" (window edges noded against the walls), "overlay" (every boundary noded), both
+    #: exact, or "raster" (regions are grid cells, see :mod:`.raster`; areas are estimates).
     method: str = "overlay"
+    #: the raster's cell side (0 for the exact methods)
+    cell: float = 0.0
+    #: the common weight (in units) of every region when they all weigh the same, else 0
+    uniform_units: int = 0
+
+    @property
+    def area_model(self) -> str:
+        """"exact" (atomic regions of the polygons) or "raster" (sampled at cell centres)."""
+        return "raster" if self.method == "raster" else "exact"
 
     @property
     def n_regions(self) -> int:
@@ -46,6 +56,8 @@ class Arrangement:
 
     def units(self, bits: int) -> int:
         """Area of the regions in ``bits``, in units of ``2**-frac_bits`` (an exact integer)."""
+        if self.uniform_units:  # every region weighs the same (a raster): one popcount
+            return bits.bit_count() * self.uniform_units
         return sum((bits & mask).bit_count() << j for j, mask in self.planes)
 
     def area(self, bits: int) -> float:
@@ -54,6 +66,8 @@ class Arrangement:
 
     def area_upper(self, bits: int) -> float:
         """A cheap upper bound on :meth:`area` (region areas rounded up to few bits)."""
+        if self.uniform_units:
+            return self.area(bits)
         return math.ldexp(
             sum((bits & mask).bit_count() << j for j, mask in self.coarse_planes),
             -self.coarse_bits,
@@ -80,7 +94,9 @@ def make_arrangement(areas: np.ndarray | list[float], bits: list[int]) -> Arrang
     # Coarse weights are the fine ones rounded *up*, so area_upper(b) >= area(b) exactly.
     shift = min(30, frac_bits)
     coarse = [-((-w) >> shift) for w in weights]
+    uniform = weights[0] if weights and all(w == weights[0] for w in weights) else 0
     return Arrangement(
+        uniform_units=uniform,
         region_areas=tuple(areas.tolist()),
         node_bits=tuple(bits),
         frac_bits=frac_bits,

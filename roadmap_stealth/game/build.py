@@ -44,7 +44,11 @@ class GameOptions:
     start point may lie from its node (None: the larger of the longest edge and the plan's largest
     clearance). ``reward``: None/"exploration" (seen area), "goal" (needs ``goal``, a node or a
     point) or a reward model. ``allow_disconnected``: let the players start in different
-    components of the graph.
+    components of the graph. ``area_model``: how seen areas are computed, "exact" (atomic
+    regions), "raster" (cell centres of side ``raster_cell``, an estimate with a stated error
+    bound; results never claim optimality) or "auto" (exact up to
+    :data:`~roadmap_stealth.game.regions.EXACT_POLYGON_LIMIT` polygons), see
+    :class:`~roadmap_stealth.game.regions.PolygonCover`.
     """
 
     allow_stay: bool = True
@@ -55,6 +59,8 @@ class GameOptions:
     goal: int | tuple[float, float] | None = None
     goal_weight: float = 100.0
     allow_disconnected: bool = False
+    area_model: str = "auto"
+    raster_cell: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("agent_range", "guard_range", "snap_tolerance"):
@@ -116,7 +122,8 @@ def build_game(
                                        range=options.agent_range,
                                        arc_tolerance=RANGE_ARC_TOLERANCE)
 
-    cover = PolygonCover(n=n, source=agent_polygons, walls=plan.sight_space.boundary)
+    cover = PolygonCover(n=n, source=agent_polygons, walls=plan.sight_space.boundary,
+                         area_model=options.area_model, cell=options.raster_cell)
     game = StealthGame(
         graph, det, snaps["agent"].node, snaps["guard"].node, horizon, penalty,
         visibility=cover, reward=_reward_model(plan, graph, pts, tol, options),

@@ -67,6 +67,8 @@ class VisibilityCover(Protocol):
 
     def arrangement(self, nodes: Sequence[int]) -> Arrangement: ...
 
+    def area_error_bound(self, arrangement: Arrangement, nodes: Sequence[int]) -> float: ...
+
 
 class SharedTables(dict):
     """Tables that depend on the graph, the moves and the detections only (not on the starts or
@@ -347,6 +349,19 @@ class StealthGame:
                 raise GameError(f"guard move to {g} is not legal at t = {state.t}")
             state = self.apply(state, g)
         return self.returns(state), state.detections
+
+    @property
+    def area_model(self) -> str | None:
+        """How seen areas are computed: "exact", "raster" (estimates within
+        :meth:`area_error_bound`), or None when the game has no visibility."""
+        return self.arrangement.area_model if self.arrangement is not None else None
+
+    def area_error_bound(self, agent_path: Sequence[int]) -> float | None:
+        """Bound on the error of :meth:`seen_area` along ``agent_path`` (previously visited
+        nodes included); None without visibility polygons."""
+        if self.cover is None or self.arrangement is None:
+            return None
+        return self.cover.area_error_bound(self.arrangement, [*self.visited, *agent_path])
 
     def seen_area(self, agent_path: Sequence[int]) -> float | None:
         """Area of the union of the agent's visibility polygons along ``agent_path``."""

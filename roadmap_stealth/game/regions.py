@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 import shapely
@@ -25,26 +26,45 @@ from .arrangement import Arrangement, bits_of, make_arrangement
 _SLIVER = 1e-15
 
 
+#: Most polygons the default ("auto") area model overlays exactly; larger covers are rasterised
+#: (the exact overlay grows super-linearly: about 40 s for 550 polygons of the office).
+EXACT_POLYGON_LIMIT = 600
+
+AREA_MODELS = ("auto", "exact", "raster")
+
+
 class PolygonCover:
     """Visibility polygons per node, given or computed on demand, and their arrangements.
 
     ``polygons``: one polygon (or None) per node; or give ``n`` and ``source``, a callable
     returning the polygons of a list of nodes, called only for nodes some game needs.
-    ``walls``: the free space's boundary (the fast overlay, see :func:`build_arrangement`).
+    ``walls``: the free space's boundary (the fast overlay, see :func:`build_arrangement`, and
+    the raster's extent). ``area_model``: "exact" (atomic regions), "raster" (cell centres, see
+    :mod:`.raster`; ``cell`` its side, default about 2**20 cells over the extent) or "auto":
+    exact up to :data:`EXACT_POLYGON_LIMIT` polygons, raster beyond.
     One cover serves every game :meth:`~roadmap_stealth.game.StealthGame.with_starts` makes.
     """
 
     def __init__(self, polygons: Sequence[BaseGeometry | None] | None = None, *,
                  n: int | None = None,
                  source: Callable[[list[int]], Sequence[BaseGeometry]] | None = None,
-                 walls: BaseGeometry | None = None) -> None:
+                 walls: BaseGeometry | None = None, area_model: str = "auto",
+                 cell: float | None = None) -> None:
         if polygons is None:
             if n is None or source is None:
                 raise GameError("a polygon cover needs polygons, or a node count and a source")
             polygons = [None] * n
+        if area_model not in AREA_MODELS:
+            raise GameError(f"unknown area model {area_model!r}; choose from "
+                            f"{', '.join(AREA_MODELS)}")
+        if cell is not None and not (math.isfinite(cell) and cell > 0):
+            raise GameError(f"raster cell must be a positive finite number, got {cell!r}")
         self.polygons: list[BaseGeometry | None] = list(polygons)
         self.source = source
         self.walls = walls
+        self.area_model = area_model
+        self.cell = cell
+        self._grid = None
 
     def arrangement(self, nodes: Sequence[int]) -> Arrangement:
         """The arrangement of the polygons of ``nodes`` (other nodes have no regions)."""
@@ -54,8 +74,34 @@ class PolygonCover:
             for v, poly in zip(missing, self.source(missing), strict=True):
                 polygons[v] = poly
         chosen = set(nodes)
-        return build_arrangement([p if i in chosen else None for i, p in enumerate(polygons)],
-                                 walls=self.walls)
+        wanted = [p if i in chosen else None for i, p in enumerate(polygons)]
+        raster = self.area_model == "raster" or (
+            self.area_model == "auto" and len(chosen) > EXACT_POLYGON_LIMIT)
+        if raster:
+            return self.grid().arrangement(wanted)
+        return build_arrangement(wanted, walls=self.walls)
+
+    def area_error_bound(self, arrangement: Arrangement, nodes: Sequence[int]) -> float:
+        """Bound on the error of ``arrangement``'s area of the region seen from ``nodes``: the
+        raster bound of :func:`.raster.raster_error_bound` on their exact union, or the exact
+        overlay's rounding bound (module :mod:`.arrangement`)."""
+        if arrangement.area_model == "raster":
+            from .raster import raster_error_bound
+
+            seen = shapely.union_all([self.polygons[v] for v in set(nodes)
+                                      if self.polygons[v] is not None])
+            return raster_error_bound(seen, arrangement.cell)
+        return math.ldexp(arrangement.n_regions, -(arrangement.frac_bits + 1))
+
+    def grid(self) -> Any:
+        """The raster grid (one for every arrangement of this cover, so areas agree)."""
+        if self._grid is None:
+            from .raster import Grid
+
+            extent = self.walls if self.walls is not None else shapely.union_all(
+                [p for p in self.polygons if p is not None])
+            self._grid = Grid(extent.bounds, self.cell)
+        return self._grid
 
 
 def build_arrangement(

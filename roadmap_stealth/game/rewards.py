@@ -126,7 +126,16 @@ class ExplorationReward:
             return self.all_bits
         out = self._reach.get((steps, node))
         if out is None:
-            out = self._reach[steps, node] = _or_bits(self.node_bits, self._balls[steps][node])
+            moves = getattr(self._balls, "moves", None)
+            if steps == 0:
+                out = self.node_bits[node]
+            elif moves is None:
+                out = _or_bits(self.node_bits, self._balls[steps][node])
+            else:  # ball(k, v) = {v} + the balls of radius k - 1 around v's neighbours
+                out = self.node_bits[node]
+                for u in moves[node]:
+                    out |= self.reach_bits(u, steps - 1)
+            self._reach[steps, node] = out
         return out
 
     def gain_bound(self, token: int, node: int, steps: int, tight: bool = True) -> float:

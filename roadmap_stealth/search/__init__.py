@@ -85,9 +85,21 @@ def solve(
     note = check_tree(game, method, budgeted=not termination.unlimited)
     termination.restart()
     result = solver.solve(termination)
+    _report_area_model(game, result)
     if note:
         result.stats.setdefault("notes", []).append(note)
     return result
+
+
+def _report_area_model(game: GameProtocol, result: SolveResult) -> None:
+    """Name the game's area model in the result; estimated areas never claim optimality."""
+    model = getattr(game, "area_model", None)
+    if model is None:
+        return
+    result.stats["area_model"] = model
+    result.stats["area_error_bound"] = game.area_error_bound(result.agent_path)
+    if model != "exact":
+        result.optimal = False
 
 
 __all__ = [
