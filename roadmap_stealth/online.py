@@ -40,7 +40,11 @@ from .game.build import (
 from .game.core import hop_distances
 
 GUARD_POLICIES = ("minimax", "random", "patrol", "chase")
-PLANNERS = ("minimax", "mcts")
+#: Searches of the horizon-H game, then one-step baselines that ignore the horizon: ``greedy``
+#: (most new area next step, guard ignored), ``cautious`` (most new area among the moves no guard
+#: reply detects; greedy when every move can be caught), ``random`` (a uniformly random move).
+SEARCH_PLANNERS = ("minimax", "mcts")
+PLANNERS = (*SEARCH_PLANNERS, "greedy", "cautious", "random")
 
 
 @dataclass
@@ -153,8 +157,6 @@ def simulate(
     :meth:`~roadmap_stealth.game.StealthGame.with_starts` of it (new starts, what was seen counts
     as seen).
     """
-    from .search import solve
-
     if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
         raise InputError(f"steps must be a positive integer, got {steps!r}", "--steps")
     if planner not in PLANNERS:
@@ -178,15 +180,9 @@ def simulate(
     for t in range(steps):
         # --- plan: horizon-H game from the true state, what was seen counts as seen
         current = game.with_starts(a, g, visited=visited)
-        step_options = dict(planner_options or {})
-        if planner == "mcts" and "seed" not in step_options:
-            step_options["seed"] = int(rng.integers(2**31))
         t0 = time.perf_counter()
-        result = solve(current, planner, **step_options)
+        a_next, planned, optimal = _plan(current, planner, planner_options, rng)
         planning = time.perf_counter() - t0
-        if result.interrupted:  # the solver caught Ctrl-C: the mission stops too
-            raise KeyboardInterrupt
-        a_next = result.agent_path[1]
         g_next = guard_move(current, a_next)
         visited.append(a)
         a, g = a_next, g_next
@@ -196,8 +192,7 @@ def simulate(
         step = MissionStep(
             t=t + 1, agent=a, guard=g, detected=hit, new_area=float(seen.area) - before,
             area=float(seen.area), detections=(log[-1].detections if log else 0) + hit,
-            planning_seconds=planning, planned_value=float(result.value),
-            planner_optimal=bool(result.optimal),
+            planning_seconds=planning, planned_value=planned, planner_optimal=optimal,
         )
         log.append(step)
         agent_path.append(a)
@@ -218,6 +213,34 @@ def simulate(
         patrol_route=[labels[v] for v in guard_move.route],
         seen_regions=seen_regions, guard_regions=guard_regions,
     )
+
+
+def _plan(game: Any, planner: str, options: dict[str, Any] | None,
+          rng: np.random.Generator) -> tuple[int, float, bool]:
+    """The agent's next node, the planned value (NaN for baselines) and whether it is proven."""
+    from .search import solve
+
+    a, g = game.agent_start, game.guard_start
+    if planner in SEARCH_PLANNERS:
+        step_options = dict(options or {})
+        if planner == "mcts" and "seed" not in step_options:
+            step_options["seed"] = int(rng.integers(2**31))
+        result = solve(game, planner, **step_options)
+        if result.interrupted:  # the solver caught Ctrl-C: the mission stops too
+            raise KeyboardInterrupt
+        return result.agent_path[1], float(result.value), bool(result.optimal)
+    moves = game.moves[a]
+    if planner == "random":
+        return moves[int(rng.integers(len(moves)))], math.nan, False
+    reward, token = game.reward, game.initial_token()
+    now = reward.value(token)
+    candidates = moves
+    if planner == "cautious":
+        safe = [b for b in moves if not any(game.detect[h][b] for h in game.moves[g])]
+        candidates = safe or moves
+    # most new area; the first in move order on ties (staying comes first)
+    best = max(candidates, key=lambda b: reward.value(reward.advance(token, b)) - now)
+    return best, math.nan, False
 
 
 class _GuardPolicy:

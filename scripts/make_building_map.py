@@ -1,6 +1,6 @@
 """Draw the bundled 100 m x 50 m building (``roadmap_stealth/maps/building_100m.geojson``): an
-east-west corridor 3 m wide between two rows of 15 rooms (30 rooms, each about 6.7 m x 23.5 m),
-0.2 m walls, one 1 m door from each room to the corridor, in the office map's format (a floor
+east-west corridor 3 m wide between two rows of 16 rooms (32 rooms, each 6.25 m x 23.3 m),
+0.2 m walls, one 2.5 m door from each room to the corridor, in the office map's format (a floor
 polygon and wall features).
 
     python scripts/make_building_map.py            # rewrites the bundled file
@@ -12,10 +12,10 @@ import json
 from pathlib import Path
 
 WIDTH, DEPTH = 100.0, 50.0
-ROOMS_PER_ROW = 15
+ROOMS_PER_ROW = 16
 CORRIDOR = (23.5, 26.5)  # y range of the corridor
 WALL = 0.2
-DOOR = 1.0
+DOOR = 2.5
 OUT = Path(__file__).resolve().parent.parent / "roadmap_stealth" / "maps" / "building_100m.geojson"
 
 

@@ -110,3 +110,36 @@ def test_first_move_values_match_the_game_value_and_the_reply_is_best():
     a1 = max(values, key=values.get)
     h = best_reply(game, a1)
     assert h in game.moves[game.guard_start]
+
+
+def test_baseline_planners_do_what_they_say():
+    """greedy takes the most new area, cautious the most among undetectable moves, random is
+    seeded; the CLI offers exactly the library's planners."""
+    from roadmap_stealth.cli import cmd_simulate
+    from roadmap_stealth.online import PLANNERS, simulate
+
+    source = Path(cmd_simulate.__file__).read_text()
+    assert all(f'"{p}"' in source for p in PLANNERS)
+    plan, graph = small()
+    for planner in ("greedy", "cautious", "random"):
+        runs = [simulate(plan, graph, (0.5, 0.5), (9.5, 9.5), 4, 2, 5.0, planner=planner,
+                         guard_policy="random", seed=5) for _ in range(2)]
+        assert runs[0].agent_path == runs[1].agent_path  # same seed, same mission
+        mission = runs[0]
+        game = build_game(plan, graph, mission.agent_path[0], mission.guard_path[0], 2, 5.0)
+        for t in range(len(mission.steps)):
+            here = game.with_starts(mission.agent_path[t], mission.guard_path[t],
+                                    visited=mission.agent_path[:t])
+            token = here.initial_token()
+            gains = {b: here.reward.value(here.reward.advance(token, b))
+                     for b in here.moves[here.agent_start]}
+            chosen = mission.agent_path[t + 1]
+            assert chosen in gains
+            safe = [b for b in gains
+                    if not any(here.detect[h][b] for h in here.moves[here.guard_start])]
+            if planner == "greedy":
+                assert gains[chosen] == pytest.approx(max(gains.values()))
+            elif planner == "cautious":
+                pool = safe or list(gains)
+                assert chosen in pool
+                assert gains[chosen] == pytest.approx(max(gains[b] for b in pool))

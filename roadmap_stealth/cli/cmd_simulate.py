@@ -54,7 +54,10 @@ def register(subparsers) -> None:
     parser.add_argument("--steps", type=positive_int, required=True, metavar="L",
                         help="mission length in steps")
     add_horizon_penalty_arguments(parser, "planning horizon of every replanning step")
-    parser.add_argument("--planner", choices=["minimax", "mcts"], default="mcts")
+    parser.add_argument("--planner", choices=["minimax", "mcts", "greedy", "cautious", "random"],
+                        default="mcts",
+                        help="minimax or mcts search the horizon-H game each step; greedy, "
+                        "cautious and random are one-step baselines (default: mcts)")
     group = parser.add_argument_group("planner options")
     add_mcts_arguments(group, default_iterations=MCTS_ITERATIONS)
     add_budget_arguments(group, " per planning step")
