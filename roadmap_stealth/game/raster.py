@@ -44,6 +44,7 @@ class Grid:
         self.x0, self.y0 = float(x0), float(y0)
         self.cols = max(1, math.ceil((x1 - x0) / self.cell))
         self.rows = max(1, math.ceil((y1 - y0) / self.cell))
+        self._template: Arrangement | None = None
 
     def inside(self, polygon: BaseGeometry) -> np.ndarray:
         """Flat indices (row * cols + col) of the cell centres inside ``polygon``."""
@@ -79,26 +80,26 @@ class Grid:
         col = c0[which] + (np.arange(width.sum()) - np.repeat(np.cumsum(width) - width, width))
         return span_row[which] * self.cols + col
 
+    def bits(self, polygon: BaseGeometry | None) -> int:
+        """Bit set (bit = flat cell index) of the cells whose centres lie inside ``polygon``."""
+        if polygon is None or polygon.is_empty:
+            return 0
+        flags = np.zeros(self.rows * self.cols, dtype=bool)
+        flags[self.inside(polygon)] = True
+        return bits_of(flags)
+
     def arrangement(self, polygons: Sequence[BaseGeometry | None]) -> Arrangement:
-        """The raster arrangement: one region per cell covered by some polygon."""
-        inside = [self.inside(p) if p is not None and not p.is_empty else None
-                  for p in polygons]
-        mask = np.zeros(self.rows * self.cols, dtype=bool)
-        for cells in inside:
-            if cells is not None:
-                mask[cells] = True
-        rank = np.cumsum(mask) - 1  # flat cell index -> region index (covered cells only)
-        covered = int(mask.sum())
-        bits = []
-        for cells in inside:
-            if cells is None or not len(cells):
-                bits.append(0)
-                continue
-            flags = np.zeros(covered, dtype=bool)
-            flags[rank[cells]] = True
-            bits.append(bits_of(flags))
-        out = make_arrangement(np.full(covered, self.cell ** 2), bits)
-        return dataclasses.replace(out, method="raster", cell=self.cell)
+        """The raster arrangement of ``polygons`` (one region per cell)."""
+        return self.arrangement_of_bits([self.bits(p) for p in polygons])
+
+    def arrangement_of_bits(self, node_bits: Sequence[int]) -> Arrangement:
+        """The raster arrangement with the given per-node cell bit sets: every arrangement of a
+        grid shares its cells, so only the bit sets differ (cached per node by the caller)."""
+        if self._template is None:
+            areas = np.full(self.rows * self.cols, self.cell ** 2)
+            self._template = dataclasses.replace(make_arrangement(areas, []), method="raster",
+                                                 cell=self.cell)
+        return dataclasses.replace(self._template, node_bits=tuple(node_bits))
 
 
 def raster_error_bound(seen: BaseGeometry, cell: float) -> float:

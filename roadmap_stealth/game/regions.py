@@ -65,6 +65,7 @@ class PolygonCover:
         self.area_model = area_model
         self.cell = cell
         self._grid = None
+        self._raster_bits: dict[int, int] = {}  # node -> its cells on the grid (never change)
 
     def arrangement(self, nodes: Sequence[int]) -> Arrangement:
         """The arrangement of the polygons of ``nodes`` (other nodes have no regions)."""
@@ -78,7 +79,12 @@ class PolygonCover:
         raster = self.area_model == "raster" or (
             self.area_model == "auto" and len(chosen) > EXACT_POLYGON_LIMIT)
         if raster:
-            return self.grid().arrangement(wanted)
+            grid, cache = self.grid(), self._raster_bits
+            for v in chosen:
+                if v not in cache:
+                    cache[v] = grid.bits(polygons[v])
+            return grid.arrangement_of_bits([cache[v] if v in chosen else 0
+                                             for v in range(len(polygons))])
         return build_arrangement(wanted, walls=self.walls)
 
     def area_error_bound(self, arrangement: Arrangement, nodes: Sequence[int]) -> float:
