@@ -6,6 +6,7 @@ import argparse
 import shlex
 
 from ..experiments import EXPERIMENTS, SIZES, run_experiments
+from .executor_options import add_executor_arguments
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -26,15 +27,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "paper's sizes; the default)")
     parser.add_argument("-o", "--output", default="reproduction", metavar="DIR",
                         help="output directory (default: ./reproduction)")
-    parser.add_argument("--executor", choices=("local", "ray"), default="local",
-                        help="local process pool (default) or a Ray cluster")
-    parser.add_argument("--workers", type=int, default=None, metavar="N",
-                        help="worker processes (local) or CPUs of a new local Ray instance "
-                        "(default: all CPUs)")
-    parser.add_argument("--ray-address", default=None, metavar="ADDR",
-                        help="Ray cluster to join (default: $RAY_ADDRESS, else a local instance)")
+    add_executor_arguments(parser)
     parser.add_argument("--seed", type=int, default=0, help="base seed of every trial (default 0)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     parser.set_defaults(func=run, size=None)
 
 

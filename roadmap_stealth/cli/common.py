@@ -140,11 +140,13 @@ def file_points(plan, points) -> list[list[float]]:
     return plan.to_file(pts).tolist() if pts else []
 
 
-def add_game_arguments(parser: argparse.ArgumentParser, starts: str = "start") -> None:
-    """Starts, staying and sensing ranges: the game options of ``solve`` and ``simulate``."""
-    parser.add_argument("--agent", type=parse_point, required=True, metavar="X,Y",
+def add_game_arguments(parser: argparse.ArgumentParser, starts: str = "start",
+                       required: bool = True) -> None:
+    """Starts, staying and sensing ranges: the game options of ``solve`` and ``simulate``
+    (``required=False``: the caller checks which starts are given, as ``sweep`` does)."""
+    parser.add_argument("--agent", type=parse_point, required=required, metavar="X,Y",
                         help="agent start (snapped to the nearest node in sight)")
-    parser.add_argument("--guard", type=parse_point, required=True, metavar="X,Y",
+    parser.add_argument("--guard", type=parse_point, required=required, metavar="X,Y",
                         help="guard start (snapped to the nearest node in sight)")
     parser.add_argument("--no-stay", action="store_true", help="players may not wait in place")
     parser.add_argument("--agent-range", type=positive_float, default=None, metavar="R",

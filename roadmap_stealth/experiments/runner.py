@@ -4,6 +4,11 @@ Every trial is a plain ``dict`` of parameters handed to a top-level function, so
 worker process or a Ray cluster unchanged; results come back in the order the trials were given,
 whatever order they finish in. A trial carries its own seed, so the results do not depend on the
 executor, on the number of workers or on scheduling (only measured seconds do).
+
+``map(fn, trials, shared=obj)`` calls ``fn(trial, obj)`` instead: ``obj`` (a built game, say) is
+sent once per worker process (the pool's initializer) or once to Ray's object store, never once
+per trial. ``on_result(i, result)`` sees each result as it arrives, so a caller interrupted by
+Ctrl-C still has every finished result.
 """
 
 from __future__ import annotations
@@ -11,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import socket
 import sys
 import threading
 from collections.abc import Callable, Sequence
@@ -22,9 +28,18 @@ from tqdm import tqdm
 from ..errors import InputError, SolverError
 
 Trial = dict[str, Any]
-TrialFunction = Callable[[Trial], Any]
+TrialFunction = Callable[..., Any]
+ResultCallback = Callable[[int, Any], None]
 
 EXECUTORS = ("local", "ray")
+
+#: Seconds to wait for a Ray cluster's address to answer before calling it unreachable.
+RAY_CONNECT_SECONDS = 5.0
+
+#: The object shared with every trial of this worker process (set by the pool's initializer).
+_SHARED: Any = None
+#: Ray workers: shared objects already fetched from the object store, by object id.
+_RAY_SHARED: dict[str, Any] = {}
 
 
 def _order_by_cost(trials: Sequence[Trial]) -> list[int]:
@@ -54,17 +69,27 @@ class LocalExecutor:
         self.workers = workers or max(1, os.cpu_count() or 1)
 
     def map(self, fn: TrialFunction, trials: Sequence[Trial], *, desc: str = "trials",
-            progress: bool = True) -> list[Any]:
+            progress: bool = True, shared: Any = None,
+            on_result: ResultCallback | None = None) -> list[Any]:
         results: list[Any] = [None] * len(trials)
         order = _order_by_cost(trials)
+
+        def finished(i: int, result: Any) -> None:
+            results[i] = result
+            if on_result is not None:
+                on_result(i, result)
+            bar.update()
+
         with _progress(len(trials), desc, progress) as bar:
             if self.workers == 1 or len(trials) <= 1:
                 for i in order:
-                    results[i] = _call(fn, trials[i], desc)
-                    bar.update()
+                    finished(i, _call(fn, trials[i], desc, shared))
                 return results
-            with ProcessPoolExecutor(max_workers=min(self.workers, len(trials))) as pool:
-                pending = {pool.submit(fn, trials[i]): i for i in order}
+            with ProcessPoolExecutor(max_workers=min(self.workers, len(trials)),
+                                     initializer=_start_worker, initargs=(shared,)) as pool:
+                task = fn if shared is None else _with_shared
+                extra = () if shared is None else (fn,)
+                pending = {pool.submit(task, *extra, trials[i]): i for i in order}
                 try:
                     while pending:
                         done, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -73,8 +98,7 @@ class LocalExecutor:
                             exc = future.exception()
                             if exc is not None:
                                 raise _failed(desc, trials[i], exc) from exc
-                            results[i] = future.result()
-                            bar.update()
+                            finished(i, future.result())
                 except BaseException:
                     for future in pending:
                         future.cancel()
@@ -94,10 +118,36 @@ def _stop_workers(pool: ProcessPoolExecutor) -> None:
             process.terminate()
 
 
-def _call(fn: TrialFunction, trial: Trial, desc: str) -> Any:
+def _start_worker(shared: Any) -> None:
+    """Pool initializer: keep the shared object for every trial this worker runs, and leave
+    Ctrl-C to the parent (which stops the workers): a solver here would otherwise catch it and
+    return a partial answer as if it were a finished trial."""
+    global _SHARED
+    _SHARED = shared
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _with_shared(fn: TrialFunction, trial: Trial) -> Any:
+    return fn(trial, _SHARED)
+
+
+def _ray_with_shared(fn: TrialFunction, trial: Trial, boxed: list) -> Any:
+    """A Ray task: ``fn(trial, shared)``, the shared object fetched from the object store once
+    per worker process (``boxed`` holds its reference, so Ray does not fetch it per task)."""
+    import ray
+
+    ref = boxed[0]
+    key = ref.hex()
+    if key not in _RAY_SHARED:
+        _RAY_SHARED.clear()  # one sweep at a time: drop the previous one's object
+        _RAY_SHARED[key] = ray.get(ref)
+    return fn(trial, _RAY_SHARED[key])
+
+
+def _call(fn: TrialFunction, trial: Trial, desc: str, shared: Any = None) -> Any:
     with _watch_sigint() as interrupted:
         try:
-            result = fn(trial)
+            result = fn(trial) if shared is None else fn(trial, shared)
         except (KeyboardInterrupt, SolverError):
             raise
         except Exception as exc:
@@ -153,6 +203,8 @@ class RayExecutor:
                                        "configure_logging": False}
             if self.address is None:
                 options["num_cpus"] = workers or max(1, os.cpu_count() or 1)
+            else:
+                _check_reachable(self.address)
             try:
                 ray.init(address=self.address, **options)
             except ConnectionError as exc:
@@ -160,11 +212,17 @@ class RayExecutor:
                     from None
 
     def map(self, fn: TrialFunction, trials: Sequence[Trial], *, desc: str = "trials",
-            progress: bool = True) -> list[Any]:
+            progress: bool = True, shared: Any = None,
+            on_result: ResultCallback | None = None) -> list[Any]:
         ray = self.ray
-        remote = ray.remote(num_cpus=1)(fn)
         order = _order_by_cost(trials)
-        refs = {remote.remote(trials[i]): i for i in order}
+        if shared is None:
+            remote = ray.remote(num_cpus=1)(fn)
+            refs = {remote.remote(trials[i]): i for i in order}
+        else:
+            boxed = [ray.put(shared)]  # once into the object store; tasks get the reference
+            remote = ray.remote(num_cpus=1)(_ray_with_shared)
+            refs = {remote.remote(fn, trials[i], boxed): i for i in order}
         results: list[Any] = [None] * len(trials)
         pending = list(refs)
         with _progress(len(trials), desc, progress) as bar:
@@ -178,6 +236,8 @@ class RayExecutor:
                         except ray.exceptions.RayTaskError as exc:
                             cause = exc.as_instanceof_cause()
                             raise _failed(desc, trials[i], cause) from cause
+                        if on_result is not None:
+                            on_result(i, results[i])
                         bar.update()
             except BaseException:
                 for ref in pending:
@@ -189,6 +249,25 @@ class RayExecutor:
         """Shut down the Ray instance if this executor started it."""
         if self.started_here and self.ray.is_initialized():
             self.ray.shutdown()
+
+
+def _check_reachable(address: str) -> None:
+    """InputError unless ``address`` (``host:port``, ``ray://host:port``; ``auto`` and
+    ``local`` are Ray's own) accepts a connection within RAY_CONNECT_SECONDS: ``ray.init``
+    itself can wait a minute or more on an address nobody answers."""
+    if address in ("auto", "local"):
+        return
+    where = address.split("://", 1)[-1]
+    host, sep, port = where.rpartition(":")
+    if not sep or not port.isdigit():
+        raise InputError(f"Ray address {address!r} is not of the form host:port")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)),
+                                      timeout=RAY_CONNECT_SECONDS):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise InputError(f"cannot reach the Ray cluster at {address!r}: {reason}") from None
 
 
 def make_executor(name: str = "local", workers: int | None = None,

@@ -1,0 +1,156 @@
+"""``roadmap-stealth sweep``: guard placement (``--agent`` fixed) or exposure (``--guard`` fixed).
+
+Writes DIR/sweep.csv, DIR/sweep.png and DIR/sweep.geojson (each atomically). Exit codes: 0 done;
+2 bad input; 130 interrupted by Ctrl-C (the finished rows are written, marked incomplete).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from ..errors import InputError
+from .common import add_game_arguments, add_map_argument, any_float, integer, print_json
+from .executor_options import add_executor_arguments
+from .graph_options import add_graph_arguments, graph_from_args
+from .mcts_options import add_mcts_arguments, mcts_options
+
+#: MCTS iterations per candidate unless --iterations says otherwise.
+MCTS_ITERATIONS = 5_000
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "sweep",
+        help="solve once per candidate start: where to post a guard (--agent fixed) or how "
+        "exposed each scout start is (--guard fixed)",
+        description="Build the game once, then solve it for every candidate start of the player "
+        "not fixed: with --agent fixed, every guard post (guard placement; the best post has the "
+        "lowest value); with --guard fixed, every agent start (exposure; the safest start has "
+        "the highest value). Writes DIR/sweep.csv, DIR/sweep.png and DIR/sweep.geojson.",
+    )
+    add_map_argument(parser)
+    add_graph_arguments(parser)
+    add_game_arguments(parser, required=False)
+    parser.add_argument("-T", "--horizon", type=integer, required=True, metavar="N",
+                        help="number of steps (each: agent moves, then guard moves)")
+    parser.add_argument("-P", "--penalty", type=any_float, required=True, metavar="PENALTY",
+                        help="value lost per detection")
+    parser.add_argument("--candidates", default="all", metavar="all|N",
+                        help="every graph node (default) or N spread-out nodes (seeded)")
+    parser.add_argument("--method", default="minimax",
+                        help="bruteforce | alphabeta | minimax (default) | mcts")
+    parser.add_argument("--prune", default=None, metavar="RULE,...",
+                        help="pruning rules to use (minimax default: all); 'none' for none")
+    parser.add_argument("--seed", type=integer, default=0,
+                        help="seed of the candidate sample and of each candidate's solver "
+                        "(default 0)")
+    parser.add_argument("--max-nodes", type=integer, default=None, metavar="N",
+                        help="budget per candidate: created nodes (rows may not be optimal)")
+    parser.add_argument("--max-seconds", type=any_float, default=None, metavar="S",
+                        help="budget per candidate: seconds (rows may not be optimal)")
+    add_mcts_arguments(parser.add_argument_group("MCTS options"), MCTS_ITERATIONS)
+    add_executor_arguments(parser.add_argument_group("executor"))
+    parser.add_argument("--json", action="store_true",
+                        help='print {"vary", "rows", "best", ...} as one JSON object on stdout')
+    parser.add_argument("-o", "--output", metavar="DIR", required=True,
+                        help="folder for sweep.csv, sweep.png and sweep.geojson (created)")
+    parser.set_defaults(func=run)
+
+
+def _candidates(text: str) -> str | int:
+    if text.strip().lower() == "all":
+        return "all"
+    try:
+        count = int(text)
+    except ValueError:
+        raise InputError(f"expected 'all' or a count, got {text!r}", "--candidates") from None
+    if count < 1:
+        raise InputError(f"the candidate count must be at least 1, got {count}", "--candidates")
+    return count
+
+
+def _fixed_start(args: argparse.Namespace) -> tuple[str, tuple[float, float]]:
+    if (args.agent is None) == (args.guard is None):
+        raise InputError("give exactly one of --agent X,Y (fixed agent: guard placement) or "
+                         "--guard X,Y (fixed guard: exposure)", "sweep")
+    return ("guard", args.agent) if args.agent is not None else ("agent", args.guard)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..experiments.runner import make_executor
+    from ..loaders import load_plan
+    from ..search import solver_class
+    from ..sweep import sweep, sweep_game
+    from .cmd_solve import _rules
+
+    started = time.perf_counter()
+    vary, fixed = _fixed_start(args)
+    candidates = _candidates(args.candidates)
+    prune = _rules(args.prune)
+    solver_class(args.method).check_rules(prune)  # fail before any heavy work
+    options = mcts_options(args, args.method == "mcts", MCTS_ITERATIONS, "--method")
+    options.update(prune=prune, max_nodes=args.max_nodes, max_seconds=args.max_seconds)
+    outdir = Path(args.output)
+    if outdir.exists() and not outdir.is_dir():
+        raise InputError("exists and is not a folder", args.output)
+    executor = make_executor(args.executor, args.workers, args.ray_address)  # Ray reachable?
+    try:
+        plan = load_plan(args.map, repair=args.repair, scale=args.scale)
+        graph = graph_from_args(plan, args, extra_points=(fixed,))
+        game = sweep_game(plan, graph, vary, fixed, args.horizon, args.penalty,
+                          allow_stay=not args.no_stay, agent_range=args.agent_range,
+                          guard_range=args.guard_range, snap_tolerance=args.snap_tolerance)
+        for name, snap in game.snaps.items():
+            x, y = game.positions[snap.node]
+            print(f"{name} start ({snap.point[0]:g}, {snap.point[1]:g}) snapped to node "
+                  f"{snap.node} at ({x:g}, {y:g}), {snap.distance:.3g} away", file=sys.stderr)
+        result = sweep(game, vary, candidates=candidates, executor=executor,
+                       method=args.method, solver_options=options, seed=args.seed,
+                       progress=not args.no_progress)
+    finally:
+        executor.close()
+    for note in result.notes:
+        print(f"note: {note}", file=sys.stderr)
+    files = write_outputs(plan, result, outdir)
+    if args.json:
+        data = result.to_json()
+        data["seconds"] = time.perf_counter() - started
+        data["files"] = files
+        print_json(data)
+    else:
+        best = result.best
+        question = "best guard post" if vary == "guard" else "safest agent start"
+        if best is not None:
+            print(f"{question}: node {best.node} at ({best.x:g}, {best.y:g}), value "
+                  f"{best.value:.6f} (area {best.area or 0:.6f}, {best.detections} detections)")
+        print(f"{len(result.rows)} of {len(result.candidates)} candidates solved, "
+              f"{time.perf_counter() - started:.2f} s")
+        for path in files:
+            print(f"wrote {path}")
+    if not result.complete:
+        print("roadmap-stealth: interrupted: the files hold the candidates finished so far, "
+              "marked incomplete", file=sys.stderr)
+        return 130
+    if not all(r.optimal for r in result.rows):
+        print("roadmap-stealth: budget reached: some rows are not proven optimal "
+              "(optimal = false)", file=sys.stderr)
+    return 0
+
+
+def write_outputs(plan, result, outdir: Path) -> list[str]:
+    """sweep.csv, sweep.geojson and sweep.png in ``outdir`` (created), each written atomically."""
+    from ..atomic import atomic_write
+    from ..plotting.sweeps import plot_sweep
+    from ..sweep import geojson_text
+
+    outdir.mkdir(parents=True, exist_ok=True)
+    files = []
+    for name, text in (("sweep.csv", result.csv_text()), ("sweep.geojson", geojson_text(result))):
+        with atomic_write(outdir / name) as fh:
+            fh.write(text)
+        files.append(str(outdir / name))
+    files.append(plot_sweep(plan, result, outdir / "sweep.png"))
+    return files

@@ -1,0 +1,93 @@
+"""A sweep as a heat map: each candidate colours the free space nearest to it by its value.
+
+The cells are the candidates' Voronoi cells clipped to the free space (on a full grid sweep these
+are the grid cells themselves); the fixed player is a star, the best candidate a thick outline
+and a marked point (candidates tied with it thin outlines), and a colour bar gives the value in
+the plan's area units.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+import shapely
+from matplotlib import colormaps
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
+from matplotlib.patches import PathPatch
+
+from . import new_figure, plot_plan, plot_points, polygon_path, save_figure
+from .solutions import AGENT_COLOR, GUARD_COLOR
+
+
+def candidate_cells(plan: Any, points: np.ndarray) -> list[Any]:
+    """The free space nearest to each point (Voronoi cells clipped to ``plan.free``)."""
+    if len(points) == 1:
+        return [plan.free]
+    minx, miny, maxx, maxy = plan.bounds
+    frame = shapely.box(minx, miny, maxx, maxy).buffer(max(maxx - minx, maxy - miny))
+    cells = shapely.voronoi_polygons(shapely.multipoints(points), extend_to=frame)
+    parts = list(shapely.get_parts(cells))
+    owner = [int(np.argmax(shapely.contains_xy(cell, points[:, 0], points[:, 1])))
+             for cell in parts]
+    out: list[Any] = [shapely.Polygon()] * len(points)
+    for cell, i in zip(parts, owner, strict=True):
+        out[i] = shapely.intersection(cell, plan.free)
+    return out
+
+
+def plot_sweep(plan: Any, result: Any, path: str | os.PathLike[str], dpi: int = 120) -> str:
+    """Write the heat map of ``result`` (a :class:`~roadmap_stealth.sweep.SweepResult`)."""
+    fig, axes = new_figure(plan, width=8.0)
+    ax = axes[0, 0]
+    plot_plan(ax, plan)
+    rows = [r for r in result.rows if r.x is not None]
+    values = np.array([r.value for r in rows], dtype=float)
+    low, high = (float(values.min()), float(values.max())) if len(rows) else (0.0, 1.0)
+    if high - low < 1e-12:
+        low, high = low - 0.5, high + 0.5
+    norm = Normalize(low, high)
+    # guard placement: low values are good posts (dark); exposure: high values are safe starts
+    cmap = colormaps["viridis" if result.vary == "guard" else "magma"]
+    cells: list[Any] = []
+    if rows:
+        points = np.array([(r.x, r.y) for r in rows], dtype=float)
+        cells = candidate_cells(plan, points)
+        for cell, value in zip(cells, values, strict=True):
+            ax.add_patch(PathPatch(polygon_path(cell), facecolor=cmap(norm(value)),
+                                   edgecolor="none", zorder=2))
+        ax.scatter(points[:, 0], points[:, 1], s=4, c="black", alpha=0.35, zorder=3)
+    best = result.best
+    if best is not None and best.x is not None:
+        # every candidate tied with the best gets a thin outline, the one reported a thick one
+        tied = [i for i, r in enumerate(rows) if r.value == best.value]
+        for i in tied:
+            ax.add_patch(PathPatch(polygon_path(cells[i]), facecolor="none", edgecolor="white",
+                                   linewidth=2.5 if rows[i] is best else 0.6, zorder=4))
+        ties = len(tied) - 1
+        also = f"; {ties} more tie (thin outlines)" if ties else ""
+        what = "best guard post" if result.vary == "guard" else "safest agent start"
+        plot_points(ax, [(best.x, best.y)], color="white", marker="o", size=60, zorder=5,
+                    label=f"{what}: node {best.node}, value {best.value:.2f}{also}")
+    fixed = result.fixed
+    if fixed.get("position"):
+        color = AGENT_COLOR if fixed["player"] == "agent" else GUARD_COLOR
+        plot_points(ax, [fixed["position"]], color=color, marker="*", size=220, zorder=6,
+                    label=f"fixed {fixed['player']} (node {fixed['node']})")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=2, fontsize=7,
+              frameon=False)
+    units = getattr(plan, "units", "") or ""
+    area_units = f"{units}²" if units else "area units"
+    bar = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=ax, shrink=0.85)
+    bar.set_label(f"value ({area_units} seen − P × detections)", fontsize=8)
+    bar.ax.tick_params(labelsize=7)
+    question = ("guard placement: agent's value per guard post (lower is a better post)"
+                if result.vary == "guard" else
+                "exposure: agent's value per start (higher is safer)")
+    status = "" if result.complete else (
+        f" — INCOMPLETE: {len(result.rows)} of {len(result.candidates)} candidates")
+    ax.set_title(f"{question}\nT={result.horizon}, P={result.penalty:g}, "
+                 f"{len(result.rows)} candidates, {result.method}{status}", fontsize=9)
+    return save_figure(fig, path, dpi=dpi)

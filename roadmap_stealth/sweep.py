@@ -1,0 +1,411 @@
+"""Sweeps: one solve per candidate start, the other player's start fixed.
+
+Two building-wide questions, each many independent solves of one built game:
+
+* **guard placement** (``vary="guard"``, the agent's start fixed): each candidate post's value is
+  the agent's optimal value against a guard starting there; the best post is the *lowest* value
+  (where a scout learns the least);
+* **exposure** (``vary="agent"``, the guard's start fixed): each candidate start's value, area and
+  detections; the best start is the *highest* value (where a scout is safest and sees most).
+
+The game is built once (visibility, detections, the seen-area arrangement, the detection tables);
+each candidate only re-starts it, so a sweep costs one build plus one search per candidate. The
+searches go through an executor (:mod:`roadmap_stealth.experiments.runner`: a local process pool
+or Ray), which ships the built game once per worker, never once per candidate.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import io
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from .errors import GameError, InputError
+
+VARY = ("guard", "agent")
+
+#: Columns of sweep.csv, in order.
+COLUMNS = ("node", "x", "y", "value", "area", "detections", "optimal")
+
+
+@dataclass(frozen=True)
+class SweepRow:
+    """One candidate's answer: the game value with that start, and the principal variation's
+    seen area and detections (``optimal``: proven, not cut by a budget)."""
+
+    node: int
+    x: float | None
+    y: float | None
+    value: float
+    area: float | None
+    detections: int
+    optimal: bool
+
+
+@dataclass
+class SweepResult:
+    """A finished (or interrupted) sweep: rows in candidate order and the best row.
+
+    ``fixed``: the fixed player's node and position; ``complete`` is False when Ctrl-C stopped
+    the sweep (``rows`` then holds the candidates finished so far, ``best`` the best of them).
+    """
+
+    vary: str
+    rows: list[SweepRow]
+    best: SweepRow | None
+    fixed: dict[str, Any]
+    candidates: list[int]
+    horizon: int
+    penalty: float
+    method: str
+    complete: bool = True
+    notes: list[str] = field(default_factory=list)
+
+    def records(self) -> np.recarray:
+        """The rows as a numpy record array (one field per column of sweep.csv)."""
+        dtype = [("node", int), ("x", float), ("y", float), ("value", float), ("area", float),
+                 ("detections", int), ("optimal", bool)]
+        values = [tuple(_nan(getattr(r, c)) for c in COLUMNS) for r in self.rows]
+        return np.rec.array(np.array(values, dtype=dtype))
+
+    def to_json(self) -> dict[str, Any]:
+        """``{"vary", "rows", "best", ...}``, JSON-ready."""
+        return {
+            "vary": self.vary,
+            "rows": [asdict(r) for r in self.rows],
+            "best": asdict(self.best) if self.best is not None else None,
+            "fixed": self.fixed,
+            "horizon": self.horizon,
+            "penalty": self.penalty,
+            "method": self.method,
+            "candidates": len(self.candidates),
+            "solved": len(self.rows),
+            "complete": self.complete,
+            "notes": list(self.notes),
+        }
+
+    def csv_text(self) -> str:
+        """sweep.csv's text: the header and one row per candidate; floats in shortest
+        round-trip form, so equal answers give byte-identical files. An interrupted sweep
+        starts with a ``# incomplete`` comment line."""
+        out = io.StringIO()
+        if not self.complete:
+            out.write(f"# incomplete: {len(self.rows)} of {len(self.candidates)} candidates "
+                      "solved (interrupted)\n")
+        writer = csv.writer(out, lineterminator="\n")
+        writer.writerow(COLUMNS)
+        for row in self.rows:
+            writer.writerow([_cell(getattr(row, c)) for c in COLUMNS])
+        return out.getvalue()
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def _nan(value: Any) -> Any:
+    return math.nan if value is None else value
+
+
+# ----- candidates ------------------------------------------------------------------------------
+def spread_sample(positions: Sequence[Sequence[float]], nodes: Sequence[int], count: int,
+                  seed: int = 0) -> list[int]:
+    """``count`` of ``nodes`` spread over the plan: a seeded first node, then each next the one
+    farthest (straight-line) from those chosen so far (ties: the lowest node). Sorted."""
+    nodes = sorted(nodes)
+    if count >= len(nodes):
+        return nodes
+    pts = np.array([positions[v] for v in nodes], dtype=float)
+    first = int(np.random.default_rng(seed).integers(len(nodes)))
+    chosen = [first]
+    gap = np.hypot(*(pts - pts[first]).T)
+    for _ in range(count - 1):
+        nxt = int(np.argmax(gap))  # argmax returns the first maximum: the lowest node
+        chosen.append(nxt)
+        gap = np.minimum(gap, np.hypot(*(pts - pts[nxt]).T))
+    return sorted(nodes[i] for i in chosen)
+
+
+def choose_candidates(game: Any, vary: str, candidates: str | int | Sequence[int] = "all",
+                      seed: int = 0) -> tuple[list[int], list[str]]:
+    """Candidate nodes for the moving player and notes on what was left out.
+
+    ``"all"``: every node in the fixed player's connected component (elsewhere the two players
+    could never meet); an int N: a seeded, spread-out sample of N of those; a sequence: those
+    node indices. Nodes with no legal move (staying off, no edges) are left out.
+    """
+    fixed = game.agent_start if vary == "guard" else game.guard_start
+    component = sorted(nx.node_connected_component(_index_graph(game), fixed))
+    notes = []
+    usable = [v for v in component if game.moves[v]]
+    if len(usable) < game.n:
+        notes.append(f"{game.n - len(usable)} of {game.n} nodes are not candidates (another "
+                     "connected component than the fixed start, or no legal move)")
+    if isinstance(candidates, str):
+        if candidates != "all":
+            raise InputError(f"candidates must be 'all' or a count, got {candidates!r}")
+        return usable, notes
+    if isinstance(candidates, int | np.integer) and not isinstance(candidates, bool):
+        if candidates < 1:
+            raise InputError(f"the candidate count must be at least 1, got {candidates}")
+        if candidates > len(usable):
+            notes.append(f"asked for {candidates} candidates, the graph has {len(usable)}: "
+                         "all of them")
+        return spread_sample(game.positions, usable, int(candidates), seed), notes
+    chosen = sorted({int(v) for v in candidates})
+    if not chosen:
+        raise InputError("no candidate nodes given")
+    bad = [v for v in chosen if v not in set(usable)]
+    if bad:
+        raise InputError(f"candidate nodes {bad[:5]} are not usable starts (not nodes of the "
+                         "fixed start's component, or without a legal move)")
+    return chosen, notes
+
+
+def _index_graph(game: Any) -> nx.Graph:
+    graph = nx.Graph()
+    graph.add_nodes_from(range(game.n))
+    graph.add_edges_from((u, v) for u, moves in enumerate(game.moves) for v in moves if u != v)
+    return graph
+
+
+# ----- the game, built once --------------------------------------------------------------------
+def restart(game: Any, *, agent: int, guard: int) -> Any:
+    """The built ``game`` with other starts (node indices): a shallow copy sharing every table.
+
+    GameError when the seen-area model lacks a node the agent could reach from ``agent`` (see
+    :func:`covering`)."""
+    out = copy.copy(game)
+    out.agent_start, out.guard_start = int(agent), int(guard)
+    out.visited = ()
+    out.snaps = {}
+    out.agent_reachable = sorted(game.balls[game.horizon][out.agent_start])
+    missing = _uncovered(game, out.agent_reachable)
+    if missing:
+        raise GameError(f"the game's seen-area model has no visibility polygons for nodes "
+                        f"{missing[:5]}, which an agent starting on node {agent} can reach; "
+                        "build it for every candidate start (sweep_game)")
+    return out
+
+
+def covering(game: Any, agent_starts: Sequence[int]) -> Any:
+    """``game``, or a copy whose seen-area arrangement also covers every node an agent starting
+    on one of ``agent_starts`` can reach (a game built for one start overlays only the polygons
+    that start reaches). GameError when the game has no polygons to add."""
+    arrangement = getattr(game, "arrangement", None)
+    if arrangement is None:
+        return game  # a reward without seen areas: nothing to cover
+    needed = sorted(set().union(*(game.balls[game.horizon][s] for s in agent_starts)))
+    if not _uncovered(game, needed):
+        return game
+    polygons = game.polygons
+    if polygons is None or any(polygons[v] is None for v in _uncovered(game, needed)):
+        missing = _uncovered(game, needed)
+        raise GameError(f"the game has no visibility polygons for nodes {missing[:5]}, which "
+                        "candidate agent starts can reach; build it for every candidate start "
+                        "(sweep_game)")
+    from .game import ExplorationReward, build_arrangement
+
+    keep = set(needed) | {v for v, bits in enumerate(arrangement.node_bits) if bits}
+    plan = getattr(game, "plan", None)
+    out = copy.copy(game)
+    out.arrangement = build_arrangement(
+        [p if v in keep else None for v, p in enumerate(polygons)],
+        walls=plan.free.boundary if plan is not None else None)
+    if isinstance(game.reward, ExplorationReward):
+        out.reward = ExplorationReward(out.arrangement)
+        out.reward.prepare(game.balls)
+    return out
+
+
+def _uncovered(game: Any, nodes: Sequence[int]) -> list[int]:
+    """Nodes whose visibility the arrangement lacks (no region bits, yet a non-empty or unknown
+    polygon)."""
+    arrangement = getattr(game, "arrangement", None)
+    if arrangement is None:
+        return []
+    polygons = getattr(game, "polygons", None)
+    bits = arrangement.node_bits
+    return [v for v in nodes if not bits[v] and (
+        polygons is None or polygons[v] is None or not polygons[v].is_empty)]
+
+
+def sweep_game(plan: Any, graph: nx.Graph, vary: str, fixed: Any, horizon: int, penalty: float,
+               **game_options: Any) -> Any:
+    """The game a sweep re-starts, built once on ``plan`` and ``graph``.
+
+    ``fixed``: the fixed player's start (a point, snapped as for ``solve``, or a node).
+    Exposure sweeps (``vary="agent"``) need the seen area of every node any candidate agent can
+    reach, so the game is built with polygons for all nodes (guard placement needs only the nodes
+    the fixed agent reaches within T)."""
+    from .game import StealthGame
+
+    _check_vary(vary)
+    options = dict(game_options)
+    if vary == "agent":  # from_plan checks these ids against its own 0..n-1 numbering
+        options["visited"] = list(range(graph.number_of_nodes()))
+    game = StealthGame.from_plan(plan, graph, agent=fixed, guard=fixed, horizon=horizon,
+                                 penalty=penalty, **options)
+    who = "agent" if vary == "guard" else "guard"
+    out = restart(game, agent=game.agent_start, guard=game.guard_start)
+    out.snaps = {who: game.snaps[who]}
+    return out
+
+
+def _check_vary(vary: str) -> None:
+    if vary not in VARY:
+        raise InputError(f"vary must be 'guard' (guard placement) or 'agent' (exposure), "
+                         f"got {vary!r}")
+
+
+# ----- one candidate (runs in a worker) --------------------------------------------------------
+def solve_candidate(trial: dict[str, Any], game: Any) -> tuple:
+    """Solve ``game`` with the trial's candidate as the varying player's start; a row tuple."""
+    from .search import solve
+
+    node = trial["node"]
+    if trial["vary"] == "guard":
+        started = restart(game, agent=game.agent_start, guard=node)
+    else:
+        started = restart(game, agent=node, guard=game.guard_start)
+    options = dict(trial["options"])
+    if trial.get("seed") is not None:
+        options["seed"] = trial["seed"]
+    result = solve(started, trial["method"], policy=False, **options)
+    x, y = game.positions[node] if game.positions[node] is not None else (None, None)
+    return (node, x, y, float(result.value), result.area, int(result.detections),
+            bool(result.optimal))
+
+
+def candidate_seed(seed: int, node: int) -> int:
+    """An independent, reproducible stream per candidate (MCTS, random orders)."""
+    return int(np.random.SeedSequence([seed, node]).generate_state(1)[0])
+
+
+# ----- the sweep -------------------------------------------------------------------------------
+def sweep(
+    game_or_plan: Any,
+    vary: str,
+    *,
+    candidates: str | int | Sequence[int] = "all",
+    executor: Any = "local",
+    workers: int | None = None,
+    method: str = "minimax",
+    solver_options: dict[str, Any] | None = None,
+    seed: int = 0,
+    progress: bool = False,
+    graph: nx.Graph | None = None,
+    fixed: Any = None,
+    horizon: int | None = None,
+    penalty: float | None = None,
+    **game_options: Any,
+) -> SweepResult:
+    """Solve the game once per candidate start of the ``vary`` player; rows and the best row.
+
+    ``game_or_plan``: a built :class:`~roadmap_stealth.game.StealthGame` (its fixed player's
+    start is kept; for exposure it needs visibility for every node a candidate agent reaches, as
+    :func:`sweep_game` builds it), or a floor plan, with ``fixed`` (the fixed player's start),
+    ``horizon``, ``penalty``, an optional ``graph`` (default: the grid roadmap) and
+    ``StealthGame.from_plan`` options. ``executor``: ``"local"`` (a process pool of ``workers``),
+    ``"ray"``, or an executor object with ``map``. ``solver_options`` go to ``solve`` (prune,
+    order, budgets, MCTS iterations, ...); ``seed`` seeds the candidate sample and each
+    candidate's solver. Ctrl-C returns the finished rows with ``complete=False``.
+    """
+    _check_vary(vary)
+    game = _as_game(game_or_plan, vary, graph, fixed, horizon, penalty, game_options)
+    nodes, notes = choose_candidates(game, vary, candidates, seed)
+    if vary == "agent":
+        game = covering(game, nodes)
+    game.evasion_tables()  # computed once here, shipped with the game
+    options = dict(solver_options or {})
+    trials = [{"node": v, "vary": vary, "method": method, "options": options,
+               "seed": candidate_seed(seed, v)} for v in nodes]
+    finished: dict[int, tuple] = {}
+    runner, owned = _executor(executor, workers)
+    complete = True
+    try:
+        runner.map(solve_candidate, trials, desc=f"sweep ({vary})", progress=progress,
+                   shared=game, on_result=lambda i, row: finished.__setitem__(i, row))
+    except KeyboardInterrupt:
+        complete = False
+    finally:
+        if owned:
+            runner.close()
+    rows = [SweepRow(*finished[i]) for i in sorted(finished)]
+    fixed_node = game.agent_start if vary == "guard" else game.guard_start
+    return SweepResult(
+        vary=vary, rows=rows, best=best_row(rows, vary),
+        fixed={"player": "agent" if vary == "guard" else "guard", "node": fixed_node,
+               "position": list(game.positions[fixed_node] or ())},
+        candidates=nodes, horizon=game.horizon, penalty=game.penalty, method=method,
+        complete=complete, notes=notes)
+
+
+def best_row(rows: Sequence[SweepRow], vary: str) -> SweepRow | None:
+    """The lowest value (guard placement) or the highest (exposure); ties: the lowest node."""
+    if not rows:
+        return None
+    sign = 1.0 if vary == "guard" else -1.0
+    return min(rows, key=lambda r: (sign * r.value, r.node))
+
+
+def _as_game(game_or_plan, vary, graph, fixed, horizon, penalty, game_options):
+    from .floorplan import FloorPlan
+
+    if not isinstance(game_or_plan, FloorPlan):
+        if fixed is not None or horizon is not None or penalty is not None or game_options:
+            raise InputError("a built game already has its starts, horizon and penalty: give "
+                             "fixed, horizon, penalty and game options with a floor plan only")
+        return game_or_plan
+    if fixed is None or horizon is None or penalty is None:
+        raise InputError("a sweep on a floor plan needs fixed (the fixed player's start), "
+                         "horizon and penalty")
+    if graph is None:
+        from .roadmaps import build_roadmap
+
+        graph = build_roadmap(game_or_plan, "grid")
+    return sweep_game(game_or_plan, graph, vary, fixed, horizon, penalty, **game_options)
+
+
+def _executor(executor: Any, workers: int | None):
+    from .experiments.runner import make_executor
+
+    if isinstance(executor, str):
+        return make_executor(executor, workers), True
+    return executor, False
+
+
+def geojson_text(result: SweepResult) -> str:
+    """The candidates as GeoJSON points with their row as properties, the fixed player as one
+    more point (``role``: ``fixed agent``/``fixed guard``)."""
+    features = []
+    best = result.best.node if result.best is not None else None
+    for row in result.rows:
+        if row.x is None:
+            continue
+        props = {k: v for k, v in asdict(row).items() if k not in ("x", "y")}
+        props["role"] = f"candidate {result.vary}"
+        props["best"] = row.node == best
+        features.append({"type": "Feature", "properties": props,
+                         "geometry": {"type": "Point", "coordinates": [row.x, row.y]}})
+    if result.fixed["position"]:
+        features.append({"type": "Feature",
+                         "properties": {"role": f"fixed {result.fixed['player']}",
+                                        "node": result.fixed["node"]},
+                         "geometry": {"type": "Point", "coordinates": result.fixed["position"]}})
+    data = {"type": "FeatureCollection", "features": features,
+            "properties": {"vary": result.vary, "horizon": result.horizon,
+                           "penalty": result.penalty, "complete": result.complete}}
+    return json.dumps(data, indent=1) + "\n"

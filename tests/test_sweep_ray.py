@@ -1,0 +1,50 @@
+"""Sweeps on a local 2-CPU Ray instance write the local executor's table byte for byte, and the
+built game goes into the object store once per sweep, not once per candidate."""
+
+from __future__ import annotations
+
+import pytest
+
+ray = pytest.importorskip("ray")
+
+from roadmap_stealth import load_plan  # noqa: E402
+from roadmap_stealth.cli import main  # noqa: E402
+from roadmap_stealth.experiments.runner import LocalExecutor, RayExecutor  # noqa: E402
+from roadmap_stealth.loaders import bundled_map  # noqa: E402
+from roadmap_stealth.roadmaps import build_roadmap  # noqa: E402
+from roadmap_stealth.sweep import sweep, sweep_game  # noqa: E402
+
+pytestmark = pytest.mark.ray
+
+GRID10 = str(bundled_map("grid_10x10.txt"))
+
+
+@pytest.fixture(scope="module")
+def ray_executor():
+    executor = RayExecutor(workers=2)
+    yield executor
+    executor.close()
+
+
+@pytest.mark.parametrize("vary", ["guard", "agent"])
+def test_ray_sweep_table_is_the_local_one_byte_for_byte(ray_executor, monkeypatch, vary):
+    plan = load_plan(GRID10)
+    game = sweep_game(plan, build_roadmap(plan, "grid"), vary, (4.5, 4.5), 3, 2.0)
+    puts = []
+    real_put = ray.put
+    monkeypatch.setattr(ray, "put", lambda obj, **kw: puts.append(obj) or real_put(obj, **kw))
+    remote = sweep(game, vary, candidates=16, executor=ray_executor)
+    assert len(puts) == 1 and type(puts[0]).__name__ == "StealthGame"
+    local = sweep(game, vary, candidates=16, executor=LocalExecutor(2))
+    assert remote.complete and len(remote.rows) == 16
+    assert remote.csv_text() == local.csv_text()
+
+
+def test_command_through_ray_writes_the_local_csv(ray_executor, tmp_path):
+    common = [GRID10, "--guard", "8.5,1.5", "-T", "3", "-P", "2", "--candidates", "10",
+              "--no-progress"]
+    assert main(["sweep", *common, "--executor", "ray", "-o", str(tmp_path / "ray")]) == 0
+    assert main(["sweep", *common, "--workers", "2", "-o", str(tmp_path / "local")]) == 0
+    assert (tmp_path / "ray" / "sweep.csv").read_bytes() == \
+        (tmp_path / "local" / "sweep.csv").read_bytes()
+    assert ray.is_initialized()  # the command leaves a Ray instance it did not start running
