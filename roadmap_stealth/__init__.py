@@ -36,6 +36,7 @@ _EXPORTS = {
     "StealthGame": "game",
     "solve": "search",
     "simulate": "online",
+    "sweep": "sweeps",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -15,6 +15,7 @@ byte-identical to the first one's, or the script stops.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 
@@ -22,7 +23,7 @@ from roadmap_stealth import load_plan
 from roadmap_stealth.experiments.runner import LocalExecutor, RayExecutor
 from roadmap_stealth.loaders import bundled_map
 from roadmap_stealth.roadmaps import build_roadmap
-from roadmap_stealth.sweep import sweep, sweep_game
+from roadmap_stealth.sweeps import sweep, sweep_game
 
 
 def main() -> None:
@@ -51,6 +52,7 @@ def main() -> None:
         print(f"Ray instance started in {time.perf_counter() - t0:.2f} s (not counted below)")
     seconds: dict[str, list[float]] = {name: [] for name in executors}
     reference = None
+    loads = [os.getloadavg()[0]]
     try:
         for _ in range(args.rounds):
             for name, executor in executors.items():
@@ -65,6 +67,7 @@ def main() -> None:
                           f"({best.x:g}, {best.y:g}), value {best.value:.4f}")
                 elif text != reference:
                     raise SystemExit(f"{name}: sweep.csv differs from the first run's")
+            loads.append(os.getloadavg()[0])
     finally:
         for executor in executors.values():
             executor.close()
@@ -76,7 +79,8 @@ def main() -> None:
         print(f"{name:<18} {statistics.median(times):9.2f} {min(times):7.2f} "
               f"{statistics.median(base) / statistics.median(times):18.2f} "
               f"{min(ratios):7.2f} - {max(ratios):.2f}")
-    print("\nall executors wrote byte-identical sweep.csv text")
+    print("\nall executors wrote byte-identical sweep.csv text; 1-minute load average "
+          f"{min(loads):.1f} - {max(loads):.1f} on {os.cpu_count()} CPUs during the rounds")
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ from roadmap_stealth.experiments.runner import LocalExecutor
 from roadmap_stealth.game import random_graph_game
 from roadmap_stealth.loaders import bundled_map
 from roadmap_stealth.roadmaps import build_roadmap
-from roadmap_stealth.sweep import (
+from roadmap_stealth.sweeps import (
     best_row,
     choose_candidates,
     covering,
@@ -310,7 +310,7 @@ def test_sigint_keeps_finished_rows_marked_incomplete(tmp_path):
 
 def test_sigint_in_process_ignores_rows_cut_short(tmp_path, monkeypatch):
     """A solver that caught the Ctrl-C returns a partial answer: it must not become a row."""
-    from roadmap_stealth.sweep import solve_candidate
+    from roadmap_stealth.sweeps import solve_candidate
 
     game = random_graph_game(3, n=6, horizon=2)
     calls = []
@@ -321,6 +321,6 @@ def test_sigint_in_process_ignores_rows_cut_short(tmp_path, monkeypatch):
             os.kill(os.getpid(), signal.SIGINT)
         return solve_candidate(trial, shared)
 
-    monkeypatch.setattr("roadmap_stealth.sweep.solve_candidate", handler_in_trial)
+    monkeypatch.setattr("roadmap_stealth.sweeps.solve_candidate", handler_in_trial)
     result = sweep(game, "guard", executor=IN_PROCESS)
     assert not result.complete and len(result.rows) == 1

@@ -12,7 +12,7 @@ from roadmap_stealth.cli import main  # noqa: E402
 from roadmap_stealth.experiments.runner import LocalExecutor, RayExecutor  # noqa: E402
 from roadmap_stealth.loaders import bundled_map  # noqa: E402
 from roadmap_stealth.roadmaps import build_roadmap  # noqa: E402
-from roadmap_stealth.sweep import sweep, sweep_game  # noqa: E402
+from roadmap_stealth.sweeps import sweep, sweep_game  # noqa: E402
 
 pytestmark = pytest.mark.ray
 

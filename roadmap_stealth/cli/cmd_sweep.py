@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     from ..experiments.runner import make_executor
     from ..loaders import load_plan
     from ..search import solver_class
-    from ..sweep import sweep, sweep_game
+    from ..sweeps import sweep, sweep_game
     from .cmd_solve import _rules
 
     started = time.perf_counter()
@@ -144,7 +144,7 @@ def write_outputs(plan, result, outdir: Path) -> list[str]:
     """sweep.csv, sweep.geojson and sweep.png in ``outdir`` (created), each written atomically."""
     from ..atomic import atomic_write
     from ..plotting.sweeps import plot_sweep
-    from ..sweep import geojson_text
+    from ..sweeps import geojson_text
 
     outdir.mkdir(parents=True, exist_ok=True)
     files = []

@@ -39,7 +39,7 @@ def candidate_cells(plan: Any, points: np.ndarray) -> list[Any]:
 
 
 def plot_sweep(plan: Any, result: Any, path: str | os.PathLike[str], dpi: int = 120) -> str:
-    """Write the heat map of ``result`` (a :class:`~roadmap_stealth.sweep.SweepResult`)."""
+    """Write the heat map of ``result`` (a :class:`~roadmap_stealth.sweeps.SweepResult`)."""
     fig, axes = new_figure(plan, width=8.0)
     ax = axes[0, 0]
     plot_plan(ax, plan)
