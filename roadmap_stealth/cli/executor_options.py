@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import argparse
 
-from .common import positive_int
+from .common import integer
 
 
 def add_executor_arguments(parser: argparse._ActionsContainer) -> None:
     parser.add_argument("--executor", choices=("local", "ray"), default="local",
                         help="local process pool (default) or a Ray cluster")
-    parser.add_argument("--workers", type=positive_int, default=None, metavar="N",
+    parser.add_argument("--workers", type=integer, default=None, metavar="N",
                         help="worker processes (local) or CPUs of a new local Ray instance "
                         "(default: all CPUs)")
     parser.add_argument("--ray-address", default=None, metavar="ADDR",
