@@ -183,50 +183,53 @@ def _index_graph(game: Any) -> nx.Graph:
 
 # ----- the game, built once --------------------------------------------------------------------
 def restart(game: Any, *, agent: int, guard: int) -> Any:
-    """The built ``game`` with other starts (node indices): a shallow copy sharing every table.
+    """``game`` from other starts (node indices), sharing every table
+    (:meth:`~roadmap_stealth.game.StealthGame.with_starts`).
 
-    GameError when the seen-area model lacks a node the agent could reach from ``agent`` (see
-    :func:`covering`)."""
-    out = copy.copy(game)
-    out.agent_start, out.guard_start = int(agent), int(guard)
-    out.visited = ()
-    out.snaps = {}
-    out.agent_reachable = sorted(game.balls[game.horizon][out.agent_start])
-    missing = _uncovered(game, out.agent_reachable)
+    GameError when the seen-area arrangement lacks a node the agent could reach from ``agent``
+    and cannot compute it (see :func:`covering`)."""
+    ids = game.node_ids
+    out = game.with_starts(agent=ids[agent], guard=ids[guard])
+    missing = _uncovered(out, out.agent_reachable)
     if missing:
-        raise GameError(f"the game's seen-area model has no visibility polygons for nodes "
-                        f"{missing[:5]}, which an agent starting on node {agent} can reach; "
-                        "build it for every candidate start (sweep_game)")
+        raise GameError(f"the game has no visibility polygons for nodes {missing[:5]}, which an "
+                        f"agent starting on node {agent} can reach; cover every candidate start "
+                        "first (sweeps.covering)")
     return out
 
 
 def covering(game: Any, agent_starts: Sequence[int]) -> Any:
-    """``game``, or a copy whose seen-area arrangement also covers every node an agent starting
-    on one of ``agent_starts`` can reach (a game built for one start overlays only the polygons
-    that start reaches). GameError when the game has no polygons to add."""
-    arrangement = getattr(game, "arrangement", None)
-    if arrangement is None:
-        return game  # a reward without seen areas: nothing to cover
-    needed = sorted(set().union(*(game.balls[game.horizon][s] for s in agent_starts)))
+    """``game``, or the same game whose seen-area arrangement also covers every node an agent
+    starting on one of ``agent_starts`` can reach: one arrangement for all of them, instead of
+    one per start (a game overlays only the polygons its own agent reaches). GameError when the
+    game cannot compute the missing polygons."""
+    needed = sorted(set(game.visited).union(*(game.balls[game.horizon][s]
+                                              for s in agent_starts)))
     if not _uncovered(game, needed):
         return game
-    polygons = game.polygons
-    if polygons is None or any(polygons[v] is None for v in _uncovered(game, needed)):
-        missing = _uncovered(game, needed)
+    ids = game.node_ids
+    if getattr(game, "cover", None) is not None:
+        wide = game.with_starts(visited=[ids[v] for v in needed])  # computes the missing ones
+        game = wide.with_starts(visited=[ids[v] for v in game.visited])
+    missing = _uncovered(game, needed)
+    if missing:
         raise GameError(f"the game has no visibility polygons for nodes {missing[:5]}, which "
-                        "candidate agent starts can reach; build it for every candidate start "
-                        "(sweep_game)")
-    from .game import ExplorationReward, build_arrangement
+                        "candidate agent starts can reach; build it on a floor plan or with "
+                        "every polygon (PolygonCover)")
+    return game
 
-    keep = set(needed) | {v for v, bits in enumerate(arrangement.node_bits) if bits}
-    plan = getattr(game, "plan", None)
+
+def shippable(game: Any) -> Any:
+    """``game`` ready to pickle to workers: a polygon cover that computes polygons on demand
+    holds the plan in a closure, so the copy sent keeps only the polygons computed so far
+    (:func:`covering` has computed all that the candidates need)."""
+    from .game.regions import PolygonCover
+
+    cover = getattr(game, "cover", None)
+    if cover is None or getattr(cover, "source", None) is None:
+        return game
     out = copy.copy(game)
-    out.arrangement = build_arrangement(
-        [p if v in keep else None for v, p in enumerate(polygons)],
-        walls=plan.free.boundary if plan is not None else None)
-    if isinstance(game.reward, ExplorationReward):
-        out.reward = ExplorationReward(out.arrangement)
-        out.reward.prepare(game.balls)
+    out.cover = PolygonCover(cover.polygons, walls=cover.walls)
     return out
 
 
@@ -235,7 +238,7 @@ def _uncovered(game: Any, nodes: Sequence[int]) -> list[int]:
     polygon)."""
     arrangement = getattr(game, "arrangement", None)
     if arrangement is None:
-        return []
+        return []  # a reward without seen areas: nothing to cover
     polygons = getattr(game, "polygons", None)
     bits = arrangement.node_bits
     return [v for v in nodes if not bits[v] and (
@@ -243,25 +246,17 @@ def _uncovered(game: Any, nodes: Sequence[int]) -> list[int]:
 
 
 def sweep_game(plan: Any, graph: nx.Graph, vary: str, fixed: Any, horizon: int, penalty: float,
-               **game_options: Any) -> Any:
-    """The game a sweep re-starts, built once on ``plan`` and ``graph``.
-
-    ``fixed``: the fixed player's start (a point, snapped as for ``solve``, or a node).
-    Exposure sweeps (``vary="agent"``) need the seen area of every node any candidate agent can
-    reach, so the game is built with polygons for all nodes (guard placement needs only the nodes
-    the fixed agent reaches within T)."""
-    from .game import StealthGame
+               options: Any = None) -> Any:
+    """The game a sweep re-starts, built once on ``plan`` and ``graph``: both players on
+    ``fixed`` (a point, snapped as for ``solve``, or a node), the fixed player's snap kept in
+    ``snaps``. ``options``: a :class:`~roadmap_stealth.game.GameOptions`."""
+    from .game import build_game
 
     _check_vary(vary)
-    options = dict(game_options)
-    if vary == "agent":  # from_plan checks these ids against its own 0..n-1 numbering
-        options["visited"] = list(range(graph.number_of_nodes()))
-    game = StealthGame.from_plan(plan, graph, agent=fixed, guard=fixed, horizon=horizon,
-                                 penalty=penalty, **options)
+    game = build_game(plan, graph, fixed, fixed, horizon, penalty, options)
     who = "agent" if vary == "guard" else "guard"
-    out = restart(game, agent=game.agent_start, guard=game.guard_start)
-    out.snaps = {who: game.snaps[who]}
-    return out
+    game.snaps = {who: game.snaps[who]}
+    return game
 
 
 def _check_vary(vary: str) -> None:
@@ -315,12 +310,13 @@ def sweep(
     """Solve the game once per candidate start of the ``vary`` player; rows and the best row.
 
     ``game_or_plan``: a built :class:`~roadmap_stealth.game.StealthGame` (its fixed player's
-    start is kept; for exposure it needs visibility for every node a candidate agent reaches, as
-    :func:`sweep_game` builds it), or a floor plan, with ``fixed`` (the fixed player's start),
-    ``horizon``, ``penalty``, an optional ``graph`` (default: the grid roadmap) and
-    ``StealthGame.from_plan`` options. ``executor``: ``"local"`` (a process pool of ``workers``),
-    ``"ray"``, or an executor object with ``map``. ``solver_options`` go to ``solve`` (prune,
-    order, budgets, MCTS iterations, ...); ``seed`` seeds the candidate sample and each
+    start and previously visited nodes are kept; for exposure its arrangement is extended to
+    every node a candidate agent reaches, see :func:`covering`), or a floor plan, with ``fixed``
+    (the fixed player's start), ``horizon``, ``penalty``, an optional ``graph`` (default: the
+    grid roadmap) and :class:`~roadmap_stealth.game.GameOptions` fields (``allow_stay``,
+    ``agent_range``, ...). ``executor``: ``"local"`` (a process pool of ``workers``), ``"ray"``,
+    or an executor object with ``map``. ``solver_options`` go to ``solve`` (prune, order,
+    budgets, MCTS iterations, ...); ``seed`` seeds the candidate sample and each
     candidate's solver. Ctrl-C returns the finished rows with ``complete=False``.
     """
     _check_vary(vary)
@@ -329,6 +325,7 @@ def sweep(
     if vary == "agent":
         game = covering(game, nodes)
     game.evasion_tables()  # computed once here, shipped with the game
+    shipped = shippable(game)
     options = dict(solver_options or {})
     trials = [{"node": v, "vary": vary, "method": method, "options": options,
                "seed": candidate_seed(seed, v)} for v in nodes]
@@ -337,7 +334,7 @@ def sweep(
     complete = True
     try:
         runner.map(solve_candidate, trials, desc=f"sweep ({vary})", progress=progress,
-                   shared=game, on_result=lambda i, row: finished.__setitem__(i, row))
+                   shared=shipped, on_result=lambda i, row: finished.__setitem__(i, row))
     except KeyboardInterrupt:
         complete = False
     finally:
@@ -376,7 +373,13 @@ def _as_game(game_or_plan, vary, graph, fixed, horizon, penalty, game_options):
         from .roadmaps import build_roadmap
 
         graph = build_roadmap(game_or_plan, "grid")
-    return sweep_game(game_or_plan, graph, vary, fixed, horizon, penalty, **game_options)
+    from .game import GameOptions
+
+    try:
+        options = GameOptions(**game_options)
+    except TypeError as exc:
+        raise InputError(f"sweep: {exc}") from None
+    return sweep_game(game_or_plan, graph, vary, fixed, horizon, penalty, options)
 
 
 def _executor(executor: Any, workers: int | None):

@@ -12,7 +12,6 @@ import signal
 
 import numpy as np
 import pytest
-import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from PIL import Image
@@ -22,6 +21,7 @@ from roadmap_stealth.cli import main
 from roadmap_stealth.errors import GameError, InputError
 from roadmap_stealth.experiments.runner import LocalExecutor
 from roadmap_stealth.game import random_graph_game
+from roadmap_stealth.game.regions import PolygonCover
 from roadmap_stealth.loaders import bundled_map
 from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.sweeps import (
@@ -29,6 +29,7 @@ from roadmap_stealth.sweeps import (
     choose_candidates,
     covering,
     restart,
+    shippable,
     spread_sample,
     sweep,
     sweep_game,
@@ -98,7 +99,7 @@ def test_random_games_rows_equal_brute_force_and_best_is_the_extreme(seed, vary,
         agent, guard = ((game.agent_start, row.node) if vary == "guard"
                         else (row.node, game.guard_start))
         fresh = StealthGame(game.graph, game.detect_matrix, agent, guard, horizon, game.penalty,
-                            visibility=game.polygons, allow_stay=stay)
+                            visibility=PolygonCover(game.polygons), allow_stay=stay)
         _assert_row_is(row, solve(fresh, "bruteforce", policy=False), game.penalty)
     values = [r.value for r in result.rows]
     extreme = min(values) if vary == "guard" else max(values)
@@ -113,28 +114,30 @@ def test_best_row_breaks_ties_by_the_lowest_node():
     assert best_row([], "guard") is None
 
 
-def test_restart_refuses_an_agent_start_the_seen_area_model_does_not_cover(paper):
+def test_restart_and_covering_extend_or_refuse_the_seen_area_model(paper):
     plan, graph = paper
     game = StealthGame.from_plan(plan, graph, agent=(12.5, 8.5), guard=(3.5, 3.5), horizon=2,
                                  penalty=1)
     far = max(range(game.n), key=lambda v: game.positions[v][0])
+    assert far not in game.agent_reachable
+    # the copy sent to workers cannot compute polygons: it is covered first, or refused
     with pytest.raises(GameError, match="visibility polygons"):
-        restart(game, agent=far, guard=game.guard_start)
+        restart(shippable(game), agent=far, guard=game.guard_start)
+    # a game on a plan computes the polygons a new start needs
+    direct = _direct(plan, graph, far, game.guard_start, 2, 1.0)
+    assert math.isclose(solve(restart(game, agent=far, guard=game.guard_start),
+                              policy=False).value, direct.value, abs_tol=1e-9)
+    covered = shippable(covering(game, [far]))
+    assert math.isclose(solve(restart(covered, agent=far, guard=game.guard_start),
+                              policy=False).value, direct.value, abs_tol=1e-9)
+    assert covering(covered, [far]) is covered
+    # a game given only an arrangement has nothing to add
+    bare = StealthGame(game.graph, game.detect_matrix, game.agent_start, game.guard_start, 2,
+                       1.0, visibility=game.arrangement)
     with pytest.raises(GameError, match="visibility polygons"):
-        sweep(game, "agent", candidates=[far], executor=IN_PROCESS)
-    # a game that has every polygon but overlaid only its own start's gets the others added
-    polys = [p if p is not None else shapely.box(0, 0, 1, 1) for p in game.polygons]
-    boxed = StealthGame(game.graph, game.detect_matrix, game.agent_start, game.guard_start, 2,
-                        1.0, visibility=polys)
-    with pytest.raises(GameError, match="visibility polygons"):
-        restart(boxed, agent=far, guard=game.guard_start)
-    covered = covering(boxed, [far])
-    assert covered is not boxed and covering(covered, [far]) is covered
-    assert restart(covered, agent=far, guard=game.guard_start).seen_area([far]) == \
-        pytest.approx(1.0)
+        sweep(bare, "agent", candidates=[far], executor=IN_PROCESS)
     exposure = sweep_game(plan, graph, "agent", (3.5, 3.5), 2, 1.0)
-    assert restart(exposure, agent=far, guard=exposure.guard_start).agent_start == far
-    assert exposure.visited == () and set(exposure.snaps) == {"guard"}
+    assert set(exposure.snaps) == {"guard"} and exposure.visited == ()
 
 
 def test_spread_sample_is_seeded_sized_and_spread(paper):

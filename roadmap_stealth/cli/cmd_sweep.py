@@ -81,6 +81,7 @@ def _fixed_start(args: argparse.Namespace) -> tuple[str, tuple[float, float]]:
 
 def run(args: argparse.Namespace) -> int:
     from ..experiments.runner import make_executor
+    from ..game import GameOptions
     from ..loaders import load_plan
     from ..search import solver_class
     from ..sweeps import sweep, sweep_game
@@ -91,8 +92,8 @@ def run(args: argparse.Namespace) -> int:
     candidates = _candidates(args.candidates)
     prune = _rules(args.prune)
     solver_class(args.method).check_rules(prune)  # fail before any heavy work
-    options = mcts_options(args, args.method == "mcts", MCTS_ITERATIONS, "--method")
-    options.update(prune=prune, max_nodes=args.max_nodes, max_seconds=args.max_seconds)
+    solver_options = mcts_options(args, args.method == "mcts", MCTS_ITERATIONS, "--method")
+    solver_options.update(prune=prune, max_nodes=args.max_nodes, max_seconds=args.max_seconds)
     outdir = Path(args.output)
     if outdir.exists() and not outdir.is_dir():
         raise InputError("exists and is not a folder", args.output)
@@ -100,15 +101,15 @@ def run(args: argparse.Namespace) -> int:
     try:
         plan = load_plan(args.map, repair=args.repair, scale=args.scale)
         graph = graph_from_args(plan, args, extra_points=(fixed,))
-        game = sweep_game(plan, graph, vary, fixed, args.horizon, args.penalty,
-                          allow_stay=not args.no_stay, agent_range=args.agent_range,
-                          guard_range=args.guard_range, snap_tolerance=args.snap_tolerance)
+        options = GameOptions(allow_stay=not args.no_stay, agent_range=args.agent_range,
+                              guard_range=args.guard_range, snap_tolerance=args.snap_tolerance)
+        game = sweep_game(plan, graph, vary, fixed, args.horizon, args.penalty, options)
         for name, snap in game.snaps.items():
             x, y = game.positions[snap.node]
             print(f"{name} start ({snap.point[0]:g}, {snap.point[1]:g}) snapped to node "
                   f"{snap.node} at ({x:g}, {y:g}), {snap.distance:.3g} away", file=sys.stderr)
         result = sweep(game, vary, candidates=candidates, executor=executor,
-                       method=args.method, solver_options=options, seed=args.seed,
+                       method=args.method, solver_options=solver_options, seed=args.seed,
                        progress=not args.no_progress)
     finally:
         executor.close()
