@@ -327,6 +327,7 @@ def sweep(
     game.evasion_tables()  # computed once here, shipped with the game
     shipped = shippable(game)
     options = dict(solver_options or {})
+    notes += _tree_notes(game, method, options)
     trials = [{"node": v, "vary": vary, "method": method, "options": options,
                "seed": candidate_seed(seed, v)} for v in nodes]
     finished: dict[int, tuple] = {}
@@ -348,6 +349,16 @@ def sweep(
                "position": list(game.positions[fixed_node] or ())},
         candidates=nodes, horizon=game.horizon, penalty=game.penalty, method=method,
         complete=complete, notes=notes)
+
+
+def _tree_notes(game: Any, method: str, options: dict[str, Any]) -> list[str]:
+    """Refuse up front (SolverError) a method whose tree cannot finish, as ``solve`` would for
+    every candidate; a note when it may take long (the fixed start's tree stands for all)."""
+    from .search import check_tree
+
+    budgeted = options.get("max_nodes") is not None or options.get("max_seconds") is not None
+    advice = check_tree(game, method, budgeted)
+    return [f"{advice} (per candidate)"] if advice else []
 
 
 def best_row(rows: Sequence[SweepRow], vary: str) -> SweepRow | None:

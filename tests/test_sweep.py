@@ -262,10 +262,13 @@ def test_command_exposure_text_output(tmp_path, capsys):
     (["--agent", "1.5,1.5", "--method", "nope"], "unknown method"),
     (["--agent", "1.5,1.5", "--iterations", "5"], "--iterations"),
     (["--agent", "50,50"], "outside the free space"),
+    (["--agent", "1.5,1.5", "--method", "bruteforce", "-T", "14"], "brute force would create"),
+    (["--agent", "1.5,1.5", "--max-nodes", "-1"], "--max-nodes: must be >= 0"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args, message):
     code, out, err = _run(capsys, GRID10, "-T", "2", "-P", "1", *args, "-o", str(tmp_path / "o"))
-    assert code == 2 and message in err and len(err.strip().splitlines()) == 1, err
+    errors = [line for line in err.splitlines() if not line.endswith(" away")]  # snap info
+    assert code == 2 and len(errors) == 1 and message in errors[0], err
     assert not (tmp_path / "o").exists()
 
 

@@ -12,13 +12,21 @@ import time
 from pathlib import Path
 
 from ..errors import InputError
-from .common import add_game_arguments, add_map_argument, any_float, integer, print_json
+from ..search.termination import MCTS_DEFAULT_ITERATIONS
+from . import PROG
+from .common import (
+    add_budget_arguments,
+    add_game_arguments,
+    add_horizon_penalty_arguments,
+    add_map_argument,
+    check_budgets,
+    integer,
+    note,
+    print_json,
+)
 from .executor_options import add_executor_arguments
 from .graph_options import add_graph_arguments, graph_from_args
 from .mcts_options import add_mcts_arguments, mcts_options
-
-#: MCTS iterations per candidate unless --iterations says otherwise.
-MCTS_ITERATIONS = 5_000
 
 
 def register(subparsers) -> None:
@@ -34,10 +42,7 @@ def register(subparsers) -> None:
     add_map_argument(parser)
     add_graph_arguments(parser)
     add_game_arguments(parser, required=False)
-    parser.add_argument("-T", "--horizon", type=integer, required=True, metavar="N",
-                        help="number of steps (each: agent moves, then guard moves)")
-    parser.add_argument("-P", "--penalty", type=any_float, required=True, metavar="PENALTY",
-                        help="value lost per detection")
+    add_horizon_penalty_arguments(parser, "number of steps (each: agent moves, then guard moves)")
     parser.add_argument("--candidates", default="all", metavar="all|N",
                         help="every graph node (default) or N spread-out nodes (seeded)")
     parser.add_argument("--method", default="minimax",
@@ -47,11 +52,8 @@ def register(subparsers) -> None:
     parser.add_argument("--seed", type=integer, default=0,
                         help="seed of the candidate sample and of each candidate's solver "
                         "(default 0)")
-    parser.add_argument("--max-nodes", type=integer, default=None, metavar="N",
-                        help="budget per candidate: created nodes (rows may not be optimal)")
-    parser.add_argument("--max-seconds", type=any_float, default=None, metavar="S",
-                        help="budget per candidate: seconds (rows may not be optimal)")
-    add_mcts_arguments(parser.add_argument_group("MCTS options"), MCTS_ITERATIONS)
+    add_budget_arguments(parser, " per candidate")
+    add_mcts_arguments(parser.add_argument_group("MCTS options"), MCTS_DEFAULT_ITERATIONS)
     add_executor_arguments(parser.add_argument_group("executor"))
     parser.add_argument("--json", action="store_true",
                         help='print {"vary", "rows", "best", ...} as one JSON object on stdout')
@@ -92,7 +94,9 @@ def run(args: argparse.Namespace) -> int:
     candidates = _candidates(args.candidates)
     prune = _rules(args.prune)
     solver_class(args.method).check_rules(prune)  # fail before any heavy work
-    solver_options = mcts_options(args, args.method == "mcts", MCTS_ITERATIONS, "--method")
+    check_budgets(args)
+    solver_options = mcts_options(args, args.method == "mcts", MCTS_DEFAULT_ITERATIONS,
+                                  "--method")
     solver_options.update(prune=prune, max_nodes=args.max_nodes, max_seconds=args.max_seconds)
     outdir = Path(args.output)
     if outdir.exists() and not outdir.is_dir():
@@ -113,8 +117,8 @@ def run(args: argparse.Namespace) -> int:
                        progress=not args.no_progress)
     finally:
         executor.close()
-    for note in result.notes:
-        print(f"note: {note}", file=sys.stderr)
+    for text in result.notes:
+        note(text)
     files = write_outputs(plan, result, outdir)
     if args.json:
         data = result.to_json()
@@ -132,11 +136,11 @@ def run(args: argparse.Namespace) -> int:
         for path in files:
             print(f"wrote {path}")
     if not result.complete:
-        print("roadmap-stealth: interrupted: the files hold the candidates finished so far, "
+        print(f"{PROG}: interrupted: the files hold the candidates finished so far, "
               "marked incomplete", file=sys.stderr)
         return 130
     if not all(r.optimal for r in result.rows):
-        print("roadmap-stealth: budget reached: some rows are not proven optimal "
+        print(f"{PROG}: budget reached: some rows are not proven optimal "
               "(optimal = false)", file=sys.stderr)
     return 0
 
