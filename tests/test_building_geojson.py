@@ -282,3 +282,21 @@ def test_osm_indoor_tags_are_read():
     assert plan.area == pytest.approx(60 - 9 * 0.1)
     assert sees(plan, (4.5, 1), (4.5, 5)) and not sees(plan, (1, 1), (1, 5))
     assert any("read as OSM indoor" in n for n in plan.notes)
+
+
+def test_cli_simulate_writes_its_paths_in_longitude_latitude(tmp_path, capsys):
+    out = tmp_path / "mission.geojson"
+    code = main(["simulate", str(wrld("6")), "--agent", "-2.978123,56.459977", "--guard",
+                 "-2.978220,56.459995", "--steps", "2", "-H", "1", "-P", "5", "--planner",
+                 "minimax", "--guard-policy", "random", "--seed", "3", "--json",
+                 "--geojson", str(out)])
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    doc = json.loads(out.read_text())
+    kinds = {f["properties"]["kind"]: f for f in doc["features"]}
+    assert {"agent start", "guard start", "seen"} <= set(kinds)
+    start = kinds["agent start"]["geometry"]["coordinates"]
+    assert start == pytest.approx(data["agent_path"][0], abs=1e-12)
+    assert -2.99 < start[0] < -2.97 and 56.45 < start[1] < 56.47
+    assert _geodesic_area(shape(kinds["seen"]["geometry"])) == pytest.approx(data["area"],
+                                                                              rel=1e-3)
