@@ -21,6 +21,7 @@ from roadmap_stealth import load_plan
 from roadmap_stealth.cli import main
 from roadmap_stealth.errors import FloorPlanError
 from roadmap_stealth.loaders import plan_from_svg
+from roadmap_stealth.loaders.svg import DOOR_SLACK
 from roadmap_stealth.visibility import sees
 
 REAL = Path(__file__).parent / "data" / "real" / "cubicasa"
@@ -81,6 +82,12 @@ def _union(regions, *kinds):
     return shapely.union_all([g for k in kinds for g in regions.get(k, [])])
 
 
+def _doors(reg):
+    """Door polygons widened by the documented slack (CubiCasa draws doors a hair thinner than
+    their walls), in drawing units (0.01 m)."""
+    return _union(reg, "Door").buffer(DOOR_SLACK / 0.01, join_style="mitre")
+
+
 def _scaled(geom, s):
     return shapely.affinity.scale(geom, s, s, origin=(0, 0))
 
@@ -95,19 +102,19 @@ def test_cubicasa_free_area_matches_an_independent_reading(name):
     assert inferred.area == pytest.approx(load_plan(REAL / name, scale=s).area, rel=2e-3)
     plan = load_plan(REAL / name, scale=s)
     reg = _reference(REAL / name)
-    openings = _union(reg, "Door", "Window")
+    openings = _doors(reg).union(_union(reg, "Window"))
     walls = _union(reg, "Wall", "Column").difference(openings)
     drawn = _union(reg, "Space", "Wall", "Door", "Window")
     motion = drawn.difference(walls).difference(
-        _union(reg, "Window", "Railing", "Stairs", "FixedFurniture").difference(
-            _union(reg, "Door")))
+        _union(reg, "Window", "Railing", "Stairs", "FixedFurniture").difference(_doors(reg)))
     assert plan.area == pytest.approx(_scaled(motion, s).area, rel=5e-3)
+    assert len(plan.polygons) <= 4  # doorways join the rooms (closets and outdoor bits apart)
     # walls block sight, windows block motion only
     wall_m = _scaled(walls, s)
     # slivers where the reference and svgelements disagree on a corner (measured 0.06-0.2% of
     # the wall area on these files): far below one wall's area
     assert plan.sight_space.intersection(wall_m).area < 5e-3 * wall_m.area
-    window_m = _scaled(_union(reg, "Window").difference(_union(reg, "Door")), s)
+    window_m = _scaled(_union(reg, "Window").difference(_doors(reg)), s)
     assert plan.free.intersection(window_m).area < 1e-6
     assert plan.sight_space.intersection(window_m).area > 0.5 * window_m.area
 
@@ -116,8 +123,8 @@ def test_cubicasa_free_area_matches_an_independent_reading(name):
 def test_cubicasa_rooms_do_not_see_through_walls(name):
     plan = load_plan(REAL / name, scale=0.01)
     reg = _reference(REAL / name)
-    walls = _scaled(_union(reg, "Wall", "Column").difference(_union(reg, "Door", "Window")),
-                    0.01)
+    walls = _scaled(_union(reg, "Wall", "Column").difference(
+        _doors(reg).union(_union(reg, "Window"))), 0.01)
     assert assert_sight_stops_at(plan, walls, seed=5, pairs=200, depth=0.02) > 30
 
 

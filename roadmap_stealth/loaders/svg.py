@@ -52,6 +52,11 @@ from .svg_roles import ROLE_ATTR, cubicasa_scale, stamp_roles
 #: Largest distance (plan units) between a curve and its flattened polyline.
 FLATTEN_TOLERANCE = 0.01
 
+#: How far (metres) a CubiCasa door is widened before it cuts its wall: the annotations draw
+#: doors a few millimetres thinner than the walls they sit in, which would leave a sliver of
+#: wall closing the doorway.
+DOOR_SLACK = 0.05
+
 #: Most segments one curve may be cut into, whatever the tolerance asks.
 MAX_SEGMENTS_PER_CURVE = 4096
 
@@ -404,6 +409,9 @@ def _plan_from_svg(data: bytes, source: str | None, repair: bool, scale: float |
         return np.column_stack((scale * xy[:, 0], scale * (flip_h - xy[:, 1])))
 
     placed = [(role, shapely.transform(g, to_plan)) for role, g in parts]
+    if reading == "CubiCasa5k":  # a door drawn a hair thinner than its wall still opens it
+        placed = [(role, shapely.buffer(g, DOOR_SLACK, join_style="mitre") if role == "door"
+                   else g) for role, g in placed]
     _check_extent([g for _, g in placed], source)
     spaces = assemble(placed, source)
     space = spaces.motion
