@@ -62,6 +62,8 @@ class ExplorationReward:
     #: Cached tokens beyond which the caches are dropped (keeps memory bounded).
     CACHE_LIMIT = 2_000_000
     BITS_LIMIT = 4096
+    #: Memory for cached reach bit sets (tight gain bounds); beyond it bounds are the loose ones.
+    REACH_BYTES = 256 << 20
 
     def __init__(self, arrangement: Arrangement) -> None:
         self.arrangement = arrangement
@@ -69,6 +71,7 @@ class ExplorationReward:
         self.all_bits = arrangement.all_bits
         self._balls: Sequence[Sequence[Sequence[int]]] = ()
         self._reach: dict[tuple[int, int], int] = {}
+        self._reach_limit = 0
         self._area: dict[int, float] = {}
         self._bound: dict[tuple, float] = {}
         self._bits: dict[int, int] = {}
@@ -84,6 +87,8 @@ class ExplorationReward:
         # few the search touches
         self._balls = balls
         self._reach = {}
+        # at most REACH_BYTES of cached reach bit sets (each about n_regions / 8 bytes)
+        self._reach_limit = max(1024, self.REACH_BYTES // max(1, self.arrangement.n_regions // 8))
 
     def initial(self, node: int) -> int:
         return 1 << node
@@ -126,6 +131,8 @@ class ExplorationReward:
             return self.all_bits
         out = self._reach.get((steps, node))
         if out is None:
+            if len(self._reach) >= self._reach_limit:
+                return self.all_bits  # memory cap reached: the loose bound (still admissible)
             moves = getattr(self._balls, "moves", None)
             if steps == 0:
                 out = self.node_bits[node]
