@@ -22,7 +22,7 @@ import io
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import networkx as nx
@@ -68,6 +68,22 @@ class SweepResult:
     method: str
     complete: bool = True
     notes: list[str] = field(default_factory=list)
+
+    def in_file_frame(self, plan: Any) -> SweepResult:
+        """The same result with positions in the plan file's own coordinates (longitude/latitude
+        for a geographic file; itself when the plan has no separate frame)."""
+        if getattr(plan, "frame", None) is None:
+            return self
+        located = [r for r in self.rows if r.x is not None]
+        xy = plan.to_file([(r.x, r.y) for r in located]) if located else []
+        moved = {r.node: (float(x), float(y)) for r, (x, y) in zip(located, xy, strict=True)}
+        rows = [replace(r, x=moved[r.node][0], y=moved[r.node][1]) if r.node in moved else r
+                for r in self.rows]
+        fixed = dict(self.fixed)
+        if fixed.get("position"):
+            fixed["position"] = [float(c) for c in plan.to_file([fixed["position"]])[0]]
+        best = None if self.best is None else next(r for r in rows if r.node == self.best.node)
+        return replace(self, rows=rows, best=best, fixed=fixed)
 
     def records(self) -> np.recarray:
         """The rows as a numpy record array (one field per column of sweep.csv)."""

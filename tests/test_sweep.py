@@ -9,6 +9,7 @@ import json
 import math
 import os
 import signal
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -330,3 +331,29 @@ def test_sigint_in_process_ignores_rows_cut_short(tmp_path, monkeypatch):
     monkeypatch.setattr("roadmap_stealth.sweeps.solve_candidate", handler_in_trial)
     result = sweep(game, "guard", executor=IN_PROCESS)
     assert not result.complete and len(result.rows) == 1
+
+
+def test_geographic_file_sweep_speaks_longitude_latitude(tmp_path, capsys):
+    """A WRLD floor (longitude/latitude): --agent is typed, and the CSV, GeoJSON and JSON are
+    written, in the file's coordinates; the rows are the plan-frame nodes converted back."""
+    real = Path(__file__).parent / "data" / "real" / "wrld" / "westport-house-floor-6.geojson"
+    code, out, err = _run(capsys, str(real), "--agent", "-2.978123,56.459977", "-T", "1",
+                          "-P", "5", "--candidates", "6", "--workers", "1", "--json",
+                          "--no-progress", "-o", str(tmp_path))
+    assert code == 0, err
+    data = json.loads(out)
+    plan = load_plan(str(real))
+    assert plan.frame is not None
+    graph = build_roadmap(plan, "grid")
+    rows = list(csv.DictReader(open(tmp_path / "sweep.csv")))
+    for row, shown in zip(rows, data["rows"], strict=True):
+        lon, lat = plan.to_file([graph.nodes[int(row["node"])]["pos"]])[0]
+        assert (float(row["x"]), float(row["y"])) == (shown["x"], shown["y"])
+        assert math.isclose(float(row["x"]), lon, abs_tol=1e-12)
+        assert math.isclose(float(row["y"]), lat, abs_tol=1e-12)
+        assert -2.99 < lon < -2.97 and 56.45 < lat < 56.47
+    fixed = data["fixed"]["position"]
+    assert math.dist(fixed, (-2.978123, 56.459977)) < 1e-3
+    geo = json.loads((tmp_path / "sweep.geojson").read_text())
+    coords = [f["geometry"]["coordinates"] for f in geo["features"]]
+    assert all(-2.99 < x < -2.97 and 56.45 < y < 56.47 for x, y in coords)

@@ -20,7 +20,9 @@ from .common import (
     add_horizon_penalty_arguments,
     add_map_argument,
     check_budgets,
+    file_points,
     integer,
+    load_map,
     note,
     print_json,
 )
@@ -84,7 +86,6 @@ def _fixed_start(args: argparse.Namespace) -> tuple[str, tuple[float, float]]:
 def run(args: argparse.Namespace) -> int:
     from ..experiments.runner import make_executor
     from ..game import GameOptions
-    from ..loaders import load_plan
     from ..search import solver_class
     from ..sweeps import sweep, sweep_game
     from .cmd_solve import _rules
@@ -103,15 +104,16 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("exists and is not a folder", args.output)
     executor = make_executor(args.executor, args.workers, args.ray_address)  # Ray reachable?
     try:
-        plan = load_plan(args.map, repair=args.repair, scale=args.scale)
+        plan = load_map(args)  # --agent/--guard typed in the file's coordinates
+        vary, fixed = _fixed_start(args)  # now in the plan's frame
         graph = graph_from_args(plan, args, extra_points=(fixed,))
         options = GameOptions(allow_stay=not args.no_stay, agent_range=args.agent_range,
                               guard_range=args.guard_range, snap_tolerance=args.snap_tolerance)
         game = sweep_game(plan, graph, vary, fixed, args.horizon, args.penalty, options)
         for name, snap in game.snaps.items():
-            x, y = game.positions[snap.node]
-            print(f"{name} start ({snap.point[0]:g}, {snap.point[1]:g}) snapped to node "
-                  f"{snap.node} at ({x:g}, {y:g}), {snap.distance:.3g} away", file=sys.stderr)
+            (px, py), (x, y) = file_points(plan, [snap.point, game.positions[snap.node]])
+            print(f"{name} start ({px:.10g}, {py:.10g}) snapped to node {snap.node} at "
+                  f"({x:.10g}, {y:.10g}), {snap.distance:.3g} away", file=sys.stderr)
         result = sweep(game, vary, candidates=candidates, executor=executor,
                        method=args.method, solver_options=solver_options, seed=args.seed,
                        progress=not args.no_progress)
@@ -120,16 +122,17 @@ def run(args: argparse.Namespace) -> int:
     for text in result.notes:
         note(text)
     files = write_outputs(plan, result, outdir)
+    shown = result.in_file_frame(plan)
     if args.json:
-        data = result.to_json()
+        data = shown.to_json()
         data["seconds"] = time.perf_counter() - started
         data["files"] = files
         print_json(data)
     else:
-        best = result.best
+        best = shown.best
         question = "best guard post" if vary == "guard" else "safest agent start"
         if best is not None:
-            print(f"{question}: node {best.node} at ({best.x:g}, {best.y:g}), value "
+            print(f"{question}: node {best.node} at ({best.x:.10g}, {best.y:.10g}), value "
                   f"{best.value:.6f} (area {best.area or 0:.6f}, {best.detections} detections)")
         print(f"{len(result.rows)} of {len(result.candidates)} candidates solved, "
               f"{time.perf_counter() - started:.2f} s")
@@ -146,14 +149,17 @@ def run(args: argparse.Namespace) -> int:
 
 
 def write_outputs(plan, result, outdir: Path) -> list[str]:
-    """sweep.csv, sweep.geojson and sweep.png in ``outdir`` (created), each written atomically."""
+    """sweep.csv, sweep.geojson and sweep.png in ``outdir`` (created), each written atomically;
+    positions in the CSV and GeoJSON in the plan file's own coordinates."""
     from ..atomic import atomic_write
     from ..plotting.sweeps import plot_sweep
     from ..sweeps import geojson_text
 
     outdir.mkdir(parents=True, exist_ok=True)
     files = []
-    for name, text in (("sweep.csv", result.csv_text()), ("sweep.geojson", geojson_text(result))):
+    in_file = result.in_file_frame(plan)  # the picture is drawn in the plan's frame
+    for name, text in (("sweep.csv", in_file.csv_text()),
+                       ("sweep.geojson", geojson_text(in_file))):
         with atomic_write(outdir / name) as fh:
             fh.write(text)
         files.append(str(outdir / name))
