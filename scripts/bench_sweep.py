@@ -4,7 +4,8 @@ The game is built once (not timed); each round then runs the same sweep through 
 back to back, so the ratios compare runs made under the same load on a shared machine. Wall
 seconds include what a user waits for: starting the pool (local) or shipping the game into the
 object store and scheduling the tasks (Ray; the Ray instance itself is started once, before the
-rounds, and its start-up is reported separately). Every executor's sweep.csv text must be
+rounds, and its start-up is reported separately). Every run starts with the game's caches
+emptied, so none inherits what an earlier run computed. Every executor's sweep.csv text must be
 byte-identical to the first one's, or the script stops.
 
     python scripts/bench_sweep.py                       # 258 guard posts, 25 x 15 grid, T = 6
@@ -24,6 +25,14 @@ from roadmap_stealth.experiments.runner import LocalExecutor, RayExecutor
 from roadmap_stealth.loaders import bundled_map
 from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.sweeps import sweep, sweep_game
+
+
+def _cold(game) -> None:
+    """Forget what earlier runs cached in this process's game (seen areas, bounds, solver
+    tables): an in-process run would otherwise start warm and the pool's copies cold."""
+    if hasattr(game.reward, "clear_caches"):
+        game.reward.clear_caches()
+    game.shared.clear()
 
 
 def main() -> None:
@@ -56,6 +65,7 @@ def main() -> None:
     try:
         for _ in range(args.rounds):
             for name, executor in executors.items():
+                _cold(game)
                 t0 = time.perf_counter()
                 result = sweep(game, args.vary, executor=executor)
                 seconds[name].append(time.perf_counter() - t0)
