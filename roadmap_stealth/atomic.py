@@ -34,16 +34,33 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[str]:
     directory = target.parent if str(target.parent) else Path(".")
     if not directory.is_dir():  # name the output, not the temporary file, in the error
         raise FileNotFoundError(errno.ENOENT, "the output's folder does not exist", str(target))
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=target.suffix, dir=directory)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=target.suffix,
+                                   dir=directory)
+    except OSError as exc:  # unwritable folder: name the output, not the temporary file
+        raise _as_target(exc, None, target) from None
     os.close(fd)
     try:
         yield tmp
         os.chmod(tmp, 0o666 & ~_current_umask())
         os.replace(tmp, target)
+    except OSError as exc:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise _as_target(exc, tmp, target) from None
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def _as_target(exc: OSError, tmp: str | None, target: Path) -> OSError:
+    """``exc`` with the user's output path in place of the hidden temporary file's name."""
+    named = exc.filename
+    if named is not None and tmp is not None and os.fspath(named) != tmp:
+        return exc  # about another file (an input read while writing): leave it as it is
+    out = OSError(exc.errno, exc.strerror or str(exc), str(target))
+    return out if exc.errno is not None else exc
 
 
 @contextlib.contextmanager

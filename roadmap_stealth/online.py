@@ -29,7 +29,7 @@ import networkx as nx
 import numpy as np
 import shapely
 
-from .errors import GameError, InputError
+from .errors import GameError, InputError, SolverError
 from .game.build import (
     RANGE_ARC_TOLERANCE,
     GameOptions,
@@ -157,8 +157,11 @@ def simulate(
     :meth:`~roadmap_stealth.game.StealthGame.with_starts` of it (new starts, what was seen counts
     as seen).
     """
+    from .search.limits import check_mission
+
     if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
         raise InputError(f"steps must be a positive integer, got {steps!r}", "--steps")
+    check_mission(int(steps))
     if planner not in PLANNERS:
         raise InputError(f"unknown planner {planner!r}; choose from {', '.join(PLANNERS)}",
                          "--planner")
@@ -170,6 +173,9 @@ def simulate(
     # The game validates everything (starts, T, P, ranges) and snaps the starts, once.
     game = build_game(plan, graph, agent, guard, horizon, penalty, options)
     guard_move = _GuardPolicy(game, guard_policy, plan, patrol, options, rng)
+    # the minimax guard's replies are planning the user waits for: the same per-step budget
+    guard_move.budget = {k: v for k, v in (planner_options or {}).items()
+                         if k in ("max_seconds", "max_nodes")}
     a, g = game.agent_start, game.guard_start
     visited: list[int] = []
     seen = game.polygons[a]
@@ -256,6 +262,7 @@ class _GuardPolicy:
                       if policy in ("patrol", "chase") else [])
         self.state: dict[str, Any] = {"leg": 0, "target": None}
         self._polygons: dict[int, Any] = {}
+        self.budget: dict[str, Any] = {}
 
     def __call__(self, current: Any, a_next: int) -> int:
         """Where the guard goes after the agent moved to ``a_next`` in game ``current``."""
@@ -263,7 +270,11 @@ class _GuardPolicy:
 
         g, moves = current.guard_start, current.moves
         if self.policy == "minimax":
-            return best_reply(current, a_next)
+            try:
+                return best_reply(current, a_next, **self.budget)
+            except SolverError as exc:  # a refused sub-game: say whose search it was
+                raise SolverError(f"the minimax guard's replies: {exc.message}",
+                                  "guard_policy") from None
         if self.policy == "random":
             return moves[g][int(self.rng.integers(len(moves[g])))]
         if self.policy == "patrol":

@@ -77,8 +77,10 @@ def test_solve_from_python_refuses_a_hopeless_brute_force_with_the_estimate(grid
 def test_a_large_tree_gets_a_note_in_the_result(grid, monkeypatch):
     monkeypatch.setattr("roadmap_stealth.search.limits.LARGE_TREE", 10)
     game = _game(grid, 2)
-    assert check_tree(game, "minimax", budgeted=False).startswith("estimate up front")
-    assert check_tree(game, "minimax", budgeted=True) is None
+    assert check_tree(game, "minimax").startswith("estimate up front")
+    assert check_tree(game, "minimax", max_seconds=1.0) is None
+    assert check_tree(game, "minimax", max_nodes=10**6) is None
+    assert check_tree(game, "minimax", max_nodes=10**20) is not None  # no bound in practice
     assert "notes" in solve(game).stats
 
 
@@ -123,3 +125,53 @@ def test_graph_spur_length_is_the_new_name_and_prune_still_works_with_a_note(tmp
     assert main(["graph", plan, "--method", "medial-axis", "--spur-length", "-1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert err.startswith("roadmap-stealth: error: --spur-length"), err
+
+
+def test_mcts_work_beyond_reach_is_refused_unless_a_time_budget_bounds_it(grid):
+    game = _game(grid, 3)
+    with pytest.raises(SolverError, match="iterations") as info:
+        solve(game, "mcts", iterations=10**20)
+    assert info.value.source == "iterations" and "max_seconds" in info.value.message
+    assert solve(game, "mcts", iterations=10**20, max_seconds=0.2).stats["iterations"] > 0
+    assert check_tree(game, "mcts", iterations=10**9).startswith("estimate up front")
+    assert check_tree(game, "mcts", iterations=100) is None
+
+
+def test_a_node_budget_beyond_the_limit_does_not_unlock_a_hopeless_brute_force(grid):
+    with pytest.raises(SolverError, match="at most"):
+        solve(_game(grid, 12), "bruteforce", max_nodes=10**20)
+
+
+def test_an_unwritable_output_folder_is_reported_by_the_path_the_user_typed(tmp_path, capsys,
+                                                                            monkeypatch):
+    import tempfile
+
+    def refuse(*args, dir=None, **kwargs):
+        raise PermissionError(13, "Permission denied", f"{dir}/.pic.abc123.png")
+
+    monkeypatch.setattr(tempfile, "mkstemp", refuse)
+    target = str(tmp_path / "pic.png")
+    assert main(["plot", GRID, "-o", target]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err == f"roadmap-stealth: error: {target}: Permission denied"
+
+
+def test_missions_longer_than_the_limit_are_refused_before_any_work(capsys):
+    code = main(["simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "--steps",
+                 str(10**20), "-H", "2", "-P", "1"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and err == [
+        "roadmap-stealth: error: --steps: a mission of 1.00e+20 steps is above the limit of "
+        "100,000 (each step replans)"]
+
+
+def test_the_minimax_guard_of_a_long_mission_is_refused_with_the_option_to_give(capsys):
+    base = ["simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "--steps", "1",
+            "-H", "500", "-P", "3", "--iterations", "5"]
+    assert main(base) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith("roadmap-stealth: error: --guard-policy: the minimax guard's replies: "
+                          "estimate") and "--max-seconds" in err
+    # with a time budget the same mission answers (the guard's replies share the budget)
+    assert main([*base, "--max-seconds", "0.5", "--json"]) == 0
+    capsys.readouterr()

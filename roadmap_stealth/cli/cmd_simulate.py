@@ -71,7 +71,7 @@ def register(subparsers) -> None:
     parser.add_argument("-o", "--output", default=None, metavar="MISSION.gif",
                         help="animated GIF (plus the final frame as MISSION.png); a .png name "
                         "writes the final picture only")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, source_aliases={"method": "planner"})
 
 
 def planner_options(args: argparse.Namespace) -> dict:

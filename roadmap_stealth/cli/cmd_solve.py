@@ -81,8 +81,9 @@ def run(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     game, plan, options = _build_game(args)
-    budgeted = args.max_nodes is not None or args.max_seconds is not None
-    advice = check_tree(game, args.method, budgeted)  # refuses a hopeless tree before work
+    # refuses a hopeless tree before the search starts (solve() would too, after the notes)
+    advice = check_tree(game, args.method, args.max_nodes, args.max_seconds,
+                        options.get("iterations"))
     if advice:
         note(advice)
     result = solve(game, args.method, prune=_rules(args.prune), order=args.order, seed=args.seed,

@@ -9,7 +9,7 @@ reference MCTS is judged against and by the online "minimax" guard.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ..errors import GameError
 
@@ -17,10 +17,11 @@ if TYPE_CHECKING:
     from ..game.protocol import GameProtocol
 
 
-def reply_value(game: GameProtocol, agent_move: int, guard_move: int,
-                method: str = "minimax") -> float:
+def reply_value(game: GameProtocol, agent_move: int, guard_move: int, method: str = "minimax",
+                **budget: Any) -> float:
     """Value of the game when the agent's first move is ``agent_move`` (a node index) and the
-    guard answers ``guard_move``; the sub-game is solved by ``method`` (an exact solver)."""
+    guard answers ``guard_move``; the sub-game is solved by ``method`` (an exact solver) within
+    ``budget`` (``max_seconds``, ``max_nodes``; none: exactly)."""
     from . import solve
 
     T, P = game.horizon, game.penalty
@@ -30,17 +31,25 @@ def reply_value(game: GameProtocol, agent_move: int, guard_move: int,
     ids = game.node_ids
     sub = game.with_starts(ids[agent_move], ids[guard_move], horizon=T - 1,
                            visited=[ids[v] for v in (game.agent_start, *game.visited)])
-    result = solve(sub, method)
+    result = solve(sub, method, **budget)
     if result.interrupted:  # the solver caught Ctrl-C: so does the caller
         raise KeyboardInterrupt
     return now + result.value
 
 
-def best_reply(game: GameProtocol, agent_move: int, method: str = "minimax") -> int:
-    """The guard's optimal answer to ``agent_move`` (the first in move order on ties)."""
+def best_reply(game: GameProtocol, agent_move: int, method: str = "minimax", *,
+               max_seconds: float | None = None, max_nodes: int | None = None) -> int:
+    """The guard's optimal answer to ``agent_move`` (the first in move order on ties); a budget
+    is shared by the replies' sub-games (then the answer is the best found within it)."""
     best, best_value = None, math.inf
-    for h in game.moves[game.guard_start]:
-        value = reply_value(game, agent_move, h, method)
+    replies = game.moves[game.guard_start]
+    budget: dict[str, Any] = {}
+    if max_seconds is not None:
+        budget["max_seconds"] = max_seconds / max(1, len(replies))
+    if max_nodes is not None:
+        budget["max_nodes"] = max_nodes // max(1, len(replies))
+    for h in replies:
+        value = reply_value(game, agent_move, h, method, **budget)
         if value < best_value - 1e-9 * max(1.0, abs(value)):
             best, best_value = h, value
     if best is None:

@@ -5,9 +5,11 @@ creates) is an exact integer from walk counts (:mod:`.counting`). ``check_tree(g
 budgeted)`` turns it into a decision *before* the search starts, so Python callers and the
 command line get the same refusal: brute force over more than :data:`BRUTEFORCE_LIMIT` nodes and
 alpha-beta alone over more than :data:`ALPHABETA_LIMIT` (it creates at least about the square
-root of the tree) cannot finish and are refused unless a budget is given; very large trees for
-the pruned solvers get a note. Counts are printed with :func:`format_count`, which never
-converts to float (a 10^500-node tree overflows a float).
+root of the tree) cannot finish and are refused unless a budget is given, and so is any exact
+search of a tree above :data:`COUNT_CAP` (10^40 nodes: the pruned search takes minutes at
+10^20 on the benchmark grid and about doubles per step); very large trees get a note.
+Counts are printed with :func:`format_count`, which never converts to float (a 10^500-node
+tree overflows a float).
 """
 
 from __future__ import annotations
@@ -27,6 +29,12 @@ ALPHABETA_NOTE = 10**12
 LARGE_TREE = 10**16
 #: Counting stops once the tree is known to exceed this (nothing above it changes a decision).
 COUNT_CAP = 10**40
+#: MCTS work (iterations x 2T tree levels) refused without a time budget beyond this (days at
+#: the order of 10^6 node visits per second of this implementation), a note beyond MCTS_NOTE.
+MCTS_LIMIT = 10**12
+MCTS_NOTE = 10**9
+#: Longest online mission (each step replans; the log keeps a polygon per step).
+MAX_MISSION_STEPS = 100_000
 
 
 def format_count(n: int) -> str:
@@ -78,15 +86,20 @@ def describe_size(nodes: int, exact: bool) -> str:
     return format_count(nodes) if exact else f"more than {format_count(nodes)}"
 
 
-def check_tree(game: Any, method: str, budgeted: bool) -> str | None:
-    """Refuse (SolverError with the estimate) an unbudgeted exact search that cannot finish;
-    return a note for one that may take long, else None. MCTS is bounded by its iterations and
-    never refused here."""
-    if budgeted or method == "mcts":
+def check_tree(game: Any, method: str, max_nodes: int | None = None,
+               max_seconds: float | None = None, iterations: int | None = None) -> str | None:
+    """Refuse (SolverError with the estimate) a search that cannot finish within its budget;
+    return a note for one that may take long, else None. A time budget always bounds it; a node
+    budget above :data:`BRUTEFORCE_LIMIT` counts as none. MCTS is judged by its work,
+    ``iterations`` (None: its default) times the tree's 2T levels."""
+    if max_seconds is not None or (max_nodes is not None and max_nodes <= BRUTEFORCE_LIMIT):
         return None
+    if method == "mcts":
+        return _check_mcts(game, iterations)
     nodes, exact = tree_size(game)
     size = describe_size(nodes, exact)
-    feasible = "give a node or time budget (max_nodes, max_seconds) to run it anyway"
+    feasible = (f"give a time budget (max_seconds) or a node budget of at most "
+                f"{format_count(BRUTEFORCE_LIMIT)} (max_nodes) to run it anyway")
     if method == "bruteforce" and nodes > BRUTEFORCE_LIMIT:
         raise SolverError(
             f"estimate: brute force would create {size} nodes"
@@ -98,8 +111,41 @@ def check_tree(game: Any, method: str, budgeted: bool) -> str | None:
             f"estimate: the full tree has {size} nodes and alpha-beta alone creates at least "
             f"about its square root, more than {format_count(BRUTEFORCE_LIMIT)}: it would not "
             f"finish; {feasible}, or use the minimax method", "method")
+    if not exact:
+        raise SolverError(
+            f"estimate: the full game tree has {size} nodes; even with pruning an exact search "
+            f"of a tree this size would not finish; {feasible} (the answer is still exact if "
+            "the search completes within it)", "method")
     if nodes > (ALPHABETA_NOTE if method == "alphabeta" else LARGE_TREE):
         return (f"estimate up front: the full game tree has {size} nodes; pruning usually cuts "
                 "it by orders of magnitude, but this may take long: a time budget bounds it, "
                 "Ctrl-C returns the best answer so far")
     return None
+
+
+def _check_mcts(game: Any, iterations: int | None) -> str | None:
+    from .termination import MCTS_DEFAULT_ITERATIONS
+
+    if iterations is None:
+        iterations = MCTS_DEFAULT_ITERATIONS
+    if isinstance(iterations, bool) or not isinstance(iterations, int):
+        return None  # the solver refuses it with its own message
+    work = iterations * 2 * game.horizon
+    if work > MCTS_LIMIT:
+        raise SolverError(
+            f"estimate: {format_count(iterations)} iterations over {2 * game.horizon} tree "
+            f"levels is up to {format_count(work)} node visits, more than "
+            f"{format_count(MCTS_LIMIT)} (days): it would not finish; give a time budget "
+            "(max_seconds) to run it anyway, or fewer iterations", "iterations")
+    if work > MCTS_NOTE:
+        return (f"estimate up front: up to {format_count(work)} node visits "
+                f"({format_count(iterations)} iterations x {2 * game.horizon} levels); this may "
+                "take long: a time budget bounds it, Ctrl-C returns the best answer so far")
+    return None
+
+
+def check_mission(steps: Any) -> None:
+    """Refuse a mission longer than :data:`MAX_MISSION_STEPS` before any work."""
+    if isinstance(steps, int) and not isinstance(steps, bool) and steps > MAX_MISSION_STEPS:
+        raise SolverError(f"a mission of {format_count(steps)} steps is above the limit of "
+                          f"{MAX_MISSION_STEPS:,} (each step replans)", "steps")
