@@ -248,7 +248,10 @@ def check_command_line(case) -> None:
 
 
 #: Command lines that once failed (kept as regression cases, always tried first).
-FOUND: list[tuple[str, list[str]]] = []
+FOUND: list[tuple[str, list[str]]] = [
+    # OverflowError: ceil of an infinite cell count in the grid rasteriser
+    ("graph", ["graph", "{map}", "--cell", "5e-324"]),
+]
 
 
 def _fuzz(examples: int, commands=None):

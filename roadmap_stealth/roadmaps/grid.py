@@ -67,6 +67,12 @@ def _own_grid_graph(plan: FloorPlan) -> nx.Graph:
 
 def _raster_graph(plan: FloorPlan, cell: float) -> nx.Graph:
     minx, miny, maxx, maxy = plan.bounds
+    width, height = (maxx - minx) / cell, (maxy - miny) / cell
+    if not width * height <= MAX_RASTER_CELLS:  # also an infinite count (cell 5e-324)
+        raise GraphError(
+            f"grid cell {cell:g} gives about {width:.3g} x {height:.3g} cells, more than the "
+            f"limit of {MAX_RASTER_CELLS}; choose a larger cell", "cell"
+        )
     cols = max(1, math.ceil((maxx - minx) / cell))
     rows = max(1, math.ceil((maxy - miny) / cell))
     if rows * cols > MAX_RASTER_CELLS:
