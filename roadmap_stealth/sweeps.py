@@ -372,8 +372,9 @@ def _tree_notes(game: Any, method: str, options: dict[str, Any]) -> list[str]:
     every candidate; a note when it may take long (the fixed start's tree stands for all)."""
     from .search import check_tree
 
-    budgeted = options.get("max_nodes") is not None or options.get("max_seconds") is not None
-    advice = check_tree(game, method, budgeted)
+    advice = check_tree(game, method, max_nodes=options.get("max_nodes"),
+                        max_seconds=options.get("max_seconds"),
+                        iterations=options.get("iterations"))
     return [f"{advice} (per candidate)"] if advice else []
 
 

@@ -52,6 +52,8 @@ BASES: dict[str, list[str]] = {
     "simulate": ["simulate", "{map}", *GAME, "--steps", "2", "-H", "2", "-P", "1",
                  "--iterations", "50"],
     "solve": ["solve", "{map}", *GAME, "-T", "2", "-P", "1"],
+    "sweep": ["sweep", "{map}", "--guard", "3.5,3.5", "-T", "2", "-P", "1", "--candidates", "3",
+              "--no-progress", "-o", "{dir}/sweep"],
     "visibility": ["visibility", "{map}", "--at", "1,1"],
 }
 #: Commands too slow for many examples in CI (fuzzed in the slow run, and by their options).

@@ -72,8 +72,9 @@ def spelled_as_typed(exc: RoadmapStealthError, parser: argparse.ArgumentParser,
     source = exc.source
     if source and not (source.startswith("-") and source in argv):
         source = spell(source) or source
-    words = re.sub(r"\b[a-z]+(?:_[a-z]+)+\b", lambda m: spell(m.group(0)) or m.group(0),
-                   exc.message)
+    # parameter names in prose (not quoted ones: those are data, e.g. a dict's keys)
+    words = re.sub(r"(?<!['\"])\b[a-z]+(?:_[a-z]+)+\b(?!['\"])",
+                   lambda m: spell(m.group(0)) or m.group(0), exc.message)
     if (source, words) == (exc.source, exc.message):
         return exc
     out = copy.copy(exc)

@@ -82,8 +82,8 @@ def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     game, plan, options = _build_game(args)
     # refuses a hopeless tree before the search starts (solve() would too, after the notes)
-    advice = check_tree(game, args.method, args.max_nodes, args.max_seconds,
-                        options.get("iterations"))
+    advice = check_tree(game, args.method, max_nodes=args.max_nodes,
+                        max_seconds=args.max_seconds, iterations=options.get("iterations"))
     if advice:
         note(advice)
     result = solve(game, args.method, prune=_rules(args.prune), order=args.order, seed=args.seed,

@@ -82,7 +82,8 @@ def solve(
     if order is not None:
         options["order"] = order
     solver = cls(game, prune=prune, seed=seed, **options)
-    note = check_tree(game, method, max_nodes, max_seconds, options.get("iterations"))
+    note = check_tree(game, method, max_nodes=max_nodes, max_seconds=max_seconds,
+                      iterations=options.get("iterations"))
     termination.restart()
     result = solver.solve(termination)
     _report_area_model(game, result)

@@ -86,7 +86,7 @@ def describe_size(nodes: int, exact: bool) -> str:
     return format_count(nodes) if exact else f"more than {format_count(nodes)}"
 
 
-def check_tree(game: Any, method: str, max_nodes: int | None = None,
+def check_tree(game: Any, method: str, *, max_nodes: int | None = None,
                max_seconds: float | None = None, iterations: int | None = None) -> str | None:
     """Refuse (SolverError with the estimate) a search that cannot finish within its budget;
     return a note for one that may take long, else None. A time budget always bounds it; a node
