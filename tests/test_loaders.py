@@ -22,7 +22,7 @@ from roadmap_stealth.loaders import (
     plan_from_array,
     plan_from_ascii,
 )
-from roadmap_stealth.loaders.grid_text import grid_corner_count
+from roadmap_stealth.loaders.vectorise import cell_corner_count as grid_corner_count
 
 
 def cell_union_reference(free: np.ndarray, cell: float = 1.0, origin=(0.0, 0.0)):
