@@ -28,6 +28,43 @@ MAX_PLAN_VERTICES = 200_000
 MAX_COORDINATE = 1e9
 
 
+#: Cell classes of :attr:`RasterMap.cells` (an occupancy map's three-way reading).
+FREE_CELL, OCCUPIED_CELL, UNKNOWN_CELL = 0, 1, 2
+
+
+@dataclass(frozen=True, eq=False)
+class RasterMap:
+    """How an occupancy raster (a ROS map_server map) was read: its pixels' classes and frame.
+
+    ``cells`` is a read-only uint8 array (row 0 = top of the image) of :data:`FREE_CELL`,
+    :data:`OCCUPIED_CELL` and :data:`UNKNOWN_CELL`; pixel (i, j) covers
+    [j r, (j+1) r] x [(h-1-i) r, (h-i) r] in the image frame, which is rotated by ``yaw`` about
+    its lower-left corner and placed there at ``origin`` (the map frame, in metres).
+    """
+
+    cells: np.ndarray = field(repr=False)
+    resolution: float
+    origin: tuple[float, float]
+    yaw: float = 0.0
+    #: How unknown pixels were read: "blocked" (the default) or "free".
+    unknown: str = "blocked"
+    #: The map_server settings that produced ``cells`` (mode, negate, thresholds, image).
+    settings: dict = field(default_factory=dict)
+
+    def count(self, kind: int) -> int:
+        return int(np.count_nonzero(self.cells == kind))
+
+    def as_dict(self) -> dict:
+        rows, cols = self.cells.shape
+        return {
+            "rows": int(rows), "cols": int(cols), "cell_size": float(self.resolution),
+            "origin": [float(v) for v in self.origin], "yaw": float(self.yaw),
+            "unknown_read_as": self.unknown,
+            "free_cells": self.count(FREE_CELL), "occupied_cells": self.count(OCCUPIED_CELL),
+            "unknown_cells": self.count(UNKNOWN_CELL), **self.settings,
+        }
+
+
 @dataclass(frozen=True, eq=False)
 class FloorPlan:
     """Free space of a building, plus where it came from.
@@ -63,6 +100,8 @@ class FloorPlan:
     #: many features got each role.
     reading: str = ""
     role_counts: dict[str, int] = field(default_factory=dict)
+    #: For plans read from an occupancy raster: its pixel classes and frame; None otherwise.
+    raster: RasterMap | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         validate_free_space(self.free, self.source)

@@ -66,7 +66,6 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-
     method = _method(args)
     plan = load_map(args)
     with warnings.catch_warnings(record=True) as caught:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from collections.abc import Sequence
 
 import shapely.geometry
@@ -131,7 +130,6 @@ def visibility_results(plan: FloorPlan, points, range: float | None = None,
 
 
 def run(args: argparse.Namespace) -> int:
-
     plan = load_map(args)
     points = viewpoints(plan, args)
     if not points:
@@ -142,8 +140,6 @@ def run(args: argparse.Namespace) -> int:
 
         write_geojson(args.geojson, visibility_collection(
             plan, points, polygons, [row["area"] for row in results]))
-    for note in plan.notes:
-        print(f"roadmap-stealth: note: {note}", file=sys.stderr)
     if args.json:
         print_json({"results": results})
         return 0

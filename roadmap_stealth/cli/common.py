@@ -69,8 +69,8 @@ def add_map_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "map",
         metavar="MAP",
-        help="floor plan file (.txt/.grid ASCII grid, .geojson/.json, .svg, .dxf, IMDF folder or "
-        ".zip); format from extension",
+        help="floor plan file (.txt/.grid ASCII grid, .map MovingAI grid, .yaml ROS map_server "
+        "map, .geojson/.json, .svg, .dxf, IMDF folder or .zip); format from extension",
     )
     parser.add_argument(
         "--repair",
@@ -103,20 +103,32 @@ def add_map_argument(parser: argparse.ArgumentParser) -> None:
         help="IMDF: the level to load, by id, short name or ordinal (default: ordinal 0, else "
         "the lowest); CubiCasa SVG: the storey, N or Floor-N (default: the first)",
     )
+    parser.add_argument(
+        "--unknown",
+        choices=["blocked", "free"],
+        default=None,
+        help="occupancy maps (.yaml) only: read unknown cells as blocked (default: the safe "
+        "reading, unexplored space may hold walls) or as free floor",
+    )
 
 
 #: Options holding points the user types in the file's own coordinates.
 POINT_OPTIONS = ("at", "agent", "guard", "goal", "patrol")
 
 
-def load_map(args: argparse.Namespace):
+def load_map(args: argparse.Namespace, print_notes: bool = True):
     """Load MAP with the map options, then bring every typed point (``POINT_OPTIONS``, graph
     ``--point``s) from the file's coordinates into the plan's frame: the one place this
-    happens, so ``--at`` and ``--agent`` are longitude/latitude for a geographic file."""
+    happens, so ``--at`` and ``--agent`` are longitude/latitude for a geographic file. The
+    plan's notes (what was assumed or dropped while reading) go to stderr as ``note:`` lines."""
     from ..loaders import load_plan
 
     plan = load_plan(args.map, repair=args.repair, scale=args.scale, crs=args.crs,
-                     roles=args.roles, level=args.level, layers=args.layers)
+                     roles=args.roles, level=args.level, layers=args.layers,
+                     unknown=args.unknown)
+    if print_notes:
+        for text in plan.notes:
+            note(text)
     if plan.frame is None:
         return plan
     for name in (*POINT_OPTIONS, "points"):

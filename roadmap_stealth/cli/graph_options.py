@@ -22,8 +22,8 @@ def add_graph_arguments(parser: argparse.ArgumentParser, default: str | None = "
     )
     group.add_argument(
         "--cell", type=positive_float, default=None,
-        help="grid: cell size for rasterising a non-grid plan (default: the plan's own grid, "
-        "else 1/40 of the longer side)",
+        help="grid: cell size for rasterising a non-grid plan (default: the plan's own grid if "
+        "the game can hold its cells, else 1/40 of the longer side)",
     )
     group.add_argument("--samples", type=int, default=500, help="prm: milestones (default 500)")
     group.add_argument(
@@ -56,7 +56,17 @@ def graph_from_args(
     if choice.endswith(".json") or Path(choice).suffix:
         return graphio.read_graph(choice, plan=plan)
     if choice == "grid":
-        return build_roadmap(plan, "grid", cell=args.cell)
+        import sys
+        import warnings
+
+        from ..roadmaps.checks import RoadmapWarning
+
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RoadmapWarning)
+            graph = build_roadmap(plan, "grid", cell=args.cell)
+        for warning in caught:
+            print(f"roadmap-stealth: note: {warning.message}", file=sys.stderr)
+        return graph
     if choice == "prm":
         return build_roadmap(
             plan, "prm", samples=args.samples, seed=args.graph_seed, connect=args.connect,

@@ -1,7 +1,9 @@
 """Floor plan files -> :class:`~roadmap_stealth.floorplan.FloorPlan`.
 
-The format comes from the file's extension: ``.txt``/``.grid``/``.map`` ASCII grids,
-``.geojson``/``.json`` GeoJSON, ``.svg`` SVG. Every failure (missing or unreadable file, bad
+The format comes from the file's extension: ``.txt``/``.grid`` ASCII grids, ``.map`` MovingAI
+benchmark maps (first line ``type ...``; a headerless ``.map`` is an ASCII grid),
+``.yaml``/``.yml`` ROS map_server occupancy maps, ``.geojson``/``.json`` GeoJSON, ``.svg`` SVG.
+Every failure (missing or unreadable file, bad
 encoding, malformed content, invalid geometry) raises :class:`FloorPlanError` naming the file.
 The conventions of each format are in ``docs/formats.md`` and in the modules' docstrings.
 """
@@ -18,13 +20,15 @@ from .dxf import plan_from_dxf
 from .geojson import parse_geojson_text, plan_from_geojson
 from .grid_text import MAX_GRID_CELLS, plan_from_array, plan_from_ascii
 from .imdf import plan_from_imdf
+from .movingai import is_movingai, plan_from_movingai
+from .rosmap import UNKNOWN_POLICIES, plan_from_ros_map
 from .svg import plan_from_svg
 
 __all__ = [
-    "MAX_FILE_BYTES", "MAX_GRID_CELLS", "FORMATS", "bundled_map", "bundled_maps", "load_plan",
-    "plan_from_array", "plan_from_ascii", "plan_from_dxf", "plan_from_geojson", "plan_from_imdf",
-    "plan_from_svg",
-    "read_input",
+    "MAX_FILE_BYTES", "MAX_GRID_CELLS", "FORMATS", "UNKNOWN_POLICIES", "bundled_map",
+    "bundled_maps", "load_plan", "plan_from_array", "plan_from_ascii", "plan_from_dxf",
+    "plan_from_geojson", "plan_from_imdf", "plan_from_movingai", "plan_from_ros_map",
+    "plan_from_svg", "read_input",
 ]
 
 #: Extension -> format name.
@@ -34,7 +38,11 @@ FORMATS = {
     ".svg": "svg",
     ".zip": "imdf",
     ".dxf": "dxf",
+    ".yaml": "rosmap", ".yml": "rosmap",
 }
+
+#: Images that are only half of a map: their resolution and origin are in a YAML beside them.
+_BARE_IMAGES = (".pgm", ".png")
 
 #: Files above this size are refused before they are read.
 MAX_FILE_BYTES = 64 * 1024 * 1024
@@ -44,6 +52,7 @@ def load_plan(
     path: str | os.PathLike[str], *, repair: bool = False, scale: float | None = None,
     crs: str | None = None, roles: str | None = None, level: str | None = None,
     layers: str | None = None,
+    unknown: str | None = None,
 ) -> FloorPlan:
     """Load a floor plan; the format comes from the extension (see :data:`FORMATS`).
 
@@ -51,10 +60,20 @@ def load_plan(
     ``scale`` (metres per SVG user unit) applies to SVG only. ``crs`` (the CRS of the file's
     coordinates, "local" for none) and ``roles`` (``KEY=VALUE:ROLE,...`` rules) apply to
     GeoJSON and IMDF; ``level`` selects the level of an IMDF archive (a folder holding
-    ``manifest.json``, or a ``.zip`` of one); see docs/formats.md.
+    ``manifest.json``, or a ``.zip`` of one); ``unknown`` ("blocked", the default, or "free")
+    says how the unknown cells of an occupancy map are read; see docs/formats.md.
     """
     source = str(path)
-    fmt = "imdf" if os.path.isdir(source) else FORMATS.get(Path(source).suffix.lower())
+    suffix = Path(source).suffix.lower()
+    fmt = "imdf" if os.path.isdir(source) else FORMATS.get(suffix)
+    if suffix in _BARE_IMAGES:
+        raise FloorPlanError(
+            "an image alone has no resolution or origin; give the map_server YAML that names "
+            "it (image:, resolution:, origin:)", source)
+    if unknown is not None and fmt != "rosmap":
+        raise FloorPlanError(
+            f"the reading of unknown cells applies to occupancy maps (.yaml) only, not to a "
+            f"{fmt or suffix} plan", source)
     if level is not None and fmt not in ("imdf", "svg"):
         raise FloorPlanError(f"level applies to IMDF archives and CubiCasa SVG drawings only, "
                              f"not to a {fmt} plan", source)
@@ -95,7 +114,11 @@ def load_plan(
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise FloorPlanError(f"not UTF-8 text (bad byte at offset {exc.start})", source) from None
+    if fmt == "rosmap":
+        return plan_from_ros_map(text, source, unknown=unknown or "blocked", name=name)
     if fmt == "ascii":
+        if suffix == ".map" and is_movingai(text):
+            return plan_from_movingai(text, source, name=name)
         return plan_from_ascii(text, source, name=name)
     return plan_from_geojson(parse_geojson_text(text, source), source, repair=repair, name=name,
                              crs=crs, roles=roles)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import FloorPlanError
-from ..floorplan import MAX_PLAN_VERTICES, FloorPlan
+from ..floorplan import MAX_PLAN_VERTICES, FloorPlan, RasterMap
 from .vectorise import cell_corner_count, cells_free_space
 
 #: Characters that mark a blocked cell.
@@ -65,9 +65,14 @@ def plan_from_array(
     format: str = "",
     max_cells: int = MAX_GRID_CELLS,
     notes: tuple[str, ...] = (),
+    raster: RasterMap | None = None,
 ) -> FloorPlan:
     """A grid plan from a boolean array (row 0 = north/top, True = free); ``format`` names
-    the file format it came from ("" for an array built in memory)."""
+    the file format it came from ("" for an array built in memory).
+
+    ``raster`` (occupancy maps) is kept on the plan; a non-zero ``raster.yaw`` rotates the
+    cells about the grid's lower-left corner, and such a plan has no axis-aligned ``grid``.
+    """
     grid = np.asarray(free)
     if grid.ndim != 2 or grid.size == 0:
         raise FloorPlanError(f"a grid must be a non-empty 2-D array, got shape {grid.shape}",
@@ -98,12 +103,13 @@ def plan_from_array(
     grid = grid.copy()
     grid.flags.writeable = False
     try:
-        space = cells_free_space(grid, cell_size, (ox, oy))
+        space = cells_free_space(grid, cell_size, (ox, oy), raster.yaw if raster else 0.0)
     except FloorPlanError as exc:
         raise FloorPlanError(exc.message, source) from None
+    turned = raster is not None and raster.yaw != 0.0
     return FloorPlan(
-        free=space, units=units, name=name, source=source, grid=grid, cell_size=cell_size,
-        origin=(ox, oy), format=format, notes=notes,
+        free=space, units=units, name=name, source=source, grid=None if turned else grid,
+        cell_size=cell_size, origin=(ox, oy), format=format, notes=notes, raster=raster,
     )
 
 

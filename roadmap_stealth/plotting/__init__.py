@@ -28,9 +28,11 @@ WALL_COLOR = "#3b3b3b"
 FREE_COLOR = "#f7f5ef"
 #: Obstacles that block motion but not sight (windows, glass, railings).
 SEE_THROUGH_COLOR = "#5fa8d3"
+#: Unknown cells of an occupancy map: neither wall nor floor, so neither colour.
+UNKNOWN_COLOR = "#b7a6cf"
 
-__all__ = ["FREE_COLOR", "WALL_COLOR", "new_figure", "plot_plan", "plot_points",
-           "plot_polygons", "polygon_path", "save_figure"]
+__all__ = ["FREE_COLOR", "UNKNOWN_COLOR", "WALL_COLOR", "new_figure", "plot_plan",
+           "plot_points", "plot_polygons", "plot_unknown_cells", "polygon_path", "save_figure"]
 
 
 def new_figure(plan: FloorPlan | None = None, width: float = 7.0, ncols: int = 1,
@@ -82,14 +84,45 @@ def plot_plan(ax: Axes, plan: FloorPlan, *, margin: float = 0.02, title: str | N
         if not see_through.is_empty:
             ax.add_patch(PathPatch(polygon_path(see_through), facecolor=SEE_THROUGH_COLOR,
                                    edgecolor="none", zorder=1, label="blocks motion only"))
+    if plan.raster is not None:
+        plot_unknown_cells(ax, plan)
     ax.set_xlim(minx - pad, maxx + pad)
     ax.set_ylim(miny - pad, maxy + pad)
     ax.set_aspect("equal")
     ax.tick_params(labelsize=7)
+    if plan.units:
+        ax.set_xlabel(f"x ({plan.units})", fontsize=7)
+        ax.set_ylabel(f"y ({plan.units})", fontsize=7)
     if title is None:
         title = plan.name or (os.path.basename(plan.source) if plan.source else "")
     if title:
         ax.set_title(title, fontsize=9)
+
+
+def plot_unknown_cells(ax: Axes, plan: FloorPlan, color: str = UNKNOWN_COLOR) -> None:
+    """Overlay an occupancy map's unknown cells in their own colour, in the map frame (rotated
+    by the map's yaw), solid when they are read as blocked, translucent when read as free."""
+    from matplotlib.colors import to_rgba
+    from matplotlib.patches import Patch
+    from matplotlib.transforms import Affine2D
+
+    from ..floorplan import UNKNOWN_CELL
+
+    raster = plan.raster
+    unknown = raster.cells == UNKNOWN_CELL
+    if not unknown.any():
+        return
+    rgba = np.zeros((*unknown.shape, 4))
+    rgba[unknown] = to_rgba(color, 1.0 if raster.unknown == "blocked" else 0.45)
+    rows, cols = unknown.shape
+    r = raster.resolution
+    image = ax.imshow(rgba, extent=(0, cols * r, 0, rows * r), interpolation="nearest",
+                      origin="upper", zorder=1.5)
+    ox, oy = raster.origin
+    image.set_transform(Affine2D().rotate(raster.yaw).translate(ox, oy) + ax.transData)
+    ax.legend(handles=[Patch(color=color, label=f"unknown (read as {raster.unknown})"),
+                       Patch(color=WALL_COLOR, label="occupied")],
+              loc="upper right", fontsize=6, framealpha=0.8)
 
 
 def plot_polygons(ax: Axes, polygons: Iterable[BaseGeometry], *,

@@ -1,7 +1,11 @@
 """The 4-neighbour grid roadmap: the paper's discretisation, for any floor plan.
 
-A grid plan (from an ASCII file or an array) gets one node per free cell, at the cell's centre,
-joined to its free north/south/east/west neighbours. Any other plan is rasterised: square cells
+A grid plan (from an ASCII file, a MovingAI map, an occupancy map or an array) gets one node per
+free cell, at the cell's centre, joined to its free north/south/east/west neighbours -- unless it
+has more free cells than the game can hold (``MAX_GAME_NODES``): then, like any other plan, it
+is rasterised at about 1/40 of its longer side, rounded to a whole number of its own cells (and
+coarser still if needed to stay within the limit), with a :class:`RoadmapWarning` saying which
+cell was chosen. Any other plan is rasterised: square cells
 of side ``cell`` (default: 1/40 of the plan's longer side) laid from the plan's north-west corner
 (``minx``, ``maxy``); a cell centre in the closed free space becomes a node, and two 4-adjacent
 nodes are joined when the segment between them lies in the closed free space without slipping
@@ -18,7 +22,7 @@ import numpy as np
 
 from ..errors import GraphError
 from ..floorplan import FloorPlan
-from .checks import points_in_free_space, segments_in_free_space
+from .checks import points_in_free_space, segments_in_free_space, warn
 
 #: Rasterising a plan at the default cell gives about this many cells along the longer side.
 DEFAULT_CELLS_ALONG_LONGER_SIDE = 40
@@ -31,6 +35,29 @@ def default_cell(plan: FloorPlan) -> float:
     """1/40 of the longer side of the plan's bounding box."""
     minx, miny, maxx, maxy = plan.bounds
     return max(maxx - minx, maxy - miny) / DEFAULT_CELLS_ALONG_LONGER_SIDE
+
+
+def _game_node_limit() -> int:
+    from ..game.build import MAX_GAME_NODES
+
+    return int(MAX_GAME_NODES)
+
+
+def _coarse_grid(plan: FloorPlan) -> nx.Graph:
+    """Grid graph of a grid plan too big for the game: whole multiples of its own cell."""
+    limit = _game_node_limit()
+    s = plan.cell_size
+    free_cells = int(np.count_nonzero(plan.grid))
+    factor = max(2, round(default_cell(plan) / s), math.ceil(math.sqrt(free_cells / limit)))
+    while True:
+        graph = _raster_graph(plan, factor * s)
+        if graph.number_of_nodes() <= limit:
+            break
+        factor = math.ceil(factor * 1.25)
+    warn(f"the plan's own grid has {free_cells:,} free cells, more than the game's limit of "
+         f"{limit:,} nodes; grid cells of {factor} x {factor} plan cells ({factor * s:g} "
+         f"{plan.units}) used instead: {graph.number_of_nodes():,} nodes")
+    return graph
 
 
 def _assemble(free: np.ndarray, centres: np.ndarray, joined: dict[str, np.ndarray],
@@ -108,7 +135,10 @@ def grid_graph(plan: FloorPlan, cell: float | None = None) -> nx.Graph:
         cell = float(cell)
         if not (math.isfinite(cell) and cell > 0):
             raise GraphError(f"grid cell size must be a positive number, got {cell}")
-    if plan.grid is not None and (cell is None or cell == plan.cell_size):
+    if plan.grid is not None and cell is None and np.count_nonzero(plan.grid) > \
+            _game_node_limit():
+        graph = _coarse_grid(plan)
+    elif plan.grid is not None and (cell is None or cell == plan.cell_size):
         graph = _own_grid_graph(plan)
     else:
         graph = _raster_graph(plan, default_cell(plan) if cell is None else cell)
