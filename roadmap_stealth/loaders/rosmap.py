@@ -42,11 +42,26 @@ UNKNOWN_POLICIES = ("blocked", "free")
 DEFAULT_THRESHOLDS = {"occupied_thresh": 0.65, "free_thresh": 0.196}
 
 
-def _number(doc: dict, key: str, source: str) -> float:
-    value = doc[key]
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise FloorPlanError(f"'{key}' must be a finite number, got {value!r}", source)
+def _as_float(value) -> float | None:
+    """A finite number, also from text such as ``1e-3`` (a number to map_server's YAML parser,
+    a string to YAML 1.1's), else None."""
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, str):
+        try:
+            value = float(value)
+        except ValueError:
+            return None
+    if not isinstance(value, int | float) or not math.isfinite(value):
+        return None
     return float(value)
+
+
+def _number(doc: dict, key: str, source: str) -> float:
+    value = _as_float(doc[key])
+    if value is None:
+        raise FloorPlanError(f"'{key}' must be a finite number, got {doc[key]!r}", source)
+    return value
 
 
 def read_map_yaml(text: str, source: str) -> dict:
@@ -72,11 +87,11 @@ def read_map_yaml(text: str, source: str) -> dict:
     if resolution <= 0:
         raise FloorPlanError(f"'resolution' must be positive, got {resolution:g}", source)
     origin = doc["origin"]
-    if (not isinstance(origin, list) or len(origin) != 3
-            or any(isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v)
-                   for v in origin)):
+    if isinstance(origin, list) and len(origin) == 3:
+        origin = [_as_float(v) for v in origin]
+    if not isinstance(origin, list) or len(origin) != 3 or None in origin:
         raise FloorPlanError(f"'origin' must be [x, y, yaw] (three finite numbers), got "
-                             f"{origin!r}", source)
+                             f"{doc['origin']!r}", source)
     thresholds = {}
     for key, default in DEFAULT_THRESHOLDS.items():
         if key in doc:
@@ -144,7 +159,7 @@ def _check_netpbm_size(data: bytes, source: str) -> None:
 
 def read_grey_image(data: bytes, source: str) -> tuple[np.ndarray, list[str]]:
     """The grey value (float64, row 0 = top) of each pixel of an 8-bit image, and notes."""
-    from PIL import Image
+    from PIL import Image, UnidentifiedImageError
 
     _check_netpbm_size(data, source)
     notes: list[str] = []
@@ -159,6 +174,9 @@ def read_grey_image(data: bytes, source: str) -> tuple[np.ndarray, list[str]]:
             image.load()
     except FloorPlanError:
         raise
+    except UnidentifiedImageError:
+        raise FloorPlanError("cannot read the image: not an image format Pillow knows (PGM, PNG, "
+                             "...)", source) from None
     except (OSError, ValueError, SyntaxError, EOFError, Image.DecompressionBombError,
             Image.DecompressionBombWarning) as exc:
         raise FloorPlanError(f"cannot read the image: {exc}", source) from None
@@ -221,7 +239,10 @@ def plan_from_ros_map(
     except FloorPlanError as exc:
         raise FloorPlanError(f"image {settings['image']!r}: {exc.message} ({image_path})",
                              source) from None
-    grey, notes = read_grey_image(data, image_path)
+    try:
+        grey, notes = read_grey_image(data, image_path)
+    except FloorPlanError as exc:
+        raise FloorPlanError(f"image {settings['image']!r}: {exc.message}", source) from None
     cells = classify_pixels(grey, settings)
     cells.flags.writeable = False
     counts = {k: int(np.count_nonzero(cells == k)) for k in (FREE_CELL, UNKNOWN_CELL)}
