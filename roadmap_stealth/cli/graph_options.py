@@ -56,16 +56,16 @@ def graph_from_args(
     if choice.endswith(".json") or Path(choice).suffix:
         return graphio.read_graph(choice, plan=plan)
     if choice == "grid":
-        import sys
         import warnings
 
         from ..roadmaps.checks import RoadmapWarning
+        from .common import note
 
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", RoadmapWarning)
             graph = build_roadmap(plan, "grid", cell=args.cell)
         for warning in caught:
-            print(f"roadmap-stealth: note: {warning.message}", file=sys.stderr)
+            note(str(warning.message))
         return graph
     if choice == "prm":
         return build_roadmap(
