@@ -156,3 +156,27 @@ def test_graph_command_accepts_a_disconnected_grid(tmp_path, capsys):
     plan.write_text("..#..\n..#..\n")
     assert main(["graph", str(plan), "--method", "grid", "-o", str(tmp_path / "g.json")]) == 0
     assert (tmp_path / "g.json").exists()
+
+
+def test_a_grid_plan_too_big_for_the_game_gets_whole_multiples_of_its_cell():
+    import warnings
+
+    from roadmap_stealth.game.build import MAX_GAME_NODES
+    from roadmap_stealth.loaders import plan_from_array
+    from roadmap_stealth.roadmaps.checks import RoadmapWarning
+    from roadmap_stealth.roadmaps.grid import grid_graph
+
+    free = np.ones((90, 120), dtype=bool)
+    free[30:60, 40:45] = False
+    plan = plan_from_array(free, cell_size=0.05, origin=(-2.0, 1.0))
+    assert free.sum() > MAX_GAME_NODES
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RoadmapWarning)
+        graph = grid_graph(plan)
+    cell = graph.graph["cell_size"]
+    factor = round(cell / 0.05)
+    assert factor == 3 and abs(cell - factor * 0.05) < 1e-12  # 1/40 of 120 cells
+    assert graph.number_of_nodes() <= MAX_GAME_NODES
+    assert len(caught) == 1 and f"{factor} x {factor} plan cells" in str(caught[0].message)
+    small = plan_from_array(free[:50, :50], cell_size=0.05)
+    assert grid_graph(small).number_of_nodes() == int(free[:50, :50].sum())  # its own grid

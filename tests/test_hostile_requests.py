@@ -57,10 +57,20 @@ def test_a_search_that_would_not_finish_is_estimated_up_front(tmp_path):
 def test_a_graph_too_big_for_the_game_is_refused_before_allocating(tmp_path):
     plan = tmp_path / "open300.txt"
     plan.write_text(("." * 300 + "\n") * 300)
+    # the plan's own grid asked for explicitly (--cell 1): 90,000 nodes, refused
     proc = run_capped(["solve", str(plan), "--agent", "0.5,0.5", "--guard", "299.5,299.5",
-                       "-T", "1", "-P", "1"], tmp_path, seconds=60)
+                       "-T", "1", "-P", "1", "--cell", "1"], tmp_path, seconds=60)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) <= 3 and "nodes" in proc.stderr
+
+
+def test_a_grid_too_big_for_the_game_gets_a_coarser_default_graph(tmp_path):
+    plan = tmp_path / "open300.txt"
+    plan.write_text(("." * 300 + "\n") * 300)
+    proc = run_capped(["solve", str(plan), "--agent", "0.5,0.5", "--guard", "299.5,299.5",
+                       "-T", "1", "-P", "1", "--json"], tmp_path, seconds=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "grid cells of 8 x 8 plan cells (8 m) used instead" in proc.stderr
 
 
 def test_absurd_sample_counts_are_refused_before_allocating(tmp_path):
