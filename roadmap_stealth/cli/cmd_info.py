@@ -26,7 +26,7 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..planinfo import format_info, plan_info
 
-    plan = load_map(args, print_notes=False)
+    plan = load_map(args)
     info = plan_info(plan)
     if args.json:
         print_json(info)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from collections.abc import Sequence
 
 import shapely.geometry
@@ -140,6 +141,8 @@ def run(args: argparse.Namespace) -> int:
 
         write_geojson(args.geojson, visibility_collection(
             plan, points, polygons, [row["area"] for row in results]))
+    for note in plan.notes:
+        print(f"roadmap-stealth: note: {note}", file=sys.stderr)
     if args.json:
         print_json({"results": results})
         return 0

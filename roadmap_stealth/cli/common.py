@@ -116,19 +116,15 @@ def add_map_argument(parser: argparse.ArgumentParser) -> None:
 POINT_OPTIONS = ("at", "agent", "guard", "goal", "patrol")
 
 
-def load_map(args: argparse.Namespace, print_notes: bool = True):
+def load_map(args: argparse.Namespace):
     """Load MAP with the map options, then bring every typed point (``POINT_OPTIONS``, graph
     ``--point``s) from the file's coordinates into the plan's frame: the one place this
-    happens, so ``--at`` and ``--agent`` are longitude/latitude for a geographic file. The
-    plan's notes (what was assumed or dropped while reading) go to stderr as ``note:`` lines."""
+    happens, so ``--at`` and ``--agent`` are longitude/latitude for a geographic file."""
     from ..loaders import load_plan
 
     plan = load_plan(args.map, repair=args.repair, scale=args.scale, crs=args.crs,
                      roles=args.roles, level=args.level, layers=args.layers,
                      unknown=args.unknown)
-    if print_notes:
-        for text in plan.notes:
-            note(text)
     if plan.frame is None:
         return plan
     for name in (*POINT_OPTIONS, "points"):
