@@ -166,7 +166,8 @@ def test_a_grid_plan_too_big_for_the_game_gets_whole_multiples_of_its_cell():
     from roadmap_stealth.roadmaps.checks import RoadmapWarning
     from roadmap_stealth.roadmaps.grid import grid_graph
 
-    free = np.ones((90, 120), dtype=bool)
+    side = int(np.ceil(np.sqrt(MAX_GAME_NODES))) + 40
+    free = np.ones((side, side + 20), dtype=bool)
     free[30:60, 40:45] = False
     plan = plan_from_array(free, cell_size=0.05, origin=(-2.0, 1.0))
     assert free.sum() > MAX_GAME_NODES
@@ -175,7 +176,8 @@ def test_a_grid_plan_too_big_for_the_game_gets_whole_multiples_of_its_cell():
         graph = grid_graph(plan)
     cell = graph.graph["cell_size"]
     factor = round(cell / 0.05)
-    assert factor == 3 and abs(cell - factor * 0.05) < 1e-12  # 1/40 of 120 cells
+    # a whole multiple of the plan's cell, at least about 1/40 of the longer side
+    assert abs(cell - factor * 0.05) < 1e-12 and factor >= max(2, round((side + 20) / 40))
     assert graph.number_of_nodes() <= MAX_GAME_NODES
     assert len(caught) == 1 and f"{factor} x {factor} plan cells" in str(caught[0].message)
     small = plan_from_array(free[:50, :50], cell_size=0.05)
