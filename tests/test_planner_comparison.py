@@ -106,3 +106,23 @@ def test_script_refuses_unknown_plan(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "nowhere" in err
     assert not (tmp_path / "x").exists()
+
+
+def test_starts_share_a_component_on_a_disconnected_roadmap():
+    import networkx as nx
+
+    plan = load_plan(bundled_map("building_100m.geojson"))
+    graph = build_roadmap(plan, "grid", cell=4.0)
+    assert not nx.is_connected(graph)  # the case the rule exists for
+    for seed in range(8):
+        a, g = mission_starts(plan, graph, seed)
+        assert nx.has_path(graph, a, g)
+
+
+def test_csv_round_trip(small_rows, tmp_path):
+    from roadmap_stealth.experiments.planner_comparison import read_results, write_results
+
+    half = len(small_rows) // 2
+    a = write_results(small_rows[:half], tmp_path / "a.csv")
+    b = write_results(small_rows[half:], tmp_path / "b.csv")
+    assert read_results([a, b]) == [{k: r[k] for k in COLUMNS} for r in small_rows]

@@ -45,21 +45,25 @@ class PlanSetup:
         return self.map.rsplit(".", 1)[0]
 
 
-#: The office (2 m grid), the 100 m building (5 m grid: the corridor and every room keep nodes)
+#: The office (2 m grid, 150 nodes), the 100 m building (2.5 m grid, 656 nodes: coarser grids
+#: lose the 3 m corridor and fall apart into rooms)
 #: and the paper's 25 x 15 grid (one node per free cell).
 DEFAULT_PLANS = (
     PlanSetup("office.geojson", "grid", (("cell", 2.0),)),
-    PlanSetup("building_100m.geojson", "grid", (("cell", 5.0),)),
+    PlanSetup("building_100m.geojson", "grid", (("cell", 2.5),)),
     PlanSetup("paper_25x15.txt", "grid"),
 )
 
 
 def mission_starts(plan: Any, graph: Any, seed: int, tries: int = 200) -> tuple[int, int]:
-    """Agent and guard start nodes drawn with ``seed``: distinct, and the guard's (unlimited)
+    """Agent and guard start nodes drawn with ``seed``: distinct, on the roadmap's largest
+    connected component (a coarse grid can leave a room cut off), and the guard's (unlimited)
     visibility region does not contain the agent, so no mission starts caught."""
+    import networkx as nx
+
     from ..visibility import visibility_polygons
 
-    nodes = sorted(graph.nodes)
+    nodes = sorted(max(nx.connected_components(graph), key=len))
     if len(nodes) < 2:
         raise InputError("the roadmap needs at least two nodes for mission starts")
     rng = np.random.default_rng(seed)
@@ -188,6 +192,26 @@ def comparison_figure(rows: Sequence[dict[str, Any]], path: Path) -> Path:
                  f"{first['horizon']} (mean and standard deviation over seeds)", fontsize=10)
     fig.tight_layout()
     return save_png(fig, path)
+
+
+_INTEGER = ("nodes", "seed", "agent_start", "guard_start", "steps", "horizon", "detections")
+_FLOAT = ("penalty", "initial_area", "area", "value", "planning_seconds", "mission_seconds")
+
+
+def read_results(paths: Sequence[Path]) -> list[dict[str, Any]]:
+    """Rows of one or more CSVs written by :func:`write_results` (runs split by plan, rejoined
+    for one table and figure), typed as :func:`run_mission` returns them."""
+    from .report import read_csv
+
+    rows = []
+    for path in paths:
+        for row in read_csv(path):
+            typed: dict[str, Any] = dict(row)
+            typed.update({k: int(row[k]) for k in _INTEGER})
+            typed.update({k: float(row[k]) for k in _FLOAT})
+            typed["iterations"] = int(row["iterations"]) if row["iterations"] else None
+            rows.append(typed)
+    return rows
 
 
 def write_results(rows: Sequence[dict[str, Any]], csv_path: Path) -> Path:
