@@ -158,19 +158,18 @@ def test_graph_command_accepts_a_disconnected_grid(tmp_path, capsys):
     assert (tmp_path / "g.json").exists()
 
 
-def test_a_grid_plan_too_big_for_the_game_gets_whole_multiples_of_its_cell():
+def test_a_grid_plan_too_big_for_a_default_grid_gets_whole_multiples_of_its_cell():
     import warnings
 
-    from roadmap_stealth.game.build import MAX_GAME_NODES
     from roadmap_stealth.loaders import plan_from_array
     from roadmap_stealth.roadmaps.checks import RoadmapWarning
-    from roadmap_stealth.roadmaps.grid import grid_graph
+    from roadmap_stealth.roadmaps.grid import DEFAULT_GRID_NODES, grid_graph
 
-    side = int(np.ceil(np.sqrt(MAX_GAME_NODES))) + 40
+    side = int(np.ceil(np.sqrt(DEFAULT_GRID_NODES))) + 40
     free = np.ones((side, side + 20), dtype=bool)
     free[30:60, 40:45] = False
     plan = plan_from_array(free, cell_size=0.05, origin=(-2.0, 1.0))
-    assert free.sum() > MAX_GAME_NODES
+    assert free.sum() > DEFAULT_GRID_NODES
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", RoadmapWarning)
         graph = grid_graph(plan)
@@ -178,7 +177,9 @@ def test_a_grid_plan_too_big_for_the_game_gets_whole_multiples_of_its_cell():
     factor = round(cell / 0.05)
     # a whole multiple of the plan's cell, at least about 1/40 of the longer side
     assert abs(cell - factor * 0.05) < 1e-12 and factor >= max(2, round((side + 20) / 40))
-    assert graph.number_of_nodes() <= MAX_GAME_NODES
+    assert graph.number_of_nodes() <= DEFAULT_GRID_NODES
     assert len(caught) == 1 and f"{factor} x {factor} plan cells" in str(caught[0].message)
-    small = plan_from_array(free[:50, :50], cell_size=0.05)
-    assert grid_graph(small).number_of_nodes() == int(free[:50, :50].sum())  # its own grid
+    small = plan_from_array(free[:40, :40], cell_size=0.05)
+    assert grid_graph(small).number_of_nodes() == int(free[:40, :40].sum())  # its own grid
+    # asked for by its own cell size, the full grid comes back whatever its size
+    assert grid_graph(plan, cell=0.05).number_of_nodes() == int(free.sum())

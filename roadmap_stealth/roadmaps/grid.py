@@ -2,11 +2,13 @@
 
 A grid plan (from an ASCII file, a MovingAI map, an occupancy map or an array) gets one node per
 free cell, at the cell's centre, joined to its free north/south/east/west neighbours -- unless it
-has more free cells than the game can hold (``MAX_GAME_NODES``): then, like any other plan, it
-is rasterised at about 1/40 of its longer side, rounded to a whole number of its own cells (and
-coarser still if needed to stay within the limit), with a :class:`RoadmapWarning` saying which
-cell was chosen. Any other plan is rasterised: square cells
-of side ``cell`` (default: 1/40 of the plan's longer side) laid from the plan's north-west corner
+has more free cells than a default grid holds (:data:`DEFAULT_GRID_NODES`; the game itself takes
+more, but builds and searches on such graphs take minutes): then, like any other plan, it is
+rasterised at about 1/40 of its longer side, rounded to a whole number of its own cells (and
+coarser still if needed to stay within that size), with a :class:`RoadmapWarning` saying which
+cell was chosen; asking for the plan's own cell size gives its own grid whatever its size.
+Any other plan is rasterised: square cells of side ``cell`` (default: 1/40 of the plan's longer
+side) laid from the plan's north-west corner
 (``minx``, ``maxy``); a cell centre in the closed free space becomes a node, and two 4-adjacent
 nodes are joined when the segment between them lies in the closed free space without slipping
 through a pinch point (the exact predicate of :func:`roadmap_stealth.visibility.sees`).
@@ -37,15 +39,16 @@ def default_cell(plan: FloorPlan) -> float:
     return max(maxx - minx, maxy - miny) / DEFAULT_CELLS_ALONG_LONGER_SIDE
 
 
-def _game_node_limit() -> int:
-    from ..game.build import MAX_GAME_NODES
-
-    return int(MAX_GAME_NODES)
+#: Most nodes the *default* grid graph of a grid plan has. The game accepts up to
+#: ``game.build.MAX_GAME_NODES`` (20,000), but building and solving on a 15,000-node grid took
+#: minutes and several GB (a 272 x 232 MovingAI map), while ~1,000 nodes take well under a
+#: minute; a plan with more free cells gets a coarser default grid, and its own grid on request.
+DEFAULT_GRID_NODES = 2_000
 
 
 def _coarse_grid(plan: FloorPlan) -> nx.Graph:
-    """Grid graph of a grid plan too big for the game: whole multiples of its own cell."""
-    limit = _game_node_limit()
+    """Default grid graph of a big grid plan: whole multiples of its own cell."""
+    limit = DEFAULT_GRID_NODES
     s = plan.cell_size
     free_cells = int(np.count_nonzero(plan.grid))
     factor = max(2, round(default_cell(plan) / s), math.ceil(math.sqrt(free_cells / limit)))
@@ -54,9 +57,10 @@ def _coarse_grid(plan: FloorPlan) -> nx.Graph:
         if graph.number_of_nodes() <= limit:
             break
         factor = math.ceil(factor * 1.25)
-    warn(f"the plan's own grid has {free_cells:,} free cells, more than the game's limit of "
+    warn(f"the plan's own grid has {free_cells:,} free cells, more than a default grid's "
          f"{limit:,} nodes; grid cells of {factor} x {factor} plan cells ({factor * s:g} "
-         f"{plan.units}) used instead: {graph.number_of_nodes():,} nodes")
+         f"{plan.units}) used instead: {graph.number_of_nodes():,} nodes (ask for cell "
+         f"{s:g} for the plan's own grid)")
     return graph
 
 
@@ -136,7 +140,7 @@ def grid_graph(plan: FloorPlan, cell: float | None = None) -> nx.Graph:
         if not (math.isfinite(cell) and cell > 0):
             raise GraphError(f"grid cell size must be a positive number, got {cell}")
     if plan.grid is not None and cell is None and np.count_nonzero(plan.grid) > \
-            _game_node_limit():
+            DEFAULT_GRID_NODES:
         graph = _coarse_grid(plan)
     elif plan.grid is not None and (cell is None or cell == plan.cell_size):
         graph = _own_grid_graph(plan)
