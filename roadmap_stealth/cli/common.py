@@ -110,6 +110,11 @@ def add_map_argument(parser: argparse.ArgumentParser) -> None:
         help="occupancy maps (.yaml) only: read unknown cells as blocked (default: the safe "
         "reading, unexplored space may hold walls) or as free floor",
     )
+    parser.add_argument(
+        "--simplify", type=any_float, default=None, metavar="TOL",
+        help="grids and occupancy maps only: simplify the pixel-exact outline to within TOL "
+        "plan units (metres for ROS maps); a note states the area it changed (default: exact)",
+    )
 
 
 #: Options holding points the user types in the file's own coordinates.
@@ -124,7 +129,9 @@ def load_map(args: argparse.Namespace):
 
     plan = load_plan(args.map, repair=args.repair, scale=args.scale, crs=args.crs,
                      roles=args.roles, level=args.level, layers=args.layers,
-                     unknown=args.unknown)
+                     unknown=args.unknown, simplify=getattr(args, "simplify", None))
+    if getattr(args, "simplify", None) is not None and args.command not in ("info", "visibility"):
+        note(plan.notes[-1])  # what the simplification changed (those two print every note)
     if plan.frame is None:
         return plan
     for name in (*POINT_OPTIONS, "points"):

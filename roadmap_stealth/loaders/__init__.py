@@ -23,6 +23,7 @@ from .imdf import plan_from_imdf
 from .movingai import is_movingai, plan_from_movingai
 from .rosmap import UNKNOWN_POLICIES, plan_from_ros_map
 from .svg import plan_from_svg
+from .vectorise import simplify_plan
 
 __all__ = [
     "MAX_FILE_BYTES", "MAX_GRID_CELLS", "FORMATS", "UNKNOWN_POLICIES", "bundled_map",
@@ -53,6 +54,7 @@ def load_plan(
     crs: str | None = None, roles: str | None = None, level: str | None = None,
     layers: str | None = None,
     unknown: str | None = None,
+    simplify: float | None = None,
 ) -> FloorPlan:
     """Load a floor plan; the format comes from the extension (see :data:`FORMATS`).
 
@@ -61,8 +63,30 @@ def load_plan(
     coordinates, "local" for none) and ``roles`` (``KEY=VALUE:ROLE,...`` rules) apply to
     GeoJSON and IMDF; ``level`` selects the level of an IMDF archive (a folder holding
     ``manifest.json``, or a ``.zip`` of one); ``unknown`` ("blocked", the default, or "free")
-    says how the unknown cells of an occupancy map are read; see docs/formats.md.
+    says how the unknown cells of an occupancy map are read; ``simplify`` (plan units) simplifies
+    the pixel-exact outline of a grid or occupancy map, with a note of the area it changed;
+    see docs/formats.md.
     """
+    plan = _load_plan(path, repair=repair, scale=scale, crs=crs, roles=roles, level=level,
+                      layers=layers, unknown=unknown)
+    if simplify is None:
+        return plan
+    if plan.format not in RASTER_FORMATS:
+        raise FloorPlanError(f"simplify applies to grids and occupancy maps only, not to a "
+                             f"{plan.format} plan (its outline is not made of pixels)",
+                             plan.source)
+    return simplify_plan(plan, simplify)
+
+
+#: Formats whose outline is traced from cells (the ones ``simplify`` applies to).
+RASTER_FORMATS = ("ascii", "movingai", "rosmap")
+
+
+def _load_plan(
+    path: str | os.PathLike[str], *, repair: bool, scale: float | None, crs: str | None,
+    roles: str | None, level: str | None, layers: str | None, unknown: str | None,
+) -> FloorPlan:
+    """:func:`load_plan` without the simplification."""
     source = str(path)
     suffix = Path(source).suffix.lower()
     fmt = "imdf" if os.path.isdir(source) else FORMATS.get(suffix)

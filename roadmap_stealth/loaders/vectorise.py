@@ -181,3 +181,44 @@ def cells_free_space(
     parts = [Polygon(shells[k], holes.get(k, [])) for k in sorted(shells)]
     merged = parts[0] if len(parts) == 1 else MultiPolygon(parts)
     return shapely.normalize(merged)  # type: ignore[return-value]
+
+
+def simplify_plan(plan, tolerance: float):
+    """``plan`` with its free space simplified (Douglas-Peucker, topology kept) to within
+    ``tolerance`` plan units, and a note saying how much area and how many vertices changed.
+
+    Pixel-exact outlines of occupancy maps carry a vertex at every step of a diagonal wall; a
+    user who wants fewer vertices trades them for a stated area change. The simplified space no
+    longer follows the cells, so the plan's own grid is dropped (grid graphs rasterise it).
+    """
+    from dataclasses import replace
+
+    try:
+        tolerance = float(tolerance)
+    except (TypeError, ValueError):
+        raise FloorPlanError(f"simplify tolerance must be a number, got {tolerance!r}",
+                             plan.source) from None
+    if not (math.isfinite(tolerance) and tolerance > 0):
+        raise FloorPlanError(f"simplify tolerance must be a positive number, got {tolerance}",
+                             plan.source)
+
+    def simplified(space):
+        out = shapely.simplify(space, tolerance, preserve_topology=True)
+        if not out.is_valid:
+            out = shapely.make_valid(out)
+        parts = [g for g in getattr(out, "geoms", [out]) if isinstance(g, Polygon | MultiPolygon)]
+        out = shapely.union_all(parts) if parts else Polygon()
+        if out.is_empty or out.area <= 0:
+            raise FloorPlanError(f"simplifying with tolerance {tolerance:g} leaves no free space",
+                                 plan.source)
+        return out
+
+    before, vertices_before = plan.area, int(shapely.get_num_coordinates(plan.free))
+    free = simplified(plan.free)
+    sight = None if plan.sight is None else shapely.union_all([simplified(plan.sight), free])
+    after, vertices_after = float(free.area), int(shapely.get_num_coordinates(free))
+    note = (f"simplified with tolerance {tolerance:g} {plan.units}: free area {before:.6f} -> "
+            f"{after:.6f} {plan.units}^2 ({(after - before) / before:+.4%}), vertices "
+            f"{vertices_before:,} -> {vertices_after:,}"
+            + ("; the plan's own grid no longer applies" if plan.grid is not None else ""))
+    return replace(plan, free=free, sight=sight, grid=None, notes=(*plan.notes, note))
