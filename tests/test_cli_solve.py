@@ -111,8 +111,7 @@ def test_ctrl_c_prints_incomplete_answer_and_leaves_no_temp_files(tmp_path):
     png = tmp_path / "out.png"
     proc = subprocess.Popen(
         [sys.executable, "-m", "roadmap_stealth", "solve", str(bundled_map("paper_25x15.txt")),
-         "--agent", "10.5,6.5", "--guard", "14.5,6.5", "-T", "30", "-P", "3", "--json",
-         "--max-seconds", "3600",
+         "--agent", "10.5,6.5", "--guard", "14.5,6.5", "-T", "18", "-P", "3", "--json",
          "-o", str(png)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
     )
@@ -127,7 +126,7 @@ def test_ctrl_c_prints_incomplete_answer_and_leaves_no_temp_files(tmp_path):
     assert proc.returncode == 130, err
     data = json.loads(out)
     assert data["optimal"] is False and data["interrupted"] is True
-    assert len(data["agent_path"]) == 31
+    assert len(data["agent_path"]) == 19
     assert png.read_bytes()[:4] == b"\x89PNG"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.png"]
     assert "incomplete" in err

@@ -253,6 +253,11 @@ def check_command_line(case) -> None:
 FOUND: list[tuple[str, list[str]]] = [
     # OverflowError: ceil of an infinite cell count in the grid rasteriser
     ("graph", ["graph", "{map}", "--cell", "5e-324"]),
+    # OverflowError: a 1e308 sensing range squared in the visibility matrix's range test
+    ("simulate", ["simulate", "{map}", "--agent", "0.5,0.5", "--guard", "3.5,3.5", "--steps",
+                  "2", "-H", "2", "-P", "1", "--iterations", "50", "--guard-range", "1e308"]),
+    ("solve", ["solve", "{map}", "--agent", "0.5,0.5", "--guard", "3.5,3.5", "-T", "2", "-P",
+               "1", "--agent-range", "1e308", "--guard-range", "1e308"]),
 ]
 
 

@@ -131,7 +131,7 @@ def visibility_matrix(plan, points: np.ndarray, range: float | None = None) -> n
     todo = ~decided[iu, ju]
     if range is not None:
         d2 = ((points[iu] - points[ju]) ** 2).sum(axis=1)
-        r2 = float(range) ** 2
+        r2 = float(range) * float(range)  # inf for huge ranges (``**`` would overflow)
         far = d2 > r2 * (1 + 1e-12)
         todo &= ~far
         mat[iu[far], ju[far]] = False
