@@ -99,6 +99,7 @@ def test_disconnected_start_is_exit_2(tmp_path, run_cli):
     assert code == 2 and "different connected components" in err
 
 
+@pytest.mark.slow  # under a parallel full suite the answer after SIGINT sometimes took > 60 s
 def test_ctrl_c_prints_incomplete_answer_and_leaves_no_temp_files(tmp_path):
     """SIGINT during a long search: exit 130, JSON marked incomplete, picture written whole."""
     import signal
