@@ -101,7 +101,9 @@ def add_map_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--level", default=None, metavar="LEVEL",
         help="IMDF: the level to load, by id, short name or ordinal (default: ordinal 0, else "
-        "the lowest); CubiCasa SVG: the storey, N or Floor-N (default: the first)",
+        "the lowest); GeoJSON: a level=* value such as 0, 1 or -1 (OSM indoor, also z_order or "
+        "ordinal; default: 0, else the lowest); CubiCasa SVG: the storey, N or Floor-N "
+        "(default: the first)",
     )
     parser.add_argument(
         "--unknown",

@@ -62,8 +62,9 @@ def load_plan(
     ``scale`` (metres per SVG user unit) applies to SVG only. ``crs`` (the CRS of the file's
     coordinates, "local" for none) and ``roles`` (``KEY=VALUE:ROLE,...`` rules) apply to
     GeoJSON and IMDF; ``level`` selects the level of an IMDF archive (a folder holding
-    ``manifest.json``, or a ``.zip`` of one); ``unknown`` ("blocked", the default, or "free")
-    says how the unknown cells of an occupancy map are read; ``simplify`` (plan units) simplifies
+    ``manifest.json``, or a ``.zip`` of one) or of a GeoJSON with ``level`` properties (OSM);
+    ``unknown`` ("blocked", the default, or "free") says how the unknown cells of an occupancy
+    map are read; ``simplify`` (plan units) simplifies
     the pixel-exact outline of a grid or occupancy map, with a note of the area it changed;
     see docs/formats.md.
     """
@@ -98,9 +99,9 @@ def _load_plan(
         raise FloorPlanError(
             f"the reading of unknown cells applies to occupancy maps (.yaml) only, not to a "
             f"{fmt or suffix} plan", source)
-    if level is not None and fmt not in ("imdf", "svg"):
-        raise FloorPlanError(f"level applies to IMDF archives and CubiCasa SVG drawings only, "
-                             f"not to a {fmt} plan", source)
+    if level is not None and fmt not in ("imdf", "svg", "geojson"):
+        raise FloorPlanError(f"level applies to IMDF archives, GeoJSON (OSM indoor) and "
+                             f"CubiCasa SVG drawings only, not to a {fmt} plan", source)
     if fmt == "imdf":
         if crs is not None:
             raise FloorPlanError("crs does not apply to IMDF: its coordinates are always "
@@ -145,7 +146,7 @@ def _load_plan(
             return plan_from_movingai(text, source, name=name)
         return plan_from_ascii(text, source, name=name)
     return plan_from_geojson(parse_geojson_text(text, source), source, repair=repair, name=name,
-                             crs=crs, roles=roles)
+                             crs=crs, roles=roles, level=level)
 
 
 def read_input(

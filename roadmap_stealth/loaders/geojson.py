@@ -1,11 +1,13 @@
 """GeoJSON floor plans -> :class:`FloorPlan`.
 
-Accepted: a Polygon, MultiPolygon, Feature, FeatureCollection or GeometryCollection of those.
-A feature whose ``properties.role`` is ``"obstacle"`` or ``"wall"`` is subtracted from the free
-space; every other polygon (``role`` absent, ``"free"`` or ``"floor"``) is unioned into it. Holes
-are obstacles too. ``units`` (top level, or on any feature's properties) names the plan's unit;
-``name`` likewise. Coordinates are used as they are (no projection). Features without geometry
-(allowed by GeoJSON) are skipped with a note in ``plan.notes``.
+Accepted: a Polygon, MultiPolygon, Feature, FeatureCollection or GeometryCollection of those
+(OSM indoor data may also hold points and lines: door nodes and wall ways, see ``osm.py``).
+What each feature means comes from its properties (``roles.py``: the ``role`` convention, WRLD,
+IMDF, OSM indoor); holes are obstacles. Geographic files are projected to a local metric frame
+(``frames.py``); a file with several storeys (``level`` and similar properties) loads one
+(``levels.py``). ``units`` (top level, or on any feature's properties) names a local plan's
+unit; ``name`` likewise. Features without geometry (allowed by GeoJSON) are skipped with a note
+in ``plan.notes``.
 """
 
 from __future__ import annotations
@@ -23,7 +25,17 @@ from shapely.geometry.base import BaseGeometry
 from ..errors import FloorPlanError
 from ..floorplan import MAX_COORDINATE, MAX_PLAN_VERTICES, FloorPlan, repair_free_space
 from ..frames import choose_crs, geojson_crs_name, make_frame
-from .roles import RoleRule, assemble, classify, parse_role_rules, unit_walls
+from . import osm
+from .levels import select_level
+from .roles import (
+    Classified,
+    RoleRule,
+    assemble,
+    choose_reading,
+    classify,
+    parse_role_rules,
+    unit_walls,
+)
 
 #: Most positions a GeoJSON plan may give (all polygons together). The text is refused before
 #: it is parsed when it holds more JSON arrays than this, so a file of millions of vertices
@@ -80,11 +92,15 @@ def _polygon(raw: Any, where: str, source: str | None) -> Polygon:
     return Polygon(rings[0], rings[1:])
 
 
-def _geometry(raw: Any, where: str, source: str | None) -> list[Polygon]:
-    """The polygons of one GeoJSON geometry object."""
+def _geometry(raw: Any, where: str, source: str | None,
+              marks: bool = False) -> list[BaseGeometry]:
+    """The polygons of one GeoJSON geometry object; with ``marks``, points and lines too (as
+    shapely points and lines: OSM door nodes and wall ways)."""
     if not isinstance(raw, dict):
         raise FloorPlanError(f"{where}: a geometry must be a JSON object", source)
     kind = raw.get("type")
+    if marks and kind in osm.MARK_TYPES:
+        return [osm.mark_geometry(raw, _mark_positions(raw, where, source))]
     if kind == "Polygon":
         return [_polygon(raw.get("coordinates"), where, source)]
     if kind == "MultiPolygon":
@@ -96,10 +112,30 @@ def _geometry(raw: Any, where: str, source: str | None) -> list[Polygon]:
         parts = raw.get("geometries")
         if not isinstance(parts, list):
             raise FloorPlanError(f"{where}: GeometryCollection needs a 'geometries' list", source)
-        return [p for i, g in enumerate(parts) for p in _geometry(g, f"{where}[{i}]", source)]
+        return [p for i, g in enumerate(parts)
+                for p in _geometry(g, f"{where}[{i}]", source, marks)]
     raise FloorPlanError(
         f"{where}: geometry type {kind!r} is not supported (use Polygon or MultiPolygon)", source
     )
+
+
+def _mark_positions(raw: dict, where: str, source: str | None) -> Any:
+    """The checked positions of a Point, MultiPoint, LineString or MultiLineString."""
+    coords = raw.get("coordinates")
+    kind = raw["type"]
+    if kind == "Point":
+        return _ring_positions([coords], where, source)
+    if kind == "MultiLineString":
+        if not isinstance(coords, list):
+            raise FloorPlanError(f"{where}: MultiLineString coordinates must be a list", source)
+        lines = [_ring_positions(c, f"{where}, line {i}", source) for i, c in enumerate(coords)]
+    else:
+        lines = [_ring_positions(coords, where, source)]
+    if kind == "MultiPoint":
+        return lines[0]
+    if any(len(line) < 2 for line in lines):
+        raise FloorPlanError(f"{where}: a line needs at least 2 positions", source)
+    return lines if kind == "MultiLineString" else lines[0]
 
 
 def _features(doc: Any, source: str | None) -> list[tuple[str, dict, Any]]:
@@ -126,6 +162,7 @@ def _feature(feat: dict, where: str, source: str | None) -> tuple[str, dict, Any
     props = feat.get("properties") or {}
     if not isinstance(props, dict):
         raise FloorPlanError(f"{where}: 'properties' must be an object or null", source)
+    props = osm.flatten_tags(props)
     label = props.get("name") or feat.get("id")
     where = f"{where} ({label})" if label else where
     if "geometry" not in feat:
@@ -149,16 +186,25 @@ def _checked(poly: Polygon, where: str, repair: bool, notes: list[str],
     return fixed
 
 
-def geojson_features(doc: Any, source: str | None = None) -> list[tuple[str, dict, list[Polygon]]]:
+def geojson_features(doc: Any, source: str | None = None, *, marks: bool = False,
+                     ) -> list[tuple[str, dict, list[BaseGeometry]]]:
     """(where, properties, polygons) of every feature, in the file's coordinates; a feature
-    without geometry has no polygons."""
+    without geometry has no polygons. With ``marks``, the points and lines of OSM data that
+    are doors or walls (:func:`osm.mark_role`) are kept as points and lines; other points and
+    lines are dropped (a feature with nothing else left has no polygons)."""
     out = []
     positions = 0
     for where, props, geometry in _features(doc, source):
         if geometry is None:  # GeoJSON allows unlocated features; they add nothing
             out.append((where, props, []))
             continue
-        polys = _geometry(geometry, where, source)
+        polys = _geometry(geometry, where, source, marks)
+        if marks:
+            kept = [g for g in polys if isinstance(g, Polygon)
+                    or osm.mark_role(props, g.geom_type) is not None]
+            if polys and not kept:
+                continue  # a point of interest or a path: counted by _skipped_marks
+            polys = kept
         positions += sum(shapely.get_num_coordinates(p) for p in polys)
         if positions > MAX_GEOJSON_POSITIONS:
             raise FloorPlanError(f"more than {MAX_GEOJSON_POSITIONS} positions (at {where}); "
@@ -170,22 +216,48 @@ def geojson_features(doc: Any, source: str | None = None) -> list[tuple[str, dic
 def plan_from_geojson(
     doc: Any, source: str | None = None, *, repair: bool = False, name: str = "",
     crs: str | None = None, roles: str | Sequence[RoleRule] | None = None,
+    level: str | None = None,
 ) -> FloorPlan:
     """Build a plan from a parsed GeoJSON object (see the module docstring for conventions).
 
     ``crs`` overrides the file's coordinate reference system ("local": use the coordinates as
-    they are); ``roles`` adds ``KEY=VALUE:ROLE`` rules ahead of the automatic reading.
+    they are); ``roles`` adds ``KEY=VALUE:ROLE`` rules ahead of the automatic reading;
+    ``level`` selects the storey of a file with several (default: level 0, else the lowest).
     """
-    features = geojson_features(doc, source)
+    props_list = [props for _, props, _ in _features(doc, source)]
+    marks = choose_reading(props_list).name == "OSM indoor"
+    features = geojson_features(doc, source, marks=marks)
     units = doc.get("units") if isinstance(doc, dict) else None
     units = units or next((p["units"] for _, p, _ in features if p.get("units")), None)
-    notes = [f"{where}: skipped a feature without geometry"
-             for where, _, polys in features if not polys]
+    features, notes, _ = select_level(features, level, source)
+    if marks:
+        notes.extend(_skipped_marks(doc, source))
+    notes.extend(f"{where}: skipped a feature without geometry"
+                 for where, _, polys in features if not polys)
     plan_name = name or (doc.get("name") if isinstance(doc, dict) else "") or ""
     return plan_from_features(
         [f for f in features if f[2]], source, repair=repair, name=str(plan_name),
         named_crs=geojson_crs_name(doc), crs=crs, units=units, roles=roles, notes=notes,
     )
+
+
+def _skipped_marks(doc: Any, source: str | None) -> list[str]:
+    """A note counting the points and lines of OSM data that are neither doors nor walls."""
+    skipped = 0
+    for _, props, geometry in _features(doc, source):
+        kinds = _geometry_types(geometry)
+        skipped += sum(1 for kind in kinds if kind in osm.MARK_TYPES
+                       and osm.mark_role(props, kind) is None)
+    return [f"skipped {skipped} point(s) and line(s) that are neither doors nor walls "
+            "(points of interest, paths)"] if skipped else []
+
+
+def _geometry_types(geometry: Any) -> list[str]:
+    if not isinstance(geometry, dict):
+        return []
+    if geometry.get("type") == "GeometryCollection":
+        return [k for g in geometry.get("geometries") or [] for k in _geometry_types(g)]
+    return [str(geometry.get("type"))]
 
 
 def plan_from_features(
@@ -215,19 +287,15 @@ def plan_from_features(
         notes.append(f"frame: {frame.describe()}")
         features = [(w, p, [frame.geometry_to_local(g) for g in ps]) for w, p, ps in features]
         openings = [frame.geometry_to_local(line) for line in openings]
+    features = [(w, p, [g if isinstance(g, Polygon) else osm.mark_polygon(g, p) for g in ps])
+                for w, p, ps in features]
     checked = [(w, p, [_checked(g, f"{w} polygon {k}", repair, notes, source)
                        for k, g in enumerate(ps)]) for w, p, ps in features]
     rules = parse_role_rules(roles, "roles") if isinstance(roles, str) else tuple(roles or ())
     classified = classify(checked, rules, source, walls_elsewhere=wall_width is not None)
     notes.extend(classified.notes)
-    parts = classified.parts
-    if wall_width is not None:
-        derived = unit_walls([g for role, g in parts if role == "floor"], openings, wall_width,
-                             opening_reach)
-        parts = parts + derived
-        classified.counts["opening"] = len(openings)
-        notes.append(f"boundaries between units are walls {wall_width:g} m thick, opened by "
-                     f"{len(openings)} opening(s)" if derived else "no boundary between units")
+    parts = classified.parts + _outline_walls(classified, openings, wall_width, opening_reach,
+                                              notes)
     spaces = assemble(parts, source)
     space = spaces.motion
     if not space.is_valid and repair:
@@ -238,6 +306,28 @@ def plan_from_features(
     return FloorPlan(free=space, units=units, name=name, source=source, notes=tuple(notes),
                      format=fmt, crs=file_crs, sight=spaces.sight, frame=frame,
                      reading=classified.reading, role_counts=dict(classified.counts))
+
+
+def _outline_walls(classified: Classified, openings: Sequence[LineString],
+                   wall_width: float | None, opening_reach: float,
+                   notes: list[str]) -> list[tuple[str, BaseGeometry]]:
+    """Walls along the outlines the reading draws without thickness (IMDF units with
+    ``wall_width`` and ``openings``; OSM rooms and WRLD units, cut by their door features)."""
+    floor = [g for role, g in classified.parts if role == "floor"]
+    if wall_width is not None:  # IMDF: every unit, opened by the archive's openings
+        derived = unit_walls(classified.outlined, openings, wall_width, opening_reach, floor)
+        classified.counts["opening"] = len(openings)
+        notes.append(f"boundaries between units are walls {wall_width:g} m thick, opened by "
+                     f"{len(openings)} opening(s)" if derived else "no boundary between units")
+        return derived
+    if not classified.outlined:
+        return []
+    width = osm.ROOM_WALL_WIDTH
+    derived = unit_walls(classified.outlined, (), width, 0.0, floor)
+    what = "rooms" if classified.reading.startswith("OSM") else "units"
+    notes.append(f"the outlines of {len(classified.outlined)} {what} are walls {width:g} m "
+                 "thick where they are not the plan's outline (doors cut them)")
+    return derived
 
 
 def parse_geojson_text(text: str, source: str | None = None) -> Any:

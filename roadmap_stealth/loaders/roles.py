@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
@@ -48,7 +48,7 @@ WRLD_TYPES = {
     "placeholder": "barrier", "highlight": "ignore",
     "wall": "wall", "inaccessible_space": "obstacle", "inaccessible space": "obstacle",
     "window": "window", "glass": "glass", "railing": "railing", "floor_opening": "railing",
-    "door": "door",
+    "door": "door", "unit": "floor",
 }
 
 #: IMDF feature types and the unit/fixture categories that are not plain floor.
@@ -99,11 +99,21 @@ def parse_role_rules(text: str, source: str | None = "roles") -> tuple[RoleRule,
     return tuple(rules)
 
 
+#: OSM ``indoor=*`` values of the areas a floor is made of; when a file has any, building
+#: footprints and ``indoor=level`` outlines are not floor (they cover the walls between rooms).
+OSM_AREAS = frozenset({"room", "corridor", "area"})
+
+
 @dataclass(frozen=True)
 class Reading:
-    """A built-in way of reading roles from feature properties."""
+    """A built-in way of reading roles from feature properties.
+
+    ``footprints``: OSM building footprints and ``indoor=level`` outlines are floor (a file that
+    maps no rooms); False when rooms, corridors or areas are mapped.
+    """
 
     name: str
+    footprints: bool = True
 
     def role(self, props: Mapping) -> str | None:
         """The role of a feature with these properties; None when the value is unrecognised."""
@@ -121,12 +131,27 @@ class Reading:
             return IMDF_FEATURES.get(kind)
         if self.name == "OSM indoor":
             indoor = props.get("indoor")
-            if indoor is not None:
-                return OSM_INDOOR.get(str(indoor).lower())
-            if props.get("door") not in (None, "no"):
+            if props.get("door") not in (None, "no") and indoor in (None, "door", "yes"):
                 return "door"
-            return "floor" if props.get("building") not in (None, "no") else "ignore"
+            if indoor is not None:
+                role = OSM_INDOOR.get(str(indoor).lower())
+                if role == "floor" and not self.footprints and str(indoor).lower() == "level":
+                    return "ignore"
+                return role
+            footprint = props.get("building") not in (None, "no")
+            return "floor" if footprint and self.footprints else "ignore"
         raise ValueError(self.name)
+
+    def outlined(self, props: Mapping) -> bool:
+        """Whether the feature's outline is a wall where it is not the plan's outline: IMDF
+        units, OSM rooms (``indoor=room``) and WRLD units, drawn without wall thickness."""
+        if self.name == "IMDF":
+            return str(props.get("feature_type", "")).lower() == "unit"
+        if self.name == "OSM indoor":
+            return str(props.get("indoor", "")).lower() == "room"
+        if self.name == "WRLD":
+            return str(props.get("type", "")).lower() == "unit"
+        return False
 
     def key(self) -> str:
         return {"role": "role", "WRLD": "type", "IMDF": "category",
@@ -140,8 +165,9 @@ def choose_reading(props_list: Sequence[Mapping]) -> Reading:
         return Reading("role")
     if any("feature_type" in p for p in props_list):
         return Reading("IMDF")
-    if any("indoor" in p for p in props_list):
-        return Reading("OSM indoor")
+    if any("indoor" in p or "door" in p for p in props_list):
+        areas = any(str(p.get("indoor", "")).lower() in OSM_AREAS for p in props_list)
+        return Reading("OSM indoor", footprints=not areas)
     if any(str(p.get("type", "")).lower() in WRLD_TYPES for p in props_list):
         return Reading("WRLD")
     return Reading("role")
@@ -155,6 +181,8 @@ class Classified:
     counts: Counter
     reading: str
     notes: list[str]
+    #: Floor polygons whose outlines are walls (see :meth:`Reading.outlined`).
+    outlined: list[BaseGeometry] = field(default_factory=list)
 
 
 def classify(
@@ -175,6 +203,7 @@ def classify(
     parts: list[tuple[str, BaseGeometry]] = []
     counts: Counter = Counter()
     unknown: Counter = Counter()
+    outlined: list[BaseGeometry] = []
     for where, props, polys in features:
         role = None
         for k, rule in enumerate(rules):
@@ -191,6 +220,8 @@ def classify(
             role = FLOOR
         counts[role] += 1
         parts.extend((role, p) for p in polys)
+        if role == FLOOR and reading.outlined(props):
+            outlined.extend(polys)
     for rule, hit in zip(rules, used, strict=True):
         if not hit:
             raise FloorPlanError(f"role rule {rule.key}={rule.value}:{rule.role} names no "
@@ -203,10 +234,10 @@ def classify(
         listed = ", ".join(f"{v!r} x{n}" for v, n in sorted(unknown.items()))
         notes.append(f"unrecognised {reading.key()} values taken as floor: {listed}")
     blocking = sum(counts[r] for r in SIGHT_BLOCKING | MOTION_ONLY)
-    if len(features) >= 10 and blocking == 0 and not walls_elsewhere:
+    if len(features) >= 10 and blocking == 0 and not (walls_elsewhere or outlined):
         notes.append(f"{len(features)} features but no wall or obstacle among them: walls may "
                      "be missing (give roles with KEY=VALUE:ROLE rules)")
-    return Classified(parts, counts, label, notes)
+    return Classified(parts, counts, label, notes, outlined)
 
 
 def _count_text(counts: Mapping[str, int]) -> str:
@@ -270,13 +301,15 @@ def _assemble(parts: Iterable[tuple[str, BaseGeometry]], source: str | None = No
 
 
 def unit_walls(units: Sequence[BaseGeometry], openings: Sequence[BaseGeometry], width: float,
-               reach: float) -> list[tuple[str, BaseGeometry]]:
-    """Walls ``width`` thick along the boundaries between ``units`` (not along the outline of
-    their union, which is a wall already), and doors cutting them within ``reach`` of each
-    opening line (as wide as the opening is long)."""
-    if len(units) < 2:
+               reach: float, floor: Sequence[BaseGeometry] | None = None,
+               ) -> list[tuple[str, BaseGeometry]]:
+    """Walls ``width`` thick along the outlines of ``units`` where they are not the outline of
+    the ``floor`` (by default the units' union, whose outline is a wall already), and doors
+    cutting them within ``reach`` of each opening line (as wide as the opening is long)."""
+    floor = units if floor is None else floor
+    if not units or len(floor) < 2:
         return []
-    outline = shapely.union_all(units).boundary
+    outline = shapely.union_all(floor).boundary
     lines = shapely.union_all([shapely.boundary(u) for u in units])
     inner = shapely.difference(lines, shapely.buffer(outline, width * 1e-3))
     if inner.is_empty:
