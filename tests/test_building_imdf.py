@@ -10,10 +10,11 @@ import json
 import zipfile
 from pathlib import Path
 
+import networkx as nx
 import numpy as np
 import pytest
 import shapely
-from pyproj import Geod
+from pyproj import Geod, Transformer
 from shapely.geometry import shape
 
 from roadmap_stealth import load_plan
@@ -162,3 +163,108 @@ def test_hostile_archives_are_refused(tmp_path):
         load_plan(_zip(tmp_path / "c.zip", {"manifest.json": b"{}", "unit.geojson": bomb}))
     with pytest.raises(FloorPlanError, match="not an IMDF archive"):
         load_plan(_zip(tmp_path / "d.zip", {"unit.geojson": b"{}"}))
+
+
+def _door_components(level_ids: set[str]) -> list[set[int]]:
+    """An independent reading of how the doors join the units: units in metres (a transverse
+    Mercator of our own), joined where an opening line passes within 5 cm of both."""
+    to_metres = Transformer.from_crs("EPSG:4326", "+proj=tmerc +lat_0=60.0074 +lon_0=30.373 "
+                                     "+datum=WGS84 +units=m", always_xy=True)
+
+    def project(geom):
+        return shapely.transform(geom, lambda xy: np.column_stack(
+            to_metres.transform(xy[:, 0], xy[:, 1])))
+
+    units = [project(u) for u in _units(level_ids)]
+    feats = json.loads((CAMPUS / "opening.geojson").read_text())["features"]
+    joined = nx.Graph()
+    joined.add_nodes_from(range(len(units)))
+    for f in feats:
+        if f["properties"]["level_id"] in level_ids:
+            line = project(shape(f["geometry"]))
+            touched = [k for k, u in enumerate(units) if u.distance(line) < 0.05]
+            joined.add_edges_from(zip(touched, touched[1:], strict=False))
+    return list(nx.connected_components(joined))
+
+
+@pytest.mark.parametrize("level", [None, LEVEL_3], ids=["ground", "held-out-level-3"])
+def test_motion_space_is_connected_the_way_the_doors_say(level):
+    """Every unit lies in one component of the motion space, and two units share a component
+    exactly when openings join them (the ground floor once fell into 56 pieces: hairline cracks
+    between units that doors could not cross, and slivers where units overlap)."""
+    plan = load_plan(CAMPUS, level=level)
+    level_ids = _level_ids(0) if level is None else {level}
+    groups = _door_components(level_ids)
+    parts = list(getattr(plan.free, "geoms", [plan.free]))
+    units = [plan.frame.geometry_to_local(u) for u in _units(level_ids)]
+    where = []
+    for unit in units:  # a point well inside the unit, away from its 1 cm walls
+        inside = unit.buffer(-0.2)
+        point = (inside if not inside.is_empty else unit).representative_point()
+        hits = [k for k, part in enumerate(parts) if part.distance(point) < 1e-9]
+        assert len(hits) == 1
+        where.append(hits[0])
+    assert len(parts) == len(groups)
+    assert sorted(sorted({where[k] for k in group}) for group in groups) == \
+        sorted([k] for k in range(len(parts)))
+
+
+def _archive(tmp_path: Path, units: list, openings: list) -> Path:
+    """A one-level IMDF folder near (30.37, 60.007) from unit rings and opening lines given in
+    metres east/north of that point."""
+    lon0, lat0 = 30.37, 60.007
+    per_lat = 111_412.0  # metres per degree of latitude there, near enough: the checks
+    per_lon = per_lat * np.cos(np.radians(lat0))  # allow centimetres
+
+    def geo(points):
+        return [[lon0 + x / per_lon, lat0 + y / per_lat] for x, y in points]
+
+    def feats(kind, geoms):
+        return {"type": "FeatureCollection", "features": [
+            {"type": "Feature", "id": f"{kind}{k}", "feature_type": kind,
+             "properties": {"level_id": "L0", "category": "room"}, "geometry": g}
+            for k, g in enumerate(geoms)]}
+
+    folder = tmp_path / "imdf"
+    folder.mkdir(parents=True)
+    (folder / "manifest.json").write_text('{"version": "1.0.0"}')
+    (folder / "level.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "id": "L0", "feature_type": "level", "geometry": None,
+         "properties": {"ordinal": 0, "short_name": {"en": "G"}}}]}))
+    (folder / "unit.geojson").write_text(json.dumps(feats("unit", [
+        {"type": "Polygon", "coordinates": [geo(r)]} for r in units])))
+    (folder / "opening.geojson").write_text(json.dumps(feats("opening", [
+        {"type": "LineString", "coordinates": geo(line)} for line in openings])))
+    return folder
+
+
+def _pieces(plan: FloorPlan) -> list:
+    return list(getattr(plan.free, "geoms", [plan.free]))
+
+
+def _box(x0, y0, x1, y1):
+    return [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
+
+
+@pytest.mark.parametrize("gap", [0.0, 2e-6, 3e-3])
+def test_a_door_joins_units_across_a_hairline_crack(tmp_path, gap):
+    """Two rooms whose shared wall is drawn twice, up to a few millimetres apart: one piece with
+    the door, two without it, and the crack itself adds no room."""
+    rooms = [_box(0, 0, 5, 4), _box(5 + gap, 0, 10, 4)]
+    door = [(5, 1.5), (5, 2.5)]
+    with_door = load_plan(_archive(tmp_path / "a", rooms, [door]))
+    without = load_plan(_archive(tmp_path / "b", rooms, []))
+    assert len(_pieces(with_door)) == 1 and len(_pieces(without)) == 2
+    assert with_door.area == pytest.approx(40 - gap * 4, abs=0.05)
+
+
+def test_overlapping_units_leave_no_floating_sliver(tmp_path):
+    """Stairs drawn inside a room, and a room overlapping its neighbour by 4 cm: the smaller
+    unit takes the overlap, so the only pieces are the ones the doors make."""
+    room, neighbour = _box(0, 0, 10, 6), _box(9.96, 0, 16, 6)
+    stairs = _box(2, 2, 4, 3)
+    plan = load_plan(_archive(tmp_path / "a", [room, neighbour, stairs],
+                              [[(9.96, 2), (9.96, 3)], [(3, 2), (3.5, 2)]]))
+    assert len(_pieces(plan)) == 1 and len(plan.free.interiors) == 1  # the stairs' wall
+    sealed = load_plan(_archive(tmp_path / "b", [room, neighbour, stairs], []))
+    assert len(_pieces(sealed)) == 3 and min(p.area for p in _pieces(sealed)) > 1.5

@@ -305,21 +305,43 @@ def unit_walls(units: Sequence[BaseGeometry], openings: Sequence[BaseGeometry], 
                ) -> list[tuple[str, BaseGeometry]]:
     """Walls ``width`` thick along the outlines of ``units`` where they are not the outline of
     the ``floor`` (by default the units' union, whose outline is a wall already), and doors
-    cutting them within ``reach`` of each opening line (as wide as the opening is long)."""
+    cutting them within ``reach`` of each opening line (as wide as the opening is long).
+
+    Real archives do not tile exactly, and both flaws used to seal rooms that a door joins:
+    neighbours a few micrometres apart leave a hairline crack, which a door cannot cross because
+    doors add no floor, so gaps narrower than ``width`` are closed (they add floor, and the
+    boundaries either side of them become walls like any other); where units overlap (stairs
+    drawn inside a room, two rooms overlapping by a few centimetres), the smaller unit takes the
+    overlap, so only its boundary divides them and no sliver between two walls floats apart.
+    """
     floor = units if floor is None else floor
     if not units or len(floor) < 2:
         return []
-    outline = shapely.union_all(floor).boundary
-    lines = shapely.union_all([shapely.boundary(u) for u in units])
-    inner = shapely.difference(lines, shapely.buffer(outline, width * 1e-3))
+    closed = _closed(shapely.union_all(floor), width / 2)
+    taken: BaseGeometry | None = None
+    boundaries = []
+    for unit in sorted(units, key=lambda u: u.area):  # the smaller unit takes an overlap
+        own = unit if taken is None else shapely.difference(unit, taken)
+        boundaries.append(shapely.boundary(polygonal(own) or unit))
+        taken = unit if taken is None else shapely.union(taken, unit)
+    lines = shapely.union_all(boundaries)
+    inner = shapely.difference(lines, shapely.buffer(closed.boundary, width * 1e-3))
     if inner.is_empty:
         return []
     out: list[tuple[str, BaseGeometry]] = [
-        ("wall", shapely.buffer(inner, width / 2, quad_segs=2))]
+        ("floor", closed), ("wall", shapely.buffer(inner, width / 2, quad_segs=2))]
     if openings:
         out.append(("door", shapely.union_all(
             [shapely.buffer(line, reach, cap_style="flat") for line in openings])))
     return out
+
+
+def _closed(geom: BaseGeometry, radius: float) -> BaseGeometry:
+    """Morphological closing: fills gaps and holes narrower than ``2 * radius``; mitred joins
+    keep the corners of wider shapes where they are."""
+    grown = shapely.buffer(geom, radius, join_style="mitre", mitre_limit=10.0)
+    return shapely.union(shapely.buffer(grown, -radius, join_style="mitre", mitre_limit=10.0),
+                         geom)
 
 
 def enclosed_region(walls: Sequence[BaseGeometry]) -> Polygon | MultiPolygon | None:
