@@ -69,6 +69,9 @@ def main_() -> None:
                  ["free_area"], imdf_reference(campus, 2)))
     rows.append(("IMDF campus, ordinal 0 (default)", info(str(campus))["free_area"],
                  imdf_reference(campus, 0)))
+    hospital = REAL / "imdf" / "addenbrookes"
+    rows.append(("IMDF Addenbrooke's ground floor (held out)", info(str(hospital))["free_area"],
+                 imdf_reference(hospital, 0)))
     for name, ours, ref in rows:
         print(f"{name:48s} info {ours:12.3f} m^2   reference {ref:12.3f} m^2   "
               f"{(ours - ref) / ref:+.2e}")

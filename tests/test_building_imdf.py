@@ -1,4 +1,5 @@
-"""IMDF archives (folder or zip) on a real campus archive, and hostile archives.
+"""IMDF archives (folder or zip) on two real archives (a campus; a hospital, held out), and
+hostile archives.
 
 References: geodesic areas (``pyproj.Geod``) of the union of the chosen level's units, read from
 the files without our loader; unit boundaries and opening lines in longitude/latitude.
@@ -14,14 +15,17 @@ import networkx as nx
 import numpy as np
 import pytest
 import shapely
+import shapely.affinity
 from pyproj import Geod, Transformer
 from shapely.geometry import shape
+from shapely.geometry.base import BaseGeometry
 
 from roadmap_stealth import load_plan
 from roadmap_stealth.cli import main
 from roadmap_stealth.errors import FloorPlanError
 from roadmap_stealth.floorplan import FloorPlan
 from roadmap_stealth.loaders.archive import MAX_ARCHIVE_BYTES
+from roadmap_stealth.loaders.imdf import UNIT_WALL_WIDTH
 from roadmap_stealth.visibility import sees
 
 CAMPUS = Path(__file__).parent / "data" / "real" / "imdf" / "spbstu-campus"
@@ -165,48 +169,121 @@ def test_hostile_archives_are_refused(tmp_path):
         load_plan(_zip(tmp_path / "d.zip", {"unit.geojson": b"{}"}))
 
 
-def _door_components(level_ids: set[str]) -> list[set[int]]:
-    """An independent reading of how the doors join the units: units in metres (a transverse
-    Mercator of our own), joined where an opening line passes within 5 cm of both."""
-    to_metres = Transformer.from_crs("EPSG:4326", "+proj=tmerc +lat_0=60.0074 +lon_0=30.373 "
-                                     "+datum=WGS84 +units=m", always_xy=True)
+class Reading:
+    """An independent reading of one level of a real IMDF archive: json, shapely and a
+    transverse Mercator of our own (never the loader), in metres."""
 
-    def project(geom):
+    def __init__(self, archive: Path, level_ids: set[str]):
+        def features(kind):
+            return [f for f in json.loads((archive / f"{kind}.geojson").read_text())["features"]
+                    if f["properties"]["level_id"] in level_ids]
+
+        self.units_lonlat = [shape(f["geometry"]) for f in features("unit")]
+        self.openings_lonlat = [shape(f["geometry"]) for f in features("opening")]
+        lon, lat = shapely.union_all(self.units_lonlat).centroid.coords[0]
+        self._to_metres = Transformer.from_crs(
+            "EPSG:4326", f"+proj=tmerc +lat_0={lat} +lon_0={lon} +datum=WGS84 +units=m",
+            always_xy=True)
+        self.units = [self.metres(u) for u in self.units_lonlat]
+        self.openings = [self.metres(o) for o in self.openings_lonlat]
+
+    def metres(self, geom):
         return shapely.transform(geom, lambda xy: np.column_stack(
-            to_metres.transform(xy[:, 0], xy[:, 1])))
+            self._to_metres.transform(xy[:, 0], xy[:, 1])))
 
-    units = [project(u) for u in _units(level_ids)]
-    feats = json.loads((CAMPUS / "opening.geojson").read_text())["features"]
-    joined = nx.Graph()
-    joined.add_nodes_from(range(len(units)))
-    for f in feats:
-        if f["properties"]["level_id"] in level_ids:
-            line = project(shape(f["geometry"]))
-            touched = [k for k, u in enumerate(units) if u.distance(line) < 0.05]
+    def lonlat(self, x: float, y: float) -> tuple[float, float]:
+        return self._to_metres.transform(x, y, direction="INVERSE")
+
+    def area(self) -> float:
+        """Geodesic area of the union of the units (IMDF draws walls without thickness)."""
+        return _area(shapely.union_all(self.units_lonlat))
+
+    def door_components(self) -> list[set[int]]:
+        """Units joined where an opening runs along both: at least half its length within
+        5 cm of each unit's boundary (a unit that only meets a door's end is not joined)."""
+        joined = nx.Graph()
+        joined.add_nodes_from(range(len(self.units)))
+        for line in self.openings:
+            touched = [k for k, u in enumerate(self.units)
+                       if line.intersection(u.boundary.buffer(0.05)).length > line.length / 2]
             joined.add_edges_from(zip(touched, touched[1:], strict=False))
-    return list(nx.connected_components(joined))
+        return list(nx.connected_components(joined))
+
+    def sight_cones(self, k: int, viewpoint) -> BaseGeometry:
+        """Where sight from ``viewpoint`` inside unit ``k`` can leave it: the cones from the
+        viewpoint through the openings on the unit's boundary (each taken 30 cm wide)."""
+        edge = self.units[k].boundary
+        cones = [shapely.convex_hull(shapely.union(viewpoint, shapely.affinity.scale(
+            door, 1000, 1000, origin=viewpoint))) for door in
+            (o.buffer(0.3) for o in self.openings if o.distance(edge) < 0.3)]
+        return shapely.union_all(cones) if cones else shapely.Polygon()
 
 
-@pytest.mark.parametrize("level", [None, LEVEL_3], ids=["ground", "held-out-level-3"])
-def test_motion_space_is_connected_the_way_the_doors_say(level):
+ADDENBROOKES = CAMPUS.parent / "addenbrookes"
+REAL_LEVELS = {  # archive, level (None: the default), level ids; which were held out
+    "campus-ground": (CAMPUS, None, _level_ids(0)),
+    "campus-level-3": (CAMPUS, LEVEL_3, {LEVEL_3}),
+    "heldout-addenbrookes": (ADDENBROOKES, None, {"65a3cf8b-179e-4da7-9301-bb4747c7db2d"}),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(REAL_LEVELS))
+def real_level(request):
+    archive, level, ids = REAL_LEVELS[request.param]
+    return archive, level, load_plan(archive, level=level), Reading(archive, ids)
+
+
+def test_free_area_is_the_units(real_level):
+    _, _, plan, reading = real_level
+    assert plan.area == pytest.approx(reading.area(), rel=5e-3)
+
+
+def test_motion_space_is_connected_the_way_the_doors_say(real_level):
     """Every unit lies in one component of the motion space, and two units share a component
-    exactly when openings join them (the ground floor once fell into 56 pieces: hairline cracks
-    between units that doors could not cross, and slivers where units overlap)."""
-    plan = load_plan(CAMPUS, level=level)
-    level_ids = _level_ids(0) if level is None else {level}
-    groups = _door_components(level_ids)
-    parts = list(getattr(plan.free, "geoms", [plan.free]))
-    units = [plan.frame.geometry_to_local(u) for u in _units(level_ids)]
+    exactly when openings join them (the campus ground floor once fell into 56 pieces: hairline
+    cracks between units that doors could not cross, and slivers where units overlap)."""
+    _, _, plan, reading = real_level
+    groups = reading.door_components()
+    parts = [reading.metres(plan.geometry_to_file(p)) for p in
+             getattr(plan.free, "geoms", [plan.free])]
     where = []
-    for unit in units:  # a point well inside the unit, away from its 1 cm walls
+    for unit in reading.units:  # a point well inside the unit, away from its 1 cm walls
         inside = unit.buffer(-0.2)
         point = (inside if not inside.is_empty else unit).representative_point()
-        hits = [k for k, part in enumerate(parts) if part.distance(point) < 1e-9]
+        hits = [k for k, part in enumerate(parts) if part.distance(point) < 1e-6]
         assert len(hits) == 1
         where.append(hits[0])
     assert len(parts) == len(groups)
     assert sorted(sorted({where[k] for k in group}) for group in groups) == \
         sorted([k] for k in range(len(parts)))
+
+
+def test_sight_from_each_room_leaves_it_only_through_its_openings(real_level, tmp_path, capsys):
+    """``visibility --json`` from a point inside every unit, typed and read back in
+    longitude/latitude: what it sees outside the unit lies in the cones through the unit's
+    openings, so the walls between units and rooms stop sight everywhere else."""
+    archive, level, _, reading = real_level
+    points = []
+    for unit in reading.units:
+        inside = unit.buffer(-0.3)
+        points.append((inside if not inside.is_empty else unit).representative_point())
+    csv = tmp_path / "points.csv"
+    csv.write_text("".join("{:.10f},{:.10f}\n".format(*reading.lonlat(p.x, p.y))
+                           for p in points))
+    argv = ["visibility", str(archive), "--points", str(csv), "--json"]
+    assert main(argv + (["--level", level] if level else [])) == 0
+    results = json.loads(capsys.readouterr().out)["results"]
+    assert len(results) == len(points)
+    leaving = 0
+    for k, (point, result) in enumerate(zip(points, results, strict=True)):
+        assert (result["x"], result["y"]) == pytest.approx(reading.lonlat(point.x, point.y))
+        seen = reading.metres(shape(result["polygon"]))  # lon/lat back to our own metres
+        assert seen.buffer(1e-6).contains(point)
+        outside = seen.difference(reading.units[k].buffer(0.05))
+        leak = outside.difference(reading.sight_cones(k, point))
+        assert leak.area < 0.01, (k, leak.area)
+        leaving += outside.area > 1.0
+    assert leaving > len(points) / 4  # sight does leave rooms through their doors
 
 
 def _archive(tmp_path: Path, units: list, openings: list) -> Path:
@@ -246,16 +323,22 @@ def _box(x0, y0, x1, y1):
     return [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
 
 
-@pytest.mark.parametrize("gap", [0.0, 2e-6, 3e-3])
-def test_a_door_joins_units_across_a_hairline_crack(tmp_path, gap):
-    """Two rooms whose shared wall is drawn twice, up to a few millimetres apart: one piece with
-    the door, two without it, and the crack itself adds no room."""
+@pytest.mark.parametrize("gap", [0.0, 2e-6, 3e-3, 0.04, 0.2])
+def test_a_door_joins_units_across_a_crack_or_gap(tmp_path, gap):
+    """Two rooms whose shared wall is drawn twice, from micrometres to 20 cm apart (as
+    hand-digitised archives do), a 1 m door on one of them: one piece with the door, two
+    without it; the door opens a doorway as wide as the gap or the 1 cm wall, nothing more."""
     rooms = [_box(0, 0, 5, 4), _box(5 + gap, 0, 10, 4)]
     door = [(5, 1.5), (5, 2.5)]
     with_door = load_plan(_archive(tmp_path / "a", rooms, [door]))
     without = load_plan(_archive(tmp_path / "b", rooms, []))
     assert len(_pieces(with_door)) == 1 and len(_pieces(without)) == 2
-    assert with_door.area == pytest.approx(40 - gap * 4, abs=0.05)
+    units = json.loads((tmp_path / "a" / "imdf" / "unit.geojson").read_text())["features"]
+    assert without.area == pytest.approx(_area(shapely.union_all(
+        [shape(f["geometry"]) for f in units])), abs=0.05)  # the 1 cm wall, if any
+    # a wider gap is bridged; a narrower one is closed, with a 1 cm wall along either side
+    doorway = gap if gap >= UNIT_WALL_WIDTH else UNIT_WALL_WIDTH + gap
+    assert with_door.area - without.area == pytest.approx(doorway * 1.0, abs=2e-3)
 
 
 def test_overlapping_units_leave_no_floating_sliver(tmp_path):

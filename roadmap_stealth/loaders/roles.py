@@ -307,17 +307,24 @@ def unit_walls(units: Sequence[BaseGeometry], openings: Sequence[BaseGeometry], 
     the ``floor`` (by default the units' union, whose outline is a wall already), and doors
     cutting them within ``reach`` of each opening line (as wide as the opening is long).
 
-    Real archives do not tile exactly, and both flaws used to seal rooms that a door joins:
+    Real archives do not tile exactly, and each flaw used to seal rooms that a door joins:
     neighbours a few micrometres apart leave a hairline crack, which a door cannot cross because
     doors add no floor, so gaps narrower than ``width`` are closed (they add floor, and the
-    boundaries either side of them become walls like any other); where units overlap (stairs
-    drawn inside a room, two rooms overlapping by a few centimetres), the smaller unit takes the
-    overlap, so only its boundary divides them and no sliver between two walls floats apart.
+    boundaries either side of them become walls like any other); a door drawn across a wider
+    gap (hand-digitised plans leave centimetres between rooms) bridges it: within the door's
+    cut, gaps narrower than ``2 * reach`` are floor; where units overlap (stairs drawn inside a
+    room, two rooms overlapping by a few centimetres), the smaller unit takes the overlap, so
+    only its boundary divides them and no sliver between two walls floats apart.
     """
     floor = units if floor is None else floor
     if not units or len(floor) < 2:
         return []
-    closed = _closed(shapely.union_all(floor), width / 2)
+    union = shapely.union_all(floor)
+    closed = _closed(union, width / 2)
+    doors = shapely.union_all([shapely.buffer(line, reach, cap_style="flat")
+                               for line in openings]) if openings else None
+    if doors is not None:  # a door bridges the gap it is drawn across
+        closed = shapely.union(closed, shapely.intersection(_closed(union, reach), doors))
     taken: BaseGeometry | None = None
     boundaries = []
     for unit in sorted(units, key=lambda u: u.area):  # the smaller unit takes an overlap
@@ -330,9 +337,8 @@ def unit_walls(units: Sequence[BaseGeometry], openings: Sequence[BaseGeometry], 
         return []
     out: list[tuple[str, BaseGeometry]] = [
         ("floor", closed), ("wall", shapely.buffer(inner, width / 2, quad_segs=2))]
-    if openings:
-        out.append(("door", shapely.union_all(
-            [shapely.buffer(line, reach, cap_style="flat") for line in openings])))
+    if doors is not None:
+        out.append(("door", doors))
     return out
 
 
