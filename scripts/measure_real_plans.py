@@ -5,7 +5,8 @@ independent computation (pyproj.Geod on the file's own polygons for geographic f
 
 Prints one line per plan: the plan, info's free area (m^2), the reference (m^2) and the
 relative difference. The references read the files with json/shapely only (never through the
-loaders) and measure geodesic areas on the WGS84 ellipsoid.
+loaders) and measure geodesic areas on the WGS84 ellipsoid; the CAD plan's reference is the
+ezdxf + shapely reading in tests/test_real_dxf.py.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import sys
 from pathlib import Path
 
 import shapely
@@ -72,6 +74,12 @@ def main_() -> None:
     hospital = REAL / "imdf" / "addenbrookes"
     rows.append(("IMDF Addenbrooke's ground floor (held out)", info(str(hospital))["free_area"],
                  imdf_reference(hospital, 0)))
+    sys.path.insert(0, str(REAL.parent.parent))  # the tests' own reading of the CAD plan
+    from test_real_dxf import LAYERS, PAVILION, pavilion_reference
+
+    rows.append(("DXF Barcelona Pavilion (held out, --layers Crystal:glass)",
+                 info(str(PAVILION), "--layers", LAYERS)["free_area"],
+                 pavilion_reference()["motion"].area))
     for name, ours, ref in rows:
         print(f"{name:48s} info {ours:12.3f} m^2   reference {ref:12.3f} m^2   "
               f"{(ours - ref) / ref:+.2e}")

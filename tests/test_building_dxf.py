@@ -88,8 +88,19 @@ def test_layer_names_and_rules():
     assert layer_role("A-WALL-EXTR", {}) == "wall"
     assert layer_role("windows line", {}) == "window"
     assert layer_role("Furniture", {}) == "obstacle"
+    assert layer_role("Flooring", {}) == "floor"
     assert layer_role("plants", {}) is None
     assert layer_role("plants", {"plants": "barrier"}) == "barrier"
+
+
+def test_windows_line_ends_read_the_same(tmp_path):
+    """A DXF saved on Windows (CR LF line ends) is the same drawing: the text reader once saw
+    an empty one and refused a real plan with "no closed region"."""
+    data = bundled_map("office.dxf").read_bytes().replace(b"\r\n", b"\n")
+    crlf = tmp_path / "office-crlf.dxf"
+    crlf.write_bytes(data.replace(b"\n", b"\r\n"))
+    plan = load_plan(crlf)
+    assert shapely.equals(plan.free, load_plan(bundled_map("office.dxf")).free)
 
 
 def _dxf(build) -> bytes:
@@ -130,3 +141,23 @@ def test_walls_drawn_as_double_lines_enclose_their_rooms():
                          dxfattribs={"layer": "wall"})
     plan = plan_from_dxf(_dxf(build), "d.dxf")
     assert plan.area == pytest.approx(9.6 * 5.6)
+
+
+def test_paving_drawn_up_to_the_walls_is_floor_but_a_pool_is_not(tmp_path):
+    """A floor layer of 1 m tiles whose edge row is closed only by the wall (as the Barcelona
+    Pavilion's paving is), and a 15 m^2 basin the paving and a wall surround: the tiles are
+    floor, the basin (larger than any tile) is not."""
+    def build(msp):
+        for x in (1, 2, 3):
+            msp.add_line((x, 0), (x, 3), dxfattribs={"layer": "Flooring"})
+        for y in (0, 1, 2, 3):
+            end = (8, y) if y in (0, 3) else (3, y)  # the outer edges run on round the basin
+            msp.add_line((0, y), end, dxfattribs={"layer": "Flooring"})
+        for x0, x1 in ((-0.2, 0.0), (8.0, 8.2)):  # wall bodies at both ends
+            msp.add_lwpolyline([(x0, -0.2), (x1, -0.2), (x1, 3.2), (x0, 3.2)], close=True,
+                               dxfattribs={"layer": "Walls"})
+    path = tmp_path / "paving.dxf"
+    path.write_bytes(_dxf(build))
+    plan = load_plan(path)
+    assert plan.area == pytest.approx(9.0)
+    assert plan.contains(0.5, 1.5) and not plan.contains(5.0, 1.5)

@@ -13,11 +13,12 @@ CAD draws a building as line work on layers. This loader:
   :data:`FLATTEN_TOLERANCE` metres;
 * closes the line work of each layer into regions: vertices are snapped to a
   :data:`SNAP_TOLERANCE` grid, the lines noded and polygonized. On wall layers a region no wider
-  than :data:`MAX_WALL_THICKNESS` is a wall body and a wider one is a room; wall lines that
-  close nothing are walls :data:`LINE_WALL_THICKNESS` thick; a HATCH is a filled wall. Doors
+  than :data:`MAX_WALL_THICKNESS` is a wall body and a wider one is a room; wall, window and
+  glass lines that close nothing are bodies :data:`LINE_WALL_THICKNESS` thick; a HATCH is a
+  filled wall. Doors
   cut the walls over the convex hull of each door entity (a door block's leaf and swing);
-* takes the floor from floor layers, else the outer boundary the walls enclose (rooms and wall
-  bodies together).
+* takes the floor from floor layers (completed where the walls close a floor drawn up to
+  them), else the outer boundary the walls enclose (rooms and wall bodies together).
 """
 
 from __future__ import annotations
@@ -53,8 +54,8 @@ LAYER_ROLES = {
     "window": "window", "windows": "window", "a-glaz": "window", "glazing": "window",
     "glass": "glass", "railing": "railing", "a-rail": "railing", "handrail": "railing",
     "door": "door", "doors": "door", "a-door": "door",
-    "floor": "floor", "a-flor": "floor", "a-area": "floor", "area": "floor", "room": "floor",
-    "rooms": "floor", "space": "floor", "boundary": "floor", "outline": "floor",
+    "floor": "floor", "flooring": "floor", "a-flor": "floor", "a-area": "floor", "area": "floor",
+    "room": "floor", "rooms": "floor", "space": "floor", "boundary": "floor", "outline": "floor",
     "furniture": "obstacle", "a-furn": "obstacle", "obstacle": "obstacle",
     "obstacles": "obstacle", "equipment": "obstacle", "a-eqpm": "obstacle",
 }
@@ -63,6 +64,9 @@ FLATTEN_TOLERANCE = 0.01   # metres between a curve and its polyline
 SNAP_TOLERANCE = 0.001     # metres: endpoints closer than this meet
 MAX_WALL_THICKNESS = 0.6   # metres: a closed region on a wall layer no wider is a wall body
 LINE_WALL_THICKNESS = 0.1  # metres: a single wall line that closes nothing
+#: Roles whose line work that closes nothing is a body LINE_WALL_THICKNESS thick: walls, and
+#: the glass, windows and railings that real plans draw as single lines.
+LINE_BODY_ROLES = frozenset({"wall", "window", "glass", "railing", "barrier"})
 MAX_DXF_ENTITIES = 100_000  # after exploding blocks
 MAX_BLOCK_DEPTH = 16
 
@@ -164,8 +168,9 @@ def _read(data: bytes, ezdxf, recover):
         except UnicodeDecodeError:
             text = None
         if text is not None:
-            try:
-                return ezdxf.read(io.StringIO(text))
+            try:  # universal newlines: DXF saved on Windows ends lines with CR LF, which
+                # ezdxf's text reader would otherwise misparse into an empty drawing
+                return ezdxf.read(io.StringIO(text, newline=None))
             except ezdxf.DXFError:
                 pass
     return recover.read(io.BytesIO(data))[0]
@@ -279,10 +284,13 @@ def _faces(lines: Sequence[LineString]) -> tuple[list[Polygon], BaseGeometry]:
 
 def _parts(by_role: dict[str, dict[str, Any]]) -> tuple[list[tuple[str, BaseGeometry]], Counter]:
     """Classified regions of every role; walls from wall line work; the floor from floor
-    layers, else from everything the walls enclose."""
+    layers (completed against the walls, see :func:`_floor_closed_by_walls`), else from
+    everything the walls enclose."""
     parts: list[tuple[str, BaseGeometry]] = []
     counts: Counter = Counter()
     enclosed: list[BaseGeometry] = []
+    floor_faces: list[Polygon] = []
+    floor_loose: list[BaseGeometry] = []
     for role, shapes in by_role.items():
         counts[role] += sum(map(len, shapes["lines"].values())) + len(shapes["regions"])
         if role == "door":
@@ -293,19 +301,46 @@ def _parts(by_role: dict[str, dict[str, Any]]) -> tuple[list[tuple[str, BaseGeom
         regions = list(shapes["regions"])
         for lines in shapes["lines"].values():
             faces, loose = _faces(lines)
-            if role != "wall":
+            if role == "floor":
+                floor_faces.extend(faces)
+                floor_loose.append(loose)
+            if role == "wall":
+                enclosed.extend(faces)
+                regions.extend(f for f in faces if _width(f) <= MAX_WALL_THICKNESS)
+            else:
                 regions.extend(faces)
-                continue
-            enclosed.extend(faces)
-            regions.extend(f for f in faces if _width(f) <= MAX_WALL_THICKNESS)
-            if not loose.is_empty:
+            if role in LINE_BODY_ROLES and not loose.is_empty:  # a wall or pane drawn as a line
                 regions.append(shapely.buffer(loose, LINE_WALL_THICKNESS / 2, cap_style="flat"))
         parts.extend((role, r) for r in regions if not r.is_empty)
+    if floor_faces and any(not g.is_empty for g in floor_loose):
+        bounds = [line for role, shapes in by_role.items() if role not in ("floor", "door")
+                  for lines in shapes["lines"].values() for line in lines]
+        parts.extend(("floor", cell) for cell in _floor_closed_by_walls(
+            by_role["floor"]["lines"], shapely.union_all(floor_loose), floor_faces, bounds))
     if not any(role == "floor" for role, _ in parts) and enclosed:
         footprint = polygonal(shapely.union_all(enclosed))
         if footprint is not None:
             parts.append(("floor", footprint))
     return parts, counts
+
+
+def _floor_closed_by_walls(floor_lines: dict[int, list], loose: BaseGeometry,
+                           faces: Sequence[Polygon], bounds: Sequence[LineString]
+                           ) -> list[Polygon]:
+    """Floor cells that the floor line work closes only together with the walls, glass and
+    obstacles: a paving grid drawn up to the walls leaves its edge cells open on the floor
+    layer. A cell counts when a loose floor line bounds it and it is no larger than the
+    largest cell the floor layer closes alone (so a pool or a courtyard the paving surrounds,
+    larger than any tile or room the floor layer draws, stays outside)."""
+    if not bounds:
+        return []
+    largest = max(f.area for f in faces)
+    cells, _ = _faces([line for lines in floor_lines.values() for line in lines] + list(bounds))
+    edge = shapely.buffer(loose, SNAP_TOLERANCE)
+    own = shapely.union_all(list(faces))
+    return [c for c in cells if c.area <= largest * (1 + 1e-9)
+            and shapely.intersection(c.boundary, edge).length > SNAP_TOLERANCE
+            and shapely.area(shapely.intersection(c, own)) < 0.5 * c.area]
 
 
 def _width(face: Polygon) -> float:

@@ -1,0 +1,120 @@
+"""A held-out real CAD plan: the Barcelona Pavilion (Mies van der Rohe, 1929) drawn in metres,
+layers ``Walls``, ``Columns``, ``Crystal`` (glass), ``Doors``, ``Flooring`` (the travertine
+grid), ``Furniture``. Measured against a reading of the file with ezdxf and shapely alone.
+
+The reference floor is what the paving means: every cell that the line work of the paved
+podium (flooring, walls, glass and columns together) closes, except the two pools, which are
+its only cells over 40 m^2 (180 m^2 and 44 m^2, the basins of the plan). Walls and columns are
+the regions their own line work closes; furniture the regions of its line work, circles and
+arcs included; each glass line is a pane 10 cm thick (docs/formats.md: line work that closes
+nothing); doors neither block nor add floor.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import ezdxf
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import LineString, Point
+
+from roadmap_stealth import load_plan
+from roadmap_stealth.floorplan import FloorPlan
+
+PAVILION = Path(__file__).parent / "data" / "real" / "dxf" / "barcelona-pavilion-plan.dxf"
+LAYERS = "Crystal:glass"  # the file's name for glass (its "Flooring" layer is floor by default)
+POOL_AREA = 40.0
+
+
+def _line_work(doc, layer: str) -> list:
+    out = []
+    for e in doc.modelspace().query(f'*[layer=="{layer}"]'):
+        if e.dxftype() == "LINE":
+            out.append(LineString([e.dxf.start.vec2, e.dxf.end.vec2]))
+        elif e.dxftype() == "ARC":
+            out.append(LineString([p.vec2 for p in e.flattening(0.005)]))
+        elif e.dxftype() == "CIRCLE":
+            out.append(Point(e.dxf.center.vec2).buffer(e.dxf.radius, quad_segs=64).exterior)
+    return out
+
+
+def _cells(lines: list) -> np.ndarray:
+    noded = shapely.node(shapely.set_precision(shapely.union_all(lines), 1e-3))
+    return shapely.get_parts(shapely.polygonize(shapely.get_parts(noded)))
+
+
+def pavilion_reference() -> dict:
+    """The reference reading (module docstring): floor, sight and motion spaces, pools, walls;
+    also used by scripts/measure_real_plans.py."""
+    doc = ezdxf.readfile(PAVILION)
+    assert doc.header["$INSUNITS"] == 6  # metres
+    work = {layer: _line_work(doc, layer) for layer in
+            ("Flooring", "Walls", "Crystal", "Columns", "Furniture")}
+    podium = _cells(work["Flooring"] + work["Walls"] + work["Crystal"] + work["Columns"])
+    floor = shapely.union_all([c for c in podium if c.area <= POOL_AREA])
+    pools = [c.area for c in podium if c.area > POOL_AREA]
+    walls = shapely.union_all(_cells(work["Walls"]))
+    columns = shapely.union_all(_cells(work["Columns"]))
+    furniture = shapely.union_all(_cells(work["Furniture"]))
+    glass = shapely.union_all([shapely.buffer(g, 0.05, cap_style="flat")
+                               for g in work["Crystal"]])
+    sight = floor.difference(shapely.union_all([walls, columns, furniture]))
+    return {"pools": sorted(pools), "floor": floor, "sight": sight,
+            "motion": sight.difference(glass), "walls": walls}
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return pavilion_reference()
+
+
+@pytest.fixture(scope="module")
+def pavilion():
+    return load_plan(PAVILION, layers=LAYERS)
+
+
+def test_reference_is_what_the_drawing_shows(reference):
+    assert reference["pools"] == pytest.approx([44.0, 180.0], abs=0.5)
+    assert 600 < reference["floor"].area < 900
+
+
+def test_free_area_within_half_a_percent(pavilion, reference):
+    assert pavilion.units == "m" and pavilion.format == "dxf"
+    assert pavilion.area == pytest.approx(reference["motion"].area, rel=5e-3)
+    assert pavilion.sight is not None
+    assert pavilion.sight.area == pytest.approx(reference["sight"].area, rel=5e-3)
+
+
+def test_walls_stop_sight_and_glass_does_not(pavilion, reference):
+    """Points 40 cm either side of every straight wall longer than 2 m, every metre along it,
+    do not see each other; across the glass (10 cm panes) they do, though no one walks
+    through it."""
+    from roadmap_stealth.visibility import sees
+
+    bare = FloorPlan(free=reference["floor"])  # the same floor with no walls
+    checked = bare_seen = 0
+    for wall in getattr(reference["walls"], "geoms", [reference["walls"]]):
+        box = shapely.minimum_rotated_rectangle(wall)
+        if wall.area < 0.9 * box.area:  # an L-shaped run: its middle is not on the wall
+            continue
+        corners = np.asarray(box.exterior.coords)[:4]
+        sides = corners[1:] - corners[:-1]
+        long_side = sides[np.argmax(np.hypot(*sides.T))]
+        if np.hypot(*long_side) < 2.0:
+            continue
+        length = float(np.hypot(*long_side))
+        normal = np.array([-long_side[1], long_side[0]]) / length
+        centre = np.asarray(box.centroid.coords[0])
+        for t in np.arange(-length / 2 + 0.5, length / 2 - 0.4, 1.0):  # every metre along it
+            mid = centre + t * long_side / length
+            p, q = tuple(mid + 0.4 * normal), tuple(mid - 0.4 * normal)
+            if pavilion.contains(*p) and pavilion.contains(*q):
+                checked += 1
+                assert not sees(pavilion, p, q), (p, q)
+                bare_seen += sees(bare, p, q)
+    assert checked >= 10 and bare_seen == checked
+    a, b = (30.4, 9.0), (29.6, 9.0)  # either side of the glass wall at x = 30.16
+    assert not pavilion.contains(30.16, 9.0)  # the pane blocks motion
+    assert pavilion.contains(*a) and pavilion.contains(*b) and sees(pavilion, a, b)
