@@ -15,8 +15,8 @@ CAD draws a building as line work on layers. This loader:
   :data:`SNAP_TOLERANCE` grid, the lines noded and polygonized. On wall layers a region no wider
   than :data:`MAX_WALL_THICKNESS` is a wall body and a wider one is a room; wall, window and
   glass lines that close nothing are bodies :data:`LINE_WALL_THICKNESS` thick; a HATCH is a
-  filled wall. Doors
-  cut the walls over the convex hull of each door entity (a door block's leaf and swing);
+  filled wall. Doors cut the walls over the convex hull of each door entity (a door block's
+  leaf and swing);
 * takes the floor from floor layers (completed where the walls close a floor drawn up to
   them), else the outer boundary the walls enclose (rooms and wall bodies together).
 """
