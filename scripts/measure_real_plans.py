@@ -5,8 +5,8 @@ independent computation (pyproj.Geod on the file's own polygons for geographic f
 
 Prints one line per plan: the plan, info's free area (m^2), the reference (m^2) and the
 relative difference. The references read the files with json/shapely only (never through the
-loaders) and measure geodesic areas on the WGS84 ellipsoid; the CAD plan's reference is the
-ezdxf + shapely reading in tests/test_real_dxf.py.
+loaders) and measure geodesic areas on the WGS84 ellipsoid; the CAD and Inkscape plans'
+references are the readings in tests/test_real_dxf.py and tests/test_real_inkscape.py.
 """
 
 from __future__ import annotations
@@ -80,6 +80,10 @@ def main_() -> None:
     rows.append(("DXF Barcelona Pavilion (held out, --layers Crystal:glass)",
                  info(str(PAVILION), "--layers", LAYERS)["free_area"],
                  pavilion_reference()["motion"].area))
+    from test_real_inkscape import HOUSE, house_reference
+
+    rows.append(("Inkscape house plan (held out, user units)", info(str(HOUSE))["free_area"],
+                 house_reference()["motion"].area))
     for name, ours, ref in rows:
         print(f"{name:48s} info {ours:12.3f} m^2   reference {ref:12.3f} m^2   "
               f"{(ours - ref) / ref:+.2e}")

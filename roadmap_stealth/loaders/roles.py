@@ -350,12 +350,16 @@ def _closed(geom: BaseGeometry, radius: float) -> BaseGeometry:
                          geom)
 
 
-def enclosed_region(walls: Sequence[BaseGeometry]) -> Polygon | MultiPolygon | None:
+def enclosed_region(walls: Sequence[BaseGeometry], gap: float = 0.0
+                    ) -> Polygon | MultiPolygon | None:
     """The footprint walls enclose (the walls with their holes, the rooms, filled), or None
-    when they enclose no area: the floor of a drawing that marks no boundary."""
+    when they enclose no area: the floor of a drawing that marks no boundary. Gaps between
+    walls narrower than ``gap`` are closed first (drawings whose lines meet only on screen)."""
     union = polygonal(shapely.union_all(list(walls))) if walls else None
     if union is None:
         return None
+    if gap > 0:
+        union = polygonal(_closed(union, gap / 2)) or union
     shells = [Polygon(p.exterior) for p in getattr(union, "geoms", [union])]
     filled = shapely.union_all(shells)
     if shapely.difference(filled, union).area <= 0:

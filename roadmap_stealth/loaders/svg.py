@@ -49,6 +49,9 @@ from ..floorplan import MAX_COORDINATE, MAX_PLAN_VERTICES, FloorPlan, repair_fre
 from .roles import assemble, enclosed_region
 from .svg_roles import ROLE_ATTR, cubicasa_scale, stamp_roles
 
+#: An unmarked stroked shape: its stroke region and its fill region (None for open lines).
+Stroke = tuple[BaseGeometry, BaseGeometry | None]
+
 #: Largest distance (plan units) between a curve and its flattened polyline.
 FLATTEN_TOLERANCE = 0.01
 
@@ -443,11 +446,11 @@ def _check_extent(geoms: list[BaseGeometry], source: str | None) -> None:
 
 
 def _regions(doc: se.SVG, tol: float, source: str | None
-             ) -> tuple[list[tuple[str, BaseGeometry]], list[BaseGeometry]]:
-    """(role, region) of every shape in user units, and the strokes of unmarked stroked
-    shapes (walls of a drawing that marks nothing)."""
+             ) -> tuple[list[tuple[str, BaseGeometry]], list[Stroke]]:
+    """(role, region) of every shape in user units, and the (stroke, fill region) of unmarked
+    stroked shapes (the line work of a drawing that marks nothing)."""
     parts: list[tuple[str, BaseGeometry]] = []
-    stroked: list[BaseGeometry] = []
+    stroked: list[Stroke] = []
     budget = VertexBudget(MAX_SVG_VERTICES, source)
     for k, elem in enumerate(doc.elements()):
         if not isinstance(elem, se.Shape):
@@ -461,7 +464,8 @@ def _regions(doc: se.SVG, tol: float, source: str | None
             if _painted(elem.stroke):
                 line = _unmarked_stroke(elem, tol, label, source, budget)
                 if line is not None:
-                    stroked.append(line)
+                    stroked.append((line, _shape_region(elem, tol, "obstacle", False, label,
+                                                        source, budget)))
             if elem.fill is None or elem.fill.value is None:
                 continue
             role = "obstacle"
@@ -487,6 +491,37 @@ def _unmarked_stroke(elem: se.Shape, tol: float, label: str, source: str | None,
                              source) from None
 
 
+def _stroke_width(stroke: BaseGeometry) -> float:
+    """How wide a stroke region is: twice its area over its perimeter (exact for a long thin
+    band, whatever transform drew it)."""
+    return 2 * stroke.area / stroke.length if stroke.length > 0 else 0.0
+
+
+def _line_work(stroked: list[Stroke]) -> tuple[list[BaseGeometry], list[BaseGeometry], float]:
+    """The walls and windows of a drawing that marks nothing, and the gap its enclosure closes.
+
+    Strokes at least half the median stroke width are walls, as thick as their stroke. Thinner
+    ones are the drawing's fine line work: a thin closed shape no wider than two median strokes
+    (a window frame set in the wall line) is a window, blocking motion but not sight; the rest
+    (door swings and leaves, stairs, dimension lines) block nothing, so a door drawn with its
+    swing does not seal its doorway. All of them bound the floor, whose enclosure closes gaps
+    narrower than the median stroke (lines that meet only on screen)."""
+    widths = [_stroke_width(line) for line, _ in stroked]
+    typical = float(np.median(widths)) if widths else 0.0
+    walls, windows = [], []
+    for (line, fill), width in zip(stroked, widths, strict=True):
+        if width >= typical / 2:
+            walls.append(line)
+        elif fill is not None and _thinner_than(fill, 2 * typical):
+            windows.append(shapely.union(fill, line))
+    return walls, windows, typical
+
+
+def _thinner_than(region: BaseGeometry, width: float) -> bool:
+    circle = shapely.maximum_inscribed_circle(region, tolerance=width / 100)
+    return 2 * float(circle.length) <= width
+
+
 def _floor_of(parts: list[tuple[str, BaseGeometry]], stroked: list[BaseGeometry], reading: str,
               notes: list[str], source: str | None) -> list[tuple[str, BaseGeometry]]:
     """The parts with their floor settled: CubiCasa's floor is everything drawn (spaces, walls
@@ -500,8 +535,9 @@ def _floor_of(parts: list[tuple[str, BaseGeometry]], stroked: list[BaseGeometry]
         return [("floor", shapely.union_all(drawn)), *[(r, g) for r, g in parts if r != "floor"]]
     if any(role == "floor" for role, _ in parts):
         return parts
-    walls = [g for role, g in parts if role == "obstacle"] + stroked
-    enclosed = enclosed_region(walls)
+    walls, windows, typical = _line_work(stroked)
+    enclosed = enclosed_region([g for role, g in parts if role == "obstacle"]
+                               + [line for line, _ in stroked], gap=typical)
     if enclosed is None:
         raise FloorPlanError(
             "no boundary shape: mark the outer free region with data-role=\"boundary\" or an "
@@ -509,5 +545,9 @@ def _floor_of(parts: list[tuple[str, BaseGeometry]], stroked: list[BaseGeometry]
             source,
         )
     notes.append("no boundary marked: the floor is the region the walls enclose (unmarked "
-                 "stroked paths count as walls, as thick as their stroke)")
-    return [("floor", enclosed), *parts, *(("obstacle", g) for g in stroked)]
+                 f"stroked paths count as walls, as thick as their stroke: {len(walls)} walls; "
+                 f"{len(windows)} thin closed shapes in the wall line are windows; "
+                 f"{len(stroked) - len(walls) - len(windows)} finer lines, door swings and "
+                 "stairs, block nothing)")
+    return [("floor", enclosed), *parts, *(("obstacle", g) for g in walls),
+            *(("window", g) for g in windows)]
