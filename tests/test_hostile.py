@@ -88,6 +88,38 @@ def _zip_without_units(path: Path) -> None:
                 "venue/level.geojson": b'{"type": "FeatureCollection", "features": []}'})
 
 
+def _zip_absolute_name(path: Path) -> None:
+    _zip(path, {"manifest.json": b"{}", "/etc/unit.geojson": b"{}"})
+
+
+def _zip_too_many_members(path: Path) -> None:  # an archive bomb by count, not by size
+    _zip(path, {"manifest.json": b"{}", **{f"m{k}.geojson": b"" for k in range(2001)}})
+
+
+def _zip_encrypted_member(path: Path) -> None:
+    """A member flagged encrypted (the ZipCrypto bit set in both of its headers; zipfile cannot
+    write one, so the bytes are patched; its data is not really encrypted)."""
+    _zip(path, {"manifest.json": b"{}",
+                "unit.geojson": b'{"type": "FeatureCollection", "features": []}'})
+    data = bytearray(path.read_bytes())
+    for signature, flag_at in ((b"PK\x03\x04", 6), (b"PK\x01\x02", 8)):
+        start = 0
+        while (start := data.find(signature, start)) >= 0:
+            data[start + flag_at] |= 0x1
+            start += 4
+    path.write_bytes(bytes(data))
+
+
+def _zip_level_without_units(path: Path) -> None:
+    level = (b'{"type": "FeatureCollection", "features": [{"type": "Feature", "id": "L1", '
+             b'"feature_type": "level", "geometry": null, "properties": {"ordinal": 1}}]}')
+    units = (b'{"type": "FeatureCollection", "features": [{"type": "Feature", "id": "U1", '
+             b'"feature_type": "unit", "properties": {"level_id": "L0", "category": "room"}, '
+             b'"geometry": {"type": "Polygon", "coordinates": [[[30.37, 60.0], [30.371, 60.0], '
+             b'[30.371, 60.001], [30.37, 60.0]]]}}]}')
+    _zip(path, {"manifest.json": b"{}", "level.geojson": level, "unit.geojson": units})
+
+
 def _zip_bad_units(path: Path) -> None:
     _zip(path, {"manifest.json": b"{}", "unit.geojson": b'{"type": "FeatureCollection", '})
 
@@ -126,6 +158,10 @@ MAKERS = {
     "zip_traversal": _zip_traversal,
     "zip_without_units": _zip_without_units,
     "zip_bad_units": _zip_bad_units,
+    "zip_absolute_name": _zip_absolute_name,
+    "zip_too_many_members": _zip_too_many_members,
+    "zip_encrypted_member": _zip_encrypted_member,
+    "zip_level_without_units": _zip_level_without_units,
     "nothing": lambda path: None,
 }
 
