@@ -27,3 +27,17 @@ def test_mcts_flags_without_mcts_are_one_line_errors(capsys):
     assert main([*BASE, "--iterations", "10", "--c", "2"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--iterations" in err[0] and "--method mcts" in err[0]
+
+
+def test_macro_flag_reaches_the_solver_and_is_refused_without_mcts(capsys):
+    assert main([*BASE, "--json", "--no-policy", "--method", "mcts", "--iterations", "200",
+                 "--macro"]) == 0
+    options = json.loads(capsys.readouterr().out)["stats"]["options"]
+    assert options["macro"] == 4 and options["macro_spacing"] == 2
+    assert main([*BASE, "--json", "--no-policy", "--method", "mcts", "--iterations", "200",
+                 "--macro", "2", "--preset", "paper"]) == 0
+    options = json.loads(capsys.readouterr().out)["stats"]["options"]
+    assert options["macro"] == 2 and options["transpositions"] is False
+    assert main([*BASE, "--macro", "3"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--macro" in err[0] and "--method mcts" in err[0]

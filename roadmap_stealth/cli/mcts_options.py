@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import InputError
+from ..search.mcts import MACRO_OPTIONS, PRESETS
 from .common import nonnegative_float, positive_int
 
 
@@ -13,16 +14,22 @@ def add_mcts_arguments(group: argparse._ActionsContainer, default_iterations: in
                        help=f"mcts: iterations (default {default_iterations})")
     group.add_argument("--c", type=nonnegative_float, default=None,
                        help="mcts: exploration constant (default: scaled to the value range)")
-    group.add_argument("--preset", choices=["default", "paper", "uct"], default=None,
+    group.add_argument("--preset", choices=list(PRESETS), default=None,
                        help="mcts: variant (default: every improvement; paper: the paper's "
-                       "Algorithms 2-4; uct: textbook UCT)")
+                       "Algorithms 2-4; uct: textbook UCT; macro: default plus macro-actions)")
+    group.add_argument("--macro", type=positive_int, nargs="?", const=MACRO_OPTIONS,
+                       default=None, metavar="K",
+                       help="mcts: macro-actions, walks to the K nearest rooms or doors of the "
+                       f"roadmap offered next to the primitive moves (K = {MACRO_OPTIONS} when "
+                       "omitted; long horizons)")
 
 
 def mcts_options(args: argparse.Namespace, uses_mcts: bool, default_iterations: int,
                  selector: str) -> dict:
     """Keyword options for the MCTS solver; an MCTS flag given without MCTS is an InputError
     naming ``selector`` (the flag that picks the method)."""
-    given = {"iterations": args.iterations, "c": args.c, "preset": args.preset}
+    given = {"iterations": args.iterations, "c": args.c, "preset": args.preset,
+             "macro": args.macro}
     if not uses_mcts:
         named = [f"--{k}" for k, v in given.items() if v is not None]
         if named:

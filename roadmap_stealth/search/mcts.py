@@ -38,7 +38,9 @@ if TYPE_CHECKING:
 DEFAULT_ITERATIONS = MCTS_DEFAULT_ITERATIONS
 #: Iterations between two polls of the termination condition.
 CHECK_EVERY = 64
-PRESETS = ("default", "paper", "uct")
+PRESETS = ("default", "paper", "uct", "macro")
+#: Options offered at each free agent node by the ``macro`` preset (walks to nearby rooms/doors).
+MACRO_OPTIONS = 4
 
 __all__ = ["DEFAULT_ITERATIONS", "MCTSOptions", "MCTSSolver", "RULES", "SearchTree"]
 
@@ -46,8 +48,9 @@ __all__ = ["DEFAULT_ITERATIONS", "MCTSOptions", "MCTSSolver", "RULES", "SearchTr
 class MCTSSolver(Solver):
     """Monte-Carlo tree search (the paper's Algorithms 2-4 and switchable improvements).
 
-    ``preset``: ``default`` (every improvement), ``paper`` (the paper's plain version) or ``uct``
-    (no pruning); any option given explicitly overrides the preset. ``prune``: rule names from
+    ``preset``: ``default`` (every improvement), ``paper`` (the paper's plain version), ``uct``
+    (no pruning) or ``macro`` (the default plus macro-actions: ``macro=4`` options per free
+    agent node); any option given explicitly overrides the preset. ``prune``: rule names from
     :data:`RULES`. ``iterations``: stop after this many iterations (the search also stops early
     once the root's value and a first move reaching it are proven). ``seed`` None means seed 0:
     runs are reproducible.
@@ -73,7 +76,7 @@ class MCTSSolver(Solver):
         if preset not in PRESETS:
             raise SolverError(f"mcts: unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
         base = {"default": MCTSOptions(), "paper": MCTSOptions.paper(),
-                "uct": MCTSOptions.uct()}[preset]
+                "uct": MCTSOptions.uct(), "macro": MCTSOptions(macro=MACRO_OPTIONS)}[preset]
         fields = {f.name for f in dataclasses.fields(MCTSOptions)} - {"prune", "order", "c"}
         unknown = set(options) - fields
         if unknown:
@@ -139,7 +142,8 @@ class MCTSSolver(Solver):
             "move_proven": first is not None and (
                 _decided(tree, root, first[0]) or (optimal and tree.reaches(root, first[0]))),
             "root_children": [
-                {"move": self.game.node_ids[k.agent], "visits": k.explore_count,
+                {"move": self.game.node_ids[k.agent], "option": _waypoint(tree, k),
+                 "visits": k.explore_count,
                  "mean": _finite(k.mean()), "lower": _finite(k.lower), "upper": _finite(k.upper)}
                 for k in root.children or ()
             ],
@@ -147,10 +151,19 @@ class MCTSSolver(Solver):
                 "transpositions": self.options.transpositions, "tail": self.options.tail,
                 "rollout": self.options.rollout, "epsilon": self.options.epsilon,
                 "order": self.options.order, "ordering": self.options.ordering,
+                "macro": self.options.macro,
+                "macro_spacing": tree.coarse and tree.coarse.spacing,
             },
         }
         return build_result(self.game, value, pv, tree.nodes, seconds, optimal, self.name,
                             self.prune, policy, interrupted, stats)
+
+
+def _waypoint(tree: SearchTree, kid: Node) -> Any:
+    """The waypoint (node id) a root child's option walks to; None for a primitive move."""
+    if kid.option < 0:
+        return None
+    return tree.game.node_ids[tree.coarse.waypoints[kid.option]]
 
 
 def _finite(x: float) -> float | None:

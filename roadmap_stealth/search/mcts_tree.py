@@ -45,6 +45,7 @@ import numpy as np
 
 from ..errors import SolverError
 from ..game import AGENT, GUARD, State
+from .macro import CoarseStructure, coarse_structure, default_spacing
 
 if TYPE_CHECKING:
     from ..game.protocol import GameProtocol
@@ -72,6 +73,11 @@ class MCTSOptions:
     """Base order of a node's children: the game's (``given``) or shuffled (``random``)."""
     ordering: bool = True
     """Try unvisited children most-promising-bound first (off: in base order, as the paper)."""
+    macro: int = 0
+    """Macro-actions: at each free agent node, also offer walks to the ``macro`` nearest
+    waypoints (rooms and doors of :mod:`.macro`); 0: primitive moves only."""
+    macro_spacing: int | None = None
+    """Hops between room waypoints (None: :func:`.macro.default_spacing` of the horizon)."""
 
     def __post_init__(self) -> None:
         unknown = set(self.prune) - set(RULES)
@@ -94,6 +100,12 @@ class MCTSOptions:
             raise SolverError(f"mcts: c_scale must be finite and >= 0, got {self.c_scale}")
         if not 0.0 <= self.epsilon <= 1.0:
             raise SolverError(f"mcts: epsilon must lie in [0, 1], got {self.epsilon}")
+        for name, least in (("macro", 0), ("macro_spacing", 1)):
+            v = getattr(self, name)
+            if v is None and name == "macro_spacing":
+                continue
+            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < least:
+                raise SolverError(f"mcts: {name} must be an integer >= {least}, got {v!r}")
 
     @classmethod
     def paper(cls, c: float | None = None) -> MCTSOptions:
@@ -121,11 +133,14 @@ class Node:
     mover scores it (the mean at guard-turn nodes, ``edge_penalty - mean`` at agent-turn nodes;
     clipped into [lower, upper] when bounds are backed up), +inf while unvisited, so that
     selection is one maximisation and tries unvisited children first, in order. ``lower`` and
-    ``upper`` bound the node's future-relative value (proven when they meet).
+    ``upper`` bound the node's future-relative value (proven when they meet). ``option``: the
+    waypoint (an index of the coarse structure) the agent is committed to walking to, -1 when
+    it moves freely (macro-actions; the bounds are then those of the committed agent's value).
     """
 
     __slots__ = ("t", "turn", "agent", "guard", "token", "edge_penalty", "explore_count",
-                 "total_reward", "score", "inv_sqrt_count", "lower", "upper", "children")
+                 "total_reward", "score", "inv_sqrt_count", "lower", "upper", "children",
+                 "option")
 
     def __init__(self, t: int, turn: int, agent: int, guard: int, token: Hashable,
                  edge_penalty: float, lower: float = -math.inf, upper: float = math.inf) -> None:
@@ -142,6 +157,7 @@ class Node:
         self.lower = lower
         self.upper = upper
         self.children: list[Node] | None = None
+        self.option = -1
 
     def mean(self) -> float:
         """Mean evaluation, clipped into the proven interval."""
@@ -184,6 +200,11 @@ class SearchTree:
         self._evasion = "evasion" in prune
         self._bounded = self._backup or self._window or self._sibling
         self._table: dict[tuple, Node] | None = {} if options.transpositions else None
+        self._macro = options.macro > 0
+        self.coarse: CoarseStructure | None = None
+        if self._macro:
+            self.coarse = coarse_structure(
+                game, options.macro_spacing or default_spacing(game.horizon))
         # Without transpositions the same state recurs at many tree nodes: its bounds are cached.
         self._bounds: dict[tuple, tuple[float, float]] | None = (
             None if options.transpositions else {})
@@ -294,6 +315,8 @@ class SearchTree:
         return bounds
 
     def _expand(self, node: Node) -> list[Node]:
+        if self._macro:
+            return self._expand_macro(node)
         new = self._new_node
         if node.turn == AGENT:
             advance, token, g, t = self.advance, node.token, node.guard, node.t
@@ -304,6 +327,10 @@ class SearchTree:
             final = (self.value(token),) * 2 if t == self.T else None
             kids = [new(t, AGENT, a, h, token, P if detect[h][a] else 0.0, final)
                     for h in self.moves[node.guard]]
+        return self._order(node, kids)
+
+    def _order(self, node: Node, kids: list[Node]) -> list[Node]:
+        """Put ``node``'s new children in the search's base order, then its bound order."""
         if self.options.order == "random":
             kids = [kids[i] for i in self._shuffled(len(kids))]
         if self.options.ordering:  # stable: ties keep the base order
@@ -313,6 +340,99 @@ class SearchTree:
                 kids.sort(key=lambda k: (k.lower - k.edge_penalty, k.upper - k.edge_penalty))
         node.children = kids
         return kids
+
+    # ----------------------------------------------------------------- macro-actions
+    def _expand_macro(self, node: Node) -> list[Node]:
+        """Children with macro-actions. A free agent node gets its primitive moves plus one
+        child per option (the first step of the walk to a nearby waypoint, committed to the
+        rest of it); a committed agent node gets the walk's next step only; guard nodes keep
+        all their replies (the guard is never restricted, so values stay the game's)."""
+        coarse, advance, new = self.coarse, self.advance, self._new_node
+        t, a, g, token, i = node.t, node.agent, node.guard, node.token, node.option
+        if node.turn == AGENT:
+            if i >= 0:
+                b = coarse.next_hop(i, a)
+                kids = [new(t, GUARD, b, g, advance(token, b), 0.0) if b == coarse.waypoints[i]
+                        else self._option_node(t, GUARD, b, g, advance(token, b), 0.0, i)]
+            else:
+                kids = [new(t, GUARD, b, g, advance(token, b), 0.0) for b in self.moves[a]]
+                for w in coarse.nearest(a, self.options.macro, self.T - t):
+                    b = coarse.next_hop(w, a)
+                    kids.append(self._option_node(t, GUARD, b, g, advance(token, b), 0.0, w))
+        else:
+            detect, P, t = self.detect, self.P, t + 1
+            final = (self.value(token),) * 2 if t == self.T else None
+            if i < 0 or final is not None:
+                kids = [new(t, AGENT, a, h, token, P if detect[h][a] else 0.0, final)
+                        for h in self.moves[g]]
+            else:
+                kids = [self._option_node(t, AGENT, a, h, token, P if detect[h][a] else 0.0, i)
+                        for h in self.moves[g]]
+        return self._order(node, kids)
+
+    def _option_node(self, t: int, turn: int, a: int, g: int, token: Hashable, pen: float,
+                     option: int) -> Node:
+        """The node of a state where the agent is committed to walking to waypoint ``option``
+        (shared by transpositions with the same commitment only)."""
+        table = self._table
+        if table is not None:
+            key = (t, turn, a, g, token, option)
+            node = table.get(key)
+            if node is not None:
+                return node
+        lo, hi = self._option_bounds(t, turn, a, g, token, option)
+        node = Node(t, turn, a, g, token, pen, lo, hi)
+        node.option = option
+        self.nodes += 1
+        if table is not None:
+            table[key] = node
+        return node
+
+    def _option_bounds(self, t: int, turn: int, a: int, g: int, token: Hashable,
+                       option: int) -> tuple[float, float]:
+        """Interval of the committed agent's value: exact in the solved tail (the walk's step
+        is forced), else the game's upper bound (it holds for any agent play) and, below, the
+        reward so far minus a detection at every remaining step (the game's lower bound
+        assumes an agent free to hide)."""
+        k, value, P = self.T - t, self.value, self.P
+        if turn == AGENT and k == 1 and self.options.tail >= 2:
+            b = self.coarse.next_hop(option, a)
+            v = value(self.advance(token, b)) - (P if (self.can_hit[g] >> b) & 1 else 0.0)
+            return v, v
+        lo, hi = self._static_bounds(t, turn, a, g, token)
+        if (turn == GUARD and k == 1 and self.options.tail >= 1) or not math.isfinite(lo):
+            return lo, hi  # the guard's last reply (no agent move left), or no bounds at all
+        return value(token) - P * k, hi
+
+    def _walk_option(self, node: Node) -> tuple[Node, int]:
+        """Play a committed node's walk to its waypoint (the guard replying by the rollout
+        policy): the free agent-turn node where the walk ends (or the horizon), and the
+        detections on the way."""
+        T, moves, detect, advance = self.T, self.moves, self.detect, self.advance
+        eps = self.options.epsilon if self.options.rollout == "greedy" else 1.0
+        n, hitting = self.game.n, self._hitting
+        t, a, g, token = node.t, node.agent, node.guard, node.token
+        target, hop = self.coarse.waypoints[node.option], self.coarse.next_hop
+        need = 2 * (T - t) + 2
+        if self._ui + need > len(self._uniforms):
+            self._refill(need)
+        u, i = self._uniforms, self._ui
+        hits = 0
+        pending = node.turn == GUARD
+        while t < T:
+            if not pending:
+                if a == target:
+                    break
+                a = hop(node.option, a)
+                token = advance(token, a)
+            pending = False
+            m = (hitting.get(g * n + a) or self._hitting_moves(g, a)) if u[i] >= eps else moves[g]
+            g = m[int(u[i + 1] * len(m))]
+            i += 2
+            hits += detect[g][a]
+            t += 1
+        self._ui = i
+        return Node(t, AGENT, a, g, token, 0.0), hits
 
     def _refresh(self, node: Node) -> bool:
         """Back up the children's intervals into ``node`` (only ever tightens it); True when
@@ -502,6 +622,13 @@ class SearchTree:
     def _rollout(self, node: Node) -> float:
         """Play to the horizon from ``node``; return the future-relative value."""
         self.rollouts += 1
+        if self._macro and node.option >= 0:  # finish the committed walk first
+            node, hits = self._walk_option(node)
+            return self._play_out(node) - self.P * hits
+        return self._play_out(node)
+
+    def _play_out(self, node: Node) -> float:
+        """The rollout policy's play from ``node`` to the horizon (future-relative value)."""
         if self.options.rollout == "greedy":
             return self._greedy_rollout(node)
         if self._pick is None:

@@ -1,0 +1,152 @@
+"""The roadmap's coarse structure for macro-actions: rooms (waypoints) and the doors between them.
+
+MCTS with macro-actions (``macro=K``, docs/mcts.md "Macro-actions") offers the agent, next to
+its primitive moves, *options*: walk a shortest path to one of the ``K`` nearest waypoints. The
+waypoints come from the move graph alone (no geometry), deterministically:
+
+* **rooms**: farthest-point sampling on hop distances, started from node 0, until every node is
+  within ``spacing`` hops of a waypoint; each node belongs to the cluster of its nearest waypoint
+  (the lowest waypoint index on ties), the clusters are the "rooms";
+* **doors**: for each pair of adjacent clusters, the boundary node of the lower-numbered cluster
+  nearest to its own waypoint (lowest node id on ties) - where a walk from room to room crosses.
+
+Both are waypoints of options. Everything is computed once per move graph (cached in
+``game.shared``, which every game made by ``with_starts`` shares) and paths are the lowest-id
+shortest paths, so the same graph always gives the same options.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import shortest_path
+
+if TYPE_CHECKING:
+    from ..game.protocol import GameProtocol
+
+def default_spacing(horizon: int) -> int:
+    """Waypoint spacing used when none is given: a quarter of the horizon (at least 2 hops), so
+    a chain of about four options spans the whole horizon."""
+    return max(2, int(horizon) // 4)
+
+
+@dataclass
+class CoarseStructure:
+    """Rooms and doors of a move graph, and shortest paths to them.
+
+    ``spacing``: the rooms' covering radius in hops; ``waypoints``: node ids (rooms first, then
+    doors); ``rooms``: how many of them are rooms;
+    ``cluster[v]``: the room of node v (an index into ``waypoints``); ``dist[i][v]``: hops from
+    node v to waypoint i (-1 when unreachable).
+    """
+
+    moves: tuple[tuple[int, ...], ...]
+    spacing: int
+    waypoints: tuple[int, ...]
+    rooms: int
+    cluster: np.ndarray
+    dist: np.ndarray
+    _near: dict[int, tuple[tuple[int, int], ...]] = field(default_factory=dict, repr=False)
+    _hop: dict[tuple[int, int], int] = field(default_factory=dict, repr=False)
+
+    def nearest(self, v: int, count: int, steps: int) -> list[int]:
+        """Indices of the ``count`` nearest waypoints from v that an option can usefully walk to
+        within ``steps`` moves: at least 2 hops away (one hop is a primitive move) and at most
+        ``steps`` hops; ties by waypoint index."""
+        near = self._near.get(v)
+        if near is None:
+            d = self.dist[:, v]
+            order = np.lexsort((np.arange(len(d)), d))
+            near = tuple((int(d[i]), int(i)) for i in order if d[i] >= 2)
+            self._near[v] = near
+        out = []
+        for d, i in near:
+            if d > steps or len(out) == count:
+                break
+            out.append(i)
+        return out
+
+    def next_hop(self, i: int, v: int) -> int:
+        """The move from v one hop closer to waypoint i (the lowest node id on ties); v itself
+        when v is the waypoint or cannot reach it."""
+        key = (i, v)
+        hop = self._hop.get(key)
+        if hop is None:
+            d = self.dist[i]
+            if d[v] <= 0:
+                hop = v
+            else:
+                hop = min(w for w in self.moves[v] if d[w] == d[v] - 1)
+            self._hop[key] = hop
+        return hop
+
+
+def coarse_structure(game: GameProtocol, spacing: int) -> CoarseStructure:
+    """The coarse structure of ``game``'s move graph (computed once per graph and spacing)."""
+    shared = getattr(game, "shared", None)
+    key = ("coarse_structure", int(spacing))
+    if shared is not None and key in shared:
+        return shared[key]
+    out = build_coarse_structure(game.moves, int(spacing))
+    if shared is not None:
+        shared[key] = out
+    return out
+
+
+def _hop_matrix(moves: tuple[tuple[int, ...], ...]) -> csr_matrix:
+    n = len(moves)
+    rows = np.repeat(np.arange(n), [len(m) for m in moves])
+    cols = np.fromiter((w for m in moves for w in m), dtype=np.int64, count=len(rows))
+    return csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+
+
+def build_coarse_structure(moves: tuple[tuple[int, ...], ...], spacing: int) -> CoarseStructure:
+    """Rooms by farthest-point sampling (covering radius ``spacing`` hops), then doors."""
+    if spacing < 1:
+        raise ValueError(f"waypoint spacing must be at least 1 hop, got {spacing}")
+    graph = _hop_matrix(moves)
+
+    def hops_from(v: int) -> np.ndarray:
+        d = shortest_path(graph, method="D", unweighted=True, indices=[v])[0]
+        return np.where(np.isfinite(d), d, -1).astype(np.int64)
+
+    rows = [hops_from(0)]
+    rooms = [0]
+    nearest = np.where(rows[0] >= 0, rows[0], np.iinfo(np.int64).max)
+    while True:
+        far = int(np.argmax(nearest))  # the first node farthest from every room so far
+        if nearest[far] <= spacing:
+            break
+        rooms.append(far)
+        rows.append(hops_from(far))
+        reach = rows[-1] >= 0
+        nearest = np.where(reach, np.minimum(nearest, rows[-1]), nearest)
+    dist = np.array(rows)
+    masked = np.where(dist >= 0, dist, np.iinfo(np.int64).max)
+    cluster = np.argmin(masked, axis=0)  # first (lowest index) waypoint on ties
+    doors = [v for v in _doors(moves, cluster, dist) if v not in set(rooms)]
+    extra = [hops_from(v) for v in doors]
+    if extra:
+        dist = np.vstack([dist, np.array(extra)])
+    return CoarseStructure(moves=tuple(tuple(m) for m in moves), spacing=spacing,
+                           waypoints=(*rooms, *doors), rooms=len(rooms), cluster=cluster,
+                           dist=dist)
+
+
+def _doors(moves, cluster: np.ndarray, dist: np.ndarray) -> list[int]:
+    """One door per pair of adjacent rooms: the node on the lower room's side of the boundary
+    nearest to that room's waypoint (lowest node id on ties)."""
+    best: dict[tuple[int, int], tuple[int, int]] = {}
+    for v, ms in enumerate(moves):
+        c = int(cluster[v])
+        for w in ms:
+            o = int(cluster[w])
+            if o > c:
+                key, cand = (c, o), (int(dist[c][v]), v)
+                if key not in best or cand < best[key]:
+                    best[key] = cand
+    doors = sorted({v for _, v in best.values()})
+    return doors
