@@ -45,6 +45,8 @@ GUARD_POLICIES = ("minimax", "random", "patrol", "chase")
 #: reply detects; greedy when every move can be caught), ``random`` (a uniformly random move).
 SEARCH_PLANNERS = ("minimax", "mcts")
 PLANNERS = (*SEARCH_PLANNERS, "greedy", "cautious", "random")
+#: MCTS missions reuse the subtree of the played move and reply by default (docs/mcts.md).
+REUSE_DEFAULT = False
 
 
 @dataclass
@@ -146,6 +148,7 @@ def simulate(
     seed: int | None = None,
     options: GameOptions | None = None,
     progress: Any = None,
+    reuse: bool | None = None,
 ) -> MissionResult:
     """Run an online mission of ``steps`` steps, replanning with horizon ``horizon`` each step.
 
@@ -155,7 +158,8 @@ def simulate(
     the MCTS seed of step t is drawn from ``seed`` (None: 0). ``progress``: an optional callable
     ``progress(step)`` called after each step. The game is built once; each step replans on
     :meth:`~roadmap_stealth.game.StealthGame.with_starts` of it (new starts, what was seen counts
-    as seen).
+    as seen). ``reuse`` (MCTS; None: :data:`REUSE_DEFAULT`): each step's search starts from the
+    statistics of the previous step's tree below the move played and the guard's reply.
     """
     from .search.limits import check_mission
 
@@ -183,11 +187,12 @@ def simulate(
     agent_path, guard_path = [a], [g]
     seen_regions, guard_regions = [seen], [guard_move.polygon(g)]
     log: list[MissionStep] = []
+    carry: dict[str, Any] | None = {} if (REUSE_DEFAULT if reuse is None else reuse) else None
     for t in range(steps):
         # --- plan: horizon-H game from the true state, what was seen counts as seen
         current = game.with_starts(a, g, visited=visited)
         t0 = time.perf_counter()
-        a_next, planned, optimal = _plan(current, planner, planner_options, rng)
+        a_next, planned, optimal = _plan(current, planner, planner_options, rng, carry)
         planning = time.perf_counter() - t0
         g_next = guard_move(current, a_next)
         visited.append(a)
@@ -222,8 +227,10 @@ def simulate(
 
 
 def _plan(game: Any, planner: str, options: dict[str, Any] | None,
-          rng: np.random.Generator) -> tuple[int, float, bool]:
-    """The agent's next node, the planned value (NaN for baselines) and whether it is proven."""
+          rng: np.random.Generator, carry: dict[str, Any] | None = None,
+          ) -> tuple[int, float, bool]:
+    """The agent's next node, the planned value (NaN for baselines) and whether it is proven.
+    ``carry`` (subtree reuse): holds the previous MCTS tree between steps."""
     from .search import solve
 
     a, g = game.agent_start, game.guard_start
@@ -231,7 +238,11 @@ def _plan(game: Any, planner: str, options: dict[str, Any] | None,
         step_options = dict(options or {})
         if planner == "mcts" and "seed" not in step_options:
             step_options["seed"] = int(rng.integers(2**31))
+        if planner == "mcts" and carry is not None:
+            step_options.update(keep_tree=True, warm_start=carry.get("tree"))
         result = solve(game, planner, **step_options)
+        if carry is not None:
+            carry["tree"] = result.tree
         if result.interrupted:  # the solver caught Ctrl-C: the mission stops too
             raise KeyboardInterrupt
         return result.agent_path[1], float(result.value), bool(result.optimal)

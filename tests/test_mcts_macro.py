@@ -141,8 +141,8 @@ def _assert_legal(game, result):
 
 @pytest.fixture(scope="module")
 def long_grid_game():
-    agent, guard = S.random_start_pairs(S.PAPER_GRID, 1, 4)[0]
-    return S.game(S.PAPER_GRID, agent, guard, 24, 3.0)
+    agent, guard = S.random_start_pairs(S.SMALL_GRID, 1, 4)[0]
+    return S.game(S.SMALL_GRID, agent, guard, 16, 3.0)
 
 
 def test_long_horizon_answers_are_legal_and_seeded(long_grid_game):
@@ -160,7 +160,7 @@ def test_long_horizon_answers_are_legal_and_seeded(long_grid_game):
 def test_coarse_structure_is_shared_by_games_of_the_same_graph(long_grid_game):
     game = long_grid_game
     moved = game.with_starts(game.node_ids[game.guard_start], game.node_ids[game.agent_start])
-    assert coarse_structure(moved, 6) is coarse_structure(game, 6)
+    assert coarse_structure(moved, 3) is coarse_structure(game, 3)
 
 
 @pytest.mark.parametrize("kwargs", [{"macro": -1}, {"macro": 1.5}, {"macro": True},

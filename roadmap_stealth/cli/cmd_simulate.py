@@ -61,6 +61,9 @@ def register(subparsers) -> None:
     group = parser.add_argument_group("planner options")
     add_mcts_arguments(group, default_iterations=MCTS_ITERATIONS)
     add_budget_arguments(group, " per planning step")
+    group.add_argument("--reuse", action=argparse.BooleanOptionalAction, default=None,
+                       help="mcts: start each step's search from the previous step's subtree "
+                       "of the move played and the guard's reply")
     parser.add_argument("--guard-policy", choices=["minimax", "random", "patrol", "chase"],
                         default="minimax")
     parser.add_argument("--patrol", type=_route, default=None, metavar="X,Y;X,Y;...",
@@ -83,6 +86,9 @@ def planner_options(args: argparse.Namespace) -> dict:
     if args.max_nodes is not None:
         options["max_nodes"] = args.max_nodes
     options.update(mcts_options(args, args.planner == "mcts", MCTS_ITERATIONS, "--planner"))
+    if args.reuse is not None and args.planner != "mcts":
+        flag = "--reuse" if args.reuse else "--no-reuse"
+        raise InputError("applies only with --planner mcts", flag)
     return options
 
 
@@ -107,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
     mission = simulate(
         plan, graph, args.agent, args.guard, args.steps, args.horizon, args.penalty,
         planner=args.planner, planner_options=options, guard_policy=args.guard_policy,
-        patrol=args.patrol, seed=args.seed, progress=progress,
+        patrol=args.patrol, seed=args.seed, progress=progress, reuse=args.reuse,
         options=GameOptions(allow_stay=not args.no_stay, agent_range=args.agent_range,
                             guard_range=args.guard_range, snap_tolerance=args.snap_tolerance),
     )

@@ -48,6 +48,10 @@ __all__ = ["DEFAULT_ITERATIONS", "MCTSOptions", "MCTSSolver", "RULES", "SearchTr
 class MCTSSolver(Solver):
     """Monte-Carlo tree search (the paper's Algorithms 2-4 and switchable improvements).
 
+    ``warm_start``: the tree of the previous mission step's search (``result.tree``), whose
+    node one step later (the move played and the guard's reply) seeds this search's visit
+    statistics (subtree reuse; bounds are always this game's own); ``keep_tree``: put the tree
+    in ``result.tree`` for that (off by default: a tree can be large).
     ``preset``: ``default`` (every improvement), ``paper`` (the paper's plain version), ``uct``
     (no pruning) or ``macro`` (the default plus macro-actions: ``macro=4`` options per free
     agent node); any option given explicitly overrides the preset. ``prune``: rule names from
@@ -71,6 +75,8 @@ class MCTSSolver(Solver):
         iterations: int | None = None,
         c: float | None = None,
         preset: str = "default",
+        warm_start: SearchTree | None = None,
+        keep_tree: bool = False,
         **options: Any,
     ) -> None:
         if preset not in PRESETS:
@@ -96,6 +102,11 @@ class MCTSSolver(Solver):
         self.options = dataclasses.replace(base, prune=frozenset(self.prune), **changes)
         self.order = self.options.order
         self.iterations = None if iterations is None else int(iterations)
+        if warm_start is not None and not isinstance(warm_start, SearchTree):
+            raise SolverError("mcts: warm_start must be the search tree of an earlier search "
+                              f"(result.tree), got {type(warm_start).__name__}")
+        self.warm_start = warm_start
+        self.keep_tree = bool(keep_tree)
         self.tree: SearchTree | None = None
 
     def solve(self, termination: Termination | None = None) -> Any:
@@ -105,7 +116,8 @@ class MCTSSolver(Solver):
         if budget is None and term.unlimited:
             budget = DEFAULT_ITERATIONS
         seed = 0 if self.seed is None else self.seed  # reproducible unless asked otherwise
-        tree = self.tree = SearchTree(self.game, self.options, seed)
+        tree = self.tree = SearchTree(self.game, self.options, seed, self.warm_start)
+        self.warm_start = None  # the old tree is read while nodes are made; let it go after
         interrupted = False
         try:
             while budget is None or tree.iterations < budget:
@@ -155,8 +167,11 @@ class MCTSSolver(Solver):
                 "macro_spacing": tree.coarse and tree.coarse.spacing,
             },
         }
-        return build_result(self.game, value, pv, tree.nodes, seconds, optimal, self.name,
-                            self.prune, policy, interrupted, stats)
+        result = build_result(self.game, value, pv, tree.nodes, seconds, optimal, self.name,
+                              self.prune, policy, interrupted, stats)
+        if self.keep_tree:
+            result.tree = tree
+        return result
 
 
 def _waypoint(tree: SearchTree, kid: Node) -> Any:

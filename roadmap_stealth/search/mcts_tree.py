@@ -174,7 +174,8 @@ class SearchTree:
     ``c`` is fixed when the tree is built (the UCB bonus is tabulated from it).
     """
 
-    def __init__(self, game: GameProtocol, options: MCTSOptions, seed: int | None = None) -> None:
+    def __init__(self, game: GameProtocol, options: MCTSOptions, seed: int | None = None,
+                 warm_start: SearchTree | None = None) -> None:
         self.game = game
         self.options = options
         self._seed = seed
@@ -201,6 +202,9 @@ class SearchTree:
         self._bounded = self._backup or self._window or self._sibling
         self._table: dict[tuple, Node] | None = {} if options.transpositions else None
         self._macro = options.macro > 0
+        # subtree reuse: statistics of the previous step's tree, one step later in its time
+        self._prior = None if warm_start is None else _node_table(warm_start)
+        self._count_offset = 0 if warm_start is None else WARM_START_VISITS
         self.coarse: CoarseStructure | None = None
         if self._macro:
             self.coarse = coarse_structure(
@@ -260,7 +264,8 @@ class SearchTree:
         """Extend the UCB tables past the visit counts the next iterations can reach (a node's
         count never exceeds the iterations done: a path meets each node once)."""
         bonus, isq, c = self._bonus, self._isq, self.c
-        start, stop = len(isq), max(128, 2 * len(isq))
+        start = len(isq)
+        stop = max(128, 2 * start, 2 * (self.iterations + self._count_offset + 1))
         log, sqrt = math.log, math.sqrt
         bonus.extend(c * sqrt(2.0 * log(n)) for n in range(len(bonus), stop))
         isq.extend(1.0 / sqrt(n) for n in range(start, stop))
@@ -281,6 +286,8 @@ class SearchTree:
         self.nodes += 1
         if table is not None:
             table[key] = node
+        if self._prior is not None:
+            self._inherit(node)
         return node
 
     def _static_bounds(self, t: int, turn: int, a: int, g: int,
@@ -386,7 +393,26 @@ class SearchTree:
         self.nodes += 1
         if table is not None:
             table[key] = node
+        if self._prior is not None:
+            self._inherit(node)
         return node
+
+    # ----------------------------------------------------------------- subtree reuse
+    def _inherit(self, node: Node) -> None:
+        """Start ``node``'s statistics from the previous step's tree: the node of the same
+        state one step later there (same positions, seen set and commitment). Only visit
+        counts and means carry over (capped at :data:`WARM_START_VISITS`); the interval is this
+        game's own, so every proof stays sound."""
+        old = self._prior.get(_state_key(node, 1))
+        if old is None or old.explore_count == 0:
+            return
+        n = min(old.explore_count, WARM_START_VISITS)
+        m = old.total_reward / old.explore_count
+        node.explore_count, node.total_reward = n, m * n
+        node.inv_sqrt_count = 1.0 / math.sqrt(n)
+        if self._backup:
+            m = node.lower if m < node.lower else node.upper if m > node.upper else m
+        node.score = m if node.turn else node.edge_penalty - m
 
     def _option_bounds(self, t: int, turn: int, a: int, g: int, token: Hashable,
                        option: int) -> tuple[float, float]:
@@ -502,7 +528,7 @@ class SearchTree:
         children the bounds leave open, i.e. those that can still beat a sibling's worst case
         (Theorems 1-2) and the window."""
         self.iterations += 1
-        if self.iterations >= len(self._isq):
+        if self.iterations + self._count_offset >= len(self._isq):
             self._grow_tables()
         node = self.root
         path = [node]
@@ -726,6 +752,32 @@ class SearchTree:
         out = tuple(b for b in self.moves[a] if not (danger >> b) & 1) or self.moves[a]
         self._safe[a * self.game.n + g] = out
         return out
+
+
+#: Most visits a node inherits from the previous step's tree (subtree reuse): enough to steer
+#: the first iterations, few enough for this step's own search to outweigh stale means.
+WARM_START_VISITS = 256
+
+
+def _state_key(node: Node, shift: int = 0) -> tuple:
+    """A node's state (time shifted by ``shift``), with its commitment when it has one."""
+    key = (node.t + shift, node.turn, node.agent, node.guard, node.token)
+    return key if node.option < 0 else (*key, node.option)
+
+
+def _node_table(tree: SearchTree) -> dict[tuple, Node]:
+    """Every node of ``tree`` by state (its transposition table when it keeps one)."""
+    if tree._table is not None:
+        return tree._table
+    out: dict[tuple, Node] = {}
+    stack = [tree.root]
+    while stack:
+        node = stack.pop()
+        key = _state_key(node)
+        if key not in out or out[key].explore_count < node.explore_count:
+            out[key] = node
+        stack.extend(node.children or ())
+    return out
 
 
 #: Widest pick table (see :func:`_pick_tables`); beyond it random rollouts draw floats.

@@ -35,6 +35,8 @@ class SolveResult:
     interrupted: bool = False
     reward: float | None = None
     stats: dict[str, Any] = field(default_factory=dict)
+    tree: Any = field(default=None, repr=False, compare=False)
+    """The MCTS search tree (for the next mission step's subtree reuse); not serialised."""
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-ready dict (positions as [x, y] lists, policy keys as strings)."""

@@ -1,0 +1,214 @@
+"""Long horizons: plain MCTS against MCTS with macro-actions under the same time budget.
+
+Both planners get the same seconds per search on the same games (plan, horizon H, start pair);
+they are judged by measures neither search computes for itself:
+
+``plan``     the first search's whole plan (its principal variation's agent path, H moves) played
+             open-loop against the guard that knows it: area the path sees (the game's reward
+             model) minus P times the fewest detections any guard walk can suffer it (exact, a
+             dynamic programme over guard positions);
+``mission``  an online mission of ``steps`` steps (:func:`roadmap_stealth.online.simulate`,
+             replanning every step with the same budget) against a guard policy: its realised
+             value, area and detections.
+
+Start pairs are :func:`.planner_comparison.mission_starts` of seeds 0, 1, ...; the search seed is
+the start seed, so the comparison is paired (same starts, same seed, both variants).
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..plotting import new_figure
+from ..search.mcts import MACRO_OPTIONS
+from .figures import save_png
+from .planner_comparison import DEFAULT_PLANS, PlanSetup, mission_starts
+from .report import markdown_table, write_csv
+
+#: The compared searches: the default MCTS, and the same with macro-actions.
+VARIANTS: dict[str, dict[str, Any]] = {"plain": {}, "macro": {"macro": MACRO_OPTIONS}}
+COLUMNS = ["plan", "nodes", "kind", "horizon", "start", "agent_start", "guard_start", "variant",
+           "seconds_budget", "area", "detections", "value", "estimate", "iterations",
+           "planning_seconds"]
+
+
+def worst_case_detections(game: Any, agent_path: Sequence[int]) -> int:
+    """Fewest detections a guard walk from the guard's start can suffer the agent on
+    ``agent_path`` (t = 0 included; each step the agent moves, then the guard; detections at
+    steps 1..T), i.e. the open-loop path's exact worst case."""
+    inf = np.iinfo(np.int64).max // 2
+    best = np.full(game.n, inf, dtype=np.int64)
+    best[game.guard_start] = 0
+    det = np.asarray(game.detect_matrix, dtype=np.int64)
+    sources = np.repeat(np.arange(game.n), [len(m) for m in game.moves])
+    targets = np.fromiter((h for m in game.moves for h in m), dtype=np.int64, count=len(sources))
+    for a in agent_path[1:]:
+        reach = np.full(game.n, inf, dtype=np.int64)
+        np.minimum.at(reach, targets, best[sources])
+        best = np.where(reach < inf, reach + det[:, a], inf)
+    return int(best.min())
+
+
+def open_loop_value(game: Any, agent_path: Sequence[Any]) -> tuple[float, int]:
+    """(area seen along the path, node ids, by the game's reward model; its worst-case
+    detections)."""
+    index = {v: i for i, v in enumerate(game.node_ids)}
+    agent_path = [index[v] for v in agent_path]
+    reward = game.reward
+    token = game.initial_token()
+    for a in agent_path[1:]:
+        token = reward.advance(token, a)
+    return float(reward.value(token)), worst_case_detections(game, agent_path)
+
+
+def plan_trial(game: Any, variant: str, seed: int, seconds: float) -> dict[str, Any]:
+    """One search of ``game``; its plan judged open-loop against the best-informed guard."""
+    from ..search import solve
+
+    result = solve(game, "mcts", max_seconds=seconds, iterations=10**9, seed=seed,
+                   **VARIANTS[variant])
+    area, detections = open_loop_value(game, result.agent_path)
+    return {"area": area, "detections": detections, "value": area - game.penalty * detections,
+            "estimate": float(result.value), "iterations": result.stats["iterations"],
+            "planning_seconds": result.seconds}
+
+
+def mission_trial(plan: Any, graph: Any, agent: Any, guard: Any, variant: str, seed: int,
+                  seconds: float, *, steps: int, horizon: int, penalty: float,
+                  guard_policy: str) -> dict[str, Any]:
+    """One online mission replanning with ``variant`` at ``seconds`` per step."""
+    from ..online import simulate
+
+    options = {"max_seconds": seconds, "iterations": 10**9, **VARIANTS[variant]}
+    mission = simulate(plan, graph, agent, guard, steps, horizon, penalty, planner="mcts",
+                       planner_options=options, guard_policy=guard_policy, seed=seed)
+    return {"area": mission.area, "detections": mission.detections, "value": mission.value,
+            "estimate": float("nan"), "iterations": None,
+            "planning_seconds": mission.planning_seconds}
+
+
+def run_long_horizon(plans: Sequence[PlanSetup] = DEFAULT_PLANS,
+                     horizons: Sequence[int] = (20, 30, 40), starts: int = 3, *,
+                     seconds: float = 1.0, penalty: float = 10.0, mission_steps: int = 0,
+                     guard_policy: str = "chase",
+                     progress: Callable[[dict[str, Any]], None] | None = None,
+                     ) -> list[dict[str, Any]]:
+    """Every (plan, horizon, start) game, both variants alternating; missions of
+    ``mission_steps`` steps too when it is positive."""
+    from ..game.build import build_game
+    from ..loaders import bundled_map, load_plan
+    from ..roadmaps import build_roadmap
+
+    rows = []
+    for setup in plans:
+        plan = load_plan(bundled_map(setup.map))
+        graph = build_roadmap(plan, setup.method, **dict(setup.roadmap_options))
+        pairs = [mission_starts(plan, graph, k) for k in range(starts)]
+        for horizon in horizons:
+            for k, (agent, guard) in enumerate(pairs):
+                game = build_game(plan, graph, agent, guard, horizon, penalty)
+                base = {"plan": setup.label, "nodes": graph.number_of_nodes(),
+                        "horizon": horizon, "start": k, "agent_start": agent,
+                        "guard_start": guard, "seconds_budget": seconds}
+                trials = [("plan", v) for v in VARIANTS]
+                if mission_steps > 0:
+                    trials += [("mission", v) for v in VARIANTS]
+                for kind, variant in trials:
+                    if kind == "plan":
+                        out = plan_trial(game, variant, k, seconds)
+                    else:
+                        out = mission_trial(plan, graph, agent, guard, variant, k, seconds,
+                                            steps=mission_steps, horizon=horizon,
+                                            penalty=penalty, guard_policy=guard_policy)
+                    row = {**base, "kind": kind, "variant": variant, **out}
+                    rows.append(row)
+                    if progress is not None:
+                        progress(row)
+    return rows
+
+
+def _paired(rows: Sequence[dict[str, Any]]) -> dict[tuple, dict[str, dict[str, Any]]]:
+    """(plan, kind, horizon, start) -> variant -> row."""
+    out: dict[tuple, dict[str, dict[str, Any]]] = {}
+    for r in rows:
+        key = (r["plan"], r["kind"], int(r["horizon"]), int(r["start"]))
+        out.setdefault(key, {})[r["variant"]] = r
+    return out
+
+
+def summary(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per (plan, kind, horizon): mean values of both variants, the mean paired gain of macro
+    over plain with its standard deviation, and macro's wins / ties / losses."""
+    groups: dict[tuple, list[dict[str, dict[str, Any]]]] = {}
+    for key, pair in _paired(rows).items():
+        if set(VARIANTS) <= set(pair):
+            groups.setdefault(key[:3], []).append(pair)
+    out = []
+    for (plan, kind, horizon), pairs in groups.items():
+        plain = [float(p["plain"]["value"]) for p in pairs]
+        macro = [float(p["macro"]["value"]) for p in pairs]
+        gain = [m - q for m, q in zip(macro, plain, strict=True)]
+        tie = 1e-9
+        out.append({
+            "plan": plan, "kind": kind, "horizon": horizon, "games": len(pairs),
+            "plain": statistics.fmean(plain), "macro": statistics.fmean(macro),
+            "gain": statistics.fmean(gain),
+            "gain_sd": statistics.stdev(gain) if len(gain) > 1 else 0.0,
+            "wins": sum(g > tie for g in gain), "ties": sum(abs(g) <= tie for g in gain),
+            "losses": sum(g < -tie for g in gain),
+            "plain_area": statistics.fmean(float(p["plain"]["area"]) for p in pairs),
+            "macro_area": statistics.fmean(float(p["macro"]["area"]) for p in pairs),
+            "plain_det": statistics.fmean(float(p["plain"]["detections"]) for p in pairs),
+            "macro_det": statistics.fmean(float(p["macro"]["detections"]) for p in pairs),
+        })
+    return out
+
+
+def summary_table(rows: Sequence[dict[str, Any]]) -> str:
+    header = ["plan", "measure", "H", "games", "plain value", "macro value", "gain (mean ± sd)",
+              "macro wins / ties / losses", "area plain / macro", "detections plain / macro"]
+    body = [[s["plan"], s["kind"], s["horizon"], s["games"], f"{s['plain']:.1f}",
+             f"{s['macro']:.1f}", f"{s['gain']:+.1f} ± {s['gain_sd']:.1f}",
+             f"{s['wins']} / {s['ties']} / {s['losses']}",
+             f"{s['plain_area']:.1f} / {s['macro_area']:.1f}",
+             f"{s['plain_det']:.2f} / {s['macro_det']:.2f}"] for s in summary(rows)]
+    return markdown_table(header, body)
+
+
+def long_horizon_figure(rows: Sequence[dict[str, Any]], path: Path) -> Path:
+    """Mean value against the horizon, plain and macro, one panel per plan and measure (error
+    bars: standard deviation of the paired gain, drawn on the macro curve)."""
+    stats = summary(rows)
+    plans = list(dict.fromkeys(s["plan"] for s in stats))
+    kinds = list(dict.fromkeys(s["kind"] for s in stats))
+    fig, axes = new_figure(width=4.0 * len(plans), ncols=len(plans), nrows=len(kinds),
+                           height=3.4 * len(kinds))
+    for col, plan in enumerate(plans):
+        for row_index, kind in enumerate(kinds):
+            ax = axes[row_index][col]
+            sel = sorted((s for s in stats if s["plan"] == plan and s["kind"] == kind),
+                         key=lambda s: s["horizon"])
+            hs = [s["horizon"] for s in sel]
+            ax.plot(hs, [s["plain"] for s in sel], "o-", label="plain MCTS")
+            ax.errorbar(hs, [s["macro"] for s in sel], yerr=[s["gain_sd"] for s in sel],
+                        fmt="s-", capsize=3, label="macro-actions")
+            ax.set_title(f"{plan}: {kind}", fontsize=9)
+            ax.set_xlabel("horizon H", fontsize=8)
+            ax.set_ylabel("value (area - P x detections)", fontsize=8)
+            ax.grid(True, alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    first = rows[0]
+    fig.suptitle(f"plain MCTS vs macro-actions, {float(first['seconds_budget']):g} s per search "
+                 "(mean over start pairs)", fontsize=10)
+    fig.tight_layout()
+    return save_png(fig, path)
+
+
+def write_results(rows: Sequence[dict[str, Any]], csv_path: Path) -> Path:
+    return write_csv(csv_path, rows, COLUMNS)
+

@@ -1,0 +1,84 @@
+"""Long horizons: plain MCTS against MCTS with macro-actions under the same time budget, on the
+office, the 100 m building and the paper's 25 x 15 grid (horizons 20, 30, 40 by default).
+
+Usage: python scripts/mcts_long_horizon.py -o DIR [--seconds 1] [--horizons 20 30 40]
+       [--starts 4] [--penalty 10] [--mission-steps 10] [--guard chase]
+       [--plans office building_100m paper_25x15]
+       python scripts/mcts_long_horizon.py -o DIR --from-csv A/long_horizon.csv ...
+
+Each search's plan is judged open-loop against the guard that knows it (exact fewest
+detections); with --mission-steps N each variant also flies an N-step online mission. Writes
+DIR/long_horizon.csv, DIR/long_horizon.md (also printed) and DIR/long_horizon.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from roadmap_stealth.atomic import atomic_write
+from roadmap_stealth.experiments.long_horizon import (
+    COLUMNS,
+    long_horizon_figure,
+    run_long_horizon,
+    summary_table,
+    write_results,
+)
+from roadmap_stealth.experiments.planner_comparison import DEFAULT_PLANS
+from roadmap_stealth.experiments.report import read_csv
+
+NUMERIC = ("nodes", "horizon", "start", "detections", "seconds_budget", "area", "value")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("-o", "--output", required=True, metavar="DIR")
+    parser.add_argument("--seconds", type=float, default=1.0, help="budget per search")
+    parser.add_argument("--horizons", type=int, nargs="+", default=[20, 30, 40])
+    parser.add_argument("--starts", type=int, default=4, help="start pairs per plan")
+    parser.add_argument("--penalty", type=float, default=10.0)
+    parser.add_argument("--mission-steps", type=int, default=0)
+    parser.add_argument("--guard", default="chase", help="the missions' guard policy")
+    parser.add_argument("--plans", nargs="+", default=[p.label for p in DEFAULT_PLANS])
+    parser.add_argument("--from-csv", nargs="+", type=Path, default=None, metavar="CSV")
+    args = parser.parse_args(argv)
+    by_label = {p.label: p for p in DEFAULT_PLANS}
+    unknown = [p for p in args.plans if p not in by_label]
+    if unknown:
+        print(f"error: unknown plan {unknown[0]!r}; choose from {', '.join(by_label)}",
+              file=sys.stderr)
+        return 2
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    start, done = time.perf_counter(), []
+
+    def progress(row: dict) -> None:  # the CSV so far survives an interrupted run
+        done.append(row)
+        write_results(done, out / "long_horizon.csv")
+        print(f"{time.perf_counter() - start:7.1f}s {row['plan']} H={row['horizon']} start "
+              f"{row['start']} {row['kind']} {row['variant']}: value {row['value']:.1f} (area "
+              f"{row['area']:.1f}, {row['detections']} det.)", file=sys.stderr, flush=True)
+
+    if args.from_csv:
+        rows = []
+        for path in args.from_csv:
+            for row in read_csv(path):
+                rows.append({k: (float(row[k]) if k in NUMERIC else row[k]) for k in COLUMNS})
+    else:
+        rows = run_long_horizon([by_label[p] for p in args.plans], args.horizons, args.starts,
+                                seconds=args.seconds, penalty=args.penalty,
+                                mission_steps=args.mission_steps, guard_policy=args.guard,
+                                progress=progress)
+    write_results(rows, out / "long_horizon.csv")
+    table = summary_table(rows)
+    with atomic_write(out / "long_horizon.md") as fh:
+        fh.write(table + "\n")
+    long_horizon_figure(rows, out / "long_horizon.png")
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
