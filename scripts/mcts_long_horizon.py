@@ -18,15 +18,14 @@ import sys
 import time
 from pathlib import Path
 
-from roadmap_stealth.atomic import atomic_write
+from roadmap_stealth.errors import InputError
 from roadmap_stealth.experiments.long_horizon import (
     COLUMNS,
-    long_horizon_figure,
     run_long_horizon,
-    summary_table,
+    write_outputs,
     write_results,
 )
-from roadmap_stealth.experiments.planner_comparison import DEFAULT_PLANS
+from roadmap_stealth.experiments.planner_comparison import DEFAULT_PLANS, plans_by_label
 from roadmap_stealth.experiments.report import read_csv
 
 NUMERIC = ("nodes", "horizon", "start", "detections", "seconds_budget", "area", "value")
@@ -44,40 +43,38 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--plans", nargs="+", default=[p.label for p in DEFAULT_PLANS])
     parser.add_argument("--from-csv", nargs="+", type=Path, default=None, metavar="CSV")
     args = parser.parse_args(argv)
-    by_label = {p.label: p for p in DEFAULT_PLANS}
-    unknown = [p for p in args.plans if p not in by_label]
-    if unknown:
-        print(f"error: unknown plan {unknown[0]!r}; choose from {', '.join(by_label)}",
-              file=sys.stderr)
+    try:
+        plans = plans_by_label(args.plans)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
         return 2
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
-    start, done = time.perf_counter(), []
+    if args.from_csv:
+        rows = [{k: (float(row[k]) if k in NUMERIC else row[k]) for k in COLUMNS}
+                for path in args.from_csv for row in read_csv(path)]
+    else:
+        rows = run_long_horizon(plans, args.horizons, args.starts, seconds=args.seconds,
+                                penalty=args.penalty, mission_steps=args.mission_steps,
+                                guard_policy=args.guard,
+                                progress=_Progress(out / "long_horizon.csv"))
+    print(write_outputs(rows, out))
+    return 0
 
-    def progress(row: dict) -> None:  # the CSV so far survives an interrupted run
-        done.append(row)
-        write_results(done, out / "long_horizon.csv")
-        print(f"{time.perf_counter() - start:7.1f}s {row['plan']} H={row['horizon']} start "
+
+class _Progress:
+    """Rewrites the CSV after every row (an interrupted run keeps what it measured) and logs
+    the row on stderr."""
+
+    def __init__(self, csv_path: Path) -> None:
+        self.csv_path, self.rows, self.t0 = csv_path, [], time.perf_counter()
+
+    def __call__(self, row: dict) -> None:
+        self.rows.append(row)
+        write_results(self.rows, self.csv_path)
+        print(f"{time.perf_counter() - self.t0:7.1f}s {row['plan']} H={row['horizon']} start "
               f"{row['start']} {row['kind']} {row['variant']}: value {row['value']:.1f} (area "
               f"{row['area']:.1f}, {row['detections']} det.)", file=sys.stderr, flush=True)
-
-    if args.from_csv:
-        rows = []
-        for path in args.from_csv:
-            for row in read_csv(path):
-                rows.append({k: (float(row[k]) if k in NUMERIC else row[k]) for k in COLUMNS})
-    else:
-        rows = run_long_horizon([by_label[p] for p in args.plans], args.horizons, args.starts,
-                                seconds=args.seconds, penalty=args.penalty,
-                                mission_steps=args.mission_steps, guard_policy=args.guard,
-                                progress=progress)
-    write_results(rows, out / "long_horizon.csv")
-    table = summary_table(rows)
-    with atomic_write(out / "long_horizon.md") as fh:
-        fh.write(table + "\n")
-    long_horizon_figure(rows, out / "long_horizon.png")
-    print(table)
-    return 0
 
 
 if __name__ == "__main__":

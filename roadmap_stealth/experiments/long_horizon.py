@@ -212,3 +212,15 @@ def long_horizon_figure(rows: Sequence[dict[str, Any]], path: Path) -> Path:
 def write_results(rows: Sequence[dict[str, Any]], csv_path: Path) -> Path:
     return write_csv(csv_path, rows, COLUMNS)
 
+
+def write_outputs(rows: Sequence[dict[str, Any]], out: Path) -> str:
+    """OUT/long_horizon.csv, .md (the summary table, returned) and .png, each atomically."""
+    from ..atomic import atomic_write
+
+    write_results(rows, out / "long_horizon.csv")
+    table = summary_table(rows)
+    with atomic_write(out / "long_horizon.md") as fh:
+        fh.write(table + "\n")
+    long_horizon_figure(rows, out / "long_horizon.png")
+    return table
+

@@ -55,6 +55,15 @@ DEFAULT_PLANS = (
 )
 
 
+def plans_by_label(labels: Sequence[str]) -> list[PlanSetup]:
+    """The bundled plan setups named by ``labels`` (``office``, ``building_100m``, ...)."""
+    by_label = {p.label: p for p in DEFAULT_PLANS}
+    unknown = [p for p in labels if p not in by_label]
+    if unknown:
+        raise InputError(f"unknown plan {unknown[0]!r}; choose from {', '.join(by_label)}")
+    return [by_label[p] for p in labels]
+
+
 def mission_starts(plan: Any, graph: Any, seed: int, tries: int = 200) -> tuple[int, int]:
     """Agent and guard start nodes drawn with ``seed``: distinct, on the roadmap's largest
     connected component (a coarse grid can leave a room cut off), and the guard's (unlimited)

@@ -272,17 +272,22 @@ class SearchTree:
 
     # ----------------------------------------------------------------- nodes and bounds
     def _new_node(self, t: int, turn: int, a: int, g: int, token: Hashable, pen: float,
-                  bounds: tuple[float, float] | None = None) -> Node:
+                  bounds: tuple[float, float] | None = None, option: int = -1) -> Node:
         """The node of this state (a transposition's when shared); ``bounds``: its interval
-        when the caller knows it already."""
+        when the caller knows it already; ``option``: the waypoint the agent is committed to
+        (macro-actions; shared only by transpositions with the same commitment)."""
         table = self._table
         if table is not None:
-            key = (t, turn, a, g, token)
+            key = (t, turn, a, g, token) if option < 0 else (t, turn, a, g, token, option)
             node = table.get(key)
             if node is not None:
                 return node
-        lo, hi = bounds or self._static_bounds(t, turn, a, g, token)
-        node = Node(t, turn, a, g, token, pen, lo, hi)
+        if bounds is None:
+            bounds = (self._static_bounds(t, turn, a, g, token) if option < 0
+                      else self._option_bounds(t, turn, a, g, token, option))
+        node = Node(t, turn, a, g, token, pen, *bounds)
+        if option >= 0:
+            node.option = option
         self.nodes += 1
         if table is not None:
             table[key] = node
@@ -359,13 +364,13 @@ class SearchTree:
         if node.turn == AGENT:
             if i >= 0:
                 b = coarse.next_hop(i, a)
-                kids = [new(t, GUARD, b, g, advance(token, b), 0.0) if b == coarse.waypoints[i]
-                        else self._option_node(t, GUARD, b, g, advance(token, b), 0.0, i)]
+                arrived = b == coarse.waypoints[i]  # the walk ends: the agent is free again
+                kids = [new(t, GUARD, b, g, advance(token, b), 0.0, None, -1 if arrived else i)]
             else:
                 kids = [new(t, GUARD, b, g, advance(token, b), 0.0) for b in self.moves[a]]
                 for w in coarse.nearest(a, self.options.macro, self.T - t):
                     b = coarse.next_hop(w, a)
-                    kids.append(self._option_node(t, GUARD, b, g, advance(token, b), 0.0, w))
+                    kids.append(new(t, GUARD, b, g, advance(token, b), 0.0, None, w))
         else:
             detect, P, t = self.detect, self.P, t + 1
             final = (self.value(token),) * 2 if t == self.T else None
@@ -373,29 +378,9 @@ class SearchTree:
                 kids = [new(t, AGENT, a, h, token, P if detect[h][a] else 0.0, final)
                         for h in self.moves[g]]
             else:
-                kids = [self._option_node(t, AGENT, a, h, token, P if detect[h][a] else 0.0, i)
+                kids = [new(t, AGENT, a, h, token, P if detect[h][a] else 0.0, None, i)
                         for h in self.moves[g]]
         return self._order(node, kids)
-
-    def _option_node(self, t: int, turn: int, a: int, g: int, token: Hashable, pen: float,
-                     option: int) -> Node:
-        """The node of a state where the agent is committed to walking to waypoint ``option``
-        (shared by transpositions with the same commitment only)."""
-        table = self._table
-        if table is not None:
-            key = (t, turn, a, g, token, option)
-            node = table.get(key)
-            if node is not None:
-                return node
-        lo, hi = self._option_bounds(t, turn, a, g, token, option)
-        node = Node(t, turn, a, g, token, pen, lo, hi)
-        node.option = option
-        self.nodes += 1
-        if table is not None:
-            table[key] = node
-        if self._prior is not None:
-            self._inherit(node)
-        return node
 
     # ----------------------------------------------------------------- subtree reuse
     def _inherit(self, node: Node) -> None:
