@@ -3,7 +3,7 @@ office, the 100 m building and the paper's 25 x 15 grid (horizons 20, 30, 40 by 
 
 Usage: python scripts/mcts_long_horizon.py -o DIR [--seconds 1] [--horizons 20 30 40]
        [--starts 4] [--penalty 10] [--mission-steps 10] [--guard chase]
-       [--plans office building_100m paper_25x15]
+       [--plans office building_100m paper_25x15] [--variants plain macro reuse macro+reuse]
        python scripts/mcts_long_horizon.py -o DIR --from-csv A/long_horizon.csv ...
 
 Each search's plan is judged open-loop against the guard that knows it (exact fewest
@@ -21,6 +21,7 @@ from pathlib import Path
 from roadmap_stealth.errors import InputError
 from roadmap_stealth.experiments.long_horizon import (
     COLUMNS,
+    check_variants,
     run_long_horizon,
     write_outputs,
     write_results,
@@ -40,11 +41,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--penalty", type=float, default=10.0)
     parser.add_argument("--mission-steps", type=int, default=0)
     parser.add_argument("--guard", default="chase", help="the missions' guard policy")
+    parser.add_argument("--variants", nargs="+", default=["plain", "macro"],
+                        help="plain, macro, reuse (missions only), macro+reuse")
     parser.add_argument("--plans", nargs="+", default=[p.label for p in DEFAULT_PLANS])
     parser.add_argument("--from-csv", nargs="+", type=Path, default=None, metavar="CSV")
     args = parser.parse_args(argv)
     try:
         plans = plans_by_label(args.plans)
+        check_variants(args.variants)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -56,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         rows = run_long_horizon(plans, args.horizons, args.starts, seconds=args.seconds,
                                 penalty=args.penalty, mission_steps=args.mission_steps,
-                                guard_policy=args.guard,
+                                guard_policy=args.guard, variants=args.variants,
                                 progress=_Progress(out / "long_horizon.csv"))
     print(write_outputs(rows, out))
     return 0

@@ -7,6 +7,10 @@ The exact reference is the minimax solver on the whole game and on the T - 1 sub
 each first move (:func:`roadmap_stealth.search.first_moves.first_move_values`).
 
     python scripts/mcts_vs_exact.py --games 30 --seconds 1 -T 10
+    python scripts/mcts_vs_exact.py --games 50 --seconds 1 -T 10 --presets default macro
+
+With several ``--presets`` each game is searched by each in turn (paired, same budget) and the
+shares are reported per preset.
 """
 
 from __future__ import annotations
@@ -27,31 +31,38 @@ def main() -> None:
     parser.add_argument("-P", "--penalty", type=float, default=3.0)
     parser.add_argument("--tolerance", type=float, default=0.01)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--presets", nargs="+", default=["default"],
+                        help="MCTS presets to compare (default, macro, paper, uct)")
     args = parser.parse_args()
     pairs = S.random_start_pairs(S.PAPER_GRID, args.games, args.seed)
-    within = estimates = 0
-    print("| agent | guard | exact | MCTS move's value | gap % | MCTS estimate | estimate gap % "
-          "| MCTS s | iterations |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    within = dict.fromkeys(args.presets, 0)
+    estimates = dict.fromkeys(args.presets, 0)
+    print("| agent | guard | preset | exact | MCTS move's value | gap % | MCTS estimate "
+          "| estimate gap % | MCTS s | iterations |")
+    print("|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|")
     for agent, guard in pairs:
         game = S.game(S.PAPER_GRID, agent, guard, args.horizon, args.penalty)
         exact = solve(game, "minimax").value
         values = first_move_values(game)
-        t0 = time.perf_counter()
-        result = solve(game, "mcts", max_seconds=args.seconds, iterations=10**9, seed=args.seed)
-        seconds = time.perf_counter() - t0
-        move_value = values[result.agent_path[1]]
-        gap = (exact - move_value) / max(abs(exact), 1e-9)
-        within += gap <= args.tolerance
-        estimate_gap = abs(result.value - exact) / max(abs(exact), 1e-9)
-        estimates += estimate_gap <= args.tolerance
-        print(f"| {agent} | {guard} | {exact:.3f} | {move_value:.3f} | {100 * gap:.2f} | "
-              f"{result.value:.3f} | {100 * estimate_gap:.2f} | {seconds:.2f} | "
-              f"{result.stats.get('iterations')} |", flush=True)
-    print(f"\nwithin {100 * args.tolerance:g}% of exact: {within}/{len(pairs)} "
-          f"({100 * within / len(pairs):.0f}%), T = {args.horizon}, P = {args.penalty:g}, "
-          f"{args.seconds:g} s per search; MCTS estimate within {100 * args.tolerance:g}%: "
-          f"{estimates}/{len(pairs)}")
+        for preset in args.presets:
+            t0 = time.perf_counter()
+            result = solve(game, "mcts", max_seconds=args.seconds, iterations=10**9,
+                           seed=args.seed, preset=preset)
+            seconds = time.perf_counter() - t0
+            move_value = values[result.agent_path[1]]
+            gap = (exact - move_value) / max(abs(exact), 1e-9)
+            within[preset] += gap <= args.tolerance
+            estimate_gap = abs(result.value - exact) / max(abs(exact), 1e-9)
+            estimates[preset] += estimate_gap <= args.tolerance
+            print(f"| {agent} | {guard} | {preset} | {exact:.3f} | {move_value:.3f} | "
+                  f"{100 * gap:.2f} | {result.value:.3f} | {100 * estimate_gap:.2f} | "
+                  f"{seconds:.2f} | {result.stats.get('iterations')} |", flush=True)
+    print()
+    for preset in args.presets:
+        print(f"{preset}: within {100 * args.tolerance:g}% of exact: {within[preset]}/"
+              f"{len(pairs)} ({100 * within[preset] / len(pairs):.0f}%), T = {args.horizon}, "
+              f"P = {args.penalty:g}, {args.seconds:g} s per search; MCTS estimate within "
+              f"{100 * args.tolerance:g}%: {estimates[preset]}/{len(pairs)}")
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 keeps sound intervals and exact proofs (independent memoised minimax of the new game), starts
 from the old statistics, and missions with reuse stay seeded, legal and consistent."""
 
+import json
 import math
 
 import pytest
@@ -104,3 +105,16 @@ def test_missions_with_reuse_are_seeded_legal_and_consistent(grid, policy):
             assert u == w or graph.has_edge(u, w)
     assert a.detections == sum(s.detected for s in a.steps)
     assert a.value == pytest.approx(a.area - 5.0 * a.detections)
+
+
+def test_simulate_reuse_flags(capsys):
+    from roadmap_stealth.cli import main
+
+    argv = ["simulate", str(bundled_map("grid_10x10.txt")), "--agent", "0.5,0.5", "--guard",
+            "9.5,9.5", "--steps", "2", "-H", "3", "-P", "5", "--guard-policy", "chase",
+            "--seed", "1", "--json"]
+    assert main([*argv, "--iterations", "200", "--reuse", "--macro"]) == 0
+    assert len(json.loads(capsys.readouterr().out)["steps"]) == 2
+    assert main([*argv, "--planner", "greedy", "--no-reuse"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--no-reuse" in err[0] and "--planner mcts" in err[0]

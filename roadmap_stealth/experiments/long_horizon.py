@@ -24,14 +24,20 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InputError
 from ..plotting import new_figure
 from ..search.mcts import MACRO_OPTIONS
 from .figures import save_png
 from .planner_comparison import DEFAULT_PLANS, PlanSetup, mission_starts
 from .report import markdown_table, write_csv
 
-#: The compared searches: the default MCTS, and the same with macro-actions.
-VARIANTS: dict[str, dict[str, Any]] = {"plain": {}, "macro": {"macro": MACRO_OPTIONS}}
+#: The compared searches (solver options, subtree reuse in missions): the default MCTS, the
+#: same with macro-actions, and missions that reuse the previous step's subtree.
+VARIANTS: dict[str, tuple[dict[str, Any], bool]] = {
+    "plain": ({}, False), "macro": ({"macro": MACRO_OPTIONS}, False),
+    "reuse": ({}, True), "macro+reuse": ({"macro": MACRO_OPTIONS}, True),
+}
+BASELINE = "plain"
 COLUMNS = ["plan", "nodes", "kind", "horizon", "start", "agent_start", "guard_start", "variant",
            "seconds_budget", "area", "detections", "value", "estimate", "iterations",
            "planning_seconds"]
@@ -71,7 +77,7 @@ def plan_trial(game: Any, variant: str, seed: int, seconds: float) -> dict[str, 
     from ..search import solve
 
     result = solve(game, "mcts", max_seconds=seconds, iterations=10**9, seed=seed,
-                   **VARIANTS[variant])
+                   **VARIANTS[variant][0])
     area, detections = open_loop_value(game, result.agent_path)
     return {"area": area, "detections": detections, "value": area - game.penalty * detections,
             "estimate": float(result.value), "iterations": result.stats["iterations"],
@@ -84,22 +90,33 @@ def mission_trial(plan: Any, graph: Any, agent: Any, guard: Any, variant: str, s
     """One online mission replanning with ``variant`` at ``seconds`` per step."""
     from ..online import simulate
 
-    options = {"max_seconds": seconds, "iterations": 10**9, **VARIANTS[variant]}
+    solver_options, reuse = VARIANTS[variant]
+    options = {"max_seconds": seconds, "iterations": 10**9, **solver_options}
     mission = simulate(plan, graph, agent, guard, steps, horizon, penalty, planner="mcts",
-                       planner_options=options, guard_policy=guard_policy, seed=seed)
+                       planner_options=options, guard_policy=guard_policy, seed=seed,
+                       reuse=reuse)
     return {"area": mission.area, "detections": mission.detections, "value": mission.value,
             "estimate": float("nan"), "iterations": None,
             "planning_seconds": mission.planning_seconds}
+
+
+def check_variants(names: Sequence[str]) -> None:
+    """InputError naming the first name that is not one of :data:`VARIANTS`."""
+    unknown = [v for v in names if v not in VARIANTS]
+    if unknown:
+        raise InputError(f"unknown variant {unknown[0]!r}; choose from {', '.join(VARIANTS)}")
 
 
 def run_long_horizon(plans: Sequence[PlanSetup] = DEFAULT_PLANS,
                      horizons: Sequence[int] = (20, 30, 40), starts: int = 3, *,
                      seconds: float = 1.0, penalty: float = 10.0, mission_steps: int = 0,
                      guard_policy: str = "chase",
+                     variants: Sequence[str] = ("plain", "macro"),
                      progress: Callable[[dict[str, Any]], None] | None = None,
                      ) -> list[dict[str, Any]]:
-    """Every (plan, horizon, start) game, both variants alternating; missions of
-    ``mission_steps`` steps too when it is positive."""
+    """Every (plan, horizon, start) game, the ``variants`` in turn: plans (variants without
+    reuse) and, when ``mission_steps`` is positive, missions of that many steps."""
+    check_variants(variants)
     from ..game.build import build_game
     from ..loaders import bundled_map, load_plan
     from ..roadmaps import build_roadmap
@@ -115,9 +132,9 @@ def run_long_horizon(plans: Sequence[PlanSetup] = DEFAULT_PLANS,
                 base = {"plan": setup.label, "nodes": graph.number_of_nodes(),
                         "horizon": horizon, "start": k, "agent_start": agent,
                         "guard_start": guard, "seconds_budget": seconds}
-                trials = [("plan", v) for v in VARIANTS]
+                trials = [("plan", v) for v in variants if not VARIANTS[v][1]]
                 if mission_steps > 0:
-                    trials += [("mission", v) for v in VARIANTS]
+                    trials += [("mission", v) for v in variants]
                 for kind, variant in trials:
                     if kind == "plan":
                         out = plan_trial(game, variant, k, seconds)
@@ -142,47 +159,49 @@ def _paired(rows: Sequence[dict[str, Any]]) -> dict[tuple, dict[str, dict[str, A
 
 
 def summary(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per (plan, kind, horizon): mean values of both variants, the mean paired gain of macro
-    over plain with its standard deviation, and macro's wins / ties / losses."""
-    groups: dict[tuple, list[dict[str, dict[str, Any]]]] = {}
+    """Per (plan, measure, horizon, variant other than plain): mean values of plain and the
+    variant on the games both ran, the mean paired gain with its standard deviation, and the
+    variant's wins / ties / losses."""
+    groups: dict[tuple, list[tuple[dict[str, Any], dict[str, Any]]]] = {}
     for key, pair in _paired(rows).items():
-        if set(VARIANTS) <= set(pair):
-            groups.setdefault(key[:3], []).append(pair)
+        for variant, row in pair.items():
+            if variant != BASELINE and BASELINE in pair:
+                groups.setdefault((*key[:3], variant), []).append((pair[BASELINE], row))
     out = []
-    for (plan, kind, horizon), pairs in groups.items():
-        plain = [float(p["plain"]["value"]) for p in pairs]
-        macro = [float(p["macro"]["value"]) for p in pairs]
-        gain = [m - q for m, q in zip(macro, plain, strict=True)]
+    for (plan, kind, horizon, variant), pairs in groups.items():
+        base = [float(b["value"]) for b, _ in pairs]
+        other = [float(o["value"]) for _, o in pairs]
+        gain = [o - b for o, b in zip(other, base, strict=True)]
         tie = 1e-9
         out.append({
-            "plan": plan, "kind": kind, "horizon": horizon, "games": len(pairs),
-            "plain": statistics.fmean(plain), "macro": statistics.fmean(macro),
-            "gain": statistics.fmean(gain),
+            "plan": plan, "kind": kind, "horizon": horizon, "variant": variant,
+            "games": len(pairs), "plain": statistics.fmean(base),
+            "other": statistics.fmean(other), "gain": statistics.fmean(gain),
             "gain_sd": statistics.stdev(gain) if len(gain) > 1 else 0.0,
             "wins": sum(g > tie for g in gain), "ties": sum(abs(g) <= tie for g in gain),
             "losses": sum(g < -tie for g in gain),
-            "plain_area": statistics.fmean(float(p["plain"]["area"]) for p in pairs),
-            "macro_area": statistics.fmean(float(p["macro"]["area"]) for p in pairs),
-            "plain_det": statistics.fmean(float(p["plain"]["detections"]) for p in pairs),
-            "macro_det": statistics.fmean(float(p["macro"]["detections"]) for p in pairs),
+            **{f"{side}_{m}": statistics.fmean(float(r[side_i][col]) for r in pairs)
+               for side_i, side in enumerate(("plain", "other"))
+               for m, col in (("area", "area"), ("det", "detections"))},
         })
     return out
 
 
 def summary_table(rows: Sequence[dict[str, Any]]) -> str:
-    header = ["plan", "measure", "H", "games", "plain value", "macro value", "gain (mean ± sd)",
-              "macro wins / ties / losses", "area plain / macro", "detections plain / macro"]
-    body = [[s["plan"], s["kind"], s["horizon"], s["games"], f"{s['plain']:.1f}",
-             f"{s['macro']:.1f}", f"{s['gain']:+.1f} ± {s['gain_sd']:.1f}",
+    header = ["plan", "measure", "H", "variant", "games", "plain value", "variant value",
+              "gain (mean ± sd)", "wins / ties / losses", "area plain / variant",
+              "detections plain / variant"]
+    body = [[s["plan"], s["kind"], s["horizon"], s["variant"], s["games"], f"{s['plain']:.1f}",
+             f"{s['other']:.1f}", f"{s['gain']:+.1f} ± {s['gain_sd']:.1f}",
              f"{s['wins']} / {s['ties']} / {s['losses']}",
-             f"{s['plain_area']:.1f} / {s['macro_area']:.1f}",
-             f"{s['plain_det']:.2f} / {s['macro_det']:.2f}"] for s in summary(rows)]
+             f"{s['plain_area']:.1f} / {s['other_area']:.1f}",
+             f"{s['plain_det']:.2f} / {s['other_det']:.2f}"] for s in summary(rows)]
     return markdown_table(header, body)
 
 
 def long_horizon_figure(rows: Sequence[dict[str, Any]], path: Path) -> Path:
-    """Mean value against the horizon, plain and macro, one panel per plan and measure (error
-    bars: standard deviation of the paired gain, drawn on the macro curve)."""
+    """Mean value against the horizon, plain and each variant, one panel per plan and measure
+    (error bars: standard deviation of the paired gain, drawn on the variant's curve)."""
     stats = summary(rows)
     plans = list(dict.fromkeys(s["plan"] for s in stats))
     kinds = list(dict.fromkeys(s["kind"] for s in stats))
@@ -193,17 +212,20 @@ def long_horizon_figure(rows: Sequence[dict[str, Any]], path: Path) -> Path:
             ax = axes[row_index][col]
             sel = sorted((s for s in stats if s["plan"] == plan and s["kind"] == kind),
                          key=lambda s: s["horizon"])
-            hs = [s["horizon"] for s in sel]
-            ax.plot(hs, [s["plain"] for s in sel], "o-", label="plain MCTS")
-            ax.errorbar(hs, [s["macro"] for s in sel], yerr=[s["gain_sd"] for s in sel],
-                        fmt="s-", capsize=3, label="macro-actions")
+            base = {s["horizon"]: s["plain"] for s in sel}
+            ax.plot(sorted(base), [base[h] for h in sorted(base)], "o-", label="plain MCTS")
+            for variant in dict.fromkeys(s["variant"] for s in sel):
+                mine = [s for s in sel if s["variant"] == variant]
+                ax.errorbar([s["horizon"] for s in mine], [s["other"] for s in mine],
+                            yerr=[s["gain_sd"] for s in mine], fmt="s-", capsize=3,
+                            label=variant)
             ax.set_title(f"{plan}: {kind}", fontsize=9)
             ax.set_xlabel("horizon H", fontsize=8)
             ax.set_ylabel("value (area - P x detections)", fontsize=8)
             ax.grid(True, alpha=0.3)
     axes[0][0].legend(fontsize=7)
     first = rows[0]
-    fig.suptitle(f"plain MCTS vs macro-actions, {float(first['seconds_budget']):g} s per search "
+    fig.suptitle(f"plain MCTS vs variants, {float(first['seconds_budget']):g} s per search "
                  "(mean over start pairs)", fontsize=10)
     fig.tight_layout()
     return save_png(fig, path)
