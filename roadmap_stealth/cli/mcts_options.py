@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import InputError
-from ..search.mcts import MACRO_OPTIONS, PRESETS
+from ..search.termination import MACRO_OPTIONS, MCTS_PRESETS
 from .common import nonnegative_float, positive_int
 
 
@@ -14,7 +14,7 @@ def add_mcts_arguments(group: argparse._ActionsContainer, default_iterations: in
                        help=f"mcts: iterations (default {default_iterations})")
     group.add_argument("--c", type=nonnegative_float, default=None,
                        help="mcts: exploration constant (default: scaled to the value range)")
-    group.add_argument("--preset", choices=list(PRESETS), default=None,
+    group.add_argument("--preset", choices=list(MCTS_PRESETS), default=None,
                        help="mcts: variant (default: every improvement; paper: the paper's "
                        "Algorithms 2-4; uct: textbook UCT; macro: default plus macro-actions)")
     group.add_argument("--macro", type=positive_int, nargs="?", const=MACRO_OPTIONS,

@@ -21,10 +21,10 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import shortest_path
 
 if TYPE_CHECKING:
+    from scipy.sparse import csr_matrix
+
     from ..game.protocol import GameProtocol
 
 def default_spacing(horizon: int) -> int:
@@ -97,6 +97,8 @@ def coarse_structure(game: GameProtocol, spacing: int) -> CoarseStructure:
 
 
 def _hop_matrix(moves: tuple[tuple[int, ...], ...]) -> csr_matrix:
+    from scipy.sparse import csr_matrix  # scipy loads only when macro-actions are used
+
     n = len(moves)
     rows = np.repeat(np.arange(n), [len(m) for m in moves])
     cols = np.fromiter((w for m in moves for w in m), dtype=np.int64, count=len(rows))
@@ -107,6 +109,8 @@ def build_coarse_structure(moves: tuple[tuple[int, ...], ...], spacing: int) -> 
     """Rooms by farthest-point sampling (covering radius ``spacing`` hops), then doors."""
     if spacing < 1:
         raise ValueError(f"waypoint spacing must be at least 1 hop, got {spacing}")
+    from scipy.sparse.csgraph import shortest_path
+
     graph = _hop_matrix(moves)
 
     def hops_from(v: int) -> np.ndarray:

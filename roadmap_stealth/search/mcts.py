@@ -29,7 +29,7 @@ from ..errors import SolverError
 from ..game import AGENT
 from .base import Solver, build_result
 from .mcts_tree import RULES, MCTSOptions, Node, SearchTree
-from .termination import MCTS_DEFAULT_ITERATIONS, Termination
+from .termination import MACRO_OPTIONS, MCTS_DEFAULT_ITERATIONS, MCTS_PRESETS, Termination
 
 if TYPE_CHECKING:
     from ..game.protocol import GameProtocol
@@ -38,9 +38,7 @@ if TYPE_CHECKING:
 DEFAULT_ITERATIONS = MCTS_DEFAULT_ITERATIONS
 #: Iterations between two polls of the termination condition.
 CHECK_EVERY = 64
-PRESETS = ("default", "paper", "uct", "macro")
-#: Options offered at each free agent node by the ``macro`` preset (walks to nearby rooms/doors).
-MACRO_OPTIONS = 4
+PRESETS = MCTS_PRESETS
 
 __all__ = ["DEFAULT_ITERATIONS", "MCTSOptions", "MCTSSolver", "RULES", "SearchTree"]
 

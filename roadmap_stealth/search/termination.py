@@ -17,6 +17,10 @@ CHECK_EVERY = 2048
 #: MCTS iterations run when neither ``iterations`` nor a budget is given (here, not in mcts.py,
 #: so that the command line's help can state it without importing the game).
 MCTS_DEFAULT_ITERATIONS = 20_000
+#: MCTS presets, and the options per free agent node of the ``macro`` preset (here for the
+#: same reason: the command line names them without importing the search).
+MCTS_PRESETS = ("default", "paper", "uct", "macro")
+MACRO_OPTIONS = 4
 
 
 class BudgetExhausted(Exception):
