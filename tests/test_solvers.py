@@ -271,3 +271,31 @@ def test_detection_tables_too_big_to_hold_are_not_truncated(monkeypatch, seed):
     assert mcts.stats["value_lower"] - tol <= exact <= mcts.stats["value_upper"] + tol
     if mcts.optimal:
         assert mcts.value == pytest.approx(exact, rel=1e-9, abs=1e-9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(instances)
+def test_capped_reach_bounds_stay_sound(inst):
+    """Past its work budget the tight gain bound falls back to the union of every node's
+    regions (large raster games): still admissible, so every solver still matches brute force."""
+    from roadmap_stealth.game.rewards import ExplorationReward
+
+    seed, horizon, stay = inst
+    game = _instance(seed, horizon, stay)
+    ref = solve(game, "bruteforce")
+    reward = game.reward
+    assert isinstance(reward, ExplorationReward)
+    reward.REACH_WORK = 1  # every level past the first gives up tightness
+    reward.prepare(game.balls)
+    reward.clear_caches()
+    assert reward._reach_depth == 1
+    for k in range(horizon + 1):
+        for v in range(game.n):
+            seen = 0
+            for u in game.balls[k][v]:
+                seen |= reward.node_bits[u]
+            assert reward.reach_bits(v, k) & seen == seen  # covers what is really reachable
+    for method in ("alphabeta", "minimax", "mcts"):
+        result = solve(game, method, **({"iterations": 4000} if method == "mcts" else {}))
+        if method != "mcts" or result.optimal:
+            assert close(result.value, ref.value), method

@@ -62,8 +62,11 @@ class ExplorationReward:
     #: Cached tokens beyond which the caches are dropped (keeps memory bounded).
     CACHE_LIMIT = 2_000_000
     BITS_LIMIT = 4096
-    #: Memory for cached reach bit sets (tight gain bounds); beyond it bounds are the loose ones.
+    #: Memory for cached reach bit sets (tight gain bounds); beyond it bounds are looser.
     REACH_BYTES = 256 << 20
+    #: Bytes of region bit sets unioned per level of reach sets before deeper levels give up
+    #: tightness (a 1,000-node raster game at T = 20 spent seconds on them before the search).
+    REACH_WORK = 1 << 30
 
     def __init__(self, arrangement: Arrangement) -> None:
         self.arrangement = arrangement
@@ -72,6 +75,8 @@ class ExplorationReward:
         self._balls: Sequence[Sequence[Sequence[int]]] = ()
         self._reach: dict[tuple[int, int], int] = {}
         self._reach_limit = 0
+        self._union = arrangement.all_bits
+        self._reach_depth = 0
         self._area: dict[int, float] = {}
         self._bound: dict[tuple, float] = {}
         self._bits: dict[int, int] = {}
@@ -89,6 +94,15 @@ class ExplorationReward:
         self._reach = {}
         # at most REACH_BYTES of cached reach bit sets (each about n_regions / 8 bytes)
         self._reach_limit = max(1024, self.REACH_BYTES // max(1, self.arrangement.n_regions // 8))
+        # every region any node sees: what no path can exceed (tighter than all regions when
+        # the arrangement holds more, e.g. a raster's empty cells)
+        seeing = [v for v, bits in enumerate(self.node_bits) if bits]
+        self._union = _or_bits(self.node_bits, seeing)
+        # deeper reach sets cost (nodes x degree) unions of region-sized ints per level; past
+        # REACH_WORK bytes of them the bound is the union of every node's regions
+        degree = sum(len(self._moves_of(v)) for v in seeing) if seeing else 0
+        per_level = max(1, degree) * max(1, self.arrangement.n_regions // 8)
+        self._reach_depth = max(1, self.REACH_WORK // per_level)
 
     def initial(self, node: int) -> int:
         return 1 << node
@@ -128,11 +142,13 @@ class ExplorationReward:
     def reach_bits(self, node: int, steps: int) -> int:
         """Regions visible from some node within ``steps`` moves of ``node``."""
         if steps >= len(self._balls):
-            return self.all_bits
+            return self._union
+        if steps > self._reach_depth:
+            return self._union
         out = self._reach.get((steps, node))
         if out is None:
             if len(self._reach) >= self._reach_limit:
-                return self.all_bits  # memory cap reached: the loose bound (still admissible)
+                return self._union  # memory cap reached: a looser bound (still admissible)
             moves = getattr(self._balls, "moves", None)
             if steps == 0:
                 out = self.node_bits[node]
@@ -144,6 +160,10 @@ class ExplorationReward:
                     out |= self.reach_bits(u, steps - 1)
             self._reach[steps, node] = out
         return out
+
+    def _moves_of(self, node: int) -> Sequence[int]:
+        moves = getattr(self._balls, "moves", None)
+        return moves[node] if moves is not None else ()
 
     def gain_bound(self, token: int, node: int, steps: int, tight: bool = True) -> float:
         if steps <= 0:
