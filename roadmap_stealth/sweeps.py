@@ -16,7 +16,6 @@ or Ray), which ships the built game once per worker, never once per candidate.
 
 from __future__ import annotations
 
-import copy
 import csv
 import io
 import json
@@ -235,20 +234,6 @@ def covering(game: Any, agent_starts: Sequence[int]) -> Any:
     return game
 
 
-def shippable(game: Any) -> Any:
-    """``game`` ready to pickle to workers: a polygon cover that computes polygons on demand
-    holds the plan in a closure, so the copy sent keeps only the polygons computed so far
-    (:func:`covering` has computed all that the candidates need)."""
-    from .game.regions import PolygonCover
-
-    cover = getattr(game, "cover", None)
-    if cover is None or getattr(cover, "source", None) is None:
-        return game
-    out = copy.copy(game)
-    out.cover = PolygonCover(cover.polygons, walls=cover.walls)
-    return out
-
-
 def _uncovered(game: Any, nodes: Sequence[int]) -> list[int]:
     """Nodes whose visibility the arrangement lacks (no region bits, yet a non-empty or unknown
     polygon)."""
@@ -340,8 +325,7 @@ def sweep(
     nodes, notes = choose_candidates(game, vary, candidates, seed)
     if vary == "agent":
         game = covering(game, nodes)
-    game.evasion_tables()  # computed once here, shipped with the game
-    shipped = shippable(game)
+    game.evasion_tables()  # computed once here, shipped with the game (games pickle whole)
     options = dict(solver_options or {})
     notes += _tree_notes(game, method, options)
     trials = [{"node": v, "vary": vary, "method": method, "options": options,
@@ -351,7 +335,7 @@ def sweep(
     complete = True
     try:
         runner.map(solve_candidate, trials, desc=f"sweep ({vary})", progress=progress,
-                   shared=shipped, on_result=lambda i, row: finished.__setitem__(i, row))
+                   shared=game, on_result=lambda i, row: finished.__setitem__(i, row))
     except KeyboardInterrupt:
         complete = False
     finally:

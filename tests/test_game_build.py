@@ -143,3 +143,28 @@ def test_baseline_planners_do_what_they_say():
                 pool = safe or list(gains)
                 assert chosen in pool
                 assert gains[chosen] == pytest.approx(max(gains[b] for b in pool))
+
+
+@pytest.mark.parametrize("area_model", ["exact", "raster"])
+def test_a_built_game_pickles_to_an_equal_game(area_model):
+    """A game from build_game pickles whole (to sweep workers): the copy solves the same, keeps
+    its area model and cell, and still computes polygons for starts its original never needed."""
+    import pickle
+
+    plan = load_plan(bundled_map("office.geojson"))
+    graph = build_roadmap(plan, "grid", cell=2.0)
+    game = build_game(plan, graph, 0, 40, 2, 5.0, GameOptions(area_model=area_model))
+    copy = pickle.loads(pickle.dumps(game))
+    assert copy.area_model == game.area_model == area_model
+    assert copy.arrangement.cell == game.arrangement.cell
+    for method, options in (("alphabeta", {}), ("mcts", {"iterations": 300, "seed": 3})):
+        want, got = solve(game, method, **options), solve(copy, method, **options)
+        assert (got.value, got.agent_path, got.guard_path, got.optimal) == (
+            want.value, want.agent_path, want.guard_path, want.optimal)
+        assert got.stats["area_model"] == want.stats["area_model"]
+        assert got.stats["area_error_bound"] == pytest.approx(want.stats["area_error_bound"])
+    far = max(range(game.n), key=lambda v: game.positions[v][0])
+    assert far not in game.agent_reachable and copy.polygons[far] is None
+    moved, moved_copy = game.with_starts(agent=far), copy.with_starts(agent=far)
+    assert moved_copy.polygons[far] is not None  # computed after unpickling
+    assert solve(moved_copy).value == pytest.approx(solve(moved).value, rel=1e-12)

@@ -3,6 +3,7 @@ executors agree byte for byte, and the command's outputs and errors are what a u
 
 from __future__ import annotations
 
+import copy
 import csv
 import io
 import json
@@ -30,7 +31,6 @@ from roadmap_stealth.sweeps import (
     choose_candidates,
     covering,
     restart,
-    shippable,
     spread_sample,
     sweep,
     sweep_game,
@@ -115,20 +115,28 @@ def test_best_row_breaks_ties_by_the_lowest_node():
     assert best_row([], "guard") is None
 
 
+def _without_source(game):
+    """``game`` with a polygon cover that cannot compute more polygons."""
+    out = copy.copy(game)
+    out.cover = PolygonCover(game.cover.polygons, walls=game.cover.walls,
+                             area_model=game.cover.area_model, cell=game.cover.cell)
+    return out
+
+
 def test_restart_and_covering_extend_or_refuse_the_seen_area_model(paper):
     plan, graph = paper
     game = StealthGame.from_plan(plan, graph, agent=(12.5, 8.5), guard=(3.5, 3.5), horizon=2,
                                  penalty=1)
     far = max(range(game.n), key=lambda v: game.positions[v][0])
     assert far not in game.agent_reachable
-    # the copy sent to workers cannot compute polygons: it is covered first, or refused
+    # a game holding only the polygons computed so far cannot add more: refused
     with pytest.raises(GameError, match="visibility polygons"):
-        restart(shippable(game), agent=far, guard=game.guard_start)
+        restart(_without_source(game), agent=far, guard=game.guard_start)
     # a game on a plan computes the polygons a new start needs
     direct = _direct(plan, graph, far, game.guard_start, 2, 1.0)
     assert math.isclose(solve(restart(game, agent=far, guard=game.guard_start),
                               policy=False).value, direct.value, abs_tol=1e-9)
-    covered = shippable(covering(game, [far]))
+    covered = _without_source(covering(game, [far]))
     assert math.isclose(solve(restart(covered, agent=far, guard=game.guard_start),
                               policy=False).value, direct.value, abs_tol=1e-9)
     assert covering(covered, [far]) is covered

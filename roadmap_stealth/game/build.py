@@ -117,12 +117,8 @@ def build_game(
     # visibility_matrix[i][j]: i sees j, so detect[g][a] = guard on g sees agent on a.
     det = np.asarray(vis.visibility_matrix(plan, points, range=options.guard_range), dtype=bool)
 
-    def agent_polygons(nodes: Sequence[int]) -> list[Any]:
-        return vis.visibility_polygons(plan, [points[v] for v in nodes],
-                                       range=options.agent_range,
-                                       arc_tolerance=RANGE_ARC_TOLERANCE)
-
-    cover = PolygonCover(n=n, source=agent_polygons, walls=plan.sight_space.boundary,
+    cover = PolygonCover(n=n, source=AgentPolygons(plan, points, options.agent_range),
+                         walls=plan.sight_space.boundary,
                          area_model=options.area_model, cell=options.raster_cell)
     game = StealthGame(
         graph, det, snaps["agent"].node, snaps["guard"].node, horizon, penalty,
@@ -131,6 +127,24 @@ def build_game(
     )
     game.snaps = snaps
     return game
+
+
+@dataclass(frozen=True)
+class AgentPolygons:
+    """The agent's visibility polygons of roadmap nodes, computed when a game first needs them
+    (a :class:`~.regions.PolygonCover` source). A plain object, not a closure, so a built game
+    pickles whole (to sweep workers) and still computes polygons after unpickling."""
+
+    plan: Any
+    points: Sequence[tuple[float, float]]
+    agent_range: float | None = None
+
+    def __call__(self, nodes: Sequence[int]) -> list[Any]:
+        from .. import visibility as vis
+
+        return vis.visibility_polygons(self.plan, [self.points[v] for v in nodes],
+                                       range=self.agent_range,
+                                       arc_tolerance=RANGE_ARC_TOLERANCE)
 
 
 def _integer_graph(graph: nx.Graph) -> nx.Graph:
