@@ -139,13 +139,13 @@ def build_arrangement(
         except shapely.errors.GEOSException:
             lines = None
     if lines is not None:
-        areas, member = _faces(polys, lines)
-        if _consistent(polys, areas, member):
+        areas, member, sums = _faces(polys, lines)
+        if _consistent(polys, sums):
             return dataclasses.replace(
                 _from_members(areas, member, present, len(geoms)), method="walls"
             )
     lines = shapely.union_all(shapely.boundary(polys))
-    areas, member = _faces(polys, lines)
+    areas, member, _ = _faces(polys, lines)
     return _from_members(areas, member, present, len(geoms))
 
 
@@ -169,8 +169,9 @@ def _window_lines(polys: np.ndarray, walls: BaseGeometry) -> BaseGeometry:
     return shapely.union_all([*window, walls], grid_size=grid)
 
 
-def _faces(polys: np.ndarray, lines: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
-    """Faces of the noded ``lines``: their areas, and a (faces x polygons) membership matrix."""
+def _faces(polys: np.ndarray, lines: BaseGeometry) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Faces of the noded ``lines``: their areas, a (faces x polygons) membership matrix and
+    each polygon's total area of faces (for :func:`_consistent`)."""
     faces = shapely.get_parts(shapely.polygonize([lines]))
     faces = faces[shapely.get_type_id(faces) == 3]
     total = float(shapely.area(polys).max())
@@ -178,20 +179,25 @@ def _faces(polys: np.ndarray, lines: BaseGeometry) -> tuple[np.ndarray, np.ndarr
     keep = areas > _SLIVER * max(total, 1.0)
     faces, areas = faces[keep], areas[keep]
     member = np.zeros((len(faces), len(polys)), dtype=bool)
+    sums = np.zeros(len(polys))
     if len(faces):
         points = shapely.point_on_surface(faces)
         px, py = shapely.get_x(points), shapely.get_y(points)
-        for k, poly in enumerate(polys):
+        for k, (poly, (x0, y0, x1, y1)) in enumerate(zip(polys, shapely.bounds(polys),
+                                                         strict=True)):
+            # only the face points in the polygon's bounding box can lie inside it
+            near = np.nonzero((px >= x0) & (px <= x1) & (py >= y0) & (py <= y1))[0]
             shapely.prepare(poly)
-            member[:, k] = shapely.contains_xy(poly, px, py)
-    return areas, member
+            inside = near[shapely.contains_xy(poly, px[near], py[near])]
+            member[inside, k] = True
+            sums[k] = areas[inside].sum()
+    return areas, member, sums
 
 
-def _consistent(polys: np.ndarray, areas: np.ndarray, member: np.ndarray) -> bool:
+def _consistent(polys: np.ndarray, sums: np.ndarray) -> bool:
     """Every polygon's faces add up to its area (catches lost or doubled faces)."""
-    per_poly = areas @ member
     expected = shapely.area(polys)
-    return bool(np.all(np.abs(per_poly - expected) <= 1e-10 * np.maximum(expected, 1.0)))
+    return bool(np.all(np.abs(sums - expected) <= 1e-10 * np.maximum(expected, 1.0)))
 
 
 def _from_members(areas: np.ndarray, member: np.ndarray, present: list[int], n: int) -> Arrangement:
