@@ -5,16 +5,22 @@ Each (size, horizon) cell runs in a fresh subprocess, so peak memory (``ru_maxrs
 cell's alone. Build = ``build_game`` (detections of every node pair, the agent's polygons and
 atomic regions of the nodes within the horizon). MCTS: ``--mcts-seconds`` of search on the built
 game. Mission: ``--steps`` steps of ``simulate`` (chase guard, MCTS with ``--max-seconds`` per
-step); the per-step time excludes the one-off build.
+step); the per-step time excludes the one-off build. Default plan: the bundled 100 m building.
+``--jobs 2`` runs two cells at once (halves the wall time, at the price of noisier timings);
+a cell over ``--timeout`` is recorded as such. The load average before and after goes into the
+JSON (the machine may be shared).
 
+    python scripts/bench_scale.py --json docs/results/scale.json --figure docs/results/scale.png
     python scripts/bench_scale.py --sizes 250 500 1000 --horizons 5 10 20
     python scripts/bench_scale.py --map office.geojson --sizes 5000 --horizons 20 --steps 0
+    python scripts/bench_scale.py --from-json docs/results/scale.json --figure scale.png
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -41,7 +47,7 @@ def one_cell(args: argparse.Namespace) -> dict:
     mcts_seconds = time.perf_counter() - t0
     iterations = result.stats.get("iterations", 0)
     out = {"map": args.map, "nodes": game.n, "horizon": args.horizon, "build_s": build,
-           "arrangement_regions": game.arrangement.n_regions,
+           "arrangement_regions": game.arrangement.n_regions, "area_model": game.area_model,
            "mcts_s": mcts_seconds, "mcts_iterations": iterations,
            "mcts_iter_per_s": iterations / mcts_seconds if mcts_seconds else None}
     if args.steps:
@@ -58,9 +64,70 @@ def one_cell(args: argparse.Namespace) -> dict:
     return out
 
 
+def run_cell(args: argparse.Namespace, size: int, horizon: int) -> dict:
+    """One (size, horizon) cell in a fresh process; a row with ``error`` when it failed or
+    ran out of ``--timeout``."""
+    cmd = [sys.executable, __file__, "--map", args.map, "--size", str(size),
+           "--horizon", str(horizon), "--penalty", str(args.penalty),
+           "--mcts-seconds", str(args.mcts_seconds), "--max-seconds", str(args.max_seconds),
+           "--steps", str(args.steps), "--seed", str(args.seed)]
+    t0 = time.perf_counter()
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout)
+    except subprocess.TimeoutExpired:
+        return {"size": size, "horizon": horizon, "error": f"> {args.timeout:g} s (timeout)"}
+    if done.returncode:
+        last = (done.stderr.strip().splitlines() or ["?"])[-1]
+        return {"size": size, "horizon": horizon, "error": f"failed: {last}"}
+    row = json.loads(done.stdout.strip().splitlines()[-1])
+    row.update(size=size, wall_s=time.perf_counter() - t0)
+    return row
+
+
+def table_line(row: dict) -> str:
+    if "error" in row:
+        return f"| {row['size']} | {row['horizon']} | {row['error']} | | | | | |"
+    step = row.get("mission_step_s")
+    return (f"| {row['nodes']} | {row['horizon']} | {row['build_s']:.2f} | "
+            f"{row['area_model']} | {row['arrangement_regions']} | "
+            f"{row['mcts_iter_per_s']:.0f} | {'' if step is None else f'{step:.2f}'} | "
+            f"{row['peak_mb']:.0f} |")
+
+
+def figure(rows: list[dict], path: str, title: str) -> None:
+    """Log-log panels of build time, MCTS iterations/s, mission s/step and peak memory against
+    the roadmap size, one line per horizon (cells that failed or timed out are left out)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = [("build_s", "game build (s)"), ("mcts_iter_per_s", "MCTS iterations / s"),
+              ("mission_step_s", "mission s / step (beyond the build)"),
+              ("peak_mb", "peak memory (MB)")]
+    fig, axes = plt.subplots(1, 4, figsize=(17, 4.2))
+    for ax, (key, label) in zip(axes, panels, strict=True):
+        for horizon in sorted({r["horizon"] for r in rows}):
+            pts = sorted((r["nodes"], r[key]) for r in rows
+                         if r["horizon"] == horizon and r.get(key))
+            if pts:
+                ax.plot(*zip(*pts, strict=True), marker="o", label=f"T = {horizon}")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("roadmap nodes")
+        ax.set_title(label, fontsize=10)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
 def main() -> None:
+    from concurrent.futures import ThreadPoolExecutor
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--map", default="office.geojson")
+    parser.add_argument("--map", default="building_100m.geojson")
     parser.add_argument("--sizes", type=int, nargs="+", default=[250, 500, 1000, 2000, 5000])
     parser.add_argument("--horizons", type=int, nargs="+", default=[5, 10, 20, 40])
     parser.add_argument("--penalty", type=float, default=10.0)
@@ -69,40 +136,42 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--timeout", type=float, default=900.0, help="per cell, seconds")
+    parser.add_argument("--jobs", type=int, default=1, help="cells run at the same time")
     parser.add_argument("--json", help="also write the rows to this JSON file")
+    parser.add_argument("--figure", help="write the log-log figure to this image file")
+    parser.add_argument("--from-json", help="redraw table and figure from an earlier --json")
     parser.add_argument("--size", type=int, help=argparse.SUPPRESS)
     parser.add_argument("--horizon", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.size is not None:  # one cell, in this process
         print(json.dumps(one_cell(args)))
         return
-    rows = []
-    print("| nodes | T | build s | regions | MCTS it/s | mission s/step | peak MB |")
-    print("|---:|---:|---:|---:|---:|---:|---:|")
-    for size in args.sizes:
-        for horizon in args.horizons:
-            cmd = [sys.executable, __file__, "--map", args.map, "--size", str(size),
-                   "--horizon", str(horizon), "--penalty", str(args.penalty),
-                   "--mcts-seconds", str(args.mcts_seconds), "--max-seconds",
-                   str(args.max_seconds), "--steps", str(args.steps), "--seed", str(args.seed)]
-            try:
-                done = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout)
-            except subprocess.TimeoutExpired:
-                print(f"| {size} | {horizon} | > {args.timeout:g} (timeout) | | | | |", flush=True)
-                continue
-            if done.returncode:
-                last = (done.stderr.strip().splitlines() or ["?"])[-1]
-                print(f"| {size} | {horizon} | failed: {last} | | | | |", flush=True)
-                continue
-            row = json.loads(done.stdout.strip().splitlines()[-1])
-            rows.append(row)
-            step = row.get("mission_step_s")
-            print(f"| {row['nodes']} | {horizon} | {row['build_s']:.2f} | "
-                  f"{row['arrangement_regions']} | {row['mcts_iter_per_s']:.0f} | "
-                  f"{'' if step is None else f'{step:.2f}'} | {row['peak_mb']:.0f} |", flush=True)
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=1)
+    print("| nodes | T | build s | area model | regions | MCTS it/s | mission s/step | peak MB |")
+    print("|---:|---:|---:|---|---:|---:|---:|---:|")
+    if args.from_json:
+        with open(args.from_json) as fh:
+            rows = json.load(fh)["rows"]
+        for row in rows:
+            print(table_line(row))
+    else:
+        load_before = os.getloadavg()
+        cells = [(size, horizon) for size in args.sizes for horizon in args.horizons]
+        with ThreadPoolExecutor(max(1, args.jobs)) as pool:
+            rows = []
+            for row in pool.map(lambda c: run_cell(args, *c), cells):
+                rows.append(row)
+                print(table_line(row), flush=True)
+        notes = {"load_before": load_before, "load_after": os.getloadavg(), "jobs": args.jobs,
+                 "map": args.map, "steps": args.steps, "timeout_s": args.timeout}
+        print(f"load average before {load_before[0]:.1f}, after {notes['load_after'][0]:.1f}; "
+              f"{args.jobs} cell(s) at a time")
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump({"notes": notes, "rows": rows}, fh, indent=1)
+    if args.figure:
+        done = [r for r in rows if "error" not in r]
+        figure(done, args.figure, f"{args.map}: PRM roadmaps, MCTS {args.mcts_seconds:g} s, "
+                                  f"missions at --max-seconds {args.max_seconds:g}")
 
 
 if __name__ == "__main__":
