@@ -5,7 +5,8 @@ Each (size, horizon) cell runs in a fresh subprocess, so peak memory (``ru_maxrs
 cell's alone. Build = ``build_game`` (detections of every node pair, the agent's polygons and
 atomic regions of the nodes within the horizon). MCTS: ``--mcts-seconds`` of search on the built
 game. Mission: ``--steps`` steps of ``simulate`` (chase guard, MCTS with ``--max-seconds`` per
-step); the per-step time excludes the one-off build. Default plan: the bundled 100 m building.
+step); the per-step time is the mean time of steps 2.. (the first includes the mission's
+one-off build), so ``--steps`` needs at least 2 for it. Default plan: the bundled 100 m building.
 ``--jobs 2`` runs two cells at once (halves the wall time, at the price of noisier timings);
 a cell over ``--timeout`` is recorded as such. The load average before and after goes into the
 JSON (the machine may be shared).
@@ -51,15 +52,19 @@ def one_cell(args: argparse.Namespace) -> dict:
            "mcts_s": mcts_seconds, "mcts_iterations": iterations,
            "mcts_iter_per_s": iterations / mcts_seconds if mcts_seconds else None}
     if args.steps:
-        t0 = time.perf_counter()
+        stamps = [time.perf_counter()]
         mission = simulate(plan, graph, agent, guard, args.steps, args.horizon, args.penalty,
                            planner="mcts", guard_policy="chase", seed=args.seed,
                            planner_options={"max_seconds": args.max_seconds,
-                                            "iterations": 10**9})
-        total = time.perf_counter() - t0
-        out["mission_s"] = total
+                                            "iterations": 10**9},
+                           progress=lambda _step: stamps.append(time.perf_counter()))
+        gaps = [b - a for a, b in zip(stamps, stamps[1:], strict=False)]
+        out["mission_s"] = stamps[-1] - stamps[0]
         out["mission_planning_s"] = mission.planning_seconds
-        out["mission_step_s"] = (total - build) / args.steps  # the mission builds its game once
+        out["mission_first_step_s"] = gaps[0]  # the mission's own build included
+        # steps after the first: the game is built, each step replans on with_starts
+        later = gaps[1:]
+        out["mission_step_s"] = sum(later) / len(later) if later else None
     out["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return out
 
