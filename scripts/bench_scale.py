@@ -113,12 +113,21 @@ def figure(rows: list[dict], path: str, title: str) -> None:
     fig, axes = plt.subplots(1, 4, figsize=(17, 4.2))
     for ax, (key, label) in zip(axes, panels, strict=True):
         for horizon in sorted({r["horizon"] for r in rows}):
-            pts = sorted((r["nodes"], r[key]) for r in rows
-                         if r["horizon"] == horizon and r.get(key))
-            if pts:
-                ax.plot(*zip(*pts, strict=True), marker="o", label=f"T = {horizon}")
+            cells = sorted((r["nodes"], r[key], r.get("area_model")) for r in rows
+                           if r["horizon"] == horizon and r.get(key))
+            if not cells:
+                continue
+            line, = ax.plot([c[0] for c in cells], [c[1] for c in cells], label=f"T = {horizon}")
+            for model, marker in (("exact", "o"), ("raster", "s")):  # circles: exact areas
+                pts = [(c[0], c[1]) for c in cells if c[2] == model]
+                if pts:
+                    ax.plot(*zip(*pts, strict=True), marker=marker, linestyle="",
+                            color=line.get_color())
         ax.set_xscale("log")
         ax.set_yscale("log")
+        sizes = sorted({r["nodes"] for r in rows})
+        ax.set_xticks(sizes, [f"{v:,}" for v in sizes], minor=False)
+        ax.set_xticks([], minor=True)
         ax.set_xlabel("roadmap nodes")
         ax.set_title(label, fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
@@ -155,10 +164,12 @@ def main() -> None:
     print("|---:|---:|---:|---|---:|---:|---:|---:|")
     if args.from_json:
         with open(args.from_json) as fh:
-            rows = json.load(fh)["rows"]
+            saved = json.load(fh)
+        rows, plan_name = saved["rows"], saved["notes"]["map"]
         for row in rows:
             print(table_line(row))
     else:
+        plan_name = args.map
         load_before = os.getloadavg()
         cells = [(size, horizon) for size in args.sizes for horizon in args.horizons]
         with ThreadPoolExecutor(max(1, args.jobs)) as pool:
@@ -175,8 +186,9 @@ def main() -> None:
                 json.dump({"notes": notes, "rows": rows}, fh, indent=1)
     if args.figure:
         done = [r for r in rows if "error" not in r]
-        figure(done, args.figure, f"{args.map}: PRM roadmaps, MCTS {args.mcts_seconds:g} s, "
-                                  f"missions at --max-seconds {args.max_seconds:g}")
+        title = (f"{plan_name}: PRM roadmaps, MCTS {args.mcts_seconds:g} s, missions at "
+                 f"--max-seconds {args.max_seconds:g}; circles: exact areas, squares: raster")
+        figure(done, args.figure, title)
 
 
 if __name__ == "__main__":
