@@ -63,6 +63,41 @@ def _as_target(exc: OSError, tmp: str | None, target: Path) -> OSError:
     return out if exc.errno is not None else exc
 
 
+def check_writable(path: str | os.PathLike[str], *, folder: bool = False) -> None:
+    """Refuse, before any work, an output that could not be written at the end.
+
+    ``path`` is a file to write (``folder``: a folder to create or fill). Raises InputError
+    naming ``path`` as given: an empty name, a folder where a file is meant (or a file where a
+    folder is), a missing or unwritable parent folder. Writability is probed by creating (and
+    removing) a temporary file, the way the atomic write itself will, so read-only file systems
+    and special folders are caught too.
+    """
+    from .errors import InputError
+
+    text = os.fspath(path)
+    if not text.strip():
+        raise InputError("the output name is empty", repr(text))
+    target = Path(text)
+    if target.is_dir() and not folder:
+        raise InputError("is a folder; give a file name", text)
+    if target.exists() and folder and not target.is_dir():
+        raise InputError("exists and is not a folder", text)
+    directory = target.parent if str(target.parent) else Path(".")
+    if folder:  # created with its parents: the first folder that exists must take it
+        directory = target
+        while not directory.exists() and directory != directory.parent:
+            directory = directory.parent
+    if not directory.is_dir():
+        what = "is not a folder" if directory.exists() else "does not exist"
+        raise InputError(f"the output's folder {os.fspath(directory)!r} {what}", text)
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".write-check.", dir=directory)
+    except OSError as exc:
+        raise InputError(exc.strerror or str(exc), text) from None
+    os.close(fd)
+    os.unlink(probe)
+
+
 @contextlib.contextmanager
 def atomic_write(path: str | os.PathLike[str], mode: str = "w", **open_kwargs) -> Iterator[IO]:
     """Open a temporary file next to ``path`` for writing; on success rename it over ``path``."""

@@ -93,10 +93,19 @@ def make_frame(crs: str, coords: np.ndarray, source: str | None = None) -> PlanF
     lon, lat = np.asarray(lon, dtype=float), np.asarray(lat, dtype=float)
     if not (np.isfinite(lon).all() and np.isfinite(lat).all()):
         raise FloorPlanError(f"coordinates cannot be converted from {crs}", source)
+    lat_max, lon_max = float(np.abs(lat).max()), float(np.abs(lon).max())
+    if lat_max > 90 or lon_max > 360:
+        reach = f"latitude {lat_max:g}" if lat_max > 90 else f"longitude {lon_max:g}"
+        raise FloorPlanError(f"the coordinates are not positions on the Earth in {crs} (they "
+                             f"reach {reach} degrees); if they are plan units, read them as they "
+                             "are (crs 'local')", source)
     centre = (float((lon.min() + lon.max()) / 2), float((lat.min() + lat.max()) / 2))
     proj = (f"+proj=tmerc +lat_0={centre[1]!r} +lon_0={centre[0]!r} +k=1 +x_0=0 +y_0=0 "
             "+datum=WGS84 +units=m +no_defs")
-    local = CRS.from_proj4(proj)
+    try:
+        local = CRS.from_proj4(proj)
+    except CRSError:
+        raise FloorPlanError(f"no local metric frame around {centre} in {crs}", source) from None
     return PlanFrame(
         crs=crs, centre=centre, proj=proj,
         _forward=Transformer.from_crs(file_crs, local, always_xy=True),

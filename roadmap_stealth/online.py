@@ -172,6 +172,9 @@ def simulate(
     if guard_policy not in GUARD_POLICIES:
         raise InputError(f"unknown guard policy {guard_policy!r}; choose from "
                          f"{', '.join(GUARD_POLICIES)}", "--guard-policy")
+    from .search.base import check_seed
+
+    check_seed(seed)
     options = options or GameOptions()
     rng = np.random.default_rng(0 if seed is None else seed)  # reproducible by default
     # The game validates everything (starts, T, P, ranges) and snaps the starts, once.

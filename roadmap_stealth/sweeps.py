@@ -28,6 +28,7 @@ import networkx as nx
 import numpy as np
 
 from .errors import GameError, InputError
+from .search.base import check_seed
 
 VARY = ("guard", "agent")
 
@@ -321,6 +322,7 @@ def sweep(
     candidate's solver. Ctrl-C returns the finished rows with ``complete=False``.
     """
     _check_vary(vary)
+    check_seed(seed)
     game = _as_game(game_or_plan, vary, graph, fixed, horizon, penalty, game_options)
     nodes, notes = choose_candidates(game, vary, candidates, seed)
     if vary == "agent":

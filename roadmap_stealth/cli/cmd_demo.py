@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 import time
 
+from .common import check_outputs
+
 #: The demo instance: bundled map, agent and guard starts (cell centres), horizon and penalty.
 DEMO_MAP = "paper_25x15.txt"
 DEMO_AGENT = (12.5, 8.5)
@@ -52,6 +54,10 @@ def run_demo(output: str = "demo.png") -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    from .cmd_plot import check_image_suffix
+
+    check_image_suffix(args.output)
+    check_outputs(args.output)
     summary = run_demo(args.output)
     plan, result = summary["plan"], summary["result"]
     print(f"bundled plan '{plan.name}' ({plan.area:g} m^2 free, "

@@ -13,7 +13,15 @@ import warnings
 import numpy as np
 
 from ..roadmaps import METHODS, build_roadmap, checks
-from .common import add_map_argument, load_map, note, parse_point, positive_float, print_json
+from .common import (
+    add_map_argument,
+    check_outputs,
+    load_map,
+    note,
+    parse_point,
+    positive_float,
+    print_json,
+)
 from .graph_options import add_graph_arguments, graph_from_args
 
 #: Default of --spur-length: the medial-axis builder's own ``prune`` default.
@@ -67,6 +75,7 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     method = _method(args)
+    check_outputs(args.output)
     plan = load_map(args)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", checks.RoadmapWarning)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from .cmd_visibility import add_viewpoint_arguments, viewpoints
-from .common import add_map_argument, load_map
+from .common import add_map_argument, check_outputs, load_map
 from .graph_options import add_graph_arguments, graph_from_args
 
 #: Colours cycled through for the viewpoints' visibility polygons.
@@ -62,8 +62,9 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..plotting import new_figure, plot_plan, plot_points, plot_polygons, save_figure
 
-    output = args.output or f"{Path(args.map).stem}.png"
+    output = args.output if args.output is not None else f"{Path(args.map).stem}.png"
     check_image_suffix(output)
+    check_outputs(output)
     plan = load_map(args)
     points = viewpoints(plan, args)
     graph = None

@@ -6,6 +6,7 @@ import argparse
 import shlex
 
 from ..experiments import EXPERIMENTS, SIZES, run_experiments
+from .common import check_outputs
 from .executor_options import add_executor_arguments
 
 
@@ -46,6 +47,7 @@ def canonical_command(args: argparse.Namespace) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_outputs(folder=args.output)
     sections = run_experiments(
         args.experiments, args.output, size=args.size or "full", seed=args.seed,
         executor=args.executor, workers=args.workers, ray_address=args.ray_address,

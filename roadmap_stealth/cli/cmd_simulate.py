@@ -17,6 +17,7 @@ from .common import (
     add_horizon_penalty_arguments,
     add_map_argument,
     check_budgets,
+    check_outputs,
     integer,
     load_map,
     parse_point,
@@ -100,6 +101,9 @@ def run(args: argparse.Namespace) -> int:
     output = Path(args.output) if args.output else None
     if output is not None and output.suffix.lower() not in (".gif", ".png"):
         raise InputError("the output must be a .gif (animation + PNG) or a .png", "-o")
+    check_outputs(args.output, args.geojson,
+                  None if output is None or output.suffix.lower() != ".gif"
+                  else str(output.with_suffix(".png")))
     options = planner_options(args)
     plan = load_map(args)
     graph = graph_from_args(plan, args, extra_points=(args.agent, args.guard))

@@ -19,6 +19,7 @@ from .common import (
     add_horizon_penalty_arguments,
     add_map_argument,
     check_budgets,
+    check_outputs,
     file_points,
     integer,
     load_map,
@@ -121,6 +122,7 @@ def _build_game(args: argparse.Namespace):
         from .cmd_plot import check_image_suffix
 
         check_image_suffix(args.output)
+    check_outputs(args.output, args.geojson)
     options = mcts_options(args, args.method == "mcts", MCTS_DEFAULT_ITERATIONS, "--method")
     if args.no_policy:
         options["policy"] = False

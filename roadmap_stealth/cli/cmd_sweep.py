@@ -20,6 +20,7 @@ from .common import (
     add_horizon_penalty_arguments,
     add_map_argument,
     check_budgets,
+    check_outputs,
     file_points,
     integer,
     load_map,
@@ -100,8 +101,7 @@ def run(args: argparse.Namespace) -> int:
                                   "--method")
     solver_options.update(prune=prune, max_nodes=args.max_nodes, max_seconds=args.max_seconds)
     outdir = Path(args.output)
-    if outdir.exists() and not outdir.is_dir():
-        raise InputError("exists and is not a folder", args.output)
+    check_outputs(args.geojson, folder=args.output)
     executor = make_executor(args.executor, args.workers, args.ray_address)  # Ray reachable?
     try:
         plan = load_map(args)  # --agent/--guard typed in the file's coordinates

@@ -20,6 +20,7 @@ from ..floorplan import FloorPlan
 from .common import (
     add_geojson_argument,
     add_map_argument,
+    check_outputs,
     file_points,
     load_map,
     parse_point,
@@ -131,6 +132,7 @@ def visibility_results(plan: FloorPlan, points, range: float | None = None,
 
 
 def run(args: argparse.Namespace) -> int:
+    check_outputs(args.geojson)
     plan = load_map(args)
     points = viewpoints(plan, args)
     if not points:

@@ -8,7 +8,7 @@ import math
 import sys
 from typing import Any
 
-from ..atomic import atomic_write
+from ..atomic import atomic_write, check_writable
 
 
 def parse_point(text: str) -> tuple[float, float]:
@@ -224,6 +224,16 @@ def check_budgets(args: argparse.Namespace) -> None:
     from ..search.termination import Termination
 
     Termination(max_nodes=args.max_nodes, max_seconds=args.max_seconds)
+
+
+def check_outputs(*files: str | None, folder: str | None = None) -> None:
+    """Refuse, before any work, output files (None: not asked for) or an output folder that
+    could not be written at the end."""
+    for path in files:
+        if path is not None:
+            check_writable(path)
+    if folder is not None:
+        check_writable(folder, folder=True)
 
 
 def note(text: str) -> None:

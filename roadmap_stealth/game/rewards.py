@@ -146,20 +146,39 @@ class ExplorationReward:
         if steps > self._reach_depth:
             return self._union
         out = self._reach.get((steps, node))
-        if out is None:
-            if len(self._reach) >= self._reach_limit:
+        if out is not None:
+            return out
+        moves = getattr(self._balls, "moves", None)
+        if moves is None:
+            out = _or_bits(self.node_bits, self._balls[steps][node])
+            if len(self._reach) < self._reach_limit:
+                self._reach[steps, node] = out
+            return out
+        # ball(k, v) = {v} + the balls of radius k - 1 around v's neighbours, filled in bottom
+        # up with an explicit stack (a horizon of 2,000 steps would overflow Python's recursion)
+        reach = self._reach
+        stack = [(steps, node)]
+        while stack:
+            k, v = stack[-1]
+            if (k, v) in reach:
+                stack.pop()
+                continue
+            if len(reach) >= self._reach_limit:
                 return self._union  # memory cap reached: a looser bound (still admissible)
-            moves = getattr(self._balls, "moves", None)
-            if steps == 0:
-                out = self.node_bits[node]
-            elif moves is None:
-                out = _or_bits(self.node_bits, self._balls[steps][node])
-            else:  # ball(k, v) = {v} + the balls of radius k - 1 around v's neighbours
-                out = self.node_bits[node]
-                for u in moves[node]:
-                    out |= self.reach_bits(u, steps - 1)
-            self._reach[steps, node] = out
-        return out
+            if k == 0:
+                reach[0, v] = self.node_bits[v]
+                stack.pop()
+                continue
+            missing = [(k - 1, u) for u in moves[v] if (k - 1, u) not in reach]
+            if missing:
+                stack.extend(missing)
+                continue
+            bits = self.node_bits[v]
+            for u in moves[v]:
+                bits |= reach[k - 1, u]
+            reach[k, v] = bits
+            stack.pop()
+        return reach[steps, node]
 
     def _moves_of(self, node: int) -> Sequence[int]:
         moves = getattr(self._balls, "moves", None)

@@ -433,6 +433,11 @@ def _plan_from_svg(data: bytes, source: str | None, repair: bool, scale: float |
                      format="svg", sight=sight, reading=reading, role_counts=dict(counts))
 
 
+#: Smallest extent of a scaled drawing, in metres: far below any floor plan, and far above the
+#: magnitudes (around 1e-150) where the geometry's products underflow to zero.
+MIN_PLAN_SPAN = 1e-6
+
+
 def _check_extent(geoms: list[BaseGeometry], source: str | None) -> None:
     """Refuse coordinates past the plan's limit before any overlay (GEOS cannot node them)."""
     coords = shapely.get_coordinates(geoms)
@@ -443,6 +448,12 @@ def _check_extent(geoms: list[BaseGeometry], source: str | None) -> None:
         raise FloorPlanError(
             f"a coordinate of magnitude {largest:g} exceeds the limit of {MAX_COORDINATE:g} plan "
             "units; shift or rescale the plan", source)
+    span = float(np.ptp(coords, axis=0).max()) if len(coords) else 0.0
+    if 0 < span < MIN_PLAN_SPAN:
+        raise FloorPlanError(
+            f"the drawing spans only {span:g} m at this scale (less than {MIN_PLAN_SPAN:g} m, "
+            "too small to be a floor plan and below what the geometry can resolve); check the "
+            "scale (metres per SVG user unit)", source)
 
 
 def _regions(doc: se.SVG, tol: float, source: str | None

@@ -62,10 +62,10 @@ def animate_mission(plan: Any, mission: Any, path: str | os.PathLike[str], fps: 
     """An animated GIF with one frame per step (t = 0..L), written atomically."""
     fig, axes = new_figure(plan)
     ax = axes[0, 0]
-    animation = FuncAnimation(
-        fig, lambda t: draw_mission_frame(ax, plan, mission, t),
-        frames=len(mission.steps) + 1, repeat=False,
-    )
-    with atomic_path(path) as tmp:
+    with atomic_path(path) as tmp:  # the animation made only once the output can be written
+        animation = FuncAnimation(  # (else matplotlib warns that it was never rendered)
+            fig, lambda t: draw_mission_frame(ax, plan, mission, t),
+            frames=len(mission.steps) + 1, repeat=False,
+        )
         animation.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi)
     return str(path)

@@ -8,6 +8,7 @@ so far, so that a tripped budget or Ctrl-C still yields an answer (``optimal=Fal
 
 from __future__ import annotations
 
+import operator
 import sys
 import time
 from collections.abc import Sequence
@@ -19,6 +20,17 @@ from .termination import BudgetExhausted, Termination
 
 if TYPE_CHECKING:
     from ..game.protocol import GameProtocol
+
+
+def check_seed(seed: Any, source: str = "seed") -> None:
+    """Refuse a seed numpy's generators cannot take (they need None or an integer >= 0), before
+    any work, naming ``source``."""
+    try:
+        ok = seed is None or (not isinstance(seed, bool) and operator.index(seed) >= 0)
+    except TypeError:
+        ok = False
+    if not ok:
+        raise SolverError(f"a seed must be a non-negative integer, got {seed!r}", source)
 
 
 class Solver:
@@ -48,6 +60,7 @@ class Solver:
         self.game = game
         self.prune = self.check_rules(prune)
         self.order = order
+        check_seed(seed)
         self.seed = seed
         self.want_policy = policy
         self.nodes = 0
