@@ -21,11 +21,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("experiments", nargs="+", metavar="EXPERIMENT",
                         choices=["all", *EXPERIMENTS],
                         help="one or more of: all, " + ", ".join(EXPERIMENTS))
-    parser.add_argument("--quick", action="store_const", const="quick", dest="size",
-                        help="shrunk sizes: 'all' finishes in a few minutes on 2 cores")
-    parser.add_argument("--size", choices=SIZES, dest="size",
-                        help="smoke (seconds, for tests), quick (= --quick) or full (the "
-                        "paper's sizes; the default)")
+    sizes = parser.add_mutually_exclusive_group()  # --quick --size full: which one was meant?
+    sizes.add_argument("--quick", action="store_const", const="quick", dest="size",
+                       help="shrunk sizes: 'all' finishes in a few minutes on 2 cores")
+    sizes.add_argument("--size", choices=SIZES, dest="size",
+                       help="smoke (seconds, for tests), quick (= --quick) or full (the "
+                       "paper's sizes; the default)")
     parser.add_argument("-o", "--output", default="reproduction", metavar="DIR",
                         help="output directory (default: ./reproduction)")
     add_executor_arguments(parser)

@@ -6,8 +6,8 @@ budgeted)`` turns it into a decision *before* the search starts, so Python calle
 command line get the same refusal: brute force over more than :data:`BRUTEFORCE_LIMIT` nodes and
 alpha-beta alone over more than :data:`ALPHABETA_LIMIT` (it creates at least about the square
 root of the tree) cannot finish and are refused unless a budget is given, and so is any exact
-search of a tree above :data:`COUNT_CAP` (10^40 nodes: the pruned search takes minutes at
-10^20 on the benchmark grid and about doubles per step); very large trees get a note.
+search of a tree above :data:`EXACT_LIMIT` (10^28 nodes: the pruned search takes a minute at
+4e21 on the benchmark grid and about doubles per step); very large trees get a note.
 Counts are printed with :func:`format_count`, which never converts to float (a 10^500-node
 tree overflows a float).
 """
@@ -27,6 +27,10 @@ ALPHABETA_LIMIT = BRUTEFORCE_LIMIT**2
 ALPHABETA_NOTE = 10**12
 #: Tree size above which an unbudgeted search by any other method gets a note.
 LARGE_TREE = 10**16
+#: An unbudgeted exact search of a larger tree is refused: the pruned search takes about a minute
+#: at 4e21 nodes (T = 18 on the 25 x 15 benchmark grid) and about doubles per step, so 10^28 is
+#: hours to days. A time budget runs it anyway (still exact if it completes).
+EXACT_LIMIT = 10**28
 #: Counting stops once the tree is known to exceed this (nothing above it changes a decision).
 COUNT_CAP = 10**40
 #: MCTS work (iterations x 2T tree levels) refused without a time budget beyond this (days at
@@ -111,10 +115,11 @@ def check_tree(game: Any, method: str, *, max_nodes: int | None = None,
             f"estimate: the full tree has {size} nodes and alpha-beta alone creates at least "
             f"about its square root, more than {format_count(BRUTEFORCE_LIMIT)}: it would not "
             f"finish; {feasible}, or use the minimax method", "method")
-    if not exact:
+    if not exact or nodes > EXACT_LIMIT:
         raise SolverError(
-            f"estimate: the full game tree has {size} nodes; even with pruning an exact search "
-            f"of a tree this size would not finish; {feasible} (the answer is still exact if "
+            f"estimate: the full game tree has {size} nodes, more than "
+            f"{format_count(EXACT_LIMIT)}; even with pruning an exact search of a tree this size "
+            f"would take hours or more; {feasible} (the answer is still exact if "
             "the search completes within it)", "method")
     if nodes > (ALPHABETA_NOTE if method == "alphabeta" else LARGE_TREE):
         return (f"estimate up front: the full game tree has {size} nodes; pruning usually cuts "
