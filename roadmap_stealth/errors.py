@@ -41,3 +41,9 @@ class GameError(InputError):
 
 class SolverError(RoadmapStealthError):
     """A solver was asked for something it cannot do (unknown method or pruning rule)."""
+
+
+class BudgetError(RoadmapStealthError):
+    """A time budget cannot hold, or ran out, before there was any answer to return: the game's
+    build is estimated far above it, or overran it (a search that runs out of budget returns
+    its best answer instead)."""

@@ -178,11 +178,15 @@ def simulate(
     options = options or GameOptions()
     rng = np.random.default_rng(0 if seed is None else seed)  # reproducible by default
     # The game validates everything (starts, T, P, ranges) and snaps the starts, once.
-    game = build_game(plan, graph, agent, guard, horizon, penalty, options)
+    budget = {k: v for k, v in (planner_options or {}).items()
+              if k in ("max_seconds", "max_nodes")}
+    # the build is held to the per-step time budget too (estimated first, refused if hopeless)
+    game = build_game(plan, graph, agent, guard, horizon, penalty, options,
+                      max_seconds=budget.get("max_seconds"))
+    _check_searches(game, planner, planner_options, guard_policy, budget)
     guard_move = _GuardPolicy(game, guard_policy, plan, patrol, options, rng)
     # the minimax guard's replies are planning the user waits for: the same per-step budget
-    guard_move.budget = {k: v for k, v in (planner_options or {}).items()
-                         if k in ("max_seconds", "max_nodes")}
+    guard_move.budget = budget
     a, g = game.agent_start, game.guard_start
     visited: list[int] = []
     seen = game.polygons[a]
@@ -227,6 +231,23 @@ def simulate(
         patrol_route=[labels[v] for v in guard_move.route],
         seen_regions=seen_regions, guard_regions=guard_regions,
     )
+
+
+def _check_searches(game: Any, planner: str, planner_options: dict[str, Any] | None,
+                    guard_policy: str, budget: dict[str, Any]) -> None:
+    """Refuse, before step 1, a planner or minimax guard whose search could never finish."""
+    from .search import check_tree
+
+    if planner in SEARCH_PLANNERS:
+        options = planner_options or {}
+        check_tree(game, planner, max_nodes=options.get("max_nodes"),
+                   max_seconds=options.get("max_seconds"), iterations=options.get("iterations"))
+    if guard_policy == "minimax":
+        try:
+            check_tree(game, "minimax", **budget)
+        except SolverError as exc:
+            raise SolverError(f"the minimax guard's replies: {exc.message}", "guard_policy") \
+                from None
 
 
 def _plan(game: Any, planner: str, options: dict[str, Any] | None,

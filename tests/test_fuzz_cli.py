@@ -261,7 +261,7 @@ FOUND: list[tuple[str, list[str]]] = [
 ]
 
 
-def _fuzz(examples: int, commands=None):
+def _fuzz(examples: int, commands=None, *, derandomize: bool = True):
     strategy = command_lines() if commands is None else command_lines(commands)
 
     def test(case):
@@ -270,12 +270,14 @@ def _fuzz(examples: int, commands=None):
     test = given(strategy)(test)
     for case in FOUND:
         test = example(case)(test)
-    return settings(max_examples=examples, deadline=None, database=None,
+    return settings(max_examples=examples, deadline=None, database=None, derandomize=derandomize,
                     suppress_health_check=list(HealthCheck))(test)
 
 
+#: CI: the same 300 examples every run (a new random example never fails an unrelated change);
+#: -m slow: fresh random examples, whose failures go into FOUND.
 test_command_lines = _fuzz(300)
-test_command_lines_long = pytest.mark.slow(_fuzz(3000, tuple(BASES)))
+test_command_lines_long = pytest.mark.slow(_fuzz(3000, tuple(BASES), derandomize=False))
 
 
 @pytest.mark.parametrize("command", sorted(BASES))
@@ -307,3 +309,39 @@ def test_in_a_real_process_the_same_lines_fail_cleanly(argv, tmp_path):
     assert proc.returncode == 2, proc.stderr
     assert "Traceback" not in proc.stderr
     assert proc.stderr.strip().splitlines()[-1].startswith("roadmap-stealth")
+
+
+#: Long commands whose Ctrl-C is reliable: each prints a line per unit of work, and the signal is
+#: sent once the first line is out (so it lands in the work, not in Python's start-up).
+LONG_COMMANDS = {
+    "simulate": ["simulate", "{map}", *GAME, "--steps", "100000", "-H", "2", "-P", "1",
+                 "--planner", "greedy", "--guard-policy", "random", "-o", "{out}.gif",
+                 "--geojson", "{out}.geojson"],
+    "sweep": ["sweep", "{map}", "--guard", "3.5,3.5", "-T", "40", "-P", "1", "--max-seconds",
+              "30", "--workers", "1", "-o", "{dir}/sweep"],
+}
+
+
+@pytest.mark.parametrize("command", sorted(LONG_COMMANDS))
+def test_ctrl_c_in_a_real_process_exits_130_without_a_traceback(command, tmp_path):
+    places = _setup_folder(tmp_path)
+    (tmp_path / "out").mkdir()
+    argv = [_fill(w, places) for w in LONG_COMMANDS[command]]
+    proc = subprocess.Popen([sys.executable, "-m", "roadmap_stealth", *argv],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    try:
+        first = proc.stderr.readline()  # the starts' snapping, once the work has begun
+        assert first, proc.stderr.read()
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    os.chmod(tmp_path / "locked", 0o700)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err, err
+    assert err.strip().splitlines()[-1].startswith("roadmap-stealth: interrupted"), err
+    left = [p for p in (tmp_path / "out").rglob("*") if p.name.startswith(".")]
+    assert not left, left  # no temporary file of a half-written output

@@ -82,13 +82,16 @@ def run(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     game, plan, options = _build_game(args)
+    # --max-seconds covers the game's build and the search: the search gets what is left
+    budget = (None if args.max_seconds is None
+              else max(0.0, args.max_seconds - sum(game.build_seconds.values())))
     # refuses a hopeless tree before the search starts (solve() would too, after the notes)
     advice = check_tree(game, args.method, max_nodes=args.max_nodes,
-                        max_seconds=args.max_seconds, iterations=options.get("iterations"))
+                        max_seconds=budget, iterations=options.get("iterations"))
     if advice:
         note(advice)
     result = solve(game, args.method, prune=_rules(args.prune), order=args.order, seed=args.seed,
-                   max_nodes=args.max_nodes, max_seconds=args.max_seconds, **options)
+                   max_nodes=args.max_nodes, max_seconds=budget, **options)
     if args.output:
         from ..plotting.solutions import plot_solution
 
@@ -133,7 +136,10 @@ def _build_game(args: argparse.Namespace):
         penalty=args.penalty, allow_stay=not args.no_stay, agent_range=args.agent_range,
         guard_range=args.guard_range, snap_tolerance=args.snap_tolerance,
         reward=args.reward, goal=args.goal, goal_weight=args.goal_weight,
+        max_seconds=args.max_seconds,
     )
+    for text in game.build_notes:
+        note(text)
     for name, snap in game.snaps.items():
         (px, py), (x, y) = file_points(plan, [snap.point, game.positions[snap.node]])
         print(f"{name} start ({px:.10g}, {py:.10g}) snapped to node {snap.node} "

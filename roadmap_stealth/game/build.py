@@ -23,7 +23,15 @@ import shapely
 
 from ..errors import GameError, GraphError
 from .core import Snap, StealthGame, check_horizon_penalty
-from .regions import PolygonCover
+from .estimate import (
+    BuildClock,
+    check_build_budget,
+    estimate_build,
+    is_lattice,
+    polygon_vertex_count,
+    sample_nodes,
+)
+from .regions import EXACT_POLYGON_LIMIT, PolygonCover
 from .rewards import GoalReward, RewardModel
 
 #: Arc tolerance (relative to the range) of range-clipped polygons in the game: fine enough that
@@ -80,6 +88,7 @@ def build_game(
     options: GameOptions | None = None,
     *,
     visited: Sequence[int] = (),
+    max_seconds: float | None = None,
 ) -> StealthGame:
     """The stealth game on ``plan`` over the roadmap ``graph``.
 
@@ -90,6 +99,12 @@ def build_game(
     ``visited``: node ids already visited (their visibility counts as seen). Visibility polygons
     are computed only for nodes the agent can reach within the horizon (and the visited ones);
     :meth:`StealthGame.with_starts` computes more on demand.
+
+    ``max_seconds``: a time budget for the build. Its cost is estimated first
+    (:mod:`.estimate`, also when there is no budget: ``game.build_estimate``); a build estimated
+    far above the budget is refused with :class:`~roadmap_stealth.errors.BudgetError` before any
+    heavy work, and one that overruns stops between stages with the same error.
+    ``game.build_seconds`` holds the stages' measured times, ``game.build_notes`` any note.
     """
     from .. import visibility as vis
 
@@ -114,18 +129,45 @@ def build_game(
     if bad:
         raise GameError(f"visited nodes {bad} are not node ids 0..{n - 1}")
     points = [tuple(p) for p in pts]
+
+    agent_polygons = AgentPolygons(plan, points, options.agent_range)
+    clock = BuildClock(max_seconds)
+    reach = set(nx.single_source_shortest_path_length(graph, snaps["agent"].node,
+                                                      cutoff=int(horizon))) | set(visited)
+    sample = sample_nodes(reach)
+    sample_polygons = agent_polygons(sample)
+    clock.estimate = estimate_build(
+        nodes=n, reachable=len(reach), plan_vertices=shapely.get_num_coordinates(plan.sight_space),
+        polygon_vertices=polygon_vertex_count(sample_polygons), horizon=int(horizon),
+        area_model=options.area_model, exact_limit=EXACT_POLYGON_LIMIT,
+        lattice=is_lattice(pts, [(u, v) for u, v in graph.edges if u != v]))
+    build_note = check_build_budget(clock.estimate, max_seconds)  # refuses a hopeless build
+    clock.lap("estimate")
     # visibility_matrix[i][j]: i sees j, so detect[g][a] = guard on g sees agent on a.
     det = np.asarray(vis.visibility_matrix(plan, points, range=options.guard_range), dtype=bool)
+    clock.lap("detection table")
 
-    cover = PolygonCover(n=n, source=AgentPolygons(plan, points, options.agent_range),
-                         walls=plan.sight_space.boundary,
+    def timed_polygons(nodes: Sequence[int]) -> list[Any]:
+        out = agent_polygons(nodes)
+        clock.lap("visibility polygons")  # the last check before the overlay
+        return out
+
+    cover = PolygonCover(n=n, source=timed_polygons, walls=plan.sight_space.boundary,
                          area_model=options.area_model, cell=options.raster_cell)
+    for v, poly in zip(sample, sample_polygons, strict=True):
+        cover.polygons[v] = poly
     game = StealthGame(
         graph, det, snaps["agent"].node, snaps["guard"].node, horizon, penalty,
         visibility=cover, reward=_reward_model(plan, graph, pts, tol, options),
         allow_stay=options.allow_stay, visited=visited,
     )
+    clock.lap("region overlay", check=False)  # built: a search budget of 0 s still answers
+    cover.source = agent_polygons  # later requests (with_starts) are not the build's; and a
+    # plain object, not the closure, so the game still pickles
     game.snaps = snaps
+    game.build_estimate, game.build_seconds = clock.estimate, clock.stages
+    game.build_cpu_seconds = clock.cpu_stages
+    game.build_notes = [build_note] if build_note else []
     return game
 
 

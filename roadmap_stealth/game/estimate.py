@@ -1,0 +1,196 @@
+"""What building a game will cost, before it is built, and a clock that holds the build to a budget.
+
+Building a game on a plan (:func:`~roadmap_stealth.game.build.build_game`) has three expensive
+stages: the guard's detection table (one visibility star per node and a sight test per node
+pair), the agent's visibility polygons of every node it can reach within the horizon, and their
+overlay into atomic regions (or their rasterisation, for the raster area model). Their cost is
+predicted from sizes known before the work: the graph's node count n, the m nodes the agent can
+reach within T moves, the plan's vertex count V and the mean vertex count of a few sample
+polygons (computed here and kept, so they are not wasted). The coefficients were fitted to
+measured builds by ``scripts/calibrate_build_estimate.py``; the measurements, the fit and the
+command are in docs/errors.md ("The game-build estimate"). The prediction is honest to within
+a factor of a few on an idle machine (tested to a factor of 10), not a promise.
+
+:class:`BuildClock` runs alongside the build: each stage reports in, and once the time budget
+is spent the build stops between stages with a :class:`~roadmap_stealth.errors.BudgetError`
+(nothing is half-built: the game object is never returned). A single overlay runs in the
+geometry library and cannot be stopped inside, which is why a build the estimate says cannot
+fit is refused before it starts.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import shapely
+
+from ..errors import BudgetError
+
+#: CPU seconds per unit of each cost term, fitted by scripts/calibrate_build_estimate.py to
+#: measured builds (rounded; table and command in docs/errors.md). ``star``: one visibility star,
+#: per plan vertex; ``pair``: one sight test of a node pair of a roadmap; ``lattice_pair``: the
+#: same for lattice nodes, per plan vertex (their sight lines graze wall corners exactly, the
+#: slow exact case); ``polygon``: one exact visibility polygon, per polygon vertex; ``overlay``:
+#: noding, polygonising and assigning faces, per polygon vertex times log2 of their total;
+#: ``raster``: rasterising, per polygon vertex, plus ``raster_grid`` once; ``fixed``: what every
+#: build pays (snapping, the plan's index, tables).
+COEFFICIENTS = {
+    "star": 2e-7,
+    "pair": 1e-6,
+    "lattice_pair": 3e-8,
+    "polygon": 3.5e-6,
+    "overlay": 3e-6,
+    "raster": 1e-5,
+    "raster_grid": 0.2,
+    "fixed": 0.05,
+}
+#: Sample polygons computed to learn their typical size (kept in the game's cover afterwards).
+SAMPLE_POLYGONS = 4
+#: A build whose estimate exceeds the time budget by this factor is refused up front; below it
+#: the build is tried and stopped by the clock if it overruns.
+REFUSE_FACTOR = 3.0
+
+
+@dataclass
+class BuildEstimate:
+    """Predicted cost of a game build: ``seconds``, ``bytes``, the parts (seconds by stage) and
+    the sizes they were computed from."""
+
+    seconds: float
+    bytes: int
+    parts: dict[str, float]
+    sizes: dict[str, Any]
+
+    def describe(self) -> str:
+        """One line: the estimate and the sizes behind it."""
+        s = self.sizes
+        return (f"building the game is estimated at {self.seconds:.2g} s and "
+                f"{self.bytes / 2**20:.0f} MiB ({s['nodes']:,} nodes, {s['reachable']:,} reachable "
+                f"within T = {s['horizon']}, plan of {s['plan_vertices']:,} vertices, "
+                f"visibility polygons of about {s['polygon_vertices']:.0f} vertices, "
+                f"{s['area_model']} areas)")
+
+    def remedy(self) -> str:
+        """What makes a build cheaper, in library terms (the CLI spells its own options)."""
+        return ("a shorter horizon, a coarser roadmap (fewer nodes) or the raster area model "
+                "make it cheaper; a larger max_seconds lets it run")
+
+
+def sample_nodes(reachable: Sequence[int], count: int = SAMPLE_POLYGONS) -> list[int]:
+    """Up to ``count`` nodes spread evenly over ``reachable`` (deterministic)."""
+    nodes = sorted(reachable)
+    if len(nodes) <= count:
+        return nodes
+    step = len(nodes) / count
+    return [nodes[int(k * step)] for k in range(count)]
+
+
+def estimate_build(*, nodes: int, reachable: int, plan_vertices: int,
+                   polygon_vertices: float, horizon: int, area_model: str,
+                   exact_limit: int, lattice: bool = False) -> BuildEstimate:
+    """The predicted seconds and bytes of a build with these sizes (see the module docstring).
+
+    ``area_model`` is the game's option ("auto" is resolved with ``exact_limit``, the most
+    polygons overlaid exactly); ``polygon_vertices``: mean vertex count of the agent's
+    visibility polygons; ``lattice``: the nodes sit on an axis-aligned grid (see
+    :data:`COEFFICIENTS`). Seconds are CPU seconds (an idle machine's wall time).
+    """
+    c = COEFFICIENTS
+    n, m, v, pv = nodes, reachable, max(plan_vertices, 3), max(polygon_vertices, 3.0)
+    model = area_model if area_model != "auto" else ("exact" if m <= exact_limit else "raster")
+    edges = m * pv
+    pairs = c["lattice_pair"] * n * n * v if lattice else c["pair"] * n * n
+    parts = {
+        "detections": c["star"] * n * v + pairs,
+        "polygons": c["polygon"] * m * pv,
+        "fixed": c["fixed"],
+    }
+    if model == "exact":
+        parts["overlay"] = c["overlay"] * edges * math.log2(edges + 2)
+        faces = 4 * edges  # measured: faces are a few per window edge
+        area_bytes = faces * m + 200 * faces
+    else:
+        parts["raster"] = c["raster_grid"] + c["raster"] * edges
+        area_bytes = m * 2**17  # a bit set of the raster grid per polygon (2**20 cells)
+    total_bytes = 2 * n * n + 100 * edges + area_bytes + 2_000 * n
+    sizes = {"nodes": n, "reachable": m, "horizon": horizon, "plan_vertices": plan_vertices,
+             "polygon_vertices": polygon_vertices, "area_model": model, "lattice": lattice}
+    parts = {k: float(v) for k, v in parts.items()}
+    return BuildEstimate(seconds=sum(parts.values()), bytes=int(total_bytes), parts=parts,
+                         sizes=sizes)
+
+
+def is_lattice(points: Any, edges: Sequence[tuple[int, int]]) -> bool:
+    """True when nearly all edges (90%) are axis-parallel: a grid roadmap's lattice."""
+    if not len(edges):
+        return False
+    straight = sum(1 for u, v in edges
+                   if points[u][0] == points[v][0] or points[u][1] == points[v][1])
+    return straight >= 0.9 * len(edges)
+
+
+def polygon_vertex_count(polygons: Sequence[Any]) -> float:
+    """Mean vertex count of ``polygons`` (3 for none)."""
+    counts = [shapely.get_num_coordinates(p) for p in polygons if p is not None]
+    return float(sum(counts) / len(counts)) if counts else 3.0
+
+
+@dataclass
+class BuildClock:
+    """Stage times of one build, and the budget they are held to (None: no limit).
+
+    ``lap(stage)`` records the time since the previous lap and raises
+    :class:`~roadmap_stealth.errors.BudgetError` when the budget is spent; ``check(stage)`` only
+    checks. ``estimate`` (if known) is quoted in the error.
+    """
+
+    max_seconds: float | None = None
+    estimate: BuildEstimate | None = None
+    started: float = field(default_factory=time.perf_counter)
+    stages: dict[str, float] = field(default_factory=dict)
+    #: the same stages in CPU seconds of this process (what the estimate is calibrated on: on a
+    #: loaded machine wall time runs longer)
+    cpu_stages: dict[str, float] = field(default_factory=dict)
+    _last: float = 0.0
+    _cpu_last: float = field(default_factory=time.process_time)
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.started
+
+    def lap(self, stage: str, check: bool = True) -> None:
+        now, cpu = self.elapsed(), time.process_time()
+        self.stages[stage] = self.stages.get(stage, 0.0) + now - self._last
+        self.cpu_stages[stage] = self.cpu_stages.get(stage, 0.0) + cpu - self._cpu_last
+        self._last, self._cpu_last = now, cpu
+        if check:
+            self.check(stage)
+
+    def check(self, stage: str) -> None:
+        if self.max_seconds is None:
+            return
+        spent = self.elapsed()
+        if spent <= self.max_seconds:
+            return
+        predicted = (f"; the estimate was {self.estimate.seconds:.2g} s"
+                     if self.estimate is not None else "")
+        raise BudgetError(
+            f"the time budget of {self.max_seconds:g} s ran out while building the game "
+            f"(after the {stage}, {spent:.2g} s{predicted}); nothing was searched. A shorter "
+            "horizon, a coarser roadmap or the raster area model make the build cheaper; a "
+            "larger max_seconds lets it finish", "max_seconds")
+
+
+def check_build_budget(estimate: BuildEstimate, max_seconds: float | None) -> str | None:
+    """Refuse (BudgetError) a build whose estimate is over :data:`REFUSE_FACTOR` times the time
+    budget; a note when it may not fit; None when it fits or there is no budget."""
+    if max_seconds is None or estimate.seconds <= max_seconds:
+        return None
+    if estimate.seconds > REFUSE_FACTOR * max(max_seconds, 1e-3):
+        raise BudgetError(f"{estimate.describe()}, more than the time budget of "
+                          f"{max_seconds:g} s; {estimate.remedy()}", "max_seconds")
+    return (f"{estimate.describe()}, near the time budget of {max_seconds:g} s; the build is "
+            "stopped if it runs over")
