@@ -158,8 +158,8 @@ def main() -> None:
         now, new = r["estimated_now"], predict(r, fitted)
         print(f"| {r['instance']} | {r['T']} | {r['nodes']} | {r['reachable']} | "
               f"{r['plan_vertices']} | {r['polygon_vertices']:.0f} | {r['area_model']} | "
-              f"{r['wall']:.3f} | {r['measured']:.3f} | {now:.3f} | {now / r['measured']:.2f} | {new:.3f} | "
-              f"{new / r['measured']:.2f} |")
+              f"{r['wall']:.3f} | {r['measured']:.3f} | {now:.3f} | "
+              f"{now / r['measured']:.2f} | {new:.3f} | {new / r['measured']:.2f} |")
     if args.csv:
         with open(args.csv, "w", newline="") as fh:
             writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
