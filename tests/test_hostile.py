@@ -193,7 +193,7 @@ def run_cli(capsys, argv: list[str]) -> tuple[int, str, str]:
 
 
 def test_the_corpus_covers_every_kind_of_hostile_input():
-    files = {p.name for p in CORPUS.iterdir()} - {"cases.toml"}
+    files = {p.name for p in CORPUS.iterdir()} - {"cases.toml", "cli_heldout.toml"}
     listed = {c["file"] for c in CASES}
     assert files <= listed, f"corpus files without a case: {sorted(files - listed)}"
     assert not [c["file"] for c in CASES if "make" not in c and c["file"] not in files]

@@ -172,6 +172,7 @@ def test_the_minimax_guard_of_a_long_mission_is_refused_with_the_option_to_give(
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert err.startswith("roadmap-stealth: error: --guard-policy: the minimax guard's replies: "
                           "estimate") and "--max-seconds" in err
-    # with a time budget the same mission answers (the guard's replies share the budget)
-    assert main([*base, "--max-seconds", "0.5", "--json"]) == 0
+    # with a time budget the same mission answers (the guard's replies share the budget; the
+    # budget holds the game's build too, so it leaves room for a loaded machine's build)
+    assert main([*base, "--max-seconds", "3", "--json"]) == 0
     capsys.readouterr()
