@@ -126,7 +126,8 @@ def test_macro_search_proves_small_games_and_its_answer_is_a_real_play(
     assert result.optimal
     assert math.isclose(result.value, root_value, abs_tol=1e-7)
     assert math.isclose(firsts[result.agent_path[1]], root_value, abs_tol=1e-7)
-    _, detections = game.play_value(result.agent_path, result.guard_path)
+    value, detections = game.play_value(result.agent_path, result.guard_path)
+    assert math.isclose(value, result.value, abs_tol=1e-7)  # the principal variation's value
     assert detections == result.detections
     _assert_legal(game, result)
 
@@ -140,12 +141,11 @@ def test_principal_variation_of_proven_macro_trees_plays_to_the_value():
         assert result.optimal and math.isclose(value, result.value, abs_tol=1e-7), seed
 
 
-@pytest.mark.xfail(strict=True, reason="open defect (plain MCTS too): past a node proven by "
-                   "its bounds alone, the principal variation is completed by the one-ply greedy "
-                   "playout, which need not play to the proven value")
 @pytest.mark.parametrize("macro", [0, 1])
 def test_principal_variation_past_nodes_proven_by_bounds_alone(macro):
-    game = _game(510510, 4, True)  # found by the hypothesis test above
+    # found by the hypothesis test above: the path went through a guard node proven by its
+    # bounds (nothing left to see), completed by the greedy playout, not the optimal guard
+    game = _game(510510, 4, True)
     result = solve(game, "mcts", seed=0, iterations=20_000, macro=macro, macro_spacing=1)
     value, _ = game.play_value(result.agent_path, result.guard_path)
     assert result.optimal and math.isclose(value, result.value, abs_tol=1e-7)

@@ -235,19 +235,52 @@ def greedy_move(tree: SearchTree, turn: int, a: int, g: int, token: Any) -> int:
     return tree.moves[g][0]
 
 
+def hide_and_seek_move(tree: SearchTree, t: int, turn: int, a: int, g: int,
+                       token: Any) -> int | None:
+    """The optimal move when nothing more can be seen (the game's gain bound is 0, so the value
+    is the reward so far minus P times the detections): the hide-and-seek tables' move (agent:
+    fewest detections the guard can then force; guard: most). None when reward can still be
+    gained or the tables are not used. A node proven by its bounds alone at two or more plies
+    from the horizon is such a state, so this completes a proven principal variation exactly."""
+    tables = tree.game.evasion_tables() if tree._evasion else None
+    k = tree.T - t
+    if tables is None or k < 1:
+        return None
+    if tree.game.reward.gain_bound(token, a, k if turn == AGENT else k - 1, tree._reach) > 0:
+        return None
+    agent_first, guard_first = tables
+    if turn == AGENT:
+        return min(tree.moves[a], key=lambda b: guard_first[k][b][g])
+    return max(tree.moves[g], key=lambda h: tree.detect[h][a] + agent_first[k - 1][a][h])
+
+
+def completion_move(tree: SearchTree, t: int, turn: int, a: int, g: int, token: Any,
+                    option: int) -> int:
+    """A move past the tree's frontier: the committed walk's next step (macro-actions), else
+    the hide-and-seek move when nothing more can be seen, else the one-ply greedy move."""
+    if turn == AGENT and option >= 0:
+        return tree.coarse.next_hop(option, a)
+    move = hide_and_seek_move(tree, t, turn, a, g, token)
+    return greedy_move(tree, turn, a, g, token) if move is None else move
+
+
 def principal_variation(tree: SearchTree) -> tuple[int, ...]:
-    """(a1, g1, ..., aT, gT): best children down the tree, then the greedy completion."""
+    """(a1, g1, ..., aT, gT): best children down the tree, then :func:`completion_move`."""
     node: Node | None = tree.root
     t, turn, a, g, token = 0, AGENT, tree.root.agent, tree.root.guard, tree.root.token
+    option = -1
     pv: list[int] = []
     while t < tree.T:
         step = best_child(tree, node) if node is not None else None
         if step is not None:
             node = step[0]
             move = node.agent if turn == AGENT else node.guard
+            option = node.option
         else:
             node = None
-            move = greedy_move(tree, turn, a, g, token)
+            move = completion_move(tree, t, turn, a, g, token, option)
+            if turn == AGENT and option >= 0 and move == tree.coarse.waypoints[option]:
+                option = -1
         pv.append(move)
         if turn == AGENT:
             a, token = move, tree.advance(token, move)
