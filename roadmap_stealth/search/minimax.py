@@ -166,102 +166,71 @@ class MinimaxSolver(Solver):
         return bounds
 
     def _recursion(self, termination: Termination, table: dict):
-        """``(max_node, nodes_so_far)``: the fail-soft recursion over agent-to-move states,
-        ``max_node(t, a, g, tok, value, alpha, beta) -> (W, pv)``, with the rules in
-        ``self.prune``, and the count of nodes it has created."""
+        """``(max_node, nodes_so_far)``: the fail-soft recursion ``max_node(t, a, g, tok, value,
+        alpha, beta) -> (W, pv)`` over agent-to-move states with the rules in ``self.prune``, and
+        its node count. Counting and budget polls live in this scope (a nonlocal int is Python's
+        cheapest counter); the pieces that only compute come from the methods called first."""
         game, rules, stats = self.game, set(self.prune), self.stats
-        horizon, penalty = game.horizon, game.penalty
-        moves, detects = game.moves, game.detect
-        advance, value_of = game.reward.advance, game.reward.value
-        gain_bound = game.reward.gain_bound
+        horizon, penalty, moves, detects = game.horizon, game.penalty, game.moves, game.detect
         use_alphabeta, use_sibling = "alphabeta" in rules, "sibling" in rules
-        use_reach, use_ordering = "reach" in rules, "ordering" in rules
-        use_leaf, use_table = "leaf" in rules, bool({"tt", "history"} & rules)
-        tables = game.evasion_tables() if "evasion" in rules else None
-        use_evasion = tables is not None
-        if tables is None:  # no forced detections known: the paper's worst and best cases
-            zero = [[0] * game.n for _ in range(game.n)]
-            forced_agent_first = forced_guard_first = [zero] * (horizon + 1)
-        else:
-            forced_agent_first, forced_guard_first = tables
+        use_leaf, use_ordering = "leaf" in rules, "ordering" in rules
+        use_table = bool({"tt", "history"} & rules)
+        use_evasion, forced_agent_first, forced_guard_first = self._forced_detections()
         bounds = self._table_lookup(table) if use_table else None
-        rng = (np.random.default_rng(0 if self.seed is None else self.seed)
-               if self.order == "random" else None)  # seed None: 0, so runs repeat
-        count = 0
-        check = termination.next_check(0)
+        remember = _table_store(table)
+        ordered = self._child_order()
+        last_step = self._last_step()
+        agent_child, eager_children, least_exposed = self._agent_children(use_evasion,
+                                                                          forced_guard_first)
+        guard_replies = self._guard_replies(forced_agent_first, ordered)
+        count, check = 0, termination.next_check(0)
 
-        def tick() -> None:
+        def tick(pending: int = 0) -> None:
+            """Poll the budget at ``count + pending`` nodes (pending: created, not yet counted)."""
             nonlocal check
-            self.nodes = count
-            if termination.should_stop(count):
+            self.nodes = count + pending
+            if termination.should_stop(count + pending):
                 raise BudgetExhausted
-            check = termination.next_check(count)
-
-        def ordered(options):
-            return options if rng is None else [options[i] for i in rng.permutation(len(options))]
-
-        def last_step(t, a, g, tok, alpha, beta):
-            """One step left, in closed form (rule ``leaf``): a final move is worth its reward
-            minus P if any guard reply detects it; the replies are not created as nodes."""
-            nonlocal count
-            best, best_pv = -INF, ()
-            stay = moves[g][0]
-            for a2 in ordered(moves[a]):
-                count += 1
-                if count >= check:
-                    tick()
-                hit = next((x for x in moves[g] if detects[x][a2]), None)
-                m = value_of(advance(tok, a2)) - (penalty if hit is not None else 0.0)
-                if m > best:
-                    best, best_pv = m, (a2, stay if hit is None else hit)
-                    if t == 0 and m > alpha:
-                        self.offer(m, best_pv)
-                if use_alphabeta and best >= beta:
-                    break
-            return best, best_pv
-
-        def agent_child(a2, g, tok, k, bounded):
-            """Create the child after agent move a2: (upper bound or INF, a2, token, value)."""
-            nonlocal count
-            count += 1
-            if count >= check:
-                tick()
-            tok2 = advance(tok, a2)
-            v2 = value_of(tok2)
-            if not bounded:
-                return INF, a2, tok2, v2
-            forced = penalty * forced_guard_first[k][a2][g]
-            return v2 + gain_bound(tok2, a2, k - 1, use_reach) - forced, a2, tok2, v2
+            check = termination.next_check(count + pending)
 
         def max_node(t, a, g, tok, v, alpha, beta):
             """W at an agent-to-move state; fail-soft within (alpha, beta)."""
+            nonlocal count
             if t == horizon:
                 return v, ()
             k = horizon - t
             if use_leaf and k == 1:
-                return last_step(t, a, g, tok, alpha, beta)
+                options = ordered(moves[a])
+                best, pv, made = last_step(t, g, tok, options, alpha, beta, check - count)
+                while best is None:  # a budget poll falls inside the leaf: poll, evaluate again
+                    tick(made)
+                    best, pv, made = last_step(t, g, tok, options, alpha, beta, check - count)
+                count += made
+                return best, pv
             lo, hi = -INF, INF
             if use_table:
                 lo, hi, answer = bounds(t, a, g, tok, alpha, beta)
                 if answer is not None:
                     return answer
             alpha0, beta0 = alpha, beta
-            best, best_pv = -INF, ()
-            floor = -INF
+            best, best_pv, floor = -INF, (), -INF
             eager = use_ordering and k >= 3
+            kids = ordered(moves[a])
             if eager:  # deep subtree: create every child now, best upper bound first
-                kids = sorted([agent_child(a2, g, tok, k, True) for a2 in ordered(moves[a])],
-                              key=_first, reverse=True)
-                forced = forced_guard_first[k]
-                floor = max(kid[3] - (penalty * forced[kid[1]][g] if use_evasion
-                                      else penalty * k) for kid in kids)
-            else:  # shallow subtree: create children lazily, least-exposed first
-                kids = ordered(moves[a])
-                if use_ordering:
-                    forced = forced_guard_first[k]
-                    kids = sorted(kids, key=lambda x: forced[x][g])
+                while count + len(kids) >= check:
+                    tick(check - count)
+                count += len(kids)
+                kids, floor = eager_children(kids, g, tok, k)
+            elif use_ordering:  # shallow subtree: children made lazily, least-exposed first
+                kids = least_exposed(kids, g, k)
             for kid in kids:
-                upper, a2, tok2, v2 = kid if eager else agent_child(kid, g, tok, k, use_sibling)
+                if eager:
+                    upper, a2, tok2, v2 = kid
+                else:
+                    count += 1
+                    if count >= check:
+                        tick()
+                    upper, a2, tok2, v2 = agent_child(kid, g, tok, k, use_sibling)
                 if use_sibling:
                     limit = max(best, alpha) if use_alphabeta else best
                     if upper <= limit or upper < floor:
@@ -281,26 +250,14 @@ class MinimaxSolver(Solver):
                         stats["ab_cuts"] += 1
                         break
             if use_table:
-                key = (t, a, g, tok)
-                if best <= alpha0:
-                    table[key] = (lo, min(hi, best), ())
-                elif best >= beta0:
-                    table[key] = (max(lo, best), hi, ())
-                else:
-                    table[key] = (best, best, best_pv)
+                remember((t, a, g, tok), best, best_pv, lo, hi, alpha0, beta0)
             return best, best_pv
 
         def min_node(t, a2, g, tok2, v2, alpha, beta):
             """Value of the state after the agent's move t+1, guard to move (fail-soft)."""
             nonlocal count
             k1 = horizon - t - 1
-            forced = forced_agent_first[k1][a2]
-            options = ordered(moves[g])
-            if use_ordering:
-                options = sorted(options, key=lambda x: -(detects[x][a2] + forced[x]))
-            if use_sibling:
-                gain = gain_bound(tok2, a2, k1, use_reach)
-                ceiling = min(v2 + gain - penalty * (detects[x][a2] + forced[x]) for x in options)
+            forced, options, ceiling = guard_replies(a2, g, tok2, v2, k1)
             best, best_pv = INF, ()
             for g2 in options:
                 count += 1
@@ -328,6 +285,132 @@ class MinimaxSolver(Solver):
             return best, best_pv
 
         return max_node, lambda: count
+
+    def _forced_detections(self):
+        """``(known, forced_agent_first, forced_guard_first)``, tables ``[k][agent][guard]``
+        of the detections the guard can force in the last k moves: the hide-and-seek tables
+        (rule ``evasion``, when the game has them), else zeros and ``known`` False: the paper's
+        worst and best cases."""
+        game = self.game
+        tables = game.evasion_tables() if "evasion" in self.prune else None
+        if tables is not None:
+            return True, tables[0], tables[1]
+        zero = [[0] * game.n for _ in range(game.n)]
+        return False, [zero] * (game.horizon + 1), [zero] * (game.horizon + 1)
+
+    def _child_order(self):
+        """``ordered(options)``: the given child order, or with ``order="random"`` a seeded
+        permutation of it (seed None: 0, so runs repeat)."""
+        if self.order != "random":
+            return _given_order
+        rng = np.random.default_rng(0 if self.seed is None else self.seed)
+        return lambda options: [options[i] for i in rng.permutation(len(options))]
+
+    def _last_step(self):
+        """``last_step(t, g, tok, options, alpha, beta, room) -> (W, pv, created)``: one step
+        left, in closed form (rule ``leaf``): a final move is worth its reward minus P if any
+        guard reply detects it; the replies are not created as nodes. The agent moves
+        ``options`` are tried in order; if ``room`` of them are reached (a budget poll is due
+        there) it stops with W None, before evaluating that one."""
+        game = self.game
+        moves, detects, penalty = game.moves, game.detect, game.penalty
+        advance, value_of = game.reward.advance, game.reward.value
+        use_alphabeta = "alphabeta" in self.prune
+
+        def last_step(t, g, tok, options, alpha, beta, room):
+            best, best_pv = -INF, ()
+            stay = moves[g][0]
+            made = 0
+            for a2 in options:
+                made += 1
+                if made >= room:
+                    return None, (), made
+                hit = next((x for x in moves[g] if detects[x][a2]), None)
+                m = value_of(advance(tok, a2)) - (penalty if hit is not None else 0.0)
+                if m > best:
+                    best, best_pv = m, (a2, stay if hit is None else hit)
+                    if t == 0 and m > alpha:
+                        self.offer(m, best_pv)
+                if use_alphabeta and best >= beta:
+                    break
+            return best, best_pv, made
+
+        return last_step
+
+    def _agent_children(self, use_evasion: bool, forced_guard_first):
+        """``(agent_child, eager_children, least_exposed)``: the child after agent move a2 as
+        (upper bound or INF, a2, token, value), one at a time, or all of them sorted best bound
+        first with the best proven floor among them (the caller counts the nodes), and agent
+        moves ordered by the detections the guard can force after them."""
+        game, use_reach, penalty = self.game, "reach" in self.prune, self.game.penalty
+        advance, value_of = game.reward.advance, game.reward.value
+        gain_bound = game.reward.gain_bound
+
+        def agent_child(a2, g, tok, k, bounded):
+            tok2 = advance(tok, a2)
+            v2 = value_of(tok2)
+            if not bounded:
+                return INF, a2, tok2, v2
+            forced = penalty * forced_guard_first[k][a2][g]
+            return v2 + gain_bound(tok2, a2, k - 1, use_reach) - forced, a2, tok2, v2
+
+        def eager_children(options, g, tok, k):
+            kids = sorted([agent_child(a2, g, tok, k, True) for a2 in options], key=_first,
+                          reverse=True)
+            forced = forced_guard_first[k]
+            floor = max(kid[3] - (penalty * forced[kid[1]][g] if use_evasion else penalty * k)
+                        for kid in kids)
+            return kids, floor
+
+        def least_exposed(options, g, k):
+            forced = forced_guard_first[k]
+            return sorted(options, key=lambda x: forced[x][g])
+
+        return agent_child, eager_children, least_exposed
+
+    def _guard_replies(self, forced_agent_first, ordered):
+        """``guard_replies(a2, g, tok2, v2, k1) -> (forced, options, ceiling)`` after agent move
+        a2 with k1 moves left: the forced detections per guard reply, the replies (most
+        detecting first with rule ``ordering``) and, for rule ``sibling``, the best any reply
+        can leave the agent."""
+        game, rules = self.game, self.prune
+        moves, detects, penalty = game.moves, game.detect, game.penalty
+        gain_bound = game.reward.gain_bound
+        use_ordering, use_sibling, use_reach = ("ordering" in rules, "sibling" in rules,
+                                                "reach" in rules)
+
+        def guard_replies(a2, g, tok2, v2, k1):
+            forced = forced_agent_first[k1][a2]
+            options = ordered(moves[g])
+            if use_ordering:
+                options = sorted(options, key=lambda x: -(detects[x][a2] + forced[x]))
+            ceiling = INF
+            if use_sibling:
+                gain = gain_bound(tok2, a2, k1, use_reach)
+                ceiling = min(v2 + gain - penalty * (detects[x][a2] + forced[x]) for x in options)
+            return forced, options, ceiling
+
+        return guard_replies
+
+
+def _table_store(table: dict):
+    """``remember(key, best, pv, lo, hi, alpha, beta)``: a fail-soft result as table bounds:
+    an upper bound if it fell at or below the window, a lower bound at or above it, else
+    the exact value with its principal variation."""
+
+    def remember(key, best, best_pv, lo, hi, alpha, beta):
+        if best <= alpha:
+            table[key] = (lo, min(hi, best), ())
+        elif best >= beta:
+            table[key] = (max(lo, best), hi, ())
+        else:
+            table[key] = (best, best, best_pv)
+
+    return remember
+
+
+def _given_order(options):
+    return options
 
 
 def _first(item):
