@@ -99,40 +99,6 @@ def test_disconnected_start_is_exit_2(tmp_path, run_cli):
     assert code == 2 and "different connected components" in err
 
 
-@pytest.mark.slow  # under a parallel full suite the answer after SIGINT sometimes took > 60 s
-def test_ctrl_c_prints_incomplete_answer_and_leaves_no_temp_files(tmp_path):
-    """SIGINT during a long search: exit 130, JSON marked incomplete, picture written whole."""
-    import signal
-    import subprocess
-    import sys
-    import time
-
-    from roadmap_stealth.loaders import bundled_map
-
-    png = tmp_path / "out.png"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "roadmap_stealth", "solve", str(bundled_map("paper_25x15.txt")),
-         "--agent", "10.5,6.5", "--guard", "14.5,6.5", "-T", "18", "-P", "3", "--json",
-         "-o", str(png)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
-    )
-    # the snapping notes are printed once the game is built, just before the search starts
-    seen = ""
-    deadline = time.monotonic() + 60
-    while "guard start" not in seen and time.monotonic() < deadline:
-        seen += proc.stderr.readline()
-    time.sleep(1.0)
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
-    data = json.loads(out)
-    assert data["optimal"] is False and data["interrupted"] is True
-    assert len(data["agent_path"]) == 19
-    assert png.read_bytes()[:4] == b"\x89PNG"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.png"]
-    assert "incomplete" in err
-
-
 def test_large_tree_without_budget_gets_a_note(room, run_cli, monkeypatch):
     monkeypatch.setattr("roadmap_stealth.search.limits.LARGE_TREE", 10)
     code, _, err = run_cli("solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",

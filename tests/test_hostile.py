@@ -294,13 +294,17 @@ def test_the_leak_probe_would_show_an_expanded_entity(tmp_path):
 
 
 def test_billion_laughs_fails_within_a_second():
+    """Refused within a second of CPU time (each takes a few ms: an expansion would take minutes
+    and gigabytes), and without waiting on anything (an external entity fetched, say): the wall
+    clock bound is loose because a shared machine's load stretches it, not the CPU time."""
     for name in ("billion_laughs.svg", "quadratic_blowup.svg", "use_billion_laughs.svg",
                  "deep_nesting.svg", "big_circles.svg"):
         data = (CORPUS / name).read_bytes()
-        started = time.perf_counter()
+        wall, cpu = time.perf_counter(), time.process_time()
         with pytest.raises(FloorPlanError):
             plan_from_svg(data, name)
-        assert time.perf_counter() - started < 1.0, name
+        assert time.process_time() - cpu < 1.0, name
+        assert time.perf_counter() - wall < 30.0, name
 
 
 def test_size_limits_are_checked_before_reading(tmp_path, capsys):

@@ -93,6 +93,42 @@ def test_sigint_during_solve_reports_the_best_so_far_and_writes_whole_files(tmp_
         image.verify()
 
 
+
+def test_sigint_during_an_unbudgeted_search_answers_at_once(tmp_path):
+    """T = 18 on the paper's grid without a budget (minutes of minimax): once the search runs
+    (the tree-size note comes just before it), Ctrl-C gets the best answer so far at once,
+    then the picture written whole, exit 130 and no temporary file. Nothing after the interrupt
+    grows with the tree: no teardown of the transposition table before the process ends."""
+    proc = start(["solve", str(bundled_map("paper_25x15.txt")), "--agent", "10.5,6.5",
+                  "--guard", "14.5,6.5", "-T", "18", "-P", "3", "--json", "-o", "out.png"],
+                 tmp_path)
+    seen = wait_for(proc, "estimate up front")
+    time.sleep(0.5)
+    assert proc.poll() is None, "finished before the interrupt: make the work longer"
+    os.killpg(proc.pid, signal.SIGINT)
+    signalled = time.monotonic()
+    if not select.select([proc.stdout], [], [], 120)[0]:
+        os.killpg(proc.pid, signal.SIGKILL)
+        raise AssertionError("no answer 120 s after Ctrl-C")
+    answer = proc.stdout.readline()
+    answered = time.monotonic() - signalled
+    try:
+        out, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    err = seen + err.decode()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and out == b""
+    result = json.loads(answer)
+    assert result["interrupted"] is True and result["optimal"] is False
+    assert len(result["agent_path"]) == 19
+    assert "incomplete" in err.splitlines()[-1]
+    # well under a second on an idle machine; the bound leaves room for a loaded one
+    assert answered < 30, answered
+    assert leftovers(tmp_path) == [] and sorted(os.listdir(tmp_path)) == ["out.png"]
+    with Image.open(tmp_path / "out.png") as image:
+        image.verify()
+
 MCTS_RUN = f"""
 import json, sys
 from roadmap_stealth.game import StealthGame

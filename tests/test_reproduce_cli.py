@@ -101,13 +101,26 @@ def test_ray_executor_without_ray_says_how_to_install_it(tmp_path, capsys, monke
 
 
 def test_ctrl_c_stops_the_workers_and_leaves_no_partial_files(tmp_path):
+    """The signal is sent once the first experiment's trials are under way (its progress bar
+    is on stderr), whatever the machine's load, not after a guessed sleep."""
+    import os
+
     cli = [sys.executable, "-m", "roadmap_stealth", "reproduce", "mcts-horizon", "--quick",
-           "-o", str(tmp_path), "--no-progress", "--workers", "2"]
-    proc = subprocess.Popen(cli, stderr=subprocess.PIPE, text=True,
+           "-o", str(tmp_path), "--workers", "2"]
+    proc = subprocess.Popen(cli, stderr=subprocess.PIPE,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    time.sleep(4)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    try:
+        seen = b""
+        while b"%|" not in seen:  # tqdm draws "mcts-horizon: exact:   0%|" as the trials start
+            chunk = os.read(proc.stderr.fileno(), 4096)
+            assert chunk, seen.decode(errors="replace")  # ended before any progress
+            seen += chunk
+        time.sleep(1.0)  # the first trials run (the experiment takes many seconds)
+        proc.send_signal(signal.SIGINT)
+        _, rest = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    err = (seen + rest).decode(errors="replace")
     assert proc.returncode == 130, err
     assert "interrupted" in err
     # what was done is written, marked incomplete: here, interrupted during the first

@@ -9,12 +9,16 @@ exit code 2; ``--debug`` shows the traceback instead.
 from __future__ import annotations
 
 import argparse
+import atexit
 import copy
 import importlib
+import os
 import pkgutil
 import re
 import sys
+import threading
 from collections.abc import Sequence
+from typing import NoReturn
 
 from ..errors import RoadmapStealthError
 
@@ -122,5 +126,41 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+def console_main(argv: Sequence[str] | None = None) -> NoReturn:
+    """The installed command (and ``python -m roadmap_stealth``): :func:`main`, then exit
+    without freeing the heap object by object.
+
+    A long search leaves millions of objects behind (a transposition table, an MCTS tree, the
+    game's regions); the interpreter's teardown freed them one by one after the answer was
+    printed, seconds on a loaded machine, most visibly after Ctrl-C. Exit handlers still run,
+    other threads are joined and the output is flushed; only the freeing is skipped (the
+    memory goes back to the system with the process), as mypy's command line does."""
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's usage errors and --help
+        code = exc.code
+    if code is None:
+        code = 0
+    elif not isinstance(code, int):  # sys.exit("message"), as the interpreter would report it
+        print(code, file=sys.stderr)
+        code = 1
+    for thread in threading.enumerate():
+        if thread is not threading.current_thread() and not thread.daemon:
+            thread.join()
+    atexit._run_exitfuncs()
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:  # stdout closed early (e.g. piped into head), as main() reports it
+        code = 141
+    except (OSError, ValueError) as exc:  # e.g. a full disk behind a redirected stdout
+        print(f"{PROG}: error: could not write the output: {exc}", file=sys.stderr)
+        code = 2
+    try:
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        pass
+    os._exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    console_main()

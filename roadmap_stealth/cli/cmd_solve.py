@@ -92,18 +92,22 @@ def run(args: argparse.Namespace) -> int:
         note(advice)
     result = solve(game, args.method, prune=_rules(args.prune), order=args.order, seed=args.seed,
                    max_nodes=args.max_nodes, max_seconds=budget, **options)
-    if args.output:
-        from ..plotting.solutions import plot_solution
-
-        plot_solution(plan, game, result, args.output)
-    if args.geojson:
-        write_play_geojson(plan, args.geojson, result.agent_positions, result.guard_positions,
-                           args.agent_range, value=result.value, detections=result.detections)
     seconds = time.perf_counter() - started
+    # the answer first (at once after Ctrl-C, and kept if a file cannot be written), then files
     if args.json:
         print_json(_json_answer(args, plan, game, result, seconds))
     else:
         _print_answer(args, plan, game, result, seconds)
+    sys.stdout.flush()
+    if args.output:
+        from ..plotting.solutions import plot_solution
+
+        plot_solution(plan, game, result, args.output)
+        if not args.json:
+            print(f"wrote {args.output}")
+    if args.geojson:
+        write_play_geojson(plan, args.geojson, result.agent_positions, result.guard_positions,
+                           args.agent_range, value=result.value, detections=result.detections)
     if result.interrupted:
         print(f"{PROG}: interrupted: the answer above is the best found so far (incomplete)",
               file=sys.stderr)
@@ -174,5 +178,3 @@ def _print_answer(args: argparse.Namespace, plan, game, result, seconds: float) 
                                        for x, y in file_points(plan, path)))
     print(f"method {result.method}, rules {','.join(result.prune) or 'none'}, "
           f"nodes {result.nodes}, {seconds:.3f} s")
-    if args.output:
-        print(f"wrote {args.output}")
