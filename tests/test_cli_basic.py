@@ -193,3 +193,34 @@ def test_plot_plan_paints_walls_dark_and_free_space_light():
     assert np.allclose(colour_at(15.0, 10.0), to_rgb(WALL_COLOR), atol=0.02)  # the column
     assert np.allclose(colour_at(10.0, 5.0), to_rgb(FREE_COLOR), atol=0.02)  # room floor
     assert np.allclose(colour_at(29.0, 10.0), to_rgb(FREE_COLOR), atol=0.02)  # corridor
+
+
+CONSOLE = """
+import atexit, sys
+atexit.register(lambda: print("exit handler ran", flush=True))
+from roadmap_stealth.cli import console_main
+console_main(sys.argv[1:])
+"""
+
+
+@pytest.mark.parametrize("argv, code", [(["info", GRID], 0), (["no-such-command"], 2),
+                                        (["info", "missing.txt"], 2)])
+def test_the_installed_command_exits_with_the_code_output_and_exit_handlers(argv, code, tmp_path):
+    """console_main skips the heap's teardown, not the exit handlers nor buffered output."""
+    proc = subprocess.run([sys.executable, "-c", CONSOLE, *argv], capture_output=True, text=True,
+                          cwd=tmp_path, timeout=120)
+    assert proc.returncode == code, proc.stderr
+    assert proc.stdout.endswith("exit handler ran\n")
+    if code == 0:
+        assert "free area" in proc.stdout  # the command's own output, flushed before the exit
+    else:
+        assert "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1, proc.stderr
+
+
+def test_the_installed_command_reports_a_closed_stdout_as_main_does(tmp_path):
+    """The reader is gone before the output is flushed (``| true``): exit code 141, silent."""
+    proc = subprocess.run(["bash", "-c", f"{sys.executable} -m roadmap_stealth info {GRID} | true;"
+                           " echo ${PIPESTATUS[0]}"], capture_output=True, text=True,
+                          cwd=tmp_path, timeout=120)
+    assert proc.stdout.strip() == "141", proc.stderr
+    assert proc.stderr == ""
