@@ -6,12 +6,22 @@ Python users catch the base class or a subclass. Nothing here prints.
 
 from __future__ import annotations
 
+import copy
+import re
+
+#: A parameter named in a message, in backticks: ```samples``` or ```repair=True```. The library
+#: speaks of its parameters; the command line says each as the option the user typed
+#: (``--samples``, ``--repair``), see ``cli.spelled_as_typed``.
+PARAMETER = re.compile(r"`([A-Za-z_][A-Za-z0-9_]*)(?:=([^`]*))?`")
+
 
 class RoadmapStealthError(Exception):
     """Base class of every error the library raises on purpose.
 
-    ``source`` names the input at fault (a file path, an option such as ``--agent``) so the
-    message can say which input was wrong.
+    ``source`` names the input at fault so the message can say which input was wrong: a file
+    path, or the parameter whose value is wrong (``max_nodes``); other parameters the message
+    names are in backticks (:data:`PARAMETER`). Library messages never name command-line
+    options: the command line re-spells parameters as its options.
     """
 
     def __init__(self, message: str, source: str | None = None) -> None:
@@ -21,6 +31,13 @@ class RoadmapStealthError(Exception):
 
     def __str__(self) -> str:
         return f"{self.source}: {self.message}" if self.source else self.message
+
+    def rewritten(self, message: str, source: str | None) -> RoadmapStealthError:
+        """A copy of this error (same class and attributes) with another message and source."""
+        out = copy.copy(self)
+        out.message, out.source = message, source
+        out.args = (message,)
+        return out
 
 
 class InputError(RoadmapStealthError):

@@ -211,7 +211,7 @@ def validate_free_space(geom: BaseGeometry, source: str | None = None) -> None:
     if not geom.is_valid:
         reason = shapely.is_valid_reason(geom)
         raise FloorPlanError(
-            f"invalid polygon ({reason}); pass repair=True (CLI: --repair) to fix it", source
+            f"invalid polygon ({reason}); pass `repair=True` to fix it", source
         )
 
 

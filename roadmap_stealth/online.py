@@ -164,14 +164,14 @@ def simulate(
     from .search.limits import check_mission
 
     if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
-        raise InputError(f"steps must be a positive integer, got {steps!r}", "--steps")
+        raise InputError(f"must be a positive integer, got {steps!r}", "steps")
     check_mission(int(steps))
     if planner not in PLANNERS:
         raise InputError(f"unknown planner {planner!r}; choose from {', '.join(PLANNERS)}",
-                         "--planner")
+                         "planner")
     if guard_policy not in GUARD_POLICIES:
         raise InputError(f"unknown guard policy {guard_policy!r}; choose from "
-                         f"{', '.join(GUARD_POLICIES)}", "--guard-policy")
+                         f"{', '.join(GUARD_POLICIES)}", "guard_policy")
     from .search.base import check_seed
 
     check_seed(seed)
@@ -359,7 +359,7 @@ def _patrol_route(game: Any, patrol, plan, snap_tolerance) -> list[int]:
             if isinstance(p, int | np.integer) and not isinstance(p, bool):
                 if not 0 <= p < game.n:
                     raise GameError(f"patrol waypoint {i + 1}: node {p} is not in the graph",
-                                    "--patrol")
+                                    "patrol")
                 route.append(int(p))
             else:
                 route.append(snap_point(plan, pts, p, tol, f"patrol waypoint {i + 1}").node)

@@ -244,7 +244,8 @@ def test_the_python_api_raises_the_library_errors(tmp_path):
         with pytest.raises(FloorPlanError) as info:
             load_plan(path)
         assert isinstance(info.value, RoadmapStealthError)
-        assert info.value.source == str(path) and case["expect"] in str(info.value)
+        expect = case.get("python_expect", case["expect"])  # the CLI says options instead
+        assert info.value.source == str(path) and expect in str(info.value)
     from roadmap_stealth import graphio
 
     plan = load_plan(GRID)

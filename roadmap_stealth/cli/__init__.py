@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import atexit
-import copy
 import importlib
 import os
 import pkgutil
@@ -20,7 +19,7 @@ import threading
 from collections.abc import Sequence
 from typing import NoReturn
 
-from ..errors import RoadmapStealthError
+from ..errors import PARAMETER, RoadmapStealthError
 
 PROG = "roadmap-stealth"
 
@@ -55,36 +54,49 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def spelled_as_typed(exc: RoadmapStealthError, parser: argparse.ArgumentParser,
-                     argv: Sequence[str]) -> RoadmapStealthError:
-    """The library names inputs by parameter (``max_nodes``, ``method``); say them as the user
-    typed them on this command line (``--max-nodes``, ``-T``). A command may map a library name
-    to another option with ``set_defaults(source_aliases={"prune": "spur_length"})``."""
-    aliases = parser.get_default("source_aliases") or {}
-    actions = {a.dest: a for a in parser._actions if a.option_strings}
+#: Quotes around a value (```connect='radius'```), dropped on the command line (--connect radius).
+QUOTES = "'\""
 
-    def spell(name: str) -> str | None:
-        dest = name.lstrip("-").replace("-", "_")
-        action = actions.get(aliases.get(dest, dest))
-        if action is None:
-            return None
+
+def option_spellings(parser: argparse.ArgumentParser,
+                     argv: Sequence[str]) -> dict[str, tuple[str, bool]]:
+    """Library parameter name -> (its option as spelled on this command line, whether the option
+    takes a value), read from the parser's own options: an option fills the parameter named as
+    its ``dest`` (call sites that pass it under another name say so with
+    :func:`.common.parameters_named`). Of an option's spellings, the one typed wins (``-T``),
+    else the long one."""
+    spellings: dict[str, tuple[str, bool]] = {}
+    for action in parser._actions:
+        if not action.option_strings:
+            continue
         typed = [o for o in action.option_strings
                  if any(arg == o or arg.startswith(o + "=") for arg in argv)]
+        if action.dest in spellings and not typed:  # two options share it (--quick, --size)
+            continue
         longs = [o for o in action.option_strings if o.startswith("--")]
-        return (typed or longs or action.option_strings)[0]
+        spellings[action.dest] = ((typed or longs or action.option_strings)[0], action.nargs != 0)
+    return spellings
 
-    source = exc.source
-    if source and not (source.startswith("-") and source in argv):
-        source = spell(source) or source
-    # parameter names in prose (not quoted ones: those are data, e.g. a dict's keys)
-    words = re.sub(r"(?<!['\"])\b[a-z]+(?:_[a-z]+)+\b(?!['\"])",
-                   lambda m: spell(m.group(0)) or m.group(0), exc.message)
-    if (source, words) == (exc.source, exc.message):
-        return exc
-    out = copy.copy(exc)
-    out.source, out.message = source, words
-    out.args = (words,)
-    return out
+
+def spelled_as_typed(exc: RoadmapStealthError, parser: argparse.ArgumentParser,
+                     argv: Sequence[str]) -> RoadmapStealthError:
+    """The library names its parameters (the source ``max_nodes``; ```samples``` or
+    ```repair=True``` in the message); say them as the options typed on this command line
+    (``--max-nodes``; ``--samples``, ``--repair``). A parameter without an option keeps its
+    name, without the backticks."""
+    spellings = option_spellings(parser, argv)
+
+    def spell(match: re.Match) -> str:
+        name, value = match.group(1), match.group(2)
+        if name not in spellings:
+            return match.group(0)[1:-1]
+        option, takes_value = spellings[name]
+        if value is None or not takes_value:  # `repair=True` for the flag --repair
+            return option
+        return f"{option} {value.strip(QUOTES)}"
+
+    source = spellings[exc.source][0] if exc.source in spellings else exc.source
+    return exc.rewritten(PARAMETER.sub(spell, exc.message), source)
 
 
 def _subparser(parser: argparse.ArgumentParser, command: str) -> argparse.ArgumentParser:

@@ -18,6 +18,7 @@ from .common import (
     check_outputs,
     load_map,
     note,
+    parameters_named,
     parse_point,
     positive_float,
     print_json,
@@ -70,7 +71,7 @@ def register(subparsers) -> None:
                        help=argparse.SUPPRESS)
     parser.add_argument("-o", "--output", metavar="FILE.json", help="write the graph here")
     parser.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
-    parser.set_defaults(func=run, source_aliases={"prune": "spur_length"})
+    parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -112,15 +113,18 @@ def _method(args: argparse.Namespace) -> str:
 
 def _build(plan, method: str, args: argparse.Namespace):
     if method == "prm":
-        return build_roadmap(
-            plan, "prm", samples=args.samples, seed=args.graph_seed, connect=args.connect,
-            k=args.k, radius=args.radius, extra_points=args.points, axis=args.axis,
-            bridge=args.bridge,
-        )
+        with parameters_named(seed="graph_seed"):
+            return build_roadmap(
+                plan, "prm", samples=args.samples, seed=args.graph_seed, connect=args.connect,
+                k=args.k, radius=args.radius, extra_points=args.points, axis=args.axis,
+                bridge=args.bridge,
+            )
     if method == "medial-axis":
-        return build_roadmap(
-            plan, "medial-axis", step=args.step, spacing=args.spacing, prune=_spur_length(args)
-        )
+        spur_length = _spur_length(args)
+        with parameters_named(prune="spur_length"):
+            return build_roadmap(
+                plan, "medial-axis", step=args.step, spacing=args.spacing, prune=spur_length
+            )
     args.graph = method
     return graph_from_args(plan, args)
 

@@ -6,7 +6,7 @@ import argparse
 import shlex
 
 from ..experiments import EXPERIMENTS, SIZES, run_experiments
-from .common import check_outputs
+from .common import check_outputs, parameters_named
 from .executor_options import add_executor_arguments
 
 
@@ -49,11 +49,12 @@ def canonical_command(args: argparse.Namespace) -> str:
 
 def run(args: argparse.Namespace) -> int:
     check_outputs(folder=args.output)
-    sections = run_experiments(
-        args.experiments, args.output, size=args.size or "full", seed=args.seed,
-        executor=args.executor, workers=args.workers, ray_address=args.ray_address,
-        progress=not args.no_progress, command=canonical_command(args),
-    )
+    with parameters_named(name="executor", address="ray_address"):  # make_executor's names
+        sections = run_experiments(
+            args.experiments, args.output, size=args.size or "full", seed=args.seed,
+            executor=args.executor, workers=args.workers, ray_address=args.ray_address,
+            progress=not args.no_progress, command=canonical_command(args),
+        )
     for section in sections:
         for path in section.files:
             print(path)

@@ -20,6 +20,7 @@ from .common import (
     check_outputs,
     integer,
     load_map,
+    parameters_named,
     parse_point,
     paths_to_file,
     positive_int,
@@ -75,7 +76,7 @@ def register(subparsers) -> None:
     parser.add_argument("-o", "--output", default=None, metavar="MISSION.gif",
                         help="animated GIF (plus the final frame as MISSION.png); a .png name "
                         "writes the final picture only")
-    parser.set_defaults(func=run, source_aliases={"method": "planner"})
+    parser.set_defaults(func=run)
 
 
 def planner_options(args: argparse.Namespace) -> dict:
@@ -114,13 +115,14 @@ def run(args: argparse.Namespace) -> int:
             print(f"step {step.t:3d}: seen {step.area:9.2f}  detections {step.detections:3d}  "
                   f"planned in {step.planning_seconds:6.2f} s{flag}", file=sys.stderr)
 
-    mission = simulate(
-        plan, graph, args.agent, args.guard, args.steps, args.horizon, args.penalty,
-        planner=args.planner, planner_options=options, guard_policy=args.guard_policy,
-        patrol=args.patrol, seed=args.seed, progress=progress, reuse=args.reuse,
-        options=GameOptions(allow_stay=not args.no_stay, agent_range=args.agent_range,
-                            guard_range=args.guard_range, snap_tolerance=args.snap_tolerance),
-    )
+    with parameters_named(method="planner"):  # the planner's solver is its method
+        mission = simulate(
+            plan, graph, args.agent, args.guard, args.steps, args.horizon, args.penalty,
+            planner=args.planner, planner_options=options, guard_policy=args.guard_policy,
+            patrol=args.patrol, seed=args.seed, progress=progress, reuse=args.reuse,
+            options=GameOptions(allow_stay=not args.no_stay, agent_range=args.agent_range,
+                                guard_range=args.guard_range, snap_tolerance=args.snap_tolerance),
+        )
     written = []
     if output is not None:
         from ..plotting.missions import animate_mission, plot_mission

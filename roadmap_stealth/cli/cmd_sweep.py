@@ -25,6 +25,7 @@ from .common import (
     integer,
     load_map,
     note,
+    parameters_named,
     print_json,
 )
 from .executor_options import add_executor_arguments
@@ -102,7 +103,8 @@ def run(args: argparse.Namespace) -> int:
     solver_options.update(prune=prune, max_nodes=args.max_nodes, max_seconds=args.max_seconds)
     outdir = Path(args.output)
     check_outputs(args.geojson, folder=args.output)
-    executor = make_executor(args.executor, args.workers, args.ray_address)  # Ray reachable?
+    with parameters_named(name="executor", address="ray_address"):
+        executor = make_executor(args.executor, args.workers, args.ray_address)  # Ray reachable?
     try:
         plan = load_map(args)  # --agent/--guard typed in the file's coordinates
         vary, fixed = _fixed_start(args)  # now in the plan's frame

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
+from collections.abc import Iterator
 from typing import Any
 
 from ..atomic import atomic_write, check_writable
+from ..errors import PARAMETER, RoadmapStealthError
 
 
 def parse_point(text: str) -> tuple[float, float]:
@@ -234,6 +237,22 @@ def check_outputs(*files: str | None, folder: str | None = None) -> None:
             check_writable(path)
     if folder is not None:
         check_writable(folder, folder=True)
+
+
+@contextlib.contextmanager
+def parameters_named(**names: str) -> Iterator[None]:
+    """Errors from the library calls inside speak of the library's parameters; where an option
+    fills a parameter of another name (``build_roadmap(..., seed=args.graph_seed)``), say which
+    (``parameters_named(seed="graph_seed")``) so that the error names that option."""
+    try:
+        yield
+    except RoadmapStealthError as exc:
+        def rename(match) -> str:
+            name, value = names.get(match.group(1), match.group(1)), match.group(2)
+            return f"`{name}`" if value is None else f"`{name}={value}`"
+
+        source = names.get(exc.source, exc.source) if exc.source else exc.source
+        raise exc.rewritten(PARAMETER.sub(rename, exc.message), source) from exc
 
 
 def note(text: str) -> None:

@@ -8,7 +8,7 @@ from pathlib import Path
 import networkx as nx
 
 from ..floorplan import FloorPlan
-from .common import positive_float
+from .common import parameters_named, positive_float
 
 
 def add_graph_arguments(parser: argparse.ArgumentParser, default: str | None = "grid") -> None:
@@ -68,9 +68,10 @@ def graph_from_args(
             note(str(warning.message))
         return graph
     if choice == "prm":
-        return build_roadmap(
-            plan, "prm", samples=args.samples, seed=args.graph_seed, connect=args.connect,
-            k=args.k, radius=args.radius, extra_points=extra_points,
-        )
+        with parameters_named(seed="graph_seed"):
+            return build_roadmap(
+                plan, "prm", samples=args.samples, seed=args.graph_seed, connect=args.connect,
+                k=args.k, radius=args.radius, extra_points=extra_points,
+            )
     return build_roadmap(plan, choice, step=args.step) if choice == "medial-axis" else \
         build_roadmap(plan, choice)

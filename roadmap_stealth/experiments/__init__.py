@@ -65,7 +65,7 @@ class Context:
         if self.size not in SIZES:
             raise InputError(f"unknown size {self.size!r}; choose from {', '.join(SIZES)}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise InputError(f"--seed must be a whole number >= 0, got {self.seed!r}")
+            raise InputError(f"must be a whole number >= 0, got {self.seed!r}", "seed")
         self.outdir = Path(self.outdir)
         if self.executor is None:
             self.executor = LocalExecutor(1)

@@ -65,7 +65,7 @@ class LocalExecutor:
 
     def __init__(self, workers: int | None = None) -> None:
         if workers is not None and workers < 1:
-            raise InputError(f"--workers must be at least 1, got {workers}")
+            raise InputError(f"must be at least 1, got {workers}", "workers")
         self.workers = workers or max(1, os.cpu_count() or 1)
 
     def map(self, fn: TrialFunction, trials: Sequence[Trial], *, desc: str = "trials",
@@ -191,10 +191,10 @@ class RayExecutor:
             import ray
         except ImportError:
             raise InputError(
-                "--executor ray needs the optional Ray extra: pip install 'roadmap_stealth[ray]'"
+                "the Ray executor needs the optional Ray extra: pip install 'roadmap_stealth[ray]'"
             ) from None
         if workers is not None and workers < 1:
-            raise InputError(f"--workers must be at least 1, got {workers}")
+            raise InputError(f"must be at least 1, got {workers}", "workers")
         self.ray = ray
         self.address = address or os.environ.get("RAY_ADDRESS") or None
         self.started_here = not ray.is_initialized()
@@ -275,7 +275,7 @@ def make_executor(name: str = "local", workers: int | None = None,
     """The executor called ``name`` (``local`` or ``ray``)."""
     if name == "local":
         if address:
-            raise InputError("--ray-address only applies to --executor ray")
+            raise InputError("only applies to the Ray executor (`name='ray'`)", "address")
         return LocalExecutor(workers)
     if name == "ray":
         return RayExecutor(workers, address)

@@ -150,8 +150,8 @@ def plan_from_dxf(data: bytes, source: str | None = None, *, layers: str | None 
                              source) from None
     if not any(role == "floor" for role, _ in parts):
         raise FloorPlanError("no closed region: the drawing's floor and wall layers enclose no "
-                             "area (give floor layers, or close the wall line work; --layers "
-                             "NAME:ROLE names layers)", source)
+                             "area (give floor layers, or close the wall line work; `layers` "
+                             "NAME:ROLE,... names layers)", source)
     notes.append("features by role: " + ", ".join(f"{n} {r}" for r, n in sorted(counts.items())))
     spaces = assemble(parts, source)
     return FloorPlan(free=spaces.motion, units="m", name=name, source=source,

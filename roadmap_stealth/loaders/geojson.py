@@ -177,8 +177,8 @@ def _checked(poly: Polygon, where: str, repair: bool, notes: list[str],
         return poly
     if not repair:
         raise FloorPlanError(
-            f"{where}: invalid polygon ({shapely.is_valid_reason(poly)}); pass repair=True "
-            "(CLI: --repair) to fix it",
+            f"{where}: invalid polygon ({shapely.is_valid_reason(poly)}); pass `repair=True` "
+            "to fix it",
             source,
         )
     fixed, note = repair_free_space(poly, source)

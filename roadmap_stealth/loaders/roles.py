@@ -258,7 +258,7 @@ def assemble(parts: Iterable[tuple[str, BaseGeometry]], source: str | None = Non
     try:
         return _assemble(parts, source)
     except shapely.errors.GEOSException as exc:
-        raise FloorPlanError(f"the plan's polygons cannot be combined ({exc}); try --repair",
+        raise FloorPlanError(f"the plan's polygons cannot be combined ({exc}); try `repair=True`",
                              source) from None
 
 

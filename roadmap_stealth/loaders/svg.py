@@ -422,7 +422,7 @@ def _plan_from_svg(data: bytes, source: str | None, repair: bool, scale: float |
         if not repair:
             reason = shapely.is_valid_reason(space)
             raise FloorPlanError(
-                f"invalid free space ({reason}); pass repair=True (CLI: --repair) to fix it",
+                f"invalid free space ({reason}); pass `repair=True` to fix it",
                 source,
             )
         space, note = repair_free_space(space, source)

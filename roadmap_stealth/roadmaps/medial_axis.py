@@ -71,13 +71,13 @@ def medial_axis_graph(
     ``spacing`` is the wall-sampling distance (default ``step / 4``; smaller is more faithful and
     slower); ``prune`` the spur-length factor (0 keeps every branch).
     """
-    step = default_step(plan) if step is None else _number(step, "step", "--step")
-    spacing = step / 4 if spacing is None else _number(spacing, "spacing", "--spacing")
-    prune = _number(prune, "prune", "--prune", zero_ok=True)
+    step = default_step(plan) if step is None else _number(step, "step")
+    spacing = step / 4 if spacing is None else _number(spacing, "spacing")
+    prune = _number(prune, "prune", zero_ok=True)
     vertices, ridges = skeleton_ridges(plan, spacing)
     if len(ridges) == 0:
         raise GraphError(
-            "medial-axis: no skeleton inside the free space; try a smaller spacing", "--step"
+            "medial-axis: no skeleton inside the free space; try a smaller `spacing`", "step"
         )
     used = np.unique(ridges)  # far-off Voronoi vertices outside the plan need no clearance
     clearance = np.full(len(vertices), np.nan)
@@ -139,15 +139,15 @@ def bottlenecks(
     return kept
 
 
-def _number(value: float, name: str, option: str, zero_ok: bool = False) -> float:
+def _number(value: float, name: str, zero_ok: bool = False) -> float:
     """``value`` as a finite float > 0 (>= 0 with ``zero_ok``), else a GraphError naming it."""
     want = "a number >= 0" if zero_ok else "a positive number"
     try:
         number = float(value)
     except (TypeError, ValueError):
-        raise GraphError(f"medial-axis: {name} must be {want}, got {value!r}", option) from None
+        raise GraphError(f"medial-axis: must be {want}, got {value!r}", name) from None
     if not (math.isfinite(number) and (number > 0 or (zero_ok and number == 0))):
-        raise GraphError(f"medial-axis: {name} must be {want}, got {value!r}", option)
+        raise GraphError(f"medial-axis: must be {want}, got {value!r}", name)
     return number
 
 
@@ -157,8 +157,8 @@ def boundary_samples(plan: FloorPlan, spacing: float) -> np.ndarray:
     if perimeter / spacing > MAX_BOUNDARY_SAMPLES:
         raise GraphError(
             f"medial-axis: sampling {perimeter:g} of wall every {spacing:g} needs more than "
-            f"{MAX_BOUNDARY_SAMPLES} points; use a larger --step",
-            "--step",
+            f"{MAX_BOUNDARY_SAMPLES} points; use a larger `step`",
+            "step",
         )
     dense = shapely.segmentize(plan.free, spacing)
     rings = []

@@ -174,29 +174,28 @@ def _check_options(samples, seed, connect, k, radius, bridge, axis) -> None:
         return real and math.isfinite(value)
 
     problems = [
-        (not whole(samples, 1), "--samples",
-         f"samples must be a positive integer, got {samples!r}"),
-        (whole(samples, MAX_SAMPLES + 1), "--samples",
-         f"samples must be at most {MAX_SAMPLES:,}, got {samples!r}"),
-        (not whole(seed, 0), "--graph-seed", f"seed must be a non-negative integer, got {seed!r}"),
-        (connect not in ("knn", "radius"), "--connect",
-         f"connect must be 'knn' or 'radius', got {connect!r}"),
-        (not whole(k, 1), "--k", f"k must be a positive integer, got {k!r}"),
-        (whole(k, MAX_SAMPLES + 1), "--k",
-         f"k must be at most {MAX_SAMPLES:,} (the most milestones), got {k!r}"),
-        (radius is not None and not (number(radius) and radius > 0), "--radius",
-         f"radius must be a positive number, got {radius!r}"),
-        (radius is not None and connect != "radius", "--radius",
-         "a radius needs connect='radius' (--connect radius)"),
-        (not whole(bridge, 0), "--bridge", f"bridge must be an integer >= 0, got {bridge!r}"),
-        (whole(bridge, MAX_SAMPLES + 1), "--bridge",
-         f"bridge must be at most {MAX_SAMPLES:,}, got {bridge!r}"),
-        (not (number(axis) and 0 <= axis <= 1), "--axis",
-         f"axis must be a fraction in [0, 1], got {axis!r}"),
+        (not whole(samples, 1), "samples", f"must be a positive integer, got {samples!r}"),
+        (whole(samples, MAX_SAMPLES + 1), "samples",
+         f"must be at most {MAX_SAMPLES:,}, got {samples!r}"),
+        (not whole(seed, 0), "seed", f"must be a non-negative integer, got {seed!r}"),
+        (connect not in ("knn", "radius"), "connect",
+         f"must be 'knn' or 'radius', got {connect!r}"),
+        (not whole(k, 1), "k", f"must be a positive integer, got {k!r}"),
+        (whole(k, MAX_SAMPLES + 1), "k",
+         f"must be at most {MAX_SAMPLES:,} (the most milestones), got {k!r}"),
+        (radius is not None and not (number(radius) and radius > 0), "radius",
+         f"must be a positive number, got {radius!r}"),
+        (radius is not None and connect != "radius", "radius",
+         "a radius needs `connect='radius'`"),
+        (not whole(bridge, 0), "bridge", f"must be an integer >= 0, got {bridge!r}"),
+        (whole(bridge, MAX_SAMPLES + 1), "bridge",
+         f"must be at most {MAX_SAMPLES:,}, got {bridge!r}"),
+        (not (number(axis) and 0 <= axis <= 1), "axis",
+         f"must be a fraction in [0, 1], got {axis!r}"),
     ]
-    for bad, option, message in problems:
+    for bad, parameter, message in problems:
         if bad:
-            raise GraphError(f"prm: {message}", option)
+            raise GraphError(f"prm: {message}", parameter)
 
 
 def _first_occurrences(points: np.ndarray) -> np.ndarray:
@@ -488,7 +487,7 @@ def _component_graph(
         if missing:
             raise GraphError(
                 f"prm: the roadmap does not connect extra point 0 with extra point(s) {missing} "
-                f"({samples} samples); raise --samples or --k, or check that they share a room "
+                f"({samples} samples); raise `samples` or `k`, or check that they share a room "
                 "system"
             )
     else:

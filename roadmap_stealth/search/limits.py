@@ -102,8 +102,8 @@ def check_tree(game: Any, method: str, *, max_nodes: int | None = None,
         return _check_mcts(game, iterations)
     nodes, exact = tree_size(game)
     size = describe_size(nodes, exact)
-    feasible = (f"give a time budget (max_seconds) or a node budget of at most "
-                f"{format_count(BRUTEFORCE_LIMIT)} (max_nodes) to run it anyway")
+    feasible = (f"give a time budget (`max_seconds`) or a node budget of at most "
+                f"{format_count(BRUTEFORCE_LIMIT)} (`max_nodes`) to run it anyway")
     if method == "bruteforce" and nodes > BRUTEFORCE_LIMIT:
         raise SolverError(
             f"estimate: brute force would create {size} nodes"
@@ -141,7 +141,7 @@ def _check_mcts(game: Any, iterations: int | None) -> str | None:
             f"estimate: {format_count(iterations)} iterations over {2 * game.horizon} tree "
             f"levels is up to {format_count(work)} node visits, more than "
             f"{format_count(MCTS_LIMIT)} (days): it would not finish; give a time budget "
-            "(max_seconds) to run it anyway, or fewer iterations", "iterations")
+            "(`max_seconds`) to run it anyway, or fewer `iterations`", "iterations")
     if work > MCTS_NOTE:
         return (f"estimate up front: up to {format_count(work)} node visits "
                 f"({format_count(iterations)} iterations x {2 * game.horizon} levels); this may "
