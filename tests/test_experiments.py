@@ -147,7 +147,7 @@ def test_a_failing_trial_names_itself(workers):
 def test_executor_options_are_checked():
     with pytest.raises(InputError, match="workers"):
         LocalExecutor(0)
-    with pytest.raises(InputError, match="ray-address"):
+    with pytest.raises(InputError, match="address: only applies to the Ray executor"):
         make_executor("local", address="somewhere:1")
     with pytest.raises(InputError, match="unknown executor"):
         make_executor("dask")

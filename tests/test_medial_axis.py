@@ -113,7 +113,7 @@ def test_medial_axis_of_a_split_plan_keeps_the_larger_part():
 def test_medial_axis_rejects_bad_options(name, bad):
     with pytest.raises(GraphError, match=name) as info:
         medial_axis.medial_axis_graph(three_rooms(), **{name: bad})
-    assert info.value.source == f"--{name}"
+    assert info.value.source == name
 
 
 @settings(max_examples=15, deadline=None)

@@ -177,21 +177,21 @@ def test_extra_points_choose_the_kept_component():
 @pytest.mark.parametrize(
     "options, option",
     [
-        ({"samples": 0}, "--samples"),
-        ({"k": 0}, "--k"),
-        ({"connect": "nearest"}, "--connect"),
-        ({"radius": -1.0, "connect": "radius"}, "--radius"),
-        ({"seed": -3}, "--graph-seed"),
-        ({"axis": 1.5}, "--axis"),
-        ({"bridge": -1}, "--bridge"),
-        ({"radius": 2.0}, "--radius"),  # a radius with connect="knn" would be ignored
-        ({"radius": "3", "connect": "radius"}, "--radius"),
-        ({"samples": True}, "--samples"),
-        ({"axis": float("nan")}, "--axis"),
+        ({"samples": 0}, "samples"),
+        ({"k": 0}, "k"),
+        ({"connect": "nearest"}, "connect"),
+        ({"radius": -1.0, "connect": "radius"}, "radius"),
+        ({"seed": -3}, "seed"),
+        ({"axis": 1.5}, "axis"),
+        ({"bridge": -1}, "bridge"),
+        ({"radius": 2.0}, "radius"),  # a radius with connect="knn" would be ignored
+        ({"radius": "3", "connect": "radius"}, "radius"),
+        ({"samples": True}, "samples"),
+        ({"axis": float("nan")}, "axis"),
     ],
 )
 def test_prm_rejects_bad_options(options, option):
-    """Each bad option raises a GraphError naming the CLI option."""
+    """Each bad option raises a GraphError naming the parameter (the CLI says its option)."""
     with pytest.raises(GraphError) as info:
         prm.prm_graph(three_rooms(), **options)
     assert info.value.source == option

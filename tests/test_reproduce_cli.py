@@ -80,9 +80,10 @@ def test_bad_arguments_exit_2(argv, message, capsys):
 
 
 @pytest.mark.parametrize("extra, message", [
-    (["--ray-address", "127.0.0.1:6379"], "--ray-address only applies to --executor ray"),
-    (["--workers", "0"], "--workers must be at least 1, got 0"),
-    (["--seed", "-3"], "--seed must be a whole number >= 0, got -3"),
+    (["--ray-address", "127.0.0.1:6379"],
+     "--ray-address: only applies to the Ray executor (--executor ray)"),
+    (["--workers", "0"], "--workers: must be at least 1, got 0"),
+    (["--seed", "-3"], "--seed: must be a whole number >= 0, got -3"),
 ])
 def test_bad_executor_options_are_one_line_errors(tmp_path, capsys, extra, message):
     code = main(["reproduce", "table1", "--size", "smoke", "-o", str(tmp_path), *extra])
