@@ -77,7 +77,7 @@ class BuildEstimate:
     def remedy(self) -> str:
         """What makes a build cheaper, in library terms (the CLI spells its own options)."""
         return ("a shorter horizon, a coarser roadmap (fewer nodes) or the raster area model "
-                "make it cheaper; a larger max_seconds lets it run")
+                "make it cheaper; a larger `max_seconds` lets it run")
 
 
 def sample_nodes(reachable: Sequence[int], count: int = SAMPLE_POLYGONS) -> list[int]:
