@@ -90,7 +90,11 @@ def plot_plan(ax: Axes, plan: FloorPlan, *, margin: float = 0.02, title: str | N
     ax.set_ylim(miny - pad, maxy + pad)
     ax.set_aspect("equal")
     ax.tick_params(labelsize=7)
-    if plan.units:
+    if plan.frame is not None:  # drawn in local metres: name the origin, add lon/lat axes
+        from .geographic import label_geographic_axes
+
+        label_geographic_axes(ax, plan)
+    elif plan.units:
         ax.set_xlabel(f"x ({plan.units})", fontsize=7)
         ax.set_ylabel(f"y ({plan.units})", fontsize=7)
     if title is None:
