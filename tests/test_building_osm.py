@@ -70,7 +70,9 @@ def _file(path: Path, level: int):
 
 
 def _geodesic_area(geom) -> float:
-    return abs(GEOD.geometry_area_perimeter(geom)[0])
+    """Geodesic area; normalised first so holes wind against their shell (Geod adds a hole
+    that winds like its shell)."""
+    return abs(GEOD.geometry_area_perimeter(shapely.normalize(geom))[0])
 
 
 def _info(capsys, *argv):
@@ -315,3 +317,114 @@ def test_wrld_storeys_in_one_file_are_not_merged():
     assert not sees(ground, (2, 5), (8, 5))
     first = plan_from_geojson(doc, crs="local", level="1")
     assert sees(first, (2, 5), (8, 5)) and first.area == pytest.approx(100)
+
+
+# --- OSM XML -------------------------------------------------------------------------------
+
+APB_XML = REAL / "tud-apb.osm"  # the JOSM file the repository made tud-apb.geojson from
+
+
+@pytest.mark.parametrize("level", ["0", "1", "2", "3"])
+def test_osm_xml_loads_as_its_osmtogeojson_conversion(level):
+    """The repository converted its JOSM file with osmtogeojson (an independent reader of
+    nodes, ways and multipolygons): both files give the same free space, level by level."""
+    xml = load_plan(APB_XML, level=level)
+    geo = load_plan(APB, level=level)
+    assert xml.format == "osm" and xml.crs == "OGC:CRS84"
+    assert xml.role_counts == geo.role_counts
+    assert shapely.symmetric_difference(xml.free, geo.free).area < 1e-6
+    assert xml.area == pytest.approx(_geodesic_area(shapely.union_all(_file(APB, int(level))[0])),
+                                     rel=5e-3)
+
+
+def _osm(body: str) -> bytes:
+    return f'<?xml version="1.0"?>\n<osm version="0.6">\n{body}\n</osm>\n'.encode()
+
+
+def _nodes(points, start=1):
+    return "\n".join(f'<node id="{start + k}" lat="{51 + y * 1e-5:.8f}" lon="{13 + x * 1e-5:.8f}"/>'
+                     for k, (x, y) in enumerate(points))
+
+
+def _way(ident, refs, **tags):
+    nds = "".join(f'<nd ref="{r}"/>' for r in refs)
+    tag_xml = "".join(f'<tag k="{k.replace("_", ":")}" v="{v}"/>' for k, v in tags.items())
+    return f'<way id="{ident}">{nds}{tag_xml}</way>'
+
+
+def test_osm_multipolygon_with_split_outer_and_a_hole(tmp_path):
+    """A multipolygon room whose outer ring is two ways and whose inner ring is a column."""
+    body = "\n".join([
+        _nodes([(0, 0), (10, 0), (10, 10), (0, 10)], 1),
+        _nodes([(4, 4), (6, 4), (6, 6), (4, 6)], 11),
+        _way(100, [1, 2, 3]), _way(101, [3, 4, 1]), _way(102, [11, 12, 13, 14, 11]),
+        '<relation id="200"><member type="way" ref="100" role="outer"/>'
+        '<member type="way" ref="101" role="outer"/><member type="way" ref="102" role="inner"/>'
+        '<tag k="type" v="multipolygon"/><tag k="indoor" v="room"/></relation>',
+        '<way id="300" action="delete"><nd ref="1"/><nd ref="3"/>'
+        '<tag k="indoor" v="wall"/></way>'])
+    path = tmp_path / "room.osm"
+    path.write_bytes(_osm(body))
+    plan = load_plan(path)
+    lon = lambda x: 13 + x * 1e-5  # noqa: E731
+    lat = lambda y: 51 + y * 1e-5  # noqa: E731
+    ring = [(lon(0), lat(0)), (lon(10), lat(0)), (lon(10), lat(10)), (lon(0), lat(10))]
+    hole = [(lon(4), lat(4)), (lon(6), lat(4)), (lon(6), lat(6)), (lon(4), lat(6))]
+    expected = _geodesic_area(shapely.Polygon(ring, [hole]))
+    assert plan.area == pytest.approx(expected, rel=1e-4)
+    a, b = plan.from_file([(lon(1), lat(5)), (lon(9), lat(5))])
+    assert not sees(plan, tuple(a), tuple(b))  # the column is in the way
+    c = plan.from_file([(lon(9), lat(1))])[0]
+    assert sees(plan, tuple(a), tuple(c))  # the deleted wall way is not there
+
+
+def test_osm_overpass_out_geom_positions_and_missing_nodes(tmp_path):
+    """Overpass ``out geom`` puts lat/lon on each <nd>; a way cut off by the export's
+    bounding box (a node not in the file) is skipped with a note."""
+    nds = "".join(f'<nd ref="{k}" lat="{51 + y * 1e-5}" lon="{13 + x * 1e-5}"/>'
+                  for k, (x, y) in enumerate([(0, 0), (8, 0), (8, 5), (0, 5), (0, 0)]))
+    body = (f'<way id="1">{nds}<tag k="indoor" v="corridor"/><tag k="level" v="2"/></way>\n'
+            '<way id="2"><nd ref="77"/><nd ref="78"/><nd ref="79"/><nd ref="77"/>'
+            '<tag k="indoor" v="room"/><tag k="level" v="2"/></way>')
+    path = tmp_path / "geom.osm"
+    path.write_bytes(_osm(body))
+    plan = load_plan(path)
+    assert plan.area == pytest.approx(_geodesic_area(shapely.Polygon(
+        [(13, 51), (13 + 8e-5, 51), (13 + 8e-5, 51 + 5e-5), (13, 51 + 5e-5)])), rel=1e-4)
+    assert any("skipped 1 way(s) or relation(s) whose nodes are not in the file" in n
+               for n in plan.notes)
+
+
+def test_osm_xml_options(tmp_path):
+    path = tmp_path / "r.osm"
+    path.write_bytes(_osm(_nodes([(0, 0), (5, 0), (5, 5), (0, 5)]) +
+                          _way(9, [1, 2, 3, 4, 1], indoor="room")))
+    with pytest.raises(FloorPlanError, match="crs does not apply to OSM XML"):
+        load_plan(path, crs="EPSG:25833")
+    assert load_plan(path, roles="indoor=room:floor").area > 0
+
+
+_SMALL_OSM = _osm("\n".join([
+    _nodes([(0, 0), (6, 0), (6, 4), (0, 4), (3, 0), (3, 4)]),
+    _way(10, [1, 5, 6, 4, 1], indoor="room", level="0"),
+    _way(11, [5, 2, 3, 6, 5], indoor="corridor", level="0;1"),
+    '<node id="20" lat="51.00002" lon="13.00003"><tag k="door" v="yes"/></node>',
+    '<relation id="30"><member type="way" ref="10" role="outer"/>'
+    '<tag k="type" v="multipolygon"/><tag k="indoor" v="area"/></relation>']))
+
+
+@given(st.lists(st.tuples(st.integers(0, len(_SMALL_OSM) - 1), st.binary(max_size=3)),
+                max_size=4))
+def test_mangled_osm_xml_loads_or_says_why(tmp_path_factory, edits):
+    """Bytes cut, replaced or inserted anywhere: a plan or one FloorPlanError, never a crash."""
+    data = bytearray(_SMALL_OSM)
+    for at, new in edits:
+        data[at:at + len(new)] = new
+    path = tmp_path_factory.mktemp("fuzz") / "m.osm"
+    path.write_bytes(bytes(data))
+    try:
+        plan = load_plan(path)
+    except FloorPlanError as exc:
+        assert str(path) in str(exc)
+    else:
+        assert plan.area > 0

@@ -2,7 +2,8 @@
 
 The format comes from the file's extension: ``.txt``/``.grid`` ASCII grids, ``.map`` MovingAI
 benchmark maps (first line ``type ...``; a headerless ``.map`` is an ASCII grid),
-``.yaml``/``.yml`` ROS map_server occupancy maps, ``.geojson``/``.json`` GeoJSON, ``.svg`` SVG.
+``.yaml``/``.yml`` ROS map_server occupancy maps, ``.geojson``/``.json`` GeoJSON, ``.svg`` SVG,
+``.osm`` OSM XML.
 Every failure (missing or unreadable file, bad
 encoding, malformed content, invalid geometry) raises :class:`FloorPlanError` naming the file.
 The conventions of each format are in ``docs/formats.md`` and in the modules' docstrings.
@@ -21,6 +22,7 @@ from .geojson import parse_geojson_text, plan_from_geojson
 from .grid_text import MAX_GRID_CELLS, plan_from_array, plan_from_ascii
 from .imdf import plan_from_imdf
 from .movingai import is_movingai, plan_from_movingai
+from .osm_xml import plan_from_osm_xml
 from .rosmap import UNKNOWN_POLICIES, plan_from_ros_map
 from .svg import plan_from_svg
 from .vectorise import simplify_plan
@@ -28,7 +30,8 @@ from .vectorise import simplify_plan
 __all__ = [
     "MAX_FILE_BYTES", "MAX_GRID_CELLS", "FORMATS", "UNKNOWN_POLICIES", "bundled_map",
     "bundled_maps", "load_plan", "plan_from_array", "plan_from_ascii", "plan_from_dxf",
-    "plan_from_geojson", "plan_from_imdf", "plan_from_movingai", "plan_from_ros_map",
+    "plan_from_geojson", "plan_from_imdf", "plan_from_movingai", "plan_from_osm_xml",
+    "plan_from_ros_map",
     "plan_from_svg", "read_input",
 ]
 
@@ -39,6 +42,7 @@ FORMATS = {
     ".svg": "svg",
     ".zip": "imdf",
     ".dxf": "dxf",
+    ".osm": "osm",
     ".yaml": "rosmap", ".yml": "rosmap",
 }
 
@@ -99,9 +103,9 @@ def _load_plan(
         raise FloorPlanError(
             f"the reading of unknown cells applies to occupancy maps (.yaml) only, not to a "
             f"{fmt or suffix} plan", source)
-    if level is not None and fmt not in ("imdf", "svg", "geojson"):
-        raise FloorPlanError(f"level applies to IMDF archives, GeoJSON (OSM indoor) and "
-                             f"CubiCasa SVG drawings only, not to a {fmt} plan", source)
+    if level is not None and fmt not in ("imdf", "svg", "geojson", "osm"):
+        raise FloorPlanError(f"level applies to IMDF archives, GeoJSON, OSM and CubiCasa SVG "
+                             f"drawings only, not to a {fmt} plan", source)
     if fmt == "imdf":
         if crs is not None:
             raise FloorPlanError("crs does not apply to IMDF: its coordinates are always "
@@ -125,14 +129,20 @@ def _load_plan(
         )
     if layers is not None and fmt != "dxf":
         raise FloorPlanError(f"layers apply to DXF drawings only, not to a {fmt} plan", source)
+    if crs is not None and fmt == "osm":
+        raise FloorPlanError("crs does not apply to OSM XML: its coordinates are always "
+                             "longitude/latitude", source)
     for option, value in (("crs", crs), ("roles", roles)):
-        if value is not None and fmt != "geojson":
+        if value is not None and fmt not in ("geojson", "osm"):
             raise FloorPlanError(f"{option} applies to GeoJSON and IMDF plans only, not to a "
                                  f"{fmt} plan", source)
     data = read_input(source, FloorPlanError, "floor plan file")
     name = Path(source).stem
     if fmt == "dxf":
         return plan_from_dxf(data, source, layers=layers, name=name)
+    if fmt == "osm":
+        return plan_from_osm_xml(data, source, repair=repair, name=name, roles=roles,
+                                 level=level)
     if fmt == "svg":
         return plan_from_svg(data, source, repair=repair, scale=scale, name=name, level=level)
     try:

@@ -216,20 +216,22 @@ def geojson_features(doc: Any, source: str | None = None, *, marks: bool = False
 def plan_from_geojson(
     doc: Any, source: str | None = None, *, repair: bool = False, name: str = "",
     crs: str | None = None, roles: str | Sequence[RoleRule] | None = None,
-    level: str | None = None,
+    level: str | None = None, fmt: str = "geojson", notes: Sequence[str] = (),
 ) -> FloorPlan:
     """Build a plan from a parsed GeoJSON object (see the module docstring for conventions).
 
     ``crs`` overrides the file's coordinate reference system ("local": use the coordinates as
     they are); ``roles`` adds ``KEY=VALUE:ROLE`` rules ahead of the automatic reading;
     ``level`` selects the storey of a file with several (default: level 0, else the lowest).
+    ``fmt`` and ``notes`` are for readers that convert to GeoJSON first (OSM XML).
     """
     props_list = [props for _, props, _ in _features(doc, source)]
     marks = choose_reading(props_list).name == "OSM indoor"
     features = geojson_features(doc, source, marks=marks)
     units = doc.get("units") if isinstance(doc, dict) else None
     units = units or next((p["units"] for _, p, _ in features if p.get("units")), None)
-    features, notes, _ = select_level(features, level, source)
+    features, level_notes, _ = select_level(features, level, source)
+    notes = [*notes, *level_notes]
     if marks:
         notes.extend(_skipped_marks(doc, source))
     notes.extend(f"{where}: skipped a feature without geometry"
@@ -238,6 +240,7 @@ def plan_from_geojson(
     return plan_from_features(
         [f for f in features if f[2]], source, repair=repair, name=str(plan_name),
         named_crs=geojson_crs_name(doc), crs=crs, units=units, roles=roles, notes=notes,
+        fmt=fmt,
     )
 
 

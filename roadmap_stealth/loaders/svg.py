@@ -102,17 +102,23 @@ _REFUSALS = {
 }
 
 
-def _vet(data: bytes, source: str | None) -> ET.Element:
+def parse_safe_xml(data: bytes, source: str | None, what: str = "SVG/XML") -> ET.Element:
+    """The root of an XML document parsed by ``defusedxml`` (no DTD, entities or external
+    references); any refusal or syntax error is a FloorPlanError naming ``source``."""
     try:
-        root = DET.fromstring(data, forbid_dtd=True, forbid_entities=True, forbid_external=True)
+        return DET.fromstring(data, forbid_dtd=True, forbid_entities=True, forbid_external=True)
     except defusedxml.DefusedXmlException as exc:
         why = next((text for kind, text in _REFUSALS.items() if isinstance(exc, kind)),
                    type(exc).__name__)
-        raise FloorPlanError(f"refused unsafe SVG/XML: {why}", source) from None
+        raise FloorPlanError(f"refused unsafe {what}: {why}", source) from None
     except ET.ParseError as exc:
         raise FloorPlanError(f"not well-formed XML: {exc}", source) from None
     except (LookupError, UnicodeError) as exc:  # the XML declaration names a bad encoding
         raise FloorPlanError(f"cannot decode the XML: {exc}", source) from None
+
+
+def _vet(data: bytes, source: str | None) -> ET.Element:
+    root = parse_safe_xml(data, source)
     if root.tag not in (f"{SVG_NS}svg", "svg"):
         raise FloorPlanError(f"not an SVG document: the root element is <{root.tag}>", source)
     return root
