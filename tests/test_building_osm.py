@@ -428,3 +428,63 @@ def test_mangled_osm_xml_loads_or_says_why(tmp_path_factory, edits):
         assert str(path) in str(exc)
     else:
         assert plan.area > 0
+
+
+def test_indoor_no_and_yes_are_not_rooms_and_closed_wall_ways_are_solid(tmp_path):
+    """Held-out Berlin Hbf taught these: ``indoor=no`` platforms and ``indoor=yes`` marks beside
+    mapped rooms are not floor; a closed ``indoor=wall`` way is a pillar, not a hollow ring."""
+    body = "\n".join([
+        _nodes([(0, 0), (20, 0), (20, 10), (0, 10)], 1),
+        _nodes([(8, 4), (10, 4), (10, 6), (8, 6)], 11),
+        _nodes([(30, 0), (40, 0), (40, 10), (30, 10)], 21),
+        _way(100, [1, 2, 3, 4, 1], indoor="corridor"),
+        _way(101, [11, 12, 13, 14, 11], indoor="wall"),
+        _way(102, [21, 22, 23, 24, 21], indoor="no", railway="platform"),
+        _way(103, [21, 22, 23, 24, 21], indoor="yes")])
+    path = tmp_path / "hall.osm"
+    path.write_bytes(_osm(body))
+    plan = load_plan(path)
+    frame = plan.frame
+    corridor = frame.geometry_to_local(shapely.Polygon(
+        [(13, 51), (13 + 20e-5, 51), (13 + 20e-5, 51 + 10e-5), (13, 51 + 10e-5)]))
+    pillar = frame.geometry_to_local(shapely.Polygon(
+        [(13 + 8e-5, 51 + 4e-5), (13 + 10e-5, 51 + 4e-5), (13 + 10e-5, 51 + 6e-5),
+         (13 + 8e-5, 51 + 6e-5)]))
+    assert plan.area == pytest.approx(corridor.area - pillar.area, rel=1e-6)
+    assert not plan.contains(*pillar.centroid.coords[0])
+
+
+HBF = REAL / "berlin-hbf.geojson"  # held out: first loaded once the readers were written
+
+
+@pytest.mark.parametrize("level", [-1, 0, 1])
+def test_held_out_station_areas_and_its_osm_xml(capsys, level):
+    info = _info(capsys, HBF, f"--level={level}")
+    areas, rooms, doors, walls = _file(HBF, level)
+    assert info["free_area"] == pytest.approx(_geodesic_area(shapely.union_all(areas)),
+                                              rel=5e-3)
+    xml = load_plan(REAL / "berlin-hbf.osm", level=str(level))
+    assert xml.area == pytest.approx(info["free_area"], rel=1e-9)
+
+
+@pytest.mark.parametrize("path, level", [(HBF, 0), (APB, 2)])
+def test_visibility_from_a_doorless_room_stays_in_it_in_longitude_latitude(capsys, path,
+                                                                           level):
+    """``visibility --json`` at the inside of every room without a door node on its outline:
+    the polygon comes back in longitude/latitude and inside the room (1 cm of slack)."""
+    plan = load_plan(path, level=str(level))
+    _, rooms, doors, _ = _file(path, level)
+    checked = 0
+    for room in rooms:
+        if any(room.boundary.distance(d) < 2e-6 for d in doors) or room.area < 1e-10:
+            continue
+        at = room.representative_point()
+        if not plan.contains(*plan.from_file([at.coords[0]])[0]):
+            continue  # covered by a wall or pillar mapped over the room
+        assert main(["visibility", str(path), f"--level={level}",
+                     f"--at={at.x!r},{at.y!r}", "--json"]) == 0
+        polygon = shape(json.loads(capsys.readouterr().out)["results"][0]["polygon"])
+        local = plan.frame.geometry_to_local
+        assert local(polygon).difference(local(room).buffer(0.01)).area < 1e-4
+        checked += 1
+    assert checked >= 3, checked

@@ -1,9 +1,10 @@
 """OSM XML (``.osm``: JOSM saves, the OSM API, Overpass ``out geom``) -> the GeoJSON features
 the OSM indoor reading takes (``osm.py``), as osmtogeojson would write them.
 
-* Tagged nodes become Points; ways become Polygons when closed (except ``area=no``,
-  ``indoor=wall``, and ``highway``/``barrier`` ways without ``area=yes`` or an ``indoor`` or
-  ``building`` tag: lines), else LineStrings;
+* Tagged nodes become Points; ways become Polygons when closed (except ``area=no``, and
+  ``highway``/``barrier`` ways without ``area=yes`` or an ``indoor`` or ``building`` tag:
+  lines; a closed ``indoor=wall`` way is a solid wall, as osmtogeojson reads it), else
+  LineStrings;
   ``type=multipolygon`` relations become (Multi)Polygons: their outer and inner member ways are
   joined end to end into rings, inner rings cut out. Untagged ways (members of relations,
   construction lines) add nothing themselves.
@@ -125,7 +126,7 @@ def _way_points(way: ET.Element, nodes: dict, source: str | None) -> list | None
 
 
 def _is_area(tags: dict) -> bool:
-    if tags.get("area") == "no" or tags.get("indoor") == "wall":
+    if tags.get("area") == "no":
         return False
     if "indoor" in tags or "building" in tags or "building:part" in tags:
         return True  # an elevator shaft is highway=elevator and indoor=room

@@ -63,7 +63,7 @@ IMDF_UNIT_CATEGORIES = {"structure": "wall", "column": "wall", "shaftway": "obst
 #: OSM indoor tagging (Simple Indoor Tagging): ``indoor=*`` values, then ``door``.
 OSM_INDOOR = {"room": "floor", "corridor": "floor", "area": "floor", "level": "floor",
               "yes": "floor", "wall": "wall", "column": "obstacle", "door": "door",
-              "window": "window", "glass": "glass"}
+              "window": "window", "glass": "glass", "no": "ignore"}
 
 
 @dataclass(frozen=True)
@@ -108,8 +108,8 @@ OSM_AREAS = frozenset({"room", "corridor", "area"})
 class Reading:
     """A built-in way of reading roles from feature properties.
 
-    ``footprints``: OSM building footprints and ``indoor=level`` outlines are floor (a file that
-    maps no rooms); False when rooms, corridors or areas are mapped.
+    ``footprints``: OSM building footprints, ``indoor=level`` outlines and ``indoor=yes`` areas
+    are floor (a file that maps no rooms); False when rooms, corridors or areas are mapped.
     """
 
     name: str
@@ -135,8 +135,8 @@ class Reading:
                 return "door"
             if indoor is not None:
                 role = OSM_INDOOR.get(str(indoor).lower())
-                if role == "floor" and not self.footprints and str(indoor).lower() == "level":
-                    return "ignore"
+                if not self.footprints and str(indoor).lower() in ("level", "yes"):
+                    return "ignore"  # outlines and "is indoors" marks, not rooms
                 return role
             footprint = props.get("building") not in (None, "no")
             return "floor" if footprint and self.footprints else "ignore"
