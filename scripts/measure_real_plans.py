@@ -14,7 +14,6 @@ from __future__ import annotations
 import contextlib
 import io
 import json
-import re
 import sys
 from pathlib import Path
 
@@ -24,7 +23,11 @@ from shapely.geometry import shape
 
 from roadmap_stealth.cli import main
 
-REAL = Path(__file__).resolve().parent.parent / "tests" / "data" / "real"
+TESTS = Path(__file__).resolve().parent.parent / "tests"
+REAL = TESTS / "data" / "real"
+sys.path.insert(0, str(TESTS))
+from osm_reference import osm_reference_area  # noqa: E402  (the tests' independent reader)
+
 GEOD = Geod(ellps="WGS84")
 
 
@@ -62,39 +65,12 @@ def imdf_reference(folder: Path, ordinal: int) -> float:
     return geodesic(shapely.union_all(units))
 
 
-def _osm_tags(props: dict) -> dict:
-    nested = props.get("tags")
-    return {**props, **nested} if isinstance(nested, dict) else props
-
-
-def _on_level(value, level: int) -> bool:
-    """OSM ``level=*`` (``1``, ``1;2``, ``0-3``), parsed here without the loader."""
-    for item in str(value).split(";"):
-        m = re.fullmatch(r"(-?\d+)(?:-(-?\d+))?", item.strip())
-        if m and int(m.group(1)) <= level <= int(m.group(2) or m.group(1)):
-            return True
-    return False
-
-
-def osm_reference(path: Path, level: int) -> float:
-    """The union of the level's ``indoor=room|corridor|area`` polygons (room outlines are walls
-    without thickness in OSM)."""
-    areas = []
-    for feat in json.loads(path.read_text())["features"]:
-        tags, geom = _osm_tags(feat["properties"]), feat["geometry"]
-        if (geom and geom["type"] in ("Polygon", "MultiPolygon")
-                and tags.get("indoor") in ("room", "corridor", "area")
-                and _on_level(tags.get("level", ""), level)):
-            areas.append(shape(geom))
-    return geodesic(shapely.normalize(shapely.union_all(areas)))
-
-
 def osm_rows() -> list[tuple[str, float, float]]:
     """OSM indoor exports: GeoJSON and OSM XML (whose reference is its osmtogeojson sister)."""
     osm = REAL / "osm"
     rows = []
     for level in (0, 1, 2, 3):
-        ref = osm_reference(osm / "tud-apb.geojson", level)
+        ref = osm_reference_area(osm / "tud-apb.geojson", level)
         for suffix in ("geojson", "osm"):
             rows.append((f"OSM TU Dresden APB .{suffix}, level {level}",
                          info(str(osm / f"tud-apb.{suffix}"), "--level", str(level))
@@ -102,12 +78,12 @@ def osm_rows() -> list[tuple[str, float, float]]:
     for level in (1, 2):
         rows.append((f"OSM Ulm University (nested tags), level {level}",
                      info(str(osm / "ulm-uni-unit.json"), "--level", str(level))["free_area"],
-                     osm_reference(osm / "ulm-uni-unit.json", level)))
+                     osm_reference_area(osm / "ulm-uni-unit.json", level)))
     for suffix in ("geojson", "osm"):  # held out
         for level in (0, 1):
             rows.append((f"OSM Berlin Hbf .{suffix} (held out), level {level}",
                          info(str(osm / f"berlin-hbf.{suffix}"), "--level", str(level))
-                         ["free_area"], osm_reference(osm / "berlin-hbf.geojson", level)))
+                         ["free_area"], osm_reference_area(osm / "berlin-hbf.geojson", level)))
     return rows
 
 

@@ -9,7 +9,6 @@ straight from the features.
 from __future__ import annotations
 
 import json
-import re
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +16,7 @@ import pytest
 import shapely
 from hypothesis import given
 from hypothesis import strategies as st
-from pyproj import Geod
+from osm_reference import geodesic_area, level_features, on_level, osm_reference_area
 from shapely.geometry import shape
 
 from roadmap_stealth import load_plan
@@ -30,50 +29,9 @@ from roadmap_stealth.visibility import sees
 REAL = Path(__file__).parent / "data" / "real" / "osm"
 APB = REAL / "tud-apb.geojson"  # flat tags (osmtogeojson), doors as nodes, walls as ways
 ULM = REAL / "ulm-uni-unit.json"  # overpass-turbo export: tags nested under properties.tags
-GEOD = Geod(ellps="WGS84")
 
 
-# --- references, read without the loader ---------------------------------------------------
-
-def _tags(props: dict) -> dict:
-    nested = props.get("tags")
-    return {**props, **nested} if isinstance(nested, dict) else props
-
-
-def _on_level(value, level: int) -> bool:
-    """OSM ``level=*``: ``1``, ``1;2``, ``0-3`` (a range), ``-1-3``; parsed here on its own."""
-    for item in str(value).split(";"):
-        m = re.fullmatch(r"(-?\d+)(?:-(-?\d+))?", item.strip())
-        if m and int(m.group(1)) <= level <= int(m.group(2) or m.group(1)):
-            return True
-    return False
-
-
-def _file(path: Path, level: int):
-    """(areas, rooms, door points, wall lines) of one level, in longitude/latitude."""
-    areas, rooms, doors, walls = [], [], [], []
-    for feat in json.loads(path.read_text())["features"]:
-        tags, geom = _tags(feat["properties"]), feat["geometry"]
-        if not geom or not _on_level(tags.get("level", ""), level):
-            continue
-        kind = geom["type"]
-        if kind in ("Polygon", "MultiPolygon") and tags.get("indoor") in ("room", "corridor",
-                                                                           "area"):
-            areas.append(shape(geom))
-            if tags["indoor"] == "room":
-                rooms.append(shape(geom))
-        elif kind == "Point" and tags.get("door", "no") != "no":
-            doors.append(shape(geom))
-        elif kind == "LineString" and tags.get("indoor") == "wall":
-            walls.append(shape(geom))
-    return areas, rooms, doors, walls
-
-
-def _geodesic_area(geom) -> float:
-    """Geodesic area; normalised first so holes wind against their shell (Geod adds a hole
-    that winds like its shell)."""
-    return abs(GEOD.geometry_area_perimeter(shapely.normalize(geom))[0])
-
+# references, read without the loader: tests/osm_reference.py
 
 def _info(capsys, *argv):
     assert main(["info", *map(str, argv), "--json"]) == 0
@@ -95,7 +53,7 @@ def test_level_values(value, labels):
 def test_a_level_range_names_every_level_in_it(low, span):
     labels = level_labels(f"{low}-{low + span}")
     assert labels == [str(v) for v in range(low, low + span + 1)]
-    assert all(_on_level(f"{low}-{low + span}", int(v)) for v in labels)
+    assert all(on_level(f"{low}-{low + span}", int(v)) for v in labels)
 
 
 # --- synthetic plans ---------------------------------------------------------------------------
@@ -213,8 +171,8 @@ def test_a_wall_way_is_a_wall_and_a_door_way_opens_it():
 @pytest.mark.parametrize("path, level", [(APB, 0), (APB, 1), (APB, 3), (ULM, 1), (ULM, 2)])
 def test_real_free_area_is_the_rooms_geodesic_area(capsys, path, level):
     info = _info(capsys, path, "--level", level)
-    areas, rooms, doors, walls = _file(path, level)
-    reference = _geodesic_area(shapely.union_all(areas))
+    areas, rooms, doors, walls = level_features(path, level)
+    reference = geodesic_area(shapely.union_all(areas))
     assert info["free_area"] == pytest.approx(reference, rel=5e-3)
     assert info["crs"] == "OGC:CRS84" and info["roles"]["reading"] == "OSM indoor"
     counts = info["roles"]["counts"]
@@ -252,7 +210,7 @@ def test_real_rooms_do_not_see_into_neighbours_through_walls():
     """APB level 1: from just inside a room, a point just across a doorless shared wall is
     never seen; across a wall with a door node, the point facing the door is."""
     plan = load_plan(APB, level=1)
-    areas, rooms, doors, _ = _file(APB, 1)
+    areas, rooms, doors, _ = level_features(APB, 1)
     walled, opened = _neighbours(plan.frame, areas, rooms, doors)
     assert len(walled) > 40 and len(opened) > 40, (len(walled), len(opened))
     checked = 0
@@ -333,8 +291,7 @@ def test_osm_xml_loads_as_its_osmtogeojson_conversion(level):
     assert xml.format == "osm" and xml.crs == "OGC:CRS84"
     assert xml.role_counts == geo.role_counts
     assert shapely.symmetric_difference(xml.free, geo.free).area < 1e-6
-    assert xml.area == pytest.approx(_geodesic_area(shapely.union_all(_file(APB, int(level))[0])),
-                                     rel=5e-3)
+    assert xml.area == pytest.approx(osm_reference_area(APB, int(level)), rel=5e-3)
 
 
 def _osm(body: str) -> bytes:
@@ -370,7 +327,7 @@ def test_osm_multipolygon_with_split_outer_and_a_hole(tmp_path):
     lat = lambda y: 51 + y * 1e-5  # noqa: E731
     ring = [(lon(0), lat(0)), (lon(10), lat(0)), (lon(10), lat(10)), (lon(0), lat(10))]
     hole = [(lon(4), lat(4)), (lon(6), lat(4)), (lon(6), lat(6)), (lon(4), lat(6))]
-    expected = _geodesic_area(shapely.Polygon(ring, [hole]))
+    expected = geodesic_area(shapely.Polygon(ring, [hole]))
     assert plan.area == pytest.approx(expected, rel=1e-4)
     a, b = plan.from_file([(lon(1), lat(5)), (lon(9), lat(5))])
     assert not sees(plan, tuple(a), tuple(b))  # the column is in the way
@@ -389,7 +346,7 @@ def test_osm_overpass_out_geom_positions_and_missing_nodes(tmp_path):
     path = tmp_path / "geom.osm"
     path.write_bytes(_osm(body))
     plan = load_plan(path)
-    assert plan.area == pytest.approx(_geodesic_area(shapely.Polygon(
+    assert plan.area == pytest.approx(geodesic_area(shapely.Polygon(
         [(13, 51), (13 + 8e-5, 51), (13 + 8e-5, 51 + 5e-5), (13, 51 + 5e-5)])), rel=1e-4)
     assert any("skipped 1 way(s) or relation(s) whose nodes are not in the file" in n
                for n in plan.notes)
@@ -460,8 +417,8 @@ HBF = REAL / "berlin-hbf.geojson"  # held out: first loaded once the readers wer
 @pytest.mark.parametrize("level", [-1, 0, 1])
 def test_held_out_station_areas_and_its_osm_xml(capsys, level):
     info = _info(capsys, HBF, f"--level={level}")
-    areas, rooms, doors, walls = _file(HBF, level)
-    assert info["free_area"] == pytest.approx(_geodesic_area(shapely.union_all(areas)),
+    areas, rooms, doors, walls = level_features(HBF, level)
+    assert info["free_area"] == pytest.approx(geodesic_area(shapely.union_all(areas)),
                                               rel=5e-3)
     xml = load_plan(REAL / "berlin-hbf.osm", level=str(level))
     assert xml.area == pytest.approx(info["free_area"], rel=1e-9)
@@ -473,7 +430,7 @@ def test_visibility_from_a_doorless_room_stays_in_it_in_longitude_latitude(capsy
     """``visibility --json`` at the inside of every room without a door node on its outline:
     the polygon comes back in longitude/latitude and inside the room (1 cm of slack)."""
     plan = load_plan(path, level=str(level))
-    _, rooms, doors, _ = _file(path, level)
+    _, rooms, doors, _ = level_features(path, level)
     checked = 0
     for room in rooms:
         if any(room.boundary.distance(d) < 2e-6 for d in doors) or room.area < 1e-10:
