@@ -189,6 +189,7 @@ def simulate(
     guard_move.budget = budget
     a, g = game.agent_start, game.guard_start
     visited: list[int] = []
+    visited_once: set[int] = set()
     seen = game.polygons[a]
     initial_area = float(seen.area)
     agent_path, guard_path = [a], [g]
@@ -202,7 +203,9 @@ def simulate(
         a_next, planned, optimal = _plan(current, planner, planner_options, rng, carry)
         planning = time.perf_counter() - t0
         g_next = guard_move(current, a_next)
-        visited.append(a)
+        if a not in visited_once:  # seen once is seen: repeats would only lengthen every re-start
+            visited_once.add(a)
+            visited.append(a)
         a, g = a_next, g_next
         hit = bool(game.detect[g][a])
         before = float(seen.area)
