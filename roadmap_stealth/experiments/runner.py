@@ -100,9 +100,9 @@ class LocalExecutor:
                                 raise _failed(desc, trials[i], exc) from exc
                             finished(i, future.result())
                 except BaseException:
-                    for future in pending:
-                        future.cancel()
-                    _stop_workers(pool)
+                    if not _stop_workers(pool):
+                        for future in pending:
+                            future.cancel()
                     raise
         return results
 
@@ -110,12 +110,16 @@ class LocalExecutor:
         """Nothing to release: each ``map`` owns its pool."""
 
 
-def _stop_workers(pool: ProcessPoolExecutor) -> None:
+def _stop_workers(pool: ProcessPoolExecutor) -> bool:
     """On Ctrl-C or a failed trial, end the running trials now instead of waiting for them (a
-    full-size trial can take minutes and its result would be thrown away)."""
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
+    full-size trial can take minutes and its result would be thrown away). True when the
+    workers were found: the broken pool then fails every pending trial itself, and cancelling
+    them as well races its manager thread (``InvalidStateError`` on a cancelled future)."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
         if process.is_alive():
             process.terminate()
+    return bool(processes)
 
 
 def _start_worker(shared: Any) -> None:
