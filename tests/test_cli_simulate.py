@@ -71,3 +71,13 @@ def test_start_outside_free_space_is_one_line_error(run_cli):
                         "--steps", "2", "-H", "1", "-P", "1")
     assert code == 2
     assert err.count("\n") == 1 and "agent" in err
+
+
+@pytest.mark.parametrize("policy, noted", [("random", True), ("minimax", True),
+                                           ("patrol", False), ("chase", False)])
+def test_patrol_route_is_noted_when_the_guard_ignores_it(run_cli, policy, noted):
+    code, _, err = run_cli("simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5",
+                           "--steps", "1", "-H", "1", "-P", "5", "--planner", "greedy",
+                           "--guard-policy", policy, "--patrol", "1.5,1.5;8.5,8.5", "--json")
+    assert code == 0
+    assert ("--patrol is ignored" in err) is noted

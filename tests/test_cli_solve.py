@@ -107,3 +107,15 @@ def test_large_tree_without_budget_gets_a_note(room, run_cli, monkeypatch):
     _, _, err = run_cli("solve", room, "--agent", "0.5,0.5", "--guard", "6.5,3.5",
                      "-T", "2", "-P", "1", "--max-seconds", "5")
     assert "full game tree has" not in err
+
+
+def test_goal_without_the_goal_reward_is_noted(run_cli):
+    from roadmap_stealth.loaders import bundled_map
+
+    grid = str(bundled_map("grid_10x10.txt"))
+    base = ("solve", grid, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "2", "-P", "3",
+            "--goal", "5.5,5.5")
+    code, _, err = run_cli(*base)
+    assert code == 0 and "is ignored: only the goal reward uses it" in err
+    code, _, err = run_cli(*base, "--reward", "goal")
+    assert code == 0 and "is ignored" not in err

@@ -20,6 +20,7 @@ from .common import (
     check_outputs,
     integer,
     load_map,
+    note,
     parameters_named,
     parse_point,
     paths_to_file,
@@ -106,6 +107,9 @@ def run(args: argparse.Namespace) -> int:
                   None if output is None or output.suffix.lower() != ".gif"
                   else str(output.with_suffix(".png")))
     options = planner_options(args)
+    if args.patrol is not None and args.guard_policy not in ("patrol", "chase"):
+        note(f"--patrol is ignored: the {args.guard_policy} guard follows no route "
+             "(it applies to --guard-policy patrol and chase)")
     plan = load_map(args)
     graph = graph_from_args(plan, args, extra_points=(args.agent, args.guard))
 

@@ -168,6 +168,9 @@ def build_game(
     game.build_estimate, game.build_seconds = clock.estimate, clock.stages
     game.build_cpu_seconds = clock.cpu_stages
     game.build_notes = [build_note] if build_note else []
+    if options.goal is not None and options.reward != "goal":
+        game.build_notes.append(f"the goal {options.goal!r} is ignored: only the goal reward "
+                                "uses it (`reward=\"goal\"`)")
     return game
 
 
