@@ -40,6 +40,8 @@ from .game.build import (
 from .game.core import hop_distances
 
 GUARD_POLICIES = ("minimax", "random", "patrol", "chase")
+#: The guard policies that follow a patrol route (the others ignore one).
+ROUTE_POLICIES = ("patrol", "chase")
 #: Searches of the horizon-H game, then one-step baselines that ignore the horizon: ``greedy``
 #: (most new area next step, guard ignored), ``cautious`` (most new area among the moves no guard
 #: reply detects; greedy when every move can be caught), ``random`` (a uniformly random move).
@@ -297,7 +299,7 @@ class _GuardPolicy:
         self.guard_range = options.guard_range
         self.hops = _Hops(game.moves)
         self.route = (_patrol_route(game, patrol, plan, options.snap_tolerance)
-                      if policy in ("patrol", "chase") else [])
+                      if policy in ROUTE_POLICIES else [])
         self.state: dict[str, Any] = {"leg": 0, "target": None}
         self._polygons: dict[int, Any] = {}
         self.budget: dict[str, Any] = {}

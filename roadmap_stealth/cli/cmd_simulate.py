@@ -97,7 +97,7 @@ def planner_options(args: argparse.Namespace) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     from ..game import GameOptions
-    from ..online import simulate
+    from ..online import ROUTE_POLICIES, simulate
 
     started = time.perf_counter()
     output = Path(args.output) if args.output else None
@@ -107,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
                   None if output is None or output.suffix.lower() != ".gif"
                   else str(output.with_suffix(".png")))
     options = planner_options(args)
-    if args.patrol is not None and args.guard_policy not in ("patrol", "chase"):
+    if args.patrol is not None and args.guard_policy not in ROUTE_POLICIES:
         note(f"--patrol is ignored: the {args.guard_policy} guard follows no route "
              "(it applies to --guard-policy patrol and chase)")
     plan = load_map(args)
