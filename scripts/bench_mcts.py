@@ -24,7 +24,8 @@ import time
 import numpy as np
 
 from roadmap_stealth.experiments import scenarios as S
-from roadmap_stealth.search.mcts import MCTSSolver
+from roadmap_stealth.search import Termination
+from roadmap_stealth.search.mcts import MCTSSolver, run_iterations
 from roadmap_stealth.search.mcts_tree import SearchTree
 
 #: (label, map, agent, guard, T, P): a near-tie instance of the acceptance test, and the paper's
@@ -53,12 +54,13 @@ def openspiel_run(game, iterations: int, seed: int, c: float) -> tuple[float, in
 
 def ours_run(game, iterations: int, seed: int, preset: str) -> tuple[float, int]:
     """Seconds and iterations of our search alone (tree built, iterations run until the budget
-    or a proof), like ``MCTSBot.mcts_search``."""
+    or a proof), like ``MCTSBot.mcts_search``; under an hour's time budget, so that the clock
+    read after every iteration is paid as in a budgeted search."""
     options = MCTSSolver(game, preset=preset).options
     t0 = time.process_time()
-    tree = SearchTree(game, options, seed)
-    while tree.iterations < iterations and not tree.proven(tree.root):
-        tree.iterate()
+    term = Termination(max_seconds=3600.0)
+    tree = SearchTree(game, options, seed, termination=term)
+    run_iterations(tree, term, iterations)
     return time.process_time() - t0, tree.iterations
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import copy
 import math
 from collections import deque
-from collections.abc import Hashable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from typing import Any, NamedTuple, Protocol
 
 import networkx as nx
@@ -287,20 +287,15 @@ class StealthGame:
         """
         t, turn, a, g, token, det = state
         now = self.reward.value(token) - self.penalty * det
+        steps = self.horizon - t  # steps still to come, this one's detection included
+        gain = self.reward.gain_bound(token, a, steps if turn == AGENT else steps - 1, tight)
         # without the tables (graph too large) nothing is known about detections: the lower
         # bound must then assume every remaining step detected
-        evasion = evasion and self.evasion_tables() is not None
-        if turn == AGENT:
-            k = self.horizon - t
-            gain = self.reward.gain_bound(token, a, k, tight)
-            forced = self.forced_detections(k, a, g, AGENT) if evasion else 0
-            worst = forced if evasion else k
-        else:
-            k = self.horizon - t - 1
-            gain = self.reward.gain_bound(token, a, k, tight)
-            forced = self.forced_detections(k + 1, a, g, GUARD) if evasion else 0
-            worst = forced if evasion else k + 1
-        return now - self.penalty * worst, now + gain - self.penalty * forced
+        tables = self.evasion_tables(steps) if evasion else None
+        if tables is None:
+            return now - self.penalty * steps, now + gain
+        forced = tables[0 if turn == AGENT else 1][steps][a][g]
+        return now - self.penalty * forced, now + gain - self.penalty * forced
 
     def forced_detections(self, k: int, a: int, g: int, turn: int) -> int:
         """Detections the guard can force in the last ``k`` steps against any agent play.
@@ -309,15 +304,21 @@ class StealthGame:
         to a and the guard on g moves next (that step's detection included). 0 when the graph is
         too large for the tables.
         """
-        tables = self.evasion_tables()
-        if tables is None or k <= 0:
+        tables = self.evasion_tables(k) if k > 0 else None
+        if tables is None:
             return 0
         agent_first, guard_first = tables
         return (agent_first if turn == AGENT else guard_first)[k][a][g]
 
-    def evasion_tables(self) -> tuple[list, list] | None:
+    def evasion_tables(self, levels: int | None = None,
+                       stop: Callable[[], bool] | None = None) -> tuple[list, list] | None:
         """E[k][a][g] (agent to move) and G[k][a][g] (guard to move), k = 0..T, by value
         iteration of the pure hide-and-seek game (agent minimises detections, guard maximises).
+
+        ``levels``: compute only k = 0..levels (default: the horizon); ``stop``: asked before
+        each new level, computing ends early when it says yes (then fewer levels are there:
+        ``len(E) - 1`` is the highest, each one exact; a later call goes on from it). The tables
+        are shared with the games of with_starts and may hold more levels than asked for.
 
         None (callers fall back to the paper's detection bounds) when the graph is too large or
         all T + 1 tables would not fit in memory: a truncated table is too small for the lower
@@ -325,12 +326,14 @@ class StealthGame:
         fits = self.n * self.n * (self.horizon + 2) <= MAX_EVASION_ENTRIES
         if self.n > MAX_EVASION_NODES or not fits:
             return None
-        # shared with the games of with_starts: tables for a longer horizon serve shorter ones
-        known = self.shared.get("evasion")
-        if known is None or known[0] < self.horizon:
-            known = self.shared["evasion"] = (
-                self.horizon, _evasion_tables(self.moves, self.detect_matrix, self.horizon))
-        return known[1]
+        tables = self.shared.get("evasion")
+        want = self.horizon if levels is None else min(levels, self.horizon)
+        if tables is not None and len(tables.agent_first) > want:  # the common case: made
+            return tables.agent_first, tables.guard_first
+        if tables is None:
+            tables = self.shared["evasion"] = EvasionTables(self.moves, self.detect_matrix)
+        tables.extend(want, stop)
+        return tables.agent_first, tables.guard_first
 
     # ----- helpers ----------------------------------------------------------------------
     def position(self, node: int) -> tuple[float, float] | None:
@@ -494,25 +497,39 @@ def hop_distances(moves: Sequence[Sequence[int]], source: int,
     return dist
 
 
-def _evasion_tables(
-    moves: Sequence[Sequence[int]], det: np.ndarray, horizon: int
-) -> tuple[list, list]:
-    """Value iteration of hide-and-seek: E[k][a][g] = min_a' G[k][a'][g],
-    G[k][a'][g] = max_g' (det[g'][a'] + E[k-1][a'][g'])."""
-    n = len(moves)
-    steps = horizon  # the caller checked that all T + 1 tables fit
-    width = max(len(m) for m in moves)
-    # pad short move lists with a repeat (an isolated, unreachable node pads with itself)
-    pad = np.array([list(m) + [m[0] if m else v] * (width - len(m)) for v, m in enumerate(moves)],
-                   dtype=np.int64)
-    det_ag = det.T.astype(np.int16)  # [a][g]
-    e = np.zeros((n, n), dtype=np.int16)
-    agent_first: list = [e.tolist()]
-    guard_first: list = [e.tolist()]
-    for _ in range(steps):
-        total = det_ag + e  # [a'][g']
-        g_next = total[:, pad].max(axis=2)  # [a'][g] = max over g' in moves[g]
-        e = g_next[pad, :].min(axis=1)  # [a][g] = min over a' in moves[a]
-        guard_first.append(g_next.tolist())
-        agent_first.append(e.tolist())
-    return agent_first, guard_first
+class EvasionTables:
+    """The hide-and-seek tables by value iteration, one level (one more step to go) at a time:
+    ``agent_first[k][a][g]`` = min over a' of ``guard_first[k][a'][g]``, ``guard_first[k][a'][g]``
+    = max over g' of (det[g'][a'] + ``agent_first[k - 1][a'][g']``); level 0 is all zeros.
+
+    :meth:`extend` adds levels until a wanted one, or until its ``stop`` says yes (a searcher
+    under a time budget); levels already made are kept, so a later call goes on from there.
+    """
+
+    def __init__(self, moves: Sequence[Sequence[int]], det: np.ndarray) -> None:
+        n = len(moves)
+        width = max(len(m) for m in moves)
+        # pad short move lists with a repeat (an isolated, unreachable node pads with itself)
+        self._pad = np.array([list(m) + [m[0] if m else v] * (width - len(m))
+                              for v, m in enumerate(moves)], dtype=np.int64)
+        self._det_ag = det.T.astype(np.int16)  # [a][g]
+        self._e = np.zeros((n, n), dtype=np.int16)
+        self.agent_first: list = [self._e.tolist()]
+        self.guard_first: list = [self.agent_first[0]]
+
+    @property
+    def levels(self) -> int:
+        """The highest level computed (steps to go)."""
+        return len(self.agent_first) - 1
+
+    def extend(self, level: int, stop: Callable[[], bool] | None = None) -> int:
+        """Compute levels up to ``level`` (``stop`` is asked before each new one); the highest
+        level now computed."""
+        pad = self._pad
+        while self.levels < level and (stop is None or not stop()):
+            total = self._det_ag + self._e  # [a'][g']
+            g_next = total[:, pad].max(axis=2)  # [a'][g] = max over g' in moves[g]
+            self._e = g_next[pad, :].min(axis=1)  # [a][g] = min over a' in moves[a]
+            self.guard_first.append(g_next.tolist())
+            self.agent_first.append(self._e.tolist())
+        return self.levels

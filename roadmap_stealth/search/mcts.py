@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 from ..errors import SolverError
 from ..game import AGENT
 from .base import Solver, build_result
-from .mcts_tree import RULES, MCTSOptions, Node, SearchTree
+from .mcts_tree import RULES, MCTSOptions, Node, SearchTree, greedy_move
 from .termination import MACRO_OPTIONS, MCTS_DEFAULT_ITERATIONS, MCTS_PRESETS, Termination
 
 if TYPE_CHECKING:
@@ -36,11 +36,10 @@ if TYPE_CHECKING:
 
 #: Iterations run when neither ``iterations`` nor a termination budget is given.
 DEFAULT_ITERATIONS = MCTS_DEFAULT_ITERATIONS
-#: Iterations between two polls of the termination condition.
-CHECK_EVERY = 64
 PRESETS = MCTS_PRESETS
 
-__all__ = ["DEFAULT_ITERATIONS", "MCTSOptions", "MCTSSolver", "RULES", "SearchTree"]
+__all__ = ["DEFAULT_ITERATIONS", "MCTSOptions", "MCTSSolver", "RULES", "SearchTree",
+           "greedy_move", "run_iterations"]
 
 
 class MCTSSolver(Solver):
@@ -114,16 +113,11 @@ class MCTSSolver(Solver):
         if budget is None and term.unlimited:
             budget = DEFAULT_ITERATIONS
         seed = 0 if self.seed is None else self.seed  # reproducible unless asked otherwise
-        tree = self.tree = SearchTree(self.game, self.options, seed, self.warm_start)
+        tree = self.tree = SearchTree(self.game, self.options, seed, self.warm_start, term)
         self.warm_start = None  # the old tree is read while nodes are made; let it go after
         interrupted = False
         try:
-            while budget is None or tree.iterations < budget:
-                if tree.settled():
-                    break
-                tree.iterate()
-                if tree.iterations % CHECK_EVERY == 0 and term.should_stop(tree.nodes):
-                    break
+            run_iterations(tree, term, budget, tree.reserve)
         except KeyboardInterrupt:
             interrupted = True
         return self._result(tree, time.perf_counter() - t0, interrupted)
@@ -157,6 +151,7 @@ class MCTSSolver(Solver):
                  "mean": _finite(k.mean()), "lower": _finite(k.lower), "upper": _finite(k.upper)}
                 for k in root.children or ()
             ],
+            "skipped_rules": list(tree.skipped),
             "options": {
                 "transpositions": self.options.transpositions, "tail": self.options.tail,
                 "rollout": self.options.rollout, "epsilon": self.options.epsilon,
@@ -170,6 +165,27 @@ class MCTSSolver(Solver):
         if self.keep_tree:
             result.tree = tree
         return result
+
+
+def run_iterations(tree: SearchTree, term: Termination, budget: int | None,
+                   reserve: float = 0.0) -> None:
+    """Iterate ``tree`` until ``budget`` iterations, ``term`` says stop (``reserve`` seconds
+    before its time budget ends: the time reading the answer out takes), or the root is settled.
+
+    The budget is polled after every iteration (one clock read, about 0.1 us against the 4-30 us
+    of an iteration on a warm grid), so a time budget holds to within one iteration however
+    much an iteration costs: a cold exact game's first iterations can take a tenth of a second
+    each (a poll every 64 iterations overran 0.25-1 s budgets by up to seconds)."""
+    limit, max_nodes = term.max_seconds, term.max_nodes
+    clock = term.clock
+    deadline = math.inf if limit is None else term.started + limit - reserve
+    most_nodes = math.inf if max_nodes is None else max_nodes
+    stop = math.inf if budget is None else budget
+    iterate, settled = tree.iterate, tree.settled
+    while tree.iterations < stop and not settled():
+        iterate()
+        if tree.nodes >= most_nodes or (limit is not None and clock() >= deadline):
+            return
 
 
 def _waypoint(tree: SearchTree, kid: Node) -> Any:
@@ -222,19 +238,6 @@ def best_child(tree: SearchTree, node: Node) -> tuple[Node, float] | None:
     return max(live, key=lambda kp: (kp[0].explore_count, sign * (kp[0].mean() - kp[1])))
 
 
-def greedy_move(tree: SearchTree, turn: int, a: int, g: int, token: Any) -> int:
-    """One-ply greedy completion past the tree: the agent maximises reward minus the penalty of
-    an immediate detection; the guard detects when it can, else keeps to its first move."""
-    if turn == AGENT:
-        hit = tree.can_hit[g]
-        return max(tree.moves[a], key=lambda b: tree.value(tree.advance(token, b))
-                   - (tree.P if (hit >> b) & 1 else 0.0))
-    for h in tree.moves[g]:
-        if tree.detect[h][a]:
-            return h
-    return tree.moves[g][0]
-
-
 def hide_and_seek_move(tree: SearchTree, t: int, turn: int, a: int, g: int,
                        token: Any) -> int | None:
     """The optimal move when nothing more can be seen (the game's gain bound is 0, so the value
@@ -242,9 +245,9 @@ def hide_and_seek_move(tree: SearchTree, t: int, turn: int, a: int, g: int,
     fewest detections the guard can then force; guard: most). None when reward can still be
     gained or the tables are not used. A node proven by its bounds alone at two or more plies
     from the horizon is such a state, so this completes a proven principal variation exactly."""
-    tables = tree.game.evasion_tables() if tree._evasion else None
     k = tree.T - t
-    if tables is None or k < 1:
+    tables = tree.evasion_tables(k) if k >= 1 else None
+    if tables is None:
         return None
     if tree.game.reward.gain_bound(token, a, k if turn == AGENT else k - 1, tree._reach) > 0:
         return None

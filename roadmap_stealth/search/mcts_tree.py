@@ -49,11 +49,17 @@ from .macro import CoarseStructure, coarse_structure, default_spacing
 
 if TYPE_CHECKING:
     from ..game.protocol import GameProtocol
+    from .termination import Termination
 
 #: Pruning rules (``prune=`` names).
 RULES = ("sibling", "backup", "window", "reach", "evasion")
 ROLLOUTS = ("random", "greedy")
 UNBOUNDED = (-math.inf, math.inf)
+#: Share of a time budget the one-off tables of the tight bounds (hide-and-seek evasion
+#: tables, the reward's reach sets) may take before the search starts; what does not fit is
+#: left for a later search of the same game (a mission's next step) and this one uses the
+#: paper's bounds where a table is missing.
+WARM_UP_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -172,10 +178,14 @@ class SearchTree:
     Call :meth:`iterate` repeatedly; :attr:`root` holds the statistics. ``nodes`` counts every
     node created, root excluded (a transposition hit creates nothing). The exploration constant
     ``c`` is fixed when the tree is built (the UCB bonus is tabulated from it).
+    ``termination``: the search's budget; with a time budget the one-off tables of the tight
+    bounds get at most :data:`WARM_UP_SHARE` of it (:meth:`_warm_up`); ``skipped`` names the
+    rules whose tables did not fit (their nodes get the paper's bounds: still admissible).
     """
 
     def __init__(self, game: GameProtocol, options: MCTSOptions, seed: int | None = None,
-                 warm_start: SearchTree | None = None) -> None:
+                 warm_start: SearchTree | None = None,
+                 termination: Termination | None = None) -> None:
         self.game = game
         self.options = options
         self._seed = seed
@@ -216,6 +226,12 @@ class SearchTree:
         self.iterations = 0
         self.rollouts = 0
         s0 = game.initial_state()
+        self.evasion_levels = self.T  # levels of the evasion tables this search may read
+        self.skipped: list[str] = []
+        self.reserve = 0.0  # seconds kept for reading the answer out (time budgets only)
+        if termination is not None and termination.max_seconds is not None:
+            self.reserve = self._read_out_cost(termination, s0)
+            self._warm_up(termination, s0)
         self.eps = 0.0
         self.root: Node | None = None  # the root's bounds are computed anyway (they scale c)
         self.root = self._new_node(0, AGENT, s0.agent, s0.guard, s0.token, 0.0)
@@ -314,17 +330,68 @@ class SearchTree:
             return v, v
         if not self._bounded and self.root is not None:
             return UNBOUNDED  # no rule reads bounds (textbook UCT): skip the cost
+        evasion = self._evasion and k <= self.evasion_levels
         cache = self._bounds
         if cache is None:  # transpositions: every state has one node, computed once anyway
             return self.game.bounds(State(t, turn, a, g, token, 0), tight=self._reach,
-                                    evasion=self._evasion)
+                                    evasion=evasion)
         key = (t, turn, a, g, token)
         bounds = cache.get(key)
         if bounds is None:
             state = State(t, turn, a, g, token, 0)
-            bounds = cache[key] = self.game.bounds(state, tight=self._reach,
-                                                   evasion=self._evasion)
+            bounds = cache[key] = self.game.bounds(state, tight=self._reach, evasion=evasion)
         return bounds
+
+    def _read_out_cost(self, termination: Termination, s0: State) -> float:
+        """Seconds to keep for reading the answer out under a time budget: the principal
+        variation's greedy completion and the second moves evaluate every move at up to
+        T + (the guard's moves) steps, so that many times the measured cost of one greedy move
+        at the start (whose rewards the search needs anyway), at most half the time left. On
+        exact games of tens of thousands of regions it is about a tenth of a second."""
+        clock = termination.clock
+        start = clock()
+        greedy_move(self, AGENT, s0.agent, s0.guard, s0.token)
+        cost = (clock() - start) * (self.T + len(self.moves[s0.guard]))
+        return min(0.5 * termination.remaining(), cost)
+
+    def _warm_up(self, termination: Termination, s0: State) -> None:
+        """Compute the one-off tables of the tight bounds within :data:`WARM_UP_SHARE` of the
+        time left: the evasion tables level by level (level k serves nodes k steps from the
+        horizon, so a partial table still tightens the deep nodes), then the reward's bound
+        at the root for 1, 2, ..., T steps (the reach sets, bottom up). A table that does not
+        fit is not used beyond what was made ("reach": the paper's all-unseen-area bound for
+        every node); the work done stays in the game's caches for the next search."""
+        now = termination.elapsed()
+        limit = now + WARM_UP_SHARE * max(0.0, termination.remaining() - self.reserve)
+        last = [now]
+
+        def stop() -> bool:  # also when the next step, as dear as the last, would not fit
+            now = termination.elapsed()
+            step, last[0] = now - last[0], now
+            return now + step >= limit
+
+        if self._evasion:
+            tables = self.game.evasion_tables(self.T, stop)
+            if tables is not None and len(tables[0]) <= self.T:
+                self.evasion_levels = len(tables[0]) - 1
+                self.skipped.append("evasion")
+        if self._reach:
+            gain_bound = self.game.reward.gain_bound
+            last[0] = termination.elapsed()
+            for k in range(1, self.T + 1):
+                if stop():
+                    self._reach = False
+                    self.skipped.append("reach")
+                    break
+                gain_bound(s0.token, s0.agent, k, True)
+
+    def evasion_tables(self, steps: int) -> tuple[list, list] | None:
+        """The game's evasion tables when this search uses them for nodes ``steps`` from the
+        horizon (None: the rule is off, not tabulated for this graph, or that level did not fit
+        the budget)."""
+        if not self._evasion or steps > self.evasion_levels:
+            return None
+        return self.game.evasion_tables(steps)
 
     def _expand(self, node: Node) -> list[Node]:
         if self._macro:
@@ -737,6 +804,19 @@ class SearchTree:
         out = tuple(b for b in self.moves[a] if not (danger >> b) & 1) or self.moves[a]
         self._safe[a * self.game.n + g] = out
         return out
+
+
+def greedy_move(tree: SearchTree, turn: int, a: int, g: int, token: Any) -> int:
+    """One-ply greedy completion past the tree: the agent maximises reward minus the penalty of
+    an immediate detection; the guard detects when it can, else keeps to its first move."""
+    if turn == AGENT:
+        hit = tree.can_hit[g]
+        return max(tree.moves[a], key=lambda b: tree.value(tree.advance(token, b))
+                   - (tree.P if (hit >> b) & 1 else 0.0))
+    for h in tree.moves[g]:
+        if tree.detect[h][a]:
+            return h
+    return tree.moves[g][0]
 
 
 #: Most visits a node inherits from the previous step's tree (subtree reuse): enough to steer

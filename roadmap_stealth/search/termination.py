@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from ..errors import SolverError
@@ -29,13 +30,19 @@ class BudgetExhausted(Exception):
 
 @dataclass
 class Termination:
-    """Stop after ``max_nodes`` created nodes or ``max_seconds`` of wall time (None: no limit)."""
+    """Stop after ``max_nodes`` created nodes or ``max_seconds`` of wall time (None: no limit).
+
+    ``clock``: the time source (seconds; ``time.perf_counter``), replaceable so that tests can
+    drive a search's budget deterministically."""
 
     max_nodes: int | None = None
     max_seconds: float | None = None
-    started: float = field(default_factory=time.perf_counter)
+    started: float | None = None
+    clock: Callable[[], float] = field(default=time.perf_counter, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        if self.started is None:
+            self.started = self.clock()
         if self.max_nodes is not None and (
             isinstance(self.max_nodes, bool) or not isinstance(self.max_nodes, int | float)
             or int(self.max_nodes) != self.max_nodes or self.max_nodes < 0
@@ -54,10 +61,16 @@ class Termination:
         return self.max_nodes is None and self.max_seconds is None
 
     def restart(self) -> None:
-        self.started = time.perf_counter()
+        self.started = self.clock()
 
     def elapsed(self) -> float:
-        return time.perf_counter() - self.started
+        return self.clock() - self.started
+
+    def remaining(self) -> float:
+        """Seconds left of ``max_seconds`` (never negative; inf without a time budget)."""
+        if self.max_seconds is None:
+            return math.inf
+        return max(0.0, self.max_seconds - self.elapsed())
 
     def should_stop(self, nodes: int) -> bool:
         if self.max_nodes is not None and nodes >= self.max_nodes:
