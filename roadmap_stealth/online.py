@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -91,6 +91,9 @@ class MissionResult:
     planner: str
     guard_policy: str
     patrol_route: list[int] = field(default_factory=list)
+    #: the planner's seen-area model (the mission's own areas are exact unions whatever it is)
+    area_model: str | None = None
+    notes: list[str] = field(default_factory=list)
     seen_regions: list[Any] = field(default_factory=list, repr=False)
     guard_regions: list[Any] = field(default_factory=list, repr=False)
 
@@ -131,6 +134,8 @@ class MissionResult:
             "planner": self.planner,
             "guard_policy": self.guard_policy,
             "patrol_route": list(self.patrol_route),
+            "area_model": self.area_model,
+            "notes": list(self.notes),
         }
 
 
@@ -151,6 +156,7 @@ def simulate(
     options: GameOptions | None = None,
     progress: Any = None,
     reuse: bool | None = None,
+    notify: Callable[[str], None] | None = None,
 ) -> MissionResult:
     """Run an online mission of ``steps`` steps, replanning with horizon ``horizon`` each step.
 
@@ -158,7 +164,9 @@ def simulate(
     :func:`~roadmap_stealth.game.build.build_game`. ``planner_options`` go to
     :func:`roadmap_stealth.search.solve` (e.g. ``iterations``, ``c``, ``max_seconds`` for mcts);
     the MCTS seed of step t is drawn from ``seed`` (None: 0). ``progress``: an optional callable
-    ``progress(step)`` called after each step. The game is built once; each step replans on
+    ``progress(step)`` called after each step; ``notify(text)``: called with each note as it
+    arises (a long build is announced before it starts; ``MissionResult.notes`` keeps them).
+    The game is built once, over the whole mission's reach; each step replans on
     :meth:`~roadmap_stealth.game.StealthGame.with_starts` of it (new starts, what was seen counts
     as seen). ``reuse`` (MCTS; None: :data:`REUSE_DEFAULT`): each step's search starts from the
     statistics of the previous step's tree below the move played and the guard's reply.
@@ -182,9 +190,26 @@ def simulate(
     # The game validates everything (starts, T, P, ranges) and snaps the starts, once.
     budget = {k: v for k, v in (planner_options or {}).items()
               if k in ("max_seconds", "max_nodes")}
-    # the build is held to the per-step time budget too (estimated first, refused if hopeless)
+    notes: list[str] = []
+
+    def announce(text: str) -> None:
+        notes.append(text)
+        if notify is not None:
+            notify(text)
+
+    def announce_estimate(estimate: Any) -> None:
+        step_budget = budget.get("max_seconds")
+        if step_budget is not None and estimate.seconds > step_budget:
+            announce(f"{estimate.describe()}: once, before step 1 (every step shares the "
+                     f"game), beyond the per-step budget of {step_budget:g} s")
+
+    # One game for the whole mission: it covers every node the agent can reach in the next
+    # steps - 1 moves and its horizon, so no step rebuilds the seen-area model. Its build is
+    # estimated and announced, not held to the per-step budget (docs/errors.md).
     game = build_game(plan, graph, agent, guard, horizon, penalty, options,
-                      max_seconds=budget.get("max_seconds"))
+                      reach_moves=steps + horizon - 1, on_estimate=announce_estimate)
+    for text in game.build_notes:
+        announce(text)
     _check_searches(game, planner, planner_options, guard_policy, budget)
     guard_move = _GuardPolicy(game, guard_policy, plan, patrol, options, rng)
     # the minimax guard's replies are planning the user waits for: the same per-step budget
@@ -211,7 +236,8 @@ def simulate(
         a, g = a_next, g_next
         hit = bool(game.detect[g][a])
         before = float(seen.area)
-        seen = shapely.union(seen, game.polygons[a])
+        if a not in visited_once:  # a polygon seen once is inside ``seen`` already
+            seen = shapely.union(seen, game.polygons[a])
         step = MissionStep(
             t=t + 1, agent=a, guard=g, detected=hit, new_area=float(seen.area) - before,
             area=float(seen.area), detections=(log[-1].detections if log else 0) + hit,
@@ -235,6 +261,7 @@ def simulate(
         planner=planner, guard_policy=guard_policy,
         patrol_route=[labels[v] for v in guard_move.route],
         seen_regions=seen_regions, guard_regions=guard_regions,
+        area_model=game.area_model, notes=notes,
     )
 
 

@@ -81,3 +81,15 @@ def test_patrol_route_is_noted_when_the_guard_ignores_it(run_cli, policy, noted)
                            "--guard-policy", policy, "--patrol", "1.5,1.5;8.5,8.5", "--json")
     assert code == 0
     assert ("--patrol is ignored" in err) is noted
+
+
+def test_a_build_beyond_the_step_budget_is_announced_before_step_1(run_cli):
+    """The mission's one game is built once, not held to the per-step budget: its estimate is
+    a note before the first step, and the mission runs."""
+    code, _, err = run_cli("simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5",
+                           "--steps", "2", "-H", "2", "-P", "5", "--max-seconds", "1e-6")
+    assert code == 0
+    lines = err.splitlines()
+    first_note = next(i for i, line in enumerate(lines) if "building the game is estimated" in line)
+    assert "once, before step 1" in lines[first_note] and "1e-06 s" in lines[first_note]
+    assert first_note < next(i for i, line in enumerate(lines) if line.startswith("step   1"))

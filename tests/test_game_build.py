@@ -6,6 +6,7 @@ import ast
 import functools
 from pathlib import Path
 
+import networkx as nx
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -90,6 +91,59 @@ def test_with_starts_equals_a_game_built_from_scratch(data):
                                                           abs=1e-9)
     # the original game is untouched
     assert (base.agent_start, base.guard_start, base.horizon, base.visited) == (0, 1, 3, ())
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.data())
+def test_a_cover_of_a_wider_reach_is_shared_and_changes_no_value(data):
+    """A game built over a mission's wider reach (``reach_moves``) re-starts anywhere within it
+    on the same arrangement, with the values of a game built from scratch there."""
+    plan, graph = small()
+    horizon = data.draw(st.integers(1, 3))
+    extra = data.draw(st.integers(1, 4))
+    wide = build_game(plan, graph, 0, 1, horizon, 4.0, reach_moves=horizon + extra)
+    within = sorted(v for v, d in nx.single_source_shortest_path_length(graph, 0,
+                                                                        cutoff=extra).items())
+    agent = data.draw(st.sampled_from(within))
+    guard = data.draw(st.integers(0, graph.number_of_nodes() - 1))
+    visited = data.draw(st.lists(st.sampled_from(within), max_size=3))
+    moved = wide.with_starts(agent, guard, visited=visited)
+    assert moved.arrangement is wide.arrangement and moved.reward is wide.reward
+    fresh = build_game(plan, graph, agent, guard, horizon, 4.0, GameOptions(
+        allow_disconnected=True), visited=visited)
+    assert moved.returns(moved.initial_state()) == pytest.approx(
+        fresh.returns(fresh.initial_state()), abs=1e-9)
+    assert solve(moved, "minimax").value == pytest.approx(solve(fresh, "minimax").value,
+                                                          abs=1e-9)
+
+
+def test_a_mission_builds_its_seen_area_model_once(monkeypatch):
+    """No step of a mission rebuilds the arrangement (it covers the mission's whole reach)."""
+    from roadmap_stealth.game.regions import PolygonCover
+    from roadmap_stealth.online import simulate
+
+    plan, graph = small()
+    calls = []
+    original = PolygonCover.arrangement
+    monkeypatch.setattr(PolygonCover, "arrangement",
+                        lambda self, nodes: calls.append(len(nodes)) or original(self, nodes))
+    mission = simulate(plan, graph, (0.5, 0.5), (9.5, 9.5), 12, 2, 5.0, planner="greedy",
+                       guard_policy="minimax", seed=1)
+    assert len(calls) == 1 and len(mission.steps) == 12
+    assert mission.area_model == "exact" and mission.to_json()["area_model"] == "exact"
+
+
+def test_an_exact_model_too_wide_for_one_overlay_keeps_the_horizon_and_says_so(monkeypatch):
+    import roadmap_stealth.game.build as build
+
+    plan, graph = small()
+    monkeypatch.setattr(build, "EXACT_POLYGON_LIMIT", 8)
+    game = build_game(plan, graph, 0, 1, 1, 4.0, GameOptions(area_model="exact"),
+                      reach_moves=6)
+    assert any("rebuilt as the reach moves" in text for text in game.build_notes)
+    assert game._covered == frozenset(game.agent_reachable)
+    auto = build_game(plan, graph, 0, 1, 1, 4.0, reach_moves=6)
+    assert not auto.build_notes and len(auto._covered) > len(auto.agent_reachable)
 
 
 def test_with_starts_refuses_longer_horizons_and_unknown_nodes():

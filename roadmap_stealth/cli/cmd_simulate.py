@@ -123,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
         mission = simulate(
             plan, graph, args.agent, args.guard, args.steps, args.horizon, args.penalty,
             planner=args.planner, planner_options=options, guard_policy=args.guard_policy,
-            patrol=args.patrol, seed=args.seed, progress=progress, reuse=args.reuse,
+            patrol=args.patrol, seed=args.seed, progress=progress, reuse=args.reuse, notify=note,
             options=GameOptions(allow_stay=not args.no_stay, agent_range=args.agent_range,
                                 guard_range=args.guard_range, snap_tolerance=args.snap_tolerance),
         )

@@ -13,7 +13,7 @@ agent's visibility polygons feed the exploration reward. Visibility goes through
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,6 +25,7 @@ from ..errors import GameError, GraphError
 from .core import Snap, StealthGame, check_horizon_penalty
 from .estimate import (
     BuildClock,
+    BuildEstimate,
     check_build_budget,
     estimate_build,
     is_lattice,
@@ -89,6 +90,8 @@ def build_game(
     *,
     visited: Sequence[int] = (),
     max_seconds: float | None = None,
+    reach_moves: int | None = None,
+    on_estimate: Callable[[BuildEstimate], None] | None = None,
 ) -> StealthGame:
     """The stealth game on ``plan`` over the roadmap ``graph``.
 
@@ -100,11 +103,19 @@ def build_game(
     are computed only for nodes the agent can reach within the horizon (and the visited ones);
     :meth:`StealthGame.with_starts` computes more on demand.
 
+    ``reach_moves`` (at least ``horizon``; a mission of L steps passes L + H - 1): the seen-area
+    model covers every node the agent can reach within that many moves, so every
+    :meth:`StealthGame.with_starts` game within it shares one arrangement instead of rebuilding
+    it. The ``auto`` area model decides exact or raster on that wider count; an ``exact`` model
+    whose wider reach exceeds :data:`~.regions.EXACT_POLYGON_LIMIT` polygons keeps the
+    horizon's reach (and rebuilds as it moves), with a note.
+
     ``max_seconds``: a time budget for the build. Its cost is estimated first
     (:mod:`.estimate`, also when there is no budget: ``game.build_estimate``); a build estimated
     far above the budget is refused with :class:`~roadmap_stealth.errors.BudgetError` before any
     heavy work, and one that overruns stops between stages with the same error.
     ``game.build_seconds`` holds the stages' measured times, ``game.build_notes`` any note.
+    ``on_estimate``: called with the estimate before any heavy work (to announce a long build).
     """
     from .. import visibility as vis
 
@@ -132,8 +143,8 @@ def build_game(
 
     agent_polygons = AgentPolygons(plan, points, options.agent_range)
     clock = BuildClock(max_seconds)
-    reach = set(nx.single_source_shortest_path_length(graph, snaps["agent"].node,
-                                                      cutoff=int(horizon))) | set(visited)
+    reach, wider_note = _cover_reach(graph, snaps["agent"].node, int(horizon), reach_moves,
+                                     visited, options.area_model)
     sample = sample_nodes(reach)
     sample_polygons = agent_polygons(sample)
     clock.estimate = estimate_build(
@@ -142,6 +153,8 @@ def build_game(
         area_model=options.area_model, exact_limit=EXACT_POLYGON_LIMIT,
         lattice=is_lattice(pts, [(u, v) for u, v in graph.edges if u != v]))
     build_note = check_build_budget(clock.estimate, max_seconds)  # refuses a hopeless build
+    if on_estimate is not None:
+        on_estimate(clock.estimate)
     clock.lap("estimate")
     # visibility_matrix[i][j]: i sees j, so detect[g][a] = guard on g sees agent on a.
     det = np.asarray(vis.visibility_matrix(plan, points, range=options.guard_range), dtype=bool)
@@ -159,7 +172,7 @@ def build_game(
     game = StealthGame(
         graph, det, snaps["agent"].node, snaps["guard"].node, horizon, penalty,
         visibility=cover, reward=_reward_model(plan, graph, pts, tol, options),
-        allow_stay=options.allow_stay, visited=visited,
+        allow_stay=options.allow_stay, visited=visited, covered=sorted(reach),
     )
     clock.lap("region overlay", check=False)  # built: a search budget of 0 s still answers
     cover.source = agent_polygons  # later requests (with_starts) are not the build's; and a
@@ -167,11 +180,31 @@ def build_game(
     game.snaps = snaps
     game.build_estimate, game.build_seconds = clock.estimate, clock.stages
     game.build_cpu_seconds = clock.cpu_stages
-    game.build_notes = [build_note] if build_note else []
+    game.build_notes = [note for note in (build_note, wider_note) if note]
     if options.goal is not None and options.reward != "goal":
         game.build_notes.append(f"the goal {options.goal!r} is ignored: only the goal reward "
                                 "uses it (`reward=\"goal\"`)")
     return game
+
+
+def _cover_reach(graph: nx.Graph, start: int, horizon: int, reach_moves: int | None,
+                 visited: Sequence[int], area_model: str) -> tuple[set[int], str | None]:
+    """The nodes the seen-area model covers: those within ``reach_moves`` (default: the horizon)
+    of ``start``, and the visited; plus a note when an exact model cannot cover that many."""
+    def ball(k: int) -> set[int]:
+        return set(nx.single_source_shortest_path_length(graph, start, cutoff=k)) | set(visited)
+
+    reach = ball(horizon)
+    if reach_moves is None or reach_moves <= horizon:
+        return reach, None
+    wider = ball(int(reach_moves))
+    if area_model == "exact" and len(wider) > EXACT_POLYGON_LIMIT:
+        return reach, (f"exact areas over the {len(wider):,} nodes reachable within "
+                       f"{int(reach_moves)} moves would overlay more than "
+                       f"{EXACT_POLYGON_LIMIT} polygons: the regions cover the first "
+                       "horizon's reach and are rebuilt as the reach moves (slow; the auto "
+                       "or raster area model builds once)")
+    return wider, None
 
 
 @dataclass(frozen=True)

@@ -87,7 +87,9 @@ class StealthGame:
     :class:`Arrangement`, or a :class:`VisibilityCover` (the agent's visibility polygons, e.g.
     :class:`~roadmap_stealth.game.regions.PolygonCover`), asked for the arrangement of the nodes
     the agent can reach only (:meth:`with_starts` asks for more). Both can be given:
-    ``visibility`` then still serves area reporting and plots.
+    ``visibility`` then still serves area reporting and plots. ``covered``: node indices a
+    cover's arrangement includes besides the agent's reach and the ``visited`` (a mission's whole
+    reach: every :meth:`with_starts` game within it then shares one arrangement).
     Games on a floor plan are built by :func:`roadmap_stealth.game.build.build_game`.
     """
 
@@ -104,6 +106,7 @@ class StealthGame:
         reward: RewardModel | None = None,
         allow_stay: bool = True,
         visited: Sequence[int] = (),
+        covered: Sequence[int] = (),
     ) -> None:
         check_horizon_penalty(horizon, penalty)
         if graph.number_of_nodes() == 0:
@@ -156,7 +159,11 @@ class StealthGame:
                 raise GameError(f"need one visibility polygon per node ({n}), got "
                                 f"{len(visibility.polygons)}")
             self.cover = visibility
-            self._cover(self._needed())
+            bad = [v for v in covered if not 0 <= v < n]
+            if bad:
+                raise GameError(f"covered nodes {bad[:5]} are not node indices 0..{n - 1}")
+            # a wider cover (a mission's whole reach) lets every with_starts game share it
+            self._cover(self._needed() | set(covered))
         if reward is None:
             if self.arrangement is None:
                 raise GameError("give either visibility polygons (exploration) or a reward model")
