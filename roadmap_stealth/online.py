@@ -191,25 +191,8 @@ def simulate(
     budget = {k: v for k, v in (planner_options or {}).items()
               if k in ("max_seconds", "max_nodes")}
     notes: list[str] = []
-
-    def announce(text: str) -> None:
-        notes.append(text)
-        if notify is not None:
-            notify(text)
-
-    def announce_estimate(estimate: Any) -> None:
-        step_budget = budget.get("max_seconds")
-        if step_budget is not None and estimate.seconds > step_budget:
-            announce(f"{estimate.describe()}: once, before step 1 (every step shares the "
-                     f"game), beyond the per-step budget of {step_budget:g} s")
-
-    # One game for the whole mission: it covers every node the agent can reach in the next
-    # steps - 1 moves and its horizon, so no step rebuilds the seen-area model. Its build is
-    # estimated and announced, not held to the per-step budget (docs/errors.md).
-    game = build_game(plan, graph, agent, guard, horizon, penalty, options,
-                      reach_moves=steps + horizon - 1, on_estimate=announce_estimate)
-    for text in game.build_notes:
-        announce(text)
+    game = _mission_game(plan, graph, agent, guard, steps, horizon, penalty, options,
+                         budget.get("max_seconds"), notes, notify)
     _check_searches(game, planner, planner_options, guard_policy, budget)
     guard_move = _GuardPolicy(game, guard_policy, plan, patrol, options, rng)
     # the minimax guard's replies are planning the user waits for: the same per-step budget
@@ -263,6 +246,30 @@ def simulate(
         seen_regions=seen_regions, guard_regions=guard_regions,
         area_model=game.area_model, notes=notes,
     )
+
+
+def _mission_game(plan: Any, graph: nx.Graph, agent: Any, guard: Any, steps: int, horizon: int,
+                  penalty: float, options: GameOptions, step_budget: float | None,
+                  notes: list[str], notify: Callable[[str], None] | None) -> Any:
+    """One game for the whole mission: it covers every node the agent can reach in the next
+    ``steps - 1`` moves and its horizon, so no step rebuilds the seen-area model. Its build is
+    estimated and announced (``notes``, ``notify``) when above the per-step budget, not held to
+    it (docs/errors.md)."""
+    def announce(text: str) -> None:
+        notes.append(text)
+        if notify is not None:
+            notify(text)
+
+    def announce_estimate(estimate: Any) -> None:
+        if step_budget is not None and estimate.seconds > step_budget:
+            announce(f"{estimate.describe()}: once, before step 1 (every step shares the "
+                     f"game), beyond the per-step budget of {step_budget:g} s")
+
+    game = build_game(plan, graph, agent, guard, horizon, penalty, options,
+                      reach_moves=steps + horizon - 1, on_estimate=announce_estimate)
+    for text in game.build_notes:
+        announce(text)
+    return game
 
 
 def _check_searches(game: Any, planner: str, planner_options: dict[str, Any] | None,

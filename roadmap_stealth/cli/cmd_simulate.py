@@ -116,8 +116,10 @@ def run(args: argparse.Namespace) -> int:
     def progress(step) -> None:
         if not args.json:
             flag = " DETECTED" if step.detected else ""
-            print(f"step {step.t:3d}: seen {step.area:9.2f}  detections {step.detections:3d}  "
-                  f"planned in {step.planning_seconds:6.2f} s{flag}", file=sys.stderr)
+            # one write per line: Ctrl-C cannot cut a line in two
+            sys.stderr.write(f"step {step.t:3d}: seen {step.area:9.2f}  detections "
+                             f"{step.detections:3d}  planned in {step.planning_seconds:6.2f} s"
+                             f"{flag}\n")
 
     with parameters_named(method="planner"):  # the planner's solver is its method
         mission = simulate(
