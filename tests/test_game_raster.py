@@ -91,3 +91,28 @@ def test_bad_area_models_are_refused():
     with pytest.raises(GameError, match="raster cell"):
         PolygonCover([box(0, 0, 1, 1)], cell=-1.0)
     assert np.isfinite(raster_error_bound(box(0, 0, 1, 1), 0.1))
+
+
+def test_the_command_line_chooses_the_area_model(run_cli):
+    """``--area-model``/``--raster-cell`` reach the game: a raster solve reports its model and
+    bound and claims no optimality, and its value is within the bound of the exact one's on the
+    same principal variation (the exact game's seen area along the raster game's path)."""
+    import json
+
+    from roadmap_stealth.cli.common import CLI_AREA_MODELS
+
+    assert CLI_AREA_MODELS == regions.AREA_MODELS
+    grid = str(bundled_map("grid_10x10.txt"))
+    argv = ["solve", grid, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "3", "-P", "3",
+            "--json"]
+    exact = json.loads(run_cli(*argv)[1])
+    raster = json.loads(run_cli(*argv, "--area-model", "raster", "--raster-cell", "0.05")[1])
+    assert exact["stats"]["area_model"] == "exact" and exact["optimal"]
+    assert raster["stats"]["area_model"] == "raster" and not raster["optimal"]
+    plan, graph = small()
+    game = build_game(plan, graph, (0.5, 0.5), (9.5, 9.5), 3, 3.0,
+                      GameOptions(area_model="exact"))
+    seen_exact = game.seen_area(raster["agent_nodes"])
+    assert raster["value"] == pytest.approx(raster["area"] - 3.0 * raster["detections"])
+    assert abs(raster["area"] - seen_exact) <= raster["stats"]["area_error_bound"]
+    assert raster["area"] != seen_exact  # a raster estimate, not the exact area again

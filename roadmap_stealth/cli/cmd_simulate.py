@@ -18,6 +18,7 @@ from .common import (
     add_map_argument,
     check_budgets,
     check_outputs,
+    game_options,
     integer,
     load_map,
     note,
@@ -96,7 +97,6 @@ def planner_options(args: argparse.Namespace) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..game import GameOptions
     from ..online import ROUTE_POLICIES, simulate
 
     started = time.perf_counter()
@@ -126,8 +126,7 @@ def run(args: argparse.Namespace) -> int:
             plan, graph, args.agent, args.guard, args.steps, args.horizon, args.penalty,
             planner=args.planner, planner_options=options, guard_policy=args.guard_policy,
             patrol=args.patrol, seed=args.seed, progress=progress, reuse=args.reuse, notify=note,
-            options=GameOptions(allow_stay=not args.no_stay, agent_range=args.agent_range,
-                                guard_range=args.guard_range, snap_tolerance=args.snap_tolerance),
+            options=game_options(args),
         )
     written = []
     if output is not None:

@@ -21,6 +21,7 @@ from .common import (
     check_budgets,
     check_outputs,
     file_points,
+    game_options,
     integer,
     load_map,
     note,
@@ -137,10 +138,9 @@ def _build_game(args: argparse.Namespace):
     graph = graph_from_args(plan, args, extra_points=(args.agent, args.guard))
     game = StealthGame.from_plan(
         plan, graph, agent=args.agent, guard=args.guard, horizon=args.horizon,
-        penalty=args.penalty, allow_stay=not args.no_stay, agent_range=args.agent_range,
-        guard_range=args.guard_range, snap_tolerance=args.snap_tolerance,
-        reward=args.reward, goal=args.goal, goal_weight=args.goal_weight,
-        max_seconds=args.max_seconds,
+        penalty=args.penalty, max_seconds=args.max_seconds,
+        options=game_options(args, reward=args.reward, goal=args.goal,
+                             goal_weight=args.goal_weight),
     )
     for text in game.build_notes:
         note(text)

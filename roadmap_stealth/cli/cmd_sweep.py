@@ -22,6 +22,7 @@ from .common import (
     check_budgets,
     check_outputs,
     file_points,
+    game_options,
     integer,
     load_map,
     note,
@@ -87,7 +88,6 @@ def _fixed_start(args: argparse.Namespace) -> tuple[str, tuple[float, float]]:
 
 def run(args: argparse.Namespace) -> int:
     from ..experiments.runner import make_executor
-    from ..game import GameOptions
     from ..search import solver_class
     from ..sweeps import sweep, sweep_game
     from .cmd_solve import _rules
@@ -109,8 +109,7 @@ def run(args: argparse.Namespace) -> int:
         plan = load_map(args)  # --agent/--guard typed in the file's coordinates
         vary, fixed = _fixed_start(args)  # now in the plan's frame
         graph = graph_from_args(plan, args, extra_points=(fixed,))
-        options = GameOptions(allow_stay=not args.no_stay, agent_range=args.agent_range,
-                              guard_range=args.guard_range, snap_tolerance=args.snap_tolerance)
+        options = game_options(args)
         game = sweep_game(plan, graph, vary, fixed, args.horizon, args.penalty, options)
         for name, snap in game.snaps.items():
             (px, py), (x, y) = file_points(plan, [snap.point, game.positions[snap.node]])

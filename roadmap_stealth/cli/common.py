@@ -160,6 +160,11 @@ def file_points(plan, points) -> list[list[float]]:
     return plan.to_file(pts).tolist() if pts else []
 
 
+#: ``game.regions.AREA_MODELS``, spelled here so building the parser imports no geometry
+#: (a test checks they agree)
+CLI_AREA_MODELS = ("auto", "exact", "raster")
+
+
 def add_game_arguments(parser: argparse.ArgumentParser, starts: str = "start",
                        required: bool = True) -> None:
     """Starts, staying and sensing ranges: the game options of ``solve`` and ``simulate``
@@ -176,7 +181,25 @@ def add_game_arguments(parser: argparse.ArgumentParser, starts: str = "start",
     parser.add_argument("--snap-tolerance", type=positive_float, default=None, metavar="D",
                         help=f"farthest a {starts} may be from its node (default: the larger of "
                         "the graph's longest edge and the plan's largest clearance)")
+    parser.add_argument("--area-model", choices=CLI_AREA_MODELS, default="auto",
+                        help="how seen areas are computed: exact atomic regions, a raster "
+                        "(an estimate with a stated error bound, never claimed optimal), or "
+                        "auto: exact while the visibility polygons are few enough, raster "
+                        "beyond (default; docs/scale.md)")
+    parser.add_argument("--raster-cell", type=positive_float, default=None, metavar="D",
+                        help="the raster's cell side, in plan units (default: the plan's "
+                        "bounding box in about 2**18 cells)")
     add_geojson_argument(parser, "the agent's and guard's paths and the area the agent saw")
+
+
+def game_options(args: argparse.Namespace, **extra: Any) -> Any:
+    """The :class:`~roadmap_stealth.game.GameOptions` of :func:`add_game_arguments`' options
+    (``extra``: more fields, e.g. the reward of ``solve``)."""
+    from ..game import GameOptions
+
+    return GameOptions(allow_stay=not args.no_stay, agent_range=args.agent_range,
+                       guard_range=args.guard_range, snap_tolerance=args.snap_tolerance,
+                       area_model=args.area_model, raster_cell=args.raster_cell, **extra)
 
 
 def paths_to_file(plan, data: dict) -> dict:
