@@ -62,6 +62,7 @@ def one_cell(args: argparse.Namespace) -> dict:
         out["mission_s"] = stamps[-1] - stamps[0]
         out["mission_planning_s"] = mission.planning_seconds
         out["mission_first_step_s"] = gaps[0]  # the mission's own build included
+        out["mission_area_model"] = mission.area_model  # over the whole mission's reach
         # steps after the first: the game is built, each step replans on with_starts
         later = gaps[1:]
         out["mission_step_s"] = sum(later) / len(later) if later else None
@@ -91,12 +92,13 @@ def run_cell(args: argparse.Namespace, size: int, horizon: int) -> dict:
 
 def table_line(row: dict) -> str:
     if "error" in row:
-        return f"| {row['size']} | {row['horizon']} | {row['error']} | | | | | |"
-    step = row.get("mission_step_s")
+        return f"| {row['size']} | {row['horizon']} | {row['error']} | | | | | | | |"
+    step, first = row.get("mission_step_s"), row.get("mission_first_step_s")
     return (f"| {row['nodes']} | {row['horizon']} | {row['build_s']:.2f} | "
             f"{row['area_model']} | {row['arrangement_regions']} | "
-            f"{row['mcts_iter_per_s']:.0f} | {'' if step is None else f'{step:.2f}'} | "
-            f"{row['peak_mb']:.0f} |")
+            f"{row['mcts_iter_per_s']:.0f} | {row.get('mission_area_model') or ''} | "
+            f"{'' if first is None else f'{first:.2f}'} | "
+            f"{'' if step is None else f'{step:.2f}'} | {row['peak_mb']:.0f} |")
 
 
 def figure(rows: list[dict], path: str, title: str) -> None:
@@ -160,8 +162,9 @@ def main() -> None:
     if args.size is not None:  # one cell, in this process
         print(json.dumps(one_cell(args)))
         return
-    print("| nodes | T | build s | area model | regions | MCTS it/s | mission s/step | peak MB |")
-    print("|---:|---:|---:|---|---:|---:|---:|---:|")
+    print("| nodes | T | build s | area model | regions | MCTS it/s | mission area model | "
+          "mission step 1 s (its build included) | mission s/step after | peak MB |")
+    print("|---:|---:|---:|---|---:|---:|---|---:|---:|---:|")
     if args.from_json:
         with open(args.from_json) as fh:
             saved = json.load(fh)
