@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 import sys
 from pathlib import Path
 
@@ -23,7 +22,7 @@ from scipy.optimize import nnls
 from roadmap_stealth import build_roadmap, load_plan
 from roadmap_stealth.errors import RoadmapStealthError
 from roadmap_stealth.game import StealthGame
-from roadmap_stealth.game.estimate import COEFFICIENTS, estimate_build
+from roadmap_stealth.game.estimate import COEFFICIENTS, TERM_STAGES, cost_terms, estimate_build
 from roadmap_stealth.game.regions import EXACT_POLYGON_LIMIT
 from roadmap_stealth.loaders import bundled_map
 
@@ -52,24 +51,20 @@ INSTANCES = [
      (5, 5), (95, 45), (3, 6), {}),
     ("den312d grid", REAL / "movingai" / "den312d.map", {"method": "grid"}, None, None,
      (3, 8), {}),
+    # open floors, where every visibility polygon crosses every other: the overlay's cost is
+    # in the crossings of their window edges, not in their vertices
+    ("wrld floor prm 80", REAL / "wrld" / "westport-house-floor-1.geojson",
+     {"method": "prm", "samples": 80}, (-2.9784, 56.4600), (-2.9781, 56.4603), (2, 3), {}),
+    ("pavilion prm 150", REAL / "dxf" / "barcelona-pavilion-plan.dxf",
+     {"method": "prm", "samples": 150}, (10, 10), (40, 10), (2, 3), {}),
+    ("dxf office grid", REAL / "dxf" / "wrld-example-office.dxf", {"method": "grid"},
+     None, None, (3,), {}),
 ]
 
-TERMS = {  # stage -> (term names, their sizes)
-    "detections": ("star", "pair", "lattice_pair"),
-    "polygons": ("polygon",),
-    "overlay": ("overlay",),
-    "raster": ("raster",),
-}
-
-
-def _terms(sizes: dict) -> dict[str, float]:
-    n, m = sizes["nodes"], sizes["reachable"]
-    v, pv = max(sizes["plan_vertices"], 3), max(sizes["polygon_vertices"], 3.0)
-    edges = m * pv
-    lattice = sizes["lattice"] in (True, "True")
-    return {"star": n * v, "pair": 0 if lattice else n * n,
-            "lattice_pair": n * n * v if lattice else 0, "polygon": m * pv,
-            "overlay": edges * math.log2(edges + 2), "raster": edges}
+#: the stages whose coefficients are fitted (the terms of estimate.cost_terms in each)
+STAGES = ("detections", "polygons", "overlay", "raster")
+SIZES = ("nodes", "reachable", "plan_vertices", "polygon_vertices", "window_edges",
+         "pair_crossings", "pair_overlaps", "area_model", "lattice")
 
 
 def measure(repeat: int) -> list[dict]:
@@ -78,8 +73,9 @@ def measure(repeat: int) -> list[dict]:
         plan = load_plan(path)
         graph = build_roadmap(plan, **roadmap)
         nodes = sorted(graph.nodes)
-        agent = agent or tuple(graph.nodes[nodes[0]]["pos"])
-        guard = guard or tuple(graph.nodes[nodes[-1]]["pos"])
+        # starts are in the file's coordinates (longitude, latitude for geographic files)
+        agent = tuple(plan.from_file([agent])[0]) if agent else graph.nodes[nodes[0]]["pos"]
+        guard = tuple(plan.from_file([guard])[0]) if guard else graph.nodes[nodes[-1]]["pos"]
         for T in horizons:
             best = None
             for _ in range(repeat):
@@ -97,14 +93,15 @@ def measure(repeat: int) -> list[dict]:
                 continue
             total, game = best
             st, est = game.build_cpu_seconds, game.build_estimate
+            exact = est.sizes["area_model"] == "exact"
+            areas = sum(t for k, t in st.items() if k == "region overlay"
+                        or k.startswith("overlay "))
             rows.append({
-                "instance": label, "T": T, **{k: est.sizes[k] for k in (
-                    "nodes", "reachable", "plan_vertices", "polygon_vertices", "area_model")},
+                "instance": label, "T": T, **{k: est.sizes[k] for k in SIZES},
                 "detections": st["detection table"],
                 "polygons": st["estimate"] + st.get("visibility polygons", 0.0),
-                "overlay": st["region overlay"] if est.sizes["area_model"] == "exact" else 0.0,
-                "raster": st["region overlay"] if est.sizes["area_model"] == "raster" else 0.0,
-                "lattice": est.sizes["lattice"], "wall": sum(game.build_seconds.values()),
+                "overlay": areas if exact else 0.0, "raster": 0.0 if exact else areas,
+                "noding": st.get("overlay noding", 0.0), "wall": sum(game.build_seconds.values()),
                 "measured": total, "estimated_now": est.seconds,
             })
             print(f"  {label}, T = {T}: {total:.3f} s measured, {est.seconds:.3f} s estimated",
@@ -116,13 +113,16 @@ def fit(rows: list[dict]) -> dict[str, float]:
     """One non-negative coefficient per term and a constant per stage (summed into ``fixed``),
     stage by stage, minimising relative errors."""
     coefficients = {"fixed": 0.0}
-    for stage, names in TERMS.items():
+    for stage in STAGES:
         used = [r for r in rows if r[stage] > 0]
         if not used:
             continue
-        a = np.array([[1.0, *(_terms(r)[t] for t in names)] for r in used])
-        coef, _ = nnls(a / np.array([[r[stage]] for r in used]), np.ones(len(used)))
+        names = sorted({t for r in used for t, size in cost_terms(r).items()
+                        if TERM_STAGES[t] == stage and size})
         constant = "raster_grid" if stage == "raster" else "fixed"
+        names = [t for t in names if t != constant]
+        a = np.array([[1.0, *(cost_terms(r).get(t, 0.0) for t in names)] for r in used])
+        coef, _ = nnls(a / np.array([[r[stage]] for r in used]), np.ones(len(used)))
         coefficients[constant] = coefficients.get(constant, 0.0) + float(coef[0])
         coefficients.update(zip(names, (float(c) for c in coef[1:]), strict=True))
     return coefficients
@@ -132,32 +132,47 @@ def predict(row: dict, coefficients: dict[str, float]) -> float:
     saved = dict(COEFFICIENTS)
     COEFFICIENTS.update(coefficients)
     try:
-        return estimate_build(nodes=row["nodes"], reachable=row["reachable"],
-                              plan_vertices=row["plan_vertices"],
-                              polygon_vertices=row["polygon_vertices"], horizon=row["T"],
-                              area_model=row["area_model"], exact_limit=EXACT_POLYGON_LIMIT,
-                              lattice=row["lattice"]).seconds
+        return estimate_build(**{k: row[k] for k in SIZES}, horizon=row["T"],
+                              exact_limit=EXACT_POLYGON_LIMIT).seconds
     finally:
         COEFFICIENTS.clear()
         COEFFICIENTS.update(saved)
+
+
+def read_rows(path: str) -> list[dict]:
+    """Rows written by ``--csv``, numbers as numbers."""
+    def value(text: str):
+        try:
+            return int(text)
+        except ValueError:
+            try:
+                return float(text)
+            except ValueError:
+                return text
+
+    with open(path, newline="") as fh:
+        return [{k: value(v) for k, v in row.items()} for row in csv.DictReader(fh)]
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=2, help="builds per case (the fastest kept)")
     parser.add_argument("--csv", help="also write the measurements here")
+    parser.add_argument("--from-csv", help="fit measurements written by --csv (no builds)")
     args = parser.parse_args()
-    rows = measure(args.repeat)
+    rows = read_rows(args.from_csv) if args.from_csv else measure(args.repeat)
     fitted = fit(rows)
     print("fitted COEFFICIENTS = {" + ", ".join(f'"{k}": {v:.3g}' for k, v in fitted.items())
           + "}")
-    print("| instance | T | nodes | reachable | plan vertices | polygon vertices | areas | "
-          "wall s | CPU s | estimate (current) | ratio | estimate (fitted) | ratio |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| instance | T | nodes | reachable | plan vertices | polygon vertices | "
+          "window edges | crossings per pair | areas | wall s | CPU s | estimate (current) | "
+          "ratio | estimate (fitted) | ratio |")
+    print("|---" * 15 + "|")
     for r in rows:
         now, new = r["estimated_now"], predict(r, fitted)
         print(f"| {r['instance']} | {r['T']} | {r['nodes']} | {r['reachable']} | "
-              f"{r['plan_vertices']} | {r['polygon_vertices']:.0f} | {r['area_model']} | "
+              f"{r['plan_vertices']} | {r['polygon_vertices']:.0f} | {r['window_edges']:.0f} | "
+              f"{r['pair_crossings']:.1f} | {r['area_model']} | "
               f"{r['wall']:.3f} | {r['measured']:.3f} | {now:.3f} | "
               f"{now / r['measured']:.2f} | {new:.3f} | {new / r['measured']:.2f} |")
     if args.csv:

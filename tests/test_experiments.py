@@ -78,11 +78,27 @@ def test_anytime_checkpoints_equal_separate_runs(seed, preset, order):
             [game.guard_start, *[index[v] for v in result.guard_path[1:]]])[0])
 
 
-def test_checkpoint_clock_cut_marks_budgets_unreached():
+class _TickingClock:
+    """A clock that advances 1 ms per reading: the checkpoints' time budget then ends after a
+    fixed number of iterations, whatever the machine's speed or load."""
+
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def perf_counter(self) -> float:
+        self.now += 1e-3
+        return self.now
+
+
+def test_checkpoint_clock_cut_marks_budgets_unreached(monkeypatch):
+    from roadmap_stealth.experiments import anytime
+
     game = S.game(S.SMALL_GRID, *S.BENCH_STARTS[S.SMALL_GRID], 3, 10.0)
+    monkeypatch.setattr(anytime, "time", _TickingClock())
     rows = mcts_checkpoints(game, [10, 10**9], preset="uct", seed=1, max_seconds=0.05)
     assert rows[0]["reached"] and not rows[1]["reached"]
-    assert rows[1]["iterations"] < 10**9
+    # one reading per iteration: the 50 ms budget ends after about 50 iterations
+    assert rows[0]["iterations"] == 10 and 10 < rows[1]["iterations"] <= 60
 
 
 def test_judge_marks_optimal_moves_and_gaps():

@@ -32,8 +32,8 @@ from roadmap_stealth.loaders.geojson import parse_geojson_text, plan_from_geojso
 
 CORPUS = Path(__file__).parent / "hostile"
 GRID_PLAN = load_plan(bundled_map("grid_10x10"))
-#: One input may take this long at most: far above any honest input of these sizes, far below
-#: what an exponential blow-up or an endless loop would take.
+#: One input may take this long (CPU seconds) at most: far above any honest input of these
+#: sizes, far below what an exponential blow-up or an endless loop would take.
 HANG_SECONDS = 20.0
 
 
@@ -43,9 +43,9 @@ def fuzz_tests(strategy: st.SearchStrategy, check: Callable, ci: int = 60, long:
     ``found``: inputs that once crashed a reader, always tried first."""
 
     def run(value) -> None:
-        started = time.perf_counter()
+        started = time.process_time()  # CPU seconds: load on a shared machine stretches wall time
         check(value)
-        assert time.perf_counter() - started < HANG_SECONDS
+        assert time.process_time() - started < HANG_SECONDS
 
     def make(examples: int):
         test = given(strategy)(run)

@@ -4,18 +4,31 @@ stops an overrunning build between stages, and the command line's spelling of it
 
 from __future__ import annotations
 
+import itertools
 import json
 import time
+from pathlib import Path
 
 import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from shapely.geometry import box
 
 from roadmap_stealth import StealthGame, build_roadmap, load_plan, visibility
 from roadmap_stealth.cli import main
 from roadmap_stealth.errors import BudgetError, RoadmapStealthError
-from roadmap_stealth.game.estimate import BuildClock, estimate_build, sample_nodes
+from roadmap_stealth.game import regions
+from roadmap_stealth.game.estimate import (
+    BuildClock,
+    estimate_build,
+    polygon_sizes,
+    sample_nodes,
+)
 from roadmap_stealth.loaders import bundled_map
 
 GRID = str(bundled_map("grid_10x10.txt"))
+WRLD = Path(__file__).parent / "data" / "real" / "wrld" / "westport-house-floor-1.geojson"
 
 
 def _fastest_build(plan, graph, agent, guard, horizon, repeat=2, **options):
@@ -34,12 +47,17 @@ def _fastest_build(plan, graph, agent, guard, horizon, repeat=2, **options):
     ("office.geojson", {"method": "prm", "samples": 150}, (2, 2), (25, 15), 3, {}),
     ("office.geojson", {"method": "prm", "samples": 150}, (2, 2), (25, 15), 3,
      {"area_model": "raster"}),
+    # one open floor: 65 polygons of ~800 vertices that all cross each other (the overlay's
+    # cost is in the crossings; estimated at 2.7 s for a 6 s build when they were not counted)
+    (WRLD, {"method": "prm", "samples": 80}, (-2.9784, 56.4600), (-2.9781, 56.4603), 3, {}),
 ])
 def test_the_estimate_is_within_a_factor_of_ten_of_measured_builds(name, roadmap, agent, guard,
                                                                    horizon, options):
-    plan = load_plan(bundled_map(name))
+    plan = load_plan(name if isinstance(name, Path) else bundled_map(name))
     graph = build_roadmap(plan, **roadmap)
-    game, measured = _fastest_build(plan, graph, agent, guard, horizon, **options)
+    agent, guard = (tuple(plan.from_file([p])[0]) for p in (agent, guard))  # lon/lat for WRLD
+    game, measured = _fastest_build(plan, graph, agent, guard, horizon,
+                                    repeat=1 if isinstance(name, Path) else 2, **options)
     predicted = game.build_estimate.seconds
     assert measured / 10 <= predicted <= measured * 10, (predicted, measured)
     assert game.build_estimate.bytes > 2 * graph.number_of_nodes() ** 2  # the two tables
@@ -47,11 +65,12 @@ def test_the_estimate_is_within_a_factor_of_ten_of_measured_builds(name, roadmap
 
 
 def test_the_estimate_grows_with_what_makes_a_build_expensive():
-    base = dict(nodes=300, reachable=100, plan_vertices=200, polygon_vertices=80, horizon=5,
-                area_model="exact", exact_limit=600)
+    base = dict(nodes=300, reachable=100, plan_vertices=200, polygon_vertices=80, window_edges=10,
+                horizon=5, area_model="exact", exact_limit=600)
     seconds = estimate_build(**base).seconds
     for key, bigger in (("nodes", 3000), ("reachable", 300), ("plan_vertices", 2000),
-                        ("polygon_vertices", 800)):
+                        ("polygon_vertices", 800), ("window_edges", 80), ("pair_crossings", 50),
+                        ("pair_overlaps", 50)):
         assert estimate_build(**{**base, key: bigger}).seconds > seconds, key
     auto = estimate_build(**{**base, "reachable": 700, "area_model": "auto"})
     assert auto.sizes["area_model"] == "raster"  # as the cover itself decides
@@ -124,3 +143,117 @@ def test_the_command_line_names_the_budget_option_when_the_build_cannot_fit(caps
     assert last.startswith("roadmap-stealth: error: --max-seconds: building the game is "
                            "estimated at")
     assert "max_seconds" not in last  # spelled as typed
+
+
+# ------------------------------------------------------- crossings of the sample's window edges
+
+ROOM = box(0, 0, 10, 10)
+coordinate = st.integers(0, 10)
+
+
+def _segments(poly):
+    c = shapely.get_coordinates(poly.exterior)
+    return [(tuple(map(int, a)), tuple(map(int, b))) for a, b in itertools.pairwise(c)]
+
+
+def _on_room_wall(segment):
+    (x0, y0), (x1, y1) = segment
+    return (x0 == x1 and x0 in (0, 10)) or (y0 == y1 and y0 in (0, 10))
+
+
+def _orientation(a, b, c):
+    value = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    return (value > 0) - (value < 0)
+
+
+def _relation(s, t):
+    """'cross' (a point inside both), 'line' (a shared piece of line) or None, by orientation
+    tests on integer coordinates (exact): the reference for the geometry library's predicates."""
+    (a, b), (c, d) = s, t
+    o1, o2, o3, o4 = (_orientation(a, b, c), _orientation(a, b, d), _orientation(c, d, a),
+                      _orientation(c, d, b))
+    if o1 * o2 < 0 and o3 * o4 < 0:
+        return "cross"
+    if o1 == o2 == o3 == o4 == 0:  # collinear: do they share more than a point?
+        axis = 0 if a[0] != b[0] else 1
+        lo = max(min(a[axis], b[axis]), min(c[axis], d[axis]))
+        hi = min(max(a[axis], b[axis]), max(c[axis], d[axis]))
+        return "line" if hi > lo else None
+    return None
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(coordinate, coordinate, coordinate, coordinate)
+                .filter(lambda r: r[0] != r[2] and r[1] != r[3]), min_size=1, max_size=5))
+def test_window_edges_and_their_crossings_match_a_brute_force_count(rectangles):
+    polygons = [box(min(x0, x1), min(y0, y1), max(x0, x1), max(y0, y1))
+                for x0, y0, x1, y1 in rectangles]
+    sizes = polygon_sizes(polygons, ROOM.boundary)
+    windows = [[s for s in _segments(p) if not _on_room_wall(s)] for p in polygons]
+    assert sizes["window_edges"] == pytest.approx(sum(map(len, windows)) / len(polygons))
+    pairs = len(polygons) * (len(polygons) - 1) / 2
+    counts = {"cross": 0, "line": 0, None: 0}
+    for i, j in itertools.combinations(range(len(polygons)), 2):
+        for s, t in itertools.product(windows[i], windows[j]):
+            counts[_relation(s, t)] += 1
+    assert sizes["pair_crossings"] == pytest.approx(counts["cross"] / pairs if pairs else 0)
+    assert sizes["pair_overlaps"] == pytest.approx(counts["line"] / pairs if pairs else 0)
+
+
+def test_squares_that_cross_and_squares_that_share_a_wall_piece():
+    sizes = polygon_sizes([box(1, 1, 4, 4), box(2, 2, 5, 5), box(0, 0, 3, 3)], ROOM.boundary)
+    # the third square lies in the room's corner: two of its edges are walls, not windows
+    assert sizes["window_edges"] == pytest.approx((4 + 4 + 2) / 3)
+    # each pair's edges cross twice: (2, 4) (4, 2); (2, 3) (3, 2); (1, 3) (3, 1)
+    assert sizes["pair_crossings"] == pytest.approx(2.0)
+    assert sizes["pair_overlaps"] == 0.0
+    # side by side on the floor's edge: the lines x = 3 overlap from y = 0 to 2; the second
+    # square's top only touches the first one's side
+    side = polygon_sizes([box(0, 0, 3, 3), box(3, 0, 6, 2)], ROOM.boundary)
+    assert (side["pair_crossings"], side["pair_overlaps"]) == (0.0, 1.0)
+
+
+# ------------------------------------------------------------ the overlay's stages and the clock
+
+def _office_polygons(count=12):
+    plan = load_plan(bundled_map("office.geojson"))
+    graph = build_roadmap(plan, "prm", samples=150)
+    points = [tuple(graph.nodes[v]["pos"]) for v in sorted(graph.nodes)][:count]
+    return visibility.visibility_polygons(plan, points), plan.sight_space.boundary
+
+
+def test_the_overlay_reports_its_stages_and_its_result_does_not_change():
+    polygons, walls = _office_polygons()
+    stages = []
+    checked = regions.build_arrangement(polygons, walls=walls, check=stages.append)
+    plain = regions.build_arrangement(polygons, walls=walls)
+    assert (checked.region_areas, checked.node_bits) == (plain.region_areas, plain.node_bits)
+    assert stages[:2] == ["overlay noding", "overlay polygonising"]
+    assert stages[2:] == ["overlay face assignment"] * len(polygons)
+
+
+def test_a_budget_stops_the_overlay_between_its_stages():
+    polygons, walls = _office_polygons()
+
+    def stop_after_polygonising(stage):
+        if stage == "overlay polygonising":
+            raise BudgetError("spent", "max_seconds")
+
+    with pytest.raises(BudgetError, match="spent"):
+        regions.build_arrangement(polygons, walls=walls, check=stop_after_polygonising)
+
+
+def test_an_overrunning_overlay_stops_the_build_after_its_noding(monkeypatch):
+    plan = load_plan(GRID)
+    graph = build_roadmap(plan, "grid")
+    real_lines = regions._window_lines
+
+    def slow_lines(*args):
+        time.sleep(1.5)
+        return real_lines(*args)
+
+    monkeypatch.setattr(regions, "_window_lines", slow_lines)
+    monkeypatch.setattr("roadmap_stealth.game.estimate.REFUSE_FACTOR", 1e9)  # not refused
+    with pytest.raises(BudgetError, match="after the overlay noding"):
+        StealthGame.from_plan(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5), horizon=3,
+                              penalty=3, max_seconds=1.0)

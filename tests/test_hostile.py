@@ -213,9 +213,9 @@ def test_hostile_case_fails_cleanly(case, tmp_path, capsys):
     path = _case_input(case, tmp_path)
     out = tmp_path / "out"
     out.mkdir()
-    started = time.perf_counter()
+    started = time.process_time()  # CPU seconds: a loaded machine stretches wall time only
     code, stdout, stderr = run_cli(capsys, _argv(case, path, out))
-    seconds = time.perf_counter() - started
+    seconds = time.process_time() - started
     lines = stderr.splitlines()
     assert code == 2, (code, stderr)
     assert "Traceback" not in stderr
@@ -232,7 +232,9 @@ def test_hostile_case_fails_cleanly(case, tmp_path, capsys):
     for secret in case.get("forbid", []):
         assert secret not in stdout + stderr
     assert sorted(os.listdir(out)) == [], "an output or temporary file was left behind"
-    assert seconds < 60, f"took {seconds:.1f} s"
+    # refused without doing the work (the block bomb: after its first 100,000 entities, about
+    # 5 CPU seconds), not after it: a hang or an exploded 10^10 entities would take hours
+    assert seconds < 60, f"took {seconds:.1f} CPU seconds"
 
 
 def test_the_python_api_raises_the_library_errors(tmp_path):

@@ -49,9 +49,14 @@ def test_a_budget_bounds_a_search_that_would_not_finish(tmp_path):
 
 
 def test_a_search_that_would_not_finish_is_estimated_up_front(tmp_path):
+    """Refused with the estimate before the search starts (a search of this tree would never
+    end, so the generous limit only catches a hang; no answer, no partial output)."""
     proc = run_capped(["solve", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "40",
-                       "-P", "1", "--method", "alphabeta"], tmp_path, seconds=10)
-    assert "estimate" in proc.stderr.lower()
+                       "-P", "1", "--method", "alphabeta"], tmp_path, seconds=60)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr and proc.stdout == ""
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith("roadmap-stealth: error: --method: estimate: the full tree has more "
+                           "than 1.31e+41 nodes") and "it would not finish" in last
 
 
 def test_a_graph_too_big_for_the_game_is_refused_before_allocating(tmp_path):

@@ -165,9 +165,11 @@ def test_sigint_during_simulate_writes_no_partial_animation(tmp_path):
 
 
 def test_sigint_during_reproduce_stops_and_writes_a_report_marked_incomplete(tmp_path):
-    proc = start(["reproduce", "all", "--quick", "--workers", "1", "--no-progress", "-o", "rep"],
-                 tmp_path)
-    code, _, err = interrupt(proc, after=4.0, timeout=20)
+    proc = start(["reproduce", "all", "--quick", "--workers", "1", "-o", "rep"], tmp_path)
+    # the first experiment's progress bar ("... 0/N [00:00<?, ?trial/s]") is written as its
+    # trials start: the signal then lands in the work, however slow the start-up was
+    seen = wait_for(proc, "trial")
+    code, _, err = interrupt(proc, after=0.5, timeout=60, seen=seen)
     assert code == 130 and "Traceback" not in err
     assert leftovers(tmp_path) == []
     assert "incomplete" in (tmp_path / "rep" / "REPORT.md").read_text().lower()

@@ -29,7 +29,7 @@ from .estimate import (
     check_build_budget,
     estimate_build,
     is_lattice,
-    polygon_vertex_count,
+    polygon_sizes,
     sample_nodes,
 )
 from .regions import EXACT_POLYGON_LIMIT, PolygonCover
@@ -147,9 +147,10 @@ def build_game(
                                      visited, options.area_model)
     sample = sample_nodes(reach)
     sample_polygons = agent_polygons(sample)
+    walls = plan.sight_space.boundary
     clock.estimate = estimate_build(
         nodes=n, reachable=len(reach), plan_vertices=shapely.get_num_coordinates(plan.sight_space),
-        polygon_vertices=polygon_vertex_count(sample_polygons), horizon=int(horizon),
+        **polygon_sizes(sample_polygons, walls), horizon=int(horizon),
         area_model=options.area_model, exact_limit=EXACT_POLYGON_LIMIT,
         lattice=is_lattice(pts, [(u, v) for u, v in graph.edges if u != v]))
     build_note = check_build_budget(clock.estimate, max_seconds)  # refuses a hopeless build
@@ -165,8 +166,9 @@ def build_game(
         clock.lap("visibility polygons")  # the last check before the overlay
         return out
 
-    cover = PolygonCover(n=n, source=timed_polygons, walls=plan.sight_space.boundary,
+    cover = PolygonCover(n=n, source=timed_polygons, walls=walls,
                          area_model=options.area_model, cell=options.raster_cell)
+    cover.check = clock.lap  # the overlay's stages report in (and stop an overrun)
     for v, poly in zip(sample, sample_polygons, strict=True):
         cover.polygons[v] = poly
     game = StealthGame(
@@ -175,8 +177,8 @@ def build_game(
         allow_stay=options.allow_stay, visited=visited, covered=sorted(reach),
     )
     clock.lap("region overlay", check=False)  # built: a search budget of 0 s still answers
-    cover.source = agent_polygons  # later requests (with_starts) are not the build's; and a
-    # plain object, not the closure, so the game still pickles
+    cover.source, cover.check = agent_polygons, None  # later requests (with_starts) are not
+    # the build's; and a plain object, not the closure, so the game still pickles
     game.snaps = snaps
     game.build_estimate, game.build_seconds = clock.estimate, clock.stages
     game.build_cpu_seconds = clock.cpu_stages

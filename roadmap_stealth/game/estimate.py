@@ -5,16 +5,19 @@ stages: the guard's detection table (one visibility star per node and a sight te
 pair), the agent's visibility polygons of every node it can reach within the horizon, and their
 overlay into atomic regions (or their rasterisation, for the raster area model). Their cost is
 predicted from sizes known before the work: the graph's node count n, the m nodes the agent can
-reach within T moves, the plan's vertex count V and the mean vertex count of a few sample
-polygons (computed here and kept, so they are not wasted). The coefficients were fitted to
+reach within T moves, the plan's vertex count V and what a few sample polygons (computed here
+and kept, so they are not wasted) say: their vertices, their window edges (not on a wall) and
+how often the window edges of two polygons cross, which decides the overlay's size in an open
+floor (:func:`polygon_sizes`). The coefficients were fitted to
 measured builds by ``scripts/calibrate_build_estimate.py``; the measurements, the fit and the
 command are in docs/errors.md ("The game-build estimate"). The prediction is honest to within
 a factor of a few on an idle machine (tested to a factor of 10), not a promise.
 
 :class:`BuildClock` runs alongside the build: each stage reports in, and once the time budget
 is spent the build stops between stages with a :class:`~roadmap_stealth.errors.BudgetError`
-(nothing is half-built: the game object is never returned). A single overlay runs in the
-geometry library and cannot be stopped inside, which is why a build the estimate says cannot
+(nothing is half-built: the game object is never returned). The overlay reports in between its
+own stages (noding, polygonising, each polygon's faces); each of those is one call into the
+geometry library that cannot be stopped inside, which is why a build the estimate says cannot
 fit is refused before it starts.
 """
 
@@ -26,30 +29,36 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 import shapely
 
 from ..errors import BudgetError
 
-#: CPU seconds per unit of each cost term, fitted by scripts/calibrate_build_estimate.py to
-#: measured builds (rounded; table and command in docs/errors.md). ``star``: one visibility star,
-#: per plan vertex; ``pair``: one sight test of a node pair of a roadmap; ``lattice_pair``: the
-#: same for lattice nodes, per plan vertex (their sight lines graze wall corners exactly, the
-#: slow exact case); ``polygon``: one exact visibility polygon, per polygon vertex; ``overlay``:
-#: noding, polygonising and assigning faces, per polygon vertex times log2 of their total;
-#: ``raster``: rasterising, per polygon vertex, plus ``raster_grid`` once; ``fixed``: what every
-#: build pays (snapping, the plan's index, tables).
+#: CPU seconds per unit of each cost term (the sizes of :func:`cost_terms`), fitted by
+#: scripts/calibrate_build_estimate.py to measured builds (rounded; table and command in
+#: docs/errors.md). ``star``: one visibility star, per plan vertex; ``pair``: one sight test of
+#: a node pair of a roadmap; ``lattice_pair``: the same for lattice nodes, per plan vertex (their
+#: sight lines graze wall corners exactly, the slow exact case); ``polygon``: one exact
+#: visibility polygon, per polygon vertex; ``sample_edge``: sorting a sample polygon's edges into
+#: walls and windows (per edge and square root of the plan's vertices); ``overlay_edge``: the
+#: same for every polygon of the overlay; ``overlay``: noding, polygonising and assigning faces,
+#: per noded segment (window edges, their crossings and shared lines, the walls) times log2 of
+#: their number; ``raster``: rasterising, per polygon vertex, plus ``raster_grid`` once;
+#: ``fixed``: what every build pays (snapping, the plan's index, tables).
 COEFFICIENTS = {
     "star": 2e-7,
     "pair": 1e-6,
     "lattice_pair": 3e-8,
     "polygon": 3.5e-6,
-    "overlay": 3e-6,
+    "sample_edge": 1e-6,
+    "overlay_edge": 1.2e-6,
+    "overlay": 2.5e-6,
     "raster": 1e-5,
     "raster_grid": 0.2,
     "fixed": 0.05,
 }
 #: Sample polygons computed to learn their typical size (kept in the game's cover afterwards).
-SAMPLE_POLYGONS = 4
+SAMPLE_POLYGONS = 6
 #: A build whose estimate exceeds the time budget by this factor is refused up front; below it
 #: the build is tried and stopped by the clock if it overruns.
 REFUSE_FACTOR = 3.0
@@ -91,37 +100,72 @@ def sample_nodes(reachable: Sequence[int], count: int = SAMPLE_POLYGONS) -> list
 
 def estimate_build(*, nodes: int, reachable: int, plan_vertices: int,
                    polygon_vertices: float, horizon: int, area_model: str,
-                   exact_limit: int, lattice: bool = False) -> BuildEstimate:
+                   exact_limit: int, lattice: bool = False, window_edges: float | None = None,
+                   pair_crossings: float = 0.0, pair_overlaps: float = 0.0) -> BuildEstimate:
     """The predicted seconds and bytes of a build with these sizes (see the module docstring).
 
     ``area_model`` is the game's option ("auto" is resolved with ``exact_limit``, the most
-    polygons overlaid exactly); ``polygon_vertices``: mean vertex count of the agent's
-    visibility polygons; ``lattice``: the nodes sit on an axis-aligned grid (see
+    polygons overlaid exactly); ``polygon_vertices``, ``window_edges`` and ``pair_crossings``:
+    what :func:`polygon_sizes` measured on sample polygons (window edges default to every edge,
+    crossings to none); ``lattice``: the nodes sit on an axis-aligned grid (see
     :data:`COEFFICIENTS`). Seconds are CPU seconds (an idle machine's wall time).
     """
-    c = COEFFICIENTS
-    n, m, v, pv = nodes, reachable, max(plan_vertices, 3), max(polygon_vertices, 3.0)
-    model = area_model if area_model != "auto" else ("exact" if m <= exact_limit else "raster")
-    edges = m * pv
-    pairs = c["lattice_pair"] * n * n * v if lattice else c["pair"] * n * n
-    parts = {
-        "detections": c["star"] * n * v + pairs,
-        "polygons": c["polygon"] * m * pv,
-        "fixed": c["fixed"],
-    }
+    model = area_model if area_model != "auto" else (
+        "exact" if reachable <= exact_limit else "raster")
+    sizes = {"nodes": nodes, "reachable": reachable, "horizon": horizon,
+             "plan_vertices": plan_vertices, "polygon_vertices": polygon_vertices,
+             "area_model": model, "lattice": lattice,
+             "window_edges": polygon_vertices if window_edges is None else window_edges,
+             "pair_crossings": pair_crossings, "pair_overlaps": pair_overlaps}
+    parts: dict[str, float] = {}
+    for term, size in cost_terms(sizes).items():
+        stage = TERM_STAGES[term]
+        parts[stage] = parts.get(stage, 0.0) + COEFFICIENTS[term] * size
+    n, m = nodes, reachable
+    edges = m * max(polygon_vertices, 3.0)
     if model == "exact":
-        parts["overlay"] = c["overlay"] * edges * math.log2(edges + 2)
-        faces = 4 * edges  # measured: faces are a few per window edge
+        faces = overlay_size(sizes)  # about a face per crossing and per window edge
         area_bytes = faces * m + 200 * faces
     else:
-        parts["raster"] = c["raster_grid"] + c["raster"] * edges
         area_bytes = m * 2**17  # a bit set of the raster grid per polygon (2**20 cells)
     total_bytes = 2 * n * n + 100 * edges + area_bytes + 2_000 * n
-    sizes = {"nodes": n, "reachable": m, "horizon": horizon, "plan_vertices": plan_vertices,
-             "polygon_vertices": polygon_vertices, "area_model": model, "lattice": lattice}
-    parts = {k: float(v) for k, v in parts.items()}
     return BuildEstimate(seconds=sum(parts.values()), bytes=int(total_bytes), parts=parts,
                          sizes=sizes)
+
+
+#: The build stage each cost term of :data:`COEFFICIENTS` belongs to.
+TERM_STAGES = {"star": "detections", "pair": "detections", "lattice_pair": "detections",
+               "polygon": "polygons", "sample_edge": "polygons", "overlay_edge": "overlay",
+               "overlay": "overlay", "raster": "raster", "raster_grid": "raster",
+               "fixed": "fixed"}
+
+
+def overlay_size(sizes: dict[str, Any]) -> float:
+    """The segments the exact overlay nodes: every window edge, every crossing or overlap of
+    two (scaled from the sample's pairs to all pairs of the m polygons) and the walls."""
+    m = sizes["reachable"]
+    pairs = (sizes["pair_crossings"] + sizes.get("pair_overlaps", 0.0)) * m * (m - 1) / 2
+    return m * sizes["window_edges"] + pairs + max(sizes["plan_vertices"], 3)
+
+
+def cost_terms(sizes: dict[str, Any]) -> dict[str, float]:
+    """The size each coefficient of :data:`COEFFICIENTS` multiplies, for a build of ``sizes``
+    (the keys of :attr:`BuildEstimate.sizes`); the calibration script fits on the same terms."""
+    n, m = float(sizes["nodes"]), float(sizes["reachable"])  # no integer overflow
+    v, pv = max(float(sizes["plan_vertices"]), 3.0), max(float(sizes["polygon_vertices"]), 3.0)
+    lattice = sizes["lattice"] in (True, "True")
+    # the sample's and the overlay's edges are each tested against a thin band around the
+    # walls (covered_by on a prepared polygon: measured to cost about sqrt(V) per edge)
+    terms = {"star": n * v, "pair": 0 if lattice else n * n,
+             "lattice_pair": n * n * v if lattice else 0, "polygon": m * pv,
+             "sample_edge": min(m, SAMPLE_POLYGONS) * pv * math.sqrt(v), "fixed": 1.0}
+    if sizes["area_model"] == "exact":
+        segments = overlay_size(sizes)
+        terms.update(overlay_edge=m * pv * math.sqrt(v),
+                     overlay=segments * math.log2(segments + 2))
+    else:
+        terms.update(raster_grid=1.0, raster=m * pv)
+    return {k: float(x) for k, x in terms.items()}
 
 
 def is_lattice(points: Any, edges: Sequence[tuple[int, int]]) -> bool:
@@ -137,6 +181,36 @@ def polygon_vertex_count(polygons: Sequence[Any]) -> float:
     """Mean vertex count of ``polygons`` (3 for none)."""
     counts = [shapely.get_num_coordinates(p) for p in polygons if p is not None]
     return float(sum(counts) / len(counts)) if counts else 3.0
+
+
+def polygon_sizes(polygons: Sequence[Any], walls: Any) -> dict[str, float]:
+    """What the sample ``polygons`` say about the overlay of all of them: their mean vertex
+    count, their mean count of window edges (edges not on a wall, the only ones the exact
+    overlay nodes), and per pair of polygons the mean number of window edges that cross (each
+    crossing makes a vertex, and about a face, of the overlay: in an open floor where every
+    polygon overlaps every other they dwarf the edges) or share a piece of line (noded too).
+    Edges of one polygon never count against each other."""
+    from .regions import window_edges
+
+    present = [p for p in polygons if p is not None and not p.is_empty]
+    sizes = {"polygon_vertices": polygon_vertex_count(present), "window_edges": 0.0,
+             "pair_crossings": 0.0, "pair_overlaps": 0.0}
+    if not present or walls is None:
+        return sizes
+    edges, owner = window_edges(present, walls)
+    sizes["window_edges"] = len(edges) / len(present)
+    if len(present) > 1 and len(edges):
+        tree, pairs = shapely.STRtree(edges), len(present) * (len(present) - 1) / 2
+
+        def count(predicate: str) -> int:  # pairs of edges of different polygons
+            a, b = tree.query(edges, predicate=predicate)
+            return int(np.count_nonzero(owner[a] < owner[b]))
+
+        # two segments that meet either cross, touch (at an end) or share a piece of line
+        crossings = count("crosses")
+        sizes["pair_crossings"] = crossings / pairs
+        sizes["pair_overlaps"] = (count("intersects") - crossings - count("touches")) / pairs
+    return sizes
 
 
 @dataclass

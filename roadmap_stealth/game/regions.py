@@ -64,6 +64,9 @@ class PolygonCover:
         self.walls = walls
         self.area_model = area_model
         self.cell = cell
+        #: called with a stage name between the overlay's stages (the build's clock, which
+        #: raises once the time budget is spent); None outside a budgeted build
+        self.check: Callable[[str], None] | None = None
         self._grid = None
         self._raster_bits: dict[int, int] = {}  # node -> its cells on the grid (never change)
 
@@ -85,7 +88,7 @@ class PolygonCover:
                     cache[v] = grid.bits(polygons[v])
             return grid.arrangement_of_bits([cache[v] if v in chosen else 0
                                              for v in range(len(polygons))])
-        return build_arrangement(wanted, walls=self.walls)
+        return build_arrangement(wanted, walls=self.walls, check=self.check)
 
     def area_error_bound(self, arrangement: Arrangement, nodes: Sequence[int]) -> float:
         """Bound on the error of ``arrangement``'s area of the region seen from ``nodes``: the
@@ -111,7 +114,8 @@ class PolygonCover:
 
 
 def build_arrangement(
-    polygons: Sequence[BaseGeometry | None], walls: BaseGeometry | None = None
+    polygons: Sequence[BaseGeometry | None], walls: BaseGeometry | None = None,
+    check: Callable[[str], None] | None = None,
 ) -> Arrangement:
     """Overlay ``polygons`` (some may be None or empty) into atomic regions.
 
@@ -123,7 +127,12 @@ def build_arrangement(
     themselves, so only the window edges are noded (snap-rounded to a 1e-12-relative grid). The
     result is checked (every polygon's regions must add up to its area within 1e-10); on failure
     the plain overlay is used.
+
+    ``check(stage)`` is called after the noding, after the polygonising and between the
+    polygons of the face assignment (a time budget's clock: it may raise to stop the overlay;
+    each GEOS call inside runs to its end).
     """
+    check = check or _no_check
     geoms = [p if p is not None and not p.is_empty else None for p in polygons]
     present = [i for i, p in enumerate(geoms) if p is not None]
     for i in present:
@@ -138,41 +147,62 @@ def build_arrangement(
             lines = _window_lines(polys, walls)
         except shapely.errors.GEOSException:
             lines = None
+        check("overlay noding")
     if lines is not None:
-        areas, member, sums = _faces(polys, lines)
+        areas, member, sums = _faces(polys, lines, check)
         if _consistent(polys, sums):
             return dataclasses.replace(
                 _from_members(areas, member, present, len(geoms)), method="walls"
             )
     lines = shapely.union_all(shapely.boundary(polys))
-    areas, member, _ = _faces(polys, lines)
+    check("overlay noding")
+    areas, member, _ = _faces(polys, lines, check)
     return _from_members(areas, member, present, len(geoms))
+
+
+def window_edges(polys: Sequence[BaseGeometry],
+                 walls: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
+    """The edges of ``polys`` not lying wholly on a wall (the only ones the fast overlay nodes)
+    and, per edge, the index of the polygon it bounds (the build estimate counts their
+    crossings, :mod:`.estimate`)."""
+    rings, owners = [], []
+    for k, poly in enumerate(polys):
+        for part in shapely.get_parts(poly):
+            for ring in (part.exterior, *part.interiors):
+                rings.append(shapely.get_coordinates(ring))
+                owners.append(np.full(len(rings[-1]) - 1, k))
+    starts = np.concatenate([r[:-1] for r in rings])
+    ends = np.concatenate([r[1:] for r in rings])
+    edges = shapely.linestrings(np.stack([starts, ends], axis=1))
+    band = shapely.buffer(walls, 1e-11 * _coordinate_scale(starts), quad_segs=1)
+    shapely.prepare(band)
+    # an edge is dropped only when it lies wholly along the walls (within the thin band)
+    window = ~shapely.covered_by(edges, band)
+    return edges[window], np.concatenate(owners)[window]
+
+
+def _coordinate_scale(coords: np.ndarray) -> float:
+    return max(1.0, float(np.abs(coords).max()))
 
 
 def _window_lines(polys: np.ndarray, walls: BaseGeometry) -> BaseGeometry:
     """Polygon edges not lying on a wall, plus the walls once, noded by snap rounding."""
-    rings = []
-    for poly in polys:
-        for part in shapely.get_parts(poly):
-            rings.append(shapely.get_coordinates(part.exterior))
-            rings += [shapely.get_coordinates(h) for h in part.interiors]
-    starts = np.concatenate([r[:-1] for r in rings])
-    ends = np.concatenate([r[1:] for r in rings])
-    edges = shapely.linestrings(np.stack([starts, ends], axis=1))
-    scale = max(1.0, float(np.abs(starts).max()))
-    band = shapely.buffer(walls, 1e-11 * scale, quad_segs=1)
-    shapely.prepare(band)
-    # an edge is dropped only when it lies wholly along the walls (within the thin band)
-    on_wall = shapely.covered_by(edges, band)
-    window = edges[~on_wall]
+    window, _ = window_edges(polys, walls)
+    scale = _coordinate_scale(shapely.get_coordinates(polys))  # as the band's: the same vertices
     grid = 2.0 ** math.floor(math.log2(1e-12 * scale))
     return shapely.union_all([*window, walls], grid_size=grid)
 
 
-def _faces(polys: np.ndarray, lines: BaseGeometry) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _no_check(stage: str) -> None:
+    """No time budget: the overlay runs to its end."""
+
+
+def _faces(polys: np.ndarray, lines: BaseGeometry, check: Callable[[str], None]
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Faces of the noded ``lines``: their areas, a (faces x polygons) membership matrix and
     each polygon's total area of faces (for :func:`_consistent`)."""
     faces = shapely.get_parts(shapely.polygonize([lines]))
+    check("overlay polygonising")
     faces = faces[shapely.get_type_id(faces) == 3]
     total = float(shapely.area(polys).max())
     areas = shapely.area(faces)
@@ -191,6 +221,7 @@ def _faces(polys: np.ndarray, lines: BaseGeometry) -> tuple[np.ndarray, np.ndarr
             inside = near[shapely.contains_xy(poly, px[near], py[near])]
             member[inside, k] = True
             sums[k] = areas[inside].sum()
+            check("overlay face assignment")
     return areas, member, sums
 
 
