@@ -5,10 +5,17 @@ An :class:`Arrangement` holds the areas of the atomic regions of a set of polygo
 its polygon covers. "What the agent has seen" is then a Python ``int`` and its area a weighted
 bit count.
 
-Areas are kept in fixed point (integer multiples of ``2**-frac_bits``) and summed by bit planes:
-``area(bits) = sum_j 2**j * popcount(bits & plane_j) * 2**-frac_bits``. That is exact arithmetic on
-the rounded region areas, so equal seen sets always have bit-identical areas, and the rounding
-error is below ``n_regions * 2**-(frac_bits + 1)`` (about 1e-12 of the plan's area).
+Areas are kept in fixed point (integer multiples of ``2**-frac_bits``):
+``area(bits) = units(bits) * 2**-frac_bits`` with ``units`` the sum of the integer weights of the
+regions in ``bits``. That is exact arithmetic on the rounded region areas, so equal seen sets always
+have bit-identical areas, and the rounding error is below ``n_regions * 2**-(frac_bits + 1)``
+(about 1e-12 of the plan's area).
+
+Two ways compute ``units``, giving the same integer: by bit planes of the Python int,
+``sum_j 2**j * popcount(bits & plane_j)`` (:func:`plane_units`, about 45 big-int operations, the
+cheaper one for small arrangements), and, from :data:`BYTE_SUM_MIN_REGIONS` regions on, byte by
+byte in numpy (:class:`ByteWeights`): the seen sets of large games are unions of big polygons, so
+most of their bytes are all zeros or all ones and only the mixed bytes need their bits' weights.
 """
 
 from __future__ import annotations
@@ -16,8 +23,58 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
+
+#: Regions from which :meth:`Arrangement.units` sums bytes (:class:`ByteWeights`) instead of
+#: bit planes: below it the planes' few small-int operations cost less than numpy's calls
+#: (crossover measured by ``scripts/bench_exact_reward.py --crossover``).
+BYTE_SUM_MIN_REGIONS = 4096
+
+
+class ByteWeights:
+    """Exact weighted bit counts of bit sets read byte by byte (numpy).
+
+    ``weights[i, b]`` is the integer weight of bit ``8 i + b`` and ``totals[i]`` the sum over
+    byte ``i``. A set's weight is the totals of its all-ones bytes plus the weights of the set
+    bits of its mixed bytes: the seen sets of large games are unions of big polygons, so most
+    bytes are all zeros or all ones (80-92 % in MCTS on the 100 m building). All sums are int64
+    and exact (the arrangement keeps every total below 2**52), so the result is the same integer
+    as :func:`plane_units` in any order of summation. A set with more than half of its bytes
+    mixed (no such structure to use) is summed by the bit planes, which then cost less.
+    """
+
+    def __init__(self, planes: Sequence[tuple[int, int]], n: int) -> None:
+        self.planes = planes
+        self.n_bytes = -(-n // 8)
+        weights = np.zeros(self.n_bytes * 8, dtype=np.int64)
+        for j, mask in planes:  # plane j: the bits whose weight has bit j set
+            weights[:n] += unpack_bits(mask, n).astype(np.int64) << j
+        self.weights = weights.reshape(self.n_bytes, 8)
+        self.totals = self.weights.sum(axis=1)
+
+    def units(self, bits: int) -> int:
+        """Sum of the weights of the bits set in ``bits`` (a non-negative int of at most
+        8 x bytes bits)."""
+        raw = np.frombuffer(bits.to_bytes(self.n_bytes, "little"), dtype=np.uint8)
+        full = raw == 255
+        mixed = np.flatnonzero((raw != 0) & ~full)
+        if 2 * len(mixed) > len(raw):
+            return plane_units(bits, self.planes)
+        set_bits = np.unpackbits(raw[mixed], bitorder="little")
+        return int(self.totals @ full) + int(self.weights[mixed].ravel() @ set_bits)
+
+
+def plane_units(bits: int, planes: Sequence[tuple[int, int]]) -> int:
+    """Weighted popcount by bit planes: ``sum_j 2**j * popcount(bits & plane_j)``."""
+    return sum((bits & mask).bit_count() << j for j, mask in planes)
+
+
+def unpack_bits(bits: int, n: int) -> np.ndarray:
+    """Bool array of the low ``n`` bits of ``bits`` (bit r at index r)."""
+    raw = np.frombuffer(bits.to_bytes(-(-n // 8) or 1, "little"), dtype=np.uint8)
+    return np.unpackbits(raw, bitorder="little")[:n].astype(bool)
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,7 +115,9 @@ class Arrangement:
         """Area of the regions in ``bits``, in units of ``2**-frac_bits`` (an exact integer)."""
         if self.uniform_units:  # every region weighs the same (a raster): one popcount
             return bits.bit_count() * self.uniform_units
-        return sum((bits & mask).bit_count() << j for j, mask in self.planes)
+        if self.n_regions >= BYTE_SUM_MIN_REGIONS:
+            return self._fine_bytes.units(bits)
+        return plane_units(bits, self.planes)
 
     def area(self, bits: int) -> float:
         """Area of the union of the regions in ``bits``."""
@@ -68,10 +127,24 @@ class Arrangement:
         """A cheap upper bound on :meth:`area` (region areas rounded up to few bits)."""
         if self.uniform_units:
             return self.area(bits)
-        return math.ldexp(
-            sum((bits & mask).bit_count() << j for j, mask in self.coarse_planes),
-            -self.coarse_bits,
-        )
+        if self.n_regions >= BYTE_SUM_MIN_REGIONS:
+            units = self._coarse_bytes.units(bits)
+        else:
+            units = plane_units(bits, self.coarse_planes)
+        return math.ldexp(units, -self.coarse_bits)
+
+    @cached_property
+    def _fine_bytes(self) -> ByteWeights:
+        return ByteWeights(self.planes, self.n_regions)
+
+    @cached_property
+    def _coarse_bytes(self) -> ByteWeights:
+        return ByteWeights(self.coarse_planes, self.n_regions)
+
+    def __getstate__(self) -> dict:
+        # the byte tables are rebuilt on first use: pickles (games sent to sweep workers) stay
+        # as small as the bit sets themselves
+        return {k: v for k, v in self.__dict__.items() if not k.startswith("_")}
 
     def union_bits(self, nodes: Sequence[int]) -> int:
         out = 0
