@@ -140,3 +140,55 @@ def test_solvers_unchanged_on_the_byte_path(monkeypatch, method):
         results.append((result.value, result.agent_path, result.stats.get("iterations"),
                         first_move_values(game, "minimax") if method == "minimax" else None))
     assert results[0] == results[1]
+
+
+@pytest.fixture(scope="module")
+def rooms_game():
+    """An exact game on a PRM of a corridor with rooms (a real overlay of visibility polygons,
+    about 470 atomic regions of very unequal areas)."""
+    import warnings
+
+    from conftest import corridor_with_rooms
+
+    from roadmap_stealth.game import GameOptions, build_game
+    from roadmap_stealth.roadmaps import build_roadmap
+
+    plan = corridor_with_rooms(4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # PRM milestones outside the kept component
+        graph = build_roadmap(plan, "prm", samples=120, seed=1)
+    nodes = sorted(graph.nodes)
+    game = build_game(plan, graph, nodes[0], nodes[-1], 6, 5.0, GameOptions(area_model="exact"))
+    assert game.arrangement.n_regions > 200 and not game.arrangement.uniform_units
+    return game
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_exploration_reward_identical_on_both_paths(rooms_game, seed):
+    """Values, gains, tight and loose gain bounds and transfer bounds of random visited sets:
+    the same floats with every area by bit planes and by bytes."""
+    rng = np.random.default_rng(seed)
+    game, reward = rooms_game, rooms_game.reward
+    reach = game.agent_reachable
+    tokens = []
+    for _ in range(3):
+        visited = rng.choice(reach, size=int(rng.integers(1, len(reach) + 1)), replace=False)
+        token = reward.initial(int(visited[0]))
+        for v in visited[1:]:
+            token = reward.advance(token, int(v))
+        tokens.append(token)
+    node = int(rng.choice(reach))
+
+    def measures():
+        reward.clear_caches()
+        out = [(reward.value(t), reward.gain(t, node), reward.gain_bound(t, node, k, tight))
+               for t in tokens for k in (1, 3, 6) for tight in (True, False)]
+        return out + [reward.transfer_bound(tokens[0], tokens[1])]
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS", 10**9)
+        by_planes = measures()
+        patch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS", 1)
+        by_bytes = measures()
+    assert by_bytes == by_planes
