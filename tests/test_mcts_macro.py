@@ -90,6 +90,7 @@ options_strategy = st.builds(
     ordering=st.booleans(),
     macro=st.integers(1, 4),
     macro_spacing=st.integers(1, 3),
+    macro_choice=st.sampled_from(["reveal", "nearest"]),
 )
 
 
@@ -117,12 +118,13 @@ def test_every_interval_holds_the_exact_value_with_macro_actions(
 
 @settings(max_examples=50, deadline=None)
 @given(st.integers(0, 10**6), st.integers(1, 4), st.booleans(), st.integers(0, 1000),
-       st.integers(1, 4))
+       st.integers(1, 4), st.sampled_from(["reveal", "nearest"]))
 def test_macro_search_proves_small_games_and_its_answer_is_a_real_play(
-        game_seed, horizon, stay, seed, macro):
+        game_seed, horizon, stay, seed, macro, choice):
     game = _game(game_seed, horizon, stay)
     firsts, root_value = first_move_values(game)
-    result = solve(game, "mcts", seed=seed, iterations=20_000, macro=macro, macro_spacing=1)
+    result = solve(game, "mcts", seed=seed, iterations=20_000, macro=macro, macro_spacing=1,
+                   macro_choice=choice)
     assert result.optimal
     assert math.isclose(result.value, root_value, abs_tol=1e-7)
     assert math.isclose(firsts[result.agent_path[1]], root_value, abs_tol=1e-7)
@@ -182,8 +184,37 @@ def test_coarse_structure_is_shared_by_games_of_the_same_graph(long_grid_game):
     assert coarse_structure(moved, 3) is coarse_structure(game, 3)
 
 
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10**6), st.integers(1, 4), st.integers(1, 3), st.integers(2, 8))
+def test_revealing_options_are_the_walks_that_gain_most_per_hop(game_seed, count, spacing,
+                                                                 steps):
+    # independent of the search: every waypoint's walk scored by the areas the game reports
+    game = random_graph_game(game_seed, n=9, horizon=8, extra_edges=2)
+    tree = SearchTree(game, MCTSOptions(macro=count, macro_spacing=spacing), 0)
+    coarse = tree.coarse
+    for a in range(game.n):
+        token = game.reward.advance(game.initial_token(), a)
+        expected = []
+        for i, w in enumerate(coarse.waypoints):
+            hops = nx.shortest_path_length(game.graph, game.node_ids[a], game.node_ids[w]) \
+                if nx.has_path(game.graph, game.node_ids[a], game.node_ids[w]) else -1
+            if not 2 <= hops <= steps:
+                continue
+            walk = coarse.path(i, a)
+            assert len(walk) == hops and walk[-1] == w
+            assert all(v in game.moves[u] for u, v in zip((a, *walk), walk, strict=False))
+            seen = token
+            for v in walk:
+                seen = game.reward.advance(seen, v)
+            gain = game.reward.value(seen) - game.reward.value(token)
+            if gain > tree.eps:
+                expected.append((-gain / hops, hops, i))
+        assert tree._options(a, token, steps) == [i for *_, i in sorted(expected)[:count]]
+
+
 @pytest.mark.parametrize("kwargs", [{"macro": -1}, {"macro": 1.5}, {"macro": True},
-                                    {"macro": 2, "macro_spacing": 0}])
+                                    {"macro": 2, "macro_spacing": 0},
+                                    {"macro": 2, "macro_choice": "farthest"}])
 def test_bad_macro_options_raise_solver_error(kwargs):
     with pytest.raises(SolverError, match="macro"):
         solve(_game(1, 2, True), "mcts", iterations=10, **kwargs)

@@ -32,9 +32,11 @@ from .planner_comparison import DEFAULT_PLANS, PlanSetup, mission_starts
 from .report import markdown_table, write_csv
 
 #: The compared searches (solver options, subtree reuse in missions): the default MCTS, the
-#: same with macro-actions, and missions that reuse the previous step's subtree.
+#: same with macro-actions (waypoints chosen by what their walk reveals; ``macro-nearest``: the
+#: nearest waypoints, the first version), and missions that reuse the previous step's subtree.
 VARIANTS: dict[str, tuple[dict[str, Any], bool]] = {
     "plain": ({}, False), "macro": ({"macro": MACRO_OPTIONS}, False),
+    "macro-nearest": ({"macro": MACRO_OPTIONS, "macro_choice": "nearest"}, False),
     "reuse": ({}, True), "macro+reuse": ({"macro": MACRO_OPTIONS}, True),
 }
 BASELINE = "plain"

@@ -51,6 +51,7 @@ class CoarseStructure:
     dist: np.ndarray
     _near: dict[int, tuple[tuple[int, int], ...]] = field(default_factory=dict, repr=False)
     _hop: dict[tuple[int, int], int] = field(default_factory=dict, repr=False)
+    _path: dict[tuple[int, int], tuple[int, ...]] = field(default_factory=dict, repr=False)
 
     def nearest(self, v: int, count: int, steps: int) -> list[int]:
         """Indices of the ``count`` nearest waypoints from v that an option can usefully walk to
@@ -67,6 +68,29 @@ class CoarseStructure:
             if d > steps or len(out) == count:
                 break
             out.append(i)
+        return out
+
+    def within(self, v: int, steps: int) -> list[tuple[int, int]]:
+        """(hops, index) of every waypoint from 2 to ``steps`` hops from v, nearest first."""
+        self.nearest(v, 0, 0)  # fills the cache
+        out = []
+        for d, i in self._near[v]:
+            if d > steps:
+                break
+            out.append((d, i))
+        return out
+
+    def path(self, i: int, v: int) -> tuple[int, ...]:
+        """The walk from v to waypoint i (the nodes after v, waypoint last; empty when v is
+        the waypoint or cannot reach it): :meth:`next_hop` repeatedly."""
+        key = (i, v)
+        out = self._path.get(key)
+        if out is None:
+            walk, u = [], v
+            while self.dist[i][u] > 0:
+                u = self.next_hop(i, u)
+                walk.append(u)
+            out = self._path[key] = tuple(walk)
         return out
 
     def next_hop(self, i: int, v: int) -> int:

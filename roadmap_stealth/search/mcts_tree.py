@@ -54,6 +54,8 @@ if TYPE_CHECKING:
 #: Pruning rules (``prune=`` names).
 RULES = ("sibling", "backup", "window", "reach", "evasion")
 ROLLOUTS = ("random", "greedy")
+#: How a free agent node picks its macro-actions' waypoints (see :meth:`SearchTree._options`).
+MACRO_CHOICES = ("reveal", "nearest")
 UNBOUNDED = (-math.inf, math.inf)
 #: Share of a time budget the one-off tables of the tight bounds (hide-and-seek evasion
 #: tables, the reward's reach sets) may take before the search starts; what does not fit is
@@ -84,6 +86,10 @@ class MCTSOptions:
     waypoints (rooms and doors of :mod:`.macro`); 0: primitive moves only."""
     macro_spacing: int | None = None
     """Hops between room waypoints (None: :func:`.macro.default_spacing` of the horizon)."""
+    macro_choice: str = "reveal"
+    """Which ``macro`` waypoints a free agent node offers: ``reveal``, those whose walk reveals
+    the most unseen reward per hop from the node's seen set; ``nearest``, the nearest by
+    hops (the first version, which committed the agent to nearby rooms whatever they hold)."""
 
     def __post_init__(self) -> None:
         unknown = set(self.prune) - set(RULES)
@@ -96,6 +102,9 @@ class MCTSOptions:
             raise SolverError(
                 f"mcts: unknown rollout policy {self.rollout!r}; choose from {', '.join(ROLLOUTS)}"
             )
+        if self.macro_choice not in MACRO_CHOICES:
+            raise SolverError(f"mcts: unknown macro choice {self.macro_choice!r}; choose from "
+                              f"{', '.join(MACRO_CHOICES)}")
         if self.order not in ("given", "random"):
             raise SolverError(f"mcts: unknown child order {self.order!r}; choose given or random")
         if self.tail not in (0, 1, 2):
@@ -435,7 +444,7 @@ class SearchTree:
                 kids = [new(t, GUARD, b, g, advance(token, b), 0.0, None, -1 if arrived else i)]
             else:
                 kids = [new(t, GUARD, b, g, advance(token, b), 0.0) for b in self.moves[a]]
-                for w in coarse.nearest(a, self.options.macro, self.T - t):
+                for w in self._options(a, token, self.T - t):
                     b = coarse.next_hop(w, a)
                     kids.append(new(t, GUARD, b, g, advance(token, b), 0.0, None, w))
         else:
@@ -448,6 +457,29 @@ class SearchTree:
                 kids = [new(t, AGENT, a, h, token, P if detect[h][a] else 0.0, None, i)
                         for h in self.moves[g]]
         return self._order(node, kids)
+
+    def _options(self, a: int, token: Hashable, steps: int) -> list[int]:
+        """The waypoints (indices) of a free agent node's options, at most ``macro`` of them,
+        among those 2 to ``steps`` hops away. ``nearest``: the nearest. ``reveal``: those whose
+        walk gains the most reward per hop from this node's token (the walk's nodes added to
+        the seen set), walks that gain nothing left out, ties to the nearer, then the lower
+        index. Either way an option is only a walk the agent could make move by move, so the
+        free node's value is the game's (docs/mcts.md "Macro-actions")."""
+        coarse, count = self.coarse, self.options.macro
+        if self.options.macro_choice == "nearest":
+            return coarse.nearest(a, count, steps)
+        advance, value = self.advance, self.value
+        base = value(token)
+        scored = []
+        for d, w in coarse.within(a, steps):
+            seen = token
+            for v in coarse.path(w, a):
+                seen = advance(seen, v)
+            gain = value(seen) - base
+            if gain > self.eps:
+                scored.append((-gain / d, d, w))
+        scored.sort()
+        return [w for _, _, w in scored[:count]]
 
     # ----------------------------------------------------------------- subtree reuse
     def _inherit(self, node: Node) -> None:
