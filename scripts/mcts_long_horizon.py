@@ -2,7 +2,7 @@
 office, the 100 m building and the paper's 25 x 15 grid (horizons 20, 30, 40 by default).
 
 Usage: python scripts/mcts_long_horizon.py -o DIR [--seconds 1] [--horizons 20 30 40]
-       [--starts 4] [--penalty 10] [--mission-steps 10] [--guard chase]
+       [--starts 4] [--penalty 10] [--mission-steps 10 [--missions-only]] [--guard chase]
        [--plans office building_100m paper_25x15] [--variants plain macro reuse macro+reuse]
        python scripts/mcts_long_horizon.py -o DIR --from-csv A/long_horizon.csv ...
 
@@ -40,6 +40,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--starts", type=int, default=4, help="start pairs per plan")
     parser.add_argument("--penalty", type=float, default=10.0)
     parser.add_argument("--mission-steps", type=int, default=0)
+    parser.add_argument("--missions-only", action="store_true",
+                        help="with --mission-steps: skip the open-loop plans")
     parser.add_argument("--guard", default="chase", help="the missions' guard policy")
     parser.add_argument("--variants", nargs="+", default=["plain", "macro"],
                         help="plain, macro, reuse (missions only), macro+reuse")
@@ -61,7 +63,8 @@ def main(argv: list[str] | None = None) -> int:
         rows = run_long_horizon(plans, args.horizons, args.starts, seconds=args.seconds,
                                 penalty=args.penalty, mission_steps=args.mission_steps,
                                 guard_policy=args.guard, variants=args.variants,
-                                progress=_Progress(out / "long_horizon.csv"))
+                                progress=_Progress(out / "long_horizon.csv"),
+                                plans_too=not args.missions_only)
     print(write_outputs(rows, out))
     return 0
 

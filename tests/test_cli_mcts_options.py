@@ -34,6 +34,10 @@ def test_macro_flag_reaches_the_solver_and_is_refused_without_mcts(capsys):
                  "--macro"]) == 0
     options = json.loads(capsys.readouterr().out)["stats"]["options"]
     assert options["macro"] == 4 and options["macro_spacing"] == 2
+    assert options["macro_choice"] == "reveal"
+    assert main([*BASE, "--json", "--no-policy", "--method", "mcts", "--iterations", "200",
+                 "--macro", "--macro-choice", "nearest"]) == 0
+    assert json.loads(capsys.readouterr().out)["stats"]["options"]["macro_choice"] == "nearest"
     assert main([*BASE, "--json", "--no-policy", "--method", "mcts", "--iterations", "200",
                  "--macro", "2", "--preset", "paper"]) == 0
     options = json.loads(capsys.readouterr().out)["stats"]["options"]
@@ -41,3 +45,9 @@ def test_macro_flag_reaches_the_solver_and_is_refused_without_mcts(capsys):
     assert main([*BASE, "--macro", "3"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--macro" in err[0] and "--method mcts" in err[0]
+    assert main([*BASE, "--macro-choice", "nearest"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--macro-choice" in err[0] and "--method mcts" in err[0]
+    assert main([*BASE, "--method", "mcts", "--macro-choice", "nearest"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--macro-choice" in err[0] and "--macro" in err[0]

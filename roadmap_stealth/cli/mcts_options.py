@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import InputError
-from ..search.termination import MACRO_OPTIONS, MCTS_PRESETS
+from ..search.termination import MACRO_CHOICES, MACRO_OPTIONS, MCTS_PRESETS
 from .common import nonnegative_float, positive_int
 
 
@@ -19,9 +19,12 @@ def add_mcts_arguments(group: argparse._ActionsContainer, default_iterations: in
                        "Algorithms 2-4; uct: textbook UCT; macro: default plus macro-actions)")
     group.add_argument("--macro", type=positive_int, nargs="?", const=MACRO_OPTIONS,
                        default=None, metavar="K",
-                       help="mcts: macro-actions, walks to the K nearest rooms or doors of the "
-                       f"roadmap offered next to the primitive moves (K = {MACRO_OPTIONS} when "
-                       "omitted; long horizons)")
+                       help="mcts: macro-actions, walks to K rooms or doors of the roadmap "
+                       "offered next to the primitive moves, those that reveal the most per hop "
+                       f"(K = {MACRO_OPTIONS} when omitted; long horizons)")
+    group.add_argument("--macro-choice", choices=list(MACRO_CHOICES), default=None,
+                       help="mcts: which waypoints macro-actions walk to: reveal (default: most "
+                       "unseen reward per hop) or nearest (by hops)")
 
 
 def mcts_options(args: argparse.Namespace, uses_mcts: bool, default_iterations: int,
@@ -29,13 +32,16 @@ def mcts_options(args: argparse.Namespace, uses_mcts: bool, default_iterations: 
     """Keyword options for the MCTS solver; an MCTS flag given without MCTS is an InputError
     naming ``selector`` (the flag that picks the method)."""
     given = {"iterations": args.iterations, "c": args.c, "preset": args.preset,
-             "macro": args.macro}
+             "macro": args.macro, "macro_choice": args.macro_choice}
     if not uses_mcts:
-        named = [f"--{k}" for k, v in given.items() if v is not None]
+        named = [f"--{k.replace('_', '-')}" for k, v in given.items() if v is not None]
         if named:
             also = f" (nor {', '.join(named[1:])})" if len(named) > 1 else ""
             raise InputError(f"applies only with {selector} mcts{also}", named[0])
         return {}
+    if args.macro_choice is not None and args.macro is None and args.preset != "macro":
+        raise InputError("applies only with macro-actions (--macro or --preset macro)",
+                         "--macro-choice")
     options = {k: v for k, v in given.items() if v is not None}
     options.setdefault("iterations", default_iterations)
     return options

@@ -115,9 +115,11 @@ def run_long_horizon(plans: Sequence[PlanSetup] = DEFAULT_PLANS,
                      guard_policy: str = "chase",
                      variants: Sequence[str] = ("plain", "macro"),
                      progress: Callable[[dict[str, Any]], None] | None = None,
+                     plans_too: bool = True,
                      ) -> list[dict[str, Any]]:
     """Every (plan, horizon, start) game, the ``variants`` in turn: plans (variants without
-    reuse) and, when ``mission_steps`` is positive, missions of that many steps."""
+    reuse; skipped when ``plans_too`` is false) and, when ``mission_steps`` is positive,
+    missions of that many steps."""
     check_variants(variants)
     from ..game.build import build_game
     from ..loaders import bundled_map, load_plan
@@ -130,13 +132,14 @@ def run_long_horizon(plans: Sequence[PlanSetup] = DEFAULT_PLANS,
         pairs = [mission_starts(plan, graph, k) for k in range(starts)]
         for horizon in horizons:
             for k, (agent, guard) in enumerate(pairs):
-                game = build_game(plan, graph, agent, guard, horizon, penalty)
                 base = {"plan": setup.label, "nodes": graph.number_of_nodes(),
                         "horizon": horizon, "start": k, "agent_start": agent,
                         "guard_start": guard, "seconds_budget": seconds}
-                trials = [("plan", v) for v in variants if not VARIANTS[v][1]]
+                trials = [("plan", v) for v in variants if plans_too and not VARIANTS[v][1]]
                 if mission_steps > 0:
                     trials += [("mission", v) for v in variants]
+                game = (build_game(plan, graph, agent, guard, horizon, penalty)
+                        if any(kind == "plan" for kind, _ in trials) else None)
                 for kind, variant in trials:
                     if kind == "plan":
                         out = plan_trial(game, variant, k, seconds)

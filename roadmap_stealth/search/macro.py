@@ -1,8 +1,9 @@
 """The roadmap's coarse structure for macro-actions: rooms (waypoints) and the doors between them.
 
 MCTS with macro-actions (``macro=K``, docs/mcts.md "Macro-actions") offers the agent, next to
-its primitive moves, *options*: walk a shortest path to one of the ``K`` nearest waypoints. The
-waypoints come from the move graph alone (no geometry), deterministically:
+its primitive moves, *options*: walk a shortest path to one of ``K`` waypoints (the search
+picks them, by what the walk would reveal or by distance). The waypoints come from the move
+graph alone (no geometry), deterministically:
 
 * **rooms**: farthest-point sampling on hop distances, started from node 0, until every node is
   within ``spacing`` hops of a waypoint; each node belongs to the cluster of its nearest waypoint

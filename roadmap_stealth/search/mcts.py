@@ -157,6 +157,7 @@ class MCTSSolver(Solver):
                 "rollout": self.options.rollout, "epsilon": self.options.epsilon,
                 "order": self.options.order, "ordering": self.options.ordering,
                 "macro": self.options.macro,
+                "macro_choice": self.options.macro_choice if self.options.macro else None,
                 "macro_spacing": tree.coarse and tree.coarse.spacing,
             },
         }

@@ -46,6 +46,7 @@ import numpy as np
 from ..errors import SolverError
 from ..game import AGENT, GUARD, State
 from .macro import CoarseStructure, coarse_structure, default_spacing
+from .termination import MACRO_CHOICES
 
 if TYPE_CHECKING:
     from ..game.protocol import GameProtocol
@@ -54,8 +55,6 @@ if TYPE_CHECKING:
 #: Pruning rules (``prune=`` names).
 RULES = ("sibling", "backup", "window", "reach", "evasion")
 ROLLOUTS = ("random", "greedy")
-#: How a free agent node picks its macro-actions' waypoints (see :meth:`SearchTree._options`).
-MACRO_CHOICES = ("reveal", "nearest")
 UNBOUNDED = (-math.inf, math.inf)
 #: Share of a time budget the one-off tables of the tight bounds (hide-and-seek evasion
 #: tables, the reward's reach sets) may take before the search starts; what does not fit is

@@ -22,6 +22,8 @@ MCTS_DEFAULT_ITERATIONS = 20_000
 #: same reason: the command line names them without importing the search).
 MCTS_PRESETS = ("default", "paper", "uct", "macro")
 MACRO_OPTIONS = 4
+#: How macro-actions pick their waypoints (mcts_tree.MCTSOptions.macro_choice), default first.
+MACRO_CHOICES = ("reveal", "nearest")
 
 
 class BudgetExhausted(Exception):
