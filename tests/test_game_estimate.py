@@ -222,14 +222,18 @@ def _office_polygons(count=12):
     return visibility.visibility_polygons(plan, points), plan.sight_space.boundary
 
 
-def test_the_overlay_reports_its_stages_and_its_result_does_not_change():
+def test_the_overlay_reports_its_stages_and_its_result_does_not_change(monkeypatch):
     polygons, walls = _office_polygons()
+    plain = regions.build_arrangement(polygons, walls=walls)
+    monkeypatch.setattr(regions, "EDGE_CHUNK", 100)  # the walls test in many small calls
     stages = []
     checked = regions.build_arrangement(polygons, walls=walls, check=stages.append)
-    plain = regions.build_arrangement(polygons, walls=walls)
     assert (checked.region_areas, checked.node_bits) == (plain.region_areas, plain.node_bits)
-    assert stages[:2] == ["overlay noding", "overlay polygonising"]
-    assert stages[2:] == ["overlay face assignment"] * len(polygons)
+    assert checked.method == plain.method == "walls"
+    chunks = -(-sum(shapely.get_num_coordinates(p) - 1 for p in polygons) // 100)
+    assert stages == (["overlay wall-edge test"] * chunks
+                      + ["overlay noding", "overlay polygonising"]
+                      + ["overlay face assignment"] * len(polygons))
 
 
 def test_a_budget_stops_the_overlay_between_its_stages():
@@ -248,12 +252,69 @@ def test_an_overrunning_overlay_stops_the_build_after_its_noding(monkeypatch):
     graph = build_roadmap(plan, "grid")
     real_lines = regions._window_lines
 
-    def slow_lines(*args):
+    def slow_lines(*args):  # a union of the lines that takes 1.5 s
+        lines = real_lines(*args)
         time.sleep(1.5)
-        return real_lines(*args)
+        return lines
 
     monkeypatch.setattr(regions, "_window_lines", slow_lines)
     monkeypatch.setattr("roadmap_stealth.game.estimate.REFUSE_FACTOR", 1e9)  # not refused
     with pytest.raises(BudgetError, match="after the overlay noding"):
         StealthGame.from_plan(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5), horizon=3,
                               penalty=3, max_seconds=1.0)
+
+
+# ------------------------------------------------------- the budget before and ahead of the build
+
+def test_time_spent_before_the_build_counts_against_its_budget(monkeypatch):
+    clock = BuildClock(max_seconds=1.0, spent=5.0)
+    with pytest.raises(BudgetError, match="after the estimate, 5 s, 5 s of it before the build"):
+        clock.lap("estimate")
+    plan = load_plan(GRID)
+    graph = build_roadmap(plan, "grid")
+
+    def never(*args, **kwargs):
+        raise AssertionError("the detection table was computed for a refused build")
+
+    monkeypatch.setattr("roadmap_stealth.visibility.visibility_matrix", never)
+    with pytest.raises(BudgetError, match=r"more than the time budget of 1 s \(5 s of it spent "
+                                          r"before the build\)"):
+        StealthGame.from_plan(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5), horizon=3,
+                              penalty=3, max_seconds=1.0, spent_seconds=5.0)
+
+
+def test_an_overlay_that_would_overrun_at_the_builds_pace_is_not_started():
+    clock = BuildClock(max_seconds=1.0)
+    clock.stages, clock.cpu_stages = {"detection table": 0.3}, {"detection table": 0.1}
+    assert clock.pace() == pytest.approx(3.0)  # a loaded machine: 3 wall seconds per CPU second
+    clock.check_ahead("region overlay", 0.5)  # 1.5 s at that pace: within twice the budget
+    with pytest.raises(BudgetError, match=r"would run out while building the game: the region "
+                                          r"overlay .* is estimated at 3 s, 3\.0 x its CPU time"):
+        clock.check_ahead("region overlay", 1.0)
+    BuildClock().check_ahead("region overlay", 1e9)  # no budget, no error
+
+
+def test_a_build_that_fits_is_not_stopped_ahead_of_its_overlay():
+    plan = load_plan(GRID)
+    graph = build_roadmap(plan, "grid")
+    game = StealthGame.from_plan(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5), horizon=3,
+                                 penalty=3, max_seconds=600)
+    assert {"visibility polygons", "overlay noding", "region overlay"} <= set(game.build_seconds)
+
+
+def test_the_command_budget_counts_reading_the_plan_and_the_roadmap(capsys, monkeypatch):
+    from roadmap_stealth.cli import cmd_solve
+
+    real_graph = cmd_solve.graph_from_args
+
+    def slow_graph(*args, **kwargs):
+        time.sleep(1.0)
+        return real_graph(*args, **kwargs)
+
+    monkeypatch.setattr(cmd_solve, "graph_from_args", slow_graph)
+    code = main(["solve", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "40", "-P", "3",
+                 "--max-seconds", "3", "--json"])
+    assert code == 0
+    answer = json.loads(capsys.readouterr().out)
+    assert answer["optimal"] is False
+    assert answer["solve_seconds"] <= 2.5  # what the roadmap and the build left

@@ -82,10 +82,11 @@ def run(args: argparse.Namespace) -> int:
     from ..search import check_tree, solve
 
     started = time.perf_counter()
-    game, plan, options = _build_game(args)
-    # --max-seconds covers the game's build and the search: the search gets what is left
+    game, plan, options = _build_game(args, started)
+    # --max-seconds covers the whole command's planning (reading the plan, its roadmap, the
+    # game's build, the search): the search gets what is left
     budget = (None if args.max_seconds is None
-              else max(0.0, args.max_seconds - sum(game.build_seconds.values())))
+              else max(0.0, args.max_seconds - (time.perf_counter() - started)))
     # refuses a hopeless tree before the search starts (solve() would too, after the notes)
     advice = check_tree(game, args.method, max_nodes=args.max_nodes,
                         max_seconds=budget, iterations=options.get("iterations"))
@@ -118,9 +119,10 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _build_game(args: argparse.Namespace):
+def _build_game(args: argparse.Namespace, started: float):
     """(game, plan, solver options): every option checked before the heavy work, then the
-    plan, the roadmap and the game built; the starts' snapping printed as notes."""
+    plan, the roadmap and the game built (the build's budget counts the time since
+    ``started``); the starts' snapping printed as notes."""
     from ..game import StealthGame
     from ..search import solver_class
 
@@ -139,6 +141,7 @@ def _build_game(args: argparse.Namespace):
     game = StealthGame.from_plan(
         plan, graph, agent=args.agent, guard=args.guard, horizon=args.horizon,
         penalty=args.penalty, max_seconds=args.max_seconds,
+        spent_seconds=time.perf_counter() - started,
         options=game_options(args, reward=args.reward, goal=args.goal,
                              goal_weight=args.goal_weight),
     )

@@ -90,6 +90,7 @@ def build_game(
     *,
     visited: Sequence[int] = (),
     max_seconds: float | None = None,
+    spent_seconds: float = 0.0,
     reach_moves: int | None = None,
     on_estimate: Callable[[BuildEstimate], None] | None = None,
 ) -> StealthGame:
@@ -113,8 +114,11 @@ def build_game(
     ``max_seconds``: a time budget for the build. Its cost is estimated first
     (:mod:`.estimate`, also when there is no budget: ``game.build_estimate``); a build estimated
     far above the budget is refused with :class:`~roadmap_stealth.errors.BudgetError` before any
-    heavy work, and one that overruns stops between stages with the same error.
-    ``game.build_seconds`` holds the stages' measured times, ``game.build_notes`` any note.
+    heavy work, one that would overrun by far stops before the overlay (at the pace the build has
+    had so far), and one that overruns stops between stages with the same error.
+    ``spent_seconds``: seconds of ``max_seconds`` used before the build (a command's reading of
+    the plan and its roadmap), counted by the clock. ``game.build_seconds`` holds the stages'
+    measured times, ``game.build_notes`` any note.
     ``on_estimate``: called with the estimate before any heavy work (to announce a long build).
     """
     from .. import visibility as vis
@@ -142,7 +146,7 @@ def build_game(
     points = [tuple(p) for p in pts]
 
     agent_polygons = AgentPolygons(plan, points, options.agent_range)
-    clock = BuildClock(max_seconds)
+    clock = BuildClock(max_seconds, spent=spent_seconds)
     reach, wider_note = _cover_reach(graph, snaps["agent"].node, int(horizon), reach_moves,
                                      visited, options.area_model)
     sample = sample_nodes(reach)
@@ -153,7 +157,8 @@ def build_game(
         **polygon_sizes(sample_polygons, walls), horizon=int(horizon),
         area_model=options.area_model, exact_limit=EXACT_POLYGON_LIMIT,
         lattice=is_lattice(pts, [(u, v) for u, v in graph.edges if u != v]))
-    build_note = check_build_budget(clock.estimate, max_seconds)  # refuses a hopeless build
+    # refuses a hopeless build
+    build_note = check_build_budget(clock.estimate, max_seconds, clock.elapsed())
     if on_estimate is not None:
         on_estimate(clock.estimate)
     clock.lap("estimate")
@@ -161,24 +166,24 @@ def build_game(
     det = np.asarray(vis.visibility_matrix(plan, points, range=options.guard_range), dtype=bool)
     clock.lap("detection table")
 
-    def timed_polygons(nodes: Sequence[int]) -> list[Any]:
-        out = agent_polygons(nodes)
-        clock.lap("visibility polygons")  # the last check before the overlay
-        return out
-
-    cover = PolygonCover(n=n, source=timed_polygons, walls=walls,
+    cover = PolygonCover(n=n, source=agent_polygons, walls=walls,
                          area_model=options.area_model, cell=options.raster_cell)
-    cover.check = clock.lap  # the overlay's stages report in (and stop an overrun)
     for v, poly in zip(sample, sample_polygons, strict=True):
         cover.polygons[v] = poly
+    rest = [v for v in sorted(reach) if cover.polygons[v] is None]
+    for v, poly in zip(rest, agent_polygons(rest), strict=True):
+        cover.polygons[v] = poly
+    clock.lap("visibility polygons")
+    parts = clock.estimate.parts
+    clock.check_ahead("region overlay", parts.get("overlay", parts.get("raster", 0.0)))
+    cover.check = clock.lap  # the overlay's stages report in (and stop an overrun)
     game = StealthGame(
         graph, det, snaps["agent"].node, snaps["guard"].node, horizon, penalty,
         visibility=cover, reward=_reward_model(plan, graph, pts, tol, options),
         allow_stay=options.allow_stay, visited=visited, covered=sorted(reach),
     )
     clock.lap("region overlay", check=False)  # built: a search budget of 0 s still answers
-    cover.source, cover.check = agent_polygons, None  # later requests (with_starts) are not
-    # the build's; and a plain object, not the closure, so the game still pickles
+    cover.check = None  # later requests (with_starts) are not the build's; and the game pickles
     game.snaps = snaps
     game.build_estimate, game.build_seconds = clock.estimate, clock.stages
     game.build_cpu_seconds = clock.cpu_stages

@@ -57,11 +57,22 @@ COEFFICIENTS = {
     "raster_grid": 0.2,
     "fixed": 0.05,
 }
+#: Peak bytes a build adds, per unit of the same sizes: ``pair`` per node pair (the detection
+#: tables and their temporaries), ``star`` per node and plan vertex (the guard's visibility
+#: stars), ``polygon`` per polygon vertex, ``segment`` per segment the exact overlay nodes (its
+#: lines, faces and membership matrix), ``raster_polygon`` per rasterised polygon (a bit set of
+#: about 2**20 cells and its temporaries). Fitted to peak resident sets measured by
+#: scripts/measure_build_memory.py (table in docs/errors.md).
+BYTES = {"fixed": 2**20, "pair": 20, "star": 120, "polygon": 900, "segment": 1000,
+         "raster_polygon": 2**17}
 #: Sample polygons computed to learn their typical size (kept in the game's cover afterwards).
 SAMPLE_POLYGONS = 6
 #: A build whose estimate exceeds the time budget by this factor is refused up front; below it
 #: the build is tried and stopped by the clock if it overruns.
 REFUSE_FACTOR = 3.0
+#: Just before the overlay (one stage the clock cannot stop inside) the build is stopped when,
+#: at the pace the build has had so far, the overlay would end past this factor times the budget.
+OVERRUN_FACTOR = 2.0
 
 
 @dataclass
@@ -121,14 +132,12 @@ def estimate_build(*, nodes: int, reachable: int, plan_vertices: int,
     for term, size in cost_terms(sizes).items():
         stage = TERM_STAGES[term]
         parts[stage] = parts.get(stage, 0.0) + COEFFICIENTS[term] * size
-    n, m = nodes, reachable
-    edges = m * max(polygon_vertices, 3.0)
-    if model == "exact":
-        faces = overlay_size(sizes)  # about a face per crossing and per window edge
-        area_bytes = faces * m + 200 * faces
-    else:
-        area_bytes = m * 2**17  # a bit set of the raster grid per polygon (2**20 cells)
-    total_bytes = 2 * n * n + 100 * edges + area_bytes + 2_000 * n
+    n, m, v = float(nodes), float(reachable), max(float(plan_vertices), 3.0)
+    b = BYTES
+    total_bytes = (b["fixed"] + b["pair"] * n * n + b["star"] * n * v
+                   + b["polygon"] * m * max(float(polygon_vertices), 3.0)
+                   + (b["segment"] * overlay_size(sizes) if model == "exact"
+                      else b["raster_polygon"] * m))
     return BuildEstimate(seconds=sum(parts.values()), bytes=int(total_bytes), parts=parts,
                          sizes=sizes)
 
@@ -219,11 +228,14 @@ class BuildClock:
 
     ``lap(stage)`` records the time since the previous lap and raises
     :class:`~roadmap_stealth.errors.BudgetError` when the budget is spent; ``check(stage)`` only
-    checks. ``estimate`` (if known) is quoted in the error.
+    checks; ``check_ahead(stage, cpu_seconds)`` stops before a stage that would overrun.
+    ``estimate`` (if known) is quoted in the error. ``spent``: seconds of the budget used before
+    the build began (a command counts reading the plan and building the roadmap).
     """
 
     max_seconds: float | None = None
     estimate: BuildEstimate | None = None
+    spent: float = 0.0
     started: float = field(default_factory=time.perf_counter)
     stages: dict[str, float] = field(default_factory=dict)
     #: the same stages in CPU seconds of this process (what the estimate is calibrated on: on a
@@ -232,8 +244,18 @@ class BuildClock:
     _last: float = 0.0
     _cpu_last: float = field(default_factory=time.process_time)
 
+    def __post_init__(self) -> None:
+        self._last = self.spent  # the first stage starts when the build does
+
     def elapsed(self) -> float:
-        return time.perf_counter() - self.started
+        """Seconds of the budget used: before the build and since it began."""
+        return self.spent + time.perf_counter() - self.started
+
+    def pace(self) -> float:
+        """Wall seconds per CPU second of this build so far (at least 1): how much the machine's
+        load stretches the estimate, which is in CPU seconds."""
+        wall, cpu = sum(self.stages.values()), sum(self.cpu_stages.values())
+        return max(1.0, wall / cpu) if cpu > 0 else 1.0
 
     def lap(self, stage: str, check: bool = True) -> None:
         now, cpu = self.elapsed(), time.process_time()
@@ -253,18 +275,43 @@ class BuildClock:
                      if self.estimate is not None else "")
         raise BudgetError(
             f"the time budget of {self.max_seconds:g} s ran out while building the game "
-            f"(after the {stage}, {spent:.2g} s{predicted}); nothing was searched. A shorter "
-            "horizon, a coarser roadmap or the raster area model make the build cheaper; a "
-            "larger max_seconds lets it finish", "max_seconds")
+            f"(after the {stage}, {spent:.2g} s{self._before()}{predicted}); nothing was "
+            f"searched. {_CHEAPER}", "max_seconds")
+
+    def check_ahead(self, stage: str, cpu_seconds: float) -> None:
+        """Stop now (BudgetError) when ``stage``, estimated at ``cpu_seconds`` of CPU and one
+        call the clock cannot stop inside, would end past :data:`OVERRUN_FACTOR` times the
+        budget at the build's pace so far (:meth:`pace`)."""
+        if self.max_seconds is None:
+            return
+        pace, spent = self.pace(), self.elapsed()
+        if spent + pace * cpu_seconds <= OVERRUN_FACTOR * self.max_seconds:
+            return
+        slower = f", {pace:.1f} x its CPU time at this machine's pace so far" if pace > 1.05 else ""
+        raise BudgetError(
+            f"the time budget of {self.max_seconds:g} s would run out while building the game: "
+            f"the {stage} (which cannot be stopped half-way) is estimated at "
+            f"{pace * cpu_seconds:.2g} s{slower}, after {spent:.2g} s spent{self._before()}; "
+            f"nothing was searched. {_CHEAPER}", "max_seconds")
+
+    def _before(self) -> str:
+        return f", {self.spent:.2g} s of it before the build" if self.spent >= 0.05 else ""
 
 
-def check_build_budget(estimate: BuildEstimate, max_seconds: float | None) -> str | None:
-    """Refuse (BudgetError) a build whose estimate is over :data:`REFUSE_FACTOR` times the time
-    budget; a note when it may not fit; None when it fits or there is no budget."""
-    if max_seconds is None or estimate.seconds <= max_seconds:
+_CHEAPER = ("A shorter horizon, a coarser roadmap or the raster area model make the build "
+            "cheaper; a larger max_seconds lets it finish")
+
+
+def check_build_budget(estimate: BuildEstimate, max_seconds: float | None,
+                       spent: float = 0.0) -> str | None:
+    """Refuse (BudgetError) a build whose estimate (after ``spent`` seconds of the budget) is
+    over :data:`REFUSE_FACTOR` times the time budget; a note when it may not fit; None when it
+    fits or there is no budget."""
+    if max_seconds is None or spent + estimate.seconds <= max_seconds:
         return None
-    if estimate.seconds > REFUSE_FACTOR * max(max_seconds, 1e-3):
+    before = f" ({spent:.2g} s of it spent before the build)" if spent >= 0.05 else ""
+    if spent + estimate.seconds > REFUSE_FACTOR * max(max_seconds, 1e-3):
         raise BudgetError(f"{estimate.describe()}, more than the time budget of "
-                          f"{max_seconds:g} s; {estimate.remedy()}", "max_seconds")
-    return (f"{estimate.describe()}, near the time budget of {max_seconds:g} s; the build is "
-            "stopped if it runs over")
+                          f"{max_seconds:g} s{before}; {estimate.remedy()}", "max_seconds")
+    return (f"{estimate.describe()}, near the time budget of {max_seconds:g} s{before}; the "
+            "build is stopped if it runs over")

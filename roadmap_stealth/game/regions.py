@@ -128,9 +128,9 @@ def build_arrangement(
     result is checked (every polygon's regions must add up to its area within 1e-10); on failure
     the plain overlay is used.
 
-    ``check(stage)`` is called after the noding, after the polygonising and between the
-    polygons of the face assignment (a time budget's clock: it may raise to stop the overlay;
-    each GEOS call inside runs to its end).
+    ``check(stage)`` is called while edges are sorted into walls and windows, after the noding,
+    after the polygonising and between the polygons of the face assignment (a time budget's
+    clock: it may raise to stop the overlay; each GEOS call inside runs to its end).
     """
     check = check or _no_check
     geoms = [p if p is not None and not p.is_empty else None for p in polygons]
@@ -144,7 +144,7 @@ def build_arrangement(
     lines = None
     if walls is not None:
         try:
-            lines = _window_lines(polys, walls)
+            lines = _window_lines(polys, walls, check)
         except shapely.errors.GEOSException:
             lines = None
         check("overlay noding")
@@ -160,11 +160,16 @@ def build_arrangement(
     return _from_members(areas, member, present, len(geoms))
 
 
-def window_edges(polys: Sequence[BaseGeometry],
-                 walls: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
+#: Edges tested against the walls per call (the overlay's clock is checked between calls).
+EDGE_CHUNK = 4096
+
+
+def window_edges(polys: Sequence[BaseGeometry], walls: BaseGeometry,
+                 check: Callable[[str], None] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The edges of ``polys`` not lying wholly on a wall (the only ones the fast overlay nodes)
     and, per edge, the index of the polygon it bounds (the build estimate counts their
-    crossings, :mod:`.estimate`)."""
+    crossings, :mod:`.estimate`). ``check(stage)`` is called after each :data:`EDGE_CHUNK`
+    edges (the test is per edge, so the chunks do not change the result)."""
     rings, owners = [], []
     for k, poly in enumerate(polys):
         for part in shapely.get_parts(poly):
@@ -177,7 +182,12 @@ def window_edges(polys: Sequence[BaseGeometry],
     band = shapely.buffer(walls, 1e-11 * _coordinate_scale(starts), quad_segs=1)
     shapely.prepare(band)
     # an edge is dropped only when it lies wholly along the walls (within the thin band)
-    window = ~shapely.covered_by(edges, band)
+    window = np.empty(len(edges), dtype=bool)
+    for start in range(0, len(edges), EDGE_CHUNK):
+        part = slice(start, start + EDGE_CHUNK)
+        window[part] = ~shapely.covered_by(edges[part], band)
+        if check is not None:
+            check("overlay wall-edge test")
     return edges[window], np.concatenate(owners)[window]
 
 
@@ -185,9 +195,10 @@ def _coordinate_scale(coords: np.ndarray) -> float:
     return max(1.0, float(np.abs(coords).max()))
 
 
-def _window_lines(polys: np.ndarray, walls: BaseGeometry) -> BaseGeometry:
+def _window_lines(polys: np.ndarray, walls: BaseGeometry,
+                  check: Callable[[str], None]) -> BaseGeometry:
     """Polygon edges not lying on a wall, plus the walls once, noded by snap rounding."""
-    window, _ = window_edges(polys, walls)
+    window, _ = window_edges(polys, walls, check)
     scale = _coordinate_scale(shapely.get_coordinates(polys))  # as the band's: the same vertices
     grid = 2.0 ** math.floor(math.log2(1e-12 * scale))
     return shapely.union_all([*window, walls], grid_size=grid)
