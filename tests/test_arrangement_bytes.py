@@ -83,6 +83,13 @@ def test_byte_sums_at_the_top_of_the_fixed_point_range():
         assert by_bytes.units(bits) == _region_sum(bits, weights) == plane_units(bits, arr.planes)
 
 
+def test_byte_sums_of_ints_beyond_the_regions_match_the_planes():
+    arr = make_arrangement(np.arange(1.0, 101.0), [])
+    by_bytes = ByteWeights(arr.planes, 100)
+    for bits in (1 << 100, (1 << 130) - 1, -1, -(1 << 50), ~arr.all_bits, arr.all_bits << 3):
+        assert by_bytes.units(bits) == plane_units(bits, arr.planes)
+
+
 def test_arrangement_takes_the_byte_path_above_the_threshold(monkeypatch):
     rng = np.random.default_rng(5)
     n = 300

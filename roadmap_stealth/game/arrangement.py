@@ -55,8 +55,10 @@ class ByteWeights:
         self.totals = self.weights.sum(axis=1)
 
     def units(self, bits: int) -> int:
-        """Sum of the weights of the bits set in ``bits`` (a non-negative int of at most
-        8 x bytes bits)."""
+        """Sum of the weights of the bits set in ``bits`` (bits beyond the regions, or a
+        negative int's infinite ones, weigh nothing, as in :func:`plane_units`)."""
+        if bits < 0 or bits.bit_length() > 8 * self.n_bytes:
+            return plane_units(bits, self.planes)
         raw = np.frombuffer(bits.to_bytes(self.n_bytes, "little"), dtype=np.uint8)
         full = raw == 255
         mixed = np.flatnonzero((raw != 0) & ~full)
