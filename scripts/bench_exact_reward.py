@@ -10,10 +10,13 @@ principal variation and iteration count, and reports CPU time (``time.process_ti
 waiting for a core on a shared machine counts for neither). The game's evasion tables (built
 once per game, shared by ``with_starts``, no part of the reward) are built before the timed
 search and reported apart. ``us per area``: microseconds of one area of a rollout-like seen set
-(the union of T + 1 random reachable nodes' regions).
+(the union of T + 1 random reachable nodes' regions). ``--mission-steps K``: also seeded
+``simulate`` missions (MCTS at a fixed iteration count per step, chase guard) on both paths,
+checked to make the same moves, with the CPU time per step after the first.
 
     python scripts/bench_exact_reward.py                          # 250 and 500 nodes, T = 10, 20
     python scripts/bench_exact_reward.py --sizes 250 --horizons 10 40 --iterations 4000
+    python scripts/bench_exact_reward.py --sizes 250 --horizons 10 --mission-steps 4
     python scripts/bench_exact_reward.py --crossover              # planes vs bytes by size
 """
 
@@ -31,6 +34,7 @@ import numpy as np
 from roadmap_stealth.game import arrangement as arrangement_module
 
 PATHS = {"planes": 10**12, "bytes": arrangement_module.BYTE_SUM_MIN_REGIONS}
+PENALTY = 10.0
 
 
 def use_path(name: str) -> None:
@@ -38,18 +42,44 @@ def use_path(name: str) -> None:
     arrangement_module.BYTE_SUM_MIN_REGIONS = PATHS[name]
 
 
-def build(plan_name: str, size: int, horizon: int, seed: int):
-    from roadmap_stealth.game import GameOptions, build_game
+def roadmap(plan_name: str, size: int, seed: int):
+    """The plan, its PRM, and the agent's and guard's start nodes (first and middle node)."""
     from roadmap_stealth.loaders import bundled_map, load_plan
     from roadmap_stealth.roadmaps import build_roadmap
 
     plan = load_plan(bundled_map(plan_name))
     graph = build_roadmap(plan, "prm", samples=size, seed=seed)
     nodes = sorted(graph.nodes)
+    return plan, graph, nodes[0], nodes[len(nodes) // 2]
+
+
+def build(plan_name: str, size: int, horizon: int, seed: int):
+    from roadmap_stealth.game import GameOptions, build_game
+
+    plan, graph, agent, guard = roadmap(plan_name, size, seed)
     t0 = time.perf_counter()
-    game = build_game(plan, graph, nodes[0], nodes[len(nodes) // 2], horizon, 10.0,
-                      GameOptions(area_model="exact"))
+    game = build_game(plan, graph, agent, guard, horizon, PENALTY, GameOptions(area_model="exact"))
     return game, time.perf_counter() - t0
+
+
+def mission_run(args: argparse.Namespace, size: int, horizon: int, path: str) -> tuple:
+    """CPU seconds per step after the first (the first builds the mission's game) of a seeded
+    ``simulate`` (MCTS with ``--mission-iterations`` per step, chase guard, exact areas), and
+    the mission's paths and value."""
+    from roadmap_stealth.game import GameOptions
+    from roadmap_stealth.online import simulate
+
+    use_path(path)
+    plan, graph, agent, guard = roadmap(args.map, size, args.seed)
+    stamps = [time.process_time()]
+    mission = simulate(plan, graph, agent, guard, args.mission_steps, horizon, PENALTY,
+                       planner="mcts", guard_policy="chase", seed=args.seed,
+                       planner_options={"iterations": args.mission_iterations},
+                       options=GameOptions(area_model="exact"),
+                       progress=lambda _step: stamps.append(time.process_time()))
+    later = [b - a for a, b in zip(stamps[1:], stamps[2:], strict=False)]
+    return (sum(later) / max(1, len(later)),
+            (tuple(mission.agent_path), tuple(mission.guard_path), mission.value))
 
 
 def per_call(game, path: str, sets: list[int], repeat: int = 3) -> float:
@@ -111,6 +141,18 @@ def bench_game(args: argparse.Namespace, size: int, horizon: int) -> dict:
         done = found[path][2] or args.iterations
         row[f"{path}_it_per_s"] = done / min(seconds[path])
         row[f"{path}_us_per_call"] = per_call(game, path, sets)
+    if args.mission_steps:
+        per_step: dict[str, list[float]] = {"planes": [], "bytes": []}
+        missions = set()
+        for _ in range(args.rounds):
+            for path in ("planes", "bytes"):
+                step_s, what = mission_run(args, size, horizon, path)
+                per_step[path].append(step_s)
+                missions.add(what)
+        if len(missions) != 1:
+            raise SystemExit(f"{size} nodes, T = {horizon}: the missions differ: {missions}")
+        for path in ("planes", "bytes"):
+            row[f"{path}_mission_step_s"] = min(per_step[path])
     ratios = [p / w for p, w in zip(seconds["planes"], seconds["bytes"], strict=True)]
     row["speedup_rounds"] = [round(r, 2) for r in ratios]
     row["value"] = found["bytes"][0]
@@ -159,6 +201,10 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=3000)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--mission-steps", type=int, default=0,
+                        help="also run seeded missions of this many steps (H = each horizon)")
+    parser.add_argument("--mission-iterations", type=int, default=1000,
+                        help="MCTS iterations per mission step")
     parser.add_argument("--json", help="also write the rows to this JSON file")
     parser.add_argument("--crossover", action="store_true",
                         help="only time both paths on synthetic arrangements by size")
@@ -181,6 +227,10 @@ def main() -> None:
                   f"{row['planes_us_per_call']:.0f} | {row['bytes_us_per_call']:.0f} | "
                   f"{row['evasion_tables_s']:.2f} |",
                   flush=True)
+            if args.mission_steps:
+                print(f"  mission, CPU s per step after the first: planes "
+                      f"{row['planes_mission_step_s']:.2f}, bytes {row['bytes_mission_step_s']:.2f}"
+                      " (same moves and value)", flush=True)
     notes = {"load_before": load_before, "load_after": os.getloadavg()[0], "map": args.map,
              "iterations": args.iterations, "rounds": args.rounds}
     print(f"load average before {notes['load_before']:.1f}, after {notes['load_after']:.1f}")

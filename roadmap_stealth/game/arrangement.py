@@ -39,7 +39,7 @@ class ByteWeights:
     ``weights[i, b]`` is the integer weight of bit ``8 i + b`` and ``totals[i]`` the sum over
     byte ``i``. A set's weight is the totals of its all-ones bytes plus the weights of the set
     bits of its mixed bytes: the seen sets of large games are unions of big polygons, so most
-    bytes are all zeros or all ones (80-92 % in MCTS on the 100 m building). All sums are int64
+    bytes are all zeros or all ones (80-91 % in MCTS on the 100 m building). All sums are int64
     and exact (the arrangement keeps every total below 2**52), so the result is the same integer
     as :func:`plane_units` in any order of summation. A set with more than half of its bytes
     mixed (no such structure to use) is summed by the bit planes, which then cost less.
