@@ -180,6 +180,26 @@ def test_matrix_agrees_with_sees_on_random_polygons() -> None:
     assert_matrix_matches(plan, pts, lambda p, q: sees(plan, p, q))
 
 
+@SETTINGS
+@given(st.integers(0, 2**32 - 1), st.one_of(st.none(), st.floats(0.5, 6.0)),
+       st.integers(1, 9))
+def test_matrix_resolved_in_row_blocks_agrees_with_sees(seed, r, rows) -> None:
+    """Any block size gives every pair's ``sees`` (with the range), both ways round."""
+    import roadmap_stealth.visibility.sight as sight
+
+    rng = np.random.default_rng(seed)
+    plan = random_holes_plan(rng, n_holes=4)
+    pts = sample_free(plan, 23, rng)
+    saved = sight._ROWS
+    try:
+        sight._ROWS = rows
+        mat = visibility_matrix(plan, pts, range=r)
+    finally:
+        sight._ROWS = saved
+    ref = np.array([[sees(plan, tuple(p), tuple(q), range=r) for q in pts] for p in pts])
+    assert np.array_equal(mat, ref)
+
+
 def assert_matrix_matches(plan: FloorPlan, pts, reference) -> None:
     """visibility_matrix(plan, pts) equals reference(p, q) on every pair."""
     mat = visibility_matrix(plan, pts)

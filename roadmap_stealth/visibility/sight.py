@@ -106,6 +106,9 @@ def segments_see(index: PlanIndex, p: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 #: Segments tested per batch by :func:`visibility_matrix`.
 _BATCH = 20_000
+#: Rows of the vote matrix resolved at a time: the pairwise temporaries are rows x n, not n x n
+#: (at the game's 20,000-node limit the whole-matrix version peaked at 6 GB).
+_ROWS = 512
 
 
 def visibility_matrix(plan, points: np.ndarray, range: float | None = None) -> np.ndarray:
@@ -114,7 +117,7 @@ def visibility_matrix(plan, points: np.ndarray, range: float | None = None) -> n
     Each viewpoint's angular intervals (:func:`exact.star`) decide most pairs exactly with three
     orientation tests; a pair is decided when both of its ends agree or only one end can decide.
     The rest (points on a ray through a vertex, where antennas and pinch points live) go to the
-    exact segment test.
+    exact segment test. The upper triangle is resolved a block of rows at a time.
     """
     from .exact import classify, stars
     from .planindex import plan_index
@@ -124,28 +127,37 @@ def visibility_matrix(plan, points: np.ndarray, range: float | None = None) -> n
     votes = np.empty((n, n), dtype=np.int8)
     for i, st in enumerate(stars(index, points)):
         votes[i] = classify(st, points)
-    a, b = votes, votes.T
-    decided = (a == b) & (a >= 0) | (a >= 0) & (b < 0) | (b >= 0) & (a < 0)
-    mat = np.where(a >= 0, a, b).astype(bool)
-    iu, ju = np.triu_indices(n, k=1)
-    todo = ~decided[iu, ju]
-    if range is not None:
-        d2 = ((points[iu] - points[ju]) ** 2).sum(axis=1)
-        r2 = float(range) * float(range)  # inf for huge ranges (``**`` would overflow)
-        far = d2 > r2 * (1 + 1e-12)
-        todo &= ~far
-        mat[iu[far], ju[far]] = False
-    ti, tj = iu[todo], ju[todo]
-    for lo in np.arange(0, len(ti), _BATCH):
-        sl = slice(lo, lo + _BATCH)
-        mat[ti[sl], tj[sl]] = segments_see(index, points[ti[sl]], points[tj[sl]])
-    upper = np.triu(mat, k=1)
-    if range is not None:
-        close = np.nonzero(upper[iu, ju] & (np.abs(d2 - r2) <= 1e-9 * r2))[0]
-        for k in close:
-            upper[iu[k], ju[k]] = within_range(points[iu[k]], points[ju[k]], range)
-    mat = upper | upper.T
+    r2 = None if range is None else float(range) * float(range)  # inf for huge ranges
+    mat = np.zeros((n, n), dtype=bool)
+    for r0 in np.arange(0, n, _ROWS):
+        rows = np.arange(r0, min(r0 + _ROWS, n))
+        mat[rows] = _upper_rows(index, points, votes, rows, r2, range)
+    mat = mat | mat.T
     np.fill_diagonal(mat, True)
     return mat
+
+
+def _upper_rows(index: PlanIndex, points: np.ndarray, votes: np.ndarray, rows: np.ndarray,
+                r2: float | None, range: float | None) -> np.ndarray:
+    """Sight from ``rows`` to every later point (the upper triangle's rows; False elsewhere):
+    the two ends' votes where they decide, the exact segment test where they do not."""
+    a, b = votes[rows], votes[:, rows].T  # b[k, j]: point j's vote on rows[k]
+    decided = (a == b) & (a >= 0) | (a >= 0) & (b < 0) | (b >= 0) & (a < 0)
+    upper = np.arange(len(points))[None, :] > rows[:, None]
+    block = np.where(a >= 0, a, b).astype(bool) & upper
+    todo = ~decided & upper
+    if r2 is not None:
+        d2 = ((points[rows][:, None, :] - points[None, :, :]) ** 2).sum(axis=2)
+        far = d2 > r2 * (1 + 1e-12)
+        todo &= ~far
+        block &= ~far
+    ti, tj = np.nonzero(todo)
+    for lo in np.arange(0, len(ti), _BATCH):
+        sl = slice(lo, lo + _BATCH)
+        block[ti[sl], tj[sl]] = segments_see(index, points[rows[ti[sl]]], points[tj[sl]])
+    if r2 is not None:
+        for k, j in zip(*np.nonzero(block & (np.abs(d2 - r2) <= 1e-9 * r2)), strict=True):
+            block[k, j] = within_range(points[rows[k]], points[j], range)
+    return block
 
 
