@@ -199,3 +199,19 @@ def test_exploration_reward_identical_on_both_paths(rooms_game, seed):
         patch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS", 1)
         by_bytes = measures()
     assert by_bytes == by_planes
+
+
+def test_reach_sets_equal_the_union_over_balls(rooms_game):
+    """Reach bit sets (tight gain bounds) are exactly the regions seen from the nodes within k
+    moves; saturated ones (every region any node sees) share one int instead of copies."""
+    from roadmap_stealth.game.rewards import ExplorationReward
+
+    game = rooms_game
+    reward = ExplorationReward(game.arrangement)
+    reward.prepare(game.balls)
+    for k in range(game.horizon + 1):
+        for v in game.agent_reachable:
+            expected = game.arrangement.union_bits(game.balls[k][v])
+            assert reward.reach_bits(v, k) == expected
+    saturated = [b for (k, _), b in reward._reach.items() if k and b == reward._union]
+    assert saturated and all(b is reward._union for b in saturated)

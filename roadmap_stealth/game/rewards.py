@@ -173,9 +173,15 @@ class ExplorationReward:
             if missing:
                 stack.extend(missing)
                 continue
-            bits = self.node_bits[v]
-            for u in moves[v]:
-                bits |= reach[k - 1, u]
+            union = self._union
+            if any(reach[k - 1, u] is union for u in moves[v]):
+                bits = union  # a neighbour already reaches every region: no unions needed
+            else:
+                bits = self.node_bits[v]
+                for u in moves[v]:
+                    bits |= reach[k - 1, u]
+                if bits == union:
+                    bits = union  # saturated sets share one int (deep levels: most of them)
             reach[k, v] = bits
             stack.pop()
         return reach[steps, node]
