@@ -23,9 +23,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from scipy.sparse import csr_matrix
+from ..game.core import hop_distances
 
+if TYPE_CHECKING:
     from ..game.protocol import GameProtocol
 
 def default_spacing(horizon: int) -> int:
@@ -121,26 +121,19 @@ def coarse_structure(game: GameProtocol, spacing: int) -> CoarseStructure:
     return out
 
 
-def _hop_matrix(moves: tuple[tuple[int, ...], ...]) -> csr_matrix:
-    from scipy.sparse import csr_matrix  # scipy loads only when macro-actions are used
-
-    n = len(moves)
-    rows = np.repeat(np.arange(n), [len(m) for m in moves])
-    cols = np.fromiter((w for m in moves for w in m), dtype=np.int64, count=len(rows))
-    return csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
-
-
 def build_coarse_structure(moves: tuple[tuple[int, ...], ...], spacing: int) -> CoarseStructure:
     """Rooms by farthest-point sampling (covering radius ``spacing`` hops), then doors."""
     if spacing < 1:
         raise ValueError(f"waypoint spacing must be at least 1 hop, got {spacing}")
-    from scipy.sparse.csgraph import shortest_path
-
-    graph = _hop_matrix(moves)
+    n = len(moves)
 
     def hops_from(v: int) -> np.ndarray:
-        d = shortest_path(graph, method="D", unweighted=True, indices=[v])[0]
-        return np.where(np.isfinite(d), d, -1).astype(np.int64)
+        # breadth-first search in Python: a few dozen of them cost milliseconds, where
+        # scipy's import alone took 1-2 s in the first search of a process
+        row = np.full(n, -1, dtype=np.int64)
+        for u, d in hop_distances(moves, v).items():
+            row[u] = d
+        return row
 
     rows = [hops_from(0)]
     rooms = [0]
