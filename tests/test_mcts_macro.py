@@ -20,8 +20,8 @@ from roadmap_stealth.game.core import hop_distances
 from roadmap_stealth.game.instances import random_graph_game
 from roadmap_stealth.search import solve
 from roadmap_stealth.search.macro import build_coarse_structure, coarse_structure
-from roadmap_stealth.search.mcts import RULES, MCTSOptions
-from roadmap_stealth.search.mcts_tree import SearchTree
+from roadmap_stealth.search.mcts import RULES, MCTSOptions, MCTSSolver
+from roadmap_stealth.search.mcts_tree import COARSE, SearchTree
 
 TOL = 1e-9
 
@@ -91,6 +91,7 @@ options_strategy = st.builds(
     macro=st.integers(1, 4),
     macro_spacing=st.integers(1, 3),
     macro_choice=st.sampled_from(["reveal", "nearest"]),
+    macro_fine_steps=st.one_of(st.none(), st.integers(1, 3)),
 )
 
 
@@ -118,13 +119,14 @@ def test_every_interval_holds_the_exact_value_with_macro_actions(
 
 @settings(max_examples=50, deadline=None)
 @given(st.integers(0, 10**6), st.integers(1, 4), st.booleans(), st.integers(0, 1000),
-       st.integers(1, 4), st.sampled_from(["reveal", "nearest"]))
+       st.integers(1, 4), st.sampled_from(["reveal", "nearest"]),
+       st.one_of(st.none(), st.integers(1, 3)))
 def test_macro_search_proves_small_games_and_its_answer_is_a_real_play(
-        game_seed, horizon, stay, seed, macro, choice):
+        game_seed, horizon, stay, seed, macro, choice, fine):
     game = _game(game_seed, horizon, stay)
     firsts, root_value = first_move_values(game)
     result = solve(game, "mcts", seed=seed, iterations=20_000, macro=macro, macro_spacing=1,
-                   macro_choice=choice)
+                   macro_choice=choice, macro_fine_steps=fine)
     assert result.optimal
     assert math.isclose(result.value, root_value, abs_tol=1e-7)
     assert math.isclose(firsts[result.agent_path[1]], root_value, abs_tol=1e-7)
@@ -214,7 +216,28 @@ def test_revealing_options_are_the_walks_that_gain_most_per_hop(game_seed, count
 
 @pytest.mark.parametrize("kwargs", [{"macro": -1}, {"macro": 1.5}, {"macro": True},
                                     {"macro": 2, "macro_spacing": 0},
-                                    {"macro": 2, "macro_choice": "farthest"}])
+                                    {"macro": 2, "macro_choice": "farthest"},
+                                    {"macro": 2, "macro_fine_steps": 0}])
 def test_bad_macro_options_raise_solver_error(kwargs):
     with pytest.raises(SolverError, match="macro"):
         solve(_game(1, 2, True), "mcts", iterations=10, **kwargs)
+
+
+def test_coarse_nodes_are_refined_and_proofs_stay_exact():
+    # variable resolution: free agent nodes from t = 1 on start with their options only; the
+    # search adds their moves once the options are exhausted, and every proof is the optimum
+    coarse = refined = 0
+    for seed in range(12):
+        game = _game(seed, 4, True)
+        _, root_value = first_move_values(game)
+        solver = MCTSSolver(game, seed=0, iterations=20_000, macro=3, macro_spacing=1,
+                            macro_fine_steps=1, keep_tree=True)
+        result = solver.solve()
+        assert result.optimal and math.isclose(result.value, root_value, abs_tol=1e-7)
+        _assert_legal(game, result)
+        for node in tree_nodes(result.tree.root):
+            if node.turn != AGENT or node.t < 1 or not node.children:
+                continue
+            coarse += node.option == COARSE
+            refined += node.option == -1 and len(node.children) > len(game.moves[node.agent])
+    assert coarse > 0 and refined > 0

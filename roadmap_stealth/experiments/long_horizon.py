@@ -33,10 +33,12 @@ from .report import markdown_table, write_csv
 
 #: The compared searches (solver options, subtree reuse in missions): the default MCTS, the
 #: same with macro-actions (waypoints chosen by what their walk reveals; ``macro-nearest``: the
-#: nearest waypoints, the first version), and missions that reuse the previous step's subtree.
+#: nearest waypoints, the first version; ``macro-coarse``: variable resolution, options only
+#: from the third agent move on), and missions that reuse the previous step's subtree.
 VARIANTS: dict[str, tuple[dict[str, Any], bool]] = {
     "plain": ({}, False), "macro": ({"macro": MACRO_OPTIONS}, False),
     "macro-nearest": ({"macro": MACRO_OPTIONS, "macro_choice": "nearest"}, False),
+    "macro-coarse": ({"macro": MACRO_OPTIONS, "macro_fine_steps": 2}, False),
     "reuse": ({}, True), "macro+reuse": ({"macro": MACRO_OPTIONS}, True),
 }
 BASELINE = "plain"

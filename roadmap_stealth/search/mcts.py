@@ -158,6 +158,7 @@ class MCTSSolver(Solver):
                 "order": self.options.order, "ordering": self.options.ordering,
                 "macro": self.options.macro,
                 "macro_choice": self.options.macro_choice if self.options.macro else None,
+                "macro_fine_steps": self.options.macro_fine_steps if self.options.macro else None,
                 "macro_spacing": tree.coarse and tree.coarse.spacing,
             },
         }

@@ -56,6 +56,9 @@ if TYPE_CHECKING:
 RULES = ("sibling", "backup", "window", "reach", "evasion")
 ROLLOUTS = ("random", "greedy")
 UNBOUNDED = (-math.inf, math.inf)
+#: ``Node.option`` of a free agent node offered its options only (variable resolution): its
+#: value is still the free agent's, but only its lower bound backs up from those children.
+COARSE = -2
 #: Share of a time budget the one-off tables of the tight bounds (hide-and-seek evasion
 #: tables, the reward's reach sets) may take before the search starts; what does not fit is
 #: left for a later search of the same game (a mission's next step) and this one uses the
@@ -85,6 +88,10 @@ class MCTSOptions:
     waypoints (rooms and doors of :mod:`.macro`); 0: primitive moves only."""
     macro_spacing: int | None = None
     """Hops between room waypoints (None: :func:`.macro.default_spacing` of the horizon)."""
+    macro_fine_steps: int | None = None
+    """Variable resolution (with ``macro``): free agent nodes at time ``macro_fine_steps`` or
+    later offer only their options (coarser steps far ahead), until those are exhausted (then
+    the primitive moves are added); None: primitive moves at every free node."""
     macro_choice: str = "reveal"
     """Which ``macro`` waypoints a free agent node offers: ``reveal``, those whose walk reveals
     the most unseen reward per hop from the node's seen set; ``nearest``, the nearest by
@@ -114,9 +121,9 @@ class MCTSOptions:
             raise SolverError(f"mcts: c_scale must be finite and >= 0, got {self.c_scale}")
         if not 0.0 <= self.epsilon <= 1.0:
             raise SolverError(f"mcts: epsilon must lie in [0, 1], got {self.epsilon}")
-        for name, least in (("macro", 0), ("macro_spacing", 1)):
+        for name, least in (("macro", 0), ("macro_spacing", 1), ("macro_fine_steps", 1)):
             v = getattr(self, name)
-            if v is None and name == "macro_spacing":
+            if v is None and name != "macro":
                 continue
             if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < least:
                 raise SolverError(f"mcts: {name} must be an integer >= {least}, got {v!r}")
@@ -442,8 +449,13 @@ class SearchTree:
                 arrived = b == coarse.waypoints[i]  # the walk ends: the agent is free again
                 kids = [new(t, GUARD, b, g, advance(token, b), 0.0, None, -1 if arrived else i)]
             else:
-                kids = [new(t, GUARD, b, g, advance(token, b), 0.0) for b in self.moves[a]]
-                for w in self._options(a, token, self.T - t):
+                options = self._options(a, token, self.T - t)
+                fine = self.options.macro_fine_steps
+                if options and fine is not None and t >= fine:
+                    node.option, kids = COARSE, []  # far ahead: the options only, for now
+                else:
+                    kids = [new(t, GUARD, b, g, advance(token, b), 0.0) for b in self.moves[a]]
+                for w in options:
                     b = coarse.next_hop(w, a)
                     kids.append(new(t, GUARD, b, g, advance(token, b), 0.0, None, w))
         else:
@@ -543,9 +555,21 @@ class SearchTree:
         self._ui = i
         return Node(t, AGENT, a, g, token, 0.0), hits
 
+    def _refine(self, node: Node) -> None:
+        """A coarse node whose options are all settled or excluded gets its primitive moves
+        too (variable resolution refines where the search needs it): a free node again."""
+        advance, token, g, t = self.advance, node.token, node.guard, node.t
+        node.option = -1
+        kids = [self._new_node(t, GUARD, b, g, advance(token, b), 0.0)
+                for b in self.moves[node.agent]]
+        self._order(node, kids + node.children)
+        if self._backup:
+            self._refresh(node)
+
     def _refresh(self, node: Node) -> bool:
         """Back up the children's intervals into ``node`` (only ever tightens it); True when
-        the interval changed."""
+        the interval changed. A coarse node (options only) backs up its lower bound only: the
+        options' best is a value the free agent can reach, not the most it can."""
         if node.turn == AGENT:  # edges into guard-turn nodes carry no penalty
             lo = hi = -math.inf
             for k in node.children:
@@ -553,6 +577,8 @@ class SearchTree:
                     lo = k.lower
                 if k.upper > hi:
                     hi = k.upper
+            if node.option == COARSE:
+                hi = math.inf
         else:
             lo = hi = math.inf
             for k in node.children:
@@ -673,6 +699,9 @@ class SearchTree:
                         if score > best:
                             child, best = k, score
             if child is None:
+                if node.option == COARSE:  # the options are exhausted: add the moves
+                    self._refine(node)
+                    return
                 # Every child is settled or outside the window: back the bounds up; if that
                 # proves the node it counts as an evaluation, else the ancestors now exclude it.
                 for done in reversed(path):
