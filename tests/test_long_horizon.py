@@ -49,8 +49,9 @@ def test_open_loop_area_is_the_union_of_the_path_polygons():
 def test_plan_rows_are_paired_and_summarised():
     rows = run_long_horizon(plans_by_label(["paper_25x15"]), (3,), 2, seconds=0.05,
                             variants=("plain", "macro", "macro-nearest"))
-    assert [(r["start"], r["variant"]) for r in rows] == [
-        (k, v) for k in (0, 1) for v in ("plain", "macro", "macro-nearest")]
+    assert [(r["start"], r["variant"]) for r in rows] == [  # the order rotates per start
+        (0, "plain"), (0, "macro"), (0, "macro-nearest"),
+        (1, "macro"), (1, "macro-nearest"), (1, "plain")]
     for r in rows:
         assert r["kind"] == "plan"
         assert math.isclose(r["value"], r["area"] - 10.0 * r["detections"], abs_tol=1e-9)

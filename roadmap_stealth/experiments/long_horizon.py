@@ -76,6 +76,14 @@ def open_loop_value(game: Any, agent_path: Sequence[Any]) -> tuple[float, int]:
     return float(reward.value(token)), worst_case_detections(game, agent_path)
 
 
+def warm_tables(game: Any) -> None:
+    """Make the game's one-off tables (the hide-and-seek evasion tables, the reach sets of the
+    start) before any timed search, so that the first variant to search does not pay them."""
+    game.evasion_tables()
+    s0 = game.initial_state()
+    game.reward.gain_bound(s0.token, s0.agent, game.horizon, True)
+
+
 def plan_trial(game: Any, variant: str, seed: int, seconds: float) -> dict[str, Any]:
     """One search of ``game``; its plan judged open-loop against the best-informed guard."""
     from ..search import solve
@@ -140,9 +148,14 @@ def run_long_horizon(plans: Sequence[PlanSetup] = DEFAULT_PLANS,
                 trials = [("plan", v) for v in variants if plans_too and not VARIANTS[v][1]]
                 if mission_steps > 0:
                     trials += [("mission", v) for v in variants]
-                game = (build_game(plan, graph, agent, guard, horizon, penalty)
-                        if any(kind == "plan" for kind, _ in trials) else None)
-                for kind, variant in trials:
+                game = None
+                if any(kind == "plan" for kind, _ in trials):
+                    game = build_game(plan, graph, agent, guard, horizon, penalty)
+                    warm_tables(game)
+                # the order rotates with the start pair: no variant always searches first (the
+                # reward's caches fill as the searches of one game go)
+                shift = k % max(1, len(trials))
+                for kind, variant in trials[shift:] + trials[:shift]:
                     if kind == "plan":
                         out = plan_trial(game, variant, k, seconds)
                     else:
