@@ -89,9 +89,28 @@ def test_a_build_far_over_its_budget_is_refused_before_the_heavy_work(monkeypatc
         raise AssertionError("the detection table was computed for a refused build")
 
     monkeypatch.setattr("roadmap_stealth.visibility.visibility_matrix", never)
+    monkeypatch.setattr("roadmap_stealth.game.estimate.ANNOUNCED_BUILD_SECONDS", 0.0)
     with pytest.raises(BudgetError, match="estimated at .* more than the time budget of 1e-06 s"):
         StealthGame.from_plan(plan, graph, agent=(2, 2), guard=(25, 15), horizon=3, penalty=3,
                               max_seconds=1e-6)
+
+
+def test_a_build_over_its_budget_but_within_the_limit_is_announced_and_the_search_keeps_it(
+        capsys, monkeypatch):
+    """The note comes before the build's work (up front), the build is not stopped at the
+    budget, and the search still gets the whole budget of its own (MCTS iterates)."""
+    import json
+
+    _slow_visibility_matrix(monkeypatch, 0.5)  # a build well over the 0.01 s budget
+    code = main(["solve", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "6", "-P", "3",
+                 "--method", "mcts", "--max-seconds", "0.01", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0
+    lines = err.splitlines()
+    announced = next(i for i, line in enumerate(lines) if "is built anyway" in line)
+    assert "more than the time budget of 0.01 s" in lines[announced]
+    assert announced < next(i for i, line in enumerate(lines) if "snapped to node" in line)
+    assert json.loads(out)["stats"]["iterations"] > 0
 
 
 def _slow_visibility_matrix(monkeypatch, seconds):
@@ -134,7 +153,9 @@ def test_a_budget_covers_the_build_and_the_search(capsys, monkeypatch):
     assert answer["solve_seconds"] <= 2.5  # what the build left, not another 3 s
 
 
-def test_the_command_line_names_the_budget_option_when_the_build_cannot_fit(capsys):
+def test_the_command_line_names_the_budget_option_when_the_build_cannot_fit(capsys,
+                                                                          monkeypatch):
+    monkeypatch.setattr("roadmap_stealth.game.estimate.ANNOUNCED_BUILD_SECONDS", 0.0)
     code = main(["solve", bundled_map("office.geojson").as_posix(), "--graph", "prm",
                  "--samples", "150", "--agent", "2,2", "--guard", "25,15", "-T", "3", "-P", "3",
                  "--max-seconds", "0.000001"])
@@ -277,6 +298,7 @@ def test_time_spent_before_the_build_counts_against_its_budget(monkeypatch):
         raise AssertionError("the detection table was computed for a refused build")
 
     monkeypatch.setattr("roadmap_stealth.visibility.visibility_matrix", never)
+    monkeypatch.setattr("roadmap_stealth.game.estimate.ANNOUNCED_BUILD_SECONDS", 0.0)
     with pytest.raises(BudgetError, match=r"more than the time budget of 1 s \(5 s of it spent "
                                           r"before the build\)"):
         StealthGame.from_plan(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5), horizon=3,

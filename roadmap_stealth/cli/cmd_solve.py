@@ -84,8 +84,10 @@ def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     game, plan, options = _build_game(args, started)
     # --max-seconds covers the whole command's planning (reading the plan, its roadmap, the
-    # game's build, the search): the search gets what is left
+    # game's build, the search): the search gets what is left; after a build announced over
+    # the budget (docs/errors.md) it gets the whole budget
     budget = (None if args.max_seconds is None
+              else args.max_seconds if game.build_over_budget
               else max(0.0, args.max_seconds - (time.perf_counter() - started)))
     # refuses a hopeless tree before the search starts (solve() would too, after the notes)
     advice = check_tree(game, args.method, max_nodes=args.max_nodes,
@@ -141,12 +143,10 @@ def _build_game(args: argparse.Namespace, started: float):
     game = StealthGame.from_plan(
         plan, graph, agent=args.agent, guard=args.guard, horizon=args.horizon,
         penalty=args.penalty, max_seconds=args.max_seconds,
-        spent_seconds=time.perf_counter() - started,
+        spent_seconds=time.perf_counter() - started, notify=note,
         options=game_options(args, reward=args.reward, goal=args.goal,
                              goal_weight=args.goal_weight),
     )
-    for text in game.build_notes:
-        note(text)
     for name, snap in game.snaps.items():
         (px, py), (x, y) = file_points(plan, [snap.point, game.positions[snap.node]])
         print(f"{name} start ({px:.10g}, {py:.10g}) snapped to node {snap.node} "

@@ -93,6 +93,7 @@ def build_game(
     spent_seconds: float = 0.0,
     reach_moves: int | None = None,
     on_estimate: Callable[[BuildEstimate], None] | None = None,
+    notify: Callable[[str], None] | None = None,
 ) -> StealthGame:
     """The stealth game on ``plan`` over the roadmap ``graph``.
 
@@ -112,14 +113,18 @@ def build_game(
     horizon's reach (and rebuilds as it moves), with a note.
 
     ``max_seconds``: a time budget for the build. Its cost is estimated first
-    (:mod:`.estimate`, also when there is no budget: ``game.build_estimate``); a build estimated
-    far above the budget is refused with :class:`~roadmap_stealth.errors.BudgetError` before any
-    heavy work, one that would overrun by far stops before the overlay (at the pace the build has
-    had so far), and one that overruns stops between stages with the same error.
+    (:mod:`.estimate`, also when there is no budget: ``game.build_estimate``). A build estimated
+    to fit is held to the budget; one estimated over it but within
+    :func:`~.estimate.build_limit` is announced (a note; ``game.build_over_budget``: the search
+    should get a budget of its own) and held to that limit; one estimated beyond is refused with
+    :class:`~roadmap_stealth.errors.BudgetError` before any heavy work. One that would overrun by
+    far stops before the overlay (at the pace the build has had so far), and one that overruns
+    stops between stages with the same error.
     ``spent_seconds``: seconds of ``max_seconds`` used before the build (a command's reading of
     the plan and its roadmap), counted by the clock. ``game.build_seconds`` holds the stages'
     measured times, ``game.build_notes`` any note.
-    ``on_estimate``: called with the estimate before any heavy work (to announce a long build).
+    ``on_estimate``: called with the estimate before any heavy work (to announce a long build);
+    ``notify``: called with each of ``game.build_notes`` as it arises (the budget's at once).
     """
     from .. import visibility as vis
 
@@ -157,8 +162,11 @@ def build_game(
         **polygon_sizes(sample_polygons, walls), horizon=int(horizon),
         area_model=options.area_model, exact_limit=EXACT_POLYGON_LIMIT,
         lattice=is_lattice(pts, [(u, v) for u, v in graph.edges if u != v]))
-    # refuses a hopeless build
-    build_note = check_build_budget(clock.estimate, max_seconds, clock.elapsed())
+    # refuses a hopeless build; announces, and gives more time to, one over its budget
+    build_note, clock.max_seconds = check_build_budget(clock.estimate, max_seconds,
+                                                       clock.elapsed())
+    if build_note and notify is not None:
+        notify(build_note)  # before the heavy work
     if on_estimate is not None:
         on_estimate(clock.estimate)
     clock.lap("estimate")
@@ -187,10 +195,15 @@ def build_game(
     game.snaps = snaps
     game.build_estimate, game.build_seconds = clock.estimate, clock.stages
     game.build_cpu_seconds = clock.cpu_stages
+    #: the build was estimated over its budget and announced: the search gets its own budget
+    game.build_over_budget = build_note is not None
     game.build_notes = [note for note in (build_note, wider_note) if note]
     if options.goal is not None and options.reward != "goal":
         game.build_notes.append(f"the goal {options.goal!r} is ignored: only the goal reward "
                                 "uses it (`reward=\"goal\"`)")
+    if notify is not None:
+        for text in game.build_notes[1 if build_note else 0:]:
+            notify(text)
     return game
 
 

@@ -383,12 +383,13 @@ class StealthGame:
     def from_plan(cls, plan: Any, graph: nx.Graph, agent: Any, guard: Any, horizon: int,
                   penalty: float, *, visited: Sequence[int] = (), options: Any = None,
                   max_seconds: float | None = None, spent_seconds: float = 0.0,
-                  **option_fields: Any) -> StealthGame:
+                  notify: Any = None, **option_fields: Any) -> StealthGame:
         """Build the game on a floor plan: :func:`roadmap_stealth.game.build.build_game` with a
         :class:`~roadmap_stealth.game.build.GameOptions` (given, or made from ``option_fields``:
         allow_stay, agent_range, guard_range, reward, goal, goal_weight, snap_tolerance,
         allow_disconnected). ``max_seconds``: the build's time budget, of which
-        ``spent_seconds`` are already used (see build_game)."""
+        ``spent_seconds`` are already used, ``notify`` gets the build's notes as they arise
+        (see build_game)."""
         from .build import GameOptions, build_game  # the one bridge to geometry
 
         if options is not None and option_fields:
@@ -398,7 +399,7 @@ class StealthGame:
         except TypeError as exc:
             raise GameError(f"from_plan: {exc}") from None
         return build_game(plan, graph, agent, guard, horizon, penalty, options, visited=visited,
-                          max_seconds=max_seconds, spent_seconds=spent_seconds)
+                          max_seconds=max_seconds, spent_seconds=spent_seconds, notify=notify)
 
 
 def check_horizon_penalty(horizon: Any, penalty: Any) -> None:

@@ -67,9 +67,11 @@ BYTES = {"fixed": 2**20, "pair": 20, "star": 120, "polygon": 900, "segment": 100
          "raster_polygon": 2**17}
 #: Sample polygons computed to learn their typical size (kept in the game's cover afterwards).
 SAMPLE_POLYGONS = 6
-#: A build whose estimate exceeds the time budget by this factor is refused up front; below it
-#: the build is tried and stopped by the clock if it overruns.
+#: A build estimated over its time budget is still run (announced by a note; the search then
+#: gets the whole budget of its own) when the estimate is within the larger of this factor times
+#: the budget and :data:`ANNOUNCED_BUILD_SECONDS`, and stopped past that; beyond, it is refused.
 REFUSE_FACTOR = 3.0
+ANNOUNCED_BUILD_SECONDS = 60.0
 #: Just before the overlay (one stage the clock cannot stop inside) the build is stopped when,
 #: at the pace the build has had so far, the overlay would end past this factor times the budget.
 OVERRUN_FACTOR = 2.0
@@ -302,16 +304,28 @@ _CHEAPER = ("A shorter horizon, a coarser roadmap or the raster area model make 
             "cheaper; a larger max_seconds lets it finish")
 
 
+def build_limit(max_seconds: float) -> float:
+    """The most a build estimated over the budget ``max_seconds`` may take before it is stopped
+    (and the most its estimate may be for it to be tried at all)."""
+    return max(REFUSE_FACTOR * max(max_seconds, 1e-3), ANNOUNCED_BUILD_SECONDS)
+
+
 def check_build_budget(estimate: BuildEstimate, max_seconds: float | None,
-                       spent: float = 0.0) -> str | None:
-    """Refuse (BudgetError) a build whose estimate (after ``spent`` seconds of the budget) is
-    over :data:`REFUSE_FACTOR` times the time budget; a note when it may not fit; None when it
-    fits or there is no budget."""
-    if max_seconds is None or spent + estimate.seconds <= max_seconds:
-        return None
+                       spent: float = 0.0) -> tuple[str | None, float | None]:
+    """(note, deadline) of a build against the time budget ``max_seconds`` (``spent`` of it
+    already used): a build estimated to fit is held to the budget (no note); one estimated over
+    it but within :func:`build_limit` is announced and held to that limit, the search then getting
+    the whole budget; one estimated beyond the limit is refused (BudgetError)."""
+    if max_seconds is None:
+        return None, None
+    if spent + estimate.seconds <= max_seconds:
+        return None, max_seconds
     before = f" ({spent:.2g} s of it spent before the build)" if spent >= 0.05 else ""
-    if spent + estimate.seconds > REFUSE_FACTOR * max(max_seconds, 1e-3):
+    limit = build_limit(max_seconds)
+    if spent + estimate.seconds > limit:
         raise BudgetError(f"{estimate.describe()}, more than the time budget of "
-                          f"{max_seconds:g} s{before}; {estimate.remedy()}", "max_seconds")
-    return (f"{estimate.describe()}, near the time budget of {max_seconds:g} s{before}; the "
-            "build is stopped if it runs over")
+                          f"{max_seconds:g} s{before} and more than the {limit:g} s a build "
+                          f"over its budget may take; {estimate.remedy()}", "max_seconds")
+    return (f"{estimate.describe()}, more than the time budget of {max_seconds:g} s{before}: "
+            f"the game is built anyway (stopped past {limit:g} s) and the search then gets its "
+            f"own {max_seconds:g} s", limit)
