@@ -135,16 +135,7 @@ def build_game(
     pts = node_positions(graph, n)
     tol = (options.snap_tolerance if options.snap_tolerance is not None
            else default_snap_tolerance(plan, graph, pts))
-    snaps = {name: snap_point(plan, pts, where, tol, name)
-             for name, where in (("agent", agent), ("guard", guard))}
-    if not options.allow_disconnected:
-        comp = nx.node_connected_component(graph, snaps["agent"].node)
-        if snaps["guard"].node not in comp:
-            raise GameError(
-                "agent and guard start in different connected components of the graph "
-                f"(node {snaps['agent'].node} vs {snaps['guard'].node}); "
-                "the guard could never reach the agent"
-            )
+    snaps = _snap_starts(plan, graph, pts, agent, guard, tol, options.allow_disconnected)
     bad = [v for v in visited if not (isinstance(v, int | np.integer) and 0 <= v < n)]
     if bad:
         raise GameError(f"visited nodes {bad} are not node ids 0..{n - 1}")
@@ -197,14 +188,37 @@ def build_game(
     game.build_cpu_seconds = clock.cpu_stages
     #: the build was estimated over its budget and announced: the search gets its own budget
     game.build_over_budget = build_note is not None
-    game.build_notes = [note for note in (build_note, wider_note) if note]
-    if options.goal is not None and options.reward != "goal":
-        game.build_notes.append(f"the goal {options.goal!r} is ignored: only the goal reward "
-                                "uses it (`reward=\"goal\"`)")
-    if notify is not None:
-        for text in game.build_notes[1 if build_note else 0:]:
+    game.build_notes = [build_note] if build_note else []
+    for text in _later_notes(options, wider_note):
+        game.build_notes.append(text)
+        if notify is not None:
             notify(text)
     return game
+
+
+def _snap_starts(plan: Any, graph: nx.Graph, pts: np.ndarray, agent: Any, guard: Any,
+                 tol: float, allow_disconnected: bool) -> dict[str, Snap]:
+    """Both starts snapped (:func:`snap_point`), in one connected component unless allowed."""
+    snaps = {name: snap_point(plan, pts, where, tol, name)
+             for name, where in (("agent", agent), ("guard", guard))}
+    if not allow_disconnected:
+        comp = nx.node_connected_component(graph, snaps["agent"].node)
+        if snaps["guard"].node not in comp:
+            raise GameError(
+                "agent and guard start in different connected components of the graph "
+                f"(node {snaps['agent'].node} vs {snaps['guard'].node}); "
+                "the guard could never reach the agent"
+            )
+    return snaps
+
+
+def _later_notes(options: GameOptions, wider_note: str | None) -> list[str]:
+    """The build's notes besides its budget's: a cover narrower than asked, an unused goal."""
+    notes = [wider_note] if wider_note else []
+    if options.goal is not None and options.reward != "goal":
+        notes.append(f"the goal {options.goal!r} is ignored: only the goal reward uses it "
+                     "(`reward=\"goal\"`)")
+    return notes
 
 
 def _cover_reach(graph: nx.Graph, start: int, horizon: int, reach_moves: int | None,
