@@ -265,11 +265,9 @@ def _mission_game(plan: Any, graph: nx.Graph, agent: Any, guard: Any, steps: int
             announce(f"{estimate.describe()}: once, before step 1 (every step shares the "
                      f"game), beyond the per-step budget of {step_budget:g} s")
 
-    game = build_game(plan, graph, agent, guard, horizon, penalty, options,
-                      reach_moves=steps + horizon - 1, on_estimate=announce_estimate)
-    for text in game.build_notes:
-        announce(text)
-    return game
+    return build_game(plan, graph, agent, guard, horizon, penalty, options,
+                      reach_moves=steps + horizon - 1, on_estimate=announce_estimate,
+                      notify=announce)
 
 
 def _check_searches(game: Any, planner: str, planner_options: dict[str, Any] | None,

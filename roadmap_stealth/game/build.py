@@ -225,13 +225,12 @@ def _cover_reach(graph: nx.Graph, start: int, horizon: int, reach_moves: int | N
                  visited: Sequence[int], area_model: str) -> tuple[set[int], str | None]:
     """The nodes the seen-area model covers: those within ``reach_moves`` (default: the horizon)
     of ``start``, and the visited; plus a note when an exact model cannot cover that many."""
-    def ball(k: int) -> set[int]:
-        return set(nx.single_source_shortest_path_length(graph, start, cutoff=k)) | set(visited)
-
-    reach = ball(horizon)
-    if reach_moves is None or reach_moves <= horizon:
+    moves = horizon if reach_moves is None else max(horizon, int(reach_moves))
+    hops = nx.single_source_shortest_path_length(graph, start, cutoff=moves)  # one search
+    reach = {v for v, d in hops.items() if d <= horizon} | set(visited)
+    if moves == horizon:
         return reach, None
-    wider = ball(int(reach_moves))
+    wider = set(hops) | set(visited)
     if area_model == "exact" and len(wider) > EXACT_POLYGON_LIMIT:
         return reach, (f"exact areas over the {len(wider):,} nodes reachable within "
                        f"{int(reach_moves)} moves would overlay more than "
