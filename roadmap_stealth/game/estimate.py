@@ -61,7 +61,7 @@ COEFFICIENTS = {
 #: tables and their temporaries), ``star`` per node and plan vertex (the guard's visibility
 #: stars), ``polygon`` per polygon vertex, ``segment`` per segment the exact overlay nodes (its
 #: lines, faces and membership matrix), ``raster_polygon`` per rasterised polygon (a bit set of
-#: about 2**20 cells and its temporaries). Fitted to peak resident sets measured by
+#: about 2**18 cells, 32 kB, and its temporaries). Fitted to peak resident sets measured by
 #: scripts/measure_build_memory.py (table in docs/errors.md).
 BYTES = {"fixed": 2**20, "pair": 20, "star": 120, "polygon": 900, "segment": 1000,
          "raster_polygon": 2**17}

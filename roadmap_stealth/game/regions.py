@@ -40,7 +40,7 @@ class PolygonCover:
     returning the polygons of a list of nodes, called only for nodes some game needs.
     ``walls``: the free space's boundary (the fast overlay, see :func:`build_arrangement`, and
     the raster's extent). ``area_model``: "exact" (atomic regions), "raster" (cell centres, see
-    :mod:`.raster`; ``cell`` its side, default about 2**20 cells over the extent) or "auto":
+    :mod:`.raster`; ``cell`` its side, default about 2**18 cells over the extent) or "auto":
     exact up to :data:`EXACT_POLYGON_LIMIT` polygons, raster beyond.
     One cover serves every game :meth:`~roadmap_stealth.game.StealthGame.with_starts` makes.
     """
