@@ -1,4 +1,4 @@
-"""Loading a 1.7 M pixel occupancy map and one visibility call on it (issue 11's <= 5 s goal).
+"""Loading a 1.7 M pixel occupancy map and one visibility call on it (the goal: at most 5 s).
 
 Times, in one process and side by side, on the nav2 warehouse map (1,006 x 1,674 pixels at 3 cm,
 tests/data/real/ros/nav2_warehouse): ``load_plan`` of the YAML (image decoding, the map_server

@@ -7,7 +7,7 @@ the timing, like our own precomputation), queries, and converts each result to a
 Runs alternate between the backends so machine load hits both alike. Also times
 ``visibility_matrix`` on up to 1,000 points.
 
-    /work/venv/bin/python scripts/bench_visibility.py [--points 1000] [--repeat 3] [--large]
+    python scripts/bench_visibility.py [--points 1000] [--repeat 3] [--large]
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Measure trimesh's medial axis against ours on the bundled plans (issue 10: keep or drop trimesh).
+"""Measure trimesh's medial axis against ours on the bundled plans (whether to keep trimesh).
 
 Two comparisons per plan, both at our default wall-sampling distance (``step / 4``):
 

@@ -7,8 +7,8 @@ just built) with ``solve(game, "mcts", max_seconds=S)``; reports the wall second
 took, its iterations and the overrun (seconds / budget). ``--cache DIR`` keeps the pickled games
 between runs (so two versions of the code can be timed on the very same games, alternating).
 
-    python scripts/mcts_budget_overrun.py --cache /tmp/games --sizes 250 --horizons 10 20 40
-    python scripts/mcts_budget_overrun.py --cache /tmp/games --seconds 0.25 1 --repeat 3
+    python scripts/mcts_budget_overrun.py --cache games --sizes 250 --horizons 10 20 40
+    python scripts/mcts_budget_overrun.py --cache games --seconds 0.25 1 --repeat 3
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The held-out hostile command lines of issue 15 (tests/hostile/cli_heldout.toml).
+"""The held-out hostile command lines (tests/hostile/cli_heldout.toml).
 
 Each line runs in its own interpreter, as a user would run it, in a fresh working folder holding
 the small broken inputs of the file's [files] table. A line passes when the command answers

@@ -1,5 +1,5 @@
-"""The game-build estimate and the build's time budget (issue 15: budgets that mean the whole
-command): the estimate against measured builds, refusals before any heavy work, the clock that
+"""The game-build estimate and the build's time budget (budgets that mean the whole command):
+the estimate against measured builds, refusals before any heavy work, the clock that
 stops an overrunning build between stages, and the command line's spelling of it all."""
 
 from __future__ import annotations

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 
 import networkx as nx
 import numpy as np
@@ -19,22 +18,27 @@ from roadmap_stealth.roadmaps import grid_graph
 coordinate = st.floats(-1e6, 1e6, allow_nan=False)
 
 
+@pytest.fixture(scope="module")
+def graph_folder(tmp_path_factory):
+    """One folder for the property test's files (hypothesis reruns the test in one call)."""
+    return tmp_path_factory.mktemp("graphio")
+
+
 @settings(max_examples=40, deadline=None)
 @given(st.integers(1, 12), st.data())
-def test_round_trip_keeps_nodes_positions_and_edges(n, data):
+def test_round_trip_keeps_nodes_positions_and_edges(graph_folder, n, data):
     edges = data.draw(st.sets(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)),
                               max_size=3 * n))
     graph = nx.Graph(method="test")
     for i in range(n):
         graph.add_node(i, pos=(data.draw(coordinate), data.draw(coordinate)), weight=i * 0.5)
     graph.add_edges_from((u, v, {"length": 1.0}) for u, v in edges if u != v)
-    tmp = data.draw(st.integers(0, 10**9))
-    path = f"/tmp/roadmap_stealth_graphio_{os.getpid()}_{tmp}.json"
+    path = graph_folder / "g.json"
     try:
         write_graph(graph, path)
         back = read_graph(path)
     finally:
-        os.unlink(path)
+        path.unlink()
     assert list(back.nodes) == list(range(n))
     for i in range(n):
         assert back.nodes[i]["pos"] == graph.nodes[i]["pos"]  # floats survive JSON exactly
