@@ -34,6 +34,8 @@ _EXPORTS = {
     "read_graph": "graphio",
     "write_graph": "graphio",
     "StealthGame": "game",
+    "GameOptions": "game",
+    "build_game": "game",
     "solve": "search",
     "simulate": "online",
     "sweep": "sweeps",

@@ -32,6 +32,7 @@ import shapely
 from .errors import GameError, InputError, SolverError
 from .game.build import (
     RANGE_ARC_TOLERANCE,
+    BuildBudget,
     GameOptions,
     build_game,
     default_snap_tolerance,
@@ -266,8 +267,8 @@ def _mission_game(plan: Any, graph: nx.Graph, agent: Any, guard: Any, steps: int
                      f"game), beyond the per-step budget of {step_budget:g} s")
 
     return build_game(plan, graph, agent, guard, horizon, penalty, options,
-                      reach_moves=steps + horizon - 1, on_estimate=announce_estimate,
-                      notify=announce)
+                      reach_moves=steps + horizon - 1,
+                      budget=BuildBudget(on_estimate=announce_estimate, notify=announce))
 
 
 def _check_searches(game: Any, planner: str, planner_options: dict[str, Any] | None,

@@ -251,13 +251,13 @@ def sweep_game(plan: Any, graph: nx.Graph, vary: str, fixed: Any, horizon: int, 
                options: Any = None) -> Any:
     """The game a sweep re-starts, built once on ``plan`` and ``graph``: both players on
     ``fixed`` (a point, snapped as for ``solve``, or a node), the fixed player's snap kept in
-    ``snaps``. ``options``: a :class:`~roadmap_stealth.game.GameOptions`."""
+    ``game.build_info.snaps``. ``options``: a :class:`~roadmap_stealth.game.GameOptions`."""
     from .game import build_game
 
     _check_vary(vary)
     game = build_game(plan, graph, fixed, fixed, horizon, penalty, options)
     who = "agent" if vary == "guard" else "guard"
-    game.snaps = {who: game.snaps[who]}
+    game.build_info = replace(game.build_info, snaps={who: game.build_info.snaps[who]})
     return game
 
 

@@ -23,7 +23,7 @@ import statistics
 import sys
 import time
 
-from roadmap_stealth.game import StealthGame
+from roadmap_stealth.game import build_game
 from roadmap_stealth.loaders import bundled_map, load_plan
 from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.search import RULES, bruteforce_nodes, solve
@@ -38,8 +38,8 @@ PAPER_TABLE = {  # the paper's Table I: brute force; alpha-beta max/median/min; 
 
 
 def build(plan, graph, args, horizon):
-    return StealthGame.from_plan(plan, graph, agent=args.agent, guard=args.guard,
-                                 horizon=horizon, penalty=args.penalty)
+    return build_game(plan, graph, agent=args.agent, guard=args.guard, horizon=horizon,
+                      penalty=args.penalty)
 
 
 def peak_mb() -> float:

@@ -2,9 +2,9 @@
 
 Run by hand (``python scripts/calibrate_build_estimate.py [--repeat 2] [--csv out.csv]``): it
 builds games on the bundled maps and two real samples over a range of roadmap sizes, horizons,
-ranges and both area models, records each stage's time (``game.build_seconds``) beside the sizes
-the estimate sees, fits one non-negative coefficient per cost term (least squares, relative
-errors), and prints the measurements, the fitted ``COEFFICIENTS`` and the ratio predicted /
+ranges and both area models, records each stage's time (``game.build_info.seconds``) beside
+the sizes the estimate sees, fits one non-negative coefficient per cost term (least squares,
+relative errors), and prints the measurements, the fitted ``COEFFICIENTS`` and the ratio predicted /
 measured of every build under the fitted and under the current coefficients. The numbers go in
 docs/errors.md; the coefficients in game/estimate.py.
 """
@@ -21,7 +21,7 @@ from scipy.optimize import nnls
 
 from roadmap_stealth import build_roadmap, load_plan
 from roadmap_stealth.errors import RoadmapStealthError
-from roadmap_stealth.game import StealthGame
+from roadmap_stealth.game import GameOptions, build_game
 from roadmap_stealth.game.estimate import COEFFICIENTS, TERM_STAGES, cost_terms, estimate_build
 from roadmap_stealth.game.regions import EXACT_POLYGON_LIMIT
 from roadmap_stealth.loaders import bundled_map
@@ -80,19 +80,19 @@ def measure(repeat: int) -> list[dict]:
             best = None
             for _ in range(repeat):
                 try:
-                    game = StealthGame.from_plan(plan, graph, agent=agent, guard=guard,
-                                                 horizon=T, penalty=3, **options)
+                    game = build_game(plan, graph, agent=agent, guard=guard, horizon=T,
+                                      penalty=3, options=GameOptions(**options))
                 except RoadmapStealthError as exc:
                     print(f"  {label}: skipped ({exc})", file=sys.stderr)
                     break
-                st = game.build_cpu_seconds
+                st = game.build_info.cpu_seconds
                 total = sum(st.values())
                 if best is None or total < best[0]:
                     best = (total, game)
             if best is None:
                 continue
             total, game = best
-            st, est = game.build_cpu_seconds, game.build_estimate
+            st, est = game.build_info.cpu_seconds, game.build_info.estimate
             exact = est.sizes["area_model"] == "exact"
             areas = sum(t for k, t in st.items() if k == "region overlay"
                         or k.startswith("overlay "))
@@ -101,7 +101,8 @@ def measure(repeat: int) -> list[dict]:
                 "detections": st["detection table"],
                 "polygons": st["estimate"] + st.get("visibility polygons", 0.0),
                 "overlay": areas if exact else 0.0, "raster": 0.0 if exact else areas,
-                "noding": st.get("overlay noding", 0.0), "wall": sum(game.build_seconds.values()),
+                "noding": st.get("overlay noding", 0.0),
+                "wall": sum(game.build_info.seconds.values()),
                 "measured": total, "estimated_now": est.seconds,
             })
             print(f"  {label}, T = {T}: {total:.3f} s measured, {est.seconds:.3f} s estimated",

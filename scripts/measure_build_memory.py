@@ -29,7 +29,7 @@ import json, resource, sys
 sys.path.insert(0, {here!r})
 from calibrate_build_estimate import INSTANCES
 from roadmap_stealth import build_roadmap, load_plan
-from roadmap_stealth.game import StealthGame
+from roadmap_stealth.game import GameOptions, build_game
 
 label, horizon = {label!r}, {horizon!r}
 _, path, roadmap, agent, guard, _, options = next(i for i in INSTANCES if i[0] == label)
@@ -42,11 +42,11 @@ page = resource.getpagesize()
 with open("/proc/self/statm") as fh:
     resident = int(fh.read().split()[1]) * page
 peak_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-game = StealthGame.from_plan(plan, graph, agent=agent, guard=guard, horizon=horizon,
-                             penalty=3, **options)
+game = build_game(plan, graph, agent=agent, guard=guard, horizon=horizon, penalty=3,
+                  options=GameOptions(**options))
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-print(json.dumps({{"estimate": game.build_estimate.bytes, "growth": peak - resident,
-                  "floor": peak <= peak_before, "sizes": game.build_estimate.sizes,
+print(json.dumps({{"estimate": game.build_info.estimate.bytes, "growth": peak - resident,
+                  "floor": peak <= peak_before, "sizes": game.build_info.estimate.sizes,
                   "regions": game.arrangement.n_regions}}, default=float))
 """
 

@@ -16,7 +16,7 @@ import time
 
 from bench_solvers import add_instance_arguments, load_instance  # same folder
 
-from roadmap_stealth.game import StealthGame
+from roadmap_stealth.game import build_game
 from roadmap_stealth.search import solve
 
 
@@ -52,8 +52,8 @@ def main(argv=None) -> int:
     add_instance_arguments(parser)
     args = parser.parse_args(argv)
     plan, graph = load_instance(args)
-    game = StealthGame.from_plan(plan, graph, agent=args.agent, guard=args.guard,
-                                 horizon=args.horizon, penalty=args.penalty)
+    game = build_game(plan, graph, agent=args.agent, guard=args.guard, horizon=args.horizon,
+                      penalty=args.penalty)
     t0 = time.perf_counter()
     value, states = memo_value(game)
     t1 = time.perf_counter()

@@ -13,7 +13,13 @@ from shapely.geometry import Polygon, box
 
 from roadmap_stealth import solve
 from roadmap_stealth.errors import GameError, RoadmapStealthError
-from roadmap_stealth.game import PolygonCover, StealthGame, build_arrangement
+from roadmap_stealth.game import (
+    GameOptions,
+    PolygonCover,
+    StealthGame,
+    build_arrangement,
+    build_game,
+)
 from roadmap_stealth.game.instances import grid_game, random_graph_game
 from roadmap_stealth.game.rewards import GoalReward
 from roadmap_stealth.loaders import plan_from_ascii
@@ -128,9 +134,9 @@ def test_no_stay_option_removes_self_moves():
     assert all(game.moves[v][0] == v for v in range(game.n))
 
 
-def test_from_plan_snaps_and_reports():
+def test_building_on_a_plan_snaps_and_reports():
     game = grid_game(ROOM, (0.6, 0.4), (5.4, 3.6), 2, 3.0)
-    assert game.snaps["agent"].distance == pytest.approx(math.hypot(0.1, 0.1))
+    assert game.build_info.snaps["agent"].distance == pytest.approx(math.hypot(0.1, 0.1))
     assert game.positions[game.agent_start] == (0.5, 0.5)
 
 
@@ -145,7 +151,7 @@ def test_from_plan_snaps_and_reports():
         ({"agent_range": -2.0}, "positive"),
     ],
 )
-def test_from_plan_rejects_bad_input(kwargs, message):
+def test_building_on_a_plan_rejects_bad_input(kwargs, message):
     args = {"agent": (0.5, 0.5), "guard": (5.5, 3.5), "horizon": 2, "penalty": 1.0}
     args.update(kwargs)
     with pytest.raises(GameError, match=message):
@@ -160,9 +166,9 @@ def test_disconnected_starts_are_refused():
     plan = plan_from_ascii("..#..\n..#..\n")
     graph = grid_graph(plan)
     with pytest.raises(GameError, match="different connected components"):
-        StealthGame.from_plan(plan, graph, (0.5, 0.5), (4.5, 0.5), 2, 1.0)
-    game = StealthGame.from_plan(plan, graph, (0.5, 0.5), (4.5, 0.5), 2, 1.0,
-                                 allow_disconnected=True)
+        build_game(plan, graph, (0.5, 0.5), (4.5, 0.5), 2, 1.0)
+    game = build_game(plan, graph, (0.5, 0.5), (4.5, 0.5), 2, 1.0,
+                      GameOptions(allow_disconnected=True))
     assert game.n == 8
 
 
@@ -242,18 +248,18 @@ def test_isolated_nodes_only_matter_for_a_start_without_staying():
         StealthGame(graph, det, 3, 2, 2, 1.0, visibility=PolygonCover(polys), allow_stay=False)
 
 
-def test_from_plan_rejects_graphs_without_usable_positions():
+def test_building_on_a_plan_rejects_graphs_without_usable_positions():
     from roadmap_stealth.errors import GraphError
     from roadmap_stealth.loaders.grid_text import plan_from_ascii
 
     plan = plan_from_ascii(ROOM)
     graph = nx.path_graph(3)
     with pytest.raises(GraphError, match="no 'pos'"):
-        StealthGame.from_plan(plan, graph, 0, 2, 2, 1.0)
+        build_game(plan, graph, 0, 2, 2, 1.0)
     for v in graph:
         graph.nodes[v]["pos"] = (float(v) + 0.5, math.nan)
     with pytest.raises(GraphError, match="finite"):
-        StealthGame.from_plan(plan, graph, 0, 2, 2, 1.0)
+        build_game(plan, graph, 0, 2, 2, 1.0)
 
 
 ROOMS = "....#...\n....#...\n........\n....#...\n"
@@ -267,7 +273,7 @@ def test_labels_added_in_reverse_order_give_the_same_game():
         reverse.add_node(v, **graph.nodes[v])
     reverse.add_edges_from(graph.edges)
     args = {"agent": (0.5, 0.5), "guard": (7.5, 3.5), "horizon": 3, "penalty": 2.0}
-    a = solve(StealthGame.from_plan(plan, graph, **args))
-    b = solve(StealthGame.from_plan(plan, reverse, **args))
+    a = solve(build_game(plan, graph, **args))
+    b = solve(build_game(plan, reverse, **args))
     assert b.value == pytest.approx(a.value, rel=1e-12)
     assert b.agent_path == a.agent_path

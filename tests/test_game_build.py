@@ -13,7 +13,14 @@ from hypothesis import strategies as st
 
 import roadmap_stealth.game.core as core
 from roadmap_stealth.errors import GameError
-from roadmap_stealth.game import GameOptions, GameProtocol, StealthGame, build_game, snap_point
+from roadmap_stealth.game import (
+    BuildInfo,
+    GameOptions,
+    GameProtocol,
+    StealthGame,
+    build_game,
+    snap_point,
+)
 from roadmap_stealth.game.build import node_positions
 from roadmap_stealth.loaders import bundled_map, load_plan
 from roadmap_stealth.roadmaps import build_roadmap
@@ -41,19 +48,26 @@ def test_core_imports_no_geometry():
     assert not parts & GEOMETRY, names
 
 
-def test_build_game_equals_from_plan_and_follows_the_protocol():
+def test_build_game_follows_the_protocol_and_records_its_build():
     plan, graph = small()
     options = GameOptions(agent_range=3.0, guard_range=4.0)
-    a = build_game(plan, graph, (0.5, 0.5), (9.5, 9.5), 3, 5.0, options)
-    b = StealthGame.from_plan(plan, graph, (0.5, 0.5), (9.5, 9.5), 3, 5.0, agent_range=3.0,
-                              guard_range=4.0)
-    assert isinstance(a, GameProtocol)
-    assert (a.detect_matrix == b.detect_matrix).all() and a.moves == b.moves
-    assert solve(a, "minimax").value == pytest.approx(solve(b, "minimax").value, abs=1e-12)
+    game = build_game(plan, graph, (0.5, 0.5), (9.5, 9.5), 3, 5.0, options)
+    assert isinstance(game, GameProtocol)
+    info = game.build_info
+    assert isinstance(info, BuildInfo) and set(info.snaps) == {"agent", "guard"}
+    assert info.snaps["agent"].node == game.agent_start and info.estimate is not None
+    assert {"estimate", "detection table", "region overlay"} <= set(info.seconds)
+    assert set(info.cpu_seconds) == set(info.seconds)
+    assert not info.over_budget and info.notes == ()
+    # a game from other starts shares the build, but nothing was snapped for it
+    other = game.with_starts(agent=game.guard_start)
+    assert other.build_info.estimate is info.estimate and other.build_info.snaps == {}
+    assert game.build_info.snaps  # the original's record is untouched
+    # a game made from tables has no build record
+    tables = StealthGame(game.graph, game.detect_matrix, 0, 1, 2, 1.0, reward=game.reward)
+    assert tables.build_info is None and isinstance(tables, GameProtocol)
     with pytest.raises(GameError, match="agent_range must be a positive"):
         GameOptions(agent_range=-1.0)
-    with pytest.raises(GameError, match="either options or option keywords"):
-        StealthGame.from_plan(plan, graph, 0, 1, 2, 1.0, options=options, allow_stay=False)
 
 
 def test_snap_point_is_public_and_refuses_points_in_walls():
@@ -140,10 +154,10 @@ def test_an_exact_model_too_wide_for_one_overlay_keeps_the_horizon_and_says_so(m
     monkeypatch.setattr(build, "EXACT_POLYGON_LIMIT", 8)
     game = build_game(plan, graph, 0, 1, 1, 4.0, GameOptions(area_model="exact"),
                       reach_moves=6)
-    assert any("rebuilt as the reach moves" in text for text in game.build_notes)
+    assert any("rebuilt as the reach moves" in text for text in game.build_info.notes)
     assert game._covered == frozenset(game.agent_reachable)
     auto = build_game(plan, graph, 0, 1, 1, 4.0, reach_moves=6)
-    assert not auto.build_notes and len(auto._covered) > len(auto.agent_reachable)
+    assert not auto.build_info.notes and len(auto._covered) > len(auto.agent_reachable)
 
 
 def test_with_starts_refuses_longer_horizons_and_unknown_nodes():

@@ -15,10 +15,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import box
 
-from roadmap_stealth import StealthGame, build_roadmap, load_plan, visibility
+from roadmap_stealth import build_roadmap, load_plan, visibility
 from roadmap_stealth.cli import main
 from roadmap_stealth.errors import BudgetError, RoadmapStealthError
-from roadmap_stealth.game import regions
+from roadmap_stealth.game import BuildBudget, GameOptions, build_game, regions
 from roadmap_stealth.game.estimate import (
     BuildClock,
     estimate_build,
@@ -34,9 +34,9 @@ WRLD = Path(__file__).parent / "data" / "real" / "wrld" / "westport-house-floor-
 def _fastest_build(plan, graph, agent, guard, horizon, repeat=2, **options):
     best = None
     for _ in range(repeat):
-        game = StealthGame.from_plan(plan, graph, agent=agent, guard=guard, horizon=horizon,
-                                     penalty=3, **options)
-        total = sum(game.build_cpu_seconds.values())  # what the estimate predicts
+        game = build_game(plan, graph, agent=agent, guard=guard, horizon=horizon, penalty=3,
+                          options=GameOptions(**options))
+        total = sum(game.build_info.cpu_seconds.values())  # what the estimate predicts
         best = total if best is None else min(best, total)
     return game, best
 
@@ -58,10 +58,10 @@ def test_the_estimate_is_within_a_factor_of_ten_of_measured_builds(name, roadmap
     agent, guard = (tuple(plan.from_file([p])[0]) for p in (agent, guard))  # lon/lat for WRLD
     game, measured = _fastest_build(plan, graph, agent, guard, horizon,
                                     repeat=1 if isinstance(name, Path) else 2, **options)
-    predicted = game.build_estimate.seconds
+    predicted = game.build_info.estimate.seconds
     assert measured / 10 <= predicted <= measured * 10, (predicted, measured)
-    assert game.build_estimate.bytes > 2 * graph.number_of_nodes() ** 2  # the two tables
-    assert set(game.build_seconds) >= {"estimate", "detection table", "region overlay"}
+    assert game.build_info.estimate.bytes > 2 * graph.number_of_nodes() ** 2  # the two tables
+    assert set(game.build_info.seconds) >= {"estimate", "detection table", "region overlay"}
 
 
 def test_the_estimate_grows_with_what_makes_a_build_expensive():
@@ -91,8 +91,8 @@ def test_a_build_far_over_its_budget_is_refused_before_the_heavy_work(monkeypatc
     monkeypatch.setattr("roadmap_stealth.visibility.visibility_matrix", never)
     monkeypatch.setattr("roadmap_stealth.game.estimate.ANNOUNCED_BUILD_SECONDS", 0.0)
     with pytest.raises(BudgetError, match="estimated at .* more than the time budget of 1e-06 s"):
-        StealthGame.from_plan(plan, graph, agent=(2, 2), guard=(25, 15), horizon=3, penalty=3,
-                              max_seconds=1e-6)
+        build_game(plan, graph, agent=(2, 2), guard=(25, 15), horizon=3, penalty=3,
+                   budget=BuildBudget(max_seconds=1e-6))
 
 
 def test_a_build_over_its_budget_but_within_the_limit_is_announced_and_the_search_keeps_it(
@@ -129,8 +129,8 @@ def test_an_overrunning_build_stops_between_stages(monkeypatch):
     _slow_visibility_matrix(monkeypatch, 0.5)
     monkeypatch.setattr("roadmap_stealth.game.estimate.REFUSE_FACTOR", 1e9)  # not refused
     with pytest.raises(BudgetError, match="ran out while building the game") as info:
-        StealthGame.from_plan(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5), horizon=3,
-                              penalty=3, max_seconds=0.2)
+        build_game(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5), horizon=3, penalty=3,
+                   budget=BuildBudget(max_seconds=0.2))
     assert isinstance(info.value, RoadmapStealthError) and info.value.source == "max_seconds"
 
 
@@ -281,8 +281,8 @@ def test_an_overrunning_overlay_stops_the_build_after_its_noding(monkeypatch):
     monkeypatch.setattr(regions, "_window_lines", slow_lines)
     monkeypatch.setattr("roadmap_stealth.game.estimate.REFUSE_FACTOR", 1e9)  # not refused
     with pytest.raises(BudgetError, match="after the overlay noding"):
-        StealthGame.from_plan(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5), horizon=3,
-                              penalty=3, max_seconds=1.0)
+        build_game(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5), horizon=3, penalty=3,
+                   budget=BuildBudget(max_seconds=1.0))
 
 
 # ------------------------------------------------------- the budget before and ahead of the build
@@ -301,8 +301,8 @@ def test_time_spent_before_the_build_counts_against_its_budget(monkeypatch):
     monkeypatch.setattr("roadmap_stealth.game.estimate.ANNOUNCED_BUILD_SECONDS", 0.0)
     with pytest.raises(BudgetError, match=r"more than the time budget of 1 s \(5 s of it spent "
                                           r"before the build\)"):
-        StealthGame.from_plan(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5), horizon=3,
-                              penalty=3, max_seconds=1.0, spent_seconds=5.0)
+        build_game(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5), horizon=3, penalty=3,
+                   budget=BuildBudget(max_seconds=1.0, spent_seconds=5.0))
 
 
 def test_an_overlay_that_would_overrun_at_the_builds_pace_is_not_started():
@@ -319,9 +319,10 @@ def test_an_overlay_that_would_overrun_at_the_builds_pace_is_not_started():
 def test_a_build_that_fits_is_not_stopped_ahead_of_its_overlay():
     plan = load_plan(GRID)
     graph = build_roadmap(plan, "grid")
-    game = StealthGame.from_plan(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5), horizon=3,
-                                 penalty=3, max_seconds=600)
-    assert {"visibility polygons", "overlay noding", "region overlay"} <= set(game.build_seconds)
+    game = build_game(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5), horizon=3, penalty=3,
+                      budget=BuildBudget(max_seconds=600))
+    assert {"visibility polygons", "overlay noding", "region overlay"} <= set(
+        game.build_info.seconds)
 
 
 def test_the_command_budget_counts_reading_the_plan_and_the_roadmap(capsys, monkeypatch):

@@ -7,7 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import box
 
-from roadmap_stealth import FloorPlan, StealthGame
+from roadmap_stealth import FloorPlan
+from roadmap_stealth.game import GameOptions, build_game
 
 
 def two_disc_union(r: float, d: float) -> float:
@@ -29,8 +30,8 @@ def test_union_of_two_range_discs_is_exact(r, frac, angle):
     graph.add_node(0, pos=a)
     graph.add_node(1, pos=b)
     graph.add_edge(0, 1)
-    game = StealthGame.from_plan(plan, graph, agent=0, guard=1, horizon=1, penalty=0,
-                                 agent_range=r)
+    game = build_game(plan, graph, agent=0, guard=1, horizon=1, penalty=0,
+                      options=GameOptions(agent_range=r))
     exact = two_disc_union(r, d)
     assert abs(game.seen_area([0, 1]) - exact) <= 1e-9 * exact
     assert abs(game.seen_area([0]) - math.pi * r * r) <= 1e-9 * math.pi * r * r

@@ -131,13 +131,13 @@ def test_sigint_during_an_unbudgeted_search_answers_at_once(tmp_path):
 
 MCTS_RUN = f"""
 import json, sys
-from roadmap_stealth.game import StealthGame
+from roadmap_stealth.game import build_game
 from roadmap_stealth.loaders import load_plan
 from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.search import solve
 plan = load_plan({GRID!r})
-game = StealthGame.from_plan(plan, build_roadmap(plan, "grid"), agent=(0.5, 0.5),
-                             guard=(9.5, 9.5), horizon=12, penalty=1.0)
+game = build_game(plan, build_roadmap(plan, "grid"), agent=(0.5, 0.5), guard=(9.5, 9.5),
+                  horizon=12, penalty=1.0)
 print("searching", file=sys.stderr, flush=True)
 result = solve(game, "mcts", iterations=10**9, seed=1)
 print(json.dumps(result.to_json()))

@@ -10,7 +10,7 @@ from PIL import Image
 from test_mcts_reference import exact_values
 
 from roadmap_stealth.errors import InputError
-from roadmap_stealth.game import StealthGame
+from roadmap_stealth.game import build_game
 from roadmap_stealth.loaders import bundled_map, load_plan
 from roadmap_stealth.online import GUARD_POLICIES, simulate
 from roadmap_stealth.plotting.missions import animate_mission, plot_mission
@@ -71,8 +71,8 @@ def test_minimax_planner_replans_from_the_true_state_with_what_it_saw():
                        guard_policy="random", seed=0)
     check_log(plan, graph, mission, 3.0)
     for t, step in enumerate(mission.steps):
-        game = StealthGame.from_plan(plan, graph, mission.agent_path[t], mission.guard_path[t],
-                                     2, 3.0, visited=mission.agent_path[:t])
+        game = build_game(plan, graph, mission.agent_path[t], mission.guard_path[t], 2, 3.0,
+                          visited=mission.agent_path[:t])
         assert step.planned_value == pytest.approx(solve(game, "minimax").value, abs=1e-9)
         assert step.planner_optimal
 
@@ -81,7 +81,7 @@ def test_minimax_guard_plays_an_optimal_reply():
     plan, graph = small()
     mission = simulate(plan, graph, (4.5, 5.5), (6.5, 4.5), 1, 2, 10.0, planner="minimax",
                        guard_policy="minimax")
-    game = StealthGame.from_plan(plan, graph, mission.agent_path[0], mission.guard_path[0], 2, 10.0)
+    game = build_game(plan, graph, mission.agent_path[0], mission.guard_path[0], 2, 10.0)
 
     v = exact_values(game)
     after_agent = game.apply(game.initial_state(), mission.agent_path[1])

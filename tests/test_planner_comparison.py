@@ -19,7 +19,7 @@ from roadmap_stealth.experiments.planner_comparison import (
     run_comparison,
     summary_table,
 )
-from roadmap_stealth.game import StealthGame
+from roadmap_stealth.game import build_game
 from roadmap_stealth.loaders import bundled_map, load_plan
 from roadmap_stealth.online import simulate
 from roadmap_stealth.roadmaps import build_roadmap
@@ -72,7 +72,7 @@ def test_starts_distinct_and_hidden_and_paired(small_rows):
     for seed in range(6):
         a, g = mission_starts(plan, graph, seed)
         assert a != g
-        game = StealthGame.from_plan(plan, graph, agent=a, guard=g, horizon=1, penalty=1.0)
+        game = build_game(plan, graph, agent=a, guard=g, horizon=1, penalty=1.0)
         assert not game.detect[game.guard_start][game.agent_start]
     # every planner and guard meets the same starts for the same seed
     starts = {(r["seed"], r["agent_start"], r["guard_start"]) for r in small_rows}

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from roadmap_stealth.cli import main
 from roadmap_stealth.errors import SolverError
-from roadmap_stealth.game import StealthGame
+from roadmap_stealth.game import GameOptions, build_game
 from roadmap_stealth.loaders import bundled_map, load_plan
 from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.search import bruteforce_nodes, check_tree, format_count, solve
@@ -24,8 +24,8 @@ def grid():
 
 def _game(grid, horizon, **kwargs):
     plan, graph = grid
-    return StealthGame.from_plan(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5),
-                                 horizon=horizon, penalty=1.0, **kwargs)
+    return build_game(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5), horizon=horizon,
+                      penalty=1.0, options=GameOptions(**kwargs))
 
 
 @given(st.integers(min_value=0, max_value=10**400))

@@ -8,7 +8,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from roadmap_stealth.errors import RoadmapStealthError
-from roadmap_stealth.game import StealthGame
+from roadmap_stealth.game import GameOptions, build_game
 from roadmap_stealth.loaders.grid_text import plan_from_array
 from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.search import RULES, solve
@@ -37,7 +37,7 @@ def _game(plan, graph, rng, horizon, penalty, **options):
     comp = max(nx.connected_components(graph), key=len)
     nodes = sorted(comp)
     a, g = (nodes[int(i)] for i in rng.integers(len(nodes), size=2))
-    return StealthGame.from_plan(plan, graph, a, g, horizon, penalty, **options)
+    return build_game(plan, graph, a, g, horizon, penalty, GameOptions(**options))
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from PIL import Image
 
-from roadmap_stealth import StealthGame, load_plan, solve
+from roadmap_stealth import StealthGame, build_game, load_plan, solve
 from roadmap_stealth.cli import main
 from roadmap_stealth.errors import GameError, InputError
 from roadmap_stealth.experiments.runner import LocalExecutor
@@ -50,7 +50,7 @@ def paper():
 
 def _direct(plan, graph, agent, guard, T, P, method="minimax"):
     """A solve of a game built from scratch for these starts (its own arrangement)."""
-    game = StealthGame.from_plan(plan, graph, agent=agent, guard=guard, horizon=T, penalty=P)
+    game = build_game(plan, graph, agent=agent, guard=guard, horizon=T, penalty=P)
     return solve(game, method, policy=False)
 
 
@@ -125,8 +125,7 @@ def _without_source(game):
 
 def test_restart_and_covering_extend_or_refuse_the_seen_area_model(paper):
     plan, graph = paper
-    game = StealthGame.from_plan(plan, graph, agent=(12.5, 8.5), guard=(3.5, 3.5), horizon=2,
-                                 penalty=1)
+    game = build_game(plan, graph, agent=(12.5, 8.5), guard=(3.5, 3.5), horizon=2, penalty=1)
     far = max(range(game.n), key=lambda v: game.positions[v][0])
     assert far not in game.agent_reachable
     # a game holding only the polygons computed so far cannot add more: refused
@@ -146,7 +145,7 @@ def test_restart_and_covering_extend_or_refuse_the_seen_area_model(paper):
     with pytest.raises(GameError, match="visibility polygons"):
         sweep(bare, "agent", candidates=[far], executor=IN_PROCESS)
     exposure = sweep_game(plan, graph, "agent", (3.5, 3.5), 2, 1.0)
-    assert set(exposure.snaps) == {"guard"} and exposure.visited == ()
+    assert set(exposure.build_info.snaps) == {"guard"} and exposure.visited == ()
 
 
 def test_spread_sample_is_seeded_sized_and_spread(paper):
@@ -318,8 +317,8 @@ def test_sigint_keeps_finished_rows_marked_incomplete(tmp_path):
         plan = load_plan(PAPER)
         graph = build_roadmap(plan, "grid")
         row = rows[0]
-        game = StealthGame.from_plan(plan, graph, agent=(12.5, 8.5), guard=int(row["node"]),
-                                     horizon=12, penalty=3)
+        game = build_game(plan, graph, agent=(12.5, 8.5), guard=int(row["node"]), horizon=12,
+                          penalty=3)
         assert math.isclose(solve(game, policy=False).value, float(row["value"]), abs_tol=1e-9)
 
 

@@ -34,7 +34,7 @@ def register(subparsers) -> None:
 
 def run_demo(output: str = "demo.png") -> dict:
     """Solve the demo instance and write its picture; returns the plan, game, result and times."""
-    from ..game import StealthGame
+    from ..game import build_game
     from ..loaders import bundled_map, load_plan
     from ..plotting.solutions import plot_solution
     from ..roadmaps import grid_graph
@@ -43,8 +43,8 @@ def run_demo(output: str = "demo.png") -> dict:
     started = time.perf_counter()
     plan = load_plan(bundled_map(DEMO_MAP))
     graph = grid_graph(plan)
-    game = StealthGame.from_plan(plan, graph, agent=DEMO_AGENT, guard=DEMO_GUARD,
-                                 horizon=DEMO_HORIZON, penalty=DEMO_PENALTY)
+    game = build_game(plan, graph, agent=DEMO_AGENT, guard=DEMO_GUARD, horizon=DEMO_HORIZON,
+                      penalty=DEMO_PENALTY)
     result = solve(game, "minimax")
     if result.interrupted:  # Ctrl-C: the solver stopped early; the demo writes nothing
         raise KeyboardInterrupt

@@ -87,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
     # game's build, the search): the search gets what is left; after a build announced over
     # the budget (docs/errors.md) it gets the whole budget
     budget = (None if args.max_seconds is None
-              else args.max_seconds if game.build_over_budget
+              else args.max_seconds if game.build_info.over_budget
               else max(0.0, args.max_seconds - (time.perf_counter() - started)))
     # refuses a hopeless tree before the search starts (solve() would too, after the notes)
     advice = check_tree(game, args.method, max_nodes=args.max_nodes,
@@ -125,7 +125,7 @@ def _build_game(args: argparse.Namespace, started: float):
     """(game, plan, solver options): every option checked before the heavy work, then the
     plan, the roadmap and the game built (the build's budget counts the time since
     ``started``); the starts' snapping printed as notes."""
-    from ..game import StealthGame
+    from ..game import BuildBudget, build_game
     from ..search import solver_class
 
     solver_class(args.method).check_rules(_rules(args.prune))  # fail before any heavy work
@@ -140,14 +140,15 @@ def _build_game(args: argparse.Namespace, started: float):
         options["policy"] = False
     plan = load_map(args)
     graph = graph_from_args(plan, args, extra_points=(args.agent, args.guard))
-    game = StealthGame.from_plan(
+    game = build_game(
         plan, graph, agent=args.agent, guard=args.guard, horizon=args.horizon,
-        penalty=args.penalty, max_seconds=args.max_seconds,
-        spent_seconds=time.perf_counter() - started, notify=note,
+        penalty=args.penalty,
         options=game_options(args, reward=args.reward, goal=args.goal,
                              goal_weight=args.goal_weight),
+        budget=BuildBudget(max_seconds=args.max_seconds,
+                           spent_seconds=time.perf_counter() - started, notify=note),
     )
-    for name, snap in game.snaps.items():
+    for name, snap in game.build_info.snaps.items():
         (px, py), (x, y) = file_points(plan, [snap.point, game.positions[snap.node]])
         print(f"{name} start ({px:.10g}, {py:.10g}) snapped to node {snap.node} "
               f"at ({x:.10g}, {y:.10g}), {snap.distance:.3g} away", file=sys.stderr)
@@ -162,7 +163,7 @@ def _json_answer(args: argparse.Namespace, plan, game, result, seconds: float) -
     data["snapped"] = {
         name: {"node": snap.node, "position": file_points(plan, [game.positions[snap.node]])[0],
                "distance": snap.distance, "requested": file_points(plan, [snap.point])[0]}
-        for name, snap in game.snaps.items()
+        for name, snap in game.build_info.snaps.items()
     }
     data["horizon"], data["penalty"] = game.horizon, game.penalty
     if args.output:

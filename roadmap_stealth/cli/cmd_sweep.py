@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
         graph = graph_from_args(plan, args, extra_points=(fixed,))
         options = game_options(args)
         game = sweep_game(plan, graph, vary, fixed, args.horizon, args.penalty, options)
-        for name, snap in game.snaps.items():
+        for name, snap in game.build_info.snaps.items():
             (px, py), (x, y) = file_points(plan, [snap.point, game.positions[snap.node]])
             print(f"{name} start ({px:.10g}, {py:.10g}) snapped to node {snap.node} at "
                   f"({x:.10g}, {y:.10g}), {snap.distance:.3g} away", file=sys.stderr)

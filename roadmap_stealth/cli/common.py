@@ -10,7 +10,7 @@ import sys
 from collections.abc import Iterator
 from typing import Any
 
-from ..atomic import atomic_write, check_writable
+from ..atomic import check_writable
 from ..errors import PARAMETER, RoadmapStealthError
 
 
@@ -289,8 +289,3 @@ def print_json(obj: Any) -> None:
     json.dump(obj, sys.stdout, indent=None, separators=(",", ":"))
     sys.stdout.write("\n")
 
-
-def write_json(path: str, obj: Any) -> None:
-    with atomic_write(path) as fh:
-        json.dump(obj, fh, indent=1)
-        fh.write("\n")

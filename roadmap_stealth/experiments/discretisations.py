@@ -68,7 +68,7 @@ def sized_roadmap(plan: Any, method: str, target: int, seed: int) -> tuple[Any, 
 
 def run_trial(trial: dict[str, Any]) -> dict[str, Any]:
     """Build one discretisation of one plan, snap the starts, solve exactly."""
-    from ..game import StealthGame
+    from ..game import GameOptions, build_game
     from ..roadmaps.prm import sample_free_points
     from ..search import solve
 
@@ -78,9 +78,9 @@ def run_trial(trial: dict[str, Any]) -> dict[str, Any]:
     starts = sample_free_points(plan, 2, S.trial_seed(trial["seed"], "starts"))
     agent, guard = (tuple(map(float, p)) for p in starts)
     minx, miny, maxx, maxy = plan.bounds
-    g = StealthGame.from_plan(plan, graph, agent=agent, guard=guard, horizon=trial["T"],
-                              penalty=PENALTY, snap_tolerance=math.hypot(maxx - minx, maxy - miny),
-                              allow_disconnected=True)
+    g = build_game(plan, graph, agent=agent, guard=guard, horizon=trial["T"], penalty=PENALTY,
+                   options=GameOptions(snap_tolerance=math.hypot(maxx - minx, maxy - miny),
+                                       allow_disconnected=True))
     build = time.perf_counter() - t0
     result = solve(g, method="minimax", max_seconds=trial["max_seconds"])
     index = {v: i for i, v in enumerate(g.node_ids)}
@@ -94,7 +94,8 @@ def run_trial(trial: dict[str, Any]) -> dict[str, Any]:
             "guard_xy": [g.positions[index[v]] for v in result.guard_path],
             "graph_nodes": graph.number_of_nodes(), "graph_edges": graph.number_of_edges(),
             "components": nx.number_connected_components(graph),
-            "agent_snap_m": g.snaps["agent"].distance, "guard_snap_m": g.snaps["guard"].distance,
+            "agent_snap_m": g.build_info.snaps["agent"].distance,
+            "guard_snap_m": g.build_info.snaps["guard"].distance,
             "value": result.value, "area": result.area, "detections": result.detections,
             "optimal": result.optimal, "tree_nodes": result.nodes,
             "solve_seconds": result.seconds, "build_seconds": build,

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ..game import StealthGame
+from ..game import StealthGame, build_game
 from ..loaders import bundled_map, load_plan
 from ..roadmaps import build_roadmap
 
@@ -47,8 +47,8 @@ def roadmap(name: str, method: str = "grid", options: tuple[tuple[str, Any], ...
 def game(name: str, agent: Hashable, guard: Hashable, horizon: int, penalty: float,
          method: str = "grid", options: tuple[tuple[str, Any], ...] = ()) -> StealthGame:
     """The stealth game on a bundled plan; starts are node ids or (x, y) points (snapped)."""
-    return StealthGame.from_plan(plan(name), roadmap(name, method, options), agent=agent,
-                                 guard=guard, horizon=horizon, penalty=float(penalty))
+    return build_game(plan(name), roadmap(name, method, options), agent=agent, guard=guard,
+                      horizon=horizon, penalty=float(penalty))
 
 
 def random_start_pairs(name: str, count: int, seed: int, method: str = "grid",

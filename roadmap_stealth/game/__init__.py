@@ -12,7 +12,7 @@ tuples for speed)::
     game = StealthGame(graph, detect, agent, guard, horizon, penalty,
                        visibility=PolygonCover(polys))
     game = build_game(plan, graph, agent=(x, y), guard=(x, y), horizon=T, penalty=P,
-                      options=GameOptions(agent_range=5.0))   # or StealthGame.from_plan(...)
+                      options=GameOptions(agent_range=5.0))   # the one way in from a plan
     other = game.with_starts(agent=node, guard=node, visited=(...))  # shares every table
 
     s = game.initial_state()        # State(t, turn, agent, guard, token, detections)
@@ -30,12 +30,23 @@ Raw tables for fast solvers: ``game.n``, ``game.horizon``, ``game.penalty``,
 :class:`RewardModel`: ``initial``, ``advance``, ``value``, ``gain_bound``, ``transfer_bound``),
 ``game.forced_detections(k, a, g, turn)`` (detections the guard can force in k steps),
 ``game.balls[k][v]`` (nodes within k moves of v), ``game.agent_start``, ``game.guard_start``,
-``game.positions[v]``, ``game.snaps``. These names are stable.
+``game.positions[v]``, ``game.build_info`` (a :class:`BuildInfo`: snaps, estimate, stage times,
+notes; None for a game made from tables). These names are stable; :class:`GameProtocol` lists
+every one a solver, a mission or a sweep uses.
 """
 
 from .arrangement import Arrangement
-from .build import GameOptions, build_game, snap_point
-from .core import AGENT, GUARD, Snap, State, StealthGame, VisibilityCover, hop_distances
+from .build import BuildBudget, GameOptions, build_game, snap_point
+from .core import (
+    AGENT,
+    GUARD,
+    BuildInfo,
+    Snap,
+    State,
+    StealthGame,
+    VisibilityCover,
+    hop_distances,
+)
 from .instances import grid_game, random_graph_game
 from .protocol import GameProtocol
 from .regions import PolygonCover, build_arrangement
@@ -45,6 +56,8 @@ __all__ = [
     "AGENT",
     "GUARD",
     "Arrangement",
+    "BuildBudget",
+    "BuildInfo",
     "ExplorationReward",
     "GameOptions",
     "GameProtocol",

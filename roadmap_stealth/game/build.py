@@ -6,8 +6,12 @@ agent's visibility polygons feed the exploration reward. Visibility goes through
 (:mod:`roadmap_stealth.visibility`), motion checks through ``plan.free``. The game itself
 (:mod:`.core`) only ever sees node indices, move lists and tables.
 
-:class:`GameOptions` gathers every choice besides the starts, horizon and penalty; online missions
-(:func:`roadmap_stealth.online.simulate`) take the same object.
+:func:`build_game` is the one way to build a game on a floor plan (a plain function, as in
+networkx and shapely, so the game's class needs no geometry and :mod:`.core` imports nothing of
+this module). :class:`GameOptions` gathers every choice besides the starts, horizon and penalty
+(online missions, :func:`roadmap_stealth.online.simulate`, take the same object);
+:class:`BuildBudget` the build's time budget and callbacks; the game records how it was built in
+``game.build_info`` (:class:`~.core.BuildInfo`).
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ import numpy as np
 import shapely
 
 from ..errors import GameError, GraphError
-from .core import Snap, StealthGame, check_horizon_penalty
+from .core import BuildInfo, Snap, StealthGame, check_horizon_penalty
 from .estimate import (
     BuildClock,
     BuildEstimate,
@@ -79,6 +83,23 @@ class GameOptions:
                 raise GameError(f"{name} must be a positive finite number, got {value!r}")
 
 
+@dataclass(frozen=True)
+class BuildBudget:
+    """A build's time budget and who hears of it (see :func:`build_game`).
+
+    ``max_seconds``: the build's budget (None: no limit); ``spent_seconds``: seconds of it used
+    before the build (a command's reading of the plan and its roadmap), counted by the build's
+    clock. ``on_estimate``: called with the cost estimate before any heavy work (to announce a
+    long build); ``notify``: called with each of the build's notes as it arises (the budget's
+    at once).
+    """
+
+    max_seconds: float | None = None
+    spent_seconds: float = 0.0
+    on_estimate: Callable[[BuildEstimate], None] | None = None
+    notify: Callable[[str], None] | None = None
+
+
 def build_game(
     plan: Any,
     graph: nx.Graph,
@@ -89,11 +110,8 @@ def build_game(
     options: GameOptions | None = None,
     *,
     visited: Sequence[int] = (),
-    max_seconds: float | None = None,
-    spent_seconds: float = 0.0,
     reach_moves: int | None = None,
-    on_estimate: Callable[[BuildEstimate], None] | None = None,
-    notify: Callable[[str], None] | None = None,
+    budget: BuildBudget | None = None,
 ) -> StealthGame:
     """The stealth game on ``plan`` over the roadmap ``graph``.
 
@@ -112,23 +130,21 @@ def build_game(
     whose wider reach exceeds :data:`~.regions.EXACT_POLYGON_LIMIT` polygons keeps the
     horizon's reach (and rebuilds as it moves), with a note.
 
-    ``max_seconds``: a time budget for the build. Its cost is estimated first
-    (:mod:`.estimate`, also when there is no budget: ``game.build_estimate``). A build estimated
-    to fit is held to the budget; one estimated over it but within
-    :func:`~.estimate.build_limit` is announced (a note; ``game.build_over_budget``: the search
-    should get a budget of its own) and held to that limit; one estimated beyond is refused with
-    :class:`~roadmap_stealth.errors.BudgetError` before any heavy work. One that would overrun by
-    far stops before the overlay (at the pace the build has had so far), and one that overruns
-    stops between stages with the same error.
-    ``spent_seconds``: seconds of ``max_seconds`` used before the build (a command's reading of
-    the plan and its roadmap), counted by the clock. ``game.build_seconds`` holds the stages'
-    measured times, ``game.build_notes`` any note.
-    ``on_estimate``: called with the estimate before any heavy work (to announce a long build);
-    ``notify``: called with each of ``game.build_notes`` as it arises (the budget's at once).
+    ``budget`` (a :class:`BuildBudget`): the build's time budget and who hears of it. The cost
+    is estimated first (:mod:`.estimate`, also without a budget: ``game.build_info.estimate``).
+    A build estimated to fit is held to ``budget.max_seconds``; one estimated over it but within
+    :func:`~.estimate.build_limit` is announced (a note; ``game.build_info.over_budget``: the
+    search should get a budget of its own) and held to that limit; one estimated beyond is
+    refused with :class:`~roadmap_stealth.errors.BudgetError` before any heavy work. One that
+    would overrun by far stops before the overlay (at the pace the build has had so far), and
+    one that overruns stops between stages with the same error. ``game.build_info``
+    (:class:`~.core.BuildInfo`) holds the snaps, the estimate, the stages' measured times and
+    the notes.
     """
     from .. import visibility as vis
 
     options = options or GameOptions()
+    budget = budget or BuildBudget()
     check_horizon_penalty(horizon, penalty)
     graph = _integer_graph(graph)
     n = graph.number_of_nodes()
@@ -142,7 +158,7 @@ def build_game(
     points = [tuple(p) for p in pts]
 
     agent_polygons = AgentPolygons(plan, points, options.agent_range)
-    clock = BuildClock(max_seconds, spent=spent_seconds)
+    clock = BuildClock(budget.max_seconds, spent=budget.spent_seconds)
     reach, wider_note = _cover_reach(graph, snaps["agent"].node, int(horizon), reach_moves,
                                      visited, options.area_model)
     sample = sample_nodes(reach)
@@ -154,12 +170,12 @@ def build_game(
         area_model=options.area_model, exact_limit=EXACT_POLYGON_LIMIT,
         lattice=is_lattice(pts, [(u, v) for u, v in graph.edges if u != v]))
     # refuses a hopeless build; announces, and gives more time to, one over its budget
-    build_note, clock.max_seconds = check_build_budget(clock.estimate, max_seconds,
+    build_note, clock.max_seconds = check_build_budget(clock.estimate, budget.max_seconds,
                                                        clock.elapsed())
-    if build_note and notify is not None:
-        notify(build_note)  # before the heavy work
-    if on_estimate is not None:
-        on_estimate(clock.estimate)
+    if build_note and budget.notify is not None:
+        budget.notify(build_note)  # before the heavy work
+    if budget.on_estimate is not None:
+        budget.on_estimate(clock.estimate)
     clock.lap("estimate")
     # visibility_matrix[i][j]: i sees j, so detect[g][a] = guard on g sees agent on a.
     det = np.asarray(vis.visibility_matrix(plan, points, range=options.guard_range), dtype=bool)
@@ -183,16 +199,16 @@ def build_game(
     )
     clock.lap("region overlay", check=False)  # built: a search budget of 0 s still answers
     cover.check = None  # later requests (with_starts) are not the build's; and the game pickles
-    game.snaps = snaps
-    game.build_estimate, game.build_seconds = clock.estimate, clock.stages
-    game.build_cpu_seconds = clock.cpu_stages
-    #: the build was estimated over its budget and announced: the search gets its own budget
-    game.build_over_budget = build_note is not None
-    game.build_notes = [build_note] if build_note else []
-    for text in _later_notes(options, wider_note):
-        game.build_notes.append(text)
-        if notify is not None:
-            notify(text)
+    later = _later_notes(options, wider_note)
+    for text in later:
+        if budget.notify is not None:
+            budget.notify(text)
+    # over_budget: the build was estimated over its budget and announced, so the search gets
+    # a budget of its own
+    game.build_info = BuildInfo(
+        snaps=snaps, estimate=clock.estimate, seconds=clock.stages,
+        cpu_seconds=clock.cpu_stages, over_budget=build_note is not None,
+        notes=(*([build_note] if build_note else []), *later))
     return game
 
 

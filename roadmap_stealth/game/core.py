@@ -2,7 +2,8 @@
 
 Once built, a :class:`StealthGame` knows nothing about geometry: solvers see integer nodes
 ``0..n-1``, move lists, a detection table and a reward model (see the package docstring for the
-interface). :meth:`StealthGame.from_plan` is the bridge from a floor plan and a roadmap.
+interface). :func:`roadmap_stealth.game.build.build_game` is the bridge from a floor plan and a
+roadmap (it records how in :attr:`StealthGame.build_info`).
 """
 
 from __future__ import annotations
@@ -11,7 +12,8 @@ import copy
 import math
 from collections import deque
 from collections.abc import Callable, Hashable, Sequence
-from typing import Any, NamedTuple, Protocol
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import networkx as nx
 import numpy as np
@@ -19,6 +21,9 @@ import numpy as np
 from ..errors import GameError
 from .arrangement import Arrangement
 from .rewards import ExplorationReward, RewardModel
+
+if TYPE_CHECKING:
+    from .estimate import BuildEstimate
 
 AGENT = 0
 GUARD = 1
@@ -53,6 +58,22 @@ class Snap(NamedTuple):
     node: int
     distance: float
     point: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class BuildInfo:
+    """How :func:`~roadmap_stealth.game.build.build_game` made a game: where the start points
+    went (``snaps``: agent, guard; only the fixed player's in a sweep's game), the cost estimate
+    made before the heavy work (``estimate``, a :class:`~.estimate.BuildEstimate`), each stage's
+    wall and CPU seconds, whether the build was announced over its budget (``over_budget``: the
+    search then gets a budget of its own) and the notes it gave."""
+
+    snaps: dict[str, Snap] = field(default_factory=dict)
+    estimate: BuildEstimate | None = None
+    seconds: dict[str, float] = field(default_factory=dict)
+    cpu_seconds: dict[str, float] = field(default_factory=dict)
+    over_budget: bool = False
+    notes: tuple[str, ...] = ()
 
 
 class VisibilityCover(Protocol):
@@ -174,7 +195,8 @@ class StealthGame:
         self.reward = reward
         if hasattr(reward, "prepare"):
             reward.prepare(self.balls)
-        self.snaps: dict[str, Snap] = {}
+        #: how a floor-plan build made this game (None for a game made from tables)
+        self.build_info: BuildInfo | None = None
 
     def _set_starts(self, agent: Any, guard: Any, visited: Sequence[Any]) -> None:
         """Check and set the starts (node labels) and the previously visited nodes."""
@@ -237,7 +259,8 @@ class StealthGame:
                         [ids[v] for v in self.visited] if visited is None else visited)
         new.balls = self.balls.limited(T)
         new.agent_reachable = sorted(new.balls[T][new.agent_start])
-        new.snaps = {}
+        if self.build_info is not None:  # new starts are nodes: nothing was snapped
+            new.build_info = replace(self.build_info, snaps={})
         needed = new._needed()
         if self.cover is not None and not needed <= self._covered:
             new._cover(needed)
@@ -343,9 +366,6 @@ class StealthGame:
         return tables.agent_first, tables.guard_first
 
     # ----- helpers ----------------------------------------------------------------------
-    def position(self, node: int) -> tuple[float, float] | None:
-        return self.positions[node]
-
     def play_value(self, agent_path: Sequence[int], guard_path: Sequence[int]) -> tuple[float, int]:
         """(value, detections) of a complete play given as T+1 nodes each (t = 0 included)."""
         if len(agent_path) != self.horizon + 1 or len(guard_path) != self.horizon + 1:
@@ -378,28 +398,6 @@ class StealthGame:
         if self.arrangement is None:
             return None
         return self.arrangement.area(self.arrangement.union_bits([*self.visited, *agent_path]))
-
-    @classmethod
-    def from_plan(cls, plan: Any, graph: nx.Graph, agent: Any, guard: Any, horizon: int,
-                  penalty: float, *, visited: Sequence[int] = (), options: Any = None,
-                  max_seconds: float | None = None, spent_seconds: float = 0.0,
-                  notify: Any = None, **option_fields: Any) -> StealthGame:
-        """Build the game on a floor plan: :func:`roadmap_stealth.game.build.build_game` with a
-        :class:`~roadmap_stealth.game.build.GameOptions` (given, or made from ``option_fields``:
-        allow_stay, agent_range, guard_range, reward, goal, goal_weight, snap_tolerance,
-        allow_disconnected). ``max_seconds``: the build's time budget, of which
-        ``spent_seconds`` are already used, ``notify`` gets the build's notes as they arise
-        (see build_game)."""
-        from .build import GameOptions, build_game  # the one bridge to geometry
-
-        if options is not None and option_fields:
-            raise GameError("give either options or option keywords, not both")
-        try:
-            options = options or GameOptions(**option_fields)
-        except TypeError as exc:
-            raise GameError(f"from_plan: {exc}") from None
-        return build_game(plan, graph, agent, guard, horizon, penalty, options, visited=visited,
-                          max_seconds=max_seconds, spent_seconds=spent_seconds, notify=notify)
 
 
 def check_horizon_penalty(horizon: Any, penalty: Any) -> None:

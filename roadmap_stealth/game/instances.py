@@ -11,6 +11,7 @@ import networkx as nx
 import numpy as np
 from shapely.geometry import box
 
+from .build import GameOptions, build_game
 from .core import StealthGame
 from .regions import PolygonCover
 
@@ -53,10 +54,11 @@ def random_graph_game(
 def grid_game(
     text: str, agent, guard, horizon: int, penalty: float, **options
 ) -> StealthGame:
-    """A game on an ASCII grid plan (``#`` blocked), nodes at free-cell centres."""
+    """A game on an ASCII grid plan (``#`` blocked), nodes at free-cell centres; ``options``:
+    :class:`~roadmap_stealth.game.build.GameOptions` fields."""
     from ..loaders.grid_text import plan_from_ascii
     from ..roadmaps import grid_graph
 
     plan = plan_from_ascii(text)
-    return StealthGame.from_plan(plan, grid_graph(plan), agent, guard, horizon, penalty,
-                                 **options)
+    return build_game(plan, grid_graph(plan), agent, guard, horizon, penalty,
+                      GameOptions(**options))

@@ -2,7 +2,11 @@
 
 :class:`~roadmap_stealth.game.core.StealthGame` implements it; so can any other game (a solver
 never looks at geometry). The hot loops read the raw tables (``moves``, ``detect``, ``reward``)
-directly; the methods are the OpenSpiel-like interface the slower paths and tests use.
+directly; the methods are the OpenSpiel-like interface the slower paths and tests use. The
+protocol names every attribute and method that :mod:`roadmap_stealth.search`,
+:mod:`roadmap_stealth.online` and :mod:`roadmap_stealth.sweeps` use on a game (a test scans
+those modules for uses it does not declare): the tables, the play interface, the seen-area
+read-outs a result reports, and the sharing :meth:`with_starts` relies on.
 """
 
 from __future__ import annotations
@@ -10,25 +14,42 @@ from __future__ import annotations
 from collections.abc import Hashable, Sequence
 from typing import Any, Protocol, runtime_checkable
 
-from .core import State
+from .arrangement import Arrangement
+from .core import BuildInfo, State, VisibilityCover
 from .rewards import RewardModel
 
 
 @runtime_checkable
 class GameProtocol(Protocol):
-    """What :mod:`roadmap_stealth.search` needs from a game (see the package docstring)."""
+    """What the solvers, missions and sweeps need from a game (see the package docstring)."""
 
+    # --- the tables the hot loops read
     n: int
     horizon: int
     penalty: float
     agent_start: int
     guard_start: int
+    #: previously visited nodes (their visibility counts as seen)
+    visited: tuple[int, ...]
     node_ids: list[Hashable]
     moves: tuple[tuple[int, ...], ...]
     detect: Sequence[Sequence[int]]
+    #: the same detections as an n x n boolean array (vectorised tables)
+    detect_matrix: Any
     reward: RewardModel
     positions: list[tuple[float, float] | None]
     balls: Sequence[Sequence[Sequence[int]]]
+    #: nodes the agent can reach within the horizon
+    agent_reachable: list[int]
+    #: per-graph tables shared with every :meth:`with_starts` game (solvers cache theirs here)
+    shared: dict
+    # --- geometry, for missions and read-outs (None when the game has none)
+    graph: Any
+    polygons: Sequence[Any] | None
+    arrangement: Arrangement | None
+    cover: VisibilityCover | None
+    area_model: str | None
+    build_info: BuildInfo | None
 
     def initial_token(self) -> Hashable: ...
 
@@ -53,6 +74,13 @@ class GameProtocol(Protocol):
 
     def evasion_tables(self, levels: int | None = None,
                        stop: Any = None) -> tuple[list, list] | None: ...
+
+    def play_value(self, agent_path: Sequence[int],
+                   guard_path: Sequence[int]) -> tuple[float, int]: ...
+
+    def seen_area(self, agent_path: Sequence[int]) -> float | None: ...
+
+    def area_error_bound(self, agent_path: Sequence[int]) -> float | None: ...
 
     def with_starts(self, agent: Any = None, guard: Any = None, *, visited: Any = None,
                     horizon: int | None = None) -> GameProtocol: ...

@@ -34,9 +34,6 @@ WALL_WIDTH = 0.1
 #: boundaries, thin so the plan's area stays that of the rooms.
 ROOM_WALL_WIDTH = 0.01
 
-#: Tags that mark a feature as OSM indoor data (any of them chooses the OSM reading).
-INDOOR_KEYS = ("indoor", "door")
-
 #: The geometry types read as marks (doors, walls) in OSM data; other files refuse them.
 MARK_TYPES = ("Point", "MultiPoint", "LineString", "MultiLineString")
 
@@ -50,10 +47,6 @@ def flatten_tags(props: Mapping) -> dict:
     out = {k: v for k, v in props.items() if k != "tags"}
     out.update(tags)
     return out
-
-
-def is_osm_indoor(props_list: list[Mapping]) -> bool:
-    return any(key in p for p in props_list for key in INDOOR_KEYS)
 
 
 def mark_role(props: Mapping, geometry_type: str) -> str | None:
