@@ -27,6 +27,7 @@ from roadmap_stealth.game import StealthGame
 from roadmap_stealth.search import solve
 from roadmap_stealth.search.first_moves import first_move_values
 from roadmap_stealth.search.mcts import MCTSSolver, best_child
+from roadmap_stealth.search.mcts_tree import SearchTree
 
 HORIZON = 10
 
@@ -34,8 +35,6 @@ HORIZON = 10
 def run_seed(game: StealthGame, exact: float, optimal_moves: set[int], seed: int, preset: str,
              every: int, max_iterations: int) -> dict:
     solver = MCTSSolver(game, seed=seed, preset=preset)
-    from roadmap_stealth.search.mcts_tree import SearchTree
-
     tree = SearchTree(game, solver.options, seed)
     tol = 1e-9 * max(1.0, abs(exact))
     t0 = time.perf_counter()

@@ -14,7 +14,8 @@ from roadmap_stealth.game.core import EvasionTables
 from roadmap_stealth.game.instances import random_graph_game
 from roadmap_stealth.search import Termination
 from roadmap_stealth.search.mcts import MCTSSolver, run_iterations
-from roadmap_stealth.search.mcts_tree import WARM_UP_SHARE, MCTSOptions, SearchTree
+from roadmap_stealth.search.mcts_options import MCTSOptions
+from roadmap_stealth.search.mcts_tree import WARM_UP_SHARE, SearchTree
 
 
 class FakeClock:

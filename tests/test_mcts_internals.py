@@ -12,16 +12,17 @@ from test_mcts_reference import exact_values, first_move_values
 
 from roadmap_stealth.game import State
 from roadmap_stealth.game.instances import random_graph_game
-from roadmap_stealth.search import mcts_tree, solve
+from roadmap_stealth.search import mcts_tables, solve
 from roadmap_stealth.search.mcts import MCTSSolver
-from roadmap_stealth.search.mcts_tree import MCTSOptions, SearchTree
+from roadmap_stealth.search.mcts_options import MCTSOptions
+from roadmap_stealth.search.mcts_tree import SearchTree
 
 
 @settings(max_examples=40, deadline=None)
 @given(st.integers(0, 10**6), st.integers(3, 9), st.integers(0, 6), st.booleans())
 def test_pick_tables_make_every_move_exactly_equally_likely(seed, n, extra, stay):
     game = random_graph_game(seed, n=n, horizon=2, extra_edges=extra, allow_stay=stay)
-    width, pick = mcts_tree._pick_tables(game)
+    width, pick = mcts_tables.pick_tables(game)
     for v, moves in enumerate(game.moves):
         assert len(pick[v]) == width
         counts = Counter(pick[v])
@@ -43,12 +44,12 @@ def _interval_violations(game, options, seed, iterations):
 
 @pytest.mark.parametrize("preset", ["paper", "uct"])
 def test_random_rollouts_fall_back_to_floats_on_irregular_graphs(monkeypatch, preset):
-    monkeypatch.setattr(mcts_tree, "PICK_WIDTH_LIMIT", 1)  # every graph is "too irregular"
+    monkeypatch.setattr(mcts_tables, "PICK_WIDTH_LIMIT", 1)  # every graph is "too irregular"
     for seed in range(5):
         game = random_graph_game(seed, n=6, horizon=3)  # a fresh game: no cached tables
         options = MCTSSolver(game, preset=preset).options
         tree, bad = _interval_violations(game, options, seed, 300)
-        assert tree._pick is None and tree.rollouts > 0 and not bad
+        assert tree.evaluator.pick is None and tree.rollouts > 0 and not bad
         # the fallback's rollouts are real plays: their values lie within the game's range
         lo, hi = game.bounds(game.initial_state(), tight=False, evasion=False)
         assert lo - 1e-9 <= tree._rollout(tree.root) <= hi + 1e-9
@@ -73,8 +74,8 @@ def test_long_rollouts_reserve_enough_draws(rollout):
     kid = tree.root.children[0]
     assert kid.t == 0
     for left in range(0, 60):
-        tree._uniforms, tree._ui = [0.5] * 256, 256 - left
-        tree._ints, tree._ri = [0] * 256, 256 - left
+        tree.streams.uniforms, tree.streams.ui = [0.5] * 256, 256 - left
+        tree.streams.ints, tree.streams.ri = [0] * 256, 256 - left
         value = tree._rollout(kid)
         assert math.isfinite(value)
 

@@ -21,7 +21,8 @@ from roadmap_stealth.game.instances import random_graph_game
 from roadmap_stealth.search import solve
 from roadmap_stealth.search.macro import build_coarse_structure, coarse_structure
 from roadmap_stealth.search.mcts import RULES, MCTSOptions, MCTSSolver
-from roadmap_stealth.search.mcts_tree import COARSE, SearchTree
+from roadmap_stealth.search.mcts_node import COARSE
+from roadmap_stealth.search.mcts_tree import SearchTree
 
 TOL = 1e-9
 
@@ -211,7 +212,7 @@ def test_revealing_options_are_the_walks_that_gain_most_per_hop(game_seed, count
             gain = game.reward.value(seen) - game.reward.value(token)
             if gain > tree.eps:
                 expected.append((-gain / hops, hops, i))
-        assert tree._options(a, token, steps) == [i for *_, i in sorted(expected)[:count]]
+        assert tree.macro.options(a, token, steps) == [i for *_, i in sorted(expected)[:count]]
 
 
 @pytest.mark.parametrize("kwargs", [{"macro": -1}, {"macro": 1.5}, {"macro": True},

@@ -19,7 +19,8 @@ from roadmap_stealth.online import simulate
 from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.search import solve
 from roadmap_stealth.search.mcts import MCTSOptions, MCTSSolver
-from roadmap_stealth.search.mcts_tree import WARM_START_VISITS, SearchTree
+from roadmap_stealth.search.mcts_reuse import WARM_START_VISITS
+from roadmap_stealth.search.mcts_tree import SearchTree
 
 
 def _next_game(game, result):

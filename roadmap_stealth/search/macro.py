@@ -18,15 +18,18 @@ shortest paths, so the same graph always gives the same options.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Hashable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 
+from ..game import AGENT, GUARD
 from ..game.core import hop_distances
+from ..game.protocol import GameProtocol
+from .mcts_node import COARSE, Node
 
-if TYPE_CHECKING:
-    from ..game.protocol import GameProtocol
 
 def default_spacing(horizon: int) -> int:
     """Waypoint spacing used when none is given: a quarter of the horizon (at least 2 hops), so
@@ -172,3 +175,131 @@ def _doors(moves, cluster: np.ndarray, dist: np.ndarray) -> list[int]:
                     best[key] = cand
     doors = sorted({v for _, v in best.values()})
     return doors
+
+
+class MacroActions:
+    """The search tree's macro-actions (``MCTSOptions.macro``): expansion with options, the
+    committed agent's bounds, a committed walk played out past the tree, and the refinement of
+    a coarse node. ``tree`` is the :class:`~.mcts_tree.SearchTree` they serve."""
+
+    def __init__(self, tree: Any) -> None:
+        self.tree = tree
+        options = tree.options
+        self.count, self.choice, self.fine = (options.macro, options.macro_choice,
+                                              options.macro_fine_steps)
+        self.coarse = coarse_structure(tree.game,
+                                       options.macro_spacing or default_spacing(tree.T))
+
+    def expand(self, node: Node) -> list[Node]:
+        """Children with macro-actions. A free agent node gets its primitive moves plus one
+        child per option (the first step of the walk to a nearby waypoint, committed to the
+        rest of it); a committed agent node gets the walk's next step only; guard nodes keep
+        all their replies (the guard is never restricted, so values stay the game's)."""
+        tree, coarse = self.tree, self.coarse
+        advance, new = tree.advance, tree.new_node
+        t, a, g, token, i = node.t, node.agent, node.guard, node.token, node.option
+        if node.turn == AGENT:
+            if i >= 0:
+                b = coarse.next_hop(i, a)
+                arrived = b == coarse.waypoints[i]  # the walk ends: the agent is free again
+                kids = [new(t, GUARD, b, g, advance(token, b), 0.0, None, -1 if arrived else i)]
+            else:
+                options = self.options(a, token, tree.T - t)
+                if options and self.fine is not None and t >= self.fine:
+                    node.option, kids = COARSE, []  # far ahead: the options only, for now
+                else:
+                    kids = [new(t, GUARD, b, g, advance(token, b), 0.0) for b in tree.moves[a]]
+                for w in options:
+                    b = coarse.next_hop(w, a)
+                    kids.append(new(t, GUARD, b, g, advance(token, b), 0.0, None, w))
+        else:
+            detect, P, t = tree.detect, tree.P, t + 1
+            final = (tree.value(token),) * 2 if t == tree.T else None
+            commit = -1 if i < 0 or final is not None else i
+            kids = [new(t, AGENT, a, h, token, P if detect[h][a] else 0.0, final, commit)
+                    for h in tree.moves[g]]
+        return tree.order(node, kids)
+
+    def options(self, a: int, token: Hashable, steps: int) -> list[int]:
+        """The waypoints (indices) of a free agent node's options, at most ``count`` of them,
+        among those 2 to ``steps`` hops away. ``nearest``: the nearest. ``reveal``: those whose
+        walk gains the most reward per hop from this node's token (the walk's nodes added to
+        the seen set), walks that gain nothing left out, ties to the nearer, then the lower
+        index. Either way an option is only a walk the agent could make move by move, so the
+        free node's value is the game's (docs/mcts.md "Macro-actions")."""
+        coarse = self.coarse
+        if self.choice == "nearest":
+            return coarse.nearest(a, self.count, steps)
+        advance, value, eps = self.tree.advance, self.tree.value, self.tree.eps
+        base = value(token)
+        scored = []
+        for d, w in coarse.within(a, steps):
+            seen = token
+            for v in coarse.path(w, a):
+                seen = advance(seen, v)
+            gain = value(seen) - base
+            if gain > eps:
+                scored.append((-gain / d, d, w))
+        scored.sort()
+        return [w for _, _, w in scored[:self.count]]
+
+    def bounds(self, t: int, turn: int, a: int, g: int, token: Hashable,
+               option: int) -> tuple[float, float]:
+        """Interval of the committed agent's value: exact in the solved tail (the walk's step
+        is forced), else the game's upper bound (it holds for any agent play) and, below, the
+        reward so far minus a detection at every remaining step (the game's lower bound
+        assumes an agent free to hide)."""
+        tree = self.tree
+        k, value, P, tail = tree.T - t, tree.value, tree.P, tree.options.tail
+        if turn == AGENT and k == 1 and tail >= 2:
+            b = self.coarse.next_hop(option, a)
+            v = value(tree.advance(token, b)) - (P if (tree.can_hit[g] >> b) & 1 else 0.0)
+            return v, v
+        lo, hi = tree.static_bounds(t, turn, a, g, token)
+        if (turn == GUARD and k == 1 and tail >= 1) or not math.isfinite(lo):
+            return lo, hi  # the guard's last reply (no agent move left), or no bounds at all
+        return value(token) - P * k, hi
+
+    def walk(self, node: Node) -> tuple[Node, int]:
+        """Play a committed node's walk to its waypoint (the guard replying by the rollout
+        policy): the free agent-turn node where the walk ends (or the horizon), and the
+        detections on the way."""
+        tree = self.tree
+        T, moves, detect, advance = tree.T, tree.moves, tree.detect, tree.advance
+        evaluator, n = tree.evaluator, tree.game.n
+        eps, hitting = evaluator.guard_epsilon, evaluator.guard_replies
+        t, a, g, token = node.t, node.agent, node.guard, node.token
+        target, hop = self.coarse.waypoints[node.option], self.coarse.next_hop
+        s = tree.streams
+        need = 2 * (T - t) + 2
+        if s.ui + need > len(s.uniforms):
+            s.refill(need)
+        u, i = s.uniforms, s.ui
+        hits = 0
+        pending = node.turn == GUARD
+        while t < T:
+            if not pending:
+                if a == target:
+                    break
+                a = hop(node.option, a)
+                token = advance(token, a)
+            pending = False
+            m = hitting[g * n + a] if u[i] >= eps else moves[g]
+            g = m[int(u[i + 1] * len(m))]
+            i += 2
+            hits += detect[g][a]
+            t += 1
+        s.ui = i
+        return Node(t, AGENT, a, g, token, 0.0), hits
+
+    def refine(self, node: Node) -> None:
+        """A coarse node whose options are all settled or excluded gets its primitive moves
+        too (variable resolution refines where the search needs it): a free node again."""
+        tree = self.tree
+        advance, token, g, t = tree.advance, node.token, node.guard, node.t
+        node.option = -1
+        kids = [tree.new_node(t, GUARD, b, g, advance(token, b), 0.0)
+                for b in tree.moves[node.agent]]
+        tree.order(node, kids + node.children)
+        if tree.backup:
+            tree.refresh(node)

@@ -23,16 +23,16 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ..errors import SolverError
 from ..game import AGENT
+from ..game.protocol import GameProtocol
 from .base import Solver, build_result
-from .mcts_tree import RULES, MCTSOptions, Node, SearchTree, greedy_move
+from .mcts_node import Node
+from .mcts_options import RULES, MCTSOptions
+from .mcts_tree import SearchTree, greedy_move
 from .termination import MACRO_OPTIONS, MCTS_DEFAULT_ITERATIONS, MCTS_PRESETS, Termination
-
-if TYPE_CHECKING:
-    from ..game.protocol import GameProtocol
 
 #: Iterations run when neither ``iterations`` nor a termination budget is given.
 DEFAULT_ITERATIONS = MCTS_DEFAULT_ITERATIONS

@@ -1,0 +1,69 @@
+"""Per-game tables of the Monte-Carlo search, computed once per game (or once for all the
+games that share their tables, ``game.shared``): one-ply detection reach and pick tables."""
+
+from __future__ import annotations
+
+import math
+import weakref
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..game.protocol import GameProtocol
+
+#: Widest pick table (see :func:`pick_tables`); beyond it random rollouts draw floats.
+PICK_WIDTH_LIMIT = 5040
+
+_CAN_HIT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_PICK: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _per_game(cache: weakref.WeakKeyDictionary, game: GameProtocol,
+              build: Callable[[GameProtocol], Any]) -> Any:
+    """``build(game)``, computed once per game, or once for all the games that share their
+    tables (``game.shared``, see ``StealthGame.with_starts``); games that cannot be weakly
+    referenced are not cached."""
+    game_key = getattr(game, "shared", game)
+    try:
+        return cache[game_key]
+    except (KeyError, TypeError):
+        pass
+    out = build(game)
+    try:
+        cache[game_key] = out
+    except TypeError:
+        pass
+    return out
+
+
+def can_hit(game: GameProtocol) -> list[int]:
+    """``can_hit[g]``: bit set of agent nodes some guard move from g detects (one-ply lookahead)."""
+    return _per_game(_CAN_HIT, game, _build_can_hit)
+
+
+def _build_can_hit(game: GameProtocol) -> list[int]:
+    packed = np.packbits(np.asarray(game.detect_matrix, dtype=bool), axis=1, bitorder="little")
+    rows = [int.from_bytes(row.tobytes(), "little") for row in packed]
+    out = []
+    for g in range(game.n):
+        bits = 0
+        for h in game.moves[g]:
+            bits |= rows[h]
+        out.append(bits)
+    return out
+
+
+def pick_tables(game: GameProtocol) -> tuple[int, list[tuple[int, ...]]] | None:
+    """(L, pick): ``pick[v]`` is ``moves[v]`` repeated to the common length L, the least common
+    multiple of the move lists' lengths, so a uniform integer r in [0, L) makes ``pick[v][r]`` a
+    uniformly random move (exactly) at the cost of two subscripts. None when L would exceed
+    :data:`PICK_WIDTH_LIMIT` (very irregular graphs)."""
+    return _per_game(_PICK, game, _build_pick_tables)
+
+
+def _build_pick_tables(game: GameProtocol) -> tuple[int, list[tuple[int, ...]]] | None:
+    width = math.lcm(*{len(m) for m in game.moves if m})
+    if width > PICK_WIDTH_LIMIT:
+        return None
+    return width, [m * (width // len(m)) if m else m for m in game.moves]
