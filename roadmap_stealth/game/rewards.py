@@ -80,12 +80,14 @@ class ExplorationReward:
         self._area: dict[int, float] = {}
         self._bound: dict[tuple, float] = {}
         self._bits: dict[int, int] = {}
+        self._transfer: dict[tuple[int, int], float] = {}
 
     def clear_caches(self) -> None:
         """Forget cached areas and bounds (for fair timing of repeated solves)."""
         self._area.clear()
         self._bound.clear()
         self._bits.clear()
+        self._transfer.clear()
 
     def prepare(self, balls: Sequence[Sequence[Sequence[int]]]) -> None:
         # reach bit sets are computed when first asked for: a large game only ever needs the
@@ -204,7 +206,16 @@ class ExplorationReward:
         return out
 
     def transfer_bound(self, src: int, dst: int) -> float:
-        return self.arrangement.area_upper(self.seen_bits(dst) & ~self.seen_bits(src))
+        # the history rule asks about the same few pairs of recent tokens again and again
+        key = (src, dst)
+        out = self._transfer.get(key)
+        if out is None:
+            extra = self.seen_bits(dst) & ~self.seen_bits(src)
+            out = self.arrangement.area_upper(extra) if extra else 0.0
+            if len(self._transfer) >= self.CACHE_LIMIT:
+                self._transfer.clear()
+            self._transfer[key] = out
+        return out
 
 
 class GoalReward:

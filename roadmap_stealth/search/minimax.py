@@ -317,18 +317,27 @@ class MinimaxSolver(Solver):
         advance, value_of = game.reward.advance, game.reward.value
         use_alphabeta = "alphabeta" in self.prune
 
+        exposed_from: dict[int, bytes] = {}
+
+        def exposed(g: int) -> bytes:
+            """``exposed(g)[a]``: 1 if some guard reply from g detects an agent on a."""
+            rows = [np.frombuffer(detects[x], dtype=np.uint8) for x in moves[g]]
+            out = exposed_from[g] = np.bitwise_or.reduce(rows).tobytes()
+            return out
+
         def last_step(t, g, tok, options, alpha, beta, room):
             best, best_pv = -INF, ()
-            stay = moves[g][0]
+            seen_by = exposed_from.get(g) or exposed(g)
             made = 0
             for a2 in options:
                 made += 1
                 if made >= room:
                     return None, (), made
-                hit = next((x for x in moves[g] if detects[x][a2]), None)
-                m = value_of(advance(tok, a2)) - (penalty if hit is not None else 0.0)
+                hit = seen_by[a2]
+                m = value_of(advance(tok, a2)) - (penalty if hit else 0.0)
                 if m > best:
-                    best, best_pv = m, (a2, stay if hit is None else hit)
+                    reply = next(x for x in moves[g] if detects[x][a2]) if hit else moves[g][0]
+                    best, best_pv = m, (a2, reply)
                     if t == 0 and m > alpha:
                         self.offer(m, best_pv)
                 if use_alphabeta and best >= beta:
