@@ -175,6 +175,10 @@ def _print_answer(args: argparse.Namespace, plan, game, result, seconds: float) 
     digits = 6 if plan.frame is None else 10  # degrees need more digits than metres
     status = "optimal" if result.optimal else "NOT proven optimal (budget or interrupt)"
     print(f"value {result.value:.6f} ({status})")
+    if not result.optimal and (result.value_lower, result.value_upper) != (None, None):
+        lo, hi = (f"{v:.6f}" if v is not None else "unknown"
+                  for v in (result.value_lower, result.value_upper))
+        print(f"proven value interval [{lo}, {hi}]")
     print(f"reward {result.reward:.6f}, area seen {result.area:.6f}, "
           f"detections {result.detections}, penalty {game.penalty:g}")
     for who, path in (("agent", result.agent_positions), ("guard", result.guard_positions)):

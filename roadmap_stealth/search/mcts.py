@@ -164,6 +164,7 @@ class MCTSSolver(Solver):
         }
         result = build_result(self.game, value, pv, tree.nodes, seconds, optimal, self.name,
                               self.prune, policy, interrupted, stats)
+        result.value_lower, result.value_upper = stats["value_lower"], stats["value_upper"]
         if self.keep_tree:
             result.tree = tree
         return result

@@ -16,7 +16,8 @@ class SolveResult:
     of the best strategy found, a lower bound on the true value); ``detections`` and ``area``: of
     the principal variation; ``nodes``: tree nodes created, root excluded (see docs/solvers.md);
     ``policy``: the agent's best move at step 2 for each guard move at step 1 (empty when T = 1
-    or when not computed).
+    or when not computed); ``value_lower``/``value_upper``: a proven interval that holds the
+    game's exact value (None: that side is not known; both equal ``value`` when ``optimal``).
     """
 
     value: float
@@ -35,8 +36,14 @@ class SolveResult:
     interrupted: bool = False
     reward: float | None = None
     stats: dict[str, Any] = field(default_factory=dict)
+    value_lower: float | None = None
+    value_upper: float | None = None
     tree: Any = field(default=None, repr=False, compare=False)
     """The MCTS search tree (for the next mission step's subtree reuse); not serialised."""
+
+    def __post_init__(self) -> None:
+        if self.optimal and self.value_lower is None and self.value_upper is None:
+            self.value_lower = self.value_upper = self.value
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-ready dict (positions as [x, y] lists, policy keys as strings)."""
@@ -45,6 +52,8 @@ class SolveResult:
 
         return {
             "value": _finite(self.value),
+            "value_lower": _finite(self.value_lower),
+            "value_upper": _finite(self.value_upper),
             "agent_path": pts(self.agent_positions),
             "guard_path": pts(self.guard_positions),
             "agent_nodes": list(self.agent_path),
