@@ -23,6 +23,7 @@ import shapely
 from shapely.geometry import box
 
 from roadmap_stealth.floorplan import FloorPlan
+from roadmap_stealth.testing import cell_centres, grid_plan, random_grid, sample_free
 from roadmap_stealth.visibility import visibility_matrix, visibility_polygons
 from roadmap_stealth.visibility.cgal import calculators
 from roadmap_stealth.visibility.planindex import plan_index
@@ -30,19 +31,17 @@ from roadmap_stealth.visibility.planindex import plan_index
 MAPS = os.path.join(os.path.dirname(__file__), "..", "roadmap_stealth", "maps")
 
 
-def random_grid(
+def random_grid_plan(
     rng: np.random.Generator, h: int, w: int, blocked: float
 ) -> tuple[str, FloorPlan, np.ndarray]:
     """A random h x w grid plan (union of free unit cells) and its cell centres."""
-    cells = rng.random((h, w)) >= blocked
-    boxes = [box(c, h - r - 1, c + 1, h - r) for r in range(h) for c in range(w) if cells[r, c]]
-    grid = FloorPlan(shapely.union_all(boxes), name=f"random grid {w}x{h}")
-    r, c = np.nonzero(cells)
-    return grid.name, grid, np.column_stack([c + 0.5, h - r - 0.5])
+    cells = random_grid(rng, h, w, blocked)
+    grid = grid_plan(cells, name=f"random grid {w}x{h}")
+    return grid.name, grid, cell_centres(cells)
 
 
 def generated_plans(rng: np.random.Generator) -> list[tuple[str, FloorPlan, np.ndarray | None]]:
-    _, grid, centres = random_grid(rng, 15, 25, 0.25)
+    _, grid, centres = random_grid_plan(rng, 15, 25, 0.25)
     room = box(0, 0, 40, 30)
     holes = []
     while len(holes) < 25:
@@ -83,15 +82,6 @@ def bundled_plans() -> list[tuple[str, FloorPlan, np.ndarray | None]]:
     return out
 
 
-def sample_free(plan: FloorPlan, n: int, rng: np.random.Generator) -> np.ndarray:
-    x0, y0, x1, y1 = plan.bounds
-    got = np.zeros((0, 2))
-    while len(got) < n:
-        pts = rng.uniform((x0, y0), (x1, y1), (2 * n, 2))
-        got = np.concatenate([got, pts[shapely.contains_xy(plan.free, pts[:, 0], pts[:, 1])]])
-    return got[:n]
-
-
 def per_point(plan: FloorPlan, pts: np.ndarray, backend: str, repeat: int) -> float:
     best = float("inf")
     for _ in range(repeat):
@@ -111,7 +101,7 @@ def main() -> int:
     rng = np.random.default_rng(args.seed)
     plans = bundled_plans() + generated_plans(rng)
     if args.large:
-        plans += [random_grid(rng, 40, 40, 0.3), random_grid(rng, 60, 80, 0.2)]
+        plans += [random_grid_plan(rng, 40, 40, 0.3), random_grid_plan(rng, 60, 80, 0.2)]
     print(
         f"{'map':34s} {'batch':>8s} {'n':>5s} {'verts':>6s} {'ours ms':>8s} {'cgal ms':>8s} "
         f"{'ratio':>6s}"

@@ -2,9 +2,10 @@
 
     python scripts/memo_minimax_reference.py -T 8
 
-Same instance as scripts/bench_solvers.py. The memo key is (t, agent, guard, seen region bit
-set) and the search uses only the game's public state interface (legal_moves, apply, returns),
-so its value checks the fast solver's independently. Prints value, seconds, states, peak RSS.
+Same instance as scripts/bench_solvers.py. ``roadmap_stealth.testing.memo_minimax_value``: the
+memo key is (t, turn, agent, guard, seen region bit set) and the search uses only the game's
+public state interface (legal_moves, apply, returns), so its value checks the fast solver's
+independently. Prints value, seconds, states, peak RSS.
 """
 
 from __future__ import annotations
@@ -18,33 +19,7 @@ from bench_solvers import add_instance_arguments, load_instance  # same folder
 
 from roadmap_stealth.game import build_game
 from roadmap_stealth.search import solve
-
-
-def memo_value(game) -> tuple[float, int]:
-    """Minimax value by memoisation on (t, turn, agent, guard, seen bits)."""
-    reward, P = game.reward, game.penalty
-    bits_of = reward.seen_bits
-    memo: dict = {}
-
-    def future(state) -> float:
-        # value excluding past detections, so histories with equal seen sets share entries
-        if game.is_terminal(state):
-            return reward.value(state.token)
-        key = (state.t, state.turn, state.agent, state.guard, bits_of(state.token))
-        got = memo.get(key)
-        if got is not None:
-            return got
-        maximise = game.current_player(state) == 0
-        best = None
-        for move in game.legal_moves(state):
-            child = game.apply(state, move)
-            v = future(child) - P * (child.detections - state.detections)
-            if best is None or (v > best if maximise else v < best):
-                best = v
-        memo[key] = best
-        return best
-
-    return future(game.initial_state()), len(memo)
+from roadmap_stealth.testing import memo_minimax_value
 
 
 def main(argv=None) -> int:
@@ -55,7 +30,7 @@ def main(argv=None) -> int:
     game = build_game(plan, graph, agent=args.agent, guard=args.guard, horizon=args.horizon,
                       penalty=args.penalty)
     t0 = time.perf_counter()
-    value, states = memo_value(game)
+    value, states = memo_minimax_value(game)
     t1 = time.perf_counter()
     fast = solve(game)
     print(f"T={args.horizon} memoised minimax: value {value:.9f} in {t1 - t0:.1f} s, "

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import shapely
 from conftest import VisitedNodesReward
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon, box
 
@@ -24,6 +24,7 @@ from roadmap_stealth.game.instances import grid_game, random_graph_game
 from roadmap_stealth.game.rewards import GoalReward
 from roadmap_stealth.loaders import plan_from_ascii
 from roadmap_stealth.roadmaps import grid_graph
+from roadmap_stealth.testing import exact_values
 
 ROOM = """\
 ......
@@ -77,23 +78,17 @@ def test_missing_polygons_and_empty_input():
     assert build_arrangement([]).n_regions == 0
 
 
-def _brute_value(game, state):
-    if game.is_terminal(state):
-        return game.returns(state)
-    vals = [_brute_value(game, game.apply(state, m)) for m in game.legal_moves(state)]
-    return max(vals) if game.current_player(state) == 0 else min(vals)
-
-
 @settings(max_examples=30, deadline=None)
 @given(st.integers(0, 10**6), st.integers(1, 3), st.booleans(), st.booleans())
 def test_bounds_are_admissible(seed, horizon, tight, evasion):
     """bounds(state) brackets the true minimax value at every state along random plays."""
     game = random_graph_game(seed, n=6, horizon=horizon)
     rng = np.random.default_rng(seed)
+    exact = exact_values(game)
     state = game.initial_state()
     while not game.is_terminal(state):
         lo, hi = game.bounds(state, tight=tight, evasion=evasion)
-        true = _brute_value(game, state)
+        true = exact(state)
         assert lo <= true + 1e-9 and true <= hi + 1e-9
         moves = game.legal_moves(state)
         state = game.apply(state, moves[int(rng.integers(len(moves)))])
@@ -182,8 +177,8 @@ def test_goal_reward_grows_towards_goal_and_bounds_hold():
     assert reward.value(reward.advance(reward.initial(0), 4)) == 10.0
     state = game.initial_state()
     lo, hi = game.bounds(state)
-    assert lo <= _brute_value(game, state) <= hi
-    assert _brute_value(game, state) == pytest.approx(7.5)  # 3 steps reach node 3 (d = 1)
+    assert lo <= exact_values(game)(state) <= hi
+    assert exact_values(game)(state) == pytest.approx(7.5)  # 3 steps reach node 3 (d = 1)
 
 
 def test_user_reward_model_is_accepted_and_bad_one_refused():
@@ -191,7 +186,7 @@ def test_user_reward_model_is_accepted_and_bad_one_refused():
     reward = VisitedNodesReward()  # the number of distinct nodes visited
     game = StealthGame(graph, np.zeros((4, 4), bool), 0, 2, 2, 5.0, reward=reward)
     # the guard waits opposite: moving towards it is caught, so the agent stays (1 node)
-    assert _brute_value(game, game.initial_state()) == pytest.approx(1.0)
+    assert exact_values(game)(game.initial_state()) == pytest.approx(1.0)
     with pytest.raises(GameError, match="no initial"):
         StealthGame(graph, np.zeros((4, 4), bool), 0, 2, 2, 5.0, reward=object())
 
@@ -223,7 +218,8 @@ def test_fast_wall_arrangement_matches_shapely_on_random_grids(seed):
     try:
         plan = plan_from_array(cells)
     except RoadmapStealthError:  # a random grid may be unusable: nothing to compare
-        return
+        plan = None
+    assume(plan is not None)
     part = plan.polygons[0]
     pts = [(c + 0.5, 5 - r - 0.5) for r in range(5) for c in range(7)
            if cells[r, c] and part.covers(shapely.Point(c + 0.5, 5 - r - 0.5))]

@@ -6,7 +6,6 @@ import math
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_mcts_reference import exact_values, first_move_values
 
 from roadmap_stealth.errors import SolverError
 from roadmap_stealth.game import State
@@ -14,19 +13,9 @@ from roadmap_stealth.game.instances import random_graph_game
 from roadmap_stealth.search import Termination, solve
 from roadmap_stealth.search.mcts import RULES, MCTSOptions, MCTSSolver
 from roadmap_stealth.search.mcts_tree import SearchTree
+from roadmap_stealth.testing import exact_values, first_move_values, tree_nodes
 
 TOL = 1e-9
-
-
-def tree_nodes(root):
-    seen, stack = {id(root): root}, [root]
-    while stack:
-        node = stack.pop()
-        for kid in node.children or ():
-            if id(kid) not in seen:
-                seen[id(kid)] = kid
-                stack.append(kid)
-    return list(seen.values())
 
 
 options_strategy = st.builds(

@@ -10,11 +10,11 @@ property before judging MCTS, so nothing here is a stored answer.
 import functools
 
 import pytest
-from test_mcts_reference import first_move_values
 
 from roadmap_stealth.game.instances import grid_game
 from roadmap_stealth.loaders import bundled_map
 from roadmap_stealth.search import solve
+from roadmap_stealth.testing import first_move_values
 
 T, ITERATIONS, SEEDS, RATE = 3, 2000, range(50), 0.95
 

@@ -6,8 +6,6 @@ bounds of a search that skipped them stay sound."""
 import math
 
 import pytest
-from test_mcts import tree_nodes
-from test_mcts_reference import exact_values
 
 from roadmap_stealth.game import State
 from roadmap_stealth.game.core import EvasionTables
@@ -16,6 +14,7 @@ from roadmap_stealth.search import Termination
 from roadmap_stealth.search.mcts import MCTSSolver, run_iterations
 from roadmap_stealth.search.mcts_options import MCTSOptions
 from roadmap_stealth.search.mcts_tree import WARM_UP_SHARE, SearchTree
+from roadmap_stealth.testing import exact_values, tree_nodes
 
 
 class FakeClock:

@@ -7,8 +7,6 @@ from collections import Counter
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_mcts import tree_nodes
-from test_mcts_reference import exact_values, first_move_values
 
 from roadmap_stealth.game import State
 from roadmap_stealth.game.instances import random_graph_game
@@ -16,6 +14,7 @@ from roadmap_stealth.search import mcts_tables, solve
 from roadmap_stealth.search.mcts import MCTSSolver
 from roadmap_stealth.search.mcts_options import MCTSOptions
 from roadmap_stealth.search.mcts_tree import SearchTree
+from roadmap_stealth.testing import exact_values, first_move_values, tree_nodes
 
 
 @settings(max_examples=40, deadline=None)

@@ -10,8 +10,6 @@ import networkx as nx
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_mcts import tree_nodes
-from test_mcts_reference import exact_values, first_move_values
 
 from roadmap_stealth.errors import SolverError
 from roadmap_stealth.experiments import scenarios as S
@@ -23,6 +21,7 @@ from roadmap_stealth.search.macro import build_coarse_structure, coarse_structur
 from roadmap_stealth.search.mcts import RULES, MCTSOptions, MCTSSolver
 from roadmap_stealth.search.mcts_node import COARSE
 from roadmap_stealth.search.mcts_tree import SearchTree
+from roadmap_stealth.testing import exact_values, first_move_values, tree_nodes
 
 TOL = 1e-9
 

@@ -8,8 +8,6 @@ import math
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_mcts import tree_nodes
-from test_mcts_reference import exact_values
 
 from roadmap_stealth.errors import SolverError
 from roadmap_stealth.game import State
@@ -21,6 +19,7 @@ from roadmap_stealth.search import solve
 from roadmap_stealth.search.mcts import MCTSOptions, MCTSSolver
 from roadmap_stealth.search.mcts_reuse import WARM_START_VISITS
 from roadmap_stealth.search.mcts_tree import SearchTree
+from roadmap_stealth.testing import exact_values, tree_nodes
 
 
 def _next_game(game, result):

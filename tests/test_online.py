@@ -7,7 +7,6 @@ import networkx as nx
 import pytest
 import shapely
 from PIL import Image
-from test_mcts_reference import exact_values
 
 from roadmap_stealth.errors import InputError
 from roadmap_stealth.game import build_game
@@ -16,6 +15,7 @@ from roadmap_stealth.online import GUARD_POLICIES, simulate
 from roadmap_stealth.plotting.missions import animate_mission, plot_mission
 from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.search import solve
+from roadmap_stealth.testing import exact_values
 from roadmap_stealth.visibility import sees, visibility_polygons
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from roadmap_stealth.cli import main
@@ -36,8 +36,9 @@ def test_simplified_plan_states_its_true_area_change(seed, tolerance):
     free[0, :] = True  # keep a connected, non-empty free space
     try:
         plan = plan_from_array(free)
-    except FloorPlanError:
-        return
+    except FloorPlanError:  # a random grid may be unusable: nothing to simplify
+        plan = None
+    assume(plan is not None)
     out = simplify_plan(plan, tolerance)
     before, after, nb, na = _note_numbers(out.notes[-1])
     assert before == pytest.approx(plan.area, abs=1e-6)

@@ -12,6 +12,7 @@ from roadmap_stealth.game import core
 from roadmap_stealth.game.instances import random_graph_game
 from roadmap_stealth.search import RULES, Termination, bruteforce_nodes, solve, solver_class
 from roadmap_stealth.search.base import guard_best_response
+from roadmap_stealth.testing import exact_values
 
 TOL = 1e-9
 
@@ -85,21 +86,15 @@ def test_policy_is_the_best_reply_to_each_guard_move(seed, horizon):
     game = _instance(seed, horizon)
     ref = solve(game, "bruteforce")
     mm = solve(game)
+    exact = exact_values(game)
     a1 = mm.agent_path[1]
     assert set(mm.policy) == set(game.moves[game.guard_start])
     for g1, a2 in mm.policy.items():
         # value of the subgame after (a1, g1) when the agent answers a2, vs its best answer
         state = game.apply(game.apply(game.initial_state(), a1), g1)
-        best = max(_subgame(game, game.apply(state, m)) for m in game.legal_moves(state))
-        assert close(_subgame(game, game.apply(state, a2)), best)
+        best = max(exact(game.apply(state, m)) for m in game.legal_moves(state))
+        assert close(exact(game.apply(state, a2)), best)
     assert set(ref.policy) == set(mm.policy)
-
-
-def _subgame(game, state):
-    if game.is_terminal(state):
-        return game.returns(state)
-    vals = [_subgame(game, game.apply(state, m)) for m in game.legal_moves(state)]
-    return max(vals) if game.current_player(state) == 0 else min(vals)
 
 
 @settings(max_examples=30, deadline=None)

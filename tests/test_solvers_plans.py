@@ -4,7 +4,7 @@ import networkx as nx
 import numpy as np
 import pytest
 from conftest import close
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from roadmap_stealth.errors import RoadmapStealthError
@@ -46,7 +46,8 @@ def test_grid_maps_match_bruteforce(seed, horizon, penalty, stay):
     try:
         plan, rng = _random_plan(seed)
     except RoadmapStealthError:  # e.g. a split grid
-        return
+        plan = None
+    assume(plan is not None)
     graph = build_roadmap(plan, "grid")
     game = _game(plan, graph, rng, horizon, float(penalty), allow_stay=stay,
                  allow_disconnected=True)
@@ -60,8 +61,9 @@ def test_prm_roadmaps_match_bruteforce(seed, horizon, penalty):
     try:
         plan, rng = _random_plan(seed, rows=4, cols=5)
         graph = build_roadmap(plan, "prm", samples=9, seed=seed % 1000, k=3)
-    except RoadmapStealthError:
-        return
+    except RoadmapStealthError:  # a split grid, or too few samples to join it
+        graph = None
+    assume(graph is not None)
     ranges = {"guard_range": float(rng.uniform(1, 4))} if rng.random() < 0.5 else {}
     game = _game(plan, graph, rng, horizon, float(penalty), allow_disconnected=True, **ranges)
     _check(game, rng)

@@ -17,7 +17,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from shapely.geometry import MultiPolygon, Point, box
-from test_visibility_plans import (
+
+from roadmap_stealth.errors import FloorPlanError, InputError
+from roadmap_stealth.floorplan import FloorPlan
+from roadmap_stealth.testing import (
     cell_centres,
     grid_plan,
     grid_sees,
@@ -25,9 +28,6 @@ from test_visibility_plans import (
     random_holes_plan,
     sample_free,
 )
-
-from roadmap_stealth.errors import FloorPlanError, InputError
-from roadmap_stealth.floorplan import FloorPlan
 from roadmap_stealth.visibility import (
     sees,
     visibility_area,

@@ -14,14 +14,14 @@ import os
 import numpy as np
 import pytest
 import shapely
-from test_visibility_plans import (
+
+from roadmap_stealth.testing import (
     cell_centres,
     grid_plan,
     random_grid,
     random_holes_plan,
     sample_free,
 )
-
 from roadmap_stealth.visibility import visibility_polygon, visibility_polygons, visibility_ring
 
 pytest.importorskip("pyvispoly")

@@ -19,9 +19,9 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
-from test_visibility_plans import cell_centres, grid_plan, grid_sees, random_grid
 
 from roadmap_stealth.floorplan import FloorPlan
+from roadmap_stealth.testing import cell_centres, grid_plan, grid_sees, random_grid
 from roadmap_stealth.visibility import sees, visibility_matrix, visibility_ring
 from roadmap_stealth.visibility.planindex import plan_index
 from roadmap_stealth.visibility.predicates import in_segment_box, on_lattice, open_arc
