@@ -1,5 +1,6 @@
 """Helpers shared by the test modules: the plans the roadmap and visibility tests draw on, an
-independent roadmap validator, a float comparison, a CLI runner and toy reward models.
+independent roadmap validator, a float comparison, a CLI runner, real processes to interrupt
+and toy reward models (references shared with the scripts are in ``roadmap_stealth.testing``).
 
 Plain functions (plans are used at collection time, in ``parametrize``) are imported by the test
 modules with ``from conftest import ...``; ``run_cli`` is a fixture.
@@ -8,6 +9,13 @@ modules with ``from conftest import ...``; ``run_cli`` is a fixture.
 from __future__ import annotations
 
 import json
+import os
+import select
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import networkx as nx
 import numpy as np
@@ -205,3 +213,56 @@ def reference_valid(plan: FloorPlan, graph: nx.Graph, most: int = 400) -> None:
     for u, v in edges:
         assert sees(plan, graph.nodes[u]["pos"], graph.nodes[v]["pos"]), (u, v)
     assert nx.is_connected(graph)
+
+
+# ---------------------------------------------------------------- real processes, interrupted
+
+
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)  # background jobs may inherit SIGINT ignored
+
+
+def start(args: list[str], cwd: Path, python: str | None = None) -> subprocess.Popen:
+    """The CLI (or a ``python -c`` script) in its own process group, output piped as bytes."""
+    command = ["-c", python] if python else ["-m", "roadmap_stealth", *args]
+    return subprocess.Popen([sys.executable, *command], cwd=cwd, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, start_new_session=True,
+                            preexec_fn=_default_sigint)
+
+
+def wait_for(proc: subprocess.Popen, fragment: str, timeout: float = 120) -> str:
+    """Read stderr until it contains ``fragment`` (the long part has begun); what was read."""
+    seen = b""
+    deadline = time.monotonic() + timeout
+    fd = proc.stderr.fileno()
+    while time.monotonic() < deadline and fragment.encode() not in seen:
+        ready, _, _ = select.select([fd], [], [], 1.0)
+        if ready:
+            chunk = os.read(fd, 65536)
+            if not chunk:
+                break
+            seen += chunk
+    if fragment.encode() not in seen:
+        os.killpg(proc.pid, signal.SIGKILL)
+        raise AssertionError(f"never saw {fragment!r}; stderr so far: {seen!r}")
+    return seen.decode()
+
+
+def interrupt(proc: subprocess.Popen, after: float, timeout: float = 60,
+              seen: str = "") -> tuple[int, str, str]:
+    """Ctrl-C as a terminal sends it (to the whole process group) after ``after`` seconds."""
+    time.sleep(after)
+    assert proc.poll() is None, "finished before the interrupt: make the work longer"
+    os.killpg(proc.pid, signal.SIGINT)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise AssertionError(f"still running {timeout} s after Ctrl-C") from None
+    return proc.returncode, out.decode(), seen + err.decode()
+
+
+def leftovers(folder: Path) -> list[str]:
+    """Temporary files the atomic writers would leave if they failed (``.name.*``)."""
+    return sorted(p.name for p in folder.rglob(".*") if p.is_file())

@@ -8,13 +8,12 @@ import json
 import os
 import select
 import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import networkx as nx
 import pytest
+from conftest import interrupt, leftovers, start, wait_for
 from PIL import Image
 
 from roadmap_stealth import graphio
@@ -24,56 +23,6 @@ from roadmap_stealth.loaders import bundled_map
 GRID = str(bundled_map("grid_10x10"))
 #: A game no solver finishes in a test's lifetime: 10 x 10 grid, T = 12, brute force or MCTS.
 LONG_SOLVE = ["solve", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "12", "-P", "1"]
-
-
-def _default_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_DFL)  # background jobs may inherit SIGINT ignored
-
-
-def start(args: list[str], cwd: Path, python: str | None = None) -> subprocess.Popen:
-    """The CLI (or a ``python -c`` script) in its own process group, output piped as bytes."""
-    command = ["-c", python] if python else ["-m", "roadmap_stealth", *args]
-    return subprocess.Popen([sys.executable, *command], cwd=cwd, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, start_new_session=True,
-                            preexec_fn=_default_sigint)
-
-
-def wait_for(proc: subprocess.Popen, fragment: str, timeout: float = 120) -> str:
-    """Read stderr until it contains ``fragment`` (the long part has begun); what was read."""
-    seen = b""
-    deadline = time.monotonic() + timeout
-    fd = proc.stderr.fileno()
-    while time.monotonic() < deadline and fragment.encode() not in seen:
-        ready, _, _ = select.select([fd], [], [], 1.0)
-        if ready:
-            chunk = os.read(fd, 65536)
-            if not chunk:
-                break
-            seen += chunk
-    if fragment.encode() not in seen:
-        os.killpg(proc.pid, signal.SIGKILL)
-        raise AssertionError(f"never saw {fragment!r}; stderr so far: {seen!r}")
-    return seen.decode()
-
-
-def interrupt(proc: subprocess.Popen, after: float, timeout: float = 60,
-              seen: str = "") -> tuple[int, str, str]:
-    """Ctrl-C as a terminal sends it (to the whole process group) after ``after`` seconds."""
-    time.sleep(after)
-    assert proc.poll() is None, "finished before the interrupt: make the work longer"
-    os.killpg(proc.pid, signal.SIGINT)
-    try:
-        out, err = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.communicate()
-        raise AssertionError(f"still running {timeout} s after Ctrl-C") from None
-    return proc.returncode, out.decode(), seen + err.decode()
-
-
-def leftovers(folder: Path) -> list[str]:
-    """Temporary files the atomic writers would leave if they failed (``.name.*``)."""
-    return sorted(p.name for p in folder.rglob(".*") if p.is_file())
 
 
 def test_sigint_during_solve_reports_the_best_so_far_and_writes_whole_files(tmp_path):

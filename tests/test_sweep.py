@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import interrupt, leftovers, start, wait_for
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from PIL import Image
@@ -294,8 +295,6 @@ def test_unreachable_ray_address_is_one_line_and_exit_2(tmp_path, capsys, monkey
 
 
 def test_sigint_keeps_finished_rows_marked_incomplete(tmp_path):
-    from test_interrupt import interrupt, leftovers, start, wait_for
-
     proc = start(["sweep", PAPER, "--agent", "12.5,8.5", "-T", "12", "-P", "3", "--workers",
                   "2", "-o", "out"], tmp_path)
     seen = wait_for(proc, "sweep (guard)")
