@@ -131,6 +131,12 @@ class FloorPlan:
         return FloorPlan(free=self.free, units=self.units, name=self.name, source=self.source,
                          notes=self.notes, format=self.format, crs=self.crs, frame=self.frame)
 
+    def _repr_svg_(self) -> str:
+        """The plan as a picture, for notebooks (walls dark, motion-only obstacles blue)."""
+        from .viewer import plan_svg
+
+        return plan_svg(self)
+
     def from_file(self, xy: Iterable) -> np.ndarray:
         """Points (n, 2) in the file's own coordinates -> the plan's frame (where ``free``
         lives). The one place user-typed points are converted."""

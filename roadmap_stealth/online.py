@@ -97,6 +97,17 @@ class MissionResult:
     notes: list[str] = field(default_factory=list)
     seen_regions: list[Any] = field(default_factory=list, repr=False)
     guard_regions: list[Any] = field(default_factory=list, repr=False)
+    #: the agent's own visibility polygon at each step (the seen regions are their unions)
+    agent_regions: list[Any] = field(default_factory=list, repr=False)
+    #: the plan and roadmap the mission ran on, for pictures
+    plan: Any = field(default=None, repr=False, compare=False)
+    graph: Any = field(default=None, repr=False, compare=False)
+
+    def _repr_svg_(self) -> str | None:
+        """The mission's last step as a picture, for notebooks."""
+        from .viewer import mission_svg
+
+        return mission_svg(self)
 
     @property
     def area(self) -> float:
@@ -245,7 +256,8 @@ def simulate(
         planner=planner, guard_policy=guard_policy,
         patrol_route=[labels[v] for v in guard_move.route],
         seen_regions=seen_regions, guard_regions=guard_regions,
-        area_model=game.area_model, notes=notes,
+        agent_regions=[game.polygons[v] for v in agent_path],
+        area_model=game.area_model, notes=notes, plan=plan, graph=graph,
     )
 
 

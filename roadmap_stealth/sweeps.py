@@ -68,6 +68,14 @@ class SweepResult:
     method: str
     complete: bool = True
     notes: list[str] = field(default_factory=list)
+    #: the plan the sweep ran on (plan frame), for pictures
+    plan: Any = field(default=None, repr=False, compare=False)
+
+    def _repr_svg_(self) -> str | None:
+        """The heat map, for notebooks (None without a plan to draw it on)."""
+        from .viewer import sweep_svg
+
+        return sweep_svg(self)
 
     def in_file_frame(self, plan: Any) -> SweepResult:
         """The same result with positions in the plan file's own coordinates (longitude/latitude
@@ -121,6 +129,24 @@ class SweepResult:
         for row in self.rows:
             writer.writerow([_cell(getattr(row, c)) for c in COLUMNS])
         return out.getvalue()
+
+
+def best_play(game: Any, result: SweepResult, options: dict[str, Any] | None = None,
+              seed: int = 0) -> Any:
+    """The solve of the best candidate, with its principal variation (a sweep keeps only each
+    candidate's numbers): the same method, options and seed as its row, so the same value."""
+    from .search import solve
+
+    if result.best is None:
+        return None
+    node = result.best.node
+    if result.vary == "guard":
+        started = restart(game, agent=game.agent_start, guard=node)
+    else:
+        started = restart(covering(game, [node]), agent=node, guard=game.guard_start)
+    options = dict(options or {})
+    options["seed"] = candidate_seed(seed, node)
+    return solve(started, result.method, policy=False, **options)
 
 
 def _cell(value: Any) -> str:
@@ -350,7 +376,7 @@ def sweep(
         fixed={"player": "agent" if vary == "guard" else "guard", "node": fixed_node,
                "position": list(game.positions[fixed_node] or ())},
         candidates=nodes, horizon=game.horizon, penalty=game.penalty, method=method,
-        complete=complete, notes=notes)
+        complete=complete, notes=notes, plan=getattr(game.build_info, "plan", None))
 
 
 def _tree_notes(game: Any, method: str, options: dict[str, Any]) -> list[str]:

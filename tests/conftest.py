@@ -266,3 +266,19 @@ def interrupt(proc: subprocess.Popen, after: float, timeout: float = 60,
 def leftovers(folder: Path) -> list[str]:
     """Temporary files the atomic writers would leave if they failed (``.name.*``)."""
     return sorted(p.name for p in folder.rglob(".*") if p.is_file())
+
+
+# ---------------------------------------------------------------- measurements in the summary
+
+
+def pytest_terminal_summary(terminalreporter):
+    """Print what tests measured with ``record_property("viewer_open_seconds", ...)`` (the
+    browser tests' page-opening times): reported, never asserted. Properties travel with the
+    reports, so this works under xdist too."""
+    lines = [value for report in terminalreporter.stats.get("passed", [])
+             for name, value in getattr(report, "user_properties", ())
+             if name == "viewer_open_seconds"]
+    if lines:
+        terminalreporter.section("viewer: seconds to open each page in headless Chromium")
+        for line in sorted(lines):
+            terminalreporter.write_line(line)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from .cmd_visibility import add_viewpoint_arguments, viewpoints
-from .common import add_map_argument, check_outputs, load_map
+from .common import add_map_argument, check_outputs, is_page, load_map
 from .graph_options import add_graph_arguments, graph_from_args
 
 #: Colours cycled through for the viewpoints' visibility polygons.
@@ -53,7 +53,9 @@ def register(subparsers) -> None:
     add_viewpoint_arguments(parser)
     add_graph_arguments(parser, default=None)
     parser.add_argument("-o", "--output", metavar="FILE.png",
-                        help="image to write; format from the suffix (default: MAP's name .png)")
+                        help="image to write; format from the suffix (default: MAP's name "
+                        ".png); FILE.html: an interactive page (roadmap on/off, the viewpoints "
+                        "one by one)")
     parser.add_argument("--dpi", type=_dpi, default=120,
                         help=f"resolution, 1 to {MAX_DPI} (default 120)")
     parser.set_defaults(func=run)
@@ -63,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
     from ..plotting import new_figure, plot_plan, plot_points, plot_polygons, save_figure
 
     output = args.output if args.output is not None else f"{Path(args.map).stem}.png"
-    check_image_suffix(output)
+    if not is_page(output):
+        check_image_suffix(output)
     check_outputs(output)
     plan = load_map(args)
     points = viewpoints(plan, args)
@@ -76,6 +79,8 @@ def run(args: argparse.Namespace) -> int:
             graph = graph_from_args(plan, args, extra_points=tuple(points))
         for warning in caught:
             print(f"roadmap-stealth: note: {warning.message}", file=sys.stderr)
+    if is_page(output):
+        return _write_page(args, plan, graph, points, output)
     fig, axes = new_figure(plan)
     ax = axes[0, 0]
     plot_plan(ax, plan)
@@ -97,4 +102,15 @@ def run(args: argparse.Namespace) -> int:
     if points:
         parts.append(f"{len(points)} visibility polygon(s)")
     print(f"wrote {output} ({'; '.join(parts)})")
+    return 0
+
+
+def _write_page(args: argparse.Namespace, plan, graph, points, output: str) -> int:
+    from ..viewer import plan_scene, write_page
+    from ..visibility import visibility_polygons
+
+    polygons = (visibility_polygons(plan, points, range=args.range, backend=args.backend)
+                if points else [])
+    write_page(output, plan_scene(plan, graph, points, polygons))
+    print(f"wrote {output} (interactive page)")
     return 0

@@ -20,6 +20,7 @@ from .common import (
     check_outputs,
     game_options,
     integer,
+    is_page,
     load_map,
     note,
     parameters_named,
@@ -77,7 +78,8 @@ def register(subparsers) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     parser.add_argument("-o", "--output", default=None, metavar="MISSION.gif",
                         help="animated GIF (plus the final frame as MISSION.png); a .png name "
-                        "writes the final picture only")
+                        "writes the final picture only; a .html name an interactive page "
+                        "that plays the mission step by step")
     parser.set_defaults(func=run)
 
 
@@ -101,8 +103,9 @@ def run(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     output = Path(args.output) if args.output else None
-    if output is not None and output.suffix.lower() not in (".gif", ".png"):
-        raise InputError("the output must be a .gif (animation + PNG) or a .png", "-o")
+    if output is not None and output.suffix.lower() not in (".gif", ".png", ".html", ".htm"):
+        raise InputError("the output must be a .gif (animation + PNG), a .png or a .html "
+                         "(interactive page)", "-o")
     check_outputs(args.output, args.geojson,
                   None if output is None or output.suffix.lower() != ".gif"
                   else str(output.with_suffix(".png")))
@@ -132,7 +135,11 @@ def run(args: argparse.Namespace) -> int:
     if output is not None:
         from ..plotting.missions import animate_mission, plot_mission
 
-        if output.suffix.lower() == ".gif":
+        if is_page(str(output)):
+            from ..viewer import mission_scene, write_page
+
+            written.append(write_page(output, mission_scene(plan, graph, mission)))
+        elif output.suffix.lower() == ".gif":
             written.append(animate_mission(plan, mission, output))
             written.append(plot_mission(plan, mission, output.with_suffix(".png")))
         else:

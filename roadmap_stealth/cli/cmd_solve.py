@@ -23,6 +23,7 @@ from .common import (
     file_points,
     game_options,
     integer,
+    is_page,
     load_map,
     note,
     parse_point,
@@ -66,7 +67,8 @@ def register(subparsers) -> None:
                         help="skip the step-2 policy (the extra searches it needs)")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     parser.add_argument("-o", "--output", metavar="FILE.png", default=None,
-                        help="write a picture of the plan, both paths and the seen region")
+                        help="write a picture of the plan, both paths and the seen region; "
+                        "FILE.html: an interactive page that plays the solution step by step")
     parser.set_defaults(func=run)
 
 
@@ -103,7 +105,11 @@ def run(args: argparse.Namespace) -> int:
     else:
         _print_answer(args, plan, game, result, seconds)
     sys.stdout.flush()
-    if args.output:
+    if args.output and is_page(args.output):
+        from ..viewer import solve_page_scene, write_page
+
+        write_page(args.output, solve_page_scene(result, guard_range=args.guard_range))
+    elif args.output:
         from ..plotting.solutions import plot_solution
 
         plot_solution(plan, game, result, args.output)
@@ -130,7 +136,7 @@ def _build_game(args: argparse.Namespace, started: float):
 
     solver_class(args.method).check_rules(_rules(args.prune))  # fail before any heavy work
     check_budgets(args)
-    if args.output:
+    if args.output and not is_page(args.output):
         from .cmd_plot import check_image_suffix
 
         check_image_suffix(args.output)

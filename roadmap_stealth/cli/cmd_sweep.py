@@ -1,7 +1,8 @@
 """``roadmap-stealth sweep``: guard placement (``--agent`` fixed) or exposure (``--guard`` fixed).
 
-Writes DIR/sweep.csv, DIR/sweep.png and DIR/sweep.geojson (each atomically). Exit codes: 0 done;
-2 bad input; 130 interrupted by Ctrl-C (the finished rows are written, marked incomplete).
+Writes DIR/sweep.csv, DIR/sweep.png, DIR/sweep.geojson and DIR/sweep.html (each atomically).
+Exit codes: 0 done; 2 bad input; 130 interrupted by Ctrl-C (the finished rows are written,
+marked incomplete).
 """
 
 from __future__ import annotations
@@ -63,7 +64,8 @@ def register(subparsers) -> None:
     parser.add_argument("--json", action="store_true",
                         help='print {"vary", "rows", "best", ...} as one JSON object on stdout')
     parser.add_argument("-o", "--output", metavar="DIR", required=True,
-                        help="folder for sweep.csv, sweep.png and sweep.geojson (created)")
+                        help="folder for sweep.csv, sweep.png, sweep.geojson and sweep.html "
+                        "(created)")
     parser.set_defaults(func=run)
 
 
@@ -123,6 +125,7 @@ def run(args: argparse.Namespace) -> int:
     for text in result.notes:
         note(text)
     files = write_outputs(plan, result, outdir)
+    files.append(write_page(plan, graph, game, result, outdir, solver_options, args))
     shown = result.in_file_frame(plan)
     if args.json:
         data = shown.to_json()
@@ -166,3 +169,18 @@ def write_outputs(plan, result, outdir: Path) -> list[str]:
         files.append(str(outdir / name))
     files.append(plot_sweep(plan, result, outdir / "sweep.png"))
     return files
+
+
+def write_page(plan, graph, game, result, outdir: Path, solver_options: dict,
+               args: argparse.Namespace) -> str:
+    """DIR/sweep.html: the heat map, and the best candidate's game played step by step (one
+    more solve, with that candidate's seed and options, so its value is the row's)."""
+    from .. import viewer
+    from ..sweeps import best_play
+
+    play = best_play(game, result, solver_options, args.seed) if result.rows else None
+    regions = (viewer.guard_regions(plan, play.guard_positions, args.guard_range)
+               if play is not None else None)
+    scene = viewer.sweep_scene(plan, graph, result, viewer.sweep_cells(plan, result), play,
+                               regions)
+    return viewer.write_page(outdir / "sweep.html", scene)

@@ -252,6 +252,11 @@ def check_budgets(args: argparse.Namespace) -> None:
     Termination(max_nodes=args.max_nodes, max_seconds=args.max_seconds)
 
 
+def is_page(output: str | None) -> bool:
+    """True when an output name asks for the interactive page (``.html``)."""
+    return output is not None and output.lower().endswith((".html", ".htm"))
+
+
 def check_outputs(*files: str | None, folder: str | None = None) -> None:
     """Refuse, before any work, output files (None: not asked for) or an output folder that
     could not be written at the end."""

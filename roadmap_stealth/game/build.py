@@ -208,7 +208,7 @@ def build_game(
     game.build_info = BuildInfo(
         snaps=snaps, estimate=clock.estimate, seconds=clock.stages,
         cpu_seconds=clock.cpu_stages, over_budget=build_note is not None,
-        notes=(*([build_note] if build_note else []), *later))
+        notes=(*([build_note] if build_note else []), *later), plan=plan, options=options)
     return game
 
 

@@ -66,7 +66,8 @@ class BuildInfo:
     went (``snaps``: agent, guard; only the fixed player's in a sweep's game), the cost estimate
     made before the heavy work (``estimate``, a :class:`~.estimate.BuildEstimate`), each stage's
     wall and CPU seconds, whether the build was announced over its budget (``over_budget``: the
-    search then gets a budget of its own) and the notes it gave."""
+    search then gets a budget of its own) and the notes it gave; the plan and the
+    :class:`~.build.GameOptions` it was built on (pictures of its results draw them)."""
 
     snaps: dict[str, Snap] = field(default_factory=dict)
     estimate: BuildEstimate | None = None
@@ -74,6 +75,8 @@ class BuildInfo:
     cpu_seconds: dict[str, float] = field(default_factory=dict)
     over_budget: bool = False
     notes: tuple[str, ...] = ()
+    plan: Any = field(default=None, repr=False)
+    options: Any = None
 
 
 class VisibilityCover(Protocol):

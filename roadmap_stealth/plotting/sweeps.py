@@ -12,30 +12,14 @@ import os
 from typing import Any
 
 import numpy as np
-import shapely
 from matplotlib import colormaps
 from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.patches import PathPatch
 
+from ..viewer.geometry import candidate_cells
 from . import new_figure, plot_plan, plot_points, polygon_path, save_figure
 from .solutions import AGENT_COLOR, GUARD_COLOR
-
-
-def candidate_cells(plan: Any, points: np.ndarray) -> list[Any]:
-    """The free space nearest to each point (Voronoi cells clipped to ``plan.free``)."""
-    if len(points) == 1:
-        return [plan.free]
-    minx, miny, maxx, maxy = plan.bounds
-    frame = shapely.box(minx, miny, maxx, maxy).buffer(max(maxx - minx, maxy - miny))
-    cells = shapely.voronoi_polygons(shapely.multipoints(points), extend_to=frame)
-    parts = list(shapely.get_parts(cells))
-    owner = [int(np.argmax(shapely.contains_xy(cell, points[:, 0], points[:, 1])))
-             for cell in parts]
-    out: list[Any] = [shapely.Polygon()] * len(points)
-    for cell, i in zip(parts, owner, strict=True):
-        out[i] = shapely.intersection(cell, plan.free)
-    return out
 
 
 def plot_sweep(plan: Any, result: Any, path: str | os.PathLike[str], dpi: int = 120) -> str:

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 from ..errors import SolverError
-from .result import SolveResult
+from .result import SolveDrawing, SolveResult
 from .termination import BudgetExhausted, Termination
 
 if TYPE_CHECKING:
@@ -147,6 +147,7 @@ def build_result(
         interrupted=interrupted,
         reward=play + game.penalty * detections,
         stats=stats,
+        drawing=SolveDrawing(game, agent, guard),
     )
 
 

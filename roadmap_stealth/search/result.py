@@ -40,6 +40,14 @@ class SolveResult:
     value_upper: float | None = None
     tree: Any = field(default=None, repr=False, compare=False)
     """The MCTS search tree (for the next mission step's subtree reuse); not serialised."""
+    drawing: Any = field(default=None, repr=False, compare=False)
+    """A :class:`SolveDrawing`: what a picture of this result needs (set by the solvers)."""
+
+    def _repr_svg_(self) -> str | None:
+        """The plan, both paths and the seen region, for notebooks (None: nothing to draw)."""
+        from ..viewer import result_svg
+
+        return result_svg(self)
 
     def __post_init__(self) -> None:
         if self.optimal and self.value_lower is None and self.value_upper is None:
@@ -70,6 +78,71 @@ class SolveResult:
             "policy": {str(k): v for k, v in self.policy.items()},
             "stats": self.stats,
         }
+
+
+class SolveDrawing:
+    """What a picture of a solve needs beyond node ids, read off its game when first asked:
+    the plan, the roadmap, the agent's polygons along the principal variation (and those of
+    nodes visited before the start), and the area and detections after every step. Holds the
+    game while the result lives; a pickled result carries no drawing."""
+
+    def __init__(self, game: Any, agent: list[int], guard: list[int]) -> None:
+        self.game, self.agent, self.guard = game, agent, guard
+
+    def __getstate__(self) -> dict:
+        return {"game": None, "agent": self.agent, "guard": self.guard}
+
+    @property
+    def plan(self) -> Any:
+        return getattr(self._build, "plan", None)
+
+    @property
+    def _build(self) -> Any:
+        return getattr(self.game, "build_info", None)  # games made by build_game have one
+
+    @property
+    def graph(self) -> Any:
+        return getattr(self.game, "graph", None)
+
+    @property
+    def penalty(self) -> float:
+        return float(self.game.penalty)
+
+    @property
+    def guard_range(self) -> float | None:
+        return getattr(getattr(self._build, "options", None), "guard_range", None)
+
+    def _polygons(self, nodes: list[int]) -> list[Any]:
+        polygons = getattr(self.game, "polygons", None)
+        return [None if polygons is None else polygons[v] for v in nodes]
+
+    @property
+    def agent_regions(self) -> list[Any]:
+        return self._polygons(self.agent)
+
+    @property
+    def base_regions(self) -> list[Any]:
+        return [p for p in self._polygons(list(self.game.visited)) if p is not None]
+
+    @property
+    def areas(self) -> list[float | None]:
+        seen = getattr(self.game, "seen_area", None)
+        return [None if seen is None else seen(self.agent[: t + 1])
+                for t in range(len(self.agent))]
+
+    @property
+    def detected(self) -> list[bool]:
+        det = self.game.detect
+        return [False] + [bool(det[g][a]) for a, g in zip(self.agent[1:], self.guard[1:],
+                                                          strict=True)]
+
+    @property
+    def detections(self) -> list[int]:
+        out, total = [], 0
+        for hit in self.detected:
+            total += hit
+            out.append(total)
+        return out
 
 
 def _finite(x: float | None) -> float | None:
