@@ -13,8 +13,8 @@ import pytest
 import shapely
 from shapely.geometry import Polygon
 
-from roadmap_stealth import build_roadmap, load_plan, simulate, solve
-from roadmap_stealth.game import GameOptions, StealthGame
+from roadmap_stealth import build_game, build_roadmap, load_plan, simulate, solve
+from roadmap_stealth.game import GameOptions
 from roadmap_stealth.loaders import bundled_map
 from roadmap_stealth.viewer import (
     draw_graph,
@@ -112,8 +112,7 @@ def test_the_plan_and_roadmap_drawn_are_the_plans(office):
 
 def test_a_solve_page_carries_value_bounds_and_proof(office):
     plan, graph = office
-    game = StealthGame.from_plan(plan, graph, agent=(2, 2), guard=(25, 15), horizon=4,
-                                 penalty=10)
+    game = build_game(plan, graph, agent=(2, 2), guard=(25, 15), horizon=4, penalty=10)
     result = solve(game)
     scene = solve_page_scene(result)
     summary = dict(scene["summary"])
@@ -153,8 +152,7 @@ def test_a_300_step_mission_page_is_under_5_mb(office, tmp_path):
 
 def test_reprs_are_svg_pictures(office, office_mission):
     plan, graph = office
-    game = StealthGame.from_plan(plan, graph, agent=(2, 2), guard=(25, 15), horizon=3,
-                                 penalty=10)
+    game = build_game(plan, graph, agent=(2, 2), guard=(25, 15), horizon=3, penalty=10)
     pictures = [plan._repr_svg_(), solve(game)._repr_svg_(), office_mission._repr_svg_(),
                 str(draw_graph(plan, graph)), draw_graph(plan, graph)._repr_svg_()]
     for svg in pictures:
