@@ -145,7 +145,11 @@ def test_keyboard_interrupt_returns_best_so_far(monkeypatch):
     monkeypatch.setattr("roadmap_stealth.search.termination.CHECK_EVERY", 1)
     result = solve(game, "minimax", max_nodes=10**9)
     assert result.interrupted and not result.optimal
-    assert result.value <= solve(game, "bruteforce").value + TOL
+    exact = solve(game, "bruteforce").value
+    assert result.value <= exact + TOL
+    assert result.value_lower == result.value and exact <= result.value_upper + TOL
+    data = result.to_json()
+    assert (data["value_lower"], data["value_upper"]) == (result.value_lower, result.value_upper)
 
 
 def test_guard_best_response_is_optimal_against_a_fixed_path():
@@ -189,9 +193,10 @@ def test_random_order_is_seeded():
 def test_result_json_has_the_promised_fields():
     game = random_graph_game(3)
     data = solve(game).to_json()
-    for key in ("value", "agent_path", "guard_path", "detections", "area", "nodes", "seconds",
-                "optimal", "method", "policy"):
+    for key in ("value", "value_lower", "value_upper", "agent_path", "guard_path", "detections",
+                "area", "nodes", "seconds", "optimal", "method", "policy"):
         assert key in data
+    assert data["value_lower"] == data["value_upper"] == data["value"]
     assert all(len(p) == 2 for p in data["agent_path"])
 
 

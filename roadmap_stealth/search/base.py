@@ -8,6 +8,7 @@ so far, so that a tripped budget or Ctrl-C still yields an answer (``optimal=Fal
 
 from __future__ import annotations
 
+import math
 import operator
 import sys
 import time
@@ -106,26 +107,39 @@ class Solver:
         sys.setrecursionlimit(max(depth, 3 * int(self.game.horizon) + 200))
         try:
             value, pv, policy = self._search(term)
+            interval = (value, value)
         except (BudgetExhausted, KeyboardInterrupt) as exc:
             interrupted = isinstance(exc, KeyboardInterrupt)
             optimal = False
             if self.best is None:
                 self.offer(*fallback_strategy(self.game))
             value, pv = self.best
+            interval = (value, self.stopped_upper(getattr(exc, "upper", math.inf)))
         finally:
             sys.setrecursionlimit(depth)
         interrupted = interrupted or self.late_interrupt
         seconds = time.perf_counter() - t0
         return build_result(self.game, value, pv, self.nodes, seconds, optimal, self.name,
-                            self.prune, policy, interrupted, dict(self.stats))
+                            self.prune, policy, interrupted, dict(self.stats), interval)
+
+    def stopped_upper(self, searched: float) -> float:
+        """A proven upper bound on the game's value after a stopped search: the smaller of
+        ``searched`` (what the search proved on its way out, inf if nothing) and the root's
+        admissible bound (docs/pruning.md, Lemma 1; hide-and-seek detections only when the
+        solver uses them, so that a plain search never pays for the tables)."""
+        game = self.game
+        _, upper = game.bounds(game.initial_state(), evasion="evasion" in self.prune)
+        return min(searched, upper)
 
 
 def build_result(
     game: GameProtocol, value: float, pv: Sequence[int], nodes: int, seconds: float, optimal: bool,
     method: str, prune: tuple[str, ...], policy: dict[int, int], interrupted: bool,
-    stats: dict[str, Any],
+    stats: dict[str, Any], interval: tuple[float, float] | None = None,
 ) -> SolveResult:
-    """Turn a principal variation (a1, g1, a2, g2, ...) into a :class:`SolveResult`."""
+    """Turn a principal variation (a1, g1, a2, g2, ...) into a :class:`SolveResult`;
+    ``interval``: the proven (lower, upper) bounds on the game's value (None: the point
+    ``value`` when ``optimal``, else unknown)."""
     agent = [game.agent_start, *pv[0::2]]
     guard = [game.guard_start, *pv[1::2]]
     play, detections = game.play_value(agent, guard)
@@ -148,6 +162,8 @@ def build_result(
         reward=play + game.penalty * detections,
         stats=stats,
         drawing=SolveDrawing(game, agent, guard),
+        value_lower=None if interval is None else float(interval[0]),
+        value_upper=None if interval is None else float(interval[1]),
     )
 
 

@@ -12,6 +12,7 @@ import math
 from typing import TYPE_CHECKING, Any
 
 from ..errors import GameError
+from . import solve
 
 if TYPE_CHECKING:
     from ..game.protocol import GameProtocol
@@ -22,8 +23,6 @@ def reply_value(game: GameProtocol, agent_move: int, guard_move: int, method: st
     """Value of the game when the agent's first move is ``agent_move`` (a node index) and the
     guard answers ``guard_move``; the sub-game is solved by ``method`` (an exact solver) within
     ``budget`` (``max_seconds``, ``max_nodes``; none: exactly)."""
-    from . import solve
-
     T, P = game.horizon, game.penalty
     now = -P * game.detect[guard_move][agent_move]
     if T == 1:

@@ -18,6 +18,7 @@ import math
 from typing import Any
 
 from ..errors import SolverError
+from .termination import MCTS_DEFAULT_ITERATIONS
 
 #: Brute force creates every node, so a larger tree is refused unless a budget is given.
 BRUTEFORCE_LIMIT = 10**9
@@ -129,8 +130,6 @@ def check_tree(game: Any, method: str, *, max_nodes: int | None = None,
 
 
 def _check_mcts(game: Any, iterations: int | None) -> str | None:
-    from .termination import MCTS_DEFAULT_ITERATIONS
-
     if iterations is None:
         iterations = MCTS_DEFAULT_ITERATIONS
     if isinstance(iterations, bool) or not isinstance(iterations, int):

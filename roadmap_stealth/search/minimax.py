@@ -168,123 +168,166 @@ class MinimaxSolver(Solver):
     def _recursion(self, termination: Termination, table: dict):
         """``(max_node, nodes_so_far)``: the fail-soft recursion ``max_node(t, a, g, tok, value,
         alpha, beta) -> (W, pv)`` over agent-to-move states with the rules in ``self.prune``, and
-        its node count. Counting and budget polls live in this scope (a nonlocal int is Python's
-        cheapest counter); the pieces that only compute come from the methods called first."""
+        its node count (``tally``, shared with the pieces that create nodes). A budget or Ctrl-C
+        unwinds through every open node, which leaves on the exception, as ``upper``, a proven
+        upper bound on its W (:meth:`_stopped_bounds`)."""
         game, rules, stats = self.game, set(self.prune), self.stats
         horizon, penalty, moves, detects = game.horizon, game.penalty, game.moves, game.detect
         use_alphabeta, use_sibling = "alphabeta" in rules, "sibling" in rules
-        use_leaf, use_ordering = "leaf" in rules, "ordering" in rules
-        use_table = bool({"tt", "history"} & rules)
+        use_ordering, use_table = "ordering" in rules, bool({"tt", "history"} & rules)
         use_evasion, forced_agent_first, forced_guard_first = self._forced_detections()
         bounds = self._table_lookup(table) if use_table else None
         remember = _table_store(table)
         ordered = self._child_order()
-        last_step = self._last_step()
-        agent_child, eager_children, least_exposed = self._agent_children(use_evasion,
-                                                                          forced_guard_first)
+        tally, tick = self._node_tally(termination)
+        leaf = self._last_step(tally, tick) if "leaf" in rules else None
+        agent_child, eager_children, least_exposed = self._agent_children(
+            use_evasion, forced_guard_first, tally, tick)
         guard_replies = self._guard_replies(forced_agent_first, ordered)
-        count, check = 0, termination.next_check(0)
-
-        def tick(pending: int = 0) -> None:
-            """Poll the budget at ``count + pending`` nodes (pending: created, not yet counted)."""
-            nonlocal check
-            self.nodes = count + pending
-            if termination.should_stop(count + pending):
-                raise BudgetExhausted
-            check = termination.next_check(count + pending)
+        agent_stopped, guard_stopped = self._stopped_bounds(agent_child)
 
         def max_node(t, a, g, tok, v, alpha, beta):
             """W at an agent-to-move state; fail-soft within (alpha, beta)."""
-            nonlocal count
             if t == horizon:
                 return v, ()
             k = horizon - t
-            if use_leaf and k == 1:
-                options = ordered(moves[a])
-                best, pv, made = last_step(t, g, tok, options, alpha, beta, check - count)
-                while best is None:  # a budget poll falls inside the leaf: poll, evaluate again
-                    tick(made)
-                    best, pv, made = last_step(t, g, tok, options, alpha, beta, check - count)
-                count += made
-                return best, pv
+            if leaf is not None and k == 1:
+                return leaf(t, g, tok, ordered(moves[a]), alpha, beta)
             lo, hi = -INF, INF
             if use_table:
                 lo, hi, answer = bounds(t, a, g, tok, alpha, beta)
                 if answer is not None:
                     return answer
             alpha0, beta0 = alpha, beta
-            best, best_pv, floor = -INF, (), -INF
+            best, best_pv, floor, kid = -INF, (), -INF, None
             eager = use_ordering and k >= 3
             kids = ordered(moves[a])
             if eager:  # deep subtree: create every child now, best upper bound first
-                while count + len(kids) >= check:
-                    tick(check - count)
-                count += len(kids)
                 kids, floor = eager_children(kids, g, tok, k)
             elif use_ordering:  # shallow subtree: children made lazily, least-exposed first
                 kids = least_exposed(kids, g, k)
-            for kid in kids:
-                if eager:
-                    upper, a2, tok2, v2 = kid
-                else:
-                    count += 1
-                    if count >= check:
-                        tick()
-                    upper, a2, tok2, v2 = agent_child(kid, g, tok, k, use_sibling)
-                if use_sibling:
-                    limit = max(best, alpha) if use_alphabeta else best
-                    if upper <= limit or upper < floor:
-                        stats["sibling_cuts"] += 1
-                        if upper > best:
-                            best = upper
-                        continue
-                m, pv = min_node(t, a2, g, tok2, v2, alpha, beta)
-                if m > best:
-                    best, best_pv = m, (a2, *pv)
-                    if t == 0 and m > alpha:
-                        self.offer(m, best_pv)
-                if use_alphabeta:
-                    if m > alpha:
-                        alpha = m
-                    if alpha >= beta:
-                        stats["ab_cuts"] += 1
-                        break
+            try:
+                for kid in kids:
+                    if eager:
+                        upper, a2, tok2, v2 = kid
+                    else:
+                        tally[0] += 1
+                        if tally[0] >= tally[1]:
+                            tick()
+                        upper, a2, tok2, v2 = agent_child(kid, g, tok, k, use_sibling)
+                    if use_sibling:
+                        limit = max(best, alpha) if use_alphabeta else best
+                        if upper <= limit or upper < floor:
+                            stats["sibling_cuts"] += 1
+                            if upper > best:
+                                best = upper
+                            continue
+                    m, pv = min_node(t, a2, g, tok2, v2, alpha, beta)
+                    if m > best:
+                        best, best_pv = m, (a2, *pv)
+                        if t == 0 and m > alpha:
+                            self.offer(m, best_pv)
+                    if use_alphabeta:
+                        if m > alpha:
+                            alpha = m
+                        if alpha >= beta:
+                            stats["ab_cuts"] += 1
+                            break
+            except (BudgetExhausted, KeyboardInterrupt) as stop:
+                stop.upper = min(hi, agent_stopped(stop, best, kid, kids, eager, g, tok, k))
+                raise
             if use_table:
                 remember((t, a, g, tok), best, best_pv, lo, hi, alpha0, beta0)
             return best, best_pv
 
         def min_node(t, a2, g, tok2, v2, alpha, beta):
             """Value of the state after the agent's move t+1, guard to move (fail-soft)."""
-            nonlocal count
             k1 = horizon - t - 1
             forced, options, ceiling = guard_replies(a2, g, tok2, v2, k1)
-            best, best_pv = INF, ()
-            for g2 in options:
-                count += 1
-                if count >= check:
-                    tick()
-                caught = penalty * detects[g2][a2]
-                if use_sibling:
-                    lower = v2 - (penalty * forced[g2] if use_evasion else penalty * k1) - caught
-                    limit = min(best, beta) if use_alphabeta else best
-                    if lower >= limit or lower > ceiling:
-                        stats["sibling_cuts"] += 1
-                        if lower < best:
-                            best = lower
-                        continue
-                w, pv = max_node(t + 1, a2, g2, tok2, v2, alpha + caught, beta + caught)
-                c = w - caught
-                if c < best:
-                    best, best_pv = c, (g2, *pv)
-                if use_alphabeta:
-                    if c < beta:
-                        beta = c
-                    if alpha >= beta:
-                        stats["ab_cuts"] += 1
-                        break
+            best, best_pv, beta0, g2 = INF, (), beta, None
+            try:
+                for g2 in options:
+                    tally[0] += 1
+                    if tally[0] >= tally[1]:
+                        tick()
+                    caught = penalty * detects[g2][a2]
+                    if use_sibling:
+                        lower = (v2 - (penalty * forced[g2] if use_evasion else penalty * k1)
+                                 - caught)
+                        limit = min(best, beta) if use_alphabeta else best
+                        if lower >= limit or lower > ceiling:
+                            stats["sibling_cuts"] += 1
+                            if lower < best:
+                                best = lower
+                            continue
+                    w, pv = max_node(t + 1, a2, g2, tok2, v2, alpha + caught, beta + caught)
+                    c = w - caught
+                    if c < best:
+                        best, best_pv = c, (g2, *pv)
+                    if use_alphabeta:
+                        if c < beta:
+                            beta = c
+                        if alpha >= beta:
+                            stats["ab_cuts"] += 1
+                            break
+            except (BudgetExhausted, KeyboardInterrupt) as stop:
+                searched = (beta if beta < beta0 else INF) if use_alphabeta else best
+                stop.upper = min(ceiling, searched,
+                                 guard_stopped(stop, g2, a2, tok2, v2, k1, forced))
+                raise
             return best, best_pv
 
-        return max_node, lambda: count
+        return max_node, lambda: tally[0]
+
+    def _node_tally(self, termination: Termination):
+        """``(tally, tick)``: ``tally = [nodes created, node count of the next budget poll]``
+        and ``tick(pending)``, the poll at ``tally[0] + pending`` nodes (pending: created, not
+        yet counted), which raises BudgetExhausted when the budget is spent."""
+        tally = [0, termination.next_check(0)]
+
+        def tick(pending: int = 0) -> None:
+            now = tally[0] + pending
+            self.nodes = now
+            if termination.should_stop(now):
+                raise BudgetExhausted
+            tally[1] = termination.next_check(now)
+
+        return tally, tick
+
+    def _stopped_bounds(self, agent_child):
+        """``(agent_stopped, guard_stopped)``: proven upper bounds on W at a node that a budget
+        or Ctrl-C stopped (docs/pruning.md, "Anytime bounds"). A child the stop passed through
+        left its own bound on the exception (``stop.upper``); a child not searched, or stopped
+        before it opened, is bounded by Lemma 1.
+
+        ``agent_stopped(stop, best, kid, kids, eager, g, tok, k)``: at an agent-to-move node,
+        the largest of ``best`` (the searched children's fail-soft values and the cut
+        children's upper bounds, each an upper bound of its child), the stopped child's bound
+        and the bounds of the children still to come. ``guard_stopped(stop, g2, a2, tok2, v2,
+        k1, forced)``: the bound of the guard reply ``g2`` the stop fell in, minus its penalty
+        (the caller takes the smaller of it and the searched replies' proven bound)."""
+        game, penalty, use_reach = self.game, self.game.penalty, "reach" in self.prune
+        detects, gain_bound = game.detect, game.reward.gain_bound
+
+        def agent_stopped(stop, best, kid, kids, eager, g, tok, k):
+            at = 0 if kid is None else kids.index(kid)
+            rest = [x[0] if eager else agent_child(x, g, tok, k, True)[0] for x in kids[at:]]
+            upper = max([best, *rest])
+            inner = getattr(stop, "upper", None)  # set by the stopped child's guard node
+            if inner is not None and rest:
+                upper = max([best, min(inner, rest[0]), *rest[1:]])
+            return upper
+
+        def guard_stopped(stop, g2, a2, tok2, v2, k1, forced):
+            if g2 is None:
+                return INF
+            upper = v2 + gain_bound(tok2, a2, k1, use_reach) - penalty * forced[g2]
+            inner = getattr(stop, "upper", None)  # set by the stopped reply's agent node
+            if inner is not None:
+                upper = min(upper, inner)
+            return upper - penalty * detects[g2][a2]
+
+        return agent_stopped, guard_stopped
 
     def _forced_detections(self):
         """``(known, forced_agent_first, forced_guard_first)``, tables ``[k][agent][guard]``
@@ -306,12 +349,12 @@ class MinimaxSolver(Solver):
         rng = np.random.default_rng(0 if self.seed is None else self.seed)
         return lambda options: [options[i] for i in rng.permutation(len(options))]
 
-    def _last_step(self):
-        """``last_step(t, g, tok, options, alpha, beta, room) -> (W, pv, created)``: one step
-        left, in closed form (rule ``leaf``): a final move is worth its reward minus P if any
-        guard reply detects it; the replies are not created as nodes. The agent moves
-        ``options`` are tried in order; if ``room`` of them are reached (a budget poll is due
-        there) it stops with W None, before evaluating that one."""
+    def _last_step(self, tally, tick):
+        """``leaf(t, g, tok, options, alpha, beta) -> (W, pv)``: one step left, in closed form
+        (rule ``leaf``): a final move is worth its reward minus P if any guard reply detects it;
+        the replies are not created as nodes. The agent moves ``options`` are tried in order
+        and counted in ``tally``; where a budget poll falls among them the leaf polls there
+        and evaluates again, so polls happen at the same node counts as elsewhere."""
         game = self.game
         moves, detects, penalty = game.moves, game.detect, game.penalty
         advance, value_of = game.reward.advance, game.reward.value
@@ -326,6 +369,7 @@ class MinimaxSolver(Solver):
             return out
 
         def last_step(t, g, tok, options, alpha, beta, room):
+            """(W, pv, created), or W None on reaching the ``room``-th move (a poll is due)."""
             best, best_pv = -INF, ()
             seen_by = exposed_from.get(g) or exposed(g)
             made = 0
@@ -344,13 +388,21 @@ class MinimaxSolver(Solver):
                     break
             return best, best_pv, made
 
-        return last_step
+        def leaf(t, g, tok, options, alpha, beta):
+            best, pv, made = last_step(t, g, tok, options, alpha, beta, tally[1] - tally[0])
+            while best is None:
+                tick(made)
+                best, pv, made = last_step(t, g, tok, options, alpha, beta, tally[1] - tally[0])
+            tally[0] += made
+            return best, pv
 
-    def _agent_children(self, use_evasion: bool, forced_guard_first):
+        return leaf
+
+    def _agent_children(self, use_evasion: bool, forced_guard_first, tally, tick):
         """``(agent_child, eager_children, least_exposed)``: the child after agent move a2 as
-        (upper bound or INF, a2, token, value), one at a time, or all of them sorted best bound
-        first with the best proven floor among them (the caller counts the nodes), and agent
-        moves ordered by the detections the guard can force after them."""
+        (upper bound or INF, a2, token, value), one at a time (the caller counts it), or all of
+        them, counted in ``tally``, sorted best bound first with the best proven floor among
+        them, and agent moves ordered by the detections the guard can force after them."""
         game, use_reach, penalty = self.game, "reach" in self.prune, self.game.penalty
         advance, value_of = game.reward.advance, game.reward.value
         gain_bound = game.reward.gain_bound
@@ -364,6 +416,9 @@ class MinimaxSolver(Solver):
             return v2 + gain_bound(tok2, a2, k - 1, use_reach) - forced, a2, tok2, v2
 
         def eager_children(options, g, tok, k):
+            while tally[0] + len(options) >= tally[1]:
+                tick(tally[1] - tally[0])
+            tally[0] += len(options)
             kids = sorted([agent_child(a2, g, tok, k, True) for a2 in options], key=_first,
                           reverse=True)
             forced = forced_guard_first[k]
