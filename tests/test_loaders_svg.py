@@ -290,3 +290,53 @@ def test_round_caps_follow_the_tolerance():
     hole = shapely.geometry.Polygon(plan.free.interiors[0])
     assert hole.hausdorff_distance(Point(50, 25).buffer(10, quad_segs=2048)) <= \
         FLATTEN_TOLERANCE + 1e-6
+
+
+
+def _charged(monkeypatch, data: bytes) -> tuple[int, int]:
+    """Vertices a reading charges to the SVG vertex budget, and how many paths it flattens."""
+    from roadmap_stealth.loaders import svg as svg_module
+
+    taken: list[int] = []
+    flattened: list[int] = []
+    take, subpaths = svg_module.VertexBudget.take, svg_module._subpaths
+
+    def counting_take(self, count):
+        taken.append(count)
+        take(self, count)
+
+    def counting_subpaths(*args, **kwargs):
+        flattened.append(1)
+        return subpaths(*args, **kwargs)
+
+    monkeypatch.setattr(svg_module.VertexBudget, "take", counting_take)
+    monkeypatch.setattr(svg_module, "_subpaths", counting_subpaths)
+    plan_from_svg(data)
+    monkeypatch.setattr(svg_module.VertexBudget, "take", take)
+    monkeypatch.setattr(svg_module, "_subpaths", subpaths)
+    return sum(taken), len(flattened)
+
+
+def test_an_unmarked_shape_is_flattened_once_for_its_fill_and_its_stroke(monkeypatch):
+    """One flattening serves a shape's fill and its stroke, so a shape both filled and stroked
+    costs the vertex budget what its stroked outline costs, and loads at that limit."""
+    from roadmap_stealth.loaders import svg as svg_module
+
+    ring = " ".join(f"{50 + 20 * math.cos(a):.6f},{25 + 15 * math.sin(a):.6f}"
+                    for a in np.linspace(0, 2 * math.pi, 300, endpoint=False))
+    shape = '<polygon points="{}" fill="{}" stroke="{}" stroke-width="0.5"/>'
+    filled = svg(BOUNDARY + shape.format(ring, "#888", "none"))
+    stroked = svg(BOUNDARY + shape.format(ring, "none", "#000"))
+    both = svg(BOUNDARY + shape.format(ring, "#888", "#000"))
+    fill_cost, fill_passes = _charged(monkeypatch, filled)
+    stroke_cost, stroke_passes = _charged(monkeypatch, stroked)
+    both_cost, both_passes = _charged(monkeypatch, both)
+    assert fill_passes == stroke_passes == both_passes == 2  # the outline rectangle and the ring
+    assert fill_cost > 300 and stroke_cost > fill_cost
+    assert both_cost == stroke_cost
+    monkeypatch.setattr(svg_module, "MAX_SVG_VERTICES", both_cost)
+    plan = plan_from_svg(both)
+    assert not plan.contains(50, 25) and plan.contains(5, 5)
+    monkeypatch.setattr(svg_module, "MAX_SVG_VERTICES", both_cost - 1)
+    with pytest.raises(FloorPlanError, match="more than"):
+        plan_from_svg(both)

@@ -32,7 +32,7 @@ from shapely.ops import linemerge
 from ..errors import FloorPlanError
 from ..floorplan import FloorPlan
 from .geojson import plan_from_geojson
-from .svg import parse_safe_xml
+from .safe_xml import parse_safe_xml
 
 #: Most nodes, ways and relations (together) an OSM file may hold.
 MAX_OSM_ELEMENTS = 1_000_000

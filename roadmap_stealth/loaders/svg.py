@@ -30,14 +30,14 @@ Conventions (markings, CubiCasa5k and unmarked drawings: :mod:`.svg_roles`):
 
 from __future__ import annotations
 
+import contextlib
 import io
 import math
 import re
 import xml.etree.ElementTree as ET
 from collections import Counter
+from collections.abc import Iterator
 
-import defusedxml
-import defusedxml.ElementTree as DET
 import numpy as np
 import shapely
 import svgelements as se
@@ -47,6 +47,7 @@ from shapely.geometry.base import BaseGeometry
 from ..errors import FloorPlanError
 from ..floorplan import MAX_COORDINATE, MAX_PLAN_VERTICES, FloorPlan, repair_free_space
 from .roles import assemble, enclosed_region
+from .safe_xml import parse_safe_xml
 from .svg_roles import ROLE_ATTR, cubicasa_scale, stamp_roles
 
 #: An unmarked stroked shape: its stroke region and its fill region (None for open lines).
@@ -92,29 +93,6 @@ def _number(text: str | None, what: str, source: str | None) -> float | None:
     if not (math.isfinite(value) and value > 0):
         raise FloorPlanError(f"{what}={text!r} must be a positive number", source)
     return value
-
-
-_REFUSALS = {
-    defusedxml.DTDForbidden: "a DOCTYPE (DTD) is not allowed in a floor plan; delete the "
-                             "<!DOCTYPE ...> declaration",
-    defusedxml.EntitiesForbidden: "entity declarations are not allowed",
-    defusedxml.ExternalReferenceForbidden: "external references are not allowed",
-}
-
-
-def parse_safe_xml(data: bytes, source: str | None, what: str = "SVG/XML") -> ET.Element:
-    """The root of an XML document parsed by ``defusedxml`` (no DTD, entities or external
-    references); any refusal or syntax error is a FloorPlanError naming ``source``."""
-    try:
-        return DET.fromstring(data, forbid_dtd=True, forbid_entities=True, forbid_external=True)
-    except defusedxml.DefusedXmlException as exc:
-        why = next((text for kind, text in _REFUSALS.items() if isinstance(exc, kind)),
-                   type(exc).__name__)
-        raise FloorPlanError(f"refused unsafe {what}: {why}", source) from None
-    except ET.ParseError as exc:
-        raise FloorPlanError(f"not well-formed XML: {exc}", source) from None
-    except (LookupError, UnicodeError) as exc:  # the XML declaration names a bad encoding
-        raise FloorPlanError(f"cannot decode the XML: {exc}", source) from None
 
 
 def _vet(data: bytes, source: str | None) -> ET.Element:
@@ -325,20 +303,41 @@ def fill_region(rings: list[np.ndarray], rule: str = "nonzero") -> Polygon | Mul
     return merged if isinstance(merged, Polygon | MultiPolygon) and merged.area > 0 else None
 
 
-def _shape_region(elem: se.Shape, tol: float, role: str, marked: bool, label: str,
-                  source: str | None, budget: VertexBudget) -> Polygon | MultiPolygon | None:
-    """The area one SVG shape contributes, in user units; odd geometry becomes FloorPlanError.
+@contextlib.contextmanager
+def _interpreting(label: str, source: str | None) -> Iterator[None]:
+    """Odd geometry inside the block (svgelements or GEOS failing) becomes one FloorPlanError
+    naming the shape."""
+    try:
+        yield
+    except (ArithmeticError, ValueError, TypeError, IndexError,
+            shapely.errors.GEOSException) as exc:
+        raise FloorPlanError(f"cannot interpret shape {label!r}: {type(exc).__name__}: {exc}",
+                             source) from None
+
+
+def _flattened(elem: se.Shape, tol: float, label: str, source: str | None,
+               budget: VertexBudget) -> list[tuple[np.ndarray, bool]]:
+    """The shape's subpaths, flattened once: its fill and its stroke both read them, so the
+    vertex budget is charged once per shape."""
+    with _interpreting(label, source):
+        path = se.Path(elem)
+        path.reify()
+        subpaths = _subpaths(path, tol, budget)
+    if not all(np.isfinite(pts).all() for pts, _ in subpaths):
+        raise FloorPlanError(f"shape {label!r} has non-finite coordinates", source)
+    return subpaths
+
+
+def _shape_region(elem: se.Shape, subpaths: list[tuple[np.ndarray, bool]], tol: float,
+                  role: str, marked: bool, label: str, source: str | None,
+                  budget: VertexBudget) -> Polygon | MultiPolygon | None:
+    """The area one SVG shape contributes, in user units, from its flattened subpaths.
 
     Boundaries and unmarked shapes give their fill region. A marked obstacle gives what it
     paints: its fill region (unless ``fill="none"``) plus its stroke; when it paints nothing,
     its fill region.
     """
-    try:
-        path = se.Path(elem)
-        path.reify()
-        subpaths = _subpaths(path, tol, budget)
-        if not all(np.isfinite(pts).all() for pts, _ in subpaths):
-            raise FloorPlanError(f"shape {label!r} has non-finite coordinates", source)
+    with _interpreting(label, source):
         rule = str(elem.values.get("fill-rule", "nonzero")).strip().lower()
         fill = fill_region([pts for pts, _ in subpaths],
                            "evenodd" if rule == "evenodd" else "nonzero")
@@ -349,10 +348,6 @@ def _shape_region(elem: se.Shape, tol: float, role: str, marked: bool, label: st
         if not painted:
             return fill
         return painted[0] if len(painted) == 1 else shapely.union_all(painted)
-    except (ArithmeticError, ValueError, TypeError, IndexError,
-            shapely.errors.GEOSException) as exc:
-        raise FloorPlanError(f"cannot interpret shape {label!r}: {type(exc).__name__}: {exc}",
-                             source) from None
 
 
 def _viewbox_height(root: ET.Element, source: str | None) -> float | None:
@@ -476,17 +471,24 @@ def _regions(doc: se.SVG, tol: float, source: str | None
         if role == "ignore":
             continue
         marked = bool(role)
+        filled = elem.fill is not None and elem.fill.value is not None
+        line_work = not marked and _painted(elem.stroke)
+        if not (marked or filled or line_work):
+            continue
         label = elem.id or f"{type(elem).__name__.lower()} #{k}"
+        subpaths = _flattened(elem, tol, label, source, budget)
         if not marked:
-            if _painted(elem.stroke):
-                line = _unmarked_stroke(elem, tol, label, source, budget)
-                if line is not None:
-                    stroked.append((line, _shape_region(elem, tol, "obstacle", False, label,
-                                                        source, budget)))
-            if elem.fill is None or elem.fill.value is None:
-                continue
             role = "obstacle"
-        region = _shape_region(elem, tol, role, marked, label, source, budget)
+            region = _shape_region(elem, subpaths, tol, role, False, label, source, budget)
+            if line_work:
+                with _interpreting(label, source):
+                    line = stroke_region(elem, subpaths, tol, budget)
+                if line is not None:
+                    stroked.append((line, region))
+            if not filled:
+                continue
+        else:
+            region = _shape_region(elem, subpaths, tol, role, True, label, source, budget)
         if region is None:
             if marked:
                 raise FloorPlanError(f"shape {label!r} is marked {role} but encloses no area",
@@ -494,18 +496,6 @@ def _regions(doc: se.SVG, tol: float, source: str | None
             continue
         parts.append(("floor" if role == "boundary" else role, region))
     return parts, stroked
-
-
-def _unmarked_stroke(elem: se.Shape, tol: float, label: str, source: str | None,
-                     budget: VertexBudget) -> BaseGeometry | None:
-    try:
-        path = se.Path(elem)
-        path.reify()
-        return stroke_region(elem, _subpaths(path, tol, budget), tol, budget)
-    except (ArithmeticError, ValueError, TypeError, IndexError,
-            shapely.errors.GEOSException) as exc:
-        raise FloorPlanError(f"cannot interpret shape {label!r}: {type(exc).__name__}: {exc}",
-                             source) from None
 
 
 def _stroke_width(stroke: BaseGeometry) -> float:
@@ -539,7 +529,7 @@ def _thinner_than(region: BaseGeometry, width: float) -> bool:
     return 2 * float(circle.length) <= width
 
 
-def _floor_of(parts: list[tuple[str, BaseGeometry]], stroked: list[BaseGeometry], reading: str,
+def _floor_of(parts: list[tuple[str, BaseGeometry]], stroked: list[Stroke], reading: str,
               notes: list[str], source: str | None) -> list[tuple[str, BaseGeometry]]:
     """The parts with their floor settled: CubiCasa's floor is everything drawn (spaces, walls
     and their openings: doors join rooms through the walls); a drawing with no boundary has
