@@ -110,12 +110,19 @@ def test_page_opens_plays_and_responds_offline(browser, pages, kind, tmp_path,
     assert start["step"] == 0
     browser.driver.find_element(By.ID, "play").click()
     WebDriverWait(browser.driver, 10).until(lambda d: state(browser)["step"] >= 2)
-    button = browser.driver.find_element(By.ID, "play")
-    if button.get_attribute("aria-pressed") == "true":  # still playing (not at the end): pause
-        button.click()
+    browser.driver.execute_script("window.roadmapStealthViewer.stop()")  # no race with the end
     played = state(browser)
     assert played["counter"] != start["counter"]
     assert played["seen"] > start["seen"], (start, played)
+    # the same button pauses: pressed twice from the start, the counter stays put
+    browser.driver.find_element(By.ID, "first").click()
+    button = browser.driver.find_element(By.ID, "play")
+    button.click()
+    button.click()
+    paused = state(browser)
+    assert button.get_attribute("aria-pressed") == "false" and paused["step"] < 2
+    time.sleep(1.0)
+    assert state(browser)["step"] == paused["step"]
     # the slider
     browser.driver.execute_script("""var s = document.getElementById('slider');
         s.value = 1; s.dispatchEvent(new Event('input'));""")
