@@ -51,3 +51,18 @@ def test_macro_flag_reaches_the_solver_and_is_refused_without_mcts(capsys):
     assert main([*BASE, "--method", "mcts", "--macro-choice", "nearest"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--macro-choice" in err[0] and "--macro" in err[0]
+
+
+def test_an_unproven_mcts_answer_shows_its_proven_interval(capsys):
+    exact_args = [*BASE, "--json", "--no-policy"]
+    assert main(exact_args) == 0
+    exact = json.loads(capsys.readouterr().out)["value"]
+    mcts = [*BASE, "--no-policy", "--method", "mcts", "--iterations", "5", "--seed", "1"]
+    assert main([*mcts, "--json"]) == 0
+    answer = json.loads(capsys.readouterr().out)
+    assert not answer["optimal"]
+    lo, hi = answer["value_lower"], answer["value_upper"]
+    assert lo - 1e-9 <= exact <= hi + 1e-9 and lo <= answer["value"] <= hi
+    assert main(mcts) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert f"proven value interval [{lo:.6f}, {hi:.6f}]" in lines

@@ -7,9 +7,10 @@
 
 * the recommended first move (what a user should execute): a child proven best when there is
   one, else the most visited child among those not excluded by the bounds;
-* ``value``: the search's *estimate* of the game value (exact when ``optimal``, i.e. when the
-  root's proven interval has closed); ``stats["value_lower"]``/``["value_upper"]``: the proven
-  interval; ``stats["iterations"]``: iterations done;
+* ``value``: the search's *estimate* of the game value, clipped into the root's proven interval
+  (exact when ``optimal``, i.e. when the interval has closed); ``value_lower``/``value_upper``
+  (also in ``stats``): that interval (docs/mcts.md "MCTS-Solver"); ``stats["iterations"]``:
+  iterations done;
 * ``agent_path``/``guard_path``: the principal variation down the tree (best child at each level),
   completed past the tree's frontier by a one-ply greedy playout;
 * ``policy``: the agent's recommended second move for each guard reply to the first move.
@@ -164,7 +165,10 @@ class MCTSSolver(Solver):
         }
         result = build_result(self.game, value, pv, tree.nodes, seconds, optimal, self.name,
                               self.prune, policy, interrupted, stats)
-        result.value_lower, result.value_upper = stats["value_lower"], stats["value_upper"]
+        if optimal:  # closed to within the search's tolerance: the value itself
+            result.value_lower = result.value_upper = result.value
+        else:
+            result.value_lower, result.value_upper = stats["value_lower"], stats["value_upper"]
         if self.keep_tree:
             result.tree = tree
         return result

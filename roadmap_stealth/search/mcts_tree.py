@@ -292,6 +292,16 @@ class SearchTree:
         return (self.proven(root) and root.children is not None
                 and any(self.reaches(root, k) for k in root.children))
 
+    def _start(self) -> list[Node]:
+        """Where selection starts: the root, with its settling child below it when the root's
+        interval is closed but no child is proven to reach its value yet."""
+        root = self.root
+        if root.upper - root.lower <= self.eps:
+            child = self._settling_child()
+            if child is not None:
+                return [root, child]
+        return [root]
+
     def _settling_child(self) -> Node | None:
         """Bounds can close the root's interval before any child is proven to reach its value
         (even before the root is expanded); then the search goes on below the root: the UCB
@@ -312,19 +322,15 @@ class SearchTree:
 
         Selection is written out here (not a method call per level) because it is the hot loop:
         UCB (max for the agent, min for the guard, both as a maximum of ``score + bonus *
-        inv_sqrt_count``, see :class:`~.mcts_node.Node`) among the
-        children the bounds leave open, i.e. those that can still beat a sibling's worst case
-        (Theorems 1-2) and the window."""
+        inv_sqrt_count``, see :class:`~.mcts_node.Node`) among the children the bounds leave
+        open: not proven, and able to beat the best proven bound of their siblings (the node's
+        backed-up bound; Theorems 1-2 without backup) and the window (docs/mcts.md
+        "MCTS-Solver"). A proven child draws no more visits."""
         self.iterations += 1
         if self.iterations + self._count_offset >= len(self._isq):
             self._grow_tables()
-        node = self.root
-        path = [node]
-        if node.upper - node.lower <= self.eps:
-            child = self._settling_child()
-            if child is not None:
-                path.append(child)
-                node = child
+        path = self._start()
+        node = path[-1]
         alpha, beta = -math.inf, math.inf  # ancestors' window, relative to the current node
         eps, backup, window, bounded = self.eps, self.backup, self._window, self._bounded
         only_sibling = self._sibling and not backup
@@ -344,6 +350,7 @@ class SearchTree:
             # --- selection
             bonus = bonus_of[node.explore_count]
             child, best = None, -inf
+            stale = False
             if not bounded:  # textbook UCT: no interval excludes a child
                 for k in kids:
                     score = k.score + bonus * k.inv_sqrt_count
@@ -358,11 +365,15 @@ class SearchTree:
                 if window and alpha > cut:
                     cut = alpha
                 cut += eps
+                top = -inf  # the children's best lower bound, fresher than a transposition's
                 for k in kids:
+                    if k.lower > top:
+                        top = k.lower
                     if k.upper > cut:
                         score = k.score + bonus * k.inv_sqrt_count
                         if score > best:
                             child, best = k, score
+                stale = backup and top > node.lower + eps
             else:
                 cut = node.upper if backup else inf
                 if only_sibling:
@@ -372,21 +383,20 @@ class SearchTree:
                 if window and beta < cut:
                     cut = beta
                 cut -= eps
+                low = inf
                 for k in kids:
+                    if k.upper - k.edge_penalty < low:
+                        low = k.upper - k.edge_penalty
                     if k.lower - k.edge_penalty < cut:
                         score = k.score + bonus * k.inv_sqrt_count
                         if score > best:
                             child, best = k, score
+                stale = backup and low < node.upper - eps
+            if stale:  # a transposition whose children moved by another path: back them up
+                self.refresh(node)
+                continue
             if child is None:
-                if node.option == COARSE:  # the options are exhausted: add the moves
-                    self.macro.refine(node)
-                    return
-                # Every child is settled or outside the window: back the bounds up; if that
-                # proves the node it counts as an evaluation, else the ancestors now exclude it.
-                for done in reversed(path):
-                    if done.children is not None:
-                        self.refresh(done)
-                if not self.proven(node):
+                if not self._exhausted(node, path):
                     return
                 value = node.lower
                 break
@@ -405,6 +415,19 @@ class SearchTree:
                 value = child.lower if child.upper - child.lower <= eps else self._rollout(child)
                 break
         self._backprop(path, value)
+
+    def _exhausted(self, node: Node, path: list[Node]) -> bool:
+        """No child of ``node`` is open. A coarse node gets its primitive moves (False: the
+        iteration ends there). Otherwise every child is settled or outside the window: the
+        bounds are backed up along ``path``; True when that proves the node (it then counts as
+        an evaluation), else False (the ancestors now exclude it)."""
+        if node.option == COARSE:
+            self.macro.refine(node)
+            return False
+        for done in reversed(path):
+            if done.children is not None:
+                self.refresh(done)
+        return self.proven(node)
 
     def _backprop(self, path: list[Node], value: float) -> None:
         # Bounds change only along this path; once a node's interval is unchanged, so are its
