@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from dataclasses import asdict
 from typing import Any
 
 import shapely
@@ -58,6 +59,29 @@ def play_collection(plan: FloorPlan, agent: Sequence[tuple[float, float]],
     if seen is not None and not seen.is_empty:
         features.append(feature(plan, seen, kind="seen", area=float(seen.area), **properties))
     return collection(plan, features)
+
+
+def sweep_collection(plan: FloorPlan, result: Any) -> dict:
+    """A sweep's candidates (a :class:`~roadmap_stealth.sweeps.SweepResult`, positions in the
+    plan's frame) as points with their row as properties (``role``: ``candidate guard`` or
+    ``candidate agent``; ``best``), the fixed player as one more point (``role``: ``fixed
+    agent``/``fixed guard``), and the sweep's settings as the collection's ``properties``."""
+    features = []
+    best = result.best.node if result.best is not None else None
+    for row in result.rows:
+        if row.x is None:
+            continue
+        props = {k: v for k, v in asdict(row).items() if k not in ("x", "y")}
+        features.append(feature(plan, Point(row.x, row.y), **props,
+                                role=f"candidate {result.vary}", best=row.node == best))
+    if result.fixed["position"]:
+        features.append(feature(plan, Point(result.fixed["position"]),
+                                role=f"fixed {result.fixed['player']}",
+                                node=result.fixed["node"]))
+    doc = collection(plan, features)
+    doc["properties"] = {"vary": result.vary, "horizon": result.horizon,
+                         "penalty": result.penalty, "complete": result.complete}
+    return doc
 
 
 def seen_region(plan: FloorPlan, positions: Sequence[tuple[float, float]],

@@ -133,9 +133,12 @@ class FloorPlan:
 
     def _repr_svg_(self) -> str:
         """The plan as a picture, for notebooks (walls dark, motion-only obstacles blue)."""
-        from .viewer import plan_svg
+        # the drawing modules themselves, not the viewer's front door, which also draws
+        # visibility (and visibility imports this module)
+        from .viewer.scene import plan_scene
+        from .viewer.svg import scene_svg
 
-        return plan_svg(self)
+        return scene_svg(plan_scene(self))
 
     def from_file(self, xy: Iterable) -> np.ndarray:
         """Points (n, 2) in the file's own coordinates -> the plan's frame (where ``free``

@@ -8,19 +8,19 @@ Two building-wide questions, each many independent solves of one built game:
 * **exposure** (``vary="agent"``, the guard's start fixed): each candidate start's value, area and
   detections; the best start is the *highest* value (where a scout is safest and sees most).
 
-The game is built once (visibility, detections, the seen-area arrangement, the detection tables);
-each candidate only re-starts it, so a sweep costs one build plus one search per candidate. The
-searches go through an executor (:mod:`roadmap_stealth.experiments.runner`: a local process pool
-or Ray), which ships the built game once per worker, never once per candidate.
+The game is built once (:func:`sweep_game`: visibility, detections, the seen-area arrangement, the
+detection tables); each candidate only re-starts it, so a sweep costs one build plus one search
+per candidate. :func:`sweep` takes that built game and a :class:`SweepSpec`. The searches go
+through an executor (:mod:`roadmap_stealth.executors`: a local process pool or Ray), which ships
+the built game once per worker, never once per candidate.
 """
 
 from __future__ import annotations
 
 import csv
 import io
-import json
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
@@ -28,6 +28,10 @@ import networkx as nx
 import numpy as np
 
 from .errors import GameError, InputError
+from .executors import make_executor
+from .game.build import GameOptions, build_game
+from .game.protocol import GameProtocol
+from .search import check_tree, solve
 from .search.base import check_seed
 
 VARY = ("guard", "agent")
@@ -135,8 +139,6 @@ def best_play(game: Any, result: SweepResult, options: dict[str, Any] | None = N
               seed: int = 0) -> Any:
     """The solve of the best candidate, with its principal variation (a sweep keeps only each
     candidate's numbers): the same method, options and seed as its row, so the same value."""
-    from .search import solve
-
     if result.best is None:
         return None
     node = result.best.node
@@ -180,7 +182,7 @@ def spread_sample(positions: Sequence[Sequence[float]], nodes: Sequence[int], co
     return sorted(nodes[i] for i in chosen)
 
 
-def choose_candidates(game: Any, vary: str, candidates: str | int | Sequence[int] = "all",
+def choose_candidates(game: GameProtocol, vary: str, candidates: str | int | Sequence[int] = "all",
                       seed: int = 0) -> tuple[list[int], list[str]]:
     """Candidate nodes for the moving player and notes on what was left out.
 
@@ -216,7 +218,7 @@ def choose_candidates(game: Any, vary: str, candidates: str | int | Sequence[int
     return chosen, notes
 
 
-def _index_graph(game: Any) -> nx.Graph:
+def _index_graph(game: GameProtocol) -> nx.Graph:
     graph = nx.Graph()
     graph.add_nodes_from(range(game.n))
     graph.add_edges_from((u, v) for u, moves in enumerate(game.moves) for v in moves if u != v)
@@ -224,7 +226,7 @@ def _index_graph(game: Any) -> nx.Graph:
 
 
 # ----- the game, built once --------------------------------------------------------------------
-def restart(game: Any, *, agent: int, guard: int) -> Any:
+def restart(game: GameProtocol, *, agent: int, guard: int) -> GameProtocol:
     """``game`` from other starts (node indices), sharing every table
     (:meth:`~roadmap_stealth.game.StealthGame.with_starts`).
 
@@ -240,7 +242,7 @@ def restart(game: Any, *, agent: int, guard: int) -> Any:
     return out
 
 
-def covering(game: Any, agent_starts: Sequence[int]) -> Any:
+def covering(game: GameProtocol, agent_starts: Sequence[int]) -> GameProtocol:
     """``game``, or the same game whose seen-area arrangement also covers every node an agent
     starting on one of ``agent_starts`` can reach: one arrangement for all of them, instead of
     one per start (a game overlays only the polygons its own agent reaches). GameError when the
@@ -261,7 +263,7 @@ def covering(game: Any, agent_starts: Sequence[int]) -> Any:
     return game
 
 
-def _uncovered(game: Any, nodes: Sequence[int]) -> list[int]:
+def _uncovered(game: GameProtocol, nodes: Sequence[int]) -> list[int]:
     """Nodes whose visibility the arrangement lacks (no region bits, yet a non-empty or unknown
     polygon)."""
     arrangement = getattr(game, "arrangement", None)
@@ -274,12 +276,10 @@ def _uncovered(game: Any, nodes: Sequence[int]) -> list[int]:
 
 
 def sweep_game(plan: Any, graph: nx.Graph, vary: str, fixed: Any, horizon: int, penalty: float,
-               options: Any = None) -> Any:
+               options: GameOptions | None = None) -> GameProtocol:
     """The game a sweep re-starts, built once on ``plan`` and ``graph``: both players on
     ``fixed`` (a point, snapped as for ``solve``, or a node), the fixed player's snap kept in
     ``game.build_info.snaps``. ``options``: a :class:`~roadmap_stealth.game.GameOptions`."""
-    from .game import build_game
-
     _check_vary(vary)
     game = build_game(plan, graph, fixed, fixed, horizon, penalty, options)
     who = "agent" if vary == "guard" else "guard"
@@ -294,10 +294,8 @@ def _check_vary(vary: str) -> None:
 
 
 # ----- one candidate (runs in a worker) --------------------------------------------------------
-def solve_candidate(trial: dict[str, Any], game: Any) -> tuple:
+def solve_candidate(trial: dict[str, Any], game: GameProtocol) -> tuple:
     """Solve ``game`` with the trial's candidate as the varying player's start; a row tuple."""
-    from .search import solve
-
     node = trial["node"]
     if trial["vary"] == "guard":
         started = restart(game, agent=game.agent_start, guard=node)
@@ -318,46 +316,45 @@ def candidate_seed(seed: int, node: int) -> int:
 
 
 # ----- the sweep -------------------------------------------------------------------------------
-def sweep(
-    game_or_plan: Any,
-    vary: str,
-    *,
-    candidates: str | int | Sequence[int] = "all",
-    executor: Any = "local",
-    workers: int | None = None,
-    method: str = "minimax",
-    solver_options: dict[str, Any] | None = None,
-    seed: int = 0,
-    progress: bool = False,
-    graph: nx.Graph | None = None,
-    fixed: Any = None,
-    horizon: int | None = None,
-    penalty: float | None = None,
-    **game_options: Any,
-) -> SweepResult:
-    """Solve the game once per candidate start of the ``vary`` player; rows and the best row.
+@dataclass(frozen=True)
+class SweepSpec:
+    """What to sweep: the ``vary`` player (``"guard"``: guard placement, ``"agent"``:
+    exposure), its ``candidates`` (``"all"``, a count N of spread-out nodes, or node indices,
+    see :func:`choose_candidates`), the solver ``method`` and its ``solver_options`` (to
+    ``solve``: prune, order, budgets, MCTS iterations, ...), and ``seed``, which seeds the
+    candidate sample and each candidate's solver. Checked when made."""
 
-    ``game_or_plan``: a built :class:`~roadmap_stealth.game.StealthGame` (its fixed player's
-    start and previously visited nodes are kept; for exposure its arrangement is extended to
-    every node a candidate agent reaches, see :func:`covering`), or a floor plan, with ``fixed``
-    (the fixed player's start), ``horizon``, ``penalty``, an optional ``graph`` (default: the
-    grid roadmap) and :class:`~roadmap_stealth.game.GameOptions` fields (``allow_stay``,
-    ``agent_range``, ...). ``executor``: ``"local"`` (a process pool of ``workers``), ``"ray"``,
-    or an executor object with ``map``. ``solver_options`` go to ``solve`` (prune, order,
-    budgets, MCTS iterations, ...); ``seed`` seeds the candidate sample and each
-    candidate's solver. Ctrl-C returns the finished rows with ``complete=False``.
+    vary: str
+    candidates: str | int | Sequence[int] = "all"
+    method: str = "minimax"
+    solver_options: Mapping[str, Any] | None = None
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        _check_vary(self.vary)
+        check_seed(self.seed)
+
+
+def sweep(game: GameProtocol, spec: SweepSpec, *, executor: Any = "local",
+          workers: int | None = None, progress: bool = False) -> SweepResult:
+    """Solve the built ``game`` once per candidate start of ``spec.vary``; rows and the best.
+
+    The fixed player's start and the previously visited nodes of ``game`` are kept (build it
+    with :func:`sweep_game`); for exposure its arrangement is extended to every node a candidate
+    agent reaches, see :func:`covering`. ``executor``: ``"local"`` (a process pool of
+    ``workers``), ``"ray"``, or an executor object with ``map``
+    (:mod:`roadmap_stealth.executors`). Ctrl-C returns the finished rows with
+    ``complete=False``.
     """
-    _check_vary(vary)
-    check_seed(seed)
-    game = _as_game(game_or_plan, vary, graph, fixed, horizon, penalty, game_options)
-    nodes, notes = choose_candidates(game, vary, candidates, seed)
+    vary = spec.vary
+    nodes, notes = choose_candidates(game, vary, spec.candidates, spec.seed)
     if vary == "agent":
         game = covering(game, nodes)
     game.evasion_tables()  # computed once here, shipped with the game (games pickle whole)
-    options = dict(solver_options or {})
-    notes += _tree_notes(game, method, options)
-    trials = [{"node": v, "vary": vary, "method": method, "options": options,
-               "seed": candidate_seed(seed, v)} for v in nodes]
+    options = dict(spec.solver_options or {})
+    notes += _tree_notes(game, spec.method, options)
+    trials = [{"node": v, "vary": vary, "method": spec.method, "options": options,
+               "seed": candidate_seed(spec.seed, v)} for v in nodes]
     finished: dict[int, tuple] = {}
     runner, owned = _executor(executor, workers)
     complete = True
@@ -375,15 +372,13 @@ def sweep(
         vary=vary, rows=rows, best=best_row(rows, vary),
         fixed={"player": "agent" if vary == "guard" else "guard", "node": fixed_node,
                "position": list(game.positions[fixed_node] or ())},
-        candidates=nodes, horizon=game.horizon, penalty=game.penalty, method=method,
+        candidates=nodes, horizon=game.horizon, penalty=game.penalty, method=spec.method,
         complete=complete, notes=notes, plan=getattr(game.build_info, "plan", None))
 
 
-def _tree_notes(game: Any, method: str, options: dict[str, Any]) -> list[str]:
+def _tree_notes(game: GameProtocol, method: str, options: dict[str, Any]) -> list[str]:
     """Refuse up front (SolverError) a method whose tree cannot finish, as ``solve`` would for
     every candidate; a note when it may take long (the fixed start's tree stands for all)."""
-    from .search import check_tree
-
     advice = check_tree(game, method, max_nodes=options.get("max_nodes"),
                         max_seconds=options.get("max_seconds"),
                         iterations=options.get("iterations"))
@@ -398,57 +393,7 @@ def best_row(rows: Sequence[SweepRow], vary: str) -> SweepRow | None:
     return min(rows, key=lambda r: (sign * r.value, r.node))
 
 
-def _as_game(game_or_plan, vary, graph, fixed, horizon, penalty, game_options):
-    from .floorplan import FloorPlan
-
-    if not isinstance(game_or_plan, FloorPlan):
-        if fixed is not None or horizon is not None or penalty is not None or game_options:
-            raise InputError("a built game already has its starts, horizon and penalty: give "
-                             "fixed, horizon, penalty and game options with a floor plan only")
-        return game_or_plan
-    if fixed is None or horizon is None or penalty is None:
-        raise InputError("a sweep on a floor plan needs fixed (the fixed player's start), "
-                         "horizon and penalty")
-    if graph is None:
-        from .roadmaps import build_roadmap
-
-        graph = build_roadmap(game_or_plan, "grid")
-    from .game import GameOptions
-
-    try:
-        options = GameOptions(**game_options)
-    except TypeError as exc:
-        raise InputError(f"sweep: {exc}") from None
-    return sweep_game(game_or_plan, graph, vary, fixed, horizon, penalty, options)
-
-
 def _executor(executor: Any, workers: int | None):
-    from .experiments.runner import make_executor
-
     if isinstance(executor, str):
         return make_executor(executor, workers), True
     return executor, False
-
-
-def geojson_text(result: SweepResult) -> str:
-    """The candidates as GeoJSON points with their row as properties, the fixed player as one
-    more point (``role``: ``fixed agent``/``fixed guard``)."""
-    features = []
-    best = result.best.node if result.best is not None else None
-    for row in result.rows:
-        if row.x is None:
-            continue
-        props = {k: v for k, v in asdict(row).items() if k not in ("x", "y")}
-        props["role"] = f"candidate {result.vary}"
-        props["best"] = row.node == best
-        features.append({"type": "Feature", "properties": props,
-                         "geometry": {"type": "Point", "coordinates": [row.x, row.y]}})
-    if result.fixed["position"]:
-        features.append({"type": "Feature",
-                         "properties": {"role": f"fixed {result.fixed['player']}",
-                                        "node": result.fixed["node"]},
-                         "geometry": {"type": "Point", "coordinates": result.fixed["position"]}})
-    data = {"type": "FeatureCollection", "features": features,
-            "properties": {"vary": result.vary, "horizon": result.horizon,
-                           "penalty": result.penalty, "complete": result.complete}}
-    return json.dumps(data, indent=1) + "\n"

@@ -67,16 +67,16 @@ def mission_run(args: argparse.Namespace, size: int, horizon: int, path: str) ->
     ``simulate`` (MCTS with ``--mission-iterations`` per step, chase guard, exact areas), and
     the mission's paths and value."""
     from roadmap_stealth.game import GameOptions
-    from roadmap_stealth.online import simulate
+    from roadmap_stealth.online import MissionSpec, simulate
 
     use_path(path)
     plan, graph, agent, guard = roadmap(args.map, size, args.seed)
     stamps = [time.process_time()]
-    mission = simulate(plan, graph, agent, guard, args.mission_steps, horizon, PENALTY,
-                       planner="mcts", guard_policy="chase", seed=args.seed,
-                       planner_options={"iterations": args.mission_iterations},
-                       options=GameOptions(area_model="exact"),
-                       progress=lambda _step: stamps.append(time.process_time()))
+    mission = simulate(plan, graph, MissionSpec(
+        agent, guard, args.mission_steps, horizon, PENALTY, planner="mcts", guard_policy="chase",
+        seed=args.seed, planner_options={"iterations": args.mission_iterations},
+        options=GameOptions(area_model="exact")),
+        progress=lambda _step: stamps.append(time.process_time()))
     later = [b - a for a, b in zip(stamps[1:], stamps[2:], strict=False)]
     return (sum(later) / max(1, len(later)),
             (tuple(mission.agent_path), tuple(mission.guard_path), mission.value))

@@ -31,7 +31,7 @@ import time
 def one_cell(args: argparse.Namespace) -> dict:
     from roadmap_stealth.game import build_game
     from roadmap_stealth.loaders import bundled_map, load_plan
-    from roadmap_stealth.online import simulate
+    from roadmap_stealth.online import MissionSpec, simulate
     from roadmap_stealth.roadmaps import build_roadmap
     from roadmap_stealth.search import solve
 
@@ -53,11 +53,11 @@ def one_cell(args: argparse.Namespace) -> dict:
            "mcts_iter_per_s": iterations / mcts_seconds if mcts_seconds else None}
     if args.steps:
         stamps = [time.perf_counter()]
-        mission = simulate(plan, graph, agent, guard, args.steps, args.horizon, args.penalty,
-                           planner="mcts", guard_policy="chase", seed=args.seed,
-                           planner_options={"max_seconds": args.max_seconds,
-                                            "iterations": 10**9},
-                           progress=lambda _step: stamps.append(time.perf_counter()))
+        mission = simulate(plan, graph, MissionSpec(
+            agent, guard, args.steps, args.horizon, args.penalty, planner="mcts",
+            guard_policy="chase", seed=args.seed,
+            planner_options={"max_seconds": args.max_seconds, "iterations": 10**9}),
+            progress=lambda _step: stamps.append(time.perf_counter()))
         gaps = [b - a for a, b in zip(stamps, stamps[1:], strict=False)]
         out["mission_s"] = stamps[-1] - stamps[0]
         out["mission_planning_s"] = mission.planning_seconds

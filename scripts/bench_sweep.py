@@ -21,10 +21,10 @@ import statistics
 import time
 
 from roadmap_stealth import load_plan
-from roadmap_stealth.experiments.runner import LocalExecutor, RayExecutor
+from roadmap_stealth.executors import LocalExecutor, RayExecutor
 from roadmap_stealth.loaders import bundled_map
 from roadmap_stealth.roadmaps import build_roadmap
-from roadmap_stealth.sweeps import sweep, sweep_game
+from roadmap_stealth.sweeps import SweepSpec, sweep, sweep_game
 
 
 def _cold(game) -> None:
@@ -67,7 +67,7 @@ def main() -> None:
             for name, executor in executors.items():
                 _cold(game)
                 t0 = time.perf_counter()
-                result = sweep(game, args.vary, executor=executor)
+                result = sweep(game, SweepSpec(args.vary), executor=executor)
                 seconds[name].append(time.perf_counter() - t0)
                 text = result.csv_text()
                 if reference is None:

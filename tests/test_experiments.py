@@ -9,6 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from roadmap_stealth.errors import InputError, SolverError
+from roadmap_stealth.executors import LocalExecutor, make_executor
 from roadmap_stealth.experiments import Context, resolve_names
 from roadmap_stealth.experiments import scenarios as S
 from roadmap_stealth.experiments.anytime import judge, mcts_checkpoints, wilson
@@ -21,7 +22,6 @@ from roadmap_stealth.experiments.report import (
     write_report,
     write_section,
 )
-from roadmap_stealth.experiments.runner import LocalExecutor, make_executor
 from roadmap_stealth.search import solve
 
 FEW = settings(max_examples=12, deadline=None,

@@ -134,15 +134,15 @@ def test_a_cover_of_a_wider_reach_is_shared_and_changes_no_value(data):
 def test_a_mission_builds_its_seen_area_model_once(monkeypatch):
     """No step of a mission rebuilds the arrangement (it covers the mission's whole reach)."""
     from roadmap_stealth.game.regions import PolygonCover
-    from roadmap_stealth.online import simulate
+    from roadmap_stealth.online import MissionSpec, simulate
 
     plan, graph = small()
     calls = []
     original = PolygonCover.arrangement
     monkeypatch.setattr(PolygonCover, "arrangement",
                         lambda self, nodes: calls.append(len(nodes)) or original(self, nodes))
-    mission = simulate(plan, graph, (0.5, 0.5), (9.5, 9.5), 12, 2, 5.0, planner="greedy",
-                       guard_policy="minimax", seed=1)
+    mission = simulate(plan, graph, MissionSpec(
+        (0.5, 0.5), (9.5, 9.5), 12, 2, 5.0, planner="greedy", guard_policy="minimax", seed=1))
     assert len(calls) == 1 and len(mission.steps) == 12
     assert mission.area_model == "exact" and mission.to_json()["area_model"] == "exact"
 
@@ -182,16 +182,14 @@ def test_first_move_values_match_the_game_value_and_the_reply_is_best():
 
 def test_baseline_planners_do_what_they_say():
     """greedy takes the most new area, cautious the most among undetectable moves, random is
-    seeded; the CLI offers exactly the library's planners."""
-    from roadmap_stealth.cli import cmd_simulate
-    from roadmap_stealth.online import PLANNERS, simulate
+    seeded."""
+    from roadmap_stealth.online import MissionSpec, simulate
 
-    source = Path(cmd_simulate.__file__).read_text()
-    assert all(f'"{p}"' in source for p in PLANNERS)
     plan, graph = small()
     for planner in ("greedy", "cautious", "random"):
-        runs = [simulate(plan, graph, (0.5, 0.5), (9.5, 9.5), 4, 2, 5.0, planner=planner,
-                         guard_policy="random", seed=5) for _ in range(2)]
+        runs = [simulate(plan, graph, MissionSpec(
+            (0.5, 0.5), (9.5, 9.5), 4, 2, 5.0, planner=planner, guard_policy="random",
+            seed=5)) for _ in range(2)]
         assert runs[0].agent_path == runs[1].agent_path  # same seed, same mission
         mission = runs[0]
         game = build_game(plan, graph, mission.agent_path[0], mission.guard_path[0], 2, 5.0)

@@ -99,9 +99,6 @@ def test_the_command_line_chooses_the_area_model(run_cli):
     same principal variation (the exact game's seen area along the raster game's path)."""
     import json
 
-    from roadmap_stealth.cli.common import CLI_AREA_MODELS
-
-    assert CLI_AREA_MODELS == regions.AREA_MODELS
     grid = str(bundled_map("grid_10x10.txt"))
     argv = ["solve", grid, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "3", "-P", "3",
             "--json"]

@@ -13,7 +13,7 @@ from roadmap_stealth.errors import SolverError
 from roadmap_stealth.game import State
 from roadmap_stealth.game.instances import random_graph_game
 from roadmap_stealth.loaders import bundled_map, load_plan
-from roadmap_stealth.online import simulate
+from roadmap_stealth.online import MissionSpec, simulate
 from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.search import solve
 from roadmap_stealth.search.mcts import MCTSOptions, MCTSSolver
@@ -96,7 +96,7 @@ def test_missions_with_reuse_are_seeded_legal_and_consistent(grid, policy):
     plan, graph = grid
     kwargs = dict(planner="mcts", planner_options={"iterations": 300, "macro": 2},
                   guard_policy=policy, seed=3, reuse=True)
-    runs = [simulate(plan, graph, (0.5, 0.5), (9.5, 9.5), 4, 6, 5.0, **kwargs)
+    runs = [simulate(plan, graph, MissionSpec((0.5, 0.5), (9.5, 9.5), 4, 6, 5.0, **kwargs))
             for _ in range(2)]
     a, b = runs
     assert (a.agent_path, a.guard_path, a.value) == (b.agent_path, b.guard_path, b.value)

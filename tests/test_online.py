@@ -11,7 +11,7 @@ from PIL import Image
 from roadmap_stealth.errors import InputError
 from roadmap_stealth.game import build_game
 from roadmap_stealth.loaders import bundled_map, load_plan
-from roadmap_stealth.online import GUARD_POLICIES, simulate
+from roadmap_stealth.online import GUARD_POLICIES, MissionSpec, simulate
 from roadmap_stealth.plotting.missions import animate_mission, plot_mission
 from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.search import solve
@@ -54,8 +54,9 @@ def check_log(plan, graph, mission, penalty):
 @pytest.mark.parametrize("policy", GUARD_POLICIES)
 def test_each_guard_policy_runs_and_the_log_adds_up(policy):
     plan, graph = small()
-    mission = simulate(plan, graph, (0.5, 0.5), (9.5, 9.5), 6, 2, 5.0, planner="mcts",
-                       planner_options={"iterations": 300}, guard_policy=policy, seed=3)
+    mission = simulate(plan, graph, MissionSpec(
+        (0.5, 0.5), (9.5, 9.5), 6, 2, 5.0, planner="mcts", planner_options={"iterations": 300},
+        guard_policy=policy, seed=3))
     check_log(plan, graph, mission, 5.0)
     data = mission.to_json()
     assert data["area_over_time"][-1] == pytest.approx(mission.area)
@@ -67,8 +68,8 @@ def test_minimax_planner_replans_from_the_true_state_with_what_it_saw():
     """Each step's planned value is the exact value of the horizon-H game built from scratch
     at the true positions with the path so far as already visited."""
     plan, graph = small()
-    mission = simulate(plan, graph, (1.5, 6.5), (0.5, 7.5), 4, 2, 3.0, planner="minimax",
-                       guard_policy="random", seed=0)
+    mission = simulate(plan, graph, MissionSpec(
+        (1.5, 6.5), (0.5, 7.5), 4, 2, 3.0, planner="minimax", guard_policy="random", seed=0))
     check_log(plan, graph, mission, 3.0)
     for t, step in enumerate(mission.steps):
         game = build_game(plan, graph, mission.agent_path[t], mission.guard_path[t], 2, 3.0,
@@ -79,8 +80,8 @@ def test_minimax_planner_replans_from_the_true_state_with_what_it_saw():
 
 def test_minimax_guard_plays_an_optimal_reply():
     plan, graph = small()
-    mission = simulate(plan, graph, (4.5, 5.5), (6.5, 4.5), 1, 2, 10.0, planner="minimax",
-                       guard_policy="minimax")
+    mission = simulate(plan, graph, MissionSpec(
+        (4.5, 5.5), (6.5, 4.5), 1, 2, 10.0, planner="minimax", guard_policy="minimax"))
     game = build_game(plan, graph, mission.agent_path[0], mission.guard_path[0], 2, 10.0)
 
     v = exact_values(game)
@@ -92,8 +93,8 @@ def test_minimax_guard_plays_an_optimal_reply():
 def test_patrol_walks_shortest_paths_between_its_waypoints():
     plan, graph = small()
     route = [(9.5, 9.5), (0.5, 9.5), (9.5, 0.5)]
-    mission = simulate(plan, graph, (0.5, 0.5), (9.5, 9.5), 12, 1, 1.0, planner="minimax",
-                       guard_policy="patrol", patrol=route)
+    mission = simulate(plan, graph, MissionSpec(
+        (0.5, 0.5), (9.5, 9.5), 12, 1, 1.0, planner="minimax", guard_policy="patrol", patrol=route))
     stops = mission.patrol_route
     assert len(stops) == 3
     leg = 0
@@ -107,8 +108,8 @@ def test_patrol_walks_shortest_paths_between_its_waypoints():
 
 def test_chase_heads_for_the_last_sighting():
     plan, graph = small()
-    mission = simulate(plan, graph, (4.5, 4.5), (6.5, 4.5), 6, 1, 50.0, planner="minimax",
-                       guard_policy="chase")
+    mission = simulate(plan, graph, MissionSpec(
+        (4.5, 4.5), (6.5, 4.5), 6, 1, 50.0, planner="minimax", guard_policy="chase"))
     pos = [graph.nodes[v]["pos"] for v in sorted(graph.nodes)]
     sightings = 0
     for t in range(6):
@@ -123,16 +124,18 @@ def test_chase_heads_for_the_last_sighting():
 
 def test_random_guard_is_seeded():
     plan, graph = small()
-    runs = [simulate(plan, graph, (0.5, 0.5), (9.5, 9.5), 5, 1, 1.0, planner="minimax",
-                     guard_policy="random", seed=s).guard_path for s in (4, 4, 5)]
+    runs = [simulate(plan, graph, MissionSpec(
+        (0.5, 0.5), (9.5, 9.5), 5, 1, 1.0, planner="minimax", guard_policy="random",
+        seed=s)).guard_path for s in (4, 4, 5)]
     assert runs[0] == runs[1]
     assert runs[0] != runs[2]
 
 
 def test_gif_has_a_frame_per_step_and_png_is_written(tmp_path):
     plan, graph = small()
-    mission = simulate(plan, graph, (0.5, 0.5), (9.5, 9.5), 3, 2, 5.0,
-                       planner_options={"iterations": 200}, guard_policy="chase", seed=1)
+    mission = simulate(plan, graph, MissionSpec(
+        (0.5, 0.5), (9.5, 9.5), 3, 2, 5.0, planner_options={"iterations": 200},
+        guard_policy="chase", seed=1))
     gif = animate_mission(plan, mission, tmp_path / "m.gif")
     png = plot_mission(plan, mission, tmp_path / "m.png")
     with Image.open(gif) as im:
@@ -148,8 +151,9 @@ def test_bad_mission_input_raises(kwargs):
     plan, graph = small()
     args = {"steps": 2, "guard_policy": "random", "planner": "minimax"} | kwargs
     with pytest.raises(InputError):
-        simulate(plan, graph, (0.5, 0.5), (9.5, 9.5), args["steps"], 1, 1.0,
-                 planner=args["planner"], guard_policy=args["guard_policy"])
+        simulate(plan, graph, MissionSpec(
+            (0.5, 0.5), (9.5, 9.5), args["steps"], 1, 1.0, planner=args["planner"],
+            guard_policy=args["guard_policy"]))
 
 
 @pytest.mark.slow
@@ -159,8 +163,9 @@ def test_office_30_step_mission(policy, tmp_path):
     graph = build_roadmap(plan, "grid")
     nodes = sorted(graph.nodes)
     a, g = graph.nodes[nodes[0]]["pos"], graph.nodes[nodes[-1]]["pos"]
-    mission = simulate(plan, graph, a, g, 30, 3, 5.0, planner="mcts",
-                       planner_options={"iterations": 2000}, guard_policy=policy, seed=0)
+    mission = simulate(plan, graph, MissionSpec(
+        a, g, 30, 3, 5.0, planner="mcts", planner_options={"iterations": 2000}, guard_policy=policy,
+        seed=0))
     check_log(plan, graph, mission, 5.0)
     animate_mission(plan, mission, tmp_path / "office.gif")
     with Image.open(tmp_path / "office.gif") as im:

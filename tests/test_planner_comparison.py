@@ -21,7 +21,7 @@ from roadmap_stealth.experiments.planner_comparison import (
 )
 from roadmap_stealth.game import build_game
 from roadmap_stealth.loaders import bundled_map, load_plan
-from roadmap_stealth.online import simulate
+from roadmap_stealth.online import MissionSpec, simulate
 from roadmap_stealth.roadmaps import build_roadmap
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,9 +46,9 @@ def test_totals_equal_simulate(small_rows):
     assert len(small_rows) == 3 * 2 * 2
     for row in small_rows:
         options = {"iterations": 40} if row["planner"] == "mcts" else {}
-        mission = simulate(plan, graph, row["agent_start"], row["guard_start"], 4, 2, 3.0,
-                           planner=row["planner"], planner_options=options,
-                           guard_policy=row["guard_policy"], seed=row["seed"])
+        mission = simulate(plan, graph, MissionSpec(
+            row["agent_start"], row["guard_start"], 4, 2, 3.0, planner=row["planner"],
+            planner_options=options, guard_policy=row["guard_policy"], seed=row["seed"]))
         assert row["area"] == mission.area
         assert row["detections"] == mission.detections
         assert row["value"] == pytest.approx(mission.area - 3.0 * mission.detections)

@@ -7,11 +7,11 @@ import pytest
 ray = pytest.importorskip("ray")
 
 from roadmap_stealth.errors import SolverError  # noqa: E402
+from roadmap_stealth.executors import LocalExecutor, RayExecutor  # noqa: E402
 from roadmap_stealth.experiments import run_experiments  # noqa: E402
 from roadmap_stealth.experiments import scenarios as S  # noqa: E402
 from roadmap_stealth.experiments.anytime import exact_trial, mcts_trial  # noqa: E402
 from roadmap_stealth.experiments.report import read_csv  # noqa: E402
-from roadmap_stealth.experiments.runner import LocalExecutor, RayExecutor  # noqa: E402
 
 pytestmark = pytest.mark.ray
 

@@ -22,12 +22,13 @@ from PIL import Image
 from roadmap_stealth import StealthGame, build_game, load_plan, solve
 from roadmap_stealth.cli import main
 from roadmap_stealth.errors import GameError, InputError
-from roadmap_stealth.experiments.runner import LocalExecutor
+from roadmap_stealth.executors import LocalExecutor
 from roadmap_stealth.game import random_graph_game
 from roadmap_stealth.game.regions import PolygonCover
 from roadmap_stealth.loaders import bundled_map
 from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.sweeps import (
+    SweepSpec,
     best_row,
     choose_candidates,
     covering,
@@ -66,8 +67,8 @@ def _assert_row_is(row, result, penalty):
 def test_sampled_rows_equal_direct_exact_solves(paper, vary):
     plan, graph = paper
     fixed = (12.5, 8.5)
-    result = sweep(plan, vary, fixed=fixed, horizon=4, penalty=3.0, graph=graph,
-                   candidates=40, executor=IN_PROCESS)
+    game = sweep_game(plan, graph, vary, fixed, 4, 3.0)
+    result = sweep(game, SweepSpec(vary, candidates=40), executor=IN_PROCESS)
     assert len(result.rows) == 40 and result.complete
     fixed_node = result.fixed["node"]
     rng = np.random.default_rng(5)
@@ -82,8 +83,8 @@ def test_sampled_rows_equal_direct_exact_solves(paper, vary):
 def test_every_row_of_a_small_game_equals_brute_force(vary):
     plan = load_plan(GRID10)
     graph = build_roadmap(plan, "grid")
-    result = sweep(plan, vary, fixed=(4.5, 4.5), horizon=2, penalty=7.0, graph=graph,
-                   candidates=12, executor=IN_PROCESS, seed=3)
+    game = sweep_game(plan, graph, vary, (4.5, 4.5), 2, 7.0)
+    result = sweep(game, SweepSpec(vary, candidates=12, seed=3), executor=IN_PROCESS)
     fixed_node = result.fixed["node"]
     for row in result.rows:
         agent, guard = (fixed_node, row.node) if vary == "guard" else (row.node, fixed_node)
@@ -95,7 +96,7 @@ def test_every_row_of_a_small_game_equals_brute_force(vary):
        horizon=st.integers(1, 3), stay=st.booleans())
 def test_random_games_rows_equal_brute_force_and_best_is_the_extreme(seed, vary, horizon, stay):
     game = random_graph_game(seed, n=6, horizon=horizon, allow_stay=stay)
-    result = sweep(game, vary, executor=IN_PROCESS)
+    result = sweep(game, SweepSpec(vary), executor=IN_PROCESS)
     assert [r.node for r in result.rows] == result.candidates
     for row in result.rows:
         agent, guard = ((game.agent_start, row.node) if vary == "guard"
@@ -110,7 +111,7 @@ def test_random_games_rows_equal_brute_force_and_best_is_the_extreme(seed, vary,
 
 
 def test_best_row_breaks_ties_by_the_lowest_node():
-    rows = sweep(random_graph_game(1, n=6, horizon=2), "guard", executor=IN_PROCESS).rows
+    rows = sweep(random_graph_game(1, n=6, horizon=2), SweepSpec("guard"), executor=IN_PROCESS).rows
     tied = [r.__class__(**{**r.__dict__, "value": 1.0}) for r in rows]
     assert best_row(tied, "guard").node == best_row(tied, "agent").node == tied[0].node
     assert best_row([], "guard") is None
@@ -144,7 +145,7 @@ def test_restart_and_covering_extend_or_refuse_the_seen_area_model(paper):
     bare = StealthGame(game.graph, game.detect_matrix, game.agent_start, game.guard_start, 2,
                        1.0, visibility=game.arrangement)
     with pytest.raises(GameError, match="visibility polygons"):
-        sweep(bare, "agent", candidates=[far], executor=IN_PROCESS)
+        sweep(bare, SweepSpec("agent", candidates=[far]), executor=IN_PROCESS)
     exposure = sweep_game(plan, graph, "agent", (3.5, 3.5), 2, 1.0)
     assert set(exposure.build_info.snaps) == {"guard"} and exposure.visited == ()
 
@@ -184,10 +185,11 @@ def test_candidates_all_stay_in_the_fixed_start_component():
 def test_mcts_sweep_is_reproducible_and_rows_are_lower_bounds(paper):
     plan, graph = paper
     game = sweep_game(plan, graph, "guard", (12.5, 8.5), 3, 3.0)
-    runs = [sweep(game, "guard", candidates=6, method="mcts", seed=2, executor=IN_PROCESS,
-                  solver_options={"iterations": 300}) for _ in range(2)]
+    spec = SweepSpec("guard", candidates=6, method="mcts", seed=2,
+                     solver_options={"iterations": 300})
+    runs = [sweep(game, spec, executor=IN_PROCESS) for _ in range(2)]
     assert runs[0].csv_text() == runs[1].csv_text()
-    exact = sweep(game, "guard", candidates=6, seed=2, executor=IN_PROCESS)
+    exact = sweep(game, SweepSpec("guard", candidates=6, seed=2), executor=IN_PROCESS)
     for approx, truth in zip(runs[0].rows, exact.rows, strict=True):
         assert approx.node == truth.node
         assert approx.value <= truth.value + 1e-9 or not approx.optimal
@@ -196,8 +198,8 @@ def test_mcts_sweep_is_reproducible_and_rows_are_lower_bounds(paper):
 def test_one_and_two_workers_write_byte_identical_tables(paper):
     plan, graph = paper
     game = sweep_game(plan, graph, "agent", (3.5, 3.5), 3, 5.0)
-    one = sweep(game, "agent", candidates=30, executor=IN_PROCESS)
-    two = sweep(game, "agent", candidates=30, executor=LocalExecutor(2))
+    one = sweep(game, SweepSpec("agent", candidates=30), executor=IN_PROCESS)
+    two = sweep(game, SweepSpec("agent", candidates=30), executor=LocalExecutor(2))
     assert one.csv_text() == two.csv_text()
     rec = two.records()
     assert rec.value.max() == two.best.value and list(rec.node) == one.candidates
@@ -213,7 +215,7 @@ def test_interrupted_sweep_keeps_the_finished_rows(paper, monkeypatch):
                 on_result(i, fn(trial, shared))
             raise KeyboardInterrupt
 
-    result = sweep(game, "guard", candidates=10, executor=StopsAfterThree())
+    result = sweep(game, SweepSpec("guard", candidates=10), executor=StopsAfterThree())
     assert not result.complete and len(result.rows) == 3 and len(result.candidates) == 10
     text = result.csv_text()
     assert text.startswith("# incomplete: 3 of 10 candidates")
@@ -335,7 +337,7 @@ def test_sigint_in_process_ignores_rows_cut_short(tmp_path, monkeypatch):
         return solve_candidate(trial, shared)
 
     monkeypatch.setattr("roadmap_stealth.sweeps.solve_candidate", handler_in_trial)
-    result = sweep(game, "guard", executor=IN_PROCESS)
+    result = sweep(game, SweepSpec("guard"), executor=IN_PROCESS)
     assert not result.complete and len(result.rows) == 1
 
 

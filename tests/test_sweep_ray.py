@@ -9,10 +9,10 @@ ray = pytest.importorskip("ray")
 
 from roadmap_stealth import load_plan  # noqa: E402
 from roadmap_stealth.cli import main  # noqa: E402
-from roadmap_stealth.experiments.runner import LocalExecutor, RayExecutor  # noqa: E402
+from roadmap_stealth.executors import LocalExecutor, RayExecutor  # noqa: E402
 from roadmap_stealth.loaders import bundled_map  # noqa: E402
 from roadmap_stealth.roadmaps import build_roadmap  # noqa: E402
-from roadmap_stealth.sweeps import sweep, sweep_game  # noqa: E402
+from roadmap_stealth.sweeps import SweepSpec, sweep, sweep_game  # noqa: E402
 
 pytestmark = pytest.mark.ray
 
@@ -33,9 +33,9 @@ def test_ray_sweep_table_is_the_local_one_byte_for_byte(ray_executor, monkeypatc
     puts = []
     real_put = ray.put
     monkeypatch.setattr(ray, "put", lambda obj, **kw: puts.append(obj) or real_put(obj, **kw))
-    remote = sweep(game, vary, candidates=16, executor=ray_executor)
+    remote = sweep(game, SweepSpec(vary, candidates=16), executor=ray_executor)
     assert len(puts) == 1 and type(puts[0]).__name__ == "StealthGame"
-    local = sweep(game, vary, candidates=16, executor=LocalExecutor(2))
+    local = sweep(game, SweepSpec(vary, candidates=16), executor=LocalExecutor(2))
     assert remote.complete and len(remote.rows) == 16
     assert remote.csv_text() == local.csv_text()
 

@@ -10,9 +10,8 @@ from __future__ import annotations
 import argparse
 import warnings
 
-import numpy as np
-
-from ..roadmaps import METHODS, build_roadmap, checks
+from ..config import ROADMAP_METHODS
+from ..errors import InputError
 from .common import (
     add_map_argument,
     check_outputs,
@@ -38,7 +37,7 @@ def register(subparsers) -> None:
     )
     add_map_argument(parser)
     parser.add_argument(
-        "--method", choices=sorted(METHODS), default=None,
+        "--method", choices=sorted(ROADMAP_METHODS), default=None,
         help="discretisation (default: --graph's value, else grid)",
     )
     add_graph_arguments(parser, default=None)
@@ -75,6 +74,8 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..roadmaps import checks  # here, not at the top: --help need not load the geometry
+
     method = _method(args)
     check_outputs(args.output)
     plan = load_map(args)
@@ -112,6 +113,8 @@ def _method(args: argparse.Namespace) -> str:
 
 
 def _build(plan, method: str, args: argparse.Namespace):
+    from ..roadmaps import build_roadmap
+
     if method == "prm":
         with parameters_named(seed="graph_seed"):
             return build_roadmap(
@@ -133,8 +136,6 @@ def _spur_length(args: argparse.Namespace) -> float:
     """--spur-length, or the deprecated --prune spelling of it (with a note)."""
     if args.old_prune is not None:
         if args.spur_length is not None:
-            from ..errors import InputError
-
             raise InputError("give --spur-length only (--prune is its old name)", "--prune")
         note("graph --prune is deprecated: it is now --spur-length (solve's --prune names "
              "pruning rules)")
@@ -144,6 +145,10 @@ def _spur_length(args: argparse.Namespace) -> float:
 
 def graph_summary(graph) -> dict:
     """Nodes, edges, method and mean edge length of a roadmap."""
+    import numpy as np
+
+    from ..roadmaps import checks
+
     pos = checks.positions(graph)
     edges = checks.edge_array(graph)
     lengths = np.hypot(*(pos[edges[:, 0]] - pos[edges[:, 1]]).T) if len(edges) else np.zeros(0)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import shlex
 
-from ..experiments import EXPERIMENTS, SIZES, run_experiments
+from ..config import EXPERIMENT_SIZES, EXPERIMENTS
 from .common import check_outputs, parameters_named
 from .executor_options import add_executor_arguments
 
@@ -24,7 +24,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sizes = parser.add_mutually_exclusive_group()  # --quick --size full: which one was meant?
     sizes.add_argument("--quick", action="store_const", const="quick", dest="size",
                        help="shrunk sizes: 'all' finishes in a few minutes on 2 cores")
-    sizes.add_argument("--size", choices=SIZES, dest="size",
+    sizes.add_argument("--size", choices=EXPERIMENT_SIZES, dest="size",
                        help="smoke (seconds, for tests), quick (= --quick) or full (the "
                        "paper's sizes; the default)")
     parser.add_argument("-o", "--output", default="reproduction", metavar="DIR",
@@ -48,6 +48,8 @@ def canonical_command(args: argparse.Namespace) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..experiments import run_experiments  # here: --help need not load the experiments
+
     check_outputs(folder=args.output)
     with parameters_named(name="executor", address="ray_address"):  # make_executor's names
         sections = run_experiments(

@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+from ..config import GUARD_POLICY_NAMES, MISSION_MCTS_ITERATIONS, PLANNER_NAMES
 from ..errors import InputError
 from .common import (
     add_budget_arguments,
@@ -32,9 +33,6 @@ from .common import (
 )
 from .graph_options import add_graph_arguments, graph_from_args
 from .mcts_options import add_mcts_arguments, mcts_options
-
-#: MCTS iterations per planning step unless --iterations says otherwise.
-MCTS_ITERATIONS = 2000
 
 
 def _route(text: str) -> list[tuple[float, float]]:
@@ -59,18 +57,16 @@ def register(subparsers) -> None:
     parser.add_argument("--steps", type=positive_int, required=True, metavar="L",
                         help="mission length in steps")
     add_horizon_penalty_arguments(parser, "planning horizon of every replanning step")
-    parser.add_argument("--planner", choices=["minimax", "mcts", "greedy", "cautious", "random"],
-                        default="mcts",
+    parser.add_argument("--planner", choices=PLANNER_NAMES, default="mcts",
                         help="minimax or mcts search the horizon-H game each step; greedy, "
                         "cautious and random are one-step baselines (default: mcts)")
     group = parser.add_argument_group("planner options")
-    add_mcts_arguments(group, default_iterations=MCTS_ITERATIONS)
+    add_mcts_arguments(group, default_iterations=MISSION_MCTS_ITERATIONS)
     add_budget_arguments(group, " per planning step")
     group.add_argument("--reuse", action=argparse.BooleanOptionalAction, default=None,
                        help="mcts: start each step's search from the previous step's subtree "
                        "of the move played and the guard's reply")
-    parser.add_argument("--guard-policy", choices=["minimax", "random", "patrol", "chase"],
-                        default="minimax")
+    parser.add_argument("--guard-policy", choices=GUARD_POLICY_NAMES, default="minimax")
     parser.add_argument("--patrol", type=_route, default=None, metavar="X,Y;X,Y;...",
                         help="patrol/chase: the guard's waypoints (default: four spread nodes)")
     parser.add_argument("--seed", type=integer, default=None,
@@ -91,7 +87,8 @@ def planner_options(args: argparse.Namespace) -> dict:
         options["max_seconds"] = args.max_seconds
     if args.max_nodes is not None:
         options["max_nodes"] = args.max_nodes
-    options.update(mcts_options(args, args.planner == "mcts", MCTS_ITERATIONS, "--planner"))
+    options.update(mcts_options(args, args.planner == "mcts", MISSION_MCTS_ITERATIONS,
+                                "--planner"))
     if args.reuse is not None and args.planner != "mcts":
         flag = "--reuse" if args.reuse else "--no-reuse"
         raise InputError("applies only with --planner mcts", flag)
@@ -99,7 +96,8 @@ def planner_options(args: argparse.Namespace) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..online import ROUTE_POLICIES, simulate
+    from ..guards import guard_policy_class
+    from ..online import MissionSpec, simulate
 
     started = time.perf_counter()
     output = Path(args.output) if args.output else None
@@ -110,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
                   None if output is None or output.suffix.lower() != ".gif"
                   else str(output.with_suffix(".png")))
     options = planner_options(args)
-    if args.patrol is not None and args.guard_policy not in ROUTE_POLICIES:
+    if args.patrol is not None and not guard_policy_class(args.guard_policy).follows_route:
         note(f"--patrol is ignored: the {args.guard_policy} guard follows no route "
              "(it applies to --guard-policy patrol and chase)")
     plan = load_map(args)
@@ -125,12 +123,12 @@ def run(args: argparse.Namespace) -> int:
                              f"{flag}\n")
 
     with parameters_named(method="planner"):  # the planner's solver is its method
-        mission = simulate(
-            plan, graph, args.agent, args.guard, args.steps, args.horizon, args.penalty,
-            planner=args.planner, planner_options=options, guard_policy=args.guard_policy,
-            patrol=args.patrol, seed=args.seed, progress=progress, reuse=args.reuse, notify=note,
-            options=game_options(args),
-        )
+        spec = MissionSpec(
+            agent=args.agent, guard=args.guard, steps=args.steps, horizon=args.horizon,
+            penalty=args.penalty, planner=args.planner, planner_options=options,
+            guard_policy=args.guard_policy, patrol=args.patrol, seed=args.seed,
+            reuse=args.reuse, options=game_options(args))
+        mission = simulate(plan, graph, spec, progress=progress, notify=note)
     written = []
     if output is not None:
         from ..plotting.missions import animate_mission, plot_mission

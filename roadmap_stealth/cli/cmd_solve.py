@@ -11,7 +11,7 @@ import argparse
 import sys
 import time
 
-from ..search.termination import MCTS_DEFAULT_ITERATIONS
+from ..config import MCTS_DEFAULT_ITERATIONS
 from . import PROG
 from .common import (
     add_budget_arguments,

@@ -12,8 +12,8 @@ import sys
 import time
 from pathlib import Path
 
+from ..config import MCTS_DEFAULT_ITERATIONS
 from ..errors import InputError
-from ..search.termination import MCTS_DEFAULT_ITERATIONS
 from . import PROG
 from .common import (
     add_budget_arguments,
@@ -89,9 +89,9 @@ def _fixed_start(args: argparse.Namespace) -> tuple[str, tuple[float, float]]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..experiments.runner import make_executor
+    from ..executors import make_executor
     from ..search import solver_class
-    from ..sweeps import sweep, sweep_game
+    from ..sweeps import SweepSpec, sweep, sweep_game
     from .cmd_solve import _rules
 
     started = time.perf_counter()
@@ -103,6 +103,8 @@ def run(args: argparse.Namespace) -> int:
     solver_options = mcts_options(args, args.method == "mcts", MCTS_DEFAULT_ITERATIONS,
                                   "--method")
     solver_options.update(prune=prune, max_nodes=args.max_nodes, max_seconds=args.max_seconds)
+    spec = SweepSpec(vary, candidates=candidates, method=args.method,
+                     solver_options=solver_options, seed=args.seed)
     outdir = Path(args.output)
     check_outputs(args.geojson, folder=args.output)
     with parameters_named(name="executor", address="ray_address"):
@@ -117,9 +119,7 @@ def run(args: argparse.Namespace) -> int:
             (px, py), (x, y) = file_points(plan, [snap.point, game.positions[snap.node]])
             print(f"{name} start ({px:.10g}, {py:.10g}) snapped to node {snap.node} at "
                   f"({x:.10g}, {y:.10g}), {snap.distance:.3g} away", file=sys.stderr)
-        result = sweep(game, vary, candidates=candidates, executor=executor,
-                       method=args.method, solver_options=solver_options, seed=args.seed,
-                       progress=not args.no_progress)
+        result = sweep(game, spec, executor=executor, progress=not args.no_progress)
     finally:
         executor.close()
     for text in result.notes:
@@ -156,17 +156,14 @@ def write_outputs(plan, result, outdir: Path) -> list[str]:
     """sweep.csv, sweep.geojson and sweep.png in ``outdir`` (created), each written atomically;
     positions in the CSV and GeoJSON in the plan file's own coordinates."""
     from ..atomic import atomic_write
+    from ..export import sweep_collection, write_geojson
     from ..plotting.sweeps import plot_sweep
-    from ..sweeps import geojson_text
 
     outdir.mkdir(parents=True, exist_ok=True)
-    files = []
-    in_file = result.in_file_frame(plan)  # the picture is drawn in the plan's frame
-    for name, text in (("sweep.csv", in_file.csv_text()),
-                       ("sweep.geojson", geojson_text(in_file))):
-        with atomic_write(outdir / name) as fh:
-            fh.write(text)
-        files.append(str(outdir / name))
+    with atomic_write(outdir / "sweep.csv") as fh:
+        fh.write(result.in_file_frame(plan).csv_text())
+    write_geojson(str(outdir / "sweep.geojson"), sweep_collection(plan, result))
+    files = [str(outdir / "sweep.csv"), str(outdir / "sweep.geojson")]
     files.append(plot_sweep(plan, result, outdir / "sweep.png"))
     return files
 

@@ -12,11 +12,9 @@ import argparse
 import math
 import sys
 from collections.abc import Sequence
-
-import shapely.geometry
+from typing import TYPE_CHECKING
 
 from ..errors import InputError
-from ..floorplan import FloorPlan
 from .common import (
     add_geojson_argument,
     add_map_argument,
@@ -28,6 +26,9 @@ from .common import (
     positive_float,
     print_json,
 )
+
+if TYPE_CHECKING:
+    from ..floorplan import FloorPlan
 
 
 def add_viewpoint_arguments(parser: argparse.ArgumentParser) -> None:
@@ -120,6 +121,8 @@ def visibility_results(plan: FloorPlan, points, range: float | None = None,
     """One ``{"x", "y", "area", "polygon"}`` record per point, with the point and polygon in
     the file's own coordinates and ``area`` exact (true arcs) in the plan's units; and the
     polygons in the plan's frame."""
+    import shapely.geometry
+
     from ..visibility import visibility_area, visibility_polygons
 
     polygons = visibility_polygons(plan, points, range=range, backend=backend)
@@ -132,6 +135,8 @@ def visibility_results(plan: FloorPlan, points, range: float | None = None,
 
 
 def run(args: argparse.Namespace) -> int:
+    import shapely.geometry  # here, not at the top: --help need not load the geometry
+
     check_outputs(args.geojson)
     plan = load_map(args)
     points = viewpoints(plan, args)

@@ -11,6 +11,7 @@ from collections.abc import Iterator
 from typing import Any
 
 from ..atomic import check_writable
+from ..config import AREA_MODELS
 from ..errors import PARAMETER, RoadmapStealthError
 
 
@@ -160,11 +161,6 @@ def file_points(plan, points) -> list[list[float]]:
     return plan.to_file(pts).tolist() if pts else []
 
 
-#: ``game.regions.AREA_MODELS``, spelled here so building the parser imports no geometry
-#: (a test checks they agree)
-CLI_AREA_MODELS = ("auto", "exact", "raster")
-
-
 def add_game_arguments(parser: argparse.ArgumentParser, starts: str = "start",
                        required: bool = True) -> None:
     """Starts, staying and sensing ranges: the game options of ``solve`` and ``simulate``
@@ -181,7 +177,7 @@ def add_game_arguments(parser: argparse.ArgumentParser, starts: str = "start",
     parser.add_argument("--snap-tolerance", type=positive_float, default=None, metavar="D",
                         help=f"farthest a {starts} may be from its node (default: the larger of "
                         "the graph's longest edge and the plan's largest clearance)")
-    parser.add_argument("--area-model", choices=CLI_AREA_MODELS, default="auto",
+    parser.add_argument("--area-model", choices=AREA_MODELS, default="auto",
                         help="how seen areas are computed: exact atomic regions, a raster "
                         "(an estimate with a stated error bound, never claimed optimal), or "
                         "auto: exact while the visibility polygons are few enough, raster "

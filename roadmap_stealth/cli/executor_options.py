@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import argparse
 
+from ..config import EXECUTORS
 from .common import integer
 
 
 def add_executor_arguments(parser: argparse._ActionsContainer) -> None:
-    parser.add_argument("--executor", choices=("local", "ray"), default="local",
+    parser.add_argument("--executor", choices=EXECUTORS, default="local",
                         help="local process pool (default) or a Ray cluster")
     parser.add_argument("--workers", type=integer, default=None, metavar="N",
                         help="worker processes (local) or CPUs of a new local Ray instance "

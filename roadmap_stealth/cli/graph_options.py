@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import networkx as nx
-
-from ..floorplan import FloorPlan
 from .common import parameters_named, positive_float
+
+if TYPE_CHECKING:
+    import networkx as nx
+
+    from ..floorplan import FloorPlan
 
 
 def add_graph_arguments(parser: argparse.ArgumentParser, default: str | None = "grid") -> None:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from ..config import MACRO_CHOICES, MACRO_OPTIONS, MCTS_PRESETS
 from ..errors import InputError
-from ..search.termination import MACRO_CHOICES, MACRO_OPTIONS, MCTS_PRESETS
 from .common import nonnegative_float, positive_int
 
 

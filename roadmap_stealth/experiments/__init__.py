@@ -23,22 +23,14 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+from ..config import EXPERIMENT_SIZES, EXPERIMENTS
 from ..errors import InputError
+from ..executors import LocalExecutor, RayExecutor, Trial, make_executor
 from .report import write_report, write_section
-from .runner import LocalExecutor, RayExecutor, Trial, make_executor
 
-#: experiment name (as on the command line) -> module in this package, in report order.
-EXPERIMENTS: dict[str, str] = {
-    "qualitative": "qualitative",
-    "table1": "table1",
-    "time": "timing",
-    "mcts-success": "mcts_success",
-    "mcts-horizon": "mcts_horizon",
-    "discretisations": "discretisations",
-    "online": "online",
-}
-
-SIZES = ("smoke", "quick", "full")
+#: ``EXPERIMENTS`` (name on the command line -> module in this package, in report order) and
+#: the sizes, smallest first, are the configuration's (:mod:`roadmap_stealth.config`)
+SIZES = EXPERIMENT_SIZES
 
 
 @dataclass

@@ -24,9 +24,9 @@ from typing import Any
 
 import numpy as np
 
+from ..config import MACRO_OPTIONS
 from ..errors import InputError
 from ..plotting import new_figure
-from ..search.mcts import MACRO_OPTIONS
 from .figures import save_png
 from .planner_comparison import DEFAULT_PLANS, PlanSetup, mission_starts
 from .report import markdown_table, write_csv
@@ -100,13 +100,13 @@ def mission_trial(plan: Any, graph: Any, agent: Any, guard: Any, variant: str, s
                   seconds: float, *, steps: int, horizon: int, penalty: float,
                   guard_policy: str) -> dict[str, Any]:
     """One online mission replanning with ``variant`` at ``seconds`` per step."""
-    from ..online import simulate
+    from ..online import MissionSpec, simulate
 
     solver_options, reuse = VARIANTS[variant]
     options = {"max_seconds": seconds, "iterations": 10**9, **solver_options}
-    mission = simulate(plan, graph, agent, guard, steps, horizon, penalty, planner="mcts",
-                       planner_options=options, guard_policy=guard_policy, seed=seed,
-                       reuse=reuse)
+    mission = simulate(plan, graph, MissionSpec(
+        agent, guard, steps, horizon, penalty, planner="mcts", planner_options=options,
+        guard_policy=guard_policy, seed=seed, reuse=reuse))
     return {"area": mission.area, "detections": mission.detections, "value": mission.value,
             "estimate": float("nan"), "iterations": None,
             "planning_seconds": mission.planning_seconds}

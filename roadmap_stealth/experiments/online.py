@@ -36,14 +36,14 @@ STEP_COLUMNS = ["planner", "guard_policy", "seed", "t", "agent", "guard", "detec
 
 def run_trial(trial: dict[str, Any]) -> dict[str, Any]:
     """One mission."""
-    from ..online import simulate
+    from ..online import MissionSpec, simulate
 
     plan = S.plan(MAP)
     graph = S.roadmap(MAP, "grid", (("cell", CELL),))
     options = {"iterations": trial["iterations"]} if trial["planner"] == "mcts" else {}
-    mission = simulate(plan, graph, AGENT, GUARD, trial["steps"], trial["horizon"], PENALTY,
-                       planner=trial["planner"], planner_options=options,
-                       guard_policy=trial["guard_policy"], seed=trial["seed"])
+    mission = simulate(plan, graph, MissionSpec(
+        AGENT, GUARD, trial["steps"], trial["horizon"], PENALTY, planner=trial["planner"],
+        planner_options=options, guard_policy=trial["guard_policy"], seed=trial["seed"]))
     keep = {k: trial[k] for k in ("planner", "guard_policy", "seed", "steps", "horizon")}
     steps = [{**keep, "t": s.t, "agent": s.agent, "guard": s.guard, "detected": s.detected,
               "area": s.area, "detections": s.detections,

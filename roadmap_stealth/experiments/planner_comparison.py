@@ -88,13 +88,14 @@ def run_mission(plan: Any, graph: Any, setup: PlanSetup, planner: str, guard_pol
                 seed: int, *, steps: int, horizon: int, penalty: float,
                 iterations: int) -> dict[str, Any]:
     """One mission's row (:data:`COLUMNS`): the totals of :func:`simulate`'s result."""
-    from ..online import simulate
+    from ..online import MissionSpec, simulate
 
     agent, guard = mission_starts(plan, graph, seed)
     options = {"iterations": iterations} if planner == "mcts" else {}
     t0 = time.perf_counter()
-    mission = simulate(plan, graph, agent, guard, steps, horizon, penalty, planner=planner,
-                       planner_options=options, guard_policy=guard_policy, seed=seed)
+    mission = simulate(plan, graph, MissionSpec(
+        agent, guard, steps, horizon, penalty, planner=planner, planner_options=options,
+        guard_policy=guard_policy, seed=seed))
     return {
         "plan": setup.label, "nodes": graph.number_of_nodes(), "planner": planner,
         "guard_policy": guard_policy, "seed": seed, "agent_start": agent, "guard_start": guard,

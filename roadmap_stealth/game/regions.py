@@ -19,6 +19,7 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+from ..config import AREA_MODELS
 from ..errors import GameError
 from .arrangement import Arrangement, bits_of, make_arrangement
 
@@ -29,8 +30,6 @@ _SLIVER = 1e-15
 #: Most polygons the default ("auto") area model overlays exactly; larger covers are rasterised
 #: (the exact overlay grows super-linearly: about 40 s for 550 polygons of the office).
 EXACT_POLYGON_LIMIT = 600
-
-AREA_MODELS = ("auto", "exact", "raster")
 
 
 class PolygonCover:

@@ -15,7 +15,7 @@ import os
 from importlib import resources
 from pathlib import Path
 
-from ..errors import FloorPlanError, InputError
+from ..errors import FloorPlanError
 from ..floorplan import FloorPlan
 from .dxf import plan_from_dxf
 from .geojson import parse_geojson_text, plan_from_geojson
@@ -23,6 +23,7 @@ from .grid_text import MAX_GRID_CELLS, plan_from_array, plan_from_ascii
 from .imdf import plan_from_imdf
 from .movingai import is_movingai, plan_from_movingai
 from .osm_xml import plan_from_osm_xml
+from .reading import MAX_FILE_BYTES, read_input
 from .rosmap import UNKNOWN_POLICIES, plan_from_ros_map
 from .svg import plan_from_svg
 from .vectorise import simplify_plan
@@ -48,10 +49,6 @@ FORMATS = {
 
 #: Images that are only half of a map: their resolution and origin are in a YAML beside them.
 _BARE_IMAGES = (".pgm", ".png")
-
-#: Files above this size are refused before they are read.
-MAX_FILE_BYTES = 64 * 1024 * 1024
-
 
 def load_plan(
     path: str | os.PathLike[str], *, repair: bool = False, scale: float | None = None,
@@ -157,27 +154,6 @@ def _load_plan(
         return plan_from_ascii(text, source, name=name)
     return plan_from_geojson(parse_geojson_text(text, source), source, repair=repair, name=name,
                              crs=crs, roles=roles, level=level)
-
-
-def read_input(
-    path: str | os.PathLike[str], error: type[InputError] = InputError, what: str = "file",
-    limit: int = MAX_FILE_BYTES,
-) -> bytes:
-    """The bytes of an input file; a missing, oversized or unreadable file raises ``error``
-    naming the file (shared by every reader of user files: plans, graphs, point lists)."""
-    source = str(path)
-    try:
-        size = os.path.getsize(source)
-        if size > limit:
-            raise error(f"{what} of {size} bytes exceeds the limit of {limit}", source)
-        with open(source, "rb") as handle:
-            return handle.read()
-    except FileNotFoundError:
-        raise error(f"no such {what}", source) from None
-    except IsADirectoryError:
-        raise error(f"is a directory, not a {what}", source) from None
-    except OSError as exc:
-        raise error(f"cannot read the {what}: {exc.strerror or exc}", source) from None
 
 
 def bundled_maps() -> list[str]:

@@ -14,6 +14,7 @@ import zipfile
 from pathlib import Path, PurePosixPath
 
 from ..errors import FloorPlanError
+from .reading import read_input
 
 #: Most members an archive may list.
 MAX_ARCHIVE_MEMBERS = 2000
@@ -58,8 +59,6 @@ class MemberReader:
         if member is None:
             return None
         if self._zip is None:
-            from . import read_input
-
             data = read_input(member, FloorPlanError, "archive member")
         else:
             data = self._read_zip_member(member)

@@ -30,6 +30,7 @@ import yaml
 from ..errors import FloorPlanError
 from ..floorplan import FREE_CELL, OCCUPIED_CELL, UNKNOWN_CELL, FloorPlan, RasterMap
 from .grid_text import plan_from_array
+from .reading import read_input
 
 #: Largest image accepted (width x height); 16 M pixels is a 200 m x 200 m map at 5 cm, and
 #: loading one takes a few hundred MB of working memory.
@@ -230,8 +231,6 @@ def plan_from_ros_map(
     settings = read_map_yaml(yaml_text, source)
     image_path = os.path.join(os.path.dirname(source) or ".", settings["image"])
     if read_image is None:
-        from . import read_input
-
         def read_image(path: str) -> bytes:
             return read_input(path, FloorPlanError, "image file")
     try:

@@ -13,15 +13,12 @@ from typing import Any
 
 import networkx as nx
 
+from ..config import ROADMAP_METHODS
 from ..errors import GraphError
 from ..floorplan import FloorPlan
 
 #: method name -> (module, function). Each function takes (plan, **options) -> nx.Graph.
-METHODS: dict[str, tuple[str, str]] = {
-    "grid": ("grid", "grid_graph"),
-    "prm": ("prm", "prm_graph"),
-    "medial-axis": ("medial_axis", "medial_axis_graph"),
-}
+METHODS = ROADMAP_METHODS
 
 
 def build_roadmap(plan: FloorPlan, method: str = "grid", **options: Any) -> nx.Graph:

@@ -17,8 +17,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from ..config import MCTS_DEFAULT_ITERATIONS
 from ..errors import SolverError
-from .termination import MCTS_DEFAULT_ITERATIONS
 
 #: Brute force creates every node, so a larger tree is refused unless a budget is given.
 BRUTEFORCE_LIMIT = 10**9

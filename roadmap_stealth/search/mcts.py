@@ -26,6 +26,7 @@ import math
 import time
 from typing import Any
 
+from ..config import MACRO_OPTIONS, MCTS_DEFAULT_ITERATIONS, MCTS_PRESETS
 from ..errors import SolverError
 from ..game import AGENT
 from ..game.protocol import GameProtocol
@@ -33,7 +34,7 @@ from .base import Solver, build_result
 from .mcts_node import Node
 from .mcts_options import RULES, MCTSOptions
 from .mcts_tree import SearchTree, greedy_move
-from .termination import MACRO_OPTIONS, MCTS_DEFAULT_ITERATIONS, MCTS_PRESETS, Termination
+from .termination import Termination
 
 #: Iterations run when neither ``iterations`` nor a termination budget is given.
 DEFAULT_ITERATIONS = MCTS_DEFAULT_ITERATIONS

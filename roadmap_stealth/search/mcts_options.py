@@ -32,9 +32,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..config import MACRO_CHOICES
 from ..errors import SolverError
 from .mcts_evaluators import ROLLOUTS
-from .termination import MACRO_CHOICES
 
 #: Pruning rules (``prune=`` names).
 RULES = ("sibling", "backup", "window", "reach", "evasion")

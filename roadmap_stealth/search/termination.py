@@ -15,15 +15,6 @@ from ..errors import SolverError
 
 #: How many created nodes pass between two budget checks (a clock read costs ~50 ns).
 CHECK_EVERY = 2048
-#: MCTS iterations run when neither ``iterations`` nor a budget is given (here, not in mcts.py,
-#: so that the command line's help can state it without importing the game).
-MCTS_DEFAULT_ITERATIONS = 20_000
-#: MCTS presets, and the options per free agent node of the ``macro`` preset (here for the
-#: same reason: the command line names them without importing the search).
-MCTS_PRESETS = ("default", "paper", "uct", "macro")
-MACRO_OPTIONS = 4
-#: How macro-actions pick their waypoints (mcts_tree.MCTSOptions.macro_choice), default first.
-MACRO_CHOICES = ("reveal", "nearest")
 
 
 class BudgetExhausted(Exception):

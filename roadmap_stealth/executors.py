@@ -25,13 +25,12 @@ from typing import Any
 
 from tqdm import tqdm
 
-from ..errors import InputError, SolverError
+from .config import EXECUTORS
+from .errors import InputError, SolverError
 
 Trial = dict[str, Any]
 TrialFunction = Callable[..., Any]
 ResultCallback = Callable[[int, Any], None]
-
-EXECUTORS = ("local", "ray")
 
 #: Seconds to wait for a Ray cluster's address to answer before calling it unreachable.
 RAY_CONNECT_SECONDS = 5.0
