@@ -16,6 +16,7 @@ from shapely.geometry import Polygon
 from roadmap_stealth import build_game, build_roadmap, load_plan, simulate, solve
 from roadmap_stealth.game import GameOptions
 from roadmap_stealth.loaders import bundled_map
+from roadmap_stealth.online import MissionSpec
 from roadmap_stealth.viewer import (
     draw_graph,
     mission_scene,
@@ -40,8 +41,8 @@ def office():
 @pytest.fixture(scope="module")
 def office_mission(office):
     plan, graph = office
-    return simulate(plan, graph, (2, 2), (25, 15), 30, 2, 5, planner="greedy",
-                    guard_policy="chase", seed=0)
+    return simulate(plan, graph, MissionSpec(
+        (2, 2), (25, 15), 30, 2, 5, planner="greedy", guard_policy="chase", seed=0))
 
 
 def scene_of(html: str) -> dict:
@@ -141,9 +142,9 @@ def test_office_mission_page_is_under_2_mb(office, office_mission, tmp_path):
 def test_a_300_step_mission_page_is_under_5_mb(office, tmp_path):
     """A long wandering mission with sight ranges (arcs of many vertices) on both players."""
     plan, graph = office
-    mission = simulate(plan, graph, (2, 2), (25, 15), 300, 1, 5, planner="random",
-                       guard_policy="random", seed=3,
-                       options=GameOptions(agent_range=6.0, guard_range=6.0))
+    mission = simulate(plan, graph, MissionSpec(
+        (2, 2), (25, 15), 300, 1, 5, planner="random", guard_policy="random", seed=3,
+        options=GameOptions(agent_range=6.0, guard_range=6.0)))
     path = write_page(tmp_path / "long.html", mission_scene(plan, graph, mission))
     size = Path(path).stat().st_size
     assert size < 5_000_000, size
