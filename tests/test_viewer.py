@@ -162,23 +162,25 @@ def test_reprs_are_svg_pictures(office, office_mission):
         assert len(root) > 3
 
 
-def test_the_viewer_imports_no_plotting_layer():
-    """The stages' reprs call the viewer, so it must not pull in plotting, experiments, the
-    CLI or matplotlib."""
-    banned = ("roadmap_stealth.plotting", "roadmap_stealth.experiments", "roadmap_stealth.cli",
-              "matplotlib")
+def test_the_viewer_imports_no_stage_and_no_plotting_layer():
+    """The stages' reprs call the viewer, so it imports none of them (no import cycle, even
+    through function-level imports), nor plotting, experiments, the CLI or matplotlib: only
+    ``atomic`` and its own modules."""
+    allowed = ("roadmap_stealth.viewer", "roadmap_stealth.atomic")
     for path in (ROOT / "roadmap_stealth/viewer").glob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
-            names = []
             if isinstance(node, ast.Import):
                 names = [a.name for a in node.names]
             elif isinstance(node, ast.ImportFrom):
                 base = node.module or ""
-                names = [("roadmap_stealth." + base) if node.level else base]
-                if node.level == 2:
-                    names = ["roadmap_stealth." + base]
+                names = {0: [base], 1: ["roadmap_stealth.viewer." + base],
+                         2: ["roadmap_stealth." + base]}[node.level]
+            else:
+                continue
             for name in names:
-                assert not name.startswith(banned), f"{path.name} imports {name}"
+                assert not name.startswith("matplotlib"), f"{path.name} imports {name}"
+                if name.startswith("roadmap_stealth"):
+                    assert name.startswith(allowed), f"{path.name} imports {name}"
 
 
 @pytest.mark.parametrize("argv", [
@@ -205,3 +207,29 @@ def test_cli_pages_are_written_whole(run_cli, tmp_path):
     scene = scene_of(page.read_text())
     assert scene["kind"] == "solve" and scene["steps"]["count"] == 4
     assert [p.name for p in tmp_path.iterdir()] == ["solve.html"]  # no temporary file left
+
+
+def test_a_hostile_file_name_is_data_in_the_page(run_cli, tmp_path):
+    """A map file whose name is markup (a file name cannot hold '/', so a note or a feature name
+    carries the closing tag; see the browser test) reaches the page as a string."""
+    name = "<script>alert(1)<!-- & \u2028\"'x"
+    source = tmp_path / f"{name}.geojson"
+    source.write_bytes(Path(bundled_map("office.geojson")).read_bytes())
+    page = tmp_path / "plan.html"
+    code, out, err = run_cli("plot", str(source), "-o", str(page))
+    assert code == 0, err
+    html = page.read_text()
+    assert html.count("<script") == 2 and "<!--" not in html
+    assert scene_of(html)["plan_name"] == name
+
+
+@pytest.mark.slow
+def test_the_readme_office_mission_page_is_under_2_mb(run_cli, tmp_path):
+    """The README's mission, exactly (30 steps, MCTS, chase guard): the page goal."""
+    page = tmp_path / "mission.html"
+    code, out, err = run_cli("simulate", str(bundled_map("office.geojson")), "--agent", "2,2",
+                             "--guard", "25,15", "--steps", "30", "-H", "3", "-P", "5",
+                             "--planner", "mcts", "--guard-policy", "chase", "--seed", "0",
+                             "-o", str(page))
+    assert code == 0, err
+    assert page.stat().st_size < 2_000_000

@@ -100,7 +100,10 @@ def test_page_opens_plays_and_responds_offline(browser, pages, kind, tmp_path,
     WebDriverWait(browser.driver, 10).until(
         lambda d: d.execute_script("return !!window.roadmapStealthViewer"))
     opened = time.perf_counter() - started
-    record_property("viewer_open_seconds", f"{kind} {opened:.3f}")
+    loaded = browser.driver.execute_script(
+        "var n = performance.getEntriesByType('navigation')[0]; return n.loadEventEnd;")
+    record_property("viewer_open_seconds",
+                    f"{kind}: {opened:.3f} s until ready, load event at {loaded / 1000:.3f} s")
     assert browser.errors() == []
     first = state(browser)
     assert first["count"] >= 3, first

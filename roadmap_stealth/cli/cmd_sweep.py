@@ -176,8 +176,7 @@ def write_page(plan, graph, game, result, outdir: Path, solver_options: dict,
     from ..sweeps import best_play
 
     play = best_play(game, result, solver_options, args.seed) if result.rows else None
-    regions = (viewer.guard_regions(plan, play.guard_positions, args.guard_range)
-               if play is not None else None)
+    regions = play.drawing.guard_regions(args.guard_range) if play is not None else None
     scene = viewer.sweep_scene(plan, graph, result, viewer.sweep_cells(plan, result), play,
                                regions)
     return viewer.write_page(outdir / "sweep.html", scene)

@@ -112,6 +112,23 @@ class SolveDrawing:
     def guard_range(self) -> float | None:
         return getattr(getattr(self._build, "options", None), "guard_range", None)
 
+    def guard_regions(self, guard_range: Any = "game") -> list[Any] | None:
+        """The guard's visibility region at each step (None without a plan); ``guard_range``:
+        its range (None: unlimited), or "game" for the one the game was built with. A
+        position the guard stands on again shares one polygon."""
+        from ..visibility import visibility_polygons
+
+        plan = self.plan
+        if plan is None:
+            return None
+        if guard_range == "game":
+            guard_range = self.guard_range
+        positions = [tuple(map(float, self.game.positions[g])) for g in self.guard]
+        distinct = list(dict.fromkeys(positions))
+        polygons = dict(zip(distinct, visibility_polygons(plan, distinct, range=guard_range),
+                            strict=True))
+        return [polygons[p] for p in positions]
+
     def _polygons(self, nodes: list[int]) -> list[Any]:
         polygons = getattr(self.game, "polygons", None)
         return [None if polygons is None else polygons[v] for v in nodes]

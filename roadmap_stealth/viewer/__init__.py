@@ -10,14 +10,13 @@ the plotting layer.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 from .page import page_html, write_page
 from .scene import mission_scene, plan_scene, solve_scene, sweep_scene
 from .svg import scene_svg
 
-__all__ = ["Picture", "draw_graph", "guard_regions", "mission_scene", "mission_svg",
+__all__ = ["Picture", "draw_graph", "mission_scene", "mission_svg",
            "page_html", "plan_scene", "plan_svg", "result_svg", "scene_svg", "solve_scene",
            "solve_page_scene", "sweep_cells", "sweep_scene", "sweep_svg", "write_page"]
 
@@ -55,17 +54,6 @@ def plan_svg(plan: Any) -> str:
     return scene_svg(plan_scene(plan))
 
 
-def guard_regions(plan: Any, positions: Sequence[Any], guard_range: float | None) -> list[Any]:
-    """The guard's visibility region at each position (its range), one polygon per distinct
-    position shared by every step that stands there."""
-    from ..visibility import visibility_polygons
-
-    distinct = list(dict.fromkeys(tuple(p) for p in positions))
-    polygons = dict(zip(distinct, visibility_polygons(plan, distinct, range=guard_range),
-                        strict=True))
-    return [polygons[tuple(p)] for p in positions]
-
-
 def solve_page_scene(result: Any, graph: Any = None, guard_range: Any = "game",
                      title: str = "") -> dict[str, Any] | None:
     """The scene of a solve result (None without a plan to draw on); ``guard_range``: the
@@ -74,9 +62,7 @@ def solve_page_scene(result: Any, graph: Any = None, guard_range: Any = "game",
     plan = drawing.plan if drawing is not None else None
     if plan is None:
         return None
-    if guard_range == "game":
-        guard_range = drawing.guard_range
-    regions = guard_regions(plan, result.guard_positions, guard_range)
+    regions = drawing.guard_regions(guard_range)
     return solve_scene(plan, graph if graph is not None else drawing.graph, result, regions,
                        title)
 
