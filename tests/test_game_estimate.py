@@ -251,8 +251,11 @@ def test_the_overlay_reports_its_stages_and_its_result_does_not_change(monkeypat
     checked = regions.build_arrangement(polygons, walls=walls, check=stages.append)
     assert (checked.region_areas, checked.node_bits) == (plain.region_areas, plain.node_bits)
     assert checked.method == plain.method == "walls"
-    chunks = -(-sum(shapely.get_num_coordinates(p) - 1 for p in polygons) // 100)
-    assert stages == (["overlay wall-edge test"] * chunks
+    # the distance test, then one call per 100 edges it leaves to the band test
+    edges = sum(shapely.get_num_coordinates(p) - 1 for p in polygons)
+    walls_tests = stages.count("overlay wall-edge test")
+    assert 1 <= walls_tests <= 1 + -(-edges // 100)
+    assert stages == (["overlay wall-edge test"] * walls_tests
                       + ["overlay noding", "overlay polygonising"]
                       + ["overlay face assignment"] * len(polygons))
 

@@ -167,8 +167,38 @@ def window_edges(polys: Sequence[BaseGeometry], walls: BaseGeometry,
                  check: Callable[[str], None] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The edges of ``polys`` not lying wholly on a wall (the only ones the fast overlay nodes)
     and, per edge, the index of the polygon it bounds (the build estimate counts their
-    crossings, :mod:`.estimate`). ``check(stage)`` is called after each :data:`EDGE_CHUNK`
-    edges (the test is per edge, so the chunks do not change the result)."""
+    crossings, :mod:`.estimate`). ``check(stage)`` is called after the distance test and after
+    each :data:`EDGE_CHUNK` edges of the band test (the test is per edge, so the chunks do not
+    change the result).
+
+    An edge lies on the walls when it lies within a thin band around them. Most edges are
+    decided by their end points' distances to the wall segments alone (:func:`_by_distance`):
+    both within a quarter of the band of one segment, it lies in the band; its midpoint
+    farther than twice the band from every segment, it does not. Only the others are tested
+    against the band polygon itself (which is then built).
+    """
+    starts, ends, owners = polygon_edges(polys)
+    edges = shapely.linestrings(np.stack([starts, ends], axis=1))
+    width = 1e-11 * _coordinate_scale(starts)
+    on_wall, off_wall = _by_distance(starts, ends, walls, width)
+    if check is not None:
+        check("overlay wall-edge test")
+    window = ~on_wall
+    unsure = np.nonzero(~on_wall & ~off_wall)[0]
+    if len(unsure):
+        band = shapely.buffer(walls, width, quad_segs=1)
+        shapely.prepare(band)
+    # an edge is dropped only when it lies wholly along the walls (within the thin band)
+    for start in range(0, len(unsure), EDGE_CHUNK):
+        part = unsure[start:start + EDGE_CHUNK]
+        window[part] = ~shapely.covered_by(edges[part], band)
+        if check is not None:
+            check("overlay wall-edge test")
+    return edges[window], owners[window]
+
+
+def polygon_edges(polys: Sequence[BaseGeometry]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every ring edge of ``polys``: start points, end points and the index of its polygon."""
     rings, owners = [], []
     for k, poly in enumerate(polys):
         for part in shapely.get_parts(poly):
@@ -177,17 +207,36 @@ def window_edges(polys: Sequence[BaseGeometry], walls: BaseGeometry,
                 owners.append(np.full(len(rings[-1]) - 1, k))
     starts = np.concatenate([r[:-1] for r in rings])
     ends = np.concatenate([r[1:] for r in rings])
-    edges = shapely.linestrings(np.stack([starts, ends], axis=1))
-    band = shapely.buffer(walls, 1e-11 * _coordinate_scale(starts), quad_segs=1)
-    shapely.prepare(band)
-    # an edge is dropped only when it lies wholly along the walls (within the thin band)
-    window = np.empty(len(edges), dtype=bool)
-    for start in range(0, len(edges), EDGE_CHUNK):
-        part = slice(start, start + EDGE_CHUNK)
-        window[part] = ~shapely.covered_by(edges[part], band)
-        if check is not None:
-            check("overlay wall-edge test")
-    return edges[window], np.concatenate(owners)[window]
+    return starts, ends, np.concatenate(owners)
+
+
+def _by_distance(starts: np.ndarray, ends: np.ndarray, walls: BaseGeometry,
+                 width: float) -> tuple[np.ndarray, np.ndarray]:
+    """Edges certainly inside the band of half-width ``width`` around the walls (both end
+    points within ``width / 4`` of one wall segment: the whole edge is, and the band holds
+    every point that close to a wall even where its corners are cut), and edges certainly not
+    (their midpoint beyond ``2 * width`` of every wall segment)."""
+    segments = _wall_segments(walls)
+    tree = shapely.STRtree(segments)
+    near = []
+    for points in (starts, ends):
+        edge, seg = tree.query(shapely.points(points), predicate="dwithin", distance=width / 4)
+        near.append(edge.astype(np.int64) * len(segments) + seg)
+    both = np.intersect1d(near[0], near[1]) // max(1, len(segments))
+    on_wall = np.zeros(len(starts), dtype=bool)
+    on_wall[both] = True
+    mid_edge, _ = tree.query(shapely.points((starts + ends) / 2), predicate="dwithin",
+                             distance=2 * width)
+    off_wall = np.ones(len(starts), dtype=bool)
+    off_wall[mid_edge] = False
+    return on_wall, off_wall
+
+
+def _wall_segments(walls: BaseGeometry) -> np.ndarray:
+    """The walls as two-point line strings."""
+    coords, index = shapely.get_coordinates(shapely.get_parts(walls), return_index=True)
+    same = index[1:] == index[:-1]
+    return shapely.linestrings(np.stack([coords[:-1][same], coords[1:][same]], axis=1))
 
 
 def _coordinate_scale(coords: np.ndarray) -> float:

@@ -23,7 +23,7 @@ import shapely
 
 from .pinch import blocked_at_many
 from .planindex import PartIndex, PinchIndex, PlanIndex, wedges_at
-from .predicates import in_segment_box, on_lattice, open_arc, orient_sign
+from .predicates import in_segment_box, on_lattice, open_arc, orient_sign, orient_sign_of
 
 _TWO_PI = 2.0 * np.pi
 #: Angular intervals narrower than this (radians) are slivers left by rounding.
@@ -405,12 +405,18 @@ def _exact_order(ids: np.ndarray, ang: np.ndarray, verts: np.ndarray, px, py, fa
     run_start = np.concatenate([[True], ~near])  # position k starts a run unless near[k - 1]
     starts = np.nonzero(run_start)[0]
     ends = np.concatenate([starts[1:], [len(ids)]])
+    px, py = float(px), float(py)
     for lo, hi in zip(starts, ends, strict=True):
         if hi - lo > 1 and wrong[(i >= lo) & (i < hi - 1)].any():
-            run = list(ids[lo:hi])
-            run.sort(key=cmp_to_key(lambda u, w: -int(orient_sign(px, py, *verts[u], *verts[w]))))
+            run = ids[lo:hi].tolist()
+            run.sort(key=_angular_key(px, py, dict(zip(run, verts[run].tolist(), strict=True))))
             ids[lo:hi] = run
     return ids
+
+
+def _angular_key(px: float, py: float, xy: dict[int, list[float]]):
+    """Sort key ordering vertex ids counter-clockwise around (px, py) by exact orientation."""
+    return cmp_to_key(lambda u, w: -int(orient_sign_of(px, py, *xy[u], *xy[w])))
 
 
 def _merge_parts(parts: list[PartIndex]) -> tuple[np.ndarray, ...]:

@@ -2,19 +2,27 @@
 
 Every geometric decision that must be exact (collinearity of a vertex with a viewpoint, which side
 of a sight line a wall lies on) goes through :func:`orient_sign`. Floats are evaluated first; only
-entries whose magnitude is below a forward error bound are recomputed in exact rational arithmetic,
-so the common case stays vectorised and the result is exact on the input coordinates.
+entries whose magnitude is below a forward error bound are recomputed exactly, still vectorised:
+the determinant is expanded into products of the input coordinates, each product split into two
+floats without error (Dekker's product) and the terms summed into a nonoverlapping expansion
+(Shewchuk's Grow-Expansion), whose largest nonzero component has the sign of the exact sum. A few
+entries at a time (and coordinates so large or so small that a product could overflow or
+underflow) are decided in integer arithmetic on the floats' exact binary values instead, which
+costs less than the arrays' set-up.
 """
 
 from __future__ import annotations
-
-from fractions import Fraction
 
 import numpy as np
 
 # Shewchuk's ccwerrboundA: |det| above this times the permanent is certain to have the right sign.
 _EPS = np.finfo(float).eps / 2
 _ERRBOUND = (3.0 + 16.0 * _EPS) * _EPS
+#: Dekker's splitter for float64: 2**27 + 1 splits a 53-bit significand into two 26-bit halves.
+_SPLITTER = 2.0**27 + 1.0
+#: Coordinates (besides 0) within [2**-300, 2**300] in magnitude keep every product's two halves
+#: and every sum of the expansions representable (no overflow, no underflow): those are exact.
+_SAFE_LOW, _SAFE_HIGH = 2.0**-300, 2.0**300
 
 
 def orient_sign(ax, ay, bx, by, cx, cy, exact_floats: bool = False) -> np.ndarray:
@@ -41,15 +49,38 @@ def orient_sign(ax, ay, bx, by, cx, cy, exact_floats: bool = False) -> np.ndarra
     ax, ay, bx, by, cx, cy = (v.ravel() for v in args)
     sign = np.array(np.broadcast_to(sign, shape), dtype=float).ravel()
     unsure = np.broadcast_to(unsure, shape).ravel()
-    # two coinciding points (a vertex shared by two rings) make an exact zero
-    coincide = ((ax == bx) & (ay == by)) | ((ax == cx) & (ay == cy)) | ((bx == cx) & (by == cy))
+    coincide = np.broadcast_to(coincide, shape).ravel()
     sign[unsure & coincide] = 0.0
-    unsure = unsure & ~coincide
-    if unsure.any():
-        unsure &= ~_exact_in_floats(ax, ay, bx, by, cx, cy, mask=unsure)
-    for i in np.nonzero(unsure)[0]:
-        sign[i] = _orient_fraction(ax[i], ay[i], bx[i], by[i], cx[i], cy[i])
+    rows = np.nonzero(unsure & ~coincide)[0]
+    if len(rows):
+        sign[rows] = _orient_exact(*(v[rows] for v in (ax, ay, bx, by, cx, cy)))
     return sign.reshape(shape)
+
+
+#: Fewer uncertain entries than this are decided one by one in integers (cheaper than the
+#: expansion's array operations, whose cost hardly depends on the number of entries).
+_FEW = 64
+
+
+def _orient_exact(ax, ay, bx, by, cx, cy) -> np.ndarray:
+    """Exact orientation signs of 1-d float arrays (the determinant as six products)."""
+    coords = (ax, ay, bx, by, cx, cy)
+    if len(ax) < _FEW:
+        rows = zip(*(v.tolist() for v in coords), strict=True)
+        return np.array([orient_sign_of(*row) for row in rows])
+    # (ax - cx)(by - cy) - (ay - cy)(bx - cx) = ax by - ax cy - cx by - ay bx + ay cx + cy bx
+    products = [(ax, by), (-ax, cy), (-cx, by), (-ay, bx), (ay, cx), (cy, bx)]
+    return _sum_of_products_sign(products, coords, _orient_integers)
+
+
+def orient_sign_of(ax: float, ay: float, bx: float, by: float, cx: float, cy: float) -> float:
+    """:func:`orient_sign` of one triangle given as Python floats (no arrays: for sort keys)."""
+    left = (ax - cx) * (by - cy)
+    right = (ay - cy) * (bx - cx)
+    det = left - right
+    if abs(det) > _ERRBOUND * (abs(left) + abs(right)):
+        return 1.0 if det > 0 else -1.0
+    return _orient_integers(ax, ay, bx, by, cx, cy)
 
 
 def dot_sign(ux, uy, ox, oy, vx, vy, px, py) -> np.ndarray:
@@ -65,15 +96,73 @@ def dot_sign(ux, uy, ox, oy, vx, vy, px, py) -> np.ndarray:
     det = left + right
     bound = _ERRBOUND * (np.abs(left) + np.abs(right))
     sign = np.sign(det)
-    unsure = np.abs(det) <= bound
-    if unsure.any():
-        unsure &= ~_exact_in_floats(*args, mask=unsure)
-    if unsure.any():
-        for i in zip(*np.nonzero(unsure), strict=True):
-            f = [Fraction(float(t[i])) for t in args]
-            d = (f[0] - f[2]) * (f[4] - f[6]) + (f[1] - f[3]) * (f[5] - f[7])
-            sign[i] = float((d > 0) - (d < 0))
+    rows = np.nonzero(np.abs(det) <= bound)[0]
+    if len(rows):
+        ux, uy, ox, oy, vx, vy, px, py = (t[rows] for t in args)
+        products = [(ux, vx), (-ux, px), (-ox, vx), (ox, px),
+                    (uy, vy), (-uy, py), (-oy, vy), (oy, py)]
+        sign[rows] = _sum_of_products_sign(products, [t[rows] for t in args], _dot_integers)
     return sign.reshape(shape)
+
+
+def _sum_of_products_sign(products, coords, integer_sign) -> np.ndarray:
+    """Exact sign of sum(x * y for x, y in products), elementwise over 1-d arrays.
+
+    Each product becomes two floats whose sum it is exactly; all terms are summed into one
+    nonoverlapping expansion (components of growing magnitude, zeros anywhere), whose last
+    nonzero component carries the sign. Entries with a coordinate (of ``coords``) outside the
+    safe range go to ``integer_sign`` (one entry's floats in, its exact sign out) instead.
+    """
+    expansion: list[np.ndarray] = []
+    for x, y in products:
+        high, low = _two_product(x, y)
+        for term in (low, high):
+            expansion = _grow_expansion(expansion, term)
+    sign = np.zeros(len(coords[0]))
+    for component in expansion:  # increasing magnitude: the last nonzero one decides
+        sign = np.where(component != 0, np.sign(component), sign)
+    unsafe = np.zeros(len(sign), dtype=bool)
+    for v in coords:
+        size = np.abs(v)
+        unsafe |= (v != 0) & ~((size >= _SAFE_LOW) & (size <= _SAFE_HIGH))
+    for i in np.nonzero(unsafe)[0]:
+        sign[i] = integer_sign(*(float(v[i]) for v in coords))
+    return sign
+
+
+def _two_product(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(p, e) with p = fl(a * b) and p + e = a * b exactly (Dekker's product)."""
+    p = a * b
+    a_hi, a_lo = _split(a)
+    b_hi, b_lo = _split(b)
+    e = a_lo * b_lo - (((p - a_hi * b_hi) - a_lo * b_hi) - a_hi * b_lo)
+    return p, e
+
+
+def _split(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two floats of at most 26 significant bits each whose sum is ``a`` exactly."""
+    c = _SPLITTER * a
+    high = c - (c - a)
+    return high, a - high
+
+
+def _two_sum(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y) with x = fl(a + b) and x + y = a + b exactly (Knuth's two-sum)."""
+    x = a + b
+    b_virtual = x - a
+    a_virtual = x - b_virtual
+    return x, (a - a_virtual) + (b - b_virtual)
+
+
+def _grow_expansion(expansion: list[np.ndarray], term: np.ndarray) -> list[np.ndarray]:
+    """The nonoverlapping expansion of sum(expansion) + term (Shewchuk's Grow-Expansion)."""
+    out = []
+    q = term
+    for component in expansion:
+        q, h = _two_sum(q, component)
+        out.append(h)
+    out.append(q)
+    return out
 
 
 def on_lattice(values) -> np.ndarray:
@@ -81,27 +170,32 @@ def on_lattice(values) -> np.ndarray:
 
     With |x| < 2**15 on a 2**-10 lattice, differences, products and the final difference of an
     orientation determinant all fit in 53 bits, so the float determinant (and its sign) has no
-    rounding error. Grid plans and cell centres live in this regime, which spares the rational
-    fallback for their many exact collinearities.
+    rounding error. Grid plans and cell centres live in this regime, where the float sign needs
+    no check at all.
     """
     s = np.asarray(values, dtype=float) * 1024.0
     return (s == np.round(s)) & (np.abs(s) < 2.0**25)
 
 
-def _exact_in_floats(*coords: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """Entries of ``mask`` where every coordinate is :func:`on_lattice`."""
-    ok = mask.copy()
-    for v in coords:
-        ok[ok] = on_lattice(v[ok])
-    return ok
+def _integers(*values: float) -> list[int]:
+    """The floats as integers over one common power-of-two denominator (exact)."""
+    ratios = [v.as_integer_ratio() for v in values]
+    common = max(q for _, q in ratios)
+    return [p * (common // q) for p, q in ratios]
 
 
-def _orient_fraction(ax, ay, bx, by, cx, cy) -> float:
-    fa = (Fraction(float(ax)), Fraction(float(ay)))
-    fb = (Fraction(float(bx)), Fraction(float(by)))
-    fc = (Fraction(float(cx)), Fraction(float(cy)))
-    det = (fa[0] - fc[0]) * (fb[1] - fc[1]) - (fa[1] - fc[1]) * (fb[0] - fc[0])
+def _orient_integers(ax, ay, bx, by, cx, cy) -> float:
+    """The orientation sign in integer arithmetic on the floats' exact values."""
+    ax, ay, bx, by, cx, cy = _integers(ax, ay, bx, by, cx, cy)
+    det = (ax - cx) * (by - cy) - (ay - cy) * (bx - cx)
     return float((det > 0) - (det < 0))
+
+
+def _dot_integers(ux, uy, ox, oy, vx, vy, px, py) -> float:
+    """The dot product's sign in integer arithmetic on the floats' exact values."""
+    ux, uy, ox, oy, vx, vy, px, py = _integers(ux, uy, ox, oy, vx, vy, px, py)
+    d = (ux - ox) * (vx - px) + (uy - oy) * (vy - py)
+    return float((d > 0) - (d < 0))
 
 
 def open_arc(cu, cw, c) -> np.ndarray:
@@ -132,10 +226,9 @@ def in_segment_box(a: np.ndarray, b: np.ndarray, x, y) -> np.ndarray:
 
 
 def within_range(p, q, range: float | None) -> bool:
-    """Exact |pq| <= range on the float inputs (rational arithmetic); no range: True."""
+    """Exact |pq| <= range on the float inputs (integer arithmetic); no range: True."""
     if range is None:
         return True
-    dx = Fraction(float(q[0])) - Fraction(float(p[0]))
-    dy = Fraction(float(q[1])) - Fraction(float(p[1]))
-    r = Fraction(float(range))
-    return dx * dx + dy * dy <= r * r
+    px, py, qx, qy, r = _integers(float(p[0]), float(p[1]), float(q[0]), float(q[1]),
+                                  float(range))
+    return (qx - px) ** 2 + (qy - py) ** 2 <= r * r

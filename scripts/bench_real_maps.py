@@ -1,0 +1,116 @@
+"""The default ``solve`` on every real sample and bundled map, as a new user would run it.
+
+    python scripts/bench_real_maps.py [-T 6] [-P 5] [--seed 0] [--only SUBSTRING ...]
+                                      [--timeout 600] [--markdown]
+
+For each plan (every file under tests/data/real, see its SOURCES.md, and the bundled maps) two
+seeded random points of one connected piece of the free space (the largest) are drawn, and
+``roadmap-stealth solve PLAN --agent A --guard G -T 6 -P 5 --json`` runs in a fresh process.
+Prints one row per plan: the whole command's wall time (interpreter start included), the
+search's share (``solve_seconds`` of the JSON), the value, or the first line of the refusal.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+from roadmap_stealth.loaders import bundled_map, bundled_maps, load_plan
+
+ROOT = Path(__file__).resolve().parent.parent
+REAL = ROOT / "tests" / "data" / "real"
+#: Files that are half of a map (the YAML beside them names them) or not plans at all.
+SKIP_SUFFIXES = {".md", ".pgm", ".png"}
+
+
+def real_plans() -> list[Path]:
+    """Every plan under tests/data/real: files, and IMDF folders (a manifest.json) as one."""
+    plans = []
+    for path in sorted(REAL.rglob("*")):
+        if path.is_dir() and (path / "manifest.json").is_file():
+            plans.append(path)
+        elif (path.is_file() and path.suffix.lower() not in SKIP_SUFFIXES
+              and not (path.parent / "manifest.json").is_file()):
+            plans.append(path)
+    return plans
+
+
+def start_points(plan, seed: int) -> list[list[float]]:
+    """Two seeded random points of the largest connected piece of the free space, in the
+    file's own coordinates."""
+    pieces = sorted(getattr(plan.free, "geoms", [plan.free]), key=lambda g: -g.area)
+    piece = shapely.prepared.prep(pieces[0])
+    x0, y0, x1, y1 = pieces[0].bounds
+    rng = np.random.default_rng(seed)
+    found: list[tuple[float, float]] = []
+    while len(found) < 2:
+        x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
+        if piece.contains(shapely.Point(x, y)):
+            found.append((float(x), float(y)))
+    return plan.to_file(found).tolist()
+
+
+def run_solve(path: Path, points, horizon: int, penalty: float, timeout: float) -> dict:
+    """One ``solve --json`` in a fresh interpreter: wall time, search time, value or error."""
+    (ax, ay), (gx, gy) = points
+    argv = [sys.executable, "-m", "roadmap_stealth", "solve", str(path),
+            "--agent", f"{ax!r},{ay!r}", "--guard", f"{gx!r},{gy!r}",
+            "-T", str(horizon), "-P", str(penalty), "--json"]
+    started = time.perf_counter()
+    try:
+        proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout,
+                              env={**os.environ, "PYTHONHASHSEED": "0"})
+    except subprocess.TimeoutExpired:
+        return {"wall": time.perf_counter() - started, "error": f"timeout {timeout:g} s"}
+    wall = time.perf_counter() - started
+    if proc.returncode != 0:
+        lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+        return {"wall": wall, "error": lines[-1] if lines else f"exit {proc.returncode}"}
+    data = json.loads(proc.stdout)
+    return {"wall": wall, "search": data["solve_seconds"], "value": data["value"],
+            "nodes": data.get("nodes")}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("-T", type=int, default=6)
+    parser.add_argument("-P", type=float, default=5.0)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--only", nargs="*", default=None, help="plans whose path contains any")
+    parser.add_argument("--timeout", type=float, default=600.0)
+    parser.add_argument("--markdown", action="store_true", help="rows as a markdown table")
+    args = parser.parse_args()
+    plans = real_plans() + [bundled_map(name) for name in bundled_maps()]
+    if args.only:
+        plans = [p for p in plans if any(s in str(p) for s in args.only)]
+    if args.markdown:
+        print("| plan | whole command (s) | of which the search (s) | value |")
+        print("|---|---:|---:|---|")
+    for path in plans:
+        name = (str(path.relative_to(REAL)) if path.is_relative_to(REAL)
+                else f"bundled {path.name}")
+        try:
+            points = start_points(load_plan(path), args.seed)
+        except Exception as exc:  # noqa: BLE001  (a plan that does not load is a row too)
+            print(f"{name}: does not load: {exc}", flush=True)
+            continue
+        row = run_solve(path, points, args.T, args.P, args.timeout)
+        search = f"{row['search']:.3f}" if "search" in row else "-"
+        outcome = f"{row['value']:.4f}" if "value" in row else f"refused: {row['error']}"
+        if args.markdown:
+            print(f"| {name} | {row['wall']:.2f} | {search} | {outcome} |", flush=True)
+        else:
+            print(f"{name:45s} {row['wall']:8.2f} s  search {search:>7s}  {outcome}",
+                  flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,96 @@
+"""The overlay's wall-edge test: end-point distances decide what the thin band decided.
+
+``regions.window_edges`` keeps the visibility-polygon edges that do not lie along a wall. It
+used to test every edge against a thin band around the walls (``covered_by``); now the edges'
+end-point distances to the wall segments decide nearly all of them and only the rest meet the
+band. The reference here is the band test on every edge, kept as it was.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from test_visibility_plans import cell_centres, grid_plan, random_grid, random_holes_plan
+
+from roadmap_stealth import build_roadmap, load_plan, visibility
+from roadmap_stealth.game import regions
+from roadmap_stealth.loaders import bundled_map
+
+REAL = Path(__file__).parent / "data" / "real"
+
+
+def band_reference(polys, walls) -> tuple[np.ndarray, np.ndarray]:
+    """Every edge tested against the band (the former window_edges)."""
+    starts, ends, owners = regions.polygon_edges(polys)
+    edges = shapely.linestrings(np.stack([starts, ends], axis=1))
+    band = shapely.buffer(walls, 1e-11 * max(1.0, float(np.abs(starts).max())), quad_segs=1)
+    window = ~shapely.covered_by(edges, band)
+    return edges[window], owners[window]
+
+
+def _same(polys, walls) -> None:
+    got_edges, got_owner = regions.window_edges(polys, walls)
+    want_edges, want_owner = band_reference(polys, walls)
+    assert got_owner.tolist() == want_owner.tolist()
+    assert shapely.equals_exact(got_edges, want_edges, tolerance=0).all()
+
+
+def _node_polygons(plan, graph, count: int, **kw):
+    points = [tuple(graph.nodes[v]["pos"]) for v in sorted(graph.nodes)]
+    step = max(1, len(points) // count)
+    return visibility.visibility_polygons(plan, points[::step][:count], **kw)
+
+
+@pytest.mark.parametrize("where", ["office.geojson", "paper_25x15.txt", "building_100m.geojson",
+                                   "slanted.geojson", "ros/nav2_tb3_sandbox/tb3_sandbox.yaml",
+                                   "movingai/den312d.map"])
+def test_window_edges_match_the_band_test(where):
+    plan = load_plan(REAL / where if "/" in where else bundled_map(where))
+    graph = build_roadmap(plan, "grid")
+    for kw in ({}, {"range": 4.0}):
+        polys = _node_polygons(plan, graph, 25, **kw)
+        _same(polys, plan.sight_space.boundary)
+
+
+@settings(max_examples=40, deadline=None, database=None)
+@given(st.integers(0, 10**6), st.booleans())
+def test_window_edges_match_the_band_test_on_random_plans(seed, grid):
+    rng = np.random.default_rng(seed)
+    if grid:
+        cells = random_grid(rng, 7, 9, 0.3)
+        plan, points = grid_plan(cells), cell_centres(cells)
+    else:
+        plan = random_holes_plan(rng)
+        assume(plan is not None)
+        x0, y0, x1, y1 = plan.free.bounds
+        points = rng.uniform((x0, y0), (x1, y1), size=(40, 2))
+        points = points[shapely.contains_xy(plan.free, points[:, 0], points[:, 1])]
+    assume(len(points) > 0)
+    polys = visibility.visibility_polygons(plan, points[:15])
+    _same(polys, plan.sight_space.boundary)
+
+
+def test_where_the_band_comes_back_empty_the_walls_still_drop():
+    """On the Barcelona pavilion (metres, coordinates far from the origin) the thin band of
+    the walls is empty, so the band test kept every edge for the noding; the distance test
+    drops the wall edges, and the overlay's regions still add up to every polygon's area."""
+    plan = load_plan(REAL / "dxf" / "barcelona-pavilion-plan.dxf")
+    polys = _node_polygons(plan, build_roadmap(plan, "grid"), 12)
+    walls = plan.sight_space.boundary
+    scale = max(1.0, float(np.abs(shapely.get_coordinates(polys)).max()))
+    assert shapely.buffer(walls, 1e-11 * scale, quad_segs=1).is_empty
+    edges, _ = regions.window_edges(polys, walls)
+    assert len(edges) < sum(shapely.get_num_coordinates(polys) - 1) / 5
+    fast = regions.build_arrangement(polys, walls=walls)
+    plain = regions.build_arrangement(polys)
+    assert fast.method == "walls"
+    for k in range(len(polys)):
+        assert fast.area(fast.node_bits[k]) == pytest.approx(polys[k].area, rel=1e-10)
+        assert fast.area(fast.node_bits[k]) == pytest.approx(
+            plain.area(plain.node_bits[k]), rel=1e-10)
+    assert fast.n_regions == plain.n_regions
