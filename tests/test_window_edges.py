@@ -15,11 +15,11 @@ import pytest
 import shapely
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from test_visibility_plans import cell_centres, grid_plan, random_grid, random_holes_plan
 
 from roadmap_stealth import build_roadmap, load_plan, visibility
 from roadmap_stealth.game import regions
 from roadmap_stealth.loaders import bundled_map
+from roadmap_stealth.testing import cell_centres, grid_plan, random_grid, random_holes_plan
 
 REAL = Path(__file__).parent / "data" / "real"
 
