@@ -1,4 +1,5 @@
-"""Anytime exact answers: a stopped exact search reports a proven interval around the value."""
+"""Anytime exact answers: a stopped exact search reports a proven interval around the value,
+and the open-loop strategies behind its lower bound are worth what they claim."""
 
 import sys
 
@@ -10,6 +11,7 @@ from hypothesis import strategies as st
 from roadmap_stealth.game.instances import random_graph_game
 from roadmap_stealth.search import RULES, solve
 from roadmap_stealth.search import minimax as minimax_module
+from roadmap_stealth.search.open_loop import beam_strategy
 
 TOL = 1e-9
 
@@ -88,3 +90,28 @@ def test_the_search_tightens_the_upper_bound_beyond_the_root_bound(seed):
     _, root_upper = game.bounds(game.initial_state())
     _check_interval(result, exact)
     assert not result.optimal and result.value_upper < root_upper
+
+
+def _open_loop_value(game, path):
+    """Brute force: the path's reward minus P times the most detections any guard walk scores."""
+    reward, token = game.reward, game.initial_token()
+    for a in path[1:]:
+        token = reward.advance(token, a)
+    walks = [(game.guard_start, 0)]
+    for a in path[1:]:
+        walks = [(g2, d + game.detect[g2][a]) for g, d in walks for g2 in game.moves[g]]
+    most = max(d for _, d in walks)
+    return reward.value(token) - game.penalty * most
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 10**6), st.integers(1, 4), st.integers(1, 8))
+def test_the_beam_path_is_worth_what_it_claims_and_at_most_the_game(seed, horizon, width):
+    game = _game(seed, horizon)
+    value, pv = beam_strategy(game, width)
+    path = [game.agent_start, *pv[0::2]]
+    assert len(path) == horizon + 1
+    assert all(b in game.moves[a] for a, b in zip(path, path[1:], strict=False))
+    assert close(value, _open_loop_value(game, path))
+    assert value <= solve(game, "bruteforce").value + TOL
+    assert beam_strategy(game, width, stop=lambda: True) is None

@@ -16,7 +16,9 @@ Rules (``prune=`` names; all on by default, see docs/pruning.md for the proofs):
                  (``U(S) <= U(S') + area(S minus S')``);
 * ``ordering``   move ordering: agent moves by upper bound, guard moves by forced detections;
 * ``aspiration`` root window opened just below a cheap proven lower bound;
-* ``leaf``       the last step in closed form (reward minus P if any guard reply detects).
+* ``leaf``       the last step in closed form (reward minus P if any guard reply detects);
+* ``beam``       the cheap proven strategy also tries the best open-loop path a beam search finds
+                 (:mod:`.open_loop`): a higher aspiration window, a better answer if stopped.
 
 Search values are *future* values W(t, a, g, token) = final reward - P * (detections after t);
 the detections already suffered are a constant offset and are left out so that transpositions
@@ -31,13 +33,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .base import Solver, fallback_strategy
+from .open_loop import beam_strategy
 from .termination import BudgetExhausted, Termination
 
 if TYPE_CHECKING:
     from ..game.protocol import GameProtocol
 
 RULES = ("alphabeta", "sibling", "reach", "evasion", "tt", "history", "ordering", "aspiration",
-         "leaf")
+         "leaf", "beam")
 
 INF = math.inf
 
@@ -63,34 +66,40 @@ class MinimaxSolver(Solver):
         self.stats = {"tt_hits": 0, "history_cuts": 0, "sibling_cuts": 0, "ab_cuts": 0}
         table: dict = {}
         max_node, nodes_so_far = self._recursion(termination, table)
-        value, pv = self._root_search(max_node)
+        value, pv = self._root_search(max_node, termination)
         main_nodes = self.nodes = nodes_so_far()
         policy: dict[int, int] = {}
         if self.want_policy and self.game.horizon >= 2:
-            policy = self._policy_search(max_node, pv)
+            policy = self._policy_search(max_node, pv, table)
             self.stats["policy_nodes"] = nodes_so_far() - main_nodes
         self.stats["table_entries"] = len(table)
         self.nodes = main_nodes
         return value, pv, policy
 
-    def _root_search(self, max_node) -> tuple[float, tuple[int, ...]]:
+    def _root_search(self, max_node, termination: Termination) -> tuple[float, tuple[int, ...]]:
         """The game's value and principal variation; inside an aspiration window opened just
         below a proven cheap strategy's value (rule ``aspiration``), which is also offered as
-        the fallback answer."""
+        the fallback answer (with rule ``beam``, the better of the greedy paths and the beam's
+        path)."""
         game = self.game
         tok0 = game.initial_token()
         start = (0, game.agent_start, game.guard_start, tok0, game.reward.value(tok0))
         alpha = -INF
+        if "beam" in self.prune:
+            found = beam_strategy(game, stop=lambda: termination.should_stop(0))
+            if found is not None:
+                self.offer(*found)
+                self.stats["beam_value"] = found[0]
         if "aspiration" in self.prune:
-            seed_value, seed_pv = fallback_strategy(game)
-            self.offer(seed_value, seed_pv)
+            self.offer(*fallback_strategy(game))
+            seed_value = self.best[0]
             alpha = seed_value - 1e-9 * max(1.0, abs(seed_value))
         value, pv = max_node(*start, alpha, INF)
         if value <= alpha:  # only by rounding: search again with the full window
             value, pv = max_node(*start, -INF, INF)
         return value, pv
 
-    def _policy_search(self, max_node, pv: tuple[int, ...]) -> dict[int, int]:
+    def _policy_search(self, max_node, pv: tuple[int, ...], table: dict) -> dict[int, int]:
         """The agent's best second move after each guard reply to its proven first move.
 
         The value is proven by now: a budget or Ctrl-C here only shortens the policy
@@ -98,6 +107,7 @@ class MinimaxSolver(Solver):
         game = self.game
         reward, guard_start = game.reward, game.guard_start
         first = pv[0]
+        use_window = "aspiration" in self.prune
         tok1 = reward.advance(game.initial_token(), first)
         v1 = reward.value(tok1)
         policy: dict[int, int] = {}
@@ -106,7 +116,13 @@ class MinimaxSolver(Solver):
                 if reply == pv[1]:
                     policy[reply] = pv[2]
                     continue
-                _, sub = max_node(1, first, reply, tok1, v1, -INF, INF)
+                # rule aspiration: the main search left a lower bound on this reply's state,
+                # and the best move's value is at least that: the window opens just below it
+                known = table.get((1, first, reply, tok1)) if use_window else None
+                alpha = -INF if known is None else known[0] - 1e-9 * max(1.0, abs(known[0]))
+                value, sub = max_node(1, first, reply, tok1, v1, alpha, INF)
+                if value <= alpha or not sub:  # only by rounding: the full window
+                    value, sub = max_node(1, first, reply, tok1, v1, -INF, INF)
                 policy[reply] = sub[0]
         except BudgetExhausted:
             self.stats["policy_incomplete"] = True
