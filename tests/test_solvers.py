@@ -4,7 +4,7 @@ import itertools
 
 import pytest
 from conftest import VisitedNodesReward, ZeroReward, close
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from roadmap_stealth.errors import SolverError
@@ -223,6 +223,9 @@ def test_user_reward_without_transfer_bound_still_solves():
 
 @settings(max_examples=40, deadline=None)
 @given(instances, st.sets(st.sampled_from(RULES)))
+# a guard reply's lower bound rounded an ulp above the replies' smallest upper bound: every
+# reply was cut and the principal variation came back short
+@example(inst=(233, 3, False), rules={"sibling", "alphabeta", "reach", "evasion"})
 def test_goal_reward_games_match_bruteforce(inst, rules):
     import numpy as np
 

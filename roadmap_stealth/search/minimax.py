@@ -266,18 +266,23 @@ class MinimaxSolver(Solver):
                     tally[0] += 1
                     if tally[0] >= tally[1]:
                         tick()
-                    caught = penalty * detects[g2][a2]
-                    if use_sibling:
-                        lower = (v2 - (penalty * forced[g2] if use_evasion else penalty * k1)
-                                 - caught)
+                    seen = detects[g2][a2]
+                    caught = penalty * seen
+                    if use_sibling:  # the same rounding as the ceiling's upper bounds
+                        lower = v2 - penalty * ((forced[g2] if use_evasion else k1) + seen)
                         limit = min(best, beta) if use_alphabeta else best
                         if lower >= limit or lower > ceiling:
                             stats["sibling_cuts"] += 1
                             if lower < best:
                                 best = lower
                             continue
-                    w, pv = max_node(t + 1, a2, g2, tok2, v2, alpha + caught, beta + caught)
+                    low, high = alpha + caught, beta + caught
+                    w, pv = max_node(t + 1, a2, g2, tok2, v2, low, high)
                     c = w - caught
+                    if w >= high and c < beta:  # a fail-high rounded into the window stays one
+                        c = beta
+                    elif w <= low and c > alpha:  # and so does a fail-low
+                        c = alpha
                     if c < best:
                         best, best_pv = c, (g2, *pv)
                     if use_alphabeta:
