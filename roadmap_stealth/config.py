@@ -10,19 +10,27 @@ beside their classes; the names here are the built-in entries the command line o
 
 Imports inside functions
 ------------------------
-Most imports are at the top of their module. Those left inside functions each have one of three
-reasons:
+Imports sit at the top of their module unless one of three reasons keeps them inside the
+function that needs them (a test checks that no import, at any level, closes a cycle, and that
+no pipeline stage imports the experiments, the plotting layer or the command line):
 
-* **an optional dependency**: ``ray`` (executors), ``pyvispoly`` (the CGAL visibility backend),
-  ``pyspiel`` (the OpenSpiel adapter), ``trimesh`` (a comparison script), ``matplotlib`` (only
-  the plotting and experiments layers import it, and only when a picture is asked for);
-* **start-up cost**: the command line (``cli/``) imports a sub-command's heavy modules (the
-  loaders, the game, the search, plotting) inside its ``run`` function, so that
-  ``roadmap-stealth --help`` and argument errors stay fast; the package's top level exports its
-  API lazily for the same reason; the solver registry loads a solver's module on first use;
-* **a real cycle**: none remain inside the package (a test checks that no import chain, at any
-  level, leads back to its start); where a lower stage needs a higher one only to offer a
-  convenience, the convenience lives in the higher stage instead.
+* **an optional dependency**, loaded only when asked for, with a message naming the extra to
+  install: ``ray`` (:mod:`~roadmap_stealth.executors`), ``pyvispoly`` (the CGAL visibility
+  backend), ``pyspiel`` (:mod:`~roadmap_stealth.openspiel_adapter`);
+* **start-up cost**: the command line (``cli/``) builds its parser from light modules only and
+  imports the stage a sub-command runs (loaders, game, search, plotting, viewer) inside its
+  ``run``, so that ``--help`` and argument errors load no numpy, shapely or networkx; the
+  package's top level exports its API lazily; a heavy reader's library is loaded by the reader
+  (``ezdxf`` in the DXF loader, Pillow in the occupancy-map loader, ``pyproj`` for geographic
+  frames); :func:`~roadmap_stealth.game.instances.grid_game` and
+  :func:`~roadmap_stealth.graphio.read_graph` load the floor-plan readers (about a second:
+  SciPy's image module) only when called, so importing the game or the graph I/O does not;
+  the solver registry and the roadmap methods import a method's module on first use; the floor
+  plan, which every module imports, loads the viewer's drawing code only when a notebook draws
+  it;
+* **a real cycle**: none is left inside the package. Where a lower module once reached up for a
+  convenience, the convenience moved (``loaders.reading`` for the readers' shared file reading;
+  ``build_game`` instead of a constructor on the game class).
 """
 
 from __future__ import annotations

@@ -19,6 +19,7 @@ from shapely.geometry.base import BaseGeometry
 
 from .atomic import atomic_write
 from .floorplan import FloorPlan
+from .visibility import visibility_polygons
 
 
 def feature(plan: FloorPlan, geom: BaseGeometry, **properties: Any) -> dict:
@@ -87,8 +88,6 @@ def sweep_collection(plan: FloorPlan, result: Any) -> dict:
 def seen_region(plan: FloorPlan, positions: Sequence[tuple[float, float]],
                 range: float | None = None) -> BaseGeometry:
     """Union of the visibility polygons at ``positions`` (what the agent saw)."""
-    from .visibility import visibility_polygons
-
     unique = list(dict.fromkeys(map(tuple, positions)))
     return shapely.union_all(visibility_polygons(plan, unique, range=range))
 

@@ -22,6 +22,7 @@ import shapely
 from .atomic import atomic_write
 from .errors import GraphError
 from .floorplan import FloorPlan
+from .roadmaps.checks import edges_outside
 
 #: Node-link files above this size are refused before they are read.
 MAX_GRAPH_FILE_BYTES = 256 * 1024 * 1024
@@ -177,8 +178,6 @@ def _require_in_free_space(plan: FloorPlan, graph: nx.Graph, source: str) -> Non
             f"{plan.source or plan.name or 'the plan'} ({int((~inside).sum())} node(s) outside)",
             source,
         )
-    from .roadmaps.checks import edges_outside
-
     bad_edges = edges_outside(plan, graph)
     if bad_edges:
         u, v = bad_edges[0]

@@ -33,6 +33,7 @@ from .guards import GUARD_POLICIES, GuardPolicy, GuardSetup, guard_policy_class
 from .planners import PLANNERS, Planner, planner_class
 from .search.base import check_seed
 from .search.limits import check_mission
+from .viewer import mission_svg
 from .visibility import visibility_polygons
 
 __all__ = ["GUARD_POLICIES", "PLANNERS", "REUSE_DEFAULT", "MissionResult", "MissionSpec",
@@ -92,8 +93,6 @@ class MissionResult:
 
     def _repr_svg_(self) -> str | None:
         """The mission's last step as a picture, for notebooks."""
-        from .viewer import mission_svg
-
         return mission_svg(self)
 
     @property

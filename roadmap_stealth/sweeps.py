@@ -33,6 +33,7 @@ from .game.build import GameOptions, build_game
 from .game.protocol import GameProtocol
 from .search import check_tree, solve
 from .search.base import check_seed
+from .viewer import sweep_svg
 
 VARY = ("guard", "agent")
 
@@ -77,8 +78,6 @@ class SweepResult:
 
     def _repr_svg_(self) -> str | None:
         """The heat map, for notebooks (None without a plan to draw it on)."""
-        from .viewer import sweep_svg
-
         return sweep_svg(self)
 
     def in_file_frame(self, plan: Any) -> SweepResult:

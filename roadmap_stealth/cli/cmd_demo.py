@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import time
 
+from .cmd_plot import check_image_suffix
 from .common import check_outputs
 
 #: The demo instance: bundled map, agent and guard starts (cell centres), horizon and penalty.
@@ -54,8 +55,6 @@ def run_demo(output: str = "demo.png") -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .cmd_plot import check_image_suffix
-
     check_image_suffix(args.output)
     check_outputs(args.output)
     summary = run_demo(args.output)

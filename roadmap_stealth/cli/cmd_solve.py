@@ -13,6 +13,7 @@ import time
 
 from ..config import MCTS_DEFAULT_ITERATIONS
 from . import PROG
+from .cmd_plot import check_image_suffix
 from .common import (
     add_budget_arguments,
     add_game_arguments,
@@ -137,8 +138,6 @@ def _build_game(args: argparse.Namespace, started: float):
     solver_class(args.method).check_rules(_rules(args.prune))  # fail before any heavy work
     check_budgets(args)
     if args.output and not is_page(args.output):
-        from .cmd_plot import check_image_suffix
-
         check_image_suffix(args.output)
     check_outputs(args.output, args.geojson)
     options = mcts_options(args, args.method == "mcts", MCTS_DEFAULT_ITERATIONS, "--method")

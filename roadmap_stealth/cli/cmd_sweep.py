@@ -15,6 +15,7 @@ from pathlib import Path
 from ..config import MCTS_DEFAULT_ITERATIONS
 from ..errors import InputError
 from . import PROG
+from .cmd_solve import _rules
 from .common import (
     add_budget_arguments,
     add_game_arguments,
@@ -92,8 +93,6 @@ def run(args: argparse.Namespace) -> int:
     from ..executors import make_executor
     from ..search import solver_class
     from ..sweeps import SweepSpec, sweep, sweep_game
-    from .cmd_solve import _rules
-
     started = time.perf_counter()
     vary, fixed = _fixed_start(args)
     candidates = _candidates(args.candidates)

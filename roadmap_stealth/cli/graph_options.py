@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from .common import parameters_named, positive_float
+from .common import note, parameters_named, positive_float
 
 if TYPE_CHECKING:
     import networkx as nx
@@ -59,11 +60,7 @@ def graph_from_args(
     if choice.endswith(".json") or Path(choice).suffix:
         return graphio.read_graph(choice, plan=plan)
     if choice == "grid":
-        import warnings
-
         from ..roadmaps.checks import RoadmapWarning
-        from .common import note
-
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", RoadmapWarning)
             graph = build_roadmap(plan, "grid", cell=args.cell)

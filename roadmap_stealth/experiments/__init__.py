@@ -23,6 +23,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+from .. import __version__
 from ..config import EXPERIMENT_SIZES, EXPERIMENTS
 from ..errors import InputError
 from ..executors import LocalExecutor, RayExecutor, Trial, make_executor
@@ -80,8 +81,6 @@ class Context:
 @functools.lru_cache(maxsize=1)
 def code_version() -> str:
     """The package version, and the git commit when running from a checkout (for provenance)."""
-    from .. import __version__
-
     here = Path(__file__).resolve().parent
     try:
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here,

@@ -12,6 +12,10 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
+from ..search.mcts import MCTSSolver, principal_variation
+from ..search.mcts_tree import SearchTree
+from . import scenarios as S
+
 
 def mcts_checkpoints(game: Any, checkpoints: Sequence[int], *, preset: str = "default",
                      seed: int = 0, max_seconds: float | None = None,
@@ -24,9 +28,6 @@ def mcts_checkpoints(game: Any, checkpoints: Sequence[int], *, preset: str = "de
     ``max_seconds`` have passed; the remaining checkpoints then repeat the final state, with
     ``reached`` False for budgets the clock cut off.
     """
-    from ..search.mcts import MCTSSolver, principal_variation
-    from ..search.mcts_tree import SearchTree
-
     solver = MCTSSolver(game, preset=preset, seed=seed, policy=False, **options)
     tree = SearchTree(game, solver.options, seed)
     out = []
@@ -73,8 +74,6 @@ def instance_key(trial: dict[str, Any]) -> tuple:
 
 def exact_trial(trial: dict[str, Any]) -> dict[str, Any]:
     """Exact value of every first move of one instance (the reference MCTS is judged by)."""
-    from . import scenarios as S
-
     g = S.game(*instance_key(trial))
     start = time.perf_counter()
     values = S.first_move_values(g)
@@ -86,8 +85,6 @@ def exact_trial(trial: dict[str, Any]) -> dict[str, Any]:
 
 def mcts_trial(trial: dict[str, Any]) -> list[dict[str, Any]]:
     """One seeded MCTS run on one instance, observed at each budget in ``trial["budgets"]``."""
-    from . import scenarios as S
-
     g = S.game(*instance_key(trial))
     rows = mcts_checkpoints(g, trial["budgets"], preset=trial["preset"], seed=trial["seed"],
                             max_seconds=trial.get("max_seconds"))

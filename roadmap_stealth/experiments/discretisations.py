@@ -16,7 +16,11 @@ from typing import Any
 import networkx as nx
 import shapely
 
+from ..game import GameOptions, build_game
 from ..plotting import new_figure
+from ..roadmaps import build_roadmap
+from ..roadmaps.prm import sample_free_points
+from ..search import solve
 from . import Context, Section
 from . import scenarios as S
 from .figures import draw_mission, save_png
@@ -36,8 +40,6 @@ COLUMNS = ["map", "method", "option", "graph_nodes", "graph_edges", "components"
 def sized_roadmap(plan: Any, method: str, target: int, seed: int) -> tuple[Any, str]:
     """A roadmap of ``method`` with about ``target`` nodes (its size option adjusted a few times
     by the ratio of node counts), and the option used."""
-    from ..roadmaps import build_roadmap
-
     if method == "grid":
         name, value = "cell", math.sqrt(plan.area / target)
     elif method == "prm":
@@ -68,10 +70,6 @@ def sized_roadmap(plan: Any, method: str, target: int, seed: int) -> tuple[Any, 
 
 def run_trial(trial: dict[str, Any]) -> dict[str, Any]:
     """Build one discretisation of one plan, snap the starts, solve exactly."""
-    from ..game import GameOptions, build_game
-    from ..roadmaps.prm import sample_free_points
-    from ..search import solve
-
     plan = S.plan(trial["map"])
     t0 = time.perf_counter()
     graph, option = sized_roadmap(plan, trial["method"], trial["target"], trial["seed"])

@@ -24,9 +24,15 @@ from typing import Any
 
 import numpy as np
 
+from ..atomic import atomic_write
 from ..config import MACRO_OPTIONS
 from ..errors import InputError
+from ..game.build import build_game
+from ..loaders import bundled_map, load_plan
+from ..online import MissionSpec, simulate
 from ..plotting import new_figure
+from ..roadmaps import build_roadmap
+from ..search import solve
 from .figures import save_png
 from .planner_comparison import DEFAULT_PLANS, PlanSetup, mission_starts
 from .report import markdown_table, write_csv
@@ -86,8 +92,6 @@ def warm_tables(game: Any) -> None:
 
 def plan_trial(game: Any, variant: str, seed: int, seconds: float) -> dict[str, Any]:
     """One search of ``game``; its plan judged open-loop against the best-informed guard."""
-    from ..search import solve
-
     result = solve(game, "mcts", max_seconds=seconds, iterations=10**9, seed=seed,
                    **VARIANTS[variant][0])
     area, detections = open_loop_value(game, result.agent_path)
@@ -100,8 +104,6 @@ def mission_trial(plan: Any, graph: Any, agent: Any, guard: Any, variant: str, s
                   seconds: float, *, steps: int, horizon: int, penalty: float,
                   guard_policy: str) -> dict[str, Any]:
     """One online mission replanning with ``variant`` at ``seconds`` per step."""
-    from ..online import MissionSpec, simulate
-
     solver_options, reuse = VARIANTS[variant]
     options = {"max_seconds": seconds, "iterations": 10**9, **solver_options}
     mission = simulate(plan, graph, MissionSpec(
@@ -131,10 +133,6 @@ def run_long_horizon(plans: Sequence[PlanSetup] = DEFAULT_PLANS,
     reuse; skipped when ``plans_too`` is false) and, when ``mission_steps`` is positive,
     missions of that many steps."""
     check_variants(variants)
-    from ..game.build import build_game
-    from ..loaders import bundled_map, load_plan
-    from ..roadmaps import build_roadmap
-
     rows = []
     for setup in plans:
         plan = load_plan(bundled_map(setup.map))
@@ -257,8 +255,6 @@ def write_results(rows: Sequence[dict[str, Any]], csv_path: Path) -> Path:
 
 def write_outputs(rows: Sequence[dict[str, Any]], out: Path) -> str:
     """OUT/long_horizon.csv, .md (the summary table, returned) and .png, each atomically."""
-    from ..atomic import atomic_write
-
     write_results(rows, out / "long_horizon.csv")
     table = summary_table(rows)
     with atomic_write(out / "long_horizon.md") as fh:

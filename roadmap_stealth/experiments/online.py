@@ -12,6 +12,7 @@ from typing import Any
 
 import shapely
 
+from ..online import MissionSpec, simulate
 from ..plotting import new_figure
 from . import Context, Section
 from . import scenarios as S
@@ -36,8 +37,6 @@ STEP_COLUMNS = ["planner", "guard_policy", "seed", "t", "agent", "guard", "detec
 
 def run_trial(trial: dict[str, Any]) -> dict[str, Any]:
     """One mission."""
-    from ..online import MissionSpec, simulate
-
     plan = S.plan(MAP)
     graph = S.roadmap(MAP, "grid", (("cell", CELL),))
     options = {"iterations": trial["iterations"]} if trial["planner"] == "mcts" else {}

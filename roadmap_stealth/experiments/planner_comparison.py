@@ -17,14 +17,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import networkx as nx
 import numpy as np
 import shapely
 
 from ..errors import InputError
-from ..online import GUARD_POLICIES, PLANNERS
+from ..loaders import bundled_map, load_plan
+from ..online import GUARD_POLICIES, PLANNERS, MissionSpec, simulate
 from ..plotting import new_figure
+from ..roadmaps import build_roadmap
+from ..visibility import visibility_polygons
 from .figures import save_png
-from .report import markdown_table, write_csv
+from .report import markdown_table, read_csv, write_csv
 
 COLUMNS = ["plan", "nodes", "planner", "guard_policy", "seed", "agent_start", "guard_start",
            "steps", "horizon", "penalty", "iterations", "initial_area", "area", "detections",
@@ -68,10 +72,6 @@ def mission_starts(plan: Any, graph: Any, seed: int, tries: int = 200) -> tuple[
     """Agent and guard start nodes drawn with ``seed``: distinct, on the roadmap's largest
     connected component (a coarse grid can leave a room cut off), and the guard's (unlimited)
     visibility region does not contain the agent, so no mission starts caught."""
-    import networkx as nx
-
-    from ..visibility import visibility_polygons
-
     nodes = sorted(max(nx.connected_components(graph), key=len))
     if len(nodes) < 2:
         raise InputError("the roadmap needs at least two nodes for mission starts")
@@ -88,8 +88,6 @@ def run_mission(plan: Any, graph: Any, setup: PlanSetup, planner: str, guard_pol
                 seed: int, *, steps: int, horizon: int, penalty: float,
                 iterations: int) -> dict[str, Any]:
     """One mission's row (:data:`COLUMNS`): the totals of :func:`simulate`'s result."""
-    from ..online import MissionSpec, simulate
-
     agent, guard = mission_starts(plan, graph, seed)
     options = {"iterations": iterations} if planner == "mcts" else {}
     t0 = time.perf_counter()
@@ -116,9 +114,6 @@ def run_comparison(plans: Sequence[PlanSetup] = DEFAULT_PLANS,
                    progress: Callable[[dict[str, Any]], None] | None = None,
                    ) -> list[dict[str, Any]]:
     """Every (plan, planner, guard policy, seed) mission, in that nesting order."""
-    from ..loaders import bundled_map, load_plan
-    from ..roadmaps import build_roadmap
-
     for name, chosen, allowed in (("planner", planners, PLANNERS),
                                   ("guard policy", guard_policies, GUARD_POLICIES)):
         unknown = [c for c in chosen if c not in allowed]
@@ -211,8 +206,6 @@ _FLOAT = ("penalty", "initial_area", "area", "value", "planning_seconds", "missi
 def read_results(paths: Sequence[Path]) -> list[dict[str, Any]]:
     """Rows of one or more CSVs written by :func:`write_results` (runs split by plan, rejoined
     for one table and figure), typed as :func:`run_mission` returns them."""
-    from .report import read_csv
-
     rows = []
     for path in paths:
         for row in read_csv(path):

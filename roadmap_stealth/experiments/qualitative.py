@@ -10,6 +10,8 @@ from __future__ import annotations
 from typing import Any
 
 from ..plotting import new_figure
+from ..search import solve
+from ..search.base import guard_best_response
 from . import Context, Section
 from . import scenarios as S
 from .figures import draw_play, save_png
@@ -29,9 +31,6 @@ COLUMNS = ["P", "method", "iterations", "value", "optimal", "first_move", "first
 
 def run_trial(trial: dict[str, Any]) -> dict[str, Any]:
     """The exact solve, the first-move values, or one MCTS run, for one penalty."""
-    from ..search import solve
-    from ..search.base import guard_best_response
-
     agent, guard = S.BENCH_STARTS[trial["map"]]
     g = S.game(trial["map"], agent, guard, trial["T"], trial["P"])
     if trial["kind"] == "first-moves":

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import platform
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -121,8 +122,6 @@ def write_report(outdir: Path, order: Sequence[str], command: str | None = None,
 
 
 def _cpu_count() -> int:
-    import os
-
     return os.cpu_count() or 1
 
 

@@ -22,6 +22,7 @@ import importlib
 import time
 import warnings
 from collections.abc import Iterable, Mapping
+from pathlib import Path
 from typing import Any
 
 import networkx as nx
@@ -31,7 +32,11 @@ import shapely
 from ..atomic import atomic_write
 from ..errors import GraphError
 from ..floorplan import FloorPlan
+from ..loaders import bundled_map, load_plan
+from ..plotting import new_figure, plot_plan, save_figure
+from ..plotting.graphs import plot_graph
 from ..roadmaps import METHODS, build_roadmap, checks
+from ..visibility import visibility_polygons
 
 DEFAULT_METHODS = ("grid", "prm", "medial-axis")
 
@@ -44,10 +49,6 @@ COLUMNS = (
 
 def load_map(name_or_path: str) -> FloorPlan:
     """A plan from a file, or else a bundled map by name (``office.geojson`` or ``office``)."""
-    from pathlib import Path
-
-    from ..loaders import bundled_map, load_plan
-
     path = Path(name_or_path)
     return load_plan(path if path.exists() else bundled_map(name_or_path))
 
@@ -79,8 +80,6 @@ def build_roadmaps(
 
 def roadmap_metrics(plan: FloorPlan, graph: nx.Graph, seconds: float | None = None) -> dict:
     """The comparison row of one roadmap (see the module docstring)."""
-    from ..visibility import visibility_polygons
-
     pos = checks.positions(graph)
     edges = checks.edge_array(graph)
     lengths = np.hypot(*(pos[edges[:, 0]] - pos[edges[:, 1]]).T) if len(edges) else np.zeros(1)
@@ -132,9 +131,6 @@ def _cell(value: Any) -> str:
 
 def comparison_figure(plan: FloorPlan, graphs: Mapping[str, nx.Graph], path: str) -> str:
     """Save a figure with each graph drawn on the plan, side by side, titled by method."""
-    from ..plotting import new_figure, plot_plan, save_figure
-    from ..plotting.graphs import plot_graph
-
     if not graphs:
         raise GraphError("comparison_figure needs at least one graph")
     fig, axes = new_figure(plan, width=5.0 * len(graphs), ncols=len(graphs))

@@ -17,6 +17,8 @@ from ..errors import InputError
 from ..game import StealthGame, build_game
 from ..loaders import bundled_map, load_plan
 from ..roadmaps import build_roadmap
+from ..search import solve
+from ..search.first_moves import first_move_values as values
 
 PAPER_GRID = "paper_25x15.txt"
 SMALL_GRID = "grid_10x10.txt"
@@ -69,16 +71,12 @@ def random_start_pairs(name: str, count: int, seed: int, method: str = "grid",
 @lru_cache(maxsize=256)
 def exact(name: str, agent: int, guard: int, horizon: int, penalty: float) -> Any:
     """The exact solution (all sound pruning) of a grid game on a bundled plan."""
-    from ..search import solve
-
     return solve(game(name, agent, guard, horizon, penalty), method="minimax")
 
 
 def first_move_values(g: StealthGame) -> dict[int, float]:
     """Exact value of each agent first move (game node index -> value), through the T - 1
     sub-games (:func:`roadmap_stealth.search.first_moves.first_move_values`)."""
-    from ..search.first_moves import first_move_values as values
-
     if g.arrangement is None:
         raise InputError("first-move values need an exploration game (visibility polygons)")
     return values(g)

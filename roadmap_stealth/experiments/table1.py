@@ -12,6 +12,7 @@ import statistics
 from typing import Any
 
 from ..plotting import new_figure
+from ..search import bruteforce_nodes, solve
 from . import Context, Section
 from . import scenarios as S
 from .figures import save_png
@@ -45,8 +46,6 @@ COLUMNS = ["map", "T", "variant", "order_seed", "nodes", "value", "optimal", "se
 
 def run_trial(trial: dict[str, Any]) -> dict[str, Any]:
     """One solve (or one exact count) of the Table I instance."""
-    from ..search import bruteforce_nodes, solve
-
     T, variant = trial["T"], trial["variant"]
     g = S.game(trial["map"], trial["agent"], trial["guard"], T, PENALTY)
     row = {k: trial[k] for k in ("map", "T", "variant", "agent", "guard")}

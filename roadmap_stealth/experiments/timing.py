@@ -15,6 +15,7 @@ import statistics
 from typing import Any
 
 from ..plotting import new_figure
+from ..search import bruteforce_nodes, solve
 from . import Context, Section
 from . import scenarios as S
 from .anytime import exact_trial, judge, mcts_trial
@@ -42,8 +43,6 @@ COLUMNS = ["map", "instance", "agent", "guard", "T", "method", "seed", "finished
 
 def exact_run(trial: dict[str, Any]) -> dict[str, Any]:
     """One exact solve under the time budget."""
-    from ..search import bruteforce_nodes, solve
-
     g = S.game(trial["map"], trial["agent"], trial["guard"], trial["T"], PENALTY)
     base = {"map": trial["map"], "instance": trial["instance"], "agent": trial["agent"],
             "guard": trial["guard"], "T": trial["T"], "method": trial["method"], "seed": "",

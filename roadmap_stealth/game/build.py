@@ -25,7 +25,9 @@ import networkx as nx
 import numpy as np
 import shapely
 
+from .. import visibility as vis
 from ..errors import GameError, GraphError
+from ..roadmaps.checks import largest_clearance
 from .core import BuildInfo, Snap, StealthGame, check_horizon_penalty
 from .estimate import (
     BuildClock,
@@ -141,8 +143,6 @@ def build_game(
     (:class:`~.core.BuildInfo`) holds the snaps, the estimate, the stages' measured times and
     the notes.
     """
-    from .. import visibility as vis
-
     options = options or GameOptions()
     budget = budget or BuildBudget()
     check_horizon_penalty(horizon, penalty)
@@ -169,13 +169,7 @@ def build_game(
         **polygon_sizes(sample_polygons, walls), horizon=int(horizon),
         area_model=options.area_model, exact_limit=EXACT_POLYGON_LIMIT,
         lattice=is_lattice(pts, [(u, v) for u, v in graph.edges if u != v]))
-    # refuses a hopeless build; announces, and gives more time to, one over its budget
-    build_note, clock.max_seconds = check_build_budget(clock.estimate, budget.max_seconds,
-                                                       clock.elapsed())
-    if build_note and budget.notify is not None:
-        budget.notify(build_note)  # before the heavy work
-    if budget.on_estimate is not None:
-        budget.on_estimate(clock.estimate)
+    build_note = _hold_to_budget(clock, budget)
     clock.lap("estimate")
     # visibility_matrix[i][j]: i sees j, so detect[g][a] = guard on g sees agent on a.
     det = np.asarray(vis.visibility_matrix(plan, points, range=options.guard_range), dtype=bool)
@@ -183,11 +177,7 @@ def build_game(
 
     cover = PolygonCover(n=n, source=agent_polygons, walls=walls,
                          area_model=options.area_model, cell=options.raster_cell)
-    for v, poly in zip(sample, sample_polygons, strict=True):
-        cover.polygons[v] = poly
-    rest = [v for v in sorted(reach) if cover.polygons[v] is None]
-    for v, poly in zip(rest, agent_polygons(rest), strict=True):
-        cover.polygons[v] = poly
+    _fill_cover(cover, reach, dict(zip(sample, sample_polygons, strict=True)))
     clock.lap("visibility polygons")
     parts = clock.estimate.parts
     clock.check_ahead("region overlay", parts.get("overlay", parts.get("raster", 0.0)))
@@ -210,6 +200,28 @@ def build_game(
         cpu_seconds=clock.cpu_stages, over_budget=build_note is not None,
         notes=(*([build_note] if build_note else []), *later), plan=plan, options=options)
     return game
+
+
+def _hold_to_budget(clock: BuildClock, budget: BuildBudget) -> str | None:
+    """Refuse a hopeless build; announce, and give more time to, one over its budget (the
+    note, before the heavy work); tell ``on_estimate``. The budget's note, if any."""
+    build_note, clock.max_seconds = check_build_budget(clock.estimate, budget.max_seconds,
+                                                       clock.elapsed())
+    if build_note and budget.notify is not None:
+        budget.notify(build_note)
+    if budget.on_estimate is not None:
+        budget.on_estimate(clock.estimate)
+    return build_note
+
+
+def _fill_cover(cover: PolygonCover, reach: set[int], known: dict[int, Any]) -> None:
+    """The agent's polygons of every node in ``reach``: the ``known`` ones (the estimate's
+    sample), the rest computed in one batch."""
+    for v, poly in known.items():
+        cover.polygons[v] = poly
+    rest = [v for v in sorted(reach) if cover.polygons[v] is None]
+    for v, poly in zip(rest, cover.source(rest), strict=True):
+        cover.polygons[v] = poly
 
 
 def _snap_starts(plan: Any, graph: nx.Graph, pts: np.ndarray, agent: Any, guard: Any,
@@ -267,8 +279,6 @@ class AgentPolygons:
     agent_range: float | None = None
 
     def __call__(self, nodes: Sequence[int]) -> list[Any]:
-        from .. import visibility as vis
-
         return vis.visibility_polygons(self.plan, [self.points[v] for v in nodes],
                                        range=self.agent_range,
                                        arc_tolerance=RANGE_ARC_TOLERANCE)
@@ -333,8 +343,6 @@ def default_snap_tolerance(plan: Any, graph: nx.Graph, pts: np.ndarray) -> float
     lie that far from a room's corner)."""
     tol = _longest_edge(graph, pts)
     if plan is not None:
-        from ..roadmaps.checks import largest_clearance
-
         tol = max(tol, largest_clearance(plan))
     return tol
 
@@ -361,9 +369,7 @@ def snap_point(plan: Any, pts: np.ndarray, where: Any, tolerance: float, name: s
         raise GameError(f"{name} start {plan.point_text(x, y)} is outside the free space")
     d = np.hypot(pts[:, 0] - x, pts[:, 1] - y)
     if plan is not None:
-        from ..visibility import visibility_polygon
-
-        in_sight = shapely.covers(visibility_polygon(plan, (x, y)), shapely.points(pts))
+        in_sight = shapely.covers(vis.visibility_polygon(plan, (x, y)), shapely.points(pts))
         if not in_sight.any():
             raise GameError(f"{name} start ({x:g}, {y:g}) has no graph node in sight")
         d = np.where(in_sight, d, np.inf)

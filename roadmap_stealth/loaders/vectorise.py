@@ -17,6 +17,7 @@ or two holes touching, at the point) -- never a ring that touches itself.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import shapely
@@ -191,8 +192,6 @@ def simplify_plan(plan, tolerance: float):
     user who wants fewer vertices trades them for a stated area change. The simplified space no
     longer follows the cells, so the plan's own grid is dropped (grid graphs rasterise it).
     """
-    from dataclasses import replace
-
     try:
         tolerance = float(tolerance)
     except (TypeError, ValueError):

@@ -15,14 +15,17 @@ import numpy as np
 import shapely
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
-from matplotlib.patches import PathPatch, Rectangle
+from matplotlib.patches import Patch, PathPatch, Rectangle
 from matplotlib.path import Path
+from matplotlib.transforms import Affine2D
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from ..atomic import atomic_path
-from ..floorplan import FloorPlan
+from ..floorplan import UNKNOWN_CELL, FloorPlan
+from .geographic import label_geographic_axes
 
 WALL_COLOR = "#3b3b3b"
 FREE_COLOR = "#f7f5ef"
@@ -91,8 +94,6 @@ def plot_plan(ax: Axes, plan: FloorPlan, *, margin: float = 0.02, title: str | N
     ax.set_aspect("equal")
     ax.tick_params(labelsize=7)
     if plan.frame is not None:  # drawn in local metres: name the origin, add lon/lat axes
-        from .geographic import label_geographic_axes
-
         label_geographic_axes(ax, plan)
     elif plan.units:
         ax.set_xlabel(f"x ({plan.units})", fontsize=7)
@@ -106,12 +107,6 @@ def plot_plan(ax: Axes, plan: FloorPlan, *, margin: float = 0.02, title: str | N
 def plot_unknown_cells(ax: Axes, plan: FloorPlan, color: str = UNKNOWN_COLOR) -> None:
     """Overlay an occupancy map's unknown cells in their own colour, in the map frame (rotated
     by the map's yaw), solid when they are read as blocked, translucent when read as free."""
-    from matplotlib.colors import to_rgba
-    from matplotlib.patches import Patch
-    from matplotlib.transforms import Affine2D
-
-    from ..floorplan import UNKNOWN_CELL
-
     raster = plan.raster
     unknown = raster.cells == UNKNOWN_CELL
     if not unknown.any():

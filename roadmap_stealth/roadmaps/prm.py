@@ -49,6 +49,7 @@ from scipy.spatial import cKDTree
 from ..errors import GraphError
 from ..floorplan import FloorPlan
 from . import checks
+from .medial_axis import medial_axis_graph
 
 #: Candidates drawn per rejection-sampling batch (fixed: the milestones depend on it).
 SAMPLE_BATCH = 1024
@@ -248,8 +249,6 @@ def _axis_milestones(
     none = (np.zeros((0, 2)), nx.Graph(), 0)
     if count == 0:
         return none
-    from .medial_axis import medial_axis_graph
-
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", checks.RoadmapWarning)
