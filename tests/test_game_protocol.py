@@ -1,9 +1,9 @@
 """The game protocol names everything the solvers, missions and sweeps use on a game.
 
-An AST scan of ``search/``, ``online.py`` and ``sweeps.py`` collects every attribute read on a
-game (``game.x``, ``self.game.x``, ``getattr(game, "x")``, on parameters named or annotated as a
-game and on games made from one by ``with_starts``, ``restart`` or ``covering``) and checks it
-against :class:`~roadmap_stealth.game.protocol.GameProtocol`'s members, so a new undeclared use
+An AST scan of ``search/``, ``online.py`` (with ``planners.py`` and ``guards.py``) and
+``sweeps.py`` collects every attribute read on a game (``game.x``, ``self.game.x``,
+``getattr(game, "x")``, on parameters named or annotated as a game and on games made from one by
+``with_starts``, ``restart`` or ``covering``) and checks it against :class:`~roadmap_stealth.game.protocol.GameProtocol`'s members, so a new undeclared use
 fails here instead of breaking the next game that implements the protocol.
 """
 
@@ -16,8 +16,9 @@ import roadmap_stealth
 from roadmap_stealth.game import GameProtocol, grid_game
 
 PACKAGE = Path(roadmap_stealth.__file__).parent
-SCANNED = sorted((PACKAGE / "search").glob("*.py")) + [PACKAGE / "online.py",
-                                                        PACKAGE / "sweeps.py"]
+#: The solvers, the online missions with their planners and guards, and the sweeps.
+SCANNED = sorted((PACKAGE / "search").glob("*.py")) + [
+    PACKAGE / name for name in ("online.py", "planners.py", "guards.py", "sweeps.py")]
 #: Calls whose result is a game made from another game.
 GAME_MAKERS = {"with_starts", "restart", "covering", "sweep_game", "build_game", "_mission_game"}
 GAME_TYPES = {"GameProtocol", "StealthGame"}

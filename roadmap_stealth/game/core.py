@@ -136,15 +136,9 @@ class StealthGame:
         if graph.number_of_nodes() == 0:
             raise GameError("the graph has no nodes")
         self.graph = graph
-        self.node_ids = list(graph.nodes)
-        if set(self.node_ids) == set(range(len(self.node_ids))):
-            # labels 0..n-1 are the indices themselves, whatever order they were added in
-            # (build_game and user tables index detection and polygons by label)
-            self.node_ids = list(range(len(self.node_ids)))
-        else:
-            self.node_ids = sorted(graph.nodes, key=repr)
+        self.node_ids = node_labels(graph)
         self._index = {v: i for i, v in enumerate(self.node_ids)}
-        self.n = n = len(self.node_ids)
+        self.n = len(self.node_ids)
         self.horizon = int(horizon)
         self.penalty = float(penalty)
         self.allow_stay = bool(allow_stay)
@@ -155,6 +149,20 @@ class StealthGame:
             tuple(map(float, graph.nodes[v]["pos"])) if "pos" in graph.nodes[v] else None
             for v in self.node_ids
         ]
+        self._set_detections(detect)
+        self.balls = Balls(self.moves, self.horizon)
+        self.agent_reachable = sorted(self.balls[self.horizon][self.agent_start])
+        #: tables every game made by :meth:`with_starts` shares (they do not depend on starts)
+        self.shared = SharedTables()
+        self._set_visibility(visibility, covered)
+        self._exploration = reward is None
+        self._set_reward(reward)
+        #: how a floor-plan build made this game (None for a game made from tables)
+        self.build_info: BuildInfo | None = None
+
+    def _set_detections(self, detect: Any) -> None:
+        """The n x n detection table (the diagonal forced True), as an array and as byte rows."""
+        n = self.n
         det = np.asarray(detect, dtype=bool)
         if det.shape != (n, n):
             raise GameError(f"detection matrix must be {n} x {n}, got shape {det.shape}")
@@ -164,14 +172,15 @@ class StealthGame:
         #: ``detect[g][a]``: 0/1, one ``bytes`` row per guard node (indexing gives an int as fast
         #: as a tuple does, at one byte per entry instead of an 8-byte pointer).
         self.detect: tuple[bytes, ...] = tuple(row.tobytes() for row in det.view(np.uint8))
-        self.balls = Balls(self.moves, self.horizon)
-        self.agent_reachable = sorted(self.balls[self.horizon][self.agent_start])
-        #: tables every game made by :meth:`with_starts` shares (they do not depend on starts)
-        self.shared = SharedTables()
+
+    def _set_visibility(self, visibility: Arrangement | VisibilityCover | None,
+                        covered: Sequence[int]) -> None:
+        """The seen-area model: a given arrangement, or a cover's arrangement of the nodes the
+        reward needs and the ``covered`` ones."""
+        n = self.n
         self.arrangement: Arrangement | None = None
         self.cover: VisibilityCover | None = None
         self._covered: frozenset[int] = frozenset()
-        self._exploration = reward is None
         if isinstance(visibility, Arrangement):
             self.arrangement = visibility
         elif visibility is not None:
@@ -188,6 +197,10 @@ class StealthGame:
                 raise GameError(f"covered nodes {bad[:5]} are not node indices 0..{n - 1}")
             # a wider cover (a mission's whole reach) lets every with_starts game share it
             self._cover(self._needed() | set(covered))
+
+    def _set_reward(self, reward: RewardModel | None) -> None:
+        """The reward model (None: the exploration reward of the arrangement), checked for the
+        methods solvers call and prepared with the game's balls."""
         if reward is None:
             if self.arrangement is None:
                 raise GameError("give either visibility polygons (exploration) or a reward model")
@@ -198,8 +211,6 @@ class StealthGame:
         self.reward = reward
         if hasattr(reward, "prepare"):
             reward.prepare(self.balls)
-        #: how a floor-plan build made this game (None for a game made from tables)
-        self.build_info: BuildInfo | None = None
 
     def _set_starts(self, agent: Any, guard: Any, visited: Sequence[Any]) -> None:
         """Check and set the starts (node labels) and the previously visited nodes."""
@@ -401,6 +412,16 @@ class StealthGame:
         if self.arrangement is None:
             return None
         return self.arrangement.area(self.arrangement.union_bits([*self.visited, *agent_path]))
+
+
+def node_labels(graph: nx.Graph) -> list[Hashable]:
+    """The graph's node labels in index order: 0..n-1 when they are those integers, whatever
+    order they were added in (build_game and user tables index detections and polygons by
+    label), else sorted by ``repr``."""
+    labels = list(graph.nodes)
+    if set(labels) == set(range(len(labels))):
+        return list(range(len(labels)))
+    return sorted(labels, key=repr)
 
 
 def check_horizon_penalty(horizon: Any, penalty: Any) -> None:
