@@ -3,8 +3,9 @@
 An AST scan of ``search/``, ``online.py`` (with ``planners.py`` and ``guards.py``) and
 ``sweeps.py`` collects every attribute read on a game (``game.x``, ``self.game.x``,
 ``getattr(game, "x")``, on parameters named or annotated as a game and on games made from one by
-``with_starts``, ``restart`` or ``covering``) and checks it against :class:`~roadmap_stealth.game.protocol.GameProtocol`'s members, so a new undeclared use
-fails here instead of breaking the next game that implements the protocol.
+``with_starts``, ``restart`` or ``covering``) and checks it against the members of
+:class:`~roadmap_stealth.game.protocol.GameProtocol`, so a new undeclared use fails here instead
+of breaking the next game that implements the protocol.
 """
 
 from __future__ import annotations
