@@ -175,22 +175,30 @@ def crossover(args: argparse.Namespace) -> None:
     """Per-call microseconds of both paths on synthetic arrangements of growing size (areas
     log-normal like an overlay's slivers and rooms; sets with 30 % mixed words)."""
     rng = np.random.default_rng(args.seed)
-    print("| regions | planes us | bytes us |")
-    print("|---:|---:|---:|")
+    print("| regions | planes us | bytes us | coarse planes us | coarse bytes us |")
+    print("|---:|---:|---:|---:|---:|")
     for n in (256, 1024, 2048, 4096, 8192, 16384, 65536):
         arr = arrangement_module.make_arrangement(rng.lognormal(0.0, 4.0, n), [])
-        by_bytes = arrangement_module.ByteWeights(arr.planes, n)
         sets = [structured_set(rng, n, 0.3) for _ in range(100)]
         timings = []
-        for fn in (partial(arrangement_module.plane_units, planes=arr.planes), by_bytes.units):
-            best = float("inf")
-            for _ in range(3):
-                t0 = time.process_time()
-                for bits in sets:
-                    fn(bits)
-                best = min(best, time.process_time() - t0)
-            timings.append(best / len(sets) * 1e6)
-        print(f"| {n} | {timings[0]:.1f} | {timings[1]:.1f} |", flush=True)
+        for planes in (arr.planes, arr.coarse_planes):  # area(), and area_upper()'s planes
+            timings += _time_both(planes, n, sets)
+        print(f"| {n} | " + " | ".join(f"{t:.1f}" for t in timings) + " |", flush=True)
+
+
+def _time_both(planes, n: int, sets: list[int]) -> list[float]:
+    """Best-of-3 microseconds per set of the bit planes and of the byte sums."""
+    timings = []
+    by_bytes = arrangement_module.ByteWeights(planes, n)
+    for fn in (partial(arrangement_module.plane_units, planes=planes), by_bytes.units):
+        best = float("inf")
+        for _ in range(3):
+            t0 = time.process_time()
+            for bits in sets:
+                fn(bits)
+            best = min(best, time.process_time() - t0)
+        timings.append(best / len(sets) * 1e6)
+    return timings
 
 
 def main() -> None:

@@ -11,13 +11,15 @@ agent at (10.5, 6.5) on the central corridor (a cell with 4 free neighbours), gu
 * ``table``: nodes generated for T = 3..7 (brute force by counting; alpha-beta and minimax over
   30 seeded random child orders: max / median / min), next to the paper's Table I;
 * ``ablation``: nodes and seconds with every rule, and with each rule left out (T = 8);
-* ``time``: minimax seconds vs T until one T takes longer than a minute.
+* ``time``: minimax seconds (wall and CPU) vs T until one T takes longer than ``--limit``
+  (a minute), with the load average after each; a stopped T shows its proven interval.
 Output: Markdown tables on stdout (paste into docs/solvers.md).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import statistics
 import sys
@@ -109,17 +111,23 @@ def part_ablation(plan, graph, args) -> None:
 
 
 def part_time(plan, graph, args) -> None:
-    print("## Minimax time vs T\n")
-    print("| T | build s | solve s | nodes | value |\n|---|---|---|---|---|")
-    for T in range(1, 40):
+    print(f"## Minimax time vs T (P = {args.penalty:g}, step-2 policy included, "
+          f"{args.limit:g} s budget)\n")
+    print("| T | build s | solve s | solve CPU s | nodes | value | load |\n"
+          "|---|---|---|---|---|---|---|")
+    for T in range(args.t_min, 40):
         t0 = time.perf_counter()
         game = build(plan, graph, args, T)
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.process_time()
         result = solve(game, max_seconds=args.limit)
-        t2 = time.perf_counter()
-        mark = "" if result.optimal else " (budget hit: not exact)"
-        print(f"| {T} | {t1 - t0:.2f} | {t2 - t1:.2f} | {result.nodes} "
-              f"| {result.value:.4f}{mark} |", flush=True)
+        t2, c2 = time.perf_counter(), time.process_time()
+        if result.optimal:
+            mark = ""
+        else:
+            mark = (f" (budget hit: not exact, proven interval [{result.value_lower:.4f}, "
+                    f"{result.value_upper:.4f}])")
+        print(f"| {T} | {t1 - t0:.2f} | {t2 - t1:.2f} | {c2 - c1:.2f} | {result.nodes} "
+              f"| {result.value:.4f}{mark} | {os.getloadavg()[0]:.1f} |", flush=True)
         if not result.optimal or t2 - t1 > args.limit:
             break
     print()
@@ -148,6 +156,7 @@ def main(argv=None) -> int:
     parser.add_argument("--alphabeta-max-t", type=int, default=6)
     parser.add_argument("--limit", type=float, default=60.0, help="seconds per T in 'time'")
     parser.add_argument("--ablation-t", type=int, default=8, help="horizon of the ablation")
+    parser.add_argument("--t-min", type=int, default=1, help="first horizon of 'time'")
     parser.add_argument("--part", choices=["t10", "table", "ablation", "time", "all"],
                         default="all")
     args = parser.parse_args(argv)

@@ -98,9 +98,11 @@ def test_arrangement_takes_the_byte_path_above_the_threshold(monkeypatch):
     arr = make_arrangement(areas, nodes)
     sets = [arr.union_bits(rng.choice(6, size=k, replace=False)) for k in (1, 2, 4, 6)]
     monkeypatch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS", 10**9)
+    monkeypatch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS_UPPER", 10**9)
     by_planes = [(arr.area(b), arr.area_upper(b)) for b in sets]
     assert "_fine_bytes" not in arr.__dict__
     monkeypatch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS", 1)
+    monkeypatch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS_UPPER", 1)
     by_bytes = [(arr.area(b), arr.area_upper(b)) for b in sets]
     assert "_fine_bytes" in arr.__dict__ and "_coarse_bytes" in arr.__dict__
     assert by_bytes == by_planes  # bit-identical floats
@@ -140,6 +142,7 @@ def test_solvers_unchanged_on_the_byte_path(monkeypatch, method):
     results = []
     for threshold in (10**9, 1):
         monkeypatch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS", threshold)
+        monkeypatch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS_UPPER", threshold)
         game = grid_game(ROOMS, (0.5, 0.5), (8.5, 4.5), 5, 2.0)
         assert not game.arrangement.uniform_units and game.arrangement.n_regions > 64
         options = {"seed": 3, "iterations": 400} if method == "mcts" else {}
@@ -195,8 +198,10 @@ def test_exploration_reward_identical_on_both_paths(rooms_game, seed):
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS", 10**9)
+        patch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS_UPPER", 10**9)
         by_planes = measures()
         patch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS", 1)
+        patch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS_UPPER", 1)
         by_bytes = measures()
     assert by_bytes == by_planes
 

@@ -31,6 +31,10 @@ import numpy as np
 #: bit planes: below it the planes' few small-int operations cost less than numpy's calls
 #: (crossover measured by ``scripts/bench_exact_reward.py --crossover``).
 BYTE_SUM_MIN_REGIONS = 4096
+#: The same crossover for :meth:`Arrangement.area_upper`, whose coarse weights have far fewer bit
+#: planes (16-25 against 45-50): the planes cost 34 us against the bytes' 43 at 16,384 regions,
+#: 137 against 128 at 65,536 (``scripts/bench_exact_reward.py --crossover``).
+BYTE_SUM_MIN_REGIONS_UPPER = 32768
 
 
 class ByteWeights:
@@ -129,7 +133,7 @@ class Arrangement:
         """A cheap upper bound on :meth:`area` (region areas rounded up to few bits)."""
         if self.uniform_units:
             return self.area(bits)
-        if self.n_regions >= BYTE_SUM_MIN_REGIONS:
+        if self.n_regions >= BYTE_SUM_MIN_REGIONS_UPPER:
             units = self._coarse_bytes.units(bits)
         else:
             units = plane_units(bits, self.coarse_planes)
