@@ -6,7 +6,7 @@ independent computation (pyproj.Geod on the file's own polygons for geographic f
 Prints one line per plan: the plan, info's free area (m^2), the reference (m^2) and the
 relative difference. The references read the files with json/shapely only (never through the
 loaders) and measure geodesic areas on the WGS84 ellipsoid; the CAD and Inkscape plans'
-references are the readings in tests/test_real_dxf.py and tests/test_real_inkscape.py.
+references are the readings the tests use (``roadmap_stealth.testing.real_plans``).
 """
 
 from __future__ import annotations
@@ -14,7 +14,6 @@ from __future__ import annotations
 import contextlib
 import io
 import json
-import sys
 from pathlib import Path
 
 import shapely
@@ -22,11 +21,14 @@ from pyproj import Geod
 from shapely.geometry import shape
 
 from roadmap_stealth.cli import main
+from roadmap_stealth.testing.real_plans import (
+    house_reference,
+    osm_reference_area,
+    pavilion_reference,
+)
 
 TESTS = Path(__file__).resolve().parent.parent / "tests"
 REAL = TESTS / "data" / "real"
-sys.path.insert(0, str(TESTS))
-from osm_reference import osm_reference_area  # noqa: E402  (the tests' independent reader)
 
 GEOD = Geod(ellps="WGS84")
 
@@ -100,16 +102,13 @@ def main_() -> None:
     hospital = REAL / "imdf" / "addenbrookes"
     rows.append(("IMDF Addenbrooke's ground floor (held out)", info(str(hospital))["free_area"],
                  imdf_reference(hospital, 0)))
-    sys.path.insert(0, str(REAL.parent.parent))  # the tests' own reading of the CAD plan
-    from test_real_dxf import LAYERS, PAVILION, pavilion_reference
-
+    pavilion = REAL / "dxf" / "barcelona-pavilion-plan.dxf"
     rows.append(("DXF Barcelona Pavilion (held out, --layers Crystal:glass)",
-                 info(str(PAVILION), "--layers", LAYERS)["free_area"],
-                 pavilion_reference()["motion"].area))
-    from test_real_inkscape import HOUSE, house_reference
-
-    rows.append(("Inkscape house plan (held out, user units)", info(str(HOUSE))["free_area"],
-                 house_reference()["motion"].area))
+                 info(str(pavilion), "--layers", "Crystal:glass")["free_area"],
+                 pavilion_reference(pavilion)["motion"].area))
+    house = REAL / "inkscape" / "webian-home-floorplan.svg"
+    rows.append(("Inkscape house plan (held out, user units)", info(str(house))["free_area"],
+                 house_reference(house)["motion"].area))
     rows.extend(osm_rows())
     for name, ours, ref in rows:
         print(f"{name:52s} info {ours:12.3f} m^2   reference {ref:12.3f} m^2   "

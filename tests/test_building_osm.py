@@ -16,7 +16,6 @@ import pytest
 import shapely
 from hypothesis import given
 from hypothesis import strategies as st
-from osm_reference import geodesic_area, level_features, on_level, osm_reference_area
 from shapely.geometry import shape
 
 from roadmap_stealth import load_plan
@@ -24,6 +23,12 @@ from roadmap_stealth.cli import main
 from roadmap_stealth.errors import FloorPlanError
 from roadmap_stealth.loaders import plan_from_geojson
 from roadmap_stealth.loaders.levels import level_labels
+from roadmap_stealth.testing.real_plans import (
+    geodesic_area,
+    level_features,
+    on_level,
+    osm_reference_area,
+)
 from roadmap_stealth.visibility import sees
 
 REAL = Path(__file__).parent / "data" / "real" / "osm"
@@ -31,7 +36,7 @@ APB = REAL / "tud-apb.geojson"  # flat tags (osmtogeojson), doors as nodes, wall
 ULM = REAL / "ulm-uni-unit.json"  # overpass-turbo export: tags nested under properties.tags
 
 
-# references, read without the loader: tests/osm_reference.py
+# references, read without the loader: roadmap_stealth.testing.real_plans
 
 def _info(capsys, *argv):
     assert main(["info", *map(str, argv), "--json"]) == 0

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+from conftest import assert_sight_stops_at
 from shapely.geometry import Polygon
-from sight_checks import assert_sight_stops_at
 
 from roadmap_stealth import load_plan
 from roadmap_stealth.cli import main

@@ -14,60 +14,21 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import ezdxf
 import numpy as np
 import pytest
 import shapely
-from shapely.geometry import LineString, Point
 
 from roadmap_stealth import load_plan
 from roadmap_stealth.floorplan import FloorPlan
+from roadmap_stealth.testing.real_plans import pavilion_reference
 
 PAVILION = Path(__file__).parent / "data" / "real" / "dxf" / "barcelona-pavilion-plan.dxf"
 LAYERS = "Crystal:glass"  # the file's name for glass (its "Flooring" layer is floor by default)
-POOL_AREA = 40.0
-
-
-def _line_work(doc, layer: str) -> list:
-    out = []
-    for e in doc.modelspace().query(f'*[layer=="{layer}"]'):
-        if e.dxftype() == "LINE":
-            out.append(LineString([e.dxf.start.vec2, e.dxf.end.vec2]))
-        elif e.dxftype() == "ARC":
-            out.append(LineString([p.vec2 for p in e.flattening(0.005)]))
-        elif e.dxftype() == "CIRCLE":
-            out.append(Point(e.dxf.center.vec2).buffer(e.dxf.radius, quad_segs=64).exterior)
-    return out
-
-
-def _cells(lines: list) -> np.ndarray:
-    noded = shapely.node(shapely.set_precision(shapely.union_all(lines), 1e-3))
-    return shapely.get_parts(shapely.polygonize(shapely.get_parts(noded)))
-
-
-def pavilion_reference() -> dict:
-    """The reference reading (module docstring): floor, sight and motion spaces, pools, walls;
-    also used by scripts/measure_real_plans.py."""
-    doc = ezdxf.readfile(PAVILION)
-    assert doc.header["$INSUNITS"] == 6  # metres
-    work = {layer: _line_work(doc, layer) for layer in
-            ("Flooring", "Walls", "Crystal", "Columns", "Furniture")}
-    podium = _cells(work["Flooring"] + work["Walls"] + work["Crystal"] + work["Columns"])
-    floor = shapely.union_all([c for c in podium if c.area <= POOL_AREA])
-    pools = [c.area for c in podium if c.area > POOL_AREA]
-    walls = shapely.union_all(_cells(work["Walls"]))
-    columns = shapely.union_all(_cells(work["Columns"]))
-    furniture = shapely.union_all(_cells(work["Furniture"]))
-    glass = shapely.union_all([shapely.buffer(g, 0.05, cap_style="flat")
-                               for g in work["Crystal"]])
-    sight = floor.difference(shapely.union_all([walls, columns, furniture]))
-    return {"pools": sorted(pools), "floor": floor, "sight": sight,
-            "motion": sight.difference(glass), "walls": walls}
 
 
 @pytest.fixture(scope="module")
 def reference():
-    return pavilion_reference()
+    return pavilion_reference(PAVILION)
 
 
 @pytest.fixture(scope="module")

@@ -17,63 +17,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import shapely
-import svgelements as se
-from shapely.geometry import LineString, Polygon
+from shapely.geometry import LineString
 
 from roadmap_stealth import load_plan
+from roadmap_stealth.testing.real_plans import WALL_STROKE, house_reference, svg_shapes
 
 HOUSE = Path(__file__).parent / "data" / "real" / "inkscape" / "webian-home-floorplan.svg"
-WALL_STROKE = 5.0
-GAP = 1.0  # user units: the drawing's walls and window frames miss each other by up to ~0.5
-
-
-def _shapes():
-    """(kind, stroke width, polylines) in viewBox user units, y up from the viewBox bottom."""
-    svg = se.SVG.parse(str(HOUSE))
-    k = svg.width / svg.viewbox.width  # svgelements maps the viewBox onto 297 mm in px
-    height = svg.viewbox.height + svg.viewbox.y  # plan: viewBox user units, y up
-    for element in svg.elements():
-        if not isinstance(element, se.Shape) or isinstance(element, se.Group):
-            continue
-        path = abs(se.Path(element))
-        lines = []
-        for sub in path.as_subpaths():
-            sub = se.Path(sub)
-            if len(sub) and sub.length() > 0:
-                pts = sub.npoint(np.linspace(0, 1, 400))
-                lines.append(np.column_stack([pts[:, 0] / k, height - pts[:, 1] / k]))
-        scale = np.sqrt(abs(element.transform.determinant)) / k
-        yield type(element).__name__, float(element.stroke_width or 0) * scale, lines
-
-
-def _sides(pts: np.ndarray) -> tuple[float, float]:
-    box = shapely.minimum_rotated_rectangle(shapely.MultiPoint(pts))
-    c = np.asarray(box.exterior.coords)
-    return float(np.hypot(*(c[1] - c[0]))), float(np.hypot(*(c[2] - c[1])))
-
-
-def house_reference() -> dict:
-    """The reference reading (module docstring): footprint, motion space and walls."""
-    walls, windows, strokes = [], [], []
-    for kind, width, lines in _shapes():
-        for pts in lines:
-            line = LineString(pts)
-            strokes.append(line.buffer(max(width, 0.5) / 2, cap_style="flat", join_style="mitre"))
-            if width >= WALL_STROKE:
-                walls.append(line.buffer(width / 2, cap_style="flat", join_style="mitre"))
-            elif kind == "Rect" and min(_sides(pts)) <= WALL_STROKE * 2:  # in the wall line
-                windows.append(Polygon(pts))
-    union = shapely.union_all(strokes).buffer(GAP, join_style="mitre")  # half-pixel gaps closed
-    footprint = shapely.union_all([Polygon(p.exterior) for p in union.geoms]).buffer(
-        -GAP, join_style="mitre")
-    motion = footprint.difference(shapely.union_all(walls + windows))
-    return {"footprint": footprint, "motion": motion, "walls": shapely.union_all(walls)}
 
 
 @pytest.fixture(scope="module")
 def reference():
-    return house_reference()
+    return house_reference(HOUSE)
 
 
 @pytest.fixture(scope="module")
@@ -102,7 +56,7 @@ def test_walls_stop_sight(house):
     from roadmap_stealth.visibility import sees
 
     checked = 0
-    for _, width, lines in _shapes():
+    for _, width, lines in svg_shapes(HOUSE):
         for pts in lines:
             a, b = pts[0], pts[-1]
             length = float(np.hypot(*(b - a)))

@@ -11,7 +11,8 @@ imports it. Each reference shares no code with what it checks:
   cell by cell (no shapely, no ray casting), a differential reference for the closed-space and
   pinch-point rules;
 * random grids and free-point samples draw from the caller's ``numpy`` generator only, so a seed
-  gives the same instance in a test and in a benchmark.
+  gives the same instance in a test and in a benchmark;
+* :mod:`.real_plans` reads the real plans of ``tests/data/real`` without the loaders.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon, box
 
-from .floorplan import FloorPlan
+from ..floorplan import FloorPlan
 
 AGENT = 0  # the game's player index of the agent (the maximiser)
 
