@@ -7,8 +7,6 @@ import math
 
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from test_mcts import tree_nodes
-from test_mcts_reference import exact_values, first_move_values
 
 from roadmap_stealth.errors import GameError
 from roadmap_stealth.game import AGENT, State
@@ -17,6 +15,7 @@ from roadmap_stealth.loaders import bundled_map
 from roadmap_stealth.search import solve
 from roadmap_stealth.search.mcts import MCTSSolver
 from roadmap_stealth.search.mcts_tree import SearchTree
+from roadmap_stealth.testing import exact_values, first_move_values, tree_nodes
 
 TOL = 1e-7
 
