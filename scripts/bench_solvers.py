@@ -12,7 +12,8 @@ agent at (10.5, 6.5) on the central corridor (a cell with 4 free neighbours), gu
   30 seeded random child orders: max / median / min), next to the paper's Table I;
 * ``ablation``: nodes and seconds with every rule, and with each rule left out (T = 8);
 * ``time``: minimax seconds (wall and CPU) vs T until one T takes longer than ``--limit``
-  (a minute), with the load average after each; a stopped T shows its proven interval.
+  (a minute; of CPU time with ``--cpu-budget``), with the load average after each; a stopped T
+  shows its proven interval.
 Output: Markdown tables on stdout (paste into docs/solvers.md).
 """
 
@@ -28,7 +29,7 @@ import time
 from roadmap_stealth.game import build_game
 from roadmap_stealth.loaders import bundled_map, load_plan
 from roadmap_stealth.roadmaps import build_roadmap
-from roadmap_stealth.search import RULES, bruteforce_nodes, solve
+from roadmap_stealth.search import RULES, Termination, bruteforce_nodes, solve, solver_class
 
 PAPER_TABLE = {  # the paper's Table I: brute force; alpha-beta max/median/min; all pruning
     3: ("625", "403 / 206 / 104", "388 / 105 / 78"),
@@ -98,28 +99,35 @@ def part_ablation(plan, graph, args) -> None:
     T = args.ablation_t
     game = build(plan, graph, args, T)
     print(f"## Ablation at T = {T} (given order, no policy): every rule, and each rule left out\n")
-    print("| rules | nodes | seconds | value |\n|---|---|---|---|")
+    print("| rules | nodes | seconds | CPU s | value |\n|---|---|---|---|---|")
     variants = [("all", None)] + [(f"all but {r}", [x for x in RULES if x != r]) for r in RULES]
     variants.append(("alphabeta only", ["alphabeta"]))
     for name, rules in variants:
         game.reward.clear_caches()  # every variant starts cold
+        cpu = time.process_time()
         result = solve(game, prune=rules, policy=False, max_seconds=args.limit)
+        cpu = time.process_time() - cpu
         mark = "" if result.optimal else " (budget hit)"
-        print(f"| {name} | {result.nodes} | {result.seconds:.2f} | {result.value:.6f}{mark} |",
-              flush=True)
+        print(f"| {name} | {result.nodes} | {result.seconds:.2f} | {cpu:.2f} "
+              f"| {result.value:.6f}{mark} |", flush=True)
     print()
 
 
 def part_time(plan, graph, args) -> None:
+    clock = "CPU" if args.cpu_budget else "wall"
     print(f"## Minimax time vs T (P = {args.penalty:g}, step-2 policy included, "
-          f"{args.limit:g} s budget)\n")
+          f"{args.limit:g} s {clock} budget)\n")
     print("| T | build s | solve s | solve CPU s | nodes | value | load |\n"
           "|---|---|---|---|---|---|---|")
     for T in range(args.t_min, 40):
         t0 = time.perf_counter()
         game = build(plan, graph, args, T)
         t1, c1 = time.perf_counter(), time.process_time()
-        result = solve(game, max_seconds=args.limit)
+        if args.cpu_budget:  # the budget counts this process's CPU time, not the wall clock
+            budget = Termination(max_seconds=args.limit, clock=time.process_time)
+            result = solver_class("minimax")(game).solve(budget)
+        else:
+            result = solve(game, max_seconds=args.limit)
         t2, c2 = time.perf_counter(), time.process_time()
         if result.optimal:
             mark = ""
@@ -128,7 +136,7 @@ def part_time(plan, graph, args) -> None:
                     f"{result.value_upper:.4f}])")
         print(f"| {T} | {t1 - t0:.2f} | {t2 - t1:.2f} | {c2 - c1:.2f} | {result.nodes} "
               f"| {result.value:.4f}{mark} | {os.getloadavg()[0]:.1f} |", flush=True)
-        if not result.optimal or t2 - t1 > args.limit:
+        if not result.optimal or (c2 - c1 if args.cpu_budget else t2 - t1) > args.limit:
             break
     print()
 
@@ -157,6 +165,9 @@ def main(argv=None) -> int:
     parser.add_argument("--limit", type=float, default=60.0, help="seconds per T in 'time'")
     parser.add_argument("--ablation-t", type=int, default=8, help="horizon of the ablation")
     parser.add_argument("--t-min", type=int, default=1, help="first horizon of 'time'")
+    parser.add_argument("--cpu-budget", action="store_true",
+                        help="'time': the budget counts CPU seconds (what a shared machine's "
+                             "load does not change), not wall seconds")
     parser.add_argument("--part", choices=["t10", "table", "ablation", "time", "all"],
                         default="all")
     args = parser.parse_args(argv)

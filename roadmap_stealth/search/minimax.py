@@ -188,7 +188,7 @@ class MinimaxSolver(Solver):
         unwinds through every open node, which leaves on the exception, as ``upper``, a proven
         upper bound on its W (:meth:`_stopped_bounds`)."""
         game, rules, stats = self.game, set(self.prune), self.stats
-        horizon, penalty, moves, detects = game.horizon, game.penalty, game.moves, game.detect
+        horizon, moves = game.horizon, game.moves
         use_alphabeta, use_sibling = "alphabeta" in rules, "sibling" in rules
         use_ordering, use_table = "ordering" in rules, bool({"tt", "history"} & rules)
         use_evasion, forced_agent_first, forced_guard_first = self._forced_detections()
@@ -199,8 +199,10 @@ class MinimaxSolver(Solver):
         leaf = self._last_step(tally, tick) if "leaf" in rules else None
         agent_child, eager_children, least_exposed = self._agent_children(
             use_evasion, forced_guard_first, tally, tick)
-        guard_replies = self._guard_replies(forced_agent_first, ordered)
         agent_stopped, guard_stopped = self._stopped_bounds(agent_child)
+        recurse: list = [None]  # max_node, once defined (the guard node calls back into it)
+        min_node = self._guard_node(recurse, tally, tick, use_evasion, guard_stopped,
+                                    self._guard_replies(forced_agent_first, ordered))
 
         def max_node(t, a, g, tok, v, alpha, beta):
             """W at an agent-to-move state; fail-soft within (alpha, beta)."""
@@ -256,6 +258,18 @@ class MinimaxSolver(Solver):
                 remember((t, a, g, tok), best, best_pv, lo, hi, alpha0, beta0)
             return best, best_pv
 
+        recurse[0] = max_node
+        return max_node, lambda: tally[0]
+
+    def _guard_node(self, recurse: list, tally: list, tick, use_evasion: bool, guard_stopped,
+                    guard_replies):
+        """``min_node(t, a2, g, tok2, v2, alpha, beta) -> (W, pv)``: the guard-to-move half of
+        the recursion (``recurse[0]`` is the agent-to-move half); on a stop it leaves the proven
+        upper bound of :meth:`_stopped_bounds` on the exception."""
+        game, rules, stats = self.game, self.prune, self.stats
+        horizon, penalty, detects = game.horizon, game.penalty, game.detect
+        use_alphabeta, use_sibling = "alphabeta" in rules, "sibling" in rules
+
         def min_node(t, a2, g, tok2, v2, alpha, beta):
             """Value of the state after the agent's move t+1, guard to move (fail-soft)."""
             k1 = horizon - t - 1
@@ -277,7 +291,7 @@ class MinimaxSolver(Solver):
                                 best = lower
                             continue
                     low, high = alpha + caught, beta + caught
-                    w, pv = max_node(t + 1, a2, g2, tok2, v2, low, high)
+                    w, pv = recurse[0](t + 1, a2, g2, tok2, v2, low, high)
                     c = w - caught
                     if w >= high and c < beta:  # a fail-high rounded into the window stays one
                         c = beta
@@ -298,7 +312,7 @@ class MinimaxSolver(Solver):
                 raise
             return best, best_pv
 
-        return max_node, lambda: tally[0]
+        return min_node
 
     def _node_tally(self, termination: Termination):
         """``(tally, tick)``: ``tally = [nodes created, node count of the next budget poll]``
