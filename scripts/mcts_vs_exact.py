@@ -80,15 +80,18 @@ def random_grid_text(seed: int, width: int = 25, height: int = 15,
 
 
 def start_pairs(text: str, count: int, seed: int) -> list[tuple[tuple, tuple]]:
-    """``count`` pairs of distinct free cell centres (agent, guard), drawn with ``seed``."""
-    graph = grid_graph(plan_from_ascii(text))
-    nodes = sorted(graph.nodes)
-    rng = np.random.default_rng(seed)
-    out = []
-    for _ in range(count):
-        a, g = rng.choice(len(nodes), size=2, replace=False)
-        out.append((tuple(graph.nodes[nodes[a]]["pos"]), tuple(graph.nodes[nodes[g]]["pos"])))
-    return out
+    """``count`` pairs of distinct free cell centres (agent, guard), drawn with ``seed``; on
+    the bundled grid the pairs of ``scenarios.random_start_pairs``."""
+    if text == bundled_map(S.PAPER_GRID).read_text():
+        graph = S.roadmap(S.PAPER_GRID)
+        pairs = S.random_start_pairs(S.PAPER_GRID, count, seed)
+    else:
+        graph = grid_graph(plan_from_ascii(text))
+        nodes = sorted(graph.nodes)
+        rng = np.random.default_rng(seed)
+        pairs = [tuple(nodes[i] for i in rng.choice(len(nodes), size=2, replace=False))
+                 for _ in range(count)]
+    return [(tuple(graph.nodes[a]["pos"]), tuple(graph.nodes[g]["pos"])) for a, g in pairs]
 
 
 def whole_command(map_path: Path, agent: tuple, guard: tuple, args: argparse.Namespace,

@@ -120,7 +120,7 @@ def test_tables_that_do_not_fit_are_skipped_and_the_bounds_stay_sound(clock_step
         assert tree.skipped == ["evasion", "reach"] and levels == 0
     # the warm-up keeps to its share of what the read-out reserve leaves, give or take the
     # reads of this clock, which move it (about ten)
-    assert term.elapsed() <= tree.reserve + WARM_UP_SHARE * 1.0 + 10 * clock_step
+    assert term.elapsed() <= tree.reserve + WARM_UP_SHARE * 1.0 + 11 * clock_step
     v = exact_values(game)
     for _ in range(300):
         tree.iterate()

@@ -10,11 +10,11 @@ from hypothesis import strategies as st
 
 from roadmap_stealth.errors import GameError
 from roadmap_stealth.game import AGENT, State
-from roadmap_stealth.game.instances import grid_game
+from roadmap_stealth.game.instances import grid_game, random_graph_game
 from roadmap_stealth.loaders import bundled_map
 from roadmap_stealth.search import solve
-from roadmap_stealth.search.mcts import MCTSSolver
-from roadmap_stealth.search.mcts_tree import SearchTree
+from roadmap_stealth.search.mcts import MCTSSolver, open_loop_floors
+from roadmap_stealth.search.mcts_tree import SearchTree, open_loop_value
 from roadmap_stealth.testing import exact_values, first_move_values, tree_nodes
 
 TOL = 1e-7
@@ -147,3 +147,38 @@ def test_every_node_interval_holds_on_small_grids(game, iterations, seed):
         exact = v(State(node.t, node.turn, node.agent, node.guard, node.token, 0))
         scale = TOL * max(1.0, abs(exact))
         assert node.lower - scale <= exact <= node.upper + scale
+
+
+def _guard_paths(game, g, steps):
+    if steps == 0:
+        yield [g]
+        return
+    for h in game.moves[g]:
+        for rest in _guard_paths(game, h, steps - 1):
+            yield [g, *rest]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10**6), st.integers(1, 3), st.randoms(use_true_random=False))
+def test_a_walks_open_loop_value_is_its_worst_case_over_every_guard_path(seed, horizon, rnd):
+    game = random_graph_game(seed, n=6, horizon=horizon, extra_edges=2)
+    walk = [game.agent_start]
+    for _ in range(horizon):
+        walk.append(rnd.choice(list(game.moves[walk[-1]])))
+    tree = SearchTree(game, MCTSSolver(game).options, 0)
+    worst = min(game.play_value(walk, path)[0]
+                for path in _guard_paths(game, game.guard_start, horizon))
+    value = open_loop_value(tree, walk, game.guard_start, game.initial_state().token)
+    assert math.isclose(value, worst, abs_tol=1e-9)
+
+
+@settings(max_examples=30, deadline=None)
+@given(small_grid_games(), st.integers(1, 300), st.integers(0, 2**16))
+def test_open_loop_floors_never_exceed_a_first_moves_exact_value(game, iterations, seed):
+    firsts, _ = first_move_values(game)
+    tree = SearchTree(game, MCTSSolver(game).options, seed)
+    for _ in range(iterations):
+        tree.iterate()
+    for kid, floor in open_loop_floors(tree).items():
+        exact = firsts[kid.agent]
+        assert kid.lower <= floor <= exact + TOL * max(1.0, abs(exact))

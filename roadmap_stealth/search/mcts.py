@@ -33,7 +33,7 @@ from ..game.protocol import GameProtocol
 from .base import Solver, build_result
 from .mcts_node import Node
 from .mcts_options import RULES, MCTSOptions
-from .mcts_tree import SearchTree, greedy_move
+from .mcts_tree import SearchTree, greedy_move, open_loop_value
 from .termination import Termination
 
 #: Iterations run when neither ``iterations`` nor a termination budget is given.
@@ -128,29 +128,33 @@ class MCTSSolver(Solver):
     def _result(self, tree: SearchTree, seconds: float, interrupted: bool) -> Any:
         root = tree.root
         optimal = tree.proven(root) and not interrupted
-        first = best_child(tree, root)
+        floors = {} if optimal else open_loop_floors(tree)
+        lower = max([root.lower, *floors.values()])
+        first = best_child(tree, root, floors)
         if optimal:
             value = root.lower
         elif first is not None:
-            value = min(max(first[0].mean() - first[1], root.lower), root.upper)
+            value = min(max(first[0].mean() - first[1], lower), root.upper)
         else:
             value = root.mean()
-        pv = principal_variation(tree)
+        pv = principal_variation(tree, first[0] if first else None)
         policy = second_moves(tree, first[0] if first else None) if self.want_policy else {}
         stats = {
             "iterations": tree.iterations,
             "rollouts": tree.rollouts,
             "value_estimate": value,
-            "value_lower": _finite(root.lower),
+            "value_lower": _finite(lower),
             "value_upper": _finite(root.upper),
             "c": tree.c,
             "first_move": self.game.node_ids[pv[0]],
             "move_proven": first is not None and (
-                _decided(tree, root, first[0]) or (optimal and tree.reaches(root, first[0]))),
+                _decided(tree, root, first[0], floors)
+                or (optimal and tree.reaches(root, first[0]))),
             "root_children": [
                 {"move": self.game.node_ids[k.agent], "option": _waypoint(tree, k),
                  "visits": k.explore_count,
-                 "mean": _finite(k.mean()), "lower": _finite(k.lower), "upper": _finite(k.upper)}
+                 "mean": _finite(k.mean()), "lower": _finite(floors.get(k, k.lower)),
+                 "upper": _finite(k.upper)}
                 for k in root.children or ()
             ],
             "skipped_rules": list(tree.skipped),
@@ -208,22 +212,26 @@ def _finite(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
-def _decided(tree: SearchTree, node: Node, kid: Node) -> bool:
-    """``kid`` is proven at least as good, for the mover, as every sibling."""
+def _decided(tree: SearchTree, node: Node, kid: Node, floors: dict | None = None) -> bool:
+    """``kid`` is proven at least as good, for the mover, as every sibling (``floors``: proven
+    lower bounds of agent moves beyond the tree's, :func:`open_loop_floors`)."""
     eps, p = tree.eps, kid.edge_penalty
+    kid_lower = floors.get(kid, kid.lower) if floors else kid.lower
     for k in node.children:
         if k is kid:
             continue
-        if node.turn == AGENT and k.upper - k.edge_penalty > kid.lower - p + eps:
+        if node.turn == AGENT and k.upper - k.edge_penalty > kid_lower - p + eps:
             return False
         if node.turn != AGENT and k.lower - k.edge_penalty < kid.upper - p - eps:
             return False
     return True
 
 
-def best_child(tree: SearchTree, node: Node) -> tuple[Node, float] | None:
+def best_child(tree: SearchTree, node: Node,
+               floors: dict | None = None) -> tuple[Node, float] | None:
     """The mover's recommended child: proven best if one is, else the most visited among the
-    children the bounds do not exclude (ties: the better clipped mean)."""
+    children the bounds do not exclude (ties: the better clipped mean). ``floors``: proven
+    lower bounds of agent moves beyond the tree's (:func:`open_loop_floors`)."""
     if not node.children:
         return None
     pairs = [(k, k.edge_penalty) for k in node.children]
@@ -233,15 +241,17 @@ def best_child(tree: SearchTree, node: Node) -> tuple[Node, float] | None:
                 return k, p
     eps = tree.eps
     if node.turn == AGENT:
-        cut = max(k.lower - p for k, p in pairs)
-        live = [(k, p) for k, p in pairs if k.upper - p > cut + eps or k.lower - p >= cut - eps]
+        low = {k: floors.get(k, k.lower) for k, _ in pairs} if floors else {k: k.lower
+                                                                         for k, _ in pairs}
+        cut = max(low[k] - p for k, p in pairs)
+        live = [(k, p) for k, p in pairs if k.upper - p > cut + eps or low[k] - p >= cut - eps]
         sign = 1.0
     else:
         cut = min(k.upper - p for k, p in pairs)
         live = [(k, p) for k, p in pairs if k.lower - p < cut - eps or k.upper - p <= cut + eps]
         sign = -1.0
     for k, p in live:
-        if _decided(tree, node, k):
+        if _decided(tree, node, k, floors):
             return k, p
     return max(live, key=lambda kp: (kp[0].explore_count, sign * (kp[0].mean() - kp[1])))
 
@@ -275,14 +285,18 @@ def completion_move(tree: SearchTree, t: int, turn: int, a: int, g: int, token: 
     return greedy_move(tree, turn, a, g, token) if move is None else move
 
 
-def principal_variation(tree: SearchTree) -> tuple[int, ...]:
-    """(a1, g1, ..., aT, gT): best children down the tree, then :func:`completion_move`."""
+def principal_variation(tree: SearchTree, first: Node | None = None) -> tuple[int, ...]:
+    """(a1, g1, ..., aT, gT): best children down the tree (``first``: the root's child to
+    start with), then :func:`completion_move`."""
     node: Node | None = tree.root
     t, turn, a, g, token = 0, AGENT, tree.root.agent, tree.root.guard, tree.root.token
     option = -1
     pv: list[int] = []
     while t < tree.T:
-        step = best_child(tree, node) if node is not None else None
+        if first is not None and node is tree.root:
+            step: tuple[Node, float] | None = (first, first.edge_penalty)
+        else:
+            step = best_child(tree, node) if node is not None else None
         if step is not None:
             node = step[0]
             move = node.agent if turn == AGENT else node.guard
@@ -299,6 +313,20 @@ def principal_variation(tree: SearchTree) -> tuple[int, ...]:
         else:
             g, t, turn = move, t + 1, AGENT
     return tuple(pv)
+
+
+def open_loop_floors(tree: SearchTree) -> dict[Node, float]:
+    """Each root child's proven lower bound raised by :func:`open_loop_value` of its principal
+    variation (the child's own lower bound where that is higher); empty when the root is not
+    expanded. The search's bounds back up from the tree's leaves, whose lower bounds assume an
+    agent that gains nothing more; the walk the tree found often secures much more."""
+    root = tree.root
+    out: dict[Node, float] = {}
+    for kid in root.children or ():
+        path = principal_variation(tree, kid)
+        walk = [root.agent, *path[0::2]]
+        out[kid] = max(kid.lower, open_loop_value(tree, walk, root.guard, root.token))
+    return out
 
 
 def second_moves(tree: SearchTree, first: Node | None) -> dict[int, int]:

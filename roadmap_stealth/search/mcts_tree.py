@@ -170,14 +170,20 @@ class SearchTree:
 
     def _read_out_cost(self, termination: Termination, s0: State) -> float:
         """Seconds to keep for reading the answer out under a time budget: the principal
-        variation's greedy completion and the second moves evaluate every move at up to
-        T + (the guard's moves) steps, so that many times the measured cost of one greedy move
-        at the start (whose rewards the search needs anyway), at most half the time left. On
-        exact games of tens of thousands of regions it is about a tenth of a second."""
+        variations of the first moves (their greedy completions and the walks' worst-case
+        detections, :func:`open_loop_value`) and the second moves evaluate every move at up to
+        T per first move plus the guard's moves, so that many times the measured cost of one
+        greedy move at the start (whose rewards the search needs anyway), plus one walk's
+        detections per first move; at most half the time left."""
         clock = termination.clock
         start = clock()
         greedy_move(self, AGENT, s0.agent, s0.guard, s0.token)
-        cost = (clock() - start) * (self.T + len(self.moves[s0.guard]))
+        middle = clock()
+        open_loop_value(self, [s0.agent] * (self.T + 1), s0.guard, s0.token)  # costs as any walk
+        end = clock()
+        firsts = len(self.moves[s0.agent])
+        cost = ((middle - start) * (self.T * (1 + firsts) + len(self.moves[s0.guard]))
+                + (end - middle) * firsts)
         return min(0.5 * termination.remaining(), cost)
 
     def _warm_up(self, termination: Termination, s0: State) -> None:
@@ -467,6 +473,25 @@ class SearchTree:
             node, hits = self.macro.walk(node)
             return self.evaluate(node) - self.P * hits
         return self.evaluate(node)
+
+
+def open_loop_value(tree: SearchTree, agent: list[int], guard: int, token: Hashable) -> float:
+    """What the agent secures by walking ``agent`` (T + 1 nodes, the start first; ``token``:
+    the reward token at the start) whatever the guard, starting on ``guard``, does: the path's
+    reward minus P times the most detections a guard can score against it (a backward
+    programme over the guard's nodes reachable at each time). Any such walk secures no more
+    than the game's value from its first move on, so this is a proven lower bound there."""
+    moves, detect, T = tree.moves, tree.detect, tree.T
+    layers = [{guard}]
+    for _ in range(T):
+        layers.append({h for g in layers[-1] for h in moves[g]})
+    future = dict.fromkeys(layers[T], 0)
+    for t in range(T - 1, -1, -1):
+        a = agent[t + 1]
+        future = {g: max(detect[h][a] + future[h] for h in moves[g]) for g in layers[t]}
+    for v in agent[1:]:
+        token = tree.advance(token, v)
+    return tree.value(token) - tree.P * future[guard]
 
 
 def greedy_move(tree: SearchTree, turn: int, a: int, g: int, token: Any) -> int:
