@@ -95,13 +95,24 @@ def test_a_build_far_over_its_budget_is_refused_before_the_heavy_work(monkeypatc
                    budget=BuildBudget(max_seconds=1e-6))
 
 
-def test_a_build_over_its_budget_but_within_the_limit_is_announced_and_the_search_keeps_it(
+def test_a_build_over_its_budget_but_within_the_limit_is_announced_and_the_search_gets_the_rest(
         capsys, monkeypatch):
     """The note comes before the build's work (up front), the build is not stopped at the
-    budget, and the search still gets the whole budget of its own (MCTS iterates)."""
+    budget, and the search gets what is left of the whole command's budget (here none: the
+    build alone slept past it), not the budget again; the answer is still printed."""
     import json
 
+    from roadmap_stealth import search
+
     _slow_visibility_matrix(monkeypatch, 0.5)  # a build well over the 0.01 s budget
+    given = []
+    real_solve = search.solve
+
+    def recording_solve(game, method, **kwargs):
+        given.append(kwargs["max_seconds"])
+        return real_solve(game, method, **kwargs)
+
+    monkeypatch.setattr(search, "solve", recording_solve)
     code = main(["solve", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "6", "-P", "3",
                  "--method", "mcts", "--max-seconds", "0.01", "--json"])
     out, err = capsys.readouterr()
@@ -109,8 +120,10 @@ def test_a_build_over_its_budget_but_within_the_limit_is_announced_and_the_searc
     lines = err.splitlines()
     announced = next(i for i, line in enumerate(lines) if "is built anyway" in line)
     assert "more than the time budget of 0.01 s" in lines[announced]
+    assert "gets what is left of the budget" in lines[announced]
     assert announced < next(i for i, line in enumerate(lines) if "snapped to node" in line)
-    assert json.loads(out)["stats"]["iterations"] > 0
+    assert given == [0.0]
+    assert json.loads(out)["optimal"] is False
 
 
 def _slow_visibility_matrix(monkeypatch, seconds):

@@ -87,10 +87,9 @@ def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     game, plan, options = _build_game(args, started)
     # --max-seconds covers the whole command's planning (reading the plan, its roadmap, the
-    # game's build, the search): the search gets what is left; after a build announced over
-    # the budget (docs/errors.md) it gets the whole budget
+    # game's build, the search): the search gets what is left, also after a build announced
+    # over the budget (docs/errors.md; a search with 0 s left returns its proven fallback)
     budget = (None if args.max_seconds is None
-              else args.max_seconds if game.build_info.over_budget
               else max(0.0, args.max_seconds - (time.perf_counter() - started)))
     # refuses a hopeless tree before the search starts (solve() would too, after the notes)
     advice = check_tree(game, args.method, max_nodes=args.max_nodes,

@@ -193,8 +193,7 @@ def build_game(
     for text in later:
         if budget.notify is not None:
             budget.notify(text)
-    # over_budget: the build was estimated over its budget and announced, so the search gets
-    # a budget of its own
+    # over_budget: the build was estimated over its budget and announced
     game.build_info = BuildInfo(
         snaps=snaps, estimate=clock.estimate, seconds=clock.stages,
         cpu_seconds=clock.cpu_stages, over_budget=build_note is not None,
@@ -232,12 +231,26 @@ def _snap_starts(plan: Any, graph: nx.Graph, pts: np.ndarray, agent: Any, guard:
     if not allow_disconnected:
         comp = nx.node_connected_component(graph, snaps["agent"].node)
         if snaps["guard"].node not in comp:
+            nodes = f"(node {snaps['agent'].node} vs {snaps['guard'].node})"
+            if plan is not None and _one_free_part(plan, snaps["agent"].point,
+                                                   snaps["guard"].point):
+                raise GameError(
+                    "the roadmap is split: agent and guard start in one connected piece of the "
+                    "free space, but their nodes lie in different connected components of the "
+                    f"graph {nodes}; a roadmap joined across that piece (the default grid, a "
+                    "finer cell, a PRM) lets the guard reach the agent")
             raise GameError(
                 "agent and guard start in different connected components of the graph "
-                f"(node {snaps['agent'].node} vs {snaps['guard'].node}); "
-                "the guard could never reach the agent"
+                f"{nodes}; the guard could never reach the agent"
             )
     return snaps
+
+
+def _one_free_part(plan: Any, p: tuple[float, float], q: tuple[float, float]) -> bool:
+    """p and q lie in one connected part of the plan's free space."""
+    parts = shapely.get_parts(plan.free)
+    hold = [set(np.nonzero(shapely.intersects_xy(parts, x, y))[0].tolist()) for x, y in (p, q)]
+    return bool(hold[0] & hold[1])
 
 
 def _later_notes(options: GameOptions, wider_note: str | None) -> list[str]:

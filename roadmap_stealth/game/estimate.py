@@ -68,8 +68,9 @@ BYTES = {"fixed": 2**20, "pair": 20, "star": 120, "polygon": 900, "segment": 100
 #: Sample polygons computed to learn their typical size (kept in the game's cover afterwards).
 SAMPLE_POLYGONS = 6
 #: A build estimated over its time budget is still run (announced by a note; the search then
-#: gets the whole budget of its own) when the estimate is within the larger of this factor times
-#: the budget and :data:`ANNOUNCED_BUILD_SECONDS`, and stopped past that; beyond, it is refused.
+#: gets what is left of the budget, if anything) when the estimate is within the larger of this
+#: factor times the budget and :data:`ANNOUNCED_BUILD_SECONDS`, and stopped past that; beyond,
+#: it is refused.
 REFUSE_FACTOR = 3.0
 ANNOUNCED_BUILD_SECONDS = 60.0
 #: Just before the overlay (one stage the clock cannot stop inside) the build is stopped when,
@@ -315,7 +316,7 @@ def check_build_budget(estimate: BuildEstimate, max_seconds: float | None,
     """(note, deadline) of a build against the time budget ``max_seconds`` (``spent`` of it
     already used): a build estimated to fit is held to the budget (no note); one estimated over
     it but within :func:`build_limit` is announced and held to that limit, the search then getting
-    the whole budget; one estimated beyond the limit is refused (BudgetError)."""
+    what is left of the budget; one estimated beyond the limit is refused (BudgetError)."""
     if max_seconds is None:
         return None, None
     if spent + estimate.seconds <= max_seconds:
@@ -327,5 +328,5 @@ def check_build_budget(estimate: BuildEstimate, max_seconds: float | None,
                           f"{max_seconds:g} s{before} and more than the {limit:g} s a build "
                           f"over its budget may take; {estimate.remedy()}", "max_seconds")
     return (f"{estimate.describe()}, more than the time budget of {max_seconds:g} s{before}: "
-            f"the game is built anyway (stopped past {limit:g} s) and the search then gets its "
-            f"own {max_seconds:g} s", limit)
+            f"the game is built anyway (stopped past {limit:g} s) and the search then gets what "
+            "is left of the budget (none: its proven fallback answers)", limit)

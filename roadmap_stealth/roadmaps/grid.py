@@ -25,6 +25,7 @@ import numpy as np
 from ..errors import GraphError
 from ..floorplan import FloorPlan
 from .checks import points_in_free_space, segments_in_free_space, warn
+from .pieces import join_pieces
 
 #: Rasterising a plan at the default cell gives about this many cells along the longer side.
 DEFAULT_CELLS_ALONG_LONGER_SIDE = 40
@@ -141,11 +142,13 @@ def grid_graph(plan: FloorPlan, cell: float | None = None) -> nx.Graph:
             raise GraphError(f"grid cell size must be a positive number, got {cell}")
     if plan.grid is not None and cell is None and np.count_nonzero(plan.grid) > \
             DEFAULT_GRID_NODES:
-        graph = _coarse_grid(plan)
+        graph = join_pieces(plan, _coarse_grid(plan))
     elif plan.grid is not None and (cell is None or cell == plan.cell_size):
         graph = _own_grid_graph(plan)
+    elif cell is None:
+        graph = join_pieces(plan, _raster_graph(plan, default_cell(plan)))
     else:
-        graph = _raster_graph(plan, default_cell(plan) if cell is None else cell)
+        graph = _raster_graph(plan, cell)
     if graph.number_of_nodes() == 0:
         raise GraphError(
             f"grid of cell {graph.graph['cell_size']:g} has no cell centre in the free space; "

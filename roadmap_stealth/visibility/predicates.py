@@ -51,7 +51,10 @@ def orient_sign(ax, ay, bx, by, cx, cy, exact_floats: bool = False) -> np.ndarra
     unsure = np.broadcast_to(unsure, shape).ravel()
     coincide = np.broadcast_to(coincide, shape).ravel()
     sign[unsure & coincide] = 0.0
-    rows = np.nonzero(unsure & ~coincide)[0]
+    unsure = unsure & ~coincide
+    if unsure.any():  # on the 2**-10 lattice (grids, cell centres) the float sign is exact
+        unsure &= ~_exact_in_floats(ax, ay, bx, by, cx, cy, mask=unsure)
+    rows = np.nonzero(unsure)[0]
     if len(rows):
         sign[rows] = _orient_exact(*(v[rows] for v in (ax, ay, bx, by, cx, cy)))
     return sign.reshape(shape)
@@ -71,6 +74,14 @@ def _orient_exact(ax, ay, bx, by, cx, cy) -> np.ndarray:
     # (ax - cx)(by - cy) - (ay - cy)(bx - cx) = ax by - ax cy - cx by - ay bx + ay cx + cy bx
     products = [(ax, by), (-ax, cy), (-cx, by), (-ay, bx), (ay, cx), (cy, bx)]
     return _sum_of_products_sign(products, coords, _orient_integers)
+
+
+def _exact_in_floats(*coords: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Entries of ``mask`` where every coordinate is :func:`on_lattice`."""
+    ok = mask.copy()
+    for v in coords:
+        ok[ok] = on_lattice(v[ok])
+    return ok
 
 
 def orient_sign_of(ax: float, ay: float, bx: float, by: float, cx: float, cy: float) -> float:
@@ -96,7 +107,10 @@ def dot_sign(ux, uy, ox, oy, vx, vy, px, py) -> np.ndarray:
     det = left + right
     bound = _ERRBOUND * (np.abs(left) + np.abs(right))
     sign = np.sign(det)
-    rows = np.nonzero(np.abs(det) <= bound)[0]
+    unsure = np.abs(det) <= bound
+    if unsure.any():
+        unsure &= ~_exact_in_floats(*args, mask=unsure)
+    rows = np.nonzero(unsure)[0]
     if len(rows):
         ux, uy, ox, oy, vx, vy, px, py = (t[rows] for t in args)
         products = [(ux, vx), (-ux, px), (-ox, vx), (ox, px),
