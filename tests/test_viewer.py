@@ -233,3 +233,24 @@ def test_the_readme_office_mission_page_is_under_2_mb(run_cli, tmp_path):
                              "-o", str(page))
     assert code == 0, err
     assert page.stat().st_size < 2_000_000
+
+
+def test_a_team_of_guards_shows_every_guard(office, office_mission):
+    """The page's structures are lists of guards: a result holding one path (and one region)
+    per guard gives one track per guard, each with its own regions, with no change to the
+    page."""
+    from dataclasses import replace
+
+    plan, graph = office
+    m = office_mission
+    mirrored = [(30 - x, y) for x, y in m.guard_positions]
+    team = replace(m, guard_positions=[m.guard_positions, mirrored],
+                   guard_regions=[m.guard_regions, list(reversed(m.guard_regions))])
+    scene = mission_scene(plan, graph, team)
+    assert [g["name"] for g in scene["guards"]] == ["guard 1", "guard 2"]
+    first, second = scene["guards"]
+    assert first["regions"] == list(reversed(second["regions"]))
+    assert len(first["path"]) == len(second["path"]) == len(m.guard_positions)
+    svg = ET.fromstring(scene_svg(scene))
+    tokens = svg.findall("{http://www.w3.org/2000/svg}rect")
+    assert len(tokens) == 1 + 1 + 2  # the walls, the caption band, one square per guard
