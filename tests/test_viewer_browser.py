@@ -117,15 +117,16 @@ def test_page_opens_plays_and_responds_offline(browser, pages, kind, tmp_path,
     played = state(browser)
     assert played["counter"] != start["counter"]
     assert played["seen"] > start["seen"], (start, played)
-    # the same button pauses: pressed twice from the start, the counter stays put
+    # the same button pauses: pressed twice from the start (in one script, so that no tick of
+    # the player falls between the presses), the counter stays put
     browser.driver.find_element(By.ID, "first").click()
-    button = browser.driver.find_element(By.ID, "play")
-    button.click()
-    button.click()
+    pressed = browser.driver.execute_script("""var b = document.getElementById('play');
+        b.click(); var playing = b.getAttribute('aria-pressed'); b.click();
+        return [playing, b.getAttribute('aria-pressed')];""")
+    assert pressed == ["true", "false"]
     paused = state(browser)
-    assert button.get_attribute("aria-pressed") == "false" and paused["step"] < 2
     time.sleep(1.0)
-    assert state(browser)["step"] == paused["step"]
+    assert state(browser)["step"] == paused["step"] == 0
     # the slider
     browser.driver.execute_script("""var s = document.getElementById('slider');
         s.value = 1; s.dispatchEvent(new Event('input'));""")
@@ -139,6 +140,14 @@ def test_page_opens_plays_and_responds_offline(browser, pages, kind, tmp_path,
     assert state(browser)["roadmap"] == "none"
     body.send_keys("r")
     assert state(browser)["roadmap"] == "inline"
+    # space plays and pauses (two key presses in one script, as above)
+    assert browser.driver.execute_script("""var b = document.getElementById('play'), out = [];
+        document.activeElement.blur();
+        for (var k = 0; k < 2; k++) {
+          document.body.dispatchEvent(new KeyboardEvent('keydown', {key: ' ', bubbles: true}));
+          out.push(b.getAttribute('aria-pressed'));
+        }
+        return out;""") == ["true", "false"]
     png = browser.driver.get_screenshot_as_png()
     (screenshot_folder(tmp_path) / f"{kind}.png").write_bytes(png)
     assert not_blank(png) > 50

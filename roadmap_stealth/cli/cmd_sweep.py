@@ -124,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
     for text in result.notes:
         note(text)
     files = write_outputs(plan, result, outdir)
-    files.append(write_page(plan, graph, game, result, outdir, solver_options, args))
+    files.append(write_sweep_page(plan, graph, game, result, outdir, solver_options, args))
     shown = result.in_file_frame(plan)
     if args.json:
         data = shown.to_json()
@@ -167,14 +167,16 @@ def write_outputs(plan, result, outdir: Path) -> list[str]:
     return files
 
 
-def write_page(plan, graph, game, result, outdir: Path, solver_options: dict,
-               args: argparse.Namespace) -> str:
+def write_sweep_page(plan, graph, game, result, outdir: Path, solver_options: dict,
+                     args: argparse.Namespace) -> str:
     """DIR/sweep.html: the heat map, and the best candidate's game played step by step (one
-    more solve, with that candidate's seed and options, so its value is the row's)."""
+    more solve, with that candidate's seed and options, so its value is the row's; none after
+    Ctrl-C, which asked for no more work)."""
     from .. import viewer
     from ..sweeps import best_play
 
-    play = best_play(game, result, solver_options, args.seed) if result.rows else None
+    play = (best_play(game, result, solver_options, args.seed)
+            if result.rows and result.complete else None)
     regions = play.drawing.guard_regions(args.guard_range) if play is not None else None
     scene = viewer.sweep_scene(plan, graph, result, viewer.sweep_cells(plan, result), play,
                                regions)

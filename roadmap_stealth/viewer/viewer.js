@@ -116,7 +116,10 @@
                           "data-step": step}, marks);
       var who = by.map(function (g) { return S.guards[g] ? S.guards[g].name : "guard"; });
       text(el("title", {}, m), "detected at step " + step + " by " + who.join(", "));
-      detectionMarks.push({step: step, node: m});
+      var label = text(el("text", {x: x + s * 1.2, y: y - s * 1.2, "font-size": 11 * unit,
+                                   "font-family": "sans-serif", fill: "#000", stroke: "none"}, marks),
+                       "t=" + step);
+      detectionMarks.push({step: step, node: m, label: label});
     });
   }
 
@@ -169,7 +172,10 @@
       else { p.token.setAttribute("x", x - 5.5 * unit); p.token.setAttribute("y", y - 5.5 * unit); }
       if (p.region) p.region.setAttribute("d", regionPath(p.track.regions[k]));
     });
-    detectionMarks.forEach(function (m) { m.node.setAttribute("display", m.step <= t ? "inline" : "none"); });
+    detectionMarks.forEach(function (m) {
+      var on = m.step <= t ? "inline" : "none";
+      m.node.setAttribute("display", on); m.label.setAttribute("display", on);
+    });
     $("slider").value = t;
     text($("counter"), !steps ? "no steps" : S.kind === "plot"
       ? "viewpoint " + (t + 1) + " / " + steps : "step " + t + " / " + last);
@@ -247,6 +253,9 @@
   document.addEventListener("keydown", function (ev) {
     if (ev.ctrlKey || ev.metaKey || ev.altKey) return;
     var onSlider = ev.target === slider, key = ev.key;
+    // a focused button or checkbox keeps its own space/enter (no double toggle)
+    var tag = ev.target && ev.target.tagName;
+    if ((key === " " || key === "Enter") && (tag === "BUTTON" || tag === "INPUT") && !onSlider) return;
     if (key === " " || key === "k") { play(); ev.preventDefault(); }
     else if ((key === "ArrowRight" || key === "l") && !onSlider) { stop(); show(t + 1); ev.preventDefault(); }
     else if ((key === "ArrowLeft" || key === "j") && !onSlider) { stop(); show(t - 1); ev.preventDefault(); }
