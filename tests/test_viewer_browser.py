@@ -205,3 +205,13 @@ def test_cursor_shows_lonlat_and_sweep_cells_their_value(browser, pages):
     tip = browser.driver.find_element(By.ID, "tip")
     assert tip.is_displayed() and "value" in tip.text, tip.text
     assert outside_requests(browser.requests()) == []
+
+
+def test_a_missing_browser_is_named(monkeypatch, tmp_path):
+    """Without Chromium the reason names what to install (the fixture above skips with it, or
+    fails with it when CI is set)."""
+    import browser as module
+
+    monkeypatch.setattr(module, "CHROMIUM", str(tmp_path / "chromium"))
+    reason = module.missing()
+    assert reason and "chromium" in reason and "apt-get install" in reason
