@@ -70,6 +70,11 @@ class SearchTree:
         self._reach = "reach" in prune
         self._evasion = "evasion" in prune
         self._bounded = self.backup or self._window or self._sibling
+        # Selection reads the children's own best bound: needed for Theorems 1-2 without
+        # backup, and with transpositions, where a node's backed-up bound can lag children
+        # whose bounds moved through another parent (docs/mcts.md "MCTS-Solver").
+        self._scan = (self._sibling and not self.backup) or (
+            self.backup and options.transpositions)
         self.table: dict[tuple, Node] | None = {} if options.transpositions else None
         # Without transpositions the same state recurs at many tree nodes: its bounds are cached.
         self._bounds: dict[tuple, tuple[float, float]] | None = (
@@ -339,7 +344,7 @@ class SearchTree:
         node = path[-1]
         alpha, beta = -math.inf, math.inf  # ancestors' window, relative to the current node
         eps, backup, window, bounded = self.eps, self.backup, self._window, self._bounded
-        only_sibling = self._sibling and not backup
+        scan = self._scan
         bonus_of, inf = self._bonus, math.inf
         while True:
             if node.upper - node.lower <= eps:
@@ -356,7 +361,6 @@ class SearchTree:
             # --- selection
             bonus = bonus_of[node.explore_count]
             child, best = None, -inf
-            stale = False
             if not bounded:  # textbook UCT: no interval excludes a child
                 for k in kids:
                     score = k.score + bonus * k.inv_sqrt_count
@@ -364,43 +368,32 @@ class SearchTree:
                         child, best = k, score
             elif node.turn == AGENT:
                 cut = node.lower if backup else -inf
-                if only_sibling:
+                if scan:  # the children's own best lower bound
                     for k in kids:
                         if k.lower > cut:
                             cut = k.lower
                 if window and alpha > cut:
                     cut = alpha
                 cut += eps
-                top = -inf  # the children's best lower bound, fresher than a transposition's
                 for k in kids:
-                    if k.lower > top:
-                        top = k.lower
                     if k.upper > cut:
                         score = k.score + bonus * k.inv_sqrt_count
                         if score > best:
                             child, best = k, score
-                stale = backup and top > node.lower + eps
             else:
                 cut = node.upper if backup else inf
-                if only_sibling:
+                if scan:
                     for k in kids:
                         if k.upper - k.edge_penalty < cut:
                             cut = k.upper - k.edge_penalty
                 if window and beta < cut:
                     cut = beta
                 cut -= eps
-                low = inf
                 for k in kids:
-                    if k.upper - k.edge_penalty < low:
-                        low = k.upper - k.edge_penalty
                     if k.lower - k.edge_penalty < cut:
                         score = k.score + bonus * k.inv_sqrt_count
                         if score > best:
                             child, best = k, score
-                stale = backup and low < node.upper - eps
-            if stale:  # a transposition whose children moved by another path: back them up
-                self.refresh(node)
-                continue
             if child is None:
                 if not self._exhausted(node, path):
                     return
@@ -423,17 +416,18 @@ class SearchTree:
         self._backprop(path, value)
 
     def _exhausted(self, node: Node, path: list[Node]) -> bool:
-        """No child of ``node`` is open. A coarse node gets its primitive moves (False: the
-        iteration ends there). Otherwise every child is settled or outside the window: the
-        bounds are backed up along ``path``; True when that proves the node (it then counts as
-        an evaluation), else False (the ancestors now exclude it)."""
-        if node.option == COARSE:
+        """No child of ``node`` is open. A coarse node gets its primitive moves, backed up
+        along ``path`` (False: the iteration ends there). Otherwise every child is settled or
+        outside the window: the bounds are backed up along ``path``; True when that proves the
+        node (it then counts as an evaluation), else False (the ancestors now exclude it)."""
+        refined = node.option == COARSE
+        if refined:
             self.macro.refine(node)
-            return False
-        for done in reversed(path):
-            if done.children is not None:
-                self.refresh(done)
-        return self.proven(node)
+        if self.backup or not refined:
+            for done in reversed(path):
+                if done.children is not None:
+                    self.refresh(done)
+        return not refined and self.proven(node)
 
     def _backprop(self, path: list[Node], value: float) -> None:
         # Bounds change only along this path; once a node's interval is unchanged, so are its
