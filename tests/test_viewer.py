@@ -121,6 +121,11 @@ def test_a_solve_page_carries_value_bounds_and_proof(office):
     assert summary["bounds"] == f"[{result.value:.6g}, {result.value:.6g}]"
     assert scene["steps"]["value"][-1] == pytest.approx(result.value)
     assert scene["steps"]["count"] == 5
+    goal = build_game(plan, graph, agent=(2, 2), guard=(25, 15), horizon=4, penalty=10,
+                      options=GameOptions(reward="goal", goal=(25, 2)))
+    goal_result = solve(goal)
+    assert solve_page_scene(goal_result)["steps"]["value"][-1] == pytest.approx(
+        goal_result.value)
     budgeted = solve(game, max_nodes=5)
     assert dict(solve_page_scene(budgeted)["summary"])["proven optimal"] == "no"
 

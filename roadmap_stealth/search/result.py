@@ -148,6 +148,18 @@ class SolveDrawing:
                 for t in range(len(self.agent))]
 
     @property
+    def values(self) -> list[float]:
+        """The play's value after each step: reward so far minus P x detections so far (the
+        seen area for the exploration reward, the goal reward for the goal)."""
+        game = self.game
+        reward, token = game.reward, game.initial_token()
+        rewards = [reward.value(token)]
+        for a in self.agent[1:]:
+            token = reward.advance(token, a)
+            rewards.append(reward.value(token))
+        return [r - game.penalty * d for r, d in zip(rewards, self.detections, strict=True)]
+
+    @property
     def detected(self) -> list[bool]:
         det = self.game.detect
         return [False] + [bool(det[g][a]) for a, g in zip(self.agent[1:], self.guard[1:],

@@ -101,10 +101,13 @@ class SceneBuilder:
         self.scene["base_seen"] = [self.region(r) for r in base_seen]
 
     def steps(self, area: Sequence[float | None], detections: Sequence[int], penalty: float,
-              detected_by: Sequence[Sequence[int]]) -> None:
-        """Totals after each step t = 0..L; value = area - penalty x detections."""
-        values = [None if a is None else a - penalty * d
-                  for a, d in zip(area, detections, strict=True)]
+              detected_by: Sequence[Sequence[int]],
+              values: Sequence[float | None] | None = None) -> None:
+        """Totals after each step t = 0..L; ``values`` default to area - penalty x
+        detections (the exploration reward's)."""
+        if values is None:
+            values = [None if a is None else a - penalty * d
+                      for a, d in zip(area, detections, strict=True)]
         self.scene["steps"] = {"count": len(area), "area": [_num(a) for a in area],
                                "detections": [int(d) for d in detections],
                                "value": [_num(v) for v in values], "penalty": float(penalty),
@@ -197,7 +200,7 @@ def add_play(builder: SceneBuilder, result: Any, guard_regions: Sequence[Any] | 
     builder.players(agent, [builder.track("guard", result.guard_positions, regions)],
                     drawing.base_regions)
     builder.steps(drawing.areas, drawing.detections, drawing.penalty,
-                  [[0] if hit else [] for hit in drawing.detected])
+                  [[0] if hit else [] for hit in drawing.detected], drawing.values)
     low, high = solve_bounds(result)
     builder.summary(("value", result.value),
                     ("bounds", f"[{_text(low)}, {_text(high)}]"),
