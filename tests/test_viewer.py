@@ -259,3 +259,10 @@ def test_a_team_of_guards_shows_every_guard(office, office_mission):
     svg = ET.fromstring(scene_svg(scene))
     tokens = svg.findall("{http://www.w3.org/2000/svg}rect")
     assert len(tokens) == 1 + 1 + 2  # the walls, the caption band, one square per guard
+
+
+def test_the_same_result_gives_the_same_page(office, office_mission):
+    plan, graph = office
+    first = page_html(mission_scene(plan, graph, office_mission))
+    assert page_html(mission_scene(plan, graph, office_mission)) == first
+    assert page_html(plan_scene(plan)) != first

@@ -221,7 +221,7 @@
   if (S.agent) legendRow(S.colors.agent, S.agent.name + " (seen region shaded)");
   S.guards.forEach(function (g, k) { legendRow(guardColor(k), g.name + " (visibility region at this step)"); });
   if (S.plan.see_through) legendRow("#5fa8d3", "blocks motion only (windows, glass, railings)");
-  if (detectionMarks.length) legendRow("#000", "× detection (where and when)");
+  if (detectionMarks.length) legendRow("#000", "× t=k: detected at step k (where and when)");
   if (S.sweep) {
     var bar = $("heat-legend");
     bar.hidden = false;
