@@ -8,6 +8,12 @@ Runs alternate between the backends so machine load hits both alike. Also times
 ``visibility_matrix`` on up to 1,000 points.
 
     python scripts/bench_visibility.py [--points 1000] [--repeat 3] [--large]
+    python scripts/bench_visibility.py --game PLAN [-T 6] [--repeat 3]
+
+``--game PLAN``: the visibility work of the default ``solve PLAN -T 6`` game between the two
+seeded start points of scripts/bench_real_maps.py (the agent's polygons over its reach and the
+detection table among the nodes either player reaches) against CGAL's polygons of the same
+sighted nodes, alternating, best of ``--repeat``.
 """
 
 from __future__ import annotations
@@ -91,13 +97,53 @@ def per_point(plan: FloorPlan, pts: np.ndarray, backend: str, repeat: int) -> fl
     return best / len(pts)
 
 
+def game_work(path: str, horizon: int, repeat: int) -> None:
+    """Our visibility work for one default game against CGAL's polygons of its nodes."""
+    import networkx as nx
+
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from bench_real_maps import start_points
+
+    from roadmap_stealth import build_roadmap, load_plan
+    from roadmap_stealth.game.build import snap_point
+
+    plan = load_plan(path)
+    graph = build_roadmap(plan, "grid")
+    pos = np.array([graph.nodes[v]["pos"] for v in range(graph.number_of_nodes())])
+    starts = plan.from_file(start_points(plan, 0))
+    nodes = [snap_point(plan, pos, tuple(p), np.inf, "start").node for p in starts]
+    reach = sorted(nx.single_source_shortest_path_length(graph, nodes[0], cutoff=horizon))
+    sighted = sorted(set(reach) | set(nx.single_source_shortest_path_length(
+        graph, nodes[1], cutoff=horizon)))
+    plan_index(plan)
+    calculators(plan)
+    ours, cgal = float("inf"), float("inf")
+    for _ in range(repeat):
+        t = time.process_time()
+        visibility_polygons(plan, pos[reach])
+        visibility_matrix(plan, pos[sighted])
+        ours = min(ours, time.process_time() - t)
+        t = time.process_time()
+        visibility_polygons(plan, pos[sighted], backend="cgal")
+        cgal = min(cgal, time.process_time() - t)
+    print(f"{os.path.basename(path)}: {graph.number_of_nodes()} nodes, reach {len(reach)}, "
+          f"sighted {len(sighted)}; ours (polygons + sight table) {ours:.2f} s CPU, CGAL "
+          f"polygons of the sighted nodes {cgal:.2f} s CPU: ratio {ours / cgal:.2f} "
+          f"(load {os.getloadavg()[0]:.1f})")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--game", default=None, metavar="PLAN")
+    ap.add_argument("-T", type=int, default=6)
     ap.add_argument("--points", type=int, default=1000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--large", action="store_true", help="also 40x40 and 60x80 random grids")
     args = ap.parse_args()
+    if args.game:
+        game_work(args.game, args.T, args.repeat)
+        return 0
     rng = np.random.default_rng(args.seed)
     plans = bundled_plans() + generated_plans(rng)
     if args.large:

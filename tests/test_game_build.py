@@ -95,8 +95,13 @@ def test_with_starts_equals_a_game_built_from_scratch(data):
     moved = base.with_starts(agent, guard, visited=visited, horizon=horizon)
     fresh = build_game(plan, graph, agent, guard, horizon, 4.0, GameOptions(
         allow_disconnected=True), visited=visited)
-    assert moved.detect is base.detect and moved.moves is base.moves
-    assert moved.shared is base.shared
+    assert moved.moves is base.moves
+    if base.sighted is not None and moved.sighted is None:
+        # starts beyond the nodes the build's table covers: the whole table, computed once
+        again = base.with_starts(agent, guard, visited=visited, horizon=horizon)
+        assert moved.detect is again.detect and moved.shared is again.shared
+    else:
+        assert moved.detect is base.detect and moved.shared is base.shared
     assert (moved.agent_start, moved.guard_start, moved.visited) == (agent, guard,
                                                                      tuple(visited))
     s0, f0 = moved.initial_state(), fresh.initial_state()

@@ -122,8 +122,10 @@ def build_game(
     sight, or farther than the tolerance from the nearest node in sight, is a GameError. Agent and
     guard must start in the same connected component unless ``options.allow_disconnected``.
     ``visited``: node ids already visited (their visibility counts as seen). Visibility polygons
-    are computed only for nodes the agent can reach within the horizon (and the visited ones);
-    :meth:`StealthGame.with_starts` computes more on demand.
+    are computed only for nodes the agent can reach within the horizon (and the visited ones),
+    and the guard's detection table only among the nodes either player can reach (unless that
+    is most of the graph); :meth:`StealthGame.with_starts` computes more on demand (the whole
+    detection table the first time its players reach beyond it).
 
     ``reach_moves`` (at least ``horizon``; a mission of L steps passes L + H - 1): the seen-area
     model covers every node the agent can reach within that many moves, so every
@@ -164,15 +166,17 @@ def build_game(
     sample = sample_nodes(reach)
     sample_polygons = agent_polygons(sample)
     walls = plan.sight_space.boundary
+    sighted = _sighted_nodes(graph, snaps, int(horizon), reach_moves)
     clock.estimate = estimate_build(
-        nodes=n, reachable=len(reach), plan_vertices=shapely.get_num_coordinates(plan.sight_space),
+        nodes=n, sighted=n if sighted is None else len(sighted), reachable=len(reach),
+        plan_vertices=shapely.get_num_coordinates(plan.sight_space),
         **polygon_sizes(sample_polygons, walls), horizon=int(horizon),
         area_model=options.area_model, exact_limit=EXACT_POLYGON_LIMIT,
         lattice=is_lattice(pts, [(u, v) for u, v in graph.edges if u != v]))
     build_note = _hold_to_budget(clock, budget)
     clock.lap("estimate")
-    # visibility_matrix[i][j]: i sees j, so detect[g][a] = guard on g sees agent on a.
-    det = np.asarray(vis.visibility_matrix(plan, points, range=options.guard_range), dtype=bool)
+    guard_sight = GuardSight(plan, points, options.guard_range)
+    det = guard_sight(sighted)
     clock.lap("detection table")
 
     cover = PolygonCover(n=n, source=agent_polygons, walls=walls,
@@ -186,6 +190,7 @@ def build_game(
         graph, det, snaps["agent"].node, snaps["guard"].node, horizon, penalty,
         visibility=cover, reward=_reward_model(plan, graph, pts, tol, options),
         allow_stay=options.allow_stay, visited=visited, covered=sorted(reach),
+        sighted=sighted, full_detections=None if sighted is None else guard_sight,
     )
     clock.lap("region overlay", check=False)  # built: a search budget of 0 s still answers
     cover.check = None  # later requests (with_starts) are not the build's; and the game pickles
@@ -279,6 +284,49 @@ def _cover_reach(graph: nx.Graph, start: int, horizon: int, reach_moves: int | N
                        "horizon's reach and are rebuilt as the reach moves (slow; the auto "
                        "or raster area model builds once)")
     return wider, None
+
+
+#: A detection table over fewer nodes than this fraction of the graph is computed for those
+#: nodes only (both players' reach); a wider reach computes the whole table at once.
+SIGHTED_FRACTION = 0.5
+
+
+def _sighted_nodes(graph: nx.Graph, snaps: dict[str, Snap], horizon: int,
+                   reach_moves: int | None) -> list[int] | None:
+    """The nodes either player can stand on within the game's moves (``reach_moves`` when
+    wider): the only ones whose detections a game from these starts reads. None when they are
+    most of the graph (the whole table then costs little more)."""
+    moves = horizon if reach_moves is None else max(horizon, int(reach_moves))
+    nodes: set[int] = set()
+    for who in ("agent", "guard"):
+        nodes |= set(nx.single_source_shortest_path_length(graph, snaps[who].node,
+                                                           cutoff=moves))
+    if len(nodes) > SIGHTED_FRACTION * graph.number_of_nodes():
+        return None
+    return sorted(nodes)
+
+
+@dataclass(frozen=True)
+class GuardSight:
+    """The guard's detection table (``detect[g][a]``: a guard on g sees an agent on a), over
+    some nodes or all of them (a plain object, so a built game pickles whole and can still
+    compute the whole table after unpickling)."""
+
+    plan: Any
+    points: Sequence[tuple[float, float]]
+    guard_range: float | None = None
+
+    def __call__(self, nodes: Sequence[int] | None = None) -> np.ndarray:
+        """The n x n table, True only among ``nodes`` (None: every node) where sight holds."""
+        if nodes is None:
+            return np.asarray(vis.visibility_matrix(self.plan, self.points,
+                                                    range=self.guard_range), dtype=bool)
+        n = len(self.points)
+        det = np.zeros((n, n), dtype=bool)
+        idx = np.asarray(nodes, dtype=np.int64)
+        det[np.ix_(idx, idx)] = vis.visibility_matrix(
+            self.plan, [self.points[v] for v in nodes], range=self.guard_range)
+        return det
 
 
 @dataclass(frozen=True)

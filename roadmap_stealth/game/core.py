@@ -131,6 +131,8 @@ class StealthGame:
         allow_stay: bool = True,
         visited: Sequence[int] = (),
         covered: Sequence[int] = (),
+        sighted: Sequence[int] | None = None,
+        full_detections: Callable[[], Any] | None = None,
     ) -> None:
         check_horizon_penalty(horizon, penalty)
         if graph.number_of_nodes() == 0:
@@ -150,6 +152,15 @@ class StealthGame:
             for v in self.node_ids
         ]
         self._set_detections(detect)
+        #: nodes among which ``detect`` holds the true detections (None: all); outside them it
+        #: is False, and ``full_detections()`` gives the whole table when a game needs it
+        self.sighted = None if sighted is None else frozenset(sighted)
+        self.full_detections = full_detections
+        if self.sighted is not None and full_detections is None:
+            raise GameError("a detection table over some nodes needs full_detections")
+        #: the whole table and its shared tables once computed (one dict for every game
+        #: with_starts makes, so it is computed once)
+        self._whole: dict[str, Any] = {}
         self.balls = Balls(self.moves, self.horizon)
         self.agent_reachable = sorted(self.balls[self.horizon][self.agent_start])
         #: tables every game made by :meth:`with_starts` shares (they do not depend on starts)
@@ -273,6 +284,16 @@ class StealthGame:
                         [ids[v] for v in self.visited] if visited is None else visited)
         new.balls = self.balls.limited(T)
         new.agent_reachable = sorted(new.balls[T][new.agent_start])
+        if self.sighted is not None and not (
+                set(new.agent_reachable) | set(new.balls[T][new.guard_start])) <= self.sighted:
+            # the players reach nodes the table has no detections for: the whole table (once),
+            # and shared tables of its own (the partial table's were made from it)
+            if not self._whole:
+                new._set_detections(self.full_detections())
+                self._whole.update(matrix=new.detect_matrix, rows=new.detect,
+                                   shared=SharedTables())
+            new.detect_matrix, new.detect = self._whole["matrix"], self._whole["rows"]
+            new.sighted, new.shared = None, self._whole["shared"]
         if self.build_info is not None:  # new starts are nodes: nothing was snapped
             new.build_info = replace(self.build_info, snaps={})
         needed = new._needed()

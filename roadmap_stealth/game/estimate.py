@@ -113,6 +113,7 @@ def sample_nodes(reachable: Sequence[int], count: int = SAMPLE_POLYGONS) -> list
 
 
 def estimate_build(*, nodes: int, reachable: int, plan_vertices: int,
+                   sighted: int | None = None,
                    polygon_vertices: float, horizon: int, area_model: str,
                    exact_limit: int, lattice: bool = False, window_edges: float | None = None,
                    pair_crossings: float = 0.0, pair_overlaps: float = 0.0) -> BuildEstimate:
@@ -122,11 +123,13 @@ def estimate_build(*, nodes: int, reachable: int, plan_vertices: int,
     polygons overlaid exactly); ``polygon_vertices``, ``window_edges`` and ``pair_crossings``:
     what :func:`polygon_sizes` measured on sample polygons (window edges default to every edge,
     crossings to none); ``lattice``: the nodes sit on an axis-aligned grid (see
-    :data:`COEFFICIENTS`). Seconds are CPU seconds (an idle machine's wall time).
+    :data:`COEFFICIENTS`); ``sighted``: the nodes whose detection table is computed (default:
+    all). Seconds are CPU seconds (an idle machine's wall time).
     """
     model = area_model if area_model != "auto" else (
         "exact" if reachable <= exact_limit else "raster")
-    sizes = {"nodes": nodes, "reachable": reachable, "horizon": horizon,
+    sizes = {"nodes": nodes, "sighted": nodes if sighted is None else sighted,
+             "reachable": reachable, "horizon": horizon,
              "plan_vertices": plan_vertices, "polygon_vertices": polygon_vertices,
              "area_model": model, "lattice": lattice,
              "window_edges": polygon_vertices if window_edges is None else window_edges,
@@ -163,7 +166,8 @@ def overlay_size(sizes: dict[str, Any]) -> float:
 def cost_terms(sizes: dict[str, Any]) -> dict[str, float]:
     """The size each coefficient of :data:`COEFFICIENTS` multiplies, for a build of ``sizes``
     (the keys of :attr:`BuildEstimate.sizes`); the calibration script fits on the same terms."""
-    n, m = float(sizes["nodes"]), float(sizes["reachable"])  # no integer overflow
+    # the detection terms count the nodes whose table is computed (older sizes: every node)
+    n, m = float(sizes.get("sighted", sizes["nodes"])), float(sizes["reachable"])
     v, pv = max(float(sizes["plan_vertices"]), 3.0), max(float(sizes["polygon_vertices"]), 3.0)
     lattice = sizes["lattice"] in (True, "True")
     # the sample's and the overlay's edges are each tested against a thin band around the

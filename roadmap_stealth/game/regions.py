@@ -215,28 +215,39 @@ def _by_distance(starts: np.ndarray, ends: np.ndarray, walls: BaseGeometry,
     """Edges certainly inside the band of half-width ``width`` around the walls (both end
     points within ``width / 4`` of one wall segment: the whole edge is, and the band holds
     every point that close to a wall even where its corners are cut), and edges certainly not
-    (their midpoint beyond ``2 * width`` of every wall segment)."""
-    segments = _wall_segments(walls)
-    tree = shapely.STRtree(segments)
-    near = []
-    for points in (starts, ends):
-        edge, seg = tree.query(shapely.points(points), predicate="dwithin", distance=width / 4)
-        near.append(edge.astype(np.int64) * len(segments) + seg)
-    both = np.intersect1d(near[0], near[1]) // max(1, len(segments))
+    (their midpoint beyond ``2 * width`` of every wall segment). The wall segments near each
+    edge come from one tree query; the distances are then computed in floats, whose error
+    (about 1e-16 of the coordinates) is far below the band's 1e-11."""
+    a, b = _wall_segments(walls)
+    tree = shapely.STRtree(shapely.linestrings(np.stack([a, b], axis=1)))
+    edge, seg = tree.query(shapely.linestrings(np.stack([starts, ends], axis=1)),
+                           predicate="dwithin", distance=2 * width)
+    sa, sb = a[seg], b[seg]
+    near = (_point_segment_distance(starts[edge], sa, sb) <= width / 4) & (
+        _point_segment_distance(ends[edge], sa, sb) <= width / 4)
     on_wall = np.zeros(len(starts), dtype=bool)
-    on_wall[both] = True
-    mid_edge, _ = tree.query(shapely.points((starts + ends) / 2), predicate="dwithin",
-                             distance=2 * width)
+    on_wall[edge[near]] = True
+    mid_near = _point_segment_distance((starts[edge] + ends[edge]) / 2, sa, sb) <= 2 * width
     off_wall = np.ones(len(starts), dtype=bool)
-    off_wall[mid_edge] = False
+    off_wall[edge[mid_near]] = False
     return on_wall, off_wall
 
 
-def _wall_segments(walls: BaseGeometry) -> np.ndarray:
-    """The walls as two-point line strings."""
+def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise distance from points p to segments a -> b."""
+    d = b - a
+    length2 = (d * d).sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(length2 > 0, ((p - a) * d).sum(axis=1) / length2, 0.0)
+    foot = a + np.clip(t, 0.0, 1.0)[:, None] * d
+    return np.hypot(*(p - foot).T)
+
+
+def _wall_segments(walls: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
+    """The walls' segments: start and end points."""
     coords, index = shapely.get_coordinates(shapely.get_parts(walls), return_index=True)
     same = index[1:] == index[:-1]
-    return shapely.linestrings(np.stack([coords[:-1][same], coords[1:][same]], axis=1))
+    return coords[:-1][same], coords[1:][same]
 
 
 def _coordinate_scale(coords: np.ndarray) -> float:

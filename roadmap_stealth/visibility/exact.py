@@ -495,7 +495,7 @@ def _batch(index: PlanIndex, points: np.ndarray, full: bool) -> list:
 
 def _sweep_block(index: PlanIndex, part: PartIndex, pts: np.ndarray, full: bool) -> list:
     """Stars (``full``) or rings for viewpoints pts (all in ``part``, none on a wall); None
-    where the block cannot decide: a viewpoint on a wall line or at a vertex, a ray group around
+    where the block cannot decide: a viewpoint on a wall or at a vertex, a ray group around
     the +-pi cut, vertices floats misorder, or a ray that meets no wall."""
     a, b, nxt = part.a, part.b, part.nxt
     px, py = pts[:, 0:1], pts[:, 1:2]
@@ -515,7 +515,8 @@ def _sweep_block(index: PlanIndex, part: PartIndex, pts: np.ndarray, full: bool)
         d0, d1 = v0 - pts[r], v1 - pts[r]
         same[r, k] = (o == 0) & (d0[:, 0] * d1[:, 0] + d0[:, 1] * d1[:, 1] > 0)
     side = orient_sign(a[None, :, 0], a[None, :, 1], b[None, :, 0], b[None, :, 1], px, py)
-    bad |= (side == 0).any(axis=1)  # on a wall line: possibly on the wall itself
+    r, e = np.nonzero(side == 0)  # on a wall's line; on the wall itself needs star()
+    bad[r[in_segment_box(a[e], b[e], pts[r, 0], pts[r, 1])]] = True
     sweep = _sweep(a, b, nxt, pts, ids, ang, same, side)
     bad[sweep.row[sweep.edge < 0]] = True
     blocked = np.zeros(len(sweep.row), dtype=bool)
