@@ -38,7 +38,10 @@ _EXPORTS = {
     "build_game": "game",
     "solve": "search",
     "simulate": "online",
+    "MissionSpec": "online",
     "sweep": "sweeps",
+    "sweep_game": "sweeps",
+    "SweepSpec": "sweeps",
 }
 
 __all__ = sorted(_EXPORTS)
