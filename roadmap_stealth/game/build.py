@@ -148,15 +148,8 @@ def build_game(
     options = options or GameOptions()
     budget = budget or BuildBudget()
     check_horizon_penalty(horizon, penalty)
-    graph = _integer_graph(graph)
+    graph, pts, tol, snaps = _placed_starts(plan, graph, agent, guard, visited, options)
     n = graph.number_of_nodes()
-    pts = node_positions(graph, n)
-    tol = (options.snap_tolerance if options.snap_tolerance is not None
-           else default_snap_tolerance(plan, graph, pts))
-    snaps = _snap_starts(plan, graph, pts, agent, guard, tol, options.allow_disconnected)
-    bad = [v for v in visited if not (isinstance(v, int | np.integer) and 0 <= v < n)]
-    if bad:
-        raise GameError(f"visited nodes {bad} are not node ids 0..{n - 1}")
     points = [tuple(p) for p in pts]
 
     agent_polygons = AgentPolygons(plan, points, options.agent_range)
@@ -204,6 +197,22 @@ def build_game(
         cpu_seconds=clock.cpu_stages, over_budget=build_note is not None,
         notes=(*([build_note] if build_note else []), *later), plan=plan, options=options)
     return game
+
+
+def _placed_starts(plan: Any, graph: nx.Graph, agent: Any, guard: Any, visited: Sequence[int],
+                   options: GameOptions) -> tuple[nx.Graph, np.ndarray, float, dict[str, Snap]]:
+    """The graph with nodes 0..n-1, its node positions, the snap tolerance and both starts
+    snapped (:func:`_snap_starts`); GameError for visited nodes that are not node ids."""
+    graph = _integer_graph(graph)
+    n = graph.number_of_nodes()
+    pts = node_positions(graph, n)
+    tol = (options.snap_tolerance if options.snap_tolerance is not None
+           else default_snap_tolerance(plan, graph, pts))
+    snaps = _snap_starts(plan, graph, pts, agent, guard, tol, options.allow_disconnected)
+    bad = [v for v in visited if not (isinstance(v, int | np.integer) and 0 <= v < n)]
+    if bad:
+        raise GameError(f"visited nodes {bad} are not node ids 0..{n - 1}")
+    return graph, pts, tol, snaps
 
 
 def _hold_to_budget(clock: BuildClock, budget: BuildBudget) -> str | None:
