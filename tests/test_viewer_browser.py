@@ -157,12 +157,12 @@ def test_page_opens_plays_and_responds_offline(browser, pages, kind, tmp_path,
 def test_the_request_check_catches_a_fetch(browser, tmp_path):
     """The check above can fail: a page that asks the network for something is caught."""
     page = tmp_path / "leaky.html"
-    page.write_text("<!DOCTYPE html><img src='http://192.0.2.1/x.png'>"
-                    "<script>fetch('https://192.0.2.1/y').catch(function () {});</script>")
+    page.write_text("<!DOCTYPE html><img src='http://127.0.0.1:9/x.png'>"
+                    "<script>fetch('http://127.0.0.1:9/y').catch(function () {});</script>")
     browser.open(page)
     time.sleep(0.5)
     leaked = outside_requests(browser.requests())
-    assert any("192.0.2.1" in u for u in leaked), leaked
+    assert any("127.0.0.1:9" in u for u in leaked), leaked
 
 
 def test_a_hostile_plan_name_is_shown_as_text(browser, tmp_path):
