@@ -12,7 +12,7 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-from ..search.mcts import MCTSSolver, principal_variation
+from ..search.mcts import MCTSSolver, recommended_variation
 from ..search.mcts_tree import SearchTree
 from . import scenarios as S
 
@@ -39,7 +39,7 @@ def mcts_checkpoints(game: Any, checkpoints: Sequence[int], *, preset: str = "de
             if max_seconds is not None and time.perf_counter() - start > max_seconds:
                 timed_out = True
         proven = tree.proven(tree.root)
-        pv = principal_variation(tree)
+        pv = recommended_variation(tree)
         agent = [game.agent_start, *pv[0::2]]
         guard = [game.guard_start, *pv[1::2]]
         out.append({

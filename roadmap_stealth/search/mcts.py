@@ -315,6 +315,14 @@ def principal_variation(tree: SearchTree, first: Node | None = None) -> tuple[in
     return tuple(pv)
 
 
+def recommended_variation(tree: SearchTree) -> tuple[int, ...]:
+    """The principal variation as a solve reads it out: from the first move :func:`best_child`
+    picks with the open-loop floors (none once the root is proven)."""
+    floors = {} if tree.proven(tree.root) else open_loop_floors(tree)
+    first = best_child(tree, tree.root, floors)
+    return principal_variation(tree, first[0] if first else None)
+
+
 def open_loop_floors(tree: SearchTree) -> dict[Node, float]:
     """Each root child's proven lower bound raised by :func:`open_loop_value` of its principal
     variation (the child's own lower bound where that is higher); empty when the root is not
