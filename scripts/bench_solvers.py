@@ -129,8 +129,9 @@ def part_time(plan, graph, args) -> None:
         else:
             result = solve(game, max_seconds=args.limit)
         t2, c2 = time.perf_counter(), time.process_time()
-        if result.optimal:
-            mark = ""
+        if result.optimal:  # the value is proven; the budget may still have cut the policy
+            mark = " (step-2 policy cut by the budget)" if result.stats.get(
+                "policy_incomplete") else ""
         else:
             mark = (f" (budget hit: not exact, proven interval [{result.value_lower:.4f}, "
                     f"{result.value_upper:.4f}])")
