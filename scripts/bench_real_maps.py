@@ -6,8 +6,9 @@
 For each plan (every file under tests/data/real, see its SOURCES.md, and the bundled maps) two
 seeded random points of one connected piece of the free space (the largest) are drawn, and
 ``roadmap-stealth solve PLAN --agent A --guard G -T 6 -P 5 --json`` runs in a fresh process.
-Prints one row per plan: the whole command's wall time (interpreter start included), the
-search's share (``solve_seconds`` of the JSON), the value, or the first line of the refusal.
+Prints one row per plan: the whole command's wall time (interpreter start included), its CPU
+time (user + system: what the machine's load does not stretch), the search's share
+(``solve_seconds`` of the JSON), the value, or the last line of the refusal.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -65,17 +67,22 @@ def run_solve(path: Path, points, horizon: int, penalty: float, timeout: float) 
             "--agent", f"{ax!r},{ay!r}", "--guard", f"{gx!r},{gy!r}",
             "-T", str(horizon), "-P", str(penalty), "--json"]
     started = time.perf_counter()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     try:
         proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout,
                               env={**os.environ, "PYTHONHASHSEED": "0"})
     except subprocess.TimeoutExpired:
-        return {"wall": time.perf_counter() - started, "error": f"timeout {timeout:g} s"}
+        return {"wall": time.perf_counter() - started, "cpu": float("nan"),
+                "error": f"timeout {timeout:g} s"}
     wall = time.perf_counter() - started
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if proc.returncode != 0:
         lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
-        return {"wall": wall, "error": lines[-1] if lines else f"exit {proc.returncode}"}
+        return {"wall": wall, "cpu": cpu,
+                "error": lines[-1] if lines else f"exit {proc.returncode}"}
     data = json.loads(proc.stdout)
-    return {"wall": wall, "search": data["solve_seconds"], "value": data["value"],
+    return {"wall": wall, "cpu": cpu, "search": data["solve_seconds"], "value": data["value"],
             "nodes": data.get("nodes")}
 
 
@@ -92,8 +99,8 @@ def main() -> None:
     if args.only:
         plans = [p for p in plans if any(s in str(p) for s in args.only)]
     if args.markdown:
-        print("| plan | whole command (s) | of which the search (s) | value |")
-        print("|---|---:|---:|---|")
+        print("| plan | whole command, wall (s) | CPU (s) | of which the search (s) | value |")
+        print("|---|---:|---:|---:|---|")
     for path in plans:
         name = (str(path.relative_to(REAL)) if path.is_relative_to(REAL)
                 else f"bundled {path.name}")
@@ -106,10 +113,11 @@ def main() -> None:
         search = f"{row['search']:.3f}" if "search" in row else "-"
         outcome = f"{row['value']:.4f}" if "value" in row else f"refused: {row['error']}"
         if args.markdown:
-            print(f"| {name} | {row['wall']:.2f} | {search} | {outcome} |", flush=True)
-        else:
-            print(f"{name:45s} {row['wall']:8.2f} s  search {search:>7s}  {outcome}",
+            print(f"| {name} | {row['wall']:.2f} | {row['cpu']:.2f} | {search} | {outcome} |",
                   flush=True)
+        else:
+            print(f"{name:45s} {row['wall']:8.2f} s  cpu {row['cpu']:7.2f} s  search "
+                  f"{search:>7s}  {outcome}", flush=True)
 
 
 if __name__ == "__main__":
