@@ -26,25 +26,10 @@ import numpy as np
 import shapely
 
 from roadmap_stealth.loaders import bundled_map, bundled_maps, load_plan
+from roadmap_stealth.testing import plan_files
 
 ROOT = Path(__file__).resolve().parent.parent
 REAL = ROOT / "tests" / "data" / "real"
-#: Files that are half of a map (the YAML beside them names them) or not plans at all.
-SKIP_SUFFIXES = {".md", ".pgm", ".png"}
-
-
-def real_plans() -> list[Path]:
-    """Every plan under tests/data/real: files, and IMDF folders (a manifest.json) as one."""
-    plans = []
-    for path in sorted(REAL.rglob("*")):
-        if path.is_dir() and (path / "manifest.json").is_file():
-            plans.append(path)
-        elif (path.is_file() and path.suffix.lower() not in SKIP_SUFFIXES
-              and not (path.parent / "manifest.json").is_file()):
-            plans.append(path)
-    return plans
-
-
 def start_points(plan, seed: int) -> list[list[float]]:
     """Two seeded random points of the largest connected piece of the free space, in the
     file's own coordinates."""
@@ -95,7 +80,7 @@ def main() -> None:
     parser.add_argument("--timeout", type=float, default=600.0)
     parser.add_argument("--markdown", action="store_true", help="rows as a markdown table")
     args = parser.parse_args()
-    plans = real_plans() + [bundled_map(name) for name in bundled_maps()]
+    plans = plan_files(REAL) + [bundled_map(name) for name in bundled_maps()]
     if args.only:
         plans = [p for p in plans if any(s in str(p) for s in args.only)]
     if args.markdown:

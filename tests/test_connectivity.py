@@ -8,7 +8,6 @@ parts whole, the graph is the plain grid, node for node.
 
 from __future__ import annotations
 
-import sys
 import warnings
 from pathlib import Path
 
@@ -25,12 +24,10 @@ from roadmap_stealth.game import GameOptions, build_game
 from roadmap_stealth.loaders import bundled_map, bundled_maps, plan_from_ascii
 from roadmap_stealth.roadmaps import grid
 from roadmap_stealth.roadmaps.checks import edges_outside, positions
+from roadmap_stealth.testing import plan_files
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "scripts"))
-from bench_real_maps import real_plans  # noqa: E402  (the benchmark's list of plans)
-
-PLANS = real_plans() + [bundled_map(name) for name in bundled_maps()]
+PLANS = plan_files(ROOT / "tests" / "data" / "real") + [bundled_map(n) for n in bundled_maps()]
 
 
 def _default_grid(plan: FloorPlan) -> nx.Graph:

@@ -12,7 +12,8 @@ imports it. Each reference shares no code with what it checks:
   pinch-point rules;
 * random grids and free-point samples draw from the caller's ``numpy`` generator only, so a seed
   gives the same instance in a test and in a benchmark;
-* :mod:`.real_plans` reads the real plans of ``tests/data/real`` without the loaders.
+* :mod:`.real_plans` reads the real plans of ``tests/data/real`` without the loaders;
+  :func:`plan_files` lists them (files, and IMDF folders as one plan).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import functools
 import math
 from collections.abc import Callable, Hashable
 from fractions import Fraction
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -30,6 +32,22 @@ from shapely.geometry import Polygon, box
 from ..floorplan import FloorPlan
 
 AGENT = 0  # the game's player index of the agent (the maximiser)
+
+#: Files beside the plans that are not plans themselves (sources, the images a YAML names).
+_NOT_PLANS = {".md", ".pgm", ".png"}
+
+
+def plan_files(folder: Path) -> list[Path]:
+    """Every plan under ``folder`` (tests/data/real): files, and IMDF folders (holding a
+    ``manifest.json``) as one plan, in sorted order."""
+    plans = []
+    for path in sorted(Path(folder).rglob("*")):
+        if path.is_dir() and (path / "manifest.json").is_file():
+            plans.append(path)
+        elif (path.is_file() and path.suffix.lower() not in _NOT_PLANS
+              and not (path.parent / "manifest.json").is_file()):
+            plans.append(path)
+    return plans
 
 # ----------------------------------------------------------------------------- game values
 
