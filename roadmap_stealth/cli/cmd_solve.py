@@ -23,6 +23,7 @@ from .common import (
     check_outputs,
     file_points,
     game_options,
+    import_stages,
     integer,
     is_page,
     load_map,
@@ -84,6 +85,7 @@ def _rules(text: str | None):
 def run(args: argparse.Namespace) -> int:
     from ..search import check_tree, solve
 
+    import_stages()  # before the clock: the budget counts planning, not imports
     started = time.perf_counter()
     game, plan, options = _build_game(args, started)
     # --max-seconds covers the whole command's planning (reading the plan, its roadmap, the

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import json
 import math
 import sys
@@ -239,6 +240,14 @@ def add_budget_arguments(group: argparse._ActionsContainer, per: str) -> None:
                        help=f"budget{per}: stop after N created nodes (answer may not be optimal)")
     group.add_argument("--max-seconds", type=any_float, default=None, metavar="S",
                        help=f"budget{per}: stop after S seconds (answer may not be optimal)")
+
+
+def import_stages() -> None:
+    """Import the pipeline's stages (readers, roadmaps, game, search) now: a command that starts
+    its ``--max-seconds`` clock after this counts planning, not Python's imports
+    (docs/errors.md, "What each budget counts")."""
+    for stage in ("loaders", "roadmaps", "game", "search"):
+        importlib.import_module(f"roadmap_stealth.{stage}")
 
 
 def check_budgets(args: argparse.Namespace) -> None:
