@@ -5,10 +5,10 @@ when, with the measurements before and after, lives in ``CHANGELOG.md`` (not sca
 So these files carry no issue numbers, no commit hashes, no clock times or dates, no words for
 the people or sessions that wrote them, and no paths of one machine (its temporary folder, its
 work folder, its virtual environment). Each pattern below is written to miss legitimate text:
-SVG colours (``"#000"``), UUIDs and upstream commits pinned in full (40 digits) in
-``tests/data/real/SOURCES.md``, relative ``.venv/bin`` commands of the quick start, notebook
-cell ids. The reproduction report keeps its "at commit" stamp: generated files name the code
-that made them.
+SVG colours (``"#000"``), UUIDs, the upstream commits that ``tests/data/real/SOURCES.md`` pins
+its files to (other repositories' history, not ours), relative ``.venv/bin`` commands of the
+quick start, notebook cell ids. The reproduction report keeps its "at commit" stamp: generated
+files name the code that made them.
 """
 
 from __future__ import annotations
@@ -60,9 +60,12 @@ def findings(path: Path, root: Path = ROOT) -> list[str]:
         text = GENERATED_STAMP.sub("at commit <stamp>", text)
     if path.suffix == ".ipynb":
         text = NOTEBOOK_CELL_ID.sub('"id": ""', text)
+    kinds = dict(PATTERNS)
+    if path.name == "SOURCES.md":
+        del kinds["commit hash"]
     found = []
     for number, line in enumerate(text.splitlines(), 1):
-        for kind, pattern in PATTERNS.items():
+        for kind, pattern in kinds.items():
             match = pattern.search(line)
             if match:
                 found.append(f"{path.relative_to(root)}:{number}: {kind} {match.group(0)!r}")
