@@ -170,9 +170,7 @@ class MCTSSolver(Solver):
         }
         result = build_result(self.game, value, pv, tree.nodes, seconds, optimal, self.name,
                               self.prune, policy, interrupted, stats)
-        if optimal:  # closed to within the search's tolerance: the value itself
-            result.value_lower = result.value_upper = result.value
-        else:
+        if not optimal:  # optimal: SolveResult makes the interval the value itself
             result.value_lower, result.value_upper = stats["value_lower"], stats["value_upper"]
         if self.keep_tree:
             result.tree = tree
