@@ -239,8 +239,8 @@ def best_child(tree: SearchTree, node: Node,
                 return k, p
     eps = tree.eps
     if node.turn == AGENT:
-        low = {k: floors.get(k, k.lower) for k, _ in pairs} if floors else {k: k.lower
-                                                                         for k, _ in pairs}
+        floors = floors or {}
+        low = {k: floors.get(k, k.lower) for k, _ in pairs}
         cut = max(low[k] - p for k, p in pairs)
         live = [(k, p) for k, p in pairs if k.upper - p > cut + eps or low[k] - p >= cut - eps]
         sign = 1.0
