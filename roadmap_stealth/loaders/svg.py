@@ -477,18 +477,15 @@ def _regions(doc: se.SVG, tol: float, source: str | None
             continue
         label = elem.id or f"{type(elem).__name__.lower()} #{k}"
         subpaths = _flattened(elem, tol, label, source, budget)
-        if not marked:
-            role = "obstacle"
-            region = _shape_region(elem, subpaths, tol, role, False, label, source, budget)
-            if line_work:
-                with _interpreting(label, source):
-                    line = stroke_region(elem, subpaths, tol, budget)
-                if line is not None:
-                    stroked.append((line, region))
-            if not filled:
-                continue
-        else:
-            region = _shape_region(elem, subpaths, tol, role, True, label, source, budget)
+        role = role or "obstacle"
+        region = _shape_region(elem, subpaths, tol, role, marked, label, source, budget)
+        if line_work:
+            with _interpreting(label, source):
+                line = stroke_region(elem, subpaths, tol, budget)
+            if line is not None:
+                stroked.append((line, region))
+        if not (marked or filled):
+            continue
         if region is None:
             if marked:
                 raise FloorPlanError(f"shape {label!r} is marked {role} but encloses no area",
