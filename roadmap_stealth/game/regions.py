@@ -180,7 +180,7 @@ def window_edges(polys: Sequence[BaseGeometry], walls: BaseGeometry,
     starts, ends, owners = polygon_edges(polys)
     edges = shapely.linestrings(np.stack([starts, ends], axis=1))
     width = 1e-11 * _coordinate_scale(starts)
-    on_wall, off_wall = _by_distance(starts, ends, walls, width)
+    on_wall, off_wall = _by_distance(edges, starts, ends, walls, width)
     if check is not None:
         check("overlay wall-edge test")
     window = ~on_wall
@@ -210,18 +210,18 @@ def polygon_edges(polys: Sequence[BaseGeometry]) -> tuple[np.ndarray, np.ndarray
     return starts, ends, np.concatenate(owners)
 
 
-def _by_distance(starts: np.ndarray, ends: np.ndarray, walls: BaseGeometry,
+def _by_distance(edges: np.ndarray, starts: np.ndarray, ends: np.ndarray, walls: BaseGeometry,
                  width: float) -> tuple[np.ndarray, np.ndarray]:
     """Edges certainly inside the band of half-width ``width`` around the walls (both end
     points within ``width / 4`` of one wall segment: the whole edge is, and the band holds
     every point that close to a wall even where its corners are cut), and edges certainly not
     (their midpoint beyond ``2 * width`` of every wall segment). The wall segments near each
     edge come from one tree query; the distances are then computed in floats, whose error
-    (about 1e-16 of the coordinates) is far below the band's 1e-11."""
+    (about 1e-16 of the coordinates) is far below the band's 1e-11. ``edges``: the segments
+    starts -> ends as linestrings (the caller's, built once)."""
     a, b = _wall_segments(walls)
     tree = shapely.STRtree(shapely.linestrings(np.stack([a, b], axis=1)))
-    edge, seg = tree.query(shapely.linestrings(np.stack([starts, ends], axis=1)),
-                           predicate="dwithin", distance=2 * width)
+    edge, seg = tree.query(edges, predicate="dwithin", distance=2 * width)
     sa, sb = a[seg], b[seg]
     near = (_point_segment_distance(starts[edge], sa, sb) <= width / 4) & (
         _point_segment_distance(ends[edge], sa, sb) <= width / 4)
