@@ -141,13 +141,10 @@ def best_play(game: Any, result: SweepResult, options: dict[str, Any] | None = N
     if result.best is None:
         return None
     node = result.best.node
-    if result.vary == "guard":
-        started = restart(game, agent=game.agent_start, guard=node)
-    else:
-        started = restart(covering(game, [node]), agent=node, guard=game.guard_start)
-    options = dict(options or {})
-    options["seed"] = candidate_seed(seed, node)
-    return solve(started, result.method, policy=False, **options)
+    if result.vary == "agent":
+        game = covering(game, [node])
+    return _solve_from(game, result.vary, node, result.method, options or {},
+                       candidate_seed(seed, node))
 
 
 def _cell(value: Any) -> str:
@@ -296,17 +293,25 @@ def _check_vary(vary: str) -> None:
 def solve_candidate(trial: dict[str, Any], game: GameProtocol) -> tuple:
     """Solve ``game`` with the trial's candidate as the varying player's start; a row tuple."""
     node = trial["node"]
-    if trial["vary"] == "guard":
-        started = restart(game, agent=game.agent_start, guard=node)
-    else:
-        started = restart(game, agent=node, guard=game.guard_start)
-    options = dict(trial["options"])
-    if trial.get("seed") is not None:
-        options["seed"] = trial["seed"]
-    result = solve(started, trial["method"], policy=False, **options)
+    result = _solve_from(game, trial["vary"], node, trial["method"], trial["options"],
+                         trial.get("seed"))
     x, y = game.positions[node] if game.positions[node] is not None else (None, None)
     return (node, x, y, float(result.value), result.area, int(result.detections),
             bool(result.optimal))
+
+
+def _solve_from(game: GameProtocol, vary: str, node: int, method: str,
+                options: Mapping[str, Any], seed: int | None) -> Any:
+    """Solve ``game`` with ``node`` as the ``vary`` player's start (the other player's kept),
+    its solver seeded with ``seed`` unless None."""
+    if vary == "guard":
+        started = restart(game, agent=game.agent_start, guard=node)
+    else:
+        started = restart(game, agent=node, guard=game.guard_start)
+    options = dict(options)
+    if seed is not None:
+        options["seed"] = seed
+    return solve(started, method, policy=False, **options)
 
 
 def candidate_seed(seed: int, node: int) -> int:
