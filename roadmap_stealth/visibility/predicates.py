@@ -112,10 +112,11 @@ def dot_sign(ux, uy, ox, oy, vx, vy, px, py) -> np.ndarray:
         unsure &= ~_exact_in_floats(*args, mask=unsure)
     rows = np.nonzero(unsure)[0]
     if len(rows):
-        ux, uy, ox, oy, vx, vy, px, py = (t[rows] for t in args)
+        coords = [t[rows] for t in args]
+        ux, uy, ox, oy, vx, vy, px, py = coords
         products = [(ux, vx), (-ux, px), (-ox, vx), (ox, px),
                     (uy, vy), (-uy, py), (-oy, vy), (oy, py)]
-        sign[rows] = _sum_of_products_sign(products, [t[rows] for t in args], _dot_integers)
+        sign[rows] = _sum_of_products_sign(products, coords, _dot_integers)
     return sign.reshape(shape)
 
 
