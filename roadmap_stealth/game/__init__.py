@@ -33,6 +33,13 @@ Raw tables for fast solvers: ``game.n``, ``game.horizon``, ``game.penalty``,
 ``game.positions[v]``, ``game.build_info`` (a :class:`BuildInfo`: snaps, estimate, stage times,
 notes; None for a game made from tables). These names are stable; :class:`GameProtocol` lists
 every one a solver, a mission or a sweep uses.
+
+Against several guards (:mod:`.team`, docs/semantics.md "Several guards") the game is a
+:class:`TeamGame`: ``state.guard`` is a tuple of nodes, the joint guard move is played as one
+sub-move per guard (``state.turn == GUARD + i`` while guard i moves), ``game.guard_starts``,
+``game.guard_detect[i][g][a]`` and ``game.guard_kinds`` replace ``guard_start`` and ``detect``::
+
+    team = TeamGame(graph, detect, agent, [g1, g2], horizon, penalty, visibility=...)
 """
 
 from .arrangement import Arrangement
@@ -51,6 +58,7 @@ from .instances import grid_game, random_graph_game
 from .protocol import GameProtocol
 from .regions import PolygonCover, build_arrangement
 from .rewards import ExplorationReward, GoalReward, RewardModel
+from .team import TeamGame
 
 __all__ = [
     "AGENT",
@@ -67,6 +75,7 @@ __all__ = [
     "Snap",
     "State",
     "StealthGame",
+    "TeamGame",
     "build_arrangement",
     "build_game",
     "grid_game",

@@ -115,7 +115,11 @@ class StealthGame:
     cover's arrangement includes besides the agent's reach and the ``visited`` (a mission's whole
     reach: every :meth:`with_starts` game within it then shares one arrangement).
     Games on a floor plan are built by :func:`roadmap_stealth.game.build.build_game`.
+    A game against several guards is a :class:`~roadmap_stealth.game.team.TeamGame`.
     """
+
+    #: guards on the guard side (a :class:`~roadmap_stealth.game.team.TeamGame` has more)
+    team_size = 1
 
     def __init__(
         self,
@@ -241,6 +245,11 @@ class StealthGame:
                     f"the {who} starts on node {self.node_ids[i]!r}, which has no edges, and "
                     "staying is off: it has no legal move"
                 )
+
+    @property
+    def guard_starts(self) -> tuple[int, ...]:
+        """Every guard's start node, in team order (here the one guard's)."""
+        return (self.guard_start,)
 
     def _needed(self) -> set[int]:
         """Nodes whose visibility the reward needs: those the agent reaches, and the visited."""

@@ -29,6 +29,10 @@ class GameProtocol(Protocol):
     penalty: float
     agent_start: int
     guard_start: int
+    #: guards on the guard side, and their starts in team order (docs/semantics.md "Several
+    #: guards"); a team game (:class:`~.team.TeamGame`) has no ``guard_start`` or ``detect``
+    team_size: int
+    guard_starts: tuple[int, ...]
     #: previously visited nodes (their visibility counts as seen)
     visited: tuple[int, ...]
     node_ids: list[Hashable]

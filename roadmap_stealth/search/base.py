@@ -41,6 +41,9 @@ class Solver:
     #: Pruning rules this solver understands (its own names; minimax's are search.RULES).
     rules: tuple[str, ...] = ()
     default_rules: tuple[str, ...] = ()
+    #: whether the solver plays a team game's guard sub-moves (docs/semantics.md "Several
+    #: guards"); one that does not is refused a team game rather than misreading it
+    supports_teams = False
 
     def __init__(
         self,
@@ -58,6 +61,8 @@ class Solver:
             )
         if order not in ("given", "random"):
             raise SolverError(f"unknown child order {order!r}; choose given or random")
+        if getattr(game, "team_size", 1) > 1 and not self.supports_teams:
+            raise SolverError(f"{self.name} does not solve games against a team of guards")
         self.game = game
         self.prune = self.check_rules(prune)
         self.order = order

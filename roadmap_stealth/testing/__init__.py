@@ -7,6 +7,7 @@ imports it. Each reference shares no code with what it checks:
 
 * the minimax references use only the game's public state interface (``initial_state``,
   ``legal_moves``, ``apply``, ``is_terminal``, ``returns``), never a solver;
+  ``joint_minimax_value`` not even that: it plays joint guard moves from the raw tables;
 * ``grid_sees`` decides sight on a unit grid in exact rational arithmetic by walking the segment
   cell by cell (no shapely, no ray casting), a differential reference for the closed-space and
   pinch-point rules;
@@ -19,6 +20,7 @@ imports it. Each reference shares no code with what it checks:
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from collections.abc import Callable, Hashable
 from fractions import Fraction
@@ -104,6 +106,34 @@ def memo_minimax_value(game: Any) -> tuple[float, int]:
         return best
 
     return future(game.initial_state()), len(memo)
+
+
+def joint_minimax_value(game: Any) -> float:
+    """The game's value against its whole guard side by brute force over *joint* guard moves.
+
+    Independent of the team game's sub-move play interface: it reads only the raw tables
+    (``moves``, each guard's detection rows, the reward model) and, at every step, lets the agent
+    pick a move and then the guards pick one joint move from the product of their move lists,
+    the step detected when any guard's new node sees the agent (docs/semantics.md "Several
+    guards"). Memoised on (t, agent, guards, reward token); for the tests' small games."""
+    detects = getattr(game, "guard_detect", None) or (game.detect,)
+    moves, reward, P, T = game.moves, game.reward, game.penalty, game.horizon
+
+    @functools.cache
+    def future(t: int, a: int, guards: tuple[int, ...], token: Hashable) -> float:
+        if t == T:
+            return reward.value(token)
+        best = -math.inf
+        for a2 in moves[a]:
+            tok2 = reward.advance(token, a2)
+            worst = math.inf
+            for joint in itertools.product(*(moves[g] for g in guards)):
+                seen = any(rows[g][a2] for rows, g in zip(detects, joint, strict=True))
+                worst = min(worst, future(t + 1, a2, joint, tok2) - P * seen)
+            best = max(best, worst)
+        return best
+
+    return future(0, game.agent_start, tuple(game.guard_starts), game.initial_token())
 
 
 def tree_nodes(root: Any) -> list:
