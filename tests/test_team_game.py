@@ -140,3 +140,27 @@ def test_bad_team_input_names_the_guard():
     team = _team_of(single, [0, 1])
     with pytest.raises(GameError, match="need 2 guard starts"):
         team.with_starts(guard=[0])
+
+
+def test_with_starts_beyond_a_partial_table_takes_the_whole_tables():
+    full = random_team_game(11, guards=2, kinds=2, n=8, horizon=1)
+    tables = [full.kind_detect_matrix[c] for c in full.guard_kinds]
+    near = set(full.agent_reachable) | full.guards_reach()
+    partial = [np.where(np.isin(np.arange(8), sorted(near))[:, None]
+                        & np.isin(np.arange(8), sorted(near))[None, :], t, False)
+               for t in tables]
+    game = TeamGame(full.graph, partial, full.agent_start, full.guard_starts, 1, full.penalty,
+                    visibility=PolygonCover(list(full.polygons)), sighted=sorted(near),
+                    full_detections=lambda: tables)
+    far = [v for v in range(8) if v not in near]
+    assert far, "the instance must have a node beyond the starts' reach"
+    moved = [far[0], game.guard_starts[1]]
+    other = game.with_starts(guard=moved)
+    assert other.sighted is None
+    assert all(np.array_equal(other.kind_detect_matrix[c], full.kind_detect_matrix[c])
+               for c in range(2))
+    again = game.with_starts(agent=far[0])
+    assert again.guard_detect[0] is other.guard_detect[0]  # the whole tables are made once
+    reference = full.with_starts(guard=moved)
+    assert exact_values(other)(other.initial_state()) == pytest.approx(
+        exact_values(reference)(reference.initial_state()), abs=1e-9)

@@ -280,6 +280,21 @@ class StealthGame:
         the arrangement and reward caches are shared, not rebuilt; only polygons of nodes the new
         agent reaches for the first time are computed. Costs far less than a new game.
         """
+        ids = self.node_ids
+        return self._restarted(
+            ids[self.guard_start] if guard is None else guard, agent, visited, horizon)
+
+    #: the attributes holding the detection tables (what a whole table replaces)
+    _DETECTION_FIELDS: tuple[str, ...] = ("detect_matrix", "detect")
+
+    def _guards_reach(self, horizon: int) -> set[int]:
+        """Nodes the guard side can reach within ``horizon`` moves."""
+        return set(self.balls[horizon][self.guard_start])
+
+    def _restarted(self, guard: Any, agent: Hashable | None,
+                   visited: Sequence[Hashable] | None, horizon: int | None) -> StealthGame:
+        """:meth:`with_starts`'s work, for any guard side (``guard``: what :meth:`_set_starts`
+        takes): a shallow copy with new starts, sharing every table it can."""
         T = self.horizon if horizon is None else horizon
         check_horizon_penalty(T, self.penalty)
         if T > self.horizon:
@@ -288,20 +303,21 @@ class StealthGame:
         ids = self.node_ids
         new = copy.copy(self)
         new.horizon = T
-        new._set_starts(ids[self.agent_start] if agent is None else agent,
-                        ids[self.guard_start] if guard is None else guard,
+        new._set_starts(ids[self.agent_start] if agent is None else agent, guard,
                         [ids[v] for v in self.visited] if visited is None else visited)
         new.balls = self.balls.limited(T)
         new.agent_reachable = sorted(new.balls[T][new.agent_start])
         if self.sighted is not None and not (
-                set(new.agent_reachable) | set(new.balls[T][new.guard_start])) <= self.sighted:
+                set(new.agent_reachable) | new._guards_reach(T)) <= self.sighted:
             # the players reach nodes the table has no detections for: the whole table (once),
             # and shared tables of its own (the partial table's were made from it)
             if not self._whole:
                 new._set_detections(self.full_detections())
-                self._whole.update(matrix=new.detect_matrix, rows=new.detect,
-                                   shared=SharedTables())
-            new.detect_matrix, new.detect = self._whole["matrix"], self._whole["rows"]
+                self._whole.update(
+                    tables={name: getattr(new, name) for name in self._DETECTION_FIELDS},
+                    shared=SharedTables())
+            for name, table in self._whole["tables"].items():
+                setattr(new, name, table)
             new.sighted, new.shared = None, self._whole["shared"]
         if self.build_info is not None:  # new starts are nodes: nothing was snapped
             new.build_info = replace(self.build_info, snaps={})

@@ -14,9 +14,7 @@ written for one guard fails loudly instead of silently using guard 1's detection
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Callable, Hashable, Sequence
-from dataclasses import replace
 from typing import Any
 
 import networkx as nx
@@ -29,12 +27,9 @@ from .core import (
     MAX_EVASION_ENTRIES,
     MAX_EVASION_NODES,
     EvasionTables,
-    SharedTables,
     State,
     StealthGame,
-    check_horizon_penalty,
 )
-from .rewards import ExplorationReward
 
 
 class TeamGame(StealthGame):
@@ -135,10 +130,14 @@ class TeamGame(StealthGame):
                         "kind_detect_matrix and guard_kinds")
 
     # ----- other starts ---------------------------------------------------------------------
+    _DETECTION_FIELDS = ("guard_kinds", "kind_detect", "kind_detect_matrix", "guard_detect")
+
     def guards_reach(self, horizon: int | None = None) -> set[int]:
         """Nodes some guard can reach within ``horizon`` moves (default: the game's)."""
-        T = self.horizon if horizon is None else horizon
-        return set().union(*(self.balls[T][g] for g in self.guard_starts))
+        return self._guards_reach(self.horizon if horizon is None else horizon)
+
+    def _guards_reach(self, horizon: int) -> set[int]:
+        return set().union(*(self.balls[horizon][g] for g in self.guard_starts))
 
     def with_starts(
         self,
@@ -150,40 +149,10 @@ class TeamGame(StealthGame):
     ) -> TeamGame:
         """The same game from other starts (``guard``: one label per guard), other visited
         nodes, or a shorter horizon; shares every table, as :meth:`StealthGame.with_starts`."""
-        T = self.horizon if horizon is None else horizon
-        check_horizon_penalty(T, self.penalty)
-        if T > self.horizon:
-            raise GameError(f"with_starts: horizon {T} is longer than the game's {self.horizon}; "
-                            "build the game with the longer horizon")
         ids = self.node_ids
-        new = copy.copy(self)
-        new.horizon = T
-        new._set_starts(ids[self.agent_start] if agent is None else agent,
-                        [ids[g] for g in self.guard_starts] if guard is None else guard,
-                        [ids[v] for v in self.visited] if visited is None else visited)
-        new.balls = self.balls.limited(T)
-        new.agent_reachable = sorted(new.balls[T][new.agent_start])
-        if self.sighted is not None and not (
-                set(new.agent_reachable) | new.guards_reach()) <= self.sighted:
-            if not self._whole:
-                whole = copy.copy(self)
-                whole._set_detections(self.full_detections())
-                self._whole.update(
-                    tables=(whole.guard_kinds, whole.kind_detect, whole.kind_detect_matrix,
-                            whole.guard_detect),
-                    shared=SharedTables())
-            (new.guard_kinds, new.kind_detect, new.kind_detect_matrix,
-             new.guard_detect) = self._whole["tables"]
-            new.sighted, new.shared = None, self._whole["shared"]
-        if self.build_info is not None:
-            new.build_info = replace(self.build_info, snaps={})
-        needed = new._needed()
-        if self.cover is not None and not needed <= self._covered:
-            new._cover(needed)
-            if self._exploration:
-                new.reward = ExplorationReward(new.arrangement)
-                new.reward.prepare(new.balls)
-        return new
+        return self._restarted(  # type: ignore[return-value]
+            [ids[g] for g in self.guard_starts] if guard is None else guard, agent, visited,
+            horizon)
 
     # ----- the play interface ---------------------------------------------------------------
     def initial_state(self) -> State:
