@@ -14,7 +14,11 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from roadmap_stealth.errors import FloorPlanError
-from roadmap_stealth.loaders.vectorise import cell_corner_count, cells_free_space
+from roadmap_stealth.loaders.vectorise import (
+    cell_corner_count,
+    cells_free_space,
+    label_components,
+)
 
 
 def squares_union(free: np.ndarray, cell: float = 1.0, origin=(0.0, 0.0)):
@@ -87,3 +91,30 @@ def test_a_large_noisy_raster_matches_the_cell_union():
     rng = np.random.default_rng(7)
     free = rng.random((120, 90)) < 0.7
     check_same(free, 0.03, (-15.1, -25.0))
+
+
+@settings(max_examples=300, deadline=None)
+@given(arrays(bool, st.tuples(st.integers(1, 24), st.integers(1, 24))))
+def test_component_labels_are_scipys(free):
+    """The own 4-connected labelling numbers components exactly as scipy.ndimage does (the
+    reference), in the raster order of their first cell."""
+    from scipy import ndimage
+
+    expected, _ = ndimage.label(free)
+    assert (label_components(free) == expected).all()
+
+
+def test_component_labels_on_snakes_and_combs():
+    """Shapes whose runs join only far from where they start (the union-find's long chains)."""
+    from scipy import ndimage
+
+    snake = np.zeros((41, 40), dtype=bool)
+    snake[::2, 1:-1] = True
+    snake[1::4, -2] = True
+    snake[3::4, 1] = True
+    comb = np.zeros((30, 61), dtype=bool)
+    comb[-1] = True
+    comb[:, ::2] = True
+    for free in (snake, comb, snake.T, comb[::-1], ~comb):
+        expected, _ = ndimage.label(free)
+        assert (label_components(free) == expected).all()

@@ -21,7 +21,6 @@ from dataclasses import replace
 
 import numpy as np
 import shapely
-from scipy import ndimage
 from shapely.geometry import MultiPolygon, Polygon
 
 from ..errors import FloorPlanError
@@ -139,6 +138,57 @@ def _rings(successor: np.ndarray) -> list[np.ndarray]:
     return rings
 
 
+def label_components(free: np.ndarray) -> np.ndarray:
+    """The 4-connected components of the True cells of ``free``: an int array, 0 on False
+    cells, components numbered 1, 2, ... in the raster order of their first cell (as
+    ``scipy.ndimage.label`` numbers them, without importing scipy on every grid's path).
+
+    The cells' horizontal runs are joined where runs of consecutive rows share a column, and
+    the joined runs are merged by union-find: work in the number of runs, not of cells."""
+    free = np.asarray(free, dtype=bool)
+    rows, cols = free.shape
+    labels = np.zeros((rows, cols), dtype=np.int32)
+    if not free.any():
+        return labels
+    step = np.zeros((rows, cols + 2), dtype=np.int8)
+    step[:, 1:-1] = free
+    edges = np.diff(step, axis=1)  # +1 where a run starts, -1 one past where it ends
+    run_row, start = np.nonzero(edges == 1)
+    end = np.nonzero(edges == -1)[1] - 1  # the same row-major order: one end per start
+    width = cols + 1
+    start_key, end_key = run_row * width + start, run_row * width + end
+    # runs of row r - 1 overlapping run k of row r: a contiguous range of the sorted runs
+    below = run_row > 0
+    lo = np.searchsorted(end_key, (run_row - 1) * width + start, side="left")
+    hi = np.searchsorted(start_key, (run_row - 1) * width + end, side="right")
+    count = np.where(below, np.maximum(hi - lo, 0), 0)
+    upper_run = np.repeat(np.arange(len(start)), count)
+    offsets = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+    lower_run = np.repeat(lo, count) + offsets
+    parent = list(range(len(start)))
+    for a, b in zip(upper_run.tolist(), lower_run.tolist(), strict=True):
+        while parent[a] != a:  # find with path halving
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        while parent[b] != b:
+            parent[b] = parent[parent[b]]
+            b = parent[b]
+        if a != b:  # the earlier run is the root: roots stay first in raster order
+            parent[max(a, b)] = min(a, b)
+    roots = np.array([_root(parent, k) for k in range(len(parent))], dtype=np.int64)
+    first = roots == np.arange(len(roots))  # a component's root is its first run
+    number = np.cumsum(first, dtype=np.int32)
+    run_labels = number[roots]
+    labels[free] = np.repeat(run_labels, end - start + 1)  # row-major, as the runs are
+    return labels
+
+
+def _root(parent: list[int], k: int) -> int:
+    while parent[k] != k:
+        k = parent[k]
+    return k
+
+
 def cells_free_space(
     free: np.ndarray,
     cell_size: float = 1.0,
@@ -155,7 +205,7 @@ def cells_free_space(
     if not free.any():
         raise FloorPlanError("the grid has no free cell")
     rows = free.shape[0]
-    labels, _ = ndimage.label(free)
+    labels = label_components(free)
     tail, head, direction, cell = _boundary_runs(free)
     successor = _successors(free, labels, tail, head, direction)
     # vertex (i, j) -> local x = j * s, y = (rows - i) * s, then rotate and shift
