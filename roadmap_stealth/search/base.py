@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..errors import SolverError
 from .result import SolveDrawing, SolveResult
+from .teams import detection_rows, joint_pv, split_pv, team_best_response
 from .termination import BudgetExhausted, Termination
 
 if TYPE_CHECKING:
@@ -108,8 +109,10 @@ class Solver:
         optimal = True
         policy: dict[int, int] = {}
         depth = sys.getrecursionlimit()
-        # depth-first search recurses twice per step; Python-level calls are cheap in 3.11
-        sys.setrecursionlimit(max(depth, 3 * int(self.game.horizon) + 200))
+        # depth-first search recurses twice per step (k + 1 times against k guards);
+        # Python-level calls are cheap in 3.11
+        per_step = getattr(self.game, "team_size", 1) + 2
+        sys.setrecursionlimit(max(depth, per_step * int(self.game.horizon) + 200))
         try:
             value, pv, policy = self._search(term)
             interval = (value, value)
@@ -142,17 +145,20 @@ def build_result(
     method: str, prune: tuple[str, ...], policy: dict[int, int], interrupted: bool,
     stats: dict[str, Any], interval: tuple[float, float] | None = None,
 ) -> SolveResult:
-    """Turn a principal variation (a1, g1, a2, g2, ...) into a :class:`SolveResult`;
-    ``interval``: the proven (lower, upper) bounds on the game's value (None: the point
-    ``value`` when ``optimal``, else unknown)."""
-    agent = [game.agent_start, *pv[0::2]]
-    guard = [game.guard_start, *pv[1::2]]
-    play, detections = game.play_value(agent, guard)
+    """Turn a principal variation (a1, g1, a2, g2, ...; against k guards a1, g1_1..g1_k, a2,
+    ...) into a :class:`SolveResult`; ``policy``: guard reply (a tuple of nodes against a team)
+    -> agent move; ``interval``: the proven (lower, upper) bounds on the game's value (None: the
+    point ``value`` when ``optimal``, else unknown)."""
+    agent, guards = split_pv(game, pv)
+    team = game.team_size > 1
+    play, detections = game.play_value(agent, guards if team else guards[0])
     ids = game.node_ids
+    paths = [[ids[v] for v in path] for path in guards]
+    positions = [[game.positions[v] for v in path] for path in guards]
     return SolveResult(
         value=float(value),
         agent_path=[ids[v] for v in agent],
-        guard_path=[ids[v] for v in guard],
+        guard_path=paths[0],
         detections=detections,
         area=game.seen_area(agent),
         nodes=nodes,
@@ -160,15 +166,18 @@ def build_result(
         optimal=optimal,
         method=method,
         prune=prune,
-        policy={ids[g]: ids[a] for g, a in policy.items()},
+        policy={(tuple(ids[x] for x in g) if team else ids[g]): ids[a]
+                for g, a in policy.items()},
         agent_positions=[game.positions[v] for v in agent],
-        guard_positions=[game.positions[v] for v in guard],
+        guard_positions=positions[0],
         interrupted=interrupted,
         reward=play + game.penalty * detections,
         stats=stats,
-        drawing=SolveDrawing(game, agent, guard),
+        drawing=SolveDrawing(game, agent, guards[0], guards),
         value_lower=None if interval is None else float(interval[0]),
         value_upper=None if interval is None else float(interval[1]),
+        guard_paths=paths,
+        guard_paths_positions=positions,
     )
 
 
@@ -202,29 +211,37 @@ def guard_best_response(game: GameProtocol, agent_path: Sequence[int]) -> tuple[
 
 
 def fallback_strategy(game: GameProtocol) -> tuple[float, tuple[int, ...]]:
-    """A cheap proven lower bound: the best of a few open-loop agent paths against the guard's
-    best response (greedy on new reward, and greedy on reward minus the detection risk)."""
+    """A cheap proven lower bound: the best of a few open-loop agent paths against the guards'
+    best response (greedy on new reward, and greedy on reward minus the detection risk: the
+    share of the nodes each guard reaches by then that detect the move, averaged over the
+    guards)."""
     best: tuple[float, tuple[int, ...]] | None = None
     reward, P, T = game.reward, game.penalty, game.horizon
+    rows, starts, k = detection_rows(game), game.guard_starts, game.team_size
     for risk in (0.0, 1.0):
         a, token = game.agent_start, game.initial_token()
         path = [a]
         base = reward.value(token)
         for t in range(T):
-            g_opts = game.balls[min(t + 1, T)][game.guard_start]
+            reach = [game.balls[min(t + 1, T)][g] for g in starts]
             top, arg, arg_tok = None, None, None
             for a2 in game.moves[a]:
                 tok2 = reward.advance(token, a2)
-                exposure = sum(game.detect[g][a2] for g in g_opts) / len(g_opts)
+                exposure = sum(sum(det[g][a2] for g in g_opts) / len(g_opts)
+                               for det, g_opts in zip(rows, reach, strict=True)) / k
                 score = reward.value(tok2) - base - risk * P * exposure
                 if top is None or score > top:
                     top, arg, arg_tok = score, a2, tok2
             a, token = arg, arg_tok
             base = reward.value(token)
             path.append(a)
-        detections, guard = guard_best_response(game, path)
+        if k == 1:
+            detections, guard = guard_best_response(game, path)
+            guards = [guard]
+        else:
+            detections, guards = team_best_response(game, path)
         value = reward.value(token) - P * detections
-        pv = tuple(x for pair in zip(path[1:], guard[1:], strict=True) for x in pair)
+        pv = joint_pv(path, guards)
         if best is None or value > best[0]:
             best = (value, pv)
     assert best is not None

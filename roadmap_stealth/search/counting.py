@@ -2,8 +2,11 @@
 
 The full minimax tree has, for each step t = 1..T, one MIN-level node per pair (agent walk of
 length t, guard walk of length t-1) and one MAX-level node per pair (agent walk of length t, guard
-walk of length t). Walk counts from a start node follow from powers of the move matrix, so the
-size is a short dynamic programme over walk counts (exact Python integers, any T).
+walk of length t). Against k guards the joint move is k sub-moves: after guard j's sub-move of
+step t there is one node per agent walk of length t, walk of length t for guards 1..j and of
+length t-1 for the others. Walk counts from a start node follow from powers of the move
+matrix, so the size is a short dynamic programme over walk counts (exact Python integers, any
+T).
 """
 
 from __future__ import annotations
@@ -33,11 +36,19 @@ def bruteforce_nodes(game) -> int:
 
 
 def bruteforce_nodes_by_level(game) -> list[int]:
-    """Nodes per tree level 1..2T (odd levels: after the agent's move; even: after the guard's)."""
+    """Nodes per tree level 1..(k + 1)T against k guards (per step: after the agent's move, then
+    after each guard's sub-move; one guard: odd levels after the agent's move, even after the
+    guard's)."""
     T = game.horizon
     wa = walk_counts(game.moves, game.agent_start, T)
-    wg = walk_counts(game.moves, game.guard_start, T)
+    walks = [walk_counts(game.moves, g, T) for g in game.guard_starts]
     out = []
     for t in range(1, T + 1):
-        out += [wa[t] * wg[t - 1], wa[t] * wg[t]]
+        level = wa[t]
+        for wg in walks:
+            level *= wg[t - 1]
+        out.append(level)
+        for wg in walks:
+            level = level // wg[t - 1] * wg[t]
+            out.append(level)
     return out

@@ -61,18 +61,20 @@ def format_count(n: int) -> str:
 
 def tree_size(game: Any, cap: int = COUNT_CAP) -> tuple[int, bool]:
     """(nodes, exact): the full game tree's size below the root, or a lower bound above
-    ``cap`` (``exact`` False) once the count passes it, so long horizons stay cheap."""
+    ``cap`` (``exact`` False) once the count passes it, so long horizons stay cheap. Against a
+    team every guard's sub-move is a level of its own (:mod:`.counting`)."""
     T = game.horizon
     moves = game.moves
     agent = {game.agent_start: 1}
-    guard = {game.guard_start: 1}
-    walks_agent, walks_guard = 1, 1
+    guards = [{g: 1} for g in game.guard_starts]
+    walks_agent, walks_guards = 1, [1] * len(guards)
     total = 0
     for _ in range(T):
         agent, walks_agent = _step(moves, agent)
-        total += walks_agent * walks_guard  # after the agent's move
-        guard, walks_guard = _step(moves, guard)
-        total += walks_agent * walks_guard  # after the guard's reply
+        total += walks_agent * math.prod(walks_guards)  # after the agent's move
+        for i, guard in enumerate(guards):
+            guards[i], walks_guards[i] = _step(moves, guard)
+            total += walks_agent * math.prod(walks_guards)  # after guard i's reply
         if total > cap:
             return total, False
     return total, True

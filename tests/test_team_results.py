@@ -1,0 +1,139 @@
+"""Results of solves against a team of guards: the brute force's value, principal variation and
+policy against the joint-move reference, per-guard paths and JSON keys, tree sizes, and the
+team's best response to a fixed agent path."""
+
+from __future__ import annotations
+
+import itertools
+
+import networkx as nx
+import numpy as np
+import pytest
+from conftest import ZeroReward, close
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from roadmap_stealth.game.instances import random_graph_game, random_team_game
+from roadmap_stealth.game.team import TeamGame
+from roadmap_stealth.search import bruteforce_nodes, solve
+from roadmap_stealth.search.base import fallback_strategy
+from roadmap_stealth.search.limits import tree_size
+from roadmap_stealth.search.teams import split_pv, team_best_response
+from roadmap_stealth.testing import exact_values, joint_minimax_value
+
+SMALL = settings(max_examples=25, deadline=None)
+teams = st.tuples(st.integers(0, 10**6), st.integers(2, 3), st.integers(1, 3), st.integers(1, 2),
+                  st.booleans())
+
+
+def _team(inst):
+    seed, guards, kinds, horizon, stay = inst
+    return random_team_game(seed, guards=guards, kinds=kinds, horizon=horizon, n=5,
+                            allow_stay=stay)
+
+
+def check_team_answer(game, result, value):
+    """The result is worth ``value``, its paths are a real play worth it, one per guard."""
+    assert close(result.value, value), (result.method, result.prune)
+    assert result.optimal
+    T = game.horizon
+    assert len(result.guard_paths) == game.team_size
+    assert all(len(p) == T + 1 for p in [result.agent_path, *result.guard_paths])
+    assert result.guard_path == result.guard_paths[0]
+    ids = game.node_ids
+    index = {v: i for i, v in enumerate(ids)}
+    play, detections = game.play_value([index[v] for v in result.agent_path],
+                                       [[index[v] for v in p] for p in result.guard_paths])
+    assert close(play, result.value)
+    assert detections == result.detections
+
+
+def check_team_policy(game, result):
+    """Every joint step-1 reply is in the policy, each with a best agent answer."""
+    if game.horizon < 2:
+        assert result.policy == {}
+        return
+    exact = exact_values(game)
+    s = game.apply(game.initial_state(), result.agent_path[1])
+    replies = set(itertools.product(*(game.moves[g] for g in game.guard_starts)))
+    assert set(result.policy) == replies
+    for joint, a2 in result.policy.items():
+        state = s
+        for g in joint:
+            state = game.apply(state, g)
+        best = max(exact(game.apply(state, m)) for m in game.legal_moves(state))
+        assert close(exact(game.apply(state, a2)), best)
+
+
+@SMALL
+@given(teams)
+def test_bruteforce_solves_teams_like_the_joint_reference(inst):
+    game = _team(inst)
+    result = solve(game, "bruteforce")
+    check_team_answer(game, result, joint_minimax_value(game))
+    check_team_policy(game, result)
+    assert result.nodes == bruteforce_nodes(game) == tree_size(game)[0]
+
+
+def test_team_json_has_one_path_per_guard():
+    game = random_team_game(5, guards=3, kinds=2, horizon=2, n=5)
+    data = solve(game, "bruteforce").to_json()
+    assert "guard_path" not in data
+    assert len(data["guard_paths"]) == len(data["guard_nodes"]) == 3
+    assert all(len(p) == 3 for p in data["guard_nodes"])
+    assert all(len(key.split(",")) == 3 for key in data["policy"])
+
+
+def test_one_guard_json_keeps_its_keys():
+    game = random_graph_game(3)
+    result = solve(game)
+    data = result.to_json()
+    assert "guard_paths" not in data
+    assert data["guard_nodes"] == result.guard_path
+    assert result.guard_paths == [result.guard_path] and result.team_size == 1
+    assert result.first_move == result.agent_path[1]
+
+
+def test_team_tree_size_counts_every_sub_move():
+    # complete graph on d nodes with staying: d moves everywhere, k + 1 levels per step
+    d = 3
+    for guards, horizon in ((2, 2), (3, 2), (2, 3)):
+        game = TeamGame(nx.complete_graph(d), np.zeros((d, d), bool), 0, [1] * guards, horizon,
+                        1.0, reward=ZeroReward())
+        levels = (guards + 1) * horizon
+        assert bruteforce_nodes(game) == sum(d**i for i in range(1, levels + 1))
+        assert tree_size(game) == (bruteforce_nodes(game), True)
+
+
+def _joint_walks(game, steps):
+    walks = [[tuple(game.guard_starts)]]
+    for _ in range(steps):
+        walks = [w + [joint] for w in walks
+                 for joint in itertools.product(*(game.moves[g] for g in w[-1]))]
+    return walks
+
+
+@SMALL
+@given(seed=st.integers(0, 10**6), guards=st.integers(2, 3), kinds=st.integers(1, 2))
+def test_team_best_response_is_optimal_against_a_fixed_path(seed, guards, kinds):
+    game = random_team_game(seed, guards=guards, kinds=kinds, horizon=2, n=5)
+    path = [game.agent_start]
+    for t in range(2):
+        path.append(game.moves[path[-1]][(seed >> t) % len(game.moves[path[-1]])])
+    best, paths = team_best_response(game, path)
+
+    def hits(walk):
+        return sum(game.detected(a, joint) for a, joint in zip(path[1:], walk[1:], strict=True))
+
+    assert best == max(hits(w) for w in _joint_walks(game, 2))
+    assert hits([None, *zip(*(p[1:] for p in paths), strict=True)]) == best
+
+
+@SMALL
+@given(teams)
+def test_team_fallback_is_a_proven_lower_bound(inst):
+    game = _team(inst)
+    value, pv = fallback_strategy(game)
+    assert value <= joint_minimax_value(game) + 1e-9
+    agent, guards = split_pv(game, pv)
+    assert game.play_value(agent, guards)[0] == pytest.approx(value, abs=1e-9)
