@@ -2,16 +2,20 @@
 
 ``random_graph_game``: a random connected geometric graph whose "visibility polygons" are random
 boxes and whose detection table is random: geometry-free, so solvers are exercised on patterns
-no floor plan would produce; ``random_team_game`` the same against a team of guards.
+no floor plan would produce; ``random_team_game`` the same against a team of guards,
+``random_behaviour_game`` against guards with behaviours.
 ``grid_game``: a real ASCII floor plan with exact visibility.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import networkx as nx
 import numpy as np
 from shapely.geometry import box
 
+from .behaviours import BehaviourGame, make_behaviour
 from .build import GameOptions, build_game
 from .core import StealthGame
 from .regions import PolygonCover
@@ -68,6 +72,34 @@ def random_team_game(
     starts = [int(x) for x in rng.integers(n, size=guards)]
     return TeamGame(graph, per_guard, agent, starts, horizon, penalty,
                     visibility=PolygonCover(polys), allow_stay=allow_stay)
+
+
+def random_behaviour_game(
+    seed: int,
+    behaviours: Sequence[str] = ("random", "adversary"),
+    n: int = 6,
+    horizon: int = 2,
+    penalty: float | None = None,
+    alert: bool | None = None,
+    allow_stay: bool = True,
+) -> BehaviourGame:
+    """A :func:`random_team_game` whose guards follow ``behaviours`` (names: adversary, random,
+    patrol; a patrol gets a random route of 1 to 3 nodes); ``alert`` None: drawn per guard."""
+    rng = np.random.default_rng(seed)
+    team = random_team_game(int(rng.integers(2**31)), guards=len(behaviours), n=n,
+                            horizon=horizon, penalty=penalty, kinds=len(behaviours),
+                            extra_edges=int(rng.integers(0, 4)), allow_stay=allow_stay)
+    chosen = []
+    for name in behaviours:
+        route = None
+        if name == "patrol":
+            route = [int(v) for v in rng.integers(n, size=int(rng.integers(1, 4)))]
+        loud = bool(rng.integers(2)) if alert is None else alert
+        chosen.append(make_behaviour(name, route, alert=loud and name != "adversary"))
+    tables = [team.kind_detect_matrix[c] for c in team.guard_kinds]
+    return BehaviourGame(team.graph, tables, team.agent_start, team.guard_starts, horizon,
+                         team.penalty, behaviours=chosen, visibility=team.cover,
+                         allow_stay=allow_stay)
 
 
 def _random_graph(rng: np.random.Generator, n: int, extra_edges: int) -> nx.Graph:

@@ -56,6 +56,8 @@ class TeamGame(StealthGame):
         if not guards:
             raise GameError("a team needs at least one guard start")
         self.team_size = len(guards)
+        #: the order of the guards' sub-moves within a step (team order)
+        self.turn_order: tuple[int, ...] = tuple(range(len(guards)))
         super().__init__(graph, detect, agent, guards, horizon, penalty, **options)
 
     # ----- construction hooks (see StealthGame.__init__) ---------------------------------
@@ -261,9 +263,9 @@ class TeamGame(StealthGame):
             raise GameError(f"paths must have T+1 = {T + 1} nodes")
         state = self.initial_state()
         for t in range(1, T + 1):
-            for i, move in enumerate((agent_path[t], *(p[t] for p in guard_paths))):
+            for who, move in (("agent", agent_path[t]), *(
+                    (f"guard {i + 1}", guard_paths[i][t]) for i in self.turn_order)):
                 if move not in self.legal_moves(state):
-                    who = "agent" if i == 0 else f"guard {i}"
                     raise GameError(f"{who} move to {move} is not legal at t = {state.t}")
                 state = self.apply(state, move)
         return self.returns(state), state.detections

@@ -45,6 +45,9 @@ class Solver:
     #: whether the solver plays a team game's guard sub-moves (docs/semantics.md "Several
     #: guards"); one that does not is refused a team game rather than misreading it
     supports_teams = False
+    #: whether the solver reads chance nodes (guards with behaviours, docs/semantics.md
+    #: "Guards with behaviours"); one that does not is refused such a game
+    supports_chance = False
 
     def __init__(
         self,
@@ -64,6 +67,9 @@ class Solver:
             raise SolverError(f"unknown child order {order!r}; choose given or random")
         if getattr(game, "team_size", 1) > 1 and not self.supports_teams:
             raise SolverError(f"{self.name} does not solve games against a team of guards")
+        if getattr(game, "has_chance", False) and not self.supports_chance:
+            raise SolverError(f"{self.name} does not solve games with guard behaviours "
+                              "(random, patrol): solve them with method minimax")
         self.game = game
         self.prune = self.check_rules(prune)
         self.order = order

@@ -7,7 +7,8 @@ imports it. Each reference shares no code with what it checks:
 
 * the minimax references use only the game's public state interface (``initial_state``,
   ``legal_moves``, ``apply``, ``is_terminal``, ``returns``), never a solver;
-  ``joint_minimax_value`` not even that: it plays joint guard moves from the raw tables;
+  ``joint_minimax_value`` not even that: it plays joint guard moves from the raw tables, and
+  ``expectimax_value`` expands the guards' behaviours from the raw tables and the semantics;
 * ``grid_sees`` decides sight on a unit grid in exact rational arithmetic by walking the segment
   cell by cell (no shapely, no ray casting), a differential reference for the closed-space and
   pinch-point rules;
@@ -34,6 +35,7 @@ from shapely.geometry import Polygon, box
 from ..floorplan import FloorPlan
 
 AGENT = 0  # the game's player index of the agent (the maximiser)
+CHANCE = -1  # the player index of a chance node (a guard following a behaviour)
 
 #: Files beside the plans that are not plans themselves (sources, the images a YAML names).
 _NOT_PLANS = {".md", ".pgm", ".png"}
@@ -55,7 +57,8 @@ def plan_files(folder: Path) -> list[Path]:
 
 
 def exact_values(game: Any) -> Callable[[Hashable], float]:
-    """V(state): the plain minimax value of ``state``, its past detections included.
+    """V(state): the plain minimax value of ``state``, its past detections included (the
+    expectimax value when the game has chance nodes: the probability-weighted mean there).
 
     Memoised on the state itself, so it suits the small games of the tests (every state of the
     tree is kept); ``memo_minimax_value`` is the same recursion for larger games.
@@ -65,8 +68,11 @@ def exact_values(game: Any) -> Callable[[Hashable], float]:
     def value(state: Hashable) -> float:
         if game.is_terminal(state):
             return game.returns(state)
+        player = game.current_player(state)
+        if player == CHANCE:
+            return sum(p * value(game.apply(state, m)) for m, p in game.chance_outcomes(state))
         vals = [value(game.apply(state, m)) for m in game.legal_moves(state)]
-        return max(vals) if game.current_player(state) == AGENT else min(vals)
+        return max(vals) if player == AGENT else min(vals)
 
     return value
 
@@ -134,6 +140,92 @@ def joint_minimax_value(game: Any) -> float:
         return best
 
     return future(0, game.agent_start, tuple(game.guard_starts), game.initial_token())
+
+
+def expectimax_value(game: Any) -> float:
+    """The expected value of a game with guard behaviours by brute force over *joint* moves.
+
+    Independent of :class:`~roadmap_stealth.game.behaviours.BehaviourGame`'s play interface and
+    of its move rules: it reads the raw tables (``moves``, each guard's detection rows, the
+    reward model, the behaviours as given, routes as node labels) and applies
+    docs/semantics.md "Guards with behaviours" itself: each step the agent picks a move, then
+    every joint outcome of the behaving guards is weighed by its probability (the product of
+    their uniform choices) and the adversaries answer it with the worst joint move. A guard's
+    memory is (route index, chase target or None). Memoised; for the tests' small games."""
+    moves, detects = game.moves, game.guard_detect
+    reward, P, T = game.reward, game.penalty, game.horizon
+    index = {v: i for i, v in enumerate(game.node_ids)}
+    names = [b.name for b in game.behaviours]
+    routes = [tuple(index[p] for p in b.route) if b.name == "patrol" else ()
+              for b in game.behaviours]
+    alert = [b.name != "adversary" and b.alert for b in game.behaviours]
+    behaving = [i for i, name in enumerate(names) if name != "adversary"]
+    adversaries = [i for i, name in enumerate(names) if name == "adversary"]
+
+    @functools.cache
+    def hops_to(target: int) -> dict[int, int]:
+        dist, frontier = {target: 0}, [target]
+        while frontier:
+            nxt = []
+            for u in frontier:
+                for w in moves[u]:
+                    if w not in dist:
+                        dist[w] = dist[u] + 1
+                        nxt.append(w)
+            frontier = nxt
+        return dist
+
+    def outcomes(i: int, node: int, memory: tuple) -> list[tuple[int, float, tuple]]:
+        step, chase = memory
+        if chase == node:
+            chase = None
+        if chase is not None:
+            target = chase
+        elif names[i] == "patrol":
+            if node == routes[i][step]:
+                step = (step + 1) % len(routes[i])
+            target = routes[i][step]
+        else:
+            target = None
+        if target is None:
+            options = list(moves[node])
+        else:
+            dist = hops_to(target)
+            closest = min(dist[m] for m in moves[node])
+            options = [m for m in moves[node] if dist[m] == closest]
+        return [(m, 1.0 / len(options), (step, chase)) for m in options]
+
+    @functools.cache
+    def future(t: int, a: int, guards: tuple, memory: tuple, token: Hashable) -> float:
+        if t == T:
+            return reward.value(token)
+        best = -math.inf
+        for a2 in moves[a]:
+            tok2 = reward.advance(token, a2)
+            expected = 0.0
+            for combo in itertools.product(*(outcomes(i, guards[i], memory[i])
+                                             for i in behaving)):
+                places, memo = list(guards), list(memory)
+                prob = 1.0
+                for i, (m, p, after) in zip(behaving, combo, strict=True):
+                    places[i], memo[i], prob = m, after, prob * p
+                worst = math.inf
+                for joint in itertools.product(*(moves[guards[i]] for i in adversaries)):
+                    for i, m in zip(adversaries, joint, strict=True):
+                        places[i] = m
+                    seen = [bool(detects[i][places[i]][a2]) for i in range(len(guards))]
+                    later = tuple((memo[i][0], a2) if alert[i] and seen[i]
+                                  and a2 in hops_to(places[i]) else memo[i]
+                                  for i in range(len(guards)))
+                    worst = min(worst, future(t + 1, a2, tuple(places), later, tok2)
+                                - P * any(seen))
+                expected += prob * worst
+            best = max(best, expected)
+        return best
+
+    start_memory = tuple((0, None) for _ in game.guard_starts)
+    return future(0, game.agent_start, tuple(game.guard_starts), start_memory,
+                  game.initial_token())
 
 
 def tree_nodes(root: Any) -> list:
