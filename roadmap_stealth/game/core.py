@@ -120,6 +120,8 @@ class StealthGame:
 
     #: guards on the guard side (a :class:`~roadmap_stealth.game.team.TeamGame` has more)
     team_size = 1
+    #: whether some guard follows a behaviour (chance nodes; see game/behaviours.py)
+    has_chance = False
 
     def __init__(
         self,

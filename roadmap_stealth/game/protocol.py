@@ -33,6 +33,9 @@ class GameProtocol(Protocol):
     #: guards"); a team game (:class:`~.team.TeamGame`) has no ``guard_start`` or ``detect``
     team_size: int
     guard_starts: tuple[int, ...]
+    #: whether some guard follows a behaviour (chance nodes; :mod:`.behaviours`); solvers
+    #: read it with ``getattr(game, "has_chance", False)``
+    has_chance: bool
     #: previously visited nodes (their visibility counts as seen)
     visited: tuple[int, ...]
     node_ids: list[Hashable]
