@@ -40,6 +40,7 @@ from .estimate import (
 )
 from .regions import EXACT_POLYGON_LIMIT, PolygonCover
 from .rewards import GoalReward, RewardModel
+from .team import TeamGame
 
 #: Arc tolerance (relative to the range) of range-clipped polygons in the game: fine enough that
 #: union areas stay exact to 1e-9 relative (measured: 2e-10 on two overlapping discs, against
@@ -55,20 +56,22 @@ MAX_GAME_NODES = 20_000
 class GameOptions:
     """Everything about a game on a plan besides its starts, horizon and penalty.
 
-    ``agent_range``/``guard_range``: sight ranges (None: unlimited). ``snap_tolerance``: how far a
-    start point may lie from its node (None: the larger of the longest edge and the plan's largest
-    clearance). ``reward``: None/"exploration" (seen area), "goal" (needs ``goal``, a node or a
-    point) or a reward model. ``allow_disconnected``: let the players start in different
-    components of the graph. ``area_model``: how seen areas are computed, "exact" (atomic
-    regions), "raster" (cell centres of side ``raster_cell``, an estimate with a stated error
-    bound; results never claim optimality) or "auto" (exact up to
+    ``agent_range``/``guard_range``: sight ranges (None: unlimited); ``guard_range`` may also be
+    a sequence of one range per guard, in team order (:meth:`guard_ranges`).
+    ``snap_tolerance``: how far a start point may lie from its node (None: the larger of the
+    longest edge and the plan's largest clearance). ``reward``: None/"exploration" (seen
+    area), "goal" (needs ``goal``, a node or a point) or a reward model.
+    ``allow_disconnected``: let the players start in different components of the graph.
+    ``area_model``: how seen areas are computed, "exact" (atomic regions), "raster" (cell
+    centres of side ``raster_cell``, an estimate with a stated error bound; results never claim
+    optimality) or "auto" (exact up to
     :data:`~roadmap_stealth.game.regions.EXACT_POLYGON_LIMIT` polygons), see
     :class:`~roadmap_stealth.game.regions.PolygonCover`.
     """
 
     allow_stay: bool = True
     agent_range: float | None = None
-    guard_range: float | None = None
+    guard_range: float | Sequence[float | None] | None = None
     snap_tolerance: float | None = None
     reward: RewardModel | str | None = None
     goal: int | tuple[float, float] | None = None
@@ -78,11 +81,37 @@ class GameOptions:
     raster_cell: float | None = None
 
     def __post_init__(self) -> None:
+        if isinstance(self.guard_range, Sequence | np.ndarray) and not isinstance(
+                self.guard_range, str):
+            if not len(self.guard_range):
+                raise GameError("guard_range must be a range or one range per guard, got none",
+                                "guard_range")
+            ranges = tuple(self.guard_range)
+            for value in ranges:
+                _check_range("guard_range", value)
+            object.__setattr__(self, "guard_range", ranges)  # frozen: hashable, and no aliasing
         for name in ("agent_range", "guard_range", "snap_tolerance"):
-            value = getattr(self, name)
-            if value is not None and not (isinstance(value, int | float | np.number)
-                                          and math.isfinite(value) and value > 0):
-                raise GameError(f"{name} must be a positive finite number, got {value!r}")
+            if not isinstance(getattr(self, name), tuple):
+                _check_range(name, getattr(self, name))
+
+    def guard_ranges(self, guards: int) -> tuple[float | None, ...]:
+        """One sight range per guard of a team of ``guards``: the one range for all, or the
+        ranges given per guard (GameError when their count is not ``guards``)."""
+        ranges = self.guard_range
+        if not isinstance(ranges, tuple):
+            return (ranges,) * guards
+        if len(ranges) != guards:
+            raise GameError(f"{len(ranges)} guard ranges for {guards} guard"
+                            f"{'s' if guards != 1 else ''}: give one range for every guard or "
+                            "one per guard", "guard_range")
+        return ranges
+
+
+def _check_range(name: str, value: Any) -> None:
+    """GameError unless ``value`` is None or a positive finite number."""
+    if value is not None and not (isinstance(value, int | float | np.number)
+                                  and math.isfinite(value) and value > 0):
+        raise GameError(f"{name} must be a positive finite number, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -106,7 +135,7 @@ def build_game(
     plan: Any,
     graph: nx.Graph,
     agent: int | tuple[float, float],
-    guard: int | tuple[float, float],
+    guard: int | tuple[float, float] | Sequence[int | tuple[float, float]],
     horizon: int,
     penalty: float,
     options: GameOptions | None = None,
@@ -116,6 +145,13 @@ def build_game(
     budget: BuildBudget | None = None,
 ) -> StealthGame:
     """The stealth game on ``plan`` over the roadmap ``graph``.
+
+    ``guard``: the guard's start, or a sequence of starts, one per guard of a team in team
+    order (:func:`guard_start_list`): a team of k >= 2 guards makes a
+    :class:`~.team.TeamGame`, one guard (also a sequence of one) the one-guard
+    :class:`~.core.StealthGame`. Every guard snaps and is checked like the one guard; its range
+    is ``options.guard_range``, one for all or one per guard; guards of one range share one
+    detection table (the same object), so they are interchangeable.
 
     Start points (x, y) snap to the nearest node *in sight of the point* (never through a wall
     into the next room), see :func:`snap_point`. A point outside the free space, with no node in
@@ -148,7 +184,9 @@ def build_game(
     options = options or GameOptions()
     budget = budget or BuildBudget()
     check_horizon_penalty(horizon, penalty)
-    graph, pts, tol, snaps = _placed_starts(plan, graph, agent, guard, visited, options)
+    guards = guard_start_list(guard)
+    ranges = options.guard_ranges(len(guards))
+    graph, pts, tol, snaps = _placed_starts(plan, graph, agent, guards, visited, options)
     n = graph.number_of_nodes()
     points = [tuple(p) for p in pts]
 
@@ -165,10 +203,11 @@ def build_game(
         plan_vertices=shapely.get_num_coordinates(plan.sight_space),
         **polygon_sizes(sample_polygons, walls), horizon=int(horizon),
         area_model=options.area_model, exact_limit=EXACT_POLYGON_LIMIT,
+        detection_tables=len(set(ranges)),
         lattice=is_lattice(pts, [(u, v) for u, v in graph.edges if u != v]))
     build_note = _hold_to_budget(clock, budget)
     clock.lap("estimate")
-    guard_sight = GuardSight(plan, points, options.guard_range)
+    guard_sight = team_sight(plan, points, ranges)
     det = guard_sight(sighted)
     clock.lap("detection table")
 
@@ -179,9 +218,10 @@ def build_game(
     parts = clock.estimate.parts
     clock.check_ahead("region overlay", parts.get("overlay", parts.get("raster", 0.0)))
     cover.check = clock.lap  # the overlay's stages report in (and stop an overrun)
-    game = StealthGame(
-        graph, det, snaps["agent"].node, snaps["guard"].node, horizon, penalty,
-        visibility=cover, reward=_reward_model(plan, graph, pts, tol, options),
+    starts = [snaps[name].node for name in guard_names(len(guards))]
+    game = (StealthGame if len(starts) == 1 else TeamGame)(
+        graph, det, snaps["agent"].node, starts[0] if len(starts) == 1 else starts, horizon,
+        penalty, visibility=cover, reward=_reward_model(plan, graph, pts, tol, options),
         allow_stay=options.allow_stay, visited=visited, covered=sorted(reach),
         sighted=sighted, full_detections=None if sighted is None else guard_sight,
     )
@@ -199,16 +239,51 @@ def build_game(
     return game
 
 
-def _placed_starts(plan: Any, graph: nx.Graph, agent: Any, guard: Any, visited: Sequence[int],
-                   options: GameOptions) -> tuple[nx.Graph, np.ndarray, float, dict[str, Snap]]:
-    """The graph with nodes 0..n-1, its node positions, the snap tolerance and both starts
+def guard_start_list(guard: Any) -> list[Any]:
+    """The guards' starts, in team order, from :func:`build_game`'s ``guard``: a node id or a
+    point (a pair of numbers) is one guard; any other sequence holds one start per guard. A
+    pair of numbers is always a point, also of integers: ``(3, 5)`` is the point (3, 5), so
+    two guards on nodes are given by their points (or by
+    :meth:`~.team.TeamGame.with_starts`, which takes nodes)."""
+    if _is_one_start(guard):
+        return [guard]
+    try:
+        starts = list(guard)
+    except TypeError:
+        raise GameError(f"guard start must be a node id, an (x, y) point or a sequence of "
+                        f"them, got {guard!r}") from None
+    if not starts:
+        raise GameError("no guard start given: a game needs at least one guard")
+    return starts
+
+
+def _is_one_start(where: Any) -> bool:
+    """A node id, or a pair of numbers (a point); not a sequence of starts."""
+    if isinstance(where, int | np.integer) or isinstance(where, str):
+        return True
+    try:
+        items = list(where)
+    except TypeError:
+        return True  # not a sequence: snap_point names what is wrong with it
+    return len(items) == 2 and all(isinstance(c, int | float | np.number) for c in items)
+
+
+def guard_names(guards: int) -> list[str]:
+    """The guards' names in snaps and messages: "guard" for one guard, else "guard 1" ..."""
+    return ["guard"] if guards == 1 else [f"guard {i + 1}" for i in range(guards)]
+
+
+def _placed_starts(plan: Any, graph: nx.Graph, agent: Any, guards: Sequence[Any],
+                   visited: Sequence[int], options: GameOptions
+                   ) -> tuple[nx.Graph, np.ndarray, float, dict[str, Snap]]:
+    """The graph with nodes 0..n-1, its node positions, the snap tolerance and every start
     snapped (:func:`_snap_starts`); GameError for visited nodes that are not node ids."""
     graph = _integer_graph(graph)
     n = graph.number_of_nodes()
     pts = node_positions(graph, n)
     tol = (options.snap_tolerance if options.snap_tolerance is not None
            else default_snap_tolerance(plan, graph, pts))
-    snaps = _snap_starts(plan, graph, pts, agent, guard, tol, options.allow_disconnected)
+    snaps = _snap_starts(plan, graph, pts, agent, guards, tol, options.allow_disconnected)
     bad = [v for v in visited if not (isinstance(v, int | np.integer) and 0 <= v < n)]
     if bad:
         raise GameError(f"visited nodes {bad} are not node ids 0..{n - 1}")
@@ -237,27 +312,34 @@ def _fill_cover(cover: PolygonCover, reach: set[int], known: dict[int, Any]) -> 
         cover.polygons[v] = poly
 
 
-def _snap_starts(plan: Any, graph: nx.Graph, pts: np.ndarray, agent: Any, guard: Any,
-                 tol: float, allow_disconnected: bool) -> dict[str, Snap]:
-    """Both starts snapped (:func:`snap_point`), in one connected component unless allowed."""
+def _snap_starts(plan: Any, graph: nx.Graph, pts: np.ndarray, agent: Any,
+                 guards: Sequence[Any], tol: float, allow_disconnected: bool) -> dict[str, Snap]:
+    """Every start snapped (:func:`snap_point`; keys "agent" and :func:`guard_names`), each
+    guard in the agent's connected component unless allowed."""
+    names = guard_names(len(guards))
     snaps = {name: snap_point(plan, pts, where, tol, name)
-             for name, where in (("agent", agent), ("guard", guard))}
+             for name, where in (("agent", agent), *zip(names, guards, strict=True))}
     if not allow_disconnected:
         comp = nx.node_connected_component(graph, snaps["agent"].node)
-        if snaps["guard"].node not in comp:
-            nodes = f"(node {snaps['agent'].node} vs {snaps['guard'].node})"
-            if plan is not None and _one_free_part(plan, snaps["agent"].point,
-                                                   snaps["guard"].point):
-                raise GameError(
-                    "the roadmap is split: agent and guard start in one connected piece of the "
-                    "free space, but their nodes lie in different connected components of the "
-                    f"graph {nodes}; a roadmap joined across that piece (the default grid, a "
-                    "finer cell, a PRM) lets the guard reach the agent")
-            raise GameError(
-                "agent and guard start in different connected components of the graph "
-                f"{nodes}; the guard could never reach the agent"
-            )
+        for name in names:
+            if snaps[name].node not in comp:
+                _disconnected(plan, snaps["agent"], snaps[name], name)
     return snaps
+
+
+def _disconnected(plan: Any, agent: Snap, guard: Snap, name: str) -> None:
+    """GameError: the guard ``name`` starts in another component of the graph than the agent."""
+    nodes = f"(node {agent.node} vs {guard.node})"
+    if plan is not None and _one_free_part(plan, agent.point, guard.point):
+        raise GameError(
+            f"the roadmap is split: agent and {name} start in one connected piece of the "
+            "free space, but their nodes lie in different connected components of the "
+            f"graph {nodes}; a roadmap joined across that piece (the default grid, a "
+            f"finer cell, a PRM) lets the {name} reach the agent")
+    raise GameError(
+        f"agent and {name} start in different connected components of the graph "
+        f"{nodes}; the {name} could never reach the agent"
+    )
 
 
 def _one_free_part(plan: Any, p: tuple[float, float], q: tuple[float, float]) -> bool:
@@ -302,14 +384,13 @@ SIGHTED_FRACTION = 0.5
 
 def _sighted_nodes(graph: nx.Graph, snaps: dict[str, Snap], horizon: int,
                    reach_moves: int | None) -> list[int] | None:
-    """The nodes either player can stand on within the game's moves (``reach_moves`` when
-    wider): the only ones whose detections a game from these starts reads. None when they are
-    most of the graph (the whole table then costs little more)."""
+    """The nodes the agent or some guard can stand on within the game's moves (``reach_moves``
+    when wider): the only ones whose detections a game from these starts reads. None when they
+    are most of the graph (the whole table then costs little more)."""
     moves = horizon if reach_moves is None else max(horizon, int(reach_moves))
     nodes: set[int] = set()
-    for who in ("agent", "guard"):
-        nodes |= set(nx.single_source_shortest_path_length(graph, snaps[who].node,
-                                                           cutoff=moves))
+    for snap in snaps.values():
+        nodes |= set(nx.single_source_shortest_path_length(graph, snap.node, cutoff=moves))
     if len(nodes) > SIGHTED_FRACTION * graph.number_of_nodes():
         return None
     return sorted(nodes)
@@ -336,6 +417,31 @@ class GuardSight:
         det[np.ix_(idx, idx)] = vis.visibility_matrix(
             self.plan, [self.points[v] for v in nodes], range=self.guard_range)
         return det
+
+
+@dataclass(frozen=True)
+class TeamSight:
+    """Every guard's detection table (:class:`GuardSight` for each distinct range): called like
+    a :class:`GuardSight`, it gives the list of the guards' tables, in team order, one object
+    for guards of one range (so they are interchangeable, see :class:`~.team.TeamGame`)."""
+
+    sights: tuple[GuardSight, ...]
+    kinds: tuple[int, ...]
+
+    def __call__(self, nodes: Sequence[int] | None = None) -> list[np.ndarray]:
+        tables = [sight(nodes) for sight in self.sights]
+        return [tables[c] for c in self.kinds]
+
+
+def team_sight(plan: Any, points: Sequence[tuple[float, float]],
+               ranges: Sequence[float | None]) -> GuardSight | TeamSight:
+    """The detection tables of guards with these ``ranges``: a :class:`GuardSight` for one
+    guard, a :class:`TeamSight` (one table per distinct range) for a team."""
+    if len(ranges) == 1:
+        return GuardSight(plan, points, ranges[0])
+    distinct = list(dict.fromkeys(ranges))
+    return TeamSight(tuple(GuardSight(plan, points, r) for r in distinct),
+                     tuple(distinct.index(r) for r in ranges))
 
 
 @dataclass(frozen=True)

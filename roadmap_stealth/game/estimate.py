@@ -116,7 +116,8 @@ def estimate_build(*, nodes: int, reachable: int, plan_vertices: int,
                    sighted: int | None = None,
                    polygon_vertices: float, horizon: int, area_model: str,
                    exact_limit: int, lattice: bool = False, window_edges: float | None = None,
-                   pair_crossings: float = 0.0, pair_overlaps: float = 0.0) -> BuildEstimate:
+                   pair_crossings: float = 0.0, pair_overlaps: float = 0.0,
+                   detection_tables: int = 1) -> BuildEstimate:
     """The predicted seconds and bytes of a build with these sizes (see the module docstring).
 
     ``area_model`` is the game's option ("auto" is resolved with ``exact_limit``, the most
@@ -124,7 +125,8 @@ def estimate_build(*, nodes: int, reachable: int, plan_vertices: int,
     what :func:`polygon_sizes` measured on sample polygons (window edges default to every edge,
     crossings to none); ``lattice``: the nodes sit on an axis-aligned grid (see
     :data:`COEFFICIENTS`); ``sighted``: the nodes whose detection table is computed (default:
-    all). Seconds are CPU seconds (an idle machine's wall time).
+    all); ``detection_tables``: how many detection tables are computed (a team's guards of
+    distinct ranges each need one). Seconds are CPU seconds (an idle machine's wall time).
     """
     model = area_model if area_model != "auto" else (
         "exact" if reachable <= exact_limit else "raster")
@@ -133,14 +135,15 @@ def estimate_build(*, nodes: int, reachable: int, plan_vertices: int,
              "plan_vertices": plan_vertices, "polygon_vertices": polygon_vertices,
              "area_model": model, "lattice": lattice,
              "window_edges": polygon_vertices if window_edges is None else window_edges,
-             "pair_crossings": pair_crossings, "pair_overlaps": pair_overlaps}
+             "pair_crossings": pair_crossings, "pair_overlaps": pair_overlaps,
+             "detection_tables": detection_tables}
     parts: dict[str, float] = {}
     for term, size in cost_terms(sizes).items():
         stage = TERM_STAGES[term]
         parts[stage] = parts.get(stage, 0.0) + COEFFICIENTS[term] * size
     n, m, v = float(nodes), float(reachable), max(float(plan_vertices), 3.0)
     b = BYTES
-    total_bytes = (b["fixed"] + b["pair"] * n * n + b["star"] * n * v
+    total_bytes = (b["fixed"] + b["pair"] * n * n * detection_tables + b["star"] * n * v
                    + b["polygon"] * m * max(float(polygon_vertices), 3.0)
                    + (b["segment"] * overlay_size(sizes) if model == "exact"
                       else b["raster_polygon"] * m))
@@ -172,8 +175,9 @@ def cost_terms(sizes: dict[str, Any]) -> dict[str, float]:
     lattice = sizes["lattice"] in (True, "True")
     # the sample's and the overlay's edges are each tested against a thin band around the
     # walls (covered_by on a prepared polygon: measured to cost about sqrt(V) per edge)
-    terms = {"star": n * v, "pair": 0 if lattice else n * n,
-             "lattice_pair": n * n * v if lattice else 0, "polygon": m * pv,
+    tables = float(sizes.get("detection_tables", 1))  # one per distinct guard range
+    terms = {"star": tables * n * v, "pair": 0 if lattice else tables * n * n,
+             "lattice_pair": tables * n * n * v if lattice else 0, "polygon": m * pv,
              "sample_edge": min(m, SAMPLE_POLYGONS) * pv * math.sqrt(v), "fixed": 1.0}
     if sizes["area_model"] == "exact":
         segments = overlay_size(sizes)
