@@ -64,10 +64,11 @@ class Snap(NamedTuple):
 class BuildInfo:
     """How :func:`~roadmap_stealth.game.build.build_game` made a game: where the start points
     went (``snaps``: agent, guard, or "guard 1".. "guard k" for a team; only the fixed player's
-    in a sweep's game), the cost estimate made before the heavy work (``estimate``, a :class:`~.estimate.BuildEstimate`), each stage's
-    wall and CPU seconds, whether the build was announced over its budget (``over_budget``: the
-    search then gets a budget of its own) and the notes it gave; the plan and the
-    :class:`~.build.GameOptions` it was built on (pictures of its results draw them)."""
+    in a sweep's game), the cost estimate made before the heavy work (``estimate``, a
+    :class:`~.estimate.BuildEstimate`), each stage's wall and CPU seconds, whether the build was
+    announced over its budget (``over_budget``: the search then gets a budget of its own) and
+    the notes it gave; the plan and the :class:`~.build.GameOptions` it was built on (pictures
+    of its results draw them)."""
 
     snaps: dict[str, Snap] = field(default_factory=dict)
     estimate: BuildEstimate | None = None
