@@ -27,12 +27,12 @@ import io
 import math
 import re
 from collections import Counter
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, Polygon
+from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from ..errors import FloorPlanError
@@ -135,7 +135,7 @@ def plan_from_dxf(data: bytes, source: str | None = None, *, layers: str | None 
             ignored[layer] += 1
             continue
         shapes = by_role.setdefault(role, {"regions": [], "lines": {}, "hulls": []})
-        _add_entity(entity, scale, shapes, group, role == "door")
+        _add_entity(entity, scale, shapes, group, role == "door", source)
     missing = sorted(set(rules) - used_rules)
     if missing:
         raise FloorPlanError(f"layer rule(s) for {', '.join(missing)} name no layer with "
@@ -178,10 +178,12 @@ def _read(data: bytes, ezdxf, recover):
 
 def _entities(space, rules: dict[str, str], source: str | None
               ) -> Iterator[tuple[Any, str, int]]:
-    """(entity, layer, group) of every drawable entity, INSERTs exploded (nested, with
-    transforms); entities inside a block on layer ``0`` take the INSERT's layer, as CAD draws
-    them. ``group`` numbers the top-level INSERT an entity came from (-1: drawn directly), so
-    each block's line work is closed on its own."""
+    """(entity, layer, group) of every entity, INSERTs exploded (nested, with transforms);
+    entities inside a block on layer ``0`` take the INSERT's layer, as CAD draws them.
+    ``group`` numbers the top-level INSERT an entity came from (-1: drawn directly), so each
+    block's line work is closed on its own. Block entities the loader draws come transformed
+    (:func:`_exploded`); the others (on a layer without a role, or of a kind it does not draw)
+    come as the block holds them: only their layer is read."""
     count = 0
     stack: list[tuple[Any, str | None, int, int]] = [
         (e, None, 0, k) for k, e in reversed(list(enumerate(space)))]
@@ -191,36 +193,110 @@ def _entities(space, rules: dict[str, str], source: str | None
         if count > MAX_DXF_ENTITIES:
             raise FloorPlanError(f"the drawing has more than {MAX_DXF_ENTITIES} entities once "
                                  "blocks are exploded; refused", source)
-        layer = entity.dxf.get("layer", "0")
-        if inherited is not None and layer == "0":
-            layer = inherited
-        if entity.dxftype() == "INSERT":
-            if layer_role(layer, rules) in (None, "ignore"):
-                yield entity, layer, group  # a block on a layer without a role: skipped whole
-                continue
-            if depth >= MAX_BLOCK_DEPTH:
-                raise FloorPlanError(f"blocks nest more than {MAX_BLOCK_DEPTH} deep", source)
-            try:
-                children = list(entity.virtual_entities())
-            except Exception as exc:  # ezdxf raises assorted errors on broken blocks
-                raise FloorPlanError(f"cannot explode block {entity.dxf.get('name', '?')!r}: "
-                                     f"{type(exc).__name__}: {exc}", source) from None
-            if layer_role(layer, rules) == "door":
-                yield entity, layer, group  # a door block: its hull cuts the wall
-                continue
-            stack.extend((c, layer, depth + 1, group) for c in reversed(children))
+        layer = _layer(entity, inherited)
+        role = layer_role(layer, rules)
+        if entity.dxftype() != "INSERT" or role in (None, "ignore"):
+            yield entity, layer, -1 if depth == 0 else group  # a block without a role: whole
             continue
-        yield entity, layer, -1 if depth == 0 else group
+        if depth >= MAX_BLOCK_DEPTH:
+            raise FloorPlanError(f"blocks nest more than {MAX_BLOCK_DEPTH} deep", source)
+        if role == "door":  # its hull cuts the wall (:func:`_add_entity` explodes it)
+            yield entity, layer, group
+            continue
+
+        def drawn(child: Any, layer: str = layer) -> bool:
+            kind = child.dxftype()
+            return ((kind in DRAWN_KINDS or kind == "INSERT")
+                    and layer_role(_layer(child, layer), rules) not in (None, "ignore"))
+
+        children = _exploded(entity, drawn, source)
+        stack.extend((c, layer, depth + 1, group) for c in reversed(children))
+
+
+def _layer(entity: Any, inherited: str | None) -> str:
+    """An entity's layer; one on layer ``0`` inside a block takes the INSERT's."""
+    layer = entity.dxf.get("layer", "0")
+    return inherited if inherited is not None and layer == "0" else layer
+
+
+#: Entity kinds the loader reads geometry from (INSERTs are exploded).
+PATH_KINDS = frozenset({"LINE", "LWPOLYLINE", "POLYLINE", "ARC", "CIRCLE", "ELLIPSE", "SPLINE"})
+DRAWN_KINDS = PATH_KINDS | {"HATCH"}
+
+
+def _exploded(insert: Any, wanted: Callable[[Any], bool], source: str | None) -> list[Any]:
+    """The entities of an INSERT's block, in the block's order: those ``wanted`` as
+    ``insert.virtual_entities()`` yields them (ezdxf's copy, then its transform to the
+    INSERT's place), the others untransformed. Copying is most of an explosion (hatch
+    boundaries and nested blocks are deep copies), and a door's hatches, text and furniture
+    layers without a role are never drawn."""
+    from ezdxf.entities.copy import CopyNotSupported
+
+    try:
+        block = insert.block()
+        if block is None:
+            raise ValueError(f"block {insert.dxf.get('name', '?')!r} is not defined")
+        m = insert.matrix44()
+        out: list[Any] = []
+        for child in block:
+            if child.dxftype() == "ATTDEF":  # ezdxf leaves these out (the INSERT's attribs)
+                continue
+            if not wanted(child):
+                out.append(child)
+                continue
+            try:
+                copy = child.copy()
+            except CopyNotSupported:
+                if hasattr(child, "virtual_entities"):
+                    out.extend(t for part in child.virtual_entities()
+                               for t in _transformed(part, m))
+                continue
+            if hasattr(copy, "remove_association"):
+                copy.remove_association()
+            out.extend(_transformed(copy, m))
+        return out
+    except FloorPlanError:
+        raise
+    except Exception as exc:  # ezdxf raises assorted errors on broken blocks
+        raise FloorPlanError(f"cannot explode block {insert.dxf.get('name', '?')!r}: "
+                             f"{type(exc).__name__}: {exc}", source) from None
+
+
+def _transformed(entity: Any, m: Any) -> list[Any]:
+    """``entity`` transformed by ``m`` as ezdxf's block explosion does it: an arc or circle
+    scaled non-uniformly becomes an ellipse, a polyline with arcs its parts, an INSERT that the
+    transform cannot express its own block's entities; what cannot be transformed is left out."""
+    from ezdxf.entities import Ellipse
+    from ezdxf.explode import virtual_block_reference_entities
+    from ezdxf.math import ABS_TOL
+    from ezdxf.math.transformtools import InsertTransformationError, NonUniformScalingError
+
+    try:
+        entity.transform(m)
+    except NotImplementedError:
+        return []
+    except NonUniformScalingError:
+        kind = entity.dxftype()
+        if kind in ("ARC", "CIRCLE"):
+            return [Ellipse.from_arc(entity).transform(m)] if abs(
+                entity.dxf.radius) > ABS_TOL else []
+        if kind in ("LWPOLYLINE", "POLYLINE"):
+            return [t for part in entity.virtual_entities() for t in _transformed(part, m)]
+        return []
+    except InsertTransformationError:
+        return [t for part in virtual_block_reference_entities(entity)
+                for t in _transformed(part, m)]
+    return [entity]
 
 
 def _add_entity(entity: Any, scale: float, shapes: dict[str, Any], group: int,
-                door: bool) -> None:
+                door: bool, source: str | None) -> None:
     from ezdxf import path as dxfpath
 
     kind = entity.dxftype()
     if kind == "INSERT":  # a door block: the convex hull of everything it draws
         pts = []
-        for child in entity.virtual_entities():
+        for child in _exploded(entity, lambda c: c.dxftype() in PATH_KINDS, source):
             for p in _paths(child, dxfpath):
                 pts.extend(_flatten(p, scale))
         if len(pts) >= 3:
@@ -244,14 +320,13 @@ def _add_entity(entity: Any, scale: float, shapes: dict[str, Any], group: int,
         pts = _flatten(p, scale)
         if len(pts) < 2:
             continue
-        shapes["lines"].setdefault(group, []).append(LineString(pts))
+        shapes["lines"].setdefault(group, []).append(pts)
         if door:
             shapes["hulls"].append(shapely.MultiPoint(pts).convex_hull)
 
 
 def _paths(entity: Any, dxfpath) -> list:
-    kind = entity.dxftype()
-    if kind not in ("LINE", "LWPOLYLINE", "POLYLINE", "ARC", "CIRCLE", "ELLIPSE", "SPLINE"):
+    if entity.dxftype() not in PATH_KINDS:
         return []
     try:
         return [dxfpath.make_path(entity)]
@@ -259,21 +334,21 @@ def _paths(entity: Any, dxfpath) -> list:
         return []
 
 
-def _flatten(p, scale: float) -> list[tuple[float, float]]:
+def _flatten(p, scale: float) -> np.ndarray:
+    """The path's polyline, in metres: an (n, 2) array (empty when a point is not finite)."""
     pts = [(v.x * scale, v.y * scale) for v in p.flattening(FLATTEN_TOLERANCE / scale)]
     arr = np.asarray(pts, dtype=float).reshape(-1, 2)
-    if not np.isfinite(arr).all():
-        return []
-    return [tuple(map(float, q)) for q in arr]
+    return arr if np.isfinite(arr).all() else arr[:0]
 
 
-def _faces(lines: Sequence[LineString]) -> tuple[list[Polygon], BaseGeometry]:
-    """Regions the line work closes (snapped to :data:`SNAP_TOLERANCE`), and the lines that
-    close nothing (dangles and cut edges)."""
+def _faces(lines: Sequence[np.ndarray]) -> tuple[list[Polygon], BaseGeometry]:
+    """Regions the line work (polylines as (n, 2) arrays) closes, snapped to
+    :data:`SNAP_TOLERANCE`, and the lines that close nothing (dangles and cut edges)."""
     if not lines:
         return [], shapely.GeometryCollection()
-    snapped = shapely.set_precision(shapely.MultiLineString(
-        [np.asarray(line.coords) for line in lines]), SNAP_TOLERANCE)
+    index = np.repeat(np.arange(len(lines)), [len(line) for line in lines])
+    drawn = shapely.multilinestrings(shapely.linestrings(np.concatenate(lines), indices=index))
+    snapped = shapely.set_precision(drawn, SNAP_TOLERANCE)
     noded = shapely.node(snapped)
     polys, cuts, dangles, _invalid = shapely.polygonize_full(shapely.get_parts(noded))
     if shapely.get_num_coordinates(polys) > 2 * MAX_PLAN_VERTICES:
@@ -306,7 +381,7 @@ def _parts(by_role: dict[str, dict[str, Any]]) -> tuple[list[tuple[str, BaseGeom
                 floor_loose.append(loose)
             if role == "wall":
                 enclosed.extend(faces)
-                regions.extend(f for f in faces if _width(f) <= MAX_WALL_THICKNESS)
+                regions.extend(_wall_bodies(faces))
             else:
                 regions.extend(faces)
             if role in LINE_BODY_ROLES and not loose.is_empty:  # a wall or pane drawn as a line
@@ -325,7 +400,7 @@ def _parts(by_role: dict[str, dict[str, Any]]) -> tuple[list[tuple[str, BaseGeom
 
 
 def _floor_closed_by_walls(floor_lines: dict[int, list], loose: BaseGeometry,
-                           faces: Sequence[Polygon], bounds: Sequence[LineString]
+                           faces: Sequence[Polygon], bounds: Sequence[np.ndarray]
                            ) -> list[Polygon]:
     """Floor cells that the floor line work closes only together with the walls, glass and
     obstacles: a paving grid drawn up to the walls leaves its edge cells open on the floor
@@ -341,6 +416,18 @@ def _floor_closed_by_walls(floor_lines: dict[int, list], loose: BaseGeometry,
     return [c for c in cells if c.area <= largest * (1 + 1e-9)
             and shapely.intersection(c.boundary, edge).length > SNAP_TOLERANCE
             and shapely.area(shapely.intersection(c, own)) < 0.5 * c.area]
+
+
+def _wall_bodies(faces: Sequence[Polygon]) -> list[Polygon]:
+    """The faces no wider than :data:`MAX_WALL_THICKNESS` (:func:`_width`). A face whose point
+    on surface lies farther than half that width from its boundary, by more than the circle's
+    tolerance, is wider for certain: rooms are settled without the circle (the costly part)."""
+    if not faces:
+        return []
+    inner = shapely.distance(shapely.point_on_surface(faces), shapely.boundary(faces))
+    wide = inner - 2 * SNAP_TOLERANCE > MAX_WALL_THICKNESS / 2
+    return [f for f, sure in zip(faces, wide, strict=True)
+            if not sure and _width(f) <= MAX_WALL_THICKNESS]
 
 
 def _width(face: Polygon) -> float:
