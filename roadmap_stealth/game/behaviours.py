@@ -160,6 +160,33 @@ class BehaviourGame(TeamGame):
             nodes.append(v)
         return tuple(nodes)
 
+    # ----- one guard: the one-guard tables exist (there is no other guard to confuse) -------
+    @property
+    def guard_start(self) -> int:  # type: ignore[override]
+        if self.team_size == 1:
+            return self.guard_starts[0]
+        return TeamGame.guard_start.fget(self)
+
+    @property
+    def detect(self) -> Any:  # type: ignore[override]
+        if self.team_size == 1:
+            return self.guard_detect[0]
+        return TeamGame.detect.fget(self)
+
+    @property
+    def detect_matrix(self) -> Any:  # type: ignore[override]
+        if self.team_size == 1:
+            return self.kind_detect_matrix[0]
+        return TeamGame.detect_matrix.fget(self)
+
+    def play_value(self, agent_path: Sequence[int],  # type: ignore[override]
+                   guard_paths: Sequence[Any]) -> tuple[float, int]:
+        """:meth:`TeamGame.play_value` (a behaving guard's steps must have positive
+        probability); with one guard ``guard_paths`` may be its one path."""
+        if self.team_size == 1 and guard_paths and not isinstance(guard_paths[0], Sequence):
+            guard_paths = [guard_paths]
+        return super().play_value(agent_path, guard_paths)
+
     @property
     def has_chance(self) -> bool:
         """Whether some guard follows a behaviour (the game then has chance nodes)."""
@@ -308,3 +335,34 @@ class BehaviourGame(TeamGame):
         gain = self.reward.gain_bound(token, a, steps if turn == AGENT else steps - 1, tight)
         forced = self.forced_detections(steps, a, g, turn) if evasion else 0
         return now - self.penalty * steps, now + gain - self.penalty * forced
+
+
+def with_behaviours(game: Any, behaviours: Behaviour | Sequence[Behaviour]) -> BehaviourGame:
+    """The game ``game`` (a :class:`~.core.StealthGame` or a :class:`~.team.TeamGame`, e.g.
+    from :func:`~.build.build_game`) with its guards following ``behaviours`` (one for all, or
+    one per guard in guard order): the same graph, detections, visibility, reward and starts;
+    routes are node labels of its graph."""
+    ids = game.node_ids
+    if game.team_size == 1:
+        tables: Any = [game.detect_matrix]
+    else:
+        tables = [game.kind_detect_matrix[c] for c in game.guard_kinds]
+    new = BehaviourGame(
+        game.graph, tables, ids[game.agent_start], [ids[g] for g in game.guard_starts],
+        game.horizon, game.penalty, behaviours=behaviours,
+        visibility=game.cover if game.cover is not None else game.arrangement,
+        reward=None if game._exploration else game.reward, allow_stay=game.allow_stay,
+        visited=[ids[v] for v in game.visited],
+        sighted=game.sighted, full_detections=_per_guard(game))
+    new.build_info = game.build_info
+    return new
+
+
+def _per_guard(game: Any) -> Any:
+    """The game's ``full_detections`` as one table per guard (None when it has none)."""
+    whole = game.full_detections
+    if whole is None:
+        return None
+    if game.team_size == 1:
+        return lambda: [whole()]
+    return whole

@@ -32,6 +32,7 @@ SOLVERS: dict[str, Any] = {
     "alphabeta": "roadmap_stealth.search.alphabeta:AlphaBetaSolver",
     "minimax": "roadmap_stealth.search.minimax:MinimaxSolver",
     "mcts": "roadmap_stealth.search.mcts:MCTSSolver",
+    "expectimax": "roadmap_stealth.search.expectimax:ExpectimaxSolver",
 }
 
 
@@ -78,7 +79,7 @@ def solve(
     tree-size estimate (see :func:`.limits.check_tree`) before any work.
     """
     termination = Termination(max_nodes=max_nodes, max_seconds=max_seconds)
-    cls = solver_class(method)
+    cls = solver_class(exact_method(game, method))
     if order is not None:
         options["order"] = order
     solver = cls(game, prune=prune, seed=seed, **options)
@@ -90,6 +91,12 @@ def solve(
     if note:
         result.stats.setdefault("notes", []).append(note)
     return result
+
+
+def exact_method(game: GameProtocol, method: str) -> str:
+    """The method that runs for ``method``: ``minimax`` on a game with chance nodes (guards
+    with behaviours) is exact expectimax."""
+    return "expectimax" if method == "minimax" and getattr(game, "has_chance", False) else method
 
 
 def _report_area_model(game: GameProtocol, result: SolveResult) -> None:
@@ -111,6 +118,7 @@ __all__ = [
     "Termination",
     "bruteforce_nodes",
     "check_tree",
+    "exact_method",
     "format_count",
     "register_solver",
     "solve",

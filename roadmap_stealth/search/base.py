@@ -69,7 +69,7 @@ class Solver:
             raise SolverError(f"{self.name} does not solve games against a team of guards")
         if getattr(game, "has_chance", False) and not self.supports_chance:
             raise SolverError(f"{self.name} does not solve games with guard behaviours "
-                              "(random, patrol): solve them with method minimax")
+                              "(random, patrol); method minimax solves them by expectimax")
         self.game = game
         self.prune = self.check_rules(prune)
         self.order = order

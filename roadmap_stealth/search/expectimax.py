@@ -1,0 +1,359 @@
+"""Exact expectimax for games with chance nodes (guards with behaviours, docs/semantics.md
+"Guards with behaviours"), with the pruning that stays sound there (docs/pruning.md "Chance
+nodes").
+
+Rules (``prune=`` names; all on by default):
+
+* ``alphabeta`` window cutoffs at the agent's and the adversaries' nodes (fail-soft);
+* ``star1``     Ballard's Star1 at chance nodes: the children still to search are bounded by the
+                game's admissible bounds, which gives each child a window and cuts the node as
+                soon as the weighted sum cannot reach the parent's window;
+* ``star2``     Ballard's Star2 (probing) before Star1 at a chance node whose next mover is an
+                adversary: one reply per outcome gives an upper bound on that outcome's value
+                (the adversary minimises), and the node fails low on them alone when their sum
+                cannot reach alpha;
+* ``sibling``   a child whose admissible bound cannot beat the best sibling so far (or the
+                window) is not searched;
+* ``reach``     the reward's reach-limited gain bound (off: everything not yet collected);
+* ``evasion``   the detections the adversaries can force (hide-and-seek tables);
+* ``tt``        transpositions over (t, turn, agent, guards, their memories, reward token),
+                storing value bounds;
+* ``ordering``  agent moves by upper bound, adversary moves by lower bound.
+
+Values are searched as final values; the table stores *future* values (past detections added
+back) so that states reached with different detection counts share entries. The principal
+variation is the *most likely line*: at a chance node the most probable outcome (the first among
+equals), elsewhere the optimal move. After the search a read-out walks the optimal strategy
+through every chance outcome for the expected area, the expected detections and the probability
+of at least one detection (``stats``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+from ..game.core import AGENT
+from .base import Solver, fallback_strategy
+from .teams import split_pv
+from .termination import BudgetExhausted, Termination
+
+if TYPE_CHECKING:
+    from ..game.protocol import GameProtocol
+
+CHANCE = -1
+RULES = ("alphabeta", "star1", "star2", "sibling", "reach", "evasion", "tt", "ordering")
+INF = math.inf
+
+
+def _key(state: tuple) -> tuple:
+    """A state's table key: every field but the detections so far (index 5)."""
+    return state[:5] + state[6:]
+
+
+class ExpectimaxSolver(Solver):
+    """Exact expectimax with the rules in ``self.prune`` (see the module docstring); reads any
+    game of the play interface, chance nodes included (a game without them is plain minimax)."""
+
+    name = "expectimax"
+    rules = RULES
+    default_rules = RULES
+    supports_teams = True
+    supports_chance = True
+
+    def __init__(self, game: GameProtocol, *, readout: bool = True, **kwargs: Any) -> None:
+        super().__init__(game, **kwargs)
+        self.readout = bool(readout)
+
+    # ----- the search ---------------------------------------------------------------------
+    def _search(self, termination: Termination):
+        self.stats = {"tt_hits": 0, "star1_cuts": 0, "star2_cuts": 0, "sibling_cuts": 0,
+                      "ab_cuts": 0}
+        self.table: dict = {}
+        search = self._recursion(termination)
+        game = self.game
+        root = game.initial_state()
+        self.offer(*self._floor())
+        value, line = search(root, -INF, INF)
+        self.nodes = self._tally[0]
+        self.stats["table_entries"] = len(self.table)
+        if self.readout:
+            self._read_out(search, root)
+        return value, self.team_order_pv(line), {}
+
+    def _floor(self) -> tuple[float, tuple[int, ...]]:
+        """A proven lower bound before the search (the answer if it is stopped): the cheap
+        open-loop agent path of :func:`~.base.fallback_strategy`, worth at least its value
+        against adversaries only (every behaving guard's play is one an adversary could make),
+        with the line the behaving guards most likely take along it."""
+        game = self.game
+        value, pv = fallback_strategy(game)
+        agent, guards = split_pv(game, pv)
+        state, line = game.initial_state(), []
+        for t in range(1, game.horizon + 1):
+            state = game.apply(state, agent[t])
+            line.append(agent[t])
+            while state.turn != AGENT:
+                i = game.mover(state)
+                move = (game.chance_outcomes(state)[0][0]
+                        if game.current_player(state) == CHANCE else guards[i][t])
+                state = game.apply(state, move)
+                line.append(move)
+        return value, self.team_order_pv(tuple(line))
+
+    def team_order_pv(self, line: tuple[int, ...]) -> tuple[int, ...]:
+        """The line (sub-moves in play order: agent, behaving guards, adversaries) as the
+        principal variation results read: per step the agent's move, then guard 1's, ..."""
+        order = getattr(self.game, "turn_order", (0,))
+        step = len(order) + 1
+        out: list[int] = []
+        for s in range(0, len(line) - step + 1, step):
+            moves = dict(zip(order, line[s + 1:s + step], strict=True))
+            out.extend([line[s], *(moves[i] for i in range(len(order)))])
+        return tuple(out)
+
+    def _recursion(self, termination: Termination):
+        """``search(state, alpha, beta) -> (value, line)``: the fail-soft expectimax value of
+        ``state`` (past detections included) within (alpha, beta), and its most likely line."""
+        game, rules, stats, table = self.game, set(self.prune), self.stats, self.table
+        apply, player_of, bounds_of = game.apply, game.current_player, game.bounds
+        legal, horizon, penalty = game.legal_moves, game.horizon, game.penalty
+        value_of = game.reward.value
+        use_ab, use_sibling = "alphabeta" in rules, "sibling" in rules
+        use_star1, use_star2 = "star1" in rules, "star2" in rules
+        use_tt, use_ordering = "tt" in rules, "ordering" in rules
+        tight, evasion = "reach" in rules, "evasion" in rules
+        tally = self._tally = [0, termination.next_check(0)]
+        outcomes_cache: dict = {}
+
+        def created(count: int) -> None:
+            tally[0] += count
+            if tally[0] >= tally[1]:
+                self.nodes = tally[0]
+                if termination.should_stop(tally[0]):
+                    raise BudgetExhausted
+                tally[1] = termination.next_check(tally[0])
+
+        def bounds(state):
+            return bounds_of(state, tight, evasion)
+
+        def outcomes(state):
+            key = (state.turn, state.guard, state[6:])
+            got = outcomes_cache.get(key)
+            if got is None:
+                got = outcomes_cache[key] = [(m, float(p)) for m, p in
+                                             game.chance_outcomes(state)]
+            return got
+
+        def search(state, alpha, beta):
+            t, turn, _, _, tok, det = state[:6]
+            if turn == AGENT and t >= horizon:
+                return value_of(tok) - penalty * det, ()
+            offset = penalty * det
+            key = _key(state) if use_tt else None
+            lo, hi = -INF, INF
+            if use_tt:
+                entry = table.get(key)
+                if entry is not None:
+                    lo, hi, line = entry[0] - offset, entry[1] - offset, entry[2]
+                    if lo == hi and line is not None:
+                        stats["tt_hits"] += 1
+                        return lo, line
+                    if lo >= beta or hi <= alpha:
+                        stats["tt_hits"] += 1
+                        return (lo if lo >= beta else hi), ()
+            player = player_of(state)
+            if player == CHANCE:
+                value, line = chance_node(state, alpha, beta)
+            else:
+                value, line = choice_node(state, player == AGENT, alpha, beta)
+            if use_tt:
+                if value <= alpha:
+                    entry = (lo, min(hi, value), None)
+                elif value >= beta:
+                    entry = (max(lo, value), hi, None)
+                else:
+                    entry = (value, value, line)
+                table[key] = (entry[0] + offset, entry[1] + offset, entry[2])
+            return value, line
+
+        def choice_node(state, maximise, alpha, beta):
+            """The agent's (max) or an adversary's (min) node, fail-soft."""
+            moves = legal(state)
+            created(len(moves))
+            kids = [(m, apply(state, m)) for m in moves]
+            sign = 1.0 if maximise else -1.0
+            graded = None
+            if use_sibling or use_ordering:
+                # the bound that can cut the child: its upper bound for the agent, lower for
+                # an adversary (signed so that both read "the best this child can do")
+                graded = [(sign * bounds(kid)[0 if not maximise else 1], m, kid)
+                          for m, kid in kids]
+                if use_ordering:
+                    graded.sort(key=lambda x: -x[0])
+            else:
+                graded = [(INF, m, kid) for m, kid in kids]
+            # in signed terms every node maximises: the window is (sign*alpha, sign*beta)
+            a_, b_ = (alpha, beta) if maximise else (-beta, -alpha)
+            best, best_line = -INF, ()
+            for bound, m, kid in graded:
+                if use_sibling and bound <= max(best, a_ if use_ab else -INF):
+                    stats["sibling_cuts"] += 1
+                    best = max(best, bound)
+                    continue
+                lo_, hi_ = ((max(a_, best) if use_ab else a_), b_)
+                v, line = search(kid, lo_, hi_) if maximise else search(kid, -hi_, -lo_)
+                v *= sign
+                if v > best:
+                    best, best_line = v, (m, *line)
+                    if maximise and state.t == 0 and v > a_:
+                        self.offer(v, self.team_order_pv(best_line))
+                if use_ab and best >= b_:
+                    stats["ab_cuts"] += 1
+                    break
+            return sign * best, best_line
+
+        def chance_node(state, alpha, beta):
+            """Star1 (after Star2's probes) at a behaving guard's move; fail-soft."""
+            options = outcomes(state)
+            created(len(options))
+            kids = [(m, p, apply(state, m)) for m, p in options]
+            if not use_star1:
+                done, top_p, top_line = 0.0, -1.0, ()
+                for m, p, kid in kids:
+                    v, line = search(kid, -INF, INF)
+                    done += p * v
+                    if p > top_p:
+                        top_p, top_line = p, (m, *line)
+                return done, top_line
+            limits = [bounds(kid) for _, _, kid in kids]
+            cut = window_cut(kids, limits, alpha, beta)
+            if cut is None and use_star2:
+                limits, cut = probe(kids, limits, alpha, beta)
+            if cut is not None:
+                return cut, ()
+            n = len(kids)
+            # rest_lo[j], rest_hi[j]: the weighted bounds of the outcomes after the j-th
+            rest_lo, rest_hi = [0.0] * n, [0.0] * n
+            for j in range(n - 1, 0, -1):
+                p = kids[j][1]
+                rest_lo[j - 1] = rest_lo[j] + p * limits[j][0]
+                rest_hi[j - 1] = rest_hi[j] + p * limits[j][1]
+            done, top_p, top_line = 0.0, -1.0, ()
+            for j, ((m, p, kid), (lo, hi)) in enumerate(zip(kids, limits, strict=True)):
+                child_alpha = (alpha - done - rest_hi[j]) / p
+                child_beta = (beta - done - rest_lo[j]) / p
+                if child_alpha >= hi:  # even this outcome's best cannot lift the sum
+                    stats["star1_cuts"] += 1
+                    return min(done + p * hi + rest_hi[j], alpha), ()
+                if child_beta <= lo:
+                    stats["star1_cuts"] += 1
+                    return max(done + p * lo + rest_lo[j], beta), ()
+                v, line = search(kid, child_alpha, child_beta)
+                done += p * v
+                if v <= child_alpha:  # the sum cannot reach alpha: fail low
+                    stats["star1_cuts"] += 1
+                    return min(done + rest_hi[j], alpha), ()
+                if v >= child_beta:  # nor stay below beta: fail high
+                    stats["star1_cuts"] += 1
+                    return max(done + rest_lo[j], beta), ()
+                if p > top_p:
+                    top_p, top_line = p, (m, *line)
+            return done, top_line
+
+        def window_cut(kids, limits, alpha, beta):
+            """The fail-soft value when the outcomes' weighted bounds alone leave the window."""
+            upper = sum(p * hi for (_, p, _), (_, hi) in zip(kids, limits, strict=True))
+            if upper <= alpha:
+                stats["star1_cuts"] += 1
+                return min(upper, alpha)
+            lower = sum(p * lo for (_, p, _), (lo, _) in zip(kids, limits, strict=True))
+            if lower >= beta:
+                stats["star1_cuts"] += 1
+                return max(lower, beta)
+            return None
+
+        def probe(kids, limits, alpha, beta):
+            """Star2: one move probed in each outcome whose next mover is the agent (a lower
+            bound on the outcome: the agent maximises) or an adversary (an upper bound: it
+            minimises); ``(limits, cut)``, the outcomes' bounds tightened by the probes and the
+            fail-soft value when their weighted sum already leaves the window (else None)."""
+            kind = player_of(kids[0][2])
+            maximise = kind == AGENT
+            if kind == CHANCE or (beta == INF if maximise else alpha == -INF):
+                return limits, None
+            limits = list(limits)
+            side = 0 if maximise else 1  # the bound a probe tightens
+            total = sum(p * lim[side] for (_, p, _), lim in zip(kids, limits, strict=True))
+            for j, (_, p, kid) in enumerate(kids):
+                if game.is_terminal(kid):
+                    continue
+                created(1)
+                reply = apply(kid, legal(kid)[0])
+                lo, hi = limits[j]
+                others = total - p * limits[j][side]
+                if maximise:  # need: is the outcome worth at least (beta - others) / p?
+                    v, _ = search(reply, lo, (beta - others) / p)
+                    limits[j] = (max(lo, v), hi)
+                else:
+                    v, _ = search(reply, (alpha - others) / p, hi)
+                    limits[j] = (lo, min(hi, v))
+                total = others + p * limits[j][side]
+                if maximise and total >= beta:
+                    stats["star2_cuts"] += 1
+                    return limits, max(total, beta)
+                if not maximise and total <= alpha:
+                    stats["star2_cuts"] += 1
+                    return limits, min(total, alpha)
+            return limits, None
+
+        return search
+
+    # ----- the read-out -------------------------------------------------------------------
+    def _read_out(self, search, root) -> None:
+        """Expected area (reward), expected detections and the probability of at least one
+        detection under the optimal strategy (the first optimal move where several tie), by a
+        walk over every chance outcome; each agent and adversary choice is read from an exact
+        search of its state (mostly answered by the table). Skipped, and said so, when the
+        budget runs out."""
+        game = self.game
+        apply, player_of, value_of = game.apply, game.current_player, game.reward.value
+        memo: dict = {}
+        before = self._tally[0]
+
+        def walk(state):
+            """(E[final reward], E[detections from now on], P[no detection from now on])."""
+            if game.is_terminal(state):
+                return value_of(state.token), 0.0, 1.0
+            key = _key(state)
+            got = memo.get(key)
+            if got is not None:
+                return got
+            if player_of(state) == CHANCE:
+                area = dets = clear = 0.0
+                for m, p in game.chance_outcomes(state):
+                    a, d, c = step(state, apply(state, m))
+                    p = float(p)
+                    area, dets, clear = area + p * a, dets + p * d, clear + p * c
+                got = (area, dets, clear)
+            else:
+                _, line = search(state, -INF, INF)
+                got = step(state, apply(state, line[0]))
+            memo[key] = got
+            return got
+
+        def step(state, kid):
+            seen = kid.detections - state.detections
+            a, d, c = walk(kid)
+            return a, d + seen, 0.0 if seen else c
+
+        try:
+            area, dets, clear = walk(root)
+        except BudgetExhausted:
+            self.stats["readout"] = "incomplete: the budget ran out"
+            return
+        finally:
+            self.stats["readout_nodes"] = self._tally[0] - before
+            self._tally[0] = before
+        self.stats.update(expected_area=area, expected_detections=dets,
+                          detection_probability=1.0 - clear)
