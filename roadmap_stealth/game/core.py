@@ -123,6 +123,8 @@ class StealthGame:
     team_size = 1
     #: whether some guard follows a behaviour (chance nodes; see game/behaviours.py)
     has_chance = False
+    #: the order of the guards' sub-moves within a step
+    turn_order = (0,)
 
     def __init__(
         self,

@@ -104,7 +104,7 @@ class ExpectimaxSolver(Solver):
     def team_order_pv(self, line: tuple[int, ...]) -> tuple[int, ...]:
         """The line (sub-moves in play order: agent, behaving guards, adversaries) as the
         principal variation results read: per step the agent's move, then guard 1's, ..."""
-        order = getattr(self.game, "turn_order", (0,))
+        order = self.game.turn_order
         step = len(order) + 1
         out: list[int] = []
         for s in range(0, len(line) - step + 1, step):
