@@ -28,7 +28,7 @@ from typing import Any
 
 from ..config import MACRO_OPTIONS, MCTS_DEFAULT_ITERATIONS, MCTS_PRESETS
 from ..errors import SolverError
-from ..game import AGENT
+from ..game import AGENT, GUARD
 from ..game.protocol import GameProtocol
 from .base import Solver, build_result
 from .mcts_node import Node
@@ -62,6 +62,7 @@ class MCTSSolver(Solver):
     name = "mcts"
     rules = RULES
     default_rules = RULES
+    supports_teams = True
 
     def __init__(
         self,
@@ -254,13 +255,16 @@ def best_child(tree: SearchTree, node: Node,
     return max(live, key=lambda kp: (kp[0].explore_count, sign * (kp[0].mean() - kp[1])))
 
 
-def hide_and_seek_move(tree: SearchTree, t: int, turn: int, a: int, g: int,
+def hide_and_seek_move(tree: SearchTree, t: int, turn: int, a: int, g: Any,
                        token: Any) -> int | None:
     """The optimal move when nothing more can be seen (the game's gain bound is 0, so the value
     is the reward so far minus P times the detections): the hide-and-seek tables' move (agent:
     fewest detections the guard can then force; guard: most). None when reward can still be
     gained or the tables are not used. A node proven by its bounds alone at two or more plies
-    from the horizon is such a state, so this completes a proven principal variation exactly."""
+    from the horizon is such a state, so this completes a proven principal variation exactly.
+    Against a team: :meth:`.TeamSide.hide_and_seek_move`."""
+    if tree.team is not None:
+        return tree.team.hide_and_seek_move(tree, t, turn, a, g)
     k = tree.T - t
     tables = tree.evasion_tables(k) if k >= 1 else None
     if tables is None:
@@ -273,7 +277,7 @@ def hide_and_seek_move(tree: SearchTree, t: int, turn: int, a: int, g: int,
     return max(tree.moves[g], key=lambda h: tree.detect[h][a] + agent_first[k - 1][a][h])
 
 
-def completion_move(tree: SearchTree, t: int, turn: int, a: int, g: int, token: Any,
+def completion_move(tree: SearchTree, t: int, turn: int, a: int, g: Any, token: Any,
                     option: int) -> int:
     """A move past the tree's frontier: the committed walk's next step (macro-actions), else
     the hide-and-seek move when nothing more can be seen, else the one-ply greedy move."""
@@ -285,7 +289,8 @@ def completion_move(tree: SearchTree, t: int, turn: int, a: int, g: int, token: 
 
 def principal_variation(tree: SearchTree, first: Node | None = None) -> tuple[int, ...]:
     """(a1, g1, ..., aT, gT): best children down the tree (``first``: the root's child to
-    start with), then :func:`completion_move`."""
+    start with), then :func:`completion_move`. Against a team each g is the guards' k
+    sub-moves in team order (a1, g1_1, ..., g1_k, a2, ...)."""
     node: Node | None = tree.root
     t, turn, a, g, token = 0, AGENT, tree.root.agent, tree.root.guard, tree.root.token
     option = -1
@@ -297,7 +302,10 @@ def principal_variation(tree: SearchTree, first: Node | None = None) -> tuple[in
             step = best_child(tree, node) if node is not None else None
         if step is not None:
             node = step[0]
-            move = node.agent if turn == AGENT else node.guard
+            if turn == AGENT:
+                move = node.agent
+            else:
+                move = node.guard if tree.team is None else node.guard[turn - GUARD]
             option = node.option
         else:
             node = None
@@ -307,10 +315,21 @@ def principal_variation(tree: SearchTree, first: Node | None = None) -> tuple[in
         pv.append(move)
         if turn == AGENT:
             a, token = move, tree.advance(token, move)
-            turn = 1 - AGENT
+            turn = GUARD
         else:
-            g, t, turn = move, t + 1, AGENT
+            t, turn, g = after_guard_move(tree, t, turn, g, move)
     return tuple(pv)
+
+
+def after_guard_move(tree: SearchTree, t: int, turn: int, g: Any,
+                     move: int) -> tuple[int, int, Any]:
+    """(t, turn, guard nodes) after the guard move ``move`` at ``turn``: the next step's agent
+    turn, or against a team the next guard's sub-ply until the last one's."""
+    if tree.team is None:
+        return t + 1, AGENT, move
+    i = turn - GUARD
+    g = (*g[:i], move, *g[i + 1:])
+    return (t, turn + 1, g) if turn < tree.team.last else (t + 1, AGENT, g)
 
 
 def recommended_variation(tree: SearchTree) -> tuple[int, ...]:
@@ -330,15 +349,23 @@ def open_loop_floors(tree: SearchTree) -> dict[Node, float]:
     out: dict[Node, float] = {}
     for kid in root.children or ():
         path = principal_variation(tree, kid)
-        walk = [root.agent, *path[0::2]]
+        walk = [root.agent, *path[0::tree.step_plies]]
         out[kid] = max(kid.lower, open_loop_value(tree, walk, root.guard, root.token))
     return out
 
 
-def second_moves(tree: SearchTree, first: Node | None) -> dict[int, int]:
-    """Agent's recommended move at step 2 for each guard move at step 1 (empty when T = 1)."""
+def second_moves(tree: SearchTree, first: Node | None) -> dict[Any, int]:
+    """Agent's recommended move at step 2 for each guard move at step 1 (empty when T = 1).
+    Against a team: for each joint reply (the guards' nodes, a tuple) whose node the search
+    expanded (there are up to the product of the guards' move counts of them)."""
     if first is None or tree.T < 2:
         return {}
+    if tree.team is not None:
+        level = [first]
+        for _ in range(tree.team.size):  # down the guards' sub-plies
+            level = [k for node in level for k in node.children or ()]
+        return {node.guard: step[0].agent for node in level if node.children
+                for step in (best_child(tree, node),) if step is not None}
     out: dict[int, int] = {}
     kids = first.children or []
     by_guard = {k.guard: k for k in kids}

@@ -17,6 +17,7 @@ every rollout.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Protocol
 
 from ..game import GUARD
@@ -41,11 +42,13 @@ class Evaluator(Protocol):
 
 class GuardReplies(dict):
     """Guard moves from g that detect an agent on a (all of g's moves when none does), keyed
-    ``g * n + a`` and computed at the first lookup: ``replies[g * n + a]``."""
+    ``g * n + a`` and computed at the first lookup: ``replies[g * n + a]``. ``detect``: the
+    guard's detection rows (default: the one-guard game's)."""
 
-    def __init__(self, game: GameProtocol) -> None:
+    def __init__(self, game: GameProtocol, detect: Sequence[bytes] | None = None) -> None:
         super().__init__()
-        self.n, self.moves, self.detect = game.n, game.moves, game.detect
+        self.n, self.moves = game.n, game.moves
+        self.detect = game.detect if detect is None else detect
 
     def __missing__(self, key: int) -> tuple[int, ...]:
         g, a = divmod(key, self.n)

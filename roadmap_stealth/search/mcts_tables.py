@@ -1,5 +1,6 @@
 """Per-game tables of the Monte-Carlo search, computed once per game (or once for all the
-games that share their tables, ``game.shared``): one-ply detection reach and pick tables."""
+games that share their tables, ``game.shared``): one-ply detection reach (per guard kind in a
+team game) and pick tables."""
 
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ PICK_WIDTH_LIMIT = 5040
 
 _CAN_HIT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _PICK: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_KIND_CAN_HIT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _per_game(cache: weakref.WeakKeyDictionary, game: GameProtocol,
@@ -43,12 +45,27 @@ def can_hit(game: GameProtocol) -> list[int]:
 
 
 def _build_can_hit(game: GameProtocol) -> list[int]:
-    packed = np.packbits(np.asarray(game.detect_matrix, dtype=bool), axis=1, bitorder="little")
+    return _hit_bits(game.detect_matrix, game.moves)
+
+
+def kind_can_hit(game: GameProtocol, kind: int) -> list[int]:
+    """:func:`can_hit` of a team game's guards of ``kind`` (``game.kind_detect_matrix[kind]``),
+    computed once per kind for the games sharing their tables."""
+    per_kind = _per_game(_KIND_CAN_HIT, game, lambda _game: {})
+    out = per_kind.get(kind)
+    if out is None:
+        out = per_kind[kind] = _hit_bits(game.kind_detect_matrix[kind], game.moves)
+    return out
+
+
+def _hit_bits(matrix: Any, moves: Any) -> list[int]:
+    """``out[g]``: the union of the detection rows (as bit sets) of every move from g."""
+    packed = np.packbits(np.asarray(matrix, dtype=bool), axis=1, bitorder="little")
     rows = [int.from_bytes(row.tobytes(), "little") for row in packed]
     out = []
-    for g in range(game.n):
+    for g in range(len(moves)):
         bits = 0
-        for h in game.moves[g]:
+        for h in moves[g]:
             bits |= rows[h]
         out.append(bits)
     return out

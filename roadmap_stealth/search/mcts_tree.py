@@ -20,6 +20,7 @@ import math
 from collections.abc import Hashable
 from typing import Any
 
+from ..errors import SolverError
 from ..game import AGENT, GUARD, State
 from ..game.protocol import GameProtocol
 from .macro import MacroActions
@@ -29,6 +30,8 @@ from .mcts_options import MCTSOptions
 from .mcts_reuse import WARM_START_VISITS, inherit, node_table, state_key
 from .mcts_streams import RandomStreams
 from .mcts_tables import can_hit
+from .mcts_team import TEAM_EVALUATORS, TeamSide
+from .open_loop import walk_detections
 from .termination import Termination
 
 UNBOUNDED = (-math.inf, math.inf)
@@ -49,6 +52,8 @@ class SearchTree:
     ``termination``: the search's budget; with a time budget the one-off tables of the tight
     bounds get at most :data:`WARM_UP_SHARE` of it (:meth:`_warm_up`); ``skipped`` names the
     rules whose tables did not fit (their nodes get the paper's bounds: still admissible).
+    Against a team of guards (``game.team_size > 1``) the joint guard move is k sub-plies and
+    ``team`` holds the guard side's tables (:class:`~.mcts_team.TeamSide`); else it is None.
     """
 
     def __init__(self, game: GameProtocol, options: MCTSOptions, seed: int | None = None,
@@ -58,10 +63,21 @@ class SearchTree:
         self.options = options
         self.streams = RandomStreams(seed)
         self.T, self.P = game.horizon, game.penalty
-        self.moves, self.detect = game.moves, game.detect
+        self.team = TeamSide(game) if getattr(game, "team_size", 1) > 1 else None
+        #: plies per time step: the agent's move and one per guard
+        self.step_plies = 1 + getattr(game, "team_size", 1)
+        self.moves = game.moves
         self.advance, self.value = game.reward.advance, game.reward.value
-        self.can_hit = can_hit(game)
-        self.evaluator = make_evaluator(options.rollout, game, self.streams, options.epsilon)
+        if self.team is None:
+            self.detect, self.can_hit = game.detect, can_hit(game)
+            self.evaluator = make_evaluator(options.rollout, game, self.streams, options.epsilon)
+        else:
+            if options.macro > 0:
+                raise SolverError("mcts: macro-actions are not available against a team of "
+                                  "guards; leave macro at 0")
+            self.detect = self.can_hit = None
+            self.evaluator = TEAM_EVALUATORS[options.rollout](game, self.streams,
+                                                              options.epsilon)
         self.evaluate = self.evaluator.evaluate
         prune = options.prune
         self.backup = "backup" in prune
@@ -152,12 +168,17 @@ class SearchTree:
                 v = value(token)
                 return v, v
             if k == 1 and self.options.tail >= 2:
+                if self.team is not None:
+                    v = self.team.last_agent_value(self, a, g, token)
+                    return v, v
                 can_hit, advance = self.can_hit[g], self.advance
                 v = max(value(advance(token, b)) - (P if (can_hit >> b) & 1 else 0.0)
                         for b in self.moves[a])
                 return v, v
         elif k == 1 and self.options.tail >= 1:
-            v = value(token) - (P if (self.can_hit[g] >> a) & 1 else 0.0)
+            seen = ((self.can_hit[g] >> a) & 1 if self.team is None
+                    else self.team.can_detect(a, g, turn))
+            v = value(token) - (P if seen else 0.0)
             return v, v
         if not (self._bounded or always):
             return UNBOUNDED
@@ -187,7 +208,9 @@ class SearchTree:
         open_loop_value(self, [s0.agent] * (self.T + 1), s0.guard, s0.token)  # costs as any walk
         end = clock()
         firsts = len(self.moves[s0.agent])
-        cost = ((middle - start) * (self.T * (1 + firsts) + len(self.moves[s0.guard]))
+        # a team's second moves are read off the tree only (no greedy move per joint reply)
+        replies = len(self.moves[s0.guard]) if self.team is None else 0
+        cost = ((middle - start) * (self.T * (1 + firsts) + replies)
                 + (end - middle) * firsts)
         return min(0.5 * termination.remaining(), cost)
 
@@ -208,9 +231,17 @@ class SearchTree:
             return now + step >= limit
 
         if self._evasion:
-            tables = self.game.evasion_tables(self.T, stop)
-            if tables is not None and len(tables[0]) <= self.T:
-                self.evasion_levels = len(tables[0]) - 1
+            game = self.game
+            kinds = [None] if self.team is None else sorted(set(self.team.kinds))
+            levels = self.T
+            for kind in kinds:  # a team: the tables of each kind of guard
+                tables = (game.evasion_tables(self.T, stop) if kind is None
+                          else game.kind_evasion_tables(kind, self.T, stop))
+                if tables is None:
+                    break
+                levels = min(levels, len(tables[0]) - 1)
+            if levels < self.T:
+                self.evasion_levels = levels
                 self.skipped.append("evasion")
         if self._reach:
             gain_bound = self.game.reward.gain_bound
@@ -222,13 +253,15 @@ class SearchTree:
                     break
                 gain_bound(s0.token, s0.agent, k, True)
 
-    def evasion_tables(self, steps: int) -> tuple[list, list] | None:
-        """The game's evasion tables when this search uses them for nodes ``steps`` from the
-        horizon (None: the rule is off, not tabulated for this graph, or that level did not fit
-        the budget)."""
+    def evasion_tables(self, steps: int, kind: int | None = None) -> tuple[list, list] | None:
+        """The game's evasion tables (a team's: those of guards of ``kind``) when this search
+        uses them for nodes ``steps`` from the horizon (None: the rule is off, not tabulated
+        for this graph, or that level did not fit the budget)."""
         if not self._evasion or steps > self.evasion_levels:
             return None
-        return self.game.evasion_tables(steps)
+        if kind is None:
+            return self.game.evasion_tables(steps)
+        return self.game.kind_evasion_tables(kind, steps)
 
     def _expand(self, node: Node) -> list[Node]:
         if self.macro is not None:
@@ -237,6 +270,8 @@ class SearchTree:
         if node.turn == AGENT:
             advance, token, g, t = self.advance, node.token, node.guard, node.t
             kids = [new(t, GUARD, b, g, advance(token, b), 0.0) for b in self.moves[node.agent]]
+        elif self.team is not None:  # one guard's sub-ply (docs/mcts.md "Teams")
+            kids = self.team.children(self, node)
         else:
             detect, a, P, token, t = self.detect, node.agent, self.P, node.token, node.t + 1
             # the guard's move leaves the token alone: terminal children share one value
@@ -440,7 +475,7 @@ class SearchTree:
                 n = node.explore_count = node.explore_count + 1
                 w = node.total_reward = node.total_reward + value
                 node.inv_sqrt_count = isq[n]
-                node.score = w / n if node.turn else node.edge_penalty - w / n
+                node.score = w / n if node.turn == GUARD else node.edge_penalty - w / n
                 value -= node.edge_penalty
             return
         refresh = self.refresh
@@ -456,7 +491,7 @@ class SearchTree:
                 changed = refresh(node) or i >= fresh
             m = w / n
             m = node.lower if m < node.lower else node.upper if m > node.upper else m
-            node.score = m if node.turn else node.edge_penalty - m
+            node.score = m if node.turn == GUARD else node.edge_penalty - m
             value -= node.edge_penalty
 
     def _rollout(self, node: Node) -> float:
@@ -469,28 +504,27 @@ class SearchTree:
         return self.evaluate(node)
 
 
-def open_loop_value(tree: SearchTree, agent: list[int], guard: int, token: Hashable) -> float:
+def open_loop_value(tree: SearchTree, agent: list[int], guard: Any, token: Hashable) -> float:
     """What the agent secures by walking ``agent`` (T + 1 nodes, the start first; ``token``:
     the reward token at the start) whatever the guard, starting on ``guard``, does: the path's
-    reward minus P times the most detections a guard can score against it (a backward
-    programme over the guard's nodes reachable at each time). Any such walk secures no more
-    than the game's value from its first move on, so this is a proven lower bound there."""
-    moves, detect, T = tree.moves, tree.detect, tree.T
-    layers = [{guard}]
-    for _ in range(T):
-        layers.append({h for g in layers[-1] for h in moves[g]})
-    future = dict.fromkeys(layers[T], 0)
-    for t in range(T - 1, -1, -1):
-        a = agent[t + 1]
-        future = {g: max(detect[h][a] + future[h] for h in moves[g]) for g in layers[t]}
+    reward minus P times the most detections a guard can score against it
+    (:func:`~.open_loop.walk_detections`; a team's bound: :meth:`.TeamSide.open_loop_value`).
+    Any such walk secures no more than the game's value from its first move on, so this is a
+    proven lower bound there."""
+    if tree.team is not None:
+        return tree.team.open_loop_value(tree, agent, guard, token)
+    most, _ = walk_detections(tree.moves, tree.detect, agent, guard, tree.T, steps=False)
     for v in agent[1:]:
         token = tree.advance(token, v)
-    return tree.value(token) - tree.P * future[guard]
+    return tree.value(token) - tree.P * most
 
 
-def greedy_move(tree: SearchTree, turn: int, a: int, g: int, token: Any) -> int:
+def greedy_move(tree: SearchTree, turn: int, a: int, g: Any, token: Any) -> int:
     """One-ply greedy completion past the tree: the agent maximises reward minus the penalty of
-    an immediate detection; the guard detects when it can, else keeps to its first move."""
+    an immediate detection; the guard detects when it can, else keeps to its first move (a
+    team's: :meth:`.TeamSide.greedy_move`)."""
+    if tree.team is not None:
+        return tree.team.greedy_move(tree, turn, a, g, token)
     if turn == AGENT:
         hit = tree.can_hit[g]
         return max(tree.moves[a], key=lambda b: tree.value(tree.advance(token, b))

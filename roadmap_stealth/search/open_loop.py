@@ -20,7 +20,7 @@ at the shorter of those horizons (docs/solvers.md).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -77,6 +77,25 @@ def beam_strategy(game: GameProtocol, width: int = BEAM_WIDTH,
     value = reward.value(layer[0][2]) - penalty * detections
     pv = tuple(x for pair in zip(path[1:], guard[1:], strict=True) for x in pair)
     return value, pv
+
+
+def walk_detections(moves: Sequence[Sequence[int]], detect: Sequence[bytes],
+                    agent: Sequence[int], guard: int, horizon: int,
+                    steps: bool = True) -> tuple[int, list[bool]]:
+    """The most detections one guard starting on ``guard`` (detection rows ``detect``) can
+    score against the fixed agent walk ``agent`` (``horizon`` + 1 nodes, the start first): a
+    backward programme over the guard's nodes reachable at each time; and, with ``steps``, at
+    which steps 1..T it can detect the walk at all (some node it can reach then sees it)."""
+    layers = [{guard}]
+    for _ in range(horizon):
+        layers.append({h for g in layers[-1] for h in moves[g]})
+    future = dict.fromkeys(layers[horizon], 0)
+    for t in range(horizon - 1, -1, -1):
+        a = agent[t + 1]
+        future = {g: max(detect[h][a] + future[h] for h in moves[g]) for g in layers[t]}
+    seen = ([any(detect[h][agent[t]] for h in layers[t]) for t in range(1, horizon + 1)]
+            if steps else [])
+    return future[guard], seen
 
 
 def _score(entry: tuple) -> float:
