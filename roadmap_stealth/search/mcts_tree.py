@@ -23,6 +23,7 @@ from typing import Any
 from ..errors import SolverError
 from ..game import AGENT, GUARD, State
 from ..game.protocol import GameProtocol
+from ..game.team import TeamGame
 from .macro import MacroActions
 from .mcts_evaluators import make_evaluator
 from .mcts_node import COARSE, Node
@@ -52,8 +53,9 @@ class SearchTree:
     ``termination``: the search's budget; with a time budget the one-off tables of the tight
     bounds get at most :data:`WARM_UP_SHARE` of it (:meth:`_warm_up`); ``skipped`` names the
     rules whose tables did not fit (their nodes get the paper's bounds: still admissible).
-    Against a team of guards (``game.team_size > 1``) the joint guard move is k sub-plies and
-    ``team`` holds the guard side's tables (:class:`~.mcts_team.TeamSide`); else it is None.
+    Against a team of guards (a :class:`~roadmap_stealth.game.team.TeamGame`) the joint guard
+    move is k sub-plies and ``team`` holds the guard side's tables
+    (:class:`~.mcts_team.TeamSide`); else it is None.
     """
 
     def __init__(self, game: GameProtocol, options: MCTSOptions, seed: int | None = None,
@@ -63,9 +65,9 @@ class SearchTree:
         self.options = options
         self.streams = RandomStreams(seed)
         self.T, self.P = game.horizon, game.penalty
-        self.team = TeamSide(game) if getattr(game, "team_size", 1) > 1 else None
+        self.team = TeamSide(game) if isinstance(game, TeamGame) else None
         #: plies per time step: the agent's move and one per guard
-        self.step_plies = 1 + getattr(game, "team_size", 1)
+        self.step_plies = 2 if self.team is None else 1 + self.team.size
         self.moves = game.moves
         self.advance, self.value = game.reward.advance, game.reward.value
         if self.team is None:
@@ -469,13 +471,14 @@ class SearchTree:
         # ancestors' (stale ancestors elsewhere in a transposition DAG stay valid, only looser).
         # The node expanded this iteration (last or last but one) was refreshed already.
         # Node.set_score is written out in both loops: the call cost 2-12% per iteration.
-        isq = self._isq
+        # a node whose parent is the agent's has turn GUARD (the first guard's sub-ply)
+        isq, below_agent = self._isq, GUARD
         if not self.backup:
             for node in reversed(path):
                 n = node.explore_count = node.explore_count + 1
                 w = node.total_reward = node.total_reward + value
                 node.inv_sqrt_count = isq[n]
-                node.score = w / n if node.turn == GUARD else node.edge_penalty - w / n
+                node.score = w / n if node.turn == below_agent else node.edge_penalty - w / n
                 value -= node.edge_penalty
             return
         refresh = self.refresh
@@ -491,7 +494,7 @@ class SearchTree:
                 changed = refresh(node) or i >= fresh
             m = w / n
             m = node.lower if m < node.lower else node.upper if m > node.upper else m
-            node.score = m if node.turn == GUARD else node.edge_penalty - m
+            node.score = m if node.turn == below_agent else node.edge_penalty - m
             value -= node.edge_penalty
 
     def _rollout(self, node: Node) -> float:
