@@ -13,6 +13,13 @@ import time
 
 from ..config import MCTS_DEFAULT_ITERATIONS
 from . import PROG
+from .behaviour_options import (
+    add_behaviour_arguments,
+    behaviour_json,
+    behaviour_summary,
+    behaviours_from_args,
+    check_behaviour_method,
+)
 from .cmd_plot import check_image_suffix
 from .common import (
     add_budget_arguments,
@@ -65,6 +72,7 @@ def register(subparsers) -> None:
     parser.add_argument("--goal-weight", type=positive_float, default=100.0, metavar="W",
                         help="goal reward on reaching the goal (default 100)")
     add_mcts_arguments(parser.add_argument_group("MCTS options"), MCTS_DEFAULT_ITERATIONS)
+    add_behaviour_arguments(parser)
     parser.add_argument("--no-policy", action="store_true",
                         help="skip the step-2 policy (the extra searches it needs)")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -136,7 +144,8 @@ def _build_game(args: argparse.Namespace, started: float):
     from ..game import BuildBudget, build_game
     from ..search import solver_class
 
-    solver_class(args.method).check_rules(_rules(args.prune))  # fail before any heavy work
+    # fail before any heavy work
+    solver_class(check_behaviour_method(args)).check_rules(_rules(args.prune))
     check_budgets(args)
     if args.output and not is_page(args.output):
         check_image_suffix(args.output)
@@ -154,6 +163,7 @@ def _build_game(args: argparse.Namespace, started: float):
         budget=BuildBudget(max_seconds=args.max_seconds,
                            spent_seconds=time.perf_counter() - started, notify=note),
     )
+    game = behaviours_from_args(args, plan, game)
     for name, snap in game.build_info.snaps.items():
         (px, py), (x, y) = file_points(plan, [snap.point, game.positions[snap.node]])
         print(f"{name} start ({px:.10g}, {py:.10g}) snapped to node {snap.node} "
@@ -172,6 +182,7 @@ def _json_answer(args: argparse.Namespace, plan, game, result, seconds: float) -
         for name, snap in game.build_info.snaps.items()
     }
     data["horizon"], data["penalty"] = game.horizon, game.penalty
+    data.update(behaviour_json(game))
     if args.output:
         data["output"] = args.output
     return data
@@ -185,6 +196,8 @@ def _print_answer(args: argparse.Namespace, plan, game, result, seconds: float) 
         lo, hi = (f"{v:.6f}" if v is not None else "unknown"
                   for v in (result.value_lower, result.value_upper))
         print(f"proven value interval [{lo}, {hi}]")
+    for line in behaviour_summary(result):
+        print(line)
     print(f"reward {result.reward:.6f}, area seen {result.area:.6f}, "
           f"detections {result.detections}, penalty {game.penalty:g}")
     for who, path in (("agent", result.agent_positions), ("guard", result.guard_positions)):

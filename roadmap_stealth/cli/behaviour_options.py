@@ -1,0 +1,116 @@
+"""``--guard-behaviour``, ``--patrol`` and ``--alert``: guards that follow a behaviour
+(docs/semantics.md "Guards with behaviours") instead of hunting the agent."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ..errors import GameError
+from .common import parse_point, plan_point
+
+BEHAVIOUR_NAMES = ("adversary", "random", "patrol")
+
+
+def _route(text: str) -> list[tuple[float, float]]:
+    points = [p for p in text.replace(" ", "").split(";") if p]
+    if not points:
+        raise argparse.ArgumentTypeError("expected X,Y;X,Y;... with at least one point")
+    return [parse_point(p) for p in points]
+
+
+def add_behaviour_arguments(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("guard behaviours")
+    group.add_argument("--guard-behaviour", action="append", choices=BEHAVIOUR_NAMES,
+                       default=None, metavar="adversary|random|patrol",
+                       help="how the guards move: adversary (hunts the agent, the default), "
+                       "random (uniform over its moves) or patrol (along --patrol); once for "
+                       "every guard, or once per guard in --guard order. The value is then "
+                       "the agent's expected value")
+    group.add_argument("--patrol", dest="patrol_routes", action="append", type=_route,
+                       default=None, metavar="X,Y;X,Y;...",
+                       help="a patrolling guard's cyclic route (each point snapped to a node); "
+                       "once per patrolling guard, in guard order")
+    group.add_argument("--alert", action="store_true",
+                       help="every guard with a behaviour chases the agent where it last saw it")
+
+
+def check_behaviour_method(args: argparse.Namespace) -> str:
+    """The method that will run (``minimax`` on behaving guards is expectimax), checked with
+    the behaviour options' counts before any heavy work; GameError naming the option."""
+    names = args.guard_behaviour or ["adversary"]
+    guards = args.guard if isinstance(args.guard, list) else [args.guard]
+    _check_counts(names, len(guards), args)
+    if set(names) == {"adversary"}:
+        return args.method
+    if args.method not in ("minimax", "expectimax"):
+        raise GameError(f"method {args.method} does not solve games with guard behaviours; "
+                        "use minimax (exact expectimax)", "--method")
+    return "expectimax"
+
+
+def _check_counts(names: list[str], k: int, args: argparse.Namespace) -> list[str]:
+    """One behaviour per guard (``names`` once for all, or once per guard), one route per
+    patrolling guard, ``--alert`` only with a behaving guard."""
+    if len(names) not in (1, k):
+        raise GameError(f"give one behaviour for every guard or one per guard ({k}), got "
+                        f"{len(names)}", "--guard-behaviour")
+    names = names * k if len(names) == 1 else names
+    patrolling = names.count("patrol")
+    routes = args.patrol_routes or []
+    if len(routes) != patrolling:
+        raise GameError(f"give one route per patrolling guard ({patrolling}), got "
+                        f"{len(routes)}", "--patrol")
+    if args.alert and set(names) == {"adversary"}:
+        raise GameError("only a guard with a behaviour (random or patrol) can be alert; "
+                        "add --guard-behaviour", "--alert")
+    return names
+
+
+def behaviours_from_args(args: argparse.Namespace, plan: Any, game: Any) -> Any:
+    """``game`` with the guards' behaviours (a BehaviourGame), or ``game`` itself when every
+    guard is an adversary; GameError naming the option for counts that do not match."""
+    from ..game.behaviours import make_behaviour, with_behaviours
+    from ..guards import patrol_route
+
+    names = _check_counts(args.guard_behaviour or ["adversary"], game.team_size, args)
+    routes = args.patrol_routes or []
+    if set(names) == {"adversary"}:
+        return game
+    tolerance = getattr(getattr(game.build_info, "options", None), "snap_tolerance", None)
+    behaviours, queue = [], iter(routes)
+    for name in names:
+        route = None
+        if name == "patrol":
+            points = next(queue)
+            if plan.frame is not None:
+                points = [plan_point(plan, p) for p in points]
+            route = patrol_route(game, points, plan, tolerance)
+        behaviours.append(make_behaviour(name, route, alert=args.alert and name != "adversary"))
+    return with_behaviours(game, behaviours)
+
+
+def behaviour_summary(result: Any) -> list[str]:
+    """What a user reads of an expected value: expected area, detections, the probability of
+    being detected at least once (nothing for a game without behaviours)."""
+    stats = result.stats
+    if "expected_area" not in stats:
+        if "readout" in stats:
+            return [f"expected area and detections not computed ({stats['readout']})"]
+        return []
+    return ["the value is the agent's expected value over the guards' behaviours",
+            f"expected area {stats['expected_area']:.6f}, expected detections "
+            f"{stats['expected_detections']:.6f}, probability of at least one detection "
+            f"{stats['detection_probability']:.6f}",
+            "the paths below are the most likely line (each behaving guard on its most "
+            "probable move)"]
+
+
+def behaviour_json(game: Any) -> dict[str, Any]:
+    """The guards' behaviours for a JSON answer (nothing for a game without them)."""
+    behaviours = getattr(game, "behaviours", None)
+    if behaviours is None:
+        return {}
+    return {"guard_behaviours": [b.name for b in behaviours],
+            "alert": [b.alert for b in behaviours],
+            "patrol_routes": [list(route) for route in game.routes if route]}
