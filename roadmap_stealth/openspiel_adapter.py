@@ -3,7 +3,11 @@
 ``as_openspiel(game)`` wraps a :class:`~roadmap_stealth.game.StealthGame` as a ``pyspiel.Game``
 (a Python game: sequential, deterministic, perfect information, zero sum, terminal rewards).
 Actions are node ids: the agent (player 0) chooses the node it moves to, then the guard
-(player 1); player 0's return is the game value, player 1's its negation. OpenSpiel is an
+(player 1); player 0's return is the game value, player 1's its negation. Against a team of k
+guards (a :class:`~roadmap_stealth.game.team.TeamGame`) player 1 is the whole team and moves k
+times in a row, once per guard in team order (the game's own sub-moves, docs/semantics.md
+"Several guards"), so OpenSpiel's two-player algorithms (minimax, alpha-beta, MCTS) solve the
+team game unchanged. Games with chance nodes (guards with behaviours) are refused. OpenSpiel is an
 optional dependency (``pip install open_spiel``); importing this module without it raises
 :class:`~roadmap_stealth.errors.SolverError` from :func:`as_openspiel`.
 
@@ -33,6 +37,9 @@ def _pyspiel() -> Any:
 
 def as_openspiel(game: Any) -> Any:
     """A ``pyspiel.Game`` playing ``game`` (the same object: no copy of its tables)."""
+    if getattr(game, "has_chance", False):
+        raise SolverError("the OpenSpiel adapter plays deterministic games only; this game "
+                          "has guards with behaviours (chance nodes)")
     pyspiel = _pyspiel()
     if "classes" not in _REGISTERED:
         _REGISTERED["classes"] = _make_classes(pyspiel)
@@ -80,7 +87,7 @@ def _make_classes(pyspiel: Any) -> tuple[type, type]:
                 min_utility=float(min(lo, -hi)),
                 max_utility=float(max(hi, -lo)),
                 utility_sum=0.0,
-                max_game_length=2 * stealth.horizon,
+                max_game_length=(1 + stealth.team_size) * stealth.horizon,
             )
             super().__init__(game_type, info, {"key": key})
             self.key = key
@@ -115,7 +122,10 @@ def _make_classes(pyspiel: Any) -> tuple[type, type]:
             self._state = self._stealth.apply(self._state, int(action))
 
         def _action_to_string(self, player: int, action: int) -> str:
-            return f"{'agent' if player == 0 else 'guard'}->{action}"
+            if player == 0:
+                return f"agent->{action}"
+            mover = self._stealth.mover(self._state) if self._stealth.team_size > 1 else None
+            return f"guard->{action}" if mover is None else f"guard {mover + 1}->{action}"
 
         def is_terminal(self) -> bool:
             return self._stealth.is_terminal(self._state)

@@ -1,4 +1,5 @@
-"""The OpenSpiel adapter plays exactly our game (skipped when OpenSpiel is not installed).
+"""The OpenSpiel adapter plays exactly our game, against one guard or a team (skipped when
+OpenSpiel is not installed).
 
 The MCTSBot run is in a subprocess so that OpenSpiel's interpreter shutdown cannot affect the
 test run; the state-string walk is small and runs in-process."""
@@ -9,14 +10,15 @@ import textwrap
 
 import pytest
 
-from roadmap_stealth.game.instances import random_graph_game
+from roadmap_stealth.game.instances import random_graph_game, random_team_game
+from roadmap_stealth.testing import joint_minimax_value
 
 pytest.importorskip("pyspiel")
 
 SCRIPT = textwrap.dedent("""
     import numpy as np
     from open_spiel.python.algorithms import mcts
-    from roadmap_stealth.game.instances import random_graph_game
+    from roadmap_stealth.game.instances import random_graph_game, random_team_game
     from roadmap_stealth.openspiel_adapter import as_openspiel
 
     for seed in range(15):
@@ -40,6 +42,11 @@ SCRIPT = textwrap.dedent("""
         bot = mcts.MCTSBot(os_game, 2.0, 100, evaluator, random_state=np.random.RandomState(seed))
         first = bot.step(os_game.new_initial_state())
         assert first in game.moves[game.agent_start]
+    team = random_team_game(1, guards=3, n=6, horizon=2)
+    os_team = as_openspiel(team)
+    evaluator = mcts.RandomRolloutEvaluator(1, np.random.RandomState(0))
+    bot = mcts.MCTSBot(os_team, 2.0, 100, evaluator, random_state=np.random.RandomState(0))
+    assert bot.step(os_team.new_initial_state()) in team.moves[team.agent_start]
     print("ok")
 """)
 
@@ -69,3 +76,54 @@ def test_openspiel_state_strings_tell_seen_sets_apart():
 
     walk(spiel.new_initial_state())
     assert by_string
+
+
+@pytest.mark.parametrize("guards", [2, 3])
+@pytest.mark.parametrize("seed", range(5))
+def test_openspiel_alpha_beta_on_a_team_game_gives_the_joint_move_value(guards, seed):
+    """Player 1 moves once per guard in a row; OpenSpiel's own alpha-beta and minimax then
+    solve the team game to the value of the brute force over joint guard moves."""
+    from open_spiel.python.algorithms import minimax
+
+    from roadmap_stealth.openspiel_adapter import as_openspiel
+
+    game = random_team_game(seed, guards=guards, n=6, horizon=2, kinds=1 + seed % 3)
+    spiel = as_openspiel(game)
+    exact = joint_minimax_value(game)
+    depth = spiel.max_game_length()
+    assert depth == (1 + guards) * game.horizon
+    value, first = minimax.alpha_beta_search(spiel, maximum_depth=depth, maximizing_player_id=0)
+    assert value == pytest.approx(exact)
+    state = spiel.new_initial_state()
+    assert minimax.expectiminimax(state, depth, None, 0)[0] == pytest.approx(exact)
+    assert first in game.moves[game.agent_start]
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_a_team_play_through_openspiel_returns_its_value(seed):
+    """Random plays: player 1 moves k times per step, in team order, and the returns are the
+    team game's value of the play."""
+    import numpy as np
+
+    from roadmap_stealth.openspiel_adapter import as_openspiel
+
+    game = random_team_game(seed, guards=3, n=6, horizon=3)
+    spiel = as_openspiel(game)
+    rng = np.random.default_rng(seed)
+    state = spiel.new_initial_state()
+    agent, guards = [game.agent_start], [[g] for g in game.guard_starts]
+    players = []
+    while not state.is_terminal():
+        player = state.current_player()
+        move = int(rng.choice(state.legal_actions()))
+        players.append(player)
+        if player == 0:
+            agent.append(move)
+        else:
+            i = (len(players) - 1) % 4 - 1
+            assert state.action_to_string(player, move) == f"guard {i + 1}->{move}"
+            guards[i].append(move)
+        state.apply_action(move)
+    assert players == [0, 1, 1, 1] * game.horizon
+    value, _ = game.play_value(agent, guards)
+    assert state.returns() == pytest.approx([value, -value])
