@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import asdict
 from typing import Any
 
+import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, mapping
 from shapely.geometry.base import BaseGeometry
@@ -48,18 +49,30 @@ def visibility_collection(plan: FloorPlan, points: Sequence[tuple[float, float]]
 
 
 def play_collection(plan: FloorPlan, agent: Sequence[tuple[float, float]],
-                    guard: Sequence[tuple[float, float]], seen: BaseGeometry | None,
+                    guard: Sequence[Any], seen: BaseGeometry | None,
                     **properties: Any) -> dict:
-    """Agent and guard paths (LineStrings, or Points when a player never moves), their starts,
-    and the region the agent saw (``area`` in the plan's units squared)."""
+    """The agent's path and every guard's (LineStrings, or Points when a player never moves),
+    their starts, and the region the agent saw (``area`` in the plan's units squared).
+    ``guard``: one guard's path, or a list of one path per guard of a team (its features then
+    carry ``guard``: 1, 2, ... in team order)."""
+    paths = [guard] if _is_path(guard) else list(guard)
+    players: list[tuple[str, Any, dict]] = [("agent", agent, {})]
+    players += [("guard", path, {} if len(paths) == 1 else {"guard": k})
+                for k, path in enumerate(paths, start=1)]
     features = []
-    for who, path in (("agent", agent), ("guard", guard)):
+    for who, path, which in players:
         geom = LineString(path) if len(set(map(tuple, path))) > 1 else Point(path[0])
-        features.append(feature(plan, geom, kind=f"{who} path", steps=len(path) - 1))
-        features.append(feature(plan, Point(path[0]), kind=f"{who} start"))
+        features.append(feature(plan, geom, kind=f"{who} path", **which, steps=len(path) - 1))
+        features.append(feature(plan, Point(path[0]), kind=f"{who} start", **which))
     if seen is not None and not seen.is_empty:
         features.append(feature(plan, seen, kind="seen", area=float(seen.area), **properties))
     return collection(plan, features)
+
+
+def _is_path(value: Sequence[Any]) -> bool:
+    """``value`` is one path (a sequence of points), not a list of paths."""
+    first = value[0]
+    return len(first) == 2 and all(isinstance(c, int | float | np.number) for c in first)
 
 
 def sweep_collection(plan: FloorPlan, result: Any) -> dict:

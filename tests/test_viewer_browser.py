@@ -28,6 +28,10 @@ WRLD = str(Path(__file__).parent / "data/real/wrld/westport-house-floor-1.geojso
 PAGES = {
     "solve": ["solve", GRID, "--agent", "12.5,8.5", "--guard", "3.5,3.5", "-T", "6", "-P", "3",
               "-o", "{out}"],
+    # a team of two guards with their own ranges (brute force solves teams)
+    "solve-team": ["solve", GRID, "--agent", "2,2", "--guard", "25,15", "--guard", "6,4",
+                   "-T", "3", "-P", "3", "--method", "bruteforce", "--no-policy",
+                   "--guard-range", "5", "--guard-range", "8", "-o", "{out}"],
     "simulate": ["simulate", OFFICE, "--agent", "2,2", "--guard", "25,15", "--steps", "12",
                  "-H", "2", "-P", "5", "--planner", "mcts", "--iterations", "200",
                  "--guard-policy", "chase", "--seed", "0", "-o", "{out}"],
@@ -152,6 +156,36 @@ def test_page_opens_plays_and_responds_offline(browser, pages, kind, tmp_path,
     (screenshot_folder(tmp_path) / f"{kind}.png").write_bytes(png)
     assert not_blank(png) > 50
     assert outside_requests(browser.requests()) == []
+
+
+def test_a_team_solve_shows_every_guard_and_its_region(browser, pages):
+    """Each guard of a team: its token at its node of the step, its trail, its visibility
+    region of that step, a legend row; the step's detection names the guards that see."""
+    browser.open(pages["solve-team"])
+    scene = browser.driver.execute_script("return window.roadmapStealthViewer.scene")
+    assert [g["name"] for g in scene["guards"]] == ["guard 1", "guard 2"]
+    for step in range(scene["steps"]["count"]):
+        drawn = browser.driver.execute_script(f"""
+            window.roadmapStealthViewer.show({step});
+            var regions = document.querySelectorAll('#guard-regions path');
+            var out = {{regions: [], trails: [], now:
+                        document.getElementById('stat-now').textContent}};
+            regions.forEach(function (r) {{ out.regions.push(r.getAttribute('d')); }});
+            document.querySelectorAll('#trails polyline').forEach(function (p) {{
+              out.trails.push([p.getAttribute('data-player'), p.getAttribute('points')]); }});
+            return out;""")
+        for k, guard in enumerate(scene["guards"]):
+            region = guard["regions"][step]
+            assert region >= 0 and drawn["regions"][k], (step, k)
+            trail = dict(drawn["trails"])[guard["name"]].split()
+            assert len(trail) == step + 1  # its path so far, one point per step
+        by = [scene["guards"][g]["name"] for g in scene["steps"]["detected_by"][step]]
+        assert drawn["now"] == ("detected by " + ", ".join(by) if by else "not detected")
+    # the two guards' regions differ (their own positions and ranges)
+    assert scene["guards"][0]["regions"] != scene["guards"][1]["regions"]
+    legend = browser.driver.find_element("id", "legend").text
+    assert "guard 1 (visibility region" in legend and "guard 2 (visibility region" in legend
+    assert browser.errors() == [] and outside_requests(browser.requests()) == []
 
 
 def test_the_request_check_catches_a_fetch(browser, tmp_path):

@@ -30,6 +30,8 @@ from .common import (
     check_outputs,
     file_points,
     game_options,
+    guard_ranges,
+    guard_starts,
     import_stages,
     integer,
     is_page,
@@ -54,7 +56,7 @@ def register(subparsers) -> None:
     )
     add_map_argument(parser)
     add_graph_arguments(parser)
-    add_game_arguments(parser)
+    add_game_arguments(parser, team=True)
     add_horizon_penalty_arguments(parser, "number of steps (each: agent moves, then guard moves)")
     parser.add_argument("--method", default="minimax",
                         help="bruteforce | alphabeta | minimax (default) | mcts")
@@ -118,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
     if args.output and is_page(args.output):
         from ..viewer import solve_page_scene, write_page
 
-        write_page(args.output, solve_page_scene(result, guard_range=args.guard_range))
+        write_page(args.output, solve_page_scene(result))
     elif args.output:
         from ..plotting.solutions import plot_solution
 
@@ -126,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
         if not args.json:
             print(f"wrote {args.output}")
     if args.geojson:
-        write_play_geojson(plan, args.geojson, result.agent_positions, result.guard_positions,
+        write_play_geojson(plan, args.geojson, result.agent_positions, _guard_paths(result),
                            args.agent_range, value=result.value, detections=result.detections)
     if result.interrupted:
         print(f"{PROG}: interrupted: the answer above is the best found so far (incomplete)",
@@ -147,6 +149,7 @@ def _build_game(args: argparse.Namespace, started: float):
     # fail before any heavy work
     solver_class(check_behaviour_method(args)).check_rules(_rules(args.prune))
     check_budgets(args)
+    guard_ranges(args)  # a count that fits neither once nor once per guard: before the work
     if args.output and not is_page(args.output):
         check_image_suffix(args.output)
     check_outputs(args.output, args.geojson)
@@ -154,9 +157,10 @@ def _build_game(args: argparse.Namespace, started: float):
     if args.no_policy:
         options["policy"] = False
     plan = load_map(args)
-    graph = graph_from_args(plan, args, extra_points=(args.agent, args.guard))
+    guards = guard_starts(args)
+    graph = graph_from_args(plan, args, extra_points=(args.agent, *guards))
     game = build_game(
-        plan, graph, agent=args.agent, guard=args.guard, horizon=args.horizon,
+        plan, graph, agent=args.agent, guard=guards, horizon=args.horizon,
         penalty=args.penalty,
         options=game_options(args, reward=args.reward, goal=args.goal,
                              goal_weight=args.goal_weight),
@@ -200,8 +204,20 @@ def _print_answer(args: argparse.Namespace, plan, game, result, seconds: float) 
         print(line)
     print(f"reward {result.reward:.6f}, area seen {result.area:.6f}, "
           f"detections {result.detections}, penalty {game.penalty:g}")
-    for who, path in (("agent", result.agent_positions), ("guard", result.guard_positions)):
+    for who, path in (("agent", result.agent_positions), *_named_guard_paths(result)):
         print(f"{who} path: " + " ".join(f"({x:.{digits}g},{y:.{digits}g})"
                                        for x, y in file_points(plan, path)))
     print(f"method {result.method}, rules {','.join(result.prune) or 'none'}, "
           f"nodes {result.nodes}, {seconds:.3f} s")
+
+
+def _guard_paths(result) -> list:
+    """One guard's positions, or every guard's (a list per guard) against a team."""
+    return result.guard_positions if result.team_size == 1 else result.guard_paths_positions
+
+
+def _named_guard_paths(result) -> list[tuple[str, list]]:
+    """("guard", positions) for one guard; ("guard 1", ...), ... for a team."""
+    if result.team_size == 1:
+        return [("guard", result.guard_positions)]
+    return [(f"guard {k}", path) for k, path in enumerate(result.guard_paths_positions, 1)]

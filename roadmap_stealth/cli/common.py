@@ -13,7 +13,7 @@ from typing import Any
 
 from ..atomic import check_writable
 from ..config import AREA_MODELS
-from ..errors import PARAMETER, RoadmapStealthError
+from ..errors import PARAMETER, InputError, RoadmapStealthError
 
 
 def parse_point(text: str) -> tuple[float, float]:
@@ -163,18 +163,27 @@ def file_points(plan, points) -> list[list[float]]:
 
 
 def add_game_arguments(parser: argparse.ArgumentParser, starts: str = "start",
-                       required: bool = True) -> None:
+                       required: bool = True, team: bool = False) -> None:
     """Starts, staying and sensing ranges: the game options of ``solve`` and ``simulate``
-    (``required=False``: the caller checks which starts are given, as ``sweep`` does)."""
+    (``required=False``: the caller checks which starts are given, as ``sweep`` does).
+    ``team``: ``--guard`` may be repeated (one start per guard of a team, ``args.guard`` a list
+    in the order given) and ``--guard-range`` given once for all or once per guard
+    (:func:`guard_ranges`); otherwise ``args.guard`` is one point and ``--guard-range`` one
+    range."""
+    repeated = {"action": "append"} if team else {}
     parser.add_argument("--agent", type=parse_point, required=required, metavar="X,Y",
                         help="agent start (snapped to the nearest node in sight)")
     parser.add_argument("--guard", type=parse_point, required=required, metavar="X,Y",
-                        help="guard start (snapped to the nearest node in sight)")
+                        help="guard start (snapped to the nearest node in sight)" + (
+                            "; repeat it for a team of guards, numbered 1, 2, ... in the "
+                            "order given" if team else ""), **repeated)
     parser.add_argument("--no-stay", action="store_true", help="players may not wait in place")
     parser.add_argument("--agent-range", type=positive_float, default=None, metavar="R",
                         help="agent sensing range (default unlimited)")
     parser.add_argument("--guard-range", type=positive_float, default=None, metavar="R",
-                        help="guard sensing range (default unlimited)")
+                        help="guard sensing range (default unlimited)" + (
+                            ": once for every guard, or once per guard in --guard order"
+                            if team else ""), **repeated)
     parser.add_argument("--snap-tolerance", type=positive_float, default=None, metavar="D",
                         help=f"farthest a {starts} may be from its node (default: the larger of "
                         "the graph's longest edge and the plan's largest clearance)")
@@ -189,32 +198,62 @@ def add_game_arguments(parser: argparse.ArgumentParser, starts: str = "start",
     add_geojson_argument(parser, "the agent's and guard's paths and the area the agent saw")
 
 
+def guard_starts(args: argparse.Namespace) -> list[tuple[float, float]]:
+    """Every ``--guard`` given, in order (one point for a command without teams)."""
+    guard = args.guard
+    if guard is None:
+        return []
+    return list(guard) if isinstance(guard, list) else [guard]
+
+
+def guard_ranges(args: argparse.Namespace) -> float | tuple[float, ...] | None:
+    """``--guard-range`` as the game takes it: None (unlimited), one range for every guard, or
+    a tuple of one per guard, in ``--guard`` order; InputError when given another number of
+    times than once or once per guard."""
+    ranges = args.guard_range
+    if not isinstance(ranges, list):
+        return ranges
+    guards = len(guard_starts(args))
+    if len(ranges) == 1:
+        return ranges[0]
+    if len(ranges) != guards:
+        raise InputError(f"given {len(ranges)} times for {guards} guard"
+                         f"{'s' if guards != 1 else ''}: give it once for every guard or once "
+                         "per guard, in --guard order", "guard_range")
+    return tuple(ranges)
+
+
 def game_options(args: argparse.Namespace, **extra: Any) -> Any:
     """The :class:`~roadmap_stealth.game.GameOptions` of :func:`add_game_arguments`' options
     (``extra``: more fields, e.g. the reward of ``solve``)."""
     from ..game import GameOptions
 
     return GameOptions(allow_stay=not args.no_stay, agent_range=args.agent_range,
-                       guard_range=args.guard_range, snap_tolerance=args.snap_tolerance,
+                       guard_range=guard_ranges(args), snap_tolerance=args.snap_tolerance,
                        area_model=args.area_model, raster_cell=args.raster_cell, **extra)
 
 
 def paths_to_file(plan, data: dict) -> dict:
-    """``agent_path``/``guard_path`` of a result's JSON in the file's own coordinates."""
+    """The paths of a result's JSON (``agent_path``, ``guard_path`` or every guard's in
+    ``guard_paths``) in the file's own coordinates."""
     if plan.frame is not None:
         for key in ("agent_path", "guard_path"):
             if data.get(key) and None not in data[key]:
                 data[key] = file_points(plan, data[key])
+        if "guard_paths" in data:
+            data["guard_paths"] = [file_points(plan, p) if p and None not in p else p
+                                   for p in data["guard_paths"]]
     return data
 
 
-def write_play_geojson(plan, path: str, agent, guard, agent_range: float | None,
+def write_play_geojson(plan, path: str, agent, guards, agent_range: float | None,
                        **properties) -> None:
-    """--geojson of solve and simulate: both paths and what the agent saw along its path."""
+    """--geojson of solve and simulate: the agent's path, every guard's (``guards``: one path,
+    or a list of one path per guard) and what the agent saw along its path."""
     from ..export import play_collection, seen_region, write_geojson
 
     seen = seen_region(plan, agent, range=agent_range)
-    write_geojson(path, play_collection(plan, agent, guard, seen, **properties))
+    write_geojson(path, play_collection(plan, agent, guards, seen, **properties))
 
 
 def add_geojson_argument(parser: argparse.ArgumentParser, what: str) -> None:

@@ -56,13 +56,20 @@ def plan_svg(plan: Any) -> str:
 
 def solve_page_scene(result: Any, graph: Any = None, guard_range: Any = "game",
                      title: str = "") -> dict[str, Any] | None:
-    """The scene of a solve result (None without a plan to draw on); ``guard_range``: the
-    guard's range, or "game" for the one its game was built with."""
+    """The scene of a solve result (None without a plan to draw on), every guard's track and
+    visibility region per step; ``guard_range``: the guard's range (one for all guards, or one
+    per guard), or "game" for the ones its game was built with."""
     drawing = result.drawing
     plan = drawing.plan if drawing is not None else None
     if plan is None:
         return None
-    regions = drawing.guard_regions(guard_range)
+    guards = len(drawing.guards)
+    if guards == 1:
+        regions = drawing.guard_regions(guard_range)
+    else:
+        ranges = (guard_range if isinstance(guard_range, list | tuple)
+                  else [guard_range] * guards)
+        regions = [drawing.guard_regions(r, guard=k) for k, r in enumerate(ranges)]
     return solve_scene(plan, graph if graph is not None else drawing.graph, result, regions,
                        title)
 

@@ -183,7 +183,8 @@ def solve_scene(plan: Any, graph: Any, result: Any, guard_regions: Sequence[Any]
                 title: str = "") -> dict[str, Any]:
     """A solved game: the principal variation played step by step, the value, its bounds and
     whether it is proven. Per-step totals and polygons come from ``result.drawing``;
-    ``guard_regions`` (one per step) from the caller, who knows the guard's range."""
+    ``guard_regions`` (one per step, or one such list per guard of a team) from the caller,
+    who knows the guards' ranges."""
     builder = SceneBuilder(plan, "solve", title or (
         f"T = {len(result.agent_path) - 1}, P = {result.drawing.penalty:g}, {result.method}"))
     builder.roadmap(graph)
@@ -192,15 +193,21 @@ def solve_scene(plan: Any, graph: Any, result: Any, guard_regions: Sequence[Any]
 
 
 def add_play(builder: SceneBuilder, result: Any, guard_regions: Sequence[Any] | None) -> None:
-    """A solve's principal variation as the scene's tracks, steps and summary."""
+    """A solve's principal variation as the scene's tracks, steps and summary.
+    ``guard_regions``: the guard's region per step, or against a team one such list per guard
+    (None: no regions)."""
     drawing = result.drawing
     agent = builder.track("agent", result.agent_positions, drawing.agent_regions)
-    regions = list(guard_regions) if guard_regions is not None else []
-    regions += [None] * (len(result.guard_positions) - len(regions))
-    builder.players(agent, [builder.track("guard", result.guard_positions, regions)],
-                    drawing.base_regions)
+    paths = _guard_paths(result)
+    per_guard = ([guard_regions] if len(paths) == 1 else list(guard_regions)
+                 ) if guard_regions is not None else [[] for _ in paths]
+    guards = []
+    for k, (path, regions) in enumerate(zip(paths, per_guard, strict=True)):
+        regions = list(regions) + [None] * (len(path) - len(regions))
+        guards.append(builder.track(_guard_name(k, len(paths)), path, regions))
+    builder.players(agent, guards, drawing.base_regions)
     builder.steps(drawing.areas, drawing.detections, drawing.penalty,
-                  [[0] if hit else [] for hit in drawing.detected], drawing.values)
+                  _detected_by(drawing, len(paths)), drawing.values)
     low, high = solve_bounds(result)
     builder.summary(("value", result.value),
                     ("bounds", f"[{_text(low)}, {_text(high)}]"),
@@ -208,6 +215,26 @@ def add_play(builder: SceneBuilder, result: Any, guard_regions: Sequence[Any] | 
                     ("area seen", result.area), ("detections", result.detections),
                     ("method", result.method), ("nodes", result.nodes),
                     ("search", f"{result.seconds:.3f} s"))
+
+
+def _guard_paths(result: Any) -> list[list[Any]]:
+    """Every guard's positions along a solve's principal variation, in team order."""
+    paths = getattr(result, "guard_paths_positions", None)
+    return [list(p) for p in paths] if paths and len(paths) > 1 else [result.guard_positions]
+
+
+def _detected_by(drawing: Any, guards: int) -> list[list[int]]:
+    """The guards (0-based) that detect the agent at each step of the drawn play; one guard:
+    [0] at the steps it detects (the drawing's own count)."""
+    if guards == 1:
+        return [[0] if hit else [] for hit in drawing.detected]
+    game = drawing.game
+    out: list[list[int]] = [[]]
+    for t in range(1, len(drawing.agent)):
+        a = drawing.agent[t]
+        out.append([k for k, (rows, path) in enumerate(zip(game.guard_detect, drawing.guards,
+                                                           strict=True)) if rows[path[t]][a]])
+    return out
 
 
 def solve_bounds(result: Any) -> tuple[float | None, float | None]:
