@@ -77,6 +77,7 @@ def test_a_range_count_that_fits_neither_is_one_line(run_cli, ranges, guards, tm
     starts = ["--guard", "25,15", "--guard", "6,4"][: 2 * guards]
     out = tmp_path / "never.png"
     code, stdout, err = run_cli("solve", GRID, "--agent", "2,2", *starts, "-T", "2", "-P", "3",
+                                "--method", "bruteforce",
                                 *[a for r in range(ranges) for a in ("--guard-range", str(r + 3))],
                                 "-o", str(out))
     assert code == 2 and stdout == ""
@@ -87,12 +88,18 @@ def test_a_range_count_that_fits_neither_is_one_line(run_cli, ranges, guards, tm
 
 
 def test_a_solver_without_teams_refuses_in_one_line(run_cli):
+    from roadmap_stealth.search import SOLVERS, solver_class
+
+    refusing = [m for m in SOLVERS if not solver_class(m).supports_teams]
+    if not refusing:
+        pytest.skip("every solver solves teams")
+    method = refusing[0]
     code, out, err = run_cli("solve", GRID, "--agent", "2,2", "--guard", "25,15", "--guard",
-                             "6,4", "-T", "2", "-P", "3")
+                             "6,4", "-T", "2", "-P", "3", "--method", method)
+    name = solver_class(method).name
     assert code == 2 and out == ""
-    last = err.strip().splitlines()[-1]
-    assert last == "roadmap-stealth: error: minimax does not solve games against a team of guards"
-    assert "Traceback" not in err
+    assert err == (f"roadmap-stealth: error: {name} does not solve games against a team of "
+                   "guards\n")  # before the map is read: no snapping notes
 
 
 def test_team_geojson_picture_and_page(run_cli, tmp_path):

@@ -28,7 +28,7 @@ WRLD = str(Path(__file__).parent / "data/real/wrld/westport-house-floor-1.geojso
 PAGES = {
     "solve": ["solve", GRID, "--agent", "12.5,8.5", "--guard", "3.5,3.5", "-T", "6", "-P", "3",
               "-o", "{out}"],
-    # a team of two guards with their own ranges (brute force solves teams)
+    # two guards with their own ranges (brute force solves teams)
     "solve-team": ["solve", GRID, "--agent", "2,2", "--guard", "25,15", "--guard", "6,4",
                    "-T", "3", "-P", "3", "--method", "bruteforce", "--no-policy",
                    "--guard-range", "5", "--guard-range", "8", "-o", "{out}"],

@@ -12,6 +12,7 @@ import sys
 import time
 
 from ..config import MCTS_DEFAULT_ITERATIONS
+from ..errors import SolverError
 from . import PROG
 from .behaviour_options import (
     add_behaviour_arguments,
@@ -146,8 +147,10 @@ def _build_game(args: argparse.Namespace, started: float):
     from ..game import BuildBudget, build_game
     from ..search import solver_class
 
-    # fail before any heavy work
-    solver_class(check_behaviour_method(args)).check_rules(_rules(args.prune))
+    solver = solver_class(check_behaviour_method(args))
+    solver.check_rules(_rules(args.prune))  # fail before any heavy work
+    if len(guard_starts(args)) > 1 and not solver.supports_teams:
+        raise SolverError(f"{solver.name} does not solve games against a team of guards")
     check_budgets(args)
     guard_ranges(args)  # a count that fits neither once nor once per guard: before the work
     if args.output and not is_page(args.output):

@@ -40,6 +40,8 @@ sub-move per guard (``state.turn == GUARD + i`` while guard i moves), ``game.gua
 ``game.guard_detect[i][g][a]`` and ``game.guard_kinds`` replace ``guard_start`` and ``detect``::
 
     team = TeamGame(graph, detect, agent, [g1, g2], horizon, penalty, visibility=...)
+    team = build_game(plan, graph, agent=(x, y), guard=[(x1, y1), (x2, y2)], horizon=T,
+                      penalty=P, options=GameOptions(guard_range=(5.0, 8.0)))  # or one range
 """
 
 from .arrangement import Arrangement
