@@ -327,14 +327,34 @@ class BehaviourGame(TeamGame):
     def bounds(self, state: BehaviourState, tight: bool = True,
                evasion: bool = True) -> tuple[float, float]:
         """Admissible (lower, upper) bounds on the final *expected* value from ``state``: the
-        upper bound is the reward bound minus what the adversaries surely force, the lower one
-        collects nothing more and is detected at every step still to come."""
-        t, turn, a, g, token, det, _ = state
+        upper bound is the reward bound minus the larger of what the adversaries surely force
+        and the chance that the step under way is detected by the behaving guards; the lower
+        one collects nothing more and is detected at every step still to come."""
+        t, turn, a, g, token, det, memory = state
         now = self.reward.value(token) - self.penalty * det
         steps = self.horizon - t
         gain = self.reward.gain_bound(token, a, steps if turn == AGENT else steps - 1, tight)
         forced = self.forced_detections(steps, a, g, turn) if evasion else 0
+        if turn != AGENT and self.behaving:
+            forced = max(forced, self.step_detection(a, g, memory, turn))
         return now - self.penalty * steps, now + gain - self.penalty * forced
+
+    def step_detection(self, a: int, g: Sequence[int], memory: Sequence[tuple[int, int]],
+                       turn: int) -> float:
+        """The chance that the behaving guards detect the agent on ``a`` in the step under way
+        (``turn``: the next sub-move; the guards before it in :attr:`turn_order` have moved):
+        independent moves, so one minus the product of each guard's chance to miss."""
+        rank = self.turn_order.index(turn - GUARD)
+        missed = 1.0
+        for r, i in enumerate(self.behaving):
+            rows = self.guard_detect[i]
+            if r < rank:
+                if rows[g[i]][a]:
+                    return 1.0
+                continue
+            candidates = self.intent(i, g[i], memory[i])[0]
+            missed *= 1.0 - sum(rows[x][a] for x in candidates) / len(candidates)
+        return 1.0 - missed
 
 
 def with_behaviours(game: Any, behaviours: Behaviour | Sequence[Behaviour]) -> BehaviourGame:

@@ -18,7 +18,9 @@ Rules (``prune=`` names; all on by default):
 * ``evasion``   the detections the adversaries can force (hide-and-seek tables);
 * ``tt``        transpositions over (t, turn, agent, guards, their memories, reward token),
                 storing value bounds;
-* ``ordering``  agent moves by upper bound, adversary moves by lower bound.
+* ``ordering``  agent moves by upper bound, adversary moves by lower bound;
+* ``leaf``      the last step in closed form: an agent move's reward minus P times its chance
+                of being detected (no guard move is created).
 
 Values are searched as final values; the table stores *future* values (past detections added
 back) so that states reached with different detection counts share entries. The principal
@@ -42,7 +44,8 @@ if TYPE_CHECKING:
     from ..game.protocol import GameProtocol
 
 CHANCE = -1
-RULES = ("alphabeta", "star1", "star2", "sibling", "reach", "evasion", "tt", "ordering")
+RULES = ("alphabeta", "star1", "star2", "sibling", "reach", "evasion", "tt", "ordering",
+         "leaf")
 INF = math.inf
 
 
@@ -145,6 +148,8 @@ class ExpectimaxSolver(Solver):
                                              game.chance_outcomes(state)]
             return got
 
+        last_step = self._last_step(created) if "leaf" in rules else None
+
         def search(state, alpha, beta):
             t, turn, _, _, tok, det = state[:6]
             if turn == AGENT and t >= horizon:
@@ -163,7 +168,9 @@ class ExpectimaxSolver(Solver):
                         stats["tt_hits"] += 1
                         return (lo if lo >= beta else hi), ()
             player = player_of(state)
-            if player == CHANCE:
+            if last_step is not None and turn == AGENT and t == horizon - 1:
+                value, line = last_step(state)
+            elif player == CHANCE:
                 value, line = chance_node(state, alpha, beta)
             else:
                 value, line = choice_node(state, player == AGENT, alpha, beta)
@@ -308,6 +315,47 @@ class ExpectimaxSolver(Solver):
             return limits, None
 
         return search
+
+    def _last_step(self, created):
+        """``last_step(state) -> (value, line)``: the last step in closed form (rule ``leaf``):
+        agent move a2 is worth its reward minus P times the chance that it is detected, which
+        is 1 when some adversary has a move that detects it, else the chance that some
+        behaving guard's move does (they move independently); no guard move is created."""
+        game = self.game
+        moves, rows, penalty = game.moves, game.guard_detect, game.penalty
+        advance, value_of = game.reward.advance, game.reward.value
+        behaving = set(getattr(game, "behaving", ()))
+        order = game.turn_order
+
+        def last_step(state):
+            _, _, a, g, tok, det, memory = state
+            options = moves[a]
+            created(len(options))
+            choices = [game.intent(i, g[i], memory[i])[0] if i in behaving else moves[g[i]]
+                       for i in range(len(g))]
+            best, best_line = -INF, ()
+            for a2 in options:
+                sure = any(rows[i][x][a2] for i in range(len(g)) if i not in behaving
+                           for x in choices[i])
+                if sure:
+                    caught = 1.0
+                else:
+                    missed = 1.0
+                    for i in behaving:
+                        c = choices[i]
+                        missed *= 1.0 - sum(rows[i][x][a2] for x in c) / len(c)
+                    caught = 1.0 - missed
+                v = value_of(advance(tok, a2)) - penalty * (det + caught)
+                if v > best:
+                    best, best_line = v, (a2, *(
+                        choices[i][0] if i in behaving else
+                        next((x for x in choices[i] if rows[i][x][a2]), choices[i][0])
+                        for i in order))
+                    if state.t == 0:
+                        self.offer(v, self.team_order_pv(best_line))
+            return best, best_line
+
+        return last_step
 
     # ----- the read-out -------------------------------------------------------------------
     def _read_out(self, search, root) -> None:
