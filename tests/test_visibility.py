@@ -346,3 +346,37 @@ def test_bad_input_raises_library_errors() -> None:
         visibility_polygon(plan, (0.5, 0.5), range=-1)
     with pytest.raises(InputError, match="points"):
         visibility_polygons(plan, [1, 2, 3])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_shared_stars_give_the_same_matrix_and_polygons_with_one_sweep_per_point(seed,
+                                                                                 monkeypatch):
+    """Inside ``sharing_stars`` the matrix and the polygons are those computed apart, and each
+    viewpoint is swept once (repeated points too); nothing is kept after the block."""
+    from roadmap_stealth import visibility
+    from roadmap_stealth.visibility import exact, starmemo
+
+    rng = np.random.default_rng(seed)
+    if seed % 2:
+        plan = random_holes_plan(rng, n_holes=5)
+        pts = sample_free(plan, 12, rng)
+    else:
+        cells = random_grid(rng, 9, 7, 0.3)
+        plan, pts = grid_plan(cells), cell_centres(cells)[:30]
+    pts = np.concatenate([pts, pts[:3]])  # repeated viewpoints
+    matrix = visibility_matrix(plan, pts, range=3.0)
+    polygons = visibility_polygons(plan, pts[::2], range=2.5)
+    unlimited = visibility_polygons(plan, pts[1::2])
+    swept: list[int] = []
+    sweep = exact._swept
+    monkeypatch.setattr(exact, "_swept",
+                        lambda index, p, full: swept.append(len(p)) or sweep(index, p, full))
+    with visibility.sharing_stars(plan):
+        shared_polygons = visibility_polygons(plan, pts[::2], range=2.5)
+        shared_matrix = visibility_matrix(plan, pts, range=3.0)
+        again = visibility_polygons(plan, pts[1::2])
+    assert (shared_matrix == matrix).all()
+    assert [shapely.to_wkb(p) for p in shared_polygons] == [shapely.to_wkb(p) for p in polygons]
+    assert [shapely.to_wkb(p) for p in again] == [shapely.to_wkb(p) for p in unlimited]
+    assert sum(swept) == len({tuple(p) for p in pts.tolist()})
+    assert not starmemo._MEMOS

@@ -208,12 +208,12 @@ def build_game(
     build_note = _hold_to_budget(clock, budget)
     clock.lap("estimate")
     guard_sight = team_sight(plan, points, ranges)
-    det = guard_sight(sighted)
-    clock.lap("detection table")
-
     cover = PolygonCover(n=n, source=agent_polygons, walls=walls,
                          area_model=options.area_model, cell=options.raster_cell)
-    _fill_cover(cover, reach, dict(zip(sample, sample_polygons, strict=True)))
+    with vis.sharing_stars(plan):  # a node's one sweep gives its detections and its polygon
+        det = guard_sight(sighted)
+        clock.lap("detection table")
+        _fill_cover(cover, reach, dict(zip(sample, sample_polygons, strict=True)))
     clock.lap("visibility polygons")
     parts = clock.estimate.parts
     clock.check_ahead("region overlay", parts.get("overlay", parts.get("raster", 0.0)))

@@ -27,11 +27,13 @@ from .predicates import within_range
 from .rangeclip import DEFAULT_ARC_TOLERANCE, clip_star_ring, ring_polygon, rings_polygons
 from .sight import segment_sees
 from .sight import visibility_matrix as _visibility_matrix
+from .starmemo import sharing_stars as _sharing_stars
 
 __all__ = [
     "BACKENDS",
     "DEFAULT_ARC_TOLERANCE",
     "sees",
+    "sharing_stars",
     "visibility_area",
     "visibility_matrix",
     "visibility_polygon",
@@ -40,6 +42,13 @@ __all__ = [
 ]
 
 BACKENDS = ("exact", "cgal")
+
+
+def sharing_stars(plan: FloorPlan):
+    """A context: within it, the exact backend sweeps each viewpoint of ``plan`` once for
+    :func:`visibility_matrix` and :func:`visibility_polygons` together (a game's build asks
+    both of the same nodes); nothing is kept after it (:mod:`.starmemo`)."""
+    return _sharing_stars(plan_index(plan))
 
 
 def _check_range(range: float | None) -> None:

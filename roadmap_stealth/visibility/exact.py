@@ -24,6 +24,7 @@ import shapely
 from .pinch import blocked_at_many
 from .planindex import PartIndex, PinchIndex, PlanIndex, wedges_at
 from .predicates import in_segment_box, on_lattice, open_arc, orient_sign, orient_sign_of
+from .starmemo import star_memo
 
 _TWO_PI = 2.0 * np.pi
 #: Angular intervals narrower than this (radians) are slivers left by rounding.
@@ -470,6 +471,19 @@ def stars(index: PlanIndex, points: np.ndarray) -> list[Star]:
 
 
 def _batch(index: PlanIndex, points: np.ndarray, full: bool) -> list:
+    """Stars (``full``) or rings of many viewpoints; inside a :func:`.starmemo.sharing_stars`
+    block each viewpoint's star is swept once (whole, so that it serves both)."""
+    memo = star_memo(index)
+    if memo is None:
+        return _swept(index, points, full)
+    keys = [(x, y) for x, y in points.tolist()]
+    new = list(dict.fromkeys(k for k in keys if k not in memo))
+    if new:
+        memo.update(zip(new, _swept(index, np.array(new, dtype=float), True), strict=True))
+    return [memo[k] if full else memo[k].ring for k in keys]
+
+
+def _swept(index: PlanIndex, points: np.ndarray, full: bool) -> list:
     """Stars (``full``) or rings of many viewpoints: block sweeps, then :func:`star` for the
     viewpoints a block cannot decide."""
     out: list = [None] * len(points)
