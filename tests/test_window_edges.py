@@ -3,7 +3,9 @@
 ``regions.window_edges`` keeps the visibility-polygon edges that do not lie along a wall. It
 used to test every edge against a thin band around the walls (``covered_by``); now the edges'
 end-point distances to the wall segments decide nearly all of them and only the rest meet the
-band. The reference here is the band test on every edge, kept as it was.
+band, and straight runs of edges are tested as one segment first. The references here are the
+band test on every edge, kept as it was, and the wall test (distances, then the band) on every
+edge one by one.
 """
 
 from __future__ import annotations
@@ -33,9 +35,17 @@ def band_reference(polys, walls) -> tuple[np.ndarray, np.ndarray]:
     return edges[window], owners[window]
 
 
-def _same(polys, walls) -> None:
+def per_edge_reference(polys, walls) -> tuple[np.ndarray, np.ndarray]:
+    """Every edge through the wall test one by one (no runs)."""
+    starts, ends, owners = regions.polygon_edges(polys)
+    test = regions.WallTest(walls, 1e-11 * max(1.0, float(np.abs(starts).max())))
+    window = ~test.on_walls(starts, ends)[0]
+    return shapely.linestrings(np.stack([starts[window], ends[window]], axis=1)), owners[window]
+
+
+def _same(polys, walls, reference=band_reference) -> None:
     got_edges, got_owner = regions.window_edges(polys, walls)
-    want_edges, want_owner = band_reference(polys, walls)
+    want_edges, want_owner = reference(polys, walls)
     assert got_owner.tolist() == want_owner.tolist()
     assert shapely.equals_exact(got_edges, want_edges, tolerance=0).all()
 
@@ -55,6 +65,7 @@ def test_window_edges_match_the_band_test(where):
     for kw in ({}, {"range": 4.0}):
         polys = _node_polygons(plan, graph, 25, **kw)
         _same(polys, plan.sight_space.boundary)
+        _same(polys, plan.sight_space.boundary, per_edge_reference)
 
 
 @settings(max_examples=40, deadline=None, database=None)
@@ -73,6 +84,18 @@ def test_window_edges_match_the_band_test_on_random_plans(seed, grid):
     assume(len(points) > 0)
     polys = visibility.visibility_polygons(plan, points[:15])
     _same(polys, plan.sight_space.boundary)
+    _same(polys, plan.sight_space.boundary, per_edge_reference)
+
+
+@pytest.mark.parametrize("where", ["dxf/barcelona-pavilion-plan.dxf",
+                                   "ros/nav2_depot/depot.yaml",
+                                   "wrld/westport-house-floor-2.geojson"])
+def test_runs_give_the_per_edge_result_on_real_plans(where):
+    """Straight runs (axis-aligned on pixel maps, rounded hit points on vector plans) decide
+    exactly what the per-edge test decides, whatever the band does there."""
+    plan = load_plan(REAL / where)
+    polys = _node_polygons(plan, build_roadmap(plan, "grid"), 20)
+    _same(polys, plan.sight_space.boundary, per_edge_reference)
 
 
 def test_where_the_band_comes_back_empty_the_walls_still_drop():

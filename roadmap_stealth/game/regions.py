@@ -167,38 +167,88 @@ def window_edges(polys: Sequence[BaseGeometry], walls: BaseGeometry,
                  check: Callable[[str], None] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The edges of ``polys`` not lying wholly on a wall (the only ones the fast overlay nodes)
     and, per edge, the index of the polygon it bounds (the build estimate counts their
-    crossings, :mod:`.estimate`). ``check(stage)`` is called after the distance test and after
+    crossings, :mod:`.estimate`). ``check(stage)`` is called after each distance test and after
     each :data:`EDGE_CHUNK` edges of the band test (the test is per edge, so the chunks do not
     change the result).
 
-    An edge lies on the walls when it lies within a thin band around them. Most edges are
-    decided by their end points' distances to the wall segments alone (:func:`_by_distance`):
-    both within a quarter of the band of one segment, it lies in the band; its midpoint
-    farther than twice the band from every segment, it does not. Only the others are tested
-    against the band polygon itself (which is then built).
+    An edge lies on the walls when it lies within a thin band around them (:class:`WallTest`).
+    A visibility polygon has a vertex wherever a ray met a wall, so most of its vertices lie
+    straight between their neighbours along one wall: such a run of edges is tested as one
+    segment first, by its end points' distances alone. Where both lie near one wall segment,
+    every edge whose own end points lie as near that segment is on the walls, as the per-edge
+    test would find; the other edges of a run are tested one by one. The result is the per-edge
+    test's, at a fraction of the edges.
     """
-    starts, ends, owners = polygon_edges(polys)
-    edges = shapely.linestrings(np.stack([starts, ends], axis=1))
-    width = 1e-11 * _coordinate_scale(starts)
-    on_wall, off_wall = _by_distance(edges, starts, ends, walls, width)
-    if check is not None:
-        check("overlay wall-edge test")
-    window = ~on_wall
-    unsure = np.nonzero(~on_wall & ~off_wall)[0]
-    if len(unsure):
-        band = shapely.buffer(walls, width, quad_segs=1)
-        shapely.prepare(band)
-    # an edge is dropped only when it lies wholly along the walls (within the thin band)
-    for start in range(0, len(unsure), EDGE_CHUNK):
-        part = unsure[start:start + EDGE_CHUNK]
-        window[part] = ~shapely.covered_by(edges[part], band)
-        if check is not None:
-            check("overlay wall-edge test")
-    return edges[window], owners[window]
+    starts, ends, owners, ring = _ring_edges(polys)
+    test = WallTest(walls, 1e-11 * _coordinate_scale(starts), check)
+    first, last, run = _straight_runs(starts, ring)
+    run_on, run_wall = test.on_walls(starts[first], ends[last], band=False)
+    on_wall, wall = run_on[run], run_wall[run]
+    multi = np.nonzero((first != last)[run])[0]
+    sure = multi[wall[multi] >= 0]
+    sure = sure[test.near(starts[sure], wall[sure]) & test.near(ends[sure], wall[sure])]
+    redo = np.setdiff1d(multi, sure, assume_unique=True)
+    if len(redo):
+        on_wall[redo] = test.on_walls(starts[redo], ends[redo])[0]
+    window = np.nonzero(~on_wall)[0]
+    return shapely.linestrings(np.stack([starts[window], ends[window]], axis=1)), owners[window]
+
+
+class WallTest:
+    """Whether segments lie on the walls: wholly within the band of half-width ``width``
+    around them.
+
+    Most segments are decided by their end points' distances to the wall segments alone
+    (:func:`_by_distance`): both within a quarter of the band of one segment, it lies in the
+    band; its midpoint farther than twice the band from every segment, it does not. Only the
+    others are tested against the band polygon itself (built on first need).
+    """
+
+    def __init__(self, walls: BaseGeometry, width: float,
+                 check: Callable[[str], None] | None = None) -> None:
+        self.walls, self.width, self.check = walls, width, check
+        self.wall_a, self.wall_b = _wall_segments(walls)
+        self.tree = shapely.STRtree(shapely.linestrings(np.stack([self.wall_a, self.wall_b],
+                                                                 axis=1)))
+        self._band: BaseGeometry | None = None
+
+    def on_walls(self, starts: np.ndarray, ends: np.ndarray, band: bool = True
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """Per segment starts[i] -> ends[i]: does it lie wholly in the band; and the wall
+        segment both its end points lie near when that decided it (else -1). Without
+        ``band``, what the distances leave undecided counts as off the walls."""
+        edges = shapely.linestrings(np.stack([starts, ends], axis=1))
+        wall, off_wall = _by_distance(self, edges, starts, ends)
+        on_wall = wall >= 0
+        if self.check is not None:
+            self.check("overlay wall-edge test")
+        unsure = np.nonzero(~on_wall & ~off_wall)[0] if band else []
+        if len(unsure) and self._band is None:
+            self._band = shapely.buffer(self.walls, self.width, quad_segs=1)
+            shapely.prepare(self._band)
+        for start in range(0, len(unsure), EDGE_CHUNK):
+            part = unsure[start:start + EDGE_CHUNK]
+            on_wall[part] = shapely.covered_by(edges[part], self._band)
+            if self.check is not None:
+                self.check("overlay wall-edge test")
+        return on_wall, wall
+
+    def near(self, points: np.ndarray, walls: np.ndarray) -> np.ndarray:
+        """Per point: within a quarter of the band of its wall segment (as the distance test
+        computes it)."""
+        return _point_segment_distance(points, self.wall_a[walls],
+                                       self.wall_b[walls]) <= self.width / 4
 
 
 def polygon_edges(polys: Sequence[BaseGeometry]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every ring edge of ``polys``: start points, end points and the index of its polygon."""
+    starts, ends, owners, _ = _ring_edges(polys)
+    return starts, ends, owners
+
+
+def _ring_edges(polys: Sequence[BaseGeometry]
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`polygon_edges` and each edge's ring number (the edges in ring order)."""
     rings, owners = [], []
     for k, poly in enumerate(polys):
         for part in shapely.get_parts(poly):
@@ -207,30 +257,65 @@ def polygon_edges(polys: Sequence[BaseGeometry]) -> tuple[np.ndarray, np.ndarray
                 owners.append(np.full(len(rings[-1]) - 1, k))
     starts = np.concatenate([r[:-1] for r in rings])
     ends = np.concatenate([r[1:] for r in rings])
-    return starts, ends, np.concatenate(owners)
+    ring = np.repeat(np.arange(len(rings)), [len(r) - 1 for r in rings])
+    return starts, ends, np.concatenate(owners), ring
 
 
-def _by_distance(edges: np.ndarray, starts: np.ndarray, ends: np.ndarray, walls: BaseGeometry,
-                 width: float) -> tuple[np.ndarray, np.ndarray]:
-    """Edges certainly inside the band of half-width ``width`` around the walls (both end
-    points within ``width / 4`` of one wall segment: the whole edge is, and the band holds
-    every point that close to a wall even where its corners are cut), and edges certainly not
-    (their midpoint beyond ``2 * width`` of every wall segment). The wall segments near each
-    edge come from one tree query; the distances are then computed in floats, whose error
-    (about 1e-16 of the coordinates) is far below the band's 1e-11. ``edges``: the segments
-    starts -> ends as linestrings (the caller's, built once)."""
-    a, b = _wall_segments(walls)
-    tree = shapely.STRtree(shapely.linestrings(np.stack([a, b], axis=1)))
-    edge, seg = tree.query(edges, predicate="dwithin", distance=2 * width)
-    sa, sb = a[seg], b[seg]
+def _straight_runs(starts: np.ndarray, ring: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Maximal runs of ring edges joined at (nearly) straight vertices, in floats: each run's
+    first and last edge, and each edge's run. A ring's last run may wrap past its first edge.
+    (Only a grouping: :func:`window_edges` checks every edge of a run against its wall.)"""
+    index = np.arange(len(starts))
+    lo = np.searchsorted(ring, ring, side="left")  # each edge's ring holds edges lo .. hi - 1
+    hi = np.searchsorted(ring, ring, side="right")
+    u = starts - starts[np.where(index == lo, hi - 1, index - 1)]  # from the vertex before
+    w = starts[np.where(index == hi - 1, lo, index + 1)] - starts  # to the vertex after
+    cross = u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]
+    dot = u[:, 0] * w[:, 0] + u[:, 1] * w[:, 1]
+    straight = (np.abs(cross) <= STRAIGHT * dot) & (dot > 0)
+    bent = np.zeros(int(ring[-1]) + 1, dtype=bool)  # (a ring straight all round has no run)
+    np.logical_or.at(bent, ring, ~straight)
+    straight &= bent[ring]
+    heads = np.nonzero(~straight)[0]  # each run's first edge, in ring order
+    head_ring = ring[heads]
+    ring_first = heads[np.searchsorted(head_ring, head_ring, side="left")]
+    after = np.append(heads[1:], -1)
+    same = np.append(head_ring[1:] == head_ring[:-1], False)
+    wrap_last = np.where(ring_first > lo[heads], ring_first - 1, hi[heads] - 1)
+    last = np.where(same, after - 1, wrap_last)
+    # an edge belongs to the latest head before it in its ring, else to the ring's last run
+    run = np.searchsorted(heads, index, side="right") - 1
+    mine = (run >= 0) & (head_ring[np.maximum(run, 0)] == ring)
+    run = np.where(mine, run, np.searchsorted(head_ring, ring, side="right") - 1)
+    return heads, last, run
+
+
+#: A vertex is straight between its neighbours when the sine of its turn is below this.
+STRAIGHT = 1e-9
+
+
+def _by_distance(test: WallTest, edges: np.ndarray, starts: np.ndarray, ends: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """The wall segment (-1: none) of the segments certainly inside the band of half-width
+    ``test.width`` around the walls (both end points within ``width / 4`` of one wall segment:
+    the whole segment is, and the band holds every point that close to a wall even where its
+    corners are cut), and the segments
+    certainly not (their midpoint beyond ``2 * width`` of every wall segment). The wall
+    segments near each segment come from one tree query; the distances are then computed in
+    floats, whose error (about 1e-16 of the coordinates) is far below the band's 1e-11.
+    ``edges``: the segments starts -> ends as linestrings (the caller's, built once)."""
+    width = test.width
+    edge, seg = test.tree.query(edges, predicate="dwithin", distance=2 * width)
+    sa, sb = test.wall_a[seg], test.wall_b[seg]
     near = (_point_segment_distance(starts[edge], sa, sb) <= width / 4) & (
         _point_segment_distance(ends[edge], sa, sb) <= width / 4)
-    on_wall = np.zeros(len(starts), dtype=bool)
-    on_wall[edge[near]] = True
+    wall = np.full(len(starts), -1, dtype=np.int64)
+    wall[edge[near]] = seg[near]  # one such wall segment of each
     mid_near = _point_segment_distance((starts[edge] + ends[edge]) / 2, sa, sb) <= 2 * width
     off_wall = np.ones(len(starts), dtype=bool)
     off_wall[edge[mid_near]] = False
-    return on_wall, off_wall
+    return wall, off_wall
 
 
 def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
