@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from roadmap_stealth.game.behaviours import Patrol, RandomWalk, with_behaviours
+from roadmap_stealth.game.behaviours import Adversary, Patrol, RandomWalk, with_behaviours
 from roadmap_stealth.game.instances import grid_game
 from roadmap_stealth.search import solve
 from roadmap_stealth.testing import expectimax_value
@@ -47,9 +47,7 @@ def test_alert_patrol_reads_its_route_and_prints_the_expectations(room, run_cli)
     assert "expected value" in out and "probability of at least one detection" in out
     assert "most likely line" in out
     base = grid_game(ROOM, (0.6, 0.4), (6.5, 3.5), 3, 5.0)
-    ids = base.node_ids
-    route = (ids[base.guard_start], min(range(base.n), key=lambda v: (
-        (base.positions[v][0] - 0.5) ** 2 + (base.positions[v][1] - 3.5) ** 2)))
+    route = (base.guard_start, _node_at(base, (0.5, 3.5)))
     game = with_behaviours(base, Patrol(route, alert=True))
     value = solve(game, "minimax").value
     assert f"value {value:.6f} (optimal)" in out
@@ -70,3 +68,23 @@ def test_options_that_do_not_fit_are_one_line_and_exit_2(room, run_cli, extra, m
     code, out, err = run_cli("solve", room, *START, *extra)
     assert code == 2 and out == ""
     assert message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_one_behaviour_per_guard_in_guard_order(room, run_cli):
+    code, out, err = run_cli("solve", "--json", room, "--agent", "0.6,0.4", "--guard", "6.5,3.5",
+                             "--guard", "0.5,3.5", "-T", "2", "-P", "5",
+                             "--guard-behaviour", "adversary", "--guard-behaviour", "patrol",
+                             "--patrol", "0.5,3.5;3.5,3.5")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["guard_behaviours"] == ["adversary", "patrol"]
+    assert len(data["guard_paths"]) == 2 and len(data["patrol_routes"]) == 1
+    base = grid_game(ROOM, (0.6, 0.4), [(6.5, 3.5), (0.5, 3.5)], 2, 5.0)
+    route = [_node_at(base, (0.5, 3.5)), _node_at(base, (3.5, 3.5))]
+    game = with_behaviours(base, [Adversary(), Patrol(route)])
+    assert data["value"] == pytest.approx(expectimax_value(game), abs=1e-9)
+
+
+def _node_at(game, point):
+    return min(range(game.n), key=lambda v: (game.positions[v][0] - point[0]) ** 2
+               + (game.positions[v][1] - point[1]) ** 2)
