@@ -79,7 +79,9 @@ def sweep_collection(plan: FloorPlan, result: Any) -> dict:
     """A sweep's candidates (a :class:`~roadmap_stealth.sweeps.SweepResult`, positions in the
     plan's frame) as points with their row as properties (``role``: ``candidate guard`` or
     ``candidate agent``; ``best``), the fixed player as one more point (``role``: ``fixed
-    agent``/``fixed guard``), and the sweep's settings as the collection's ``properties``."""
+    agent``/``fixed guard``; against a team every fixed guard, with its number ``guard``), a
+    placement's posts (``role``: ``post``, ``post`` 1..K, the value after each), and the
+    sweep's settings as the collection's ``properties``."""
     features = []
     best = result.best.node if result.best is not None else None
     for row in result.rows:
@@ -88,10 +90,16 @@ def sweep_collection(plan: FloorPlan, result: Any) -> dict:
         props = {k: v for k, v in asdict(row).items() if k not in ("x", "y")}
         features.append(feature(plan, Point(row.x, row.y), **props,
                                 role=f"candidate {result.vary}", best=row.node == best))
-    if result.fixed["position"]:
+    if result.fixed.get("position"):
         features.append(feature(plan, Point(result.fixed["position"]),
                                 role=f"fixed {result.fixed['player']}",
                                 node=result.fixed["node"]))
+    for k, guard in enumerate(result.fixed.get("guards", []), start=1):
+        features.append(feature(plan, Point(guard["position"]), role="fixed guard",
+                                node=guard["node"], guard=k))
+    for k, post in enumerate(result.posts, start=1):
+        props = {c: v for c, v in asdict(post).items() if c not in ("x", "y")}
+        features.append(feature(plan, Point(post.x, post.y), **props, role="post", post=k))
     doc = collection(plan, features)
     doc["properties"] = {"vary": result.vary, "horizon": result.horizon,
                          "penalty": result.penalty, "complete": result.complete}

@@ -14,6 +14,13 @@ ones:
 ``chase``    towards where it last saw the agent (it sees the agent when the agent stands in its
              visibility region or on its node); with no sighting to follow, it patrols.
 
+Against a team (docs/semantics.md "Several guards") every guard has its own policy object
+(:attr:`GuardSetup.index` says which guard it is): ``random``, ``patrol`` and ``chase`` guards move
+on their own, each from its own node with its own sight; the ``minimax`` guards of a team choose
+their moves together (:func:`guard_moves`): the best joint reply of theirs to the agent's move,
+the other guards' moves of this step taken as they are, the whole team assumed to play
+optimally afterwards. With one guard this is the one guard's optimal reply.
+
 A new guard is a subclass with a ``name`` and a :meth:`~GuardPolicy.move`, added with
 :func:`register_guard_policy`.
 """
@@ -21,6 +28,8 @@ A new guard is a subclass with a ``name`` and a :meth:`~GuardPolicy.move`, added
 from __future__ import annotations
 
 import contextlib
+import itertools
+import math
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -31,17 +40,20 @@ from .errors import GameError, SolverError
 from .game.build import GameOptions, default_snap_tolerance, snap_point
 from .game.core import hop_distances
 from .game.protocol import GameProtocol
+from .planners import check_team_solver
 from .registry import Registry
 from .search import check_tree
-from .search.first_moves import best_reply
+from .search.first_moves import best_reply, reply_value
+from .search.teams import detection_rows
 
 
 @dataclass(frozen=True)
 class GuardSetup:
     """What a guard policy is made from: the mission's game (its starts are the mission's), the
     plan (waypoints are snapped on it), the game's options (snap tolerance), the ``patrol``
-    waypoints (nodes or points; None: the policy's own), the mission's random stream and the
-    per-step search ``budget`` (``max_seconds``, ``max_nodes``) of searching policies."""
+    waypoints (nodes or points; None: the policy's own), the mission's random stream, the
+    per-step search ``budget`` (``max_seconds``, ``max_nodes``) of searching policies, and
+    ``index``: which guard of the team (0-based, team order) the policy moves."""
 
     game: GameProtocol
     plan: Any
@@ -49,6 +61,7 @@ class GuardSetup:
     rng: np.random.Generator
     patrol: Sequence[int | tuple[float, float]] | None = None
     budget: Mapping[str, Any] = field(default_factory=dict)
+    index: int = 0
 
 
 class GuardPolicy:
@@ -58,17 +71,49 @@ class GuardPolicy:
     name: ClassVar[str]
     #: whether the policy follows a patrol route (``patrol`` waypoints apply to it)
     follows_route: ClassVar[bool] = False
+    #: whether the team's guards of this policy choose their moves together
+    #: (:meth:`joint_move`), after the others have chosen theirs
+    plans_jointly: ClassVar[bool] = False
 
     def __init__(self, setup: GuardSetup) -> None:
         self.route: list[int] = []
+        self.index = setup.index
 
     def check(self) -> None:
         """Refuse, before step 1, a policy that could never move in time (a hopeless search)."""
+
+    def node(self, game: GameProtocol) -> int:
+        """This guard's current node in ``game``."""
+        return game.guard_starts[self.index]
+
+    def sees(self, game: GameProtocol, g: int, a: int) -> bool:
+        """Whether this guard, on node ``g``, detects an agent on ``a`` (its own sight)."""
+        return bool(detection_rows(game)[self.index][g][a])
 
     def move(self, game: GameProtocol, agent_next: int) -> int:
         """Where the guard goes after the agent moved to ``agent_next`` in ``game`` (the
         mission's game re-started at the current positions)."""
         raise NotImplementedError
+
+    def joint_move(self, game: GameProtocol, agent_next: int, movers: Sequence[int],
+                   known: Mapping[int, int]) -> dict[int, int]:
+        """The moves of the team's guards ``movers`` (this policy's), the other guards' moves
+        of this step ``known``: a ``plans_jointly`` policy's team move."""
+        raise NotImplementedError
+
+
+def guard_moves(policies: Sequence[GuardPolicy], game: GameProtocol,
+                agent_next: int) -> tuple[int, ...]:
+    """Every guard's next node, in team order: each policy that moves on its own in guard order
+    (so a shared random stream is drawn in that order), then the guards whose policy plans
+    jointly, together, knowing those moves. One guard: its policy's :meth:`~GuardPolicy.move`."""
+    if len(policies) == 1:
+        return (policies[0].move(game, agent_next),)
+    moves = {i: p.move(game, agent_next) for i, p in enumerate(policies) if not p.plans_jointly}
+    joint = [i for i, p in enumerate(policies) if p.plans_jointly]
+    if joint:
+        moves.update(policies[joint[0]].joint_move(game, agent_next, joint, moves))
+    return tuple(moves[i] for i in range(len(policies)))
 
 
 #: Guard policies by name, built-in ones first (``config.GUARD_POLICY_NAMES``).
@@ -84,6 +129,7 @@ class MinimaxGuard(GuardPolicy):
     reply gets the mission's per-step budget."""
 
     name = "minimax"
+    plans_jointly = True
 
     def __init__(self, setup: GuardSetup) -> None:
         super().__init__(setup)
@@ -92,11 +138,33 @@ class MinimaxGuard(GuardPolicy):
 
     def check(self) -> None:
         with _as_the_guards():
+            check_team_solver(self.game, "minimax")
             check_tree(self.game, "minimax", **self.budget)
 
     def move(self, game: GameProtocol, agent_next: int) -> int:
         with _as_the_guards():
             return best_reply(game, agent_next, **self.budget)
+
+    def joint_move(self, game: GameProtocol, agent_next: int, movers: Sequence[int],
+                   known: Mapping[int, int]) -> dict[int, int]:
+        """The minimax guards' best joint reply: the lowest value of the sub-game after the
+        step, over the product of their moves (the first in product order on ties); the
+        per-step budget is shared by the replies' sub-games."""
+        choices = list(itertools.product(*(game.moves[game.guard_starts[i]] for i in movers)))
+        budget: dict[str, Any] = {}
+        if "max_seconds" in self.budget:
+            budget["max_seconds"] = self.budget["max_seconds"] / len(choices)
+        if "max_nodes" in self.budget:
+            budget["max_nodes"] = self.budget["max_nodes"] // len(choices)
+        best, best_value = choices[0], math.inf
+        with _as_the_guards():
+            for choice in choices:
+                moves = {**known, **dict(zip(movers, choice, strict=True))}
+                joint = tuple(moves[i] for i in range(game.team_size))
+                value = reply_value(game, agent_next, joint, **budget)
+                if value < best_value - 1e-9 * max(1.0, abs(value)):
+                    best, best_value = choice, value
+        return dict(zip(movers, best, strict=True))
 
 
 @contextlib.contextmanager
@@ -120,7 +188,7 @@ class RandomGuard(GuardPolicy):
         self.rng = setup.rng
 
     def move(self, game: GameProtocol, agent_next: int) -> int:
-        moves = game.moves[game.guard_start]
+        moves = game.moves[self.node(game)]
         return moves[int(self.rng.integers(len(moves)))]
 
 
@@ -135,11 +203,12 @@ class PatrolGuard(GuardPolicy):
         super().__init__(setup)
         self.hops = Hops(setup.game.moves)
         self.route = patrol_route(setup.game, setup.patrol, setup.plan,
-                                  setup.options.snap_tolerance)
+                                  setup.options.snap_tolerance,
+                                  setup.game.guard_starts[setup.index])
         self.leg = 0  # index of the waypoint the guard is heading for (modulo the route)
 
     def move(self, game: GameProtocol, agent_next: int) -> int:
-        return self.patrol_step(game.guard_start)
+        return self.patrol_step(self.node(game))
 
     def patrol_step(self, g: int) -> int:
         """One edge towards the current waypoint (the next one once this one is reached)."""
@@ -165,8 +234,8 @@ class ChaseGuard(PatrolGuard):
         self.target: int | None = None  # where the agent was last seen, until reached
 
     def move(self, game: GameProtocol, agent_next: int) -> int:
-        g = game.guard_start
-        if game.detect[g][agent_next]:
+        g = self.node(game)
+        if self.sees(game, g, agent_next):
             self.target = agent_next
         if self.target is not None and self.target != g:
             return self.hops.step_towards(g, self.target)
@@ -196,9 +265,9 @@ class Hops:
 
 
 def patrol_route(game: GameProtocol, patrol: Sequence[Any] | None, plan: Any,
-                 snap_tolerance: float | None) -> list[int]:
+                 snap_tolerance: float | None, start: int | None = None) -> list[int]:
     """Waypoints (node ids): the given points snapped to nodes, or farthest-point sampling of
-    four well-spread nodes from the guard's start."""
+    four well-spread nodes from the guard's ``start`` (None: the first guard's)."""
     if patrol:
         pts = np.array(game.positions, dtype=float)
         tol = snap_tolerance if snap_tolerance is not None else default_snap_tolerance(
@@ -214,7 +283,7 @@ def patrol_route(game: GameProtocol, patrol: Sequence[Any] | None, plan: Any,
                 route.append(snap_point(plan, pts, p, tol, f"patrol waypoint {i + 1}").node)
         return route
     hops = Hops(game.moves)
-    route = [game.guard_start]
+    route = [game.guard_starts[0] if start is None else start]
     while len(route) < 4:
         dists = [hops.dist(w) for w in route]
         far = max(range(game.n), key=lambda v: (min(d.get(v, -1) for d in dists), -v))

@@ -11,6 +11,11 @@ The agent is detected after the guard's move when it lies in the guard's visibil
 its node), as in the game. The mission records both trajectories, the area seen so far and the
 detections so far at every step, and the planning time of every step;
 :func:`simulate` returns it as a :class:`MissionResult`.
+
+Against a team of guards (docs/semantics.md "Several guards") every guard follows its own policy
+(one name for all, or one per guard), the agent is detected at a step when some guard detects it
+(at most one detection per step), the agent's planner searches the game against the whole team,
+and the result holds one path, one list of positions and one list of regions per guard.
 """
 
 from __future__ import annotations
@@ -27,12 +32,19 @@ import shapely
 
 from .config import REUSE_DEFAULT
 from .errors import InputError
-from .game.build import RANGE_ARC_TOLERANCE, BuildBudget, GameOptions, build_game
+from .game.build import (
+    RANGE_ARC_TOLERANCE,
+    BuildBudget,
+    GameOptions,
+    build_game,
+    guard_start_list,
+)
 from .game.protocol import GameProtocol
-from .guards import GUARD_POLICIES, GuardPolicy, GuardSetup, guard_policy_class
+from .guards import GUARD_POLICIES, GuardPolicy, GuardSetup, guard_moves, guard_policy_class
 from .planners import PLANNERS, Planner, planner_class
 from .search.base import check_seed
 from .search.limits import check_mission
+from .search.teams import detection_rows
 from .viewer import mission_svg
 from .visibility import visibility_polygons
 
@@ -42,11 +54,13 @@ __all__ = ["GUARD_POLICIES", "PLANNERS", "REUSE_DEFAULT", "MissionResult", "Miss
 
 @dataclass
 class MissionStep:
-    """One step of a mission: positions after the step, what was seen and suffered so far."""
+    """One step of a mission: positions after the step, what was seen and suffered so far.
+    ``guard``: the guard's node (against a team: a tuple, one node per guard);
+    ``detected_by``: the guards (0-based, team order) that detected the agent at this step."""
 
     t: int
     agent: int
-    guard: int
+    guard: Any
     detected: bool
     new_area: float
     area: float
@@ -54,20 +68,32 @@ class MissionStep:
     planning_seconds: float
     planned_value: float
     planner_optimal: bool
+    detected_by: tuple[int, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
-        return {
-            "t": self.t, "agent": self.agent, "guard": self.guard, "detected": self.detected,
+        """The step, JSON-ready; against a team ``guards`` (one node per guard) instead of
+        ``guard``, and ``detected_by`` (the guards' numbers, 1..k)."""
+        team = isinstance(self.guard, tuple)
+        where = {"guards": list(self.guard)} if team else {"guard": self.guard}
+        data = {
+            "t": self.t, "agent": self.agent, **where, "detected": self.detected,
             "new_area": self.new_area, "area": self.area, "detections": self.detections,
             "planning_seconds": self.planning_seconds, "planned_value": _finite(self.planned_value),
             "planner_optimal": self.planner_optimal,
         }
+        if team:
+            data["detected_by"] = [i + 1 for i in self.detected_by]
+        return data
 
 
 @dataclass
 class MissionResult:
     """A whole mission. ``agent_path``/``guard_path`` have L+1 nodes (t = 0 included);
-    ``steps[i]`` is step i+1; ``seen_regions[t]`` is the union of what the agent saw up to t."""
+    ``steps[i]`` is step i+1; ``seen_regions[t]`` is the union of what the agent saw up to t.
+
+    Against a team, ``guard_path``, ``guard_positions``, ``guard_regions`` and ``patrol_route``
+    hold one list per guard (``guard_positions[k][t]``), ``guard_policies`` each guard's
+    policy; :attr:`guard_paths` is every guard's path in either case."""
 
     agent_path: list[int]
     guard_path: list[int]
@@ -90,6 +116,18 @@ class MissionResult:
     #: the plan and roadmap the mission ran on, for pictures
     plan: Any = field(default=None, repr=False, compare=False)
     graph: Any = field(default=None, repr=False, compare=False)
+    #: each guard's policy, in team order (one guard: ``[guard_policy]``)
+    guard_policies: list[str] = field(default_factory=list)
+
+    @property
+    def team_size(self) -> int:
+        return max(1, len(self.guard_policies))
+
+    @property
+    def guard_paths(self) -> list[list[int]]:
+        """Every guard's nodes, t = 0..L, in team order (one guard: ``[guard_path]``)."""
+        return [list(self.guard_path)] if self.team_size == 1 else [list(p) for p in
+                                                                    self.guard_path]
 
     def _repr_svg_(self) -> str | None:
         """The mission's last step as a picture, for notebooks."""
@@ -113,11 +151,24 @@ class MissionResult:
         return float(sum(s.planning_seconds for s in self.steps))
 
     def to_json(self) -> dict[str, Any]:
+        """The mission, JSON-ready. Against a team, ``guard_paths`` (positions) and
+        ``guard_nodes`` hold one list per guard, ``guard_policies`` and ``patrol_routes``
+        replace ``guard_policy`` and ``patrol_route``; one guard keeps its one-guard keys."""
+        team = self.team_size > 1
+        if team:
+            paths = {"guard_paths": [[list(p) for p in track] for track in self.guard_positions]}
+            policy: dict[str, Any] = {
+                "guard_policies": list(self.guard_policies),
+                "patrol_routes": [list(r) for r in self.patrol_route]}
+        else:
+            paths = {"guard_path": [list(p) for p in self.guard_positions]}
+            policy = {"guard_policy": self.guard_policy,
+                      "patrol_route": list(self.patrol_route)}
         return {
             "agent_path": [list(p) for p in self.agent_positions],
-            "guard_path": [list(p) for p in self.guard_positions],
+            **paths,
             "agent_nodes": list(self.agent_path),
-            "guard_nodes": list(self.guard_path),
+            "guard_nodes": self.guard_paths if team else list(self.guard_path),
             "area": self.area,
             "detections": self.detections,
             "value": self.value,
@@ -130,8 +181,7 @@ class MissionResult:
             "penalty": self.penalty,
             "horizon": self.horizon,
             "planner": self.planner,
-            "guard_policy": self.guard_policy,
-            "patrol_route": list(self.patrol_route),
+            **policy,
             "area_model": self.area_model,
             "notes": list(self.notes),
         }
@@ -151,18 +201,23 @@ class MissionSpec:
     previous tree's statistics below the move played and the guard's reply); ``options``: the
     game's options (staying, ranges, snap tolerance, area model).
 
+    A team: ``guard`` a sequence of starts, one per guard (as
+    :func:`~roadmap_stealth.game.build.build_game` takes them), and ``guard_policy`` one name
+    for every guard or a sequence of one per guard, in team order; the ``patrol`` waypoints
+    are every route-following guard's.
+
     Checked when made (InputError naming the field): a positive step count within the mission
-    limit, known planner and guard policy, a valid seed.
+    limit, known planner and guard policies (one, or one per guard), a valid seed.
     """
 
     agent: int | tuple[float, float]
-    guard: int | tuple[float, float]
+    guard: Any
     steps: int
     horizon: int
     penalty: float
     planner: str = "mcts"
     planner_options: Mapping[str, Any] | None = None
-    guard_policy: str = "minimax"
+    guard_policy: str | Sequence[str] = "minimax"
     patrol: Sequence[int | tuple[float, float]] | None = None
     seed: int | None = None
     reuse: bool | None = None
@@ -174,8 +229,21 @@ class MissionSpec:
             raise InputError(f"must be a positive integer, got {steps!r}", "steps")
         check_mission(int(steps))
         planner_class(self.planner)
-        guard_policy_class(self.guard_policy)
+        self.policies()
         check_seed(self.seed)
+
+    def policies(self) -> tuple[str, ...]:
+        """Each guard's policy name, in team order (InputError for an unknown name or a count
+        that is neither one nor the number of guards)."""
+        guards = len(guard_start_list(self.guard))
+        names = ((self.guard_policy,) if isinstance(self.guard_policy, str)
+                 else tuple(self.guard_policy))
+        for name in names:
+            guard_policy_class(name)
+        if len(names) not in (1, guards):
+            raise InputError(f"{len(names)} guard policies for {guards} guards: give one policy "
+                             "for every guard or one per guard", "guard_policy")
+        return names * guards if len(names) == 1 else names
 
     @property
     def budget(self) -> dict[str, Any]:
@@ -202,88 +270,112 @@ def simulate(plan: Any, graph: nx.Graph, spec: MissionSpec, *,
     game = _mission_game(plan, graph, spec, notes, notify)
     reuse = REUSE_DEFAULT if spec.reuse is None else bool(spec.reuse)
     planner = planner_class(spec.planner)(spec.planner_options, rng, reuse)
-    guard = guard_policy_class(spec.guard_policy)(GuardSetup(
+    guards = [guard_policy_class(name)(GuardSetup(
         game=game, plan=plan, options=spec.options, rng=rng, patrol=spec.patrol,
-        budget=spec.budget))
+        budget=spec.budget, index=i)) for i, name in enumerate(spec.policies())]
     planner.check(game)  # refuse, before step 1, a search that could never finish
-    guard.check()
-    mission = _Mission(game, plan, spec.options.guard_range)
+    for guard in guards:
+        guard.check()
+    mission = _Mission(game, plan, spec.options.guard_ranges(len(guards)))
     for _ in range(spec.steps):
-        step = mission.step(planner, guard)
+        step = mission.step(planner, guards)
         if progress is not None:
             progress(step)
-    return mission.result(spec, guard, notes, graph)
+    return mission.result(spec, guards, notes, graph)
 
 
 class _Mission:
-    """A mission under way: the true positions, what the agent has seen, and the log."""
+    """A mission under way: the true positions, what the agent has seen, and the log (one
+    path and one list of regions per guard)."""
 
-    def __init__(self, game: GameProtocol, plan: Any, guard_range: float | None) -> None:
-        self.game, self.plan, self.guard_range = game, plan, guard_range
-        self.a, self.g = game.agent_start, game.guard_start
+    def __init__(self, game: GameProtocol, plan: Any,
+                 guard_ranges: Sequence[float | None]) -> None:
+        self.game, self.plan, self.guard_ranges = game, plan, tuple(guard_ranges)
+        self.team = len(self.guard_ranges) > 1
+        self.a, self.g = game.agent_start, tuple(game.guard_starts)
         self.visited: list[int] = []
         self.visited_once: set[int] = set()
         self.seen = game.polygons[self.a]
         self.initial_area = float(self.seen.area)
-        self.agent_path, self.guard_path = [self.a], [self.g]
-        self._guard_polygons: dict[int, Any] = {}
-        self.seen_regions, self.guard_regions = [self.seen], [self.guard_polygon(self.g)]
+        self.agent_path = [self.a]
+        self.guard_paths: list[list[int]] = [[g] for g in self.g]
+        self._guard_polygons: dict[tuple[int, float | None], Any] = {}
+        self.seen_regions = [self.seen]
+        self.guard_regions = [[self.guard_polygon(i, g)] for i, g in enumerate(self.g)]
+        self.rows = detection_rows(game)
         self.log: list[MissionStep] = []
 
-    def step(self, planner: Planner, guard: GuardPolicy) -> MissionStep:
+    def step(self, planner: Planner, guards: Sequence[GuardPolicy]) -> MissionStep:
         """Plan on the horizon-H game from the true state (what was seen counts as seen),
-        execute the move, let the guard reply, log what the agent saw and suffered."""
+        execute the move, let the guards reply, log what the agent saw and suffered."""
         game, a = self.game, self.a
-        current = game.with_starts(a, self.g, visited=self.visited)
+        current = game.with_starts(a, self._labels(self.g), visited=self.visited)
         t0 = time.perf_counter()
         a_next, planned, optimal = planner.plan(current)
         planning = time.perf_counter() - t0
-        g_next = guard.move(current, a_next)
+        g_next = guard_moves(guards, current, a_next)
         if a not in self.visited_once:  # seen once is seen: repeats would only lengthen
             self.visited_once.add(a)     # every re-start
             self.visited.append(a)
         self.a, self.g = a, g = a_next, g_next
-        hit = bool(game.detect[g][a])
+        by = tuple(i for i, (rows, gi) in enumerate(zip(self.rows, g, strict=True)) if rows[gi][a])
+        hit = bool(by)
         before = float(self.seen.area)
         if a not in self.visited_once:  # a polygon seen once is inside ``seen`` already
             self.seen = shapely.union(self.seen, game.polygons[a])
         step = MissionStep(
-            t=len(self.log) + 1, agent=a, guard=g, detected=hit,
+            t=len(self.log) + 1, agent=a, guard=g if self.team else g[0], detected=hit,
             new_area=float(self.seen.area) - before, area=float(self.seen.area),
             detections=(self.log[-1].detections if self.log else 0) + hit,
             planning_seconds=planning, planned_value=planned, planner_optimal=optimal,
+            detected_by=by,
         )
         self.log.append(step)
         self.agent_path.append(a)
-        self.guard_path.append(g)
         self.seen_regions.append(self.seen)
-        self.guard_regions.append(self.guard_polygon(g))
+        for i, gi in enumerate(g):
+            self.guard_paths[i].append(gi)
+            self.guard_regions[i].append(self.guard_polygon(i, gi))
         return step
 
-    def guard_polygon(self, v: int) -> Any:
-        """The guard's visibility polygon at node v (its range), for the mission's log."""
-        if v not in self._guard_polygons:
-            self._guard_polygons[v] = visibility_polygons(
-                self.plan, [self.game.positions[v]], range=self.guard_range,
-                arc_tolerance=RANGE_ARC_TOLERANCE)[0]
-        return self._guard_polygons[v]
+    def _labels(self, guards: Sequence[int]) -> Any:
+        """The guards' nodes as ``with_starts`` takes them (one label for one guard)."""
+        ids = self.game.node_ids
+        return [ids[g] for g in guards] if self.team else ids[guards[0]]
 
-    def result(self, spec: MissionSpec, guard: GuardPolicy, notes: list[str],
+    def guard_polygon(self, i: int, v: int) -> Any:
+        """Guard i's visibility polygon at node v (its range), for the mission's log."""
+        key = (v, self.guard_ranges[i])
+        if key not in self._guard_polygons:
+            self._guard_polygons[key] = visibility_polygons(
+                self.plan, [self.game.positions[v]], range=key[1],
+                arc_tolerance=RANGE_ARC_TOLERANCE)[0]
+        return self._guard_polygons[key]
+
+    def result(self, spec: MissionSpec, guards: Sequence[GuardPolicy], notes: list[str],
                graph: nx.Graph) -> MissionResult:
-        """The finished mission, in the graph's own node labels."""
+        """The finished mission, in the graph's own node labels (per guard for a team)."""
         game = self.game
         labels, positions = game.node_ids, game.positions
         for step in self.log:
-            step.agent, step.guard = labels[step.agent], labels[step.guard]
+            step.agent = labels[step.agent]
+            step.guard = (tuple(labels[g] for g in step.guard) if self.team
+                          else labels[step.guard])
+
+        def each(values: list[Any]) -> Any:
+            return values if self.team else values[0]
+
         return MissionResult(
             agent_path=[labels[v] for v in self.agent_path],
-            guard_path=[labels[v] for v in self.guard_path],
+            guard_path=each([[labels[v] for v in p] for p in self.guard_paths]),
             agent_positions=[positions[v] for v in self.agent_path],
-            guard_positions=[positions[v] for v in self.guard_path],
+            guard_positions=each([[positions[v] for v in p] for p in self.guard_paths]),
             steps=self.log, initial_area=self.initial_area, penalty=float(spec.penalty),
-            horizon=int(spec.horizon), planner=spec.planner, guard_policy=spec.guard_policy,
-            patrol_route=[labels[v] for v in guard.route],
-            seen_regions=self.seen_regions, guard_regions=self.guard_regions,
+            horizon=int(spec.horizon), planner=spec.planner,
+            guard_policy=", ".join(dict.fromkeys(g.name for g in guards)),
+            guard_policies=[g.name for g in guards],
+            patrol_route=each([[labels[v] for v in g.route] for g in guards]),
+            seen_regions=self.seen_regions, guard_regions=each(self.guard_regions),
             agent_regions=[game.polygons[v] for v in self.agent_path],
             area_model=game.area_model, notes=notes, plan=self.plan, graph=graph,
         )

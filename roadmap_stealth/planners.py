@@ -21,9 +21,11 @@ from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
+from .errors import SolverError
 from .game.protocol import GameProtocol
 from .registry import Registry
-from .search import check_tree, solve
+from .search import check_tree, solve, solver_class
+from .search.teams import detection_rows
 
 
 class PlannedMove(NamedTuple):
@@ -62,11 +64,20 @@ register_planner = PLANNERS.register
 planner_class = PLANNERS.lookup
 
 
+def check_team_solver(game: GameProtocol, method: str) -> None:
+    """Refuse, before any step, a search by ``method`` of a team game that it does not play
+    (the solver itself would refuse it at the first step)."""
+    if getattr(game, "team_size", 1) > 1 and not solver_class(method).supports_teams:
+        raise SolverError(f"{method} does not solve games against a team of guards "
+                          f"({game.team_size} guards)", "method")
+
+
 class SearchPlanner(Planner):
     """Plays the first move of the horizon-H game's answer by the solver ``name``."""
 
     def check(self, game: GameProtocol) -> None:
         options = self.options
+        check_team_solver(game, self.name)
         check_tree(game, self.name, max_nodes=options.get("max_nodes"),
                    max_seconds=options.get("max_seconds"), iterations=options.get("iterations"))
 
@@ -136,15 +147,16 @@ class GreedyPlanner(Planner):
 
 @register_planner
 class CautiousPlanner(GreedyPlanner):
-    """Greedy among the moves no guard reply detects (among all when every move can be
-    caught)."""
+    """Greedy among the moves no guard reply detects (no reply of any guard, against a team;
+    among all when every move can be caught)."""
 
     name = "cautious"
 
     def candidates(self, game: GameProtocol) -> tuple[int, ...]:
         moves = game.moves[game.agent_start]
-        replies = game.moves[game.guard_start]
-        safe = tuple(b for b in moves if not any(game.detect[h][b] for h in replies))
+        guards = list(zip(detection_rows(game), game.guard_starts, strict=True))
+        safe = tuple(b for b in moves if not any(
+            rows[h][b] for rows, g in guards for h in game.moves[g]))
         return safe or moves
 
 

@@ -8,6 +8,11 @@ Two building-wide questions, each many independent solves of one built game:
 * **exposure** (``vary="agent"``, the guard's start fixed): each candidate start's value, area and
   detections; the best start is the *highest* value (where a scout is safest and sees most).
 
+Either question also has a team form (docs/semantics.md "Several guards"): guard placement with
+guards already posted (each candidate is the post of *one more* guard: where should the next
+guard stand?) and exposure against a whole team; :func:`place` posts K guards greedily, each at
+the best post given the ones before. A one-guard sweep is the game against one guard.
+
 The game is built once (:func:`sweep_game`: visibility, detections, the seen-area arrangement, the
 detection tables); each candidate only re-starts it, so a sweep costs one build plus one search
 per candidate. :func:`sweep` takes that built game and a :class:`SweepSpec`. The searches go
@@ -29,7 +34,7 @@ import numpy as np
 
 from .errors import GameError, InputError
 from .executors import make_executor
-from .game.build import GameOptions, build_game
+from .game.build import GameOptions, build_game, guard_names, guard_start_list
 from .game.protocol import GameProtocol
 from .search import check_tree, solve
 from .search.base import check_seed
@@ -59,8 +64,12 @@ class SweepRow:
 class SweepResult:
     """A finished (or interrupted) sweep: rows in candidate order and the best row.
 
-    ``fixed``: the fixed player's node and position; ``complete`` is False when Ctrl-C stopped
-    the sweep (``rows`` then holds the candidates finished so far, ``best`` the best of them).
+    ``fixed``: the fixed player's node and position (against a team, ``guards``: the fixed
+    guards'); ``complete`` is False when Ctrl-C stopped the sweep (``rows`` then holds the
+    candidates finished so far, ``best`` the best of them). A greedy placement
+    (:func:`place`) is its last round's sweep, with ``posts``: each round's best post in order
+    (its value: the game's after posting it and the ones before), and ``rounds``: every
+    round's sweep.
     """
 
     vary: str
@@ -75,6 +84,8 @@ class SweepResult:
     notes: list[str] = field(default_factory=list)
     #: the plan the sweep ran on (plan frame), for pictures
     plan: Any = field(default=None, repr=False, compare=False)
+    posts: list[SweepRow] = field(default_factory=list)
+    rounds: list[SweepResult] = field(default_factory=list, repr=False)
 
     def _repr_svg_(self) -> str | None:
         """The heat map, for notebooks (None without a plan to draw it on)."""
@@ -85,16 +96,13 @@ class SweepResult:
         for a geographic file; itself when the plan has no separate frame)."""
         if getattr(plan, "frame", None) is None:
             return self
-        located = [r for r in self.rows if r.x is not None]
-        xy = plan.to_file([(r.x, r.y) for r in located]) if located else []
-        moved = {r.node: (float(x), float(y)) for r, (x, y) in zip(located, xy, strict=True)}
-        rows = [replace(r, x=moved[r.node][0], y=moved[r.node][1]) if r.node in moved else r
-                for r in self.rows]
-        fixed = dict(self.fixed)
-        if fixed.get("position"):
-            fixed["position"] = [float(c) for c in plan.to_file([fixed["position"]])[0]]
+        rows, posts = _rows_in_file_frame(plan, self.rows), _rows_in_file_frame(plan, self.posts)
+        fixed = _where_in_file_frame(plan, self.fixed)
+        if "guards" in fixed:
+            fixed["guards"] = [_where_in_file_frame(plan, g) for g in fixed["guards"]]
         best = None if self.best is None else next(r for r in rows if r.node == self.best.node)
-        return replace(self, rows=rows, best=best, fixed=fixed)
+        return replace(self, rows=rows, best=best, fixed=fixed, posts=posts,
+                       rounds=[r.in_file_frame(plan) for r in self.rounds])
 
     def records(self) -> np.recarray:
         """The rows as a numpy record array (one field per column of sweep.csv)."""
@@ -104,8 +112,9 @@ class SweepResult:
         return np.rec.array(np.array(values, dtype=dtype))
 
     def to_json(self) -> dict[str, Any]:
-        """``{"vary", "rows", "best", ...}``, JSON-ready."""
-        return {
+        """``{"vary", "rows", "best", ...}``, JSON-ready (a placement adds ``posts`` and
+        ``rounds``, each round's sweep without its own posts)."""
+        data = {
             "vary": self.vary,
             "rows": [asdict(r) for r in self.rows],
             "best": asdict(self.best) if self.best is not None else None,
@@ -118,6 +127,10 @@ class SweepResult:
             "complete": self.complete,
             "notes": list(self.notes),
         }
+        if self.posts:
+            data["posts"] = [asdict(r) for r in self.posts]
+            data["rounds"] = [r.to_json() for r in self.rounds]
+        return data
 
     def csv_text(self) -> str:
         """sweep.csv's text: the header and one row per candidate; floats in shortest
@@ -132,6 +145,35 @@ class SweepResult:
         for row in self.rows:
             writer.writerow([_cell(getattr(row, c)) for c in COLUMNS])
         return out.getvalue()
+
+    def posts_csv_text(self) -> str:
+        """placement.csv's text: one row per post, in posting order (``post`` 1..K, then the
+        columns of sweep.csv: the post's node and position, the value after posting it)."""
+        out = io.StringIO()
+        if not self.complete:
+            out.write(f"# incomplete: {len(self.posts)} posts (interrupted)\n")
+        writer = csv.writer(out, lineterminator="\n")
+        writer.writerow(("post", *COLUMNS))
+        for k, row in enumerate(self.posts, start=1):
+            writer.writerow([k, *(_cell(getattr(row, c)) for c in COLUMNS)])
+        return out.getvalue()
+
+
+def _rows_in_file_frame(plan: Any, rows: Sequence[SweepRow]) -> list[SweepRow]:
+    """``rows`` with their positions in the plan file's coordinates."""
+    located = [r for r in rows if r.x is not None]
+    xy = plan.to_file([(r.x, r.y) for r in located]) if located else []
+    moved = {r.node: (float(x), float(y)) for r, (x, y) in zip(located, xy, strict=True)}
+    return [replace(r, x=moved[r.node][0], y=moved[r.node][1]) if r.node in moved else r
+            for r in rows]
+
+
+def _where_in_file_frame(plan: Any, where: dict[str, Any]) -> dict[str, Any]:
+    """A copy of ``where`` (a node and its ``position``) in the plan file's coordinates."""
+    where = dict(where)
+    if where.get("position"):
+        where["position"] = [float(c) for c in plan.to_file([where["position"]])[0]]
+    return where
 
 
 def best_play(game: Any, result: SweepResult, options: dict[str, Any] | None = None,
@@ -183,11 +225,13 @@ def choose_candidates(game: GameProtocol, vary: str, candidates: str | int | Seq
     """Candidate nodes for the moving player and notes on what was left out.
 
     ``"all"``: every node in the fixed player's connected component (elsewhere the two players
-    could never meet); an int N: a seeded, spread-out sample of N of those; a sequence: those
-    node indices. Nodes with no legal move (staying off, no edges) are left out.
+    could never meet; against a team, in some fixed guard's component); an int N: a seeded,
+    spread-out sample of N of those; a sequence: those node indices. Nodes with no legal move
+    (staying off, no edges) are left out.
     """
-    fixed = game.agent_start if vary == "guard" else game.guard_start
-    component = sorted(nx.node_connected_component(_index_graph(game), fixed))
+    fixed = [game.agent_start] if vary == "guard" else list(fixed_guards(game, vary))
+    index = _index_graph(game)
+    component = sorted(set().union(*(nx.node_connected_component(index, v) for v in fixed)))
     notes = []
     usable = [v for v in component if game.moves[v]]
     if len(usable) < game.n:
@@ -214,6 +258,25 @@ def choose_candidates(game: GameProtocol, vary: str, candidates: str | int | Seq
     return chosen, notes
 
 
+def team_of(game: GameProtocol) -> bool:
+    """Whether ``game`` is played against a team (its guard side is a tuple of starts)."""
+    return getattr(game, "team_size", 1) > 1
+
+
+def fixed_guards(game: GameProtocol, vary: str) -> tuple[int, ...]:
+    """The guards a sweep keeps where they are: every guard for exposure; for guard placement
+    all but the last, whose post is the candidate (none against one guard)."""
+    starts = tuple(game.guard_starts) if team_of(game) else (game.guard_start,)
+    return starts if vary == "agent" else starts[:-1]
+
+
+def _starts(game: GameProtocol, vary: str, node: int) -> tuple[int, Any]:
+    """(agent, guard) starts of the candidate ``node``: the other starts kept."""
+    if vary == "agent":
+        return node, (game.guard_starts if team_of(game) else game.guard_start)
+    return game.agent_start, ((*fixed_guards(game, vary), node) if team_of(game) else node)
+
+
 def _index_graph(game: GameProtocol) -> nx.Graph:
     graph = nx.Graph()
     graph.add_nodes_from(range(game.n))
@@ -222,14 +285,15 @@ def _index_graph(game: GameProtocol) -> nx.Graph:
 
 
 # ----- the game, built once --------------------------------------------------------------------
-def restart(game: GameProtocol, *, agent: int, guard: int) -> GameProtocol:
-    """``game`` from other starts (node indices), sharing every table
-    (:meth:`~roadmap_stealth.game.StealthGame.with_starts`).
+def restart(game: GameProtocol, *, agent: int, guard: int | Sequence[int]) -> GameProtocol:
+    """``game`` from other starts (node indices; ``guard``: one per guard of a team game),
+    sharing every table (:meth:`~roadmap_stealth.game.StealthGame.with_starts`).
 
     GameError when the seen-area arrangement lacks a node the agent could reach from ``agent``
     and cannot compute it (see :func:`covering`)."""
     ids = game.node_ids
-    out = game.with_starts(agent=ids[agent], guard=ids[guard])
+    guards = ids[guard] if isinstance(guard, int | np.integer) else [ids[g] for g in guard]
+    out = game.with_starts(agent=ids[agent], guard=guards)
     missing = _uncovered(out, out.agent_reachable)
     if missing:
         raise GameError(f"the game has no visibility polygons for nodes {missing[:5]}, which an "
@@ -272,14 +336,31 @@ def _uncovered(game: GameProtocol, nodes: Sequence[int]) -> list[int]:
 
 
 def sweep_game(plan: Any, graph: nx.Graph, vary: str, fixed: Any, horizon: int, penalty: float,
-               options: GameOptions | None = None) -> GameProtocol:
-    """The game a sweep re-starts, built once on ``plan`` and ``graph``: both players on
-    ``fixed`` (a point, snapped as for ``solve``, or a node), the fixed player's snap kept in
-    ``game.build_info.snaps``. ``options``: a :class:`~roadmap_stealth.game.GameOptions`."""
+               options: GameOptions | None = None, guards: Sequence[Any] = ()) -> GameProtocol:
+    """The game a sweep re-starts, built once on ``plan`` and ``graph``: every player on
+    ``fixed`` (a point, snapped as for ``solve``, or a node; for exposure also a sequence of
+    guard starts, a team), the fixed starts' snaps kept in ``game.build_info.snaps``.
+    ``guards``: for guard placement, the guards already posted (starts as ``fixed``): the game
+    is then against them and one more guard, the candidate. ``options``: a
+    :class:`~roadmap_stealth.game.GameOptions` (its ``guard_range``: one for every guard, or one
+    per guard, the posted ones first and the candidate's last)."""
     _check_vary(vary)
-    game = build_game(plan, graph, fixed, fixed, horizon, penalty, options)
-    who = "agent" if vary == "guard" else "guard"
-    game.build_info = replace(game.build_info, snaps={who: game.build_info.snaps[who]})
+    guards = list(guards)
+    if guards and vary != "guard":
+        raise InputError("guards already posted apply to guard placement (vary='guard'); "
+                         "for exposure against a team give every guard start as fixed",
+                         "guards")
+    if guards:
+        options = _posted_options(options or GameOptions(), len(guards), 1)
+    team = [*guards, fixed] if guards else fixed
+    agent = fixed if vary == "guard" else guard_start_list(fixed)[0]  # a stand-in for exposure
+    game = build_game(plan, graph, agent, team, horizon, penalty, options)
+    snaps = game.build_info.snaps
+    if vary == "guard":
+        keep = ["agent", *guard_names(len(guards) + 1)[:len(guards)]]
+    else:
+        keep = [name for name in snaps if name != "agent"]
+    game.build_info = replace(game.build_info, snaps={name: snaps[name] for name in keep})
     return game
 
 
@@ -304,10 +385,8 @@ def _solve_from(game: GameProtocol, vary: str, node: int, method: str,
                 options: Mapping[str, Any], seed: int | None) -> Any:
     """Solve ``game`` with ``node`` as the ``vary`` player's start (the other player's kept),
     its solver seeded with ``seed`` unless None."""
-    if vary == "guard":
-        started = restart(game, agent=game.agent_start, guard=node)
-    else:
-        started = restart(game, agent=node, guard=game.guard_start)
+    agent, guard = _starts(game, vary, node)
+    started = restart(game, agent=agent, guard=guard)
     options = dict(options)
     if seed is not None:
         options["seed"] = seed
@@ -354,7 +433,7 @@ def sweep(game: GameProtocol, spec: SweepSpec, *, executor: Any = "local",
     nodes, notes = choose_candidates(game, vary, spec.candidates, spec.seed)
     if vary == "agent":
         game = covering(game, nodes)
-    game.evasion_tables()  # computed once here, shipped with the game (games pickle whole)
+    _prepare_evasion(game)  # computed once here, shipped with the game (games pickle whole)
     options = dict(spec.solver_options or {})
     notes += _tree_notes(game, spec.method, options)
     trials = [{"node": v, "vary": vary, "method": spec.method, "options": options,
@@ -371,13 +450,89 @@ def sweep(game: GameProtocol, spec: SweepSpec, *, executor: Any = "local",
         if owned:
             runner.close()
     rows = [SweepRow(*finished[i]) for i in sorted(finished)]
-    fixed_node = game.agent_start if vary == "guard" else game.guard_start
     return SweepResult(
-        vary=vary, rows=rows, best=best_row(rows, vary),
-        fixed={"player": "agent" if vary == "guard" else "guard", "node": fixed_node,
-               "position": list(game.positions[fixed_node] or ())},
+        vary=vary, rows=rows, best=best_row(rows, vary), fixed=_fixed(game, vary),
         candidates=nodes, horizon=game.horizon, penalty=game.penalty, method=spec.method,
         complete=complete, notes=notes, plan=getattr(game.build_info, "plan", None))
+
+
+def place(plan: Any, graph: nx.Graph, agent: Any, count: int, horizon: int, penalty: float,
+          spec: SweepSpec, options: GameOptions | None = None, guards: Sequence[Any] = (), *,
+          executor: Any = "local", workers: int | None = None,
+          progress: bool = False) -> tuple[SweepResult, GameProtocol]:
+    """Post ``count`` guards greedily against the agent starting on ``agent``: round k sweeps
+    the post of one more guard (``spec``, ``vary="guard"``) against ``guards`` (already
+    posted, kept) and the k - 1 guards posted so far, and posts the best candidate.
+
+    Returns the last round's sweep with ``posts`` (the best of each round: the value after
+    posting it and the ones before) and ``rounds``, and the game it re-started (for
+    :func:`best_play`). ``fixed`` is the first round's (the given guards only). Each round
+    builds its game (the team grows by one guard); one executor serves every round. Ctrl-C
+    stops at the round under way (``complete=False``, the posts finished so far).
+    ``options.guard_range``: one for every guard, or one per given guard and one for the
+    posted guards."""
+    if spec.vary != "guard":
+        raise InputError("placement posts guards: it varies the guard (vary='guard')", "vary")
+    if isinstance(count, bool) or not isinstance(count, int | np.integer) or count < 1:
+        raise InputError(f"must be a positive integer, got {count!r}", "place")
+    options = options or GameOptions()
+    guards = list(guards)
+    runner, owned = _executor(executor, workers)
+    rounds: list[SweepResult] = []
+    try:
+        for k in range(int(count)):
+            game = sweep_game(plan, graph, "guard", agent, horizon, penalty,
+                              _posted_options(options, len(guards), k + 1),
+                              guards=[*guards, *((r.best.x, r.best.y) for r in rounds)])
+            rounds.append(sweep(game, spec, executor=runner, progress=progress))
+            if not rounds[-1].complete or rounds[-1].best is None:
+                break
+    finally:
+        if owned:
+            runner.close()
+    posts = [r.best for r in rounds if r.complete and r.best is not None]
+    notes = list(dict.fromkeys(text for r in rounds for text in r.notes))
+    last = replace(rounds[-1], fixed=rounds[0].fixed, posts=posts, rounds=rounds, notes=notes,
+                   complete=all(r.complete for r in rounds))
+    return last, game
+
+
+def _posted_options(options: GameOptions, given: int, posted: int) -> GameOptions:
+    """``options`` for ``given`` guards and ``posted`` more: per-guard ranges (one per given
+    guard and one for the posted ones) repeat the posted guards' range."""
+    ranges = options.guard_range
+    if not isinstance(ranges, tuple):
+        return options
+    if len(ranges) != given + 1:
+        raise InputError(f"{len(ranges)} guard ranges for {given} given guard"
+                         f"{'s' if given != 1 else ''} and the posted ones: give one range for "
+                         "every guard, or one per given guard and one for the posted guards",
+                         "guard_range")
+    return replace(options, guard_range=ranges[:given] + ranges[given:] * posted)
+
+
+def _prepare_evasion(game: GameProtocol) -> None:
+    """Every guard kind's hide-and-seek tables, before the game is shipped to the workers."""
+    if team_of(game):
+        for kind in range(len(game.kind_detect)):
+            game.kind_evasion_tables(kind)
+    else:
+        game.evasion_tables()
+
+
+def _fixed(game: GameProtocol, vary: str) -> dict[str, Any]:
+    """What the sweep keeps fixed: the player, its node and position; against a team also
+    ``guards``, the fixed guards' nodes and positions (for exposure, the whole team)."""
+    def where(v: int) -> dict[str, Any]:
+        return {"node": v, "position": list(game.positions[v] or ())}
+
+    if not team_of(game):
+        return {"player": "agent" if vary == "guard" else "guard",
+                **where(game.agent_start if vary == "guard" else game.guard_start)}
+    guards = [where(g) for g in fixed_guards(game, vary)]
+    if vary == "guard":
+        return {"player": "agent", **where(game.agent_start), "guards": guards}
+    return {"player": "guards", "guards": guards}
 
 
 def _tree_notes(game: GameProtocol, method: str, options: dict[str, Any]) -> list[str]:

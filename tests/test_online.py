@@ -131,11 +131,15 @@ def test_random_guard_is_seeded():
     assert runs[0] != runs[2]
 
 
-def test_gif_has_a_frame_per_step_and_png_is_written(tmp_path):
+@pytest.mark.parametrize("guard, policy, planner", [
+    ((9.5, 9.5), "chase", "mcts"),
+    ([(9.5, 9.5), (0.5, 9.5)], ["chase", "patrol"], "cautious"),  # every guard of a team
+])
+def test_gif_has_a_frame_per_step_and_png_is_written(tmp_path, guard, policy, planner):
     plan, graph = small()
     mission = simulate(plan, graph, MissionSpec(
-        (0.5, 0.5), (9.5, 9.5), 3, 2, 5.0, planner_options={"iterations": 200},
-        guard_policy="chase", seed=1))
+        (0.5, 0.5), guard, 3, 2, 5.0, planner=planner, planner_options={"iterations": 200},
+        guard_policy=policy, seed=1))
     gif = animate_mission(plan, mission, tmp_path / "m.gif")
     png = plot_mission(plan, mission, tmp_path / "m.png")
     with Image.open(gif) as im:

@@ -265,8 +265,9 @@ def test_command_exposure_text_output(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--agent", "1.5,1.5", "--guard", "2.5,2.5"], "exactly one of --agent"),
-    ([], "exactly one of --agent"),
+    ([], "give --agent X,Y (guard placement"),
+    (["--guard", "1.5,1.5", "--place", "2"], "--place: posts guards against a fixed agent"),
+    (["--agent", "1.5,1.5", "--place", "0"], "--place"),
     (["--agent", "1.5,1.5", "--candidates", "0"], "--candidates: the candidate count must be"),
     (["--agent", "1.5,1.5", "--candidates", "some"], "--candidates: expected 'all' or a count"),
     (["--agent", "1.5,1.5", "--workers", "0"], "--workers"),

@@ -40,6 +40,25 @@ def test_ray_sweep_table_is_the_local_one_byte_for_byte(ray_executor, monkeypatc
     assert remote.csv_text() == local.csv_text()
 
 
+@pytest.mark.parametrize("vary, fixed, guards", [
+    ("guard", (4.5, 4.5), [(8.5, 1.5)]),  # one more guard beside a fixed one
+    ("agent", [(0.5, 9.5), (9.5, 0.5)], []),  # exposure against a team
+])
+def test_ray_team_sweep_table_is_the_local_one_byte_for_byte(ray_executor, monkeypatch, vary,
+                                                             fixed, guards):
+    plan = load_plan(GRID10)
+    game = sweep_game(plan, build_roadmap(plan, "grid"), vary, fixed, 2, 2.0, guards=guards)
+    puts = []
+    real_put = ray.put
+    monkeypatch.setattr(ray, "put", lambda obj, **kw: puts.append(obj) or real_put(obj, **kw))
+    spec = SweepSpec(vary, candidates=6, method="bruteforce")
+    remote = sweep(game, spec, executor=ray_executor)
+    assert len(puts) == 1 and type(puts[0]).__name__ == "TeamGame"
+    local = sweep(game, spec, executor=LocalExecutor(2))
+    assert remote.complete and len(remote.rows) == 6
+    assert remote.csv_text() == local.csv_text() and remote.fixed == local.fixed
+
+
 def test_command_through_ray_writes_the_local_csv(ray_executor, tmp_path):
     common = [GRID10, "--guard", "8.5,1.5", "-T", "3", "-P", "2", "--candidates", "10",
               "--no-progress"]

@@ -20,6 +20,8 @@ from .common import (
     check_budgets,
     check_outputs,
     game_options,
+    guard_ranges,
+    guard_starts,
     integer,
     is_page,
     load_map,
@@ -53,7 +55,7 @@ def register(subparsers) -> None:
     )
     add_map_argument(parser)
     add_graph_arguments(parser)
-    add_game_arguments(parser, starts="start or waypoint")
+    add_game_arguments(parser, starts="start or waypoint", team=True)
     parser.add_argument("--steps", type=positive_int, required=True, metavar="L",
                         help="mission length in steps")
     add_horizon_penalty_arguments(parser, "planning horizon of every replanning step")
@@ -66,9 +68,13 @@ def register(subparsers) -> None:
     group.add_argument("--reuse", action=argparse.BooleanOptionalAction, default=None,
                        help="mcts: start each step's search from the previous step's subtree "
                        "of the move played and the guard's reply")
-    parser.add_argument("--guard-policy", choices=GUARD_POLICY_NAMES, default="minimax")
+    parser.add_argument("--guard-policy", choices=GUARD_POLICY_NAMES, action="append",
+                        default=None,
+                        help="how the guard moves (default: minimax); against a team once for "
+                        "every guard or once per guard, in --guard order")
     parser.add_argument("--patrol", type=_route, default=None, metavar="X,Y;X,Y;...",
-                        help="patrol/chase: the guard's waypoints (default: four spread nodes)")
+                        help="patrol/chase: the guard's waypoints, every such guard's (default: "
+                        "four spread nodes from each guard's start)")
     parser.add_argument("--seed", type=integer, default=None,
                         help="seed of the mission (guard's random moves, MCTS seeds)")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -95,6 +101,18 @@ def planner_options(args: argparse.Namespace) -> dict:
     return options
 
 
+def guard_policies(args: argparse.Namespace) -> list[str]:
+    """--guard-policy: one for every guard or one per guard (InputError otherwise, before any
+    work)."""
+    policies = args.guard_policy or ["minimax"]
+    guards = len(guard_starts(args))
+    if len(policies) not in (1, guards):
+        raise InputError(f"given {len(policies)} times for {guards} guard"
+                         f"{'s' if guards != 1 else ''}: give it once for every guard or once "
+                         "per guard, in --guard order", "--guard-policy")
+    return policies
+
+
 def run(args: argparse.Namespace) -> int:
     from ..guards import guard_policy_class
     from ..online import MissionSpec, simulate
@@ -108,15 +126,23 @@ def run(args: argparse.Namespace) -> int:
                   None if output is None or output.suffix.lower() != ".gif"
                   else str(output.with_suffix(".png")))
     options = planner_options(args)
-    if args.patrol is not None and not guard_policy_class(args.guard_policy).follows_route:
-        note(f"--patrol is ignored: the {args.guard_policy} guard follows no route "
+    policies = guard_policies(args)
+    guard_ranges(args)  # a count that fits neither once nor once per guard: before the work
+    if args.patrol is not None and not any(guard_policy_class(p).follows_route
+                                           for p in policies):
+        what = (f"the {policies[0]} guard follows" if len(set(policies)) == 1
+                else "none of the guards follows")
+        note(f"--patrol is ignored: {what} no route "
              "(it applies to --guard-policy patrol and chase)")
     plan = load_map(args)
-    graph = graph_from_args(plan, args, extra_points=(args.agent, args.guard))
+    guards = guard_starts(args)
+    graph = graph_from_args(plan, args, extra_points=(args.agent, *guards))
 
     def progress(step) -> None:
         if not args.json:
             flag = " DETECTED" if step.detected else ""
+            if step.detected and isinstance(step.guard, tuple):
+                flag += " by guard " + ", ".join(str(i + 1) for i in step.detected_by)
             # one write per line: Ctrl-C cannot cut a line in two
             sys.stderr.write(f"step {step.t:3d}: seen {step.area:9.2f}  detections "
                              f"{step.detections:3d}  planned in {step.planning_seconds:6.2f} s"
@@ -124,10 +150,10 @@ def run(args: argparse.Namespace) -> int:
 
     with parameters_named(method="planner"):  # the planner's solver is its method
         spec = MissionSpec(
-            agent=args.agent, guard=args.guard, steps=args.steps, horizon=args.horizon,
-            penalty=args.penalty, planner=args.planner, planner_options=options,
-            guard_policy=args.guard_policy, patrol=args.patrol, seed=args.seed,
-            reuse=args.reuse, options=game_options(args))
+            agent=args.agent, guard=guards[0] if len(guards) == 1 else guards,
+            steps=args.steps, horizon=args.horizon, penalty=args.penalty, planner=args.planner,
+            planner_options=options, guard_policy=policies, patrol=args.patrol,
+            seed=args.seed, reuse=args.reuse, options=game_options(args))
         mission = simulate(plan, graph, spec, progress=progress, notify=note)
     written = []
     if output is not None:
@@ -152,8 +178,10 @@ def run(args: argparse.Namespace) -> int:
         data["written"] = written
         print_json(data)
     else:
+        against = (f"{policies[0]} guard" if len(guards) == 1
+                   else f"{len(guards)} guards: {', '.join(mission.guard_policies)}")
         print(f"mission of {args.steps} steps ({args.planner} planner, horizon {args.horizon}, "
-              f"{args.guard_policy} guard): area seen {mission.area:.3f}, "
+              f"{against}): area seen {mission.area:.3f}, "
               f"detections {mission.detections}, value {mission.value:.3f}, "
               f"planning {mission.planning_seconds:.2f} s, total {seconds:.2f} s")
         for path in written:

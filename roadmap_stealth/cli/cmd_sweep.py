@@ -10,7 +10,9 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 from ..config import MCTS_DEFAULT_ITERATIONS
 from ..errors import InputError
@@ -25,10 +27,12 @@ from .common import (
     check_outputs,
     file_points,
     game_options,
+    guard_starts,
     integer,
     load_map,
     note,
     parameters_named,
+    positive_int,
     print_json,
 )
 from .executor_options import add_executor_arguments
@@ -48,10 +52,14 @@ def register(subparsers) -> None:
     )
     add_map_argument(parser)
     add_graph_arguments(parser)
-    add_game_arguments(parser, required=False)
+    add_game_arguments(parser, required=False, team=True)
     add_horizon_penalty_arguments(parser, "number of steps (each: agent moves, then guard moves)")
     parser.add_argument("--candidates", default="all", metavar="all|N",
                         help="every graph node (default) or N spread-out nodes (seeded)")
+    parser.add_argument("--place", type=positive_int, default=None, metavar="K",
+                        help="with --agent: post K guards greedily, each at the best post "
+                        "given the ones before (and the --guard guards); writes "
+                        "DIR/placement.csv with the value after each post")
     parser.add_argument("--method", default="minimax",
                         help="bruteforce | alphabeta | minimax (default) | mcts")
     parser.add_argument("--prune", default=None, metavar="RULE,...",
@@ -82,19 +90,27 @@ def _candidates(text: str) -> str | int:
     return count
 
 
-def _fixed_start(args: argparse.Namespace) -> tuple[str, tuple[float, float]]:
-    if (args.agent is None) == (args.guard is None):
-        raise InputError("give exactly one of --agent X,Y (fixed agent: guard placement) or "
-                         "--guard X,Y (fixed guard: exposure)", "sweep")
-    return ("guard", args.agent) if args.agent is not None else ("agent", args.guard)
+def _fixed_start(args: argparse.Namespace) -> tuple[str, Any, list]:
+    """(vary, fixed, posted): with --agent, guard placement against the --guard guards already
+    posted; without, exposure against the --guard guard (a list of starts: a team)."""
+    guards = guard_starts(args)
+    if args.agent is None and not guards:
+        raise InputError("give --agent X,Y (guard placement; with --guard X,Y for guards "
+                         "already posted) or --guard X,Y (exposure)", "sweep")
+    if args.agent is not None:
+        return "guard", args.agent, guards
+    if args.place is not None:
+        raise InputError("posts guards against a fixed agent: give --agent X,Y", "--place")
+    return "agent", guards[0] if len(guards) == 1 else guards, []
 
 
 def run(args: argparse.Namespace) -> int:
     from ..executors import make_executor
     from ..search import solver_class
-    from ..sweeps import SweepSpec, sweep, sweep_game
+    from ..sweeps import SweepSpec
     started = time.perf_counter()
-    vary, fixed = _fixed_start(args)
+    vary, _, _ = _fixed_start(args)
+    _guard_ranges(args, vary)  # a count that fits no team: before the work
     candidates = _candidates(args.candidates)
     prune = _rules(args.prune)
     solver_class(args.method).check_rules(prune)  # fail before any heavy work
@@ -110,59 +126,115 @@ def run(args: argparse.Namespace) -> int:
         executor = make_executor(args.executor, args.workers, args.ray_address)  # Ray reachable?
     try:
         plan = load_map(args)  # --agent/--guard typed in the file's coordinates
-        vary, fixed = _fixed_start(args)  # now in the plan's frame
-        graph = graph_from_args(plan, args, extra_points=(fixed,))
-        options = game_options(args)
-        game = sweep_game(plan, graph, vary, fixed, args.horizon, args.penalty, options)
-        for name, snap in game.build_info.snaps.items():
-            (px, py), (x, y) = file_points(plan, [snap.point, game.positions[snap.node]])
-            print(f"{name} start ({px:.10g}, {py:.10g}) snapped to node {snap.node} at "
-                  f"({x:.10g}, {y:.10g}), {snap.distance:.3g} away", file=sys.stderr)
-        result = sweep(game, spec, executor=executor, progress=not args.no_progress)
+        vary, fixed, posted = _fixed_start(args)  # now in the plan's frame
+        graph = graph_from_args(plan, args, extra_points=_points(fixed, posted))
+        game, result = _sweep(plan, graph, args, spec, executor, fixed, posted)
     finally:
         executor.close()
     for text in result.notes:
         note(text)
     files = write_outputs(plan, result, outdir)
     files.append(write_sweep_page(plan, graph, game, result, outdir, solver_options, args))
-    shown = result.in_file_frame(plan)
-    if args.json:
-        data = shown.to_json()
-        data["seconds"] = time.perf_counter() - started
-        data["files"] = files
-        print_json(data)
-    else:
-        best = shown.best
-        question = "best guard post" if vary == "guard" else "safest agent start"
-        if best is not None:
-            print(f"{question}: node {best.node} at ({best.x:.10g}, {best.y:.10g}), value "
-                  f"{best.value:.6f} (area {best.area or 0:.6f}, {best.detections} detections)")
-        print(f"{len(result.rows)} of {len(result.candidates)} candidates solved, "
-              f"{time.perf_counter() - started:.2f} s")
-        for path in files:
-            print(f"wrote {path}")
+    _report(args, result.in_file_frame(plan), files, started)
     if not result.complete:
         print(f"{PROG}: interrupted: the files hold the candidates finished so far, "
               "marked incomplete", file=sys.stderr)
         return 130
-    if not all(r.optimal for r in result.rows):
+    if not all(r.optimal for r in (*result.rows, *result.posts)):
         print(f"{PROG}: budget reached: some rows are not proven optimal "
               "(optimal = false)", file=sys.stderr)
     return 0
 
 
+def _guard_ranges(args: argparse.Namespace, vary: str) -> Any:
+    """--guard-range as the game takes it: once for every guard, or once per --guard guard and,
+    for guard placement, once more for the posted guard(s); InputError otherwise."""
+    ranges = args.guard_range
+    if not isinstance(ranges, list) or len(ranges) == 1:
+        return ranges[0] if isinstance(ranges, list) else ranges
+    given = len(guard_starts(args))
+    guards = given + (vary == "guard")
+    if len(ranges) != guards:
+        posted = " and once for the posted guards" if vary == "guard" else ""
+        raise InputError(f"given {len(ranges)} times for {given} --guard guard"
+                         f"{'s' if given != 1 else ''}{posted}: give it once for every guard or "
+                         f"once per --guard guard{posted}, in --guard order", "--guard-range")
+    return tuple(ranges)
+
+
+def _points(fixed: Any, posted: list) -> tuple:
+    """Every typed start, for the graph's extra points."""
+    return (*(fixed if isinstance(fixed, list) else [fixed]), *posted)
+
+
+def _sweep(plan, graph, args: argparse.Namespace, spec, executor, fixed, posted):
+    """The built game and the sweep (or the greedy placement of ``--place`` guards)."""
+    from ..sweeps import place, sweep, sweep_game
+
+    options = replace(game_options(argparse.Namespace(**{**vars(args), "guard_range": None})),
+                      guard_range=_guard_ranges(args, spec.vary))
+    if args.place is not None:
+        with parameters_named(guards="guard"):
+            result, game = place(plan, graph, fixed, args.place, args.horizon, args.penalty,
+                                 spec, options, posted, executor=executor,
+                                 progress=not args.no_progress)
+        _print_snaps(plan, game, 1 + len(posted))  # the given starts, not the posts
+        return game, result
+    game = sweep_game(plan, graph, spec.vary, fixed, args.horizon, args.penalty, options,
+                      guards=posted)
+    _print_snaps(plan, game)
+    return game, sweep(game, spec, executor=executor, progress=not args.no_progress)
+
+
+def _print_snaps(plan, game, count: int | None = None) -> None:
+    """Where each fixed start snapped (the first ``count``), on stderr."""
+    for name, snap in list(game.build_info.snaps.items())[:count]:
+        (px, py), (x, y) = file_points(plan, [snap.point, game.positions[snap.node]])
+        print(f"{name} start ({px:.10g}, {py:.10g}) snapped to node {snap.node} at "
+              f"({x:.10g}, {y:.10g}), {snap.distance:.3g} away", file=sys.stderr)
+
+
+def _report(args: argparse.Namespace, shown, files: list[str], started: float) -> None:
+    """The JSON object, or the best candidate (every post) and the files written."""
+    if args.json:
+        data = shown.to_json()
+        data["seconds"] = time.perf_counter() - started
+        data["files"] = files
+        print_json(data)
+        return
+    best = shown.best
+    question = "best guard post" if shown.vary == "guard" else "safest agent start"
+    for k, post in enumerate(shown.posts, start=1):
+        print(f"post {k}: node {post.node} at ({post.x:.10g}, {post.y:.10g}), value after it "
+              f"{post.value:.6f} (area {post.area or 0:.6f}, {post.detections} detections)")
+    if best is not None and not shown.posts:
+        print(f"{question}: node {best.node} at ({best.x:.10g}, {best.y:.10g}), value "
+              f"{best.value:.6f} (area {best.area or 0:.6f}, {best.detections} detections)")
+    print(f"{len(shown.rows)} of {len(shown.candidates)} candidates solved"
+          f"{f' (round {len(shown.rounds)})' if shown.posts else ''}, "
+          f"{time.perf_counter() - started:.2f} s")
+    for path in files:
+        print(f"wrote {path}")
+
+
 def write_outputs(plan, result, outdir: Path) -> list[str]:
-    """sweep.csv, sweep.geojson and sweep.png in ``outdir`` (created), each written atomically;
-    positions in the CSV and GeoJSON in the plan file's own coordinates."""
+    """sweep.csv (and placement.csv for a placement), sweep.geojson and sweep.png in ``outdir``
+    (created), each written atomically; positions in the CSV and GeoJSON in the plan file's own
+    coordinates."""
     from ..atomic import atomic_write
     from ..export import sweep_collection, write_geojson
     from ..plotting.sweeps import plot_sweep
 
     outdir.mkdir(parents=True, exist_ok=True)
-    with atomic_write(outdir / "sweep.csv") as fh:
-        fh.write(result.in_file_frame(plan).csv_text())
+    shown = result.in_file_frame(plan)
+    tables = [("sweep.csv", shown.csv_text())]
+    if result.posts:
+        tables.append(("placement.csv", shown.posts_csv_text()))
+    for name, text in tables:
+        with atomic_write(outdir / name) as fh:
+            fh.write(text)
     write_geojson(str(outdir / "sweep.geojson"), sweep_collection(plan, result))
-    files = [str(outdir / "sweep.csv"), str(outdir / "sweep.geojson")]
+    files = [str(outdir / name) for name, _ in tables] + [str(outdir / "sweep.geojson")]
     files.append(plot_sweep(plan, result, outdir / "sweep.png"))
     return files
 
@@ -177,7 +249,10 @@ def write_sweep_page(plan, graph, game, result, outdir: Path, solver_options: di
 
     play = (best_play(game, result, solver_options, args.seed)
             if result.rows and result.complete else None)
-    regions = play.drawing.guard_regions(args.guard_range) if play is not None else None
+    regions = None if play is None else [  # with the ranges the game was built with
+        play.drawing.guard_regions(guard=k) for k in range(len(play.drawing.guards))]
+    if regions is not None and len(regions) == 1:
+        regions = regions[0]
     scene = viewer.sweep_scene(plan, graph, result, viewer.sweep_cells(plan, result), play,
                                regions)
     return viewer.write_page(outdir / "sweep.html", scene)

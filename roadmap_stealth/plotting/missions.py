@@ -1,9 +1,9 @@
 """Pictures of online missions: an animated GIF (one frame per step) and the final PNG.
 
-Each frame shows the plan, the region the agent has seen so far (red, translucent), the guard's
-current visibility region (blue, faint), both trails up to that step, the current positions,
-and the steps at which the agent was detected (black crosses). Written atomically; the GIF goes
-through matplotlib's Pillow writer.
+Each frame shows the plan, the region the agent has seen so far (red, translucent), every
+guard's current visibility region (faint, one colour per guard: blue for a single guard), the
+trails up to that step, the current positions, and the steps at which the agent was detected
+(black crosses). Written atomically; the GIF goes through matplotlib's Pillow writer.
 """
 
 from __future__ import annotations
@@ -15,10 +15,14 @@ import numpy as np
 from matplotlib.animation import FuncAnimation, PillowWriter
 
 from ..atomic import atomic_path
+from ..viewer.scene import guard_tracks
 from . import new_figure, plot_plan, plot_polygons, save_figure
 
 AGENT_COLOR = "tab:red"
 GUARD_COLOR = "tab:blue"
+#: guard k's colour in a team (guard 1 keeps the single guard's blue)
+TEAM_COLORS = (GUARD_COLOR, "tab:purple", "tab:green", "tab:orange", "tab:brown", "tab:pink",
+               "tab:cyan", "tab:olive")
 
 
 def draw_mission_frame(ax: Any, plan: Any, mission: Any, t: int) -> None:
@@ -29,19 +33,24 @@ def draw_mission_frame(ax: Any, plan: Any, mission: Any, t: int) -> None:
     detections = 0 if t == 0 else steps[-1].detections
     plot_plan(ax, plan, title=f"{mission.planner} vs {mission.guard_policy} guard: t = {t}, "
                               f"seen {area:.1f}, detected {detections}x")
-    if mission.guard_regions:
-        plot_polygons(ax, [mission.guard_regions[t]], color=GUARD_COLOR, alpha=0.12,
-                      edgecolor="none")
+    tracks = guard_tracks(mission)
+    for k, (_, regions) in enumerate(tracks):
+        if regions:
+            plot_polygons(ax, [regions[t]], color=TEAM_COLORS[k % len(TEAM_COLORS)], alpha=0.12,
+                          edgecolor="none")
     if mission.seen_regions:
         plot_polygons(ax, [mission.seen_regions[t]], color=AGENT_COLOR, alpha=0.22,
                       edgecolor="none")
     agent = np.asarray(mission.agent_positions[: t + 1], dtype=float)
-    guard = np.asarray(mission.guard_positions[: t + 1], dtype=float)
     ax.plot(agent[:, 0], agent[:, 1], "-", color=AGENT_COLOR, lw=1.6, zorder=5)
-    ax.plot(guard[:, 0], guard[:, 1], "-", color=GUARD_COLOR, lw=1.6, zorder=5)
+    guards = [np.asarray(positions[: t + 1], dtype=float) for positions, _ in tracks]
+    for k, guard in enumerate(guards):
+        ax.plot(guard[:, 0], guard[:, 1], "-", color=TEAM_COLORS[k % len(TEAM_COLORS)], lw=1.6,
+                zorder=5)
     ax.scatter(*agent[-1], s=60, c=AGENT_COLOR, edgecolors="black", zorder=6, label="agent")
-    ax.scatter(*guard[-1], s=60, c=GUARD_COLOR, edgecolors="black", marker="s", zorder=6,
-               label="guard")
+    for k, guard in enumerate(guards):
+        ax.scatter(*guard[-1], s=60, c=TEAM_COLORS[k % len(TEAM_COLORS)], edgecolors="black",
+                   marker="s", zorder=6, label="guard" if len(guards) == 1 else f"guard {k + 1}")
     hits = [s.t for s in steps if s.detected]
     if hits:
         where = np.asarray([mission.agent_positions[k] for k in hits], dtype=float)

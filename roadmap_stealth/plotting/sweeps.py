@@ -55,11 +55,7 @@ def plot_sweep(plan: Any, result: Any, path: str | os.PathLike[str], dpi: int = 
         what = "best guard post" if result.vary == "guard" else "safest agent start"
         plot_points(ax, [(best.x, best.y)], color="white", marker="o", size=60, zorder=5,
                     label=f"{what}: node {best.node}, value {best.value:.2f}{also}")
-    fixed = result.fixed
-    if fixed.get("position"):
-        color = AGENT_COLOR if fixed["player"] == "agent" else GUARD_COLOR
-        plot_points(ax, [fixed["position"]], color=color, marker="*", size=220, zorder=6,
-                    label=f"fixed {fixed['player']} (node {fixed['node']})")
+    _plot_fixed(ax, result)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=2, fontsize=7,
               frameon=False)
     units = getattr(plan, "units", "") or ""
@@ -67,11 +63,45 @@ def plot_sweep(plan: Any, result: Any, path: str | os.PathLike[str], dpi: int = 
     bar = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=ax, shrink=0.85)
     bar.set_label(f"value ({area_units} seen − P × detections)", fontsize=8)
     bar.ax.tick_params(labelsize=7)
-    question = ("guard placement: agent's value per guard post (lower is a better post)"
-                if result.vary == "guard" else
-                "exposure: agent's value per start (higher is safer)")
+    question = _question(result)
     status = "" if result.complete else (
         f" — INCOMPLETE: {len(result.rows)} of {len(result.candidates)} candidates")
     ax.set_title(f"{question}\nT={result.horizon}, P={result.penalty:g}, "
                  f"{len(result.rows)} candidates, {result.method}{status}", fontsize=9)
     return save_figure(fig, path, dpi=dpi)
+
+
+def _plot_fixed(ax: Any, result: Any) -> None:
+    """The fixed player as a star; against a team every fixed guard as a numbered square, and a
+    placement's posts as numbered diamonds."""
+    fixed = result.fixed
+    if fixed.get("position"):
+        color = AGENT_COLOR if fixed["player"] == "agent" else GUARD_COLOR
+        plot_points(ax, [fixed["position"]], color=color, marker="*", size=220, zorder=6,
+                    label=f"fixed {fixed['player']} (node {fixed['node']})")
+    guards = fixed.get("guards", [])
+    if guards:
+        plot_points(ax, [g["position"] for g in guards], color=GUARD_COLOR, marker="s", size=90,
+                    zorder=6, labels=[f"G{k}" for k in range(1, len(guards) + 1)],
+                    label="fixed guards: " + ", ".join(
+                        f"G{k} node {g['node']}" for k, g in enumerate(guards, start=1)))
+    posts = [r for r in result.posts if r.x is not None]
+    if posts:
+        plot_points(ax, [(r.x, r.y) for r in posts], color="orange", marker="D", size=90,
+                    zorder=7, labels=[str(k) for k in range(1, len(posts) + 1)],
+                    label="posts, value after each: " + ", ".join(
+                        f"{k}: {r.value:.2f}" for k, r in enumerate(posts, start=1)))
+
+
+def _question(result: Any) -> str:
+    """The title's question: which player varies, against whom."""
+    team = len(result.fixed.get("guards", []))
+    if result.posts:
+        return (f"greedy placement of {len(result.posts)} guard"
+                f"{'s' if len(result.posts) != 1 else ''}: the last post's round "
+                "(lower is a better post)")
+    if result.vary == "guard":
+        more = f" of one more guard, {team} fixed" if team else ""
+        return f"guard placement: agent's value per guard post{more} (lower is a better post)"
+    against = f" against {team} guards" if team > 1 else ""
+    return f"exposure: agent's value per start{against} (higher is safer)"

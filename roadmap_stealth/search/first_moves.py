@@ -9,6 +9,7 @@ reference MCTS is judged against and by the online "minimax" guard.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 from ..errors import GameError
@@ -18,17 +19,21 @@ if TYPE_CHECKING:
     from ..game.protocol import GameProtocol
 
 
-def reply_value(game: GameProtocol, agent_move: int, guard_move: int, method: str = "minimax",
-                **budget: Any) -> float:
+def reply_value(game: GameProtocol, agent_move: int, guard_move: int | Sequence[int],
+                method: str = "minimax", **budget: Any) -> float:
     """Value of the game when the agent's first move is ``agent_move`` (a node index) and the
-    guard answers ``guard_move``; the sub-game is solved by ``method`` (an exact solver) within
-    ``budget`` (``max_seconds``, ``max_nodes``; none: exactly)."""
+    guard answers ``guard_move`` (against a team: the joint reply, one node per guard); the
+    sub-game is solved by ``method`` (an exact solver) within ``budget`` (``max_seconds``,
+    ``max_nodes``; none: exactly)."""
     T, P = game.horizon, game.penalty
-    now = -P * game.detect[guard_move][agent_move]
+    team = getattr(game, "team_size", 1) > 1
+    now = -P * (game.detected(agent_move, guard_move) if team
+                else game.detect[guard_move][agent_move])
     if T == 1:
         return now + game.reward.value(game.reward.advance(game.initial_token(), agent_move))
     ids = game.node_ids
-    sub = game.with_starts(ids[agent_move], ids[guard_move], horizon=T - 1,
+    guard = [ids[g] for g in guard_move] if team else ids[guard_move]
+    sub = game.with_starts(ids[agent_move], guard, horizon=T - 1,
                            visited=[ids[v] for v in (game.agent_start, *game.visited)])
     result = solve(sub, method, **budget)
     if result.interrupted:  # the solver caught Ctrl-C: so does the caller

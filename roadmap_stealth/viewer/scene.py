@@ -275,10 +275,13 @@ def sweep_scene(plan: Any, graph: Any, result: Any, cells: Sequence[Any],
                    "optimal": bool(r.optimal), "at": builder.table.point((r.x, r.y)),
                    "color": color, "best": r.node == best}
                   for r, cell, color in zip(rows, cells, colors, strict=True)],
-        "fixed": {"player": result.fixed["player"], "node": int(result.fixed["node"]),
+        "fixed": {"player": result.fixed["player"], "node": result.fixed.get("node"),
                   "at": (builder.table.point(result.fixed["position"])
                          if result.fixed.get("position") else None)},
     }
+    marks = sweep_marks(builder, result)
+    if marks:
+        builder.scene["sweep"]["marks"] = marks
     head = [("candidates", f"{len(result.rows)} of {len(result.candidates)} solved"),
             ("T, P", f"{result.horizon}, {result.penalty:g}"), ("method", result.method)]
     if result.best is not None:
@@ -289,6 +292,18 @@ def sweep_scene(plan: Any, graph: Any, result: Any, cells: Sequence[Any],
     builder.scene["summary"] = [[k, _text(v)] for k, v in head] + builder.scene["summary"]
     builder.scene["notes"] += list(result.notes)
     return builder.finish()
+
+
+def sweep_marks(builder: SceneBuilder, result: Any) -> list[dict[str, Any]]:
+    """The fixed guards of a team sweep (``kind`` guard, numbered in team order) and a
+    placement's posts (``kind`` post, numbered in posting order, the value after each)."""
+    marks = [{"kind": "guard", "k": k, "at": builder.table.point(g["position"]),
+              "title": f"fixed guard {k + 1} (node {g['node']})"}
+             for k, g in enumerate(result.fixed.get("guards", []))]
+    marks += [{"kind": "post", "k": k, "at": builder.table.point((r.x, r.y)),
+               "title": f"post {k + 1}: node {r.node}, value after it {_text(r.value)}"}
+              for k, r in enumerate(getattr(result, "posts", [])) if r.x is not None]
+    return marks
 
 
 def heat_colors(values: Sequence[float], low: float, high: float, reverse: bool = False

@@ -139,6 +139,17 @@
                                "stroke-width": unit, fill: S.sweep.fixed.player === "agent" ? S.colors.agent : guardColor(0)}, heat);
       text(el("title", {}, star), "fixed " + S.sweep.fixed.player + " (node " + S.sweep.fixed.node + ")");
     }
+    (S.sweep.marks || []).forEach(function (m) {
+      var x = P[2 * m.at], y = P[2 * m.at + 1], s = 6 * unit;
+      var d = m.kind === "post"
+        ? "M" + x + " " + (y - s) + "L" + (x + s) + " " + y + "L" + x + " " + (y + s) + "L" + (x - s) + " " + y + "Z"
+        : "M" + (x - s) + " " + (y - s) + "H" + (x + s) + "V" + (y + s) + "H" + (x - s) + "Z";
+      var shape = el("path", {d: d, stroke: "#000", "stroke-width": unit,
+                              fill: m.kind === "post" ? "#ff9f1c" : guardColor(m.k)}, heat);
+      text(el("title", {}, shape), m.title);
+      text(el("text", {x: x + s * 1.2, y: y - s * 1.2, "font-size": 11 * unit, "font-family": "sans-serif",
+                       fill: "#000", stroke: "none"}, heat), (m.kind === "post" ? "" : "G") + (m.k + 1));
+    });
   }
   function showCell(c, ev) {
     text(tip, (S.sweep.vary === "guard" ? "guard post" : "agent start") + " node " + c.node +
