@@ -34,6 +34,7 @@ import numpy as np
 
 from .base import Solver, fallback_strategy
 from .open_loop import beam_strategy
+from .team_minimax import team_search
 from .termination import BudgetExhausted, Termination
 
 if TYPE_CHECKING:
@@ -57,12 +58,15 @@ class MinimaxSolver(Solver):
     name = "minimax"
     rules = RULES
     default_rules = RULES
+    supports_teams = True  # a team game is searched by .team_minimax (its sub-plies)
 
     def __init__(self, game: GameProtocol, *, history_size: int = 4, **kwargs: Any) -> None:
         super().__init__(game, **kwargs)
         self.history_size = int(history_size)
 
     def _search(self, termination: Termination):
+        if self.game.team_size > 1:
+            return team_search(self, termination, _table_store)
         self.stats = {"tt_hits": 0, "history_cuts": 0, "sibling_cuts": 0, "ab_cuts": 0}
         table: dict = {}
         max_node, nodes_so_far = self._recursion(termination, table)

@@ -1,6 +1,9 @@
-"""Results of solves against a team of guards: the brute force's value, principal variation and
-policy against the joint-move reference, per-guard paths and JSON keys, tree sizes, and the
-team's best response to a fixed agent path."""
+"""The exact solvers against a team of 2 and 3 guards, differentially against brute force over
+joint guard moves (``joint_minimax_value``, which shares no code with the team game's
+sub-moves): every rule alone, every rule left out, random rule combinations and child orders,
+as tests/test_solvers.py does for one guard; the results' per-guard paths, joint-reply
+policies and JSON keys, tree sizes, the team's best response to a fixed agent path, and the
+team search's canonical keys."""
 
 from __future__ import annotations
 
@@ -15,21 +18,28 @@ from hypothesis import strategies as st
 
 from roadmap_stealth.game.instances import random_graph_game, random_team_game
 from roadmap_stealth.game.team import TeamGame
-from roadmap_stealth.search import bruteforce_nodes, solve
+from roadmap_stealth.search import RULES, bruteforce_nodes, solve
 from roadmap_stealth.search.base import fallback_strategy
 from roadmap_stealth.search.limits import tree_size
+from roadmap_stealth.search.team_minimax import canonical_guards, relabel_pv
 from roadmap_stealth.search.teams import split_pv, team_best_response
 from roadmap_stealth.testing import exact_values, joint_minimax_value
 
-SMALL = settings(max_examples=25, deadline=None)
-teams = st.tuples(st.integers(0, 10**6), st.integers(2, 3), st.integers(1, 3), st.integers(1, 2),
-                  st.booleans())
+teams = st.tuples(st.integers(0, 10**6), st.integers(2, 3), st.integers(1, 3),
+                  st.integers(1, 3), st.booleans())
 
 
 def _team(inst):
+    """A small team game (fewer nodes for 3 guards and long horizons)."""
     seed, guards, kinds, horizon, stay = inst
-    return random_team_game(seed, guards=guards, kinds=kinds, horizon=horizon, n=5,
+    if guards == 3:
+        horizon = min(horizon, 2)
+    n = 6 if horizon <= 2 else 5
+    return random_team_game(seed, guards=guards, kinds=kinds, horizon=horizon, n=n,
                             allow_stay=stay)
+
+
+SMALL = settings(max_examples=25, deadline=None)
 
 
 def check_team_answer(game, result, value):
@@ -137,3 +147,65 @@ def test_team_fallback_is_a_proven_lower_bound(inst):
     assert value <= joint_minimax_value(game) + 1e-9
     agent, guards = split_pv(game, pv)
     assert game.play_value(agent, guards)[0] == pytest.approx(value, abs=1e-9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(teams)
+def test_team_solvers_match_the_joint_reference(inst):
+    game = _team(inst)
+    value = joint_minimax_value(game)
+    full = bruteforce_nodes(game)
+    for method in ("alphabeta", "minimax"):
+        result = solve(game, method)
+        check_team_answer(game, result, value)
+        assert result.nodes <= full
+    check_team_policy(game, solve(game))
+
+
+@settings(max_examples=80, deadline=None)
+@given(teams, st.sets(st.sampled_from(RULES)), st.sampled_from(["given", "random"]))
+def test_any_rule_combination_matches_the_joint_reference(inst, rules, order):
+    game = _team(inst)
+    inst_seed = inst[0]
+    result = solve(game, prune=sorted(rules), order=order, seed=inst_seed)
+    check_team_answer(game, result, joint_minimax_value(game))
+
+
+@pytest.mark.parametrize("rule", RULES)
+@settings(max_examples=10, deadline=None)
+@given(inst=teams)
+def test_each_rule_alone_and_left_out_matches_the_joint_reference(rule, inst):
+    game = _team(inst)
+    value = joint_minimax_value(game)
+    check_team_answer(game, solve(game, prune=[rule]), value)
+    check_team_answer(game, solve(game, prune=[r for r in RULES if r != rule]), value)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10**6), kinds=st.integers(1, 3))
+def test_interchangeable_guards_share_table_entries_and_keep_their_paths(seed, kinds):
+    game = random_team_game(seed, guards=3, kinds=kinds, horizon=2, n=6)
+    value = joint_minimax_value(game)
+    ids = game.node_ids
+    for order in itertools.permutations(range(3)):
+        other = game.with_starts(guard=[ids[game.guard_starts[i]] for i in order])
+        check_team_answer(other, solve(other, prune=["tt", "history"]), value)
+
+
+@settings(max_examples=100, deadline=None)
+@given(kinds=st.lists(st.integers(0, 1), min_size=2, max_size=4),
+       nodes=st.lists(st.integers(0, 3), min_size=4, max_size=4), steps=st.integers(1, 3))
+def test_canonical_keys_sort_interchangeable_guards_and_map_pvs_back(kinds, nodes, steps):
+    k = len(kinds)
+    canonical = canonical_guards(tuple(kinds))
+    guards = tuple(nodes[:k])
+    key, order = canonical(guards)
+    if order is None:
+        order = tuple(range(k))
+    assert tuple(guards[i] for i in order) == key
+    assert all(kinds[order[s]] == kinds[s] for s in range(k))  # kinds keep their slots
+    for perm in itertools.permutations(range(k)):
+        if all(kinds[p] == kinds[i] for i, p in enumerate(perm)):
+            assert canonical(tuple(guards[p] for p in perm))[0] == key
+    pv = tuple(range(steps * (k + 1)))
+    assert relabel_pv(relabel_pv(pv, order, True), order, False) == pv
