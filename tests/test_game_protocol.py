@@ -14,7 +14,8 @@ import ast
 from pathlib import Path
 
 import roadmap_stealth
-from roadmap_stealth.game import GameProtocol, grid_game
+from roadmap_stealth.game import GameProtocol, TeamGameProtocol, grid_game
+from roadmap_stealth.game.instances import random_team_game
 
 PACKAGE = Path(roadmap_stealth.__file__).parent
 #: The solvers, the online missions with their planners and guards, and the sweeps.
@@ -22,20 +23,21 @@ SCANNED = sorted((PACKAGE / "search").glob("*.py")) + [
     PACKAGE / name for name in ("online.py", "planners.py", "guards.py", "sweeps.py")]
 #: Calls whose result is a game made from another game.
 GAME_MAKERS = {"with_starts", "restart", "covering", "sweep_game", "build_game", "_mission_game"}
-GAME_TYPES = {"GameProtocol", "StealthGame"}
+GAME_TYPES = {"GameProtocol", "TeamGameProtocol", "StealthGame", "TeamGame"}
+
+
+def _declared(name: str) -> set[str]:
+    tree = ast.parse((PACKAGE / "game" / "protocol.py").read_text(encoding="utf-8"))
+    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == name)
+    return {n.target.id if isinstance(n, ast.AnnAssign) else n.name for n in cls.body
+            if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)
+            or isinstance(n, ast.FunctionDef)}
 
 
 def protocol_members() -> set[str]:
-    """Attributes and methods the protocol class declares (read from its source)."""
-    tree = ast.parse((PACKAGE / "game" / "protocol.py").read_text(encoding="utf-8"))
-    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "GameProtocol")
-    members = set()
-    for node in cls.body:
-        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
-            members.add(node.target.id)
-        elif isinstance(node, ast.FunctionDef):
-            members.add(node.name)
-    return members
+    """Attributes and methods the protocol classes declare (read from their source): the
+    game's, and the team game's additions."""
+    return _declared("GameProtocol") | _declared("TeamGameProtocol")
 
 
 def _is_game_annotation(annotation: ast.expr | None) -> bool:
@@ -130,5 +132,14 @@ def test_the_scan_finds_uses_in_the_scanned_modules():
 def test_the_stealth_game_implements_every_member():
     game = grid_game("....\n....\n", (0.5, 0.5), (3.5, 1.5), 2, 1.0)
     assert isinstance(game, GameProtocol)
-    missing = [m for m in sorted(protocol_members()) if not hasattr(game, m)]
+    missing = [m for m in sorted(_declared("GameProtocol")) if not hasattr(game, m)]
     assert not missing
+
+
+def test_the_team_game_implements_every_team_member():
+    game = random_team_game(3, guards=2)
+    assert isinstance(game, TeamGameProtocol)
+    one_guard = {"guard_start", "detect", "detect_matrix"}
+    members = (_declared("GameProtocol") - one_guard) | _declared("TeamGameProtocol")
+    assert not [m for m in sorted(members) if not hasattr(game, m)]
+    assert not [m for m in sorted(one_guard) if hasattr(game, m)]

@@ -57,7 +57,7 @@ from .core import (
     hop_distances,
 )
 from .instances import grid_game, random_graph_game
-from .protocol import GameProtocol
+from .protocol import GameProtocol, TeamGameProtocol
 from .regions import PolygonCover, build_arrangement
 from .rewards import ExplorationReward, GoalReward, RewardModel
 from .team import TeamGame
@@ -78,6 +78,7 @@ __all__ = [
     "State",
     "StealthGame",
     "TeamGame",
+    "TeamGameProtocol",
     "build_arrangement",
     "build_game",
     "grid_game",

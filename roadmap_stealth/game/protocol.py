@@ -93,3 +93,29 @@ class GameProtocol(Protocol):
 
     def with_starts(self, agent: Any = None, guard: Any = None, *, visited: Any = None,
                     horizon: int | None = None) -> GameProtocol: ...
+
+
+@runtime_checkable
+class TeamGameProtocol(Protocol):
+    """What team-aware code reads on a game against several guards (:class:`~.team.TeamGame`;
+    docs/semantics.md "Several guards") besides :class:`GameProtocol`'s members (all but the
+    one-guard ``guard_start``, ``detect`` and ``detect_matrix``): each guard's detections
+    by its kind (equal kinds: interchangeable guards), the team's detection of a step and the
+    one-guard hide-and-seek tables of each kind."""
+
+    #: ``guard_detect[i][g][a]``: guard i's detection rows (shared objects for equal kinds)
+    guard_detect: tuple[Sequence[Sequence[int]], ...]
+    #: ``guard_kinds[i]``: the kind (distinct table) of guard i
+    guard_kinds: tuple[int, ...]
+    #: ``kind_detect[c]``, ``kind_detect_matrix[c]``: each distinct table, as rows and array
+    kind_detect: tuple[Sequence[Sequence[int]], ...]
+    kind_detect_matrix: tuple[Any, ...]
+
+    def detected(self, a: int, guards: Sequence[int]) -> int: ...
+
+    def mover(self, state: State) -> int | None: ...
+
+    def kind_evasion_tables(self, kind: int, levels: int | None = None,
+                            stop: Any = None) -> tuple[list, list] | None: ...
+
+    def guards_reach(self, horizon: int | None = None) -> set[int]: ...

@@ -32,6 +32,11 @@ from .core import (
 )
 
 
+class NotOnATeam(GameError, AttributeError):
+    """A one-guard attribute asked of a team game: an error that names what to use instead,
+    and an AttributeError, so ``hasattr`` and ``getattr(game, name, default)`` see it absent."""
+
+
 class TeamGame(StealthGame):
     """The stealth game on a graph against ``len(guards)`` guards (see the module docstring).
 
@@ -120,16 +125,16 @@ class TeamGame(StealthGame):
     # ----- what a team game does not have ---------------------------------------------------
     @property
     def guard_start(self) -> int:  # type: ignore[override]
-        raise GameError("a team game has one start per guard: use guard_starts")
+        raise NotOnATeam("a team game has one start per guard: use guard_starts")
 
     @property
     def detect(self) -> Any:  # type: ignore[override]
-        raise GameError("a team game has one detection table per guard: use guard_detect")
+        raise NotOnATeam("a team game has one detection table per guard: use guard_detect")
 
     @property
     def detect_matrix(self) -> Any:  # type: ignore[override]
-        raise GameError("a team game has one detection table per guard: use "
-                        "kind_detect_matrix and guard_kinds")
+        raise NotOnATeam("a team game has one detection table per guard: use "
+                         "kind_detect_matrix and guard_kinds")
 
     # ----- other starts ---------------------------------------------------------------------
     _DETECTION_FIELDS = ("guard_kinds", "kind_detect", "kind_detect_matrix", "guard_detect")
