@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 from ..config import MACRO_OPTIONS, MCTS_DEFAULT_ITERATIONS, MCTS_PRESETS
@@ -123,13 +124,15 @@ class MCTSSolver(Solver):
             run_iterations(tree, term, budget, tree.reserve)
         except KeyboardInterrupt:
             interrupted = True
-        return self._result(tree, time.perf_counter() - t0, interrupted)
+        return self._result(tree, time.perf_counter() - t0, interrupted, term)
 
     # ----------------------------------------------------------------- reading the tree
-    def _result(self, tree: SearchTree, seconds: float, interrupted: bool) -> Any:
+    def _result(self, tree: SearchTree, seconds: float, interrupted: bool,
+                term: Termination) -> Any:
         root = tree.root
         optimal = tree.proven(root) and not interrupted
-        floors = {} if optimal else open_loop_floors(tree)
+        stop = None if term.max_seconds is None else lambda: term.remaining() <= 0
+        floors = {} if optimal else open_loop_floors(tree, stop)
         lower = max([root.lower, *floors.values()])
         first = best_child(tree, root, floors)
         if optimal:
@@ -340,14 +343,22 @@ def recommended_variation(tree: SearchTree) -> tuple[int, ...]:
     return principal_variation(tree, first[0] if first else None)
 
 
-def open_loop_floors(tree: SearchTree) -> dict[Node, float]:
+def open_loop_floors(tree: SearchTree,
+                     stop: Callable[[], bool] | None = None) -> dict[Node, float]:
     """Each root child's proven lower bound raised by :func:`open_loop_value` of its principal
     variation (the child's own lower bound where that is higher); empty when the root is not
     expanded. The search's bounds back up from the tree's leaves, whose lower bounds assume an
-    agent that gains nothing more; the walk the tree found often secures much more."""
+    agent that gains nothing more; the walk the tree found often secures much more. ``stop``
+    (a time budget's end): asked before each child, most visited first; the children left
+    keep their own lower bounds (a read-out dearer than its reserve ends within the budget)."""
     root = tree.root
     out: dict[Node, float] = {}
-    for kid in root.children or ():
+    kids = root.children or ()
+    if stop is not None:
+        kids = sorted(kids, key=lambda k: -k.explore_count)
+    for kid in kids:
+        if stop is not None and out and stop():
+            break
         path = principal_variation(tree, kid)
         walk = [root.agent, *path[0::tree.step_plies]]
         out[kid] = max(kid.lower, open_loop_value(tree, walk, root.guard, root.token))

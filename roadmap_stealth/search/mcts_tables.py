@@ -24,16 +24,23 @@ _KIND_CAN_HIT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 def _per_game(cache: weakref.WeakKeyDictionary, game: GameProtocol,
               build: Callable[[GameProtocol], Any]) -> Any:
     """``build(game)``, computed once per game, or once for all the games that share their
-    tables (``game.shared``, see ``StealthGame.with_starts``); games that cannot be weakly
-    referenced are not cached."""
-    game_key = getattr(game, "shared", game)
+    tables (kept in ``game.shared``, see ``StealthGame.with_starts``, under a key naming
+    ``build``); games without shared tables are cached by a weak reference to the game (not
+    at all when they cannot be weakly referenced)."""
+    shared = getattr(game, "shared", None)
+    if isinstance(shared, dict):
+        key = ("mcts_tables", build.__name__)
+        out = shared.get(key)
+        if out is None:
+            out = shared[key] = build(game)
+        return out
     try:
-        return cache[game_key]
+        return cache[game]
     except (KeyError, TypeError):
         pass
     out = build(game)
     try:
-        cache[game_key] = out
+        cache[game] = out
     except TypeError:
         pass
     return out
@@ -51,11 +58,15 @@ def _build_can_hit(game: GameProtocol) -> list[int]:
 def kind_can_hit(game: GameProtocol, kind: int) -> list[int]:
     """:func:`can_hit` of a team game's guards of ``kind`` (``game.kind_detect_matrix[kind]``),
     computed once per kind for the games sharing their tables."""
-    per_kind = _per_game(_KIND_CAN_HIT, game, lambda _game: {})
+    per_kind = _per_game(_KIND_CAN_HIT, game, _kinds_can_hit)
     out = per_kind.get(kind)
     if out is None:
         out = per_kind[kind] = _hit_bits(game.kind_detect_matrix[kind], game.moves)
     return out
+
+
+def _kinds_can_hit(game: GameProtocol) -> dict[int, list[int]]:
+    return {}  # filled kind by kind
 
 
 def _hit_bits(matrix: Any, moves: Any) -> list[int]:

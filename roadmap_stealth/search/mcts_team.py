@@ -22,7 +22,7 @@ from .mcts_evaluators import GuardReplies
 from .mcts_node import Node
 from .mcts_streams import RandomStreams
 from .mcts_tables import kind_can_hit
-from .open_loop import walk_detections
+from .open_loop import WalkDetections
 
 
 class TeamSide:
@@ -136,11 +136,14 @@ class TeamSide:
         bound on the team's detections, the smaller of the sum of what each guard scores
         alone (one detection per step, so the team's are at most that) and the steps at which
         some guard can stand on a node that sees the agent."""
-        T = tree.T
-        total, possible = 0, [False] * T
-        for rows, g in zip(self.detects, guards, strict=True):
-            most, steps = walk_detections(self.moves, rows, agent, g, T)
-            total += most
+        if tree.walks is None:  # one per kind of guard
+            tree.walks = {c: WalkDetections(self.moves, self.game.kind_detect_matrix[c], tree.T)
+                          for c in sorted(set(self.kinds))}
+        most = {c: walks.most(agent) for c, walks in tree.walks.items()}  # one pass per kind
+        total, possible = 0, [False] * tree.T
+        for c, g in zip(self.kinds, guards, strict=True):
+            total += int(most[c][g])
+            steps = tree.walks[c].steps(agent, g)
             possible = [p or s for p, s in zip(possible, steps, strict=True)]
         for v in agent[1:]:
             token = tree.advance(token, v)

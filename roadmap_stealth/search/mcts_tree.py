@@ -32,7 +32,7 @@ from .mcts_reuse import WARM_START_VISITS, inherit, node_table, state_key
 from .mcts_streams import RandomStreams
 from .mcts_tables import can_hit
 from .mcts_team import TEAM_EVALUATORS, TeamSide
-from .open_loop import walk_detections
+from .open_loop import WalkDetections
 from .termination import Termination
 
 UNBOUNDED = (-math.inf, math.inf)
@@ -103,6 +103,9 @@ class SearchTree:
         self.macro = MacroActions(self) if options.macro > 0 else None
         self.coarse = self.macro.coarse if self.macro is not None else None
         self.nodes = self.iterations = self.rollouts = 0
+        #: the guard's (a team's: each guard's) :class:`~.open_loop.WalkDetections`, made at
+        #: the first open-loop value
+        self.walks: Any = None
         s0 = game.initial_state()
         self.evasion_levels = self.T  # levels of the evasion tables this search may read
         self.skipped: list[str] = []
@@ -511,12 +514,14 @@ def open_loop_value(tree: SearchTree, agent: list[int], guard: Any, token: Hasha
     """What the agent secures by walking ``agent`` (T + 1 nodes, the start first; ``token``:
     the reward token at the start) whatever the guard, starting on ``guard``, does: the path's
     reward minus P times the most detections a guard can score against it
-    (:func:`~.open_loop.walk_detections`; a team's bound: :meth:`.TeamSide.open_loop_value`).
+    (:class:`~.open_loop.WalkDetections`; a team's bound: :meth:`.TeamSide.open_loop_value`).
     Any such walk secures no more than the game's value from its first move on, so this is a
     proven lower bound there."""
     if tree.team is not None:
         return tree.team.open_loop_value(tree, agent, guard, token)
-    most, _ = walk_detections(tree.moves, tree.detect, agent, guard, tree.T, steps=False)
+    if tree.walks is None:
+        tree.walks = WalkDetections(tree.moves, tree.game.detect_matrix, tree.T)
+    most = int(tree.walks.most(agent)[guard])
     for v in agent[1:]:
         token = tree.advance(token, v)
     return tree.value(token) - tree.P * most

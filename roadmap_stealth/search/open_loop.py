@@ -79,23 +79,46 @@ def beam_strategy(game: GameProtocol, width: int = BEAM_WIDTH,
     return value, pv
 
 
-def walk_detections(moves: Sequence[Sequence[int]], detect: Sequence[bytes],
-                    agent: Sequence[int], guard: int, horizon: int,
-                    steps: bool = True) -> tuple[int, list[bool]]:
-    """The most detections one guard starting on ``guard`` (detection rows ``detect``) can
-    score against the fixed agent walk ``agent`` (``horizon`` + 1 nodes, the start first): a
-    backward programme over the guard's nodes reachable at each time; and, with ``steps``, at
-    which steps 1..T it can detect the walk at all (some node it can reach then sees it)."""
-    layers = [{guard}]
-    for _ in range(horizon):
-        layers.append({h for g in layers[-1] for h in moves[g]})
-    future = dict.fromkeys(layers[horizon], 0)
-    for t in range(horizon - 1, -1, -1):
-        a = agent[t + 1]
-        future = {g: max(detect[h][a] + future[h] for h in moves[g]) for g in layers[t]}
-    seen = ([any(detect[h][agent[t]] for h in layers[t]) for t in range(1, horizon + 1)]
-            if steps else [])
-    return future[guard], seen
+class WalkDetections:
+    """The most detections one guard (detection table ``matrix[g][a]``, moving along
+    ``moves``) can score against a fixed agent walk of ``horizon`` steps: the backward
+    programme D_t(g) = max over g' in moves[g] of det[g'][a_{t+1}] + D_{t+1}(g'), run over every
+    node at once as NumPy vectors (a walk costs T passes over the move lists, whatever the
+    guard's reach);
+    and at which steps the guard can detect the walk at all. Made once per search and asked for
+    many walks (the read-out's open-loop floors)."""
+
+    def __init__(self, moves: Sequence[Sequence[int]], matrix: np.ndarray, horizon: int) -> None:
+        lists = [m if m else (v,) for v, m in enumerate(moves)]  # an isolated node: itself
+        #: every node's moves end to end, and where each node's run starts (for reduceat)
+        self.flat = np.fromiter((w for m in lists for w in m), dtype=np.int64)
+        self.starts = np.cumsum([0] + [len(m) for m in lists[:-1]], dtype=np.int64)
+        self.matrix = matrix
+        self.horizon = horizon
+        self._reach: dict[int, list[np.ndarray]] = {}
+
+    def most(self, agent: Sequence[int]) -> np.ndarray:
+        """``most(agent)[g]``: the most detections a guard starting on g scores against
+        ``agent`` (T + 1 nodes, the start first), for every g at once."""
+        flat, starts, det = self.flat, self.starts, self.matrix
+        future = np.zeros(len(starts), dtype=np.int16)  # at most T <= MAX_HORIZON detections
+        for t in range(self.horizon - 1, -1, -1):
+            future = np.maximum.reduceat((future + det[:, agent[t + 1]])[flat], starts)
+        return future
+
+    def steps(self, agent: Sequence[int], guard: int) -> list[bool]:
+        """For each step 1..T, whether some node the guard can reach by then sees the walk."""
+        reach = self._reach.get(guard)
+        if reach is None:
+            now = np.zeros(len(self.starts), dtype=bool)
+            now[guard] = True
+            reach = []
+            for _ in range(self.horizon):  # moves are symmetric: who can step onto h
+                now = np.logical_or.reduceat(now[self.flat], self.starts)
+                reach.append(now)
+            self._reach[guard] = reach
+        det = self.matrix
+        return [bool(det[reach[t - 1], agent[t]].any()) for t in range(1, self.horizon + 1)]
 
 
 def _score(entry: tuple) -> float:
