@@ -11,22 +11,41 @@ The conventions of each format are in ``docs/formats.md`` and in the modules' do
 
 from __future__ import annotations
 
+import importlib
 import os
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 from ..errors import FloorPlanError
 from ..floorplan import FloorPlan
-from .dxf import plan_from_dxf
-from .geojson import parse_geojson_text, plan_from_geojson
 from .grid_text import MAX_GRID_CELLS, plan_from_array, plan_from_ascii
-from .imdf import plan_from_imdf
-from .movingai import is_movingai, plan_from_movingai
-from .osm_xml import plan_from_osm_xml
 from .reading import MAX_FILE_BYTES, read_input
-from .rosmap import UNKNOWN_POLICIES, plan_from_ros_map
-from .svg import plan_from_svg
 from .vectorise import simplify_plan
+
+#: Readers imported when first used (a grid's command never pays for YAML, SVG or the
+#: vector formats' modules): name -> its module.
+_READERS = {
+    "plan_from_dxf": "dxf", "parse_geojson_text": "geojson", "plan_from_geojson": "geojson",
+    "plan_from_imdf": "imdf", "is_movingai": "movingai", "plan_from_movingai": "movingai",
+    "plan_from_osm_xml": "osm_xml", "UNKNOWN_POLICIES": "rosmap",
+    "plan_from_ros_map": "rosmap", "plan_from_svg": "svg",
+}
+
+
+def __getattr__(name: str) -> Any:
+    """The readers of :data:`_READERS`, imported on first use."""
+    module = _READERS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def _reader(name: str) -> Any:
+    """A reader of :data:`_READERS` (imported now if it was not yet)."""
+    return globals()[name] if name in globals() else __getattr__(name)
 
 __all__ = [
     "MAX_FILE_BYTES", "MAX_GRID_CELLS", "FORMATS", "UNKNOWN_POLICIES", "bundled_map",
@@ -112,7 +131,7 @@ def _load_plan(
                                  source)
         if not os.path.exists(source):
             raise FloorPlanError("no such floor plan file", source)
-        return plan_from_imdf(source, repair=repair, level=level, roles=roles,
+        return _reader("plan_from_imdf")(source, repair=repair, level=level, roles=roles,
                               name=Path(source).stem)
     if fmt is None:
         raise FloorPlanError(
@@ -136,24 +155,26 @@ def _load_plan(
     data = read_input(source, FloorPlanError, "floor plan file")
     name = Path(source).stem
     if fmt == "dxf":
-        return plan_from_dxf(data, source, layers=layers, name=name)
+        return _reader("plan_from_dxf")(data, source, layers=layers, name=name)
     if fmt == "osm":
-        return plan_from_osm_xml(data, source, repair=repair, name=name, roles=roles,
+        return _reader("plan_from_osm_xml")(data, source, repair=repair, name=name, roles=roles,
                                  level=level)
     if fmt == "svg":
-        return plan_from_svg(data, source, repair=repair, scale=scale, name=name, level=level)
+        return _reader("plan_from_svg")(data, source, repair=repair, scale=scale, name=name,
+                                        level=level)
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise FloorPlanError(f"not UTF-8 text (bad byte at offset {exc.start})", source) from None
     if fmt == "rosmap":
-        return plan_from_ros_map(text, source, unknown=unknown or "blocked", name=name)
+        return _reader("plan_from_ros_map")(text, source, unknown=unknown or "blocked", name=name)
     if fmt == "ascii":
-        if suffix == ".map" and is_movingai(text):
-            return plan_from_movingai(text, source, name=name)
+        if suffix == ".map" and _reader("is_movingai")(text):
+            return _reader("plan_from_movingai")(text, source, name=name)
         return plan_from_ascii(text, source, name=name)
-    return plan_from_geojson(parse_geojson_text(text, source), source, repair=repair, name=name,
-                             crs=crs, roles=roles, level=level)
+    return _reader("plan_from_geojson")(_reader("parse_geojson_text")(text, source), source,
+                                        repair=repair, name=name, crs=crs, roles=roles,
+                                        level=level)
 
 
 def bundled_maps() -> list[str]:
