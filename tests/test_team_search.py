@@ -16,6 +16,7 @@ from conftest import ZeroReward, close
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from roadmap_stealth.errors import SolverError
 from roadmap_stealth.game.instances import random_graph_game, random_team_game
 from roadmap_stealth.game.team import TeamGame
 from roadmap_stealth.search import RULES, bruteforce_nodes, solve
@@ -209,3 +210,23 @@ def test_canonical_keys_sort_interchangeable_guards_and_map_pvs_back(kinds, node
             assert canonical(tuple(guards[p] for p in perm))[0] == key
     pv = tuple(range(steps * (k + 1)))
     assert relabel_pv(relabel_pv(pv, order, True), order, False) == pv
+
+
+@pytest.mark.parametrize("method", ["bruteforce", "alphabeta", "minimax"])
+def test_a_budget_gives_a_proven_interval_against_a_team(method):
+    game = random_team_game(11, guards=2, kinds=2, horizon=3, n=6)
+    exact = joint_minimax_value(game)
+    for max_nodes in (0, 10, 300):
+        result = solve(game, method, max_nodes=max_nodes)
+        assert result.value <= exact + 1e-9
+        assert result.value_lower <= exact + 1e-9 <= result.value_upper + 2e-9
+        assert len(result.guard_paths) == 2
+        assert all(len(p) == game.horizon + 1 for p in result.guard_paths)
+        if max_nodes == 0:
+            assert not result.optimal
+
+
+def test_a_team_tree_too_big_for_brute_force_is_refused_up_front():
+    game = random_team_game(2, guards=3, horizon=8, n=6)
+    with pytest.raises(SolverError, match="brute force would create"):
+        solve(game, "bruteforce")
