@@ -40,9 +40,8 @@ from .errors import GameError, SolverError
 from .game.build import GameOptions, default_snap_tolerance, snap_point
 from .game.core import hop_distances
 from .game.protocol import GameProtocol
-from .planners import check_team_solver
 from .registry import Registry
-from .search import check_tree
+from .search import check_tree, solver_class
 from .search.first_moves import best_reply, reply_value
 from .search.teams import detection_rows
 
@@ -138,7 +137,7 @@ class MinimaxGuard(GuardPolicy):
 
     def check(self) -> None:
         with _as_the_guards():
-            check_team_solver(self.game, "minimax")
+            solver_class("minimax").check_team(getattr(self.game, "team_size", 1))
             check_tree(self.game, "minimax", **self.budget)
 
     def move(self, game: GameProtocol, agent_next: int) -> int:

@@ -21,7 +21,6 @@ from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
-from .errors import SolverError
 from .game.protocol import GameProtocol
 from .registry import Registry
 from .search import check_tree, solve, solver_class
@@ -64,20 +63,12 @@ register_planner = PLANNERS.register
 planner_class = PLANNERS.lookup
 
 
-def check_team_solver(game: GameProtocol, method: str) -> None:
-    """Refuse, before any step, a search by ``method`` of a team game that it does not play
-    (the solver itself would refuse it at the first step)."""
-    if getattr(game, "team_size", 1) > 1 and not solver_class(method).supports_teams:
-        raise SolverError(f"{method} does not solve games against a team of guards "
-                          f"({game.team_size} guards)", "method")
-
-
 class SearchPlanner(Planner):
     """Plays the first move of the horizon-H game's answer by the solver ``name``."""
 
     def check(self, game: GameProtocol) -> None:
         options = self.options
-        check_team_solver(game, self.name)
+        solver_class(self.name).check_team(getattr(game, "team_size", 1))  # before step 1
         check_tree(game, self.name, max_nodes=options.get("max_nodes"),
                    max_seconds=options.get("max_seconds"), iterations=options.get("iterations"))
 

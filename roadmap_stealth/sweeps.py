@@ -36,7 +36,7 @@ from .errors import GameError, InputError
 from .executors import make_executor
 from .game.build import GameOptions, build_game, guard_names, guard_start_list
 from .game.protocol import GameProtocol
-from .search import check_tree, solve
+from .search import check_tree, solve, solver_class
 from .search.base import check_seed
 from .viewer import sweep_svg
 
@@ -430,6 +430,7 @@ def sweep(game: GameProtocol, spec: SweepSpec, *, executor: Any = "local",
     ``complete=False``.
     """
     vary = spec.vary
+    solver_class(spec.method).check_team(getattr(game, "team_size", 1))  # before any work
     nodes, notes = choose_candidates(game, vary, spec.candidates, spec.seed)
     if vary == "agent":
         game = covering(game, nodes)
@@ -477,6 +478,7 @@ def place(plan: Any, graph: nx.Graph, agent: Any, count: int, horizon: int, pena
         raise InputError(f"must be a positive integer, got {count!r}", "place")
     options = options or GameOptions()
     guards = list(guards)
+    solver_class(spec.method).check_team(len(guards) + int(count))  # the last round's team
     runner, owned = _executor(executor, workers)
     rounds: list[SweepResult] = []
     try:

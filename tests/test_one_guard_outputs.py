@@ -1,7 +1,7 @@
 """One guard, the outputs as before teams existed: ``simulate`` and ``sweep`` against one guard
 write the same JSON (timings aside), CSV and GeoJSON, byte for byte, as the files in
-``tests/data/one_guard`` (written by the code before the game had teams, with the commands
-below)."""
+``tests/data/one_guard``, which the code before the game had teams wrote for the same commands
+as these tests run."""
 
 from __future__ import annotations
 

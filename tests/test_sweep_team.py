@@ -248,3 +248,15 @@ def test_command_team_errors_are_one_line_and_exit_2(run_cli, tmp_path, args, me
     code, out, err, out_dir = _run(run_cli, tmp_path, *args)
     assert code == 2 and len(err.strip().splitlines()) == 1 and message in err, err
     assert not out_dir.exists()
+
+
+def test_a_method_that_cannot_solve_a_team_is_refused_before_the_work(run_cli, tmp_path):
+    from roadmap_stealth.search import SOLVERS, solver_class
+
+    for method in SOLVERS:
+        if solver_class(method).supports_teams:
+            continue
+        code, out, err = run_cli("sweep", GRID10, "--agent", "4.5,4.5", "--place", "2", "-T",
+                                 "1", "-P", "1", "--method", method, "-o", str(tmp_path / "o"))
+        assert code == 2 and "does not solve games against a team of guards" in err, err
+        assert not (tmp_path / "o").exists()

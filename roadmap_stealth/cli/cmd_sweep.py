@@ -113,7 +113,9 @@ def run(args: argparse.Namespace) -> int:
     _guard_ranges(args, vary)  # a count that fits no team: before the work
     candidates = _candidates(args.candidates)
     prune = _rules(args.prune)
-    solver_class(args.method).check_rules(prune)  # fail before any heavy work
+    solver = solver_class(args.method)
+    solver.check_rules(prune)  # fail before any heavy work
+    solver.check_team(_team_size(args, vary))
     check_budgets(args)
     solver_options = mcts_options(args, args.method == "mcts", MCTS_DEFAULT_ITERATIONS,
                                   "--method")
@@ -144,6 +146,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"{PROG}: budget reached: some rows are not proven optimal "
               "(optimal = false)", file=sys.stderr)
     return 0
+
+
+def _team_size(args: argparse.Namespace, vary: str) -> int:
+    """The most guards a game of this sweep has (placement: the --guard guards and every
+    posted one)."""
+    return len(guard_starts(args)) + (args.place or 1 if vary == "guard" else 0)
 
 
 def _guard_ranges(args: argparse.Namespace, vary: str) -> Any:

@@ -65,8 +65,7 @@ class Solver:
             )
         if order not in ("given", "random"):
             raise SolverError(f"unknown child order {order!r}; choose given or random")
-        if getattr(game, "team_size", 1) > 1 and not self.supports_teams:
-            raise SolverError(f"{self.name} does not solve games against a team of guards")
+        self.check_team(getattr(game, "team_size", 1), source=None)
         if getattr(game, "has_chance", False) and not self.supports_chance:
             raise SolverError(f"{self.name} does not solve games with guard behaviours "
                               "(random, patrol); method minimax solves them by expectimax")
@@ -81,6 +80,14 @@ class Solver:
         self.stats: dict[str, Any] = {}
         #: set when Ctrl-C arrived after the value was proven (only extras are incomplete)
         self.late_interrupt = False
+
+    @classmethod
+    def check_team(cls, guards: int, source: str | None = "method") -> None:
+        """Refuse (SolverError naming ``source``) a game against ``guards`` guards this solver
+        does not play, so that callers can refuse it before any work."""
+        if guards > 1 and not cls.supports_teams:
+            raise SolverError(f"{cls.name} does not solve games against a team of guards",
+                              source)
 
     @classmethod
     def check_rules(cls, prune: Sequence[str] | str | None) -> tuple[str, ...]:
