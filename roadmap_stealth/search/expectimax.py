@@ -18,6 +18,8 @@ Rules (``prune=`` names; all on by default):
 * ``evasion``   the detections the adversaries can force (hide-and-seek tables);
 * ``tt``        transpositions over (t, turn, agent, guards, their memories, reward token),
                 storing value bounds;
+* ``history``   states at the same time, turn, positions and guard memories bound each other
+                through the reward's transfer bound (minimax's rule of that name);
 * ``ordering``  agent moves by upper bound, adversary moves by lower bound;
 * ``leaf``      the last step in closed form: an agent move's reward minus P times its chance
                 of being detected (no guard move is created).
@@ -44,8 +46,10 @@ if TYPE_CHECKING:
     from ..game.protocol import GameProtocol
 
 CHANCE = -1
-RULES = ("alphabeta", "star1", "star2", "sibling", "reach", "evasion", "tt", "ordering",
-         "leaf")
+RULES = ("alphabeta", "star1", "star2", "sibling", "reach", "evasion", "tt", "history",
+         "ordering", "leaf")
+#: tokens remembered per position for rule ``history`` (as minimax's default)
+HISTORY_SIZE = 4
 INF = math.inf
 
 
@@ -70,8 +74,8 @@ class ExpectimaxSolver(Solver):
 
     # ----- the search ---------------------------------------------------------------------
     def _search(self, termination: Termination):
-        self.stats = {"tt_hits": 0, "star1_cuts": 0, "star2_cuts": 0, "sibling_cuts": 0,
-                      "ab_cuts": 0}
+        self.stats = {"tt_hits": 0, "history_cuts": 0, "star1_cuts": 0, "star2_cuts": 0,
+                      "sibling_cuts": 0, "ab_cuts": 0}
         self.table: dict = {}
         search = self._recursion(termination)
         game = self.game
@@ -149,6 +153,8 @@ class ExpectimaxSolver(Solver):
             return got
 
         last_step = self._last_step(created) if "leaf" in rules else None
+        use_history = use_tt and "history" in rules
+        history = self._history(table)
 
         def search(state, alpha, beta):
             t, turn, _, _, tok, det = state[:6]
@@ -166,6 +172,12 @@ class ExpectimaxSolver(Solver):
                         return lo, line
                     if lo >= beta or hi <= alpha:
                         stats["tt_hits"] += 1
+                        return (lo if lo >= beta else hi), ()
+                if use_history:
+                    lo_w, hi_w = history(state, lo + offset, hi + offset)
+                    lo, hi = lo_w - offset, hi_w - offset
+                    if lo >= beta or hi <= alpha:
+                        stats["history_cuts"] += 1
                         return (lo if lo >= beta else hi), ()
             player = player_of(state)
             if last_step is not None and turn == AGENT and t == horizon - 1:
@@ -203,21 +215,29 @@ class ExpectimaxSolver(Solver):
             # in signed terms every node maximises: the window is (sign*alpha, sign*beta)
             a_, b_ = (alpha, beta) if maximise else (-beta, -alpha)
             best, best_line = -INF, ()
-            for bound, m, kid in graded:
-                if use_sibling and bound <= max(best, a_ if use_ab else -INF):
-                    stats["sibling_cuts"] += 1
-                    best = max(best, bound)
-                    continue
-                lo_, hi_ = ((max(a_, best) if use_ab else a_), b_)
-                v, line = search(kid, lo_, hi_) if maximise else search(kid, -hi_, -lo_)
-                v *= sign
-                if v > best:
-                    best, best_line = v, (m, *line)
-                    if maximise and state.t == 0 and v > a_:
-                        self.offer(v, self.team_order_pv(best_line))
-                if use_ab and best >= b_:
-                    stats["ab_cuts"] += 1
-                    break
+            at = 0
+            try:
+                for at in range(len(graded)):
+                    bound, m, kid = graded[at]
+                    if use_sibling and bound <= max(best, a_ if use_ab else -INF):
+                        stats["sibling_cuts"] += 1
+                        best = max(best, bound)
+                        continue
+                    lo_, hi_ = ((max(a_, best) if use_ab else a_), b_)
+                    v, line = search(kid, lo_, hi_) if maximise else search(kid, -hi_, -lo_)
+                    v *= sign
+                    if v > best:
+                        best, best_line = v, (m, *line)
+                        if maximise and state.t == 0 and v > a_:
+                            self.offer(v, self.team_order_pv(best_line))
+                    if use_ab and best >= b_:
+                        stats["ab_cuts"] += 1
+                        break
+            except (BudgetExhausted, KeyboardInterrupt) as stop:
+                if maximise and state.t == 0:  # the root: its value is at most the largest
+                    # searched child's fail-soft value or unsearched child's upper bound
+                    stop.upper = max([best, *(b for b, _, _ in graded[at:])])
+                raise
             return sign * best, best_line
 
         def chance_node(state, alpha, beta):
@@ -315,6 +335,46 @@ class ExpectimaxSolver(Solver):
             return limits, None
 
         return search
+
+    def _history(self, table: dict):
+        """``history(state, lo, hi) -> (lo, hi)``: the future-value bounds ``lo, hi`` of
+        ``state`` narrowed by the table's entries for the same time, turn, positions and guard
+        memories with other reward tokens (rule ``history``, docs/pruning.md Lemma 2): ``W(S)
+        <= hi' + transfer(S', S)`` and ``W(S) >= lo' - transfer(S, S')``; the state's token
+        joins the last :attr:`history_size` tokens seen there."""
+        transfer = self.game.reward.transfer_bound
+        recent: dict = {}
+        size = HISTORY_SIZE
+
+        def history(state, lo, hi):
+            t, turn, a, g, tok = state[:5]
+            rest = state[6:]
+            where = (t, turn, a, g, *rest)
+            others = recent.get(where)
+            if others is None:
+                recent[where] = [tok]
+                return lo, hi
+            for other in others:
+                if other == tok:
+                    continue
+                known = table.get((t, turn, a, g, other, *rest))
+                if known is None:
+                    continue
+                if known[1] < INF:
+                    gap = transfer(other, tok)
+                    if gap is not None:
+                        hi = min(hi, known[1] + gap)
+                if known[0] > -INF:
+                    gap = transfer(tok, other)
+                    if gap is not None:
+                        lo = max(lo, known[0] - gap)
+            if tok not in others:
+                others.append(tok)
+                if len(others) > size:
+                    others.pop(0)
+            return lo, hi
+
+        return history
 
     def _last_step(self, created):
         """``last_step(state) -> (value, line)``: the last step in closed form (rule ``leaf``):
