@@ -297,8 +297,8 @@ def _add_entity(entity: Any, scale: float, shapes: dict[str, Any], group: int,
     if kind == "INSERT":  # a door block: the convex hull of everything it draws
         pts = []
         for child in _exploded(entity, lambda c: c.dxftype() in PATH_KINDS, source):
-            for p in _paths(child, dxfpath):
-                pts.extend(_flatten(p, scale))
+            for line in _polylines(child, scale, dxfpath):
+                pts.extend(line)
         if len(pts) >= 3:
             shapes["hulls"].append(shapely.MultiPoint(pts).convex_hull)
         return
@@ -316,13 +316,26 @@ def _add_entity(entity: Any, scale: float, shapes: dict[str, Any], group: int,
         if region is not None and not region.is_empty:
             shapes["regions"].append(region)
         return
-    for p in _paths(entity, dxfpath):
-        pts = _flatten(p, scale)
+    for pts in _polylines(entity, scale, dxfpath):
         if len(pts) < 2:
             continue
         shapes["lines"].setdefault(group, []).append(pts)
         if door:
             shapes["hulls"].append(shapely.MultiPoint(pts).convex_hull)
+
+
+def _polylines(entity: Any, scale: float, dxfpath) -> list[np.ndarray]:
+    """The entity's drawn polylines in metres (:func:`_paths` flattened). A LINE's are its
+    two end points, read directly: the same floats its path's flattening gives, without the
+    path (most entities of a drawing are lines)."""
+    if entity.dxftype() == "LINE":
+        try:
+            start, end = entity.dxf.start, entity.dxf.end
+        except Exception:  # a broken line draws nothing, as its path would not
+            return []
+        arr = np.array([[start.x * scale, start.y * scale], [end.x * scale, end.y * scale]])
+        return [arr if np.isfinite(arr).all() else arr[:0]]
+    return [_flatten(p, scale) for p in _paths(entity, dxfpath)]
 
 
 def _paths(entity: Any, dxfpath) -> list:
