@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import shapely
+from shapely.prepared import prep
 
 from roadmap_stealth.loaders import bundled_map, bundled_maps, load_plan
 from roadmap_stealth.testing import plan_files
@@ -34,7 +35,7 @@ def start_points(plan, seed: int) -> list[list[float]]:
     """Two seeded random points of the largest connected piece of the free space, in the
     file's own coordinates."""
     pieces = sorted(getattr(plan.free, "geoms", [plan.free]), key=lambda g: -g.area)
-    piece = shapely.prepared.prep(pieces[0])
+    piece = prep(pieces[0])
     x0, y0, x1, y1 = pieces[0].bounds
     rng = np.random.default_rng(seed)
     found: list[tuple[float, float]] = []

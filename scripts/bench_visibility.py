@@ -26,6 +26,7 @@ import time
 
 import numpy as np
 import shapely
+import shapely.affinity
 from shapely.geometry import box
 
 from roadmap_stealth.floorplan import FloorPlan

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+import shapely.affinity
 from conftest import assert_sight_stops_at
 from shapely.geometry import Polygon
 
