@@ -215,6 +215,15 @@ class TeamGame(StealthGame):
         tables.extend(want, stop)
         return tables.agent_first, tables.guard_first
 
+    def joint_evasion_tables(self) -> JointEvasion | None:
+        """The team's hide-and-seek tables over joint positions (:class:`JointEvasion`), for
+        every level up to the horizon; None when they do not fit (see there). Shared with the
+        games :meth:`with_starts` makes from the same starts."""
+        key = ("joint evasion", self.agent_start, self.guard_starts, self.horizon)
+        if key not in self.shared:
+            self.shared[key] = JointEvasion.build(self)
+        return self.shared[key]
+
     def forced_detections(self, k: int, a: int, g: Any, turn: int) -> int:
         """Detections the team can surely force in the last ``k`` steps: the most any one guard
         forces alone (the team can let that guard play its hide-and-seek strategy; another
@@ -274,3 +283,67 @@ class TeamGame(StealthGame):
                     raise GameError(f"{who} move to {move} is not legal at t = {state.t}")
                 state = self.apply(state, move)
         return self.returns(state), state.detections
+
+
+#: Most joint (agent, guards) positions the team's hide-and-seek tables cover per level.
+MAX_JOINT_ENTRIES = 4_000_000
+
+
+class JointEvasion:
+    """The pure hide-and-seek game of the agent against the whole team (the agent minimises
+    detections, the team maximises them), solved by value iteration over joint positions
+    within the players' reach: ``agent_first[k]`` (agent to move, k steps to go) and
+    ``phase[k][i]`` (the agent has moved, guards 0..i-1 have moved, guard i moves next), each
+    a flat ``bytes`` table indexed by :meth:`index`. The maximum over the team's joint move is
+    taken one guard (one array axis) at a time: the nested maximum. Exact values: the team can
+    force that many detections against any agent play, and the agent can hold them to it.
+    """
+
+    def __init__(self, nodes: list[int], n: int, agent_first: list[bytes],
+                 phase: list[list[bytes]]) -> None:
+        self.loc = [-1] * n
+        for i, v in enumerate(nodes):
+            self.loc[v] = i
+        self.size = len(nodes)
+        self.agent_first, self.phase = agent_first, phase
+
+    @classmethod
+    def build(cls, game: TeamGame) -> JointEvasion | None:
+        """None when the joint positions (the union of every player's reach, to the power
+        k + 1) exceed :data:`MAX_JOINT_ENTRIES`."""
+        T, k = game.horizon, game.team_size
+        reach = set(game.balls[T][game.agent_start]) | game.guards_reach()
+        nodes = sorted(reach)
+        m = len(nodes)
+        if m ** (k + 1) > MAX_JOINT_ENTRIES:
+            return None
+        where = {v: i for i, v in enumerate(nodes)}
+        rows = [[where.get(w, i) for w in game.moves[v]] for i, v in enumerate(nodes)]
+        width = max(len(r) for r in rows)
+        pad = np.array([r + [r[0]] * (width - len(r)) for r in rows], dtype=np.int64)
+        seen = np.zeros((m,) * (k + 1), dtype=np.int8)
+        for i, c in enumerate(game.guard_kinds):
+            shape = [1] * (k + 1)
+            shape[0], shape[1 + i] = m, m
+            det = game.kind_detect_matrix[c][np.ix_(nodes, nodes)].T  # [agent][guard]
+            seen |= det.astype(np.int8).reshape(shape)
+        level = np.zeros((m,) * (k + 1), dtype=np.int8)
+        agent_first, phase = [level.tobytes()], [[level.tobytes()] * k]
+        for _ in range(T):
+            total = seen + level  # every guard has moved: the step's detection and the rest
+            phases = [b""] * k
+            for i in range(k - 1, -1, -1):  # the last guard's sub-move first
+                total = total.take(pad, axis=1 + i).max(axis=2 + i)
+                phases[i] = total.tobytes()
+            level = total.take(pad, axis=0).min(axis=1)
+            agent_first.append(level.tobytes())
+            phase.append(phases)
+        return cls(nodes, game.n, agent_first, phase)
+
+    def index(self, a: int, guards: Sequence[int]) -> int:
+        """The flat index of (agent on a, the guards on ``guards``)."""
+        loc, m = self.loc, self.size
+        out = loc[a]
+        for g in guards:
+            out = out * m + loc[g]
+        return out

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from .base import fallback_strategy
+from .teams import team_beam_strategy
 from .termination import BudgetExhausted, Termination
 
 INF = math.inf
@@ -60,6 +61,11 @@ def _root_search(solver: Any, max_node):
     tok0 = game.initial_token()
     start = (0, game.agent_start, tuple(game.guard_starts), tok0, game.reward.value(tok0))
     alpha = -INF
+    if "beam" in solver.prune:
+        found = team_beam_strategy(game)
+        if found is not None:
+            solver.offer(*found)
+            solver.stats["beam_value"] = found[0]
     if "aspiration" in solver.prune:
         solver.offer(*fallback_strategy(game))
         seed_value = solver.best[0]
@@ -177,6 +183,37 @@ class _TeamRecursion:
         self.agent_first = [t[0] for t in tables]
         self.guard_first = [t[1] for t in tables]
         self.rollout = self._rollout()
+        #: the team's hide-and-seek tables over joint positions (None: too large, or no rule
+        #: evasion): exact forced detections for both bounds
+        self.joint = game.joint_evasion_tables() if "evasion" in self.rules else None
+
+    def _joint_bounds(self):
+        """``joint_bounds(i, k, a2, gs, options, top, v2, walk, seen_before) -> (lowers,
+        ceiling)``: per reply of guard i, the lower bound on its child (the better of the
+        team's hide-and-seek detections and the fixed walk detected at every step), and the
+        smallest upper bound over the replies (Lemma 1 with the team's forced detections)."""
+        game, joint = self.game, self.joint
+        penalty, dets, last = game.penalty, game.guard_detect, game.team_size - 1
+        index, agent_first, phase = joint.index, joint.agent_first, joint.phase
+
+        def joint_bounds(i, k, a2, gs, options, top, v2, walk, seen_before):
+            lowers, ceiling = [], INF
+            if i < last:  # the child: guard i has moved, the step's detection still to come
+                table, crude = phase[k][i + 1], walk - penalty * k
+                for x in options:
+                    forced = penalty * table[index(a2, (*gs[:i], x, *gs[i + 1:]))]
+                    lowers.append(max(v2 - forced, crude))
+                    ceiling = min(ceiling, top - forced)
+                return lowers, ceiling
+            table = agent_first[k - 1]
+            for x in options:
+                seen = 1 if seen_before or dets[i][x][a2] else 0
+                forced = penalty * (seen + table[index(a2, (*gs[:i], x))])
+                lowers.append(max(v2 - forced, walk - penalty * (k - 1 + seen)))
+                ceiling = min(ceiling, top - forced)
+            return lowers, ceiling
+
+        return joint_bounds
 
     def _rollout(self):
         """``rollout(a, tok, steps)``: the reward of the token after a fixed greedy walk of
@@ -227,10 +264,17 @@ class _TeamRecursion:
         recurse: list = [None]
         guard_node = self._guard_node(recurse)
 
+        joint = self.joint
+
+        def forced_after(a2, gs, k):
+            """Detections the team surely forces after agent move a2 (no guard moved yet)."""
+            if joint is not None:
+                return joint.phase[k][0][joint.index(a2, gs)]
+            return max(guard_first[j][k][a2][gs[j]] for j in guards_range)
+
         def child_upper(a2, gs, tok2, v2, k):
             """Lemma 1 upper bound after agent move a2 (no guard has moved yet)."""
-            forced = max(guard_first[j][k][a2][gs[j]] for j in guards_range)
-            return v2 + gain_bound(tok2, a2, k - 1, use_reach) - penalty * forced
+            return v2 + gain_bound(tok2, a2, k - 1, use_reach) - penalty * forced_after(a2, gs, k)
 
         def children(options, gs, tok, k, eager):
             out = []
@@ -266,7 +310,10 @@ class _TeamRecursion:
             floor = -INF
             if eager:
                 kids.sort(key=_first, reverse=True)
-                floor = max(rollout(kid[1], kid[2], k - 1) for kid in kids) - penalty * k
+                floor = max(rollout(kid[1], kid[2], k - 1) - penalty * k for kid in kids)
+                if joint is not None:
+                    floor = max(floor, max(kid[3] - penalty * forced_after(kid[1], gs, k)
+                                           for kid in kids))
             elif use_ordering:
                 kids.sort(key=lambda kid: max(guard_first[j][k][kid[1]][gs[j]]
                                               for j in guards_range))
@@ -314,6 +361,8 @@ class _TeamRecursion:
         ordered, tally, tick = self.ordered, self.tally, self.tick
         order_replies = self._reply_order()
         rollout = self.rollout
+        joint = self.joint
+        joint_bounds = self._joint_bounds() if joint is not None else None
 
         def forced_without(i, a2, gs, k):
             """Most detections one guard other than i forces from this sub-ply on (those
@@ -339,10 +388,14 @@ class _TeamRecursion:
                 options = order_replies(i, a2, gs, k1, options)
             seen_before = any(dets[j][gs[j]][a2] for j in range(i))
             ceiling = crude = INF
+            lowers = None
             if use_sibling:  # the smallest upper bound over the replies (Lemma 1, teams)
                 top = v2 + gain_bound(tok2, a2, k1, use_reach)
                 walk = rollout(a2, tok2, k1)  # what a fixed path still collects
-                if i < last:
+                if joint is not None:  # the team's exact hide-and-seek detections
+                    lowers, ceiling = joint_bounds(i, k, a2, gs, options, top, v2, walk,
+                                                   seen_before)
+                elif i < last:
                     crude = walk - penalty * k
                     others = forced_without(i, a2, gs, k)
                     ceiling = top - penalty * max(others, min(det_i[x][a2] + later[x]
@@ -352,14 +405,17 @@ class _TeamRecursion:
                     ceiling = min(top - penalty * ((1 if seen_before or det_i[x][a2] else 0)
                                                    + max(moved, later[x])) for x in options)
             best, best_pv = INF, ()
-            for x in options:
+            for n_x, x in enumerate(options):
                 tally[0] += 1
                 if tally[0] >= tally[1]:
                     tick()
                 gs2 = (*gs[:i], x, *gs[i + 1:])
                 seen = 1 if i == last and (seen_before or det_i[x][a2]) else 0
                 if use_sibling:  # the reply's lower bound: a fixed walk, detected from now on
-                    lower = crude if i < last else walk - penalty * (k1 + seen)
+                    if lowers is not None:
+                        lower = lowers[n_x]
+                    else:
+                        lower = crude if i < last else walk - penalty * (k1 + seen)
                     limit = min(best, beta) if use_alphabeta else best
                     if lower >= limit or lower > ceiling:
                         stats["sibling_cuts"] += 1

@@ -92,3 +92,58 @@ def team_best_response(game: Any, agent_path: Sequence[int]) -> tuple[int, list[
             path.append(g)
     start = tuple(where[g] for where, g in zip(local, game.guard_starts, strict=True))
     return int(tables[0][start]), paths
+
+
+def team_beam_strategy(game: Any, width: int = 100, finalists: int = 8,
+                       stop: Any = None) -> tuple[float, tuple[int, ...]] | None:
+    """The best open-loop agent path a beam search finds against a team, as (value, principal
+    variation in play order) with the team's exact best response (:func:`team_best_response`);
+    None if ``stop`` says yes (asked once per step) first.
+
+    Prefixes are scored by their reward minus P times the most detections any one guard alone
+    scores against them (each guard's best response carried as a vector over its reachable
+    nodes; the team scores at least that); the ``finalists`` best full paths are then scored
+    exactly. The scores only choose the path: the value claimed is the chosen path's exact
+    open-loop value, a proven lower bound on the game's (docs/pruning.md, rule ``beam``)."""
+    reward, penalty, T = game.reward, game.penalty, game.horizon
+    vectors = []
+    for rows, start in zip(detection_rows(game), game.guard_starts, strict=True):
+        nodes = sorted(game.balls[T][start])
+        where = {g: i for i, g in enumerate(nodes)}
+        sources: list[list[int]] = [[] for _ in nodes]
+        for g in nodes:
+            for g2 in game.moves[g]:
+                if g2 in where:
+                    sources[where[g2]].append(where[g])
+        span = max(len(s) for s in sources)
+        pad = np.array([s + [s[0]] * (span - len(s)) for s in sources], dtype=np.int64)
+        seen = np.array([[rows[g][a] for a in range(game.n)] for g in nodes], dtype=np.int64)
+        first = np.full(len(nodes), -(1 << 30), dtype=np.int64)
+        first[where[start]] = 0
+        vectors.append((pad, seen, first))
+    token = game.initial_token()
+    layer = [(reward.value(token), game.agent_start, token,
+              tuple(v[2] for v in vectors), (game.agent_start,))]
+    for _ in range(T):
+        if stop is not None and stop():
+            return None
+        extended: dict = {}
+        for _, a, token, detected, path in layer:
+            before = [d[pad].max(axis=1) for d, (pad, _, _) in zip(detected, vectors,
+                                                                   strict=True)]
+            for a2 in game.moves[a]:
+                token2 = reward.advance(token, a2)
+                after = tuple(b + seen[:, a2] for b, (_, seen, _) in zip(before, vectors,
+                                                                         strict=True))
+                score = reward.value(token2) - penalty * max(int(x.max()) for x in after)
+                old = extended.get((a2, token2))
+                if old is None or score > old[0]:
+                    extended[a2, token2] = (score, a2, token2, after, (*path, a2))
+        layer = sorted(extended.values(), key=lambda entry: entry[0], reverse=True)[:width]
+    best = None
+    for _, _, token, _, path in layer[:finalists]:
+        detections, guards = team_best_response(game, list(path))
+        value = reward.value(token) - penalty * detections
+        if best is None or value > best[0]:
+            best = (value, joint_pv(path, guards))
+    return best
