@@ -97,6 +97,7 @@ def part_t8(plan, graph, args) -> None:
 
 def part_rules(plan, graph, args) -> None:
     game = team(plan, graph, 7, args.penalty, ["random"])
+    timed(game)  # once untimed: the game's shared tables (reward caches, bounds) are made here
     print(f"## Rules, one random guard, T = 7, P = {args.penalty:g}\n")
     print("| rules | nodes | seconds | load |\n|---|---|---|---|")
     for label, prune in [("all", RULES)] + [(f"all but {r}", tuple(x for x in RULES if x != r))

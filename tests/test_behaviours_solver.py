@@ -15,7 +15,7 @@ from roadmap_stealth.game.instances import random_behaviour_game
 from roadmap_stealth.game.regions import PolygonCover
 from roadmap_stealth.search import solve
 from roadmap_stealth.search.expectimax import RULES
-from roadmap_stealth.testing import expectimax_value, joint_minimax_value
+from roadmap_stealth.testing import exact_values, expectimax_value, joint_minimax_value
 
 SMALL = settings(max_examples=30, deadline=None)
 MIXES = st.sampled_from([("random",), ("patrol",), ("random", "adversary"),
@@ -113,3 +113,25 @@ def test_detection_statistics_by_hand():
     assert result.stats["detection_probability"] == pytest.approx(1 / 6)
     assert result.stats["expected_area"] == pytest.approx(1.0)
     assert result.guard_path == [3, 3, 3] and result.detections == 0
+
+
+@SMALL
+@given(seed=st.integers(0, 10_000), mix=MIXES, horizon=st.integers(2, 3))
+def test_the_step_two_policy_is_optimal(seed, mix, horizon):
+    game = _game(seed, mix, horizon)
+    result = solve(game, "minimax")
+    value = exact_values(game)
+    ids = game.node_ids
+    first = game.apply(game.initial_state(), ids.index(result.agent_path[1]))
+    frontier, seen = [first], 0
+    while frontier:
+        state = frontier.pop()
+        if state.turn != 0:
+            frontier.extend(game.apply(state, m) for m in game.legal_moves(state))
+            continue
+        key = state.guard if game.team_size > 1 else state.guard[0]
+        if key in result.policy:
+            seen += 1
+            assert value(game.apply(state, result.policy[key])) == pytest.approx(value(state),
+                                                                                abs=1e-9)
+    assert seen >= 1

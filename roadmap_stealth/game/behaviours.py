@@ -360,8 +360,8 @@ class BehaviourGame(TeamGame):
 def with_behaviours(game: Any, behaviours: Behaviour | Sequence[Behaviour]) -> BehaviourGame:
     """The game ``game`` (a :class:`~.core.StealthGame` or a :class:`~.team.TeamGame`, e.g.
     from :func:`~.build.build_game`) with its guards following ``behaviours`` (one for all, or
-    one per guard in guard order): the same graph, detections, visibility, reward and starts;
-    routes are node labels of its graph."""
+    one per guard in guard order): the same graph, detections, visibility (its polygons and
+    their arrangement, shared), reward and starts; routes are node labels of its graph."""
     ids = game.node_ids
     if game.team_size == 1:
         tables: Any = [game.detect_matrix]
@@ -369,11 +369,12 @@ def with_behaviours(game: Any, behaviours: Behaviour | Sequence[Behaviour]) -> B
         tables = [game.kind_detect_matrix[c] for c in game.guard_kinds]
     new = BehaviourGame(
         game.graph, tables, ids[game.agent_start], [ids[g] for g in game.guard_starts],
-        game.horizon, game.penalty, behaviours=behaviours,
-        visibility=game.cover if game.cover is not None else game.arrangement,
+        game.horizon, game.penalty, behaviours=behaviours, visibility=game.arrangement,
         reward=None if game._exploration else game.reward, allow_stay=game.allow_stay,
         visited=[ids[v] for v in game.visited],
         sighted=game.sighted, full_detections=_per_guard(game))
+    # the same polygons and the arrangement already made of them (not overlaid again)
+    new.cover, new._covered = game.cover, game._covered
     new.build_info = game.build_info
     return new
 

@@ -85,8 +85,10 @@ class ExpectimaxSolver(Solver):
         self.nodes = self._tally[0]
         self.stats["table_entries"] = len(self.table)
         if self.readout:
-            self._read_out(search, root)
-        return value, self.team_order_pv(line), {}
+            policy = self._read_out(search, root)
+        else:
+            policy = {}
+        return value, self.team_order_pv(line), policy if self.want_policy else {}
 
     def _floor(self) -> tuple[float, tuple[int, ...]]:
         """A proven lower bound before the search (the answer if it is stopped): the cheap
@@ -418,15 +420,18 @@ class ExpectimaxSolver(Solver):
         return last_step
 
     # ----- the read-out -------------------------------------------------------------------
-    def _read_out(self, search, root) -> None:
+    def _read_out(self, search, root) -> dict:
         """Expected area (reward), expected detections and the probability of at least one
         detection under the optimal strategy (the first optimal move where several tie), by a
         walk over every chance outcome; each agent and adversary choice is read from an exact
-        search of its state (mostly answered by the table). Skipped, and said so, when the
+        search of its state (mostly answered by the table). Returns the step-2 policy: the
+        agent's move after each of the guards' step-1 moves the strategy meets (key: the
+        guard's node, or the guards' nodes against a team). Skipped, and said so, when the
         budget runs out."""
         game = self.game
         apply, player_of, value_of = game.apply, game.current_player, game.reward.value
         memo: dict = {}
+        policy: dict = {}
         before = self._tally[0]
 
         def walk(state):
@@ -446,6 +451,8 @@ class ExpectimaxSolver(Solver):
                 got = (area, dets, clear)
             else:
                 _, line = search(state, -INF, INF)
+                if state.t == 1 and state.turn == AGENT:  # the step-2 policy
+                    policy[state.guard if len(state.guard) > 1 else state.guard[0]] = line[0]
                 got = step(state, apply(state, line[0]))
             memo[key] = got
             return got
@@ -459,9 +466,10 @@ class ExpectimaxSolver(Solver):
             area, dets, clear = walk(root)
         except BudgetExhausted:
             self.stats["readout"] = "incomplete: the budget ran out"
-            return
+            return {}
         finally:
             self.stats["readout_nodes"] = self._tally[0] - before
             self._tally[0] = before
         self.stats.update(expected_area=area, expected_detections=dets,
                           detection_probability=1.0 - clear)
+        return policy
