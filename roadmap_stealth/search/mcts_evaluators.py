@@ -52,7 +52,8 @@ class GuardReplies(dict):
 
     def __missing__(self, key: int) -> tuple[int, ...]:
         g, a = divmod(key, self.n)
-        out = tuple(h for h in self.moves[g] if self.detect[h][a]) or self.moves[g]
+        rows = self.detect
+        out = tuple([h for h in self.moves[g] if rows[h][a]]) or self.moves[g]
         self[key] = out
         return out
 

@@ -216,7 +216,7 @@ class TeamGreedyRollout:
         danger = 0
         for hits, g in zip(self.hits, guards, strict=True):
             danger |= hits[g]
-        return tuple(b for b in moves if not (danger >> b) & 1) or moves
+        return tuple([b for b in moves if not (danger >> b) & 1]) or moves
 
     def evaluate(self, node: Node) -> float:
         T, k, n, eps = self.T, self.k, self.n, self.guard_epsilon
