@@ -98,8 +98,8 @@ def test_a_solver_without_teams_refuses_in_one_line(run_cli):
                              "6,4", "-T", "2", "-P", "3", "--method", method)
     name = solver_class(method).name
     assert code == 2 and out == ""
-    assert err == (f"roadmap-stealth: error: {name} does not solve games against a team of "
-                   "guards\n")  # before the map is read: no snapping notes
+    assert err == (f"roadmap-stealth: error: {name} does not solve games against a "
+                   "team of guards\n")  # before the map is read: no snapping notes
 
 
 def test_team_geojson_picture_and_page(run_cli, tmp_path):
