@@ -12,7 +12,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from roadmap_stealth.errors import SolverError
 from roadmap_stealth.game import State
 from roadmap_stealth.game.instances import random_graph_game, random_team_game
 from roadmap_stealth.game.regions import PolygonCover
@@ -39,7 +38,7 @@ def _close(x: float, y: float) -> bool:
 
 @settings(max_examples=40, deadline=None)
 @given(team_games(), st.integers(1, 800), st.integers(0, 2**16),
-       st.sampled_from(["default", "paper", "uct"]))
+       st.sampled_from(["default", "paper", "uct", "macro"]))
 def test_interval_value_and_move_agree_with_the_joint_move_brute_force(game, iterations, seed,
                                                                       preset):
     exact = joint_minimax_value(game)
@@ -59,20 +58,23 @@ def test_interval_value_and_move_agree_with_the_joint_move_brute_force(game, ite
     for kid in result.stats["root_children"]:  # each first move's interval holds its value
         move_value = value(game.apply(s0, game.node_ids.index(kid["move"])))
         assert kid["lower"] is None or kid["lower"] <= move_value + scale
-        assert kid["upper"] is None or move_value <= kid["upper"] + scale
+        if kid["option"] is None:  # an option's upper bound is the committed walk's
+            assert kid["upper"] is None or move_value <= kid["upper"] + scale
     assert len(result.guard_paths) == game.team_size
     assert all(len(path) == game.horizon + 1 for path in result.guard_paths)
 
 
 @settings(max_examples=25, deadline=None)
 @given(team_games(), st.integers(1, 400), st.integers(0, 2**16),
-       st.sampled_from(["default", "paper"]))
+       st.sampled_from(["default", "paper", "macro"]))
 def test_every_node_interval_holds(game, iterations, seed, preset):
     value = exact_values(game)
     tree = SearchTree(game, MCTSSolver(game, preset=preset).options, seed)
     for _ in range(iterations):
         tree.iterate()
     for node in tree_nodes(tree.root):
+        if node.option >= 0:  # committed to a walk (macro): its value is the walk's, not free
+            continue
         exact = value(State(node.t, node.turn, node.agent, node.guard, node.token, 0))
         assert node.lower - TOL * max(1.0, abs(exact)) <= exact
         assert exact <= node.upper + TOL * max(1.0, abs(exact))
@@ -108,7 +110,7 @@ def test_the_estimate_converges_without_proofs():
 
 @settings(max_examples=15, deadline=None)
 @given(team_games(), st.integers(1, 300), st.integers(0, 2**16),
-       st.sampled_from(["default", "paper"]))
+       st.sampled_from(["default", "paper", "macro"]))
 def test_the_same_seed_gives_the_same_answer(game, iterations, seed, preset):
     runs = [solve(game, "mcts", seed=seed, iterations=iterations, preset=preset).to_json()
             for _ in range(2)]
@@ -164,7 +166,13 @@ def test_a_time_budget_holds_against_a_team():
     assert result.value_lower - 1e-7 <= exact <= result.value_upper + 1e-7
 
 
-def test_macro_actions_are_refused_against_a_team_in_one_line():
-    game = random_team_game(0, guards=2)
-    with pytest.raises(SolverError, match="macro-actions are not available against a team"):
-        solve(game, "mcts", preset="macro", iterations=10)
+@pytest.mark.parametrize("seed", range(4))
+def test_macro_actions_prove_the_exact_value_against_a_team(seed):
+    """Options are walks the agent could make move by move and the guards keep every reply,
+    so the free root's value is the game's."""
+    game = random_team_game(seed, guards=2, n=9, horizon=4, extra_edges=2)
+    exact = joint_minimax_value(game)
+    result = solve(game, "mcts", preset="macro", seed=seed, iterations=60_000,
+                   macro_spacing=1)
+    assert result.value_lower - 1e-7 <= exact <= result.value_upper + 1e-7
+    assert result.optimal and _close(result.value, exact)

@@ -212,6 +212,9 @@ class MacroActions:
                 for w in options:
                     b = coarse.next_hop(w, a)
                     kids.append(new(t, GUARD, b, g, advance(token, b), 0.0, None, w))
+        elif tree.team is not None:  # a guard's sub-ply: the commitment carries through
+            last = -1 if i < 0 or t + 1 == tree.T else i
+            kids = tree.team.children(tree, node, i, last)
         else:
             detect, P, t = tree.detect, tree.P, t + 1
             final = (tree.value(token),) * 2 if t == tree.T else None
@@ -253,18 +256,21 @@ class MacroActions:
         k, value, P, tail = tree.T - t, tree.value, tree.P, tree.options.tail
         if turn == AGENT and k == 1 and tail >= 2:
             b = self.coarse.next_hop(option, a)
-            v = value(tree.advance(token, b)) - (P if (tree.can_hit[g] >> b) & 1 else 0.0)
+            hits = tree.can_hit[g] if tree.team is None else tree.team.reach(g)
+            v = value(tree.advance(token, b)) - (P if (hits >> b) & 1 else 0.0)
             return v, v
         lo, hi = tree.static_bounds(t, turn, a, g, token)
-        if (turn == GUARD and k == 1 and tail >= 1) or not math.isfinite(lo):
+        if (turn != AGENT and k == 1 and tail >= 1) or not math.isfinite(lo):
             return lo, hi  # the guard's last reply (no agent move left), or no bounds at all
         return value(token) - P * k, hi
 
     def walk(self, node: Node) -> tuple[Node, int]:
         """Play a committed node's walk to its waypoint (the guard replying by the rollout
         policy): the free agent-turn node where the walk ends (or the horizon), and the
-        detections on the way."""
+        detections on the way (against a team: :meth:`_team_walk`)."""
         tree = self.tree
+        if tree.team is not None:
+            return self._team_walk(node)
         T, moves, detect, advance = tree.T, tree.moves, tree.detect, tree.advance
         evaluator, n = tree.evaluator, tree.game.n
         eps, hitting = evaluator.guard_epsilon, evaluator.guard_replies
@@ -291,6 +297,39 @@ class MacroActions:
             t += 1
         s.ui = i
         return Node(t, AGENT, a, g, token, 0.0), hits
+
+    def _team_walk(self, node: Node) -> tuple[Node, int]:
+        """:meth:`walk` against a team: after each step of the walk every guard still to move
+        replies by the rollout policy (its own detecting replies unless an epsilon draw says
+        uniform); a step counts one detection, whoever sees the agent."""
+        tree, team = self.tree, self.tree.team
+        T, moves, advance, n = tree.T, tree.moves, tree.advance, tree.game.n
+        eps, hitting = tree.evaluator.guard_epsilon, tree.evaluator.guard_replies
+        t, a, g, token = node.t, node.agent, list(node.guard), node.token
+        target, hop, option = self.coarse.waypoints[node.option], self.coarse.next_hop, node.option
+        s = tree.streams
+        need = 2 * team.size * (T - t + 1)
+        if s.ui + need > len(s.uniforms):
+            s.refill(need)
+        u, i = s.uniforms, s.ui
+        hits = 0
+        pending = node.turn != AGENT  # the step's remaining sub-plies come first
+        first = node.turn - GUARD if pending else 0
+        while t < T:
+            if not pending:
+                if a == target:
+                    break
+                a = hop(option, a)
+                token = advance(token, a)
+            for j in range(first, team.size):
+                m = hitting[j][g[j] * n + a] if u[i] >= eps else moves[g[j]]
+                g[j] = m[int(u[i + 1] * len(m))]
+                i += 2
+            first, pending = 0, False
+            hits += team.detected(a, g)
+            t += 1
+        s.ui = i
+        return Node(t, AGENT, a, tuple(g), token, 0.0), hits
 
     def refine(self, node: Node) -> None:
         """A coarse node whose options are all settled or excluded gets its primitive moves

@@ -20,7 +20,6 @@ import math
 from collections.abc import Hashable
 from typing import Any
 
-from ..errors import SolverError
 from ..game import AGENT, GUARD, State
 from ..game.protocol import GameProtocol
 from ..game.team import TeamGame
@@ -74,9 +73,6 @@ class SearchTree:
             self.detect, self.can_hit = game.detect, can_hit(game)
             self.evaluator = make_evaluator(options.rollout, game, self.streams, options.epsilon)
         else:
-            if options.macro > 0:
-                raise SolverError("mcts: macro-actions are not available against a team of "
-                                  "guards; leave macro at 0")
             self.detect = self.can_hit = None
             self.evaluator = TEAM_EVALUATORS[options.rollout](game, self.streams,
                                                               options.epsilon)
