@@ -7,6 +7,7 @@ team search's canonical keys."""
 
 from __future__ import annotations
 
+import functools
 import itertools
 
 import networkx as nx
@@ -230,3 +231,35 @@ def test_a_team_tree_too_big_for_brute_force_is_refused_up_front():
     game = random_team_game(2, guards=3, horizon=8, n=6)
     with pytest.raises(SolverError, match="brute force would create"):
         solve(game, "bruteforce")
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 10**6), guards=st.integers(2, 3), kinds=st.integers(1, 2),
+       stay=st.booleans())
+def test_joint_hide_and_seek_tables_match_a_brute_force_recursion(seed, guards, kinds, stay):
+    game = random_team_game(seed, guards=guards, kinds=kinds, horizon=3, n=5, allow_stay=stay)
+    joint = game.joint_evasion_tables()
+    assert joint is not None
+    moves, K = game.moves, guards
+
+    @functools.cache
+    def hide(k, a, g, moved):
+        """Detections in k steps: agent to move (moved None), or guards before ``moved``
+        have moved after the agent's move to a."""
+        if moved is None:
+            return 0 if k == 0 else min(hide(k, a2, g, 0) for a2 in moves[a])
+        if moved == K:
+            return game.detected(a, g) + hide(k - 1, a, g, None)
+        return max(hide(k, a, (*g[:moved], x, *g[moved + 1:]), moved + 1)
+                   for x in moves[g[moved]])
+
+    T = game.horizon
+    for t in range(T + 1):
+        agents = game.balls[t][game.agent_start]
+        teams_at = itertools.product(*(game.balls[t][g] for g in game.guard_starts))
+        for a, g in itertools.product(agents, list(teams_at)):
+            k = T - t
+            assert joint.agent_first[k][joint.index(a, g)] == hide(k, a, g, None)
+            if k and t < T:
+                for i in range(K):
+                    assert joint.phase[k][i][joint.index(a, g)] == hide(k, a, g, i)

@@ -310,12 +310,12 @@ class JointEvasion:
     @classmethod
     def build(cls, game: TeamGame) -> JointEvasion | None:
         """None when the joint positions (the union of every player's reach, to the power
-        k + 1) exceed :data:`MAX_JOINT_ENTRIES`."""
+        k + 1) exceed :data:`MAX_JOINT_ENTRIES` or the horizon a byte per entry holds."""
         T, k = game.horizon, game.team_size
         reach = set(game.balls[T][game.agent_start]) | game.guards_reach()
         nodes = sorted(reach)
         m = len(nodes)
-        if m ** (k + 1) > MAX_JOINT_ENTRIES:
+        if m ** (k + 1) > MAX_JOINT_ENTRIES or T > 120:  # (one byte per entry)
             return None
         where = {v: i for i, v in enumerate(nodes)}
         rows = [[where.get(w, i) for w in game.moves[v]] for i, v in enumerate(nodes)]

@@ -5,16 +5,17 @@ The guards' joint move is searched one guard at a time (guard 1's sub-move, then
 cuts inside the joint move. The rules are the one-guard solver's (:mod:`.minimax`), each
 extended to teams as docs/pruning.md "Teams" proves:
 
-* ``alphabeta`` at every sub-ply; ``sibling`` with the team's bounds (the upper bound uses the
-  most detections any one guard forces alone; the lower bound counts every remaining step
-  detected); ``reach`` and ``evasion`` feed those bounds; ``leaf`` closes the last step (a
-  final move is worth its reward minus P if some guard's reply detects it); ``ordering``,
-  ``aspiration`` (the cheap strategy against the team's best response) as for one guard;
+* ``alphabeta`` at every sub-ply; ``sibling`` with the team's bounds: the team's exact
+  hide-and-seek detections over joint positions (:class:`~..game.team.JointEvasion`) when they
+  fit, else the most detections any one guard forces alone (upper bound only); the lower bound
+  is also the reward of a fixed greedy walk, detected at every remaining step; ``reach`` and
+  ``evasion`` feed those bounds; ``leaf`` closes the last step (a final move is worth its
+  reward minus P if some guard's reply detects it); ``ordering``, ``aspiration`` (the cheap
+  strategy against the team's best response) and ``beam`` (:func:`.teams.team_beam_strategy`)
+  as for one guard;
 * ``tt`` and ``history`` key agent-to-move states on the guards' nodes with interchangeable
   guards (equal ``guard_kinds``) sorted, so permutations of a team share one entry; principal
-  variations are stored in that sorted order and mapped back on a hit;
-* ``beam`` is off for teams: its open-loop scoring carries one guard's best-response vector
-  (a team's would be one entry per joint position and prefix).
+  variations are stored in that sorted order and mapped back on a hit.
 
 Search values are future values, as in :mod:`.minimax`. A principal variation lists sub-moves
 in play order (per step the agent's move, then every guard's).
@@ -43,18 +44,19 @@ def team_search(solver: Any, termination: Termination, table_store):
     table: dict = {}
     recursion = _TeamRecursion(solver, termination, table, table_store)
     max_node, nodes_so_far, canonical = recursion.build()
-    value, pv = _root_search(solver, max_node)
+    value, pv = _root_search(solver, max_node, termination)
     main_nodes = solver.nodes = nodes_so_far()
     policy: dict = {}
     if solver.want_policy and solver.game.horizon >= 2:
-        policy = _policy_search(solver, max_node, pv, table, canonical, recursion.rollout)
+        policy = _policy_search(solver, max_node, (value, pv), table, canonical,
+                                recursion.rollout)
         solver.stats["policy_nodes"] = nodes_so_far() - main_nodes
     solver.stats["table_entries"] = len(table)
     solver.nodes = main_nodes
     return value, pv, policy
 
 
-def _root_search(solver: Any, max_node):
+def _root_search(solver: Any, max_node, termination: Termination):
     """The value and principal variation inside an aspiration window opened just below the
     cheap strategy's proven value (rule ``aspiration``), which is also the fallback answer."""
     game = solver.game
@@ -62,7 +64,7 @@ def _root_search(solver: Any, max_node):
     start = (0, game.agent_start, tuple(game.guard_starts), tok0, game.reward.value(tok0))
     alpha = -INF
     if "beam" in solver.prune:
-        found = team_beam_strategy(game)
+        found = team_beam_strategy(game, stop=lambda: termination.should_stop(0))
         if found is not None:
             solver.offer(*found)
             solver.stats["beam_value"] = found[0]
@@ -76,18 +78,22 @@ def _root_search(solver: Any, max_node):
     return value, pv
 
 
-def _policy_search(solver: Any, max_node, pv, table: dict, canonical, rollout) -> dict:
+def _policy_search(solver: Any, max_node, proven, table: dict, canonical, rollout) -> dict:
     """The agent's best second move after each joint guard reply to its proven first move;
     replies that only permute interchangeable guards share one search (the best answer does
     not depend on which guard is which). With rule ``aspiration`` each search opens its window
-    just below a proven lower bound on the reply's state: the main search's table entry, or a
-    fixed greedy walk detected at every step. A stop here only shortens the policy."""
+    just below a proven lower bound on the reply's state: the best of the main search's table
+    entry, a fixed greedy walk detected at every step, and the game's value plus the reply's
+    penalty (the guards' best reply is worth the game's value, ``proven``'s, and no reply is
+    worth less). A stop here only shortens the policy."""
     game = solver.game
+    root_value, pv = proven
     k, reward = game.team_size, game.reward
     first, best_reply = pv[0], tuple(pv[1:k + 1])
     tok1 = reward.advance(game.initial_token(), first)
     v1 = reward.value(tok1)
     use_window = "aspiration" in solver.prune
+    use_beam = use_window and "beam" in solver.prune
     steps = game.horizon - 1
     walked = max(rollout(a2, reward.advance(tok1, a2), steps - 1) for a2 in game.moves[first]) \
         - game.penalty * steps
@@ -98,7 +104,13 @@ def _policy_search(solver: Any, max_node, pv, table: dict, canonical, rollout) -
             key = canonical(reply)[0]
             if key not in answers:
                 known = table.get((1, first, key, tok1)) if use_window else None
-                floor = walked if known is None else max(known[0], walked)
+                floor = max(walked, root_value + game.penalty * game.detected(first, reply))
+                if known is not None:
+                    floor = max(floor, known[0])
+                if use_beam:  # the best open-loop path from the reply's state
+                    found = _reply_beam(game, first, reply)
+                    if found is not None:
+                        floor = max(floor, found)
                 alpha = floor - 1e-9 * max(1.0, abs(floor)) if use_window else -INF
                 value, sub = max_node(1, first, reply, tok1, v1, alpha, INF)
                 if value <= alpha or not sub:  # only by rounding: the full window
@@ -111,6 +123,16 @@ def _policy_search(solver: Any, max_node, pv, table: dict, canonical, rollout) -
         solver.stats["policy_incomplete"] = True
         solver.late_interrupt = True
     return policy
+
+
+def _reply_beam(game: Any, first: int, reply: tuple) -> float | None:
+    """The proven value of the best open-loop path a small beam finds from the state after the
+    agent's first move and the guards' joint ``reply`` (the future value W there)."""
+    ids = game.node_ids
+    sub = game.with_starts(ids[first], [ids[g] for g in reply], horizon=game.horizon - 1,
+                           visited=[ids[v] for v in (game.agent_start, *game.visited)])
+    found = team_beam_strategy(sub, width=20, finalists=1)
+    return None if found is None else found[0]
 
 
 def canonical_guards(kinds: tuple[int, ...]):
