@@ -189,7 +189,10 @@ def test_interchangeable_guards_share_table_entries_and_keep_their_paths(seed, k
     game = random_team_game(seed, guards=3, kinds=kinds, horizon=2, n=6)
     value = joint_minimax_value(game)
     ids = game.node_ids
+    kinds_of = game.guard_kinds
     for order in itertools.permutations(range(3)):
+        if any(kinds_of[i] != kinds_of[j] for j, i in enumerate(order)):
+            continue  # exchanging guards of different ranges makes another game
         other = game.with_starts(guard=[ids[game.guard_starts[i]] for i in order])
         check_team_answer(other, solve(other, prune=["tt", "history"]), value)
 
