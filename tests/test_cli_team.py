@@ -87,19 +87,16 @@ def test_a_range_count_that_fits_neither_is_one_line(run_cli, ranges, guards, tm
     assert not out.exists()
 
 
-def test_a_solver_without_teams_refuses_in_one_line(run_cli):
-    from roadmap_stealth.search import SOLVERS, solver_class
+def test_a_solver_without_teams_refuses_in_one_line(run_cli, monkeypatch):
+    from roadmap_stealth.search import solver_class
 
-    refusing = [m for m in SOLVERS if not solver_class(m).supports_teams]
-    if not refusing:
-        pytest.skip("every solver solves teams")
-    method = refusing[0]
+    solver = solver_class("alphabeta")
+    monkeypatch.setattr(solver, "supports_teams", False)  # as a solver that reads one guard
     code, out, err = run_cli("solve", GRID, "--agent", "2,2", "--guard", "25,15", "--guard",
-                             "6,4", "-T", "2", "-P", "3", "--method", method)
-    name = solver_class(method).name
+                             "6,4", "-T", "2", "-P", "3", "--method", "alphabeta")
     assert code == 2 and out == ""
-    assert err == (f"roadmap-stealth: error: {name} does not solve games against a "
-                   "team of guards\n")  # before the map is read: no snapping notes
+    assert err == (f"roadmap-stealth: error: --method: {solver.name} does not solve games "
+                   "against a team of guards\n")  # before the map is read: no snapping notes
 
 
 def test_team_geojson_picture_and_page(run_cli, tmp_path):

@@ -12,7 +12,6 @@ import sys
 import time
 
 from ..config import MCTS_DEFAULT_ITERATIONS
-from ..errors import SolverError
 from . import PROG
 from .behaviour_options import (
     add_behaviour_arguments,
@@ -149,8 +148,7 @@ def _build_game(args: argparse.Namespace, started: float):
 
     solver = solver_class(check_behaviour_method(args))
     solver.check_rules(_rules(args.prune))  # fail before any heavy work
-    if len(guard_starts(args)) > 1 and not solver.supports_teams:
-        raise SolverError(f"{solver.name} does not solve games against a team of guards")
+    solver.check_team(len(guard_starts(args)))
     check_budgets(args)
     guard_ranges(args)  # a count that fits neither once nor once per guard: before the work
     if args.output and not is_page(args.output):
