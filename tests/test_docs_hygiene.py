@@ -34,7 +34,8 @@ PATTERNS = {
                        r"|\b20\d\d-\d\d-\d\d\b"),
     "session or team word": re.compile(
         r"\bsessions?\b|\bthe lead\b|\blead's\b|\bhelpers?\s+[\"'][a-z]|\bengineers?\b"
-        r"|\bteam of (?:engineers|developers|people|helpers|agents|us)\b|\b(?:this|that|the|previous|next) wave\b|\bwave's\b",
+        r"|\bteam of (?:engineers|developers|people|helpers|agents|us)\b"
+        r"|\b(?:this|that|the|previous|next) wave\b|\bwave's\b",
         re.IGNORECASE),
     "machine path": re.compile(r"(?<![\w.])/tmp/|(?<![\w.])/work/|/home/\w|/Users/\w"
                                r"|/[\w.-]*venv[\w.-]*/bin/"),
