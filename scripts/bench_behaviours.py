@@ -99,12 +99,12 @@ def part_rules(plan, graph, args) -> None:
     game = team(plan, graph, 7, args.penalty, ["random"])
     timed(game)  # once untimed: the game's shared tables (reward caches, bounds) are made here
     print(f"## Rules, one random guard, T = 7, P = {args.penalty:g}\n")
-    print("| rules | nodes | seconds | load |\n|---|---|---|---|")
+    print("| rules | nodes | seconds (wall / CPU) | load |\n|---|---|---|---|")
     for label, prune in [("all", RULES)] + [(f"all but {r}", tuple(x for x in RULES if x != r))
                                            for r in RULES]:
-        result, wall, _ = timed(game, prune=prune, max_seconds=args.limit)
+        result, wall, cpu = timed(game, prune=prune, max_seconds=args.limit)
         mark = "" if result.optimal else " (stopped)"
-        print(f"| {label} | {result.nodes}{mark} | {wall:.2f} | {load():.1f} |")
+        print(f"| {label} | {result.nodes}{mark} | {wall:.2f} / {cpu:.2f} | {load():.1f} |")
     print()
 
 
