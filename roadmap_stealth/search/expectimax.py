@@ -125,12 +125,9 @@ class ExpectimaxSolver(Solver):
         """``search(state, alpha, beta) -> (value, line)``: the fail-soft expectimax value of
         ``state`` (past detections included) within (alpha, beta), and its most likely line."""
         game, rules, stats, table = self.game, set(self.prune), self.stats, self.table
-        apply, player_of, bounds_of = game.apply, game.current_player, game.bounds
-        legal, horizon, penalty = game.legal_moves, game.horizon, game.penalty
-        value_of = game.reward.value
-        use_ab, use_sibling = "alphabeta" in rules, "sibling" in rules
-        use_star1, use_star2 = "star1" in rules, "star2" in rules
-        use_tt, use_ordering = "tt" in rules, "ordering" in rules
+        player_of, bounds_of = game.current_player, game.bounds
+        horizon, penalty, value_of = game.horizon, game.penalty, game.reward.value
+        use_tt = "tt" in rules
         tight, evasion = "reach" in rules, "evasion" in rules
         tally = self._tally = [0, termination.next_check(0)]
         outcomes_cache: dict = {}
@@ -154,6 +151,9 @@ class ExpectimaxSolver(Solver):
                                              game.chance_outcomes(state)]
             return got
 
+        recurse: list = [None]  # search, once defined (the node kinds call back into it)
+        choice_node = self._choice_node(recurse, created, bounds)
+        chance_node = self._chance_node(recurse, created, bounds, outcomes)
         last_step = self._last_step(created) if "leaf" in rules else None
         use_history = use_tt and "history" in rules
         history = self._history(table)
@@ -198,6 +198,18 @@ class ExpectimaxSolver(Solver):
                 table[key] = (entry[0] + offset, entry[1] + offset, entry[2])
             return value, line
 
+        recurse[0] = search
+        return search
+
+    def _choice_node(self, recurse: list, created, bounds):
+        """``choice_node(state, maximise, alpha, beta) -> (value, line)``: the agent's (max) or
+        an adversary's (min) node, fail-soft, with rules alphabeta, sibling and ordering
+        (``recurse[0]`` is the search)."""
+        game, rules, stats = self.game, set(self.prune), self.stats
+        apply, legal = game.apply, game.legal_moves
+        use_ab, use_sibling = "alphabeta" in rules, "sibling" in rules
+        use_ordering = "ordering" in rules
+
         def choice_node(state, maximise, alpha, beta):
             """The agent's (max) or an adversary's (min) node, fail-soft."""
             moves = legal(state)
@@ -226,7 +238,7 @@ class ExpectimaxSolver(Solver):
                         best = max(best, bound)
                         continue
                     lo_, hi_ = ((max(a_, best) if use_ab else a_), b_)
-                    v, line = search(kid, lo_, hi_) if maximise else search(kid, -hi_, -lo_)
+                    v, line = recurse[0](kid, lo_, hi_) if maximise else recurse[0](kid, -hi_, -lo_)
                     v *= sign
                     if v > best:
                         best, best_line = v, (m, *line)
@@ -242,6 +254,16 @@ class ExpectimaxSolver(Solver):
                 raise
             return sign * best, best_line
 
+        return choice_node
+
+    def _chance_node(self, recurse: list, created, bounds, outcomes):
+        """``chance_node(state, alpha, beta) -> (value, line)``: a behaving guard's move,
+        fail-soft, with rules star1 and star2 (docs/pruning.md "Chance nodes")."""
+        game, rules, stats = self.game, set(self.prune), self.stats
+        apply = game.apply
+        use_star1, use_star2 = "star1" in rules, "star2" in rules
+        probe = self._probe(recurse, created)
+
         def chance_node(state, alpha, beta):
             """Star1 (after Star2's probes) at a behaving guard's move; fail-soft."""
             options = outcomes(state)
@@ -250,7 +272,7 @@ class ExpectimaxSolver(Solver):
             if not use_star1:
                 done, top_p, top_line = 0.0, -1.0, ()
                 for m, p, kid in kids:
-                    v, line = search(kid, -INF, INF)
+                    v, line = recurse[0](kid, -INF, INF)
                     done += p * v
                     if p > top_p:
                         top_p, top_line = p, (m, *line)
@@ -278,7 +300,7 @@ class ExpectimaxSolver(Solver):
                 if child_beta <= lo:
                     stats["star1_cuts"] += 1
                     return max(done + p * lo + rest_lo[j], beta), ()
-                v, line = search(kid, child_alpha, child_beta)
+                v, line = recurse[0](kid, child_alpha, child_beta)
                 done += p * v
                 if v <= child_alpha:  # the sum cannot reach alpha: fail low
                     stats["star1_cuts"] += 1
@@ -302,6 +324,14 @@ class ExpectimaxSolver(Solver):
                 return max(lower, beta)
             return None
 
+        return chance_node
+
+    def _probe(self, recurse: list, created):
+        """``probe(kids, limits, alpha, beta) -> (limits, cut)``: Star2's probes (rule
+        ``star2``)."""
+        game, stats = self.game, self.stats
+        apply, legal, player_of = game.apply, game.legal_moves, game.current_player
+
         def probe(kids, limits, alpha, beta):
             """Star2: one move probed in each outcome whose next mover is the agent (a lower
             bound on the outcome: the agent maximises) or an adversary (an upper bound: it
@@ -322,10 +352,10 @@ class ExpectimaxSolver(Solver):
                 lo, hi = limits[j]
                 others = total - p * limits[j][side]
                 if maximise:  # need: is the outcome worth at least (beta - others) / p?
-                    v, _ = search(reply, lo, (beta - others) / p)
+                    v, _ = recurse[0](reply, lo, (beta - others) / p)
                     limits[j] = (max(lo, v), hi)
                 else:
-                    v, _ = search(reply, (alpha - others) / p, hi)
+                    v, _ = recurse[0](reply, (alpha - others) / p, hi)
                     limits[j] = (lo, min(hi, v))
                 total = others + p * limits[j][side]
                 if maximise and total >= beta:
@@ -336,7 +366,7 @@ class ExpectimaxSolver(Solver):
                     return limits, min(total, alpha)
             return limits, None
 
-        return search
+        return probe
 
     def _history(self, table: dict):
         """``history(state, lo, hi) -> (lo, hi)``: the future-value bounds ``lo, hi`` of
