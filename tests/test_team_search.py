@@ -1,4 +1,4 @@
-"""The exact solvers against a team of 2 and 3 guards, differentially against brute force over
+"""The exact solvers against teams of 2 and 3 guards, differentially against brute force over
 joint guard moves (``joint_minimax_value``, which shares no code with the team game's
 sub-moves): every rule alone, every rule left out, random rule combinations and child orders,
 as tests/test_solvers.py does for one guard; the results' per-guard paths, joint-reply
