@@ -300,10 +300,10 @@ def _by_distance(test: WallTest, edges: np.ndarray, starts: np.ndarray, ends: np
     """The wall segment (-1: none) of the segments certainly inside the band of half-width
     ``test.width`` around the walls (both end points within ``width / 4`` of one wall segment:
     the whole segment is, and the band holds every point that close to a wall even where its
-    corners are cut), and the segments
-    certainly not (their midpoint beyond ``2 * width`` of every wall segment). The wall
-    segments near each segment come from one tree query; the distances are then computed in
-    floats, whose error (about 1e-16 of the coordinates) is far below the band's 1e-11.
+    corners are cut), and the segments certainly not (their midpoint beyond ``2 * width`` of
+    every wall segment). The wall segments near each segment come from one tree query; the
+    distances are then computed in floats, whose error (about 1e-16 of the coordinates) is far
+    below the band's 1e-11.
     ``edges``: the segments starts -> ends as linestrings (the caller's, built once)."""
     width = test.width
     edge, seg = test.tree.query(edges, predicate="dwithin", distance=2 * width)
