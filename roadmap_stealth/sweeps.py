@@ -354,6 +354,8 @@ def sweep_game(plan: Any, graph: nx.Graph, vary: str, fixed: Any, horizon: int, 
         options = _posted_options(options or GameOptions(), len(guards), 1)
     team = [*guards, fixed] if guards else fixed
     agent = fixed if vary == "guard" else guard_start_list(fixed)[0]  # a stand-in for exposure
+    if vary == "agent" and len(guard_start_list(fixed)) > 1:  # the stand-in meets no guard:
+        options = replace(options or GameOptions(), allow_disconnected=True)  # each its own part
     game = build_game(plan, graph, agent, team, horizon, penalty, options)
     snaps = game.build_info.snaps
     if vary == "guard":

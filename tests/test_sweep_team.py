@@ -101,6 +101,23 @@ def test_exposure_against_a_team_equals_direct_builds(grid10):
             if f["properties"]["role"] == "fixed guard"] == [1, 2]
 
 
+def test_exposure_against_guards_in_two_parts_of_the_roadmap(grid10):
+    """A roadmap cut in two at x = 5, one guard in each part: every node is a candidate start,
+    each against the team (the guard of the other part can never reach it)."""
+    plan, graph = grid10
+    split = graph.copy()
+    split.remove_edges_from([(u, v) for u, v in graph.edges
+                             if (graph.nodes[u]["pos"][0] < 5) != (graph.nodes[v]["pos"][0] < 5)])
+    team = [(1.5, 1.5), (8.5, 1.5)]
+    game = sweep_game(plan, split, "agent", team, 1, 4.0)
+    result = sweep(game, SweepSpec("agent", **BRUTE), executor=IN_PROCESS)
+    assert len(result.rows) == split.number_of_nodes()
+    apart = GameOptions(allow_disconnected=True)
+    for row in result.rows[::15]:
+        direct = build_game(plan, split, (row.x, row.y), team, 1, 4.0, apart)
+        assert row.value == pytest.approx(solve(direct, "bruteforce").value, abs=1e-9)
+
+
 def test_one_and_two_workers_write_the_same_team_table(grid10):
     plan, graph = grid10
     game = sweep_game(plan, graph, "agent", [(0.5, 9.5), (9.5, 0.5)], 2, 3.0)
