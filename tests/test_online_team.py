@@ -12,12 +12,14 @@ import networkx as nx
 import pytest
 import shapely
 
+from roadmap_stealth import online
 from roadmap_stealth.errors import InputError, SolverError
 from roadmap_stealth.game import build_game
 from roadmap_stealth.loaders import bundled_map, load_plan
 from roadmap_stealth.online import MissionSpec, simulate
 from roadmap_stealth.roadmaps import build_roadmap
-from roadmap_stealth.search import solver_class
+from roadmap_stealth.search import SOLVERS
+from roadmap_stealth.search.bruteforce import BruteForceSolver
 from roadmap_stealth.testing import exact_values, joint_minimax_value
 from roadmap_stealth.visibility import sees, visibility_polygons
 
@@ -138,12 +140,6 @@ def test_bad_team_policies_are_refused_when_the_spec_is_made(policies, guards, m
         MissionSpec((0.5, 0.5), guards, 3, 1, 1.0, guard_policy=policies)
 
 
-def _needs_team_solver(method):
-    return pytest.mark.skipif(not solver_class(method).supports_teams,
-                              reason=f"{method} does not solve team games yet")
-
-
-@_needs_team_solver("minimax")
 def test_minimax_planner_replans_against_the_team():
     """Each step's planned value is the joint brute-force value of the team game built from
     scratch at the true positions, with the path so far as already visited."""
@@ -159,7 +155,6 @@ def test_minimax_planner_replans_against_the_team():
         assert step.planner_optimal
 
 
-@_needs_team_solver("minimax")
 @pytest.mark.parametrize("policies", [["minimax", "minimax"], ["patrol", "minimax"]])
 def test_minimax_guards_reply_optimally_together(policies):
     """The minimax guards' joint reply (the other guards' moves as they were) is a lowest-value
@@ -187,14 +182,27 @@ def test_minimax_guards_reply_optimally_together(policies):
     assert joint(played) == pytest.approx(min(replies), abs=1e-9)
 
 
-def test_a_planner_that_cannot_search_a_team_is_refused_before_step_1():
+class OneGuardOnly(BruteForceSolver):
+    """A solver that plays one guard only, as a new method might."""
+
+    name = "minimax"
+    supports_teams = False
+
+
+@pytest.mark.parametrize("planner, policy", [("minimax", "random"), ("cautious", "minimax")])
+def test_a_search_that_cannot_play_a_team_is_refused_before_step_1(monkeypatch, planner,
+                                                                     policy):
+    """The planner's and the minimax guard's searches, with a minimax solver for one guard."""
+    monkeypatch.setitem(SOLVERS, "minimax", OneGuardOnly)
+    started = []
+    step = online._Mission.step
+    monkeypatch.setattr(online._Mission, "step",
+                        lambda *args: started.append(1) or step(*args))
     plan, graph = small()
-    for method in ("minimax", "mcts"):
-        if solver_class(method).supports_teams:
-            continue
-        with pytest.raises(SolverError, match="does not solve games against a team"):
-            simulate(plan, graph, MissionSpec((0.5, 0.5), CORNERS[:2], 2, 1, 1.0,
-                                              planner=method, guard_policy="random"))
+    with pytest.raises(SolverError, match="minimax does not solve games against a team"):
+        simulate(plan, graph, MissionSpec((0.5, 0.5), CORNERS[:2], 2, 1, 1.0, planner=planner,
+                                          guard_policy=policy))
+    assert not started  # refused up front, not at the first search
 
 
 # ----- the command --------------------------------------------------------------------------

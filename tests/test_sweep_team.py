@@ -13,13 +13,15 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from roadmap_stealth import build_game, load_plan, solve
-from roadmap_stealth.errors import InputError
+from roadmap_stealth.errors import InputError, SolverError
 from roadmap_stealth.executors import LocalExecutor
 from roadmap_stealth.export import sweep_collection
 from roadmap_stealth.game import GameOptions
 from roadmap_stealth.game.instances import random_team_game
 from roadmap_stealth.loaders import bundled_map
 from roadmap_stealth.roadmaps import build_roadmap
+from roadmap_stealth.search import SOLVERS
+from roadmap_stealth.search.bruteforce import BruteForceSolver
 from roadmap_stealth.sweeps import SweepSpec, place, sweep, sweep_game
 from roadmap_stealth.testing import joint_minimax_value
 
@@ -28,10 +30,14 @@ IN_PROCESS = LocalExecutor(1)
 BRUTE = {"method": "bruteforce"}
 
 
-@pytest.fixture(scope="module")
-def grid10():
+def load_grid10():
     plan = load_plan(GRID10)
     return plan, build_roadmap(plan, "grid")
+
+
+@pytest.fixture(scope="module")
+def grid10():
+    return load_grid10()
 
 
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -267,13 +273,32 @@ def test_command_team_errors_are_one_line_and_exit_2(run_cli, tmp_path, args, me
     assert not out_dir.exists()
 
 
-def test_a_method_that_cannot_solve_a_team_is_refused_before_the_work(run_cli, tmp_path):
-    from roadmap_stealth.search import SOLVERS, solver_class
+class OneGuardOnly(BruteForceSolver):
+    """A solver that plays one guard only, as a new method might."""
 
-    for method in SOLVERS:
-        if solver_class(method).supports_teams:
-            continue
-        code, out, err = run_cli("sweep", GRID10, "--agent", "4.5,4.5", "--place", "2", "-T",
-                                 "1", "-P", "1", "--method", method, "-o", str(tmp_path / "o"))
-        assert code == 2 and "does not solve games against a team of guards" in err, err
+    name = "oneguard"
+    supports_teams = False
+
+
+def test_a_method_that_cannot_solve_a_team_is_refused_before_the_work(run_cli, tmp_path,
+                                                                      monkeypatch):
+    monkeypatch.setitem(SOLVERS, "oneguard", OneGuardOnly)
+    for args in (["--agent", "4.5,4.5", "--place", "2"], ["--guard", "1.5,1.5", "--guard",
+                                                          "8.5,1.5"]):
+        code, out, err = run_cli("sweep", GRID10, *args, "-T", "1", "-P", "1", "--method",
+                                 "oneguard", "-o", str(tmp_path / "o"))
+        assert code == 2 and "--method: oneguard does not solve games against a team" in err, err
         assert not (tmp_path / "o").exists()
+    class Counting(LocalExecutor):
+        maps = 0
+
+        def map(self, *args, **kwargs):
+            Counting.maps += 1
+            return super().map(*args, **kwargs)
+
+    spec = SweepSpec("guard", candidates=3, method="oneguard")
+    with pytest.raises(SolverError, match="oneguard does not solve games against a team"):
+        place(*load_grid10(), (4.5, 4.5), 2, 1, 1.0, spec, executor=Counting(1))
+    assert Counting.maps == 0  # refused before round 1, not at round 2
+    one, _ = place(*load_grid10(), (4.5, 4.5), 1, 1, 1.0, spec, executor=Counting(1))
+    assert len(one.posts) == 1 and Counting.maps == 1  # one posted guard: a one-guard game
