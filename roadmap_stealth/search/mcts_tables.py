@@ -16,24 +16,23 @@ from ..game.protocol import GameProtocol
 #: Widest pick table (see :func:`pick_tables`); beyond it random rollouts draw floats.
 PICK_WIDTH_LIMIT = 5040
 
-_CAN_HIT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_PICK: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_KIND_CAN_HIT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: per-game tables of games without shared tables, by table name (weak references to the games)
+_BY_GAME: dict[str, weakref.WeakKeyDictionary] = {}
 
 
-def _per_game(cache: weakref.WeakKeyDictionary, game: GameProtocol,
-              build: Callable[[GameProtocol], Any]) -> Any:
+def _per_game(name: str, game: GameProtocol, build: Callable[[GameProtocol], Any]) -> Any:
     """``build(game)``, computed once per game, or once for all the games that share their
-    tables (kept in ``game.shared``, see ``StealthGame.with_starts``, under a key naming
-    ``build``); games without shared tables are cached by a weak reference to the game (not
-    at all when they cannot be weakly referenced)."""
+    tables (kept in ``game.shared``, see ``StealthGame.with_starts``, under ``name``); games
+    without shared tables are cached by a weak reference to the game (not at all when they
+    cannot be weakly referenced)."""
     shared = getattr(game, "shared", None)
     if isinstance(shared, dict):
-        key = ("mcts_tables", build.__name__)
+        key = ("mcts_tables", name)
         out = shared.get(key)
         if out is None:
             out = shared[key] = build(game)
         return out
+    cache = _BY_GAME.setdefault(name, weakref.WeakKeyDictionary())
     try:
         return cache[game]
     except (KeyError, TypeError):
@@ -48,7 +47,7 @@ def _per_game(cache: weakref.WeakKeyDictionary, game: GameProtocol,
 
 def can_hit(game: GameProtocol) -> list[int]:
     """``can_hit[g]``: bit set of agent nodes some guard move from g detects (one-ply lookahead)."""
-    return _per_game(_CAN_HIT, game, _build_can_hit)
+    return _per_game("can_hit", game, _build_can_hit)
 
 
 def _build_can_hit(game: GameProtocol) -> list[int]:
@@ -58,7 +57,7 @@ def _build_can_hit(game: GameProtocol) -> list[int]:
 def kind_can_hit(game: GameProtocol, kind: int) -> list[int]:
     """:func:`can_hit` of a team game's guards of ``kind`` (``game.kind_detect_matrix[kind]``),
     computed once per kind for the games sharing their tables."""
-    per_kind = _per_game(_KIND_CAN_HIT, game, _kinds_can_hit)
+    per_kind = _per_game("kind_can_hit", game, _kinds_can_hit)
     out = per_kind.get(kind)
     if out is None:
         out = per_kind[kind] = _hit_bits(game.kind_detect_matrix[kind], game.moves)
@@ -87,7 +86,7 @@ def pick_tables(game: GameProtocol) -> tuple[int, list[tuple[int, ...]]] | None:
     multiple of the move lists' lengths, so a uniform integer r in [0, L) makes ``pick[v][r]`` a
     uniformly random move (exactly) at the cost of two subscripts. None when L would exceed
     :data:`PICK_WIDTH_LIMIT` (very irregular graphs)."""
-    return _per_game(_PICK, game, _build_pick_tables)
+    return _per_game("pick", game, _build_pick_tables)
 
 
 def _build_pick_tables(game: GameProtocol) -> tuple[int, list[tuple[int, ...]]] | None:
