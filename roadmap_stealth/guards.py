@@ -100,6 +100,45 @@ class GuardPolicy:
         of this step ``known``: a ``plans_jointly`` policy's team move."""
         raise NotImplementedError
 
+    def after_step(self, agent: int, guards: Sequence[int]) -> None:
+        """Told where everyone stands after the step (an alert guard updates its chase)."""
+
+    @property
+    def memory(self) -> tuple[int, int]:
+        """(route index, chase target or -1), as a behaving guard's game state holds it."""
+        return (0, -1)
+
+
+class BehaviourGuard(GuardPolicy):
+    """A guard following its behaviour of a :class:`~.game.behaviours.BehaviourGame`
+    (docs/semantics.md "Guards with behaviours"): each step a uniform draw, from the mission's
+    random stream, among the moves its behaviour allows; an alert guard chases where it last
+    detected the agent. Built by :func:`roadmap_stealth.online.simulate`, not by name."""
+
+    def __init__(self, setup: GuardSetup, behaviour_game: Any) -> None:
+        super().__init__(setup)
+        self.rng = setup.rng
+        self.behaviour_game = behaviour_game
+        behaviour = behaviour_game.behaviours[self.index]
+        self.name = behaviour.name + (" (alert)" if behaviour.alert else "")
+        self.route = list(behaviour_game.routes[self.index])
+        self._memory = behaviour_game.start_memory[self.index]
+
+    @property
+    def memory(self) -> tuple[int, int]:
+        return self._memory
+
+    def move(self, game: GameProtocol, agent_next: int) -> int:
+        candidates, self._memory = self.behaviour_game.intent(self.index, self.node(game),
+                                                              self._memory)
+        return candidates[int(self.rng.integers(len(candidates)))]
+
+    def after_step(self, agent: int, guards: Sequence[int]) -> None:
+        k = len(guards)
+        memory = [(0, -1)] * k
+        memory[self.index] = self._memory
+        self._memory = self.behaviour_game.alerted(agent, guards, tuple(memory))[self.index]
+
 
 def guard_moves(policies: Sequence[GuardPolicy], game: GameProtocol,
                 agent_next: int) -> tuple[int, ...]:

@@ -24,6 +24,7 @@ import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 from typing import Any
 
 import networkx as nx
@@ -40,8 +41,18 @@ from .game.build import (
     guard_start_list,
 )
 from .game.protocol import GameProtocol
-from .guards import GUARD_POLICIES, GuardPolicy, GuardSetup, guard_moves, guard_policy_class
-from .planners import PLANNERS, Planner, planner_class
+from .guards import (
+    GUARD_POLICIES,
+    BehaviourGuard,
+    GuardPolicy,
+    GuardSetup,
+    MinimaxGuard,
+    guard_moves,
+    guard_policy_class,
+    patrol_route,
+)
+from .planners import PLANNERS, Planner, SearchPlanner, planner_class
+from .search import exact_method, solver_class
 from .search.base import check_seed
 from .search.limits import check_mission
 from .search.teams import detection_rows
@@ -118,6 +129,8 @@ class MissionResult:
     graph: Any = field(default=None, repr=False, compare=False)
     #: each guard's policy, in team order (one guard: ``[guard_policy]``)
     guard_policies: list[str] = field(default_factory=list)
+    #: with guard behaviours: what the agent planned against (behaviour | adversary)
+    plan_against: str | None = None
 
     @property
     def team_size(self) -> int:
@@ -184,6 +197,9 @@ class MissionResult:
             **policy,
             "area_model": self.area_model,
             "notes": list(self.notes),
+            **({} if self.plan_against is None else {
+                "plan_against": self.plan_against,
+                "detected_by": [[i + 1 for i in s.detected_by] for s in self.steps]}),
         }
 
 
@@ -200,6 +216,14 @@ class MissionSpec:
     None: :data:`~roadmap_stealth.config.REUSE_DEFAULT`: each step's search starts from the
     previous tree's statistics below the move played and the guard's reply); ``options``: the
     game's options (staying, ranges, snap tolerance, area model).
+
+    Guards with behaviours (docs/semantics.md "Guards with behaviours"): ``behaviours`` one
+    :mod:`~roadmap_stealth.game.behaviours` behaviour for every guard or one per guard (a
+    patrol's route of node ids or points, snapped as the starts), instead of ``guard_policy``.
+    The behaving guards draw their moves from the mission's random stream; an adversary moves
+    as the ``minimax`` policy. ``plan_against``: ``behaviour`` (the search planners solve the
+    expectimax game of the behaviours from the guards' current states) or ``adversary`` (the
+    game against the worst case, every guard an adversary); the one-step baselines ignore it.
 
     A team: ``guard`` a sequence of starts, one per guard (as
     :func:`~roadmap_stealth.game.build.build_game` takes them), and ``guard_policy`` one name
@@ -222,6 +246,8 @@ class MissionSpec:
     seed: int | None = None
     reuse: bool | None = None
     options: GameOptions = field(default_factory=GameOptions)
+    behaviours: Any = None
+    plan_against: str = "behaviour"
 
     def __post_init__(self) -> None:
         steps = self.steps
@@ -231,6 +257,37 @@ class MissionSpec:
         planner_class(self.planner)
         self.policies()
         check_seed(self.seed)
+        self.behaviour_list()
+
+    def behaviour_list(self) -> tuple[Any, ...] | None:
+        """Each guard's behaviour, in team order (None: the guards follow ``guard_policy``);
+        InputError for a count or a combination that does not fit."""
+        from .game.behaviours import Adversary, Patrol, RandomWalk
+
+        if self.plan_against not in ("behaviour", "adversary"):
+            raise InputError(f"must be behaviour or adversary, got {self.plan_against!r}",
+                             "plan_against")
+        if self.behaviours is None:
+            return None
+        if set(self.policies()) != {"minimax"}:
+            raise InputError("give the guards either behaviours or guard policies, not both",
+                             "guard_policy")
+        kinds = Adversary | RandomWalk | Patrol
+        items = (self.behaviours,) if isinstance(self.behaviours, kinds) else tuple(
+            self.behaviours)
+        guards = len(guard_start_list(self.guard))
+        if len(items) not in (1, guards) or not all(isinstance(b, kinds) for b in items):
+            raise InputError(f"give one behaviour for every guard or one per guard ({guards})",
+                             "behaviours")
+        planner = planner_class(self.planner)
+        if (self.plan_against == "behaviour" and issubclass(planner, SearchPlanner)
+                and not all(isinstance(b, Adversary) for b in items)
+                and not solver_class(exact_method(SimpleNamespace(has_chance=True),
+                                                  self.planner)).supports_chance):
+            raise InputError(f"the {self.planner} planner cannot plan against guard "
+                             "behaviours; use planner minimax or plan against the adversary",
+                             "planner")
+        return items * guards if len(items) == 1 else items
 
     def policies(self) -> tuple[str, ...]:
         """Each guard's policy name, in team order (InputError for an unknown name or a count
@@ -270,13 +327,23 @@ def simulate(plan: Any, graph: nx.Graph, spec: MissionSpec, *,
     game = _mission_game(plan, graph, spec, notes, notify)
     reuse = REUSE_DEFAULT if spec.reuse is None else bool(spec.reuse)
     planner = planner_class(spec.planner)(spec.planner_options, rng, reuse)
-    guards = [guard_policy_class(name)(GuardSetup(
-        game=game, plan=plan, options=spec.options, rng=rng, patrol=spec.patrol,
-        budget=spec.budget, index=i)) for i, name in enumerate(spec.policies())]
-    planner.check(game)  # refuse, before step 1, a search that could never finish
+    setups = [GuardSetup(game=game, plan=plan, options=spec.options, rng=rng,
+                         patrol=spec.patrol, budget=spec.budget, index=i)
+              for i in range(len(spec.policies()))]
+    behaving = _behaviour_game(game, plan, spec)
+    if behaving is None:
+        guards = [guard_policy_class(name)(setup)
+                  for name, setup in zip(spec.policies(), setups, strict=True)]
+    else:
+        guards = [BehaviourGuard(setup, behaving) if i in behaving.behaving
+                  else MinimaxGuard(setup) for i, setup in enumerate(setups)]
+    against = (behaving if behaving is not None and behaving.has_chance
+               and spec.plan_against == "behaviour" and isinstance(planner, SearchPlanner)
+               else None)
+    planner.check(game if against is None else against)  # before step 1: a hopeless search
     for guard in guards:
         guard.check()
-    mission = _Mission(game, plan, spec.options.guard_ranges(len(guards)))
+    mission = _Mission(game, plan, spec.options.guard_ranges(len(guards)), against)
     for _ in range(spec.steps):
         step = mission.step(planner, guards)
         if progress is not None:
@@ -284,13 +351,33 @@ def simulate(plan: Any, graph: nx.Graph, spec: MissionSpec, *,
     return mission.result(spec, guards, notes, graph)
 
 
+def _behaviour_game(game: Any, plan: Any, spec: MissionSpec) -> Any:
+    """The mission's game with the spec's behaviours, patrol routes snapped to node labels
+    (None: the guards follow policies)."""
+    from .game.behaviours import Patrol, with_behaviours
+
+    behaviours = spec.behaviour_list()
+    if behaviours is None:
+        return None
+    resolved = []
+    for i, b in enumerate(behaviours):
+        if isinstance(b, Patrol):
+            nodes = patrol_route(game, list(b.route), plan, spec.options.snap_tolerance,
+                                 game.guard_starts[i])
+            b = Patrol(tuple(game.node_ids[v] for v in nodes), alert=b.alert)
+        resolved.append(b)
+    return with_behaviours(game, resolved)
+
+
 class _Mission:
     """A mission under way: the true positions, what the agent has seen, and the log (one
     path and one list of regions per guard)."""
 
     def __init__(self, game: GameProtocol, plan: Any,
-                 guard_ranges: Sequence[float | None]) -> None:
+                 guard_ranges: Sequence[float | None], against: Any = None) -> None:
         self.game, self.plan, self.guard_ranges = game, plan, tuple(guard_ranges)
+        #: the behaviour game the agent plans against (None: ``game``, the adversaries')
+        self.against = against
         self.team = len(self.guard_ranges) > 1
         self.a, self.g = game.agent_start, tuple(game.guard_starts)
         self.visited: list[int] = []
@@ -310,10 +397,18 @@ class _Mission:
         execute the move, let the guards reply, log what the agent saw and suffered."""
         game, a = self.game, self.a
         current = game.with_starts(a, self._labels(self.g), visited=self.visited)
+        planned_on = current
+        if self.against is not None:
+            ids = game.node_ids
+            planned_on = self.against.with_starts(
+                a, [ids[g] for g in self.g], visited=self.visited,
+                memory=[p.memory for p in guards])
         t0 = time.perf_counter()
-        a_next, planned, optimal = planner.plan(current)
+        a_next, planned, optimal = planner.plan(planned_on)
         planning = time.perf_counter() - t0
         g_next = guard_moves(guards, current, a_next)
+        for guard in guards:
+            guard.after_step(a_next, g_next)
         if a not in self.visited_once:  # seen once is seen: repeats would only lengthen
             self.visited_once.add(a)     # every re-start
             self.visited.append(a)
@@ -378,6 +473,7 @@ class _Mission:
             seen_regions=self.seen_regions, guard_regions=each(self.guard_regions),
             agent_regions=[game.polygons[v] for v in self.agent_path],
             area_model=game.area_model, notes=notes, plan=self.plan, graph=graph,
+            plan_against=None if spec.behaviours is None else spec.plan_against,
         )
 
 

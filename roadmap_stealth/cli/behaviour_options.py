@@ -67,26 +67,39 @@ def _check_counts(names: list[str], k: int, args: argparse.Namespace) -> list[st
     return names
 
 
-def behaviours_from_args(args: argparse.Namespace, plan: Any, game: Any) -> Any:
-    """``game`` with the guards' behaviours (a BehaviourGame), or ``game`` itself when every
-    guard is an adversary; GameError naming the option for counts that do not match."""
-    from ..game.behaviours import make_behaviour, with_behaviours
-    from ..guards import patrol_route
+def behaviour_list(args: argparse.Namespace, k: int, plan: Any,
+                   route: Any = None) -> list[Any] | None:
+    """Each of the ``k`` guards' behaviour from the options (None when none is given): a
+    patrol's points in the plan's coordinates, or ``route(points)`` of them when given."""
+    from ..game.behaviours import make_behaviour
 
-    names = _check_counts(args.guard_behaviour or ["adversary"], game.team_size, args)
-    routes = args.patrol_routes or []
-    if set(names) == {"adversary"}:
-        return game
-    tolerance = getattr(getattr(game.build_info, "options", None), "snap_tolerance", None)
-    behaviours, queue = [], iter(routes)
+    if args.guard_behaviour is None:
+        return None
+    names = _check_counts(args.guard_behaviour, k, args)
+    behaviours, queue = [], iter(args.patrol_routes or [])
     for name in names:
-        route = None
+        points = None
         if name == "patrol":
             points = next(queue)
             if plan.frame is not None:
                 points = [plan_point(plan, p) for p in points]
-            route = patrol_route(game, points, plan, tolerance)
-        behaviours.append(make_behaviour(name, route, alert=args.alert and name != "adversary"))
+            points = tuple(points) if route is None else route(points)
+        behaviours.append(make_behaviour(name, points, alert=args.alert and name != "adversary"))
+    return behaviours
+
+
+def behaviours_from_args(args: argparse.Namespace, plan: Any, game: Any) -> Any:
+    """``game`` with the guards' behaviours (a BehaviourGame), or ``game`` itself when every
+    guard is an adversary; GameError naming the option for counts that do not match."""
+    from ..game.behaviours import with_behaviours
+    from ..guards import patrol_route
+
+    _check_counts(args.guard_behaviour or ["adversary"], game.team_size, args)
+    tolerance = getattr(getattr(game.build_info, "options", None), "snap_tolerance", None)
+    behaviours = behaviour_list(args, game.team_size, plan,
+                                lambda points: patrol_route(game, points, plan, tolerance))
+    if behaviours is None or all(b.name == "adversary" for b in behaviours):
+        return game
     return with_behaviours(game, behaviours)
 
 

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from ..config import GUARD_POLICY_NAMES, MISSION_MCTS_ITERATIONS, PLANNER_NAMES
 from ..errors import InputError
+from .behaviour_options import add_behaviour_arguments, behaviour_list
 from .common import (
     add_budget_arguments,
     add_game_arguments,
@@ -27,7 +28,6 @@ from .common import (
     load_map,
     note,
     parameters_named,
-    parse_point,
     paths_to_file,
     positive_int,
     print_json,
@@ -35,13 +35,6 @@ from .common import (
 )
 from .graph_options import add_graph_arguments, graph_from_args
 from .mcts_options import add_mcts_arguments, mcts_options
-
-
-def _route(text: str) -> list[tuple[float, float]]:
-    points = [p for p in text.replace(" ", "").split(";") if p]
-    if not points:
-        raise argparse.ArgumentTypeError("expected X,Y;X,Y;... with at least one waypoint")
-    return [parse_point(p) for p in points]
 
 
 def register(subparsers) -> None:
@@ -71,10 +64,14 @@ def register(subparsers) -> None:
     parser.add_argument("--guard-policy", choices=GUARD_POLICY_NAMES, action="append",
                         default=None,
                         help="how the guard moves (default: minimax); against a team once for "
-                        "every guard or once per guard, in --guard order")
-    parser.add_argument("--patrol", type=_route, default=None, metavar="X,Y;X,Y;...",
-                        help="patrol/chase: the guard's waypoints, every such guard's (default: "
-                        "four spread nodes from each guard's start)")
+                        "every guard or once per guard, in --guard order; with patrol or chase "
+                        "--patrol given once is every such guard's route (default: four spread "
+                        "nodes from each guard's start). Not with --guard-behaviour")
+    add_behaviour_arguments(parser)
+    parser.add_argument("--plan-against", choices=("behaviour", "adversary"), default=None,
+                        help="with --guard-behaviour: the agent plans against the guards' "
+                        "behaviours (expected value, the default) or against the worst case "
+                        "(every guard an adversary)")
     parser.add_argument("--seed", type=integer, default=None,
                         help="seed of the mission (guard's random moves, MCTS seeds)")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -113,6 +110,24 @@ def guard_policies(args: argparse.Namespace) -> list[str]:
     return policies
 
 
+def behaviour_mode(args: argparse.Namespace) -> list | None:
+    """Check --guard-policy against --guard-behaviour, --alert and --plan-against (InputError
+    before any work); the policies' one --patrol route (None without --guard-policy's)."""
+    if args.guard_behaviour is not None:
+        if args.guard_policy is not None:
+            raise InputError("give either --guard-policy or --guard-behaviour, not both",
+                             "--guard-behaviour")
+        return None
+    for flag, given in (("--alert", args.alert), ("--plan-against", args.plan_against)):
+        if given:
+            raise InputError("applies only with --guard-behaviour", flag)
+    routes = args.patrol_routes or []
+    if len(routes) > 1:
+        raise InputError("with --guard-policy give it once (every patrol or chase guard's "
+                         "route)", "--patrol")
+    return routes[0] if routes else None
+
+
 def run(args: argparse.Namespace) -> int:
     from ..guards import guard_policy_class
     from ..online import MissionSpec, simulate
@@ -127,15 +142,17 @@ def run(args: argparse.Namespace) -> int:
                   else str(output.with_suffix(".png")))
     options = planner_options(args)
     policies = guard_policies(args)
+    patrol = behaviour_mode(args)
     guard_ranges(args)  # a count that fits neither once nor once per guard: before the work
-    if args.patrol is not None and not any(guard_policy_class(p).follows_route
-                                           for p in policies):
+    if (args.guard_behaviour is None and patrol is not None
+            and not any(guard_policy_class(p).follows_route for p in policies)):
         what = (f"the {policies[0]} guard follows" if len(set(policies)) == 1
                 else "none of the guards follows")
         note(f"--patrol is ignored: {what} no route "
              "(it applies to --guard-policy patrol and chase)")
     plan = load_map(args)
     guards = guard_starts(args)
+    behaviours = behaviour_list(args, len(guards), plan)
     graph = graph_from_args(plan, args, extra_points=(args.agent, *guards))
 
     def progress(step) -> None:
@@ -152,8 +169,9 @@ def run(args: argparse.Namespace) -> int:
         spec = MissionSpec(
             agent=args.agent, guard=guards[0] if len(guards) == 1 else guards,
             steps=args.steps, horizon=args.horizon, penalty=args.penalty, planner=args.planner,
-            planner_options=options, guard_policy=policies, patrol=args.patrol,
-            seed=args.seed, reuse=args.reuse, options=game_options(args))
+            planner_options=options, guard_policy=policies, patrol=patrol,
+            seed=args.seed, reuse=args.reuse, options=game_options(args),
+            behaviours=behaviours, plan_against=args.plan_against or "behaviour")
         mission = simulate(plan, graph, spec, progress=progress, notify=note)
     written = []
     if output is not None:
@@ -178,8 +196,10 @@ def run(args: argparse.Namespace) -> int:
         data["written"] = written
         print_json(data)
     else:
-        against = (f"{policies[0]} guard" if len(guards) == 1
+        against = (f"{mission.guard_policies[0]} guard" if len(guards) == 1
                    else f"{len(guards)} guards: {', '.join(mission.guard_policies)}")
+        if mission.plan_against is not None:
+            against += f", planned against the {mission.plan_against}"
         print(f"mission of {args.steps} steps ({args.planner} planner, horizon {args.horizon}, "
               f"{against}): area seen {mission.area:.3f}, "
               f"detections {mission.detections}, value {mission.value:.3f}, "

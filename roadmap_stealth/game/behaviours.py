@@ -144,6 +144,8 @@ class BehaviourGame(TeamGame):
         #: the turn after the agent's move
         self.first_guard_turn = GUARD + self.turn_order[0]
         self.alert = tuple(b.alert for b in behaviours)
+        #: every guard's memory at the start (a mission re-starts a game mid-way)
+        self.start_memory: tuple[tuple[int, int], ...] = ((0, NO_TARGET),) * k
         self._intents: dict = {}
 
     def _route_nodes(self, i: int, patrol: Patrol) -> tuple[int, ...]:
@@ -193,11 +195,15 @@ class BehaviourGame(TeamGame):
         return bool(self.behaving)
 
     def with_starts(self, agent: Hashable | None = None,  # type: ignore[override]
-                    guard: Sequence[Hashable] | None = None, **kwargs: Any) -> BehaviourGame:
+                    guard: Sequence[Hashable] | None = None, *,
+                    memory: Sequence[tuple[int, int]] | None = None,
+                    **kwargs: Any) -> BehaviourGame:
         """:meth:`TeamGame.with_starts`, the behaviours kept (routes checked from the new
-        starts)."""
+        starts); ``memory``: every guard's (route index, chase target) at the new start."""
         new = super().with_starts(agent, guard, **kwargs)
         new._set_behaviours(self.behaviours)
+        if memory is not None:
+            new.start_memory = tuple((int(r), int(c)) for r, c in memory)
         return new
 
     # ----- the behaviours' moves -----------------------------------------------------------
@@ -251,7 +257,7 @@ class BehaviourGame(TeamGame):
     # ----- the play interface ---------------------------------------------------------------
     def initial_state(self) -> BehaviourState:
         return BehaviourState(0, AGENT, self.agent_start, self.guard_starts,
-                              self.initial_token(), 0, ((0, NO_TARGET),) * self.team_size)
+                              self.initial_token(), 0, self.start_memory)
 
     def current_player(self, state: BehaviourState) -> int:
         if state.turn == AGENT:
