@@ -31,17 +31,10 @@ GUARDS = [(14.5, 6.5), (4.5, 8.5), (18.5, 2.5)]
 
 
 def team_game(plan, graph, args, guards: int, horizon: int) -> TeamGame:
-    """The team game: a one-guard build per guard start (for the snapping and the whole
-    detection table), then one TeamGame over the first build's graph and visibility."""
+    """The team game of the first ``guards`` guard starts (build_game with several guards)."""
     starts = (args.guard or GUARDS)[:guards]
-    builds = [build_game(plan, graph, agent=args.agent, guard=g, horizon=horizon,
-                         penalty=args.penalty) for g in starts]
-    first = builds[0]
-    detect = first.full_detections() if first.sighted is not None else first.detect_matrix
-    ids = first.node_ids
-    return TeamGame(first.graph, detect, ids[first.agent_start],
-                    [ids[b.guard_start] for b in builds], horizon, args.penalty,
-                    visibility=first.cover, allow_stay=first.allow_stay)
+    return build_game(plan, graph, agent=args.agent, guard=starts, horizon=horizon,
+                      penalty=args.penalty)
 
 
 def load() -> float:
