@@ -10,8 +10,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import box
 
-from roadmap_stealth.game.behaviours import CHANCE, BehaviourGame, RandomWalk
-from roadmap_stealth.game.instances import random_behaviour_game
+from roadmap_stealth.game.behaviours import (
+    CHANCE,
+    Adversary,
+    BehaviourGame,
+    RandomWalk,
+    with_behaviours,
+)
+from roadmap_stealth.game.instances import random_behaviour_game, random_team_game
 from roadmap_stealth.game.regions import PolygonCover
 from roadmap_stealth.search import solve
 from roadmap_stealth.search.expectimax import RULES
@@ -135,3 +141,21 @@ def test_the_step_two_policy_is_optimal(seed, mix, horizon):
             assert value(game.apply(state, result.policy[key])) == pytest.approx(value(state),
                                                                                 abs=1e-9)
     assert seen >= 1
+
+
+@SMALL
+@given(seed=st.integers(0, 10_000), guards=st.integers(1, 2), horizon=st.integers(1, 3))
+def test_expectimax_solves_a_game_without_behaviours(seed, guards, horizon):
+    """A team game (one guard included) without behaviours is solved as its minimax game."""
+    game = random_team_game(seed, guards=guards, n=5, horizon=horizon)
+    assert solve(game, method="expectimax").value == pytest.approx(joint_minimax_value(game))
+
+
+@SMALL
+@given(seed=st.integers(0, 10_000), horizon=st.integers(1, 3))
+def test_a_one_guard_team_game_takes_a_behaviour(seed, horizon):
+    game = random_team_game(seed, guards=1, n=5, horizon=horizon)
+    walker = with_behaviours(game, RandomWalk())
+    assert solve(walker).value == pytest.approx(expectimax_value(walker))
+    hunter = with_behaviours(game, Adversary())
+    assert solve(hunter).value == pytest.approx(joint_minimax_value(game))

@@ -369,27 +369,18 @@ def with_behaviours(game: Any, behaviours: Behaviour | Sequence[Behaviour]) -> B
     one per guard in guard order): the same graph, detections, visibility (its polygons and
     their arrangement, shared), reward and starts; routes are node labels of its graph."""
     ids = game.node_ids
-    if game.team_size == 1:
-        tables: Any = [game.detect_matrix]
+    if isinstance(game, TeamGame):
+        tables: Any = [game.kind_detect_matrix[c] for c in game.guard_kinds]
     else:
-        tables = [game.kind_detect_matrix[c] for c in game.guard_kinds]
+        tables = [game.detect_matrix]
     new = BehaviourGame(
         game.graph, tables, ids[game.agent_start], [ids[g] for g in game.guard_starts],
         game.horizon, game.penalty, behaviours=behaviours, visibility=game.arrangement,
         reward=None if game._exploration else game.reward, allow_stay=game.allow_stay,
         visited=[ids[v] for v in game.visited],
-        sighted=game.sighted, full_detections=_per_guard(game))
+        sighted=game.sighted, full_detections=game.full_detections)
     # the same polygons and the arrangement already made of them (not overlaid again)
     new.cover, new._covered = game.cover, game._covered
     new.build_info = game.build_info
     return new
 
-
-def _per_guard(game: Any) -> Any:
-    """The game's ``full_detections`` as one table per guard (None when it has none)."""
-    whole = game.full_detections
-    if whole is None:
-        return None
-    if game.team_size == 1:
-        return lambda: [whole()]
-    return whole

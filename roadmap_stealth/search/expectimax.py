@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
+from ..game.behaviours import Adversary, BehaviourGame, with_behaviours
 from ..game.core import AGENT
 from .base import Solver, fallback_strategy
 from .teams import split_pv
@@ -69,6 +70,8 @@ class ExpectimaxSolver(Solver):
     supports_chance = True
 
     def __init__(self, game: GameProtocol, *, readout: bool = True, **kwargs: Any) -> None:
+        if not isinstance(game, BehaviourGame):  # the search reads guard memories and turn order
+            game = with_behaviours(game, Adversary())
         super().__init__(game, **kwargs)
         self.readout = bool(readout)
 
