@@ -138,6 +138,8 @@ class BehaviourGame(TeamGame):
         self.behaving = tuple(i for i, b in enumerate(behaviours) if not isinstance(b, Adversary))
         self.adversaries = tuple(i for i, b in enumerate(behaviours) if isinstance(b, Adversary))
         self.turn_order = self.behaving + self.adversaries
+        #: ``rank[i]``: guard i's place in :attr:`turn_order`
+        self.rank = tuple(self.turn_order.index(i) for i in range(k))
         after = dict(zip(self.turn_order, self.turn_order[1:], strict=False))
         #: ``next_turn[i]``: the turn after guard i's sub-move (AGENT: the step ends)
         self.next_turn = tuple(GUARD + after[i] if i in after else AGENT for i in range(k))
@@ -312,7 +314,7 @@ class BehaviourGame(TeamGame):
         force nothing for sure. A lower bound on the expected detections in every play."""
         if k <= 0 or not self.adversaries:
             return 0
-        rank = {i: r for r, i in enumerate(self.turn_order)}
+        rank = self.rank
         mover_rank = self.team_size if turn == AGENT else rank[turn - GUARD]
         best = 0
         for i in self.adversaries:
@@ -350,7 +352,7 @@ class BehaviourGame(TeamGame):
         """The chance that the behaving guards detect the agent on ``a`` in the step under way
         (``turn``: the next sub-move; the guards before it in :attr:`turn_order` have moved):
         independent moves, so one minus the product of each guard's chance to miss."""
-        rank = self.turn_order.index(turn - GUARD)
+        rank = self.rank[turn - GUARD]
         missed = 1.0
         for r, i in enumerate(self.behaving):
             rows = self.guard_detect[i]
