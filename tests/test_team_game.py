@@ -16,12 +16,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from roadmap_stealth.errors import GameError
+from roadmap_stealth.errors import GameError, SolverError
 from roadmap_stealth.game import GUARD, StealthGame
-from roadmap_stealth.game.instances import random_graph_game, random_team_game
+from roadmap_stealth.game.instances import (
+    random_behaviour_game,
+    random_graph_game,
+    random_team_game,
+)
 from roadmap_stealth.game.regions import PolygonCover
 from roadmap_stealth.game.team import TeamGame
-from roadmap_stealth.testing import exact_values, joint_minimax_value
+from roadmap_stealth.search import solve
+from roadmap_stealth.testing import exact_values, expectimax_value, joint_minimax_value
 
 SMALL = settings(max_examples=25, deadline=None)
 
@@ -164,3 +169,20 @@ def test_with_starts_beyond_a_partial_table_takes_the_whole_tables():
     reference = full.with_starts(guard=moved)
     assert exact_values(other)(other.initial_state()) == pytest.approx(
         exact_values(reference)(reference.initial_state()), abs=1e-9)
+
+
+@pytest.mark.parametrize("method", ["minimax", "alphabeta", "bruteforce", "mcts"])
+def test_solvers_send_a_team_of_one_to_the_one_guard_game(method):
+    single = random_graph_game(3, n=6, horizon=2)
+    team = _team_of(single, [single.node_ids[single.guard_start]])
+    with pytest.raises(SolverError, match="one guard is solved as the one-guard game"):
+        solve(team, method, seed=0)
+
+
+@pytest.mark.parametrize("guards", [1, 2])
+def test_a_game_of_adversary_behaviours_is_refused_by_solvers_without_chance(guards):
+    game = random_behaviour_game(3, ("adversary",) * guards, n=6, horizon=2)
+    for method in ("bruteforce", "mcts"):
+        with pytest.raises(SolverError, match="guard behaviours"):
+            solve(game, method, seed=0)
+    assert solve(game, "minimax").value == pytest.approx(expectimax_value(game), abs=1e-9)

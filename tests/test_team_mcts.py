@@ -151,7 +151,7 @@ def test_a_team_of_one_is_the_one_guard_game():
                     visibility=PolygonCover(list(one.polygons)))
     roots = []
     for game in (one, team):
-        tree = SearchTree(game, MCTSSolver(game).options, 0)
+        tree = SearchTree(game, MCTSSolver(one).options, 0)  # solvers send a team of one away
         while not tree.settled():
             tree.iterate()
         roots.append(tree.root.lower)

@@ -125,6 +125,9 @@ class StealthGame:
 
     #: guards on the guard side (a :class:`~roadmap_stealth.game.team.TeamGame` has more)
     team_size = 1
+    #: each guard's behaviour (a :class:`~roadmap_stealth.game.behaviours.BehaviourGame`'s);
+    #: None: every guard plays against the agent
+    behaviours: tuple | None = None
     #: whether some guard follows a behaviour (chance nodes; see game/behaviours.py)
     has_chance = False
     #: the order of the guards' sub-moves within a step

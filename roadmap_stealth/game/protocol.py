@@ -36,6 +36,8 @@ class GameProtocol(Protocol):
     #: whether some guard follows a behaviour (chance nodes; :mod:`.behaviours`); solvers
     #: read it with ``getattr(game, "has_chance", False)``
     has_chance: bool
+    #: each guard's behaviour, or None when every guard is an adversary (the plain game)
+    behaviours: tuple | None
     #: the order of the guards' sub-moves within a step (team order; behaving guards first)
     turn_order: tuple[int, ...]
     #: previously visited nodes (their visibility counts as seen)

@@ -17,7 +17,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 from ..errors import SolverError
-from .base import Solver
+from .base import Solver, has_behaviours
 from .counting import bruteforce_nodes
 from .limits import check_tree, format_count
 from .minimax import RULES
@@ -94,9 +94,9 @@ def solve(
 
 
 def exact_method(game: GameProtocol, method: str) -> str:
-    """The method that runs for ``method``: ``minimax`` on a game with chance nodes (guards
-    with behaviours) is exact expectimax."""
-    return "expectimax" if method == "minimax" and getattr(game, "has_chance", False) else method
+    """The method that runs for ``method``: ``minimax`` on a game with guard behaviours is
+    exact expectimax."""
+    return "expectimax" if method == "minimax" and has_behaviours(game) else method
 
 
 def _report_area_model(game: GameProtocol, result: SolveResult) -> None:

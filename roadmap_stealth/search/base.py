@@ -35,6 +35,13 @@ def check_seed(seed: Any, source: str = "seed") -> None:
         raise SolverError(f"a seed must be a non-negative integer, got {seed!r}", source)
 
 
+def has_behaviours(game: Any) -> bool:
+    """Whether ``game`` is a game with guard behaviours (a BehaviourGame, chance nodes or not:
+    even an all-adversary one keeps its guards' memories in its states), which only solvers
+    with ``supports_chance`` read."""
+    return getattr(game, "has_chance", False) or getattr(game, "behaviours", None) is not None
+
+
 class Solver:
     """Base class: one game, one set of options, ``solve(termination) -> SolveResult``."""
 
@@ -66,7 +73,11 @@ class Solver:
         if order not in ("given", "random"):
             raise SolverError(f"unknown child order {order!r}; choose given or random")
         self.check_team(getattr(game, "team_size", 1), source=None)
-        if getattr(game, "has_chance", False) and not self.supports_chance:
+        if getattr(game, "team_size", 1) == 1 and not hasattr(game, "detect"):
+            # a TeamGame of one guard has no one-guard tables, and the team engines serve k >= 2
+            raise SolverError(f"{self.name}: a team game of one guard is solved as the one-guard "
+                              "game (StealthGame; build_game makes one for a single guard start)")
+        if has_behaviours(game) and not self.supports_chance:
             raise SolverError(f"{self.name} does not solve games with guard behaviours "
                               "(random, patrol); method minimax solves them by expectimax")
         self.game = game
