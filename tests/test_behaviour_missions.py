@@ -153,3 +153,22 @@ def test_bad_combinations_are_one_line_errors(extra, names, run_cli):
     assert out == ""
     lines = err.strip().splitlines()
     assert len(lines) == 1 and names in lines[0] and "Traceback" not in err
+
+
+def test_pictures_draw_each_patrolling_guards_route(tmp_path):
+    import matplotlib.pyplot as plt
+
+    from roadmap_stealth.plotting.missions import draw_mission_frame, plot_mission
+
+    plan, graph = small()
+    mission = simulate(plan, graph, MissionSpec(
+        (0.5, 0.5), [(9.5, 9.5), (0.5, 9.5)], 3, 2, 5.0, planner="minimax",
+        behaviours=[RandomWalk(), Patrol(((5.5, 5.5), (9.5, 0.5)), alert=True)], seed=1))
+    fig, ax = plt.subplots()
+    draw_mission_frame(ax, plan, mission, 3)
+    dotted = [line for line in ax.get_lines() if line.get_linestyle() == ":"]
+    plt.close(fig)
+    assert len(dotted) == 1  # the patroller's; the random walker has no route
+    route = [graph.nodes[v]["pos"] for v in mission.patrol_route[1]]
+    assert [tuple(p) for p in dotted[0].get_xydata()[:-1]] == [tuple(p) for p in route]
+    assert plot_mission(plan, mission, tmp_path / "m.png")

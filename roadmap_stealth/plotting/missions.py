@@ -3,7 +3,8 @@
 Each frame shows the plan, the region the agent has seen so far (red, translucent), every
 guard's current visibility region (faint, one colour per guard: blue for a single guard), the
 trails up to that step, the current positions, and the steps at which the agent was detected
-(black crosses). Written atomically; the GIF goes through matplotlib's Pillow writer.
+(black crosses); against guards with behaviours, each patrolling guard's route dotted.
+Written atomically; the GIF goes through matplotlib's Pillow writer.
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ def draw_mission_frame(ax: Any, plan: Any, mission: Any, t: int) -> None:
     for k, guard in enumerate(guards):
         ax.plot(guard[:, 0], guard[:, 1], "-", color=TEAM_COLORS[k % len(TEAM_COLORS)], lw=1.6,
                 zorder=5)
+    draw_patrol_routes(ax, mission)
     ax.scatter(*agent[-1], s=60, c=AGENT_COLOR, edgecolors="black", zorder=6, label="agent")
     for k, guard in enumerate(guards):
         ax.scatter(*guard[-1], s=60, c=TEAM_COLORS[k % len(TEAM_COLORS)], edgecolors="black",
@@ -59,6 +61,22 @@ def draw_mission_frame(ax: Any, plan: Any, mission: Any, t: int) -> None:
         ax.scatter(where[:, 0], where[:, 1], s=70, c="black", marker="x", zorder=7,
                    label="detected")
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
+
+
+def draw_patrol_routes(ax: Any, mission: Any) -> None:
+    """Each patrolling guard's cyclic route, dotted in its colour with its points marked (a
+    mission against guards with behaviours only: the policies' pictures stay as they are)."""
+    if getattr(mission, "plan_against", None) is None or mission.graph is None:
+        return
+    routes = mission.patrol_route if mission.team_size > 1 else [mission.patrol_route]
+    for k, route in enumerate(routes):
+        if not route:
+            continue
+        colour = TEAM_COLORS[k % len(TEAM_COLORS)]
+        points = np.asarray([mission.graph.nodes[v]["pos"] for v in [*route, route[0]]],
+                            dtype=float)
+        ax.plot(points[:, 0], points[:, 1], ":", color=colour, lw=1.0, zorder=4)
+        ax.scatter(points[:-1, 0], points[:-1, 1], s=25, c=colour, marker="+", zorder=4)
 
 
 def plot_mission(plan: Any, mission: Any, path: str | os.PathLike[str], dpi: int = 120) -> str:
