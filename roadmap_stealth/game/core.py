@@ -241,22 +241,29 @@ class StealthGame:
 
     def _set_starts(self, agent: Any, guard: Any, visited: Sequence[Any]) -> None:
         """Check and set the starts (node labels) and the previously visited nodes."""
+        self.agent_start, self.guard_start = self._checked_starts(
+            [("agent", agent), ("guard", guard)], visited)
+
+    def _checked_starts(self, starts: Sequence[tuple[str, Any]],
+                        visited: Sequence[Any]) -> list[int]:
+        """The node indices of the named ``starts`` (labels), each a node with a legal move;
+        sets ``visited`` (GameError naming the start or the visited node that is not)."""
         index = self._index
-        for name, start in (("agent", agent), ("guard", guard)):
+        for name, start in starts:
             if start not in index:
                 raise GameError(f"{name} start {start!r} is not a node of the graph")
         for v in visited:
             if v not in index:
                 raise GameError(f"visited node {v!r} is not a node of the graph")
-        self.agent_start = index[agent]
-        self.guard_start = index[guard]
+        nodes = [index[start] for _, start in starts]
         self.visited = tuple(index[v] for v in visited)
-        for who, i in (("agent", self.agent_start), ("guard", self.guard_start)):
+        for (who, _), i in zip(starts, nodes, strict=True):
             if not self.moves[i]:
                 raise GameError(
                     f"the {who} starts on node {self.node_ids[i]!r}, which has no edges, and "
                     "staying is off: it has no legal move"
                 )
+        return nodes
 
     @property
     def guard_starts(self) -> tuple[int, ...]:

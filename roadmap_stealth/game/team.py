@@ -100,22 +100,9 @@ class TeamGame(StealthGame):
         guards = tuple(guard)
         if len(guards) != self.team_size:
             raise GameError(f"need {self.team_size} guard starts, got {len(guards)}")
-        index = self._index
         starts = [("agent", agent)] + [(f"guard {i + 1}", g) for i, g in enumerate(guards)]
-        for name, start in starts:
-            if start not in index:
-                raise GameError(f"{name} start {start!r} is not a node of the graph")
-        for v in visited:
-            if v not in index:
-                raise GameError(f"visited node {v!r} is not a node of the graph")
-        self.agent_start = index[agent]
-        self._guard_starts: tuple[int, ...] = tuple(index[g] for g in guards)
-        self.visited = tuple(index[v] for v in visited)
-        for (who, _), i in zip(starts, (self.agent_start, *self.guard_starts), strict=True):
-            if not self.moves[i]:
-                raise GameError(
-                    f"the {who} starts on node {self.node_ids[i]!r}, which has no edges, and "
-                    "staying is off: it has no legal move")
+        self.agent_start, *nodes = self._checked_starts(starts, visited)
+        self._guard_starts: tuple[int, ...] = tuple(nodes)
 
     @property
     def guard_starts(self) -> tuple[int, ...]:
