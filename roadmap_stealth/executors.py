@@ -19,7 +19,7 @@ import signal
 import socket
 import sys
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
 
@@ -88,8 +88,10 @@ class LocalExecutor:
                                      initializer=_start_worker, initargs=(shared,)) as pool:
                 task = fn if shared is None else _with_shared
                 extra = () if shared is None else (fn,)
-                pending = {pool.submit(task, *extra, trials[i]): i for i in order}
+                pending: dict = {}
                 try:
+                    with _ctrl_c_held():  # the workers are forked here
+                        pending.update({pool.submit(task, *extra, trials[i]): i for i in order})
                     while pending:
                         done, _ = wait(pending, return_when=FIRST_COMPLETED)
                         for future in done:
@@ -107,6 +109,21 @@ class LocalExecutor:
 
     def close(self) -> None:
         """Nothing to release: each ``map`` owns its pool."""
+
+
+@contextlib.contextmanager
+def _ctrl_c_held() -> Iterator[None]:
+    """Hold Ctrl-C back while the pool forks its workers, and let it through afterwards: a
+    SIGINT landing inside ``os.fork`` is raised in the fork handlers (logging's lock release),
+    where Python prints and drops it, so the command would run on as if never interrupted."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 def _stop_workers(pool: ProcessPoolExecutor) -> bool:
