@@ -4,10 +4,11 @@
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
 from ..errors import GameError
-from .common import parse_point, plan_point
+from .common import file_points, parse_point, plan_point
 
 BEHAVIOUR_NAMES = ("adversary", "random", "patrol")
 
@@ -103,27 +104,41 @@ def behaviours_from_args(args: argparse.Namespace, plan: Any, game: Any) -> Any:
     return with_behaviours(game, behaviours)
 
 
-def behaviour_summary(result: Any) -> list[str]:
+def behaviour_summary(result: Any, plan: Any = None) -> list[str]:
     """What a user reads of an expected value: expected area, detections, the probability of
-    being detected at least once (nothing for a game without behaviours)."""
+    being detected at least once, the first move (at its position in ``plan``'s file
+    coordinates) and the most likely line's probability (nothing for a game without
+    behaviours)."""
     stats = result.stats
     if "expected_area" not in stats:
         if "readout" in stats:
             return [f"expected area and detections not computed ({stats['readout']})"]
         return []
-    return ["the value is the agent's expected value over the guards' behaviours",
-            f"expected area {stats['expected_area']:.6f}, expected detections "
-            f"{stats['expected_detections']:.6f}, probability of at least one detection "
-            f"{stats['detection_probability']:.6f}",
-            "the paths below are the most likely line (each behaving guard on its most "
-            "probable move)"]
+    lines = ["the value is the agent's expected value over the guards' behaviours",
+             f"expected area {stats['expected_area']:.6f}, expected detections "
+             f"{stats['expected_detections']:.6f}, probability of at least one detection "
+             f"{stats['detection_probability']:.6f}"]
+    if result.first_move is not None:
+        where = ""
+        if plan is not None and result.agent_positions[1] is not None:
+            x, y = file_points(plan, [result.agent_positions[1]])[0]
+            where = f" at ({x:.10g}, {y:.10g})"
+        lines.append(f"first move: to node {result.first_move}{where}")
+    lines.append("the paths below are the most likely line (each behaving guard on its most "
+                 "probable move), of probability "
+                 f"{stats.get('line_probability', math.nan):.6g}")
+    return lines
 
 
-def behaviour_json(game: Any) -> dict[str, Any]:
-    """The guards' behaviours for a JSON answer (nothing for a game without them)."""
+def behaviour_json(game: Any, result: Any = None) -> dict[str, Any]:
+    """The guards' behaviours for a JSON answer, and the agent's first move (``result``'s);
+    nothing for a game without behaviours."""
     behaviours = getattr(game, "behaviours", None)
     if behaviours is None:
         return {}
-    return {"guard_behaviours": [b.name for b in behaviours],
+    data = {"guard_behaviours": [b.name for b in behaviours],
             "alert": [b.alert for b in behaviours],
             "patrol_routes": [list(route) for route in game.routes if route]}
+    if result is not None:
+        data["first_move"] = result.first_move
+    return data

@@ -187,7 +187,7 @@ def _json_answer(args: argparse.Namespace, plan, game, result, seconds: float) -
         for name, snap in game.build_info.snaps.items()
     }
     data["horizon"], data["penalty"] = game.horizon, game.penalty
-    data.update(behaviour_json(game))
+    data.update(behaviour_json(game, result))
     if args.output:
         data["output"] = args.output
     return data
@@ -201,7 +201,7 @@ def _print_answer(args: argparse.Namespace, plan, game, result, seconds: float) 
         lo, hi = (f"{v:.6f}" if v is not None else "unknown"
                   for v in (result.value_lower, result.value_upper))
         print(f"proven value interval [{lo}, {hi}]")
-    for line in behaviour_summary(result):
+    for line in behaviour_summary(result, plan):
         print(line)
     print(f"reward {result.reward:.6f}, area seen {result.area:.6f}, "
           f"detections {result.detections}, penalty {game.penalty:g}")

@@ -74,6 +74,9 @@ class ExpectimaxSolver(Solver):
             game = with_behaviours(game, Adversary())
         super().__init__(game, **kwargs)
         self.readout = bool(readout)
+        #: after a complete read-out, the optimal strategy it followed: the agent's and the
+        #: adversaries' move at every state it met (key: the state without its detections)
+        self.strategy: dict | None = None
 
     # ----- the search ---------------------------------------------------------------------
     def _search(self, termination: Termination):
@@ -87,10 +90,9 @@ class ExpectimaxSolver(Solver):
         value, line = search(root, -INF, INF)
         self.nodes = self._tally[0]
         self.stats["table_entries"] = len(self.table)
-        if self.readout:
-            policy = self._read_out(search, root)
-        else:
-            policy = {}
+        policy = self._read_out(search, root) if self.readout else {}
+        if self.strategy is not None:  # the read-out's exact line, not a windowed search's
+            line = self._likely_line(root)
         return value, self.team_order_pv(line), policy if self.want_policy else {}
 
     def _floor(self) -> tuple[float, tuple[int, ...]]:
@@ -465,6 +467,7 @@ class ExpectimaxSolver(Solver):
         apply, player_of, value_of = game.apply, game.current_player, game.reward.value
         memo: dict = {}
         policy: dict = {}
+        strategy: dict = {}
         before = self._tally[0]
 
         def walk(state):
@@ -486,6 +489,7 @@ class ExpectimaxSolver(Solver):
                 _, line = search(state, -INF, INF)
                 if state.t == 1 and state.turn == AGENT:  # the step-2 policy
                     policy[state.guard if len(state.guard) > 1 else state.guard[0]] = line[0]
+                strategy[key] = line[0]
                 got = step(state, apply(state, line[0]))
             memo[key] = got
             return got
@@ -505,4 +509,22 @@ class ExpectimaxSolver(Solver):
             self._tally[0] = before
         self.stats.update(expected_area=area, expected_detections=dets,
                           detection_probability=1.0 - clear)
+        self.strategy = strategy
         return policy
+
+    def _likely_line(self, root) -> tuple[int, ...]:
+        """The most likely line under the read-out's strategy: each behaving guard on its
+        most probable outcome (the first among equals), the agent and the adversaries on the
+        strategy's moves; its probability goes to ``stats["line_probability"]``."""
+        game, state, line, chance = self.game, root, [], 1.0
+        while not game.is_terminal(state):
+            if game.current_player(state) == CHANCE:
+                outcomes = game.chance_outcomes(state)
+                move, p = max(outcomes, key=lambda o: o[1])  # the first of the most probable
+                chance *= float(p)
+            else:
+                move = self.strategy[_key(state)]
+            line.append(move)
+            state = game.apply(state, move)
+        self.stats["line_probability"] = chance
+        return tuple(line)
