@@ -287,6 +287,10 @@ class MissionSpec:
             raise InputError(f"the {self.planner} planner cannot plan against guard "
                              "behaviours; use planner minimax or plan against the adversary",
                              "planner")
+        if (self.plan_against == "behaviour" and self.reuse
+                and not all(isinstance(b, Adversary) for b in items)):
+            raise InputError("subtree reuse is not available when planning against guard "
+                             "behaviours", "reuse")
         return items * guards if len(items) == 1 else items
 
     def policies(self) -> tuple[str, ...]:

@@ -143,7 +143,7 @@ BASE = ["simulate", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "--steps",
     (["--alert"], "--alert"),
     (["--plan-against", "adversary"], "--plan-against"),
     (["--guard-policy", "patrol", "--patrol", "1.5,1.5", "--patrol", "2.5,2.5"], "--patrol"),
-    (["--guard-behaviour", "random"], "--planner"),  # mcts does not plan against chance
+    (["--guard-behaviour", "random", "--reuse"], "--reuse"),  # no reuse through chance
     (["--guard-behaviour", "patrol"], "--patrol"),  # a patrol without its route
     (["--guard-behaviour", "random", "--guard-behaviour", "random"], "--guard-behaviour"),
 ])

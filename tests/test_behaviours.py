@@ -264,7 +264,7 @@ def test_play_value_follows_the_turn_order():
         game.play_value([0, 1, 2], [[3, 2, 2], [3, 1, 1]])
 
 
-@pytest.mark.parametrize("method", ["bruteforce", "alphabeta", "mcts"])
+@pytest.mark.parametrize("method", ["bruteforce", "alphabeta"])
 def test_solvers_that_cannot_read_chance_nodes_refuse_them(method):
     from roadmap_stealth.errors import SolverError
     from roadmap_stealth.search import solver_class

@@ -60,8 +60,8 @@ def test_alert_patrol_reads_its_route_and_prints_the_expectations(room, run_cli)
     (("--guard-behaviour", "random", "--guard-behaviour", "patrol"),
      "--guard-behaviour: give one behaviour for every guard or one per guard (1), got 2"),
     (("--alert",), "--alert: only a guard with a behaviour"),
-    (("--guard-behaviour", "random", "--method", "mcts"),
-     "--method: method mcts does not solve games with guard behaviours"),
+    (("--guard-behaviour", "random", "--method", "alphabeta"),
+     "--method: method alphabeta does not solve games with guard behaviours"),
     (("--guard-behaviour", "patrol", "--patrol", "0.5,0.5;40,40"), "outside the free space"),
 ])
 def test_options_that_do_not_fit_are_one_line_and_exit_2(room, run_cli, extra, message):

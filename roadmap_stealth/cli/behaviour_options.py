@@ -42,11 +42,12 @@ def check_behaviour_method(args: argparse.Namespace) -> str:
     names = args.guard_behaviour or ["adversary"]
     guards = args.guard if isinstance(args.guard, list) else [args.guard]
     _check_counts(names, len(guards), args)
-    if set(names) == {"adversary"}:
+    if set(names) == {"adversary"} or args.method == "mcts":
         return args.method
     if args.method not in ("minimax", "expectimax"):
         raise GameError(f"method {args.method} does not solve games with guard behaviours; "
-                        "use minimax (exact expectimax)", "--method")
+                        "use minimax (exact expectimax) or mcts (sampled chance nodes)",
+                        "--method")
     return "expectimax"
 
 
@@ -110,14 +111,19 @@ def behaviour_summary(result: Any, plan: Any = None) -> list[str]:
     coordinates) and the most likely line's probability (nothing for a game without
     behaviours)."""
     stats = result.stats
-    if "expected_area" not in stats:
-        if "readout" in stats:
-            return [f"expected area and detections not computed ({stats['readout']})"]
+    if "expected_area" in stats:
+        lines = ["the value is the agent's expected value over the guards' behaviours",
+                 f"expected area {stats['expected_area']:.6f}, expected detections "
+                 f"{stats['expected_detections']:.6f}, probability of at least one detection "
+                 f"{stats['detection_probability']:.6f}"]
+    elif "chance_nodes" in stats:  # MCTS: the chance nodes sampled
+        lines = ["the value is the agent's expected value over the guards' behaviours, "
+                 "estimated by sampling",
+                 f"expected area and detections not computed ({stats['readout']})"]
+    elif "readout" in stats:
+        return [f"expected area and detections not computed ({stats['readout']})"]
+    else:
         return []
-    lines = ["the value is the agent's expected value over the guards' behaviours",
-             f"expected area {stats['expected_area']:.6f}, expected detections "
-             f"{stats['expected_detections']:.6f}, probability of at least one detection "
-             f"{stats['detection_probability']:.6f}"]
     if result.first_move is not None:
         where = ""
         if plan is not None and result.agent_positions[1] is not None:

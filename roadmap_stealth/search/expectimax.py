@@ -116,15 +116,8 @@ class ExpectimaxSolver(Solver):
         return value, self.team_order_pv(tuple(line))
 
     def team_order_pv(self, line: tuple[int, ...]) -> tuple[int, ...]:
-        """The line (sub-moves in play order: agent, behaving guards, adversaries) as the
-        principal variation results read: per step the agent's move, then guard 1's, ..."""
-        order = self.game.turn_order
-        step = len(order) + 1
-        out: list[int] = []
-        for s in range(0, len(line) - step + 1, step):
-            moves = dict(zip(order, line[s + 1:s + step], strict=True))
-            out.extend([line[s], *(moves[i] for i in range(len(order)))])
-        return tuple(out)
+        """:func:`team_order_pv` of this game."""
+        return team_order_pv(self.game, line)
 
     def _recursion(self, termination: Termination):
         """``search(state, alpha, beta) -> (value, line)``: the fail-soft expectimax value of
@@ -528,3 +521,15 @@ class ExpectimaxSolver(Solver):
             state = game.apply(state, move)
         self.stats["line_probability"] = chance
         return tuple(line)
+
+
+def team_order_pv(game: Any, line: tuple[int, ...]) -> tuple[int, ...]:
+    """The line (sub-moves in play order: agent, behaving guards, adversaries) as the
+    principal variation results read: per step the agent's move, then guard 1's, ..."""
+    order = game.turn_order
+    step = len(order) + 1
+    out: list[int] = []
+    for s in range(0, len(line) - step + 1, step):
+        moves = dict(zip(order, line[s + 1:s + step], strict=True))
+        out.extend([line[s], *(moves[i] for i in range(len(order)))])
+    return tuple(out)

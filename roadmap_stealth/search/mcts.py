@@ -31,7 +31,8 @@ from ..config import MACRO_OPTIONS, MCTS_DEFAULT_ITERATIONS, MCTS_PRESETS
 from ..errors import SolverError
 from ..game import AGENT, GUARD
 from ..game.protocol import GameProtocol
-from .base import Solver, build_result
+from .base import Solver, build_result, has_behaviours
+from .mcts_chance import ChanceTree, chance_result, check_chance_options
 from .mcts_node import Node
 from .mcts_options import RULES, MCTSOptions
 from .mcts_tree import SearchTree, greedy_move, open_loop_value
@@ -64,6 +65,8 @@ class MCTSSolver(Solver):
     rules = RULES
     default_rules = RULES
     supports_teams = True
+    #: games with guard behaviours: a chance tree (:mod:`.mcts_chance`)
+    supports_chance = True
 
     def __init__(
         self,
@@ -106,6 +109,8 @@ class MCTSSolver(Solver):
         if warm_start is not None and not isinstance(warm_start, SearchTree):
             raise SolverError("mcts: warm_start must be the search tree of an earlier search "
                               f"(result.tree), got {type(warm_start).__name__}")
+        if has_behaviours(game):
+            check_chance_options(self.options, warm_start)
         self.warm_start = warm_start
         self.keep_tree = bool(keep_tree)
         self.tree: SearchTree | None = None
@@ -117,6 +122,8 @@ class MCTSSolver(Solver):
         if budget is None and term.unlimited:
             budget = DEFAULT_ITERATIONS
         seed = 0 if self.seed is None else self.seed  # reproducible unless asked otherwise
+        if has_behaviours(self.game):
+            return self._chance_solve(term, budget, seed, t0)
         tree = self.tree = SearchTree(self.game, self.options, seed, self.warm_start, term)
         self.warm_start = None  # the old tree is read while nodes are made; let it go after
         interrupted = False
@@ -125,6 +132,17 @@ class MCTSSolver(Solver):
         except KeyboardInterrupt:
             interrupted = True
         return self._result(tree, time.perf_counter() - t0, interrupted, term)
+
+    def _chance_solve(self, term: Termination, budget: int | None, seed: int,
+                      t0: float) -> Any:
+        """A game with guard behaviours: the search through chance nodes."""
+        tree = ChanceTree(self.game, self.options, seed, term)
+        interrupted = False
+        try:
+            run_iterations(tree, term, budget)
+        except KeyboardInterrupt:
+            interrupted = True
+        return chance_result(self, tree, time.perf_counter() - t0, interrupted)
 
     # ----------------------------------------------------------------- reading the tree
     def _result(self, tree: SearchTree, seconds: float, interrupted: bool,
