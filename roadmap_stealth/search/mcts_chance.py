@@ -437,21 +437,23 @@ def completion_move(tree: ChanceTree, state: BehaviourState) -> int:
                - tree.P * tree.step_chance(after))
 
 
-def likely_line(tree: ChanceTree, first: ChanceNode | None) -> tuple[int, ...]:
-    """The most likely line in play order (agent, behaving guards, adversaries per step):
-    each behaving guard on its most probable outcome, the agent and the adversaries on the
-    tree's recommended moves (``first``: the root's), completed past the tree's frontier by
-    :func:`completion_move`."""
+def likely_line(tree: ChanceTree, first: ChanceNode | None) -> tuple[tuple[int, ...], float]:
+    """The most likely line in play order (agent, behaving guards, adversaries per step) and
+    its probability: each behaving guard on its most probable outcome, the agent and the
+    adversaries on the tree's recommended moves (``first``: the root's), completed past the
+    tree's frontier by :func:`completion_move`."""
     game, node = tree.game, tree.root
-    state, line = node.state, []
+    state, line, chance = node.state, [], 1.0
     while not (state.turn == AGENT and state.t >= tree.T):
         kid = None
         if node is not None:
             kid = first if node is tree.root and first is not None else chosen_child(tree, node)
         move = moved(node, kid) if kid is not None else completion_move(tree, state)
+        if state.turn != AGENT and game.current_player(state) == CHANCE:
+            chance *= float(dict(game.chance_outcomes(state))[move])
         line.append(move)
         state, node = game.apply(state, move), kid
-    return tuple(line)
+    return tuple(line), chance
 
 
 def second_moves(tree: ChanceTree, first: ChanceNode | None) -> dict[Any, int]:
@@ -490,7 +492,8 @@ def chance_result(solver: Any, tree: ChanceTree, seconds: float, interrupted: bo
         value = min(max(first.mean() - first.edge_penalty, root.lower), root.upper)
     else:
         value = root.mean()
-    pv = team_order_pv(game, likely_line(tree, first))
+    line, chance = likely_line(tree, first)
+    pv = team_order_pv(game, line)
     policy = second_moves(tree, first) if solver.want_policy else {}
     finite = _finite
     stats = {
@@ -509,6 +512,7 @@ def chance_result(solver: Any, tree: ChanceTree, seconds: float, interrupted: bo
             for k in root.children or ()],
         "skipped_rules": list(tree.skipped),
         "chance_nodes": "sampled",
+        "line_probability": chance,
         "readout": "MCTS samples the chance nodes; method minimax computes them",
         "options": {
             "transpositions": solver.options.transpositions, "tail": solver.options.tail,
