@@ -14,6 +14,7 @@ Ctrl-C still has every finished result.
 from __future__ import annotations
 
 import contextlib
+import multiprocessing
 import os
 import signal
 import socket
@@ -85,6 +86,7 @@ class LocalExecutor:
                     finished(i, _call(fn, trials[i], desc, shared))
                 return results
             with ProcessPoolExecutor(max_workers=min(self.workers, len(trials)),
+                                     mp_context=_pool_context(),
                                      initializer=_start_worker, initargs=(shared,)) as pool:
                 task = fn if shared is None else _with_shared
                 extra = () if shared is None else (fn,)
@@ -109,6 +111,15 @@ class LocalExecutor:
 
     def close(self) -> None:
         """Nothing to release: each ``map`` owns its pool."""
+
+
+def _pool_context() -> multiprocessing.context.BaseContext:
+    """Fork the workers, unless this process has loaded Ray: Ray's gRPC threads do not survive
+    a fork (a forked worker can crash freeing the client it inherited, even after
+    ``ray.shutdown``), so the workers then start from a fresh forkserver process instead."""
+    if "ray" in sys.modules:
+        return multiprocessing.get_context("forkserver")
+    return multiprocessing.get_context("fork")
 
 
 @contextlib.contextmanager

@@ -60,3 +60,9 @@ def test_reproduce_through_ray_writes_the_local_tables(ray_executor, tmp_path):
     remote = read_csv(tmp_path / "ray" / "mcts_success.csv")
     assert _untimed(remote) == _untimed(local)
     assert (tmp_path / "ray" / "REPORT.md").read_text().count("## Figure 7") == 1
+
+
+def test_local_pools_do_not_fork_a_process_that_has_loaded_ray(ray_executor):
+    from roadmap_stealth.executors import _pool_context
+
+    assert _pool_context().get_start_method() == "forkserver"
