@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
-from dataclasses import asdict
 from typing import Any
 
 import numpy as np
@@ -87,7 +86,7 @@ def sweep_collection(plan: FloorPlan, result: Any) -> dict:
     for row in result.rows:
         if row.x is None:
             continue
-        props = {k: v for k, v in asdict(row).items() if k not in ("x", "y")}
+        props = {k: v for k, v in row.fields().items() if k not in ("x", "y")}
         features.append(feature(plan, Point(row.x, row.y), **props,
                                 role=f"candidate {result.vary}", best=row.node == best))
     if result.fixed.get("position"):
@@ -98,7 +97,7 @@ def sweep_collection(plan: FloorPlan, result: Any) -> dict:
         features.append(feature(plan, Point(guard["position"]), role="fixed guard",
                                 node=guard["node"], guard=k))
     for k, post in enumerate(result.posts, start=1):
-        props = {c: v for c, v in asdict(post).items() if c not in ("x", "y")}
+        props = {c: v for c, v in post.fields().items() if c not in ("x", "y")}
         features.append(feature(plan, Point(post.x, post.y), **props, role="post", post=k))
     doc = collection(plan, features)
     doc["properties"] = {"vary": result.vary, "horizon": result.horizon,

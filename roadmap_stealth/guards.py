@@ -329,3 +329,19 @@ def patrol_route(game: GameProtocol, patrol: Sequence[Any] | None, plan: Any,
             break
         route.append(far)
     return route
+
+
+def behaving_game(game: GameProtocol, behaviours: Sequence[Any], plan: Any,
+                  snap_tolerance: float | None) -> Any:
+    """``game`` with its guards following ``behaviours`` (one per guard, team order), each
+    patrol's route points (or node indices) snapped to node labels as a start is."""
+    from .game.behaviours import Patrol, with_behaviours
+
+    resolved = []
+    for i, b in enumerate(behaviours):
+        if isinstance(b, Patrol):
+            nodes = patrol_route(game, list(b.route), plan, snap_tolerance,
+                                 game.guard_starts[i])
+            b = Patrol(tuple(game.node_ids[v] for v in nodes), alert=b.alert)
+        resolved.append(b)
+    return with_behaviours(game, resolved)

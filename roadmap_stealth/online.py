@@ -47,9 +47,9 @@ from .guards import (
     GuardPolicy,
     GuardSetup,
     MinimaxGuard,
+    behaving_game,
     guard_moves,
     guard_policy_class,
-    patrol_route,
 )
 from .planners import PLANNERS, Planner, SearchPlanner, planner_class
 from .search import exact_method, solver_class
@@ -358,19 +358,10 @@ def simulate(plan: Any, graph: nx.Graph, spec: MissionSpec, *,
 def _behaviour_game(game: Any, plan: Any, spec: MissionSpec) -> Any:
     """The mission's game with the spec's behaviours, patrol routes snapped to node labels
     (None: the guards follow policies)."""
-    from .game.behaviours import Patrol, with_behaviours
-
     behaviours = spec.behaviour_list()
     if behaviours is None:
         return None
-    resolved = []
-    for i, b in enumerate(behaviours):
-        if isinstance(b, Patrol):
-            nodes = patrol_route(game, list(b.route), plan, spec.options.snap_tolerance,
-                                 game.guard_starts[i])
-            b = Patrol(tuple(game.node_ids[v] for v in nodes), alert=b.alert)
-        resolved.append(b)
-    return with_behaviours(game, resolved)
+    return behaving_game(game, behaviours, plan, spec.options.snap_tolerance)
 
 
 class _Mission:

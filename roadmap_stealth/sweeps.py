@@ -22,158 +22,24 @@ the built game once per worker, never once per candidate.
 
 from __future__ import annotations
 
-import csv
-import io
-import math
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import networkx as nx
 import numpy as np
 
-from .errors import GameError, InputError
+from .errors import GameError, InputError, SolverError
 from .executors import make_executor
+from .game.behaviours import Adversary, Patrol, RandomWalk
 from .game.build import GameOptions, build_game, guard_names, guard_start_list
 from .game.protocol import GameProtocol
-from .search import check_tree, solve, solver_class
-from .search.base import check_seed
-from .viewer import sweep_svg
+from .guards import behaving_game
+from .search import check_tree, exact_method, solve, solver_class
+from .search.base import check_seed, has_behaviours
+from .sweep_results import COLUMNS, EXPECTED_COLUMNS, SweepResult, SweepRow  # noqa: F401
 
 VARY = ("guard", "agent")
-
-#: Columns of sweep.csv, in order.
-COLUMNS = ("node", "x", "y", "value", "area", "detections", "optimal")
-
-
-@dataclass(frozen=True)
-class SweepRow:
-    """One candidate's answer: the game value with that start, and the principal variation's
-    seen area and detections (``optimal``: proven, not cut by a budget)."""
-
-    node: int
-    x: float | None
-    y: float | None
-    value: float
-    area: float | None
-    detections: int
-    optimal: bool
-
-
-@dataclass
-class SweepResult:
-    """A finished (or interrupted) sweep: rows in candidate order and the best row.
-
-    ``fixed``: the fixed player's node and position (against a team, ``guards``: the fixed
-    guards'); ``complete`` is False when Ctrl-C stopped the sweep (``rows`` then holds the
-    candidates finished so far, ``best`` the best of them). A greedy placement
-    (:func:`place`) is its last round's sweep, with ``posts``: each round's best post in order
-    (its value: the game's after posting it and the ones before), and ``rounds``: every
-    round's sweep.
-    """
-
-    vary: str
-    rows: list[SweepRow]
-    best: SweepRow | None
-    fixed: dict[str, Any]
-    candidates: list[int]
-    horizon: int
-    penalty: float
-    method: str
-    complete: bool = True
-    notes: list[str] = field(default_factory=list)
-    #: the plan the sweep ran on (plan frame), for pictures
-    plan: Any = field(default=None, repr=False, compare=False)
-    posts: list[SweepRow] = field(default_factory=list)
-    rounds: list[SweepResult] = field(default_factory=list, repr=False)
-
-    def _repr_svg_(self) -> str | None:
-        """The heat map, for notebooks (None without a plan to draw it on)."""
-        return sweep_svg(self)
-
-    def in_file_frame(self, plan: Any) -> SweepResult:
-        """The same result with positions in the plan file's own coordinates (longitude/latitude
-        for a geographic file; itself when the plan has no separate frame)."""
-        if getattr(plan, "frame", None) is None:
-            return self
-        rows, posts = _rows_in_file_frame(plan, self.rows), _rows_in_file_frame(plan, self.posts)
-        fixed = _where_in_file_frame(plan, self.fixed)
-        if "guards" in fixed:
-            fixed["guards"] = [_where_in_file_frame(plan, g) for g in fixed["guards"]]
-        best = None if self.best is None else next(r for r in rows if r.node == self.best.node)
-        return replace(self, rows=rows, best=best, fixed=fixed, posts=posts,
-                       rounds=[r.in_file_frame(plan) for r in self.rounds])
-
-    def records(self) -> np.recarray:
-        """The rows as a numpy record array (one field per column of sweep.csv)."""
-        dtype = [("node", int), ("x", float), ("y", float), ("value", float), ("area", float),
-                 ("detections", int), ("optimal", bool)]
-        values = [tuple(_nan(getattr(r, c)) for c in COLUMNS) for r in self.rows]
-        return np.rec.array(np.array(values, dtype=dtype))
-
-    def to_json(self) -> dict[str, Any]:
-        """``{"vary", "rows", "best", ...}``, JSON-ready (a placement adds ``posts`` and
-        ``rounds``, each round's sweep without its own posts)."""
-        data = {
-            "vary": self.vary,
-            "rows": [asdict(r) for r in self.rows],
-            "best": asdict(self.best) if self.best is not None else None,
-            "fixed": self.fixed,
-            "horizon": self.horizon,
-            "penalty": self.penalty,
-            "method": self.method,
-            "candidates": len(self.candidates),
-            "solved": len(self.rows),
-            "complete": self.complete,
-            "notes": list(self.notes),
-        }
-        if self.posts:
-            data["posts"] = [asdict(r) for r in self.posts]
-            data["rounds"] = [r.to_json() for r in self.rounds]
-        return data
-
-    def csv_text(self) -> str:
-        """sweep.csv's text: the header and one row per candidate; floats in shortest
-        round-trip form, so equal answers give byte-identical files. An interrupted sweep
-        starts with a ``# incomplete`` comment line."""
-        out = io.StringIO()
-        if not self.complete:
-            out.write(f"# incomplete: {len(self.rows)} of {len(self.candidates)} candidates "
-                      "solved (interrupted)\n")
-        writer = csv.writer(out, lineterminator="\n")
-        writer.writerow(COLUMNS)
-        for row in self.rows:
-            writer.writerow([_cell(getattr(row, c)) for c in COLUMNS])
-        return out.getvalue()
-
-    def posts_csv_text(self) -> str:
-        """placement.csv's text: one row per post, in posting order (``post`` 1..K, then the
-        columns of sweep.csv: the post's node and position, the value after posting it)."""
-        out = io.StringIO()
-        if not self.complete:
-            out.write(f"# incomplete: {len(self.posts)} posts (interrupted)\n")
-        writer = csv.writer(out, lineterminator="\n")
-        writer.writerow(("post", *COLUMNS))
-        for k, row in enumerate(self.posts, start=1):
-            writer.writerow([k, *(_cell(getattr(row, c)) for c in COLUMNS)])
-        return out.getvalue()
-
-
-def _rows_in_file_frame(plan: Any, rows: Sequence[SweepRow]) -> list[SweepRow]:
-    """``rows`` with their positions in the plan file's coordinates."""
-    located = [r for r in rows if r.x is not None]
-    xy = plan.to_file([(r.x, r.y) for r in located]) if located else []
-    moved = {r.node: (float(x), float(y)) for r, (x, y) in zip(located, xy, strict=True)}
-    return [replace(r, x=moved[r.node][0], y=moved[r.node][1]) if r.node in moved else r
-            for r in rows]
-
-
-def _where_in_file_frame(plan: Any, where: dict[str, Any]) -> dict[str, Any]:
-    """A copy of ``where`` (a node and its ``position``) in the plan file's coordinates."""
-    where = dict(where)
-    if where.get("position"):
-        where["position"] = [float(c) for c in plan.to_file([where["position"]])[0]]
-    return where
 
 
 def best_play(game: Any, result: SweepResult, options: dict[str, Any] | None = None,
@@ -187,18 +53,6 @@ def best_play(game: Any, result: SweepResult, options: dict[str, Any] | None = N
         game = covering(game, [node])
     return _solve_from(game, result.vary, node, result.method, options or {},
                        candidate_seed(seed, node))
-
-
-def _cell(value: Any) -> str:
-    if value is None:
-        return ""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    return repr(value) if isinstance(value, float) else str(value)
-
-
-def _nan(value: Any) -> Any:
-    return math.nan if value is None else value
 
 
 # ----- candidates ------------------------------------------------------------------------------
@@ -293,6 +147,8 @@ def restart(game: GameProtocol, *, agent: int, guard: int | Sequence[int]) -> Ga
     and cannot compute it (see :func:`covering`)."""
     ids = game.node_ids
     guards = ids[guard] if isinstance(guard, int | np.integer) else [ids[g] for g in guard]
+    if has_behaviours(game) and not isinstance(guards, list):
+        guards = [guards]  # its states hold every guard's node in a tuple
     out = game.with_starts(agent=ids[agent], guard=guards)
     missing = _uncovered(out, out.agent_reachable)
     if missing:
@@ -336,14 +192,18 @@ def _uncovered(game: GameProtocol, nodes: Sequence[int]) -> list[int]:
 
 
 def sweep_game(plan: Any, graph: nx.Graph, vary: str, fixed: Any, horizon: int, penalty: float,
-               options: GameOptions | None = None, guards: Sequence[Any] = ()) -> GameProtocol:
+               options: GameOptions | None = None, guards: Sequence[Any] = (),
+               behaviours: Sequence[Any] | None = None) -> GameProtocol:
     """The game a sweep re-starts, built once on ``plan`` and ``graph``: every player on
     ``fixed`` (a point, snapped as for ``solve``, or a node; for exposure also a sequence of
     guard starts, a team), the fixed starts' snaps kept in ``game.build_info.snaps``.
     ``guards``: for guard placement, the guards already posted (starts as ``fixed``): the game
     is then against them and one more guard, the candidate. ``options``: a
     :class:`~roadmap_stealth.game.GameOptions` (its ``guard_range``: one for every guard, or one
-    per guard, the posted ones first and the candidate's last)."""
+    per guard, the posted ones first and the candidate's last). ``behaviours``: the guards'
+    (docs/behaviours.md), one for every guard or one per guard in the same order (a patrol's
+    route in points or node indices, snapped as the starts); values are then expected values
+    (:func:`sweep` lets a posted candidate hunt or walk at random, not patrol)."""
     _check_vary(vary)
     guards = list(guards)
     if guards and vary != "guard":
@@ -363,7 +223,28 @@ def sweep_game(plan: Any, graph: nx.Graph, vary: str, fixed: Any, horizon: int, 
     else:
         keep = [name for name in snaps if name != "agent"]
     game.build_info = replace(game.build_info, snaps={name: snaps[name] for name in keep})
-    return game
+    if behaviours is None:
+        return game
+    return behaving_game(game, _each_guard(behaviours, game.team_size), plan,
+                         (options or GameOptions()).snap_tolerance)
+
+
+def _check_posted(behaviour: Any) -> None:
+    """A posted guard may hunt or walk at random; a patrol's route, not its post, would decide
+    where it walks (InputError)."""
+    if isinstance(behaviour, Patrol):
+        raise InputError("the posted guard cannot patrol: its route, not its post, would "
+                         "decide where it walks; give it adversary or random", "behaviours")
+
+
+def _each_guard(behaviours: Any, k: int) -> list[Any]:
+    """One behaviour per guard of ``k``, from one for all or one per guard."""
+    items = [behaviours] if isinstance(behaviours, Adversary | RandomWalk | Patrol) else list(
+        behaviours)
+    if len(items) not in (1, k):
+        raise InputError(f"give one behaviour for every guard or one per guard ({k}), got "
+                         f"{len(items)}", "behaviours")
+    return items * k if len(items) == 1 else items
 
 
 def _check_vary(vary: str) -> None:
@@ -379,6 +260,11 @@ def solve_candidate(trial: dict[str, Any], game: GameProtocol) -> tuple:
     result = _solve_from(game, trial["vary"], node, trial["method"], trial["options"],
                          trial.get("seed"))
     x, y = game.positions[node] if game.positions[node] is not None else (None, None)
+    stats = result.stats
+    if getattr(game, "behaviours", None) is not None:  # expected values (None: not read out)
+        return (node, x, y, float(result.value), stats.get("expected_area"),
+                stats.get("expected_detections"), bool(result.optimal),
+                stats.get("detection_probability"))
     return (node, x, y, float(result.value), result.area, int(result.detections),
             bool(result.optimal))
 
@@ -432,7 +318,13 @@ def sweep(game: GameProtocol, spec: SweepSpec, *, executor: Any = "local",
     ``complete=False``.
     """
     vary = spec.vary
-    solver_class(spec.method).check_team(getattr(game, "team_size", 1))  # before any work
+    solver = solver_class(exact_method(game, spec.method))
+    solver.check_team(getattr(game, "team_size", 1))  # before any work
+    if has_behaviours(game) and not solver.supports_chance:
+        raise SolverError(f"method {spec.method} does not solve games with guard behaviours; "
+                          "use minimax (exact expectimax)", "method")
+    if vary == "guard" and has_behaviours(game):
+        _check_posted(game.behaviours[-1])
     nodes, notes = choose_candidates(game, vary, spec.candidates, spec.seed)
     if vary == "agent":
         game = covering(game, nodes)
@@ -456,13 +348,14 @@ def sweep(game: GameProtocol, spec: SweepSpec, *, executor: Any = "local",
     return SweepResult(
         vary=vary, rows=rows, best=best_row(rows, vary), fixed=_fixed(game, vary),
         candidates=nodes, horizon=game.horizon, penalty=game.penalty, method=spec.method,
-        complete=complete, notes=notes, plan=getattr(game.build_info, "plan", None))
+        complete=complete, notes=notes, plan=getattr(game.build_info, "plan", None),
+        guard_behaviours=([b.name for b in game.behaviours] if has_behaviours(game) else None))
 
 
 def place(plan: Any, graph: nx.Graph, agent: Any, count: int, horizon: int, penalty: float,
-          spec: SweepSpec, options: GameOptions | None = None, guards: Sequence[Any] = (), *,
-          executor: Any = "local", workers: int | None = None,
-          progress: bool = False) -> tuple[SweepResult, GameProtocol]:
+          spec: SweepSpec, options: GameOptions | None = None, guards: Sequence[Any] = (),
+          behaviours: Sequence[Any] | None = None, *, executor: Any = "local",
+          workers: int | None = None, progress: bool = False) -> tuple[SweepResult, GameProtocol]:
     """Post ``count`` guards greedily against the agent starting on ``agent``: round k sweeps
     the post of one more guard (``spec``, ``vary="guard"``) against ``guards`` (already
     posted, kept) and the k - 1 guards posted so far, and posts the best candidate.
@@ -472,8 +365,8 @@ def place(plan: Any, graph: nx.Graph, agent: Any, count: int, horizon: int, pena
     :func:`best_play`). ``fixed`` is the first round's (the given guards only). Each round
     builds its game (the team grows by one guard); one executor serves every round. Ctrl-C
     stops at the round under way (``complete=False``, the posts finished so far).
-    ``options.guard_range``: one for every guard, or one per given guard and one for the
-    posted guards."""
+    ``options.guard_range`` and ``behaviours`` (see :func:`sweep_game`): one for every guard,
+    or one per given guard and one for the posted guards."""
     if spec.vary != "guard":
         raise InputError("placement posts guards: it varies the guard (vary='guard')", "vary")
     if isinstance(count, bool) or not isinstance(count, int | np.integer) or count < 1:
@@ -481,13 +374,18 @@ def place(plan: Any, graph: nx.Graph, agent: Any, count: int, horizon: int, pena
     options = options or GameOptions()
     guards = list(guards)
     solver_class(spec.method).check_team(len(guards) + int(count))  # the last round's team
+    if behaviours is not None:  # the posted guards' behaviour repeated, checked up front
+        behaviours = _each_guard(behaviours, len(guards) + 1)
+        _check_posted(behaviours[-1])
     runner, owned = _executor(executor, workers)
     rounds: list[SweepResult] = []
     try:
         for k in range(int(count)):
             game = sweep_game(plan, graph, "guard", agent, horizon, penalty,
                               _posted_options(options, len(guards), k + 1),
-                              guards=[*guards, *((r.best.x, r.best.y) for r in rounds)])
+                              guards=[*guards, *((r.best.x, r.best.y) for r in rounds)],
+                              behaviours=None if behaviours is None
+                              else [*behaviours[:len(guards)], *behaviours[-1:] * (k + 1)])
             rounds.append(sweep(game, spec, executor=runner, progress=progress))
             if not rounds[-1].complete or rounds[-1].best is None:
                 break

@@ -36,12 +36,19 @@ def add_behaviour_arguments(parser: argparse.ArgumentParser) -> None:
                        help="every guard with a behaviour chases the agent where it last saw it")
 
 
-def check_behaviour_method(args: argparse.Namespace) -> str:
+def check_behaviour_method(args: argparse.Namespace, guards: int | None = None,
+                           posted: bool = False) -> str:
     """The method that will run (``minimax`` on behaving guards is expectimax), checked with
-    the behaviour options' counts before any heavy work; GameError naming the option."""
-    names = args.guard_behaviour or ["adversary"]
-    guards = args.guard if isinstance(args.guard, list) else [args.guard]
-    _check_counts(names, len(guards), args)
+    the behaviour options' counts (``guards``: the game's, default the ``--guard`` count)
+    before any heavy work; ``posted``: the last guard is a sweep's posted candidate, which
+    cannot patrol. GameError naming the option."""
+    if guards is None:
+        guards = len(args.guard) if isinstance(args.guard, list) else 1
+    names = _check_counts(args.guard_behaviour or ["adversary"], guards, args)
+    if posted and names[-1] == "patrol":
+        raise GameError("the posted guard cannot patrol: its route, not its post, would decide "
+                        "where it walks; give it adversary or random (the last "
+                        "--guard-behaviour)", "--guard-behaviour")
     if set(names) == {"adversary"} or args.method == "mcts":
         return args.method
     if args.method not in ("minimax", "expectimax"):

@@ -17,6 +17,7 @@ from typing import Any
 from ..config import MCTS_DEFAULT_ITERATIONS
 from ..errors import InputError
 from . import PROG
+from .behaviour_options import add_behaviour_arguments, behaviour_list, check_behaviour_method
 from .cmd_solve import _rules
 from .common import (
     add_budget_arguments,
@@ -48,7 +49,11 @@ def register(subparsers) -> None:
         description="Build the game once, then solve it for every candidate start of the player "
         "not fixed: with --agent fixed, every guard post (guard placement; the best post has the "
         "lowest value); with --guard fixed, every agent start (exposure; the safest start has "
-        "the highest value). Writes DIR/sweep.csv, DIR/sweep.png and DIR/sweep.geojson.",
+        "the highest value). Writes DIR/sweep.csv, DIR/sweep.png and DIR/sweep.geojson. With "
+        "--guard-behaviour the values are exact expected values against the behaving guards "
+        "(method minimax); the posted guard of a placement takes the last behaviour given "
+        "(--guard order, then the posted guard; once: every guard), as an adversary or a "
+        "random walker, never a patrol.",
     )
     add_map_argument(parser)
     add_graph_arguments(parser)
@@ -69,6 +74,7 @@ def register(subparsers) -> None:
                         "(default 0)")
     add_budget_arguments(parser, " per candidate")
     add_mcts_arguments(parser.add_argument_group("MCTS options"), MCTS_DEFAULT_ITERATIONS)
+    add_behaviour_arguments(parser)
     add_executor_arguments(parser.add_argument_group("executor"))
     parser.add_argument("--json", action="store_true",
                         help='print {"vary", "rows", "best", ...} as one JSON object on stdout')
@@ -113,7 +119,8 @@ def run(args: argparse.Namespace) -> int:
     _guard_ranges(args, vary)  # a count that fits no team: before the work
     candidates = _candidates(args.candidates)
     prune = _rules(args.prune)
-    solver = solver_class(args.method)
+    solver = solver_class(check_behaviour_method(args, _team_size(args, vary, 1),
+                                                 posted=vary == "guard"))
     solver.check_rules(prune)  # fail before any heavy work
     solver.check_team(_team_size(args, vary))
     check_budgets(args)
@@ -148,10 +155,10 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _team_size(args: argparse.Namespace, vary: str) -> int:
+def _team_size(args: argparse.Namespace, vary: str, posted: int | None = None) -> int:
     """The most guards a game of this sweep has (placement: the --guard guards and every
-    posted one)."""
-    return len(guard_starts(args)) + (args.place or 1 if vary == "guard" else 0)
+    posted one, or ``posted`` of them)."""
+    return len(guard_starts(args)) + ((posted or args.place or 1) if vary == "guard" else 0)
 
 
 def _guard_ranges(args: argparse.Namespace, vary: str) -> Any:
@@ -181,15 +188,19 @@ def _sweep(plan, graph, args: argparse.Namespace, spec, executor, fixed, posted)
 
     options = replace(game_options(argparse.Namespace(**{**vars(args), "guard_range": None})),
                       guard_range=_guard_ranges(args, spec.vary))
+    behaviours = behaviour_list(args, _team_size(args, spec.vary, 1), plan)
+    if behaviours is not None and all(b.name == "adversary" for b in behaviours):
+        behaviours = None  # the game against adversaries, value for value
     if args.place is not None:
-        with parameters_named(guards="guard"):
+        with parameters_named(guards="guard", behaviours="guard_behaviour"):
             result, game = place(plan, graph, fixed, args.place, args.horizon, args.penalty,
-                                 spec, options, posted, executor=executor,
+                                 spec, options, posted, behaviours, executor=executor,
                                  progress=not args.no_progress)
         _print_snaps(plan, game, 1 + len(posted))  # the given starts, not the posts
         return game, result
-    game = sweep_game(plan, graph, spec.vary, fixed, args.horizon, args.penalty, options,
-                      guards=posted)
+    with parameters_named(behaviours="guard_behaviour"):
+        game = sweep_game(plan, graph, spec.vary, fixed, args.horizon, args.penalty, options,
+                          guards=posted, behaviours=behaviours)
     _print_snaps(plan, game)
     return game, sweep(game, spec, executor=executor, progress=not args.no_progress)
 
@@ -212,17 +223,31 @@ def _report(args: argparse.Namespace, shown, files: list[str], started: float) -
         return
     best = shown.best
     question = "best guard post" if shown.vary == "guard" else "safest agent start"
+    if shown.guard_behaviours is not None:
+        print("values are the agent's expected values against the guards' behaviours "
+              f"({', '.join(shown.guard_behaviours)})")
     for k, post in enumerate(shown.posts, start=1):
         print(f"post {k}: node {post.node} at ({post.x:.10g}, {post.y:.10g}), value after it "
-              f"{post.value:.6f} (area {post.area or 0:.6f}, {post.detections} detections)")
+              f"{_row_text(post)}")
     if best is not None and not shown.posts:
         print(f"{question}: node {best.node} at ({best.x:.10g}, {best.y:.10g}), value "
-              f"{best.value:.6f} (area {best.area or 0:.6f}, {best.detections} detections)")
+              f"{_row_text(best)}")
     print(f"{len(shown.rows)} of {len(shown.candidates)} candidates solved"
           f"{f' (round {len(shown.rounds)})' if shown.posts else ''}, "
           f"{time.perf_counter() - started:.2f} s")
     for path in files:
         print(f"wrote {path}")
+
+
+def _row_text(row) -> str:
+    """A row's value with its area and detections (expected ones against behaviours)."""
+    if row.detection_probability is None and isinstance(row.detections, int):
+        return f"{row.value:.6f} (area {row.area or 0:.6f}, {row.detections} detections)"
+    if row.detection_probability is None:
+        return f"{row.value:.6f} (expected area and detections not computed)"
+    return (f"{row.value:.6f} (expected area {row.area:.6f}, expected detections "
+            f"{row.detections:.6f}, probability of at least one detection "
+            f"{row.detection_probability:.6f})")
 
 
 def write_outputs(plan, result, outdir: Path) -> list[str]:

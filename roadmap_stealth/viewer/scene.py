@@ -271,7 +271,9 @@ def sweep_scene(plan: Any, graph: Any, result: Any, cells: Sequence[Any],
     builder.scene["sweep"] = {
         "vary": result.vary, "low": low, "high": high, "complete": bool(result.complete),
         "cells": [{"region": builder.region(cell), "value": _num(r.value), "node": int(r.node),
-                   "area": _num(r.area), "detections": int(r.detections),
+                   "area": _num(r.area), "detections": (  # an expected count: a float
+                       int(r.detections) if isinstance(r.detections, int)
+                       else _num(r.detections)),
                    "optimal": bool(r.optimal), "at": builder.table.point((r.x, r.y)),
                    "color": color, "best": r.node == best}
                   for r, cell, color in zip(rows, cells, colors, strict=True)],

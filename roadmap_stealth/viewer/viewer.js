@@ -153,7 +153,7 @@
   }
   function showCell(c, ev) {
     text(tip, (S.sweep.vary === "guard" ? "guard post" : "agent start") + " node " + c.node +
-         ": value " + fmt(c.value) + " (area " + fmt(c.area) + ", " + c.detections +
+         ": value " + fmt(c.value) + " (area " + fmt(c.area) + ", " + fmt(c.detections) +
          " detections" + (c.optimal ? "" : ", not proven optimal") + ")" + (c.best ? " — best" : ""));
     tip.hidden = false;
     tip.style.left = (ev.clientX + 14) + "px";
