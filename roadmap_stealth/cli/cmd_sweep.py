@@ -51,9 +51,9 @@ def register(subparsers) -> None:
         "lowest value); with --guard fixed, every agent start (exposure; the safest start has "
         "the highest value). Writes DIR/sweep.csv, DIR/sweep.png and DIR/sweep.geojson. With "
         "--guard-behaviour the values are exact expected values against the behaving guards "
-        "(method minimax); the posted guard of a placement takes the last behaviour given "
-        "(--guard order, then the posted guard; once: every guard), as an adversary or a "
-        "random walker, never a patrol.",
+        "(method minimax; mcts estimates them); the posted guard of a placement takes the "
+        "last behaviour given (--guard order, then the posted guard; once: every guard), as "
+        "an adversary or a random walker, never a patrol.",
     )
     add_map_argument(parser)
     add_graph_arguments(parser)
