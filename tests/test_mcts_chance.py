@@ -20,6 +20,7 @@ from roadmap_stealth.loaders import bundled_map, load_plan
 from roadmap_stealth.online import MissionSpec, simulate
 from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.search import solve
+from roadmap_stealth.search.mcts_chance_readout import walk_floor
 from roadmap_stealth.testing import (
     exact_values,
     expectimax_value,
@@ -109,6 +110,41 @@ def test_the_line_is_a_legal_most_likely_play(seed, mix, horizon):
                 assert result.guard_paths[i][t] == game.chance_outcomes(state)[0][0]
             state = game.apply(state, result.guard_paths[i][t])
     assert state.detections == result.detections
+
+
+def _walk_value(game, walk):
+    """The expected value of the agent walking ``walk`` whatever happens: chance nodes
+    weighed, adversaries minimising, through the play interface."""
+    def value(state):
+        if game.is_terminal(state):
+            return game.returns(state)
+        if state.turn == 0:
+            return value(game.apply(state, walk[state.t + 1]))
+        if game.current_player(state) == CHANCE:
+            return sum(float(p) * value(game.apply(state, m))
+                       for m, p in game.chance_outcomes(state))
+        return min(value(game.apply(state, m)) for m in game.legal_moves(state))
+
+    return value(game.initial_state())
+
+
+@SMALL
+@given(seed=st.integers(0, 10_000), mix=MIXES, horizon=st.integers(1, 3),
+       data=st.data())
+def test_a_walks_floor_is_a_proven_lower_bound(seed, mix, horizon, data):
+    """A fixed walk's floor never exceeds what the walk secures (equals it without
+    adversaries: the behaving guards' chains are exact), nor the first move's exact value."""
+    game = _game(seed, mix, horizon)
+    walk = [game.agent_start]
+    for _ in range(game.horizon):
+        walk.append(data.draw(st.sampled_from(game.moves[walk[-1]])))
+    tree = solve(game, "mcts", iterations=1, keep_tree=True).tree
+    floor, secured = walk_floor(tree, walk), _walk_value(game, walk)
+    assert floor <= secured + 1e-9
+    if not game.adversaries:
+        assert _close(floor, secured)
+    s1 = game.apply(game.initial_state(), walk[1])
+    assert floor <= exact_values(game)(s1) + 1e-9
 
 
 @SMALL

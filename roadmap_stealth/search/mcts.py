@@ -32,7 +32,8 @@ from ..errors import SolverError
 from ..game import AGENT, GUARD
 from ..game.protocol import GameProtocol
 from .base import Solver, build_result, has_behaviours
-from .mcts_chance import ChanceTree, chance_result, check_chance_options
+from .mcts_chance import ChanceTree, check_chance_options
+from .mcts_chance_readout import chance_result
 from .mcts_node import Node
 from .mcts_options import RULES, MCTSOptions
 from .mcts_tree import SearchTree, greedy_move, open_loop_value
@@ -139,7 +140,7 @@ class MCTSSolver(Solver):
         tree = ChanceTree(self.game, self.options, seed, term)
         interrupted = False
         try:
-            run_iterations(tree, term, budget)
+            run_iterations(tree, term, budget, tree.reserve)
         except KeyboardInterrupt:
             interrupted = True
         return chance_result(self, tree, time.perf_counter() - t0, interrupted)

@@ -22,9 +22,7 @@ search's seeded stream, among the outcomes not proven yet. What the tree keeps:
 Selection at decision nodes is UCB among the children whose interval can still change the
 parent's answer (as :mod:`.mcts_tree`); rollouts play the agent (safe moves first, with
 ``greedy``), the behaving guards by their behaviours and the adversaries (detecting when they
-can, with ``greedy``) to the horizon. :func:`chance_result` reads the tree out: the first move,
-the value clipped into the root's interval, the *most likely line* as principal variation, and
-the step-2 policy.
+can, with ``greedy``) to the horizon. :mod:`.mcts_chance_readout` reads the tree out.
 """
 
 from __future__ import annotations
@@ -36,13 +34,14 @@ from typing import Any
 from ..errors import SolverError
 from ..game.behaviours import CHANCE, Adversary, BehaviourGame, BehaviourState, with_behaviours
 from ..game.core import AGENT, GUARD
-from .base import build_result
-from .expectimax import team_order_pv
 from .mcts_streams import RandomStreams
 from .mcts_tables import kind_can_hit
 from .termination import Termination
 
 INF = math.inf
+#: seconds a time-budgeted search keeps for its read-out (the root children's walks and
+#: lines: about 15 ms on a 25 x 15 grid at T = 8)
+READ_OUT_SECONDS = 0.05
 
 
 def chance_game(game: Any) -> BehaviourGame:
@@ -113,7 +112,10 @@ class ChanceTree:
         self.table: dict | None = {} if options.transpositions else None
         self._bounds: dict = {}
         self.nodes = self.iterations = self.rollouts = 0
+        #: seconds kept for the read-out under a time budget (its walks: milliseconds)
         self.reserve = 0.0
+        if termination is not None and termination.max_seconds is not None:
+            self.reserve = min(READ_OUT_SECONDS, 0.5 * termination.remaining())
         #: bit set of agent nodes guard i's next move may detect (rollouts' safe moves)
         self.hits = tuple(kind_can_hit(game, c) for c in game.guard_kinds)
         s0 = game.initial_state()
@@ -381,160 +383,3 @@ class ChanceTree:
             danger |= hits[g]
         return [b for b in moves if not (danger >> b) & 1] or moves
 
-
-# ----------------------------------------------------------------------- reading the tree
-def chosen_child(tree: ChanceTree, node: ChanceNode) -> ChanceNode | None:
-    """The mover's recommended child at a decision node: proven to reach a proven node's
-    value, else proven at least as good as every sibling, else the most visited among the
-    children the bounds do not exclude (ties: the better mean). At a chance node: the most
-    probable outcome (the first among equals)."""
-    kids = node.children
-    if not kids:
-        return None
-    if node.player == CHANCE:
-        return kids[max(range(len(kids)), key=lambda j: (node.probs[j], -j))]
-    if tree.proven(node):
-        for k in kids:
-            if tree.reaches(node, k):
-                return k
-    sign, eps = (1.0 if node.player == AGENT else -1.0), tree.eps
-
-    def worst(k: ChanceNode) -> float:  # the mover's proven guarantee from k
-        return sign * ((k.lower if sign > 0 else k.upper) - k.edge_penalty)
-
-    def best(k: ChanceNode) -> float:  # the most the mover may get from k
-        return sign * ((k.upper if sign > 0 else k.lower) - k.edge_penalty)
-
-    cut = max(worst(k) for k in kids)
-    live = [k for k in kids if best(k) > cut + eps or worst(k) >= cut - eps]
-    for k in live:
-        if all(worst(k) >= best(o) - eps for o in kids if o is not k):
-            return k
-    return max(live, key=lambda k: (k.explore_count, sign * (k.mean() - k.edge_penalty)))
-
-
-def moved(node: ChanceNode, kid: ChanceNode) -> int:
-    """The move from ``node`` to its child ``kid``: the agent's new node or the mover's."""
-    if node.state.turn == AGENT:
-        return kid.state.agent
-    return kid.state.guard[node.state.turn - GUARD]
-
-
-def completion_move(tree: ChanceTree, state: BehaviourState) -> int:
-    """A move past the tree's frontier: the most probable outcome at a chance node, a
-    detecting move (else the first) for an adversary, and for the agent the move of most
-    reward minus P times the chance that the step detects it."""
-    game = tree.game
-    player = AGENT if state.turn == AGENT else game.current_player(state)
-    if player == CHANCE:
-        return game.chance_outcomes(state)[0][0]
-    moves = game.legal_moves(state)
-    if player == GUARD:
-        rows = game.guard_detect[state.turn - GUARD]
-        return next((h for h in moves if rows[h][state.agent]), moves[0])
-    value, apply = game.reward.value, game.apply
-    return max(moves, key=lambda b: value((after := apply(state, b)).token)
-               - tree.P * tree.step_chance(after))
-
-
-def likely_line(tree: ChanceTree, first: ChanceNode | None) -> tuple[tuple[int, ...], float]:
-    """The most likely line in play order (agent, behaving guards, adversaries per step) and
-    its probability: each behaving guard on its most probable outcome, the agent and the
-    adversaries on the tree's recommended moves (``first``: the root's), completed past the
-    tree's frontier by :func:`completion_move`."""
-    game, node = tree.game, tree.root
-    state, line, chance = node.state, [], 1.0
-    while not (state.turn == AGENT and state.t >= tree.T):
-        kid = None
-        if node is not None:
-            kid = first if node is tree.root and first is not None else chosen_child(tree, node)
-        move = moved(node, kid) if kid is not None else completion_move(tree, state)
-        if state.turn != AGENT and game.current_player(state) == CHANCE:
-            chance *= float(dict(game.chance_outcomes(state))[move])
-        line.append(move)
-        state, node = game.apply(state, move), kid
-    return tuple(line), chance
-
-
-def second_moves(tree: ChanceTree, first: ChanceNode | None) -> dict[Any, int]:
-    """The agent's recommended step-2 move after each step-1 outcome of the behaving guards
-    the tree expanded (the adversaries on their recommended replies); key: the guard's node,
-    or the guards' nodes against a team."""
-    if first is None or tree.T < 2:
-        return {}
-    level, out = [first], {}
-    while level:
-        nxt = []
-        for node in level:
-            if node.state.turn == AGENT:
-                kid = chosen_child(tree, node)
-                if kid is not None:
-                    g = node.state.guard
-                    out[g if len(g) > 1 else g[0]] = kid.state.agent
-            elif node.children:
-                nxt.extend(node.children if node.player == CHANCE
-                           else [chosen_child(tree, node)])
-        level = nxt
-    return out
-
-
-def chance_result(solver: Any, tree: ChanceTree, seconds: float, interrupted: bool) -> Any:
-    """The :class:`~.result.SolveResult` of a chance tree: the recommended first move, the
-    value (the first move's estimate clipped into the root's proven interval; exact, and
-    ``optimal``, when the interval has closed on a first move proven to reach it), the most
-    likely line, the step-2 policy and the interval (``value_lower``/``value_upper``)."""
-    game, root = tree.game, tree.root
-    optimal = tree.settled() and not interrupted
-    first = chosen_child(tree, root)
-    if tree.proven(root):
-        value = root.lower
-    elif first is not None:
-        value = min(max(first.mean() - first.edge_penalty, root.lower), root.upper)
-    else:
-        value = root.mean()
-    line, chance = likely_line(tree, first)
-    pv = team_order_pv(game, line)
-    policy = second_moves(tree, first) if solver.want_policy else {}
-    finite = _finite
-    stats = {
-        "iterations": tree.iterations,
-        "rollouts": tree.rollouts,
-        "value_estimate": value,
-        "value_lower": finite(root.lower),
-        "value_upper": finite(root.upper),
-        "c": tree.c,
-        "first_move": game.node_ids[pv[0]],
-        "move_proven": first is not None and (
-            tree.reaches(root, first) if tree.proven(root) else _dominates(tree, root, first)),
-        "root_children": [
-            {"move": game.node_ids[k.state.agent], "visits": k.explore_count,
-             "mean": finite(k.mean()), "lower": finite(k.lower), "upper": finite(k.upper)}
-            for k in root.children or ()],
-        "skipped_rules": list(tree.skipped),
-        "chance_nodes": "sampled",
-        "line_probability": chance,
-        "readout": "MCTS samples the chance nodes; method minimax computes them",
-        "options": {
-            "transpositions": solver.options.transpositions, "tail": solver.options.tail,
-            "rollout": solver.options.rollout, "epsilon": solver.options.epsilon,
-            "order": solver.options.order, "ordering": solver.options.ordering,
-        },
-    }
-    result = build_result(game, value, pv, tree.nodes, seconds, optimal, solver.name,
-                          solver.prune, policy, interrupted, stats)
-    if not optimal:
-        result.value_lower, result.value_upper = stats["value_lower"], stats["value_upper"]
-    if solver.keep_tree:
-        result.tree = tree
-    return result
-
-
-def _dominates(tree: ChanceTree, node: ChanceNode, kid: ChanceNode) -> bool:
-    """``kid``'s proven lower bound is at least every sibling's upper bound."""
-    return all(kid.lower - kid.edge_penalty >= k.upper - k.edge_penalty - tree.eps
-               for k in node.children if k is not kid)
-
-
-def _finite(x: float) -> float | None:
-    """JSON has no infinities: an unbounded side is reported as None."""
-    return float(x) if math.isfinite(x) else None
