@@ -108,6 +108,12 @@ class GuardPolicy:
         """(route index, chase target or -1), as a behaving guard's game state holds it."""
         return (0, -1)
 
+    @property
+    def chase_target(self) -> int | None:
+        """The node an alert guard chases (where it last detected the agent), None when it
+        chases nobody (a policy's guard: always None)."""
+        return None if self.memory[1] < 0 else self.memory[1]
+
 
 class BehaviourGuard(GuardPolicy):
     """A guard following its behaviour of a :class:`~.game.behaviours.BehaviourGame`
@@ -122,6 +128,7 @@ class BehaviourGuard(GuardPolicy):
         behaviour = behaviour_game.behaviours[self.index]
         self.name = behaviour.name + (" (alert)" if behaviour.alert else "")
         self.route = list(behaviour_game.routes[self.index])
+        self.alert = behaviour.alert
         self._memory = behaviour_game.start_memory[self.index]
 
     @property

@@ -67,7 +67,9 @@ __all__ = ["GUARD_POLICIES", "PLANNERS", "REUSE_DEFAULT", "MissionResult", "Miss
 class MissionStep:
     """One step of a mission: positions after the step, what was seen and suffered so far.
     ``guard``: the guard's node (against a team: a tuple, one node per guard);
-    ``detected_by``: the guards (0-based, team order) that detected the agent at this step."""
+    ``detected_by``: the guards (0-based, team order) that detected the agent at this step;
+    ``chase``: against guards with behaviours, each guard's chase target after the step (the
+    node where an alert guard last detected the agent, None when it chases nobody)."""
 
     t: int
     agent: int
@@ -80,6 +82,7 @@ class MissionStep:
     planned_value: float
     planner_optimal: bool
     detected_by: tuple[int, ...] = ()
+    chase: tuple[Any, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         """The step, JSON-ready; against a team ``guards`` (one node per guard) instead of
@@ -94,6 +97,8 @@ class MissionStep:
         }
         if team:
             data["detected_by"] = [i + 1 for i in self.detected_by]
+        if self.chase:
+            data["chase_targets"] = list(self.chase)
         return data
 
 
@@ -404,6 +409,7 @@ class _Mission:
         g_next = guard_moves(guards, current, a_next)
         for guard in guards:
             guard.after_step(a_next, g_next)
+        alert = any(isinstance(p, BehaviourGuard) and p.alert for p in guards)
         if a not in self.visited_once:  # seen once is seen: repeats would only lengthen
             self.visited_once.add(a)     # every re-start
             self.visited.append(a)
@@ -418,7 +424,7 @@ class _Mission:
             new_area=float(self.seen.area) - before, area=float(self.seen.area),
             detections=(self.log[-1].detections if self.log else 0) + hit,
             planning_seconds=planning, planned_value=planned, planner_optimal=optimal,
-            detected_by=by,
+            detected_by=by, chase=tuple(p.chase_target for p in guards) if alert else (),
         )
         self.log.append(step)
         self.agent_path.append(a)
@@ -451,6 +457,7 @@ class _Mission:
             step.agent = labels[step.agent]
             step.guard = (tuple(labels[g] for g in step.guard) if self.team
                           else labels[step.guard])
+            step.chase = tuple(None if v is None else labels[v] for v in step.chase)
 
         def each(values: list[Any]) -> Any:
             return values if self.team else values[0]

@@ -3,7 +3,9 @@
 Each frame shows the plan, the region the agent has seen so far (red, translucent), every
 guard's current visibility region (faint, one colour per guard: blue for a single guard), the
 trails up to that step, the current positions, and the steps at which the agent was detected
-(black crosses); against guards with behaviours, each patrolling guard's route dotted.
+(black crosses); against guards with behaviours, each patrolling guard's route dotted and each
+chasing alert guard's chase target (where it last detected the agent) starred and joined to
+the guard by a dashed line, both in the guard's colour.
 Written atomically; the GIF goes through matplotlib's Pillow writer.
 """
 
@@ -51,6 +53,7 @@ def draw_mission_frame(ax: Any, plan: Any, mission: Any, t: int) -> None:
         ax.plot(guard[:, 0], guard[:, 1], "-", color=TEAM_COLORS[k % len(TEAM_COLORS)], lw=1.6,
                 zorder=5)
     draw_patrol_routes(ax, mission)
+    draw_chase_targets(ax, mission, t)
     ax.scatter(*agent[-1], s=60, c=AGENT_COLOR, edgecolors="black", zorder=6, label="agent")
     for k, guard in enumerate(guards):
         ax.scatter(*guard[-1], s=60, c=TEAM_COLORS[k % len(TEAM_COLORS)], edgecolors="black",
@@ -75,8 +78,30 @@ def draw_patrol_routes(ax: Any, mission: Any) -> None:
         colour = TEAM_COLORS[k % len(TEAM_COLORS)]
         points = np.asarray([mission.graph.nodes[v]["pos"] for v in [*route, route[0]]],
                             dtype=float)
-        ax.plot(points[:, 0], points[:, 1], ":", color=colour, lw=1.0, zorder=4)
+        ax.plot(points[:, 0], points[:, 1], ":", color=colour, lw=1.0, zorder=4,
+                label=f"{_guard_name(mission, k)} route")
         ax.scatter(points[:-1, 0], points[:-1, 1], s=25, c=colour, marker="+", zorder=4)
+
+
+def draw_chase_targets(ax: Any, mission: Any, t: int) -> None:
+    """After step ``t``, each alert guard's chase target (a star where it last detected the
+    agent) joined to the guard by a dashed line, in the guard's colour."""
+    if t == 0 or not mission.steps[t - 1].chase or mission.graph is None:
+        return
+    tracks = guard_tracks(mission)
+    for k, target in enumerate(mission.steps[t - 1].chase):
+        if target is None:
+            continue
+        colour = TEAM_COLORS[k % len(TEAM_COLORS)]
+        (gx, gy), (x, y) = tracks[k][0][t], mission.graph.nodes[target]["pos"]
+        ax.plot([gx, x], [gy, y], "--", color=colour, lw=1.4, zorder=5.5)
+        # under the players' markers: the target is often where the agent stands
+        ax.scatter([x], [y], s=260, c=colour, marker="*", edgecolors="black", linewidths=0.6,
+                   alpha=0.75, zorder=5.6, label=f"{_guard_name(mission, k)} chase target")
+
+
+def _guard_name(mission: Any, k: int) -> str:
+    return "guard" if mission.team_size == 1 else f"guard {k + 1}"
 
 
 def plot_mission(plan: Any, mission: Any, path: str | os.PathLike[str], dpi: int = 120) -> str:

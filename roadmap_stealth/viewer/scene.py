@@ -165,6 +165,7 @@ def mission_scene(plan: Any, graph: Any, mission: Any, title: str = "") -> dict[
     tracks = guard_tracks(mission)
     guards = [builder.track(_guard_name(k, len(tracks)), p, r)
               for k, (p, r) in enumerate(tracks)]
+    _routes_and_chases(builder, graph, mission, guards)
     builder.players(agent, guards)
     data = mission.to_json()
     detected_by = [[]] + [list(getattr(s, "detected_by", [0] if s.detected else []))
@@ -177,6 +178,23 @@ def mission_scene(plan: Any, graph: Any, mission: Any, title: str = "") -> dict[
                     ("planning", f"{mission.planning_seconds:.2f} s"))
     builder.scene["notes"] += list(mission.notes)
     return builder.finish()
+
+
+def _routes_and_chases(builder: SceneBuilder, graph: Any, mission: Any,
+                       guards: list[dict]) -> None:
+    """Against guards with behaviours, each guard track's patrol ``route`` (points) and its
+    ``chase`` target after each step t = 0..L (a point, or None when it chases nobody; only
+    for a guard that chases at some step)."""
+    if getattr(mission, "plan_against", None) is None or graph is None:
+        return
+    routes = mission.patrol_route if len(guards) > 1 else [mission.patrol_route]
+    for k, (track, route) in enumerate(zip(guards, routes, strict=True)):
+        if route:
+            track["route"] = builder.table.points([graph.nodes[v]["pos"] for v in route])
+        targets = [None, *(step.chase[k] if step.chase else None for step in mission.steps)]
+        if any(v is not None for v in targets):
+            track["chase"] = [None if v is None else builder.table.points(
+                [graph.nodes[v]["pos"]])[0] for v in targets]
 
 
 def solve_scene(plan: Any, graph: Any, result: Any, guard_regions: Sequence[Any] | None = None,

@@ -60,7 +60,10 @@
   var guardLayer = el("g", {id: "guard-regions", opacity: 0.16, "pointer-events": "none"}, svg);
   var trails = el("g", {id: "trails", fill: "none", "stroke-width": 2.2 * unit, "pointer-events": "none",
                         "stroke-linejoin": "round", "stroke-linecap": "round"}, svg);
+  var routes = el("g", {id: "routes", fill: "none", "stroke-width": 1.4 * unit,
+                        "stroke-dasharray": (2 * unit) + " " + (3 * unit), "pointer-events": "none"}, svg);
   var marks = el("g", {id: "detections", stroke: "#000", "stroke-width": 2.5 * unit, fill: "none"}, svg);
+  var chases = el("g", {id: "chases", "pointer-events": "none"}, svg);
   var tokens = el("g", {id: "players"}, svg);
 
   function guardColor(k) { return S.colors.guards[k % S.colors.guards.length]; }
@@ -104,6 +107,32 @@
     players.push({track: track, trail: trail, token: token, region: region, shape: shape});
   }
   S.guards.forEach(function (g, k) { addPlayer(g, guardColor(k), "square", k); });
+  // a patrolling guard's cyclic route, dotted; an alert guard's chase target, a star joined
+  // to the guard by a dashed line (shown at the steps it chases)
+  var chaseMarks = [];
+  S.guards.forEach(function (g, k) {
+    if (g.route) {
+      var pts = g.route.concat([g.route[0]]).map(function (i) { return P[2 * i] + "," + P[2 * i + 1]; });
+      el("polyline", {points: pts.join(" "), stroke: guardColor(k), "data-guard": k}, routes);
+    }
+    if (g.chase) {
+      var line = el("line", {stroke: guardColor(k), "stroke-width": 1.6 * unit,
+                             "stroke-dasharray": (4 * unit) + " " + (3 * unit), "data-guard": k}, chases);
+      var star = el("path", {fill: guardColor(k), stroke: "#000", "stroke-width": 0.8 * unit,
+                             "fill-opacity": 0.8,
+                             "data-guard": k}, chases);
+      text(el("title", {}, star), g.name + " chases the agent to where it last detected it");
+      chaseMarks.push({guard: g, line: line, star: star});
+    }
+  });
+  function starPath(x, y, r) {
+    var d = "";
+    for (var k = 0; k < 10; k++) {
+      var a = Math.PI / 2 + k * Math.PI / 5, q = k % 2 ? r * 0.45 : r;
+      d += (k ? "L" : "M") + (x + q * Math.cos(a)) + " " + (y - q * Math.sin(a));
+    }
+    return d + "Z";
+  }
   if (S.agent) addPlayer(S.agent, S.colors.agent, "circle", null);
 
   var detectionMarks = [];
@@ -183,6 +212,18 @@
       else { p.token.setAttribute("x", x - 5.5 * unit); p.token.setAttribute("y", y - 5.5 * unit); }
       if (p.region) p.region.setAttribute("d", regionPath(p.track.regions[k]));
     });
+    chaseMarks.forEach(function (c) {
+      var at = c.guard.chase[Math.min(t, c.guard.chase.length - 1)];
+      var on = at !== null && at !== undefined;
+      c.line.setAttribute("display", on ? "inline" : "none");
+      c.star.setAttribute("display", on ? "inline" : "none");
+      if (!on) return;
+      var path = c.guard.path, i = path[Math.min(t, path.length - 1)];
+      var x = P[2 * at], y = P[2 * at + 1];
+      c.line.setAttribute("x1", P[2 * i]); c.line.setAttribute("y1", P[2 * i + 1]);
+      c.line.setAttribute("x2", x); c.line.setAttribute("y2", y);
+      c.star.setAttribute("d", starPath(x, y, 12 * unit));
+    });
     detectionMarks.forEach(function (m) {
       var on = m.step <= t ? "inline" : "none";
       m.node.setAttribute("display", on); m.label.setAttribute("display", on);
@@ -231,6 +272,10 @@
   }
   if (S.agent) legendRow(S.colors.agent, S.agent.name + " (seen region shaded)");
   S.guards.forEach(function (g, k) { legendRow(guardColor(k), g.name + " (visibility region at this step)"); });
+  S.guards.forEach(function (g, k) { if (g.route) legendRow(guardColor(k), g.name + " route (dotted)"); });
+  S.guards.forEach(function (g, k) {
+    if (g.chase) legendRow(guardColor(k), "★ " + g.name + " chase target: where it last detected the agent (dashed to the guard)");
+  });
   if (S.plan.see_through) legendRow("#5fa8d3", "blocks motion only (windows, glass, railings)");
   if (detectionMarks.length) legendRow("#000", "× t=k: detected at step k (where and when)");
   if (S.sweep) {
