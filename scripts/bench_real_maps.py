@@ -1,7 +1,7 @@
 """The default ``solve`` on every real sample and bundled map, as a new user would run it.
 
     python scripts/bench_real_maps.py [-T 6] [-P 5] [--seed 0] [--only SUBSTRING ...]
-                                      [--timeout 600] [--markdown]
+                                      [--timeout 600] [--markdown] [--against CHECKOUT]
 
 For each plan (every file under tests/data/real, see its SOURCES.md, and the bundled maps) two
 seeded random points of one connected piece of the free space (the largest) are drawn, and
@@ -9,6 +9,10 @@ seeded random points of one connected piece of the free space (the largest) are 
 Prints one row per plan: the whole command's wall time (interpreter start included), its CPU
 time (user + system: what the machine's load does not stretch), the search's share
 (``solve_seconds`` of the JSON), the value, or the last line of the refusal.
+
+``--against CHECKOUT`` (another version's source tree) runs the same command with that
+version's package first on the path, right before each of this version's runs, and prints both
+CPU times and whether the answers agree: the same paths and node count, values within 1e-9.
 """
 
 from __future__ import annotations
@@ -46,17 +50,21 @@ def start_points(plan, seed: int) -> list[list[float]]:
     return plan.to_file(found).tolist()
 
 
-def run_solve(path: Path, points, horizon: int, penalty: float, timeout: float) -> dict:
-    """One ``solve --json`` in a fresh interpreter: wall time, search time, value or error."""
+def run_solve(path: Path, points, horizon: int, penalty: float, timeout: float,
+              source: Path | None = None) -> dict:
+    """One ``solve --json`` in a fresh interpreter (``source``: the package from that source
+    tree instead): wall time, search time, value or error."""
     (ax, ay), (gx, gy) = points
     argv = [sys.executable, "-m", "roadmap_stealth", "solve", str(path),
             "--agent", f"{ax!r},{ay!r}", "--guard", f"{gx!r},{gy!r}",
             "-T", str(horizon), "-P", str(penalty), "--json"]
+    env = {**os.environ, "PYTHONHASHSEED": "0"}
+    if source is not None:
+        env["PYTHONPATH"] = str(source)
     started = time.perf_counter()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     try:
-        proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout,
-                              env={**os.environ, "PYTHONHASHSEED": "0"})
+        proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout, env=env)
     except subprocess.TimeoutExpired:
         return {"wall": time.perf_counter() - started, "cpu": float("nan"),
                 "error": f"timeout {timeout:g} s"}
@@ -69,7 +77,16 @@ def run_solve(path: Path, points, horizon: int, penalty: float, timeout: float) 
                 "error": lines[-1] if lines else f"exit {proc.returncode}"}
     data = json.loads(proc.stdout)
     return {"wall": wall, "cpu": cpu, "search": data["solve_seconds"], "value": data["value"],
-            "nodes": data.get("nodes")}
+            "nodes": data.get("nodes"),
+            "paths": (data.get("agent_nodes"), data.get("guard_nodes"))}
+
+
+def same_answer(a: dict, b: dict) -> bool:
+    """Both runs answered with the same paths and node count and values within 1e-9."""
+    if "value" not in a or "value" not in b:
+        return a.get("error") == b.get("error")
+    return (a["paths"] == b["paths"] and a["nodes"] == b["nodes"]
+            and abs(a["value"] - b["value"]) <= 1e-9 * max(1.0, abs(a["value"])))
 
 
 def main() -> None:
@@ -80,6 +97,8 @@ def main() -> None:
     parser.add_argument("--only", nargs="*", default=None, help="plans whose path contains any")
     parser.add_argument("--timeout", type=float, default=600.0)
     parser.add_argument("--markdown", action="store_true", help="rows as a markdown table")
+    parser.add_argument("--against", type=Path, default=None,
+                        help="another version's source tree, run side by side")
     args = parser.parse_args()
     plans = plan_files(REAL) + [bundled_map(name) for name in bundled_maps()]
     if args.only:
@@ -95,7 +114,14 @@ def main() -> None:
         except Exception as exc:  # noqa: BLE001  (a plan that does not load is a row too)
             print(f"{name}: does not load: {exc}", flush=True)
             continue
+        if args.against is not None:
+            other = run_solve(path, points, args.T, args.P, args.timeout, args.against)
         row = run_solve(path, points, args.T, args.P, args.timeout)
+        if args.against is not None:
+            print(f"{name:45s} cpu {other['cpu']:7.2f} -> {row['cpu']:7.2f} s  wall "
+                  f"{other['wall']:7.2f} -> {row['wall']:7.2f} s  same answer: "
+                  f"{same_answer(other, row)}", flush=True)
+            continue
         search = f"{row['search']:.3f}" if "search" in row else "-"
         outcome = f"{row['value']:.4f}" if "value" in row else f"refused: {row['error']}"
         if args.markdown:

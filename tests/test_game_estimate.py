@@ -287,14 +287,14 @@ def test_a_budget_stops_the_overlay_between_its_stages():
 def test_an_overrunning_overlay_stops_the_build_after_its_noding(monkeypatch):
     plan = load_plan(GRID)
     graph = build_roadmap(plan, "grid")
-    real_lines = regions._window_lines
+    real_noded = regions._snap_noded
 
-    def slow_lines(*args):  # a union of the lines that takes 1.5 s
-        lines = real_lines(*args)
+    def slow_noded(*args):  # a union of the lines that takes 1.5 s
+        lines = real_noded(*args)
         time.sleep(1.5)
         return lines
 
-    monkeypatch.setattr(regions, "_window_lines", slow_lines)
+    monkeypatch.setattr(regions, "_snap_noded", slow_noded)
     monkeypatch.setattr("roadmap_stealth.game.estimate.REFUSE_FACTOR", 1e9)  # not refused
     with pytest.raises(BudgetError, match="after the overlay noding"):
         build_game(plan, graph, agent=(0.5, 0.5), guard=(9.5, 9.5), horizon=3, penalty=3,

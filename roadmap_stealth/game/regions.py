@@ -114,7 +114,7 @@ class PolygonCover:
 
 def build_arrangement(
     polygons: Sequence[BaseGeometry | None], walls: BaseGeometry | None = None,
-    check: Callable[[str], None] | None = None,
+    check: Callable[[str], None] | None = None, tiles: int | None = None,
 ) -> Arrangement:
     """Overlay ``polygons`` (some may be None or empty) into atomic regions.
 
@@ -125,11 +125,14 @@ def build_arrangement(
     path: edges lying on a wall are shared by many polygons and are replaced by the walls
     themselves, so only the window edges are noded (snap-rounded to a 1e-12-relative grid). The
     result is checked (every polygon's regions must add up to its area within 1e-10); on failure
-    the plain overlay is used.
+    the plain overlay is used. A large fast overlay is cut into ``tiles`` x ``tiles`` tiles
+    (default :func:`overlay_tiles` of its window edges), each noded, polygonised and assigned
+    on its own (:func:`_tiled_faces`).
 
     ``check(stage)`` is called while edges are sorted into walls and windows, after the noding,
-    after the polygonising and between the polygons of the face assignment (a time budget's
-    clock: it may raise to stop the overlay; each GEOS call inside runs to its end).
+    after the polygonising and between the polygons of the face assignment, tile by tile (a
+    time budget's clock: it may raise to stop the overlay; each GEOS call inside runs to its
+    end).
     """
     check = check or _no_check
     geoms = [p if p is not None and not p.is_empty else None for p in polygons]
@@ -140,22 +143,18 @@ def build_arrangement(
     if not present:
         return make_arrangement([], [0] * len(geoms))
     polys = np.array([geoms[i] for i in present], dtype=object)
-    lines = None
     if walls is not None:
         try:
-            lines = _window_lines(polys, walls, check)
+            faces = _wall_faces(polys, walls, check, tiles)
         except shapely.errors.GEOSException:
-            lines = None
-        check("overlay noding")
-    if lines is not None:
-        areas, member, sums = _faces(polys, lines, check)
-        if _consistent(polys, sums):
+            faces = None
+        if faces is not None and _consistent(polys, faces[2]):
             return dataclasses.replace(
-                _from_members(areas, member, present, len(geoms)), method="walls"
+                _from_members(*faces[:2], present, len(geoms)), method="walls"
             )
     lines = shapely.union_all(shapely.boundary(polys))
     check("overlay noding")
-    areas, member, _ = _faces(polys, lines, check)
+    areas, member, _ = _faces(polys, lines, check, _sliver_area(polys))
     return _from_members(areas, member, present, len(geoms))
 
 
@@ -339,29 +338,91 @@ def _coordinate_scale(coords: np.ndarray) -> float:
     return max(1.0, float(np.abs(coords).max()))
 
 
-def _window_lines(polys: np.ndarray, walls: BaseGeometry,
-                  check: Callable[[str], None]) -> BaseGeometry:
-    """Polygon edges not lying on a wall, plus the walls once, noded by snap rounding."""
+#: Window edges per tile the fast overlay aims at (:func:`overlay_tiles`): GEOS's snap rounding
+#: tests each segment against every hot pixel in its bounding box, so long window edges across
+#: a crowded overlay cost more than linearly; cut into tiles they cost less (measured on the
+#: nav2 depot: a 180-polygon overlay of 21,000 window edges 65 -> 36 s CPU in 25 tiles).
+TILE_EDGES = 1000
+
+
+def overlay_tiles(window_edges: int) -> int:
+    """Tiles per side of the fast overlay of this many window edges (1: one overlay, below
+    about 2,250 edges, so small overlays are exactly as without tiles)."""
+    return max(1, round(math.sqrt(window_edges / TILE_EDGES)))
+
+
+def _wall_faces(polys: np.ndarray, walls: BaseGeometry, check: Callable[[str], None],
+                tiles: int | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The fast overlay's faces (as :func:`_faces` gives them): the polygon edges not lying on
+    a wall, plus the walls once, noded by snap rounding, in one piece or tile by tile."""
     window, _ = window_edges(polys, walls, check)
     scale = _coordinate_scale(shapely.get_coordinates(polys))  # as the band's: the same vertices
     grid = 2.0 ** math.floor(math.log2(1e-12 * scale))
-    return shapely.union_all([*window, walls], grid_size=grid)
+    tiles = overlay_tiles(len(window)) if tiles is None else tiles
+    if tiles > 1:
+        return _tiled_faces(polys, window, walls, grid, tiles, check)
+    lines = _snap_noded([*window, walls], grid)
+    check("overlay noding")
+    return _faces(polys, lines, check, _sliver_area(polys))
+
+
+def _snap_noded(lines: Sequence[BaseGeometry], grid: float) -> BaseGeometry:
+    """The union of ``lines``, noded by snap rounding to multiples of ``grid``."""
+    return shapely.union_all(lines, grid_size=grid)
+
+
+def _tiled_faces(polys: np.ndarray, window: np.ndarray, walls: BaseGeometry, grid: float,
+                 tiles: int, check: Callable[[str], None]
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_faces` of the fast overlay cut into ``tiles`` x ``tiles`` rectangles.
+
+    Each tile nodes its share of the window edges and walls with its own outline (tile lines on
+    the snap grid), and its faces are tested only against the polygons whose boxes meet it.
+    Faces of different tiles are disjoint and together are the one overlay's faces cut at the
+    tile lines, so each polygon's faces still add up to its area and the regions (faces merged
+    by the polygons covering them) are the same; an area differs only by the snap rounding of
+    the cut points (each within half a grid step, about 1e-12 of the coordinates), which
+    :func:`_consistent` bounds like any other.
+    """
+    x0, y0, x1, y1 = shapely.total_bounds(polys)
+    pad = 16 * grid  # no polygon vertex on the outer tile lines
+    xs = np.round(np.linspace(x0 - pad, x1 + pad, tiles + 1) / grid) * grid
+    ys = np.round(np.linspace(y0 - pad, y1 + pad, tiles + 1) / grid) * grid
+    edge_tree = shapely.STRtree(window)
+    sliver = _sliver_area(polys)
+    parts = []
+    for i in range(tiles):
+        for j in range(tiles):
+            box = (xs[i], ys[j], xs[i + 1], ys[j + 1])
+            outline = shapely.box(*box)
+            clipped = shapely.clip_by_rect(window[edge_tree.query(outline)], *box)
+            lines = _snap_noded([*clipped, shapely.clip_by_rect(walls, *box),
+                                 outline.boundary], grid)
+            check("overlay noding")
+            parts.append(_faces(polys, lines, check, sliver))
+    areas, member, sums = zip(*parts, strict=True)
+    return np.concatenate(areas), np.concatenate(member), np.sum(sums, axis=0)
 
 
 def _no_check(stage: str) -> None:
     """No time budget: the overlay runs to its end."""
 
 
-def _faces(polys: np.ndarray, lines: BaseGeometry, check: Callable[[str], None]
-           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Faces of the noded ``lines``: their areas, a (faces x polygons) membership matrix and
-    each polygon's total area of faces (for :func:`_consistent`)."""
+def _sliver_area(polys: np.ndarray) -> float:
+    """Faces smaller than this are numerical slivers of the overlay (dropped)."""
+    return _SLIVER * max(float(shapely.area(polys).max()), 1.0)
+
+
+def _faces(polys: np.ndarray, lines: BaseGeometry, check: Callable[[str], None],
+           sliver: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Faces of the noded ``lines`` (those larger than ``sliver``): their areas, a (faces x
+    polygons) membership matrix and each polygon's total area of faces (for
+    :func:`_consistent`)."""
     faces = shapely.get_parts(shapely.polygonize([lines]))
     check("overlay polygonising")
     faces = faces[shapely.get_type_id(faces) == 3]
-    total = float(shapely.area(polys).max())
     areas = shapely.area(faces)
-    keep = areas > _SLIVER * max(total, 1.0)
+    keep = areas > sliver
     faces, areas = faces[keep], areas[keep]
     member = np.zeros((len(faces), len(polys)), dtype=bool)
     sums = np.zeros(len(polys))
@@ -372,10 +433,11 @@ def _faces(polys: np.ndarray, lines: BaseGeometry, check: Callable[[str], None]
                                                          strict=True)):
             # only the face points in the polygon's bounding box can lie inside it
             near = np.nonzero((px >= x0) & (px <= x1) & (py >= y0) & (py <= y1))[0]
-            shapely.prepare(poly)
-            inside = near[shapely.contains_xy(poly, px[near], py[near])]
-            member[inside, k] = True
-            sums[k] = areas[inside].sum()
+            if len(near):
+                shapely.prepare(poly)
+                inside = near[shapely.contains_xy(poly, px[near], py[near])]
+                member[inside, k] = True
+                sums[k] = areas[inside].sum()
             check("overlay face assignment")
     return areas, member, sums
 
