@@ -22,6 +22,7 @@ import networkx as nx
 
 from ..errors import GameError
 from .core import AGENT, GUARD, hop_distances
+from .dodge import DodgeTable
 from .team import TeamGame
 
 #: ``current_player`` of a chance node (OpenSpiel's ``kChancePlayerId``)
@@ -149,6 +150,10 @@ class BehaviourGame(TeamGame):
         #: every guard's memory at the start (a mission re-starts a game mid-way)
         self.start_memory: tuple[tuple[int, int], ...] = ((0, NO_TARGET),) * k
         self._intents: dict = {}
+        #: (guard, node, memory, agent node) -> the chance that the guard's move misses it
+        self._misses: dict = {}
+        #: each behaving guard's dodge table, made on first use (it depends on the starts)
+        self._dodge: dict[int, DodgeTable | None] | None = None
 
     def _route_nodes(self, i: int, patrol: Patrol) -> tuple[int, ...]:
         index, start = self._index, self.guard_starts[i]
@@ -206,6 +211,7 @@ class BehaviourGame(TeamGame):
         new._set_behaviours(self.behaviours)
         if memory is not None:
             new.start_memory = tuple((int(r), int(c)) for r, c in memory)
+            new._dodge = None
         return new
 
     # ----- the behaviours' moves -----------------------------------------------------------
@@ -333,19 +339,53 @@ class BehaviourGame(TeamGame):
         return best
 
     def bounds(self, state: BehaviourState, tight: bool = True,
-               evasion: bool = True) -> tuple[float, float]:
+               evasion: bool = True, dodge: bool = False) -> tuple[float, float]:
         """Admissible (lower, upper) bounds on the final *expected* value from ``state``: the
         upper bound is the reward bound minus the larger of what the adversaries surely force
-        and the chance that the step under way is detected by the behaving guards; the lower
-        one collects nothing more and is detected at every step still to come."""
+        and what the behaving guards detect in expectation at least (the chance that the step
+        under way is detected; with ``dodge``, plus the fewest detections any agent strategy
+        can expect from one behaving guard afterwards, :mod:`.dodge`); the lower one collects
+        nothing more and is detected at every step still to come."""
         t, turn, a, g, token, det, memory = state
         now = self.reward.value(token) - self.penalty * det
         steps = self.horizon - t
         gain = self.reward.gain_bound(token, a, steps if turn == AGENT else steps - 1, tight)
         forced = self.forced_detections(steps, a, g, turn) if evasion else 0
-        if turn != AGENT and self.behaving:
-            forced = max(forced, self.step_detection(a, g, memory, turn))
+        if self.behaving:
+            forced = max(forced, self.chance_detections(state, dodge))
         return now - self.penalty * steps, now + gain - self.penalty * forced
+
+    def chance_detections(self, state: BehaviourState, dodge: bool = False) -> float:
+        """A lower bound on the expected detections by the behaving guards from ``state`` on,
+        whatever the agent and the adversaries do: the chance that the step under way is
+        detected (0 with the agent to move) and, with ``dodge``, the most that one behaving
+        guard's dodge table (:class:`~.dodge.DodgeTable`) adds after it."""
+        t, turn, a, g, _, _, memory = state
+        steps = self.horizon - t
+        now = 0.0 if turn == AGENT else self.step_detection(a, g, memory, turn)
+        if not dodge or steps <= 0:
+            return now
+        tables = self.dodge_tables()
+        rank = self.team_size if turn == AGENT else self.rank[turn - GUARD]
+        best = 0.0
+        for i, table in tables.items():
+            if table is None:
+                continue
+            here = (g[i], memory[i])
+            if turn == AGENT:
+                best = max(best, table.at_turn(steps, a, here))
+            else:
+                seen = bool(self.guard_detect[i][g[i]][a])
+                best = max(best, table.future(steps, a, here, self.rank[i] < rank, seen))
+        return now + best
+
+    def dodge_tables(self) -> dict[int, DodgeTable | None]:
+        """Each behaving guard's :class:`~.dodge.DodgeTable` from this game's starts (None
+        where it would be too large), made once per game."""
+        got = self._dodge
+        if got is None:
+            got = self._dodge = {i: DodgeTable.build(self, i) for i in self.behaving}
+        return got
 
     def step_detection(self, a: int, g: Sequence[int], memory: Sequence[tuple[int, int]],
                        turn: int) -> float:
@@ -353,6 +393,7 @@ class BehaviourGame(TeamGame):
         (``turn``: the next sub-move; the guards before it in :attr:`turn_order` have moved):
         independent moves, so one minus the product of each guard's chance to miss."""
         rank = self.rank[turn - GUARD]
+        misses = self._misses
         missed = 1.0
         for r, i in enumerate(self.behaving):
             rows = self.guard_detect[i]
@@ -360,8 +401,12 @@ class BehaviourGame(TeamGame):
                 if rows[g[i]][a]:
                     return 1.0
                 continue
-            candidates = self.intent(i, g[i], memory[i])[0]
-            missed *= 1.0 - sum(rows[x][a] for x in candidates) / len(candidates)
+            key = (i, g[i], memory[i], a)
+            miss = misses.get(key)
+            if miss is None:
+                candidates = self.intent(i, g[i], memory[i])[0]
+                miss = misses[key] = 1.0 - sum(rows[x][a] for x in candidates) / len(candidates)
+            missed *= miss
         return 1.0 - missed
 
 

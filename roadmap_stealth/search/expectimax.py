@@ -16,6 +16,9 @@ Rules (``prune=`` names; all on by default):
                 window) is not searched;
 * ``reach``     the reward's reach-limited gain bound (off: everything not yet collected);
 * ``evasion``   the detections the adversaries can force (hide-and-seek tables);
+* ``dodge``     the fewest detections in expectation any agent strategy can hold one behaving
+                guard to (a dynamic programme over the agent's node and the guard's state,
+                :mod:`~roadmap_stealth.game.dodge`), in the upper bounds;
 * ``tt``        transpositions over (t, turn, agent, guards, their memories, reward token),
                 storing value bounds;
 * ``history``   states at the same time, turn, positions and guard memories bound each other
@@ -40,6 +43,7 @@ from typing import TYPE_CHECKING, Any
 from ..game.behaviours import Adversary, BehaviourGame, with_behaviours
 from ..game.core import AGENT
 from .base import Solver, fallback_strategy
+from .chance_keys import ChanceKeys
 from .teams import split_pv
 from .termination import BudgetExhausted, Termination
 
@@ -47,8 +51,8 @@ if TYPE_CHECKING:
     from ..game.protocol import GameProtocol
 
 CHANCE = -1
-RULES = ("alphabeta", "star1", "star2", "sibling", "reach", "evasion", "tt", "history",
-         "ordering", "leaf")
+RULES = ("alphabeta", "star1", "star2", "sibling", "reach", "evasion", "dodge", "tt",
+         "history", "ordering", "leaf")
 #: tokens remembered per position for rule ``history`` (as minimax's default)
 HISTORY_SIZE = 4
 INF = math.inf
@@ -126,7 +130,7 @@ class ExpectimaxSolver(Solver):
         player_of, bounds_of = game.current_player, game.bounds
         horizon, penalty, value_of = game.horizon, game.penalty, game.reward.value
         use_tt = "tt" in rules
-        tight, evasion = "reach" in rules, "evasion" in rules
+        tight, evasion, dodge = "reach" in rules, "evasion" in rules, "dodge" in rules
         tally = self._tally = [0, termination.next_check(0)]
         outcomes_cache: dict = {}
 
@@ -139,7 +143,7 @@ class ExpectimaxSolver(Solver):
                 tally[1] = termination.next_check(tally[0])
 
         def bounds(state):
-            return bounds_of(state, tight, evasion)
+            return bounds_of(state, tight, evasion, dodge)
 
         def outcomes(state):
             key = (state.turn, state.guard, state[6:])
@@ -155,13 +159,15 @@ class ExpectimaxSolver(Solver):
         last_step = self._last_step(created) if "leaf" in rules else None
         use_history = use_tt and "history" in rules
         history = self._history(table)
+        keys = ChanceKeys(game)
+        key_of, renumber = keys.key, keys.renumber
 
         def search(state, alpha, beta):
             t, turn, _, _, tok, det = state[:6]
             if turn == AGENT and t >= horizon:
                 return value_of(tok) - penalty * det, ()
             offset = penalty * det
-            key = _key(state) if use_tt else None
+            key, order = key_of(state) if use_tt else (None, None)
             lo, hi = -INF, INF
             if use_tt:
                 entry = table.get(key)
@@ -169,12 +175,12 @@ class ExpectimaxSolver(Solver):
                     lo, hi, line = entry[0] - offset, entry[1] - offset, entry[2]
                     if lo == hi and line is not None:
                         stats["tt_hits"] += 1
-                        return lo, line
+                        return lo, (line if order is None else renumber(line, order, False))
                     if lo >= beta or hi <= alpha:
                         stats["tt_hits"] += 1
                         return (lo if lo >= beta else hi), ()
                 if use_history:
-                    lo_w, hi_w = history(state, lo + offset, hi + offset)
+                    lo_w, hi_w = history(key, lo + offset, hi + offset)
                     lo, hi = lo_w - offset, hi_w - offset
                     if lo >= beta or hi <= alpha:
                         stats["history_cuts"] += 1
@@ -192,7 +198,8 @@ class ExpectimaxSolver(Solver):
                 elif value >= beta:
                     entry = (max(lo, value), hi, None)
                 else:
-                    entry = (value, value, line)
+                    entry = (value, value,
+                             line if order is None else renumber(line, order, True))
                 table[key] = (entry[0] + offset, entry[1] + offset, entry[2])
             return value, line
 
@@ -260,6 +267,9 @@ class ExpectimaxSolver(Solver):
         game, rules, stats = self.game, set(self.prune), self.stats
         apply = game.apply
         use_star1, use_star2 = "star1" in rules, "star2" in rules
+        # with rule leaf, outcomes on the last step are worth their closed form: cheaper to
+        # compute than to bound, so their chance node sums them without Star1
+        last = game.horizon - 1 if "leaf" in rules else None
         probe = self._probe(recurse, created)
 
         def chance_node(state, alpha, beta):
@@ -267,7 +277,8 @@ class ExpectimaxSolver(Solver):
             options = outcomes(state)
             created(len(options))
             kids = [(m, p, apply(state, m)) for m, p in options]
-            if not use_star1:
+            first = kids[0][2]
+            if not use_star1 or (first.turn == AGENT and first.t == last):
                 done, top_p, top_line = 0.0, -1.0, ()
                 for m, p, kid in kids:
                     v, line = recurse[0](kid, -INF, INF)
@@ -367,19 +378,19 @@ class ExpectimaxSolver(Solver):
         return probe
 
     def _history(self, table: dict):
-        """``history(state, lo, hi) -> (lo, hi)``: the future-value bounds ``lo, hi`` of
-        ``state`` narrowed by the table's entries for the same time, turn, positions and guard
-        memories with other reward tokens (rule ``history``, docs/pruning.md Lemma 2): ``W(S)
-        <= hi' + transfer(S', S)`` and ``W(S) >= lo' - transfer(S, S')``; the state's token
-        joins the last :attr:`history_size` tokens seen there."""
+        """``history(key, lo, hi) -> (lo, hi)``: the future-value bounds ``lo, hi`` of the
+        state of table key ``key`` narrowed by the table's entries for the same time, turn,
+        positions and guard memories with other reward tokens (rule ``history``,
+        docs/pruning.md Lemma 2): ``W(S) <= hi' + transfer(S', S)`` and ``W(S) >= lo' -
+        transfer(S, S')``; the state's token joins the last :attr:`history_size` tokens seen
+        there."""
         transfer = self.game.reward.transfer_bound
         recent: dict = {}
         size = HISTORY_SIZE
 
-        def history(state, lo, hi):
-            t, turn, a, g, tok = state[:5]
-            rest = state[6:]
-            where = (t, turn, a, g, *rest)
+        def history(key, lo, hi):
+            t, turn, a, g, tok, rest = key
+            where = (t, turn, a, g, rest)
             others = recent.get(where)
             if others is None:
                 recent[where] = [tok]
@@ -387,7 +398,7 @@ class ExpectimaxSolver(Solver):
             for other in others:
                 if other == tok:
                     continue
-                known = table.get((t, turn, a, g, other, *rest))
+                known = table.get((t, turn, a, g, other, rest))
                 if known is None:
                     continue
                 if known[1] < INF:
