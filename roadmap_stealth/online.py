@@ -10,7 +10,8 @@ length, the horizon and the penalty.
 The agent is detected after the guard's move when it lies in the guard's visibility region (or on
 its node), as in the game. The mission records both trajectories, the area seen so far and the
 detections so far at every step, and the planning time of every step;
-:func:`simulate` returns it as a :class:`MissionResult`.
+:func:`simulate` returns it as a :class:`MissionResult`; :func:`simulate_missions` runs several
+seeded missions of one spec on one built game and gives their means (a :class:`MissionBatch`).
 
 Against a team of guards (docs/semantics.md "Several guards") every guard follows its own policy
 (one name for all, or one per guard), the agent is detected at a step when some guard detects it
@@ -23,7 +24,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import SimpleNamespace
 from typing import Any
 
@@ -59,8 +60,8 @@ from .search.teams import detection_rows
 from .viewer import mission_svg
 from .visibility import visibility_polygons
 
-__all__ = ["GUARD_POLICIES", "PLANNERS", "REUSE_DEFAULT", "MissionResult", "MissionSpec",
-           "MissionStep", "simulate"]
+__all__ = ["GUARD_POLICIES", "PLANNERS", "REUSE_DEFAULT", "MissionBatch", "MissionResult",
+           "MissionSpec", "MissionStep", "simulate", "simulate_missions"]
 
 
 @dataclass
@@ -330,10 +331,73 @@ def simulate(plan: Any, graph: nx.Graph, spec: MissionSpec, *,
     :meth:`~roadmap_stealth.game.StealthGame.with_starts` of it (new starts, what was seen counts
     as seen).
     """
-    rng = np.random.default_rng(0 if spec.seed is None else spec.seed)  # reproducible
     notes: list[str] = []
     # The game validates everything (starts, T, P, ranges) and snaps the starts, once.
     game = _mission_game(plan, graph, spec, notes, notify)
+    return _play(plan, graph, game, spec, notes, progress)
+
+
+@dataclass
+class MissionBatch:
+    """Several missions of one spec, each with its own seed (``seeds[k]`` is
+    ``missions[k]``'s), and what they give on average."""
+
+    missions: list[MissionResult]
+    seeds: list[int]
+
+    @property
+    def mean_value(self) -> float:
+        return float(np.mean([m.value for m in self.missions]))
+
+    @property
+    def mean_area(self) -> float:
+        return float(np.mean([m.area for m in self.missions]))
+
+    @property
+    def mean_detections(self) -> float:
+        return float(np.mean([m.detections for m in self.missions]))
+
+    @property
+    def detected_share(self) -> float:
+        """The share of the missions in which the agent was detected at least once."""
+        return float(np.mean([m.detections > 0 for m in self.missions]))
+
+    def summary(self) -> dict[str, Any]:
+        """The means and the share detected, JSON-ready."""
+        return {"missions": len(self.missions), "seeds": list(self.seeds),
+                "mean_value": self.mean_value, "mean_area": self.mean_area,
+                "mean_detections": self.mean_detections,
+                "detected": sum(m.detections > 0 for m in self.missions),
+                "detected_share": self.detected_share}
+
+
+def simulate_missions(plan: Any, graph: nx.Graph, spec: MissionSpec, count: int, *,
+                      progress: Callable[[int, MissionStep], None] | None = None,
+                      notify: Callable[[str], None] | None = None) -> MissionBatch:
+    """``count`` missions of ``spec`` seeded ``spec.seed``, ``spec.seed + 1``, ... (None:
+    from 0), on one game built once: mission k is :func:`simulate` of the spec with its seed,
+    step for step. ``progress(k, step)``: called after each step of mission k (0-based)."""
+    if isinstance(count, bool) or not isinstance(count, int | np.integer) or count < 1:
+        raise InputError(f"must be a positive integer, got {count!r}", "count")
+    notes: list[str] = []
+    game = _mission_game(plan, graph, spec, notes, notify)
+    first = 0 if spec.seed is None else int(spec.seed)
+    seeds = [first + k for k in range(int(count))]
+    missions = []
+    for k, seed in enumerate(seeds):
+        def each(step: MissionStep, k: int = k) -> None:
+            if progress is not None:
+                progress(k, step)
+
+        missions.append(_play(plan, graph, game, replace(spec, seed=seed), list(notes), each))
+    return MissionBatch(missions, seeds)
+
+
+def _play(plan: Any, graph: nx.Graph, game: GameProtocol, spec: MissionSpec,
+          notes: list[str], progress: Callable[[MissionStep], None] | None) -> MissionResult:
+    """The mission ``spec`` on its built ``game``: planner and guards made from the spec's
+    seed, then the steps."""
+    rng = np.random.default_rng(0 if spec.seed is None else spec.seed)  # reproducible
     reuse = REUSE_DEFAULT if spec.reuse is None else bool(spec.reuse)
     planner = planner_class(spec.planner)(spec.planner_options, rng, reuse)
     setups = [GuardSetup(game=game, plan=plan, options=spec.options, rng=rng,

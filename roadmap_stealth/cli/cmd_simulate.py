@@ -74,6 +74,10 @@ def register(subparsers) -> None:
                         "(every guard an adversary)")
     parser.add_argument("--seed", type=integer, default=None,
                         help="seed of the mission (guard's random moves, MCTS seeds)")
+    parser.add_argument("--missions", type=positive_int, default=1, metavar="N",
+                        help="run N missions seeded --seed, --seed + 1, ... (default 1) and "
+                        "print their mean value, area and detections and the share detected "
+                        "at least once; -o and --geojson draw the first")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     parser.add_argument("-o", "--output", default=None, metavar="MISSION.gif",
                         help="animated GIF (plus the final frame as MISSION.png); a .png name "
@@ -130,7 +134,7 @@ def behaviour_mode(args: argparse.Namespace) -> list | None:
 
 def run(args: argparse.Namespace) -> int:
     from ..guards import guard_policy_class
-    from ..online import MissionSpec, simulate
+    from ..online import MissionSpec, simulate, simulate_missions
 
     started = time.perf_counter()
     output = Path(args.output) if args.output else None
@@ -155,13 +159,13 @@ def run(args: argparse.Namespace) -> int:
     behaviours = behaviour_list(args, len(guards), plan)
     graph = graph_from_args(plan, args, extra_points=(args.agent, *guards))
 
-    def progress(step) -> None:
+    def progress(step, mission: str = "") -> None:
         if not args.json:
             flag = " DETECTED" if step.detected else ""
             if step.detected and isinstance(step.guard, tuple):
                 flag += " by guard " + ", ".join(str(i + 1) for i in step.detected_by)
             # one write per line: Ctrl-C cannot cut a line in two
-            sys.stderr.write(f"step {step.t:3d}: seen {step.area:9.2f}  detections "
+            sys.stderr.write(f"{mission}step {step.t:3d}: seen {step.area:9.2f}  detections "
                              f"{step.detections:3d}  planned in {step.planning_seconds:6.2f} s"
                              f"{flag}\n")
 
@@ -172,24 +176,19 @@ def run(args: argparse.Namespace) -> int:
             planner_options=options, guard_policy=policies, patrol=patrol,
             seed=args.seed, reuse=args.reuse, options=game_options(args),
             behaviours=behaviours, plan_against=args.plan_against or "behaviour")
-        mission = simulate(plan, graph, spec, progress=progress, notify=note)
-    written = []
-    if output is not None:
-        from ..plotting.missions import animate_mission, plot_mission
-
-        if is_page(str(output)):
-            from ..viewer import mission_scene, write_page
-
-            written.append(write_page(output, mission_scene(plan, graph, mission)))
-        elif output.suffix.lower() == ".gif":
-            written.append(animate_mission(plan, mission, output))
-            written.append(plot_mission(plan, mission, output.with_suffix(".png")))
+        if args.missions == 1:
+            batch = None
+            mission = simulate(plan, graph, spec, progress=progress, notify=note)
         else:
-            written.append(plot_mission(plan, mission, output))
-    if args.geojson:
-        write_play_geojson(plan, args.geojson, mission.agent_positions, mission.guard_positions,
-                           args.agent_range, value=mission.value, detections=mission.detections)
+            batch = simulate_missions(
+                plan, graph, spec, args.missions, notify=note,
+                progress=lambda k, step: progress(step, f"mission {k + 1}: "))
+            mission = batch.missions[0]
+    written = _write_files(args, plan, graph, mission, output)
     seconds = time.perf_counter() - started
+    if batch is not None:
+        _report_batch(args, plan, batch, written, seconds)
+        return 0
     if args.json:
         data = paths_to_file(plan, mission.to_json())
         data["seconds"] = seconds
@@ -207,3 +206,50 @@ def run(args: argparse.Namespace) -> int:
         for path in written:
             print(f"wrote {path}")
     return 0
+
+
+def _write_files(args: argparse.Namespace, plan, graph, mission, output: Path | None
+                 ) -> list[str]:
+    """The pictures or page of ``-o`` and the GeoJSON of ``--geojson``, of ``mission``."""
+    written = []
+    if output is not None:
+        from ..plotting.missions import animate_mission, plot_mission
+
+        if is_page(str(output)):
+            from ..viewer import mission_scene, write_page
+
+            written.append(write_page(output, mission_scene(plan, graph, mission)))
+        elif output.suffix.lower() == ".gif":
+            written.append(animate_mission(plan, mission, output))
+            written.append(plot_mission(plan, mission, output.with_suffix(".png")))
+        else:
+            written.append(plot_mission(plan, mission, output))
+    if args.geojson:
+        write_play_geojson(plan, args.geojson, mission.agent_positions, mission.guard_positions,
+                           args.agent_range, value=mission.value, detections=mission.detections)
+    return written
+
+
+def _report_batch(args: argparse.Namespace, plan, batch, written: list[str],
+                  seconds: float) -> None:
+    """Each mission's totals and their means (or one JSON object: every mission and the
+    summary)."""
+    if args.json:
+        print_json({"missions": [paths_to_file(plan, m.to_json()) for m in batch.missions],
+                    "summary": batch.summary(), "seconds": seconds, "written": written})
+        return
+    for k, (mission, seed) in enumerate(zip(batch.missions, batch.seeds, strict=True), 1):
+        print(f"mission {k} (seed {seed}): area seen {mission.area:.3f}, detections "
+              f"{mission.detections}, value {mission.value:.3f}")
+    first = batch.missions[0]
+    against = ", ".join(first.guard_policies)
+    if first.plan_against is not None:
+        against += f"; planned against the {first.plan_against}"
+    summary = batch.summary()
+    print(f"{summary['missions']} missions of {args.steps} steps ({args.planner} planner, "
+          f"horizon {args.horizon}, {against}): mean value {summary['mean_value']:.3f}, "
+          f"mean area seen {summary['mean_area']:.3f}, mean detections "
+          f"{summary['mean_detections']:.3f}, detected at least once in {summary['detected']} "
+          f"of {summary['missions']} ({summary['detected_share']:.0%}), total {seconds:.2f} s")
+    for path in written:
+        print(f"wrote {path} (mission 1, seed {batch.seeds[0]})")
