@@ -119,8 +119,9 @@ def test_tables_that_do_not_fit_are_skipped_and_the_bounds_stay_sound(clock_step
     if clock_step >= 1.0:  # the first read is past the share: nothing is made
         assert tree.skipped == ["evasion", "reach"] and levels == 0
     # the warm-up keeps to its share of what the read-out reserve leaves, give or take the
-    # reads of this clock, which move it (about ten)
-    assert term.elapsed() <= tree.reserve + WARM_UP_SHARE * 1.0 + 11 * clock_step
+    # reads of this clock, which move it (about ten, and six more for the read-out reserve's
+    # repeated timings)
+    assert term.elapsed() <= tree.reserve + WARM_UP_SHARE * 1.0 + 17 * clock_step
     v = exact_values(game)
     for _ in range(300):
         tree.iterate()
@@ -158,7 +159,9 @@ def test_solver_reports_the_skipped_tables_and_answers_legally():
         clock.now += 0.3
         return clock.now
 
-    result = MCTSSolver(game, seed=0).solve(Termination(max_seconds=1.0, clock=ticking))
+    # no exact slice: this is about the search's own warm-up
+    result = MCTSSolver(game, seed=0, exact_share=0.0).solve(
+        Termination(max_seconds=1.0, clock=ticking))
     assert result.stats["skipped_rules"] == ["evasion", "reach"]
     assert result.stats["iterations"] >= 1
     value, detections = game.play_value(result.agent_path, result.guard_path)

@@ -34,7 +34,8 @@ from ..game.protocol import GameProtocol
 from .base import Solver, build_result, has_behaviours
 from .mcts_chance import ChanceTree, check_chance_options
 from .mcts_chance_readout import chance_result
-from .mcts_node import Node
+from .mcts_exact import exact_slice, exact_stats
+from .mcts_node import Node, clip
 from .mcts_options import RULES, MCTSOptions
 from .mcts_tree import SearchTree, greedy_move, open_loop_value
 from .termination import Termination
@@ -122,6 +123,9 @@ class MCTSSolver(Solver):
         budget = self.iterations
         if budget is None and term.unlimited:
             budget = DEFAULT_ITERATIONS
+        exact = exact_slice(self.game, self.options.exact_share, term, self.want_policy)
+        if exact is not None and (exact.optimal or exact.interrupted):
+            return self._exact_answer(exact, time.perf_counter() - t0)
         seed = 0 if self.seed is None else self.seed  # reproducible unless asked otherwise
         if has_behaviours(self.game):
             return self._chance_solve(term, budget, seed, t0)
@@ -132,7 +136,32 @@ class MCTSSolver(Solver):
             run_iterations(tree, term, budget, tree.reserve)
         except KeyboardInterrupt:
             interrupted = True
-        return self._result(tree, time.perf_counter() - t0, interrupted, term)
+        return self._result(tree, time.perf_counter() - t0, interrupted, term, exact)
+
+    def _exact_answer(self, exact: Any, seconds: float) -> Any:
+        """The exact slice's answer as this solver's result: solved (``optimal``), or cut
+        short by Ctrl-C (its proven interval and line); no tree was searched."""
+        stats = {
+            "iterations": 0, "rollouts": 0, "value_estimate": exact.value,
+            "value_lower": exact.value_lower, "value_upper": exact.value_upper, "c": None,
+            "first_move": exact.agent_path[1] if len(exact.agent_path) > 1 else None,
+            "move_proven": bool(exact.optimal), "root_children": [], "skipped_rules": [],
+            "exact": exact_stats(exact), "options": self._option_stats(None),
+        }
+        return dataclasses.replace(exact, seconds=seconds, method=self.name, prune=self.prune,
+                                   stats=stats)
+
+    def _option_stats(self, tree: SearchTree | None) -> dict[str, Any]:
+        options = self.options
+        return {
+            "transpositions": options.transpositions, "tail": options.tail,
+            "rollout": options.rollout, "epsilon": options.epsilon, "order": options.order,
+            "ordering": options.ordering, "macro": options.macro,
+            "macro_choice": options.macro_choice if options.macro else None,
+            "macro_fine_steps": options.macro_fine_steps if options.macro else None,
+            "macro_spacing": tree.coarse.spacing if tree is not None and tree.coarse else None,
+            "exact_share": options.exact_share,
+        }
 
     def _chance_solve(self, term: Termination, budget: int | None, seed: int,
                       t0: float) -> Any:
@@ -147,19 +176,26 @@ class MCTSSolver(Solver):
 
     # ----------------------------------------------------------------- reading the tree
     def _result(self, tree: SearchTree, seconds: float, interrupted: bool,
-                term: Termination) -> Any:
+                term: Termination, exact: Any = None) -> Any:
+        """``exact``: an unfinished exact slice, whose proven interval and line bound the
+        root and the line's first move (:func:`exact_floor`)."""
         root = tree.root
         optimal = tree.proven(root) and not interrupted
         stop = None if term.max_seconds is None else lambda: term.remaining() <= 0
         floors = {} if optimal else open_loop_floors(tree, stop)
+        upper = root.upper
+        if exact is not None and not optimal:
+            exact_floor(tree, exact, floors)
+            if exact.value_upper is not None:
+                upper = min(upper, exact.value_upper)
         lower = max([root.lower, *floors.values()])
         first = best_child(tree, root, floors)
         if optimal:
             value = root.lower
         elif first is not None:
-            value = min(max(first[0].mean() - first[1], lower), root.upper)
+            value = min(max(first[0].mean() - first[1], lower), upper)
         else:
-            value = root.mean()
+            value = min(max(root.mean(), lower), upper)
         pv = principal_variation(tree, first[0] if first else None)
         policy = second_moves(tree, first[0] if first else None) if self.want_policy else {}
         stats = {
@@ -167,7 +203,7 @@ class MCTSSolver(Solver):
             "rollouts": tree.rollouts,
             "value_estimate": value,
             "value_lower": _finite(lower),
-            "value_upper": _finite(root.upper),
+            "value_upper": _finite(upper),
             "c": tree.c,
             "first_move": self.game.node_ids[pv[0]],
             "move_proven": first is not None and (
@@ -181,16 +217,10 @@ class MCTSSolver(Solver):
                 for k in root.children or ()
             ],
             "skipped_rules": list(tree.skipped),
-            "options": {
-                "transpositions": self.options.transpositions, "tail": self.options.tail,
-                "rollout": self.options.rollout, "epsilon": self.options.epsilon,
-                "order": self.options.order, "ordering": self.options.ordering,
-                "macro": self.options.macro,
-                "macro_choice": self.options.macro_choice if self.options.macro else None,
-                "macro_fine_steps": self.options.macro_fine_steps if self.options.macro else None,
-                "macro_spacing": tree.coarse and tree.coarse.spacing,
-            },
+            "options": self._option_stats(tree),
         }
+        if exact is not None:
+            stats["exact"] = exact_stats(exact)
         result = build_result(self.game, value, pv, tree.nodes, seconds, optimal, self.name,
                               self.prune, policy, interrupted, stats)
         if not optimal:  # optimal: SolveResult makes the interval the value itself
@@ -252,7 +282,9 @@ def best_child(tree: SearchTree, node: Node,
                floors: dict | None = None) -> tuple[Node, float] | None:
     """The mover's recommended child: proven best if one is, else the most visited among the
     children the bounds do not exclude (ties: the better clipped mean). ``floors``: proven
-    lower bounds of agent moves beyond the tree's (:func:`open_loop_floors`)."""
+    lower bounds of agent moves beyond the tree's (:func:`open_loop_floors`), given by the
+    read-out of the first move (``{}`` when there are none); then a child whose proven lower
+    bound exceeds the most visited child's estimate is preferred (the highest such bound)."""
     if not node.children:
         return None
     pairs = [(k, k.edge_penalty) for k in node.children]
@@ -274,7 +306,14 @@ def best_child(tree: SearchTree, node: Node,
     for k, p in live:
         if _decided(tree, node, k, floors):
             return k, p
-    return max(live, key=lambda kp: (kp[0].explore_count, sign * (kp[0].mean() - kp[1])))
+    pick = max(live, key=lambda kp: (kp[0].explore_count, sign * (kp[0].mean() - kp[1])))
+    if floors is None or node.turn != AGENT:
+        return pick
+    # the read-out (floors given): a move proven to secure more than the most visited move's
+    # estimate (its mean clipped into its proven interval) is the better bet
+    estimate = clip(pick[0].mean(), low[pick[0]], pick[0].upper)
+    secure = max(live, key=lambda kp: low[kp[0]])
+    return secure if low[secure[0]] > estimate + eps else pick
 
 
 def hide_and_seek_move(tree: SearchTree, t: int, turn: int, a: int, g: Any,
@@ -382,6 +421,18 @@ def open_loop_floors(tree: SearchTree,
         walk = [root.agent, *path[0::tree.step_plies]]
         out[kid] = max(kid.lower, open_loop_value(tree, walk, root.guard, root.token))
     return out
+
+
+def exact_floor(tree: SearchTree, exact: Any, floors: dict[Node, float]) -> None:
+    """Raise ``floors`` (proven lower bounds of the root's children, :func:`open_loop_floors`)
+    by an unfinished exact search's proven line: the agent strategy it found is worth at least
+    its ``value_lower``, so the root child of the line's first move is."""
+    if exact.value_lower is None or len(exact.agent_path) < 2:
+        return
+    ids, move = tree.game.node_ids, exact.agent_path[1]
+    for kid in tree.root.children or ():
+        if ids[kid.agent] == move and kid.option < 0:
+            floors[kid] = max(floors.get(kid, kid.lower), exact.value_lower)
 
 
 def second_moves(tree: SearchTree, first: Node | None) -> dict[Any, int]:

@@ -23,6 +23,10 @@ Algorithms 2-4 can be turned off (the first five are the ``prune=`` names, :data
 ``rollout``
     the rollout policy by name, :data:`.mcts_evaluators.EVALUATORS`: ``random`` (the paper) or
     ``greedy`` (with a fraction ``epsilon`` of the moves uniform).
+``exact_share``
+    under a time budget, this share of it first goes to the exact minimax solver when the
+    game's size says it may fit (:mod:`.mcts_exact`): a finished attempt is the answer, an
+    unfinished one's proven interval and line bound the Monte-Carlo search's answer.
 """
 
 from __future__ import annotations
@@ -57,6 +61,9 @@ class MCTSOptions:
     """Base order of a node's children: the game's (``given``) or shuffled (``random``)."""
     ordering: bool = True
     """Try unvisited children most-promising-bound first (off: in base order, as the paper)."""
+    exact_share: float = 0.5
+    """Share of a time budget first given to the exact solver (:mod:`.mcts_exact`); 0: none.
+    Without a time budget no exact attempt is made."""
     macro: int = 0
     """Macro-actions: at each free agent node, also offer walks to the ``macro`` nearest
     waypoints (rooms and doors of :mod:`.macro`); 0: primitive moves only."""
@@ -93,6 +100,8 @@ class MCTSOptions:
             raise SolverError(f"mcts: exploration constant c must be finite and >= 0, got {self.c}")
         if not (math.isfinite(self.c_scale) and self.c_scale >= 0):
             raise SolverError(f"mcts: c_scale must be finite and >= 0, got {self.c_scale}")
+        if not (isinstance(self.exact_share, int | float) and 0.0 <= self.exact_share < 1.0):
+            raise SolverError(f"mcts: exact_share must lie in [0, 1), got {self.exact_share!r}")
         if not 0.0 <= self.epsilon <= 1.0:
             raise SolverError(f"mcts: epsilon must lie in [0, 1], got {self.epsilon}")
         for name, least in (("macro", 0), ("macro_spacing", 1), ("macro_fine_steps", 1)):
@@ -107,10 +116,10 @@ class MCTSOptions:
         """The paper's Algorithms 2-4: random rollouts and child order, paper bounds, Theorems 1-2
         on siblings only, no transpositions, no exact tail."""
         return cls(c=c, prune=frozenset({"sibling"}), transpositions=False, tail=0,
-                   rollout="random", order="random", ordering=False)
+                   rollout="random", order="random", ordering=False, exact_share=0.0)
 
     @classmethod
     def uct(cls, c: float | None = None) -> MCTSOptions:
         """Textbook UCT: no pruning at all (for comparisons)."""
         return cls(c=c, prune=frozenset(), transpositions=False, tail=0, rollout="random",
-                   order="random", ordering=False)
+                   order="random", ordering=False, exact_share=0.0)

@@ -40,6 +40,10 @@ UNBOUNDED = (-math.inf, math.inf)
 #: left for a later search of the same game (a mission's next step) and this one uses the
 #: paper's bounds where a table is missing.
 WARM_UP_SHARE = 0.5
+#: Timings of the read-out's pieces whose fastest sets the read-out reserve: on a loaded
+#: machine one timing can include a wait for the core, which once cost a search half its
+#: budget.
+READ_OUT_SAMPLES = 3
 
 
 class SearchTree:
@@ -201,18 +205,21 @@ class SearchTree:
         detections, :func:`open_loop_value`) and the second moves evaluate every move at up to
         T per first move plus the guard's moves, so that many times the measured cost of one
         greedy move at the start (whose rewards the search needs anyway), plus one walk's
-        detections per first move; at most half the time left."""
+        detections per first move (each the fastest of :data:`READ_OUT_SAMPLES` timings); at
+        most half the time left."""
         clock = termination.clock
-        start = clock()
-        greedy_move(self, AGENT, s0.agent, s0.guard, s0.token)
-        middle = clock()
-        open_loop_value(self, [s0.agent] * (self.T + 1), s0.guard, s0.token)  # costs as any walk
-        end = clock()
+        greedy = walk = math.inf
+        for _ in range(READ_OUT_SAMPLES):
+            start = clock()
+            greedy_move(self, AGENT, s0.agent, s0.guard, s0.token)
+            middle = clock()
+            open_loop_value(self, [s0.agent] * (self.T + 1), s0.guard, s0.token)  # as any walk
+            end = clock()
+            greedy, walk = min(greedy, middle - start), min(walk, end - middle)
         firsts = len(self.moves[s0.agent])
         # a team's second moves are read off the tree only (no greedy move per joint reply)
         replies = len(self.moves[s0.guard]) if self.team is None else 0
-        cost = ((middle - start) * (self.T * (1 + firsts) + replies)
-                + (end - middle) * firsts)
+        cost = greedy * (self.T * (1 + firsts) + replies) + walk * firsts
         return min(0.5 * termination.remaining(), cost)
 
     def _warm_up(self, termination: Termination, s0: State) -> None:
