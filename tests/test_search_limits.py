@@ -132,7 +132,9 @@ def test_mcts_work_beyond_reach_is_refused_unless_a_time_budget_bounds_it(grid):
     with pytest.raises(SolverError, match="iterations") as info:
         solve(game, "mcts", iterations=10**20)
     assert info.value.source == "iterations" and "max_seconds" in info.value.message
-    assert solve(game, "mcts", iterations=10**20, max_seconds=0.2).stats["iterations"] > 0
+    # (no exact slice: the iterations themselves are what the budget must bound)
+    assert solve(game, "mcts", iterations=10**20, max_seconds=0.2,
+                 exact_share=0.0).stats["iterations"] > 0
     assert check_tree(game, "mcts", iterations=10**9).startswith("estimate up front")
     assert check_tree(game, "mcts", iterations=100) is None
 
