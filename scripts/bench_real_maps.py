@@ -64,7 +64,8 @@ def run_solve(path: Path, points, horizon: int, penalty: float, timeout: float,
     started = time.perf_counter()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     try:
-        proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout, env=env)
+        proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout, env=env,
+                              cwd=source or ROOT)  # python -m puts the working folder first
     except subprocess.TimeoutExpired:
         return {"wall": time.perf_counter() - started, "cpu": float("nan"),
                 "error": f"timeout {timeout:g} s"}
@@ -117,13 +118,13 @@ def main() -> None:
         if args.against is not None:
             other = run_solve(path, points, args.T, args.P, args.timeout, args.against)
         row = run_solve(path, points, args.T, args.P, args.timeout)
-        if args.against is not None:
-            print(f"{name:45s} cpu {other['cpu']:7.2f} -> {row['cpu']:7.2f} s  wall "
-                  f"{other['wall']:7.2f} -> {row['wall']:7.2f} s  same answer: "
-                  f"{same_answer(other, row)}", flush=True)
-            continue
         search = f"{row['search']:.3f}" if "search" in row else "-"
         outcome = f"{row['value']:.4f}" if "value" in row else f"refused: {row['error']}"
+        if args.against is not None:
+            print(f"{name:45s} cpu {other['cpu']:7.2f} -> {row['cpu']:7.2f} s  wall "
+                  f"{other['wall']:7.2f} -> {row['wall']:7.2f} s  search {search:>7s}  "
+                  f"{outcome}  same answer: {same_answer(other, row)}", flush=True)
+            continue
         if args.markdown:
             print(f"| {name} | {row['wall']:.2f} | {row['cpu']:.2f} | {search} | {outcome} |",
                   flush=True)
