@@ -68,14 +68,15 @@ def test_tiles_give_the_one_overlay_regions_on_random_grids(seed, tiles, count):
 
 
 def test_only_large_overlays_are_tiled():
-    assert regions.overlay_tiles(0) == regions.overlay_tiles(2000) == 1
-    assert regions.overlay_tiles(7107) == 3
-    assert regions.overlay_tiles(21_195) == 5
+    assert regions.overlay_tiles(0, 500) == regions.overlay_tiles(2000, 500) == 1
+    assert regions.overlay_tiles(2250, 10) == 2
+    assert regions.overlay_tiles(7107, 70) == 4
+    assert regions.overlay_tiles(21_195, 180) == 9
     # a bundled map's default game overlays in one piece, exactly as without tiles
     plan = load_plan(bundled_map("office.geojson"))
     polys = _node_polygons(plan, 30)
     edges, _ = regions.window_edges(polys, plan.sight_space.boundary)
-    assert regions.overlay_tiles(len(edges)) == 1
+    assert regions.overlay_tiles(len(edges), len(polys)) == 1
     default = regions.build_arrangement(polys, walls=plan.sight_space.boundary)
     one = regions.build_arrangement(polys, walls=plan.sight_space.boundary, tiles=1)
     assert (default.region_areas, default.node_bits) == (one.region_areas, one.node_bits)

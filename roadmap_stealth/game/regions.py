@@ -126,8 +126,8 @@ def build_arrangement(
     themselves, so only the window edges are noded (snap-rounded to a 1e-12-relative grid). The
     result is checked (every polygon's regions must add up to its area within 1e-10); on failure
     the plain overlay is used. A large fast overlay is cut into ``tiles`` x ``tiles`` tiles
-    (default :func:`overlay_tiles` of its window edges), each noded, polygonised and assigned
-    on its own (:func:`_tiled_faces`).
+    (default :func:`overlay_tiles` of its window edges and polygons), each noded, polygonised
+    and assigned on its own (:func:`_tiled_faces`).
 
     ``check(stage)`` is called while edges are sorted into walls and windows, after the noding,
     after the polygonising and between the polygons of the face assignment, tile by tile (a
@@ -338,17 +338,24 @@ def _coordinate_scale(coords: np.ndarray) -> float:
     return max(1.0, float(np.abs(coords).max()))
 
 
-#: Window edges per tile the fast overlay aims at (:func:`overlay_tiles`): GEOS's snap rounding
-#: tests each segment against every hot pixel in its bounding box, so long window edges across
-#: a crowded overlay cost more than linearly; cut into tiles they cost less (measured on the
-#: nav2 depot: a 180-polygon overlay of 21,000 window edges 65 -> 36 s CPU in 25 tiles).
-TILE_EDGES = 1000
+#: Window edges from which the fast overlay is cut into tiles (:func:`overlay_tiles`): GEOS's
+#: snap rounding tests each segment against every hot pixel in its bounding box, and each
+#: polygon's face assignment tests every face in its box, so long window edges and many
+#: polygons across a crowded overlay cost more than linearly; cut into tiles they cost less.
+TILE_MIN_EDGES = 2250
+#: Window edges and polygons per tile side that :func:`overlay_tiles` aims at (measured on the
+#: nav2 depot, 70 and 180 polygons of 7,000 and 21,000 window edges: 4.9 -> 2.9 s and 65 -> 36
+#: s CPU; on the tb3 sandbox, 192 polygons of 7,300 edges: 12 -> 7 s).
+TILE_EDGES, TILE_POLYGONS = 1000, 20
 
 
-def overlay_tiles(window_edges: int) -> int:
-    """Tiles per side of the fast overlay of this many window edges (1: one overlay, below
-    about 2,250 edges, so small overlays are exactly as without tiles)."""
-    return max(1, round(math.sqrt(window_edges / TILE_EDGES)))
+def overlay_tiles(window_edges: int, polygons: int) -> int:
+    """Tiles per side of the fast overlay of this many window edges of this many polygons (1:
+    one overlay, below :data:`TILE_MIN_EDGES`, so small overlays are exactly as without
+    tiles)."""
+    if window_edges < TILE_MIN_EDGES:
+        return 1
+    return max(2, round(math.sqrt(window_edges / TILE_EDGES)), round(polygons / TILE_POLYGONS))
 
 
 def _wall_faces(polys: np.ndarray, walls: BaseGeometry, check: Callable[[str], None],
@@ -358,7 +365,7 @@ def _wall_faces(polys: np.ndarray, walls: BaseGeometry, check: Callable[[str], N
     window, _ = window_edges(polys, walls, check)
     scale = _coordinate_scale(shapely.get_coordinates(polys))  # as the band's: the same vertices
     grid = 2.0 ** math.floor(math.log2(1e-12 * scale))
-    tiles = overlay_tiles(len(window)) if tiles is None else tiles
+    tiles = overlay_tiles(len(window), len(polys)) if tiles is None else tiles
     if tiles > 1:
         return _tiled_faces(polys, window, walls, grid, tiles, check)
     lines = _snap_noded([*window, walls], grid)
