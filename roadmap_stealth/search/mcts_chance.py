@@ -82,10 +82,13 @@ class ChanceNode:
         self.probs: list[float] | None = None
 
     def mean(self) -> float:
-        """The estimate clipped into the proven interval (its midpoint while unvisited)."""
+        """The estimate clipped into the proven interval (while unvisited: its midpoint, or
+        its finite end, 0 when it has none)."""
         lo, hi = self.lower, self.upper
         if self.explore_count == 0:
-            return lo if hi - lo <= 0 else 0.5 * (lo + hi)
+            if math.isfinite(lo) and math.isfinite(hi):
+                return 0.5 * (lo + hi)
+            return lo if math.isfinite(lo) else hi if math.isfinite(hi) else 0.0
         m = self.estimate
         return lo if m < lo else hi if m > hi else m
 
