@@ -13,8 +13,9 @@ agent at (10.5, 6.5), guard 1 at (14.5, 6.5) (the solver benchmark's starts), gu
   beside it;
 * ``rules``: the T = 7 game with every rule and with each rule left out (nodes, seconds);
 * ``largest``: seconds against T for one behaving guard (random; an alert patrol) and two
-  (random + alert patrol), until a T takes longer than ``--limit`` seconds (a stopped T shows
-  its proven interval), with the load average after each.
+  (random + alert patrol; two random walkers, interchangeable), until a T takes longer than
+  ``--limit`` seconds (a stopped T shows its proven interval), with the load average after
+  each.
 
 Output: Markdown tables on stdout (pasted into docs/behaviours.md). Note the load beside every
 figure: the machine may be shared.
@@ -111,7 +112,7 @@ def part_rules(plan, graph, args) -> None:
 def part_largest(plan, graph, args) -> None:
     print(f"## Seconds against T (limit {args.limit:g} s), P = {args.penalty:g}\n")
     print("| guards | T | seconds (wall / CPU) | nodes | value | load |\n|---|---|---|---|---|---|")
-    for kinds in (["random"], ["patrol"], ["random", "patrol"]):
+    for kinds in (["random"], ["patrol"], ["random", "patrol"], ["random", "random"]):
         for T in range(2, 30):
             game = team(plan, graph, T, args.penalty, kinds)
             result, wall, cpu = timed(game, max_seconds=args.limit)

@@ -154,6 +154,8 @@ class BehaviourGame(TeamGame):
         self._misses: dict = {}
         #: each behaving guard's dodge table, made on first use (it depends on the starts)
         self._dodge: dict[int, DodgeTable | None] | None = None
+        #: (t, turn, agent, guards, memories) -> :meth:`chance_detections` with the tables
+        self._floors: dict = {}
 
     def _route_nodes(self, i: int, patrol: Patrol) -> tuple[int, ...]:
         index, start = self._index, self.guard_starts[i]
@@ -211,7 +213,7 @@ class BehaviourGame(TeamGame):
         new._set_behaviours(self.behaviours)
         if memory is not None:
             new.start_memory = tuple((int(r), int(c)) for r, c in memory)
-            new._dodge = None
+            new._dodge, new._floors = None, {}
         return new
 
     # ----- the behaviours' moves -----------------------------------------------------------
@@ -365,6 +367,15 @@ class BehaviourGame(TeamGame):
         now = 0.0 if turn == AGENT else self.step_detection(a, g, memory, turn)
         if not dodge or steps <= 0:
             return now
+        key = (t, turn, a, g, memory)  # the reward token does not matter: many states share it
+        got = self._floors.get(key)
+        if got is None:
+            got = self._floors[key] = now + self._dodge_floor(steps, turn, a, g, memory)
+        return got
+
+    def _dodge_floor(self, steps: int, turn: int, a: int, g: Sequence[int],
+                     memory: Sequence[tuple[int, int]]) -> float:
+        """The most one behaving guard's dodge table adds to :meth:`chance_detections`."""
         tables = self.dodge_tables()
         rank = self.team_size if turn == AGENT else self.rank[turn - GUARD]
         best = 0.0
@@ -377,7 +388,7 @@ class BehaviourGame(TeamGame):
             else:
                 seen = bool(self.guard_detect[i][g[i]][a])
                 best = max(best, table.future(steps, a, here, self.rank[i] < rank, seen))
-        return now + best
+        return best
 
     def dodge_tables(self) -> dict[int, DodgeTable | None]:
         """Each behaving guard's :class:`~.dodge.DodgeTable` from this game's starts (None
@@ -385,6 +396,7 @@ class BehaviourGame(TeamGame):
         got = self._dodge
         if got is None:
             got = self._dodge = {i: DodgeTable.build(self, i) for i in self.behaving}
+            self._floors = {}
         return got
 
     def step_detection(self, a: int, g: Sequence[int], memory: Sequence[tuple[int, int]],
