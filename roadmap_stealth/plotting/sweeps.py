@@ -64,6 +64,9 @@ def plot_sweep(plan: Any, result: Any, path: str | os.PathLike[str], dpi: int = 
     bar.set_label(f"value ({area_units} seen − P × detections)", fontsize=8)
     bar.ax.tick_params(labelsize=7)
     question = _question(result)
+    behaviours = getattr(result, "guard_behaviours", None)
+    if behaviours is not None:
+        question += f"\nexpected values against guards with behaviours ({', '.join(behaviours)})"
     status = "" if result.complete else (
         f" — INCOMPLETE: {len(result.rows)} of {len(result.candidates)} candidates")
     ax.set_title(f"{question}\nT={result.horizon}, P={result.penalty:g}, "
