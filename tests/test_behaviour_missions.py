@@ -15,7 +15,7 @@ from roadmap_stealth.loaders import bundled_map, load_plan
 from roadmap_stealth.online import MissionSpec, simulate
 from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.search import solve
-from roadmap_stealth.testing import expectimax_value
+from roadmap_stealth.testing import expectimax_value, without_times
 
 GRID = str(bundled_map("grid_10x10.txt"))
 
@@ -24,13 +24,6 @@ GRID = str(bundled_map("grid_10x10.txt"))
 def small():
     plan = load_plan(bundled_map("grid_10x10.txt"))
     return plan, build_roadmap(plan, "grid")
-
-
-def without_times(data: dict) -> dict:
-    data = {k: v for k, v in data.items() if "seconds" not in k}
-    data["steps"] = [{k: v for k, v in s.items() if k != "planning_seconds"}
-                     for s in data["steps"]]
-    return data
 
 
 def test_same_seed_same_mission_against_behaving_guards():

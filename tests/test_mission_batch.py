@@ -8,7 +8,6 @@ import json
 from dataclasses import replace
 
 import pytest
-from test_behaviour_missions import without_times as _timeless
 
 from roadmap_stealth.errors import InputError
 from roadmap_stealth.game import GameOptions
@@ -16,6 +15,7 @@ from roadmap_stealth.game.behaviours import Patrol, RandomWalk
 from roadmap_stealth.loaders import bundled_map, load_plan
 from roadmap_stealth.online import MissionSpec, simulate, simulate_missions
 from roadmap_stealth.roadmaps import build_roadmap
+from roadmap_stealth.testing import without_times
 
 PAPER = str(bundled_map("paper_25x15.txt"))
 
@@ -46,7 +46,7 @@ def test_each_mission_is_the_single_mission_of_its_seed(kind):
     assert batch.seeds == [first, first + 1, first + 2]
     for mission, seed in zip(batch.missions, batch.seeds, strict=True):
         alone = simulate(plan, graph, replace(spec, seed=seed))
-        assert _timeless(mission.to_json()) == _timeless(alone.to_json())
+        assert without_times(mission.to_json()) == without_times(alone.to_json())
     values = [m.value for m in batch.missions]
     summary = batch.summary()
     assert summary["mean_value"] == pytest.approx(sum(values) / 3)
@@ -85,7 +85,7 @@ def test_command_prints_every_mission_and_the_means(run_cli, tmp_path):
     assert len(data["missions"]) == 3 and data["summary"]["seeds"] == [2, 3, 4]
     code, single, err = run_cli(*BASE[:-1], "3", "--json")
     alone = {k: v for k, v in json.loads(single).items() if k != "written"}
-    assert _timeless(alone) == _timeless(data["missions"][1])
+    assert without_times(alone) == without_times(data["missions"][1])
 
 
 def test_command_refuses_a_bad_count(capsys):

@@ -360,3 +360,12 @@ def grid_sees(cells: np.ndarray, p, q) -> bool:
         if left and right:
             return False
     return True
+
+
+def without_times(mission: dict[str, Any]) -> dict[str, Any]:
+    """A mission's JSON (``MissionResult.to_json()``) without its timings, which differ from
+    run to run: what two runs of the same mission must share."""
+    data = {k: v for k, v in mission.items() if "seconds" not in k}
+    data["steps"] = [{k: v for k, v in s.items() if k != "planning_seconds"}
+                     for s in data["steps"]]
+    return data
