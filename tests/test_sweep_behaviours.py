@@ -122,21 +122,31 @@ def grid10():
 
 
 @pytest.mark.ray
-def test_ray_writes_the_local_table(grid10):
-    pytest.importorskip("ray")
+@pytest.mark.parametrize("vary, fixed, guards, behaviours", [
+    ("agent", (4.5, 4.5), [], RandomWalk(alert=True)),
+    ("guard", (4.5, 4.5), [(0.5, 0.5)], [Patrol(route=[(0.5, 0.5), (9.5, 0.5)]), RandomWalk()]),
+])
+def test_ray_writes_the_local_table(grid10, monkeypatch, vary, fixed, guards, behaviours):
+    """The behaving game goes into Ray's object store once, and the table is the local one
+    byte for byte."""
+    ray = pytest.importorskip("ray")
     from roadmap_stealth.executors import RayExecutor
 
     plan, graph = grid10
-    game = sweep_game(plan, graph, "agent", (4.5, 4.5), 2, 2.0,
-                      behaviours=RandomWalk(alert=True))
-    spec = SweepSpec("agent", candidates=6)
-    ray = RayExecutor(workers=2)
+    game = sweep_game(plan, graph, vary, fixed, 2, 2.0, guards=guards, behaviours=behaviours)
+    spec = SweepSpec(vary, candidates=6)
+    puts = []
+    real_put = ray.put
+    monkeypatch.setattr(ray, "put", lambda obj, **kw: puts.append(obj) or real_put(obj, **kw))
+    executor = RayExecutor(workers=2)
     try:
-        remote = sweep(game, spec, executor=ray)
+        remote = sweep(game, spec, executor=executor)
     finally:
-        ray.close()
-    assert remote.complete and remote.csv_text() == sweep(game, spec,
-                                                          executor=IN_PROCESS).csv_text()
+        executor.close()
+    assert len(puts) == 1 and type(puts[0]).__name__ == "BehaviourGame"
+    local = sweep(game, spec, executor=LocalExecutor(2))
+    assert remote.complete and len(remote.rows) == 6
+    assert remote.csv_text() == local.csv_text() and remote.fixed == local.fixed
 
 
 def _run(run_cli, tmp_path, *args):
