@@ -5,6 +5,7 @@ guards sharing table entries; each against a brute force."""
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 
 import pytest
@@ -77,8 +78,9 @@ def test_the_detection_floor_is_below_the_fewest_detections(seed, mix, horizon, 
         if game.is_terminal(state):
             continue
         assert game.chance_detections(state, dodge=True) <= fewest(state) + 1e-9
-        lo, hi = game.bounds(state, dodge=True)
-        assert lo - 1e-9 <= value(state) <= hi + 1e-9
+        for tight, evasion, dodge in itertools.product((False, True), repeat=3):
+            lo, hi = game.bounds(state, tight, evasion, dodge)
+            assert lo - 1e-9 <= value(state) <= hi + 1e-9
 
 
 @SMALL

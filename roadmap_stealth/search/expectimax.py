@@ -20,12 +20,14 @@ Rules (``prune=`` names; all on by default):
                 guard to (a dynamic programme over the agent's node and the guard's state,
                 :mod:`~roadmap_stealth.game.dodge`), in the upper bounds;
 * ``tt``        transpositions over (t, turn, agent, guards, their memories, reward token),
-                storing value bounds;
+                storing value bounds; identical behaving guards share entries and a guard's
+                memory is keyed as it acts on it (:mod:`.chance_keys`);
 * ``history``   states at the same time, turn, positions and guard memories bound each other
                 through the reward's transfer bound (minimax's rule of that name);
 * ``ordering``  agent moves by upper bound, adversary moves by lower bound;
 * ``leaf``      the last step in closed form: an agent move's reward minus P times its chance
-                of being detected (no guard move is created).
+                of being detected (no guard move is created); a chance node whose outcomes are
+                such last steps sums them without Star1's bounds.
 
 Values are searched as final values; the table stores *future* values (past detections added
 back) so that states reached with different detection counts share entries. The principal
