@@ -19,8 +19,10 @@ The penalty is fixed by a rule too (:func:`view_penalty`, unless ``-P`` is given
 costs one typical view, the median area seen from a node of the roadmap, rounded.
 
 Output: a Markdown table (pasted into docs/behaviours.md) of the mean value (with its standard
-error), area, detections and the share of missions detected at least once, per plan, and the
-load average at the end of each map.
+error), area, detections and the share of missions detected at least once, per plan, the
+difference of the means with the standard error of the per-seed differences, and the load
+average at the end of each map. Each plan's missions run on one game built once
+(:func:`~roadmap_stealth.online.simulate_missions`, the very missions of their seeds).
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from roadmap_stealth.game import build_game
 from roadmap_stealth.game.behaviours import Patrol, RandomWalk
 from roadmap_stealth.guards import patrol_route
 from roadmap_stealth.loaders import bundled_map, load_plan
-from roadmap_stealth.online import MissionSpec, simulate
+from roadmap_stealth.online import MissionSpec, simulate_missions
 from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.visibility import sees, visibility_polygon
 
@@ -76,11 +78,15 @@ def behaviours(plan, graph, agent, guard, penalty: float) -> dict[str, object]:
             "alert patrol": Patrol(route, alert=True)}
 
 
+def standard_error(values: list[float]) -> float:
+    return statistics.stdev(values) / math.sqrt(len(values)) if len(values) > 1 else 0.0
+
+
 def summary(runs) -> tuple[float, float, float, float, float]:
     """Mean value, its standard error, mean area, mean detections, share detected once."""
     values = [m.value for m in runs]
-    error = statistics.stdev(values) / math.sqrt(len(values)) if len(values) > 1 else 0.0
-    return (statistics.fmean(values), error, statistics.fmean(m.area for m in runs),
+    return (statistics.fmean(values), standard_error(values),
+            statistics.fmean(m.area for m in runs),
             statistics.fmean(m.detections for m in runs),
             sum(m.detections > 0 for m in runs) / len(runs))
 
@@ -96,18 +102,17 @@ def compare_map(name: str, args: argparse.Namespace) -> list[str]:
           f"at {graph.nodes[guard]['pos']}, P = {penalty:g} -->", flush=True)
     rows = []
     for label, behaviour in behaviours(plan, graph, agent, guard, penalty).items():
-        cells = []
-        for against in ("behaviour", "adversary"):
-            runs = [simulate(plan, graph, MissionSpec(
-                agent, guard, args.steps, args.horizon, penalty, planner="minimax",
-                behaviours=behaviour, plan_against=against, seed=seed))
-                for seed in range(args.missions)]
-            cells.append(summary(runs))
-        (vb, eb, ab, db, sb), (va, ea, aa, da, sa) = cells
+        batches = [simulate_missions(plan, graph, MissionSpec(
+            agent, guard, args.steps, args.horizon, penalty, planner="minimax",
+            behaviours=behaviour, plan_against=against, seed=0), args.missions).missions
+            for against in ("behaviour", "adversary")]
+        (vb, eb, ab, db, sb), (va, ea, aa, da, sa) = (summary(runs) for runs in batches)
+        # the plans meet the same seeds: the difference's error, mission by mission
+        paired = standard_error([b.value - a.value for b, a in zip(*batches, strict=True)])
         rows.append(f"| {name} ({graph.number_of_nodes()} nodes, P = {penalty:g}) | {label} | "
                     f"{vb:.2f} ± {eb:.2f} | {ab:.2f} | {db:.2f} | {sb:.0%} | "
                     f"{va:.2f} ± {ea:.2f} | {aa:.2f} | {da:.2f} | {sa:.0%} | "
-                    f"{vb - va:+.2f} |")
+                    f"{vb - va:+.2f} ± {paired:.2f} |")
         print(rows[-1], flush=True)
     print(f"<!-- {name}: load {os.getloadavg()[0]:.1f} -->", flush=True)
     return rows
@@ -126,7 +131,7 @@ def main() -> None:
     print(f"{args.missions} missions per row, {args.steps} steps, H = {args.horizon}; "
           "means over the missions (value ± its standard error)\n")
     print("| map | guard | value (vs behaviour) | area | detections | detected | "
-          "value (vs adversary) | area | detections | detected | difference |")
+          "value (vs adversary) | area | detections | detected | difference (per-seed SE) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name in args.maps:
         compare_map(name, args)
