@@ -16,8 +16,8 @@ with two merges that keep the future value:
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
 
+from ..game.behaviours import BehaviourGame
 from ..game.core import AGENT, GUARD
 
 
@@ -26,8 +26,8 @@ class ChanceKeys:
     sorted, ``order`` (slot s of the key holds guard ``order[s]`` of the state; None: as is).
     ``merge_guards`` False keeps every guard in its own slot."""
 
-    def __init__(self, game: Any, merge_guards: bool = True) -> None:
-        self.game = game
+    def __init__(self, behaviour_game: BehaviourGame, merge_guards: bool = True) -> None:
+        game = self.behaviour_game = behaviour_game
         #: the behaving guards whose memory can change before their move: a patroller (its
         #: route point) or an alert guard (its chase); a plain random walker's never does
         self.remembering = tuple(i for i in game.behaving
@@ -44,7 +44,7 @@ class ChanceKeys:
     def key(self, state: tuple) -> tuple[tuple, tuple[int, ...] | None]:
         t, turn, a, g, token, _, memory = state
         if self.remembering:
-            intent = self.game.intent
+            intent = self.behaviour_game.intent
             moved = self.rank[turn - GUARD] if turn != AGENT else 0
             memory = list(memory)
             for i in self.remembering:
