@@ -10,6 +10,7 @@ the bounds are admissible on every state.
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -180,9 +181,13 @@ def test_solvers_send_a_team_of_one_to_the_one_guard_game(method):
 
 
 @pytest.mark.parametrize("guards", [1, 2])
-def test_a_game_of_adversary_behaviours_is_refused_by_solvers_without_chance(guards):
+def test_a_game_of_adversary_behaviours_is_refused_by_bruteforce_and_played_by_mcts(guards):
     game = random_behaviour_game(3, ("adversary",) * guards, n=6, horizon=2)
-    for method in ("bruteforce", "mcts"):
-        with pytest.raises(SolverError, match="guard behaviours"):
-            solve(game, method, seed=0)
-    assert solve(game, "minimax").value == pytest.approx(expectimax_value(game), abs=1e-9)
+    with pytest.raises(SolverError, match="guard behaviours"):
+        solve(game, "bruteforce", seed=0)
+    exact = expectimax_value(game)
+    assert solve(game, "minimax").value == pytest.approx(exact, abs=1e-9)
+    sampled = solve(game, "mcts", seed=0, iterations=2000)  # MCTS plays chance nodes
+    low = -math.inf if sampled.value_lower is None else sampled.value_lower
+    high = math.inf if sampled.value_upper is None else sampled.value_upper
+    assert low - 1e-9 <= exact <= high + 1e-9
