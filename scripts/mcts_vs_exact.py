@@ -11,10 +11,15 @@ drawn with ``--seed``; MCTS runs with ``--mcts-seed`` (default: ``--seed``).
 
 The exact reference is the minimax solver on the whole game and on the T - 1 sub-games after
 each first move (:func:`roadmap_stealth.search.first_moves.first_move_values`). MCTS runs
-in this process (``solve(game, "mcts", max_seconds=...)``, the game already built), or with
+in this process (``solve(game, "mcts", max_seconds=...)`` on a freshly built game, so that its
+tables start cold as in a command; the build is not timed), or with
 ``--whole-command`` as ``roadmap-stealth solve MAP ... --method mcts --max-seconds S --seed S
 --json`` in a fresh process, timed from start to exit (the budget then covers the imports
-and the game's build too).
+and the game's build too). ``--clock cpu`` (in this process only) counts the budget in CPU
+seconds of the process instead of wall seconds: what the budget buys on an idle machine, so
+that a loaded machine's figures can be set beside an idle one's. Each run prints the load
+average (1 minute) at its start and end; the ``exact`` column says whether the exact slice
+of the budget (docs/mcts.md "The exact slice") answered the game.
 
     python scripts/mcts_vs_exact.py --games 30 --seconds 1 -T 10
     python scripts/mcts_vs_exact.py --grid random --grids 5 --games 10 --grid-seed 100
@@ -29,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -43,8 +49,9 @@ from roadmap_stealth.game.instances import grid_game
 from roadmap_stealth.loaders import bundled_map
 from roadmap_stealth.loaders.grid_text import plan_from_ascii
 from roadmap_stealth.roadmaps import grid_graph
-from roadmap_stealth.search import solve
+from roadmap_stealth.search import Termination, solve
 from roadmap_stealth.search.first_moves import first_move_values
+from roadmap_stealth.search.mcts import MCTSSolver
 
 
 def bundled_density() -> float:
@@ -125,7 +132,13 @@ def main() -> None:
                         help="run each search as a whole solve command in a fresh process")
     parser.add_argument("--presets", nargs="+", default=["default"],
                         help="MCTS presets to compare (default, macro, paper, uct)")
+    parser.add_argument("--clock", choices=["wall", "cpu"], default="wall",
+                        help="what --seconds counts in this process: wall seconds or CPU "
+                        "seconds of the process (what they buy on an idle machine)")
     args = parser.parse_args()
+    if args.whole_command and args.clock == "cpu":
+        parser.error("--clock cpu counts this process's time: not with --whole-command")
+    print(f"load average at start: {os.getloadavg()[0]:.2f}")
     args.mcts_seed = args.seed if args.mcts_seed is None else args.mcts_seed
     if args.grid == "bundled":
         grids = [("bundled", bundled_map(S.PAPER_GRID).read_text())]
@@ -134,10 +147,11 @@ def main() -> None:
                  for s in range(args.grid_seed, args.grid_seed + args.grids)]
     within = dict.fromkeys(args.presets, 0)
     estimates = dict.fromkeys(args.presets, 0)
+    solved = dict.fromkeys(args.presets, 0)
     total = 0
     print("| grid | agent | guard | preset | exact | MCTS move's value | gap % | MCTS value "
-          "| value gap % | interval | MCTS s | iterations |")
-    print("|---|---:|---:|---|---:|---:|---:|---:|---:|---|---:|---:|")
+          "| value gap % | interval | MCTS s | iterations | exact slice |")
+    print("|---|---:|---:|---|---:|---:|---:|---:|---:|---|---:|---:|---|")
     with tempfile.TemporaryDirectory() as folder:
         for label, text in grids:
             map_path = Path(folder) / "grid.txt"
@@ -152,10 +166,13 @@ def main() -> None:
                     if args.whole_command:
                         answer, seconds = whole_command(map_path, agent, guard, args, preset)
                     else:
+                        clock = time.process_time if args.clock == "cpu" else time.perf_counter
+                        # a fresh build: the search starts with cold tables, as a command's
+                        fresh = grid_game(text, agent, guard, args.horizon, args.penalty)
                         t0 = time.perf_counter()
-                        answer = solve(game, "mcts", max_seconds=args.seconds,
-                                       iterations=10**9, seed=args.mcts_seed,
-                                       preset=preset).to_json()
+                        answer = MCTSSolver(fresh, iterations=10**9, seed=args.mcts_seed,
+                                            preset=preset).solve(
+                            Termination(max_seconds=args.seconds, clock=clock)).to_json()
                         seconds = time.perf_counter() - t0
                     move_value = values[ids.index(answer["agent_nodes"][1])]
                     scale = max(abs(exact), 1e-9)
@@ -165,18 +182,23 @@ def main() -> None:
                     estimates[preset] += value_gap <= args.tolerance
                     lo, hi = answer["value_lower"], answer["value_upper"]
                     interval = f"[{lo:.2f}, {hi:.2f}]" if None not in (lo, hi) else "-"
+                    attempt = answer["stats"].get("exact")
+                    sliced = "-" if attempt is None else "solved" if attempt["solved"] else "cut"
+                    solved[preset] += sliced == "solved"
                     print(f"| {label} | {agent} | {guard} | {preset} | {exact:.3f} | "
                           f"{move_value:.3f} | {100 * gap:.2f} | {answer['value']:.3f} | "
                           f"{100 * value_gap:.2f} | {interval} | {seconds:.2f} | "
-                          f"{answer['stats'].get('iterations')} |", flush=True)
+                          f"{answer['stats'].get('iterations')} | {sliced} |", flush=True)
     print()
     where = "whole command" if args.whole_command else "search"
+    unit = "CPU s" if args.clock == "cpu" else "s"
     for preset in args.presets:
         print(f"{preset}: within {100 * args.tolerance:g}% of exact: {within[preset]}/{total} "
               f"({100 * within[preset] / total:.0f}%) by the move's exact value, "
               f"{estimates[preset]}/{total} ({100 * estimates[preset] / total:.0f}%) by the "
-              f"reported value; T = {args.horizon}, P = {args.penalty:g}, {args.seconds:g} s "
-              f"per {where}")
+              f"reported value; {solved[preset]} answered by the exact slice; "
+              f"T = {args.horizon}, P = {args.penalty:g}, {args.seconds:g} {unit} per {where}")
+    print(f"load average at end: {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":
