@@ -102,8 +102,9 @@ def start_pairs(text: str, count: int, seed: int) -> list[tuple[tuple, tuple]]:
 
 
 def whole_command(map_path: Path, agent: tuple, guard: tuple, args: argparse.Namespace,
-                  preset: str) -> tuple[dict, float]:
-    """The JSON answer and wall seconds of one ``roadmap-stealth solve`` process."""
+                  preset: str) -> tuple[dict | None, float, str]:
+    """The JSON answer (None when the command refused or failed), wall seconds and the last
+    line of stderr of one ``roadmap-stealth solve`` process."""
     cmd = [sys.executable, "-m", "roadmap_stealth", "solve", str(map_path),
            "--agent", f"{agent[0]:g},{agent[1]:g}", "--guard", f"{guard[0]:g},{guard[1]:g}",
            "-T", str(args.horizon), "-P", f"{args.penalty:g}", "--method", "mcts",
@@ -112,8 +113,12 @@ def whole_command(map_path: Path, agent: tuple, guard: tuple, args: argparse.Nam
     if preset != "default":
         cmd += ["--preset", preset]
     t0 = time.perf_counter()
-    done = subprocess.run(cmd, capture_output=True, text=True, check=True)
-    return json.loads(done.stdout), time.perf_counter() - t0
+    done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    seconds = time.perf_counter() - t0
+    said = (done.stderr.strip().splitlines() or [""])[-1]
+    if done.returncode != 0:
+        return None, seconds, said
+    return json.loads(done.stdout), seconds, said
 
 
 def main() -> None:
@@ -148,6 +153,7 @@ def main() -> None:
     within = dict.fromkeys(args.presets, 0)
     estimates = dict.fromkeys(args.presets, 0)
     solved = dict.fromkeys(args.presets, 0)
+    failed = dict.fromkeys(args.presets, 0)
     total = 0
     print("| grid | agent | guard | preset | exact | MCTS move's value | gap % | MCTS value "
           "| value gap % | interval | MCTS s | iterations | exact slice |")
@@ -164,7 +170,14 @@ def main() -> None:
                 total += 1
                 for preset in args.presets:
                     if args.whole_command:
-                        answer, seconds = whole_command(map_path, agent, guard, args, preset)
+                        answer, seconds, said = whole_command(map_path, agent, guard, args,
+                                                              preset)
+                        if answer is None:  # a miss by both measures (the build took the budget)
+                            failed[preset] += 1
+                            print(f"| {label} | {agent} | {guard} | {preset} | {exact:.3f} | "
+                                  f"no answer: {said[:120]} | | | | | {seconds:.2f} | | |",
+                                  flush=True)
+                            continue
                     else:
                         clock = time.process_time if args.clock == "cpu" else time.perf_counter
                         # a fresh build: the search starts with cold tables, as a command's
@@ -197,6 +210,7 @@ def main() -> None:
               f"({100 * within[preset] / total:.0f}%) by the move's exact value, "
               f"{estimates[preset]}/{total} ({100 * estimates[preset] / total:.0f}%) by the "
               f"reported value; {solved[preset]} answered by the exact slice; "
+              f"{failed[preset]} commands without an answer; "
               f"T = {args.horizon}, P = {args.penalty:g}, {args.seconds:g} {unit} per {where}")
     print(f"load average at end: {os.getloadavg()[0]:.2f}")
 
