@@ -25,7 +25,8 @@ no pipeline stage imports the experiments, the plotting layer or the command lin
   frames); :func:`~roadmap_stealth.game.instances.grid_game` and
   :func:`~roadmap_stealth.graphio.read_graph` load the floor-plan readers (about a second:
   SciPy's image module) only when called, so importing the game or the graph I/O does not;
-  the solver registry and the roadmap methods import a method's module on first use; the floor
+  the solver registry and the roadmap methods import a method's module on first use; the dodge
+  bound of the behaviour game loads SciPy's sparse matrices when it first builds a table; the floor
   plan, which every module imports, loads the viewer's drawing code only when a notebook draws
   it;
 * **a real cycle**: none is left inside the package. Where a lower module once reached up for a

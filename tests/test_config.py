@@ -49,3 +49,16 @@ def test_help_loads_neither_the_geometry_nor_the_search():
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             check=True).stdout.split()
     assert not loaded
+
+
+def test_a_solve_on_a_grid_loads_no_scipy(tmp_path):
+    """SciPy's import costs a fifth of a second on every command: a solve on a grid plan
+    (which imports the behaviour game's module too) leaves it unloaded."""
+    plan = Path(__file__).resolve().parents[1] / "maps" / "paper_25x15.txt"
+    done = subprocess.run([sys.executable, "-X", "importtime", "-m", "roadmap_stealth", "solve",
+                           str(plan), "--agent", "12.5,8.5", "--guard", "3.5,3.5", "-T", "3",
+                           "-P", "3"], capture_output=True, text=True, check=True, cwd=tmp_path)
+    imported = [line.rsplit("|", 1)[-1].strip() for line in done.stderr.splitlines()
+                if line.startswith("import time:")]
+    assert "roadmap_stealth.game.behaviours" in imported
+    assert not [name for name in imported if name.split(".")[0] == "scipy"]

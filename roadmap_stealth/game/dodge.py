@@ -25,7 +25,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy import sparse
 
 from .core import hop_distances
 
@@ -66,6 +65,8 @@ class DodgeTable:
                     rows.append(r)
                     cols.append(c)
                     probs.append(1.0 / len(candidates))
+        from scipy import sparse  # start-up cost: every command imports the behaviour game
+
         move = sparse.csr_matrix((probs, (rows, cols)), shape=(n_s, n_s))
         matrix = game.kind_detect_matrix[game.guard_kinds[i]]
         nodes = np.fromiter((node for node, _ in states), dtype=np.intp, count=n_s)
