@@ -21,12 +21,15 @@ from roadmap_stealth.game.instances import random_behaviour_game, random_team_ga
 from roadmap_stealth.game.regions import PolygonCover
 from roadmap_stealth.search import solve
 from roadmap_stealth.search.expectimax import RULES
-from roadmap_stealth.testing import exact_values, expectimax_value, joint_minimax_value
+from roadmap_stealth.testing import (
+    BEHAVIOUR_MIXES,
+    exact_values,
+    expectimax_value,
+    joint_minimax_value,
+)
 
 SMALL = settings(max_examples=30, deadline=None)
-MIXES = st.sampled_from([("random",), ("patrol",), ("random", "adversary"),
-                         ("patrol", "adversary"), ("random", "patrol"), ("adversary", "random"),
-                         ("adversary", "patrol", "random")])
+MIXES = st.sampled_from(BEHAVIOUR_MIXES)
 RULE_SETS = st.one_of(
     st.just(None), st.just(()),
     st.sampled_from(RULES).map(lambda r: tuple(x for x in RULES if x != r)),

@@ -25,12 +25,10 @@ from roadmap_stealth.search import solve
 from roadmap_stealth.search.chance_keys import ChanceKeys
 from roadmap_stealth.search.expectimax import RULES, ExpectimaxSolver
 from roadmap_stealth.search.termination import Termination
-from roadmap_stealth.testing import exact_values, expectimax_value
+from roadmap_stealth.testing import BEHAVIOUR_MIXES, exact_values, expectimax_value
 
 SMALL = settings(max_examples=30, deadline=None)
-MIXES = st.sampled_from([("random",), ("patrol",), ("random", "adversary"),
-                         ("patrol", "adversary"), ("random", "patrol"), ("adversary", "random"),
-                         ("adversary", "patrol", "random")])
+MIXES = st.sampled_from(BEHAVIOUR_MIXES)
 
 
 def _states(game):

@@ -22,6 +22,7 @@ from roadmap_stealth.roadmaps import build_roadmap
 from roadmap_stealth.search import solve
 from roadmap_stealth.search.mcts_chance_readout import walk_floor
 from roadmap_stealth.testing import (
+    BEHAVIOUR_MIXES,
     exact_values,
     expectimax_value,
     first_move_values,
@@ -30,9 +31,7 @@ from roadmap_stealth.testing import (
 )
 
 SMALL = settings(max_examples=40, deadline=None)
-MIXES = st.sampled_from([("random",), ("patrol",), ("random", "adversary"),
-                         ("patrol", "adversary"), ("random", "patrol"), ("adversary", "random"),
-                         ("adversary", "patrol", "random")])
+MIXES = st.sampled_from(BEHAVIOUR_MIXES)
 #: option sets: the presets and single switches flipped (bounds, transpositions, tail, rollout)
 OPTIONS = st.sampled_from([
     {}, {"preset": "paper"}, {"preset": "uct"}, {"transpositions": False}, {"tail": 0},

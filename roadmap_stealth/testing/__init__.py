@@ -142,6 +142,13 @@ def joint_minimax_value(game: Any) -> float:
     return future(0, game.agent_start, tuple(game.guard_starts), game.initial_token())
 
 
+#: Teams of behaviours the property tests draw from (``random_behaviour_game``'s kinds): one
+#: behaving guard alone, with an adversary, two behaviours, and all three kinds together.
+BEHAVIOUR_MIXES: tuple[tuple[str, ...], ...] = (
+    ("random",), ("patrol",), ("random", "adversary"), ("patrol", "adversary"),
+    ("random", "patrol"), ("adversary", "random"), ("adversary", "patrol", "random"))
+
+
 def expectimax_value(game: Any) -> float:
     """The expected value of a game with guard behaviours by brute force over *joint* moves.
 
