@@ -143,6 +143,13 @@ class MissionResult:
         return max(1, len(self.guard_policies))
 
     @property
+    def opponents(self) -> str:
+        """Who the agent faced, for titles: "random guard", "2 guards (random, patrol)"."""
+        if self.team_size == 1:
+            return f"{self.guard_policy} guard"
+        return f"{self.team_size} guards ({', '.join(self.guard_policies)})"
+
+    @property
     def guard_paths(self) -> list[list[int]]:
         """Every guard's nodes, t = 0..L, in team order (one guard: ``[guard_path]``)."""
         return [list(self.guard_path)] if self.team_size == 1 else [list(p) for p in

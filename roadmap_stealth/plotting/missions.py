@@ -35,9 +35,7 @@ def draw_mission_frame(ax: Any, plan: Any, mission: Any, t: int) -> None:
     area = mission.initial_area if t == 0 else steps[-1].area
     detections = 0 if t == 0 else steps[-1].detections
     tracks = guard_tracks(mission)
-    against = (f"{mission.guard_policy} guard" if len(tracks) == 1 else
-               f"{len(tracks)} guards ({', '.join(getattr(mission, 'guard_policies', []))})")
-    plot_plan(ax, plan, title=f"{mission.planner} vs {against}: t = {t}, "
+    plot_plan(ax, plan, title=f"{mission.planner} vs {mission.opponents}: t = {t}, "
                               f"seen {area:.1f}, detected {detections}x")
     for k, (_, regions) in enumerate(tracks):
         if regions:

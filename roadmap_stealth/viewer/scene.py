@@ -156,7 +156,8 @@ def plan_scene(plan: Any, graph: Any = None, viewpoints: Sequence[Any] = (),
 def mission_scene(plan: Any, graph: Any, mission: Any, title: str = "") -> dict[str, Any]:
     """An online mission: both tracks, the seen region growing, each guard's region per step."""
     builder = SceneBuilder(plan, "simulate", title or (
-        f"{mission.planner} planner against a {mission.guard_policy} guard"))
+        f"{mission.planner} planner against "
+        f"{'a ' if mission.team_size == 1 else ''}{mission.opponents}"))
     builder.roadmap(graph)
     agent_regions = list(getattr(mission, "agent_regions", None) or [])
     if not agent_regions:  # results made before per-step polygons: the unions themselves
