@@ -178,6 +178,28 @@ def office() -> FloorPlan:
     return load_plan(bundled_map("office.geojson"))
 
 
+def plan_digest(plan: FloorPlan) -> str:
+    """A short hash of what a plan reads as: its free and sight geometry byte for byte (WKB),
+    its notes and role counts. Pins a reader's output where a faster reading must not change
+    it by a single float."""
+    import hashlib
+
+    sight = b"" if plan.sight is None else shapely.to_wkb(plan.sight)
+    text = repr((plan.notes, sorted((plan.role_counts or {}).items()))).encode()
+    return hashlib.sha256(shapely.to_wkb(plan.free) + b"|" + sight + b"|" + text).hexdigest()[:16]
+
+
+#: GEOS and ezdxf of the pinned DXF digests: other versions may round a float differently.
+PINNED_DXF_VERSIONS = ((3, 14, 1), "1.4.5")
+
+
+def skip_unless_pinned_versions() -> None:
+    import ezdxf
+
+    if (shapely.geos_version, ezdxf.__version__) != PINNED_DXF_VERSIONS:
+        pytest.skip(f"digests pinned under GEOS and ezdxf {PINNED_DXF_VERSIONS}")
+
+
 #: The office's rooms and corridor, from its layout (walls 0.2 thick; see maps/office.geojson).
 OFFICE_ROOMS = {
     "A": box(0, 11.2, 10, 20), "B": box(10.2, 11.2, 20, 20), "C": box(20.2, 11.2, 30, 20),

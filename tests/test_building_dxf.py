@@ -15,7 +15,7 @@ import ezdxf
 import numpy as np
 import pytest
 import shapely
-from conftest import assert_sight_stops_at
+from conftest import assert_sight_stops_at, plan_digest, skip_unless_pinned_versions
 from ezdxf import bbox
 from shapely.geometry import Polygon
 
@@ -67,6 +67,14 @@ def test_real_drawing_units_extents_and_layers(office_floor):
     assert walls == 138 and office_floor.role_counts["wall"] >= walls  # plus walls in blocks
     assert office_floor.role_counts["door"] > 80  # 83 door blocks, a few loose door lines
     assert any("millimetres" in n for n in office_floor.notes)
+
+
+def test_real_drawing_reads_as_pinned(office_floor):
+    """The real drawing's free and sight geometry, notes and counts, byte for byte as the
+    reading by transformed copies of every block entity gave them."""
+    skip_unless_pinned_versions()
+    assert plan_digest(office_floor) == "e047da8053e1c699"
+    assert plan_digest(load_plan(bundled_map("office.dxf"))) == "966edc5ea1153632"
 
 
 def test_real_drawing_sight_stops_at_its_wall_polylines(office_floor):

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+from conftest import plan_digest, skip_unless_pinned_versions
 
 from roadmap_stealth import load_plan
 from roadmap_stealth.floorplan import FloorPlan
@@ -79,3 +80,11 @@ def test_walls_stop_sight_and_glass_does_not(pavilion, reference):
     a, b = (30.4, 9.0), (29.6, 9.0)  # either side of the glass wall at x = 30.16
     assert not pavilion.contains(30.16, 9.0)  # the pane blocks motion
     assert pavilion.contains(*a) and pavilion.contains(*b) and sees(pavilion, a, b)
+
+
+def test_the_reading_is_pinned(pavilion):
+    """Free and sight geometry, notes and counts byte for byte as the reading by transformed
+    copies of every block entity gave them (with and without the glass layer's rule)."""
+    skip_unless_pinned_versions()
+    assert plan_digest(pavilion) == "c2321e57f7a297f5"
+    assert plan_digest(load_plan(PAVILION)) == "280e54c27f6252d1"

@@ -28,7 +28,7 @@ import math
 import re
 from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import shapely
@@ -127,15 +127,17 @@ def plan_from_dxf(data: bytes, source: str | None = None, *, layers: str | None 
     by_role: dict[str, dict[str, list]] = {}
     ignored: Counter = Counter()
     used_rules: set[str] = set()
-    for entity, layer, group in _entities(doc.modelspace(), rules, source):
-        role = layer_role(layer, rules)
+    roles = _LayerRoles(rules)
+    blocks: dict[int, BlockLines] = {}
+    for entity, layer, group in _entities(doc.modelspace(), roles, blocks, source):
+        role = roles(layer)
         if layer.strip().lower() in rules:
             used_rules.add(layer.strip().lower())
         if role is None or role == "ignore":
             ignored[layer] += 1
             continue
         shapes = by_role.setdefault(role, {"regions": [], "lines": {}, "hulls": []})
-        _add_entity(entity, scale, shapes, group, role == "door", source)
+        _add_entity(entity, scale, shapes, group, role == "door", blocks, source)
     missing = sorted(set(rules) - used_rules)
     if missing:
         raise FloorPlanError(f"layer rule(s) for {', '.join(missing)} name no layer with "
@@ -176,14 +178,15 @@ def _read(data: bytes, ezdxf, recover):
     return recover.read(io.BytesIO(data))[0]
 
 
-def _entities(space, rules: dict[str, str], source: str | None
+def _entities(space, roles: _LayerRoles, blocks: dict[int, BlockLines], source: str | None
               ) -> Iterator[tuple[Any, str, int]]:
     """(entity, layer, group) of every entity, INSERTs exploded (nested, with transforms);
     entities inside a block on layer ``0`` take the INSERT's layer, as CAD draws them.
     ``group`` numbers the top-level INSERT an entity came from (-1: drawn directly), so each
     block's line work is closed on its own. Block entities the loader draws come transformed
-    (:func:`_exploded`); the others (on a layer without a role, or of a kind it does not draw)
-    come as the block holds them: only their layer is read."""
+    (:func:`_exploded`; a LINE as a :class:`PlacedLine`); the others (on a layer without a
+    role, or of a kind it does not draw) come as the block holds them: only their layer is
+    read. ``blocks`` keeps each block definition's :class:`BlockLines`."""
     count = 0
     stack: list[tuple[Any, str | None, int, int]] = [
         (e, None, 0, k) for k, e in reversed(list(enumerate(space)))]
@@ -194,7 +197,7 @@ def _entities(space, rules: dict[str, str], source: str | None
             raise FloorPlanError(f"the drawing has more than {MAX_DXF_ENTITIES} entities once "
                                  "blocks are exploded; refused", source)
         layer = _layer(entity, inherited)
-        role = layer_role(layer, rules)
+        role = roles(layer)
         if entity.dxftype() != "INSERT" or role in (None, "ignore"):
             yield entity, layer, -1 if depth == 0 else group  # a block without a role: whole
             continue
@@ -207,15 +210,29 @@ def _entities(space, rules: dict[str, str], source: str | None
         def drawn(child: Any, layer: str = layer) -> bool:
             kind = child.dxftype()
             return ((kind in DRAWN_KINDS or kind == "INSERT")
-                    and layer_role(_layer(child, layer), rules) not in (None, "ignore"))
+                    and roles(_layer(child, layer)) not in (None, "ignore"))
 
-        children = _exploded(entity, drawn, source)
+        children = _exploded(entity, drawn, source, blocks)
         stack.extend((c, layer, depth + 1, group) for c in reversed(children))
+
+
+class _LayerRoles:
+    """:func:`layer_role` under fixed rules, each layer name worked out once (a drawing's
+    block entities ask for the same few layers tens of thousands of times)."""
+
+    def __init__(self, rules: dict[str, str]) -> None:
+        self.rules = rules
+        self.known: dict[str, str | None] = {}
+
+    def __call__(self, layer: str) -> str | None:
+        if layer not in self.known:
+            self.known[layer] = layer_role(layer, self.rules)
+        return self.known[layer]
 
 
 def _layer(entity: Any, inherited: str | None) -> str:
     """An entity's layer; one on layer ``0`` inside a block takes the INSERT's."""
-    layer = entity.dxf.get("layer", "0")
+    layer = entity.layer if isinstance(entity, PlacedLine) else entity.dxf.get("layer", "0")
     return inherited if inherited is not None and layer == "0" else layer
 
 
@@ -224,25 +241,74 @@ PATH_KINDS = frozenset({"LINE", "LWPOLYLINE", "POLYLINE", "ARC", "CIRCLE", "ELLI
 DRAWN_KINDS = PATH_KINDS | {"HATCH"}
 
 
-def _exploded(insert: Any, wanted: Callable[[Any], bool], source: str | None) -> list[Any]:
+class PlacedLine(NamedTuple):
+    """A block's LINE placed by an INSERT: its end points in drawing units, (2, 2)."""
+
+    points: np.ndarray
+    layer: str
+
+    def dxftype(self) -> str:
+        return "LINE"
+
+
+class BlockLines:
+    """A block definition's entities (ATTDEFs left out: ezdxf leaves them out too, they are
+    the INSERT's attribs) with the end points of its LINEs read once, (k, 2, 3) in block
+    coordinates, so that each INSERT places them by one matrix product instead of copying
+    and transforming every line (most entities of a drawing's blocks are lines)."""
+
+    def __init__(self, block: Any) -> None:
+        self.children = [c for c in block if c.dxftype() != "ATTDEF"]
+        ends: list[tuple[tuple[float, ...], tuple[float, ...]]] = []
+        self.line_at: dict[int, int] = {}  # child position -> row of ``ends``
+        for k, child in enumerate(self.children):
+            if child.dxftype() != "LINE":
+                continue
+            try:
+                start, end = tuple(child.dxf.start), tuple(child.dxf.end)
+            except Exception:  # noqa: S112  a broken line goes the general way
+                continue
+            self.line_at[k] = len(ends)
+            ends.append((start, end))
+        self.ends = np.array(ends, dtype=float).reshape(-1, 2, 3)
+
+    def placed(self, m: Any) -> np.ndarray:
+        """The LINEs' end points under the 4 x 4 matrix ``m``, (k, 2, 2): the arithmetic of
+        ezdxf's ``Matrix44.transform`` (``x m0 + y m4 + z m8 + m12``), in its order, so each
+        coordinate is the float a transformed copy of the LINE would hold."""
+        v = tuple(m)
+        x, y, z = self.ends[..., 0], self.ends[..., 1], self.ends[..., 2]
+        return np.stack([x * v[0] + y * v[4] + z * v[8] + v[12],
+                         x * v[1] + y * v[5] + z * v[9] + v[13]], axis=-1)
+
+
+def _exploded(insert: Any, wanted: Callable[[Any], bool], source: str | None,
+              blocks: dict[int, BlockLines]) -> list[Any]:
     """The entities of an INSERT's block, in the block's order: those ``wanted`` as
     ``insert.virtual_entities()`` yields them (ezdxf's copy, then its transform to the
-    INSERT's place), the others untransformed. Copying is most of an explosion (hatch
-    boundaries and nested blocks are deep copies), and a door's hatches, text and furniture
-    layers without a role are never drawn."""
+    INSERT's place; a LINE placed by :meth:`BlockLines.placed` instead), the others
+    untransformed. Copying is most of an explosion (hatch boundaries and nested blocks are
+    deep copies), and a door's hatches, text and furniture layers without a role are never
+    drawn. ``blocks`` keeps each block definition's :class:`BlockLines`."""
     from ezdxf.entities.copy import CopyNotSupported
 
     try:
         block = insert.block()
         if block is None:
             raise ValueError(f"block {insert.dxf.get('name', '?')!r} is not defined")
+        content = blocks.get(id(block))
+        if content is None:
+            content = blocks[id(block)] = BlockLines(block)
         m = insert.matrix44()
+        placed = content.placed(m) if content.line_at else None
         out: list[Any] = []
-        for child in block:
-            if child.dxftype() == "ATTDEF":  # ezdxf leaves these out (the INSERT's attribs)
-                continue
+        for k, child in enumerate(content.children):
             if not wanted(child):
                 out.append(child)
+                continue
+            row = content.line_at.get(k)
+            if row is not None:
+                out.append(PlacedLine(placed[row], child.dxf.get("layer", "0")))
                 continue
             try:
                 copy = child.copy()
@@ -290,17 +356,17 @@ def _transformed(entity: Any, m: Any) -> list[Any]:
 
 
 def _add_entity(entity: Any, scale: float, shapes: dict[str, Any], group: int,
-                door: bool, source: str | None) -> None:
+                door: bool, blocks: dict[int, BlockLines], source: str | None) -> None:
     from ezdxf import path as dxfpath
 
     kind = entity.dxftype()
     if kind == "INSERT":  # a door block: the convex hull of everything it draws
-        pts = []
-        for child in _exploded(entity, lambda c: c.dxftype() in PATH_KINDS, source):
-            for line in _polylines(child, scale, dxfpath):
-                pts.extend(line)
+        drawn = [line for child in _exploded(entity, lambda c: c.dxftype() in PATH_KINDS,
+                                             source, blocks)
+                 for line in _polylines(child, scale, dxfpath)]
+        pts = np.concatenate(drawn) if drawn else np.empty((0, 2))
         if len(pts) >= 3:
-            shapes["hulls"].append(shapely.MultiPoint(pts).convex_hull)
+            shapes["hulls"].append(shapely.multipoints(pts).convex_hull)
         return
     if kind == "HATCH":
         paths = list(dxfpath.from_hatch(entity))
@@ -327,7 +393,10 @@ def _add_entity(entity: Any, scale: float, shapes: dict[str, Any], group: int,
 def _polylines(entity: Any, scale: float, dxfpath) -> list[np.ndarray]:
     """The entity's drawn polylines in metres (:func:`_paths` flattened). A LINE's are its
     two end points, read directly: the same floats its path's flattening gives, without the
-    path (most entities of a drawing are lines)."""
+    path (most entities of a drawing are lines); a :class:`PlacedLine`'s are its points."""
+    if isinstance(entity, PlacedLine):
+        arr = entity.points * scale
+        return [arr if np.isfinite(arr).all() else arr[:0]]
     if entity.dxftype() == "LINE":
         try:
             start, end = entity.dxf.start, entity.dxf.end
