@@ -23,6 +23,7 @@ CAD draws a building as line work on layers. This loader:
 
 from __future__ import annotations
 
+import functools
 import io
 import math
 import re
@@ -311,7 +312,7 @@ def _exploded(insert: Any, wanted: Callable[[Any], bool], source: str | None,
                 out.append(PlacedLine(placed[row], child.dxf.get("layer", "0")))
                 continue
             try:
-                copy = child.copy()
+                copy = child.copy(copy_strategy=_geometry_copy())
             except CopyNotSupported:
                 if hasattr(child, "virtual_entities"):
                     out.extend(t for part in child.virtual_entities()
@@ -326,6 +327,18 @@ def _exploded(insert: Any, wanted: Callable[[Any], bool], source: str | None,
     except Exception as exc:  # ezdxf raises assorted errors on broken blocks
         raise FloorPlanError(f"cannot explode block {insert.dxf.get('name', '?')!r}: "
                              f"{type(exc).__name__}: {exc}", source) from None
+
+
+@functools.cache
+def _geometry_copy() -> Any:
+    """ezdxf's copy strategy without what a drawn entity's geometry never reads: XDATA,
+    application data, extension dictionaries, proxy graphics, the link to the source (deep
+    copies of XDATA were a fifth of copying a block's entities)."""
+    from ezdxf.entities.copy import CopySettings, CopyStrategy
+
+    return CopyStrategy(CopySettings(copy_extension_dict=False, copy_xdata=False,
+                                     copy_appdata=False, copy_proxy_graphic=False,
+                                     set_source_of_copy=False))
 
 
 def _transformed(entity: Any, m: Any) -> list[Any]:
