@@ -436,9 +436,11 @@ def _flatten(p, scale: float) -> np.ndarray:
     return arr if np.isfinite(arr).all() else arr[:0]
 
 
-def _faces(lines: Sequence[np.ndarray]) -> tuple[list[Polygon], BaseGeometry]:
+def _faces(lines: Sequence[np.ndarray], loose: bool = True
+           ) -> tuple[list[Polygon], BaseGeometry]:
     """Regions the line work (polylines as (n, 2) arrays) closes, snapped to
-    :data:`SNAP_TOLERANCE`, and the lines that close nothing (dangles and cut edges)."""
+    :data:`SNAP_TOLERANCE`, and the lines that close nothing (dangles and cut edges; left
+    empty unless ``loose``: their union is a tenth of the work on a furnished floor)."""
     if not lines:
         return [], shapely.GeometryCollection()
     index = np.repeat(np.arange(len(lines)), [len(line) for line in lines])
@@ -448,8 +450,8 @@ def _faces(lines: Sequence[np.ndarray]) -> tuple[list[Polygon], BaseGeometry]:
     polys, cuts, dangles, _invalid = shapely.polygonize_full(shapely.get_parts(noded))
     if shapely.get_num_coordinates(polys) > 2 * MAX_PLAN_VERTICES:
         raise FloorPlanError("the line work closes into too many vertices", None)
-    loose = shapely.union_all([cuts, dangles])
-    return list(shapely.get_parts(polys)), loose
+    faces = list(shapely.get_parts(polys))
+    return faces, shapely.union_all([cuts, dangles]) if loose else shapely.GeometryCollection()
 
 
 def _parts(by_role: dict[str, dict[str, Any]]) -> tuple[list[tuple[str, BaseGeometry]], Counter]:
@@ -505,7 +507,8 @@ def _floor_closed_by_walls(floor_lines: dict[int, list], loose: BaseGeometry,
     if not bounds:
         return []
     largest = max(f.area for f in faces)
-    cells, _ = _faces([line for lines in floor_lines.values() for line in lines] + list(bounds))
+    cells, _ = _faces([line for lines in floor_lines.values() for line in lines] + list(bounds),
+                      loose=False)
     edge = shapely.buffer(loose, SNAP_TOLERANCE)
     own = shapely.union_all(list(faces))
     return [c for c in cells if c.area <= largest * (1 + 1e-9)
