@@ -74,7 +74,7 @@ class ByteWeights:
 
 def plane_units(bits: int, planes: Sequence[tuple[int, int]]) -> int:
     """Weighted popcount by bit planes: ``sum_j 2**j * popcount(bits & plane_j)``."""
-    return sum((bits & mask).bit_count() << j for j, mask in planes)
+    return sum([(bits & mask).bit_count() << j for j, mask in planes])
 
 
 def unpack_bits(bits: int, n: int) -> np.ndarray:
@@ -179,19 +179,18 @@ def make_arrangement(areas: np.ndarray | list[float], bits: list[int]) -> Arrang
         region_areas=tuple(areas.tolist()),
         node_bits=tuple(bits),
         frac_bits=frac_bits,
-        planes=_bit_planes(weights),
-        coarse_planes=_bit_planes(coarse),
+        planes=bit_planes(weights),
+        coarse_planes=bit_planes(coarse),
         coarse_bits=frac_bits - shift,
     )
 
 
-def _bit_planes(weights: list[int]) -> tuple[tuple[int, int], ...]:
+def bit_planes(weights: Sequence[int] | np.ndarray) -> tuple[tuple[int, int], ...]:
     """(j, mask of regions whose weight has bit j set), for the weighted popcount."""
-    top = max(weights, default=0).bit_length()
-    w = np.array(weights, dtype=np.int64)
-    planes = []
-    for j in range(top):
-        flags = ((w >> j) & 1).astype(bool)
-        if flags.any():
-            planes.append((j, bits_of(flags)))
-    return tuple(planes)
+    w = np.asarray(weights, dtype=np.int64)
+    top = int(w.max()).bit_length() if len(w) else 0
+    flags = (w[None, :] >> np.arange(top, dtype=np.int64)[:, None]) & 1  # (plane, region)
+    rows = np.packbits(flags.astype(np.uint8), axis=1, bitorder="little")
+    used = flags.any(axis=1)
+    return tuple((j, int.from_bytes(rows[j].tobytes(), "little"))
+                 for j in range(top) if used[j])

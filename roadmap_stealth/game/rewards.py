@@ -27,6 +27,7 @@ from typing import Protocol, runtime_checkable
 
 from ..errors import GameError
 from .arrangement import Arrangement
+from .projections import Projection, ProjectionTree
 
 
 @runtime_checkable
@@ -67,6 +68,15 @@ class ExplorationReward:
     #: Bytes of region bit sets unioned per level of reach sets before deeper levels give up
     #: tightness (a 1,000-node raster game at T = 20 spent seconds on them before the search).
     REACH_WORK = 1 << 30
+    #: Regions from which areas missing from the caches are summed on a :class:`Projection` of
+    #: the subtree the search is in (below it the whole arrangement's bit planes are cheap).
+    PROJECTION_MIN_REGIONS = 4096
+    #: A gain bound over at least PROJECTION_MIN_STEPS moves opens a projection of its subtree
+    #: when the best projection at hand holds more than PROJECTION_SPLIT groups.
+    PROJECTION_SPLIT = 4096
+    PROJECTION_MIN_STEPS = 2
+    #: Subtrees remembered before the tree of projections starts again from the whole one.
+    PROJECTION_LIMIT = 20_000
 
     def __init__(self, arrangement: Arrangement) -> None:
         self.arrangement = arrangement
@@ -81,6 +91,8 @@ class ExplorationReward:
         self._bound: dict[tuple, float] = {}
         self._bits: dict[int, int] = {}
         self._transfer: dict[tuple[int, int], float] = {}
+        self._projections: ProjectionTree | None = None
+        self._balls_seen: dict[tuple[int, int], tuple[tuple[int, ...], int]] = {}
 
     def clear_caches(self) -> None:
         """Forget cached areas and bounds (for fair timing of repeated solves)."""
@@ -88,12 +100,19 @@ class ExplorationReward:
         self._bound.clear()
         self._bits.clear()
         self._transfer.clear()
+        self._projections = None
+
+    def __getstate__(self) -> dict:
+        # projections are rebuilt when needed: pickles (games sent to workers) stay small
+        return {**self.__dict__, "_projections": None, "_balls_seen": {}}
 
     def prepare(self, balls: Sequence[Sequence[Sequence[int]]]) -> None:
         # reach bit sets are computed when first asked for: a large game only ever needs the
         # few the search touches
         self._balls = balls
         self._reach = {}
+        self._projections = None
+        self._balls_seen = {}
         # at most REACH_BYTES of cached reach bit sets (each about n_regions / 8 bytes)
         self._reach_limit = max(1024, self.REACH_BYTES // max(1, self.arrangement.n_regions // 8))
         # every region any node sees: what no path can exceed (tighter than all regions when
@@ -131,7 +150,11 @@ class ExplorationReward:
     def value(self, token: int) -> float:
         out = self._area.get(token)
         if out is None:
-            out = self.arrangement.area(self.seen_bits(token))
+            found = self._projection_for(token) if self._use_projections() else None
+            if found is None:
+                out = self.arrangement.area(self.seen_bits(token))
+            else:
+                out = math.ldexp(found.units(token), -self.arrangement.frac_bits)
             if len(self._area) >= self.CACHE_LIMIT:
                 self._area.clear()
             self._area[token] = out
@@ -199,7 +222,14 @@ class ExplorationReward:
         out = self._bound.get(key)
         if out is None:
             mask = self.reach_bits(node, steps) if tight else self.all_bits
-            out = self.arrangement.area_upper(mask & ~self.seen_bits(token))
+            found = (self._projection_at(token, node, steps)
+                     if tight and mask is not self._union and self._use_projections() else None)
+            if found is None:
+                out = self.arrangement.area_upper(mask & ~self.seen_bits(token))
+            else:
+                groups = found.reach_groups(node, steps, self._ball(node, steps)[0])
+                out = math.ldexp(found.coarse_units(groups & ~found.seen(token)),
+                                 -self.arrangement.coarse_bits)
             if len(self._bound) >= self.CACHE_LIMIT:
                 self._bound.clear()
             self._bound[key] = out
@@ -210,11 +240,49 @@ class ExplorationReward:
         key = (src, dst)
         out = self._transfer.get(key)
         if out is None:
-            extra = self.seen_bits(dst) & ~self.seen_bits(src)
-            out = self.arrangement.area_upper(extra) if extra else 0.0
+            found = self._projection_for(src, dst) if self._use_projections() else None
+            if found is None:
+                extra = self.seen_bits(dst) & ~self.seen_bits(src)
+                out = self.arrangement.area_upper(extra) if extra else 0.0
+            else:
+                extra = found.seen(dst) & ~found.seen(src)
+                out = (math.ldexp(found.coarse_units(extra), -self.arrangement.coarse_bits)
+                       if extra else 0.0)
             if len(self._transfer) >= self.CACHE_LIMIT:
                 self._transfer.clear()
             self._transfer[key] = out
+        return out
+
+
+    def _use_projections(self) -> bool:
+        arrangement = self.arrangement
+        return (not arrangement.uniform_units
+                and arrangement.n_regions >= self.PROJECTION_MIN_REGIONS)
+
+    def _projection_for(self, token: int, other: int | None = None) -> Projection:
+        """The projection of the deepest announced subtree holding ``token`` (and ``other``)."""
+        if self._projections is None:
+            self._projections = ProjectionTree(self.arrangement, len(self.node_bits),
+                                               self.PROJECTION_SPLIT, self.PROJECTION_LIMIT)
+        return self._projections.find(token, other)
+
+    def _projection_at(self, token: int, node: int, steps: int) -> Projection:
+        """The projection to answer a gain bound from ``node`` over ``steps`` moves with,
+        announcing the subtree below it (:meth:`ProjectionTree.open`)."""
+        ball, ball_mask = self._ball(node, steps)
+        self._projection_for(token)  # creates the tree on first use
+        return self._projections.open(token, ball, ball_mask, steps, self.PROJECTION_MIN_STEPS)
+
+    def _ball(self, node: int, steps: int) -> tuple[tuple[int, ...], int]:
+        """The nodes within ``steps`` moves of ``node``, and as a node bit mask."""
+        key = (node, steps)
+        out = self._balls_seen.get(key)
+        if out is None:
+            ball = tuple(self._balls[steps][node])
+            mask = 0
+            for v in ball:
+                mask |= 1 << v
+            out = self._balls_seen[key] = (ball, mask)
         return out
 
 

@@ -1,0 +1,210 @@
+"""Seen areas inside one subtree of the search, on a few merged regions instead of all of them.
+
+Below a state whose visited nodes are ``base`` (seen regions S) with ``k`` moves left from node
+``a``, every token the search meets is ``base`` plus nodes of the ball B of radius k around ``a``,
+and every area it asks for (the value of a token, a gain bound over a reach set inside B, the
+transfer bound between two such tokens) is the area of S plus, or of, a set of regions outside S
+that B's polygons cover. Regions outside S with the same cover set *restricted to B* are never
+told apart there, so they merge into one **group** whose integer weight is the sum of theirs;
+regions outside S that no polygon of B covers are left out. On the real maps a polygon covers
+half of the 36,000-560,000 regions, while four moves from the leaves a few hundred groups remain
+(docs/pruning.md, "Areas in a subtree").
+
+Sums stay exact: a group's fine and coarse weights are the integer sums of its regions' weights
+(:class:`~roadmap_stealth.game.arrangement.Arrangement`), so every area is the same integer of
+units, hence the same float, as the whole arrangement's; only the bit sets are shorter.
+A projection is derived from a larger one (the first from the arrangement itself), at a cost
+proportional to the larger one's groups times the ball's polygons.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .arrangement import Arrangement, ByteWeights, bit_planes, plane_units
+
+
+class Projection:
+    """The regions outside ``base``'s seen set, grouped by their cover sets within ``span``.
+
+    ``bits[v]``: the groups polygon ``v`` covers (for every node of the span with a polygon);
+    ``units_base``: the fine units of ``base``'s seen set. Valid for a token that contains
+    ``base`` and no node outside ``span`` (:meth:`covers`).
+    """
+
+    __slots__ = ("base", "span", "units_base", "rows", "packed", "fine", "coarse", "bits",
+                 "fine_planes", "coarse_planes", "size", "reach")
+
+    def __init__(self, base: int, span: int, units_base: int, nodes: Sequence[int],
+                 packed: np.ndarray, fine: np.ndarray, coarse: np.ndarray,
+                 planes: tuple | None = None) -> None:
+        self.base, self.span, self.units_base = base, span, units_base
+        self.rows = {v: i for i, v in enumerate(nodes)}
+        self.packed = packed  # row i: the groups of nodes[i], bit j of byte j // 8 little-endian
+        self.fine, self.coarse = fine, coarse
+        self.size = len(fine)
+        self.bits = {v: int.from_bytes(packed[i].tobytes(), "little") for i, v in enumerate(nodes)}
+        self.fine_planes, self.coarse_planes = planes or (bit_planes(fine), bit_planes(coarse))
+        self.reach: dict[tuple[int, int], int] = {}
+
+    def covers(self, token: int) -> bool:
+        """True if ``token`` holds ``base`` and no node outside the span."""
+        return token & self.base == self.base and not token & ~self.span
+
+    def seen(self, token: int) -> int:
+        """The groups seen from the nodes of a covered ``token`` beyond ``base``."""
+        out = 0
+        rest = token & ~self.base
+        bits = self.bits
+        while rest:
+            low = rest & -rest
+            out |= bits.get(low.bit_length() - 1, 0)
+            rest ^= low
+        return out
+
+    def units(self, token: int) -> int:
+        """Fine units of a covered token's seen set (the arrangement's integer)."""
+        return self.units_base + plane_units(self.seen(token), self.fine_planes)
+
+    def coarse_units(self, groups: int) -> int:
+        """Coarse units (area_upper's integer) of the regions in ``groups``."""
+        return plane_units(groups, self.coarse_planes)
+
+    def reach_groups(self, node: int, steps: int, ball: Sequence[int]) -> int:
+        """The groups some node of ``ball`` (the nodes within ``steps`` of ``node``, inside the
+        span) covers."""
+        out = self.reach.get((node, steps))
+        if out is None:
+            out = 0
+            bits = self.bits
+            for v in ball:
+                out |= bits.get(v, 0)
+            self.reach[node, steps] = out
+        return out
+
+
+class _Subtree:
+    """A node of :class:`ProjectionTree`: a subtree's base and span, and its projection once a
+    query has come from inside it (None until then)."""
+
+    __slots__ = ("base", "span", "ball", "parent", "children", "projection")
+
+    def __init__(self, base: int, span: int, ball: Sequence[int], parent: _Subtree | None,
+                 projection: Projection | None = None) -> None:
+        self.base, self.span, self.ball, self.parent = base, span, ball, parent
+        self.children: list[_Subtree] = []
+        self.projection = projection
+
+    def covers(self, token: int) -> bool:
+        return token & self.base == self.base and not token & ~self.span
+
+
+class ProjectionTree:
+    """The projections of the subtrees a depth-first search enters, each narrowing its parent.
+
+    :meth:`open` announces a subtree (a gain bound's token, node and steps); its projection is
+    only computed when a query comes from inside it (:meth:`find`), so subtrees that pruning
+    cuts cost nothing. Queries arrive in depth-first order, so the search for the deepest
+    covering subtree starts where the last one ended.
+    """
+
+    def __init__(self, arrangement: Arrangement, n_nodes: int, split: int, limit: int) -> None:
+        self.arrangement, self.n_nodes, self.split, self.limit = arrangement, n_nodes, split, limit
+        self.root: _Subtree | None = None
+        self.last: _Subtree | None = None
+        self.count = 0
+
+    def _reset(self) -> _Subtree:
+        whole = whole_projection(self.arrangement, self.n_nodes)
+        self.root = self.last = _Subtree(0, whole.span, (), None, whole)
+        self.count = 1
+        return self.root
+
+    def _deepest(self, token: int, other: int) -> _Subtree:
+        at = self.last or self._reset()
+        while at.parent is not None and not (at.covers(token) and at.covers(other)):
+            at = at.parent
+        while True:
+            for child in at.children:
+                if child.covers(token) and child.covers(other):
+                    if child.projection is None:
+                        child.projection = narrow(at.projection, child.base, child.ball,
+                                                  child.span & ~child.base)
+                    at = child
+                    break
+            else:
+                self.last = at
+                return at
+
+    def find(self, token: int, other: int | None = None) -> Projection:
+        """The projection of the deepest subtree covering ``token`` (and ``other``)."""
+        return self._deepest(token, token if other is None else other).projection
+
+    def open(self, token: int, ball: Sequence[int], ball_mask: int, steps: int,
+             min_steps: int) -> Projection:
+        """The projection to answer a gain bound with: the deepest covering ``token`` and the
+        ball; below it, a subtree for ``token`` and the ball is announced when that projection
+        holds more than ``split`` groups and ``steps >= min_steps``."""
+        if self.count >= self.limit:
+            self._reset()
+        at = self._deepest(token, token | ball_mask)
+        if at.projection.size > self.split and steps >= min_steps:
+            at.children.append(_Subtree(token, token | ball_mask, ball, at))
+            self.count += 1
+        return at.projection
+
+
+def whole_projection(arrangement: Arrangement, n_nodes: int) -> Projection:
+    """Every region its own group, nothing seen: the arrangement itself, as a projection."""
+    nodes = [v for v, bits in enumerate(arrangement.node_bits) if bits]
+    n = arrangement.n_regions
+    n_bytes = -(-n // 8)
+    packed = np.zeros((len(nodes), n_bytes), dtype=np.uint8)
+    for i, v in enumerate(nodes):
+        packed[i] = np.frombuffer(arrangement.node_bits[v].to_bytes(n_bytes, "little"),
+                                  dtype=np.uint8)
+    fine = ByteWeights(arrangement.planes, n).weights.ravel()[:n]
+    coarse = ByteWeights(arrangement.coarse_planes, n).weights.ravel()[:n]
+    return Projection(0, (1 << n_nodes) - 1, 0, nodes, packed, fine, coarse,
+                      planes=(arrangement.planes, arrangement.coarse_planes))
+
+
+def narrow(parent: Projection, base: int, ball: Sequence[int], ball_mask: int) -> Projection:
+    """The projection for ``base`` (a token the parent covers) and the nodes ``ball``: the
+    parent's groups that ``base`` does not see and some polygon of the ball covers, merged by
+    their cover sets within the ball."""
+    new_seen = parent.seen(base)
+    units_base = parent.units_base + plane_units(new_seen, parent.fine_planes)
+    nodes = [v for v in ball if v in parent.rows]
+    m = parent.size
+    cover = np.unpackbits(parent.packed[[parent.rows[v] for v in nodes]], axis=1, count=m,
+                          bitorder="little").astype(bool)
+    keep = cover.any(axis=0)
+    if new_seen:
+        seen_bytes = np.frombuffer(new_seen.to_bytes(parent.packed.shape[1], "little"),
+                                   dtype=np.uint8)
+        keep &= ~np.unpackbits(seen_bytes, count=m, bitorder="little").astype(bool)
+    cover = cover[:, keep]
+    fine, coarse = parent.fine[keep], parent.coarse[keep]
+    if cover.shape[1]:
+        cover, fine, coarse = _merge_equal_columns(cover, fine, coarse)
+    packed = np.packbits(cover, axis=1, bitorder="little")
+    return Projection(base, base | ball_mask, units_base, nodes, packed, fine, coarse)
+
+
+def _merge_equal_columns(cover: np.ndarray, fine: np.ndarray, coarse: np.ndarray):
+    """Columns of ``cover`` (a group's polygons) merged where equal, their weights summed
+    (int64: the arrangement keeps every total below 2**52, so the sums are exact)."""
+    words = np.packbits(cover, axis=0)  # (ceil(rows / 8), columns) bytes
+    pad = (-words.shape[0]) % 8
+    if pad:
+        words = np.vstack([words, np.zeros((pad, words.shape[1]), dtype=np.uint8)])
+    keys = np.ascontiguousarray(words.T).view(np.uint64)  # (columns, ceil(rows / 64))
+    order = np.lexsort(keys.T[::-1]) if keys.shape[1] > 1 else np.argsort(keys[:, 0],
+                                                                           kind="stable")
+    ordered = keys[order]
+    starts = np.flatnonzero(np.r_[True, (ordered[1:] != ordered[:-1]).any(axis=1)])
+    return (cover[:, order[starts]], np.add.reduceat(fine[order], starts),
+            np.add.reduceat(coarse[order], starts))

@@ -1,0 +1,188 @@
+"""Seen areas summed on projections of the search's subtrees (``game/projections.py``) against
+the whole arrangement and a plain per-region sum: the same integers, hence bit-identical floats,
+and the exact search unchanged (value, paths, node count, statistics) when every subtree is
+projected, checked against brute force too."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from roadmap_stealth import solve
+from roadmap_stealth.game import GameOptions, build_game
+from roadmap_stealth.game.instances import grid_game
+from roadmap_stealth.game.projections import ProjectionTree, narrow, whole_projection
+from roadmap_stealth.game.rewards import ExplorationReward
+from roadmap_stealth.roadmaps import grid_graph
+from roadmap_stealth.search.first_moves import first_move_values
+from roadmap_stealth.testing import (
+    cell_centres,
+    grid_plan,
+    memo_minimax_value,
+    random_grid,
+)
+
+ROOMS = """\
+..........
+.##....#..
+.#.....#..
+....##....
+..#.......
+"""
+
+
+def _weights(arr, coarse: bool = False) -> list[int]:
+    """Independent reference: the fixed-point region weights as make_arrangement rounds them
+    (the coarse ones rounded up by the same shift)."""
+    fine = [round(math.ldexp(a, arr.frac_bits)) for a in arr.region_areas]
+    if not coarse:
+        return fine
+    shift = arr.frac_bits - arr.coarse_bits
+    return [-((-w) >> shift) for w in fine]
+
+
+def _region_sum(bits: int, weights: list[int]) -> int:
+    return sum(w for r, w in enumerate(weights) if (bits >> r) & 1)
+
+
+def _projected(patch, on: bool) -> None:
+    """Every announced subtree projected (on), or no projection at all (off)."""
+    patch.setattr(ExplorationReward, "PROJECTION_MIN_REGIONS", 0 if on else 10**9)
+    patch.setattr(ExplorationReward, "PROJECTION_SPLIT", 0)
+    patch.setattr(ExplorationReward, "PROJECTION_MIN_STEPS", 1)
+
+
+@pytest.fixture(scope="module")
+def rooms_game():
+    game = grid_game(ROOMS, (0.5, 0.5), (8.5, 4.5), 5, 2.0)
+    assert not game.arrangement.uniform_units and game.arrangement.n_regions > 64
+    return game
+
+
+def _walk(game, rng, length: int) -> list[int]:
+    path = [game.agent_start]
+    for _ in range(length):
+        moves = game.moves[path[-1]]
+        path.append(int(moves[rng.integers(len(moves))]))
+    return path
+
+
+def _token(reward, path) -> int:
+    token = reward.initial(path[0])
+    for v in path[1:]:
+        token = reward.advance(token, v)
+    return token
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_a_chain_of_projections_sums_as_the_regions_do(rooms_game, seed):
+    """Projections narrowed along a walk (each from the last): every covered token's units,
+    reach groups and differences are the per-region sums of the whole arrangement's sets."""
+    rng = np.random.default_rng(seed)
+    game, arr = rooms_game, rooms_game.arrangement
+    reward = game.reward
+    fine, coarse = _weights(arr), _weights(arr, coarse=True)
+    path = _walk(game, rng, game.horizon)
+    chain = [whole_projection(arr, game.n)]
+    for t in range(1, game.horizon):
+        steps = game.horizon - t
+        ball = tuple(game.balls[steps][path[t]])
+        mask = sum(1 << v for v in set(ball))
+        chain.append(narrow(chain[-1], _token(reward, path[:t + 1]), ball, mask))
+    for t, projection in enumerate(chain):
+        steps = game.horizon - t
+        for end in range(max(t, 1), game.horizon + 1):
+            token = _token(reward, path[:end + 1])
+            assert projection.covers(token)
+            seen = reward.seen_bits(token)
+            assert projection.units(token) == _region_sum(seen, fine)
+            node, left = path[end], game.horizon - end
+            if t and left:
+                ball = tuple(game.balls[left][node])
+                reach = arr.union_bits(ball)
+                got = projection.coarse_units(projection.reach_groups(node, left, ball)
+                                              & ~projection.seen(token))
+                assert got == _region_sum(reach & ~seen, coarse)
+        if t:
+            other = _token(reward, path[:t + 1] + _walk(game, rng, steps)[1:])
+            if projection.covers(other):
+                token = _token(reward, path)
+                extra = reward.seen_bits(other) & ~reward.seen_bits(token)
+                got = projection.coarse_units(projection.seen(other) & ~projection.seen(token))
+                assert got == _region_sum(extra, coarse)
+
+
+def test_the_tree_finds_the_deepest_subtree_and_projects_it_once(rooms_game):
+    game, arr = rooms_game, rooms_game.arrangement
+    reward = game.reward
+    tree = ProjectionTree(arr, game.n, split=0, limit=100)
+    a0 = game.agent_start
+    a1 = game.moves[a0][-1]
+    tok1 = _token(reward, [a0, a1])
+    ball = tuple(game.balls[game.horizon - 1][a1])
+    mask = sum(1 << v for v in ball)
+    whole = tree.open(tok1, ball, mask, game.horizon - 1, 1)
+    assert whole.size == arr.n_regions  # the announced subtree is not projected yet
+    inside = tok1 | (1 << game.moves[a1][0])
+    first = tree.find(inside)
+    assert first is not whole and first.base == tok1 and first.size < arr.n_regions
+    assert tree.find(inside) is first
+    assert tree.find(1 << a0) is whole  # outside the subtree: the whole projection
+
+
+@pytest.mark.parametrize("method", ["minimax", "mcts"])
+def test_solvers_unchanged_when_every_subtree_is_projected(monkeypatch, method):
+    """The same game solved with every area on projections and on the whole arrangement:
+    identical values, paths, node counts, statistics and first moves."""
+    results = []
+    for on in (False, True):
+        _projected(monkeypatch, on)
+        game = grid_game(ROOMS, (0.5, 0.5), (8.5, 4.5), 6, 2.0)
+        options = {"seed": 3, "iterations": 400} if method == "mcts" else {}
+        result = solve(game, method, **options)
+        stats = {k: v for k, v in result.stats.items() if "seconds" not in k}
+        results.append((result.value, result.agent_path, result.guard_path, result.nodes,
+                        stats, result.policy,
+                        first_move_values(game, "minimax") if method == "minimax" else None))
+        if on and method == "minimax":
+            assert game.reward._projections is not None
+    assert results[0] == results[1]
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(2, 5), st.sampled_from([0.5, 2.0, 8.0]))
+def test_projected_search_matches_brute_force_on_random_grids(seed, horizon, penalty):
+    """Random 5 x 6 grids, every subtree projected: the search's value is the memoised
+    minimax value, and equal (with the node count) to the search on the whole arrangement."""
+    rng = np.random.default_rng(seed)
+    cells = random_grid(rng, 5, 6, 0.25)
+    centres = cell_centres(cells)
+    agent, guard = (tuple(centres[i]) for i in rng.choice(len(centres), 2))
+    plan = grid_plan(cells)
+    graph = grid_graph(plan)
+    answers = []
+    with pytest.MonkeyPatch.context() as patch:
+        for on in (False, True):
+            _projected(patch, on)
+            game = build_game(plan, graph, agent, guard, horizon, penalty,
+                              GameOptions(area_model="exact", allow_disconnected=True))
+            result = solve(game, "minimax")
+            answers.append((result.value, result.agent_path, result.nodes))
+        reference, _ = memo_minimax_value(game)
+    assert answers[0] == answers[1]
+    assert math.isclose(answers[1][0], reference, rel_tol=1e-12, abs_tol=1e-9)
+
+
+def test_projections_are_not_pickled(rooms_game, monkeypatch):
+    import pickle
+
+    _projected(monkeypatch, True)
+    game = grid_game(ROOMS, (0.5, 0.5), (8.5, 4.5), 4, 2.0)
+    solve(game, "minimax")
+    assert game.reward._projections is not None
+    copy = pickle.loads(pickle.dumps(game))
+    assert copy.reward._projections is None
+    assert solve(copy, "minimax").value == solve(game, "minimax").value
