@@ -1,8 +1,9 @@
-"""Block references placed by matrix: a block's LINEs are read once and each INSERT places them
-with one matrix product instead of copying and transforming every line. The reference is ezdxf's
-own explosion (``Insert.virtual_entities``: a transformed copy of each entity), which the
-placed end points must match float for float, and the plans read both ways must be the same
-geometry byte for byte (WKB), with the same notes and counts.
+"""Block references placed without copies: a block's LINEs are read once and each INSERT places
+them with one matrix product; its ELLIPSEs and LWPOLYLINEs go through ezdxf's construction
+tools straight into paths. The reference is ezdxf's own explosion (``Insert.virtual_entities``:
+a transformed copy of each entity), which every point drawn must match float for float, and
+the plans read both ways must be the same geometry byte for byte (WKB), with the same notes and
+counts.
 """
 
 from __future__ import annotations
@@ -17,73 +18,101 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from roadmap_stealth.loaders import bundled_map, plan_from_dxf
+from roadmap_stealth.loaders import bundled_map, dxf_blocks, plan_from_dxf
 from roadmap_stealth.loaders import dxf as dxf_loader
 
 coordinate = st.floats(-50, 50, allow_nan=False, width=64)
 scale = st.sampled_from([1.0, -1.0, 0.5999999999767169, -10.0, 100.0, 2.5, -0.25])
+placement = st.tuples(coordinate, coordinate, st.floats(0, 360), scale, scale)
 
 
-def _reference_lines(layout) -> list[bytes]:
-    """Every LINE of ``layout``, INSERTs exploded by ezdxf's ``virtual_entities`` (nested
-    INSERTs likewise), as the bytes of its end points' x and y."""
+def _xy(points) -> bytes:
+    return np.array([(v.x, v.y) for v in points], dtype=float).reshape(-1, 2).tobytes()
+
+
+def _reference_polylines(layout) -> list[bytes]:
+    """What every drawn entity of ``layout`` flattens to, INSERTs exploded by ezdxf's
+    ``virtual_entities`` (nested INSERTs likewise): a LINE's end points, a curve's or
+    polyline's path flattened to the loader's tolerance."""
+    from ezdxf import path as dxfpath
+
     out: list[bytes] = []
     for entity in layout:
-        if entity.dxftype() == "INSERT":
-            out.extend(_reference_lines(list(entity.virtual_entities())))
-        elif entity.dxftype() == "LINE":
-            s, e = entity.dxf.start, entity.dxf.end
-            out.append(np.array([[s.x, s.y], [e.x, e.y]]).tobytes())
+        kind = entity.dxftype()
+        if kind == "INSERT":
+            out.extend(_reference_polylines(list(entity.virtual_entities())))
+        elif kind == "LINE":
+            out.append(_xy([entity.dxf.start, entity.dxf.end]))
+        elif kind in dxf_loader.PATH_KINDS:
+            flat = dxfpath.make_path(entity).flattening(dxf_loader.FLATTEN_TOLERANCE)
+            out.append(_xy(flat))
     return out
 
 
-def _placed_lines(msp) -> list[bytes]:
-    """The same LINEs as the loader explodes them (every layer given a role)."""
+def _placed_polylines(msp) -> list[bytes]:
+    """The same, as the loader explodes the drawing (every layer given a role)."""
+    from ezdxf import path as dxfpath
+
     roles = dxf_loader._LayerRoles({})
-    found = []
-    for entity, _layer, _group in dxf_loader._entities(msp, roles, {}, None):
-        if isinstance(entity, dxf_loader.PlacedLine):
-            found.append(np.ascontiguousarray(entity.points).tobytes())
-        elif entity.dxftype() == "LINE":
-            s, e = entity.dxf.start, entity.dxf.end
-            found.append(np.array([[s.x, s.y], [e.x, e.y]]).tobytes())
-    return found
+    return [np.ascontiguousarray(line).tobytes()
+            for entity, _layer, _group in dxf_loader._entities(msp, roles, {}, None)
+            for line in dxf_loader._polylines(entity, 1.0, dxfpath)]
 
 
-@settings(max_examples=40, deadline=None)
-@given(ends=st.lists(st.tuples(coordinate, coordinate, coordinate, coordinate,
-                               st.sampled_from([0.0, 0.0, 1.5])), min_size=1, max_size=6),
-       place=st.tuples(coordinate, coordinate, st.floats(0, 360), scale, scale),
-       inner=st.tuples(coordinate, coordinate, st.floats(0, 360), scale, scale))
-def test_placed_lines_are_ezdxfs_own_transformed_copies(ends, place, inner):
-    """Rotated, mirrored, non-uniformly scaled and nested INSERTs of a block of LINEs (some
-    off the plane): every end point is the float ezdxf's explosion gives."""
-    doc = ezdxf.new("R2010", units=6)
+def _blocks(doc, ends, ellipse, polyline, inner) -> None:
+    """LEAF: LINEs (some off the plane), an ELLIPSE arc, a LWPOLYLINE with bulges; OUTER:
+    a LINE and LEAF placed by ``inner``."""
     leaf = doc.blocks.new("LEAF")
     for x0, y0, x1, y1, z in ends:
         leaf.add_line((x0, y0, z), (x1, y1, 0.0), dxfattribs={"layer": "0"})
+    cx, cy, ax, ay, ratio, start = ellipse
+    leaf.add_ellipse((cx, cy), (ax, ay), ratio, start, start + 2.5)
+    points, closed, elevation, extrusion = polyline
+    attribs = {"elevation": elevation, "extrusion": extrusion}
+    leaf.add_lwpolyline(points, format="xyb", close=closed, dxfattribs=attribs)
     outer = doc.blocks.new("OUTER")
     outer.add_line((0, 0), (1, 2), dxfattribs={"layer": "wall"})
     x, y, angle, sx, sy = inner
     outer.add_blockref("LEAF", (x, y), dxfattribs={"rotation": angle, "xscale": sx,
                                                    "yscale": sy})
+
+
+@settings(max_examples=60, deadline=None)
+@given(ends=st.lists(st.tuples(coordinate, coordinate, coordinate, coordinate,
+                               st.sampled_from([0.0, 0.0, 1.5])), min_size=1, max_size=6),
+       ellipse=st.tuples(coordinate, coordinate, st.floats(0.5, 9), st.floats(-9, 9),
+                         st.floats(0.1, 1.0), st.floats(0, 6)),
+       polyline=st.tuples(st.lists(st.tuples(coordinate, coordinate,
+                                             st.sampled_from([0.0, 0.0, 0.5, -1.0])),
+                                   min_size=2, max_size=5),
+                          st.booleans(), st.sampled_from([0.0, 2.0]),
+                          st.sampled_from([(0, 0, 1), (0, 0, -1), (0.6, 0, 0.8)])),
+       place=placement, inner=placement)
+def test_placed_entities_are_ezdxfs_own_transformed_copies(ends, ellipse, polyline, place,
+                                                           inner):
+    """Rotated, mirrored, non-uniformly scaled and nested INSERTs of a block of LINEs, an
+    ELLIPSE and a LWPOLYLINE (elevated, with bulges, in a flipped or tilted OCS): every point
+    the loader draws is the float ezdxf's own explosion gives."""
+    doc = ezdxf.new("R2010", units=6)
+    _blocks(doc, ends, ellipse, polyline, inner)
     msp = doc.modelspace()
     x, y, angle, sx, sy = place
     attribs = {"layer": "wall", "rotation": angle, "xscale": sx, "yscale": sy}
     msp.add_blockref("LEAF", (x, y), dxfattribs=attribs)
     msp.add_blockref("OUTER", (y, x), dxfattribs=attribs)
-    assert _placed_lines(msp) == _reference_lines(msp)
+    assert _placed_polylines(msp) == _reference_polylines(msp)
 
 
 def _general_way(monkeypatch) -> None:
-    """Read every block LINE as before the placement: a transformed copy each time."""
-    read = dxf_loader.BlockLines.__init__
+    """Read every block entity as ezdxf explodes it: a transformed copy each time."""
+    read = dxf_blocks.BlockLines.__init__
 
     def no_lines(self, block):
         read(self, block)
         self.line_at = {}
 
-    monkeypatch.setattr(dxf_loader.BlockLines, "__init__", no_lines)
+    monkeypatch.setattr(dxf_blocks.BlockLines, "__init__", no_lines)
+    monkeypatch.setattr(dxf_blocks, "_placed_path", lambda child, m: None)
 
 
 def _digest(plan) -> tuple:

@@ -23,13 +23,12 @@ CAD draws a building as line work on layers. This loader:
 
 from __future__ import annotations
 
-import functools
 import io
 import math
 import re
 from collections import Counter
-from collections.abc import Callable, Iterator, Sequence
-from typing import Any, NamedTuple
+from collections.abc import Iterator, Sequence
+from typing import Any
 
 import numpy as np
 import shapely
@@ -38,6 +37,7 @@ from shapely.geometry.base import BaseGeometry
 
 from ..errors import FloorPlanError
 from ..floorplan import MAX_PLAN_VERTICES, FloorPlan
+from .dxf_blocks import PLACED, BlockLines, PlacedLine, PlacedPath, exploded
 from .roles import ROLES, assemble, polygonal
 
 #: $INSUNITS code -> metres per drawing unit (0 = unitless: taken as metres).
@@ -185,9 +185,10 @@ def _entities(space, roles: _LayerRoles, blocks: dict[int, BlockLines], source: 
     entities inside a block on layer ``0`` take the INSERT's layer, as CAD draws them.
     ``group`` numbers the top-level INSERT an entity came from (-1: drawn directly), so each
     block's line work is closed on its own. Block entities the loader draws come transformed
-    (:func:`_exploded`; a LINE as a :class:`PlacedLine`); the others (on a layer without a
-    role, or of a kind it does not draw) come as the block holds them: only their layer is
-    read. ``blocks`` keeps each block definition's :class:`BlockLines`."""
+    (:func:`.dxf_blocks.exploded`, some as a :class:`PlacedLine` or :class:`PlacedPath`);
+    the others (on a layer without a role, or of a kind it does not draw) come as the block
+    holds them: only their layer is read. ``blocks`` keeps each block definition's
+    :class:`BlockLines`."""
     count = 0
     stack: list[tuple[Any, str | None, int, int]] = [
         (e, None, 0, k) for k, e in reversed(list(enumerate(space)))]
@@ -213,7 +214,7 @@ def _entities(space, roles: _LayerRoles, blocks: dict[int, BlockLines], source: 
             return ((kind in DRAWN_KINDS or kind == "INSERT")
                     and roles(_layer(child, layer)) not in (None, "ignore"))
 
-        children = _exploded(entity, drawn, source, blocks)
+        children = exploded(entity, drawn, source, blocks)
         stack.extend((c, layer, depth + 1, group) for c in reversed(children))
 
 
@@ -233,7 +234,7 @@ class _LayerRoles:
 
 def _layer(entity: Any, inherited: str | None) -> str:
     """An entity's layer; one on layer ``0`` inside a block takes the INSERT's."""
-    layer = entity.layer if isinstance(entity, PlacedLine) else entity.dxf.get("layer", "0")
+    layer = entity.layer if isinstance(entity, PLACED) else entity.dxf.get("layer", "0")
     return inherited if inherited is not None and layer == "0" else layer
 
 
@@ -242,140 +243,14 @@ PATH_KINDS = frozenset({"LINE", "LWPOLYLINE", "POLYLINE", "ARC", "CIRCLE", "ELLI
 DRAWN_KINDS = PATH_KINDS | {"HATCH"}
 
 
-class PlacedLine(NamedTuple):
-    """A block's LINE placed by an INSERT: its end points in drawing units, (2, 2)."""
-
-    points: np.ndarray
-    layer: str
-
-    def dxftype(self) -> str:
-        return "LINE"
-
-
-class BlockLines:
-    """A block definition's entities (ATTDEFs left out: ezdxf leaves them out too, they are
-    the INSERT's attribs) with the end points of its LINEs read once, (k, 2, 3) in block
-    coordinates, so that each INSERT places them by one matrix product instead of copying
-    and transforming every line (most entities of a drawing's blocks are lines)."""
-
-    def __init__(self, block: Any) -> None:
-        self.children = [c for c in block if c.dxftype() != "ATTDEF"]
-        ends: list[tuple[tuple[float, ...], tuple[float, ...]]] = []
-        self.line_at: dict[int, int] = {}  # child position -> row of ``ends``
-        for k, child in enumerate(self.children):
-            if child.dxftype() != "LINE":
-                continue
-            try:
-                start, end = tuple(child.dxf.start), tuple(child.dxf.end)
-            except Exception:  # noqa: S112  a broken line goes the general way
-                continue
-            self.line_at[k] = len(ends)
-            ends.append((start, end))
-        self.ends = np.array(ends, dtype=float).reshape(-1, 2, 3)
-
-    def placed(self, m: Any) -> np.ndarray:
-        """The LINEs' end points under the 4 x 4 matrix ``m``, (k, 2, 2): the arithmetic of
-        ezdxf's ``Matrix44.transform`` (``x m0 + y m4 + z m8 + m12``), in its order, so each
-        coordinate is the float a transformed copy of the LINE would hold."""
-        v = tuple(m)
-        x, y, z = self.ends[..., 0], self.ends[..., 1], self.ends[..., 2]
-        return np.stack([x * v[0] + y * v[4] + z * v[8] + v[12],
-                         x * v[1] + y * v[5] + z * v[9] + v[13]], axis=-1)
-
-
-def _exploded(insert: Any, wanted: Callable[[Any], bool], source: str | None,
-              blocks: dict[int, BlockLines]) -> list[Any]:
-    """The entities of an INSERT's block, in the block's order: those ``wanted`` as
-    ``insert.virtual_entities()`` yields them (ezdxf's copy, then its transform to the
-    INSERT's place; a LINE placed by :meth:`BlockLines.placed` instead), the others
-    untransformed. Copying is most of an explosion (hatch boundaries and nested blocks are
-    deep copies), and a door's hatches, text and furniture layers without a role are never
-    drawn. ``blocks`` keeps each block definition's :class:`BlockLines`."""
-    from ezdxf.entities.copy import CopyNotSupported
-
-    try:
-        block = insert.block()
-        if block is None:
-            raise ValueError(f"block {insert.dxf.get('name', '?')!r} is not defined")
-        content = blocks.get(id(block))
-        if content is None:
-            content = blocks[id(block)] = BlockLines(block)
-        m = insert.matrix44()
-        placed = content.placed(m) if content.line_at else None
-        out: list[Any] = []
-        for k, child in enumerate(content.children):
-            if not wanted(child):
-                out.append(child)
-                continue
-            row = content.line_at.get(k)
-            if row is not None:
-                out.append(PlacedLine(placed[row], child.dxf.get("layer", "0")))
-                continue
-            try:
-                copy = child.copy(copy_strategy=_geometry_copy())
-            except CopyNotSupported:
-                if hasattr(child, "virtual_entities"):
-                    out.extend(t for part in child.virtual_entities()
-                               for t in _transformed(part, m))
-                continue
-            if hasattr(copy, "remove_association"):
-                copy.remove_association()
-            out.extend(_transformed(copy, m))
-        return out
-    except FloorPlanError:
-        raise
-    except Exception as exc:  # ezdxf raises assorted errors on broken blocks
-        raise FloorPlanError(f"cannot explode block {insert.dxf.get('name', '?')!r}: "
-                             f"{type(exc).__name__}: {exc}", source) from None
-
-
-@functools.cache
-def _geometry_copy() -> Any:
-    """ezdxf's copy strategy without what a drawn entity's geometry never reads: XDATA,
-    application data, extension dictionaries, proxy graphics, the link to the source (deep
-    copies of XDATA were a fifth of copying a block's entities)."""
-    from ezdxf.entities.copy import CopySettings, CopyStrategy
-
-    return CopyStrategy(CopySettings(copy_extension_dict=False, copy_xdata=False,
-                                     copy_appdata=False, copy_proxy_graphic=False,
-                                     set_source_of_copy=False))
-
-
-def _transformed(entity: Any, m: Any) -> list[Any]:
-    """``entity`` transformed by ``m`` as ezdxf's block explosion does it: an arc or circle
-    scaled non-uniformly becomes an ellipse, a polyline with arcs its parts, an INSERT that the
-    transform cannot express its own block's entities; what cannot be transformed is left out."""
-    from ezdxf.entities import Ellipse
-    from ezdxf.explode import virtual_block_reference_entities
-    from ezdxf.math import ABS_TOL
-    from ezdxf.math.transformtools import InsertTransformationError, NonUniformScalingError
-
-    try:
-        entity.transform(m)
-    except NotImplementedError:
-        return []
-    except NonUniformScalingError:
-        kind = entity.dxftype()
-        if kind in ("ARC", "CIRCLE"):
-            return [Ellipse.from_arc(entity).transform(m)] if abs(
-                entity.dxf.radius) > ABS_TOL else []
-        if kind in ("LWPOLYLINE", "POLYLINE"):
-            return [t for part in entity.virtual_entities() for t in _transformed(part, m)]
-        return []
-    except InsertTransformationError:
-        return [t for part in virtual_block_reference_entities(entity)
-                for t in _transformed(part, m)]
-    return [entity]
-
-
 def _add_entity(entity: Any, scale: float, shapes: dict[str, Any], group: int,
                 door: bool, blocks: dict[int, BlockLines], source: str | None) -> None:
     from ezdxf import path as dxfpath
 
     kind = entity.dxftype()
     if kind == "INSERT":  # a door block: the convex hull of everything it draws
-        drawn = [line for child in _exploded(entity, lambda c: c.dxftype() in PATH_KINDS,
-                                             source, blocks)
+        drawn = [line for child in exploded(entity, lambda c: c.dxftype() in PATH_KINDS,
+                                            source, blocks)
                  for line in _polylines(child, scale, dxfpath)]
         pts = np.concatenate(drawn) if drawn else np.empty((0, 2))
         if len(pts) >= 3:
@@ -406,10 +281,13 @@ def _add_entity(entity: Any, scale: float, shapes: dict[str, Any], group: int,
 def _polylines(entity: Any, scale: float, dxfpath) -> list[np.ndarray]:
     """The entity's drawn polylines in metres (:func:`_paths` flattened). A LINE's are its
     two end points, read directly: the same floats its path's flattening gives, without the
-    path (most entities of a drawing are lines); a :class:`PlacedLine`'s are its points."""
+    path (most entities of a drawing are lines); a :class:`PlacedLine`'s are its points, a
+    :class:`PlacedPath`'s its path flattened."""
     if isinstance(entity, PlacedLine):
         arr = entity.points * scale
         return [arr if np.isfinite(arr).all() else arr[:0]]
+    if isinstance(entity, PlacedPath):
+        return [] if entity.path is None else [_flatten(entity.path, scale)]
     if entity.dxftype() == "LINE":
         try:
             start, end = entity.dxf.start, entity.dxf.end
