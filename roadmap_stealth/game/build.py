@@ -209,7 +209,8 @@ def build_game(
     clock.lap("estimate")
     guard_sight = team_sight(plan, points, ranges)
     cover = PolygonCover(n=n, source=agent_polygons, walls=walls,
-                         area_model=options.area_model, cell=options.raster_cell)
+                         area_model=options.area_model, cell=options.raster_cell,
+                         centres=points)
     with vis.sharing_stars(plan):  # a node's one sweep gives its detections and its polygon
         det = guard_sight(sighted)
         clock.lap("detection table")

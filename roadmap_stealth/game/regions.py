@@ -22,6 +22,7 @@ from shapely.geometry.base import BaseGeometry
 from ..config import AREA_MODELS
 from ..errors import GameError
 from .arrangement import Arrangement, bits_of, make_arrangement
+from .membership import StarPolygon
 
 #: Faces thinner than this fraction of the total area are numerical slivers of the overlay.
 _SLIVER = 1e-15
@@ -40,7 +41,9 @@ class PolygonCover:
     ``walls``: the free space's boundary (the fast overlay, see :func:`build_arrangement`, and
     the raster's extent). ``area_model``: "exact" (atomic regions), "raster" (cell centres, see
     :mod:`.raster`; ``cell`` its side, default about 2**18 cells over the extent) or "auto":
-    exact up to :data:`EXACT_POLYGON_LIMIT` polygons, raster beyond.
+    exact up to :data:`EXACT_POLYGON_LIMIT` polygons, raster beyond. ``centres``: the point
+    each polygon was seen from (its node), which makes the overlay's face assignment cheaper
+    (:mod:`.membership`); without them GEOS tests every face.
     One cover serves every game :meth:`~roadmap_stealth.game.StealthGame.with_starts` makes.
     """
 
@@ -48,7 +51,8 @@ class PolygonCover:
                  n: int | None = None,
                  source: Callable[[list[int]], Sequence[BaseGeometry]] | None = None,
                  walls: BaseGeometry | None = None, area_model: str = "auto",
-                 cell: float | None = None) -> None:
+                 cell: float | None = None,
+                 centres: Sequence[tuple[float, float]] | None = None) -> None:
         if polygons is None:
             if n is None or source is None:
                 raise GameError("a polygon cover needs polygons, or a node count and a source")
@@ -63,6 +67,7 @@ class PolygonCover:
         self.walls = walls
         self.area_model = area_model
         self.cell = cell
+        self.centres = centres
         #: called with a stage name between the overlay's stages (the build's clock, which
         #: raises once the time budget is spent); None outside a budgeted build
         self.check: Callable[[str], None] | None = None
@@ -87,7 +92,8 @@ class PolygonCover:
                     cache[v] = grid.bits(polygons[v])
             return grid.arrangement_of_bits([cache[v] if v in chosen else 0
                                              for v in range(len(polygons))])
-        return build_arrangement(wanted, walls=self.walls, check=self.check)
+        return build_arrangement(wanted, walls=self.walls, check=self.check,
+                                 centres=self.centres)
 
     def area_error_bound(self, arrangement: Arrangement, nodes: Sequence[int]) -> float:
         """Bound on the error of ``arrangement``'s area of the region seen from ``nodes``: the
@@ -115,6 +121,7 @@ class PolygonCover:
 def build_arrangement(
     polygons: Sequence[BaseGeometry | None], walls: BaseGeometry | None = None,
     check: Callable[[str], None] | None = None, tiles: int | None = None,
+    centres: Sequence[tuple[float, float] | None] | None = None,
 ) -> Arrangement:
     """Overlay ``polygons`` (some may be None or empty) into atomic regions.
 
@@ -128,6 +135,10 @@ def build_arrangement(
     the plain overlay is used. A large fast overlay is cut into ``tiles`` x ``tiles`` tiles
     (default :func:`overlay_tiles` of its window edges and polygons), each noded, polygonised
     and assigned on its own (:func:`_tiled_faces`).
+
+    ``centres[i]`` (optional): the point polygon i was seen from; a polygon certified
+    star-shaped from it has its faces assigned by :class:`~.membership.StarPolygon` (the same
+    answer as GEOS's test, for less).
 
     ``check(stage)`` is called while edges are sorted into walls and windows, after the noding,
     after the polygonising and between the polygons of the face assignment, tile by tile (a
@@ -143,9 +154,10 @@ def build_arrangement(
     if not present:
         return make_arrangement([], [0] * len(geoms))
     polys = np.array([geoms[i] for i in present], dtype=object)
+    stars = [StarPolygon(geoms[i], None if centres is None else centres[i]) for i in present]
     if walls is not None:
         try:
-            faces = _wall_faces(polys, walls, check, tiles)
+            faces = _wall_faces(polys, stars, walls, check, tiles)
         except shapely.errors.GEOSException:
             faces = None
         if faces is not None and _consistent(polys, faces[2]):
@@ -154,7 +166,7 @@ def build_arrangement(
             )
     lines = shapely.union_all(shapely.boundary(polys))
     check("overlay noding")
-    areas, member, _ = _faces(polys, lines, check, _sliver_area(polys))
+    areas, member, _ = _faces(polys, stars, lines, check, _sliver_area(polys))
     return _from_members(areas, member, present, len(geoms))
 
 
@@ -358,8 +370,9 @@ def overlay_tiles(window_edges: int, polygons: int) -> int:
     return max(2, round(math.sqrt(window_edges / TILE_EDGES)), round(polygons / TILE_POLYGONS))
 
 
-def _wall_faces(polys: np.ndarray, walls: BaseGeometry, check: Callable[[str], None],
-                tiles: int | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _wall_faces(polys: np.ndarray, stars: Sequence[StarPolygon], walls: BaseGeometry,
+                check: Callable[[str], None], tiles: int | None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The fast overlay's faces (as :func:`_faces` gives them): the polygon edges not lying on
     a wall, plus the walls once, noded by snap rounding, in one piece or tile by tile."""
     window, _ = window_edges(polys, walls, check)
@@ -367,10 +380,10 @@ def _wall_faces(polys: np.ndarray, walls: BaseGeometry, check: Callable[[str], N
     grid = 2.0 ** math.floor(math.log2(1e-12 * scale))
     tiles = overlay_tiles(len(window), len(polys)) if tiles is None else tiles
     if tiles > 1:
-        return _tiled_faces(polys, window, walls, grid, tiles, check)
+        return _tiled_faces(polys, stars, window, walls, grid, tiles, check)
     lines = _snap_noded([*window, walls], grid)
     check("overlay noding")
-    return _faces(polys, lines, check, _sliver_area(polys))
+    return _faces(polys, stars, lines, check, _sliver_area(polys))
 
 
 def _snap_noded(lines: Sequence[BaseGeometry], grid: float) -> BaseGeometry:
@@ -378,13 +391,14 @@ def _snap_noded(lines: Sequence[BaseGeometry], grid: float) -> BaseGeometry:
     return shapely.union_all(lines, grid_size=grid)
 
 
-def _tiled_faces(polys: np.ndarray, window: np.ndarray, walls: BaseGeometry, grid: float,
-                 tiles: int, check: Callable[[str], None]
+def _tiled_faces(polys: np.ndarray, stars: Sequence[StarPolygon], window: np.ndarray,
+                 walls: BaseGeometry, grid: float, tiles: int, check: Callable[[str], None]
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`_faces` of the fast overlay cut into ``tiles`` x ``tiles`` rectangles.
 
     Each tile nodes its share of the window edges and walls with its own outline (tile lines on
-    the snap grid), and its faces are tested only against the polygons whose boxes meet it.
+    the snap grid) and is polygonised on its own; the faces of all tiles, in tile order, are then
+    assigned at once (each polygon tests the face points of every tile in its box in one call).
     Faces of different tiles are disjoint and together are the one overlay's faces cut at the
     tile lines, so each polygon's faces still add up to its area and the regions (faces merged
     by the polygons covering them) are the same; an area differs only by the snap rounding of
@@ -406,9 +420,18 @@ def _tiled_faces(polys: np.ndarray, window: np.ndarray, walls: BaseGeometry, gri
             lines = _snap_noded([*clipped, shapely.clip_by_rect(walls, *box),
                                  outline.boundary], grid)
             check("overlay noding")
-            parts.append(_faces(polys, lines, check, sliver))
-    areas, member, sums = zip(*parts, strict=True)
-    return np.concatenate(areas), np.concatenate(member), np.sum(sums, axis=0)
+            parts.append(_face_points(lines, check, sliver))
+    areas, px, py = (np.concatenate(column) for column in zip(*parts, strict=True))
+    member = _assigned(polys, stars, px, py, check)
+    # each polygon's area of faces summed tile by tile, then over the tiles
+    ends = np.cumsum([len(part[0]) for part in parts])
+    sums = np.zeros((len(parts), len(polys)))
+    for k in range(len(polys)):
+        inside = np.nonzero(member[:, k])[0]
+        for t, chunk in enumerate(np.split(inside, np.searchsorted(inside, ends[:-1]))):
+            if len(chunk):
+                sums[t, k] = areas[chunk].sum()
+    return areas, member, np.sum(sums, axis=0)
 
 
 def _no_check(stage: str) -> None:
@@ -420,33 +443,50 @@ def _sliver_area(polys: np.ndarray) -> float:
     return _SLIVER * max(float(shapely.area(polys).max()), 1.0)
 
 
-def _faces(polys: np.ndarray, lines: BaseGeometry, check: Callable[[str], None],
-           sliver: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _faces(polys: np.ndarray, stars: Sequence[StarPolygon], lines: BaseGeometry,
+           check: Callable[[str], None], sliver: float
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Faces of the noded ``lines`` (those larger than ``sliver``): their areas, a (faces x
     polygons) membership matrix and each polygon's total area of faces (for
-    :func:`_consistent`)."""
+    :func:`_consistent`). ``stars``: the polygons ready for the face test, one per polygon."""
+    areas, px, py = _face_points(lines, check, sliver)
+    member = _assigned(polys, stars, px, py, check)
+    sums = np.zeros(len(polys))
+    for k in range(len(polys)):
+        inside = np.nonzero(member[:, k])[0]
+        if len(inside):
+            sums[k] = areas[inside].sum()
+    return areas, member, sums
+
+
+def _face_points(lines: BaseGeometry, check: Callable[[str], None], sliver: float
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The faces of the noded ``lines`` larger than ``sliver``: their areas and one interior
+    point of each (x and y)."""
     faces = shapely.get_parts(shapely.polygonize([lines]))
     check("overlay polygonising")
     faces = faces[shapely.get_type_id(faces) == 3]
     areas = shapely.area(faces)
     keep = areas > sliver
     faces, areas = faces[keep], areas[keep]
-    member = np.zeros((len(faces), len(polys)), dtype=bool)
-    sums = np.zeros(len(polys))
-    if len(faces):
-        points = shapely.point_on_surface(faces)
-        px, py = shapely.get_x(points), shapely.get_y(points)
-        for k, (poly, (x0, y0, x1, y1)) in enumerate(zip(polys, shapely.bounds(polys),
-                                                         strict=True)):
-            # only the face points in the polygon's bounding box can lie inside it
-            near = np.nonzero((px >= x0) & (px <= x1) & (py >= y0) & (py <= y1))[0]
-            if len(near):
-                shapely.prepare(poly)
-                inside = near[shapely.contains_xy(poly, px[near], py[near])]
-                member[inside, k] = True
-                sums[k] = areas[inside].sum()
-            check("overlay face assignment")
-    return areas, member, sums
+    points = shapely.point_on_surface(faces)
+    return areas, shapely.get_x(points), shapely.get_y(points)
+
+
+def _assigned(polys: np.ndarray, stars: Sequence[StarPolygon], px: np.ndarray, py: np.ndarray,
+              check: Callable[[str], None]) -> np.ndarray:
+    """The (points x polygons) matrix of which polygon holds which point strictly inside."""
+    member = np.zeros((len(px), len(polys)), dtype=bool)
+    if not len(px):
+        return member
+    for k, (star, (x0, y0, x1, y1)) in enumerate(zip(stars, shapely.bounds(polys),
+                                                     strict=True)):
+        # only the face points in the polygon's bounding box can lie inside it
+        near = np.nonzero((px >= x0) & (px <= x1) & (py >= y0) & (py <= y1))[0]
+        if len(near):
+            member[near[star.contains_xy(px[near], py[near])], k] = True
+        check("overlay face assignment")
+    return member
 
 
 def _consistent(polys: np.ndarray, sums: np.ndarray) -> bool:

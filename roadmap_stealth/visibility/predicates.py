@@ -31,13 +31,9 @@ def orient_sign(ax, ay, bx, by, cx, cy, exact_floats: bool = False) -> np.ndarra
     Arguments broadcast like numpy arrays of float64. ``exact_floats`` promises that all inputs
     are on the 2**-10 lattice below 2**15 (see :func:`on_lattice`), which skips the filter.
     """
-    left = (ax - cx) * (by - cy)
-    right = (ay - cy) * (bx - cx)
-    det = left - right
-    sign = np.sign(det)
+    sign, unsure = _float_orient(ax, ay, bx, by, cx, cy)
     if exact_floats:
         return sign
-    unsure = np.abs(det) <= _ERRBOUND * (np.abs(left) + np.abs(right))
     if not unsure.any():
         return sign
     # two coinciding points (a vertex shared by two rings, q == p) make an exact zero
@@ -58,6 +54,22 @@ def orient_sign(ax, ay, bx, by, cx, cy, exact_floats: bool = False) -> np.ndarra
     if len(rows):
         sign[rows] = _orient_exact(*(v[rows] for v in (ax, ay, bx, by, cx, cy)))
     return sign.reshape(shape)
+
+
+def certain_orient_sign(ax, ay, bx, by, cx, cy) -> np.ndarray:
+    """:func:`orient_sign` where the floats alone certify it (Shewchuk's error bound), 0 where
+    they do not; arguments broadcast like numpy arrays of float64. Valid while no product of
+    coordinate differences underflows (every coordinate 0 or at least 2**-400 in magnitude)."""
+    sign, unsure = _float_orient(ax, ay, bx, by, cx, cy)
+    return np.where(unsure, 0.0, sign)
+
+
+def _float_orient(ax, ay, bx, by, cx, cy) -> tuple[np.ndarray, np.ndarray]:
+    """The float determinant's sign and where its error bound does not certify it."""
+    left = (ax - cx) * (by - cy)
+    right = (ay - cy) * (bx - cx)
+    det = left - right
+    return np.sign(det), np.abs(det) <= _ERRBOUND * (np.abs(left) + np.abs(right))
 
 
 #: Fewer uncertain entries than this are decided one by one in integers (cheaper than the

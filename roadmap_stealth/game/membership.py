@@ -1,0 +1,201 @@
+"""Which visibility polygons hold which points: the overlay's face assignment, exactly.
+
+A visibility polygon is star-shaped from its node, up to the rounding of its hit points: a ray
+from the node that passes a wall corner ends on a wall behind it, at a rounded point that may
+lie a little on the wrong side of the ray, so the ring steps back by a tiny angle there. Away
+from those steps every ray from the node leaves the polygon once, through the edge (a, b) whose
+cone (left of the ray node -> a, right of node -> b) holds it, so a point p of that cone is inside
+exactly when it lies left of a -> b.
+
+The edge is found by p's angle around the node (a look-up table of angular bins, else a binary
+search over the vertices' angles, in floats), kept clear of the back-steps' angles by a bound on
+the floats' error. The ring's own turns around the node are exact orientation signs
+(:func:`~..visibility.predicates.orient_sign`); p's cone and side are decided only where the
+floats certify the sign (:func:`~..visibility.predicates.certain_orient_sign`). Such a point is
+farther from the edge, and from every other part of the boundary, than any rounding reaches,
+where GEOS's point-in-polygon test (its orientations are exact but for products of differences
+below about 2**-100 of their terms) gives the exact answer too: the same answer (a point on
+the boundary is outside). Points the floats do not certify, points near a back-step, points
+with coordinates so small that a product could underflow, and polygons that do not wind once
+around their node (a hole, several parts, the node on the boundary) go to GEOS's test instead.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from ..visibility.predicates import certain_orient_sign, orient_sign
+
+_TURN = 2.0 * math.pi
+#: Bound on the error of one float angle around the centre (atan2 of an exactly rounded
+#: difference: a few units in the last place of pi), and of each step of the running sum.
+_ANGLE_ERROR = 1e-14
+#: Angular bins per ring vertex in :meth:`StarPolygon.contains_xy`'s look-up table.
+BINS_PER_VERTEX = 16
+
+
+#: A polygon's star is built once it has been asked about this many points per ring vertex
+#: (building costs about as much as GEOS's test of 14 points per vertex saves on the depot's
+#: overlays, ``scripts/bench_face_assignment.py``); before that GEOS answers.
+STAR_POINTS_PER_VERTEX = 16
+#: Points a star tests per batch of array operations (the batch's arrays stay in cache).
+CHUNK = 16384
+
+
+class StarPolygon:
+    """``polygon`` with the node ``centre`` it was seen from, for :meth:`contains_xy`.
+
+    The star (the ring's angles around the centre and its bins) is built when the polygon has
+    been asked about :data:`STAR_POINTS_PER_VERTEX` points per vertex in all; ``star`` then says
+    whether the ring was certified to wind once around the centre (one ring without holes, the
+    centre off it). Until then, and for a polygon not certified, every test is GEOS's."""
+
+    def __init__(self, polygon: BaseGeometry, centre: tuple[float, float] | None) -> None:
+        self.polygon = polygon
+        self.star = False
+        self._centre = centre
+        self._asked = 0
+        self._built = centre is None
+        self._vertices = shapely.get_num_coordinates(polygon)
+
+    def _build(self) -> None:
+        """Certify the ring as a star around the centre and build its bins (or leave ``star``
+        False)."""
+        self._built = True
+        polygon, centre = self.polygon, self._centre
+        if polygon.geom_type != "Polygon" or len(polygon.interiors):
+            return
+        coords = shapely.get_coordinates(polygon.exterior)[:-1]
+        if not shapely.is_ccw(polygon.exterior):
+            coords = coords[::-1]
+        coords = coords[np.any(coords != np.roll(coords, 1, axis=0), axis=1)]
+        cx, cy = float(centre[0]), float(centre[1])
+        if (len(coords) < 3 or np.any((coords[:, 0] == cx) & (coords[:, 1] == cy))
+                or np.any(_tiny(coords)) or np.any(_tiny(np.array([cx, cy])))):
+            return
+        nxt = np.roll(coords, -1, axis=0)
+        turn = orient_sign(cx, cy, coords[:, 0], coords[:, 1], nxt[:, 0], nxt[:, 1])
+        u, w = coords[turn == 0] - (cx, cy), nxt[turn == 0] - (cx, cy)
+        # collinear with the centre: the float products' signs are exact, so is the dot's
+        if np.any((u[:, 0] * w[:, 0] + u[:, 1] * w[:, 1]) <= 0):
+            return  # the centre on that edge
+        angle = np.arctan2(coords[:, 1] - cy, coords[:, 0] - cx)
+        step = np.mod(np.roll(angle, -1) - angle + math.pi, _TURN) - math.pi
+        step = np.where(turn > 0, np.maximum(step, 0.0), np.minimum(step, 0.0))
+        step[turn == 0] = 0.0
+        if abs(step.sum() - _TURN) > 1.0:  # winds more than once (the true sum is k turns)
+            return
+        unwrapped = angle[0] + np.concatenate([[0.0], np.cumsum(step)])
+        self.star = True
+        self.centre = (cx, cy)
+        self.coords, self.next, self.forward = coords, nxt, turn > 0
+        self.ax, self.ay = coords[:, 0].copy(), coords[:, 1].copy()
+        self.bx, self.by = nxt[:, 0].copy(), nxt[:, 1].copy()
+        self.first = float(angle[0])
+        self.reach = np.maximum.accumulate(unwrapped)  # edge j holds angles reach[j] ..
+        drift = _ANGLE_ERROR * (len(coords) + 2)
+        back = np.nonzero(turn < 0)[0]
+        self.zones = _merged(np.concatenate([unwrapped[back + 1] + s for s in (-_TURN, 0, _TURN)])
+                             - drift,
+                             np.concatenate([unwrapped[back] + s for s in (-_TURN, 0, _TURN)])
+                             + drift)
+        self._bins(drift)
+
+    def _bins(self, drift: float) -> None:
+        """A table of :data:`BINS_PER_VERTEX` bins per vertex over the angles -pi .. pi (as
+        ``arctan2`` gives them): the edge whose cone holds each bin wholly (clear of every other
+        edge and back-step by the floats' error), or -1. A point in such a bin needs no search
+        and no exact cone test, only the side test."""
+        count = BINS_PER_VERTEX * len(self.coords)
+        self.bin_scale = count / _TURN
+        width = 1.0 / self.bin_scale
+        starts = self.first + np.mod(-math.pi + np.arange(count) * width - self.first, _TURN)
+        margin = drift + 4 * _ANGLE_ERROR
+        edge = np.clip(np.searchsorted(self.reach, starts, side="right") - 1,
+                       0, len(self.coords) - 1)
+        clean = self.forward[edge] & (self.reach[edge] + margin <= starts) & (
+            starts + width <= self.reach[edge + 1] - margin)  # (a bin across the wrap is not)
+        if len(self.zones):
+            lo = np.searchsorted(self.zones, starts - margin, side="right")
+            hi = np.searchsorted(self.zones, starts + width + margin, side="right")
+            clean &= (lo == hi) & (lo % 2 == 0)
+        self.bin_edge = np.where(clean, edge, -1)
+
+    def contains_xy(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Per point (x[i], y[i]): strictly inside the polygon (GEOS's ``contains_xy``)."""
+        if not self._built:
+            self._asked += len(x)
+            if self._asked >= STAR_POINTS_PER_VERTEX * self._vertices:
+                self._build()
+        if not self.star or not len(x):
+            return _geos_contains(self.polygon, x, y)
+        return np.concatenate([self._star_contains(x[i:i + CHUNK], y[i:i + CHUNK])
+                               for i in range(0, len(x), CHUNK)])
+
+    def _star_contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """:meth:`contains_xy` of a certified star."""
+        cx, cy = self.centre
+        angle = np.arctan2(y - cy, x - cx)
+        edge = self.bin_edge[np.minimum(((angle + math.pi) * self.bin_scale).astype(np.intp),
+                                        len(self.bin_edge) - 1)]
+        rest = np.nonzero(edge < 0)[0]
+        if len(rest):
+            turned = self.first + np.mod(angle[rest] - self.first, _TURN)
+            edge[rest] = self._edges(turned, x[rest], y[rest])
+        found = edge >= 0
+        edge = np.where(found, edge, 0)
+        side = certain_orient_sign(self.ax[edge], self.ay[edge], self.bx[edge], self.by[edge],
+                                   x, y)  # 0: GEOS decides
+        side[~found] = 0.0
+        if np.abs(x).min() < TINY or np.abs(y).min() < TINY:
+            side[_tiny(x) | _tiny(y)] = 0.0
+        inside = side > 0
+        unsure = np.nonzero(side == 0)[0]
+        if len(unsure):
+            inside[unsure] = _geos_contains(self.polygon, x[unsure], y[unsure])
+        return inside
+
+    def _edges(self, angle: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Per point: the edge whose open cone holds it, found by its float ``angle`` and
+        certified by the floats, clear of the back-steps; -1 where that fails (GEOS decides)."""
+        cx, cy = self.centre
+        edge = np.clip(np.searchsorted(self.reach, angle, side="right") - 1,
+                       0, len(self.coords) - 1)
+        clear = self.forward[edge]
+        if len(self.zones):  # both ends of the angle's error interval in one gap between zones
+            lo = np.searchsorted(self.zones, angle - _ANGLE_ERROR, side="right")
+            hi = np.searchsorted(self.zones, angle + _ANGLE_ERROR, side="right")
+            clear &= (lo == hi) & (lo % 2 == 0)
+        a, b = self.coords[edge], self.next[edge]
+        clear &= (certain_orient_sign(cx, cy, a[:, 0], a[:, 1], x, y) > 0) & (
+            certain_orient_sign(cx, cy, b[:, 0], b[:, 1], x, y) < 0)
+        return np.where(clear, edge, -1)
+
+
+def _merged(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The union of the intervals [lo[i], hi[i]] as sorted disjoint ends lo0, hi0, lo1, ..."""
+    if not len(lo):
+        return np.zeros(0)
+    order = np.argsort(lo)
+    lo, hi = lo[order], np.maximum.accumulate(hi[order])
+    starts = np.concatenate([[True], lo[1:] > hi[:-1]])
+    ends = np.concatenate([starts[1:], [True]])
+    return np.stack([lo[starts], hi[ends]], axis=1).ravel()
+
+
+#: Coordinates nonzero but below this in magnitude could make a product of differences
+#: underflow, where neither the float filter nor GEOS's own orientation test is sure.
+TINY = 2.0**-400
+
+
+def _tiny(v: np.ndarray) -> np.ndarray:
+    return (v != 0) & (np.abs(v) < TINY)
+
+
+def _geos_contains(polygon: BaseGeometry, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    shapely.prepare(polygon)
+    return shapely.contains_xy(polygon, x, y)

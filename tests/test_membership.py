@@ -1,0 +1,152 @@
+"""The overlay's face assignment by star-shaped polygons answers as GEOS's ``contains_xy``.
+
+:class:`~roadmap_stealth.game.membership.StarPolygon` decides "strictly inside" by the ring's
+edge around the centre and exact orientation signs. The reference is GEOS's point-in-polygon
+test, point for point, on visibility polygons of random grids, random holes and a real map, at
+points where a float answer would be fragile: the vertices, their neighbouring floats, edge
+midpoints, points on the rays through the vertices and the centre itself; and on polygons that
+are not stars of their centre (spikes back, the centre outside, holes, several parts). On real
+maps the arrangement built with the centres is the one built without them, bit for bit.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from roadmap_stealth import build_roadmap, load_plan, visibility
+from roadmap_stealth.game import membership, regions
+from roadmap_stealth.testing import cell_centres, grid_plan, random_grid, random_holes_plan
+
+REAL = Path(__file__).parent / "data" / "real"
+
+
+@pytest.fixture(autouse=True)
+def _stars_at_once(monkeypatch):
+    """Every polygon's star is built at its first test (not after many points)."""
+    monkeypatch.setattr(membership, "STAR_POINTS_PER_VERTEX", 0)
+
+
+def fragile_points(polygon, centre, rng: np.random.Generator) -> np.ndarray:
+    """Points near the polygon's boundary and rays, where rounding would decide a float test."""
+    ring = shapely.get_coordinates(polygon)
+    c = np.asarray(centre, dtype=float)
+    up = np.nextafter(ring, np.inf)
+    down = np.nextafter(ring, -np.inf)
+    mixed = np.stack([up[:, 0], down[:, 1]], axis=1)
+    mids = (ring[:-1] + ring[1:]) / 2 if len(ring) > 1 else ring
+    t = np.array([0.5, 1 - 1e-12, 1 + 1e-12, 1.5])[:, None, None]
+    rays = (c + t * (ring - c)).reshape(-1, 2)
+    x0, y0, x1, y1 = polygon.bounds
+    box = rng.uniform((x0, y0), (x1, y1), size=(200, 2))
+    return np.concatenate([ring, up, down, mixed, mids, rays, box, c[None]])
+
+
+def assert_as_geos(polygon, centre, points: np.ndarray) -> None:
+    star = membership.StarPolygon(polygon, centre)
+    got = star.contains_xy(points[:, 0], points[:, 1])
+    shapely.prepare(polygon)
+    want = shapely.contains_xy(polygon, points[:, 0], points[:, 1])
+    assert np.array_equal(got, want), np.nonzero(got != want)[0][:10]
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), count=st.integers(1, 6))
+def test_grid_visibility_polygons_answer_as_geos(seed, count):
+    rng = np.random.default_rng(seed)
+    cells = random_grid(rng, 8, 11, 0.3)
+    centres = cell_centres(cells)
+    points = [tuple(centres[i]) for i in rng.choice(len(centres), size=min(count, len(centres)),
+                                                   replace=False)]
+    plan = grid_plan(cells)
+    for poly, centre in zip(visibility.visibility_polygons(plan, points), points, strict=True):
+        assert_as_geos(poly, centre, fragile_points(poly, centre, rng))
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_holes_visibility_polygons_answer_as_geos(seed):
+    rng = np.random.default_rng(seed)
+    plan = random_holes_plan(rng)
+    free = plan.free
+    points = []
+    x0, y0, x1, y1 = free.bounds
+    while len(points) < 4:
+        p = rng.uniform((x0, y0), (x1, y1))
+        if free.contains(shapely.Point(p)):
+            points.append((float(p[0]), float(p[1])))
+    polys = visibility.visibility_polygons(plan, points)
+    for poly, centre in zip(polys, points, strict=True):
+        star = membership.StarPolygon(poly, centre)
+        star.contains_xy(np.zeros(0), np.zeros(0))
+        assert star.star or poly.geom_type != "Polygon" or len(poly.interiors)
+        assert_as_geos(poly, centre, fragile_points(poly, centre, rng))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), vertices=st.integers(3, 40),
+       backs=st.floats(0.0, 0.5), offset=st.sampled_from([0.0, 0.3, 2.0]))
+def test_rings_with_back_steps_or_the_centre_outside_answer_as_geos(seed, vertices, backs,
+                                                                     offset):
+    """Radial rings whose angle steps back now and then (not stars of the centre), and the
+    centre moved off (``offset``: inside, near the boundary, or outside)."""
+    rng = np.random.default_rng(seed)
+    steps = rng.uniform(0.05, 1.0, vertices) * np.where(rng.random(vertices) < backs, -0.5, 1.0)
+    angles = np.cumsum(steps) * (2 * np.pi / steps.sum())
+    radii = rng.uniform(0.5, 2.0, vertices)
+    ring = np.stack([radii * np.cos(angles), radii * np.sin(angles)], axis=1)
+    polygon = shapely.make_valid(shapely.Polygon(ring))
+    centre = (offset * 0.9, 0.0)
+    for part in [polygon, *getattr(polygon, "geoms", [])]:
+        if part.geom_type in ("Polygon", "MultiPolygon") and not part.is_empty:
+            assert_as_geos(part, centre, fragile_points(part, centre, rng))
+
+
+def test_polygons_with_holes_or_parts_go_to_geos():
+    outer = shapely.box(0, 0, 4, 4)
+    holed = outer.difference(shapely.box(1, 1, 2, 2))
+    parts = shapely.union(shapely.box(0, 0, 1, 1), shapely.box(2, 2, 3, 3))
+    rng = np.random.default_rng(0)
+    for poly in (holed, parts):
+        star = membership.StarPolygon(poly, (0.5, 0.5))
+        assert_as_geos(poly, (0.5, 0.5), fragile_points(poly, (0.5, 0.5), rng))
+        assert not star.star
+    on_edge = membership.StarPolygon(outer, (2.0, 0.0))  # the centre on the boundary
+    on_edge.contains_xy(np.zeros(1), np.zeros(1))
+    assert not on_edge.star
+
+
+def test_star_waits_for_enough_points(monkeypatch):
+    monkeypatch.setattr(membership, "STAR_POINTS_PER_VERTEX", 2)
+    square = shapely.box(0, 0, 1, 1)  # 5 coordinates: built from the 10th point on
+    star = membership.StarPolygon(square, (0.5, 0.5))
+    star.contains_xy(np.full(9, 0.5), np.full(9, 0.5))
+    assert not star.star
+    star.contains_xy(np.full(1, 0.5), np.full(1, 0.5))
+    assert star.star
+
+
+@pytest.mark.parametrize("where, count", [("ros/nav2_depot/depot.yaml", 24),
+                                          ("ros/nav2_tb3_sandbox/tb3_sandbox.yaml", 16),
+                                          ("movingai/den312d.map", 16)])
+def test_real_arrangements_are_the_same_bit_for_bit(where, count):
+    plan = load_plan(REAL / where)
+    graph = build_roadmap(plan, "grid")
+    points = [tuple(graph.nodes[v]["pos"]) for v in sorted(graph.nodes)]
+    step = max(1, len(points) // count)
+    points = points[::step][:count]
+    polys = visibility.visibility_polygons(plan, points)
+    walls = plan.sight_space.boundary
+    for tiles in (1, 3):
+        plain = regions.build_arrangement(polys, walls=walls, tiles=tiles)
+        starred = regions.build_arrangement(polys, walls=walls, tiles=tiles, centres=points)
+        assert starred.node_bits == plain.node_bits
+        assert np.array_equal(np.asarray(starred.region_areas), np.asarray(plain.region_areas))
+    rng = np.random.default_rng(1)
+    for poly, centre in zip(polys, points, strict=True):
+        assert_as_geos(poly, centre, fragile_points(poly, centre, rng))
