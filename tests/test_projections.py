@@ -47,11 +47,13 @@ def _region_sum(bits: int, weights: list[int]) -> int:
     return sum(w for r, w in enumerate(weights) if (bits >> r) & 1)
 
 
-def _projected(patch, on: bool) -> None:
-    """Every announced subtree projected (on), or no projection at all (off)."""
+def _projected(patch, on: bool, wait: float = 0.0) -> None:
+    """Every announced subtree projected (on; at its first query, or after ``wait`` queries
+    per node of its ball), or no projection at all (off)."""
     patch.setattr(ExplorationReward, "PROJECTION_MIN_REGIONS", 0 if on else 10**9)
     patch.setattr(ExplorationReward, "PROJECTION_SPLIT", 0)
     patch.setattr(ExplorationReward, "PROJECTION_MIN_STEPS", 1)
+    patch.setattr(ExplorationReward, "PROJECTION_WAIT", wait)
 
 
 @pytest.fixture(scope="module")
@@ -133,6 +135,25 @@ def test_the_tree_finds_the_deepest_subtree_and_projects_it_once(rooms_game):
     assert tree.find(1 << a0) is whole  # outside the subtree: the whole projection
 
 
+def test_a_subtree_waits_for_its_queries_before_it_is_projected(rooms_game):
+    """With ``wait``, the first queries from inside an announced subtree are answered by the
+    projection above it, and the subtree is projected at the query that reaches the wait."""
+    game, arr = rooms_game, rooms_game.arrangement
+    reward = game.reward
+    tree = ProjectionTree(arr, game.n, split=0, limit=100, wait=1.0)
+    a0 = game.agent_start
+    a1 = game.moves[a0][-1]
+    tok1 = _token(reward, [a0, a1])
+    ball = tuple(game.balls[game.horizon - 1][a1])
+    whole = tree.open(tok1, ball, sum(1 << v for v in ball), game.horizon - 1, 1)
+    inside = tok1 | (1 << game.moves[a1][0])
+    answers = [tree.find(inside) for _ in range(len(ball))]
+    assert all(p is whole for p in answers[:-1])
+    assert answers[-1] is not whole and answers[-1].base == tok1
+    assert answers[-1].units(inside) == whole.units(inside)
+    assert tree.find(inside) is answers[-1]
+
+
 @pytest.mark.parametrize("method", ["minimax", "mcts"])
 def test_solvers_unchanged_when_every_subtree_is_projected(monkeypatch, method):
     """The same game solved with every area on projections and on the whole arrangement:
@@ -153,10 +174,12 @@ def test_solvers_unchanged_when_every_subtree_is_projected(monkeypatch, method):
 
 
 @settings(max_examples=25, deadline=None)
-@given(st.integers(0, 2**32 - 1), st.integers(2, 5), st.sampled_from([0.5, 2.0, 8.0]))
-def test_projected_search_matches_brute_force_on_random_grids(seed, horizon, penalty):
-    """Random 5 x 6 grids, every subtree projected: the search's value is the memoised
-    minimax value, and equal (with the node count) to the search on the whole arrangement."""
+@given(st.integers(0, 2**32 - 1), st.integers(2, 5), st.sampled_from([0.5, 2.0, 8.0]),
+       st.sampled_from([0.0, 0.25, 2.0]))
+def test_projected_search_matches_brute_force_on_random_grids(seed, horizon, penalty, wait):
+    """Random 5 x 6 grids, every subtree projected (at once or after some queries): the
+    search's value is the memoised minimax value, and equal (with the node count) to the
+    search on the whole arrangement."""
     rng = np.random.default_rng(seed)
     cells = random_grid(rng, 5, 6, 0.25)
     centres = cell_centres(cells)
@@ -166,7 +189,7 @@ def test_projected_search_matches_brute_force_on_random_grids(seed, horizon, pen
     answers = []
     with pytest.MonkeyPatch.context() as patch:
         for on in (False, True):
-            _projected(patch, on)
+            _projected(patch, on, wait)
             game = build_game(plan, graph, agent, guard, horizon, penalty,
                               GameOptions(area_model="exact", allow_disconnected=True))
             result = solve(game, "minimax")

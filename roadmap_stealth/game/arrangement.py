@@ -133,11 +133,14 @@ class Arrangement:
         """A cheap upper bound on :meth:`area` (region areas rounded up to few bits)."""
         if self.uniform_units:
             return self.area(bits)
+        return math.ldexp(self.coarse_units(bits), -self.coarse_bits)
+
+    def coarse_units(self, bits: int) -> int:
+        """The integer of :meth:`area_upper` (units of ``2**-coarse_bits``) on a non-uniform
+        arrangement."""
         if self.n_regions >= BYTE_SUM_MIN_REGIONS_UPPER:
-            units = self._coarse_bytes.units(bits)
-        else:
-            units = plane_units(bits, self.coarse_planes)
-        return math.ldexp(units, -self.coarse_bits)
+            return self._coarse_bytes.units(bits)
+        return plane_units(bits, self.coarse_planes)
 
     @cached_property
     def _fine_bytes(self) -> ByteWeights:

@@ -19,7 +19,7 @@ proportional to the larger one's groups times the ball's polygons.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -31,15 +31,18 @@ class Projection:
 
     ``bits[v]``: the groups polygon ``v`` covers (for every node of the span with a polygon);
     ``units_base``: the fine units of ``base``'s seen set. Valid for a token that contains
-    ``base`` and no node outside ``span`` (:meth:`covers`).
+    ``base`` and no node outside ``span`` (:meth:`covers`). ``sums``: the fine and coarse
+    weighted counts of group sets (default: by the groups' bit planes; the whole projection
+    uses the arrangement's own, byte sums on large ones).
     """
 
     __slots__ = ("base", "span", "units_base", "rows", "packed", "fine", "coarse", "bits",
-                 "fine_planes", "coarse_planes", "size", "reach")
+                 "fine_planes", "coarse_planes", "size", "reach", "fine_sum", "coarse_sum")
 
     def __init__(self, base: int, span: int, units_base: int, nodes: Sequence[int],
                  packed: np.ndarray, fine: np.ndarray, coarse: np.ndarray,
-                 planes: tuple | None = None) -> None:
+                 planes: tuple | None = None,
+                 sums: tuple[Callable[[int], int], Callable[[int], int]] | None = None) -> None:
         self.base, self.span, self.units_base = base, span, units_base
         self.rows = {v: i for i, v in enumerate(nodes)}
         self.packed = packed  # row i: the groups of nodes[i], bit j of byte j // 8 little-endian
@@ -47,7 +50,14 @@ class Projection:
         self.size = len(fine)
         self.bits = {v: int.from_bytes(packed[i].tobytes(), "little") for i, v in enumerate(nodes)}
         self.fine_planes, self.coarse_planes = planes or (bit_planes(fine), bit_planes(coarse))
+        self.fine_sum, self.coarse_sum = sums or (self._fine_planes_sum, self._coarse_planes_sum)
         self.reach: dict[tuple[int, int], int] = {}
+
+    def _fine_planes_sum(self, groups: int) -> int:
+        return plane_units(groups, self.fine_planes)
+
+    def _coarse_planes_sum(self, groups: int) -> int:
+        return plane_units(groups, self.coarse_planes)
 
     def covers(self, token: int) -> bool:
         """True if ``token`` holds ``base`` and no node outside the span."""
@@ -66,11 +76,11 @@ class Projection:
 
     def units(self, token: int) -> int:
         """Fine units of a covered token's seen set (the arrangement's integer)."""
-        return self.units_base + plane_units(self.seen(token), self.fine_planes)
+        return self.units_base + self.fine_sum(self.seen(token))
 
     def coarse_units(self, groups: int) -> int:
         """Coarse units (area_upper's integer) of the regions in ``groups``."""
-        return plane_units(groups, self.coarse_planes)
+        return self.coarse_sum(groups)
 
     def reach_groups(self, node: int, steps: int, ball: Sequence[int]) -> int:
         """The groups some node of ``ball`` (the nodes within ``steps`` of ``node``, inside the
@@ -86,16 +96,18 @@ class Projection:
 
 
 class _Subtree:
-    """A node of :class:`ProjectionTree`: a subtree's base and span, and its projection once a
-    query has come from inside it (None until then)."""
+    """A node of :class:`ProjectionTree`: a subtree's base and span, the queries that came from
+    inside it, and its projection once enough of them have (None until then)."""
 
-    __slots__ = ("base", "span", "ball", "parent", "children", "projection")
+    __slots__ = ("base", "span", "ball", "parent", "children", "projection", "queries", "wait")
 
     def __init__(self, base: int, span: int, ball: Sequence[int], parent: _Subtree | None,
                  projection: Projection | None = None) -> None:
         self.base, self.span, self.ball, self.parent = base, span, ball, parent
         self.children: list[_Subtree] = []
         self.projection = projection
+        self.queries = 0
+        self.wait = 0
 
     def covers(self, token: int) -> bool:
         return token & self.base == self.base and not token & ~self.span
@@ -105,13 +117,19 @@ class ProjectionTree:
     """The projections of the subtrees a depth-first search enters, each narrowing its parent.
 
     :meth:`open` announces a subtree (a gain bound's token, node and steps); its projection is
-    only computed when a query comes from inside it (:meth:`find`), so subtrees that pruning
-    cuts cost nothing. Queries arrive in depth-first order, so the search for the deepest
-    covering subtree starts where the last one ended.
+    only computed once ``wait`` times its ball's size in queries have come from inside it
+    (:meth:`find`), from the deepest projection above it, which answers the queries before.
+    Subtrees that pruning cuts cost nothing, and those that only a few queries reach cost those
+    queries on a larger projection instead of a narrowing (about the larger one's groups times
+    the ball's nodes; on the AWS warehouse at T = 10 half of the subtrees saw at most 8
+    queries). Queries arrive in depth-first order, so the search for the deepest covering
+    subtree starts where the last one ended.
     """
 
-    def __init__(self, arrangement: Arrangement, n_nodes: int, split: int, limit: int) -> None:
+    def __init__(self, arrangement: Arrangement, n_nodes: int, split: int, limit: int,
+                 wait: float = 0.0) -> None:
         self.arrangement, self.n_nodes, self.split, self.limit = arrangement, n_nodes, split, limit
+        self.wait = wait
         self.root: _Subtree | None = None
         self.last: _Subtree | None = None
         self.count = 0
@@ -122,25 +140,37 @@ class ProjectionTree:
         self.count = 1
         return self.root
 
-    def _deepest(self, token: int, other: int) -> _Subtree:
+    def _deepest(self, token: int, other: int) -> tuple[_Subtree, Projection]:
+        """The deepest subtree covering ``token`` and ``other``, and the deepest projection
+        on the way to it (its own once it has had ``wait`` queries)."""
         at = self.last or self._reset()
         while at.parent is not None and not (at.covers(token) and at.covers(other)):
             at = at.parent
-        while True:
+        descend = True
+        while descend:
+            descend = False
             for child in at.children:
                 if child.covers(token) and child.covers(other):
-                    if child.projection is None:
-                        child.projection = narrow(at.projection, child.base, child.ball,
-                                                  child.span & ~child.base)
-                    at = child
+                    at, descend = child, True
                     break
-            else:
-                self.last = at
-                return at
+        self.last = at
+        waiting = []  # the subtrees between ``at`` and the deepest projection above it
+        found = at
+        while found.projection is None:
+            waiting.append(found)
+            found = found.parent
+        projection = found.projection
+        for subtree in reversed(waiting):
+            subtree.queries += 1
+            if subtree.queries >= subtree.wait:
+                subtree.projection = projection = narrow(projection, subtree.base, subtree.ball,
+                                                         subtree.span & ~subtree.base)
+        return at, projection
 
     def find(self, token: int, other: int | None = None) -> Projection:
-        """The projection of the deepest subtree covering ``token`` (and ``other``)."""
-        return self._deepest(token, token if other is None else other).projection
+        """The projection of the deepest projected subtree covering ``token`` (and
+        ``other``)."""
+        return self._deepest(token, token if other is None else other)[1]
 
     def open(self, token: int, ball: Sequence[int], ball_mask: int, steps: int,
              min_steps: int) -> Projection:
@@ -149,11 +179,13 @@ class ProjectionTree:
         holds more than ``split`` groups and ``steps >= min_steps``."""
         if self.count >= self.limit:
             self._reset()
-        at = self._deepest(token, token | ball_mask)
-        if at.projection.size > self.split and steps >= min_steps:
-            at.children.append(_Subtree(token, token | ball_mask, ball, at))
+        at, projection = self._deepest(token, token | ball_mask)
+        if projection.size > self.split and steps >= min_steps:
+            child = _Subtree(token, token | ball_mask, ball, at)
+            child.wait = self.wait * len(ball)
+            at.children.append(child)
             self.count += 1
-        return at.projection
+        return projection
 
 
 def whole_projection(arrangement: Arrangement, n_nodes: int) -> Projection:
@@ -168,7 +200,8 @@ def whole_projection(arrangement: Arrangement, n_nodes: int) -> Projection:
     fine = ByteWeights(arrangement.planes, n).weights.ravel()[:n]
     coarse = ByteWeights(arrangement.coarse_planes, n).weights.ravel()[:n]
     return Projection(0, (1 << n_nodes) - 1, 0, nodes, packed, fine, coarse,
-                      planes=(arrangement.planes, arrangement.coarse_planes))
+                      planes=(arrangement.planes, arrangement.coarse_planes),
+                      sums=(arrangement.units, arrangement.coarse_units))
 
 
 def narrow(parent: Projection, base: int, ball: Sequence[int], ball_mask: int) -> Projection:
@@ -176,35 +209,37 @@ def narrow(parent: Projection, base: int, ball: Sequence[int], ball_mask: int) -
     parent's groups that ``base`` does not see and some polygon of the ball covers, merged by
     their cover sets within the ball."""
     new_seen = parent.seen(base)
-    units_base = parent.units_base + plane_units(new_seen, parent.fine_planes)
+    units_base = parent.units_base + parent.fine_sum(new_seen)
     nodes = [v for v in ball if v in parent.rows]
     m = parent.size
     cover = np.unpackbits(parent.packed[[parent.rows[v] for v in nodes]], axis=1, count=m,
-                          bitorder="little").astype(bool)
+                          bitorder="little").view(bool)  # (node, group)
     keep = cover.any(axis=0)
     if new_seen:
         seen_bytes = np.frombuffer(new_seen.to_bytes(parent.packed.shape[1], "little"),
                                    dtype=np.uint8)
-        keep &= ~np.unpackbits(seen_bytes, count=m, bitorder="little").astype(bool)
-    cover = cover[:, keep]
-    fine, coarse = parent.fine[keep], parent.coarse[keep]
-    if cover.shape[1]:
-        cover, fine, coarse = _merge_equal_columns(cover, fine, coarse)
-    packed = np.packbits(cover, axis=1, bitorder="little")
+        keep &= ~np.unpackbits(seen_bytes, count=m, bitorder="little").view(bool)
+    groups = np.flatnonzero(keep)
+    # (group, node), rows contiguous: numpy gathers columns into that layout already
+    flags = np.ascontiguousarray(cover[:, groups].T)
+    fine, coarse = parent.fine[groups], parent.coarse[groups]
+    if len(groups):
+        flags, fine, coarse = _merge_equal_rows(flags, fine, coarse)
+    # each node's groups as a little-endian bit row (the transposed copy packs contiguous rows)
+    packed = np.packbits(np.ascontiguousarray(flags.T), axis=1, bitorder="little")
     return Projection(base, base | ball_mask, units_base, nodes, packed, fine, coarse)
 
 
-def _merge_equal_columns(cover: np.ndarray, fine: np.ndarray, coarse: np.ndarray):
-    """Columns of ``cover`` (a group's polygons) merged where equal, their weights summed
+def _merge_equal_rows(flags: np.ndarray, fine: np.ndarray, coarse: np.ndarray):
+    """Rows of ``flags`` (a group's polygons) merged where equal, their weights summed
     (int64: the arrangement keeps every total below 2**52, so the sums are exact)."""
-    words = np.packbits(cover, axis=0)  # (ceil(rows / 8), columns) bytes
-    pad = (-words.shape[0]) % 8
-    if pad:
-        words = np.vstack([words, np.zeros((pad, words.shape[1]), dtype=np.uint8)])
-    keys = np.ascontiguousarray(words.T).view(np.uint64)  # (columns, ceil(rows / 64))
+    packed = np.packbits(flags, axis=1)  # (groups, ceil(nodes / 8)) bytes
+    words = np.zeros((len(packed), -(-packed.shape[1] // 8) * 8), dtype=np.uint8)
+    words[:, :packed.shape[1]] = packed
+    keys = words.view(np.uint64)  # (groups, ceil(nodes / 64))
     order = np.lexsort(keys.T[::-1]) if keys.shape[1] > 1 else np.argsort(keys[:, 0],
                                                                            kind="stable")
     ordered = keys[order]
     starts = np.flatnonzero(np.r_[True, (ordered[1:] != ordered[:-1]).any(axis=1)])
-    return (cover[:, order[starts]], np.add.reduceat(fine[order], starts),
+    return (flags[order[starts]], np.add.reduceat(fine[order], starts),
             np.add.reduceat(coarse[order], starts))

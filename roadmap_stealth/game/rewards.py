@@ -75,6 +75,10 @@ class ExplorationReward:
     #: when the best projection at hand holds more than PROJECTION_SPLIT groups.
     PROJECTION_SPLIT = 4096
     PROJECTION_MIN_STEPS = 2
+    #: Queries from inside an announced subtree, per node of its ball, before it is projected
+    #: (until then the projection above it answers them): narrowing costs about the parent's
+    #: groups times the ball's nodes, so subtrees that only a few queries reach are not worth it.
+    PROJECTION_WAIT = 4.0
     #: Subtrees remembered before the tree of projections starts again from the whole one.
     PROJECTION_LIMIT = 20_000
 
@@ -263,7 +267,8 @@ class ExplorationReward:
         """The projection of the deepest announced subtree holding ``token`` (and ``other``)."""
         if self._projections is None:
             self._projections = ProjectionTree(self.arrangement, len(self.node_bits),
-                                               self.PROJECTION_SPLIT, self.PROJECTION_LIMIT)
+                                               self.PROJECTION_SPLIT, self.PROJECTION_LIMIT,
+                                               self.PROJECTION_WAIT)
         return self._projections.find(token, other)
 
     def _projection_at(self, token: int, node: int, steps: int) -> Projection:
