@@ -385,13 +385,85 @@ def _floor_closed_by_walls(floor_lines: dict[int, list], loose: BaseGeometry,
     if not bounds:
         return []
     largest = max(f.area for f in faces)
-    cells, _ = _faces([line for lines in floor_lines.values() for line in lines] + list(bounds),
-                      loose=False)
     edge = shapely.buffer(loose, SNAP_TOLERANCE)
+    cells = _faces_meeting([line for lines in floor_lines.values() for line in lines]
+                           + list(bounds), edge)
     own = shapely.union_all(list(faces))
     return [c for c in cells if c.area <= largest * (1 + 1e-9)
             and shapely.intersection(c.boundary, edge).length > SNAP_TOLERANCE
             and shapely.area(shapely.intersection(c, own)) < 0.5 * c.area]
+
+
+#: Metres around the place of interest that :func:`_faces_meeting` closes first (doubled on
+#: each side that a face it needs crosses).
+FIRST_WINDOW_MARGIN = 1.0
+
+
+def _faces_meeting(lines: Sequence[np.ndarray], place: BaseGeometry,
+                   first_margin: float = FIRST_WINDOW_MARGIN) -> list[Polygon]:
+    """The faces of :func:`_faces` of ``lines`` that meet ``place``, in its order, found by
+    closing only the lines that reach a window around ``place`` (a furnished floor's paving
+    edge is a corner of its line work) and those that pass within a grid step of them.
+
+    Exact: noding snaps each segment through the grid cells of the vertices and crossings on
+    it, and all of those on a kept line are there, so inside the window the kept lines are
+    noded into the pieces of all the line work, and no other line enters it: a face of the
+    windowed work inside the window is a face of all the line work. A face of all the line
+    work that meets ``place`` has inner points in ``place`` grown by a grid step; each lies in
+    a face of the windowed work (which only merges faces), which is that face when it lies
+    inside the window, or outside every face: the open outside too when that part of the
+    window's outside reaches a side of the window beyond all the line work. Else the window
+    grows on the sides it reaches."""
+    if not lines:
+        return []
+    points = np.concatenate(lines)
+    starts = np.cumsum([0] + [len(line) for line in lines[:-1]])
+    low = np.column_stack([np.minimum.reduceat(points[:, k], starts) for k in (0, 1)])
+    high = np.column_stack([np.maximum.reduceat(points[:, k], starts) for k in (0, 1)])
+    drawn = np.concatenate([low.min(axis=0), high.max(axis=0)])
+    outward = np.array([-1.0, -1.0, 1.0, 1.0])
+    near = np.asarray(place.bounds)
+    grown = shapely.buffer(place, SNAP_TOLERANCE)
+    rim_box = drawn + outward  # a rectangle a metre beyond all the line work: the outside
+    x0, y0, x1, y1 = rim_box  # of the windowed work is the face it closes around that work
+    rim = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]])
+    tree: shapely.STRtree | None = None
+    margin = np.full(4, first_margin)
+    while True:
+        window = near + margin * outward
+        beyond = (window - drawn) * outward > 2 * SNAP_TOLERANCE  # past every line
+        if beyond.all():
+            faces = _faces(lines, loose=False)[0]
+            return [f for f, m in zip(faces, shapely.intersects(faces, place), strict=True) if m]
+        if tree is None:
+            index = np.repeat(np.arange(len(lines)), np.diff(np.append(starts, len(points))))
+            tree = shapely.STRtree(shapely.linestrings(points, indices=index))
+        reach = window + 2 * SNAP_TOLERANCE * outward
+        kept = np.flatnonzero((low[:, 0] <= reach[2]) & (high[:, 0] >= reach[0])
+                              & (low[:, 1] <= reach[3]) & (high[:, 1] >= reach[1]))
+        kept_work = shapely.multilinestrings(tree.geometries[kept])
+        shapely.prepare(kept_work)
+        passing = tree.query(kept_work, predicate="dwithin", distance=4 * SNAP_TOLERANCE)
+        every = _faces([lines[k] for k in np.union1d(kept, passing)] + [rim], loose=False)[0]
+        box = shapely.bounds(every).reshape(-1, 4)
+        around = ((box - rim_box) * outward >= -SNAP_TOLERANCE).all(axis=1)  # the outside
+        faces = [f for f, a in zip(every, around, strict=True) if not a]
+        box = box[~around]
+        meets = shapely.intersects(faces, grown) if faces else np.zeros(0, bool)
+        crosses = (box - window) * outward > -2 * SNAP_TOLERANCE  # (face, side)
+        grow = crosses[meets].any(axis=0)
+        view = np.where(outward > 0, np.minimum(window, rim_box), np.maximum(window, rim_box))
+        for outside in (f for f, a in zip(every, around, strict=True) if a):
+            for part in shapely.get_parts(shapely.intersection(outside, shapely.box(*view))):
+                if shapely.intersects(part, grown):
+                    sides = (np.asarray(part.bounds) - view) * outward > -2 * SNAP_TOLERANCE
+                    if not (sides & beyond).any():  # (none: not the outside, no face either)
+                        grow |= sides
+        if not grow.any():
+            return [f for f, m, c in zip(faces, meets, crosses.any(axis=1), strict=True)
+                    if m and not c and shapely.intersects(f, place)]
+        grow &= ~beyond  # (a side past every line only ever holds the outside)
+        margin = np.where(grow, 2 * margin, margin) if grow.any() else np.full(4, np.inf)
 
 
 def _wall_bodies(faces: Sequence[Polygon]) -> list[Polygon]:
