@@ -112,7 +112,7 @@ def _general_way(monkeypatch) -> None:
         self.line_at = {}
 
     monkeypatch.setattr(dxf_blocks.BlockLines, "__init__", no_lines)
-    monkeypatch.setattr(dxf_blocks, "_placed_path", lambda child, m: None)
+    monkeypatch.setattr(dxf_blocks, "_placed_path", lambda child, m, kind, layer: None)
 
 
 def _digest(plan) -> tuple:

@@ -209,10 +209,9 @@ def _entities(space, roles: _LayerRoles, blocks: dict[int, BlockLines], source: 
             yield entity, layer, group
             continue
 
-        def drawn(child: Any, layer: str = layer) -> bool:
-            kind = child.dxftype()
+        def drawn(kind: str, own: str, layer: str = layer) -> bool:
             return ((kind in DRAWN_KINDS or kind == "INSERT")
-                    and roles(_layer(child, layer)) not in (None, "ignore"))
+                    and roles(layer if own == "0" else own) not in (None, "ignore"))
 
         children = exploded(entity, drawn, source, blocks)
         stack.extend((c, layer, depth + 1, group) for c in reversed(children))
@@ -249,7 +248,7 @@ def _add_entity(entity: Any, scale: float, shapes: dict[str, Any], group: int,
 
     kind = entity.dxftype()
     if kind == "INSERT":  # a door block: the convex hull of everything it draws
-        drawn = [line for child in exploded(entity, lambda c: c.dxftype() in PATH_KINDS,
+        drawn = [line for child in exploded(entity, lambda kind, _: kind in PATH_KINDS,
                                             source, blocks)
                  for line in _polylines(child, scale, dxfpath)]
         pts = np.concatenate(drawn) if drawn else np.empty((0, 2))
@@ -350,7 +349,7 @@ def _parts(by_role: dict[str, dict[str, Any]]) -> tuple[list[tuple[str, BaseGeom
             continue
         regions = list(shapes["regions"])
         for lines in shapes["lines"].values():
-            faces, loose = _faces(lines)
+            faces, loose = _faces(lines, loose=role == "floor" or role in LINE_BODY_ROLES)
             if role == "floor":
                 floor_faces.extend(faces)
                 floor_loose.append(loose)

@@ -54,12 +54,15 @@ PLACED = (PlacedLine, PlacedPath)
 
 class BlockLines:
     """A block definition's entities (ATTDEFs left out: ezdxf leaves them out too, they are
-    the INSERT's attribs) with the end points of its LINEs read once, (k, 2, 3) in block
-    coordinates, so that each INSERT places them by one matrix product instead of copying
-    and transforming every line (most entities of a drawing's blocks are lines)."""
+    the INSERT's attribs), their kinds and layers, with the end points of its LINEs read once,
+    (k, 2, 3) in block coordinates, so that each INSERT places them by one matrix product
+    instead of copying and transforming every line (most entities of a drawing's blocks are
+    lines)."""
 
     def __init__(self, block: Any) -> None:
         self.children = [c for c in block if c.dxftype() != "ATTDEF"]
+        self.kinds = [c.dxftype() for c in self.children]
+        self.layers = [c.dxf.get("layer", "0") for c in self.children]
         ends: list[tuple[tuple[float, ...], tuple[float, ...]]] = []
         self.line_at: dict[int, int] = {}  # child position -> row of ``ends``
         for k, child in enumerate(self.children):
@@ -83,9 +86,10 @@ class BlockLines:
                          x * v[1] + y * v[5] + z * v[9] + v[13]], axis=-1)
 
 
-def exploded(insert: Any, wanted: Callable[[Any], bool], source: str | None,
+def exploded(insert: Any, wanted: Callable[[str, str], bool], source: str | None,
              blocks: dict[int, BlockLines]) -> list[Any]:
-    """The entities of an INSERT's block, in the block's order: those ``wanted`` as
+    """The entities of an INSERT's block, in the block's order: those ``wanted`` (by kind and
+    own layer) as
     ``insert.virtual_entities()`` yields them (ezdxf's copy, then its transform to the
     INSERT's place; a LINE, ELLIPSE or LWPOLYLINE placed without the copy), the others
     untransformed. Copying is most of an explosion (hatch boundaries and nested blocks are
@@ -103,15 +107,16 @@ def exploded(insert: Any, wanted: Callable[[Any], bool], source: str | None,
         m = insert.matrix44()
         placed = content.placed(m) if content.line_at else None
         out: list[Any] = []
-        for k, child in enumerate(content.children):
-            if not wanted(child):
+        for k, (child, kind, layer) in enumerate(zip(content.children, content.kinds,
+                                                      content.layers, strict=True)):
+            if not wanted(kind, layer):
                 out.append(child)
                 continue
             row = content.line_at.get(k)
             if row is not None:
-                out.append(PlacedLine(placed[row], child.dxf.get("layer", "0")))
+                out.append(PlacedLine(placed[row], layer))
                 continue
-            path = _placed_path(child, m)
+            path = _placed_path(child, m, kind, layer)
             if path is not None:
                 out.append(path)
                 continue
@@ -133,12 +138,12 @@ def exploded(insert: Any, wanted: Callable[[Any], bool], source: str | None,
                              f"{type(exc).__name__}: {exc}", source) from None
 
 
-def _placed_path(child: Any, m: Any) -> PlacedPath | None:
+def _placed_path(child: Any, m: Any, kind: str, layer: str) -> PlacedPath | None:
     """An ELLIPSE or LWPOLYLINE under ``m`` as the path ezdxf makes of its transformed copy,
     computed from the entity's own attributes by the steps ``Ellipse.transform`` and
     ``LWPolyline.transform`` take and that ``make_path`` then reads back; None (the general
-    way) for other kinds and for whatever those steps would refuse or repair."""
-    kind = child.dxftype()
+    way) for other kinds and for whatever those steps would refuse or repair. ``kind`` and
+    ``layer``: the child's."""
     try:
         if kind == "ELLIPSE":
             build = _ellipse_path(child, m)
@@ -154,7 +159,7 @@ def _placed_path(child: Any, m: Any) -> PlacedPath | None:
         path = build()
     except Exception:  # noqa: BLE001  make_path fails on it too: it draws nothing
         path = None
-    return PlacedPath(path, child.dxf.get("layer", "0"), kind)
+    return PlacedPath(path, layer, kind)
 
 
 def _ellipse_path(child: Any, m: Any) -> Callable[[], Any] | None:
