@@ -59,6 +59,9 @@ INSTANCES = [
      {"method": "prm", "samples": 150}, (10, 10), (40, 10), (2, 3), {}),
     ("dxf office grid", REAL / "dxf" / "wrld-example-office.dxf", {"method": "grid"},
      None, None, (3,), {}),
+    # an occupancy map: polygons of thousands of vertices overlaid in tiles (81 at T = 10)
+    ("nav2 depot grid", REAL / "ros" / "nav2_depot" / "depot.yaml", {"method": "grid"},
+     (5, 8), (20, 10), (6, 10), {}),
 ]
 
 #: the stages whose coefficients are fitted (the terms of estimate.cost_terms in each)

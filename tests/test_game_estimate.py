@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 import time
 from pathlib import Path
 
@@ -20,8 +21,11 @@ from roadmap_stealth.cli import main
 from roadmap_stealth.errors import BudgetError, RoadmapStealthError
 from roadmap_stealth.game import BuildBudget, GameOptions, build_game, regions
 from roadmap_stealth.game.estimate import (
+    ANNOUNCED_BUILD_SECONDS,
     BuildClock,
+    cost_terms,
     estimate_build,
+    overlay_size,
     polygon_sizes,
     sample_nodes,
 )
@@ -357,3 +361,22 @@ def test_the_command_budget_counts_reading_the_plan_and_the_roadmap(capsys, monk
     answer = json.loads(capsys.readouterr().out)
     assert answer["optimal"] is False
     assert answer["solve_seconds"] <= 2.5  # what the roadmap and the build left
+
+
+def test_a_tiled_overlay_is_estimated_per_tile():
+    """A large overlay is noded and polygonised in tiles (regions.overlay_tiles): its segments
+    cost log2 of their number per tile, not of their total. The sizes are those of the nav2
+    depot's default game at T = 10 from the bench's first start points (180 polygons, 81
+    tiles; the build measured 29 s CPU), which a 5 s budget announces instead of refusing."""
+    depot = dict(nodes=937, sighted=256, reachable=180, plan_vertices=4387,
+                 polygon_vertices=3061.5, window_edges=139.33, pair_crossings=36.73,
+                 horizon=10, area_model="exact", exact_limit=600, lattice=True)
+    small = {**depot, "reachable": 6, "window_edges": 10.0}
+    for sizes, tiles in ((depot, 9), (small, 1)):
+        estimate = estimate_build(**sizes)
+        segments = overlay_size(estimate.sizes)
+        assert regions.overlay_tiles(sizes["reachable"] * sizes["window_edges"],
+                                     sizes["reachable"]) == tiles
+        assert cost_terms(estimate.sizes)["overlay"] == pytest.approx(
+            segments * math.log2(segments / tiles**2 + 2))
+    assert estimate_build(**depot).seconds < ANNOUNCED_BUILD_SECONDS

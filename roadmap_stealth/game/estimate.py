@@ -33,6 +33,7 @@ import numpy as np
 import shapely
 
 from ..errors import BudgetError
+from .regions import overlay_tiles, window_edges
 
 #: CPU seconds per unit of each cost term (the sizes of :func:`cost_terms`), fitted by
 #: scripts/calibrate_build_estimate.py to measured builds (rounded; table and command in
@@ -40,11 +41,11 @@ from ..errors import BudgetError
 #: a node pair of a roadmap; ``lattice_pair``: the same for lattice nodes, per plan vertex (their
 #: sight lines graze wall corners exactly, the slow exact case); ``polygon``: one exact
 #: visibility polygon, per polygon vertex; ``sample_edge``: sorting a sample polygon's edges into
-#: walls and windows (per edge and square root of the plan's vertices); ``overlay_edge``: the
-#: same for every polygon of the overlay; ``overlay``: noding, polygonising and assigning faces,
-#: per noded segment (window edges, their crossings and shared lines, the walls) times log2 of
-#: their number; ``raster``: rasterising, per polygon vertex, plus ``raster_grid`` once;
-#: ``fixed``: what every build pays (snapping, the plan's index, tables).
+#: walls and windows (per edge); ``overlay_edge``: the same for every polygon of the overlay;
+#: ``overlay``: noding, polygonising and assigning faces, per noded segment (window edges, their
+#: crossings and shared lines, the walls) times log2 of their number per overlay tile
+#: (:func:`~.regions.overlay_tiles`); ``raster``: rasterising, per polygon vertex, plus
+#: ``raster_grid`` once; ``fixed``: what every build pays (snapping, the plan's index, tables).
 COEFFICIENTS = {
     "star": 2e-7,
     "pair": 1e-6,
@@ -52,7 +53,7 @@ COEFFICIENTS = {
     "polygon": 3.5e-6,
     "sample_edge": 1e-6,
     "overlay_edge": 1.2e-6,
-    "overlay": 2.5e-6,
+    "overlay": 3e-6,
     "raster": 1e-5,
     "raster_grid": 0.2,
     "fixed": 0.05,
@@ -173,16 +174,19 @@ def cost_terms(sizes: dict[str, Any]) -> dict[str, float]:
     n, m = float(sizes.get("sighted", sizes["nodes"])), float(sizes["reachable"])
     v, pv = max(float(sizes["plan_vertices"]), 3.0), max(float(sizes["polygon_vertices"]), 3.0)
     lattice = sizes["lattice"] in (True, "True")
-    # the sample's and the overlay's edges are each tested against a thin band around the
-    # walls (covered_by on a prepared polygon: measured to cost about sqrt(V) per edge)
+    # the sample's and the overlay's edges are sorted into walls and windows by their end
+    # points' distances to the nearby wall segments (a tree query: about constant per edge)
     tables = float(sizes.get("detection_tables", 1))  # one per distinct guard range
     terms = {"star": tables * n * v, "pair": 0 if lattice else tables * n * n,
              "lattice_pair": tables * n * n * v if lattice else 0, "polygon": m * pv,
-             "sample_edge": min(m, SAMPLE_POLYGONS) * pv * math.sqrt(v), "fixed": 1.0}
+             "sample_edge": min(m, SAMPLE_POLYGONS) * pv, "fixed": 1.0}
     if sizes["area_model"] == "exact":
         segments = overlay_size(sizes)
-        terms.update(overlay_edge=m * pv * math.sqrt(v),
-                     overlay=segments * math.log2(segments + 2))
+        # a large overlay is noded, polygonised and assigned in tiles x tiles pieces of about
+        # segments / tiles**2 segments each (regions.overlay_tiles)
+        tiles = overlay_tiles(m * float(sizes["window_edges"]), m)
+        terms.update(overlay_edge=m * pv,
+                     overlay=segments * math.log2(segments / tiles**2 + 2))
     else:
         terms.update(raster_grid=1.0, raster=m * pv)
     return {k: float(x) for k, x in terms.items()}
@@ -210,8 +214,6 @@ def polygon_sizes(polygons: Sequence[Any], walls: Any) -> dict[str, float]:
     crossing makes a vertex, and about a face, of the overlay: in an open floor where every
     polygon overlaps every other they dwarf the edges) or share a piece of line (noded too).
     Edges of one polygon never count against each other."""
-    from .regions import window_edges
-
     present = [p for p in polygons if p is not None and not p.is_empty]
     sizes = {"polygon_vertices": polygon_vertex_count(present), "window_edges": 0.0,
              "pair_crossings": 0.0, "pair_overlaps": 0.0}
