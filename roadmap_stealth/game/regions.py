@@ -166,8 +166,8 @@ def build_arrangement(
             )
     lines = shapely.union_all(shapely.boundary(polys))
     check("overlay noding")
-    areas, member, _ = _faces(polys, stars, lines, check, _sliver_area(polys))
-    return _from_members(areas, member, present, len(geoms))
+    areas, held, _ = _faces(polys, stars, lines, check, _sliver_area(polys))
+    return _from_members(areas, held, present, len(geoms))
 
 
 #: Edges tested against the walls per call (the overlay's clock is checked between calls).
@@ -422,16 +422,16 @@ def _tiled_faces(polys: np.ndarray, stars: Sequence[StarPolygon], window: np.nda
             check("overlay noding")
             parts.append(_face_points(lines, check, sliver))
     areas, px, py = (np.concatenate(column) for column in zip(*parts, strict=True))
-    member = _assigned(polys, stars, px, py, check)
+    held = _assigned(polys, stars, px, py, check)
     # each polygon's area of faces summed tile by tile, then over the tiles
     ends = np.cumsum([len(part[0]) for part in parts])
     sums = np.zeros((len(parts), len(polys)))
-    for k in range(len(polys)):
-        inside = np.nonzero(member[:, k])[0]
+    for k, row in enumerate(held):
+        inside = np.nonzero(row)[0]
         for t, chunk in enumerate(np.split(inside, np.searchsorted(inside, ends[:-1]))):
             if len(chunk):
                 sums[t, k] = areas[chunk].sum()
-    return areas, member, np.sum(sums, axis=0)
+    return areas, held, np.sum(sums, axis=0)
 
 
 def _no_check(stage: str) -> None:
@@ -446,17 +446,17 @@ def _sliver_area(polys: np.ndarray) -> float:
 def _faces(polys: np.ndarray, stars: Sequence[StarPolygon], lines: BaseGeometry,
            check: Callable[[str], None], sliver: float
            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Faces of the noded ``lines`` (those larger than ``sliver``): their areas, a (faces x
-    polygons) membership matrix and each polygon's total area of faces (for
+    """Faces of the noded ``lines`` (those larger than ``sliver``): their areas, a (polygons x
+    faces) matrix of which polygon holds which face and each polygon's total area of faces (for
     :func:`_consistent`). ``stars``: the polygons ready for the face test, one per polygon."""
     areas, px, py = _face_points(lines, check, sliver)
-    member = _assigned(polys, stars, px, py, check)
+    held = _assigned(polys, stars, px, py, check)
     sums = np.zeros(len(polys))
-    for k in range(len(polys)):
-        inside = np.nonzero(member[:, k])[0]
+    for k, row in enumerate(held):
+        inside = np.nonzero(row)[0]
         if len(inside):
             sums[k] = areas[inside].sum()
-    return areas, member, sums
+    return areas, held, sums
 
 
 def _face_points(lines: BaseGeometry, check: Callable[[str], None], sliver: float
@@ -475,18 +475,21 @@ def _face_points(lines: BaseGeometry, check: Callable[[str], None], sliver: floa
 
 def _assigned(polys: np.ndarray, stars: Sequence[StarPolygon], px: np.ndarray, py: np.ndarray,
               check: Callable[[str], None]) -> np.ndarray:
-    """The (points x polygons) matrix of which polygon holds which point strictly inside."""
-    member = np.zeros((len(px), len(polys)), dtype=bool)
+    """The (polygons x points) matrix of which polygon holds which point strictly inside."""
+    held = np.zeros((len(polys), len(px)), dtype=bool)
     if not len(px):
-        return member
+        return held
+    by_x = np.argsort(px, kind="stable")  # a polygon's box is then one slice of x, then y
+    xs, ys = px[by_x], py[by_x]
     for k, (star, (x0, y0, x1, y1)) in enumerate(zip(stars, shapely.bounds(polys),
                                                      strict=True)):
         # only the face points in the polygon's bounding box can lie inside it
-        near = np.nonzero((px >= x0) & (px <= x1) & (py >= y0) & (py <= y1))[0]
+        lo, hi = np.searchsorted(xs, x0, side="left"), np.searchsorted(xs, x1, side="right")
+        near = lo + np.nonzero((ys[lo:hi] >= y0) & (ys[lo:hi] <= y1))[0]
         if len(near):
-            member[near[star.contains_xy(px[near], py[near])], k] = True
+            held[k, by_x[near[star.contains_xy(xs[near], ys[near])]]] = True
         check("overlay face assignment")
-    return member
+    return held
 
 
 def _consistent(polys: np.ndarray, sums: np.ndarray) -> bool:
@@ -495,20 +498,19 @@ def _consistent(polys: np.ndarray, sums: np.ndarray) -> bool:
     return bool(np.all(np.abs(sums - expected) <= 1e-10 * np.maximum(expected, 1.0)))
 
 
-def _from_members(areas: np.ndarray, member: np.ndarray, present: list[int], n: int) -> Arrangement:
-    """Merge faces with identical membership into regions; one bit set per polygon."""
-    covered = member.any(axis=1)
-    areas, member = areas[covered], member[covered]
+def _from_members(areas: np.ndarray, held: np.ndarray, present: list[int], n: int) -> Arrangement:
+    """Merge faces held by the same polygons (``held``: polygons x faces) into regions; one bit
+    set per polygon."""
+    covered = held.any(axis=0)
+    areas, held = areas[covered], held[:, covered]
     bits = [0] * n
     if not len(areas):
         return make_arrangement(np.zeros(0), bits)
-    packed = np.ascontiguousarray(np.packbits(member, axis=1))
+    packed = np.ascontiguousarray(np.packbits(held, axis=0).T)  # a face's polygons per row
     keys = packed.view(np.dtype((np.void, packed.shape[1]))).ravel()
     _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-    rows = member[first]
-    merged = np.bincount(inverse.ravel(), weights=areas, minlength=len(rows))
+    rows = held[:, first]  # (polygons x regions)
+    merged = np.bincount(inverse.ravel(), weights=areas, minlength=rows.shape[1])
     for k, i in enumerate(present):
-        bits[i] = bits_of(rows[:, k])
+        bits[i] = bits_of(rows[k])
     return make_arrangement(merged, bits)
-
-
