@@ -44,8 +44,11 @@ def _reference_polylines(layout) -> list[bytes]:
         elif kind == "LINE":
             out.append(_xy([entity.dxf.start, entity.dxf.end]))
         elif kind in dxf_loader.PATH_KINDS:
-            flat = dxfpath.make_path(entity).flattening(dxf_loader.FLATTEN_TOLERANCE)
-            out.append(_xy(flat))
+            try:
+                path = dxfpath.make_path(entity)
+            except ValueError:  # a degenerate curve (a null axis) draws nothing, as in the loader
+                continue
+            out.append(_xy(path.flattening(dxf_loader.FLATTEN_TOLERANCE)))
     return out
 
 
