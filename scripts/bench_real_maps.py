@@ -90,6 +90,12 @@ def same_answer(a: dict, b: dict) -> bool:
             and abs(a["value"] - b["value"]) <= 1e-9 * max(1.0, abs(a["value"])))
 
 
+def _answer_text(row: dict) -> str:
+    if "value" not in row:
+        return f"refused: {row['error']}"
+    return f"value {row['value']!r}, nodes {row['nodes']}, paths {row['paths']}"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("-T", type=int, default=6)
@@ -121,9 +127,13 @@ def main() -> None:
         search = f"{row['search']:.3f}" if "search" in row else "-"
         outcome = f"{row['value']:.4f}" if "value" in row else f"refused: {row['error']}"
         if args.against is not None:
+            same = same_answer(other, row)
             print(f"{name:45s} cpu {other['cpu']:7.2f} -> {row['cpu']:7.2f} s  wall "
                   f"{other['wall']:7.2f} -> {row['wall']:7.2f} s  search {search:>7s}  "
-                  f"{outcome}  same answer: {same_answer(other, row)}", flush=True)
+                  f"{outcome}  same answer: {same}", flush=True)
+            if not same:  # what the other version answered, to tell a change from a failure
+                print(f"{'':45s} other: {_answer_text(other)}\n{'':45s} this:  "
+                      f"{_answer_text(row)}", flush=True)
             continue
         if args.markdown:
             print(f"| {name} | {row['wall']:.2f} | {row['cpu']:.2f} | {search} | {outcome} |",
