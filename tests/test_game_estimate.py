@@ -350,17 +350,21 @@ def test_the_command_budget_counts_reading_the_plan_and_the_roadmap(capsys, monk
 
     real_graph = cmd_solve.graph_from_args
 
+    """A 4 s budget with 1.5 s spent on the roadmap leaves the search at most 2.5 s; a search
+    given the whole budget again would report about 4 s. The bound between the two leaves
+    room for a loaded machine's late deadline checks."""
+
     def slow_graph(*args, **kwargs):
-        time.sleep(1.0)
+        time.sleep(1.5)
         return real_graph(*args, **kwargs)
 
     monkeypatch.setattr(cmd_solve, "graph_from_args", slow_graph)
     code = main(["solve", GRID, "--agent", "0.5,0.5", "--guard", "9.5,9.5", "-T", "40", "-P", "3",
-                 "--max-seconds", "3", "--json"])
+                 "--max-seconds", "4", "--json"])
     assert code == 0
     answer = json.loads(capsys.readouterr().out)
     assert answer["optimal"] is False
-    assert answer["solve_seconds"] <= 2.5  # what the roadmap and the build left
+    assert answer["solve_seconds"] <= 3.25  # what the roadmap and the build left, plus slack
 
 
 def test_a_tiled_overlay_is_estimated_per_tile():
