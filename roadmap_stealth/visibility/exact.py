@@ -202,22 +202,36 @@ def _first_hits(a, b, nxt, pts, side, group, offset, n_groups, g_ang, ray) -> tu
     count[span > np.pi] = 0
     total = int(count.sum())
     first = np.cumsum(count) - count
-    pair = np.repeat(np.arange(len(fr)), count)
-    pair_ray = offset[fr][pair] + (ga[pair] + np.arange(total) - first[pair]) % ng[pair]
-    pair_edge = fe[pair]
-    pair_row = fr[pair]
-    ea = a[pair_edge]
-    ex, ey = b[pair_edge, 0] - ea[:, 0], b[pair_edge, 1] - ea[:, 1]
+    step = np.arange(total) - np.repeat(first, count)  # k-th ray of its edge
+    pair_ray = np.repeat(offset[fr], count) + (np.repeat(ga, count) + step) % np.repeat(ng, count)
+    pair_edge = np.repeat(fe, count)
+    pair_row = np.repeat(fr, count)
+    # what depends on the edge and the viewpoint only, once per (viewpoint, edge)
+    edge_x, edge_y = b[fe, 0] - a[fe, 0], b[fe, 1] - a[fe, 1]
+    along = (a[fe, 0] - pts[fr, 0]) * edge_y - (a[fe, 1] - pts[fr, 1]) * edge_x
+    ex, ey = np.repeat(edge_x, count), np.repeat(edge_y, count)
     den = ray[pair_ray, 0] * ey - ray[pair_ray, 1] * ex
     den[den == 0] = np.inf  # parallel: no hit (a ray inside the edge's span never is)
-    t = ((ea[:, 0] - pts[pair_row, 0]) * ey - (ea[:, 1] - pts[pair_row, 1]) * ex) / den
+    t = np.repeat(along, count) / den
     t[~(t > 0)] = np.inf
-    best = np.full(len(ray), np.inf)
-    np.minimum.at(best, pair_ray, t)
+    best = _least_at(len(ray), pair_ray, t)
     nearest = (t == best[pair_ray]) & (t < np.inf)
     edge = np.full(len(ray), -1)
     edge[pair_ray[nearest]] = pair_edge[nearest]
     return edge, pair_edge, pair_ray, pair_row
+
+
+def _least_at(n: int, at: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The least of the values ``t`` (each > 0 or +inf) that fall on each of ``n`` slots ``at``
+    (+inf for a slot none falls on).
+
+    Positive doubles and +inf order as their bit patterns do, so the minimum is taken over those
+    bits as int64: the same doubles, without the float loop of ``np.minimum.at``, which runs
+    tens of times slower on the sweep's distances.
+    """
+    best = np.full(n, np.inf).view(np.int64)
+    np.minimum.at(best, at, t.view(np.int64))
+    return best.view(np.float64)
 
 
 def _boundary(sw: _Sweep, a, b, nxt, pts, blocked) -> tuple[np.ndarray, np.ndarray]:
