@@ -182,9 +182,10 @@ class _Builder:
         boxes = [box(self.minx + c * self.cell, self.maxy - (r + 1) * self.cell,
                      self.minx + (c + 1) * self.cell, self.maxy - r * self.cell) for r, c in keys]
         shapely.prepare(part)
-        cut = shapely.intersection(part, boxes)
+        met = np.nonzero(shapely.intersects(part, boxes))[0]  # the overlay of the others is empty
+        cut = shapely.intersection(part, [boxes[i] for i in met])
         out: dict[tuple[int, int], list[BaseGeometry]] = {}
-        for key, geom in zip(keys, cut, strict=True):
+        for key, geom in zip([keys[i] for i in met], cut, strict=True):
             polys = [g for g in shapely.get_parts(geom)
                      if g.geom_type == "Polygon" and g.area > _SLIVER * self.cell**2]
             if polys:
