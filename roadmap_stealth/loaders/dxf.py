@@ -416,7 +416,8 @@ def _faces_meeting(lines: Sequence[np.ndarray], place: BaseGeometry,
     if not lines:
         return []
     points = np.concatenate(lines)
-    starts = np.cumsum([0] + [len(line) for line in lines[:-1]])
+    lengths = np.array([len(line) for line in lines])
+    starts = np.cumsum(lengths) - lengths
     low = np.column_stack([np.minimum.reduceat(points[:, k], starts) for k in (0, 1)])
     high = np.column_stack([np.maximum.reduceat(points[:, k], starts) for k in (0, 1)])
     drawn = np.concatenate([low.min(axis=0), high.max(axis=0)])
@@ -435,7 +436,7 @@ def _faces_meeting(lines: Sequence[np.ndarray], place: BaseGeometry,
             faces = _faces(lines, loose=False)[0]
             return [f for f, m in zip(faces, shapely.intersects(faces, place), strict=True) if m]
         if tree is None:
-            index = np.repeat(np.arange(len(lines)), np.diff(np.append(starts, len(points))))
+            index = np.repeat(np.arange(len(lines)), lengths)
             tree = shapely.STRtree(shapely.linestrings(points, indices=index))
         reach = window + 2 * SNAP_TOLERANCE * outward
         kept = np.flatnonzero((low[:, 0] <= reach[2]) & (high[:, 0] >= reach[0])

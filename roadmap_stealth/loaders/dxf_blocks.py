@@ -65,8 +65,8 @@ class BlockLines:
         self.layers = [c.dxf.get("layer", "0") for c in self.children]
         ends: list[tuple[tuple[float, ...], tuple[float, ...]]] = []
         self.line_at: dict[int, int] = {}  # child position -> row of ``ends``
-        for k, child in enumerate(self.children):
-            if child.dxftype() != "LINE":
+        for k, (child, kind) in enumerate(zip(self.children, self.kinds, strict=True)):
+            if kind != "LINE":
                 continue
             try:
                 start, end = tuple(child.dxf.start), tuple(child.dxf.end)
