@@ -421,17 +421,7 @@ def _tiled_faces(polys: np.ndarray, stars: Sequence[StarPolygon], window: np.nda
                                  outline.boundary], grid)
             check("overlay noding")
             parts.append(_face_points(lines, check, sliver))
-    areas, px, py = (np.concatenate(column) for column in zip(*parts, strict=True))
-    held = _assigned(polys, stars, px, py, check)
-    # each polygon's area of faces summed tile by tile, then over the tiles
-    ends = np.cumsum([len(part[0]) for part in parts])
-    sums = np.zeros((len(parts), len(polys)))
-    for k, row in enumerate(held):
-        inside = np.nonzero(row)[0]
-        for t, chunk in enumerate(np.split(inside, np.searchsorted(inside, ends[:-1]))):
-            if len(chunk):
-                sums[t, k] = areas[chunk].sum()
-    return areas, held, np.sum(sums, axis=0)
+    return _assigned_faces(polys, stars, parts, check)
 
 
 def _no_check(stage: str) -> None:
@@ -449,14 +439,25 @@ def _faces(polys: np.ndarray, stars: Sequence[StarPolygon], lines: BaseGeometry,
     """Faces of the noded ``lines`` (those larger than ``sliver``): their areas, a (polygons x
     faces) matrix of which polygon holds which face and each polygon's total area of faces (for
     :func:`_consistent`). ``stars``: the polygons ready for the face test, one per polygon."""
-    areas, px, py = _face_points(lines, check, sliver)
+    return _assigned_faces(polys, stars, [_face_points(lines, check, sliver)], check)
+
+
+def _assigned_faces(polys: np.ndarray, stars: Sequence[StarPolygon],
+                    parts: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]],
+                    check: Callable[[str], None]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_faces` of the :func:`_face_points` of one or more disjoint ``parts`` (tiles),
+    assigned at once; each polygon's area of faces is summed part by part, then over the
+    parts."""
+    areas, px, py = (np.concatenate(column) for column in zip(*parts, strict=True))
     held = _assigned(polys, stars, px, py, check)
-    sums = np.zeros(len(polys))
+    ends = np.cumsum([len(part[0]) for part in parts])
+    sums = np.zeros((len(parts), len(polys)))
     for k, row in enumerate(held):
         inside = np.nonzero(row)[0]
-        if len(inside):
-            sums[k] = areas[inside].sum()
-    return areas, held, sums
+        for t, chunk in enumerate(np.split(inside, np.searchsorted(inside, ends[:-1]))):
+            if len(chunk):
+                sums[t, k] = areas[chunk].sum()
+    return areas, held, np.sum(sums, axis=0)
 
 
 def _face_points(lines: BaseGeometry, check: Callable[[str], None], sliver: float
