@@ -92,7 +92,8 @@ class StarPolygon:
         unwrapped = angle[0] + np.concatenate([[0.0], np.cumsum(step)])
         self.star = True
         self.centre = (cx, cy)
-        self.coords, self.next, self.forward = coords, nxt, turn > 0
+        self.forward = turn > 0
+        # each edge j runs (ax[j], ay[j]) -> (bx[j], by[j]); contiguous columns for the gathers
         self.ax, self.ay = coords[:, 0].copy(), coords[:, 1].copy()
         self.bx, self.by = nxt[:, 0].copy(), nxt[:, 1].copy()
         self.first = float(angle[0])
@@ -110,13 +111,13 @@ class StarPolygon:
         ``arctan2`` gives them): the edge whose cone holds each bin wholly (clear of every other
         edge and back-step by the floats' error), or -1. A point in such a bin needs no search
         and no exact cone test, only the side test."""
-        count = BINS_PER_VERTEX * len(self.coords)
+        count = BINS_PER_VERTEX * len(self.ax)
         self.bin_scale = count / _TURN
         width = 1.0 / self.bin_scale
         starts = self.first + np.mod(-math.pi + np.arange(count) * width - self.first, _TURN)
         margin = drift + 4 * _ANGLE_ERROR
         edge = np.clip(np.searchsorted(self.reach, starts, side="right") - 1,
-                       0, len(self.coords) - 1)
+                       0, len(self.ax) - 1)
         clean = self.forward[edge] & (self.reach[edge] + margin <= starts) & (
             starts + width <= self.reach[edge + 1] - margin)  # (a bin across the wrap is not)
         if len(self.zones):
@@ -164,15 +165,14 @@ class StarPolygon:
         certified by the floats, clear of the back-steps; -1 where that fails (GEOS decides)."""
         cx, cy = self.centre
         edge = np.clip(np.searchsorted(self.reach, angle, side="right") - 1,
-                       0, len(self.coords) - 1)
+                       0, len(self.ax) - 1)
         clear = self.forward[edge]
         if len(self.zones):  # both ends of the angle's error interval in one gap between zones
             lo = np.searchsorted(self.zones, angle - _ANGLE_ERROR, side="right")
             hi = np.searchsorted(self.zones, angle + _ANGLE_ERROR, side="right")
             clear &= (lo == hi) & (lo % 2 == 0)
-        a, b = self.coords[edge], self.next[edge]
-        clear &= (certain_orient_sign(cx, cy, a[:, 0], a[:, 1], x, y) > 0) & (
-            certain_orient_sign(cx, cy, b[:, 0], b[:, 1], x, y) < 0)
+        clear &= (certain_orient_sign(cx, cy, self.ax[edge], self.ay[edge], x, y) > 0) & (
+            certain_orient_sign(cx, cy, self.bx[edge], self.by[edge], x, y) < 0)
         return np.where(clear, edge, -1)
 
 
