@@ -23,6 +23,7 @@ import numpy as np
 
 from roadmap_stealth import build_roadmap, load_plan, visibility
 from roadmap_stealth.game import regions
+from roadmap_stealth.game.build import snap_point
 
 ROOT = Path(__file__).resolve().parent.parent
 DEPOT = ROOT / "tests" / "data" / "real" / "ros" / "nav2_depot" / "depot.yaml"
@@ -39,9 +40,9 @@ def main() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the coarse default grid's note
         graph = build_roadmap(plan, "grid")
-    pos = {v: np.asarray(graph.nodes[v]["pos"], dtype=float) for v in graph.nodes}
-    start = min(pos, key=lambda v: np.hypot(*(pos[v] - [float(c) for c in
-                                                        args.agent.split(",")])))
+    pos = np.array([graph.nodes[v]["pos"] for v in range(graph.number_of_nodes())], dtype=float)
+    agent = tuple(float(c) for c in args.agent.split(","))
+    start = snap_point(plan, pos, agent, np.inf, "agent").node
     reach = sorted(nx.single_source_shortest_path_length(graph, start, cutoff=args.T))
     points = [tuple(pos[v]) for v in reach]
     polys = visibility.visibility_polygons(plan, points)
