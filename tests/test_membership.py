@@ -150,3 +150,68 @@ def test_real_arrangements_are_the_same_bit_for_bit(where, count):
     rng = np.random.default_rng(1)
     for poly, centre in zip(polys, points, strict=True):
         assert_as_geos(poly, centre, fragile_points(poly, centre, rng))
+
+
+def assert_cells_as_geos(polygons, points: np.ndarray, side: float) -> None:
+    """Every point a cell decides (inside or outside) is answered so by GEOS too."""
+    cells = membership.PointCells(points[:, 0], points[:, 1], side)
+    xs, ys = points[cells.order, 0], points[cells.order, 1]
+    for polygon in polygons:
+        lo, hi = cells.span(polygon)
+        x0, y0, x1, y1 = polygon.bounds
+        in_box = (xs >= x0) & (xs <= x1) & (ys >= y0) & (ys <= y1)
+        assert np.all((np.arange(len(xs)) >= lo) & (np.arange(len(xs)) < hi) | ~in_box)
+        state = cells.point_states(polygon, lo, hi)
+        shapely.prepare(polygon)
+        want = shapely.contains_xy(polygon, xs[lo:hi], ys[lo:hi])
+        decided = state != membership.NEAR
+        assert np.array_equal(state[decided] == membership.INSIDE, want[decided])
+        assert np.all(cells._states == membership.OUTSIDE)  # the grid left clean
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), side=st.sampled_from([0.05, 0.13, 0.4, 2.0]))
+def test_cells_decide_points_as_geos(seed, side):
+    """Visibility polygons of a random grid and radial rings with back-steps, holes and
+    several parts; points at random, on and next to the boundaries and on the cell lines."""
+    rng = np.random.default_rng(seed)
+    cells = random_grid(rng, 8, 11, 0.3)
+    centres = cell_centres(cells)
+    points = [tuple(centres[i]) for i in rng.choice(len(centres), size=min(3, len(centres)),
+                                                   replace=False)]
+    polygons = list(visibility.visibility_polygons(grid_plan(cells), points))
+    outer = shapely.box(0, 0, 4, 4)
+    polygons += [outer.difference(shapely.box(1, 1, 2, 2)),
+                 shapely.union(shapely.box(0, 0, 1, 1), shapely.box(2, 2, 3, 3))]
+    probes = [fragile_points(p, (0.5, 0.5), rng) for p in polygons]
+    x0, y0, x1, y1 = shapely.total_bounds(polygons)
+    grid = np.stack(np.meshgrid(np.arange(x0 - 1, x1 + 1, side), np.arange(y0 - 1, y1 + 1,
+                                                                             side)), -1)
+    probes += [rng.uniform((x0 - 1, y0 - 1), (x1 + 1, y1 + 1), size=(2000, 2)),
+               grid.reshape(-1, 2)]
+    assert_cells_as_geos(polygons, np.concatenate(probes), side)
+
+
+@pytest.mark.parametrize("where, count", [("ros/nav2_depot/depot.yaml", 24),
+                                          ("movingai/den312d.map", 16)])
+def test_arrangements_with_cells_are_the_same_bit_for_bit(where, count, monkeypatch):
+    """The overlay deciding whole cells (on every overlay, with every polygon) is the one that
+    tests every point."""
+    plan = load_plan(REAL / where)
+    graph = build_roadmap(plan, "grid")
+    points = [tuple(graph.nodes[v]["pos"]) for v in sorted(graph.nodes)]
+    points = points[::max(1, len(points) // count)][:count]
+    polys = visibility.visibility_polygons(plan, points)
+    walls = plan.sight_space.boundary
+    built = {}
+    for label, min_faces, per_cell in (("points", 10**12, 0.0), ("cells", 0, 0.0),
+                                       ("coarse cells", 0, 0.05)):
+        monkeypatch.setattr(regions, "CELL_MIN_FACES", min_faces)
+        monkeypatch.setattr(regions, "CELL_POINTS", per_cell)
+        if per_cell:
+            monkeypatch.setattr(regions, "POINTS_PER_CELL", 20.0)
+        built[label] = regions.build_arrangement(polys, walls=walls, tiles=2, centres=points)
+    for other in ("cells", "coarse cells"):
+        assert built[other].node_bits == built["points"].node_bits
+        assert np.array_equal(np.asarray(built[other].region_areas),
+                              np.asarray(built["points"].region_areas))

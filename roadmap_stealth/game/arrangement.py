@@ -172,11 +172,13 @@ def make_arrangement(areas: np.ndarray | list[float], bits: list[int]) -> Arrang
     total = float(areas.sum())
     # Keep integer unit totals below 2**52 so every area is an exactly representable float.
     frac_bits = max(0, 50 - max(0, math.ceil(math.log2(total + 1.0))))
-    weights = [round(math.ldexp(float(a), frac_bits)) for a in areas]
+    # a scaling by a power of two is exact and rint rounds half to even as round() does; every
+    # weight is below 2**52, so the int64 conversion is exact too
+    weights = np.rint(np.ldexp(areas, frac_bits)).astype(np.int64)
     # Coarse weights are the fine ones rounded *up*, so area_upper(b) >= area(b) exactly.
     shift = min(30, frac_bits)
-    coarse = [-((-w) >> shift) for w in weights]
-    uniform = weights[0] if weights and all(w == weights[0] for w in weights) else 0
+    coarse = -((-weights) >> shift)
+    uniform = int(weights[0]) if len(weights) and np.all(weights == weights[0]) else 0
     return Arrangement(
         uniform_units=uniform,
         region_areas=tuple(areas.tolist()),

@@ -199,3 +199,110 @@ def _tiny(v: np.ndarray) -> np.ndarray:
 def _geos_contains(polygon: BaseGeometry, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     shapely.prepare(polygon)
     return shapely.contains_xy(polygon, x, y)
+
+
+#: :meth:`PointCells.states`: the cell lies in the polygon's interior, its exterior, or within
+#: a cell of its boundary (its points need a point test).
+OUTSIDE, INSIDE, NEAR = 0, 1, 2
+#: Samples along each boundary edge at most this fraction of a cell apart.
+_SAMPLE_SPACING = 0.45
+
+
+class PointCells:
+    """Points binned into square cells of side ``side``, for deciding whole cells at once.
+
+    A cell none of whose eight neighbours holds a sample of a polygon's boundary (samples
+    :data:`_SAMPLE_SPACING` cells apart along every ring edge, so every boundary point is
+    within a quarter cell of one) is farther than three quarters of a cell from that boundary.
+    Such cells joined side by side form a connected set the boundary does not meet, inside
+    the polygon or outside as a whole; GEOS's ``contains_xy`` is exact that far from the
+    boundary (the rounding of its orientations reaches some 2**-50 of the coordinates), so it
+    answers every point of the set as it answers the centre of one of its cells. Only points
+    in the cells along the boundary (:data:`NEAR`) are left to a point test.
+    """
+
+    def __init__(self, x: np.ndarray, y: np.ndarray, side: float) -> None:
+        self.side = side
+        self.x0, self.y0 = float(x.min()) - 2 * side, float(y.min()) - 2 * side
+        self.shape = (int((float(x.max()) - self.x0) / side) + 3,
+                      int((float(y.max()) - self.y0) / side) + 3)
+        ix, iy = self._index(x, y)
+        cell = ix * self.shape[1] + iy  # each point's cell, row-major in (x, y)
+        #: the points sorted by their cells (stably), and each sorted point's cell
+        self.order = np.argsort(cell, kind="stable")
+        self.sorted_cell = cell[self.order]
+        self._states = np.zeros(self.shape, dtype=np.int8)  # OUTSIDE between calls
+
+    def _index(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ix = np.floor((x - self.x0) / self.side).astype(np.intp)
+        iy = np.floor((y - self.y0) / self.side).astype(np.intp)
+        return np.clip(ix, 0, self.shape[0] - 1), np.clip(iy, 0, self.shape[1] - 1)
+
+    def _window(self, polygon: BaseGeometry) -> tuple[int, int, int, int]:
+        """The cells i0 .. i1 - 1 by j0 .. j1 - 1 around the polygon's bounding box (one more
+        on each side, within the grid)."""
+        x0, y0, x1, y1 = shapely.bounds(polygon)
+        (i0, i1), (j0, j1) = self._index(np.array([x0, x1]), np.array([y0, y1]))
+        return (max(int(i0) - 1, 0), min(int(i1) + 2, self.shape[0]),
+                max(int(j0) - 1, 0), min(int(j1) + 2, self.shape[1]))
+
+    def window_cells(self, polygon: BaseGeometry) -> int:
+        """How many cells :meth:`states` labels for ``polygon``."""
+        i0, i1, j0, j1 = self._window(polygon)
+        return (i1 - i0) * (j1 - j0)
+
+    def span(self, polygon: BaseGeometry) -> tuple[int, int]:
+        """The sorted points lo .. hi - 1 whose cells lie between the first and the last cell
+        around ``polygon``'s bounding box (every point of the box among them)."""
+        i0, i1, j0, j1 = self._window(polygon)
+        ny = self.shape[1]
+        return (int(np.searchsorted(self.sorted_cell, i0 * ny + j0, side="left")),
+                int(np.searchsorted(self.sorted_cell, (i1 - 1) * ny + j1 - 1, side="right")))
+
+    def point_states(self, polygon: BaseGeometry, lo: int, hi: int) -> np.ndarray:
+        """Per sorted point lo .. hi - 1 (:meth:`span`): :data:`INSIDE`, :data:`OUTSIDE` or
+        :data:`NEAR` for ``polygon``, by its cell's state (a cell beyond the polygon's box is
+        outside)."""
+        i0, i1, j0, j1 = self._window(polygon)
+        self._states[i0:i1, j0:j1] = self._cell_states(polygon, i0, i1, j0, j1)
+        states = self._states.ravel()[self.sorted_cell[lo:hi]]
+        self._states[i0:i1, j0:j1] = OUTSIDE
+        return states
+
+    def _cell_states(self, polygon: BaseGeometry, i0: int, i1: int, j0: int, j1: int
+                     ) -> np.ndarray:
+        """The states of the cells i0 .. i1 - 1 by j0 .. j1 - 1 around ``polygon``."""
+        from scipy import ndimage
+
+        starts, ends = _ring_segments(polygon)
+        length = np.hypot(*(ends - starts).T)
+        pieces = np.ceil(length / (_SAMPLE_SPACING * self.side)).astype(np.intp) + 1
+        edge = np.repeat(np.arange(len(starts)), pieces)
+        t = (np.arange(len(edge)) - np.repeat(np.cumsum(pieces) - pieces, pieces)) / pieces[edge]
+        samples = starts[edge] + t[:, None] * (ends[edge] - starts[edge])  # t = 0 .. < 1
+        samples = np.concatenate([samples, ends])
+        si, sj = self._index(samples[:, 0], samples[:, 1])
+        marked = np.zeros((i1 - i0 + 2, j1 - j0 + 2), dtype=bool)  # a cell's frame around
+        marked[si - i0 + 1, sj - j0 + 1] = True
+        w, h = i1 - i0, j1 - j0
+        near = np.zeros((w, h), dtype=bool)
+        for di in range(3):
+            for dj in range(3):
+                near |= marked[di:di + w, dj:dj + h]
+        label, count = ndimage.label(~near)
+        some = np.zeros(count + 1, dtype=np.intp)
+        some[label.ravel()] = np.arange(label.size)  # one cell of each set (any one will do)
+        ci, cj = np.divmod(some[1:], h)
+        centre_x = self.x0 + (i0 + ci + 0.5) * self.side
+        centre_y = self.y0 + (j0 + cj + 0.5) * self.side
+        state = np.full(count + 1, NEAR, dtype=np.int8)  # label 0: the cells near the boundary
+        state[1:] = np.where(_geos_contains(polygon, centre_x, centre_y), INSIDE, OUTSIDE)
+        return state[label]
+
+
+def _ring_segments(polygon: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end points of every ring edge of ``polygon``."""
+    rings = shapely.get_rings(shapely.get_parts(polygon))
+    coords, ring = shapely.get_coordinates(rings, return_index=True)
+    same = ring[1:] == ring[:-1]
+    return coords[:-1][same], coords[1:][same]

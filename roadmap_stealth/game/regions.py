@@ -22,7 +22,7 @@ from shapely.geometry.base import BaseGeometry
 from ..config import AREA_MODELS
 from ..errors import GameError
 from .arrangement import Arrangement, bits_of, make_arrangement
-from .membership import StarPolygon
+from .membership import INSIDE, NEAR, PointCells, StarPolygon
 
 #: Faces thinner than this fraction of the total area are numerical slivers of the overlay.
 _SLIVER = 1e-15
@@ -476,21 +476,72 @@ def _face_points(lines: BaseGeometry, check: Callable[[str], None], sliver: floa
 
 def _assigned(polys: np.ndarray, stars: Sequence[StarPolygon], px: np.ndarray, py: np.ndarray,
               check: Callable[[str], None]) -> np.ndarray:
-    """The (polygons x points) matrix of which polygon holds which point strictly inside."""
+    """The (polygons x points) matrix of which polygon holds which point strictly inside.
+
+    Only the points in a polygon's bounding box are tested. In a large overlay the points are
+    sorted by cells (:class:`~.membership.PointCells`): a polygon with many points per cell of
+    its box has whole cells decided at once, only the points near its boundary tested one by
+    one."""
     held = np.zeros((len(polys), len(px)), dtype=bool)
     if not len(px):
         return held
-    by_x = np.argsort(px, kind="stable")  # a polygon's box is then one slice of x, then y
-    xs, ys = px[by_x], py[by_x]
+    cells = _point_cells(px, py)
+    # sorted by x (or by cells, column by column), a polygon's box is one slice, then a mask
+    order = np.argsort(px, kind="stable") if cells is None else cells.order
+    xs, ys = px[order], py[order]
     for k, (star, (x0, y0, x1, y1)) in enumerate(zip(stars, shapely.bounds(polys),
                                                      strict=True)):
-        # only the face points in the polygon's bounding box can lie inside it
-        lo, hi = np.searchsorted(xs, x0, side="left"), np.searchsorted(xs, x1, side="right")
-        near = lo + np.nonzero((ys[lo:hi] >= y0) & (ys[lo:hi] <= y1))[0]
+        if cells is None:
+            lo, hi = np.searchsorted(xs, x0, side="left"), np.searchsorted(xs, x1, side="right")
+        else:
+            lo, hi = cells.span(polys[k])
+        if cells is not None and hi - lo >= CELL_POINTS * cells.window_cells(polys[k]):
+            state = cells.point_states(polys[k], lo, hi)
+            held[k, lo:hi] = state == INSIDE
+            near = lo + np.flatnonzero(state == NEAR)
+        else:
+            near = lo + np.flatnonzero((xs[lo:hi] >= x0) & (xs[lo:hi] <= x1)
+                                       & (ys[lo:hi] >= y0) & (ys[lo:hi] <= y1))
         if len(near):
-            held[k, by_x[near[star.contains_xy(xs[near], ys[near])]]] = True
+            held[k, near[star.contains_xy(xs[near], ys[near])]] = True
         check("overlay face assignment")
-    return held
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return np.take(held, rank, axis=1)  # the points' own order
+
+
+#: Fewest faces of an overlay whose face assignment sorts points by cells.
+CELL_MIN_FACES = 20000
+#: Face points per cell of :class:`~.membership.PointCells` over the overlay's extent.
+POINTS_PER_CELL = 2.0
+#: A polygon's cells are labelled when its box holds at least this many points per cell
+#: (else the labelling costs more than the point tests it saves).
+CELL_POINTS = 0.25
+
+
+def _point_cells(x: np.ndarray, y: np.ndarray) -> PointCells | None:
+    """The face points' cells (None for too few points to gain from them)."""
+    if len(x) < CELL_MIN_FACES:
+        return None
+    extent = max(float(x.max() - x.min()), float(y.max() - y.min()))
+    area = float(x.max() - x.min()) * float(y.max() - y.min())
+    side = max(math.sqrt(area * POINTS_PER_CELL / len(x)), extent / 4096)
+    if not side > 2.0**-30 * _coordinate_scale(np.stack([x, y], axis=1)):
+        return None
+    return PointCells(x, y, side)
+
+
+def _packed_rows(flags: np.ndarray) -> np.ndarray:
+    """``np.packbits(flags, axis=0)`` of a row-major boolean matrix, eight rows at a time (the
+    same bytes; packing across rows reads the matrix with a stride and costs about five times
+    as much)."""
+    padded = np.zeros((-(-len(flags) // 8) * 8, flags.shape[1]), dtype=np.uint8)
+    padded[:len(flags)] = flags
+    octets = padded.reshape(-1, 8, flags.shape[1])
+    packed = np.zeros(octets.shape[::2], dtype=np.uint8)
+    for bit in range(8):  # row 8 j + bit is bit 7 - bit of byte j, as packbits puts it
+        packed |= octets[:, bit] << np.uint8(7 - bit)
+    return packed
 
 
 def _consistent(polys: np.ndarray, sums: np.ndarray) -> bool:
@@ -502,16 +553,17 @@ def _consistent(polys: np.ndarray, sums: np.ndarray) -> bool:
 def _from_members(areas: np.ndarray, held: np.ndarray, present: list[int], n: int) -> Arrangement:
     """Merge faces held by the same polygons (``held``: polygons x faces) into regions; one bit
     set per polygon."""
-    covered = held.any(axis=0)
-    areas, held = areas[covered], held[:, covered]
+    covered = np.flatnonzero(held.any(axis=0))
     bits = [0] * n
-    if not len(areas):
+    if not len(covered):
         return make_arrangement(np.zeros(0), bits)
-    packed = np.ascontiguousarray(np.packbits(held, axis=0).T)  # a face's polygons per row
-    keys = packed.view(np.dtype((np.void, packed.shape[1]))).ravel()
+    # columns gathered with take from the row-major matrix: rows that stay contiguous (a
+    # boolean-masked column selection comes out column-major, and packing its rows is slow)
+    packed = np.ascontiguousarray(np.take(_packed_rows(held), covered, axis=1).T)
+    keys = packed.view(np.dtype((np.void, packed.shape[1]))).ravel()  # a face's polygons
     _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-    rows = held[:, first]  # (polygons x regions)
-    merged = np.bincount(inverse.ravel(), weights=areas, minlength=rows.shape[1])
+    rows = np.take(held, covered[first], axis=1)  # (polygons x regions)
+    merged = np.bincount(inverse.ravel(), weights=areas[covered], minlength=rows.shape[1])
     for k, i in enumerate(present):
         bits[i] = bits_of(rows[k])
     return make_arrangement(merged, bits)
