@@ -11,6 +11,7 @@ maps the arrangement built with the centres is the one built without them, bit f
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -215,3 +216,29 @@ def test_arrangements_with_cells_are_the_same_bit_for_bit(where, count, monkeypa
         assert built[other].node_bits == built["points"].node_bits
         assert np.array_equal(np.asarray(built[other].region_areas),
                               np.asarray(built["points"].region_areas))
+
+
+@settings(max_examples=50, deadline=None)
+@given(seed=st.integers(0, 10_000), scale=st.sampled_from([1e-300, 1e-3, 1.0, 1e200]))
+def test_direction_orders_as_the_angle(seed, scale):
+    """:func:`~roadmap_stealth.game.membership.direction` sorts directions as ``arctan2`` does,
+    axes and signed zeros included, and stays within its error bound of the exact value."""
+    rng = np.random.default_rng(seed)
+    v = rng.normal(size=(2000, 2)) * scale
+    v[:8] = [[1, 0], [0, 1], [-1, 0], [0, -1], [-1, -0.0], [1, 1], [-1, -1], [0, 0]]
+    angle, got = np.arctan2(v[:, 1], v[:, 0]), membership.direction(v[:, 0], v[:, 1])
+    order = np.argsort(angle, kind="stable")
+    assert np.all(np.diff(got[order]) >= 0)
+    assert got[7] == 0.0 and got[2] == 2.0 and got[4] == -2.0
+    exact = [float(d) for d in _exact_directions(v)]
+    assert np.all(np.abs(got - exact) <= membership._ANGLE_ERROR)
+
+
+def _exact_directions(v: np.ndarray):
+    from fractions import Fraction
+
+    for dx, dy in v:
+        fx, fy = Fraction(dx), Fraction(dy)
+        size = abs(fx) + abs(fy)
+        ratio = fy / size if size else Fraction(0)
+        yield (2 if math.copysign(1.0, dy) > 0 else -2) - ratio if dx < 0 else ratio

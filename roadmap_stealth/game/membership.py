@@ -7,9 +7,10 @@ from those steps every ray from the node leaves the polygon once, through the ed
 cone (left of the ray node -> a, right of node -> b) holds it, so a point p of that cone is inside
 exactly when it lies left of a -> b.
 
-The edge is found by p's angle around the node (a look-up table of angular bins, else a binary
-search over the vertices' angles, in floats), kept clear of the back-steps' angles by a bound on
-the floats' error. The ring's own turns around the node are exact orientation signs
+The edge is found by p's direction from the node (:func:`direction`, a float that grows with the
+angle, cheaper than ``arctan2``; a look-up table of bins of it, else a binary search over the
+vertices' directions), kept clear of the back-steps' directions by a bound on the floats' error.
+The ring's own turns around the node are exact orientation signs
 (:func:`~..visibility.predicates.orient_sign`); p's cone and side are decided only where the
 floats certify the sign (:func:`~..visibility.predicates.certain_orient_sign`). Such a point is
 farther from the edge, and from every other part of the boundary, than any rounding reaches,
@@ -22,17 +23,17 @@ around their node (a hole, several parts, the node on the boundary) go to GEOS's
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
 from ..visibility.predicates import certain_orient_sign, orient_sign
 
-_TURN = 2.0 * math.pi
-#: Bound on the error of one float angle around the centre (atan2 of an exactly rounded
-#: difference: a few units in the last place of pi), and of each step of the running sum.
+#: :func:`direction` runs over -2 .. 2 once around (as ``arctan2`` runs over -pi .. pi).
+_HALF_TURN = 2.0
+_TURN = 2.0 * _HALF_TURN
+#: Bound on the error of one float direction around the centre (:func:`direction` of an exactly
+#: rounded difference: a few units in the last place of 2), and of each step of the running sum.
 _ANGLE_ERROR = 1e-14
 #: Angular bins per ring vertex in :meth:`StarPolygon.contains_xy`'s look-up table.
 BINS_PER_VERTEX = 16
@@ -83,8 +84,8 @@ class StarPolygon:
         # collinear with the centre: the float products' signs are exact, so is the dot's
         if np.any((u[:, 0] * w[:, 0] + u[:, 1] * w[:, 1]) <= 0):
             return  # the centre on that edge
-        angle = np.arctan2(coords[:, 1] - cy, coords[:, 0] - cx)
-        step = np.mod(np.roll(angle, -1) - angle + math.pi, _TURN) - math.pi
+        angle = direction(coords[:, 0] - cx, coords[:, 1] - cy)
+        step = np.mod(np.roll(angle, -1) - angle + _HALF_TURN, _TURN) - _HALF_TURN
         step = np.where(turn > 0, np.maximum(step, 0.0), np.minimum(step, 0.0))
         step[turn == 0] = 0.0
         if abs(step.sum() - _TURN) > 1.0:  # winds more than once (the true sum is k turns)
@@ -107,14 +108,15 @@ class StarPolygon:
         self._bins(drift)
 
     def _bins(self, drift: float) -> None:
-        """A table of :data:`BINS_PER_VERTEX` bins per vertex over the angles -pi .. pi (as
-        ``arctan2`` gives them): the edge whose cone holds each bin wholly (clear of every other
-        edge and back-step by the floats' error), or -1. A point in such a bin needs no search
+        """A table of :data:`BINS_PER_VERTEX` bins per vertex over the directions -2 .. 2 (as
+        :func:`direction` gives them): the edge whose cone holds each bin wholly (clear of every
+        other edge and back-step by the floats' error), or -1. A point in such a bin needs no search
         and no exact cone test, only the side test."""
         count = BINS_PER_VERTEX * len(self.ax)
         self.bin_scale = count / _TURN
         width = 1.0 / self.bin_scale
-        starts = self.first + np.mod(-math.pi + np.arange(count) * width - self.first, _TURN)
+        starts = self.first + np.mod(-_HALF_TURN + np.arange(count) * width - self.first,
+                                     _TURN)
         margin = drift + 4 * _ANGLE_ERROR
         edge = np.clip(np.searchsorted(self.reach, starts, side="right") - 1,
                        0, len(self.ax) - 1)
@@ -140,8 +142,8 @@ class StarPolygon:
     def _star_contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """:meth:`contains_xy` of a certified star."""
         cx, cy = self.centre
-        angle = np.arctan2(y - cy, x - cx)
-        edge = self.bin_edge[np.minimum(((angle + math.pi) * self.bin_scale).astype(np.intp),
+        angle = direction(x - cx, y - cy)
+        edge = self.bin_edge[np.minimum(((angle + _HALF_TURN) * self.bin_scale).astype(np.intp),
                                         len(self.bin_edge) - 1)]
         rest = np.nonzero(edge < 0)[0]
         if len(rest):
@@ -174,6 +176,16 @@ class StarPolygon:
         clear &= (certain_orient_sign(cx, cy, self.ax[edge], self.ay[edge], x, y) > 0) & (
             certain_orient_sign(cx, cy, self.bx[edge], self.by[edge], x, y) < 0)
         return np.where(clear, edge, -1)
+
+
+def direction(dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
+    """The direction of (dx, dy) as a float in -2 .. 2 that grows with its angle (from -pi to pi,
+    as ``arctan2(dy, dx)``: 0 along +x, 1 along +y, +-2 along -x, 0 for (0, 0)):
+    dy / (|dx| + |dy|) where dx >= 0, else +-2 minus it. Three roundings (the sum, the quotient,
+    the difference from 2) put it within a few units in the last place of 2 of its exact value.
+    """
+    ratio = dy / np.maximum(np.abs(dx) + np.abs(dy), 5e-324)  # (0, 0): 0, not 0 / 0
+    return np.where(dx < 0, np.copysign(_HALF_TURN, dy) - ratio, ratio)
 
 
 def _merged(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -284,11 +296,10 @@ class PointCells:
         si, sj = self._index(samples[:, 0], samples[:, 1])
         marked = np.zeros((i1 - i0 + 2, j1 - j0 + 2), dtype=bool)  # a cell's frame around
         marked[si - i0 + 1, sj - j0 + 1] = True
-        w, h = i1 - i0, j1 - j0
-        near = np.zeros((w, h), dtype=bool)
-        for di in range(3):
-            for dj in range(3):
-                near |= marked[di:di + w, dj:dj + h]
+        near = marked[:-2] | marked[1:-1]  # marked cells and their eight neighbours
+        near |= marked[2:]
+        near = near[:, :-2] | near[:, 1:-1] | near[:, 2:]
+        h = j1 - j0
         label, count = ndimage.label(~near)
         some = np.zeros(count + 1, dtype=np.intp)
         some[label.ravel()] = np.arange(label.size)  # one cell of each set (any one will do)
