@@ -12,8 +12,16 @@ from hypothesis import strategies as st
 
 from roadmap_stealth import solve
 from roadmap_stealth.game import GameOptions, build_game
+from roadmap_stealth.game import projections as projections_module
+from roadmap_stealth.game.arrangement import bits_of
 from roadmap_stealth.game.instances import grid_game
-from roadmap_stealth.game.projections import ProjectionTree, narrow, whole_projection
+from roadmap_stealth.game.projections import (
+    Projection,
+    ProjectionTree,
+    narrow,
+    weighted_count,
+    whole_projection,
+)
 from roadmap_stealth.game.rewards import ExplorationReward
 from roadmap_stealth.roadmaps import grid_graph
 from roadmap_stealth.search.first_moves import first_move_values
@@ -47,13 +55,21 @@ def _region_sum(bits: int, weights: list[int]) -> int:
     return sum(w for r, w in enumerate(weights) if (bits >> r) & 1)
 
 
-def _projected(patch, on: bool, wait: float = 0.0) -> None:
+def _projected(patch, on: bool, wait: float = 0.0, sums: str = "planes") -> None:
     """Every announced subtree projected (on; at its first query, or after ``wait`` queries
-    per node of its ball), or no projection at all (off)."""
+    per node of its ball), or no projection at all (off); the projections' sums by bit planes
+    or byte by byte (``sums``)."""
     patch.setattr(ExplorationReward, "PROJECTION_MIN_REGIONS", 0 if on else 10**9)
     patch.setattr(ExplorationReward, "PROJECTION_SPLIT", 0)
     patch.setattr(ExplorationReward, "PROJECTION_MIN_STEPS", 1)
     patch.setattr(ExplorationReward, "PROJECTION_WAIT", wait)
+    _sums_by(patch, sums)
+
+
+def _sums_by(patch, sums: str) -> None:
+    """Every projection's weighted counts by bit planes, or byte by byte."""
+    patch.setattr(projections_module, "PLANE_FREE", 0)
+    patch.setattr(projections_module, "BYTE_SUM_MIN_WORK", 10**18 if sums == "planes" else -1)
 
 
 @pytest.fixture(scope="module")
@@ -154,13 +170,15 @@ def test_a_subtree_waits_for_its_queries_before_it_is_projected(rooms_game):
     assert tree.find(inside) is answers[-1]
 
 
-@pytest.mark.parametrize("method", ["minimax", "mcts"])
-def test_solvers_unchanged_when_every_subtree_is_projected(monkeypatch, method):
-    """The same game solved with every area on projections and on the whole arrangement:
-    identical values, paths, node counts, statistics and first moves."""
+@pytest.mark.parametrize(("method", "sums"),
+                         [("minimax", "planes"), ("minimax", "bytes"), ("mcts", "planes")])
+def test_solvers_unchanged_when_every_subtree_is_projected(monkeypatch, method, sums):
+    """The same game solved with every area on projections (summed by bit planes or byte by
+    byte) and on the whole arrangement: identical values, paths, node counts, statistics and
+    first moves."""
     results = []
     for on in (False, True):
-        _projected(monkeypatch, on)
+        _projected(monkeypatch, on, sums=sums)
         game = grid_game(ROOMS, (0.5, 0.5), (8.5, 4.5), 6, 2.0)
         options = {"seed": 3, "iterations": 400} if method == "mcts" else {}
         result = solve(game, method, **options)
@@ -175,8 +193,9 @@ def test_solvers_unchanged_when_every_subtree_is_projected(monkeypatch, method):
 
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 2**32 - 1), st.integers(2, 5), st.sampled_from([0.5, 2.0, 8.0]),
-       st.sampled_from([0.0, 0.25, 2.0]))
-def test_projected_search_matches_brute_force_on_random_grids(seed, horizon, penalty, wait):
+       st.sampled_from([0.0, 0.25, 2.0]), st.sampled_from(["planes", "bytes"]))
+def test_projected_search_matches_brute_force_on_random_grids(seed, horizon, penalty, wait,
+                                                              sums):
     """Random 5 x 6 grids, every subtree projected (at once or after some queries): the
     search's value is the memoised minimax value, and equal (with the node count) to the
     search on the whole arrangement."""
@@ -189,7 +208,7 @@ def test_projected_search_matches_brute_force_on_random_grids(seed, horizon, pen
     answers = []
     with pytest.MonkeyPatch.context() as patch:
         for on in (False, True):
-            _projected(patch, on, wait)
+            _projected(patch, on, wait, sums)
             game = build_game(plan, graph, agent, guard, horizon, penalty,
                               GameOptions(area_model="exact", allow_disconnected=True))
             result = solve(game, "minimax")
@@ -209,3 +228,72 @@ def test_projections_are_not_pickled(rooms_game, monkeypatch):
     copy = pickle.loads(pickle.dumps(game))
     assert copy.reward._projections is None
     assert solve(copy, "minimax").value == solve(game, "minimax").value
+
+
+def _random_projection(rng, n_nodes: int, n_groups: int) -> Projection:
+    """Groups covered by random nodes, some groups by whole runs of nodes (like neighbouring
+    polygons), heavy-tailed integer weights."""
+    flags = rng.random((n_nodes, n_groups)) < rng.uniform(0.05, 0.6)
+    for _ in range(int(rng.integers(0, 4))):
+        lo = int(rng.integers(0, n_nodes))
+        flags[lo:lo + int(rng.integers(1, 20)), rng.random(n_groups) < 0.3] = True
+    fine = np.minimum(rng.lognormal(20.0, 4.0, n_groups), 2.0**40).astype(np.int64)
+    coarse = (fine >> 20) + 1
+    packed = np.packbits(flags, axis=1, bitorder="little")
+    return Projection(0, (1 << n_nodes) - 1, 0, list(range(n_nodes)), packed, fine, coarse)
+
+
+def _groups_by_key(projection: Projection) -> dict[frozenset, tuple[int, int]]:
+    """Independent reference: the projection's groups as {cover set: (fine, coarse)}."""
+    out: dict[frozenset, tuple[int, int]] = {}
+    for j in range(projection.size):
+        key = frozenset(v for v, bits in projection.bits.items() if (bits >> j) & 1)
+        fine, coarse = out.get(key, (0, 0))
+        out[key] = (fine + int(projection.fine[j]), coarse + int(projection.coarse[j]))
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([1, 5, 8, 9, 16, 17, 40, 64, 65, 150]),
+       st.integers(0, 300))
+def test_narrowing_merges_exactly_the_groups_with_equal_cover_sets(seed, n_ball, n_groups):
+    """narrow() against a per-group reference: the parent's groups outside base's seen set
+    that some ball node covers, one group per distinct cover set within the ball, weighing the
+    sum of its members (ball sizes around the key widths of 8, 16, 32 and 64 nodes)."""
+    rng = np.random.default_rng(seed)
+    n_nodes = n_ball + 3
+    parent = _random_projection(rng, n_nodes, n_groups)
+    ball = [int(v) for v in rng.permutation(n_nodes)[:n_ball]]
+    base = sum(1 << int(v) for v in rng.choice(n_nodes, int(rng.integers(0, 3)), replace=False))
+    child = narrow(parent, base, ball, sum(1 << v for v in ball))
+    seen = parent.seen(base)
+    expected: dict[frozenset, tuple[int, int]] = {}
+    for j in range(parent.size):
+        key = frozenset(v for v in ball if (parent.bits[v] >> j) & 1)
+        if key and not (seen >> j) & 1:
+            fine, coarse = expected.get(key, (0, 0))
+            expected[key] = (fine + int(parent.fine[j]), coarse + int(parent.coarse[j]))
+    assert _groups_by_key(child) == expected and child.size == len(expected)
+    assert child.units_base == sum(int(parent.fine[j]) for j in range(parent.size)
+                                   if (seen >> j) & 1)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(0, 3000), st.sampled_from(["planes", "bytes"]))
+def test_weighted_counts_by_planes_and_bytes_are_the_per_group_sum(seed, n, sums):
+    """Both ways of weighted_count() give the plain per-group sum of any group set: random,
+    runs of ones (the seen sets' structure), mostly mixed bytes, beyond the groups, negative."""
+    rng = np.random.default_rng(seed)
+    weights = np.minimum(rng.lognormal(10.0, 6.0, n), 2.0**40).astype(np.int64)
+    with pytest.MonkeyPatch.context() as patch:
+        _sums_by(patch, sums)
+        count = weighted_count(weights)
+    runs = np.zeros(n, dtype=bool)
+    for _ in range(int(rng.integers(1, 6))):
+        lo = int(rng.integers(0, max(1, n)))
+        runs[lo:lo + int(rng.integers(1, 600))] = True
+    sets = [0, (1 << n) - 1, bits_of(rng.random(n) < rng.random()), bits_of(runs),
+            bits_of(runs) | (1 << (n + int(rng.integers(0, 70)))), -1 - bits_of(runs)]
+    for bits in sets:
+        expected = sum(int(w) for j, w in enumerate(weights) if (bits >> j) & 1)
+        assert count(bits) == expected

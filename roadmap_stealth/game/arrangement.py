@@ -46,28 +46,40 @@ class ByteWeights:
     bytes are all zeros or all ones (80-91 % in MCTS on the 100 m building). All sums are int64
     and exact (the arrangement keeps every total below 2**52), so the result is the same integer
     as :func:`plane_units` in any order of summation. A set with more than half of its bytes
-    mixed (no such structure to use) is summed by the bit planes, which then cost less.
+    mixed (no such structure to use) is summed as all its bits times their weights.
     """
 
     def __init__(self, planes: Sequence[tuple[int, int]], n: int) -> None:
-        self.planes = planes
-        self.n_bytes = -(-n // 8)
-        weights = np.zeros(self.n_bytes * 8, dtype=np.int64)
+        weights = np.zeros(n, dtype=np.int64)
         for j, mask in planes:  # plane j: the bits whose weight has bit j set
-            weights[:n] += unpack_bits(mask, n).astype(np.int64) << j
-        self.weights = weights.reshape(self.n_bytes, 8)
+            weights += unpack_bits(mask, n).astype(np.int64) << j
+        self._set_weights(weights)
+
+    @classmethod
+    def of_weights(cls, weights: np.ndarray) -> ByteWeights:
+        """The table of the integer weights ``weights[r]`` of bits ``r``."""
+        out = cls.__new__(cls)
+        out._set_weights(weights)
+        return out
+
+    def _set_weights(self, weights: np.ndarray) -> None:
+        n = len(weights)
+        self.n_bytes = -(-n // 8)
+        self.flat = np.zeros(self.n_bytes * 8, dtype=np.int64)
+        self.flat[:n] = weights
+        self.weights = self.flat.reshape(self.n_bytes, 8)
         self.totals = self.weights.sum(axis=1)
 
     def units(self, bits: int) -> int:
         """Sum of the weights of the bits set in ``bits`` (bits beyond the regions, or a
         negative int's infinite ones, weigh nothing, as in :func:`plane_units`)."""
         if bits < 0 or bits.bit_length() > 8 * self.n_bytes:
-            return plane_units(bits, self.planes)
+            bits &= (1 << 8 * self.n_bytes) - 1
         raw = np.frombuffer(bits.to_bytes(self.n_bytes, "little"), dtype=np.uint8)
         full = raw == 255
         mixed = np.flatnonzero((raw != 0) & ~full)
         if 2 * len(mixed) > len(raw):
-            return plane_units(bits, self.planes)
+            return int(np.unpackbits(raw, bitorder="little") @ self.flat)
         set_bits = np.unpackbits(raw[mixed], bitorder="little")
         return int(self.totals @ full) + int(self.weights[mixed].ravel() @ set_bits)
 

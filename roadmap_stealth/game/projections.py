@@ -20,10 +20,19 @@ proportional to the larger one's groups times the ball's polygons.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from functools import partial
 
 import numpy as np
 
 from .arrangement import Arrangement, ByteWeights, bit_planes, plane_units
+
+#: A projection's weights are summed byte by byte (:class:`ByteWeights`) instead of by bit
+#: planes when ``groups * (planes - PLANE_FREE) > BYTE_SUM_MIN_WORK``: a plane costs about
+#: 0.09 ns per group, the bytes about 0.7 ns per group plus 18 us per sum (seen sets of the
+#: Westport floor 1 search, T = 10: the fine weights' 41 planes from 6,000 groups on, the
+#: coarse weights' 11 from 60,000).
+BYTE_SUM_MIN_WORK = 200_000
+PLANE_FREE = 8
 
 
 class Projection:
@@ -32,16 +41,15 @@ class Projection:
     ``bits[v]``: the groups polygon ``v`` covers (for every node of the span with a polygon);
     ``units_base``: the fine units of ``base``'s seen set. Valid for a token that contains
     ``base`` and no node outside ``span`` (:meth:`covers`). ``sums``: the fine and coarse
-    weighted counts of group sets (default: by the groups' bit planes; the whole projection
-    uses the arrangement's own, byte sums on large ones).
+    weighted counts of group sets (default: :func:`weighted_count` of the group weights; the
+    whole projection uses the arrangement's own).
     """
 
     __slots__ = ("base", "span", "units_base", "rows", "packed", "fine", "coarse", "bits",
-                 "fine_planes", "coarse_planes", "size", "reach", "fine_sum", "coarse_sum")
+                 "size", "reach", "fine_sum", "coarse_sum")
 
     def __init__(self, base: int, span: int, units_base: int, nodes: Sequence[int],
                  packed: np.ndarray, fine: np.ndarray, coarse: np.ndarray,
-                 planes: tuple | None = None,
                  sums: tuple[Callable[[int], int], Callable[[int], int]] | None = None) -> None:
         self.base, self.span, self.units_base = base, span, units_base
         self.rows = {v: i for i, v in enumerate(nodes)}
@@ -49,15 +57,8 @@ class Projection:
         self.fine, self.coarse = fine, coarse
         self.size = len(fine)
         self.bits = {v: int.from_bytes(packed[i].tobytes(), "little") for i, v in enumerate(nodes)}
-        self.fine_planes, self.coarse_planes = planes or (bit_planes(fine), bit_planes(coarse))
-        self.fine_sum, self.coarse_sum = sums or (self._fine_planes_sum, self._coarse_planes_sum)
+        self.fine_sum, self.coarse_sum = sums or (weighted_count(fine), weighted_count(coarse))
         self.reach: dict[tuple[int, int], int] = {}
-
-    def _fine_planes_sum(self, groups: int) -> int:
-        return plane_units(groups, self.fine_planes)
-
-    def _coarse_planes_sum(self, groups: int) -> int:
-        return plane_units(groups, self.coarse_planes)
 
     def covers(self, token: int) -> bool:
         """True if ``token`` holds ``base`` and no node outside the span."""
@@ -93,6 +94,15 @@ class Projection:
                 out |= bits.get(v, 0)
             self.reach[node, steps] = out
         return out
+
+
+def weighted_count(weights: np.ndarray) -> Callable[[int], int]:
+    """The exact weighted count of bit sets over ``weights`` (int64, >= 0), by bit planes or
+    byte by byte, whichever costs less at this many weights and planes (the same integer)."""
+    planes = int(np.bitwise_or.reduce(weights)).bit_count() if len(weights) else 0
+    if len(weights) * (planes - PLANE_FREE) > BYTE_SUM_MIN_WORK:
+        return ByteWeights.of_weights(weights).units
+    return partial(plane_units, planes=bit_planes(weights))
 
 
 class _Subtree:
@@ -197,10 +207,9 @@ def whole_projection(arrangement: Arrangement, n_nodes: int) -> Projection:
     for i, v in enumerate(nodes):
         packed[i] = np.frombuffer(arrangement.node_bits[v].to_bytes(n_bytes, "little"),
                                   dtype=np.uint8)
-    fine = ByteWeights(arrangement.planes, n).weights.ravel()[:n]
-    coarse = ByteWeights(arrangement.coarse_planes, n).weights.ravel()[:n]
+    fine = ByteWeights(arrangement.planes, n).flat[:n]
+    coarse = ByteWeights(arrangement.coarse_planes, n).flat[:n]
     return Projection(0, (1 << n_nodes) - 1, 0, nodes, packed, fine, coarse,
-                      planes=(arrangement.planes, arrangement.coarse_planes),
                       sums=(arrangement.units, arrangement.coarse_units))
 
 
@@ -211,35 +220,55 @@ def narrow(parent: Projection, base: int, ball: Sequence[int], ball_mask: int) -
     new_seen = parent.seen(base)
     units_base = parent.units_base + parent.fine_sum(new_seen)
     nodes = [v for v in ball if v in parent.rows]
-    m = parent.size
-    cover = np.unpackbits(parent.packed[[parent.rows[v] for v in nodes]], axis=1, count=m,
-                          bitorder="little").view(bool)  # (node, group)
-    keep = cover.any(axis=0)
+    rows = parent.packed[[parent.rows[v] for v in nodes]]  # (node, byte)
+    keep = np.bitwise_or.reduce(rows, axis=0)  # the groups some node covers, as bytes
     if new_seen:
-        seen_bytes = np.frombuffer(new_seen.to_bytes(parent.packed.shape[1], "little"),
-                                   dtype=np.uint8)
-        keep &= ~np.unpackbits(seen_bytes, count=m, bitorder="little").view(bool)
-    groups = np.flatnonzero(keep)
-    # (group, node), rows contiguous: numpy gathers columns into that layout already
-    flags = np.ascontiguousarray(cover[:, groups].T)
+        keep &= ~np.frombuffer(new_seen.to_bytes(rows.shape[1], "little"), dtype=np.uint8)
+    groups = np.flatnonzero(np.unpackbits(keep, count=parent.size, bitorder="little"))
+    keys = _cover_keys(rows, parent.size)[:, groups]
     fine, coarse = parent.fine[groups], parent.coarse[groups]
     if len(groups):
-        flags, fine, coarse = _merge_equal_rows(flags, fine, coarse)
-    # each node's groups as a little-endian bit row (the transposed copy packs contiguous rows)
-    packed = np.packbits(np.ascontiguousarray(flags.T), axis=1, bitorder="little")
+        keys, fine, coarse = _merge_equal_keys(keys, fine, coarse)
+    # each node's groups as a little-endian bit row
+    flags = np.empty((len(nodes), keys.shape[1]), dtype=np.uint8)
+    for i in range(len(nodes)):
+        np.bitwise_and(keys[i >> 3] >> (7 - (i & 7)), 1, out=flags[i])
+    packed = np.packbits(flags, axis=1, bitorder="little")
     return Projection(base, base | ball_mask, units_base, nodes, packed, fine, coarse)
 
 
-def _merge_equal_rows(flags: np.ndarray, fine: np.ndarray, coarse: np.ndarray):
-    """Rows of ``flags`` (a group's polygons) merged where equal, their weights summed
-    (int64: the arrangement keeps every total below 2**52, so the sums are exact)."""
-    packed = np.packbits(flags, axis=1)  # (groups, ceil(nodes / 8)) bytes
-    words = np.zeros((len(packed), -(-packed.shape[1] // 8) * 8), dtype=np.uint8)
-    words[:, :packed.shape[1]] = packed
-    keys = words.view(np.uint64)  # (groups, ceil(nodes / 64))
-    order = np.lexsort(keys.T[::-1]) if keys.shape[1] > 1 else np.argsort(keys[:, 0],
-                                                                           kind="stable")
-    ordered = keys[order]
-    starts = np.flatnonzero(np.r_[True, (ordered[1:] != ordered[:-1]).any(axis=1)])
-    return (flags[order[starts]], np.add.reduceat(fine[order], starts),
+def _cover_keys(rows: np.ndarray, size: int) -> np.ndarray:
+    """``keys[c, j]``: which of nodes ``8 c .. 8 c + 7`` cover group ``j`` (node ``8 c + b`` at
+    bit ``7 - b``), from the nodes' little-endian bit rows ``rows``."""
+    keys = np.zeros((-(-len(rows) // 8), size), dtype=np.uint8)
+    cover = np.empty(size, dtype=np.uint8)
+    for i in range(len(rows)):
+        cover[:] = np.unpackbits(rows[i], count=size, bitorder="little")
+        cover <<= 7 - (i & 7)
+        keys[i >> 3] |= cover
+    return keys
+
+
+def _merge_equal_keys(keys: np.ndarray, fine: np.ndarray, coarse: np.ndarray):
+    """Groups (columns of ``keys``) merged where their cover keys are equal, their weights
+    summed (int64: the arrangement keeps every total below 2**52, so the sums are exact);
+    ordered by the keys read as little-endian integers of 8 key bytes each."""
+    n_words = -(-len(keys) // 8)
+    words = []
+    for w in range(n_words):
+        chunk = keys[8 * w:8 * w + 8]
+        dtype = (np.uint8, np.uint16, np.uint32, np.uint32, np.uint64)[min(len(chunk), 5) - 1]
+        word = chunk[0].astype(dtype)
+        for b in range(1, len(chunk)):
+            word |= chunk[b].astype(dtype) << (8 * b)
+        words.append(word)
+    order = (np.argsort(words[0], kind="stable") if n_words == 1
+             else np.lexsort(words[::-1]))
+    change = np.zeros(len(order), dtype=bool)
+    change[0] = True
+    for word in words:
+        ordered = word[order]
+        change[1:] |= ordered[1:] != ordered[:-1]
+    starts = np.flatnonzero(change)
+    return (keys[:, order[starts]], np.add.reduceat(fine[order], starts),
             np.add.reduceat(coarse[order], starts))
