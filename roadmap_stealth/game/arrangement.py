@@ -81,7 +81,9 @@ class ByteWeights:
         if 2 * len(mixed) > len(raw):
             return int(np.unpackbits(raw, bitorder="little") @ self.flat)
         set_bits = np.unpackbits(raw[mixed], bitorder="little")
-        return int(self.totals @ full) + int(self.weights[mixed].ravel() @ set_bits)
+        # np.take gathers whole rows several times faster than fancy indexing
+        mixed_weights = np.take(self.weights, mixed, axis=0).ravel()
+        return int(self.totals @ full) + int(mixed_weights @ set_bits)
 
 
 def plane_units(bits: int, planes: Sequence[tuple[int, int]]) -> int:

@@ -28,11 +28,12 @@ from .arrangement import Arrangement, ByteWeights, bit_planes, plane_units
 
 #: A projection's weights are summed byte by byte (:class:`ByteWeights`) instead of by bit
 #: planes when ``groups * (planes - PLANE_FREE) > BYTE_SUM_MIN_WORK``: a plane costs about
-#: 0.09 ns per group, the bytes about 0.7 ns per group plus 18 us per sum (seen sets of the
-#: Westport floor 1 search, T = 10: the fine weights' 41 planes from 6,000 groups on, the
-#: coarse weights' 11 from 60,000).
-BYTE_SUM_MIN_WORK = 200_000
-PLANE_FREE = 8
+#: 0.09 ns per group, the bytes about 11 planes' worth per group plus 35 us per sum (seen
+#: sets of the AWS warehouse and Westport floor 1 searches at T = 10: the fine weights' 41-44
+#: planes from about 13,000 groups on; the coarse weights' 11-14 planes cost less than the
+#: bytes up to about 100,000 groups).
+BYTE_SUM_MIN_WORK = 400_000
+PLANE_FREE = 11
 
 
 class Projection:
@@ -106,21 +107,21 @@ def weighted_count(weights: np.ndarray) -> Callable[[int], int]:
 
 
 class _Subtree:
-    """A node of :class:`ProjectionTree`: a subtree's base and span, the queries that came from
-    inside it, and its projection once enough of them have (None until then)."""
+    """A node of :class:`ProjectionTree`: a subtree's base and span (``outside``: the nodes not
+    in it), the queries that came from inside it, and its projection once enough of them have
+    (None until then)."""
 
-    __slots__ = ("base", "span", "ball", "parent", "children", "projection", "queries", "wait")
+    __slots__ = ("base", "span", "outside", "ball", "parent", "children", "projection",
+                 "queries", "wait")
 
     def __init__(self, base: int, span: int, ball: Sequence[int], parent: _Subtree | None,
                  projection: Projection | None = None) -> None:
         self.base, self.span, self.ball, self.parent = base, span, ball, parent
+        self.outside = ~span
         self.children: list[_Subtree] = []
         self.projection = projection
         self.queries = 0
         self.wait = 0
-
-    def covers(self, token: int) -> bool:
-        return token & self.base == self.base and not token & ~self.span
 
 
 class ProjectionTree:
@@ -154,13 +155,15 @@ class ProjectionTree:
         """The deepest subtree covering ``token`` and ``other``, and the deepest projection
         on the way to it (its own once it has had ``wait`` queries)."""
         at = self.last or self._reset()
-        while at.parent is not None and not (at.covers(token) and at.covers(other)):
+        # a subtree covers both tokens when both hold its base and neither leaves its span
+        both, either = token & other, token | other
+        while at.parent is not None and (both & at.base != at.base or either & at.outside):
             at = at.parent
         descend = True
         while descend:
             descend = False
             for child in at.children:
-                if child.covers(token) and child.covers(other):
+                if both & child.base == child.base and not either & child.outside:
                     at, descend = child, True
                     break
         self.last = at
