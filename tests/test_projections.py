@@ -58,7 +58,7 @@ def _region_sum(bits: int, weights: list[int]) -> int:
 def _projected(patch, on: bool, wait: float = 0.0, sums: str = "planes") -> None:
     """Every announced subtree projected (on; at its first query, or after ``wait`` queries
     per node of its ball), or no projection at all (off); the projections' sums by bit planes
-    or byte by byte (``sums``)."""
+    or densely (``sums``)."""
     patch.setattr(ExplorationReward, "PROJECTION_MIN_REGIONS", 0 if on else 10**9)
     patch.setattr(ExplorationReward, "PROJECTION_SPLIT", 0)
     patch.setattr(ExplorationReward, "PROJECTION_MIN_STEPS", 1)
@@ -67,9 +67,9 @@ def _projected(patch, on: bool, wait: float = 0.0, sums: str = "planes") -> None
 
 
 def _sums_by(patch, sums: str) -> None:
-    """Every projection's weighted counts by bit planes, or byte by byte."""
-    patch.setattr(projections_module, "PLANE_FREE", 0)
-    patch.setattr(projections_module, "BYTE_SUM_MIN_WORK", 10**18 if sums == "planes" else -1)
+    """Every projection's weighted counts by bit planes, or densely (every group times its
+    weight)."""
+    patch.setattr(projections_module, "DENSE_FIXED_NS", 1e18 if sums == "planes" else -1e18)
 
 
 @pytest.fixture(scope="module")
@@ -171,10 +171,10 @@ def test_a_subtree_waits_for_its_queries_before_it_is_projected(rooms_game):
 
 
 @pytest.mark.parametrize(("method", "sums"),
-                         [("minimax", "planes"), ("minimax", "bytes"), ("mcts", "planes")])
+                         [("minimax", "planes"), ("minimax", "dense"), ("mcts", "planes")])
 def test_solvers_unchanged_when_every_subtree_is_projected(monkeypatch, method, sums):
-    """The same game solved with every area on projections (summed by bit planes or byte by
-    byte) and on the whole arrangement: identical values, paths, node counts, statistics and
+    """The same game solved with every area on projections (summed by bit planes or
+    densely) and on the whole arrangement: identical values, paths, node counts, statistics and
     first moves."""
     results = []
     for on in (False, True):
@@ -193,7 +193,7 @@ def test_solvers_unchanged_when_every_subtree_is_projected(monkeypatch, method, 
 
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 2**32 - 1), st.integers(2, 5), st.sampled_from([0.5, 2.0, 8.0]),
-       st.sampled_from([0.0, 0.25, 2.0]), st.sampled_from(["planes", "bytes"]))
+       st.sampled_from([0.0, 0.25, 2.0]), st.sampled_from(["planes", "dense"]))
 def test_projected_search_matches_brute_force_on_random_grids(seed, horizon, penalty, wait,
                                                               sums):
     """Random 5 x 6 grids, every subtree projected (at once or after some queries): the
@@ -274,15 +274,16 @@ def test_narrowing_merges_exactly_the_groups_with_equal_cover_sets(seed, n_ball,
             fine, coarse = expected.get(key, (0, 0))
             expected[key] = (fine + int(parent.fine[j]), coarse + int(parent.coarse[j]))
     assert _groups_by_key(child) == expected and child.size == len(expected)
+    assert (np.diff(child.fine) <= 0).all()  # heaviest first (short high bit planes)
     assert child.units_base == sum(int(parent.fine[j]) for j in range(parent.size)
                                    if (seen >> j) & 1)
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.integers(0, 2**32 - 1), st.integers(0, 3000), st.sampled_from(["planes", "bytes"]))
-def test_weighted_counts_by_planes_and_bytes_are_the_per_group_sum(seed, n, sums):
-    """Both ways of weighted_count() give the plain per-group sum of any group set: random,
-    runs of ones (the seen sets' structure), mostly mixed bytes, beyond the groups, negative."""
+@given(st.integers(0, 2**32 - 1), st.integers(0, 3000), st.sampled_from(["planes", "dense"]))
+def test_weighted_counts_by_planes_and_densely_are_the_per_group_sum(seed, n, sums):
+    """Both ways of weighted_count() give the plain per-group sum of any group set (weights in
+    any order): random, runs of ones, beyond the groups, negative."""
     rng = np.random.default_rng(seed)
     weights = np.minimum(rng.lognormal(10.0, 6.0, n), 2.0**40).astype(np.int64)
     with pytest.MonkeyPatch.context() as patch:

@@ -26,14 +26,14 @@ import numpy as np
 
 from .arrangement import Arrangement, ByteWeights, bit_planes, plane_units
 
-#: A projection's weights are summed byte by byte (:class:`ByteWeights`) instead of by bit
-#: planes when ``groups * (planes - PLANE_FREE) > BYTE_SUM_MIN_WORK``: a plane costs about
-#: 0.09 ns per group, the bytes about 11 planes' worth per group plus 35 us per sum (seen
-#: sets of the AWS warehouse and Westport floor 1 searches at T = 10: the fine weights' 41-44
-#: planes from about 13,000 groups on; the coarse weights' 11-14 planes cost less than the
-#: bytes up to about 100,000 groups).
-BYTE_SUM_MIN_WORK = 400_000
-PLANE_FREE = 11
+#: A projection's weights are summed by bit planes, or as every group times its weight
+#: (:meth:`ByteWeights.dense_units`) when that costs less: ``PLANE_NS`` per group of a plane's
+#: mask (the groups, heaviest first, up to the last whose weight has that bit), against
+#: ``DENSE_NS`` per group plus ``DENSE_FIXED_NS`` per sum (nanoseconds, measured on the
+#: AWS warehouse and Westport floor 1 searches at T = 10).
+PLANE_NS = 0.09
+DENSE_NS = 1.2
+DENSE_FIXED_NS = 5000.0
 
 
 class Projection:
@@ -98,11 +98,13 @@ class Projection:
 
 
 def weighted_count(weights: np.ndarray) -> Callable[[int], int]:
-    """The exact weighted count of bit sets over ``weights`` (int64, >= 0), by bit planes or
-    byte by byte, whichever costs less at this many weights and planes (the same integer)."""
-    planes = int(np.bitwise_or.reduce(weights)).bit_count() if len(weights) else 0
-    if len(weights) * (planes - PLANE_FREE) > BYTE_SUM_MIN_WORK:
-        return ByteWeights.of_weights(weights).units
+    """The exact weighted count of bit sets over ``weights`` (int64, >= 0, heaviest first), by
+    bit planes or densely, whichever costs less at these weights (the same integer)."""
+    # plane j's mask ends at the last weight of at least 2**j: the masks hold about the
+    # weights' bit lengths in all (frexp's exponent; exact below 2**53)
+    plane_groups = int(np.frexp(weights.astype(np.float64))[1].sum()) if len(weights) else 0
+    if plane_groups * PLANE_NS > len(weights) * DENSE_NS + DENSE_FIXED_NS:
+        return ByteWeights.of_weights(weights).dense_units
     return partial(plane_units, planes=bit_planes(weights))
 
 
@@ -232,6 +234,10 @@ def narrow(parent: Projection, base: int, ball: Sequence[int], ball_mask: int) -
     fine, coarse = parent.fine[groups], parent.coarse[groups]
     if len(groups):
         keys, fine, coarse = _merge_equal_keys(keys, fine, coarse)
+        # heaviest groups first: a high bit plane's mask ends at the last group that has that
+        # bit, so it is short (the coarse weights' 11 planes cover 15-35 % of 11 full masks)
+        heaviest = np.argsort(fine, kind="stable")[::-1]
+        keys, fine, coarse = keys[:, heaviest], fine[heaviest], coarse[heaviest]
     # each node's groups as a little-endian bit row
     flags = np.empty((len(nodes), keys.shape[1]), dtype=np.uint8)
     for i in range(len(nodes)):
