@@ -173,8 +173,8 @@ def assert_cells_as_geos(polygons, points: np.ndarray, side: float) -> None:
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10_000), side=st.sampled_from([0.05, 0.13, 0.4, 2.0]))
 def test_cells_decide_points_as_geos(seed, side):
-    """Visibility polygons of a random grid and radial rings with back-steps, holes and
-    several parts; points at random, on and next to the boundaries and on the cell lines."""
+    """Visibility polygons of a random grid, a polygon with a hole, a bow tie and holes that
+    overlap; points at random, on and next to the boundaries and on the cell lines."""
     rng = np.random.default_rng(seed)
     cells = random_grid(rng, 8, 11, 0.3)
     centres = cell_centres(cells)
@@ -182,8 +182,12 @@ def test_cells_decide_points_as_geos(seed, side):
                                                    replace=False)]
     polygons = list(visibility.visibility_polygons(grid_plan(cells), points))
     outer = shapely.box(0, 0, 4, 4)
+    ring = shapely.get_coordinates
     polygons += [outer.difference(shapely.box(1, 1, 2, 2)),
-                 shapely.union(shapely.box(0, 0, 1, 1), shapely.box(2, 2, 3, 3))]
+                 # not valid: a bow tie, holes that overlap
+                 shapely.Polygon([(0, 0), (3, 3), (3, 0), (0, 3)]),
+                 shapely.Polygon(ring(outer), [ring(shapely.box(1, 1, 3, 3)),
+                                               ring(shapely.box(2, 2, 3.5, 3.5))])]
     probes = [fragile_points(p, (0.5, 0.5), rng) for p in polygons]
     x0, y0, x1, y1 = shapely.total_bounds(polygons)
     grid = np.stack(np.meshgrid(np.arange(x0 - 1, x1 + 1, side), np.arange(y0 - 1, y1 + 1,

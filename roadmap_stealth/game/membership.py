@@ -225,12 +225,15 @@ class PointCells:
 
     A cell none of whose eight neighbours holds a sample of a polygon's boundary (samples
     :data:`_SAMPLE_SPACING` cells apart along every ring edge, so every boundary point is
-    within a quarter cell of one) is farther than three quarters of a cell from that boundary.
-    Such cells joined side by side form a connected set the boundary does not meet, inside
-    the polygon or outside as a whole; GEOS's ``contains_xy`` is exact that far from the
-    boundary (the rounding of its orientations reaches some 2**-50 of the coordinates), so it
-    answers every point of the set as it answers the centre of one of its cells. Only points
-    in the cells along the boundary (:data:`NEAR`) are left to a point test.
+    within a quarter cell of one) is farther than three quarters of a cell from that boundary:
+    all its points are inside or all outside, as its centre is. The centre's answer is the
+    parity of the ring edges (of the shell and the holes) crossing the cell row's centre line
+    left of it; a crossing computed in floats is off by some 2**-50 of the coordinates, far less
+    than its distance from the centre. That is the answer of GEOS's prepared ``contains_xy``
+    there too (it counts the crossings of all rings; the rounding of its orientations reaches
+    as far). Only points in the cells along the boundary (:data:`NEAR`) are left to a point
+    test. For Polygons only (GEOS answers for a MultiPolygon whose parts overlap are not the
+    parity).
     """
 
     def __init__(self, x: np.ndarray, y: np.ndarray, side: float) -> None:
@@ -284,31 +287,50 @@ class PointCells:
     def _cell_states(self, polygon: BaseGeometry, i0: int, i1: int, j0: int, j1: int
                      ) -> np.ndarray:
         """The states of the cells i0 .. i1 - 1 by j0 .. j1 - 1 around ``polygon``."""
-        from scipy import ndimage
-
+        w, h = i1 - i0, j1 - j0
+        marked = np.zeros((w + 2, h + 2), dtype=bool)  # a cell's frame around
         starts, ends = _ring_segments(polygon)
-        length = np.hypot(*(ends - starts).T)
-        pieces = np.ceil(length / (_SAMPLE_SPACING * self.side)).astype(np.intp) + 1
-        edge = np.repeat(np.arange(len(starts)), pieces)
-        t = (np.arange(len(edge)) - np.repeat(np.cumsum(pieces) - pieces, pieces)) / pieces[edge]
-        samples = starts[edge] + t[:, None] * (ends[edge] - starts[edge])  # t = 0 .. < 1
-        samples = np.concatenate([samples, ends])
-        si, sj = self._index(samples[:, 0], samples[:, 1])
-        marked = np.zeros((i1 - i0 + 2, j1 - j0 + 2), dtype=bool)  # a cell's frame around
+        si, sj = self._index(*_samples(starts, ends, _SAMPLE_SPACING * self.side).T)
         marked[si - i0 + 1, sj - j0 + 1] = True
+        state = self._crossing_parity(starts, ends, i0, j0, w, h).view(np.int8)  # 1: INSIDE
         near = marked[:-2] | marked[1:-1]  # marked cells and their eight neighbours
         near |= marked[2:]
-        near = near[:, :-2] | near[:, 1:-1] | near[:, 2:]
-        h = j1 - j0
-        label, count = ndimage.label(~near)
-        some = np.zeros(count + 1, dtype=np.intp)
-        some[label.ravel()] = np.arange(label.size)  # one cell of each set (any one will do)
-        ci, cj = np.divmod(some[1:], h)
-        centre_x = self.x0 + (i0 + ci + 0.5) * self.side
-        centre_y = self.y0 + (j0 + cj + 0.5) * self.side
-        state = np.full(count + 1, NEAR, dtype=np.int8)  # label 0: the cells near the boundary
-        state[1:] = np.where(_geos_contains(polygon, centre_x, centre_y), INSIDE, OUTSIDE)
-        return state[label]
+        state[near[:, :-2] | near[:, 1:-1] | near[:, 2:]] = NEAR
+        return state
+
+    def _crossing_parity(self, starts: np.ndarray, ends: np.ndarray, i0: int, j0: int, w: int,
+                         h: int) -> np.ndarray:
+        """Per cell of the window: the parity (uint8 0 or 1) of the ring edges crossing its
+        row's centre line in it or left of it (for a cell the boundary does not meet, the
+        crossings left of its centre: the ray-crossing answer there)."""
+        rows = self.y0 + (np.arange(j0, j0 + h) + 0.5) * self.side  # the centre lines
+        lo, hi = np.minimum(starts[:, 1], ends[:, 1]), np.maximum(starts[:, 1], ends[:, 1])
+        # the lines lo <= y < hi (the rule by which a ray's crossings count), found by their
+        # float order and with a row to spare on each side
+        first = np.searchsorted(rows, lo, side="left") - 1
+        count = np.maximum(np.searchsorted(rows, hi, side="left") + 1 - first, 0)
+        edge = np.repeat(np.arange(len(starts)), count)
+        row = np.repeat(first, count) + np.arange(len(edge)) - np.repeat(np.cumsum(count) - count,
+                                                                          count)
+        keep = (row >= 0) & (row < h)
+        edge, row = edge[keep], row[keep]
+        a, b, y = starts[edge], ends[edge], rows[row]
+        crosses = (a[:, 1] > y) != (b[:, 1] > y)
+        a, b, y, row = a[crosses], b[crosses], y[crosses], row[crosses]
+        x = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+        column = np.clip(np.floor((x - self.x0) / self.side).astype(np.intp) - i0, 0, w - 1)
+        flips = (np.bincount(column * h + row, minlength=w * h) & 1).astype(np.uint8)
+        return np.bitwise_xor.accumulate(flips.reshape(w, h), axis=0)
+
+
+def _samples(starts: np.ndarray, ends: np.ndarray, spacing: float) -> np.ndarray:
+    """Points along each segment starts[i] -> ends[i], at most ``spacing`` apart, both ends
+    included."""
+    length = np.hypot(*(ends - starts).T)
+    pieces = np.ceil(length / spacing).astype(np.intp) + 1
+    edge = np.repeat(np.arange(len(starts)), pieces)
+    t = (np.arange(len(edge)) - np.repeat(np.cumsum(pieces) - pieces, pieces)) / pieces[edge]
+    return np.concatenate([starts[edge] + t[:, None] * (ends[edge] - starts[edge]), ends])
 
 
 def _ring_segments(polygon: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:

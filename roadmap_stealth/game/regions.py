@@ -495,7 +495,8 @@ def _assigned(polys: np.ndarray, stars: Sequence[StarPolygon], px: np.ndarray, p
             lo, hi = np.searchsorted(xs, x0, side="left"), np.searchsorted(xs, x1, side="right")
         else:
             lo, hi = cells.span(polys[k])
-        if cells is not None and hi - lo >= CELL_POINTS * cells.window_cells(polys[k]):
+        if (cells is not None and polys[k].geom_type == "Polygon"
+                and hi - lo >= CELL_POINTS * cells.window_cells(polys[k])):
             state = cells.point_states(polys[k], lo, hi)
             held[k, lo:hi] = state == INSIDE
             near = lo + np.flatnonzero(state == NEAR)
@@ -513,7 +514,7 @@ def _assigned(polys: np.ndarray, stars: Sequence[StarPolygon], px: np.ndarray, p
 #: Fewest faces of an overlay whose face assignment sorts points by cells.
 CELL_MIN_FACES = 20000
 #: Face points per cell of :class:`~.membership.PointCells` over the overlay's extent.
-POINTS_PER_CELL = 2.0
+POINTS_PER_CELL = 1.0
 #: A polygon's cells are labelled when its box holds at least this many points per cell
 #: (else the labelling costs more than the point tests it saves).
 CELL_POINTS = 0.25
