@@ -2,6 +2,7 @@
 
     python scripts/bench_real_maps.py [-T 6] [-P 5] [--seed 0] [--only SUBSTRING ...]
                                       [--timeout 600] [--markdown] [--against CHECKOUT]
+                                      [--same-play]
 
 For each plan (every file under tests/data/real, see its SOURCES.md, and the bundled maps) two
 seeded random points of one connected piece of the free space (the largest) are drawn, and
@@ -13,6 +14,8 @@ time (user + system: what the machine's load does not stretch), the search's sha
 ``--against CHECKOUT`` (another version's source tree) runs the same command with that
 version's package first on the path, right before each of this version's runs, and prints both
 CPU times and whether the answers agree: the same paths and node count, values within 1e-9.
+``--same-play`` compares the play alone (paths, step-2 policy, values within 1e-9), not the node
+count: for a change to the pruning, which may create other nodes but must answer the same.
 """
 
 from __future__ import annotations
@@ -78,22 +81,25 @@ def run_solve(path: Path, points, horizon: int, penalty: float, timeout: float,
                 "error": lines[-1] if lines else f"exit {proc.returncode}"}
     data = json.loads(proc.stdout)
     return {"wall": wall, "cpu": cpu, "search": data["solve_seconds"], "value": data["value"],
-            "nodes": data.get("nodes"),
+            "nodes": data.get("nodes"), "policy": data.get("policy"),
             "paths": (data.get("agent_nodes"), data.get("guard_nodes"))}
 
 
-def same_answer(a: dict, b: dict) -> bool:
-    """Both runs answered with the same paths and node count and values within 1e-9."""
+def same_answer(a: dict, b: dict, play_only: bool = False) -> bool:
+    """Both runs answered with the same paths and node count (``play_only``: the same step-2
+    policy instead of the node count) and values within 1e-9."""
     if "value" not in a or "value" not in b:
         return a.get("error") == b.get("error")
-    return (a["paths"] == b["paths"] and a["nodes"] == b["nodes"]
+    same_search = a["policy"] == b["policy"] if play_only else a["nodes"] == b["nodes"]
+    return (a["paths"] == b["paths"] and same_search
             and abs(a["value"] - b["value"]) <= 1e-9 * max(1.0, abs(a["value"])))
 
 
 def _answer_text(row: dict) -> str:
     if "value" not in row:
         return f"refused: {row['error']}"
-    return f"value {row['value']!r}, nodes {row['nodes']}, paths {row['paths']}"
+    return (f"value {row['value']!r}, nodes {row['nodes']}, paths {row['paths']}, "
+            f"policy {row['policy']}")
 
 
 def main() -> None:
@@ -106,6 +112,8 @@ def main() -> None:
     parser.add_argument("--markdown", action="store_true", help="rows as a markdown table")
     parser.add_argument("--against", type=Path, default=None,
                         help="another version's source tree, run side by side")
+    parser.add_argument("--same-play", action="store_true",
+                        help="with --against: compare paths, policy and values, not node counts")
     args = parser.parse_args()
     plans = plan_files(REAL) + [bundled_map(name) for name in bundled_maps()]
     if args.only:
@@ -127,10 +135,13 @@ def main() -> None:
         search = f"{row['search']:.3f}" if "search" in row else "-"
         outcome = f"{row['value']:.4f}" if "value" in row else f"refused: {row['error']}"
         if args.against is not None:
-            same = same_answer(other, row)
+            same = same_answer(other, row, args.same_play)
+            searched = f"{other['search']:.3f}" if "search" in other else "-"
             print(f"{name:45s} cpu {other['cpu']:7.2f} -> {row['cpu']:7.2f} s  wall "
-                  f"{other['wall']:7.2f} -> {row['wall']:7.2f} s  search {search:>7s}  "
-                  f"{outcome}  same answer: {same}", flush=True)
+                  f"{other['wall']:7.2f} -> {row['wall']:7.2f} s  search {searched:>7s} -> "
+                  f"{search:>7s}  "
+                  f"{outcome}  same {'play' if args.same_play else 'answer'}: {same}",
+                  flush=True)
             if not same:  # what the other version answered, to tell a change from a failure
                 print(f"{'':45s} other: {_answer_text(other)}\n{'':45s} this:  "
                       f"{_answer_text(row)}", flush=True)

@@ -103,3 +103,30 @@ def test_values_are_not_monotone_in_remaining_steps():
     values = [solve(three_rooms_game(penalty=3.0, horizon=T), "bruteforce").value
               for T in (1, 2, 3)]
     assert values[1] < values[0] or values[2] < values[1]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10**6), st.integers(2, 4), st.floats(-20.0, 20.0))
+def test_reply_bound_is_an_upper_bound_and_its_minimum_the_value(seed, horizon, limit):
+    """Lemma 4 (rule ``reply``): with one agent move left after the guard's reply, each
+    reply's closed form bounds the child's value, their minimum is it, and the bound stops
+    at the first reply at or below ``limit``."""
+    from roadmap_stealth.search.minimax import MinimaxSolver
+
+    game = random_graph_game(seed, n=6, horizon=horizon)
+    rng = np.random.default_rng(seed)
+    reward = game.reward
+    a, g = (int(x) for x in rng.integers(game.n, size=2))
+    tok = reward.initial(a)
+    for v in rng.choice(game.n, size=int(rng.integers(0, 4)), replace=True):
+        tok = reward.advance(tok, int(v))
+    state = State(horizon - 2, AGENT, a, g, tok, 0)
+    solver = MinimaxSolver(game)
+    reply_upper = solver._reply_bound(solver._forced_detections()[1])
+    for a2 in game.legal_moves(state):
+        child = game.apply(state, a2)
+        exact = _future(game, child) - game.penalty * child.detections
+        assert reply_upper(a2, g, child.token, -np.inf) == pytest.approx(exact, abs=1e-9)
+        upper = reply_upper(a2, g, child.token, limit)
+        assert upper >= exact - 1e-9
+        assert upper <= limit or upper == pytest.approx(exact, abs=1e-9)

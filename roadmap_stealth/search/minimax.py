@@ -18,7 +18,10 @@ Rules (``prune=`` names; all on by default, see docs/pruning.md for the proofs):
 * ``aspiration`` root window opened just below a cheap proven lower bound;
 * ``leaf``       the last step in closed form (reward minus P if any guard reply detects);
 * ``beam``       the cheap proven strategy also tries the best open-loop path a beam search finds
-                 (:mod:`.open_loop`): a higher aspiration window, a better answer if stopped.
+                 (:mod:`.open_loop`): a higher aspiration window, a better answer if stopped;
+* ``reply``      a child with one agent move left after the guard's reply is bounded by its
+                 replies' closed forms (rule ``leaf``'s formula), most detecting first, until one
+                 falls to the cut threshold: the cut needs no node below the child.
 
 Search values are *future* values W(t, a, g, token) = final reward - P * (detections after t);
 the detections already suffered are a constant offset and are left out so that transpositions
@@ -41,7 +44,7 @@ if TYPE_CHECKING:
     from ..game.protocol import GameProtocol
 
 RULES = ("alphabeta", "sibling", "reach", "evasion", "tt", "history", "ordering", "aspiration",
-         "leaf", "beam")
+         "leaf", "beam", "reply")
 
 INF = math.inf
 
@@ -63,6 +66,7 @@ class MinimaxSolver(Solver):
     def __init__(self, game: GameProtocol, *, history_size: int = 4, **kwargs: Any) -> None:
         super().__init__(game, **kwargs)
         self.history_size = int(history_size)
+        self._exposed: dict[int, bytes] = {}  # per guard node, see _exposure
 
     def _search(self, termination: Termination):
         if self.game.team_size > 1:
@@ -203,6 +207,8 @@ class MinimaxSolver(Solver):
         leaf = self._last_step(tally, tick) if "leaf" in rules else None
         agent_child, eager_children, least_exposed = self._agent_children(
             use_evasion, forced_guard_first, tally, tick)
+        reply_upper = (self._reply_bound(forced_agent_first)
+                       if use_sibling and "reply" in rules else None)
         agent_stopped, guard_stopped = self._stopped_bounds(agent_child)
         recurse: list = [None]  # max_node, once defined (the guard node calls back into it)
         min_node = self._guard_node(recurse, tally, tick, use_evasion, guard_stopped,
@@ -239,6 +245,8 @@ class MinimaxSolver(Solver):
                         upper, a2, tok2, v2 = agent_child(kid, g, tok, k, use_sibling)
                     if use_sibling:
                         limit = max(best, alpha) if use_alphabeta else best
+                        if k == 2 and reply_upper is not None and -INF < limit < upper >= floor:
+                            upper = min(upper, reply_upper(a2, g, tok2, limit))
                         if upper <= limit or upper < floor:
                             stats["sibling_cuts"] += 1
                             if upper > best:
@@ -398,19 +406,12 @@ class MinimaxSolver(Solver):
         moves, detects, penalty = game.moves, game.detect, game.penalty
         advance, value_of = game.reward.advance, game.reward.value
         use_alphabeta = "alphabeta" in self.prune
-
-        exposed_from: dict[int, bytes] = {}
-
-        def exposed(g: int) -> bytes:
-            """``exposed(g)[a]``: 1 if some guard reply from g detects an agent on a."""
-            rows = [np.frombuffer(detects[x], dtype=np.uint8) for x in moves[g]]
-            out = exposed_from[g] = np.bitwise_or.reduce(rows).tobytes()
-            return out
+        exposed = self._exposure()
 
         def last_step(t, g, tok, options, alpha, beta, room):
             """(W, pv, created), or W None on reaching the ``room``-th move (a poll is due)."""
             best, best_pv = -INF, ()
-            seen_by = exposed_from.get(g) or exposed(g)
+            seen_by = exposed(g)
             made = 0
             for a2 in options:
                 made += 1
@@ -436,6 +437,50 @@ class MinimaxSolver(Solver):
             return best, pv
 
         return leaf
+
+    def _exposure(self):
+        """``exposed(g)``: bytes, ``exposed(g)[a]`` 1 if some guard reply from g detects an
+        agent on a (cached per g on the solver: rules ``leaf`` and ``reply`` share it)."""
+        cache = self._exposed
+        moves, detects = self.game.moves, self.game.detect
+
+        def exposed(g: int) -> bytes:
+            out = cache.get(g)
+            if out is None:
+                rows = [np.frombuffer(detects[x], dtype=np.uint8) for x in moves[g]]
+                out = cache[g] = np.bitwise_or.reduce(rows).tobytes()
+            return out
+
+        return exposed
+
+    def _reply_bound(self, forced_agent_first):
+        """``reply_upper(a2, g, tok2, limit)``: an upper bound on the value of the state after
+        agent move a2 (token tok2) with one agent move left after the guard's reply (rule
+        ``reply``, docs/pruning.md "Lemma 4"): a guard reply's closed form (its detection now,
+        then rule ``leaf``'s best final move against it), replies tried in the order
+        ``min_node`` tries them until one is at most ``limit``; else their minimum, the value."""
+        game = self.game
+        moves, detects, penalty = game.moves, game.detect, game.penalty
+        advance, value_of = game.reward.advance, game.reward.value
+        forced_last = forced_agent_first[1]
+        exposed = self._exposure()
+
+        def reply_upper(a2, g, tok2, limit):
+            finals = [(a3, value_of(advance(tok2, a3))) for a3 in moves[a2]]
+            forced = forced_last[a2]
+            upper = INF
+            for x in sorted(moves[g], key=lambda x: -(detects[x][a2] + forced[x])):
+                seen_by = exposed(x)
+                after = max([v3 - penalty if seen_by[a3] else v3 for a3, v3 in finals],
+                            default=-INF)
+                term = after - penalty * detects[x][a2]
+                if term < upper:
+                    upper = term
+                    if upper <= limit:
+                        break
+            return upper
+
+        return reply_upper
 
     def _agent_children(self, use_evasion: bool, forced_guard_first, tally, tick):
         """``(agent_child, eager_children, least_exposed)``: the child after agent move a2 as
