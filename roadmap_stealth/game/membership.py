@@ -216,17 +216,21 @@ def _geos_contains(polygon: BaseGeometry, x: np.ndarray, y: np.ndarray) -> np.nd
 #: :meth:`PointCells.states`: the cell lies in the polygon's interior, its exterior, or within
 #: a cell of its boundary (its points need a point test).
 OUTSIDE, INSIDE, NEAR = 0, 1, 2
-#: Samples along each boundary edge at most this fraction of a cell apart.
+#: Samples along each boundary edge at most this fraction of a cell apart, and the half side
+#: of the square around each sample whose cells are marked (a little more than half the
+#: spacing: every boundary point lies in the square of a sample, clear of its sides).
 _SAMPLE_SPACING = 0.45
+_SAMPLE_REACH = 0.23
 
 
 class PointCells:
     """Points binned into square cells of side ``side``, for deciding whole cells at once.
 
-    A cell none of whose eight neighbours holds a sample of a polygon's boundary (samples
-    :data:`_SAMPLE_SPACING` cells apart along every ring edge, so every boundary point is
-    within a quarter cell of one) is farther than three quarters of a cell from that boundary:
-    all its points are inside or all outside, as its centre is. The centre's answer is the
+    Samples :data:`_SAMPLE_SPACING` cells apart along every ring edge put every boundary point
+    within 0.225 cells of one; the cells meeting the square of half side :data:`_SAMPLE_REACH`
+    cells around each sample (those holding its corners: the square is smaller than a cell)
+    are marked. An unmarked cell is then farther than 0.005 cells from the boundary: all its
+    points are inside or all outside, as its centre is. The centre's answer is the
     parity of the ring edges (of the shell and the holes) crossing the cell row's centre line
     left of it; a crossing computed in floats is off by some 2**-50 of the coordinates, far less
     than its distance from the centre. That is the answer of GEOS's prepared ``contains_xy``
@@ -288,14 +292,14 @@ class PointCells:
                      ) -> np.ndarray:
         """The states of the cells i0 .. i1 - 1 by j0 .. j1 - 1 around ``polygon``."""
         w, h = i1 - i0, j1 - j0
-        marked = np.zeros((w + 2, h + 2), dtype=bool)  # a cell's frame around
         starts, ends = _ring_segments(polygon)
-        si, sj = self._index(*_samples(starts, ends, _SAMPLE_SPACING * self.side).T)
-        marked[si - i0 + 1, sj - j0 + 1] = True
         state = self._crossing_parity(starts, ends, i0, j0, w, h).view(np.int8)  # 1: INSIDE
-        near = marked[:-2] | marked[1:-1]  # marked cells and their eight neighbours
-        near |= marked[2:]
-        state[near[:, :-2] | near[:, 1:-1] | near[:, 2:]] = NEAR
+        sx, sy = _samples(starts, ends, _SAMPLE_SPACING * self.side).T
+        reach = _SAMPLE_REACH * self.side
+        for dx in (-reach, reach):
+            for dy in (-reach, reach):  # the corners' cells: within the window
+                si, sj = self._index(sx + dx, sy + dy)
+                state[si - i0, sj - j0] = NEAR
         return state
 
     def _crossing_parity(self, starts: np.ndarray, ends: np.ndarray, i0: int, j0: int, w: int,

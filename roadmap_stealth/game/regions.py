@@ -514,7 +514,7 @@ def _assigned(polys: np.ndarray, stars: Sequence[StarPolygon], px: np.ndarray, p
 #: Fewest faces of an overlay whose face assignment sorts points by cells.
 CELL_MIN_FACES = 20000
 #: Face points per cell of :class:`~.membership.PointCells` over the overlay's extent.
-POINTS_PER_CELL = 1.0
+POINTS_PER_CELL = 2.0
 #: A polygon's cells are labelled when its box holds at least this many points per cell
 #: (else the labelling costs more than the point tests it saves).
 CELL_POINTS = 0.25
