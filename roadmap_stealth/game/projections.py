@@ -34,6 +34,9 @@ from .arrangement import Arrangement, ByteWeights, bit_planes, plane_units
 PLANE_NS = 0.09
 DENSE_NS = 1.2
 DENSE_FIXED_NS = 5000.0
+#: Seen sets a projection keeps, by token, before it forgets them all (each about its groups
+#: / 8 bytes; on the AWS warehouse at T = 10 about 40 % of the seen sets asked for).
+SEEN_CACHE = 64
 
 
 class Projection:
@@ -47,7 +50,7 @@ class Projection:
     """
 
     __slots__ = ("base", "span", "units_base", "rows", "packed", "fine", "coarse", "bits",
-                 "size", "reach", "fine_sum", "coarse_sum")
+                 "size", "reach", "seen_cache", "fine_sum", "coarse_sum")
 
     def __init__(self, base: int, span: int, units_base: int, nodes: Sequence[int],
                  packed: np.ndarray, fine: np.ndarray, coarse: np.ndarray,
@@ -60,20 +63,28 @@ class Projection:
         self.bits = {v: int.from_bytes(packed[i].tobytes(), "little") for i, v in enumerate(nodes)}
         self.fine_sum, self.coarse_sum = sums or (weighted_count(fine), weighted_count(coarse))
         self.reach: dict[tuple[int, int], int] = {}
+        self.seen_cache: dict[int, int] = {}
 
     def covers(self, token: int) -> bool:
         """True if ``token`` holds ``base`` and no node outside the span."""
         return token & self.base == self.base and not token & ~self.span
 
     def seen(self, token: int) -> int:
-        """The groups seen from the nodes of a covered ``token`` beyond ``base``."""
-        out = 0
-        rest = token & ~self.base
-        bits = self.bits
-        while rest:
-            low = rest & -rest
-            out |= bits.get(low.bit_length() - 1, 0)
-            rest ^= low
+        """The groups seen from the nodes of a covered ``token`` beyond ``base`` (the last
+        :data:`SEEN_CACHE` tokens' kept: transfer bounds ask about the same few tokens again
+        and again)."""
+        out = self.seen_cache.get(token)
+        if out is None:
+            out = 0
+            rest = token & ~self.base
+            bits = self.bits
+            while rest:
+                low = rest & -rest
+                out |= bits.get(low.bit_length() - 1, 0)
+                rest ^= low
+            if len(self.seen_cache) >= SEEN_CACHE:
+                self.seen_cache.clear()
+            self.seen_cache[token] = out
         return out
 
     def units(self, token: int) -> int:
@@ -230,54 +241,69 @@ def narrow(parent: Projection, base: int, ball: Sequence[int], ball_mask: int) -
     if new_seen:
         keep &= ~np.frombuffer(new_seen.to_bytes(rows.shape[1], "little"), dtype=np.uint8)
     groups = np.flatnonzero(np.unpackbits(keep, count=parent.size, bitorder="little"))
-    keys = _cover_keys(rows, parent.size)[:, groups]
+    keys = _cover_keys(rows, parent.size).T[groups]  # (group, byte of its key)
     fine, coarse = parent.fine[groups], parent.coarse[groups]
     if len(groups):
         keys, fine, coarse = _merge_equal_keys(keys, fine, coarse)
         # heaviest groups first: a high bit plane's mask ends at the last group that has that
         # bit, so it is short (the coarse weights' 11 planes cover 15-35 % of 11 full masks)
         heaviest = np.argsort(fine, kind="stable")[::-1]
-        keys, fine, coarse = keys[:, heaviest], fine[heaviest], coarse[heaviest]
+        keys, fine, coarse = keys[heaviest], fine[heaviest], coarse[heaviest]
     # each node's groups as a little-endian bit row
-    flags = np.empty((len(nodes), keys.shape[1]), dtype=np.uint8)
+    by_byte = np.ascontiguousarray(keys.T)
+    flags = np.empty((len(nodes), len(keys)), dtype=np.uint8)
     for i in range(len(nodes)):
-        np.bitwise_and(keys[i >> 3] >> (7 - (i & 7)), 1, out=flags[i])
+        np.bitwise_and(by_byte[i >> 3] >> (i & 7), 1, out=flags[i])
     packed = np.packbits(flags, axis=1, bitorder="little")
     return Projection(base, base | ball_mask, units_base, nodes, packed, fine, coarse)
 
 
 def _cover_keys(rows: np.ndarray, size: int) -> np.ndarray:
     """``keys[c, j]``: which of nodes ``8 c .. 8 c + 7`` cover group ``j`` (node ``8 c + b`` at
-    bit ``7 - b``), from the nodes' little-endian bit rows ``rows``."""
-    keys = np.zeros((-(-len(rows) // 8), size), dtype=np.uint8)
-    cover = np.empty(size, dtype=np.uint8)
-    for i in range(len(rows)):
-        cover[:] = np.unpackbits(rows[i], count=size, bitorder="little")
-        cover <<= 7 - (i & 7)
-        keys[i >> 3] |= cover
-    return keys
+    bit ``b``), from the nodes' little-endian bit rows ``rows``: each 8 x 8 block of bits (8
+    nodes' bytes for the same 8 groups, as one uint64) transposed in three swaps of its
+    off-diagonal halves."""
+    n_nodes, n_bytes = rows.shape
+    n_chunks = -(-n_nodes // 8)
+    block = np.zeros((n_chunks, n_bytes, 8), dtype=np.uint8)
+    for i in range(n_nodes):
+        block[i >> 3, :, i & 7] = rows[i]
+    x = block.view(np.uint64).reshape(n_chunks, n_bytes)
+    for shift, mask in _TRANSPOSE_8X8:
+        swap = ((x >> shift) ^ x) & mask
+        x ^= swap ^ (swap << shift)
+    return x.view(np.uint8).reshape(n_chunks, 8 * n_bytes)[:, :size]
+
+
+#: (shift, mask) of the three swaps that transpose an 8 x 8 bit matrix held in a uint64 (row r
+#: in byte r, column c at bit c of it)
+_TRANSPOSE_8X8 = tuple((np.uint64(shift), np.uint64(mask)) for shift, mask in
+                       ((7, 0x00AA00AA00AA00AA), (14, 0x0000CCCC0000CCCC),
+                        (28, 0x00000000F0F0F0F0)))
 
 
 def _merge_equal_keys(keys: np.ndarray, fine: np.ndarray, coarse: np.ndarray):
-    """Groups (columns of ``keys``) merged where their cover keys are equal, their weights
-    summed (int64: the arrangement keeps every total below 2**52, so the sums are exact);
-    ordered by the keys read as little-endian integers of 8 key bytes each."""
-    n_words = -(-len(keys) // 8)
-    words = []
-    for w in range(n_words):
-        chunk = keys[8 * w:8 * w + 8]
-        dtype = (np.uint8, np.uint16, np.uint32, np.uint32, np.uint64)[min(len(chunk), 5) - 1]
-        word = chunk[0].astype(dtype)
-        for b in range(1, len(chunk)):
-            word |= chunk[b].astype(dtype) << (8 * b)
-        words.append(word)
-    order = (np.argsort(words[0], kind="stable") if n_words == 1
-             else np.lexsort(words[::-1]))
-    change = np.zeros(len(order), dtype=bool)
-    change[0] = True
-    for word in words:
-        ordered = word[order]
-        change[1:] |= ordered[1:] != ordered[:-1]
-    starts = np.flatnonzero(change)
-    return (keys[:, order[starts]], np.add.reduceat(fine[order], starts),
+    """Groups (rows of ``keys``) merged where their cover keys are equal, their weights summed
+    (int64: the arrangement keeps every total below 2**52, so the sums are exact). Keys longer
+    than 8 bytes are sorted by a hash of their words: equal keys are then adjacent, and two
+    keys of equal hash that interleave only leave a group unmerged, a projection that holds
+    it twice and sums the same."""
+    width = keys.shape[1]
+    width = width if width in (1, 2, 4) else 4 if width == 3 else -(-width // 8) * 8
+    padded = np.zeros((len(keys), width), dtype=np.uint8)
+    padded[:, :keys.shape[1]] = keys
+    words = padded.view({1: np.uint8, 2: np.uint16, 4: np.uint32}.get(width, np.uint64))
+    sort_key = words[:, 0]
+    if words.shape[1] > 1:
+        sort_key = sort_key.copy()
+        for w in range(1, words.shape[1]):
+            sort_key *= _HASH_MULTIPLIER  # wraps around modulo 2**64
+            sort_key ^= words[:, w]
+    order = np.argsort(sort_key, kind="stable")  # radix sorts for 1-2 byte keys
+    ordered = words[order]
+    starts = np.flatnonzero(np.r_[True, (ordered[1:] != ordered[:-1]).any(axis=1)])
+    return (keys[order[starts]], np.add.reduceat(fine[order], starts),
             np.add.reduceat(coarse[order], starts))
+
+
+_HASH_MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)
