@@ -100,11 +100,11 @@ def test_arrangement_takes_the_byte_path_above_the_threshold(monkeypatch):
     monkeypatch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS", 10**9)
     monkeypatch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS_UPPER", 10**9)
     by_planes = [(arr.area(b), arr.area_upper(b)) for b in sets]
-    assert "_fine_bytes" not in arr.__dict__
+    assert "fine_bytes" not in arr.__dict__
     monkeypatch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS", 1)
     monkeypatch.setattr(arrangement_module, "BYTE_SUM_MIN_REGIONS_UPPER", 1)
     by_bytes = [(arr.area(b), arr.area_upper(b)) for b in sets]
-    assert "_fine_bytes" in arr.__dict__ and "_coarse_bytes" in arr.__dict__
+    assert "fine_bytes" in arr.__dict__ and "coarse_bytes" in arr.__dict__
     assert by_bytes == by_planes  # bit-identical floats
 
 
@@ -112,9 +112,9 @@ def test_byte_tables_are_not_pickled():
     import pickle
 
     arr = make_arrangement(np.arange(1.0, 201.0), [(1 << 200) - 1])
-    arr._fine_bytes  # noqa: B018 (builds the cached table)
+    arr.fine_bytes  # noqa: B018 (builds the cached table)
     copy = pickle.loads(pickle.dumps(arr))
-    assert "_fine_bytes" not in copy.__dict__
+    assert "fine_bytes" not in copy.__dict__
     assert copy.units(copy.all_bits) == arr.units(arr.all_bits)
 
 

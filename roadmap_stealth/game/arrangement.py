@@ -77,7 +77,7 @@ class ByteWeights:
         full = raw == 255
         mixed = np.flatnonzero((raw != 0) & ~full)
         if 2 * len(mixed) > len(raw):
-            return int(np.unpackbits(raw, bitorder="little") @ self.flat)
+            return self._dense(raw)
         set_bits = np.unpackbits(raw[mixed], bitorder="little")
         # np.take gathers whole rows several times faster than fancy indexing
         mixed_weights = np.take(self.weights, mixed, axis=0).ravel()
@@ -86,12 +86,19 @@ class ByteWeights:
     def dense_units(self, bits: int) -> int:
         """:meth:`units` as every bit times its weight: for sets with no runs of whole bytes
         (a cost of about 1.2 ns per bit, whatever the set)."""
-        return int(np.unpackbits(self._bytes(bits), bitorder="little") @ self.flat)
+        return self._dense(self._bytes(bits))
+
+    def _dense(self, raw: np.ndarray) -> int:
+        return int(np.unpackbits(raw, bitorder="little") @ self.flat)
 
     def _bytes(self, bits: int) -> np.ndarray:
         if bits < 0 or bits.bit_length() > 8 * self.n_bytes:
             bits &= (1 << 8 * self.n_bytes) - 1
         return np.frombuffer(bits.to_bytes(self.n_bytes, "little"), dtype=np.uint8)
+
+
+#: The cached properties of :class:`Arrangement` that pickles leave out.
+_BYTE_TABLES = ("fine_bytes", "coarse_bytes")
 
 
 def plane_units(bits: int, planes: Sequence[tuple[int, int]]) -> int:
@@ -144,7 +151,7 @@ class Arrangement:
         if self.uniform_units:  # every region weighs the same (a raster): one popcount
             return bits.bit_count() * self.uniform_units
         if self.n_regions >= BYTE_SUM_MIN_REGIONS:
-            return self._fine_bytes.units(bits)
+            return self.fine_bytes.units(bits)
         return plane_units(bits, self.planes)
 
     def area(self, bits: int) -> float:
@@ -161,21 +168,23 @@ class Arrangement:
         """The integer of :meth:`area_upper` (units of ``2**-coarse_bits``) on a non-uniform
         arrangement."""
         if self.n_regions >= BYTE_SUM_MIN_REGIONS_UPPER:
-            return self._coarse_bytes.units(bits)
+            return self.coarse_bytes.units(bits)
         return plane_units(bits, self.coarse_planes)
 
     @cached_property
-    def _fine_bytes(self) -> ByteWeights:
+    def fine_bytes(self) -> ByteWeights:
+        """The fine weights' byte table (built on first use, not pickled)."""
         return ByteWeights(self.planes, self.n_regions)
 
     @cached_property
-    def _coarse_bytes(self) -> ByteWeights:
+    def coarse_bytes(self) -> ByteWeights:
+        """The coarse weights' byte table (built on first use, not pickled)."""
         return ByteWeights(self.coarse_planes, self.n_regions)
 
     def __getstate__(self) -> dict:
         # the byte tables are rebuilt on first use: pickles (games sent to sweep workers) stay
         # as small as the bit sets themselves
-        return {k: v for k, v in self.__dict__.items() if not k.startswith("_")}
+        return {k: v for k, v in self.__dict__.items() if k not in _BYTE_TABLES}
 
     def union_bits(self, nodes: Sequence[int]) -> int:
         out = 0

@@ -223,8 +223,8 @@ def whole_projection(arrangement: Arrangement, n_nodes: int) -> Projection:
     for i, v in enumerate(nodes):
         packed[i] = np.frombuffer(arrangement.node_bits[v].to_bytes(n_bytes, "little"),
                                   dtype=np.uint8)
-    fine = ByteWeights(arrangement.planes, n).flat[:n]
-    coarse = ByteWeights(arrangement.coarse_planes, n).flat[:n]
+    fine = arrangement.fine_bytes.flat[:n]
+    coarse = arrangement.coarse_bytes.flat[:n]
     return Projection(0, (1 << n_nodes) - 1, 0, nodes, packed, fine, coarse,
                       sums=(arrangement.units, arrangement.coarse_units))
 
