@@ -53,14 +53,20 @@ def start_points(plan, seed: int) -> list[list[float]]:
     return plan.to_file(found).tolist()
 
 
+def solve_args(path: Path, points, horizon: int, penalty: float) -> list[str]:
+    """The ``solve`` command line for these start points (full float reprs, so both versions
+    of a comparison snap the same points)."""
+    (ax, ay), (gx, gy) = points
+    return ["solve", str(path), "--agent", f"{ax!r},{ay!r}", "--guard", f"{gx!r},{gy!r}",
+            "-T", str(horizon), "-P", str(penalty)]
+
+
 def run_solve(path: Path, points, horizon: int, penalty: float, timeout: float,
               source: Path | None = None) -> dict:
     """One ``solve --json`` in a fresh interpreter (``source``: the package from that source
     tree instead): wall time, search time, value or error."""
-    (ax, ay), (gx, gy) = points
-    argv = [sys.executable, "-m", "roadmap_stealth", "solve", str(path),
-            "--agent", f"{ax!r},{ay!r}", "--guard", f"{gx!r},{gy!r}",
-            "-T", str(horizon), "-P", str(penalty), "--json"]
+    argv = [sys.executable, "-m", "roadmap_stealth", *solve_args(path, points, horizon, penalty),
+            "--json"]
     env = {**os.environ, "PYTHONHASHSEED": "0"}
     if source is not None:
         env["PYTHONPATH"] = str(source)

@@ -20,7 +20,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from bench_real_maps import REAL, start_points
+from bench_real_maps import REAL, solve_args, start_points
 
 from roadmap_stealth.loaders import load_plan
 from roadmap_stealth.testing import plan_files
@@ -61,9 +61,7 @@ cli.main(sys.argv[1:])
 def overlay_digest(path: Path, points, horizon: int, source: Path | None) -> dict:
     """The digest of ``solve``'s arrangement for these start points (``source``: that source
     tree's package)."""
-    (ax, ay), (gx, gy) = points
-    argv = [sys.executable, "-c", CHILD, "solve", str(path), "--agent", f"{ax!r},{ay!r}",
-            "--guard", f"{gx!r},{gy!r}", "-T", str(horizon), "-P", "5"]
+    argv = [sys.executable, "-c", CHILD, *solve_args(path, points, horizon, 5)]
     env = {**os.environ, "PYTHONHASHSEED": "0", "PYTHONPATH": str(source or ROOT)}
     proc = subprocess.run(argv, capture_output=True, text=True, env=env, cwd=source or ROOT)
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
