@@ -469,7 +469,7 @@ class MinimaxSolver(Solver):
             finals = [(a3, value_of(advance(tok2, a3))) for a3 in moves[a2]]
             forced = forced_last[a2]
             upper = INF
-            for x in sorted(moves[g], key=lambda x: -(detects[x][a2] + forced[x])):
+            for x in _most_detecting_first(moves[g], detects, a2, forced):
                 seen_by = exposed(x)
                 after = max([v3 - penalty if seen_by[a3] else v3 for a3, v3 in finals],
                             default=-INF)
@@ -531,7 +531,7 @@ class MinimaxSolver(Solver):
             forced = forced_agent_first[k1][a2]
             options = ordered(moves[g])
             if use_ordering:
-                options = sorted(options, key=lambda x: -(detects[x][a2] + forced[x]))
+                options = _most_detecting_first(options, detects, a2, forced)
             ceiling = INF
             if use_sibling:
                 gain = gain_bound(tok2, a2, k1, use_reach)
@@ -555,6 +555,13 @@ def _table_store(table: dict):
             table[key] = (best, best, best_pv)
 
     return remember
+
+
+def _most_detecting_first(options, detects, a2: int, forced) -> list[int]:
+    """Guard moves ordered by the detections they score against an agent on ``a2``: now
+    (``detects[x][a2]``) plus those forced later (``forced[x]``), most first, ties in the given
+    order; the order the guard node tries its replies in."""
+    return sorted(options, key=lambda x: -(detects[x][a2] + forced[x]))
 
 
 def _given_order(options):
