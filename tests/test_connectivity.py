@@ -15,6 +15,8 @@ import networkx as nx
 import numpy as np
 import pytest
 import shapely
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from shapely.geometry import box
 
 from roadmap_stealth import build_roadmap, load_plan
@@ -22,7 +24,7 @@ from roadmap_stealth.errors import GameError
 from roadmap_stealth.floorplan import FloorPlan
 from roadmap_stealth.game import GameOptions, build_game
 from roadmap_stealth.loaders import bundled_map, bundled_maps, plan_from_ascii
-from roadmap_stealth.roadmaps import grid
+from roadmap_stealth.roadmaps import grid, pieces
 from roadmap_stealth.roadmaps.checks import edges_outside, positions
 from roadmap_stealth.testing import plan_files
 
@@ -119,3 +121,44 @@ def test_a_split_roadmap_is_blamed_not_the_points():
         build_game(apart, graph, (1.0, 2.0), (9.0, 2.0), 2, 1.0,
                    options=GameOptions(snap_tolerance=5.0))
     assert "roadmap is split" not in str(caught.value)
+
+
+@st.composite
+def _furnished_floors(draw):
+    """A floor (a rectangle, maybe with a bite out of it) with furniture holes, some drawn on
+    the cell lines, on a precision grid or none, and the cells of a coarse grid laid over it."""
+    cell = draw(st.sampled_from([1.0, 1.3, 2.5]))
+    steps = st.integers(0, 40)
+    floor = box(0, 0, 10, 8)
+    if draw(st.booleans()):
+        floor = floor.difference(box(draw(steps) / 4, draw(steps) / 5, 10, 8))
+    holes = []
+    for _ in range(draw(st.integers(0, 12))):
+        x, y = draw(steps) / 4, draw(steps) / 5
+        w, h = draw(st.integers(1, 8)) / 8, draw(st.integers(1, 8)) / 8
+        holes.append(box(x, y, x + w, y + h) if draw(st.booleans()) else
+                     shapely.Polygon([(x, y), (x + w, y + h / 3), (x + w / 2, y + h)]))
+    free = floor.difference(shapely.union_all(holes)) if holes else floor
+    grid_size = draw(st.sampled_from([0.0, 0.001, 0.001, 0.01, 0.1]))
+    if grid_size:
+        free = shapely.set_precision(free, grid_size)
+    assume(not free.is_empty)
+    x0, y1 = free.bounds[0] - draw(steps) / 97, free.bounds[3] + draw(steps) / 89
+    cells = [box(x0 + c * cell, y1 - (r + 1) * cell, x0 + (c + 1) * cell, y1 - r * cell)
+             for r in range(int(9 / cell) + 2) for c in range(int(11 / cell) + 2)]
+    return free, cells, cell
+
+
+@settings(max_examples=150, deadline=None)
+@given(_furnished_floors())
+def test_cells_are_cut_as_the_whole_part_cuts_them(floor):
+    """The pieces of a part: GEOS's overlay of the part with every cell, polygon for polygon
+    (vertices, order, precision grid), though each cell is cut from the part with only the
+    holes near it."""
+    free, cells, cell = floor
+    for part in shapely.get_parts(free):
+        met = [c for c in cells if part.intersects(c)]
+        fast = pieces._cut_by_cells(part, met, cell)
+        plain = shapely.intersection(part, met)
+        assert shapely.to_wkb(fast).tolist() == shapely.to_wkb(plain).tolist()
+        assert shapely.get_precision(fast).tolist() == shapely.get_precision(plain).tolist()

@@ -170,10 +170,16 @@ def check_roadmap(plan: FloorPlan, graph: nx.Graph, connected: bool = True) -> N
         raise GraphError(f"{name} graph is not connected ({parts} components)")
 
 
+_WALLS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def walls(plan: FloorPlan) -> shapely.Geometry:
-    """The walls: boundary of the free space (outer walls and obstacle outlines), prepared."""
-    boundary = plan.free.boundary
-    shapely.prepare(boundary)
+    """The walls: boundary of the free space (outer walls and obstacle outlines), prepared
+    (cached per plan: a roadmap's build asks for them once per batch of segments)."""
+    boundary = _WALLS.get(plan)
+    if boundary is None:
+        boundary = _WALLS[plan] = plan.free.boundary
+        shapely.prepare(boundary)
     return boundary
 
 

@@ -183,7 +183,7 @@ class _Builder:
                      self.minx + (c + 1) * self.cell, self.maxy - r * self.cell) for r, c in keys]
         shapely.prepare(part)
         met = np.nonzero(shapely.intersects(part, boxes))[0]  # the overlay of the others is empty
-        cut = shapely.intersection(part, [boxes[i] for i in met])
+        cut = _cut_by_cells(part, [boxes[i] for i in met], self.cell)
         out: dict[tuple[int, int], list[BaseGeometry]] = {}
         for key, geom in zip([keys[i] for i in met], cut, strict=True):
             polys = [g for g in shapely.get_parts(geom)
@@ -244,6 +244,33 @@ class _Builder:
                     break
             kept.append(nxt)
         return points[kept]
+
+
+def _cut_by_cells(part: BaseGeometry, boxes: list[BaseGeometry], cell: float) -> np.ndarray:
+    """``shapely.intersection(part, boxes)``: on a precision grid, each box cut from the part
+    with only the holes whose envelopes come within a cell side (and four grid steps) of it.
+
+    Exact: when its first operand lies on a grid, GEOS overlays by snap rounding on that grid
+    straight away, after clipping each ring to the two envelopes' overlap grown by three grid
+    steps; a ring whose envelope misses that window is dropped unread, and the points it
+    locates there are outside every dropped hole, so both overlays see the same edges, vertex for vertex, and give the same polygon.
+    The part's costs an index of all its vertices, built anew for every box (a furnished floor
+    has hundreds of holes); the cut-down part's does not. Without a grid GEOS may fall back to
+    snap rounding at a scale read from every coordinate, so the part is cut whole."""
+    grid = float(shapely.get_precision(part))
+    count = int(shapely.get_num_interior_rings(part))
+    if not boxes or grid <= 0 or count == 0:
+        return shapely.intersection(part, boxes)
+    holes = shapely.get_interior_ring(part, np.arange(count))
+    reach = cell + 4 * grid
+    window = shapely.bounds(boxes) + np.array([-reach, -reach, reach, reach])
+    cells, near = shapely.STRtree(holes).query(shapely.box(*window.T))
+    order = np.lexsort((near, cells))  # each box's holes in the part's order
+    rings = np.concatenate([np.full(len(boxes), part.exterior, dtype=object), holes[near[order]]])
+    index = np.concatenate([np.arange(len(boxes)), cells[order]])
+    order = np.argsort(index, kind="stable")  # per box: the shell, then its holes
+    stand_ins = shapely.polygons(rings[order], indices=index[order])
+    return shapely.intersection(shapely.set_precision(stand_ins, grid, mode="pointwise"), boxes)
 
 
 def _through_triangles(piece: BaseGeometry, ends: np.ndarray) -> np.ndarray | None:
