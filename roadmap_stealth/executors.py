@@ -28,6 +28,7 @@ from tqdm import tqdm
 
 from .config import EXECUTORS
 from .errors import InputError, SolverError
+from .threads import set_build_threads
 
 Trial = dict[str, Any]
 TrialFunction = Callable[..., Any]
@@ -152,9 +153,11 @@ def _stop_workers(pool: ProcessPoolExecutor) -> bool:
 def _start_worker(shared: Any) -> None:
     """Pool initializer: keep the shared object for every trial this worker runs, and leave
     Ctrl-C to the parent (which stops the workers): a solver here would otherwise catch it and
-    return a partial answer as if it were a finished trial."""
+    return a partial answer as if it were a finished trial. A worker is one of a CPU's worth of
+    trials, so its builds run on one thread."""
     global _SHARED
     _SHARED = shared
+    set_build_threads(1)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
@@ -162,11 +165,19 @@ def _with_shared(fn: TrialFunction, trial: Trial) -> Any:
     return fn(trial, _SHARED)
 
 
+def _ray_call(fn: TrialFunction, trial: Trial) -> Any:
+    """A Ray task: ``fn(trial)`` on one thread (a task holds one CPU)."""
+    set_build_threads(1)
+    return fn(trial)
+
+
 def _ray_with_shared(fn: TrialFunction, trial: Trial, boxed: list) -> Any:
-    """A Ray task: ``fn(trial, shared)``, the shared object fetched from the object store once
-    per worker process (``boxed`` holds its reference, so Ray does not fetch it per task)."""
+    """A Ray task: ``fn(trial, shared)`` on one thread, the shared object fetched from the
+    object store once per worker process (``boxed`` holds its reference, so Ray does not fetch
+    it per task)."""
     import ray
 
+    set_build_threads(1)
     ref = boxed[0]
     key = ref.hex()
     if key not in _RAY_SHARED:
@@ -248,8 +259,8 @@ class RayExecutor:
         ray = self.ray
         order = _order_by_cost(trials)
         if shared is None:
-            remote = ray.remote(num_cpus=1)(fn)
-            refs = {remote.remote(trials[i]): i for i in order}
+            remote = ray.remote(num_cpus=1)(_ray_call)
+            refs = {remote.remote(fn, trials[i]): i for i in order}
         else:
             boxed = [ray.put(shared)]  # once into the object store; tasks get the reference
             remote = ray.remote(num_cpus=1)(_ray_with_shared)

@@ -167,7 +167,7 @@ def assert_cells_as_geos(polygons, points: np.ndarray, side: float) -> None:
         want = shapely.contains_xy(polygon, xs[lo:hi], ys[lo:hi])
         decided = state != membership.NEAR
         assert np.array_equal(state[decided] == membership.INSIDE, want[decided])
-        assert np.all(cells._states == membership.OUTSIDE)  # the grid left clean
+        assert np.all(cells._scratch.states == membership.OUTSIDE)  # the grid left clean
 
 
 @settings(max_examples=25, deadline=None)

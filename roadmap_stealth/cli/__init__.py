@@ -20,6 +20,7 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from ..errors import PARAMETER, RoadmapStealthError
+from ..threads import shutdown_pool
 
 PROG = "roadmap-stealth"
 
@@ -156,6 +157,7 @@ def console_main(argv: Sequence[str] | None = None) -> NoReturn:
     elif not isinstance(code, int):  # sys.exit("message"), as the interpreter would report it
         print(code, file=sys.stderr)
         code = 1
+    shutdown_pool()
     for thread in threading.enumerate():
         if thread is not threading.current_thread() and not thread.daemon:
             thread.join()

@@ -23,6 +23,8 @@ around their node (a hole, several parts, the node on the boundary) go to GEOS's
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
@@ -250,7 +252,7 @@ class PointCells:
         #: the points sorted by their cells (stably), and each sorted point's cell
         self.order = np.argsort(cell, kind="stable")
         self.sorted_cell = cell[self.order]
-        self._states = np.zeros(self.shape, dtype=np.int8)  # OUTSIDE between calls
+        self._scratch = threading.local()  # each thread's cell states, OUTSIDE between calls
 
     def _index(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         ix = np.floor((x - self.x0) / self.side).astype(np.intp)
@@ -283,9 +285,12 @@ class PointCells:
         :data:`NEAR` for ``polygon``, by its cell's state (a cell beyond the polygon's box is
         outside)."""
         i0, i1, j0, j1 = self._window(polygon)
-        self._states[i0:i1, j0:j1] = self._cell_states(polygon, i0, i1, j0, j1)
-        states = self._states.ravel()[self.sorted_cell[lo:hi]]
-        self._states[i0:i1, j0:j1] = OUTSIDE
+        grid = getattr(self._scratch, "states", None)
+        if grid is None:
+            grid = self._scratch.states = np.zeros(self.shape, dtype=np.int8)
+        grid[i0:i1, j0:j1] = self._cell_states(polygon, i0, i1, j0, j1)
+        states = grid.ravel()[self.sorted_cell[lo:hi]]
+        grid[i0:i1, j0:j1] = OUTSIDE
         return states
 
     def _cell_states(self, polygon: BaseGeometry, i0: int, i1: int, j0: int, j1: int

@@ -21,6 +21,7 @@ from shapely.geometry.base import BaseGeometry
 
 from ..config import AREA_MODELS
 from ..errors import GameError
+from ..threads import thread_map
 from .arrangement import Arrangement, bits_of, make_arrangement
 from .membership import INSIDE, NEAR, PointCells, StarPolygon
 
@@ -411,16 +412,19 @@ def _tiled_faces(polys: np.ndarray, stars: Sequence[StarPolygon], window: np.nda
     ys = np.round(np.linspace(y0 - pad, y1 + pad, tiles + 1) / grid) * grid
     edge_tree = shapely.STRtree(window)
     sliver = _sliver_area(polys)
-    parts = []
-    for i in range(tiles):
-        for j in range(tiles):
-            box = (xs[i], ys[j], xs[i + 1], ys[j + 1])
-            outline = shapely.box(*box)
-            clipped = shapely.clip_by_rect(window[edge_tree.query(outline)], *box)
-            lines = _snap_noded([*clipped, shapely.clip_by_rect(walls, *box),
-                                 outline.boundary], grid)
-            check("overlay noding")
-            parts.append(_face_points(lines, check, sliver))
+    boxes = [(xs[i], ys[j], xs[i + 1], ys[j + 1]) for i in range(tiles) for j in range(tiles)]
+    edges = [window[edge_tree.query(shapely.box(*box))] for box in boxes]
+
+    def tile_faces(k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        box = boxes[k]
+        clipped = shapely.clip_by_rect(edges[k], *box)
+        lines = _snap_noded([*clipped, shapely.clip_by_rect(walls, *box),
+                             shapely.box(*box).boundary], grid)
+        check("overlay noding")
+        return _face_points(lines, check, sliver)
+
+    # the tiles are independent GEOS work: threads share them out, the parts keep tile order
+    parts = thread_map(tile_faces, range(len(boxes)))
     return _assigned_faces(polys, stars, parts, check)
 
 
@@ -489,28 +493,37 @@ def _assigned(polys: np.ndarray, stars: Sequence[StarPolygon], px: np.ndarray, p
     # sorted by x (or by cells, column by column), a polygon's box is one slice, then a mask
     order = np.argsort(px, kind="stable") if cells is None else cells.order
     xs, ys = px[order], py[order]
-    for k, (star, (x0, y0, x1, y1)) in enumerate(zip(stars, shapely.bounds(polys),
-                                                     strict=True)):
-        if cells is None:
-            lo, hi = np.searchsorted(xs, x0, side="left"), np.searchsorted(xs, x1, side="right")
-        else:
-            lo, hi = cells.span(polys[k])
-        if (cells is not None and polys[k].geom_type == "Polygon"
-                and hi - lo >= CELL_POINTS * cells.window_cells(polys[k])):
-            state = cells.point_states(polys[k], lo, hi)
-            held[k, lo:hi] = state == INSIDE
-            near = lo + np.flatnonzero(state == NEAR)
-        else:
-            near = lo + np.flatnonzero((xs[lo:hi] >= x0) & (xs[lo:hi] <= x1)
-                                       & (ys[lo:hi] >= y0) & (ys[lo:hi] <= y1))
-        if len(near):
-            held[k, near[star.contains_xy(xs[near], ys[near])]] = True
-        check("overlay face assignment")
+    boxes = shapely.bounds(polys)
+
+    def assign(chunk: range) -> None:  # row k of ``held`` is polygon k's alone
+        for k in chunk:
+            star, (x0, y0, x1, y1) = stars[k], boxes[k]
+            if cells is None:
+                lo = np.searchsorted(xs, x0, side="left")
+                hi = np.searchsorted(xs, x1, side="right")
+            else:
+                lo, hi = cells.span(polys[k])
+            if (cells is not None and polys[k].geom_type == "Polygon"
+                    and hi - lo >= CELL_POINTS * cells.window_cells(polys[k])):
+                state = cells.point_states(polys[k], lo, hi)
+                held[k, lo:hi] = state == INSIDE
+                near = lo + np.flatnonzero(state == NEAR)
+            else:
+                near = lo + np.flatnonzero((xs[lo:hi] >= x0) & (xs[lo:hi] <= x1)
+                                           & (ys[lo:hi] >= y0) & (ys[lo:hi] <= y1))
+            if len(near):
+                held[k, near[star.contains_xy(xs[near], ys[near])]] = True
+            check("overlay face assignment")
+
+    thread_map(assign, [range(k, min(k + ASSIGN_CHUNK, len(polys)))
+                        for k in range(0, len(polys), ASSIGN_CHUNK)])
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))
     return np.take(held, rank, axis=1)  # the points' own order
 
 
+#: Polygons per piece of the face assignment that :func:`thread_map` shares out.
+ASSIGN_CHUNK = 8
 #: Fewest faces of an overlay whose face assignment sorts points by cells.
 CELL_MIN_FACES = 20000
 #: Face points per cell of :class:`~.membership.PointCells` over the overlay's extent.

@@ -21,6 +21,7 @@ from functools import cmp_to_key
 import numpy as np
 import shapely
 
+from ..threads import thread_map
 from .pinch import blocked_at_many
 from .planindex import PartIndex, PinchIndex, PlanIndex, wedges_at
 from .predicates import in_segment_box, on_lattice, open_arc, orient_sign, orient_sign_of
@@ -507,13 +508,15 @@ def _swept(index: PlanIndex, points: np.ndarray, full: bool) -> list:
         x, y = points[:, 0], points[:, 1]
         hits = np.array([shapely.intersects_xy(part.polygon, x, y) for part in index.parts])
         owner = np.where(hits.sum(axis=0) == 1, hits.argmax(axis=0), -1)
+    blocks = []  # (part, viewpoints): independent array work, shared out to threads
     for k, part in enumerate(index.parts):
         mine = np.nonzero(owner == k)[0]
         step = max(1, _BLOCK // max(1, len(part.a)))
-        for lo in range(0, len(mine), step):
-            block = mine[lo : lo + step]
-            for i, done in zip(block, _sweep_block(index, part, points[block], full), strict=True):
-                out[i] = done
+        blocks.extend((part, mine[lo : lo + step]) for lo in range(0, len(mine), step))
+    swept = thread_map(lambda job: _sweep_block(index, job[0], points[job[1]], full), blocks)
+    for (_, block), done in zip(blocks, swept, strict=True):
+        for i, one in zip(block, done, strict=True):
+            out[i] = one
     for i, done in enumerate(out):
         if done is None:
             st = star(index, points[i])
