@@ -517,10 +517,10 @@ def _swept(index: PlanIndex, points: np.ndarray, full: bool) -> list:
     for (_, block), done in zip(blocks, swept, strict=True):
         for i, one in zip(block, done, strict=True):
             out[i] = one
-    for i, done in enumerate(out):
-        if done is None:
-            st = star(index, points[i])
-            out[i] = st if full else st.ring
+    undecided = [i for i, done in enumerate(out) if done is None]
+    for i, st in zip(undecided, thread_map(lambda i: star(index, points[i]), undecided),
+                     strict=True):
+        out[i] = st if full else st.ring
     return out
 
 
