@@ -76,6 +76,11 @@ def thread_map(fn: Callable[[T], Any], items: Iterable[T]) -> list[Any]:
     return _results(futures)
 
 
+def chunks(count: int, size: int) -> list[range]:
+    """``range(count)`` cut into pieces of ``size`` (the last one shorter)."""
+    return [range(k, min(k + size, count)) for k in range(0, count, size)]
+
+
 def _piece(fn: Callable[[T], Any], item: T) -> Any:
     _inside.active = True
     try:

@@ -1,5 +1,6 @@
-"""The build's threads change no result: the overlay and the visibility polygons built with one
-thread and with several are the same bytes, and ``thread_map`` keeps order, errors and limits."""
+"""The build's threads change no result: the overlay, the visibility polygons and the sight
+matrix built with one thread and with several are the same bytes, and ``thread_map`` keeps
+order, errors and limits."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from hypothesis import strategies as st
 from roadmap_stealth import build_roadmap, load_plan, threads, visibility
 from roadmap_stealth.game import regions
 from roadmap_stealth.testing import grid_plan, random_grid
-from roadmap_stealth.visibility import exact
+from roadmap_stealth.visibility import exact, sight
 
 REAL = Path(__file__).parent / "data" / "real"
 
@@ -49,13 +50,16 @@ def test_threads_build_the_same_polygons_and_overlay_on_real_plans(where, tiles,
     monkeypatch.setattr(regions, "CELL_MIN_FACES", 0)
     monkeypatch.setattr(regions, "ASSIGN_CHUNK", 1)
     monkeypatch.setattr(exact, "_BLOCK", 1)  # one viewpoint per sweep
+    monkeypatch.setattr(sight, "_VOTE_ROWS", 1)
     built = {}
     for count in (1, 2, 3):
         build_threads(count)
         polys = visibility.visibility_polygons(plan, points)
         arrangement = regions.build_arrangement(polys, walls=plan.sight_space.boundary,
                                                 tiles=tiles)
-        built[count] = ([shapely.to_wkb(p) for p in polys], _arrangement_bytes(arrangement))
+        seen = visibility.visibility_matrix(plan, np.array(points))
+        built[count] = ([shapely.to_wkb(p) for p in polys], _arrangement_bytes(arrangement),
+                        seen.tobytes())
     assert built[2] == built[1]
     assert built[3] == built[1]
 

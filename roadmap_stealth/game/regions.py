@@ -21,7 +21,7 @@ from shapely.geometry.base import BaseGeometry
 
 from ..config import AREA_MODELS
 from ..errors import GameError
-from ..threads import thread_map
+from ..threads import chunks, thread_map
 from .arrangement import Arrangement, bits_of, make_arrangement
 from .membership import INSIDE, NEAR, PointCells, StarPolygon
 
@@ -515,8 +515,7 @@ def _assigned(polys: np.ndarray, stars: Sequence[StarPolygon], px: np.ndarray, p
                 held[k, near[star.contains_xy(xs[near], ys[near])]] = True
             check("overlay face assignment")
 
-    thread_map(assign, [range(k, min(k + ASSIGN_CHUNK, len(polys)))
-                        for k in range(0, len(polys), ASSIGN_CHUNK)])
+    thread_map(assign, chunks(len(polys), ASSIGN_CHUNK))
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))
     return np.take(held, rank, axis=1)  # the points' own order

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from ..threads import chunks, thread_map
 from .pinch import blocked_at_many
 from .planindex import PlanIndex, wedges_at
 from .predicates import open_arc, orient_sign, within_range
@@ -106,6 +107,8 @@ def segments_see(index: PlanIndex, p: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 #: Segments tested per batch by :func:`visibility_matrix`.
 _BATCH = 20_000
+#: Viewpoints per piece of the votes that :func:`~roadmap_stealth.threads.thread_map` shares out.
+_VOTE_ROWS = 16
 #: Rows of the vote matrix resolved at a time: the pairwise temporaries are rows x n, not n x n
 #: (at the game's 20,000-node limit the whole-matrix version peaked at 6 GB).
 _ROWS = 512
@@ -125,8 +128,13 @@ def visibility_matrix(plan, points: np.ndarray, range: float | None = None) -> n
     index = plan_index(plan)
     n = len(points)
     votes = np.empty((n, n), dtype=np.int8)
-    for i, st in enumerate(stars(index, points)):
-        votes[i] = classify(st, points)
+    found = stars(index, points)
+
+    def vote(chunk: range) -> None:  # rows of ``votes`` that are this piece's alone
+        for i in chunk:
+            votes[i] = classify(found[i], points)
+
+    thread_map(vote, chunks(n, _VOTE_ROWS))
     r2 = None if range is None else float(range) * float(range)  # inf for huge ranges
     mat = np.zeros((n, n), dtype=bool)
     for r0 in np.arange(0, n, _ROWS):
