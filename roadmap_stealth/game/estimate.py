@@ -24,6 +24,7 @@ fit is refused before it starts.
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -256,6 +257,9 @@ class BuildClock:
     cpu_stages: dict[str, float] = field(default_factory=dict)
     _last: float = 0.0
     _cpu_last: float = field(default_factory=time.process_time)
+    #: laps come from the build's threads too (:mod:`roadmap_stealth.threads`): each interval
+    #: is counted once, in the stage of the lap that ends it
+    _lap_lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     def __post_init__(self) -> None:
         self._last = self.spent  # the first stage starts when the build does
@@ -271,10 +275,11 @@ class BuildClock:
         return max(1.0, wall / cpu) if cpu > 0 else 1.0
 
     def lap(self, stage: str, check: bool = True) -> None:
-        now, cpu = self.elapsed(), time.process_time()
-        self.stages[stage] = self.stages.get(stage, 0.0) + now - self._last
-        self.cpu_stages[stage] = self.cpu_stages.get(stage, 0.0) + cpu - self._cpu_last
-        self._last, self._cpu_last = now, cpu
+        with self._lap_lock:
+            now, cpu = self.elapsed(), time.process_time()
+            self.stages[stage] = self.stages.get(stage, 0.0) + now - self._last
+            self.cpu_stages[stage] = self.cpu_stages.get(stage, 0.0) + cpu - self._cpu_last
+            self._last, self._cpu_last = now, cpu
         if check:
             self.check(stage)
 
