@@ -4,6 +4,10 @@ order, errors and limits."""
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -19,7 +23,8 @@ from roadmap_stealth.game import regions
 from roadmap_stealth.testing import grid_plan, random_grid
 from roadmap_stealth.visibility import exact, sight
 
-REAL = Path(__file__).parent / "data" / "real"
+ROOT = Path(__file__).resolve().parent.parent
+REAL = ROOT / "tests" / "data" / "real"
 
 
 @pytest.fixture
@@ -139,3 +144,15 @@ def test_build_threads_come_from_the_environment(monkeypatch):
 def test_set_build_threads_refuses_non_positive_integers(bad):
     with pytest.raises(ValueError, match="build threads must be a positive integer"):
         threads.set_build_threads(bad)
+
+
+def test_the_command_exits_after_a_threaded_build():
+    """The command joins every thread left before it exits: the pool's idle threads must not
+    hold it (the sight votes of 258 nodes use the pool)."""
+    env = {**os.environ, threads.THREADS_VARIABLE: "2"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "roadmap_stealth", "solve", "maps/paper_25x15.txt", "--agent",
+         "12.5,8.5", "--guard", "3.5,3.5", "-T", "3", "-P", "3", "--json"],
+        capture_output=True, text=True, timeout=120, env=env, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["optimal"] is True
