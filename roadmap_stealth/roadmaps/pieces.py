@@ -253,9 +253,10 @@ def _cut_by_cells(part: BaseGeometry, boxes: list[BaseGeometry], cell: float) ->
     Exact: when its first operand lies on a grid, GEOS overlays by snap rounding on that grid
     straight away, after clipping each ring to the two envelopes' overlap grown by three grid
     steps; a ring whose envelope misses that window is dropped unread, and the points it
-    locates there are outside every dropped hole, so both overlays see the same edges, vertex for vertex, and give the same polygon.
-    The part's costs an index of all its vertices, built anew for every box (a furnished floor
-    has hundreds of holes); the cut-down part's does not. Without a grid GEOS may fall back to
+    locates there are outside every dropped hole, so both overlays see the same edges, vertex
+    for vertex, and give the same polygon. The part's costs an index of all its vertices,
+    built anew for every box (a furnished floor has hundreds of holes); the cut-down part's
+    does not. Without a grid GEOS may fall back to
     snap rounding at a scale read from every coordinate, so the part is cut whole."""
     grid = float(shapely.get_precision(part))
     count = int(shapely.get_num_interior_rings(part))
