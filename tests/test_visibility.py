@@ -380,3 +380,48 @@ def test_shared_stars_give_the_same_matrix_and_polygons_with_one_sweep_per_point
     assert [shapely.to_wkb(p) for p in again] == [shapely.to_wkb(p) for p in unlimited]
     assert sum(swept) == len({tuple(p) for p in pts.tolist()})
     assert not starmemo._MEMOS
+
+
+def _star_bytes(st) -> tuple:
+    """Every field of a Star, arrays as their bytes (two stars equal bit for bit); the plan's
+    pinch index by identity."""
+    import dataclasses
+
+    return tuple((f.name, id(st.pinches)) if f.name == "pinches" else
+                 (f.name, np.asarray(getattr(st, f.name)).tobytes(),
+                  np.asarray(getattr(st, f.name)).shape) for f in dataclasses.fields(st))
+
+
+@pytest.mark.parametrize("where", ["ros/nav2_depot/depot.yaml", "movingai/den312d.map",
+                                   "ros/aws_small_warehouse/map.yaml"])
+def test_block_sweeps_give_the_one_viewpoint_stars_on_lattice_maps(where) -> None:
+    """On a pixel map the node centres and wall vertices share one lattice, so atan2 misorders
+    vertices of one direction around almost every viewpoint; the block sweep repairs them as
+    :func:`star` does, and every star it returns is :func:`star`'s, bit for bit."""
+    from pathlib import Path
+
+    from roadmap_stealth import build_roadmap, load_plan
+    from roadmap_stealth.visibility.exact import stars
+
+    plan = load_plan(Path(__file__).parent / "data" / "real" / where)
+    graph = build_roadmap(plan, "grid")
+    pts = np.array([graph.nodes[v]["pos"] for v in sorted(graph.nodes)], dtype=float)
+    pts = pts[np.random.default_rng(0).permutation(len(pts))[:120]]
+    index = plan_index(plan)
+    for p, batch in zip(pts, stars(index, pts), strict=True):
+        assert _star_bytes(batch) == _star_bytes(star(index, p)), p
+
+
+@SETTINGS
+@given(grids)
+def test_block_sweeps_give_the_one_viewpoint_stars_on_grids(cells) -> None:
+    from roadmap_stealth.visibility.exact import stars
+
+    plan = grid_plan(cells)
+    h, w = cells.shape
+    corners = [(x + 0.5 * (y % 2), y) for x in range(w + 1) for y in range(h + 1)
+               if plan.contains(x + 0.5 * (y % 2), y)]
+    pts = np.array([tuple(c) for c in cell_centres(cells)] + corners, dtype=float)
+    index = plan_index(plan)
+    for p, batch in zip(pts, stars(index, pts), strict=True):
+        assert _star_bytes(batch) == _star_bytes(star(index, p)), p

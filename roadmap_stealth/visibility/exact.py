@@ -542,7 +542,15 @@ def _sweep_block(index: PlanIndex, part: PartIndex, pts: np.ndarray, full: bool)
     if len(r):
         v0, v1 = a[ids[r, k]], a[ids[r, k + 1]]
         o = orient_sign(pts[r, 0], pts[r, 1], v0[:, 0], v0[:, 1], v1[:, 0], v1[:, 1])
-        bad[r[o < 0]] = True
+        wrong = np.unique(r[o < 0])
+        if len(wrong):
+            # atan2 misorders vertices of one direction (on a lattice map, around nearly every
+            # viewpoint): repaired row by row as star() repairs them, then tested again
+            for row in wrong.tolist():
+                ids[row] = _exact_order(ids[row], ang[row], a, pts[row, 0], pts[row, 1], False)
+            v0, v1 = a[ids[r, k]], a[ids[r, k + 1]]
+            o = orient_sign(pts[r, 0], pts[r, 1], v0[:, 0], v0[:, 1], v1[:, 0], v1[:, 1])
+            bad[r[o < 0]] = True
         d0, d1 = v0 - pts[r], v1 - pts[r]
         same[r, k] = (o == 0) & (d0[:, 0] * d1[:, 0] + d0[:, 1] * d1[:, 1] > 0)
     side = orient_sign(a[None, :, 0], a[None, :, 1], b[None, :, 0], b[None, :, 1], px, py)
