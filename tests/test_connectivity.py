@@ -156,9 +156,16 @@ def test_cells_are_cut_as_the_whole_part_cuts_them(floor):
     (vertices, order, precision grid), though each cell is cut from the part with only the
     holes near it."""
     free, cells, cell = floor
-    for part in shapely.get_parts(free):
-        met = [c for c in cells if part.intersects(c)]
-        fast = pieces._cut_by_cells(part, met, cell)
-        plain = shapely.intersection(part, met)
-        assert shapely.to_wkb(fast).tolist() == shapely.to_wkb(plain).tolist()
-        assert shapely.get_precision(fast).tolist() == shapely.get_precision(plain).tolist()
+    budget = pieces.STAND_IN_COORDINATES
+    try:
+        for limit in (budget, 40):  # one batch; a batch per box or two
+            pieces.STAND_IN_COORDINATES = limit
+            for part in shapely.get_parts(free):
+                met = [c for c in cells if part.intersects(c)]
+                fast = pieces._cut_by_cells(part, met, cell)
+                plain = shapely.intersection(part, met)
+                assert shapely.to_wkb(fast).tolist() == shapely.to_wkb(plain).tolist()
+                assert (shapely.get_precision(fast).tolist()
+                        == shapely.get_precision(plain).tolist())
+    finally:
+        pieces.STAND_IN_COORDINATES = budget

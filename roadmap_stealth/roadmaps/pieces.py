@@ -256,7 +256,8 @@ def _cut_by_cells(part: BaseGeometry, boxes: list[BaseGeometry], cell: float) ->
     locates there are outside every dropped hole, so both overlays see the same edges, vertex
     for vertex, and give the same polygon. The part's costs an index of all its vertices,
     built anew for every box (a furnished floor has hundreds of holes); the cut-down part's
-    does not. Without a grid GEOS may fall back to
+    does not. The cut-down parts are built a batch of boxes at a time (at most
+    :data:`STAND_IN_COORDINATES` coordinates held at once). Without a grid GEOS may fall back to
     snap rounding at a scale read from every coordinate, so the part is cut whole."""
     grid = float(shapely.get_precision(part))
     count = int(shapely.get_num_interior_rings(part))
@@ -267,11 +268,28 @@ def _cut_by_cells(part: BaseGeometry, boxes: list[BaseGeometry], cell: float) ->
     window = shapely.bounds(boxes) + np.array([-reach, -reach, reach, reach])
     cells, near = shapely.STRtree(holes).query(shapely.box(*window.T))
     order = np.lexsort((near, cells))  # each box's holes in the part's order
-    rings = np.concatenate([np.full(len(boxes), part.exterior, dtype=object), holes[near[order]]])
-    index = np.concatenate([np.arange(len(boxes)), cells[order]])
-    order = np.argsort(index, kind="stable")  # per box: the shell, then its holes
-    stand_ins = shapely.polygons(rings[order], indices=index[order])
-    return shapely.intersection(shapely.set_precision(stand_ins, grid, mode="pointwise"), boxes)
+    cells, near = cells[order], near[order]
+    sizes = shapely.get_num_coordinates(part.exterior) + np.bincount(
+        cells, shapely.get_num_coordinates(holes)[near], minlength=len(boxes)).astype(np.int64)
+    batch = np.cumsum(sizes) // STAND_IN_COORDINATES  # consecutive boxes, one batch each
+    cells_batch = batch[cells]
+    boxes = np.asarray(boxes, dtype=object)
+    out = np.empty(len(boxes), dtype=object)
+    for b in np.unique(batch):
+        own = np.flatnonzero(batch == b)
+        mine = cells_batch == b
+        rings = np.concatenate([np.full(len(own), part.exterior, dtype=object),
+                                holes[near[mine]]])
+        index = np.concatenate([own, cells[mine]])
+        order = np.argsort(index, kind="stable")  # per box: the shell, then its holes
+        stand_ins = shapely.polygons(rings[order], indices=index[order] - own[0])
+        out[own] = shapely.intersection(
+            shapely.set_precision(stand_ins, grid, mode="pointwise"), boxes[own])
+    return out
+
+
+#: Most coordinates :func:`_cut_by_cells` holds in its cut-down parts at once.
+STAND_IN_COORDINATES = 1_000_000
 
 
 def _through_triangles(piece: BaseGeometry, ends: np.ndarray) -> np.ndarray | None:
