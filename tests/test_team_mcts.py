@@ -176,3 +176,16 @@ def test_macro_actions_prove_the_exact_value_against_a_team(seed):
                    macro_spacing=1)
     assert result.value_lower - 1e-7 <= exact <= result.value_upper + 1e-7
     assert result.optimal and _close(result.value, exact)
+
+
+@pytest.mark.parametrize("horizon, iterations", [(1, 2), (2, 1), (3, 1)])
+def test_uct_reports_a_finite_value_when_it_recommends_an_unvisited_move(horizon, iterations):
+    """UCT keeps no bounds, so an unvisited first move has no mean (the midpoint of an infinite
+    interval); recommended for its proven floor, the floor is what is reported."""
+    game = random_team_game(0, guards=3, n=5, horizon=horizon, kinds=1, allow_stay=True)
+    result = solve(game, "mcts", seed=0, iterations=iterations, preset="uct")
+    exact = joint_minimax_value(game)
+    assert math.isfinite(result.value)
+    assert result.value_lower <= exact + TOL * max(1.0, abs(exact))
+    assert result.value_lower <= result.value <= result.value_upper
+    assert result.stats["value_estimate"] == result.value

@@ -193,9 +193,9 @@ class MCTSSolver(Solver):
         if optimal:
             value = root.lower
         elif first is not None:
-            value = min(max(first[0].mean() - first[1], lower), upper)
+            value = _read_out(first[0].mean() - first[1], lower, upper)
         else:
-            value = min(max(root.mean(), lower), upper)
+            value = _read_out(root.mean(), lower, upper)
         pv = principal_variation(tree, first[0] if first else None)
         policy = second_moves(tree, first[0] if first else None) if self.want_policy else {}
         stats = {
@@ -256,6 +256,15 @@ def _waypoint(tree: SearchTree, kid: Node) -> Any:
     if kid.option < 0:
         return None
     return tree.game.node_ids[tree.coarse.waypoints[kid.option]]
+
+
+def _read_out(estimate: float, lower: float, upper: float) -> float:
+    """The reported value: ``estimate`` clipped into the proven interval. An unvisited child
+    without finite bounds of its own (UCT keeps none) has no estimate (its mean is the midpoint
+    of an infinite interval): the proven floor is reported then, else the ceiling."""
+    if not math.isfinite(estimate):
+        estimate = lower if math.isfinite(lower) else upper if math.isfinite(upper) else 0.0
+    return min(max(estimate, lower), upper)
 
 
 def _finite(x: float) -> float | None:
