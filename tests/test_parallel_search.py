@@ -205,16 +205,3 @@ def test_imported_ray_leaves_the_fork_alone_and_started_ray_stops_it(monkeypatch
     fake.is_initialized = lambda: False
     monkeypatch.setattr(executors, "ray_started", True)  # started, then shut down
     assert not split.can_split(Termination())
-
-
-def test_the_worker_is_off_unless_the_environment_turns_it_on(monkeypatch):
-    from roadmap_stealth.errors import InputError
-
-    monkeypatch.delenv(split.SPLIT_SECONDS_VARIABLE, raising=False)
-    assert split._split_min_seconds() == float("inf")
-    monkeypatch.setenv(split.SPLIT_SECONDS_VARIABLE, "2")
-    assert split._split_min_seconds() == 2.0
-    for bad in ("-1", "soon", "nan"):
-        monkeypatch.setenv(split.SPLIT_SECONDS_VARIABLE, bad)
-        with pytest.raises(InputError, match="must be a number of seconds >= 0"):
-            split._split_min_seconds()

@@ -26,33 +26,14 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from ..errors import InputError
 from .termination import BudgetExhausted, Termination
 
-#: The environment variable that turns the worker on: the seconds the first of the jobs'
-#: siblings must have taken (searched here, before the others are handed out) for the others to
-#: be shared with a worker. Unset, no search is shared: forking a large process and the
-#: worker's first touches of its pages cost a tenth of a second or more and its tables start
-#: empty, and on most real maps at T = 10 the shared search ended later than the sequential one
-#: (docs/solvers.md, "Two processes").
-SPLIT_SECONDS_VARIABLE = "ROADMAP_STEALTH_SPLIT_SECONDS"
-
-
-def _split_min_seconds() -> float:
-    raw = os.environ.get(SPLIT_SECONDS_VARIABLE, "").strip()
-    if not raw:
-        return math.inf
-    try:
-        value = float(raw)
-    except ValueError:
-        value = math.nan
-    if not value >= 0:
-        raise InputError(f"must be a number of seconds >= 0, got {raw!r}", SPLIT_SECONDS_VARIABLE)
-    return value
-
-
-#: See :data:`SPLIT_SECONDS_VARIABLE` (infinite: never shared).
-SPLIT_MIN_SECONDS = _split_min_seconds()
+#: Seconds the first of the jobs' siblings must have taken (searched here, before the others
+#: are handed out) for the others to be shared with a worker: forking a large process and the
+#: worker's first touches of its pages cost a tenth of a second or more, and its tables start
+#: empty; below this the shared search ended later than the sequential one on the real maps at
+#: T = 10 (the bundled 10 x 10 grid 0.60 -> 0.70 s, den204d 1.1 -> 2.4 s).
+SPLIT_MIN_SECONDS = 2.0
 #: Seconds between two looks at the worker (and the budget) while this process waits for it.
 WAIT_SECONDS = 0.02
 
