@@ -30,10 +30,9 @@ from .termination import BudgetExhausted, Termination
 
 #: Seconds the first of the jobs' siblings must have taken (searched here, before the others
 #: are handed out) for the others to be shared with a worker: forking a large process and the
-#: worker's first touches of its pages cost a tenth of a second or more, and its tables start
-#: empty; below this the shared search ended later than the sequential one on the real maps at
-#: T = 10 (the bundled 10 x 10 grid 0.60 -> 0.70 s, den204d 1.1 -> 2.4 s).
-SPLIT_MIN_SECONDS = 2.0
+#: worker's first touches of its pages cost a tenth of a second or more, and the rest of a
+#: search that small is over about as soon.
+SPLIT_MIN_SECONDS = 0.5
 #: Seconds between two looks at the worker (and the budget) while this process waits for it.
 WAIT_SECONDS = 0.02
 
