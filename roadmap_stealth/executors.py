@@ -39,9 +39,6 @@ RAY_CONNECT_SECONDS = 5.0
 
 #: The object shared with every trial of this worker process (set by the pool's initializer).
 _SHARED: Any = None
-#: Ray was started (or joined) in this process: its threads, even after ``ray.shutdown``, do not
-#: survive a fork (:func:`_pool_context`, the search's worker in :mod:`.search.split`).
-ray_started = False
 #: Ray workers: shared objects already fetched from the object store, by object id.
 _RAY_SHARED: dict[str, Any] = {}
 
@@ -255,8 +252,6 @@ class RayExecutor:
             except ConnectionError as exc:
                 raise InputError(f"cannot reach the Ray cluster at {self.address!r}: {exc}") \
                     from None
-        global ray_started
-        ray_started = True
 
     def map(self, fn: TrialFunction, trials: Sequence[Trial], *, desc: str = "trials",
             progress: bool = True, shared: Any = None,

@@ -79,10 +79,9 @@ def _cpu_ticks() -> tuple[int, int] | None:
 def can_split(termination: Termination) -> bool:
     """Whether a worker can be forked here: the platform forks, this is the main thread of a
     process that is no pool's or worker's child (a sweep already spends the cores), two CPUs
-    are available, Ray has not been started here (its threads do not survive a fork;
-    imported alone it has none: :func:`_ray_started`) and the budget
+    are available, Ray's threads are not loaded (they do not survive a fork) and the budget
     counts no nodes (a node budget is kept exactly by one process's count)."""
-    if termination.max_nodes is not None or _ray_started():
+    if termination.max_nodes is not None or "ray" in sys.modules:
         return False
     if "fork" not in multiprocessing.get_all_start_methods():
         return False
@@ -95,19 +94,6 @@ def can_split(termination: Termination) -> bool:
     except AttributeError:  # pragma: no cover - platforms without affinity
         cpus = os.cpu_count() or 1
     return cpus >= 2
-
-
-def _ray_started() -> bool:
-    """Ray was started in this process, by a Ray sweep or by the caller (read without loading
-    either module)."""
-    ray = sys.modules.get("ray")
-    if ray is None:
-        return False
-    executors = sys.modules.get("roadmap_stealth.executors")
-    if getattr(executors, "ray_started", False):
-        return True
-    initialized = getattr(ray, "is_initialized", None)
-    return initialized is None or bool(initialized())
 
 
 def split_jobs(count: int, job: Job, poll: Callable[[], None], start: int = 0,

@@ -5,7 +5,6 @@ counts may differ); budgets, stops and failing workers keep working."""
 from __future__ import annotations
 
 import os
-import sys
 import time
 
 import pytest
@@ -17,14 +16,8 @@ from roadmap_stealth.game.instances import grid_game, random_graph_game
 from roadmap_stealth.search import RULES, Termination, minimax, solve, split
 from roadmap_stealth.search.termination import BudgetExhausted
 
-
-@pytest.fixture(autouse=True)
-def _forks_here():
-    """Decided when each test runs, not at collection: importing Ray (another test module does)
-    starts nothing, a Ray sweep run earlier in this process does (then no worker is forked).
-    The file sorts before the Ray tests, so in a run of the whole suite it comes first."""
-    if not split.can_split(Termination()):
-        pytest.skip("no fork, fewer than two CPUs, or Ray started in this process")
+pytestmark = pytest.mark.skipif(not split.can_split(Termination()),
+                                reason="no fork or fewer than two CPUs here")
 
 TOL = 1e-9
 
@@ -189,19 +182,3 @@ def test_a_stop_while_waiting_ends_the_worker_and_keeps_the_finished_jobs():
         split.split_jobs(3, job, poll)
     assert set(caught.value.finished) <= {0, 1, 2} and caught.value.running is None
     assert all(caught.value.finished[i] == i for i in caught.value.finished)
-
-
-def test_imported_ray_leaves_the_fork_alone_and_started_ray_stops_it(monkeypatch):
-    import types
-
-    from roadmap_stealth import executors
-
-    fake = types.ModuleType("ray")
-    fake.is_initialized = lambda: False
-    monkeypatch.setitem(sys.modules, "ray", fake)
-    assert split.can_split(Termination())
-    fake.is_initialized = lambda: True
-    assert not split.can_split(Termination())
-    fake.is_initialized = lambda: False
-    monkeypatch.setattr(executors, "ray_started", True)  # started, then shut down
-    assert not split.can_split(Termination())
