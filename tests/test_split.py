@@ -47,7 +47,7 @@ def _shared(game, **kwargs):
         return split.split_jobs(count, slower_here, poll, **options)
 
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(minimax, "SPLIT_MIN_SECONDS", 0.0)
+        patch.setattr(minimax, "SPLIT_MIN_NODES", 0)
         patch.setattr(minimax, "split_jobs", split_jobs)
         patch.setattr(minimax, "cpu_free", lambda: True)
         return solve(game, **kwargs)
@@ -93,8 +93,7 @@ def test_below_the_threshold_the_root_search_is_the_sequential_one():
 def test_a_node_budget_is_kept_by_the_sequential_search(monkeypatch):
     game = random_graph_game(3, n=8, horizon=4, extra_edges=4)
     with monkeypatch.context() as patch:
-        patch.setattr(minimax, "SPLIT_MIN_SECONDS", 0.0)
-        patch.setattr(minimax, "cpu_free", lambda: True)
+        patch.setattr(minimax, "SPLIT_MIN_NODES", 0)
         result = solve(game, max_nodes=10**6)
     assert "split_jobs" not in result.stats and result.optimal
 
@@ -111,7 +110,7 @@ def test_a_time_budget_stops_both_processes_with_proven_bounds(monkeypatch, stop
         ticks[0] += 1
         return 0.0 if ticks[0] <= stop_after else 100.0
 
-    monkeypatch.setattr(minimax, "SPLIT_MIN_SECONDS", 0.0)
+    monkeypatch.setattr(minimax, "SPLIT_MIN_NODES", 0)
     monkeypatch.setattr(minimax, "cpu_free", lambda: True)
     monkeypatch.setattr("roadmap_stealth.search.termination.CHECK_EVERY", 4)
     solver = minimax.MinimaxSolver(game)

@@ -33,14 +33,13 @@ from __future__ import annotations
 import itertools
 import math
 import os
-import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .base import Solver, fallback_strategy
 from .open_loop import beam_strategy
-from .split import SPLIT_MIN_SECONDS, can_split, cpu_free, split_jobs
+from .split import SPLIT_MIN_NODES, can_split, cpu_free, split_jobs
 from .team_minimax import team_search
 from .termination import BudgetExhausted, Termination
 
@@ -84,7 +83,8 @@ class MinimaxSolver(Solver):
         main_nodes = self.nodes = tally[0]
         policy: dict[int, int] = {}
         if self.want_policy and self.game.horizon >= 2:
-            shared = "split_jobs" in self.stats  # the main search was large enough
+            shared = (main_nodes >= SPLIT_MIN_NODES and can_split(termination)
+                      and self._cpu_free())
             policy = self._policy_search(max_node, pv, table, (tally, tick) if shared else None)
             self.stats["policy_nodes"] = tally[0] - main_nodes
         self.stats["table_entries"] = len(table)
@@ -174,8 +174,9 @@ class MinimaxSolver(Solver):
         made eagerly, best bound first) of an agent node with no upper window at t <= 1: the
         root, and before its children are shared, the first guard reply's node below its first
         child (the principal line). The first is searched here; the others too, in order,
-        unless the first took SPLIT_MIN_SECONDS (a quarter of it at t = 1) and no jobs are
-        shared yet: then they are shared with a forked worker (:func:`.split.split_jobs`).
+        unless the search has taken SPLIT_MIN_NODES nodes by then (a quarter of it at t = 1)
+        and no jobs are shared yet: then they are shared with a forked worker
+        (:func:`.split.split_jobs`).
 
         Child i is searched with alpha the largest of the root's and the exact values of the
         children before it known when it starts: the sequential search's alpha when nothing
@@ -202,13 +203,12 @@ class MinimaxSolver(Solver):
 
             done: dict[int, tuple] = {}
             board = [math.nan] * len(kids)
-            at, started = 0, time.perf_counter()
+            at = 0
             try:
                 done[0] = search_child(0, board)
-                # the first child's nodes foretell the others'; one move deeper a quarter
-                # will do: the rest of the root is still to come
-                if (time.perf_counter() - started >= SPLIT_MIN_SECONDS / 4 ** t
-                        and len(kids) >= 3 and self._cpu_free()):
+                # one move deeper a quarter will do: the rest of the root is still to come
+                if (tally[0] >= SPLIT_MIN_NODES >> 2 * t and len(kids) >= 3
+                        and self._cpu_free()):
                     at = None
                     done.update(self._shared_jobs(len(kids), search_child, tally, tick, table,
                                                   start=1, board=board))

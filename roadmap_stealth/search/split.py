@@ -28,11 +28,10 @@ from typing import Any
 
 from .termination import BudgetExhausted, Termination
 
-#: Seconds the first of the jobs' siblings must have taken (searched here, before the others
-#: are handed out) for the others to be shared with a worker: forking a large process and the
-#: worker's first touches of its pages cost a tenth of a second or more, and the rest of a
-#: search that small is over about as soon.
-SPLIT_MIN_SECONDS = 0.5
+#: Nodes the search must already have taken when the jobs are handed out before they are
+#: shared with a worker: forking a large process costs tens of milliseconds, and a search that
+#: small is over before the worker has started.
+SPLIT_MIN_NODES = 20_000
 #: Seconds between two looks at the worker (and the budget) while this process waits for it.
 WAIT_SECONDS = 0.02
 
