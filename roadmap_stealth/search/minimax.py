@@ -76,7 +76,6 @@ class MinimaxSolver(Solver):
             return team_search(self, termination, _table_store)
         self.stats = {"tt_hits": 0, "history_cuts": 0, "sibling_cuts": 0, "ab_cuts": 0}
         self._free_cpu: bool | None = None  # a CPU free for a worker (decided when first asked)
-        self._splitting = False  # jobs shared with a worker now
         table: dict = {}
         max_node, tally, tick = self._recursion(termination, table)
         value, pv = self._root_search(max_node, termination)
@@ -170,13 +169,10 @@ class MinimaxSolver(Solver):
         return policy
 
     def _split_root(self, child_value, tally: list, tick, table: dict):
-        """``split_root(t, kids, floor, g, tok, k, alpha) -> (W, pv)``: the children (``kids``,
-        made eagerly, best bound first) of an agent node with no upper window at t <= 1: the
-        root, and before its children are shared, the first guard reply's node below its first
-        child (the principal line). The first is searched here; the others too, in order,
-        unless the search has taken SPLIT_MIN_NODES nodes by then (a quarter of it at t = 1)
-        and no jobs are shared yet: then they are shared with a forked worker
-        (:func:`.split.split_jobs`).
+        """``split_root(kids, floor, g, tok, k, alpha) -> (W, pv)``: the root's children
+        (``kids``, made eagerly, best bound first) with no upper window. The first is searched
+        here; the others too, in order, unless the search has taken SPLIT_MIN_NODES nodes by
+        then: then they are shared with a forked worker (:func:`.split.split_jobs`).
 
         Child i is searched with alpha the largest of the root's and the exact values of the
         children before it known when it starts: the sequential search's alpha when nothing
@@ -186,13 +182,13 @@ class MinimaxSolver(Solver):
         the others only prove themselves no better, maybe with more nodes."""
         stats, home = self.stats, os.getpid()
 
-        def split_root(t, kids, floor, g, tok, k, alpha0):
+        def split_root(kids, floor, g, tok, k, alpha0):
             def search_child(i: int, board) -> tuple:
                 """(W or upper bound, pv or None, alpha, table entries, nodes, statistics) of
                 child i; the entries, nodes and statistics it added only from the worker."""
                 alpha = max([alpha0, *(x for x in board[:i] if x == x)])  # NaN: not known
                 nodes, before, entries = tally[0], dict(stats), len(table)
-                m, pv = child_value(t, kids[i], g, tok, k, True, alpha, floor, alpha, INF)
+                m, pv = child_value(0, kids[i], g, tok, k, True, alpha, floor, alpha, INF)
                 if pv is not None and m > alpha:
                     board[i] = m
                 if os.getpid() == home:
@@ -206,9 +202,7 @@ class MinimaxSolver(Solver):
             at = 0
             try:
                 done[0] = search_child(0, board)
-                # one move deeper a quarter will do: the rest of the root is still to come
-                if (tally[0] >= SPLIT_MIN_NODES >> 2 * t and len(kids) >= 3
-                        and self._cpu_free()):
+                if tally[0] >= SPLIT_MIN_NODES and len(kids) >= 3 and self._cpu_free():
                     at = None
                     done.update(self._shared_jobs(len(kids), search_child, tally, tick, table,
                                                   start=1, board=board))
@@ -218,7 +212,7 @@ class MinimaxSolver(Solver):
             except (BudgetExhausted, KeyboardInterrupt) as stop:
                 done.update(getattr(stop, "finished", {}))
                 running = getattr(stop, "running", None) if at is None else at
-                _root_offers(self, done, t == 0)
+                _root_offers(self, done)
                 # each child's upper bound: its fail-soft value if searched, the one its search
                 # left on the stop if stopped (here or in the worker), its eager bound if not
                 inner = dict(getattr(stop, "stopped", {}))
@@ -228,7 +222,7 @@ class MinimaxSolver(Solver):
                     else kid[0] if inner.get(i) is None else min(inner[i], kid[0])
                     for i, kid in enumerate(kids))
                 raise
-            return _root_offers(self, done, t == 0)
+            return _root_offers(self, done)
 
         return split_root
 
@@ -261,11 +255,7 @@ class MinimaxSolver(Solver):
                     table[key] = entry if held is None else _intersected(held, entry)
 
         stats["split_jobs"] = stats.get("split_jobs", 0) + count - start
-        self._splitting = True  # one worker at a time (the worker inherits the flag too)
-        try:
-            return split_jobs(count, job, tick, start=start, board=board, received=received)
-        finally:
-            self._splitting = False
+        return split_jobs(count, job, tick, start=start, board=board, received=received)
 
     def _table_lookup(self, table: dict):
         """``bounds(t, a, g, tok, alpha, beta) -> (lo, hi, answer)``: the value bounds the
@@ -385,10 +375,9 @@ class MinimaxSolver(Solver):
                 kids, floor = eager_children(kids, g, tok, k)
             elif use_ordering:  # shallow subtree: children made lazily, least-exposed first
                 kids = least_exposed(kids, g, k)
-            if t <= 1 and eager and split_root is not None and beta == INF \
-                    and not self._splitting:
+            if t == 0 and eager and split_root is not None and beta == INF:
                 try:
-                    best, best_pv = split_root(t, kids, floor, g, tok, k, alpha)
+                    best, best_pv = split_root(kids, floor, g, tok, k, alpha)
                 except (BudgetExhausted, KeyboardInterrupt) as stop:
                     stop.upper = min(hi, stop.upper)
                     raise
@@ -691,11 +680,10 @@ class MinimaxSolver(Solver):
         return guard_replies
 
 
-def _root_offers(solver: MinimaxSolver, done: dict[int, tuple],
-                 offer: bool) -> tuple[float, tuple[int, ...]]:
-    """A node's (W, pv) from its children's results ``done`` (by child, in the search's
-    order: a later child must be strictly better to win); at the root (``offer``) each searched
-    child that beat its alpha is offered as a proven strategy."""
+def _root_offers(solver: MinimaxSolver, done: dict[int, tuple]) -> tuple[float, tuple[int, ...]]:
+    """The root's (W, pv) from its children's results ``done`` (by child, in the search's
+    order: a later child must be strictly better to win), each searched child that beat its
+    alpha offered as a proven strategy."""
     best, best_pv = -INF, ()
     for i in sorted(done):
         m, pv, alpha = done[i][:3]
@@ -704,7 +692,7 @@ def _root_offers(solver: MinimaxSolver, done: dict[int, tuple],
             continue
         if m > best:
             best, best_pv = m, pv
-        if offer and m > alpha:
+        if m > alpha:
             solver.offer(m, pv)
     return best, best_pv
 
