@@ -49,7 +49,6 @@ def _shared(game, **kwargs):
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(minimax, "SPLIT_MIN_NODES", 0)
         patch.setattr(minimax, "split_jobs", split_jobs)
-        patch.setattr(minimax, "cpu_free", lambda: True)
         return solve(game, **kwargs)
 
 
@@ -111,7 +110,6 @@ def test_a_time_budget_stops_both_processes_with_proven_bounds(monkeypatch, stop
         return 0.0 if ticks[0] <= stop_after else 100.0
 
     monkeypatch.setattr(minimax, "SPLIT_MIN_NODES", 0)
-    monkeypatch.setattr(minimax, "cpu_free", lambda: True)
     monkeypatch.setattr("roadmap_stealth.search.termination.CHECK_EVERY", 4)
     solver = minimax.MinimaxSolver(game)
     result = solver.solve(Termination(max_seconds=1.0, clock=clock, started=0.0))
@@ -119,19 +117,6 @@ def test_a_time_budget_stops_both_processes_with_proven_bounds(monkeypatch, stop
     assert result.value_lower - TOL <= exact <= result.value_upper + TOL
     value, _ = game.play_value(result.agent_path, result.guard_path)
     assert value >= result.value - TOL or not result.optimal
-
-
-def test_cpu_free_reads_the_other_processes_use(monkeypatch):
-    ticks = iter([(100, 1000), (100 + 20, 1000 + 100)])  # others: 0.2 of the CPUs' time
-    monkeypatch.setattr(split, "_cpu_ticks", lambda: next(ticks))
-    monkeypatch.setattr(split, "SAMPLE_SECONDS", 0.0)
-    monkeypatch.setattr(split.os, "cpu_count", lambda: 2)
-    assert split.cpu_free()  # 0.4 of 2 CPUs busy: 1.6 left for this process and a worker
-    ticks = iter([(0, 0), (60, 100)])
-    monkeypatch.setattr(split, "_cpu_ticks", lambda: next(ticks))
-    assert not split.cpu_free()  # 1.2 CPUs busy: 0.8 left
-    monkeypatch.setattr(split, "_cpu_ticks", lambda: None)
-    assert split.cpu_free()
 
 
 def _squares(i, board):

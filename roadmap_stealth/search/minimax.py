@@ -39,7 +39,7 @@ import numpy as np
 
 from .base import Solver, fallback_strategy
 from .open_loop import beam_strategy
-from .split import SPLIT_MIN_NODES, can_split, cpu_free, split_jobs
+from .split import SPLIT_MIN_NODES, can_split, split_jobs
 from .team_minimax import team_search
 from .termination import BudgetExhausted, Termination
 
@@ -75,15 +75,13 @@ class MinimaxSolver(Solver):
         if self.game.team_size > 1:
             return team_search(self, termination, _table_store)
         self.stats = {"tt_hits": 0, "history_cuts": 0, "sibling_cuts": 0, "ab_cuts": 0}
-        self._free_cpu: bool | None = None  # a CPU free for a worker (decided when first asked)
         table: dict = {}
         max_node, tally, tick = self._recursion(termination, table)
         value, pv = self._root_search(max_node, termination)
         main_nodes = self.nodes = tally[0]
         policy: dict[int, int] = {}
         if self.want_policy and self.game.horizon >= 2:
-            shared = (main_nodes >= SPLIT_MIN_NODES and can_split(termination)
-                      and self._cpu_free())
+            shared = main_nodes >= SPLIT_MIN_NODES and can_split(termination)
             policy = self._policy_search(max_node, pv, table, (tally, tick) if shared else None)
             self.stats["policy_nodes"] = tally[0] - main_nodes
         self.stats["table_entries"] = len(table)
@@ -202,7 +200,7 @@ class MinimaxSolver(Solver):
             at = 0
             try:
                 done[0] = search_child(0, board)
-                if tally[0] >= SPLIT_MIN_NODES and len(kids) >= 3 and self._cpu_free():
+                if tally[0] >= SPLIT_MIN_NODES and len(kids) >= 3:
                     at = None
                     done.update(self._shared_jobs(len(kids), search_child, tally, tick, table,
                                                   start=1, board=board))
@@ -214,26 +212,16 @@ class MinimaxSolver(Solver):
                 running = getattr(stop, "running", None) if at is None else at
                 _root_offers(self, done)
                 # each child's upper bound: its fail-soft value if searched, the one its search
-                # left on the stop if stopped (here or in the worker), its eager bound if not
-                inner = dict(getattr(stop, "stopped", {}))
-                inner[running] = getattr(stop, "upper", None)
+                # left on the stop if stopped here, its eager bound if not searched
+                inner = getattr(stop, "upper", None)
                 stop.upper = max(
                     done[i][0] if i in done
-                    else kid[0] if inner.get(i) is None else min(inner[i], kid[0])
+                    else min(inner, kid[0]) if i == running and inner is not None else kid[0]
                     for i, kid in enumerate(kids))
                 raise
             return _root_offers(self, done)
 
         return split_root
-
-    def _cpu_free(self) -> bool:
-        """:func:`.split.cpu_free`, asked once per solve (``stats["split_declined"]`` when no
-        CPU was free)."""
-        if self._free_cpu is None:
-            self._free_cpu = cpu_free()
-            if not self._free_cpu:
-                self.stats["split_declined"] = True
-        return self._free_cpu
 
     def _shared_jobs(self, count: int, job, tally: list, tick, table: dict | None = None,
                      start: int = 0, board=()) -> dict:

@@ -15,14 +15,12 @@ possible or not wise (:func:`can_split`) the caller runs its jobs itself.
 
 from __future__ import annotations
 
-import gc
 import math
 import multiprocessing
 import os
 import signal
 import sys
 import threading
-import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -35,44 +33,7 @@ SPLIT_MIN_NODES = 20_000
 #: Seconds between two looks at the worker (and the budget) while this process waits for it.
 WAIT_SECONDS = 0.02
 
-#: Seconds over which the other processes' use of the CPUs is sampled (:func:`cpu_free`).
-SAMPLE_SECONDS = 0.05
-#: CPUs' worth of use by other processes beyond which none counts as free for a worker.
-BUSY_SLACK = 0.5
-
 Job = Callable[[int, Any], Any]
-
-
-def cpu_free() -> bool:
-    """Whether a CPU is free for a worker besides this process's: the other processes' use
-    over SAMPLE_SECONDS, read from ``/proc/stat`` while this process sleeps, leaves two CPUs
-    less BUSY_SLACK. A worker on a CPU that another job is using takes longer than the
-    sequential search would (each process runs half the time, and the two share less of their
-    work), so then the search stays in one process. True where there is no ``/proc/stat``."""
-    before = _cpu_ticks()
-    if before is None:
-        return True
-    time.sleep(SAMPLE_SECONDS)
-    after = _cpu_ticks()
-    if after is None or after[1] <= before[1]:
-        return True
-    cpus = os.cpu_count() or 1
-    busy = cpus * (after[0] - before[0]) / (after[1] - before[1])
-    return busy <= cpus - 2 + BUSY_SLACK
-
-
-def _cpu_ticks() -> tuple[int, int] | None:
-    """(busy, total) clock ticks of all CPUs since boot, from ``/proc/stat``'s first line."""
-    try:
-        with open("/proc/stat", encoding="ascii") as stat:
-            fields = [int(x) for x in stat.readline().split()[1:]]
-    except (OSError, ValueError):
-        return None
-    if len(fields) < 4:
-        return None
-    idle = fields[3] + (fields[4] if len(fields) > 4 else 0)  # idle and waiting for I/O
-    total = sum(fields[:8])  # guest time is counted in user time already
-    return total - idle, total
 
 
 def can_split(termination: Termination) -> bool:
@@ -106,10 +67,9 @@ def split_jobs(count: int, job: Job, poll: Callable[[], None], start: int = 0,
     waits for the worker and raises :class:`BudgetExhausted` when the budget is spent.
 
     A stop (BudgetExhausted or KeyboardInterrupt, in a job here, in ``poll``, or in the
-    worker's) ends the worker and re-raises with ``finished`` (the jobs done so far, as above),
-    ``running`` (the job this process was in, whose bound the exception may carry) and
-    ``stopped`` ({job: the ``upper`` its stop left in the worker, or None}). A worker that fails
-    or dies leaves its unfinished job to this process."""
+    worker's) ends the worker and re-raises with ``finished`` (the jobs done so far, as above)
+    and ``running`` (the job this process was in, whose bound the exception may carry). A worker
+    that fails or dies leaves its unfinished job to this process."""
     from ..executors import ctrl_c_held  # only when a worker is forked (it loads tqdm)
 
     context = multiprocessing.get_context("fork")
@@ -125,11 +85,10 @@ def split_jobs(count: int, job: Job, poll: Callable[[], None], start: int = 0,
         return i
 
     worker = context.Process(target=_work, args=(claim, count, job, shared, send), daemon=True)
-    for stream in (sys.stdout, sys.stderr):  # else the worker's exit writes their buffers too
-        if stream is not None:
-            stream.flush()
+    with ctrl_c_held():
+        worker.start()
+    send.close()
     finished: dict[int, Any] = {}
-    stopped: dict[int, Any] = {}  # the worker's job a stop fell in: the bound it left, or None
     running: int | None = None
     worker_done = False
 
@@ -145,7 +104,6 @@ def split_jobs(count: int, job: Job, poll: Callable[[], None], start: int = 0,
             if kind == "done":
                 take(i, result)
             elif kind == "stopped":
-                stopped[i] = result
                 raise BudgetExhausted
             else:  # "end" (no more jobs) or "failed" (its job is left to this process)
                 worker_done = True
@@ -161,8 +119,6 @@ def split_jobs(count: int, job: Job, poll: Callable[[], None], start: int = 0,
                 break
             if kind == "done":
                 take(i, result)
-            elif kind == "stopped":
-                stopped[i] = result
         worker_done = True
 
     def take(i: int, result: Any) -> None:
@@ -171,13 +127,6 @@ def split_jobs(count: int, job: Job, poll: Callable[[], None], start: int = 0,
         finished[i] = result
 
     try:
-        gc.freeze()  # the collector of either process then leaves the other's pages shared
-        try:
-            with ctrl_c_held():
-                worker.start()
-        finally:
-            gc.unfreeze()
-        send.close()
         while (i := claim()) < count:
             running = i
             finished[i] = job(i, shared)
@@ -192,18 +141,13 @@ def split_jobs(count: int, job: Job, poll: Callable[[], None], start: int = 0,
             finished[i] = job(i, shared)
             running = None
     except (BudgetExhausted, KeyboardInterrupt) as stop:
-        if worker.pid is not None and not worker_done:
-            worker.terminate()
-            worker.join()
-            collect_after_exit()  # what the worker sent before it ended
-        stop.finished, stop.running, stop.stopped = finished, running, stopped
+        stop.finished = finished
+        stop.running = running
         raise
     finally:
-        if worker.pid is not None:
-            if worker.is_alive():
-                worker.terminate()
-            worker.join()
-        send.close()
+        if worker.is_alive():
+            worker.terminate()
+        worker.join()
         receive.close()
     return finished
 
@@ -217,8 +161,8 @@ def _work(claim: Callable[[], int], count: int, job: Job, board: Any, send: Any)
         while (i := claim()) < count:
             send.send(("done", i, job(i, board)))
         send.send(("end", -1, None))
-    except BudgetExhausted as stop:
-        send.send(("stopped", i, getattr(stop, "upper", None)))
+    except BudgetExhausted:
+        send.send(("stopped", i, None))
     except Exception as exc:  # the parent runs the job itself
         send.send(("failed", i, repr(exc)))
     finally:
