@@ -93,7 +93,7 @@ class LocalExecutor:
                 extra = () if shared is None else (fn,)
                 pending: dict = {}
                 try:
-                    with ctrl_c_held():  # the workers are forked here
+                    with _ctrl_c_held():  # the workers are forked here
                         pending.update({pool.submit(task, *extra, trials[i]): i for i in order})
                     while pending:
                         done, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -124,7 +124,7 @@ def _pool_context() -> multiprocessing.context.BaseContext:
 
 
 @contextlib.contextmanager
-def ctrl_c_held() -> Iterator[None]:
+def _ctrl_c_held() -> Iterator[None]:
     """Hold Ctrl-C back while the pool forks its workers, and let it through afterwards: a
     SIGINT landing inside ``os.fork`` is raised in the fork handlers (logging's lock release),
     where Python prints and drops it, so the command would run on as if never interrupted."""

@@ -30,16 +30,13 @@ from different histories share entries.
 
 from __future__ import annotations
 
-import itertools
 import math
-import os
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .base import Solver, fallback_strategy
 from .open_loop import beam_strategy
-from .split import SPLIT_MIN_NODES, can_split, split_jobs
 from .team_minimax import team_search
 from .termination import BudgetExhausted, Termination
 
@@ -76,14 +73,13 @@ class MinimaxSolver(Solver):
             return team_search(self, termination, _table_store)
         self.stats = {"tt_hits": 0, "history_cuts": 0, "sibling_cuts": 0, "ab_cuts": 0}
         table: dict = {}
-        max_node, tally, tick = self._recursion(termination, table)
+        max_node, nodes_so_far = self._recursion(termination, table)
         value, pv = self._root_search(max_node, termination)
-        main_nodes = self.nodes = tally[0]
+        main_nodes = self.nodes = nodes_so_far()
         policy: dict[int, int] = {}
         if self.want_policy and self.game.horizon >= 2:
-            shared = main_nodes >= SPLIT_MIN_NODES and can_split(termination)
-            policy = self._policy_search(max_node, pv, table, (tally, tick) if shared else None)
-            self.stats["policy_nodes"] = tally[0] - main_nodes
+            policy = self._policy_search(max_node, pv, table)
+            self.stats["policy_nodes"] = nodes_so_far() - main_nodes
         self.stats["table_entries"] = len(table)
         self.nodes = main_nodes
         return value, pv, policy
@@ -111,139 +107,37 @@ class MinimaxSolver(Solver):
             value, pv = max_node(*start, -INF, INF)
         return value, pv
 
-    def _policy_search(self, max_node, pv: tuple[int, ...], table: dict,
-                       shared: tuple[list, Any] | None = None) -> dict[int, int]:
+    def _policy_search(self, max_node, pv: tuple[int, ...], table: dict) -> dict[int, int]:
         """The agent's best second move after each guard reply to its proven first move.
 
-        ``shared``: the recursion's ``(tally, tick)`` when the replies are to be shared with a
-        forked worker (:func:`.split.split_jobs`; each reply's search is independent of the
-        others'). The value is proven by now: a budget or Ctrl-C here only shortens the policy
+        The value is proven by now: a budget or Ctrl-C here only shortens the policy
         (``stats["policy_incomplete"]``)."""
-        game, stats = self.game, self.stats
+        game = self.game
         reward, guard_start = game.reward, game.guard_start
         first = pv[0]
         use_window = "aspiration" in self.prune
         tok1 = reward.advance(game.initial_token(), first)
         v1 = reward.value(tok1)
-        replies = [reply for reply in game.moves[guard_start] if reply != pv[1]]
-
-        def best_move(i: int, board=None) -> tuple[int, int, dict]:
-            """The agent's best move after the i-th reply, and the nodes and statistics its
-            search added."""
-            reply = replies[i]
-            nodes, before = (shared[0][0], dict(stats)) if shared else (0, stats)
-            # rule aspiration: the main search left a lower bound on this reply's state,
-            # and the best move's value is at least that: the window opens just below it
-            known = table.get((1, first, reply, tok1)) if use_window else None
-            alpha = -INF if known is None else known[0] - 1e-9 * max(1.0, abs(known[0]))
-            value, sub = max_node(1, first, reply, tok1, v1, alpha, INF)
-            if value <= alpha or not sub:  # only by rounding: the full window
-                value, sub = max_node(1, first, reply, tok1, v1, -INF, INF)
-            if not shared:
-                return sub[0], {}, 0, {}
-            return sub[0], {}, shared[0][0] - nodes, _counts_added(before, stats)
-
-        found: dict[int, tuple] = {}
-        try:
-            if shared:
-                found = self._shared_jobs(len(replies), best_move, shared[0], shared[1])
-            else:
-                for i in range(len(replies)):
-                    found[i] = best_move(i)
-        except (BudgetExhausted, KeyboardInterrupt) as stop:
-            found.update(getattr(stop, "finished", {}))
-            stats["policy_incomplete"] = True
-            if isinstance(stop, KeyboardInterrupt):
-                self.late_interrupt = True
-        by_reply = {replies[i]: answer[0] for i, answer in found.items()}
         policy: dict[int, int] = {}
-        for reply in game.moves[guard_start]:
-            if reply == pv[1]:
-                policy[reply] = pv[2]
-            elif reply in by_reply:
-                policy[reply] = by_reply[reply]
-            elif not shared:  # searched in order: the replies after a stop were not reached
-                break
+        try:
+            for reply in game.moves[guard_start]:
+                if reply == pv[1]:
+                    policy[reply] = pv[2]
+                    continue
+                # rule aspiration: the main search left a lower bound on this reply's state,
+                # and the best move's value is at least that: the window opens just below it
+                known = table.get((1, first, reply, tok1)) if use_window else None
+                alpha = -INF if known is None else known[0] - 1e-9 * max(1.0, abs(known[0]))
+                value, sub = max_node(1, first, reply, tok1, v1, alpha, INF)
+                if value <= alpha or not sub:  # only by rounding: the full window
+                    value, sub = max_node(1, first, reply, tok1, v1, -INF, INF)
+                policy[reply] = sub[0]
+        except BudgetExhausted:
+            self.stats["policy_incomplete"] = True
+        except KeyboardInterrupt:
+            self.stats["policy_incomplete"] = True
+            self.late_interrupt = True
         return policy
-
-    def _split_root(self, child_value, tally: list, tick, table: dict):
-        """``split_root(kids, floor, g, tok, k, alpha) -> (W, pv)``: the root's children
-        (``kids``, made eagerly, best bound first) with no upper window. The first is searched
-        here; the others too, in order, unless the search has taken SPLIT_MIN_NODES nodes by
-        then: then they are shared with a forked worker (:func:`.split.split_jobs`).
-
-        Child i is searched with alpha the largest of the root's and the exact values of the
-        children before it known when it starts: the sequential search's alpha when nothing
-        is shared, else at most that. Either way the first child of the largest value gets an
-        alpha below its value, so it returns that exact value and the same principal variation
-        (the first best line in the search's order, which no window or table entry changes);
-        the others only prove themselves no better, maybe with more nodes."""
-        stats, home = self.stats, os.getpid()
-
-        def split_root(kids, floor, g, tok, k, alpha0):
-            def search_child(i: int, board) -> tuple:
-                """(W or upper bound, pv or None, alpha, table entries, nodes, statistics) of
-                child i; the entries, nodes and statistics it added only from the worker."""
-                alpha = max([alpha0, *(x for x in board[:i] if x == x)])  # NaN: not known
-                nodes, before, entries = tally[0], dict(stats), len(table)
-                m, pv = child_value(0, kids[i], g, tok, k, True, alpha, floor, alpha, INF)
-                if pv is not None and m > alpha:
-                    board[i] = m
-                if os.getpid() == home:
-                    return m, pv, alpha, {}, 0, {}
-                # new keys come last in a dict (entries the job only changed stay behind)
-                added = dict(itertools.islice(table.items(), entries, None))
-                return m, pv, alpha, added, tally[0] - nodes, _counts_added(before, stats)
-
-            done: dict[int, tuple] = {}
-            board = [math.nan] * len(kids)
-            at = 0
-            try:
-                done[0] = search_child(0, board)
-                if tally[0] >= SPLIT_MIN_NODES and len(kids) >= 3:
-                    at = None
-                    done.update(self._shared_jobs(len(kids), search_child, tally, tick, table,
-                                                  start=1, board=board))
-                else:
-                    for at in range(1, len(kids)):
-                        done[at] = search_child(at, board)
-            except (BudgetExhausted, KeyboardInterrupt) as stop:
-                done.update(getattr(stop, "finished", {}))
-                running = getattr(stop, "running", None) if at is None else at
-                _root_offers(self, done)
-                # each child's upper bound: its fail-soft value if searched, the one its search
-                # left on the stop if stopped here, its eager bound if not searched
-                inner = getattr(stop, "upper", None)
-                stop.upper = max(
-                    done[i][0] if i in done
-                    else min(inner, kid[0]) if i == running and inner is not None else kid[0]
-                    for i, kid in enumerate(kids))
-                raise
-            return _root_offers(self, done)
-
-        return split_root
-
-    def _shared_jobs(self, count: int, job, tally: list, tick, table: dict | None = None,
-                     start: int = 0, board=()) -> dict:
-        """:func:`.split.split_jobs` of jobs ``start .. count - 1`` (the board's first values
-        ``board``). A job's result ends with the table entries, nodes and statistics it added
-        in the worker (empty when it ran here, where they are in place): they are added here
-        as it arrives (entries into ``table``, bounds intersected with those already held)."""
-        stats = self.stats
-
-        def received(i: int, answer: tuple) -> None:
-            entries, nodes, counts = answer[-3:]
-            tally[0] += nodes
-            stats["split_worker_nodes"] = stats.get("split_worker_nodes", 0) + nodes
-            for key, added in counts.items():
-                stats[key] = stats.get(key, 0) + added
-            if table is not None:
-                for key, entry in entries.items():
-                    held = table.get(key)
-                    table[key] = entry if held is None else _intersected(held, entry)
-
-        stats["split_jobs"] = stats.get("split_jobs", 0) + count - start
-        return split_jobs(count, job, tick, start=start, board=board, received=received)
 
     def _table_lookup(self, table: dict):
         """``bounds(t, a, g, tok, alpha, beta) -> (lo, hi, answer)``: the value bounds the
@@ -296,10 +190,9 @@ class MinimaxSolver(Solver):
         return bounds
 
     def _recursion(self, termination: Termination, table: dict):
-        """``(max_node, tally, tick)``: the fail-soft recursion ``max_node(t, a, g, tok, value,
+        """``(max_node, nodes_so_far)``: the fail-soft recursion ``max_node(t, a, g, tok, value,
         alpha, beta) -> (W, pv)`` over agent-to-move states with the rules in ``self.prune``, and
-        its node count with the budget's poll (:meth:`_node_tally`, shared with the pieces that
-        create nodes). A budget or Ctrl-C
+        its node count (``tally``, shared with the pieces that create nodes). A budget or Ctrl-C
         unwinds through every open node, which leaves on the exception, as ``upper``, a proven
         upper bound on its W (:meth:`_stopped_bounds`)."""
         game, rules, stats = self.game, set(self.prune), self.stats
@@ -321,28 +214,6 @@ class MinimaxSolver(Solver):
         min_node = self._guard_node(recurse, tally, tick, use_evasion, guard_stopped,
                                     self._guard_replies(forced_agent_first, ordered))
 
-        def child_value(t, kid, g, tok, k, eager, limit, floor, alpha, beta):
-            """(W, pv) of the state after agent child ``kid`` (made now unless ``eager``), or
-            (an upper bound on it, None) when rule sibling cuts it at ``limit`` / ``floor``."""
-            if eager:
-                upper, a2, tok2, v2 = kid
-            else:
-                tally[0] += 1
-                if tally[0] >= tally[1]:
-                    tick()
-                upper, a2, tok2, v2 = agent_child(kid, g, tok, k, use_sibling)
-            if use_sibling:
-                if k == 2 and reply_upper is not None and -INF < limit < upper >= floor:
-                    upper = min(upper, reply_upper(a2, g, tok2, limit))
-                if upper <= limit or upper < floor:
-                    stats["sibling_cuts"] += 1
-                    return upper, None
-            m, pv = min_node(t, a2, g, tok2, v2, alpha, beta)
-            return m, (a2, *pv)
-
-        split_root = (self._split_root(child_value, tally, tick, table)
-                      if use_alphabeta and can_split(termination) else None)
-
         def max_node(t, a, g, tok, v, alpha, beta):
             """W at an agent-to-move state; fail-soft within (alpha, beta)."""
             if t == horizon:
@@ -363,25 +234,27 @@ class MinimaxSolver(Solver):
                 kids, floor = eager_children(kids, g, tok, k)
             elif use_ordering:  # shallow subtree: children made lazily, least-exposed first
                 kids = least_exposed(kids, g, k)
-            if t == 0 and eager and split_root is not None and beta == INF:
-                try:
-                    best, best_pv = split_root(kids, floor, g, tok, k, alpha)
-                except (BudgetExhausted, KeyboardInterrupt) as stop:
-                    stop.upper = min(hi, stop.upper)
-                    raise
-                if use_table:
-                    remember((t, a, g, tok), best, best_pv, lo, hi, alpha0, beta0)
-                return best, best_pv
             try:
                 for kid in kids:
-                    limit = max(best, alpha) if use_alphabeta else best
-                    m, pv = child_value(t, kid, g, tok, k, eager, limit, floor, alpha, beta)
-                    if pv is None:  # cut by rule sibling: m is its upper bound
-                        if m > best:
-                            best = m
-                        continue
+                    if eager:
+                        upper, a2, tok2, v2 = kid
+                    else:
+                        tally[0] += 1
+                        if tally[0] >= tally[1]:
+                            tick()
+                        upper, a2, tok2, v2 = agent_child(kid, g, tok, k, use_sibling)
+                    if use_sibling:
+                        limit = max(best, alpha) if use_alphabeta else best
+                        if k == 2 and reply_upper is not None and -INF < limit < upper >= floor:
+                            upper = min(upper, reply_upper(a2, g, tok2, limit))
+                        if upper <= limit or upper < floor:
+                            stats["sibling_cuts"] += 1
+                            if upper > best:
+                                best = upper
+                            continue
+                    m, pv = min_node(t, a2, g, tok2, v2, alpha, beta)
                     if m > best:
-                        best, best_pv = m, pv
+                        best, best_pv = m, (a2, *pv)
                         if t == 0 and m > alpha:
                             self.offer(m, best_pv)
                     if use_alphabeta:
@@ -398,7 +271,7 @@ class MinimaxSolver(Solver):
             return best, best_pv
 
         recurse[0] = max_node
-        return max_node, tally, tick
+        return max_node, lambda: tally[0]
 
     def _guard_node(self, recurse: list, tally: list, tick, use_evasion: bool, guard_stopped,
                     guard_replies):
@@ -666,39 +539,6 @@ class MinimaxSolver(Solver):
             return forced, options, ceiling
 
         return guard_replies
-
-
-def _root_offers(solver: MinimaxSolver, done: dict[int, tuple]) -> tuple[float, tuple[int, ...]]:
-    """The root's (W, pv) from its children's results ``done`` (by child, in the search's
-    order: a later child must be strictly better to win), each searched child that beat its
-    alpha offered as a proven strategy."""
-    best, best_pv = -INF, ()
-    for i in sorted(done):
-        m, pv, alpha = done[i][:3]
-        if pv is None:  # cut by rule sibling: m is its upper bound
-            best = max(best, m)
-            continue
-        if m > best:
-            best, best_pv = m, pv
-        if m > alpha:
-            solver.offer(m, pv)
-    return best, best_pv
-
-
-def _intersected(one: tuple, other: tuple) -> tuple:
-    """Two table entries (lo, hi, pv) of one state as one: both bounds hold (``one`` alone
-    if rounding left them apart)."""
-    lo, hi = max(one[0], other[0]), min(one[1], other[1])
-    if lo > hi:
-        return one
-    pv = one[2] if one[0] == one[1] else other[2] if other[0] == other[1] else ()
-    return lo, hi, pv if lo == hi else ()
-
-
-def _counts_added(before: dict, after: dict) -> dict:
-    """The integer statistics that grew from ``before`` to ``after``, by how much."""
-    return {key: value - before.get(key, 0) for key, value in after.items()
-            if type(value) is int and value != before.get(key, 0)}
 
 
 def _table_store(table: dict):
