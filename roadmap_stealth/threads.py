@@ -1,5 +1,6 @@
-"""Threads for the build's independent pieces: GEOS and numpy release the GIL, so two cores do
-twice the overlay's noding, polygonising and face tests, and the visibility sweeps' array work.
+"""Threads for the build's independent pieces: GEOS and numpy release the GIL, so the overlay's
+noding, polygonising and face tests and the visibility sweeps' array work run side by side (on
+the 2-CPU development machine 1.2-1.4x faster: docs/scale.md, "The build on every core").
 
 :func:`thread_map` runs ``fn`` over items on a shared pool and returns the results in the items'
 order, so a result never depends on how many threads ran or which finished first. Each piece must
@@ -19,6 +20,8 @@ from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any, TypeVar
 
+from .errors import InputError
+
 #: The environment variable that sets the build's threads (a positive integer).
 THREADS_VARIABLE = "ROADMAP_STEALTH_THREADS"
 
@@ -36,7 +39,7 @@ def set_build_threads(threads: int | None) -> None:
     global _chosen
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
                                 or threads < 1):
-        raise ValueError(f"build threads must be a positive integer, got {threads!r}")
+        raise InputError(f"must be a positive integer, got {threads!r}", "build threads")
     _chosen = threads
 
 
@@ -53,7 +56,7 @@ def build_threads() -> int:
         except ValueError:
             value = 0
         if value < 1:
-            raise ValueError(f"{THREADS_VARIABLE} must be a positive integer, got {raw!r}")
+            raise InputError(f"must be a positive integer, got {raw!r}", THREADS_VARIABLE)
         return value
     try:
         return max(1, len(os.sched_getaffinity(0)))

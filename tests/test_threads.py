@@ -19,6 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from roadmap_stealth import build_roadmap, load_plan, threads, visibility
+from roadmap_stealth.errors import InputError
 from roadmap_stealth.game import regions
 from roadmap_stealth.testing import grid_plan, random_grid
 from roadmap_stealth.visibility import exact, sight
@@ -134,7 +135,7 @@ def test_build_threads_come_from_the_environment(monkeypatch):
     monkeypatch.setenv(threads.THREADS_VARIABLE, "3")
     assert threads.build_threads() == 3
     monkeypatch.setenv(threads.THREADS_VARIABLE, "0")
-    with pytest.raises(ValueError, match="ROADMAP_STEALTH_THREADS must be a positive integer"):
+    with pytest.raises(InputError, match="ROADMAP_STEALTH_THREADS: must be a positive integer"):
         threads.build_threads()
     monkeypatch.delenv(threads.THREADS_VARIABLE)
     assert threads.build_threads() >= 1
@@ -142,7 +143,7 @@ def test_build_threads_come_from_the_environment(monkeypatch):
 
 @pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
 def test_set_build_threads_refuses_non_positive_integers(bad):
-    with pytest.raises(ValueError, match="build threads must be a positive integer"):
+    with pytest.raises(InputError, match="build threads: must be a positive integer"):
         threads.set_build_threads(bad)
 
 
@@ -156,3 +157,14 @@ def test_the_command_exits_after_a_threaded_build():
         capture_output=True, text=True, timeout=120, env=env, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["optimal"] is True
+
+
+def test_a_bad_thread_count_is_one_line_and_exit_code_2():
+    env = {**os.environ, threads.THREADS_VARIABLE: "many"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "roadmap_stealth", "solve", "maps/paper_25x15.txt", "--agent",
+         "12.5,8.5", "--guard", "3.5,3.5", "-T", "3", "-P", "3"],
+        capture_output=True, text=True, timeout=120, env=env, cwd=ROOT)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        "roadmap-stealth: error: ROADMAP_STEALTH_THREADS: must be a positive integer, got 'many'"]
