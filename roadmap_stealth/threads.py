@@ -7,9 +7,9 @@ order, so a result never depends on how many threads ran or which finished first
 own what it writes (its own tile, its own rows); shared inputs are only read.
 
 How many threads: :func:`set_build_threads`, else the environment's ``ROADMAP_STEALTH_THREADS``,
-else the CPUs this process may run on. Sweep workers (one trial per CPU already) run with one;
-so do calls made from inside a pool thread (no nesting), and a forked child, which keeps no pool
-threads, builds its own pool on first use.
+else the CPUs this process may run on. Sweep workers (one trial per CPU already) run with one,
+as do calls made from inside a pool thread (no nesting). A forked child, which keeps none of
+the pool's threads, builds its own pool on first use.
 """
 
 from __future__ import annotations

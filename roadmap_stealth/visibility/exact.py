@@ -527,7 +527,8 @@ def _swept(index: PlanIndex, points: np.ndarray, full: bool) -> list:
 def _sweep_block(index: PlanIndex, part: PartIndex, pts: np.ndarray, full: bool) -> list:
     """Stars (``full``) or rings for viewpoints pts (all in ``part``, none on a wall); None
     where the block cannot decide: a viewpoint on a wall or at a vertex, a ray group around
-    the +-pi cut, vertices floats misorder, or a ray that meets no wall."""
+    the +-pi cut, vertices floats misorder where star()'s exact repair (applied here too)
+    leaves them so, or a ray that meets no wall."""
     a, b, nxt = part.a, part.b, part.nxt
     px, py = pts[:, 0:1], pts[:, 1:2]
     rx, ry = a[None, :, 0] - px, a[None, :, 1] - py
