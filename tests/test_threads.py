@@ -87,6 +87,18 @@ def test_threads_build_the_same_overlay_on_random_grids(seed, tiles):
     assert built[0] == built[1]
 
 
+@pytest.mark.parametrize("where", [REAL / "dxf" / "barcelona-pavilion-plan.dxf",
+                                   ROOT / "roadmap_stealth" / "maps" / "office.dxf"])
+def test_threads_read_the_same_dxf_plan(where, build_threads):
+    """The DXF reader closes each layer group's line work on the threads: the same plan."""
+    read = {}
+    for count in (1, 2):
+        build_threads(count)
+        plan = load_plan(where)
+        read[count] = (shapely.to_wkb(plan.free), shapely.to_wkb(plan.sight_space), plan.notes)
+    assert read[2] == read[1]
+
+
 def test_thread_map_keeps_the_items_order(build_threads):
     build_threads(3)
 

@@ -22,6 +22,7 @@ from roadmap_stealth import build_roadmap, load_plan, visibility
 from roadmap_stealth.game import regions
 from roadmap_stealth.loaders import bundled_map
 from roadmap_stealth.testing import cell_centres, grid_plan, random_grid, random_holes_plan
+from roadmap_stealth.threads import set_build_threads
 
 REAL = Path(__file__).parent / "data" / "real"
 
@@ -56,6 +57,16 @@ def _node_polygons(plan, graph, count: int, **kw):
     return visibility.visibility_polygons(plan, points[::step][:count], **kw)
 
 
+def _random_holes(rng):
+    """A random plan with holes and up to 40 random points of its free space (hypothesis
+    skips the draw when the plan comes out empty)."""
+    plan = random_holes_plan(rng)
+    assume(plan is not None)
+    x0, y0, x1, y1 = plan.free.bounds
+    points = rng.uniform((x0, y0), (x1, y1), size=(40, 2))
+    return plan, points[shapely.contains_xy(plan.free, points[:, 0], points[:, 1])]
+
+
 @pytest.mark.parametrize("where", ["office.geojson", "paper_25x15.txt", "building_100m.geojson",
                                    "slanted.geojson", "ros/nav2_tb3_sandbox/tb3_sandbox.yaml",
                                    "movingai/den312d.map"])
@@ -76,11 +87,7 @@ def test_window_edges_match_the_band_test_on_random_plans(seed, grid):
         cells = random_grid(rng, 7, 9, 0.3)
         plan, points = grid_plan(cells), cell_centres(cells)
     else:
-        plan = random_holes_plan(rng)
-        assume(plan is not None)
-        x0, y0, x1, y1 = plan.free.bounds
-        points = rng.uniform((x0, y0), (x1, y1), size=(40, 2))
-        points = points[shapely.contains_xy(plan.free, points[:, 0], points[:, 1])]
+        plan, points = _random_holes(rng)
     assume(len(points) > 0)
     polys = visibility.visibility_polygons(plan, points[:15])
     _same(polys, plan.sight_space.boundary)
@@ -117,3 +124,60 @@ def test_where_the_band_comes_back_empty_the_walls_still_drop():
         assert fast.area(fast.node_bits[k]) == pytest.approx(
             plain.area(plain.node_bits[k]), rel=1e-10)
     assert fast.n_regions == plain.n_regions
+
+
+@pytest.fixture
+def two_threads():
+    """The build on two threads, whatever the machine's CPUs."""
+    set_build_threads(2)
+    yield
+    set_build_threads(None)
+
+
+@settings(max_examples=30, deadline=None, database=None)
+@given(st.integers(0, 10**6), st.sampled_from([1, 7, 60, 400]))
+def test_pieces_on_threads_give_the_one_piece_result(seed, size):
+    """The test cut into pieces of whole rings (on two threads) keeps what one piece keeps:
+    every decision is one edge's or one ring's own."""
+    set_build_threads(2)
+    try:
+        plan, points = _random_holes(np.random.default_rng(seed))
+        assume(len(points) > 0)
+        polys = visibility.visibility_polygons(plan, points[:12])
+        walls = plan.sight_space.boundary
+        whole_edges, whole_owner = regions.window_edges(polys, walls)
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(regions, "WALL_TEST_EDGES", size)
+            got_edges, got_owner = regions.window_edges(polys, walls)
+        assert got_owner.tolist() == whole_owner.tolist()
+        assert shapely.equals_exact(got_edges, whole_edges, tolerance=0).all()
+        _same(polys, walls, per_edge_reference)
+    finally:
+        set_build_threads(None)
+
+
+@pytest.mark.parametrize("where", ["ros/nav2_depot/depot.yaml", "dxf/wrld-example-office.dxf"])
+def test_pieces_on_threads_give_the_per_edge_result_on_real_plans(where, two_threads,
+                                                                  monkeypatch):
+    plan = load_plan(REAL / where)
+    polys = _node_polygons(plan, build_roadmap(plan, "grid"), 12)
+    monkeypatch.setattr(regions, "WALL_TEST_EDGES", 2000)
+    assert len(regions._ring_pieces(regions._ring_edges(polys)[3], 2000)) > 4
+    _same(polys, plan.sight_space.boundary, per_edge_reference)
+
+
+@settings(max_examples=200, deadline=None, database=None)
+@given(st.lists(st.integers(1, 30), min_size=1, max_size=40), st.integers(1, 120))
+def test_ring_pieces_cut_whole_rings_of_at_least_the_size(lengths, size):
+    ring = np.repeat(np.arange(len(lengths)), lengths)
+    pieces = regions._ring_pieces(ring, size)
+    assert pieces[0].start == 0 and pieces[-1].stop == len(ring)
+    for a, b in zip(pieces[:-1], pieces[1:], strict=True):
+        assert a.stop == b.start
+        assert ring[b.start - 1] != ring[b.start]  # a cut between two rings
+    assert all(p.stop - p.start >= size for p in pieces[:-1])
+    assert len(pieces) == 1 or pieces[-1].stop - pieces[-1].start >= size
+    # no piece longer than it must be (a ring is at most 30 edges): a piece ends at the first
+    # ring boundary past ``size`` edges, the last one holds fewer than ``2 * size + 30``
+    assert all(p.stop - p.start < size + 30 for p in pieces[:-1])
+    assert pieces[-1].stop - pieces[-1].start < 2 * size + 30

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -189,11 +190,45 @@ def window_edges(polys: Sequence[BaseGeometry], walls: BaseGeometry,
     segment first, by its end points' distances alone. Where both lie near one wall segment,
     every edge whose own end points lie as near that segment is on the walls, as the per-edge
     test would find; the other edges of a run are tested one by one. The result is the per-edge
-    test's, at a fraction of the edges.
+    test's, at a fraction of the edges. Whole rings are tested side by side on the build's
+    threads (:data:`WALL_TEST_EDGES` edges or more each): every decision is one edge's or one
+    ring's own, so the pieces change nothing.
     """
     starts, ends, owners, ring = _ring_edges(polys)
     test = WallTest(walls, 1e-11 * _coordinate_scale(starts), check)
-    first, last, run = _straight_runs(starts, ring)
+    pieces = _ring_pieces(ring, WALL_TEST_EDGES)
+    on_wall = np.concatenate(thread_map(
+        lambda piece: _edges_on_walls(test, starts[piece], ends[piece], ring[piece]), pieces))
+    window = np.nonzero(~on_wall)[0]
+    return shapely.linestrings(np.stack([starts[window], ends[window]], axis=1)), owners[window]
+
+
+#: Fewest polygon edges per piece of :func:`window_edges`'s test on the build's threads (the
+#: office DXF at T = 10 has 1.85 million edges; a nav2 map at T = 6 about 250,000).
+WALL_TEST_EDGES = 100_000
+
+
+def _ring_pieces(ring: np.ndarray, size: int) -> list[slice]:
+    """The edges cut into slices of whole rings, each of at least ``size`` edges (but the
+    last), one slice for fewer."""
+    if not len(ring):
+        return [slice(0, 0)]
+    heads = np.flatnonzero(np.diff(ring)) + 1  # each ring's first edge but the first ring's
+    cuts, at = [0], 0
+    while True:
+        k = np.searchsorted(heads, at + size, side="left")
+        if k >= len(heads) or len(ring) - heads[k] < size:
+            break
+        at = int(heads[k])
+        cuts.append(at)
+    cuts.append(len(ring))
+    return [slice(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+
+
+def _edges_on_walls(test: WallTest, starts: np.ndarray, ends: np.ndarray, ring: np.ndarray
+                    ) -> np.ndarray:
+    """Per edge of whole rings: whether it lies wholly on the walls (:func:`window_edges`)."""
+    first, last, run = _straight_runs(starts, ring - ring[0] if len(ring) else ring)
     run_on, run_wall = test.on_walls(starts[first], ends[last], band=False)
     on_wall, wall = run_on[run], run_wall[run]
     multi = np.nonzero((first != last)[run])[0]
@@ -202,8 +237,7 @@ def window_edges(polys: Sequence[BaseGeometry], walls: BaseGeometry,
     redo = np.setdiff1d(multi, sure, assume_unique=True)
     if len(redo):
         on_wall[redo] = test.on_walls(starts[redo], ends[redo])[0]
-    window = np.nonzero(~on_wall)[0]
-    return shapely.linestrings(np.stack([starts[window], ends[window]], axis=1)), owners[window]
+    return on_wall
 
 
 class WallTest:
@@ -223,6 +257,7 @@ class WallTest:
         self.tree = shapely.STRtree(shapely.linestrings(np.stack([self.wall_a, self.wall_b],
                                                                  axis=1)))
         self._band: BaseGeometry | None = None
+        self._band_lock = threading.Lock()  # pieces on several threads may ask for it at once
 
     def on_walls(self, starts: np.ndarray, ends: np.ndarray, band: bool = True
                  ) -> tuple[np.ndarray, np.ndarray]:
@@ -235,9 +270,12 @@ class WallTest:
         if self.check is not None:
             self.check("overlay wall-edge test")
         unsure = np.nonzero(~on_wall & ~off_wall)[0] if band else []
-        if len(unsure) and self._band is None:
-            self._band = shapely.buffer(self.walls, self.width, quad_segs=1)
-            shapely.prepare(self._band)
+        if len(unsure):
+            with self._band_lock:
+                if self._band is None:
+                    band = shapely.buffer(self.walls, self.width, quad_segs=1)
+                    shapely.prepare(band)
+                    self._band = band
         for start in range(0, len(unsure), EDGE_CHUNK):
             part = unsure[start:start + EDGE_CHUNK]
             on_wall[part] = shapely.covered_by(edges[part], self._band)

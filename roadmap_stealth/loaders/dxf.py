@@ -37,6 +37,7 @@ from shapely.geometry.base import BaseGeometry
 
 from ..errors import FloorPlanError
 from ..floorplan import MAX_PLAN_VERTICES, FloorPlan
+from ..threads import thread_map
 from .dxf_blocks import PLACED, BlockLines, PlacedLine, PlacedPath, exploded
 from .roles import ROLES, assemble, polygonal
 
@@ -340,6 +341,13 @@ def _parts(by_role: dict[str, dict[str, Any]]) -> tuple[list[tuple[str, BaseGeom
     enclosed: list[BaseGeometry] = []
     floor_faces: list[Polygon] = []
     floor_loose: list[BaseGeometry] = []
+    # each group's line work is closed on its own (GEOS noding and polygonising): side by side
+    # on the build's threads, the results taken in the groups' order
+    groups = [(role, lines) for role, shapes in by_role.items() if role != "door"
+              for lines in shapes["lines"].values()]
+    closed = iter(thread_map(
+        lambda group: _faces(group[1], loose=group[0] == "floor" or group[0] in LINE_BODY_ROLES),
+        groups))
     for role, shapes in by_role.items():
         counts[role] += sum(map(len, shapes["lines"].values())) + len(shapes["regions"])
         if role == "door":
@@ -348,8 +356,8 @@ def _parts(by_role: dict[str, dict[str, Any]]) -> tuple[list[tuple[str, BaseGeom
             counts["door"] = len(hulls)
             continue
         regions = list(shapes["regions"])
-        for lines in shapes["lines"].values():
-            faces, loose = _faces(lines, loose=role == "floor" or role in LINE_BODY_ROLES)
+        for _ in shapes["lines"]:
+            faces, loose = next(closed)
             if role == "floor":
                 floor_faces.extend(faces)
                 floor_loose.append(loose)
