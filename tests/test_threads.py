@@ -99,19 +99,6 @@ def test_threads_read_the_same_dxf_plan(where, build_threads):
     assert read[2] == read[1]
 
 
-def test_threads_join_the_same_grid_roadmap(build_threads):
-    """The default grid's pieces are cut on the threads, the joins numbered in part order:
-    the same nodes and edges (the depot has about a hundred parts to join)."""
-    plan = load_plan(REAL / "ros" / "nav2_depot" / "depot.yaml")
-    built = {}
-    for count in (1, 2):
-        build_threads(count)
-        with pytest.warns(UserWarning):
-            graph = build_roadmap(plan, "grid")
-        built[count] = (list(graph.nodes(data=True)), list(graph.edges))
-    assert built[2] == built[1]
-
-
 def test_thread_map_keeps_the_items_order(build_threads):
     build_threads(3)
 

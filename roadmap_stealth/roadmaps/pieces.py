@@ -23,7 +23,6 @@ from shapely.geometry import box
 from shapely.geometry.base import BaseGeometry
 
 from ..floorplan import FloorPlan
-from ..threads import thread_map
 from .checks import positions, segments_in_free_space
 
 #: Pieces smaller than this fraction of a cell are rounding slivers of the cut, not free space.
@@ -41,11 +40,8 @@ def join_pieces(plan: FloorPlan, graph: nx.Graph) -> nx.Graph:
         return graph
     graph = graph.copy()
     builder = _Builder(plan, graph, float(graph.graph["cell_size"]), owner)
-    # the parts' cuts by the cells are GEOS work of their own: side by side on the build's
-    # threads; the joins, which number the new nodes, then run in the parts' order
-    layouts = thread_map(builder.layout, [parts[k] for k in todo])
-    for k, layout in zip(todo, layouts, strict=True):
-        builder.join(layout, k)
+    for k in todo:
+        builder.join(parts[k], k)
     return graph
 
 
@@ -80,29 +76,23 @@ class _Builder:
         for u, v in graph.edges:
             self.joined.union(u, v)
 
-    def layout(self, part: BaseGeometry) -> tuple[list, list, dict]:
-        """The pieces of ``part`` in the cells (their cells' keys, one per piece) and the
-        common sides of neighbouring pieces: what :meth:`join` needs of the geometry, read
-        only from the part and the grid."""
+    def join(self, part: BaseGeometry, k: int) -> None:
+        """Join the graph's components inside ``part`` (or give it a first node) along chains
+        of touching pieces: a multi-source breadth-first search from the pieces holding a node
+        labels every piece with its nearest component, and the cheapest chains between
+        differently labelled neighbours join the components as in Kruskal's algorithm (the
+        shortest-path heuristic for Steiner trees), so only the pieces on those chains get
+        hubs and portals."""
         keys, pieces = [], []
         for key, group in self._pieces(part).items():
             keys += [key] * len(group)
             pieces += group
-        return keys, pieces, self._sides(keys, pieces)
-
-    def join(self, layout: tuple[list, list, dict], k: int) -> None:
-        """Join the graph's components inside part ``k`` (or give it a first node) along
-        chains of touching pieces (its :meth:`layout`): a multi-source breadth-first search
-        from the pieces holding a node labels every piece with its nearest component, and the
-        cheapest chains between differently labelled neighbours join the components as in
-        Kruskal's algorithm (the shortest-path heuristic for Steiner trees), so only the
-        pieces on those chains get hubs and portals."""
-        keys, pieces, sides = layout
         if not pieces:
             return  # a rounding sliver of a part
         hubs = [self._own_node(key, piece, k) for key, piece in zip(keys, pieces, strict=True)]
         if all(h is None for h in hubs):
             hubs[0] = self._hub(keys[0], pieces[0])
+        sides = self._sides(keys, pieces)
         label, parent, dist = self._nearest_components(hubs, sides, len(pieces))
         bridges = sorted((dist[i] + dist[j] + 1, i, j) for i, j in sides
                          if label[i] is not None and label[j] is not None
