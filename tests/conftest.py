@@ -3,7 +3,7 @@ independent roadmap validator, a float comparison, a CLI runner, real processes 
 and toy reward models (references shared with the scripts are in ``roadmap_stealth.testing``).
 
 Plain functions (plans are used at collection time, in ``parametrize``) are imported by the test
-modules with ``from conftest import ...``; ``run_cli`` is a fixture.
+modules with ``from conftest import ...``; ``run_cli`` and ``build_threads`` are fixtures.
 """
 
 from __future__ import annotations
@@ -15,6 +15,8 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import networkx as nx
@@ -28,6 +30,7 @@ from shapely.geometry import LineString, MultiPolygon, Point, Polygon, box
 
 from roadmap_stealth.cli import main
 from roadmap_stealth.floorplan import FloorPlan
+from roadmap_stealth.threads import set_build_threads
 from roadmap_stealth.visibility import sees
 
 # ---------------------------------------------------------------- numbers and the CLI
@@ -48,6 +51,29 @@ def run_cli(capsys):
         return code, out, err
 
     return run
+
+
+# ---------------------------------------------------------------- the build's threads
+
+
+@contextmanager
+def threads_for_build(count: int | None = None) -> Iterator:
+    """The build's threads for a block (``count``: set at once), back to the default after
+    it; yields :func:`~roadmap_stealth.threads.set_build_threads` to change them inside (a
+    hypothesis test cannot take a function-scoped fixture)."""
+    if count is not None:
+        set_build_threads(count)
+    try:
+        yield set_build_threads
+    finally:
+        set_build_threads(None)
+
+
+@pytest.fixture
+def build_threads():
+    """Set the build's threads for one test, back to the default afterwards."""
+    with threads_for_build() as set_threads:
+        yield set_threads
 
 
 # ---------------------------------------------------------------- toy reward models

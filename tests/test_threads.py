@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+from conftest import threads_for_build
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -26,13 +27,6 @@ from roadmap_stealth.visibility import exact, sight
 
 ROOT = Path(__file__).resolve().parent.parent
 REAL = ROOT / "tests" / "data" / "real"
-
-
-@pytest.fixture
-def build_threads():
-    """Set the build's threads for one test, back to the default afterwards."""
-    yield threads.set_build_threads
-    threads.set_build_threads(None)
 
 
 def _node_points(plan, count: int) -> list[tuple[float, float]]:
@@ -75,15 +69,13 @@ def test_threads_build_the_same_polygons_and_overlay_on_real_plans(where, tiles,
 def test_threads_build_the_same_overlay_on_random_grids(seed, tiles):
     plan = grid_plan(random_grid(np.random.default_rng(seed), 12, 15, 0.3))
     points = _node_points(plan, 10)
-    try:
-        built = []
+    built = []
+    with threads_for_build() as set_threads:
         for count in (1, 2):
-            threads.set_build_threads(count)
+            set_threads(count)
             polys = visibility.visibility_polygons(plan, points)
             built.append(_arrangement_bytes(regions.build_arrangement(
                 polys, walls=plan.sight_space.boundary, tiles=tiles)))
-    finally:
-        threads.set_build_threads(None)
     assert built[0] == built[1]
 
 

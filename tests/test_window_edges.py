@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+from conftest import threads_for_build
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
@@ -22,7 +23,6 @@ from roadmap_stealth import build_roadmap, load_plan, visibility
 from roadmap_stealth.game import regions
 from roadmap_stealth.loaders import bundled_map
 from roadmap_stealth.testing import cell_centres, grid_plan, random_grid, random_holes_plan
-from roadmap_stealth.threads import set_build_threads
 
 REAL = Path(__file__).parent / "data" / "real"
 
@@ -126,21 +126,12 @@ def test_where_the_band_comes_back_empty_the_walls_still_drop():
     assert fast.n_regions == plain.n_regions
 
 
-@pytest.fixture
-def two_threads():
-    """The build on two threads, whatever the machine's CPUs."""
-    set_build_threads(2)
-    yield
-    set_build_threads(None)
-
-
 @settings(max_examples=30, deadline=None, database=None)
 @given(st.integers(0, 10**6), st.sampled_from([1, 7, 60, 400]))
 def test_pieces_on_threads_give_the_one_piece_result(seed, size):
     """The test cut into pieces of whole rings (on two threads) keeps what one piece keeps:
     every decision is one edge's or one ring's own."""
-    set_build_threads(2)
-    try:
+    with threads_for_build(2):
         plan, points = _random_holes(np.random.default_rng(seed))
         assume(len(points) > 0)
         polys = visibility.visibility_polygons(plan, points[:12])
@@ -152,13 +143,12 @@ def test_pieces_on_threads_give_the_one_piece_result(seed, size):
         assert got_owner.tolist() == whole_owner.tolist()
         assert shapely.equals_exact(got_edges, whole_edges, tolerance=0).all()
         _same(polys, walls, per_edge_reference)
-    finally:
-        set_build_threads(None)
 
 
 @pytest.mark.parametrize("where", ["ros/nav2_depot/depot.yaml", "dxf/wrld-example-office.dxf"])
-def test_pieces_on_threads_give_the_per_edge_result_on_real_plans(where, two_threads,
+def test_pieces_on_threads_give_the_per_edge_result_on_real_plans(where, build_threads,
                                                                   monkeypatch):
+    build_threads(2)
     plan = load_plan(REAL / where)
     polys = _node_polygons(plan, build_roadmap(plan, "grid"), 12)
     monkeypatch.setattr(regions, "WALL_TEST_EDGES", 2000)
