@@ -211,8 +211,6 @@ WALL_TEST_EDGES = 100_000
 def _ring_pieces(ring: np.ndarray, size: int) -> list[slice]:
     """The edges cut into slices of whole rings, each of at least ``size`` edges (but the
     last), one slice for fewer."""
-    if not len(ring):
-        return [slice(0, 0)]
     heads = np.flatnonzero(np.diff(ring)) + 1  # each ring's first edge but the first ring's
     cuts, at = [0], 0
     while True:
@@ -228,7 +226,7 @@ def _ring_pieces(ring: np.ndarray, size: int) -> list[slice]:
 def _edges_on_walls(test: WallTest, starts: np.ndarray, ends: np.ndarray, ring: np.ndarray
                     ) -> np.ndarray:
     """Per edge of whole rings: whether it lies wholly on the walls (:func:`window_edges`)."""
-    first, last, run = _straight_runs(starts, ring - ring[0] if len(ring) else ring)
+    first, last, run = _straight_runs(starts, ring - ring[0])  # the piece's rings from 0
     run_on, run_wall = test.on_walls(starts[first], ends[last], band=False)
     on_wall, wall = run_on[run], run_wall[run]
     multi = np.nonzero((first != last)[run])[0]

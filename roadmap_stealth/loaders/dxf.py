@@ -343,11 +343,12 @@ def _parts(by_role: dict[str, dict[str, Any]]) -> tuple[list[tuple[str, BaseGeom
     floor_loose: list[BaseGeometry] = []
     # each group's line work is closed on its own (GEOS noding and polygonising): side by side
     # on the build's threads, the results taken in the groups' order
-    groups = [(role, lines) for role, shapes in by_role.items() if role != "door"
-              for lines in shapes["lines"].values()]
-    closed = iter(thread_map(
-        lambda group: _faces(group[1], loose=group[0] == "floor" or group[0] in LINE_BODY_ROLES),
-        groups))
+    groups = [(role, key) for role, shapes in by_role.items() if role != "door"
+              for key in shapes["lines"]]
+    closed = dict(zip(groups, thread_map(
+        lambda group: _faces(by_role[group[0]]["lines"][group[1]],
+                             loose=group[0] == "floor" or group[0] in LINE_BODY_ROLES),
+        groups), strict=True))
     for role, shapes in by_role.items():
         counts[role] += sum(map(len, shapes["lines"].values())) + len(shapes["regions"])
         if role == "door":
@@ -356,8 +357,8 @@ def _parts(by_role: dict[str, dict[str, Any]]) -> tuple[list[tuple[str, BaseGeom
             counts["door"] = len(hulls)
             continue
         regions = list(shapes["regions"])
-        for _ in shapes["lines"]:
-            faces, loose = next(closed)
+        for key in shapes["lines"]:
+            faces, loose = closed[role, key]
             if role == "floor":
                 floor_faces.extend(faces)
                 floor_loose.append(loose)
